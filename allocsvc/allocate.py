@@ -1,0 +1,164 @@
+"""Allocation as the library offers it: closed form or solver, cross-checked on request.
+
+No I/O here. The codec turns requests into `AllocationProblem` + `SolveOptions`, calls
+`allocate`, and turns the `Allocation` back into a reply.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .core.distribution import Diagnostic, accuracy_diagnostics, solve_closed_form
+from .core.problem import AllocationProblem
+from .errors import InvalidRequest, SolverFailed
+from .solvers import cross_check_tolerance, default_cross_check_solver, equality_qp, get_solver
+from .solvers.cross_check import CrossCheck, cross_check
+
+Array = NDArray[np.float64]
+
+Method = Literal["auto", "closed_form", "qp"]
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """How to solve (wire: ``options``).
+
+    Attributes
+    ----------
+    method
+        ``auto`` (closed form without limits, fast path then solver with them), ``closed_form``,
+        or ``qp`` (always the solver).
+    solver
+        Backend for ``qp`` and for limits; None picks the fastest exact one installed.
+    cross_check
+        Re-solve with an independent solver and compare.
+    cross_check_solver
+        Backend for the cross-check; None picks the default (not the primary solver).
+    strict
+        Infeasible problems raise instead of returning status ``infeasible``.
+    return_distribution
+        Return D (6n × 6).
+    on_infeasible
+        ``report`` or ``least_squares`` (closest achievable wrench, with the remainder).
+    """
+
+    method: Method = "auto"
+    solver: str | None = None
+    cross_check: bool = False
+    cross_check_solver: str | None = None
+    strict: bool = False
+    return_distribution: bool = False
+    on_infeasible: Literal["report", "least_squares"] = "report"
+
+
+@dataclass(frozen=True)
+class Allocation:
+    """The answer to one problem (wire: a ``solve`` reply without its envelope).
+
+    Attributes
+    ----------
+    status
+        ``optimal``, ``infeasible`` or ``cross_check_failed``.
+    method
+        ``closed_form`` or the backend's name.
+    wrenches
+        φ_i per arm, arm on load at grapple origin, task axes, shape (n, 6); NaN-free, or
+        None when infeasible.
+    """
+
+    status: str
+    method: str
+    wrenches: Array | None
+    required_wrench: Array
+    cost: float | None
+    residual: float | None
+    cross_check: CrossCheck | None = None
+    distribution: Array | None = None
+    diagnostics: tuple[Diagnostic, ...] = field(default=())
+    active_limits: tuple[tuple[str, ...], ...] | None = None
+    unallocated_wrench: Array | None = None
+
+
+def allocate(problem: AllocationProblem, options: SolveOptions | None = None) -> Allocation:
+    """Solve one allocation problem as `options` say."""
+    options = options or SolveOptions()
+    if problem.has_limits:
+        from .limits import allocate_with_limits
+
+        return allocate_with_limits(problem, options)
+    if options.method == "qp":
+        return _allocate_by_solver(problem, options)
+    closed = solve_closed_form(problem)
+    check = None
+    status = "optimal"
+    if options.cross_check:
+        solver = _cross_check_solver(options, exclude=None)
+        check = cross_check(equality_qp(problem), closed.phi, solver)
+        status = "optimal" if check.agrees else "cross_check_failed"
+    return Allocation(
+        status=status,
+        method="closed_form",
+        wrenches=closed.wrenches,
+        required_wrench=problem.required_wrench,
+        cost=closed.cost,
+        residual=closed.residual,
+        cross_check=check,
+        distribution=closed.distribution if options.return_distribution else None,
+        diagnostics=closed.diagnostics,
+    )
+
+
+def _cross_check_solver(options: SolveOptions, exclude: str | None) -> str:
+    if options.cross_check_solver is not None:
+        get_solver(options.cross_check_solver)  # raises SolverNotFound
+        return options.cross_check_solver
+    solver = default_cross_check_solver()
+    if solver is None or solver == exclude:
+        from .solvers import CROSS_CHECK_PREFERENCE, SOLVERS
+
+        solver = next((s for s in CROSS_CHECK_PREFERENCE if s in SOLVERS and s != exclude), None)
+    if solver is None:
+        raise InvalidRequest("no solver is installed for the cross-check", "/options/cross_check")
+    return solver
+
+
+def _allocate_by_solver(problem: AllocationProblem, options: SolveOptions) -> Allocation:
+    name = options.solver or default_cross_check_solver()
+    if name is None:
+        raise InvalidRequest("no QP solver is installed", "/options/solver")
+    backend = get_solver(name)
+    program = equality_qp(problem)
+    solution = backend.solve(program)
+    if not solution.found or solution.x is None:
+        raise SolverFailed(f"solver {name!r} found no solution (status {solution.status})")
+    phi = solution.x
+    b_blocks = problem.grasp_blocks
+    wrenches = phi.reshape(-1, 6)
+    net = np.einsum("nij,nj->i", b_blocks, wrenches)
+    residual = float(np.max(np.abs(net - problem.required_wrench)))
+    closed = solve_closed_form(problem)
+    check = None
+    status = "optimal"
+    if options.cross_check:
+        # The closed form is the independent answer for an unconstrained problem.
+        diff = float(np.max(np.abs(phi - closed.phi)))
+        tolerance = cross_check_tolerance(name) * max(1.0, float(np.max(np.abs(closed.phi))))
+        check = CrossCheck("closed_form", diff, tolerance, diff <= tolerance)
+        status = "optimal" if check.agrees else "cross_check_failed"
+    return Allocation(
+        status=status,
+        method=name,
+        wrenches=wrenches,
+        required_wrench=problem.required_wrench,
+        cost=float(phi @ problem.cost @ phi),
+        residual=residual,
+        cross_check=check,
+        distribution=closed.distribution if options.return_distribution else None,
+        diagnostics=accuracy_diagnostics(
+            residual, problem.required_wrench, closed.condition_number
+        ),
+    )

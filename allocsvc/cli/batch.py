@@ -1,0 +1,119 @@
+"""``allocsvc solve|decompose FILE|-``: one JSON request, a JSON array, or JSON Lines.
+
+Output: one object, one array, or one line per input line, on stdout. Exit codes:
+0 every problem served (an ``infeasible`` status is served); 1 the input as a whole cannot be
+read or served (a JSON error on stderr); 2 some items of a batch failed (their errors are in
+the output, in place).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any, BinaryIO
+
+import orjson
+from tqdm import tqdm
+
+from ..dispatch import Outcome, handle_parsed
+from ..errors import InvalidJson
+from ..operations import OperationContext
+
+EXIT_OK, EXIT_FAILED, EXIT_PARTIAL = 0, 1, 2
+
+PROGRESS_MIN_LINES = 10_000
+"""JSON Lines inputs at least this long show a progress bar on stderr (when it is a terminal)."""
+
+BATCH_OPERATIONS: tuple[tuple[str, str], ...] = (
+    ("solve", "optimal force distribution (DESIGN.md §4 solve)"),
+    ("decompose", "co-/counter-active split of measured wrenches"),
+)
+
+
+def add_parser(subparsers: Any, operations: tuple[tuple[str, str], ...] = BATCH_OPERATIONS) -> None:
+    """Add one batch subcommand per operation."""
+    for name, help_text in operations:
+        parser = subparsers.add_parser(name, help=help_text, description=__doc__)
+        parser.add_argument("input", nargs="?", default="-", help="FILE or - for stdin")
+        parser.add_argument(
+            "--cross-check",
+            action="store_true",
+            help="cross-check every problem with a QP solver (default: residual only)",
+        )
+        parser.set_defaults(func=run_batch, operation=name)
+
+
+def _open(path: str) -> BinaryIO:
+    return sys.stdin.buffer if path == "-" else open(path, "rb")
+
+
+def run_batch(args: argparse.Namespace) -> int:
+    """Read, serve and write a whole input; return the exit code."""
+    context = OperationContext(single=True, cross_check_single=bool(args.cross_check))
+    try:
+        with _open(args.input) as handle:
+            payload = handle.read()
+    except OSError as exc:
+        sys.stderr.write(
+            orjson.dumps(
+                {
+                    "error": {
+                        "code": "invalid_request",
+                        "message": f"cannot read {args.input}: {exc}",
+                    }
+                }
+            ).decode()
+            + "\n"
+        )
+        return EXIT_FAILED
+    out = sys.stdout.buffer
+    try:
+        data = orjson.loads(payload)
+    except orjson.JSONDecodeError:
+        lines = payload.splitlines()
+        if len([line for line in lines if line.strip()]) < 2:
+            error = InvalidJson("input is neither JSON nor JSON Lines").to_wire()
+            sys.stderr.write(orjson.dumps(error).decode() + "\n")
+            return EXIT_FAILED
+        return _run_lines(args.operation, lines, context, out)
+    outcome = handle_parsed(args.operation, data, context)
+    if not outcome.ok:
+        sys.stderr.write(outcome.body.decode() + "\n")
+        return EXIT_FAILED
+    out.write(outcome.body + b"\n")
+    out.flush()
+    return EXIT_PARTIAL if outcome.failed_items else EXIT_OK
+
+
+def _run_lines(operation: str, lines: list[bytes], context: OperationContext, out: BinaryIO) -> int:
+    """JSON Lines: one output line per input line; a bad line is an error line in place."""
+    failed = False
+    blank = [not line.strip() for line in lines]
+    with tqdm(
+        total=len(lines),
+        unit="line",
+        file=sys.stderr,
+        disable=None if len(lines) >= PROGRESS_MIN_LINES else True,
+    ) as progress:
+        for index, line in enumerate(lines):
+            progress.update()
+            if blank[index]:
+                continue
+            try:
+                data = orjson.loads(line)
+            except orjson.JSONDecodeError as exc:
+                failed = True
+                error = InvalidJson(f"line {index + 1} is not JSON: {exc}").to_wire(index=index)
+                out.write(orjson.dumps(error) + b"\n")
+                continue
+            outcome: Outcome = handle_parsed(operation, data, context)
+            if not outcome.ok:
+                failed = True
+                body = orjson.loads(outcome.body)
+                body["error"]["index"] = index
+                out.write(orjson.dumps(body) + b"\n")
+            else:
+                failed = failed or outcome.failed_items > 0
+                out.write(outcome.body + b"\n")
+    out.flush()
+    return EXIT_PARTIAL if failed else EXIT_OK

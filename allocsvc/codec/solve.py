@@ -1,0 +1,149 @@
+"""``solve`` requests → (`AllocationProblem`, `SolveOptions`) and `Allocation` → replies."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..allocate import Allocation, SolveOptions
+from ..core.load import STANDARD_GRAVITY_IN_TASK, required_wrench
+from ..core.problem import AllocationProblem
+from .envelope import check_envelope, envelope
+from .geometry import decode_geometry, decode_wrench, encode_wrench, vector
+from .schemas import validator
+
+_validate_solve = validator("solve.request.schema.json")
+
+
+@dataclass(frozen=True)
+class SolveRequest:
+    """A decoded solve request."""
+
+    problem: AllocationProblem
+    options: SolveOptions
+    raw: dict[str, Any]
+
+
+def decode_solve(request: Any, default_cross_check: bool) -> SolveRequest:
+    """Validate and convert one solve request.
+
+    Parameters
+    ----------
+    request
+        The parsed JSON object.
+    default_cross_check
+        What ``options.cross_check: null`` (or omitted) means here: on for a single request to
+        the service, off for batches and the CLI.
+
+    Raises
+    ------
+    InvalidRequest, UnsupportedVersion
+        With a JSON Pointer to the offending field.
+    """
+    check_envelope(request)
+    _validate_solve(request)
+    given_h = "required_wrench" in request
+    geometry = decode_geometry(request, need_dynamics=not given_h)
+    if given_h:
+        h = decode_wrench(request["required_wrench"], "/required_wrench")
+    else:
+        h = required_wrench(
+            geometry.load,
+            vector(request.get("gravity", STANDARD_GRAVITY_IN_TASK), "/gravity", 3),
+            decode_wrench(request.get("task_wrench"), "/task_wrench"),
+        )
+    n = len(geometry.arm_names)
+    internal = request.get("internal_wrench")
+    internal_wrench = None if internal is None else vector(internal, "/internal_wrench", 6 * n)
+    limits = _decode_limits(request, geometry)
+    problem = AllocationProblem(
+        grasp_blocks=geometry.grasp_blocks,
+        cost_blocks=geometry.cost_blocks,
+        required_wrench=h,
+        arm_names=geometry.arm_names,
+        internal_wrench=internal_wrench,
+        limits=limits,
+    )
+    return SolveRequest(
+        problem, _decode_options(request.get("options") or {}, default_cross_check), request
+    )
+
+
+def _decode_limits(request: dict[str, Any], geometry: Any) -> tuple[Any, ...] | None:
+    arms = request["arms"]
+    if not any(arm.get("limits") for arm in arms):
+        return None
+    from .limits import decode_arm_limits
+
+    return tuple(
+        decode_arm_limits(arm.get("limits"), geometry, index, f"/arms/{index}/limits")
+        for index, arm in enumerate(arms)
+    )
+
+
+def _decode_options(options: dict[str, Any], default_cross_check: bool) -> SolveOptions:
+    cross = options.get("cross_check")
+    return SolveOptions(
+        method=options.get("method", "auto"),
+        solver=options.get("solver"),
+        cross_check=default_cross_check if cross is None else bool(cross),
+        cross_check_solver=options.get("cross_check_solver"),
+        strict=bool(options.get("strict", False)),
+        return_distribution=bool(options.get("return_distribution", False)),
+        on_infeasible=options.get("on_infeasible", "report"),
+    )
+
+
+def _finite_or_none(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def encode_solve(request: SolveRequest, allocation: Allocation) -> dict[str, Any]:
+    """The reply object of one solved request (DESIGN.md §4, schemas/solve.reply.schema.json)."""
+    reply = envelope(request.raw)
+    reply["status"] = allocation.status
+    reply["method"] = allocation.method
+    names = request.problem.arm_names
+    if allocation.wrenches is None:
+        reply["arms"] = []
+    else:
+        reply["arms"] = [
+            {"name": name, **encode_wrench(w)}
+            for name, w in zip(names, allocation.wrenches, strict=True)
+        ]
+    reply["required_wrench"] = encode_wrench(allocation.required_wrench)
+    reply["cost"] = _finite_or_none(allocation.cost)
+    reply["residual"] = _finite_or_none(allocation.residual)
+    if allocation.cross_check is not None:
+        check = allocation.cross_check
+        reply["cross_check"] = {
+            "solver": check.solver,
+            "max_abs_diff": _finite_or_none(check.max_abs_diff),
+            "tolerance": check.tolerance,
+            "agrees": check.agrees,
+        }
+    if allocation.active_limits is not None:
+        reply["active_limits"] = [
+            {"name": name, "limits": list(active)}
+            for name, active in zip(names, allocation.active_limits, strict=True)
+        ]
+    if allocation.unallocated_wrench is not None:
+        reply["unallocated_wrench"] = encode_wrench(allocation.unallocated_wrench)
+    reply["warnings"] = [
+        {
+            "code": d.code,
+            "message": d.message,
+            **(
+                {"condition_number": _finite_or_none(d.condition_number)}
+                if d.condition_number is not None
+                else {}
+            ),
+        }
+        for d in allocation.diagnostics
+    ]
+    if allocation.distribution is not None:
+        reply["distribution"] = np.asarray(allocation.distribution).tolist()
+    return reply

@@ -1,0 +1,99 @@
+"""One exception root for allocsvc; each subclass maps to exactly one wire error code.
+
+The wire's closed list of codes (DESIGN.md §4) is `ERROR_CODES`. Exceptions carry the data that
+explains them (a JSON Pointer `path` to the offending field, the batch `index`), so the codec can
+turn them into ``{"error": {...}}`` without a traceback ever leaving the process.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+ERROR_CODES: tuple[str, ...] = (
+    "invalid_json",
+    "invalid_request",
+    "infeasible",
+    "solver_failed",
+    "too_large",
+    "unsupported_version",
+    "internal",
+)
+
+
+class AllocError(Exception):
+    """Root of every error allocsvc raises on purpose.
+
+    Parameters
+    ----------
+    message
+        Human-readable explanation, safe to send over the wire (no payload echo, no traceback).
+    path
+        JSON Pointer (RFC 6901) to the offending field of the request, if one is to blame.
+    """
+
+    code: str = "internal"
+
+    def __init__(self, message: str, path: str | None = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.path = path
+
+    def to_wire(self, index: int | None = None) -> dict[str, Any]:
+        """Return the ``{"error": {...}}`` object of the wire contract."""
+        body: dict[str, Any] = {"code": self.code, "message": self.message}
+        if self.path is not None:
+            body["path"] = self.path
+        if index is not None:
+            body["index"] = index
+        return {"error": body}
+
+    def at(self, prefix: str) -> AllocError:
+        """Return this error with `prefix` (a JSON Pointer) prepended to its path."""
+        self.path = prefix + (self.path or "")
+        return self
+
+
+class InvalidJson(AllocError):
+    """The payload is not JSON at all."""
+
+    code = "invalid_json"
+
+
+class InvalidRequest(AllocError):
+    """The payload is JSON but breaks the contract (schema or semantics such as SPD costs)."""
+
+    code = "invalid_request"
+
+
+class SolverNotFound(InvalidRequest):
+    """A solver was named that is not installed or not known."""
+
+
+class Infeasible(AllocError):
+    """No wrench distribution satisfies B·φ = h together with the limits (strict mode only)."""
+
+    code = "infeasible"
+
+
+class SolverFailed(AllocError):
+    """A numerical solver raised, returned no solution, or returned one that fails its checks."""
+
+    code = "solver_failed"
+
+
+class TooLarge(AllocError):
+    """The payload exceeds a configured cap (bytes, arms, batch items, nesting depth)."""
+
+    code = "too_large"
+
+
+class UnsupportedVersion(AllocError):
+    """The request's ``schema_version`` is newer than this service knows."""
+
+    code = "unsupported_version"
+
+
+class InternalError(AllocError):
+    """A bug: something raised that should not have. Logged in full, reported without detail."""
+
+    code = "internal"

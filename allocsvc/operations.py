@@ -1,0 +1,113 @@
+"""The operations a request can ask for, one function each: parsed JSON item → reply object.
+
+The service exposes each under ``<prefix>/<name>``; the CLI as a subcommand. New operations
+(motion, plan) register here and nowhere else.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from . import __version__
+from .allocate import allocate
+from .codec.decompose import handle_decompose
+from .codec.envelope import SCHEMA_VERSION, check_envelope, envelope
+from .codec.schemas import validator
+from .codec.solve import decode_solve, encode_solve
+from .errors import Infeasible, TooLarge
+from .solvers import available_solvers, default_cross_check_solver
+
+
+@dataclass(frozen=True)
+class Caps:
+    """Size caps; beyond them a request is refused with ``too_large``."""
+
+    max_payload_bytes: int = 16 * 1024 * 1024
+    max_arms: int = 256
+    max_batch: int = 100_000
+    max_depth: int = 32
+
+
+@dataclass(frozen=True)
+class OperationContext:
+    """What an operation needs to know about where it runs.
+
+    Attributes
+    ----------
+    single
+        True for a lone request, False for an item of a batch.
+    cross_check_single
+        The default of ``options.cross_check`` for a lone request (the service: True unless
+        started with ``--no-cross-check``; the CLI: False).
+    caps
+        Size caps.
+    info
+        Extra fields of the ``info`` reply (instance id, prefix, keys) from the service.
+    """
+
+    single: bool = True
+    cross_check_single: bool = False
+    caps: Caps = field(default_factory=Caps)
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def _check_arm_count(item: Any, caps: Caps) -> None:
+    if isinstance(item, dict) and isinstance(item.get("arms"), list):
+        if len(item["arms"]) > caps.max_arms:
+            raise TooLarge(f"{len(item['arms'])} arms exceed the cap of {caps.max_arms}", "/arms")
+
+
+def solve_operation(item: Any, context: OperationContext) -> dict[str, Any]:
+    """One ``solve`` request → its reply (``infeasible`` raises only with options.strict)."""
+    _check_arm_count(item, context.caps)
+    request = decode_solve(item, default_cross_check=context.single and context.cross_check_single)
+    allocation = allocate(request.problem, request.options)
+    if allocation.status == "infeasible" and request.options.strict:
+        raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
+    return encode_solve(request, allocation)
+
+
+def decompose_operation(item: Any, context: OperationContext) -> dict[str, Any]:
+    """One ``decompose`` request → its reply."""
+    _check_arm_count(item, context.caps)
+    return handle_decompose(item)
+
+
+_validate_info = validator("info.request.schema.json")
+
+
+def info_operation(item: Any, context: OperationContext) -> dict[str, Any]:
+    """Version, schema version, solvers available and caps."""
+    item = {} if item is None else item
+    check_envelope(item)
+    _validate_info(item)
+    reply = envelope(item)
+    reply.update(
+        {
+            "name": "allocsvc",
+            "version": __version__,
+            "schema_version": SCHEMA_VERSION,
+            "solvers": available_solvers(),
+            "default_solver": default_cross_check_solver(),
+            "cross_check_solver": default_cross_check_solver(),
+            "limits": {
+                "max_payload_bytes": context.caps.max_payload_bytes,
+                "max_arms": context.caps.max_arms,
+                "max_batch": context.caps.max_batch,
+                "max_depth": context.caps.max_depth,
+            },
+        }
+    )
+    reply.update(context.info)
+    return reply
+
+
+Operation = Callable[[Any, OperationContext], dict[str, Any]]
+
+OPERATIONS: dict[str, Operation] = {
+    "solve": solve_operation,
+    "decompose": decompose_operation,
+    "info": info_operation,
+}

@@ -1,0 +1,75 @@
+"""Solver backends, one module each, in a registry filled in import-guarded blocks.
+
+A solver that is not installed is simply not available; naming it raises `SolverNotFound` with
+an install hint. Every backend returns the same `QPSolution`.
+"""
+
+from __future__ import annotations
+
+from ..errors import SolverNotFound
+from .backend import Backend
+from .quadratic_program import QuadraticProgram, SecondOrderCone, equality_qp
+from .solution import QPSolution
+from .tolerances import cross_check_tolerance
+
+SOLVERS: dict[str, Backend] = {}
+
+try:
+    from . import qpsolvers_
+
+    for _name in qpsolvers_.available():
+        SOLVERS[_name] = qpsolvers_.QpsolversBackend(_name)
+except ImportError:  # pragma: no cover — qpsolvers is a dependency, but stay importable
+    pass
+
+try:
+    from .cvxpy_ import CvxpyBackend
+
+    SOLVERS["cvxpy"] = CvxpyBackend()
+except ImportError:  # pragma: no cover
+    pass
+
+CROSS_CHECK_PREFERENCE: tuple[str, ...] = ("daqp", "quadprog", "proxqp", "piqp", "clarabel")
+"""Fastest exact QP solvers first (measured on the 2-arm equality QP, see benchmarks)."""
+
+
+def available_solvers() -> list[str]:
+    """Registry names of every backend installed, sorted."""
+    return sorted(SOLVERS)
+
+
+def get_solver(name: str) -> Backend:
+    """The backend called `name`.
+
+    Raises
+    ------
+    SolverNotFound
+        If no such backend is installed.
+    """
+    try:
+        return SOLVERS[name]
+    except KeyError:
+        raise SolverNotFound(
+            f"solver {name!r} is not available; installed: {', '.join(available_solvers())} "
+            f"(pip install qpsolvers[{name}] may add it)",
+            "/options/solver",
+        ) from None
+
+
+def default_cross_check_solver() -> str | None:
+    """The fastest exact solver installed, used for cross-checks by default."""
+    return next((name for name in CROSS_CHECK_PREFERENCE if name in SOLVERS), None)
+
+
+__all__ = [
+    "SOLVERS",
+    "Backend",
+    "QPSolution",
+    "QuadraticProgram",
+    "SecondOrderCone",
+    "available_solvers",
+    "cross_check_tolerance",
+    "default_cross_check_solver",
+    "equality_qp",
+    "get_solver",
+]

@@ -1,0 +1,46 @@
+"""Cross-check: re-solve with an independent solver and compare, never silently."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import get_solver
+from .quadratic_program import QuadraticProgram
+from .tolerances import cross_check_tolerance
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class CrossCheck:
+    """Outcome of a cross-check (wire: ``cross_check``).
+
+    Attributes
+    ----------
+    solver
+        The backend that re-solved the problem.
+    max_abs_diff
+        max|φ_solver − φ| [N or N m]; NaN when the solver found nothing.
+    tolerance
+        The absolute tolerance applied: tol(solver) · max(1, max|φ|).
+    agrees
+        Whether max_abs_diff ≤ tolerance (False when the solver failed).
+    """
+
+    solver: str
+    max_abs_diff: float
+    tolerance: float
+    agrees: bool
+
+
+def cross_check(program: QuadraticProgram, phi: Array, solver: str) -> CrossCheck:
+    """Solve `program` with `solver` and compare its answer with `phi`."""
+    solution = get_solver(solver).solve(program)
+    tolerance = cross_check_tolerance(solver) * max(1.0, float(np.max(np.abs(phi), initial=0.0)))
+    if not solution.found or solution.x is None:
+        return CrossCheck(solver, float("nan"), tolerance, False)
+    diff = float(np.max(np.abs(solution.x - phi), initial=0.0))
+    return CrossCheck(solver, diff, tolerance, diff <= tolerance)

@@ -1,0 +1,64 @@
+"""The QP equivalent of an allocation problem, in a solver-agnostic form.
+
+    minimise ½ xᵀ P x + qᵀ x   subject to   A x = b,  G x ≤ h,  lb ≤ x ≤ ub,
+                                             ‖(x_{cone[1:]})‖ ≤ x_{cone[0]}  (second-order cones)
+
+For the unconstrained allocation (eq. 12–14) P = 2C, q = −2C·φ_int, A = B, b = h: its minimiser
+is the closed form φ = D·h + (I − D·B)·φ_int, which is what every cross-check compares.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.problem import AllocationProblem
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SecondOrderCone:
+    """‖M·x + c‖₂ ≤ aᵀ·x + d, in the form solvers take it (one cone, any dimension)."""
+
+    matrix: Array
+    offset: Array
+    direction: Array
+    bound: float
+
+
+@dataclass(frozen=True)
+class QuadraticProgram:
+    """Dense QP/SOCP data; optional parts are None when absent."""
+
+    P: Array
+    q: Array
+    A: Array | None = None
+    b: Array | None = None
+    G: Array | None = None
+    h: Array | None = None
+    lb: Array | None = None
+    ub: Array | None = None
+    cones: tuple[SecondOrderCone, ...] = field(default=())
+
+    @property
+    def has_cones(self) -> bool:
+        """True if the program has second-order cone constraints (a QP solver cannot take it)."""
+        return bool(self.cones)
+
+    @property
+    def has_inequalities(self) -> bool:
+        """True if the program has linear inequalities or bounds."""
+        return self.G is not None or self.lb is not None or self.ub is not None
+
+
+def equality_qp(problem: AllocationProblem) -> QuadraticProgram:
+    """The QP min φᵀCφ s.t. B·φ = h (shifted by the commanded squeeze φ_int when given)."""
+    cost = problem.cost
+    p = 2.0 * cost
+    q = np.zeros(cost.shape[0])
+    if problem.internal_wrench is not None:
+        q = -2.0 * cost @ problem.internal_wrench
+    return QuadraticProgram(P=p, q=q, A=problem.grasp, b=np.asarray(problem.required_wrench))

@@ -1,0 +1,45 @@
+"""Per-solver cross-check tolerances, in one place, each with the reason beside it.
+
+A cross-check agrees when max|φ_solver − φ_closed_form| ≤ tol · max(1, max|φ_closed_form|):
+relative for large wrenches, absolute near zero. The figures are what the solver *meets* with
+the settings in `SOLVER_SETTINGS`, measured by `tests/solvers/test_against_closed_form.py` on
+seeded random problems with 1–16 arms (all cost frames, full and diagonal costs), with margin.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+CROSS_CHECK_TOLERANCE: dict[str, float] = {
+    # Active-set / direct KKT solvers: exact up to the factorisation's round-off.
+    "daqp": 1e-8,
+    "quadprog": 1e-8,
+    "highs": 1e-7,  # active-set QP, but with its own scaling; measured ≤ 1e-9
+    # Interior-point solvers stop at their (tightened) duality-gap tolerance.
+    "clarabel": 1e-6,  # default tol_gap 1e-8; measured ≤ 1e-8 relative
+    "piqp": 1e-6,  # eps_abs/eps_rel 1e-9 set below
+    "proxqp": 1e-6,  # eps_abs 1e-10 set below; the ALM converges to ≈ 1e-9
+    # First-order splitting methods: accurate only with polishing / tight eps (DESIGN.md §5:
+    # OSQP's defaults miss by 1e-3 … 1e-2).
+    "osqp": 1e-6,
+    "scs": 1e-4,  # SCS 3 converges slowly past 1e-6 even at eps 1e-9; its honest accuracy
+    # cvxpy re-states the problem and hands it to its default conic solver (Clarabel).
+    "cvxpy": 1e-6,
+}
+
+DEFAULT_TOLERANCE = 1e-6
+"""For a backend that is not in the table."""
+
+SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
+    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "max_iter": 200_000},
+    "scs": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 200_000},
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
+    "piqp": {"eps_abs": 1e-9, "eps_rel": 1e-9},
+    # HiGHS prints a banner on stdout otherwise, which would corrupt the CLI's JSON output.
+    "highs": {"output_flag": False},
+}
+
+
+def cross_check_tolerance(solver: str) -> float:
+    """Relative tolerance (see module doc) the named backend meets."""
+    return CROSS_CHECK_TOLERANCE.get(solver, DEFAULT_TOLERANCE)
