@@ -22,6 +22,10 @@ RELATIVE_RESIDUAL_THRESHOLD = 1e-9
 """max|B·φ − h| / max(1, max|h|) above which the answer is flagged as inaccurate."""
 
 
+REFINEMENT_STEPS = 2
+"""Iterative-refinement steps applied when the first residual is too large."""
+
+
 @dataclass(frozen=True)
 class Diagnostic:
     """A warning attached to an answer (wire: ``warnings[]``)."""
@@ -120,6 +124,13 @@ def solve_closed_form(problem: AllocationProblem) -> ClosedFormAllocation:
         wrenches = squeeze + d_blocks @ (h - np.einsum("nij,nj->i", b_blocks, squeeze))
     net = np.einsum("nij,nj->i", b_blocks, wrenches)
     residual = float(np.max(np.abs(net - h)))
+    if residual > RELATIVE_RESIDUAL_THRESHOLD * max(1.0, float(np.max(np.abs(h)))):
+        # Ill-conditioned M: iterative refinement φ ← φ + D·(h − B·φ) recovers digits lost in
+        # the solve; stays in h + null B since B·D = I up to the same round-off.
+        for _ in range(REFINEMENT_STEPS):
+            wrenches = wrenches + d_blocks @ (h - net)
+            net = np.einsum("nij,nj->i", b_blocks, wrenches)
+            residual = float(np.max(np.abs(net - h)))
     cost = float(np.einsum("ni,nij,nj->", wrenches, problem.cost_blocks, wrenches))
     cond = scaled_condition_number(m)
     return ClosedFormAllocation(

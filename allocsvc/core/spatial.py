@@ -62,7 +62,7 @@ def rotation_from_quaternion(quaternion_xyzw: ArrayLike, path: str | None = None
 
 def quaternion_from_rotation(rotation: ArrayLike) -> Array:
     """Unit quaternion [x, y, z, w] of a rotation matrix, with w ≥ 0 (q and −q are one rotation)."""
-    coeffs = np.asarray(pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs(), dtype=float)
+    coeffs = np.array(pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs(), dtype=float)
     coeffs /= np.linalg.norm(coeffs)
     return -coeffs if coeffs[3] < 0 else coeffs
 

@@ -14,7 +14,9 @@ CROSS_CHECK_TOLERANCE: dict[str, float] = {
     # Active-set / direct KKT solvers: exact up to the factorisation's round-off.
     "daqp": 1e-8,
     "quadprog": 1e-8,
-    "highs": 1e-7,  # active-set QP, but with its own scaling; measured ≤ 1e-9
+    # HiGHS's QP solver: measured up to 1.5e-7 relative at n = 10 (diagonal costs); setting its
+    # primal/dual feasibility tolerances to 1e-10 did not change that.
+    "highs": 1e-6,
     # Interior-point solvers stop at their (tightened) duality-gap tolerance.
     "clarabel": 1e-6,  # default tol_gap 1e-8; measured ≤ 1e-8 relative
     "piqp": 1e-6,  # eps_abs/eps_rel 1e-9 set below

@@ -1,0 +1,187 @@
+"""Properties of the closed-form distribution (§ IV.4): the paper's examples, random problems."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from allocsvc.core import (
+    AllocationProblem,
+    distribution_blocks,
+    distribution_matrix,
+    solve_closed_form,
+)
+from allocsvc.core.cost import block_diagonal
+from allocsvc.core.grasp import grasp_blocks, grasp_matrix
+from allocsvc.core.spatial import grasp_block
+
+from ..random_problems import random_problem, random_spd
+
+SEEDS = range(12)
+ARM_COUNTS = (1, 2, 3, 5, 8, 16)
+
+
+def test_paper_one_axis_example() -> None:
+    """§ IV.4: one axis, two effectors, B = (1, 1), C = diag(1, 2) ⇒ D = (2/3, 1/3)ᵀ."""
+    d = distribution_matrix(np.array([[1.0, 1.0]]), np.diag([1.0, 2.0]))
+    np.testing.assert_allclose(d, [[2 / 3], [1 / 3]], rtol=0, atol=1e-15)
+
+
+def test_paper_six_d_example_at_the_com() -> None:
+    """Two arms at the CoM with C_1 = I, C_2 = 2I: arm 1 takes 2/3 of h, arm 2 takes 1/3."""
+    h = np.array([3.0, -1.0, 9.81, 0.4, -0.2, 0.7])
+    problem = AllocationProblem(
+        grasp_blocks(np.zeros((2, 3)), np.zeros(3)),
+        np.stack([np.eye(6), 2 * np.eye(6)]),
+        h,
+        ("one", "two"),
+    )
+    result = solve_closed_form(problem)
+    np.testing.assert_allclose(result.wrenches[0], 2 / 3 * h, atol=1e-14)
+    np.testing.assert_allclose(result.wrenches[1], 1 / 3 * h, atol=1e-14)
+
+
+def test_paper_six_d_example_at_a_common_point_off_the_com() -> None:
+    """Same grapple point p ≠ c: φ_1 = 2·φ_2 = (2/3)·B_0⁻¹·h."""
+    point = np.array([0.4, -0.3, 0.2])
+    com = np.array([0.05, 0.1, -0.1])
+    h = np.array([1.0, 2.0, 3.0, -0.5, 0.25, 1.5])
+    problem = AllocationProblem(
+        grasp_blocks(np.stack([point, point]), com),
+        np.stack([np.eye(6), 2 * np.eye(6)]),
+        h,
+        ("one", "two"),
+    )
+    result = solve_closed_form(problem)
+    b0_inverse_h = np.linalg.solve(grasp_block(point - com), h)
+    np.testing.assert_allclose(result.wrenches[0], 2 / 3 * b0_inverse_h, atol=1e-13)
+    np.testing.assert_allclose(result.wrenches[0], 2 * result.wrenches[1], atol=1e-13)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("n_arms", ARM_COUNTS)
+def test_d_is_a_rank_six_right_inverse(seed: int, n_arms: int) -> None:
+    """B·D = I and rank D = 6, whatever the geometry and SPD costs."""
+    problem = random_problem(np.random.default_rng(seed), n_arms)
+    d = solve_closed_form(problem).distribution
+    np.testing.assert_allclose(problem.grasp @ d, np.eye(6), atol=1e-10)
+    assert np.linalg.matrix_rank(d) == 6
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_no_static_internal_forces(seed: int) -> None:
+    """h = 0 ⇒ φ = 0."""
+    base = random_problem(np.random.default_rng(seed), 4)
+    problem = AllocationProblem(base.grasp_blocks, base.cost_blocks, np.zeros(6), base.arm_names)
+    assert np.array_equal(solve_closed_form(problem).wrenches, np.zeros((4, 6)))
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("n_arms", ARM_COUNTS)
+def test_block_form_equals_general_form(seed: int, n_arms: int) -> None:
+    """Eq. 24b (block-diagonal C) equals eq. 19b on the full 6n × 6n matrices."""
+    problem = random_problem(np.random.default_rng(seed), n_arms)
+    general = distribution_matrix(problem.grasp, problem.cost)
+    blocks = distribution_blocks(problem.grasp_blocks, problem.cost_blocks).reshape(-1, 6)
+    np.testing.assert_allclose(blocks, general, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("n_arms", (1, 2, 4, 9))
+def test_agrees_with_a_plain_kkt_solve(seed: int, n_arms: int) -> None:
+    """[[2C, Bᵀ], [B, 0]]·[φ; λ] = [0; h] gives the same φ."""
+    problem = random_problem(np.random.default_rng(seed), n_arms)
+    size = 6 * n_arms
+    kkt = np.block([[2 * problem.cost, problem.grasp.T], [problem.grasp, np.zeros((6, 6))]])
+    rhs = np.concatenate([np.zeros(size), problem.required_wrench])
+    phi = np.linalg.solve(kkt, rhs)[:size]
+    result = solve_closed_form(problem)
+    np.testing.assert_allclose(result.phi, phi, rtol=1e-9, atol=1e-10)
+    assert result.residual < 1e-10
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_general_coupled_cost(seed: int) -> None:
+    """Eq. 19b for a non-block-diagonal SPD C: feasible and stationary (C·φ ∈ range Bᵀ)."""
+    rng = np.random.default_rng(seed)
+    b = grasp_matrix(rng.normal(size=(3, 3)), np.zeros(3))
+    c = random_spd(rng, 18)
+    h = rng.normal(size=6)
+    phi = distribution_matrix(b, c) @ h
+    np.testing.assert_allclose(b @ phi, h, atol=1e-10)
+    multipliers, *_ = np.linalg.lstsq(b.T, c @ phi, rcond=None)
+    np.testing.assert_allclose(b.T @ multipliers, c @ phi, atol=1e-10)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_single_arm_is_the_unique_inverse(seed: int) -> None:
+    """n = 1: φ = B⁻¹·h whatever the cost."""
+    problem = random_problem(np.random.default_rng(seed), 1)
+    expected = np.linalg.solve(problem.grasp, problem.required_wrench)
+    np.testing.assert_allclose(solve_closed_form(problem).phi, expected, rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_optimality_against_feasible_perturbations(seed: int) -> None:
+    """Every φ* + δ with δ ∈ null B costs more than φ*."""
+    rng = np.random.default_rng(seed)
+    problem = random_problem(rng, 3)
+    result = solve_closed_form(problem)
+    _, _, vt = np.linalg.svd(problem.grasp)
+    for _ in range(20):
+        delta = vt[6:].T @ rng.normal(size=12) * rng.uniform(1e-3, 10)
+        perturbed = result.phi + delta
+        assert perturbed @ problem.cost @ perturbed > result.cost
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_internal_wrench_keeps_the_net_wrench(seed: int) -> None:
+    """φ = D·h + (I − D·B)·φ_int: same B·φ = h, and exactly that formula."""
+    rng = np.random.default_rng(seed)
+    base = random_problem(rng, 3)
+    squeeze = rng.normal(size=18) * 20
+    problem = AllocationProblem(
+        base.grasp_blocks,
+        base.cost_blocks,
+        base.required_wrench,
+        base.arm_names,
+        internal_wrench=squeeze,
+    )
+    result = solve_closed_form(problem)
+    d, b = result.distribution, problem.grasp
+    expected = d @ problem.required_wrench + (np.eye(18) - d @ b) @ squeeze
+    np.testing.assert_allclose(result.phi, expected, rtol=1e-10, atol=1e-9)
+    assert result.residual < 1e-9
+    assert not np.allclose(result.phi, solve_closed_form(base).phi)
+
+
+def test_cost_and_residual_are_reported() -> None:
+    problem = random_problem(np.random.default_rng(3), 2)
+    result = solve_closed_form(problem)
+    assert result.cost == pytest.approx(
+        float(result.phi @ block_diagonal(problem.cost_blocks) @ result.phi), rel=1e-12
+    )
+    assert result.residual == pytest.approx(
+        float(np.max(np.abs(problem.grasp @ result.phi - problem.required_wrench))), abs=1e-15
+    )
+
+
+def test_ill_conditioned_geometry_is_flagged() -> None:
+    """Two arms 1 µm apart at 1e4 m from the CoM: torques about the grasp axis are near singular."""
+    positions = np.array([[1e4, 0.0, 0.0], [1e4, 1e-6, 0.0]])
+    problem = AllocationProblem(
+        grasp_blocks(positions, np.zeros(3)),
+        np.stack([np.eye(6), 1e12 * np.eye(6)]),
+        np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]),
+        ("a", "b"),
+    )
+    result = solve_closed_form(problem)
+    relative = result.residual / 6.0
+    flagged = [d.code for d in result.diagnostics] == ["ill_conditioned"]
+    assert relative <= 1e-9 or flagged, (relative, result.diagnostics)
+    if result.condition_number > 1e10:
+        assert flagged and result.diagnostics[0].condition_number == result.condition_number
+
+
+def test_well_conditioned_problem_has_no_warning() -> None:
+    assert solve_closed_form(random_problem(np.random.default_rng(0), 2)).diagnostics == ()

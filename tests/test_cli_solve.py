@@ -1,0 +1,121 @@
+"""`allocsvc solve FILE|-` as a real subprocess: object, array, JSON Lines, exit codes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+BOX = {
+    "load": {"mass": 10.0, "inertia": [[0.2, 0, 0], [0, 0.3, 0], [0, 0, 0.4]]},
+    "arms": [
+        {"name": "left", "grapple": {"position": [0.3, 0, 0]}},
+        {"name": "right", "grapple": {"position": [-0.3, 0, 0]}},
+    ],
+}
+
+
+def run_cli(*args: str, stdin: bytes = b"") -> subprocess.CompletedProcess[bytes]:
+    return subprocess.run(
+        [sys.executable, "-m", "allocsvc.cli", *args],
+        input=stdin,
+        capture_output=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def _lifts(reply: dict[str, Any]) -> list[float]:
+    return [arm["force"][2] for arm in reply["arms"]]
+
+
+def test_one_object_in_one_object_out() -> None:
+    result = run_cli("solve", "-", stdin=json.dumps(BOX).encode())
+    assert result.returncode == 0, result.stderr
+    reply = json.loads(result.stdout)
+    assert reply["status"] == "optimal" and reply["method"] == "closed_form"
+    assert _lifts(reply) == pytest.approx([49.05, 49.05], abs=1e-12)
+    assert "cross_check" not in reply  # the CLI reports residuals, not cross-checks, by default
+
+
+def test_cross_check_flag() -> None:
+    result = run_cli("solve", "--cross-check", "-", stdin=json.dumps(BOX).encode())
+    reply = json.loads(result.stdout)
+    assert reply["cross_check"]["agrees"] is True
+
+
+def test_file_argument(tmp_path: Path) -> None:
+    path = tmp_path / "box.json"
+    path.write_text(json.dumps(BOX))
+    result = run_cli("solve", str(path))
+    assert result.returncode == 0
+    assert json.loads(result.stdout)["residual"] < 1e-12
+
+
+def test_array_in_array_out_with_a_bad_item() -> None:
+    bad = {**BOX, "colour": "red"}
+    result = run_cli("solve", "-", stdin=json.dumps([BOX, bad, {**BOX, "id": 3}]).encode())
+    assert result.returncode == 2  # served, but one item failed
+    replies = json.loads(result.stdout)
+    assert len(replies) == 3
+    assert replies[1] == {
+        "error": {
+            "code": "invalid_request",
+            "message": replies[1]["error"]["message"],
+            "path": "/colour",
+            "index": 1,
+        }
+    }
+    assert replies[2]["id"] == 3 and _lifts(replies[2]) == pytest.approx([49.05, 49.05])
+
+
+def test_json_lines_one_line_out_per_line_in() -> None:
+    lines = [json.dumps({**BOX, "id": i}) for i in range(3)]
+    lines.insert(1, "{not json")
+    result = run_cli("solve", "-", stdin=("\n".join(lines) + "\n").encode())
+    assert result.returncode == 2
+    out = [json.loads(line) for line in result.stdout.splitlines()]
+    assert len(out) == 4
+    assert out[1]["error"]["code"] == "invalid_json" and out[1]["error"]["index"] == 1
+    assert [o.get("id") for o in out] == [0, None, 1, 2]
+
+
+def test_unreadable_input_is_a_json_error_on_stderr() -> None:
+    result = run_cli("solve", "-", stdin=b"this is not json")
+    assert result.returncode == 1
+    assert result.stdout == b""
+    assert json.loads(result.stderr.splitlines()[-1])["error"]["code"] == "invalid_json"
+
+
+def test_single_bad_request_fails_with_its_error() -> None:
+    result = run_cli("solve", "-", stdin=json.dumps({**BOX, "arms": []}).encode())
+    assert result.returncode == 1
+    error = json.loads(result.stderr.splitlines()[-1])["error"]
+    assert error["code"] == "invalid_request" and error["path"] == "/arms"
+
+
+def test_missing_file() -> None:
+    result = run_cli("solve", "/nonexistent/problem.json")
+    assert result.returncode == 1
+    assert "cannot read" in json.loads(result.stderr.splitlines()[-1])["error"]["message"]
+
+
+def test_decompose_subcommand() -> None:
+    request = {
+        "load": {},
+        "arms": BOX["arms"],
+        "measured": [
+            {"name": "left", "force": [-5, 0, 49.05], "torque": [0, 0, 0]},
+            {"name": "right", "force": [5, 0, 49.05], "torque": [0, 0, 0]},
+        ],
+    }
+    result = run_cli("decompose", "-", stdin=json.dumps(request).encode())
+    assert result.returncode == 0, result.stderr
+    reply = json.loads(result.stdout)
+    left = reply["arms"][0]
+    assert left["counteractive"]["force"] == pytest.approx([-5, 0, 0], abs=1e-12)
+    assert left["coactive"]["force"] == pytest.approx([0, 0, 49.05], abs=1e-12)

@@ -1,0 +1,46 @@
+"""The layers: the core imports neither zenoh nor the CLI libraries, nor does any I/O layer."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+FORBIDDEN_IN_CORE = (
+    "zenoh",
+    "tqdm",
+    "matplotlib",
+    "orjson",
+    "fastjsonschema",
+    "argparse",
+    "allocsvc.cli",
+    "allocsvc.service",
+    "allocsvc.codec",
+    "allocsvc.client",
+    "cvxpy",
+    "qpsolvers",
+)
+
+
+def _modules_after(statement: str) -> set[str]:
+    code = f"import sys; {statement}; print('\\n'.join(sorted(sys.modules)))"
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    return set(result.stdout.split())
+
+
+def test_core_is_pure_numerics() -> None:
+    loaded = _modules_after("import allocsvc.core")
+    assert "numpy" in loaded and "pinocchio" in loaded
+    leaked = [m for m in FORBIDDEN_IN_CORE if m in loaded]
+    assert leaked == [], f"allocsvc.core pulled in {leaked}"
+
+
+@pytest.mark.parametrize(
+    "module", ["allocsvc", "allocsvc.codec", "allocsvc.dispatch", "allocsvc.allocate"]
+)
+def test_library_layers_do_not_import_zenoh_or_cli(module: str) -> None:
+    loaded = _modules_after(f"import {module}")
+    assert "zenoh" not in loaded and "tqdm" not in loaded and "allocsvc.cli" not in loaded
