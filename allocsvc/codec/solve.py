@@ -11,6 +11,7 @@ import numpy as np
 from ..allocate import Allocation, SolveOptions
 from ..core.load import STANDARD_GRAVITY_IN_TASK, required_wrench
 from ..core.problem import AllocationProblem
+from ..solvers import get_solver
 from .envelope import check_envelope, envelope
 from .geometry import decode_geometry, decode_wrench, encode_wrench, vector
 from .schemas import validator
@@ -85,6 +86,9 @@ def _decode_limits(request: dict[str, Any], geometry: Any) -> tuple[Any, ...] | 
 
 
 def _decode_options(options: dict[str, Any], default_cross_check: bool) -> SolveOptions:
+    for name in ("solver", "cross_check_solver"):
+        if options.get(name) is not None:
+            get_solver(options[name])  # a typo is an error even when no solver runs
     cross = options.get("cross_check")
     return SolveOptions(
         method=options.get("method", "auto"),
