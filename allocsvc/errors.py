@@ -32,6 +32,8 @@ class AllocError(Exception):
     """
 
     code: str = "internal"
+    index: int | None = None
+    """Index of the batch item the error belongs to, when read back by `error_from_wire`."""
 
     def __init__(self, message: str, path: str | None = None) -> None:
         super().__init__(message)
@@ -97,3 +99,49 @@ class InternalError(AllocError):
     """A bug: something raised that should not have. Logged in full, reported without detail."""
 
     code = "internal"
+
+
+ERROR_CLASSES: dict[str, type[AllocError]] = {
+    cls.code: cls
+    for cls in (
+        InvalidJson,
+        InvalidRequest,
+        Infeasible,
+        SolverFailed,
+        TooLarge,
+        UnsupportedVersion,
+        InternalError,
+    )
+}
+"""Wire code → the exception class that stands for it (one class per code of `ERROR_CODES`)."""
+
+
+def error_from_wire(obj: Any) -> AllocError:
+    """The exception a wire error object stands for (the inverse of `AllocError.to_wire`).
+
+    Parameters
+    ----------
+    obj
+        ``{"error": {"code", "message", "path"?, "index"?}}`` or the inner object.
+
+    Returns
+    -------
+    AllocError
+        An instance of the class of its code (`ERROR_CLASSES`), carrying ``message``, ``path``
+        and ``index``. A code outside the closed list (a newer service) gives a plain
+        `AllocError` whose ``code`` is that code.
+    """
+    body = obj.get("error", obj) if isinstance(obj, dict) else {}
+    if not isinstance(body, dict):
+        body = {}
+    code = str(body.get("code", "internal"))
+    message = str(body.get("message", "error reply without a message"))
+    path = body.get("path")
+    cls = ERROR_CLASSES.get(code, AllocError)
+    error = cls(message, path if isinstance(path, str) else None)
+    if cls is AllocError:
+        error.code = code
+    index = body.get("index")
+    if isinstance(index, int) and not isinstance(index, bool):
+        error.index = index
+    return error
