@@ -1,0 +1,258 @@
+"""`Client`: query a running allocsvc service over Zenoh from Python.
+
+    from allocsvc import Client
+
+    with Client(connect=["tcp/127.0.0.1:7447"]) as client:
+        reply = client.solve(request)          # a dict in → the reply dict
+        replies = client.solve([r1, r2])       # a list in → a list out (a batch)
+        print(client.info()["version"])
+
+Errors:
+
+- a whole-query error reply (Zenoh ``reply_err``) is raised as the `allocsvc.errors.AllocError`
+  subclass of its wire code (`InvalidRequest`, `TooLarge`, …), carrying ``code``, ``message``,
+  ``path`` and ``index`` — see `allocsvc.errors.error_from_wire`;
+- a failed item of a batch is *not* raised: it stays in place in the returned list as
+  ``{"error": {..., "index": i}}`` (one bad item never fails the others, DESIGN.md §4); pass it
+  to `error_from_wire` to get the exception;
+- no connection, no service answering, or no reply within the timeout raises
+  `ServiceUnavailable`. Its code ``unavailable`` is client-side only, never on the wire.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import orjson
+import zenoh
+
+from .errors import AllocError, error_from_wire
+
+DEFAULT_CONNECT: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
+"""Where the embedded-default service listens."""
+
+DEFAULT_PREFIX = "allocsvc"
+
+DEFAULT_TIMEOUT = 10.0
+"""Longest wait for one reply [s]; a large batch may need more."""
+
+JSON_ENCODING = zenoh.Encoding.APPLICATION_JSON
+
+
+class ServiceUnavailable(AllocError):
+    """No service could be reached, none answered, or none answered in time (client-side only).
+
+    Its ``code`` (``unavailable``) is never sent on the wire and is not one of `ERROR_CODES`.
+    """
+
+    code = "unavailable"
+
+
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split(" at /")[0].split())
+
+
+def client_config(
+    connect: Sequence[str], mode: str = "client", config: zenoh.Config | None = None
+) -> zenoh.Config:
+    """A Zenoh configuration for a client: `mode`, `connect` endpoints, no multicast scouting.
+
+    Parameters
+    ----------
+    connect
+        Endpoints to connect to (routers or the service's listen endpoints).
+    mode
+        Zenoh session mode: ``client`` (default: talk only to the endpoints) or ``peer``.
+    config
+        A base configuration to start from (e.g. `zenoh.Config.from_file`); its ``mode`` and
+        ``connect/endpoints`` are replaced only when `connect` is non-empty.
+    """
+    conf = config if config is not None else zenoh.Config()
+    if config is None or connect:
+        conf.insert_json5("mode", json.dumps(mode))
+        conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
+        conf.insert_json5("scouting/multicast/enabled", "false")
+    return conf
+
+
+def encode_payload(payload: Any) -> bytes:
+    """Request bytes: bytes as they are, a str as UTF-8, None as empty, anything else as JSON."""
+    if payload is None:
+        return b""
+    if isinstance(payload, bytes | bytearray | memoryview):
+        return bytes(payload)
+    if isinstance(payload, str):
+        return payload.encode()
+    return orjson.dumps(payload, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+class Client:
+    """A Zenoh session to one or more allocsvc services, with one method per operation.
+
+    Parameters
+    ----------
+    connect
+        Endpoints to connect to; default the embedded default ``tcp/127.0.0.1:7447``.
+    prefix
+        The service's key-expression prefix.
+    timeout
+        Longest wait for a reply [s].
+    connect_retries
+        Further attempts to open the session when it fails (nothing listening yet).
+    retry_delay
+        Pause between attempts [s].
+    mode
+        Zenoh session mode (``client`` or ``peer``).
+    config
+        Base Zenoh configuration (see `client_config`).
+
+    Raises
+    ------
+    ServiceUnavailable
+        If the session cannot be opened after ``1 + connect_retries`` attempts.
+    """
+
+    def __init__(
+        self,
+        connect: Sequence[str] | str = DEFAULT_CONNECT,
+        prefix: str = DEFAULT_PREFIX,
+        timeout: float = DEFAULT_TIMEOUT,
+        connect_retries: int = 3,
+        retry_delay: float = 0.5,
+        mode: str = "client",
+        config: zenoh.Config | None = None,
+    ) -> None:
+        self.connect = [connect] if isinstance(connect, str) else list(connect)
+        self.prefix = prefix.strip("/")
+        self.timeout = timeout
+        self._config = client_config(self.connect, mode, config)
+        self._session = self._open(connect_retries, retry_delay)
+
+    def _open(self, retries: int, delay: float) -> zenoh.Session:
+        last: BaseException | None = None
+        for attempt in range(retries + 1):
+            if attempt:
+                time.sleep(delay)
+            try:
+                return zenoh.open(self._config)
+            except zenoh.ZError as exc:
+                last = exc
+        where = ", ".join(self.connect) or "the configured endpoints"
+        raise ServiceUnavailable(
+            f"cannot connect to {where} after {retries + 1} attempt(s): "
+            f"{_one_line(last) if last else 'unknown error'}"
+        )
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Close the Zenoh session (idempotent)."""
+        if not self._session.is_closed():
+            self._session.close()
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    # -- queries -----------------------------------------------------------------------------
+
+    def key(self, operation: str) -> str:
+        """The key expression of `operation` (a full key containing ``/`` is kept as is)."""
+        return operation if "/" in operation else f"{self.prefix}/{operation}"
+
+    def query_raw(
+        self, operation: str, payload: bytes, timeout: float | None = None
+    ) -> tuple[bool, bytes]:
+        """Send raw bytes; return ``(ok, body)`` of the first reply (ok False: ``reply_err``).
+
+        Raises
+        ------
+        ServiceUnavailable
+            If nothing answers, or nothing answers within the timeout.
+        """
+        key = self.key(operation)
+        wait = self.timeout if timeout is None else timeout
+        try:
+            replies = self._session.get(key, payload=payload, encoding=JSON_ENCODING, timeout=wait)
+            for reply in replies:
+                if reply.ok is not None:
+                    return True, reply.ok.payload.to_bytes()
+                error = reply.err
+                assert error is not None
+                if str(error.encoding).startswith("application/json"):
+                    return False, error.payload.to_bytes()
+                # Zenoh's own error replies (e.g. "Timeout") are zenoh/string, not ours.
+                raise ServiceUnavailable(
+                    f"no reply from {key} within {wait:g} s ({error.payload.to_string()})"
+                )
+        except zenoh.ZError as exc:
+            raise ServiceUnavailable(f"query on {key} failed: {_one_line(exc)}") from None
+        raise ServiceUnavailable(
+            f"no allocsvc service answers {key} (is one running and reachable via "
+            f"{', '.join(self.connect) or 'the configured endpoints'}?)"
+        )
+
+    def query(self, operation: str, payload: Any = None, timeout: float | None = None) -> Any:
+        """Send one request (an object) or a batch (a list) and return the parsed reply.
+
+        Parameters
+        ----------
+        operation
+            ``solve``, ``decompose``, ``info``, ``motion``, ``plan`` or a full key.
+        payload
+            A dict or list (sent as JSON), or bytes/str sent verbatim, or None (empty).
+        timeout
+            Override of the client's timeout for this query [s].
+
+        Returns
+        -------
+        dict or list
+            The reply object, or for a batch the list of item replies (failed items in place as
+            ``{"error": {...}}``).
+
+        Raises
+        ------
+        AllocError
+            The subclass of the error reply's code, when the payload as a whole failed.
+        ServiceUnavailable
+            If no service answered in time.
+        """
+        ok, body = self.query_raw(operation, encode_payload(payload), timeout)
+        try:
+            data = orjson.loads(body)
+        except orjson.JSONDecodeError:
+            raise ServiceUnavailable(f"{self.key(operation)} answered with non-JSON") from None
+        if not ok:
+            raise error_from_wire(data)
+        return data
+
+    def solve(self, request: Any, timeout: float | None = None) -> Any:
+        """Optimal force distribution (``<prefix>/solve``); a list is a batch."""
+        return self.query("solve", request, timeout)
+
+    def decompose(self, request: Any, timeout: float | None = None) -> Any:
+        """Co-/counter-active split of measured wrenches (``<prefix>/decompose``)."""
+        return self.query("decompose", request, timeout)
+
+    def info(self, request: Any = None, timeout: float | None = None) -> dict[str, Any]:
+        """Version, schema version, solvers, limits, instance id (``<prefix>/info``)."""
+        reply: dict[str, Any] = self.query("info", request, timeout)
+        return reply
+
+    def batch(self, operation: str, requests: Sequence[Any], timeout: float | None = None) -> Any:
+        """A batch of `requests` to `operation`: a list of the same length, in order."""
+        return self.query(operation, list(requests), timeout)
+
+    def alive(self, timeout: float = 2.0) -> list[str]:
+        """Instance ids of the services whose liveliness tokens are visible under the prefix."""
+        prefix = f"{self.prefix}/alive/"
+        found = []
+        for reply in self._session.liveliness().get(f"{prefix}**", timeout=timeout):
+            if reply.ok is not None:
+                found.append(str(reply.ok.key_expr)[len(prefix) :])
+        return found

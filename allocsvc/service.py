@@ -1,0 +1,463 @@
+"""The Zenoh face of allocsvc: one queryable per operation, a liveliness token, clean shutdown.
+
+The only server-side module that imports zenoh. It carries bytes between Zenoh and
+`allocsvc.dispatch.handle_payload`, which owns every wire rule (batches, error objects, caps);
+nothing here parses or builds a request or a reply.
+
+Key expressions, under a configurable prefix (default ``allocsvc``):
+
+- ``<prefix>/<operation>`` for every name in `allocsvc.operations.OPERATIONS` (``solve``,
+  ``decompose``, ``info``, and later ``motion``, ``plan``) — replies are JSON with encoding
+  ``application/json`` on the queryable's own key; a payload that cannot be served as a whole
+  gets ``reply_err`` with the error JSON, also ``application/json``;
+- ``<prefix>/alive/<instance-id>``: a liveliness token held while the instance serves.
+
+Handler design (measured by ``benchmarks/service_handlers.py``, figures in README): queries go
+into a bounded FIFO channel per queryable and a pool of worker threads per queryable answers
+them (`HANDLER_CHANNEL`, the default), or a callback answers them inline on the single thread
+zenoh-python dedicates to that queryable (`HANDLER_CALLBACK`). Neither runs on Zenoh's network
+threads; the channel lets a slow request (a large batch) not hold up the next one.
+
+Shutdown (`Service.stop`) first undeclares the queryables, so no new query arrives; the queries
+already received are still answered (a closed channel delivers what it holds, a callback
+queryable runs its queued callbacks, then calls its drop hook); then the token is undeclared and
+the session closed.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import re
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import replace
+from types import FrameType
+from typing import Any, TextIO
+
+import zenoh
+
+from .dispatch import handle_payload
+from .errors import InternalError
+from .operations import OPERATIONS, Caps, OperationContext
+
+LOG = logging.getLogger("allocsvc.service")
+
+DEFAULT_PREFIX = "allocsvc"
+"""Key-expression prefix of every key (DESIGN.md §3)."""
+
+DEFAULT_LISTEN: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
+"""The embedded default's listen endpoint: loopback only, Zenoh's usual port."""
+
+HANDLER_CHANNEL = "channel"
+HANDLER_CALLBACK = "callback"
+HANDLERS: tuple[str, ...] = (HANDLER_CHANNEL, HANDLER_CALLBACK)
+
+DEFAULT_HANDLER = HANDLER_CHANNEL
+"""The measured better design (README, "Handler design (measured)")."""
+
+DEFAULT_WORKERS = 4
+"""Worker threads per queryable in channel mode (README: 4 is the knee on 2 cores)."""
+
+CHANNEL_CAPACITY = 1024
+"""Queries a channel holds before Zenoh's thread that fills it has to wait for a worker."""
+
+JSON_ENCODING = zenoh.Encoding.APPLICATION_JSON
+
+STOP_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM)
+
+_RUST_LOCATION = re.compile(r"\s+at\s+\S+\.rs:\d+\.?")
+_JSON5_MESSAGE = re.compile(r'msg: "(.*?)", location')
+
+
+class StartupError(RuntimeError):
+    """The service cannot start (port in use, bad endpoint, bad config); the message is one line."""
+
+
+def zenoh_message(error: BaseException) -> str:
+    """A Zenoh error's message on one line, without the Rust source locations it carries."""
+    text = str(error)
+    inner = _JSON5_MESSAGE.search(text)  # Json5Err(Message { msg: "...", location: ... })
+    if inner:
+        text = inner.group(1)
+    return " ".join(_RUST_LOCATION.sub("", text).split())
+
+
+def _endpoints(config: zenoh.Config, key: str) -> list[str]:
+    """The endpoints configured under `key` (``listen/endpoints`` or ``connect/endpoints``)."""
+    try:
+        value = json.loads(config.get_json(key))
+    except (zenoh.ZError, ValueError, TypeError):
+        return []
+    if isinstance(value, dict):  # per-mode form: {"peer": [...], "router": [...], ...}
+        value = value.get(str(json.loads(config.get_json("mode")) or "peer"), [])
+    return [str(endpoint) for endpoint in value or []]
+
+
+def build_config(
+    listen: Sequence[str] | None = None,
+    connect: Sequence[str] | None = None,
+    config_file: str | None = None,
+    mode: str | None = None,
+) -> zenoh.Config:
+    """The service's Zenoh configuration.
+
+    Without `config_file` it is the embedded default that needs nothing else: peer mode,
+    listening on `DEFAULT_LISTEN`, multicast scouting off (no surprise peers on the LAN). With
+    `config_file` (Zenoh JSON5) that file is the base and Zenoh's own defaults fill the rest.
+    `listen`, `connect` and `mode`, when given, replace what either base says.
+
+    Raises
+    ------
+    StartupError
+        If the file cannot be read or a value is not accepted by Zenoh.
+    """
+    try:
+        if config_file is not None:
+            config = zenoh.Config.from_file(config_file)
+        else:
+            config = zenoh.Config()
+            config.insert_json5("mode", json.dumps("peer"))
+            config.insert_json5("listen/endpoints", json.dumps(list(DEFAULT_LISTEN)))
+            config.insert_json5("scouting/multicast/enabled", "false")
+        if mode is not None:
+            config.insert_json5("mode", json.dumps(mode))
+        if listen:
+            config.insert_json5("listen/endpoints", json.dumps(list(listen)))
+        if connect:
+            config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    except zenoh.ZError as exc:
+        where = f"config file {config_file}" if config_file else "configuration"
+        raise StartupError(f"invalid Zenoh {where}: {zenoh_message(exc)}") from None
+    return config
+
+
+def open_session(config: zenoh.Config) -> zenoh.Session:
+    """Open a Zenoh session, turning Zenoh's failure into a one-line `StartupError`."""
+    try:
+        return zenoh.open(config)
+    except zenoh.ZError as exc:
+        message = zenoh_message(exc)
+        if "Address already in use" in message or "address in use" in message.lower():
+            bound = re.search(r"bound to (\S+?):?\s", message + " ")
+            where = bound.group(1) if bound else ", ".join(_endpoints(config, "listen/endpoints"))
+            raise StartupError(
+                f"cannot listen on {where}: address already in use (another allocsvc or "
+                "zenohd?); choose another endpoint with --listen"
+            ) from None
+        raise StartupError(f"cannot open the Zenoh session: {message}") from None
+
+
+def route_zenoh_logs_to_stderr() -> bool:
+    """Turn on Zenoh's own (Rust) logs when ``RUST_LOG`` is set — on stderr, never stdout.
+
+    Zenoh's logger writes to file descriptor 1; the service prints nothing on stdout, so fd 1 is
+    pointed at fd 2 first. Call it only in a process whose stdout is not needed (``serve``).
+
+    Returns
+    -------
+    bool
+        True if Zenoh logging was turned on.
+    """
+    if not os.environ.get("RUST_LOG"):
+        return False
+    sys.stdout.flush()
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    zenoh.try_init_log_from_env()
+    return True
+
+
+def check_prefix(prefix: str) -> str:
+    """`prefix` without a trailing ``/``, refused if it is not a plain key expression.
+
+    Raises
+    ------
+    StartupError
+        If the prefix is empty, holds wildcards (``*``, ``$``) or is not a valid key expression.
+    """
+    cleaned = prefix.strip().strip("/")
+    if not cleaned or "*" in cleaned or "$" in cleaned:
+        raise StartupError(f"invalid prefix {prefix!r}: a plain key expression such as 'allocsvc'")
+    try:
+        zenoh.KeyExpr(cleaned)
+    except zenoh.ZError as exc:
+        raise StartupError(f"invalid prefix {prefix!r}: {zenoh_message(exc)}") from None
+    return cleaned
+
+
+class Service:
+    """allocsvc's queryables and liveliness token on an open Zenoh session.
+
+    Parameters
+    ----------
+    session
+        An open Zenoh session; the service declares on it, and never closes it.
+    prefix
+        Key-expression prefix (``<prefix>/solve`` …).
+    context
+        How operations run: ``cross_check_single`` and ``caps``; ``info`` is filled in here
+        (instance id, prefix, keys).
+    handler
+        `HANDLER_CHANNEL` (FIFO channel + `workers` threads per queryable) or `HANDLER_CALLBACK`
+        (inline, one thread per queryable).
+    workers
+        Worker threads per queryable in channel mode (≥ 1).
+    instance_id
+        Last chunk of the liveliness token; default the session's Zenoh id.
+    operations
+        Operation names to serve; default every name of `OPERATIONS`.
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        prefix: str = DEFAULT_PREFIX,
+        context: OperationContext | None = None,
+        handler: str = DEFAULT_HANDLER,
+        workers: int = DEFAULT_WORKERS,
+        instance_id: str | None = None,
+        operations: Iterable[str] | None = None,
+    ) -> None:
+        if handler not in HANDLERS:
+            raise ValueError(f"handler must be one of {HANDLERS}, not {handler!r}")
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1, not {workers}")
+        self.session = session
+        self.prefix = check_prefix(prefix)
+        self.handler = handler
+        self.workers = workers
+        self.instance_id = instance_id or str(session.zid())
+        names = tuple(OPERATIONS if operations is None else operations)
+        self.keys: dict[str, str] = {name: f"{self.prefix}/{name}" for name in names}
+        self.alive_key = f"{self.prefix}/alive/{self.instance_id}"
+        base = context if context is not None else OperationContext(cross_check_single=True)
+        self.context = replace(
+            base,
+            info={
+                **base.info,
+                "instance_id": self.instance_id,
+                "prefix": self.prefix,
+                "keys": list(self.keys.values()),
+                "cross_check_default": base.cross_check_single,
+            },
+        )
+        self._queryables: list[zenoh.Queryable[Any]] = []
+        self._threads: list[threading.Thread] = []
+        self._drained: list[threading.Event] = []
+        self._token: zenoh.LivelinessToken | None = None
+        self._lock = threading.Lock()
+        self._in_flight = 0
+        self._served = 0
+        self._started = False
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Declare every queryable (and its workers), then the liveliness token."""
+        if self._started:
+            return
+        self._started = True
+        for operation, key in self.keys.items():
+            if self.handler == HANDLER_CHANNEL:
+                self._declare_channel(operation, key)
+            else:
+                self._declare_callback(operation, key)
+        self._token = self.session.liveliness().declare_token(self.alive_key)
+        LOG.info("declared %s and token %s", ", ".join(self.keys.values()), self.alive_key)
+
+    def stop(self, timeout: float = 30.0) -> bool:
+        """Stop accepting, finish the queries already received, undeclare everything.
+
+        Parameters
+        ----------
+        timeout
+            Longest wait for queries in flight [s].
+
+        Returns
+        -------
+        bool
+            True if every query received was answered within `timeout`.
+        """
+        if not self._started:
+            return True
+        self._started = False
+        for queryable in self._queryables:
+            try:
+                queryable.undeclare()
+            except zenoh.ZError as exc:  # the session may already be closed
+                LOG.warning("undeclaring a queryable failed: %s", zenoh_message(exc))
+        deadline = time.monotonic() + timeout
+        finished = True
+        for thread in self._threads:
+            thread.join(max(0.0, deadline - time.monotonic()))
+            finished = finished and not thread.is_alive()
+        for event in self._drained:
+            finished = event.wait(max(0.0, deadline - time.monotonic())) and finished
+        if self._token is not None:
+            try:
+                self._token.undeclare()
+            except zenoh.ZError as exc:
+                LOG.warning("undeclaring the liveliness token failed: %s", zenoh_message(exc))
+        self._queryables.clear()
+        self._threads.clear()
+        self._drained.clear()
+        self._token = None
+        LOG.info("stopped after %d queries (%d unfinished)", self._served, self._in_flight)
+        return finished
+
+    def __enter__(self) -> Service:
+        self.start()
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.stop()
+
+    @property
+    def served(self) -> int:
+        """Queries answered so far."""
+        return self._served
+
+    # -- handlers ----------------------------------------------------------------------------
+
+    def _declare_channel(self, operation: str, key: str) -> None:
+        queryable = self.session.declare_queryable(
+            key, zenoh.handlers.FifoChannel(CHANNEL_CAPACITY), complete=True
+        )
+        self._queryables.append(queryable)
+        # Workers read the handler, not the queryable: recv() on the queryable holds a borrow
+        # that makes undeclare() fail ("Already borrowed") while a worker waits.
+        channel = queryable.handler
+        for number in range(self.workers):
+            thread = threading.Thread(
+                target=self._work,
+                args=(operation, key, channel),
+                name=f"allocsvc-{operation}-{number}",
+                daemon=True,
+            )
+            thread.start()
+            self._threads.append(thread)
+
+    def _work(self, operation: str, key: str, channel: Any) -> None:
+        while True:
+            try:
+                query = channel.recv()
+            except zenoh.ZError:  # closed by undeclare() and empty: every query is answered
+                return
+            self.answer(operation, key, query)
+
+    def _declare_callback(self, operation: str, key: str) -> None:
+        drained = threading.Event()
+        self._drained.append(drained)
+
+        def on_query(query: zenoh.Query) -> None:
+            self.answer(operation, key, query)
+
+        handler = zenoh.handlers.Callback(on_query, drained.set)
+        self._queryables.append(self.session.declare_queryable(key, handler, complete=True))
+
+    def answer(self, operation: str, key: str, query: zenoh.Query) -> None:
+        """Serve one query and finalise it, whatever happens (no client waits for a timeout)."""
+        with self._lock:
+            self._in_flight += 1
+        try:
+            with query:
+                try:
+                    payload = query.payload.to_bytes() if query.payload is not None else b""
+                    outcome = handle_payload(operation, payload, self.context)
+                    if outcome.ok:
+                        query.reply(key, outcome.body, encoding=JSON_ENCODING)
+                    else:
+                        query.reply_err(outcome.body, encoding=JSON_ENCODING)
+                except Exception:
+                    # handle_payload never raises; this is Zenoh failing to send (e.g. closing).
+                    LOG.exception("answering a query on %s failed", key)
+                    error = InternalError("the service failed to send its reply").to_wire()
+                    try:
+                        query.reply_err(json.dumps(error).encode(), encoding=JSON_ENCODING)
+                    except (zenoh.ZError, RuntimeError) as exc:  # the query is gone; drop() still
+                        # finalises it
+                        LOG.warning("cannot send an error reply either: %s", exc)
+        finally:
+            with self._lock:
+                self._in_flight -= 1
+                self._served += 1
+
+
+def main(
+    config: zenoh.Config,
+    prefix: str = DEFAULT_PREFIX,
+    *,
+    cross_check: bool = True,
+    caps: Caps | None = None,
+    handler: str = DEFAULT_HANDLER,
+    workers: int = DEFAULT_WORKERS,
+    instance_id: str | None = None,
+    stderr: TextIO | None = None,
+) -> int:
+    """Serve until SIGINT or SIGTERM, then shut down cleanly; return the exit code.
+
+    Prints one readiness line on stderr once every key and the token are declared:
+    ``allocsvc: serving <prefix>/** on <endpoints> (instance <id>)``. A startup failure (port in
+    use, bad endpoint) prints one ``allocsvc: error: ...`` line instead and returns 1.
+
+    Parameters
+    ----------
+    config
+        Zenoh configuration (see `build_config` for the embedded default).
+    prefix
+        Key-expression prefix.
+    cross_check
+        Default of ``options.cross_check`` for a lone request (a batch is never cross-checked
+        unless its items ask).
+    caps
+        Size caps; default `Caps()`.
+    handler, workers, instance_id
+        See `Service`.
+    stderr
+        Where the readiness and error lines go; default `sys.stderr`.
+    """
+    err = stderr if stderr is not None else sys.stderr
+    stop = threading.Event()
+
+    def on_signal(signum: int, _frame: FrameType | None) -> None:
+        LOG.info("received %s: shutting down", signal.Signals(signum).name)
+        stop.set()
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
+    try:
+        try:
+            context = OperationContext(cross_check_single=cross_check, caps=caps or Caps())
+            prefix = check_prefix(prefix)
+            session = open_session(config)
+        except StartupError as exc:
+            err.write(f"allocsvc: error: {exc}\n")
+            err.flush()
+            return 1
+        try:
+            service = Service(session, prefix, context, handler, workers, instance_id)
+            service.start()
+            listen = _endpoints(config, "listen/endpoints")
+            where = (
+                f"on {', '.join(listen)}"
+                if listen
+                else f"via {', '.join(_endpoints(config, 'connect/endpoints')) or 'scouting'}"
+            )
+            err.write(f"allocsvc: serving {prefix}/** {where} (instance {service.instance_id})\n")
+            err.flush()
+            while not stop.wait(0.2):
+                pass
+            finished = service.stop()
+            if not finished:
+                LOG.warning("some queries were still running at shutdown")
+        finally:
+            session.close()
+        err.write("allocsvc: stopped\n")
+        err.flush()
+        return 0
+    finally:
+        for sig, handler_before in previous.items():
+            signal.signal(sig, handler_before)
