@@ -14,6 +14,7 @@ from . import __version__
 from .allocate import allocate
 from .codec.decompose import handle_decompose
 from .codec.envelope import SCHEMA_VERSION, check_envelope, envelope
+from .codec.motion import decode_plan, encode_plan, handle_motion, run_plan
 from .codec.schemas import validator
 from .codec.solve import decode_solve, encode_solve
 from .errors import Infeasible, TooLarge
@@ -75,6 +76,19 @@ def decompose_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     return handle_decompose(item)
 
 
+def motion_operation(item: Any, context: OperationContext) -> dict[str, Any]:
+    """One ``motion`` request → its reply (hand motions along a load trajectory, eq. 1–5)."""
+    _check_arm_count(item, context.caps)
+    return handle_motion(item)
+
+
+def plan_operation(item: Any, context: OperationContext) -> dict[str, Any]:
+    """One ``plan`` request → its reply (hand motions plus nominal wrenches per sample)."""
+    _check_arm_count(item, context.caps)
+    request = decode_plan(item, default_cross_check=context.single and context.cross_check_single)
+    return encode_plan(request, run_plan(request))
+
+
 _validate_info = validator("info.request.schema.json")
 
 
@@ -110,4 +124,6 @@ OPERATIONS: dict[str, Operation] = {
     "solve": solve_operation,
     "decompose": decompose_operation,
     "info": info_operation,
+    "motion": motion_operation,
+    "plan": plan_operation,
 }
