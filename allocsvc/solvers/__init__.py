@@ -23,6 +23,14 @@ except ImportError:  # pragma: no cover — qpsolvers is a dependency, but stay 
     pass
 
 try:
+    # Clarabel direct, cones included; "clarabel" above stays the qpsolvers route (QPs only).
+    from .clarabel_ import ClarabelBackend
+
+    SOLVERS["clarabel_socp"] = ClarabelBackend()
+except ImportError:  # pragma: no cover — clarabel is a dependency
+    pass
+
+try:
     from .cvxpy_ import CvxpyBackend
 
     SOLVERS["cvxpy"] = CvxpyBackend()

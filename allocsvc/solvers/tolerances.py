@@ -19,6 +19,9 @@ CROSS_CHECK_TOLERANCE: dict[str, float] = {
     "highs": 1e-6,
     # Interior-point solvers stop at their (tightened) duality-gap tolerance.
     "clarabel": 1e-6,  # default tol_gap 1e-8; measured ≤ 1e-8 relative
+    # Clarabel direct at tol 1e-10 (SOLVER_SETTINGS): on the equality QP it solves one KKT
+    # system; measured ≤ 3e-13 relative (200 random problems, 1–16 arms).
+    "clarabel_socp": 1e-8,
     "piqp": 1e-6,  # eps_abs/eps_rel 1e-9 set below
     "proxqp": 1e-6,  # eps_abs 1e-10 set below; the ALM converges to ≈ 1e-9
     # First-order splitting methods: accurate only with polishing / tight eps (DESIGN.md §5:
@@ -39,7 +42,28 @@ SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
     "piqp": {"eps_abs": 1e-9, "eps_rel": 1e-9},
     # HiGHS prints a banner on stdout otherwise, which would corrupt the CLI's JSON output.
     "highs": {"output_flag": False},
+    # Direct Clarabel (limits, cones): at the default 1e-8 the friction-cone/pyramid optima
+    # were off by up to 2e-6 relative (measured, n = 2..8); 1e-10 brings them to ≤ 1e-8 for
+    # ≈ 1–2 more iterations.
+    "clarabel_socp": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
 }
+
+
+LIMITS_CROSS_CHECK_TOLERANCE: dict[str, float] = {
+    # Problems with limits (allocsvc.limits): the optimum sits on a face, an edge or a cone
+    # boundary, where interior-point answers are less accurate than on the equality QP. Same
+    # rule: max|φ − φ_check| ≤ tol · max(1, max|φ|), tol the looser of the two solvers'.
+    # PROVISIONAL — replaced by measured figures.
+    "daqp": 1e-8,
+    "quadprog": 1e-8,
+    "clarabel_socp": 1e-7,
+    "cvxpy": 1e-5,
+}
+
+
+def limits_cross_check_tolerance(solver: str) -> float:
+    """Relative tolerance the named backend meets on problems with active limits."""
+    return LIMITS_CROSS_CHECK_TOLERANCE.get(solver, max(cross_check_tolerance(solver), 1e-6))
 
 
 def cross_check_tolerance(solver: str) -> float:

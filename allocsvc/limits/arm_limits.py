@@ -1,0 +1,204 @@
+"""Per-arm limits on the wrench an arm applies to the load: bounds, norms, friction.
+
+Every limit constrains φ_i = [f_i; t_i], the wrench arm i applies TO THE LOAD at its grapple
+origin, which allocsvc carries in task axes. A limit is stated in its own frame and rotated:
+
+- component bounds in ``frame`` (grapple G_i, load L or task R): f^F = R_Fᵀ f, t^F = R_Fᵀ t;
+- norm bounds are frame-free (‖f‖ ≤ F, ‖t‖ ≤ T);
+- friction always in the grapple frame G_i: the contact normal is +z_G and the arm pushes INTO
+  the load, so the normal force is f_n = z_Gᵀ f > 0 (f is the force on the load), the tangential
+  force f_t = (x_Gᵀ f, y_Gᵀ f), and the torsional moment τ_n = z_Gᵀ t.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InvalidRequest
+
+Array = NDArray[np.float64]
+
+BoundFrame = Literal["grapple", "task", "load"]
+FrictionModel = Literal["cone", "pyramid", "pyramid_outer"]
+
+AXES = ("x", "y", "z")
+"""Component suffixes of the bound names (``force_max.x`` …), along the bound frame's axes."""
+
+
+@dataclass(frozen=True)
+class FrictionLimits:
+    """A unilateral frictional contact at the grapple origin, in grapple axes.
+
+    Attributes
+    ----------
+    mu
+        Coulomb coefficient μ ≥ 0 [-]: ‖f_t‖ ≤ μ·f_n.
+    normal_min
+        Lower bound on the normal force f_n = z_Gᵀ f [N], ≥ 0 (0: the arm may not pull).
+    normal_max
+        Upper bound on f_n [N], or None.
+    model
+        ``cone`` — the exact second-order cone; ``pyramid`` — the inscribed polyhedral pyramid
+        with `facets` faces (it lies inside the cone, so the true cone always holds);
+        ``pyramid_outer`` — the circumscribed pyramid (contains the cone; may exceed it by a
+        factor 1/cos(π/facets)).
+    facets
+        Number of faces of a pyramid (≥ 3); ignored by the cone.
+    torsion_mu
+        Torsional friction γ ≥ 0 [m]: |τ_n| ≤ γ·f_n; None for no torsional limit.
+    """
+
+    mu: float
+    normal_min: float = 0.0
+    normal_max: float | None = None
+    model: FrictionModel = "cone"
+    facets: int = 4
+    torsion_mu: float | None = None
+
+    def __post_init__(self) -> None:
+        """Reject values no contact can have (paths relative to the friction object)."""
+        if not (math.isfinite(self.mu) and self.mu >= 0.0):
+            raise InvalidRequest("mu must be a finite number >= 0 [-]", "/mu")
+        if not (math.isfinite(self.normal_min) and self.normal_min >= 0.0):
+            raise InvalidRequest("normal_min must be a finite number >= 0 [N]", "/normal_min")
+        if self.normal_max is not None:
+            if not math.isfinite(self.normal_max):
+                raise InvalidRequest("normal_max must be finite [N]", "/normal_max")
+            if self.normal_max < self.normal_min:
+                raise InvalidRequest(
+                    f"normal_max ({self.normal_max:g} N) is below normal_min "
+                    f"({self.normal_min:g} N)",
+                    "/normal_max",
+                )
+        if self.model not in ("cone", "pyramid", "pyramid_outer"):
+            raise InvalidRequest("model must be cone, pyramid or pyramid_outer", "/model")
+        if int(self.facets) != self.facets or self.facets < 3:
+            raise InvalidRequest("facets must be an integer >= 3", "/facets")
+        if self.torsion_mu is not None and not (
+            math.isfinite(self.torsion_mu) and self.torsion_mu >= 0.0
+        ):
+            raise InvalidRequest("torsion_mu must be a finite number >= 0 [m]", "/torsion_mu")
+
+
+def _bound(values: ArrayLike | None, fill: float, name: str) -> Array | None:
+    """A 3-vector bound with ±inf for unbounded components, or None when absent."""
+    if values is None:
+        return None
+    array = np.array(
+        [fill if v is None else float(v) for v in np.asarray(values, dtype=object).reshape(-1)],
+        dtype=float,
+    )
+    if array.shape != (3,):
+        raise InvalidRequest(f"{name} must have 3 components", f"/{name}")
+    for k, value in enumerate(array):
+        if math.isnan(value) or value == -fill:
+            raise InvalidRequest(
+                f"{name} components must be finite numbers or null", f"/{name}/{k}"
+            )
+    return array
+
+
+@dataclass(frozen=True)
+class ArmLimits:
+    """The limits of one arm, with the rotations that relate their frames to task axes.
+
+    Attributes
+    ----------
+    rotation_frame_to_task
+        R_F, axes of the bound frame in task axes (3 × 3): bounds apply to R_Fᵀ f and R_Fᵀ t.
+    rotation_grapple_to_task
+        R_G, axes of the grapple frame in task axes (3 × 3): friction applies to R_Gᵀ f, R_Gᵀ t.
+    frame
+        Name of the bound frame, for messages: ``grapple`` (default), ``task`` or ``load``.
+    force_min, force_max
+        Bounds on the force components along the bound frame's axes [N], shape (3,), −inf/+inf
+        for an unbounded component; None when not given.
+    torque_min, torque_max
+        Bounds on the torque components about the grapple origin, bound-frame axes [N m].
+    force_norm_max
+        ‖f‖ ≤ force_norm_max [N], > 0; None for none.
+    torque_norm_max
+        ‖t‖ ≤ torque_norm_max [N m], > 0; None for none.
+    friction
+        The contact model, or None for a rigid grasp.
+
+    Raises
+    ------
+    InvalidRequest
+        For a bound whose minimum exceeds its maximum, a non-positive norm bound, or a bad
+        friction value, with a JSON Pointer relative to the limits object.
+    """
+
+    rotation_frame_to_task: Array = field(default_factory=lambda: np.eye(3))
+    rotation_grapple_to_task: Array = field(default_factory=lambda: np.eye(3))
+    frame: BoundFrame = "grapple"
+    force_min: Array | None = None
+    force_max: Array | None = None
+    torque_min: Array | None = None
+    torque_max: Array | None = None
+    force_norm_max: float | None = None
+    torque_norm_max: float | None = None
+    friction: FrictionLimits | None = None
+
+    def __post_init__(self) -> None:
+        """Normalise the bounds (None components → ±inf) and check them."""
+        set_ = object.__setattr__
+        set_(self, "rotation_frame_to_task", np.asarray(self.rotation_frame_to_task, float))
+        set_(self, "rotation_grapple_to_task", np.asarray(self.rotation_grapple_to_task, float))
+        for name, fill in (
+            ("force_min", -math.inf),
+            ("force_max", math.inf),
+            ("torque_min", -math.inf),
+            ("torque_max", math.inf),
+        ):
+            set_(self, name, _bound(getattr(self, name), fill, name))
+        for lower, upper in (("force_min", "force_max"), ("torque_min", "torque_max")):
+            low, high = getattr(self, lower), getattr(self, upper)
+            if low is not None and high is not None:
+                for k in range(3):
+                    if low[k] > high[k]:
+                        raise InvalidRequest(
+                            f"{upper}[{k}] ({high[k]:g}) is below {lower}[{k}] ({low[k]:g})",
+                            f"/{upper}/{k}",
+                        )
+        for name in ("force_norm_max", "torque_norm_max"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0.0):
+                raise InvalidRequest(f"{name} must be a finite number > 0", f"/{name}")
+
+    @property
+    def is_empty(self) -> bool:
+        """True if no member constrains anything."""
+        return (
+            all(
+                b is None or not np.any(np.isfinite(b))
+                for b in (self.force_min, self.force_max, self.torque_min, self.torque_max)
+            )
+            and self.force_norm_max is None
+            and self.torque_norm_max is None
+            and self.friction is None
+        )
+
+    @property
+    def needs_cones(self) -> bool:
+        """True if an exact formulation needs a second-order cone (norm bounds, exact cone)."""
+        return (
+            self.force_norm_max is not None
+            or self.torque_norm_max is not None
+            or (self.friction is not None and self.friction.model == "cone")
+        )
+
+    def fingerprint(self) -> bytes:
+        """Bytes that identify these limits exactly (a cache key component)."""
+        parts: list[bytes] = [self.frame.encode()]
+        parts.append(self.rotation_frame_to_task.tobytes())
+        parts.append(self.rotation_grapple_to_task.tobytes())
+        for bound in (self.force_min, self.force_max, self.torque_min, self.torque_max):
+            parts.append(b"-" if bound is None else bound.tobytes())
+        parts.append(repr((self.force_norm_max, self.torque_norm_max, self.friction)).encode())
+        return b"|".join(parts)

@@ -1,0 +1,91 @@
+"""Which solver answers a limited problem: the fastest exact one, or the one the request names.
+
+Measured per solve on the random problems of benchmarks/limits.py (2 cores, n = 2 … 8; see the
+README table): for boxes and pyramids daqp 25–45 µs, quadprog 30–105 µs, piqp 50–300 µs,
+proxqp 140–550 µs, clarabel 300–650 µs, osqp 0.6–1.4 ms, highs 1.2–2 ms, cvxpy 4–6 ms; for exact
+cones and norm bounds only conic solvers apply: clarabel_socp 0.2–0.6 ms, cvxpy 4–6 ms.
+"""
+
+from __future__ import annotations
+
+from ..errors import InvalidRequest
+from ..solvers import SOLVERS, get_solver
+
+QP_PREFERENCE: tuple[str, ...] = (
+    "daqp",
+    "quadprog",
+    "piqp",
+    "proxqp",
+    "clarabel_socp",
+    "clarabel",
+    "osqp",
+    "cvxpy",
+)
+"""Linear limits only (boxes, pyramids, normal and torsion bounds): fastest exact first.
+
+highs (slowest, and it prints to stdout) and scs (≈ 1e-4 accurate) are left out of the automatic
+chain; a request may still name them.
+"""
+
+CONE_PREFERENCE: tuple[str, ...] = ("clarabel_socp", "cvxpy")
+"""Exact friction cones or norm bounds: the solvers that take second-order cones."""
+
+CONE_LIMITS = "friction model cone, force_norm_max, torque_norm_max"
+
+
+def solver_chain(
+    needs_cones: bool, requested: str | None, path: str = "/options/solver"
+) -> list[str]:
+    """The solvers to try, in order: [requested] if one is named, else the preference chain.
+
+    Raises
+    ------
+    SolverNotFound
+        If `requested` is not installed.
+    InvalidRequest
+        If `requested` cannot take second-order cones and the problem has them, or if no
+        installed solver can take the problem; the path names `path`.
+    """
+    if requested is not None:
+        backend = get_solver(requested)
+        if needs_cones and not backend.supports_cones:
+            cone_solvers = ", ".join(s for s in CONE_PREFERENCE if s in SOLVERS) or "none"
+            raise InvalidRequest(
+                f"solver {requested!r} cannot take second-order cones, which these limits need "
+                f"({CONE_LIMITS}); use a cone solver ({cone_solvers}) or a friction pyramid",
+                path,
+            )
+        return [requested]
+    preference = CONE_PREFERENCE if needs_cones else QP_PREFERENCE
+    chain = [name for name in preference if name in SOLVERS]
+    if not chain:
+        raise InvalidRequest(
+            "no installed solver can take this problem "
+            f"({'second-order cones' if needs_cones else 'a QP'})",
+            path,
+        )
+    return chain
+
+
+def conic_chain() -> list[str]:
+    """Cone-capable solvers installed, fastest first (the least-squares stages need them)."""
+    return [name for name in CONE_PREFERENCE if name in SOLVERS]
+
+
+def cross_check_solver(needs_cones: bool, primary: str, requested: str | None) -> str:
+    """The solver for a cross-check: `requested`, else the fastest able one that is not `primary`.
+
+    Raises
+    ------
+    InvalidRequest
+        If `requested` cannot take the problem, or no second solver is installed.
+    """
+    if requested is not None:
+        return solver_chain(needs_cones, requested, "/options/cross_check_solver")[0]
+    for name in solver_chain(needs_cones, None, "/options/cross_check"):
+        if name != primary:
+            return name
+    raise InvalidRequest(
+        f"no second solver besides {primary!r} is installed for the cross-check",
+        "/options/cross_check",
+    )

@@ -1,0 +1,106 @@
+"""DAQP called directly, with its constraint stack built once: the stream cache's QP session.
+
+Not a registry entry (the registry's ``daqp`` goes through qpsolvers); the stream cache uses it
+for programs without cones when daqp is the chosen solver, and reports the answer as ``daqp``.
+Through qpsolvers one solve costs ≈ 40 µs at n = 2 of which DAQP itself spends ≈ 4 µs; the rest
+is conversion, which this session does once per structure (see benchmarks/limits.py).
+"""
+
+from __future__ import annotations
+
+import time
+
+import daqp
+import numpy as np
+from numpy.typing import NDArray
+
+from .quadratic_program import QuadraticProgram
+from .solution import QPSolution
+
+Array = NDArray[np.float64]
+
+NAME = "daqp"
+
+DAQP_INFINITY = 1e30
+"""DAQP's stand-in for an absent lower bound."""
+
+SETTINGS = {"primal_tol": 1e-10}
+"""DAQP's default primal tolerance (1e-6) lets an inactive row be violated by up to 1e-6 before
+it joins the working set; the limits path promises 1e-7 relative, so tighten it."""
+
+EQUALITY_SENSE = 5
+"""DAQP's sense flag for an equality row."""
+
+
+class DaqpSession:
+    """DAQP with the stacked rows [A; G], their senses and bounds prepared once.
+
+    Only q, b and h are read from later programs; P, A and G must be those of the first.
+    Holds no solver state between calls, so it is safe to share, but it is cheap enough that
+    the cache keeps one per structure anyway.
+    """
+
+    def __init__(self, program: QuadraticProgram) -> None:
+        if program.has_cones:
+            raise ValueError("DAQP takes no second-order cones")
+        n = program.P.shape[0]
+        rows = []
+        n_eq = 0
+        if program.A is not None:
+            rows.append(np.asarray(program.A, float))
+            n_eq = program.A.shape[0]
+        n_in = 0
+        if program.G is not None:
+            rows.append(np.asarray(program.G, float))
+            n_in = program.G.shape[0]
+        self._lb = None if program.lb is None else np.asarray(program.lb, float)
+        self._ub = None if program.ub is None else np.asarray(program.ub, float)
+        self.n_bounds = n if (self._lb is not None or self._ub is not None) else 0
+        self._H = np.ascontiguousarray(program.P, dtype=float)
+        self._A = np.ascontiguousarray(np.vstack(rows) if rows else np.zeros((0, n)))
+        self.n_eq, self.n_in = n_eq, n_in
+        sense = np.zeros(self.n_bounds + n_eq + n_in, dtype=np.int32)
+        sense[self.n_bounds : self.n_bounds + n_eq] = EQUALITY_SENSE
+        self._sense = sense
+
+    def solve(self, program: QuadraticProgram) -> QPSolution:
+        """Solve with `program`'s q, b and h (the structure of the first program)."""
+        start = time.perf_counter()
+        upper = np.empty(self.n_bounds + self.n_eq + self.n_in)
+        lower = np.empty_like(upper)
+        k = self.n_bounds
+        if k:
+            upper[:k] = DAQP_INFINITY if self._ub is None else np.minimum(self._ub, DAQP_INFINITY)
+            lower[:k] = -DAQP_INFINITY if self._lb is None else np.maximum(self._lb, -DAQP_INFINITY)
+        if self.n_eq and program.b is not None:
+            upper[k : k + self.n_eq] = program.b
+            lower[k : k + self.n_eq] = program.b
+        k += self.n_eq
+        if self.n_in and program.h is not None:
+            upper[k:] = program.h
+            lower[k:] = -DAQP_INFINITY
+        try:
+            x, _, exitflag, _ = daqp.solve(
+                self._H,
+                np.asarray(program.q, float),
+                self._A,
+                upper,
+                lower,
+                self._sense,
+                **SETTINGS,
+            )
+        except Exception as exc:  # noqa: BLE001 — report, never raise
+            return QPSolution(
+                NAME, None, False, f"raised {type(exc).__name__}", time.perf_counter() - start
+            )
+        elapsed = time.perf_counter() - start
+        x = np.asarray(x, dtype=float)
+        found = exitflag in (1, 2) and bool(np.all(np.isfinite(x)))
+        return QPSolution(
+            NAME,
+            x if found else None,
+            found,
+            f"exitflag {exitflag}",
+            elapsed,
+            infeasible=exitflag == -1,
+        )
