@@ -1,0 +1,165 @@
+"""Fixtures that run the real service (``python -m allocsvc.cli serve``) in another process.
+
+Every instance listens on a port picked free at start (never 7447), is waited for through its
+readiness line on stderr, and is stopped with SIGTERM at the end — its exit code must be 0 and
+its stdout empty (logs go to stderr only).
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+from allocsvc.client import Client
+
+REPO = Path(__file__).resolve().parents[2]
+READY_TIMEOUT = 90.0
+"""Longest wait for the readiness line [s] (the first start imports numpy, pinocchio, cvxpy)."""
+STOP_TIMEOUT = 60.0
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free right now (bind to port 0, read it, release it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        port: int = sock.getsockname()[1]
+        return port
+
+
+def subprocess_env() -> dict[str, str]:
+    """The environment for child processes: this checkout first on the import path."""
+    path = os.environ.get("PYTHONPATH")
+    return {**os.environ, "PYTHONPATH": str(REPO) + (os.pathsep + path if path else "")}
+
+
+def run_cli(
+    *args: str, stdin: bytes | None = None, timeout: float = 120.0
+) -> subprocess.CompletedProcess[bytes]:
+    """Run ``python -m allocsvc.cli ARGS`` to completion."""
+    return subprocess.run(
+        [sys.executable, "-m", "allocsvc.cli", *args],
+        input=stdin,
+        stdin=None if stdin is not None else subprocess.DEVNULL,
+        capture_output=True,
+        timeout=timeout,
+        env=subprocess_env(),
+        cwd=REPO,
+        check=False,
+    )
+
+
+class RunningService:
+    """One ``allocsvc serve`` process; its stderr lines are collected as they come."""
+
+    def __init__(self, *extra: str, prefix: str = "allocsvc") -> None:
+        self.port = free_port()
+        self.endpoint = f"tcp/127.0.0.1:{self.port}"
+        self.prefix = prefix
+        args = ["serve", "--listen", self.endpoint, *extra]
+        if prefix != "allocsvc":
+            args += ["--prefix", prefix]
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "allocsvc.cli", *args],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            env=subprocess_env(),
+            cwd=REPO,
+        )
+        self.lines: list[str] = []
+        self._queue: queue.Queue[str | None] = queue.Queue()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        self.ready_line = self._wait_ready()
+        self.instance_id = self.ready_line.rsplit("(instance ", 1)[1].rstrip(")\n ")
+
+    def _read(self) -> None:
+        assert self.process.stderr is not None
+        for raw in self.process.stderr:
+            line = raw.decode(errors="replace")
+            self.lines.append(line)
+            self._queue.put(line)
+        self._queue.put(None)
+
+    def _wait_ready(self) -> str:
+        deadline = time.monotonic() + READY_TIMEOUT
+        while True:
+            try:
+                line = self._queue.get(timeout=max(0.01, deadline - time.monotonic()))
+            except queue.Empty:
+                self.process.kill()
+                raise AssertionError(
+                    f"no readiness line in {READY_TIMEOUT} s: {self.lines}"
+                ) from None
+            if line is None:
+                raise AssertionError(f"service exited before ready: {''.join(self.lines)}")
+            if line.startswith("allocsvc: serving"):
+                return line
+
+    def client(self, **kwargs: object) -> Client:
+        """A `Client` connected to this instance."""
+        return Client([self.endpoint], prefix=self.prefix, **kwargs)  # type: ignore[arg-type]
+
+    def terminate(self, timeout: float = STOP_TIMEOUT) -> int:
+        """SIGTERM, wait; return the exit code (killing it if it does not stop in time)."""
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+        try:
+            code = self.process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait(10)
+            raise AssertionError(f"service did not stop within {timeout} s") from None
+        self._reader.join(10)
+        return code
+
+    def stdout(self) -> bytes:
+        """Everything the (stopped) service wrote on stdout."""
+        assert self.process.stdout is not None
+        return self.process.stdout.read()
+
+
+@pytest.fixture(scope="session")
+def start_service() -> Iterator[Callable[..., RunningService]]:
+    """Start extra instances (``start_service("--no-cross-check")``); each is stopped at the end
+    with SIGTERM and must exit 0 with an empty stdout."""
+    started: list[RunningService] = []
+
+    def start(*extra: str, prefix: str = "allocsvc") -> RunningService:
+        instance = RunningService(*extra, prefix=prefix)
+        started.append(instance)
+        return instance
+
+    yield start
+    failures = []
+    for instance in started:
+        if instance.process.poll() is not None and instance.process.returncode == 0:
+            continue  # a test already stopped it and checked it
+        code = instance.terminate()
+        out = instance.stdout()
+        if code != 0 or out:
+            failures.append(f"{instance.endpoint}: exit {code}, stdout {out[:200]!r}")
+    assert not failures, failures
+
+
+@pytest.fixture(scope="session")
+def service(start_service: Callable[..., RunningService]) -> RunningService:
+    """The shared instance with default options."""
+    return start_service()
+
+
+@pytest.fixture(scope="session")
+def client(service: RunningService) -> Iterator[Client]:
+    """A `Client` of the shared instance."""
+    with service.client() as connected:
+        yield connected
