@@ -9,9 +9,10 @@ session each) for a fixed time per scenario:
 - ``mixed``: 7 clients send lone solves while 1 sends 100-item batches — head-of-line blocking.
 
 Prints one table: throughput [requests/s], p50 and p99 latency [ms] of the lone requests, and
-the throughput ratio against the callback baseline of the same scenario.
+the throughput ratio against the callback baseline of the same scenario. The designs take
+turns within each round, so load from elsewhere on the machine falls on all of them alike.
 
-    python benchmarks/service_handlers.py [--duration 3] [--workers 1,2,4,8]
+    python benchmarks/service_handlers.py [--duration 2] [--rounds 3] [--workers 1,2,4,8]
 """
 
 from __future__ import annotations
@@ -131,37 +132,53 @@ def percentile(values: list[float], q: float) -> float:
     return statistics.quantiles(values, n=1000, method="inclusive")[round(q * 1000) - 1]
 
 
-def main(duration: float, worker_counts: list[int], scenarios: list[str]) -> list[Result]:
-    """Measure every design × scenario × client count; return the results."""
+def main(
+    duration: float, worker_counts: list[int], scenarios: list[str], rounds: int
+) -> list[Result]:
+    """Measure every design × scenario × client count; return the results.
+
+    Every design's service runs at once (idle when not measured) and the designs take turns,
+    scenario by scenario, for `rounds` rounds: a burst of load from elsewhere on the machine
+    then hits every design alike. Throughput is the median over rounds; latency percentiles
+    are over all rounds' requests.
+    """
     designs = [("callback", 1)] + [("channel", n) for n in worker_counts]
-    results = []
-    for handler, workers in designs:
-        endpoint = f"tcp/127.0.0.1:{free_port()}"
-        process = start_service(handler, workers, endpoint)
-        name = "callback" if handler == "callback" else f"channel x{workers}"
-        try:
-            for scenario in scenarios:
-                for clients in (1, 8):
-                    if scenario == "mixed" and clients == 1:
-                        continue
+    names = ["callback" if h == "callback" else f"channel x{n}" for h, n in designs]
+    endpoints = [f"tcp/127.0.0.1:{free_port()}" for _ in designs]
+    processes = []
+    try:
+        for (handler, workers), endpoint in zip(designs, endpoints, strict=True):
+            processes.append(start_service(handler, workers, endpoint))
+        runs = [(s, c) for s in scenarios for c in (1, 8) if not (s == "mixed" and c == 1)]
+        rates: dict[tuple[str, str, int], list[float]] = {}
+        latencies: dict[tuple[str, str, int], list[float]] = {}
+        for number in range(rounds):
+            for scenario, clients in runs:
+                for name, endpoint in zip(names, endpoints, strict=True):
                     rate, lat = drive(endpoint, scenario, clients, duration)
-                    results.append(
-                        Result(
-                            name,
-                            scenario,
-                            clients,
-                            rate,
-                            1e3 * percentile(lat, 0.5),
-                            1e3 * percentile(lat, 0.99),
-                        )
-                    )
+                    rates.setdefault((name, scenario, clients), []).append(rate)
+                    latencies.setdefault((name, scenario, clients), []).extend(lat)
                     print(
-                        f"  {name:12s} {scenario:6s} {clients} clients: {rate:8.0f}/s", flush=True
+                        f"  round {number + 1}: {name:12s} {scenario:6s} {clients} clients: "
+                        f"{rate:8.0f}/s",
+                        flush=True,
                     )
-        finally:
+    finally:
+        for process in processes:
             process.terminate()
             process.wait(30)
-    return results
+    return [
+        Result(
+            name,
+            scenario,
+            clients,
+            statistics.median(rates[(name, scenario, clients)]),
+            1e3 * percentile(latencies[(name, scenario, clients)], 0.5),
+            1e3 * percentile(latencies[(name, scenario, clients)], 0.99),
+        )
+        for scenario, clients in runs
+        for name in names
+    ]
 
 
 def print_table(results: list[Result]) -> None:
@@ -182,14 +199,19 @@ def print_table(results: list[Result]) -> None:
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--duration", type=float, default=3.0, help="seconds per scenario")
+    parser.add_argument("--duration", type=float, default=2.0, help="seconds per measurement")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds (median throughput)")
     parser.add_argument("--workers", default="1,2,4,8", help="channel worker counts to measure")
     parser.add_argument("--scenarios", default="solve,info,mixed", help="comma-separated")
     args = parser.parse_args()
-    print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores, {args.duration:g} s each")
+    print(
+        f"python {sys.version.split()[0]}, {os.cpu_count()} cores, load average "
+        f"{os.getloadavg()[0]:.1f}, {args.rounds} rounds of {args.duration:g} s"
+    )
     table = main(
         args.duration,
         [int(n) for n in args.workers.split(",") if n],
         [s for s in args.scenarios.split(",") if s],
+        args.rounds,
     )
     print_table(table)

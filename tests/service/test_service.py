@@ -457,6 +457,23 @@ def test_client_without_a_service() -> None:
         Client([f"tcp/127.0.0.1:{free_port()}"], connect_retries=1, retry_delay=0.05)
 
 
+def test_client_timeout_is_service_unavailable(
+    start_service: Callable[..., RunningService],
+) -> None:
+    instance = start_service()
+    with instance.client(timeout=30.0) as client:
+        batch = _batch_taking(client, 2.0)
+        with pytest.raises(ServiceUnavailable, match="no reply from allocsvc/solve within"):
+            client.solve(batch, timeout=0.2)
+        # The service finishes that batch and goes on answering.
+        assert client.solve(solve_request())["status"] == "optimal"
+
+
+def test_client_batch_method(client: Client) -> None:
+    replies = client.batch("solve", [solve_request(id=i) for i in range(5)])
+    assert [reply["id"] for reply in replies] == list(range(5))
+
+
 def test_client_no_service_on_the_key(client: Client) -> None:
     with pytest.raises(ServiceUnavailable, match="no allocsvc service answers"):
         client.query("no-such-operation", {})
