@@ -1,0 +1,100 @@
+"""Headless picture of a plan reply: hand paths in the task frame, per-arm wrench profiles.
+
+matplotlib is an optional dependency (``allocsvc[plot]``); this module imports it, so import
+this module only when a plot is wanted. It never touches pyplot's global state: a `Figure`
+renders through the Agg canvas, so no display and no backend selection are needed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+RUNGS = 7
+"""How many instants of the rigid grasp (lines joining the hands) the path panel shows."""
+
+
+def _rotation(quaternion_xyzw: list[float]) -> Array:
+    x, y, z, w = quaternion_xyzw
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def hand_paths_in_task(reply: dict[str, Any]) -> dict[str, Array]:
+    """Hand origins in the task frame per arm [m], shape (K, 3): Base_i · p_hand."""
+    paths: dict[str, Array] = {}
+    for arm in reply["arms"]:
+        rotation = _rotation(arm["base"]["orientation"])
+        origin = np.asarray(arm["base"]["position"], dtype=float)
+        positions = np.array([s["pose"]["position"] for s in arm["samples"]], dtype=float)
+        paths[arm["name"]] = positions.reshape(-1, 3) @ rotation.T + origin
+    return paths
+
+
+def plot_plan(reply: dict[str, Any], path: str | Path) -> None:
+    """Draw a plan reply to a PNG at `path`.
+
+    Left: the load-frame origin and every hand origin in the task frame [m], with a few rungs
+    joining the hands (they keep their distance: the grasp is rigid). Middle and right: each
+    arm's force [N] and torque [N m] on the load at its grapple, task axes, against time [s].
+    """
+    from matplotlib.figure import Figure
+
+    times = np.array([s["t"] for s in reply["load"]["samples"]], dtype=float)
+    load_path = np.array([s["pose"]["position"] for s in reply["load"]["samples"]], dtype=float)
+    paths = hand_paths_in_task(reply)
+    colors = [f"C{i}" for i in range(len(paths))]
+
+    figure = Figure(figsize=(15, 4.8), layout="constrained")
+    axes_path = figure.add_subplot(1, 3, 1, projection="3d")
+    axes_force = figure.add_subplot(1, 3, 2)
+    axes_torque = figure.add_subplot(1, 3, 3)
+
+    axes_path.plot(*load_path.T, "k--", linewidth=1.0, label="load frame origin")
+    for color, (name, points) in zip(colors, paths.items(), strict=True):
+        axes_path.plot(*points.T, color=color, linewidth=2.0, label=f"hand {name}")
+        axes_path.scatter(*points[0], color=color, marker="o")
+        axes_path.scatter(*points[-1], color=color, marker="s")
+    if len(paths) > 1:
+        stacked = np.stack(list(paths.values()))  # (n, K, 3)
+        for k in np.linspace(0, times.size - 1, min(RUNGS, times.size)).round().astype(int):
+            axes_path.plot(*stacked[:, k, :].T, color="0.6", linewidth=0.8)
+    every = np.concatenate([load_path, *paths.values()])
+    span = np.ptp(every, axis=0)
+    # A flat path would collapse its axis; keep every axis at least a quarter of the largest.
+    axes_path.set_box_aspect(tuple(np.maximum(span, 0.25 * max(float(span.max()), 1e-9))))
+    axes_path.set_xlabel("x [m]")
+    axes_path.set_ylabel("y [m]")
+    axes_path.set_zlabel("z [m]")
+    axes_path.set_title("hand paths, task frame (o start, □ end)")
+    axes_path.legend(loc="upper left", fontsize="small")
+
+    styles = ("-", "--", ":")
+    for index, (color, arm) in enumerate(zip(colors, reply["arms"], strict=True)):
+        width = max(2.4 - 0.6 * index, 1.0)  # symmetric arms overlap: the first stays visible
+        force = np.array([s["wrench"]["force"] for s in arm["samples"]], dtype=float)
+        torque = np.array([s["wrench"]["torque"] for s in arm["samples"]], dtype=float)
+        for axis, style in enumerate(styles):
+            label = f"{arm['name']} {'xyz'[axis]}"
+            axes_force.plot(times, force[:, axis], color, linestyle=style, lw=width, label=label)
+            axes_torque.plot(times, torque[:, axis], color, linestyle=style, lw=width, label=label)
+    axes_force.set_title("force on the load at the grapple, task axes")
+    axes_force.set_xlabel("t [s]")
+    axes_force.set_ylabel("f [N]")
+    axes_torque.set_title("torque about the grapple origin, task axes")
+    axes_torque.set_xlabel("t [s]")
+    axes_torque.set_ylabel("t [N m]")
+    for axes in (axes_force, axes_torque):
+        axes.grid(True, alpha=0.3)
+        axes.legend(fontsize="small", ncol=2)
+    figure.savefig(path, dpi=110)
