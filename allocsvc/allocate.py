@@ -7,7 +7,7 @@ No I/O here. The codec turns requests into `AllocationProblem` + `SolveOptions`,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,7 +15,14 @@ from numpy.typing import NDArray
 from .core.distribution import Diagnostic, accuracy_diagnostics, solve_closed_form
 from .core.problem import AllocationProblem
 from .errors import InvalidRequest, SolverFailed
-from .solvers import cross_check_tolerance, default_cross_check_solver, equality_qp, get_solver
+from .solvers import (
+    CROSS_CHECK_PREFERENCE,
+    SOLVERS,
+    cross_check_tolerance,
+    default_cross_check_solver,
+    equality_qp,
+    get_solver,
+)
 from .solvers.cross_check import CrossCheck, cross_check
 
 Array = NDArray[np.float64]
@@ -118,24 +125,56 @@ def _cross_check_solver(options: SolveOptions, exclude: str | None) -> str:
         return options.cross_check_solver
     solver = default_cross_check_solver()
     if solver is None or solver == exclude:
-        from .solvers import CROSS_CHECK_PREFERENCE, SOLVERS
-
         solver = next((s for s in CROSS_CHECK_PREFERENCE if s in SOLVERS and s != exclude), None)
     if solver is None:
         raise InvalidRequest("no solver is installed for the cross-check", "/options/cross_check")
     return solver
 
 
+FEASIBILITY_TOLERANCE = 1e-6
+"""A solver's φ is accepted only if max|B·φ − h| ≤ this · max(1, max|h|): garbage is caught."""
+
+
+def _verified_solution(
+    problem: AllocationProblem, program: Any, names: list[str]
+) -> tuple[str, Array]:
+    """The first solver in `names` whose answer is finite and satisfies B·φ = h.
+
+    A solver that raises, finds nothing, or returns an answer that fails the check is skipped
+    (logged in the error if every one fails): never a wrong φ.
+    """
+    h = problem.required_wrench
+    bound = FEASIBILITY_TOLERANCE * max(1.0, float(np.max(np.abs(h))))
+    failures = []
+    for name in names:
+        try:
+            solution = get_solver(name).solve(program)
+        except Exception as exc:  # noqa: BLE001 — a backend that raises is a failed backend
+            failures.append(f"{name}: raised {type(exc).__name__}")
+            continue
+        if not solution.found or solution.x is None:
+            failures.append(f"{name}: {solution.status}")
+            continue
+        x = np.asarray(solution.x, dtype=float)
+        if x.shape != (6 * problem.n_arms,) or not np.all(np.isfinite(x)):
+            failures.append(f"{name}: returned a malformed answer")
+            continue
+        residual = float(np.max(np.abs(problem.grasp @ x - h)))
+        if residual > bound:
+            failures.append(f"{name}: answer violates B·phi = h by {residual:.3g}")
+            continue
+        return name, x
+    raise SolverFailed("no solver produced a valid answer (" + "; ".join(failures) + ")")
+
+
 def _allocate_by_solver(problem: AllocationProblem, options: SolveOptions) -> Allocation:
-    name = options.solver or default_cross_check_solver()
-    if name is None:
+    primary = options.solver or default_cross_check_solver()
+    if primary is None:
         raise InvalidRequest("no QP solver is installed", "/options/solver")
-    backend = get_solver(name)
+    get_solver(primary)
+    fallbacks = [s for s in CROSS_CHECK_PREFERENCE if s in SOLVERS and s != primary]
     program = equality_qp(problem)
-    solution = backend.solve(program)
-    if not solution.found or solution.x is None:
-        raise SolverFailed(f"solver {name!r} found no solution (status {solution.status})")
-    phi = solution.x
+    name, phi = _verified_solution(problem, program, [primary, *fallbacks])
     b_blocks = problem.grasp_blocks
     wrenches = phi.reshape(-1, 6)
     net = np.einsum("nij,nj->i", b_blocks, wrenches)

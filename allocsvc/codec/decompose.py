@@ -48,7 +48,13 @@ def handle_decompose(request: Any) -> dict[str, Any]:
     distribution = distribution_blocks(geometry.grasp_blocks, geometry.cost_blocks).reshape(-1, 6)
     split_name = request.get("split", "physical")
     splitter = physical_split if split_name == "physical" else euclidean_split
-    split = splitter(measured, grasp, distribution, nominal)
+    with np.errstate(all="ignore"):
+        split = splitter(measured, grasp, distribution, nominal)
+        scale = float(np.max(np.abs(split.counteractive), initial=0.0))
+        norm = scale * float(np.linalg.norm(split.counteractive / scale)) if scale > 0 else 0.0
+    if not (np.all(np.isfinite(split.coactive)) and np.all(np.isfinite(split.net))
+            and np.isfinite(norm)):
+        raise InvalidRequest("the wrenches overflow the floating-point range", "/measured")
     reply = envelope(request)
     reply["split"] = split_name
     reply["arms"] = [
@@ -60,6 +66,6 @@ def handle_decompose(request: Any) -> dict[str, Any]:
         for i, name in enumerate(names)
     ]
     reply["net_wrench"] = encode_wrench(split.net)
-    reply["counteractive_norm"] = float(np.linalg.norm(split.counteractive))
+    reply["counteractive_norm"] = norm
     reply["warnings"] = []
     return reply

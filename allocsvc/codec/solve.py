@@ -11,6 +11,7 @@ import numpy as np
 from ..allocate import Allocation, SolveOptions
 from ..core.load import STANDARD_GRAVITY_IN_TASK, required_wrench
 from ..core.problem import AllocationProblem
+from ..errors import InvalidRequest
 from ..solvers import get_solver
 from .envelope import check_envelope, envelope
 from .geometry import decode_geometry, decode_wrench, encode_wrench, vector
@@ -55,6 +56,11 @@ def decode_solve(request: Any, default_cross_check: bool) -> SolveRequest:
             geometry.load,
             vector(request.get("gravity", STANDARD_GRAVITY_IN_TASK), "/gravity", 3),
             decode_wrench(request.get("task_wrench"), "/task_wrench"),
+        )
+    if not np.all(np.isfinite(h)):
+        raise InvalidRequest(
+            "the required wrench overflows the floating-point range",
+            "/required_wrench" if given_h else "/load",
         )
     n = len(geometry.arm_names)
     internal = request.get("internal_wrench")

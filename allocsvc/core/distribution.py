@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import SolverFailed
 from .problem import AllocationProblem
 
 Array = NDArray[np.float64]
@@ -93,11 +94,23 @@ def distribution_blocks(grasp_blocks: ArrayLike, cost_blocks: ArrayLike) -> Arra
 
 
 def _blocks_and_m(grasp_blocks: Array, cost_blocks: Array) -> tuple[Array, Array]:
-    cinv_bt = np.linalg.solve(cost_blocks, np.swapaxes(grasp_blocks, 1, 2))
-    m = np.einsum("nij,njk->ik", grasp_blocks, cinv_bt)
-    m = 0.5 * (m + m.T)
-    # D_i = X_i M⁻¹  <=>  M D_iᵀ = X_iᵀ (M symmetric): one factorisation, n right-hand sides.
-    d_blocks = np.swapaxes(np.linalg.solve(m, np.swapaxes(cinv_bt, 1, 2)), 1, 2)
+    try:
+        with np.errstate(all="ignore"):
+            cinv_bt = np.linalg.solve(cost_blocks, np.swapaxes(grasp_blocks, 1, 2))
+            m = np.einsum("nij,njk->ik", grasp_blocks, cinv_bt)
+            m = 0.5 * (m + m.T)
+            # D_i = X_i M⁻¹ <=> M D_iᵀ = X_iᵀ (M symmetric): one factorisation, n right-hand sides.
+            d_blocks = np.swapaxes(np.linalg.solve(m, np.swapaxes(cinv_bt, 1, 2)), 1, 2)
+    except np.linalg.LinAlgError:
+        raise SolverFailed(
+            "closed form: M = B C^-1 B^T is numerically singular (costs or lever arms out of "
+            "floating-point range)"
+        ) from None
+    if not np.all(np.isfinite(d_blocks)):
+        raise SolverFailed(
+            "closed form: the distribution D is not finite (costs or lever arms out of "
+            "floating-point range)"
+        )
     return d_blocks, m
 
 
@@ -123,6 +136,8 @@ def solve_closed_form(problem: AllocationProblem) -> ClosedFormAllocation:
         squeeze = problem.internal_wrench.reshape(-1, 6)
         wrenches = squeeze + d_blocks @ (h - np.einsum("nij,nj->i", b_blocks, squeeze))
     net = np.einsum("nij,nj->i", b_blocks, wrenches)
+    if not (np.all(np.isfinite(wrenches)) and np.all(np.isfinite(net))):
+        raise SolverFailed("closed form: wrenches overflow the floating-point range")
     residual = float(np.max(np.abs(net - h)))
     if residual > RELATIVE_RESIDUAL_THRESHOLD * max(1.0, float(np.max(np.abs(h)))):
         # Ill-conditioned M: iterative refinement φ ← φ + D·(h − B·φ) recovers digits lost in

@@ -1,0 +1,85 @@
+"""A solver that raises or returns garbage is caught: fallback or solver_failed, never a wrong φ."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from allocsvc import solvers
+from allocsvc.allocate import SolveOptions, allocate
+from allocsvc.core import solve_closed_form
+from allocsvc.dispatch import handle_payload
+from allocsvc.errors import SolverFailed
+from allocsvc.operations import OperationContext
+from allocsvc.solvers import QPSolution, QuadraticProgram
+
+from ..random_problems import random_problem
+
+
+@dataclass
+class RaisingBackend:
+    """Raises inside its solve, as a crashing native solver binding would."""
+
+    name: str = "raising"
+    supports_cones: bool = False
+
+    def solve(self, program: QuadraticProgram) -> QPSolution:
+        raise RuntimeError("segfault-like failure inside the solver")
+
+
+@dataclass
+class GarbageBackend:
+    """Claims success with a wrong answer."""
+
+    name: str = "garbage"
+    supports_cones: bool = False
+
+    def solve(self, program: QuadraticProgram) -> QPSolution:
+        return QPSolution(self.name, np.full(program.P.shape[0], 3.0), True, "solved", 0.0)
+
+
+@pytest.fixture
+def faulty_solvers(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(solvers.SOLVERS, "garbage", GarbageBackend())
+    monkeypatch.setitem(solvers.SOLVERS, "raising", RaisingBackend())
+
+
+@pytest.mark.usefixtures("faulty_solvers")
+@pytest.mark.parametrize("broken", ["garbage", "raising"])
+def test_broken_primary_solver_falls_back(broken: str) -> None:
+    problem = random_problem(np.random.default_rng(0), 2)
+    result = allocate(problem, SolveOptions(method="qp", solver=broken))
+    assert result.method != broken
+    assert result.wrenches is not None
+    np.testing.assert_allclose(result.wrenches, solve_closed_form(problem).wrenches, atol=1e-7)
+
+
+@pytest.mark.usefixtures("faulty_solvers")
+def test_only_garbage_available_is_solver_failed(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("allocsvc.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
+    problem = random_problem(np.random.default_rng(1), 3)
+    with pytest.raises(SolverFailed) as info:
+        allocate(problem, SolveOptions(method="qp", solver="garbage"))
+    assert "violates" in info.value.message
+
+
+@pytest.mark.usefixtures("faulty_solvers")
+def test_garbage_cross_check_is_never_silent() -> None:
+    problem = random_problem(np.random.default_rng(2), 2)
+    result = allocate(problem, SolveOptions(cross_check=True, cross_check_solver="garbage"))
+    assert result.status == "cross_check_failed"
+    assert result.cross_check is not None and not result.cross_check.agrees
+
+
+@pytest.mark.usefixtures("faulty_solvers")
+def test_solver_failed_reaches_the_wire(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("allocsvc.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
+    request = {"load": {"mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+               "arms": [{"name": "a", "grapple": {}}], "options": {"method": "qp",
+                                                              "solver": "garbage"}}
+    outcome = handle_payload("solve", json.dumps(request).encode(), OperationContext())
+    assert not outcome.ok
+    assert json.loads(outcome.body)["error"]["code"] == "solver_failed"
