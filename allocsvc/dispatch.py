@@ -12,6 +12,7 @@ Shared by the Zenoh service and the CLI, so both follow DESIGN.md §4 to the let
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -98,6 +99,7 @@ def handle_parsed(operation: str, data: Any, context: OperationContext) -> Outco
 
 def handle_payload(operation: str, payload: bytes, context: OperationContext) -> Outcome:
     """Handle one raw payload for `operation` (``solve``, ``decompose``, ``info``, …)."""
+    received_at = time.monotonic()
     try:
         if operation not in OPERATIONS:
             raise InvalidRequest(f"unknown operation {operation!r}")
@@ -112,4 +114,6 @@ def handle_payload(operation: str, payload: bytes, context: OperationContext) ->
             data = parse_json(payload)
     except AllocError as error:
         return Outcome(False, dump_json(error.to_wire()))
+    if context.received_at is None:
+        context = replace(context, received_at=received_at)
     return handle_parsed(operation, data, context)

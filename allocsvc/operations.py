@@ -6,6 +6,7 @@ The service exposes each under ``<prefix>/<name>``; the CLI as a subcommand. New
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -17,7 +18,7 @@ from .codec.envelope import SCHEMA_VERSION, check_envelope, envelope
 from .codec.motion import decode_plan, encode_plan, handle_motion, run_plan
 from .codec.schemas import validator
 from .codec.solve import decode_solve, encode_solve
-from .errors import Infeasible, TooLarge
+from .errors import Infeasible, SolverFailed, TooLarge
 from .solvers import available_solvers, default_cross_check_solver
 
 
@@ -46,12 +47,31 @@ class OperationContext:
         Size caps.
     info
         Extra fields of the ``info`` reply (instance id, prefix, keys) from the service.
+    received_at
+        `time.monotonic()` when the payload arrived [s]: ``options.deadline_ms`` counts from it.
     """
 
     single: bool = True
     cross_check_single: bool = False
     caps: Caps = field(default_factory=Caps)
     info: dict[str, Any] = field(default_factory=dict)
+    received_at: float | None = None
+
+
+def _check_deadline(item: Any, context: OperationContext, stage: str) -> None:
+    """Refuse (before) or cut (after) work past the request's ``options.deadline_ms``."""
+    if context.received_at is None or not isinstance(item, dict):
+        return
+    options = item.get("options")
+    budget = options.get("deadline_ms") if isinstance(options, dict) else None
+    if not isinstance(budget, (int, float)) or isinstance(budget, bool) or budget <= 0:
+        return
+    elapsed_ms = (time.monotonic() - context.received_at) * 1e3
+    if elapsed_ms > budget:
+        raise SolverFailed(
+            f"deadline of {budget:g} ms exceeded {stage} ({elapsed_ms:.3g} ms since receipt)",
+            "/options/deadline_ms",
+        )
 
 
 def _check_arm_count(item: Any, caps: Caps) -> None:
@@ -64,7 +84,9 @@ def solve_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     """One ``solve`` request → its reply (``infeasible`` raises only with options.strict)."""
     _check_arm_count(item, context.caps)
     request = decode_solve(item, default_cross_check=context.single and context.cross_check_single)
+    _check_deadline(item, context, "before solving")
     allocation = allocate(request.problem, request.options)
+    _check_deadline(item, context, "while solving")
     if allocation.status == "infeasible" and request.options.strict:
         raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
     return encode_solve(request, allocation)

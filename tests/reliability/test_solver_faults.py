@@ -83,3 +83,20 @@ def test_solver_failed_reaches_the_wire(monkeypatch: pytest.MonkeyPatch) -> None
     outcome = handle_payload("solve", json.dumps(request).encode(), OperationContext())
     assert not outcome.ok
     assert json.loads(outcome.body)["error"]["code"] == "solver_failed"
+
+
+def test_deadline_cuts_late_work_and_spares_others() -> None:
+    """options.deadline_ms: an item past its deadline fails alone, with solver_failed."""
+    base = {"load": {"mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+            "arms": [{"name": "a", "grapple": {}}]}
+    slow = {**base, "options": {"method": "qp", "solver": "cvxpy", "deadline_ms": 1e-3}}
+    relaxed = {**base, "options": {"deadline_ms": 60_000}}
+    outcome = handle_payload("solve", json.dumps([slow, relaxed, base]).encode(),
+                             OperationContext())
+    replies = json.loads(outcome.body)
+    assert replies[0]["error"]["code"] == "solver_failed"
+    assert replies[0]["error"]["path"] == "/options/deadline_ms"
+    assert "deadline" in replies[0]["error"]["message"]
+    assert replies[1]["status"] == "optimal" and replies[2]["status"] == "optimal"
+    single = handle_payload("solve", json.dumps(slow).encode(), OperationContext())
+    assert not single.ok and json.loads(single.body)["error"]["code"] == "solver_failed"
