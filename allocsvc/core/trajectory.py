@@ -177,6 +177,7 @@ class WaypointTrajectory:
         if interpolation not in ("decoupled", "screw"):
             raise ValueError(f"unknown interpolation {interpolation!r}")
         self.interpolation: Interpolation = interpolation
+        self.waypoints: tuple[Waypoint, ...] = tuple(waypoints)
         self.basis: StepBasis = step_basis(
             [w.time_s for w in waypoints], [w.stop for w in waypoints], ends
         )
