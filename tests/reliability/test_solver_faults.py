@@ -77,9 +77,11 @@ def test_garbage_cross_check_is_never_silent() -> None:
 @pytest.mark.usefixtures("faulty_solvers")
 def test_solver_failed_reaches_the_wire(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr("allocsvc.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
-    request = {"load": {"mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
-               "arms": [{"name": "a", "grapple": {}}], "options": {"method": "qp",
-                                                              "solver": "garbage"}}
+    request = {
+        "load": {"mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+        "arms": [{"name": "a", "grapple": {}}],
+        "options": {"method": "qp", "solver": "garbage"},
+    }
     outcome = handle_payload("solve", json.dumps(request).encode(), OperationContext())
     assert not outcome.ok
     assert json.loads(outcome.body)["error"]["code"] == "solver_failed"
@@ -87,12 +89,15 @@ def test_solver_failed_reaches_the_wire(monkeypatch: pytest.MonkeyPatch) -> None
 
 def test_deadline_cuts_late_work_and_spares_others() -> None:
     """options.deadline_ms: an item past its deadline fails alone, with solver_failed."""
-    base = {"load": {"mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
-            "arms": [{"name": "a", "grapple": {}}]}
+    base = {
+        "load": {"mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+        "arms": [{"name": "a", "grapple": {}}],
+    }
     slow = {**base, "options": {"method": "qp", "solver": "cvxpy", "deadline_ms": 1e-3}}
     relaxed = {**base, "options": {"deadline_ms": 60_000}}
-    outcome = handle_payload("solve", json.dumps([slow, relaxed, base]).encode(),
-                             OperationContext())
+    outcome = handle_payload(
+        "solve", json.dumps([slow, relaxed, base]).encode(), OperationContext()
+    )
     replies = json.loads(outcome.body)
     assert replies[0]["error"]["code"] == "solver_failed"
     assert replies[0]["error"]["path"] == "/options/deadline_ms"
