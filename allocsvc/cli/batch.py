@@ -10,14 +10,18 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any, BinaryIO
+from typing import TYPE_CHECKING, Any, BinaryIO
 
 import orjson
 from tqdm import tqdm
 
-from ..dispatch import Outcome, handle_parsed
-from ..errors import InvalidJson
-from ..operations import OperationContext
+from .columnar import is_npz, run_npz
+
+if TYPE_CHECKING:
+    from ..operations import OperationContext
+
+# The JSON path's modules (codec, solvers) are imported when a JSON input arrives, so that a
+# columnar .npz run does not pay for them at process start.
 
 EXIT_OK, EXIT_FAILED, EXIT_PARTIAL = 0, 1, 2
 
@@ -40,6 +44,12 @@ def add_parser(subparsers: Any, operations: tuple[tuple[str, str], ...] = BATCH_
             action="store_true",
             help="cross-check every problem with a QP solver (default: residual only)",
         )
+        parser.add_argument(
+            "--out",
+            default=None,
+            metavar="FILE",
+            help="output file; required for a columnar .npz input (solve only), - for stdout",
+        )
         parser.set_defaults(func=run_batch, operation=name)
 
 
@@ -49,7 +59,9 @@ def _open(path: str) -> BinaryIO:
 
 def run_batch(args: argparse.Namespace) -> int:
     """Read, serve and write a whole input; return the exit code."""
-    context = OperationContext(single=True, cross_check_single=bool(args.cross_check))
+    out_path = getattr(args, "out", None)
+    if args.operation == "solve" and args.input != "-" and is_npz(args.input):
+        return run_npz(args.input, out_path, sys.stdout.buffer)
     try:
         with _open(args.input) as handle:
             payload = handle.read()
@@ -66,6 +78,13 @@ def run_batch(args: argparse.Namespace) -> int:
             + "\n"
         )
         return EXIT_FAILED
+    if args.operation == "solve" and is_npz(args.input, payload[:4]):
+        return run_npz(payload, out_path, sys.stdout.buffer)
+    from ..dispatch import handle_parsed
+    from ..errors import InvalidJson
+    from ..operations import OperationContext
+
+    context = OperationContext(single=True, cross_check_single=bool(args.cross_check))
     out = sys.stdout.buffer
     try:
         data = orjson.loads(payload)
@@ -87,6 +106,9 @@ def run_batch(args: argparse.Namespace) -> int:
 
 def _run_lines(operation: str, lines: list[bytes], context: OperationContext, out: BinaryIO) -> int:
     """JSON Lines: one output line per input line; a bad line is an error line in place."""
+    from ..dispatch import handle_parsed
+    from ..errors import InvalidJson
+
     failed = False
     blank = [not line.strip() for line in lines]
     with tqdm(
@@ -106,7 +128,7 @@ def _run_lines(operation: str, lines: list[bytes], context: OperationContext, ou
                 error = InvalidJson(f"line {index + 1} is not JSON: {exc}").to_wire(index=index)
                 out.write(orjson.dumps(error) + b"\n")
                 continue
-            outcome: Outcome = handle_parsed(operation, data, context)
+            outcome = handle_parsed(operation, data, context)
             if not outcome.ok:
                 failed = True
                 body = orjson.loads(outcome.body)

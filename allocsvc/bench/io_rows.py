@@ -1,0 +1,144 @@
+"""The CLI on a columnar ``.npz`` (process start and file I/O included) and JSON Lines."""
+
+from __future__ import annotations
+
+import io
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+
+import numpy as np
+import orjson
+
+from . import baselines, problems
+from .report import Row
+
+CLI = (sys.executable, "-m", "allocsvc.cli")
+
+
+def _run(args: list[str], env: dict[str, str] | None = None) -> float:
+    start = time.perf_counter()
+    subprocess.run([*CLI, *args], check=True, capture_output=True, env=env)
+    return time.perf_counter() - start
+
+
+def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
+    """`allocsvc solve IN.npz --out OUT.npz` end to end vs plain batched numpy in-process."""
+    k = 20_000 if quick else 1_000_000
+    repeat = 1 if quick else 5
+    pos, com, h, cost = problems.columnar(k, 2, seed=3)
+    assert cost is not None
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        source, target = os.path.join(tmp, "in.npz"), os.path.join(tmp, "out.npz")
+        np.savez(source, grapple_positions=pos, com=com, required_wrench=h, cost_diagonal=cost)
+        say(f"CLI .npz K={k:,}")
+        _run(["solve", source, "--out", target])  # warm the page cache and the JIT cache
+        cli, plain, start_only = [], [], []
+        chunk = 100_000
+        for _ in range(repeat):
+            cli.append(_run(["solve", source, "--out", target]))
+            begin = time.perf_counter()
+            for s in range(0, k, chunk):
+                part = slice(s, s + chunk)
+                baselines.batched_numpy_plain(pos[part], com[part], h[part], cost[part])
+            plain.append(time.perf_counter() - begin)
+            start_only.append(_run(["--help"]))
+        with np.load(target) as result:
+            wrenches = result["wrenches"]
+            residual = result["residual"]
+        expected = baselines.batched_numpy_plain(pos[:1000], com[:1000], h[:1000], cost[:1000])
+        agree = float(np.max(np.abs(wrenches[:1000] - expected)) / np.max(np.abs(expected)))
+        t_cli, t_plain = statistics.median(cli), statistics.median(plain)
+        t_start = statistics.median(start_only)
+        rows.append(
+            Row(
+                f"CLI solve .npz end to end, n=2, diag costs (K={k:,})",
+                t_cli,
+                "s",
+                "plain batched numpy in-process",
+                t_plain,
+                t_plain / t_cli,
+                "≥ 5×" + ("" if k >= 1_000_000 else " (at K = 10⁶)"),
+                (t_plain / t_cli >= 5.0) if k >= 1_000_000 else None,
+                f"process start, imports, JIT cache load, .npz read and write included; no "
+                f"cross-check (CLI default), max residual {float(residual.max()):.1e}; agrees "
+                f"to {agree:.1e} rel.; `allocsvc --help` alone takes {t_start:.2f} s",
+            )
+        )
+        env = dict(os.environ)
+        with tempfile.TemporaryDirectory() as cache:
+            env["NUMBA_CACHE_DIR"] = cache
+            first = _run(["solve", source, "--out", target], env)
+        rows.append(
+            Row(
+                f"CLI solve .npz, first run with a cold JIT cache (K={k:,})",
+                first,
+                "s",
+                "plain batched numpy in-process",
+                t_plain,
+                t_plain / first,
+                note="includes compiling the kernel once (later runs load it from the cache)",
+            )
+        )
+    return rows
+
+
+def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
+    """JSON Lines problems/s on one core: in-process steady state and the CLI end to end."""
+    from ..cli.batch import _run_lines
+    from ..operations import OperationContext
+
+    count = 2_000 if quick else 20_000
+    lines = [orjson.dumps(problems.solve_request(2, seed=4, index=i)) for i in range(count)]
+    context = OperationContext(single=True, cross_check_single=False)
+    say(f"JSON Lines x{count:,}")
+    _run_lines("solve", lines[:200], context, io.BytesIO())  # first-call costs
+    rounds, floor = [], []
+    for _ in range(1 if quick else 3):
+        start = time.perf_counter()
+        _run_lines("solve", lines, context, io.BytesIO())
+        rounds.append(count / (time.perf_counter() - start))
+        sink = io.BytesIO()
+        start = time.perf_counter()
+        for line in lines:
+            sink.write(orjson.dumps(orjson.loads(line)) + b"\n")
+        floor.append(count / (time.perf_counter() - start))
+    rate, floor_rate = statistics.median(rounds), statistics.median(floor)
+    rows = [
+        Row(
+            "JSON Lines solve, n=2, in-process (one core)",
+            rate / 1e3,
+            "k/s",
+            "orjson parse+dump only",
+            floor_rate / 1e3,
+            rate / floor_rate,
+            "≥ 50 k/s per core",
+            rate >= 50_000,
+            "parse, validate, decode, closed form, encode per line; no cross-check (CLI "
+            "default); the baseline is the floor that any JSON Lines path pays",
+        )
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        source = os.path.join(tmp, "in.jsonl")
+        with open(source, "wb") as handle:
+            handle.write(b"\n".join(lines) + b"\n")
+        t = _run(["solve", source])
+    rows.append(
+        Row(
+            f"JSON Lines solve via the CLI, end to end ({count:,} lines)",
+            count / t / 1e3,
+            "k/s",
+            note="process start (imports of the solvers and codec) included",
+        )
+    )
+    return rows
+
+
+def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
+    """The CLI rows."""
+    return npz_rows(quick, say) + jsonl_rows(quick, say)

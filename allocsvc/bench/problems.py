@@ -1,0 +1,71 @@
+"""Seeded random problems: columnar arrays for the kernels, JSON requests for the wire."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+def columnar(
+    k: int, n: int, seed: int = 0, costs: bool = True
+) -> tuple[Array, Array, Array, Array | None]:
+    """K problems with n arms: grapple positions (K, n, 3), com (K, 3), h (K, 6), costs (K, n, 6).
+
+    Grapples lie on a 0.5 m ring around the CoM (a typical multi-arm grasp), jittered; cost
+    diagonals are in [0.5, 2] for forces and [5, 20] for torques.
+    """
+    rng = np.random.default_rng(seed)
+    angle = 2 * np.pi * np.arange(n) / n
+    ring = 0.5 * np.stack([np.cos(angle), np.sin(angle), np.zeros(n)], axis=1)
+    com = rng.normal(scale=0.05, size=(k, 3))
+    pos = com[:, None, :] + ring[None] + rng.normal(scale=0.05, size=(k, n, 3))
+    h = rng.normal(size=(k, 6)) * np.array([50, 50, 120, 5, 5, 5])
+    cost = None
+    if costs:
+        cost = np.concatenate(
+            [rng.uniform(0.5, 2.0, size=(k, n, 3)), rng.uniform(5.0, 20.0, size=(k, n, 3))], axis=2
+        )
+    return pos, com, h, cost
+
+
+def solve_request(
+    n: int = 2, seed: int = 0, index: int = 0, cross_check: bool | None = None
+) -> dict[str, Any]:
+    """A typical solve request: a 12 kg box, n arms on a ring, dynamics, diagonal costs."""
+    rng = np.random.default_rng(seed * 1_000_003 + index)
+    arms = []
+    for i in range(n):
+        angle = 2 * math.pi * i / n
+        arms.append(
+            {
+                "name": f"arm{i}",
+                "grapple": {"position": [0.3 * math.cos(angle), 0.3 * math.sin(angle), 0.0]},
+                "cost": {"diagonal": [1.0, 1.0, 1.0, 10.0, 10.0, 10.0 + i]},
+            }
+        )
+    request: dict[str, Any] = {
+        "id": index,
+        "load": {
+            "mass": 12.0,
+            "inertia": [[0.2, 0.0, 0.0], [0.0, 0.3, 0.0], [0.0, 0.0, 0.4]],
+            "com": [0.0, 0.0, 0.05],
+            "pose": {
+                "position": np.round(rng.normal(size=3), 4).tolist(),
+                "orientation": [0.0, 0.0, 0.0, 1.0],
+            },
+            "twist": {"linear": [0.1, 0.0, 0.0], "angular": [0.0, 0.0, 0.2]},
+            "acceleration": {
+                "linear": np.round(rng.normal(size=3), 4).tolist(),
+                "angular": [0.0, 0.0, 0.1],
+            },
+        },
+        "arms": arms,
+    }
+    if cross_check is not None:
+        request["options"] = {"cross_check": cross_check}
+    return request

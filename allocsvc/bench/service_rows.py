@@ -1,0 +1,242 @@
+"""Service rows: the real service in a subprocess against a bare echo queryable.
+
+Both run as separate processes (``python -m allocsvc.cli serve`` and `allocsvc.bench.echo`), and
+the same `allocsvc.client.Client` (one session to each: a Zenoh client-mode session talks to one
+endpoint) sends every query, so the echo measures exactly what Zenoh, the client and the process
+hop cost — the service's own work is the rest.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
+from functools import partial
+from typing import IO, Any
+
+import orjson
+
+from . import problems
+from .report import Row
+from .timing import percentile
+
+READY_TIMEOUT = 120.0
+MS = 1e3
+ECHO_SOLVE = "benchecho/solve"
+
+
+def free_port() -> int:
+    """A TCP port that is free on 127.0.0.1 right now."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def _wait_ready(stream: IO[str], marker: str, process: subprocess.Popen[str]) -> None:
+    deadline = time.monotonic() + READY_TIMEOUT
+    seen: list[str] = []
+    while time.monotonic() < deadline:
+        line = stream.readline()
+        if not line:
+            if process.poll() is not None:
+                raise RuntimeError(f"process exited before ready: {''.join(seen)[-2000:]}")
+            continue
+        seen.append(line)
+        if marker in line:
+            # Keep draining stderr so the child never blocks on a full pipe.
+            threading.Thread(target=lambda: [None for _ in stream], daemon=True).start()
+            return
+    raise RuntimeError(f"not ready after {READY_TIMEOUT:g} s: {''.join(seen)[-2000:]}")
+
+
+@contextmanager
+def spawned(args: list[str], marker: str) -> Iterator[subprocess.Popen[str]]:
+    """Start a process, wait for `marker` on its stderr, terminate it on exit."""
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    process = subprocess.Popen(
+        args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env
+    )
+    try:
+        assert process.stderr is not None
+        _wait_ready(process.stderr, marker, process)
+        yield process
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def _latencies(send: Callable[[], Any], count: int) -> list[float]:
+    out = []
+    for _ in range(count):
+        start = time.perf_counter()
+        send()
+        out.append(time.perf_counter() - start)
+    return out
+
+
+def _throughput(
+    make_client: Callable[[], Any], key: str, payload: bytes, clients: int, seconds: float
+) -> float:
+    """Replies per second with `clients` threads, each with its own session, for `seconds`."""
+    sessions = [make_client() for _ in range(clients)]
+    counts = [0] * clients
+    stop = threading.Event()
+    barrier = threading.Barrier(clients + 1)
+
+    def work(index: int) -> None:
+        client = sessions[index]
+        barrier.wait()
+        while not stop.is_set():
+            client.query_raw(key, payload)
+            counts[index] += 1
+
+    threads = [threading.Thread(target=work, args=(i,), daemon=True) for i in range(clients)]
+    for thread in threads:
+        thread.start()
+    barrier.wait()
+    start = time.perf_counter()
+    time.sleep(seconds)
+    stop.set()
+    for thread in threads:
+        thread.join()
+    elapsed = time.perf_counter() - start
+    for client in sessions:
+        client.close()
+    return sum(counts) / elapsed
+
+
+def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
+    """Sequential latency, 8-client throughput and a 10⁴-problem batch, each vs the echo."""
+    try:
+        import allocsvc.service  # noqa: F401  (the service must exist in this build)
+
+        from ..client import Client
+    except ImportError as exc:
+        return [Row("service rows", 0.0, "—", note=f"skipped: {exc}")]
+    service_port, echo_port = free_port(), free_port()
+    service_ep, echo_ep = f"tcp/127.0.0.1:{service_port}", f"tcp/127.0.0.1:{echo_port}"
+    count = 300 if quick else 3_000
+    seconds = 1.0 if quick else 4.0
+    batch_size = 1_000 if quick else 10_000
+    rows: list[Row] = []
+    say("service: starting")
+    with ExitStack() as stack:
+        stack.enter_context(
+            spawned(
+                [sys.executable, "-m", "allocsvc.cli", "serve", "--listen", service_ep],
+                "serving",
+            )
+        )
+        stack.enter_context(
+            spawned([sys.executable, "-m", "allocsvc.bench.echo", "--listen", echo_ep], "serving")
+        )
+
+        def make_client(endpoint: str) -> Any:
+            return Client(connect=endpoint, timeout=60.0)
+
+        client = stack.enter_context(make_client(service_ep))
+        echo = stack.enter_context(make_client(echo_ep))
+        default = orjson.dumps(problems.solve_request(2, seed=7))
+        unchecked = orjson.dumps(problems.solve_request(2, seed=7, cross_check=False))
+        ok, body = client.query_raw("solve", default)
+        if not ok or b'"optimal"' not in body:
+            raise RuntimeError(f"the service did not solve the benchmark request: {body[:300]!r}")
+        for _ in range(100):  # warm both paths
+            client.query_raw("solve", default)
+            echo.query_raw(ECHO_SOLVE, default)
+        say("service: sequential")
+        lat: dict[str, list[float]] = {"echo": [], "default": [], "unchecked": []}
+        block = 50
+        for _ in range(count // block):  # interleaved blocks: load hits every series alike
+            lat["echo"] += _latencies(lambda: echo.query_raw(ECHO_SOLVE, default), block)
+            lat["default"] += _latencies(lambda: client.query_raw("solve", default), block)
+            lat["unchecked"] += _latencies(lambda: client.query_raw("solve", unchecked), block)
+        p50 = {k: statistics.median(v) * MS for k, v in lat.items()}
+        p99 = {k: percentile(v, 99) * MS for k, v in lat.items()}
+        for name, label in (
+            ("default", "cross-check ON (service default for a lone request)"),
+            ("unchecked", "cross-check OFF (options.cross_check false)"),
+        ):
+            ratio = p50[name] / p50["echo"]
+            rows.append(
+                Row(
+                    f"service 2-arm solve, sequential round trip p50, {label}",
+                    p50[name],
+                    "ms",
+                    "bare echo queryable p50",
+                    p50["echo"],
+                    ratio,
+                    "≤ 1.3× echo (ratio = service/echo)",
+                    ratio <= 1.3,
+                    f"p99 {p99[name]:.3f} ms vs echo p99 {p99['echo']:.3f} ms; {count} "
+                    "queries each, one client session, interleaved blocks of 50",
+                )
+            )
+        say("service: 8 clients")
+        tput = {}
+        for name, endpoint, key, payload in (
+            ("echo", echo_ep, ECHO_SOLVE, default),
+            ("default", service_ep, "solve", default),
+            ("unchecked", service_ep, "solve", unchecked),
+        ):
+            tput[name] = _throughput(partial(make_client, endpoint), key, payload, 8, seconds)
+        for name, label in (("default", "cross-check ON"), ("unchecked", "cross-check OFF")):
+            ratio = tput[name] / tput["echo"]
+            rows.append(
+                Row(
+                    f"service throughput, 8 concurrent clients, {label}",
+                    tput[name],
+                    "req/s",
+                    "echo, 8 clients",
+                    tput["echo"],
+                    ratio,
+                    "≥ 0.8× echo",
+                    ratio >= 0.8,
+                    f"8 threads with a session each, {seconds:g} s per series; client, echo and "
+                    "service share the 2 cores",
+                )
+            )
+        say(f"service: batch of {batch_size:,}")
+        batch = (
+            b"["
+            + b",".join(
+                orjson.dumps(problems.solve_request(2, seed=8, index=i)) for i in range(batch_size)
+            )
+            + b"]"
+        )
+        timings: dict[str, list[float]] = {"service": [], "echo": []}
+        for _ in range(1 if quick else 3):
+            for name, session, key in (("service", client, "solve"), ("echo", echo, ECHO_SOLVE)):
+                start = time.perf_counter()
+                ok, body = session.query_raw(key, batch)
+                timings[name].append(time.perf_counter() - start)
+                if name == "service" and not ok:
+                    raise RuntimeError(f"batch failed: {body[:300]!r}")
+        t_service = statistics.median(timings["service"])
+        t_echo = statistics.median(timings["echo"])
+        rate = batch_size / t_service
+        rows.append(
+            Row(
+                f"service batch of {batch_size:,} problems in JSON, end to end",
+                rate / 1e3,
+                "k/s",
+                "echo of the same payload",
+                batch_size / t_echo / 1e3,
+                rate / (batch_size / t_echo),
+                "≥ 100 k/s" + ("" if batch_size >= 10_000 else " (at 10⁴)"),
+                rate >= 100_000 if batch_size >= 10_000 else None,
+                f"{len(batch) / 1e6:.1f} MB request; cross-check OFF (the default for batch "
+                f"items); {t_service:.2f} s per batch",
+            )
+        )
+    return rows

@@ -1,0 +1,54 @@
+"""``allocsvc bench [--quick] [--json FILE] [--plot FILE.png]``: the issue-8 performance table.
+
+Runs every figure side by side with its baseline (`allocsvc.bench`) and prints one table on
+stdout (progress on stderr). ``--quick`` uses small sizes and few repeats: it proves the
+benchmark works (CI), its figures are not the ones to quote. Exit code 0 whether or not targets
+are met — a benchmark reports, it does not judge.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+
+def add_parser(subparsers: Any) -> None:
+    """Add ``bench``."""
+    parser = subparsers.add_parser(
+        "bench", help="run the performance benchmarks (issue 8)", description=__doc__
+    )
+    parser.add_argument("--quick", action="store_true", help="small sizes, few repeats")
+    parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    parser.add_argument("--plot", metavar="FILE.png", help="draw solver times vs n")
+    parser.add_argument(
+        "--no-service", action="store_true", help="skip the rows that start the Zenoh service"
+    )
+    parser.set_defaults(func=run_bench)
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    """Run, print, optionally save; returns 0."""
+    from ..bench import report
+
+    def say(message: str) -> None:
+        sys.stderr.write(f"bench: {message}\n")
+        sys.stderr.flush()
+
+    info = report.machine()
+    say(f"{info['nproc']} cores, {info['cpu']}; quick={bool(args.quick)}")
+    rows = report.run_all(quick=bool(args.quick), service=not args.no_service, log=say)
+    sys.stdout.write(
+        f"allocsvc bench{' --quick' if args.quick else ''} — {info['nproc']} cores, "
+        f"{info['cpu']}, Python {info['python']}, numpy {info['numpy']}, numba {info['numba']}\n\n"
+    )
+    sys.stdout.write(report.format_table(rows) + "\n")
+    sys.stdout.flush()
+    if args.json:
+        report.write_json(args.json, rows, bool(args.quick))
+    if args.plot:
+        from ..bench.plot import plot_solver_times
+
+        say("plot: solver times vs n")
+        plot_solver_times(args.plot, quick=bool(args.quick))
+    return 0
