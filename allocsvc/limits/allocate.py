@@ -32,9 +32,9 @@ from ..errors import InvalidRequest, SolverFailed
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
 from ..solvers.quadratic_program import QuadraticProgram
-from ..solvers.tolerances import limits_cross_check_tolerance
+from ..solvers.tolerances import REMAINDER_CROSS_CHECK_TOLERANCE, limits_cross_check_tolerance
 from .formulation import linear_cost, with_request
-from .least_squares import ClosestWrench, closest_wrench
+from .least_squares import ClosestWrench, closest_wrench, stage1_solvers
 from .solver_choice import conic_chain, cross_check_solver, solver_chain
 from .stream_cache import STREAM_CACHE, PreparedProblem, StreamCache
 from .verification import (
@@ -107,7 +107,12 @@ def allocate_with_limits(
     if phi is None:
         phi, method = _first_good(prepared, program, h, chain[:1], failures)
     if phi is None:
-        closest = closest_wrench(prepared, h, q, conic_chain(), chain)
+        # A solver that claimed success with a bad answer does not certify anything either.
+        stage1 = stage1_solvers(prepared, conic_chain())
+        independent = [
+            s for s in stage1 if not any(f.startswith(s + ": claimed") for f in failures)
+        ]
+        closest = closest_wrench(prepared, h, q, independent or stage1, chain)
         if closest.feasible(h):
             if options.solver is not None:
                 raise SolverFailed(
@@ -307,12 +312,12 @@ def _cross_check_infeasible(
 ) -> Allocation:
     """Compare the unallocated remainder h − Bφ (unique) with a second conic solver's."""
     assert closest.remainder is not None
-    others = [s for s in conic_chain() if s != closest.solver]
+    others = [s for s in stage1_solvers(prepared, conic_chain()) if s != closest.solver]
     if not others:
         return allocation
     name = others[0]
     check = closest_wrench(prepared, h, q, [name], [])
-    tolerance = _tolerance(closest.solver or name, name) * scale_of(h)
+    tolerance = REMAINDER_CROSS_CHECK_TOLERANCE * scale_of(h)
     if check.remainder is None:
         return _with_check(allocation, CrossCheck(name, float("nan"), tolerance, False))
     diff = float(np.max(np.abs(check.remainder - closest.remainder)))

@@ -109,12 +109,14 @@ class ArmLimits:
 
     Attributes
     ----------
+    rotation_grapple_to_task
+        R_G, axes of the grapple frame in task axes (3 × 3): friction applies to R_Gᵀ f, R_Gᵀ t;
+        default identity.
+    frame
+        The frame of the component bounds: ``grapple`` (default), ``task`` or ``load``.
     rotation_frame_to_task
         R_F, axes of the bound frame in task axes (3 × 3): bounds apply to R_Fᵀ f and R_Fᵀ t.
-    rotation_grapple_to_task
-        R_G, axes of the grapple frame in task axes (3 × 3): friction applies to R_Gᵀ f, R_Gᵀ t.
-    frame
-        Name of the bound frame, for messages: ``grapple`` (default), ``task`` or ``load``.
+        Default (None): R_G for ``grapple``, identity for ``task``; required for ``load``.
     force_min, force_max
         Bounds on the force components along the bound frame's axes [N], shape (3,), −inf/+inf
         for an unbounded component; None when not given.
@@ -134,9 +136,9 @@ class ArmLimits:
         friction value, with a JSON Pointer relative to the limits object.
     """
 
-    rotation_frame_to_task: Array = field(default_factory=lambda: np.eye(3))
     rotation_grapple_to_task: Array = field(default_factory=lambda: np.eye(3))
     frame: BoundFrame = "grapple"
+    rotation_frame_to_task: Array = None  # type: ignore[assignment]  # resolved in __post_init__
     force_min: Array | None = None
     force_max: Array | None = None
     torque_min: Array | None = None
@@ -148,8 +150,16 @@ class ArmLimits:
     def __post_init__(self) -> None:
         """Normalise the bounds (None components → ±inf) and check them."""
         set_ = object.__setattr__
-        set_(self, "rotation_frame_to_task", np.asarray(self.rotation_frame_to_task, float))
-        set_(self, "rotation_grapple_to_task", np.asarray(self.rotation_grapple_to_task, float))
+        if self.frame not in ("grapple", "task", "load"):
+            raise InvalidRequest("frame must be grapple, task or load", "/frame")
+        grapple = np.asarray(self.rotation_grapple_to_task, dtype=float)
+        set_(self, "rotation_grapple_to_task", grapple)
+        if self.rotation_frame_to_task is None:
+            if self.frame == "load":
+                raise InvalidRequest("bounds in the load frame need its rotation", "/frame")
+            set_(self, "rotation_frame_to_task", grapple if self.frame == "grapple" else np.eye(3))
+        else:
+            set_(self, "rotation_frame_to_task", np.asarray(self.rotation_frame_to_task, float))
         for name, fill in (
             ("force_min", -math.inf),
             ("force_max", math.inf),

@@ -7,8 +7,8 @@ Three programs, all on φ = col_i(f_i, t_i) in task axes at the grapple origins:
    normal and torsion bounds), an SOCP with an exact friction cone or a norm bound.
 2. *Closest achievable wrench* (stage 1 of least squares) — over z = [φ; s]:
    min s  s.t.  ‖B φ − h‖₂ ≤ s,  limits.  A linear objective with one extra cone, so an interior-
-   point solver meets its tolerance on ‖Bφ − h‖ itself, not on its square (which would leave
-   √tol of error in the remainder). Always an SOCP.
+   point solver meets its tolerance on ‖Bφ − h‖ itself, not on its square. For linear limits
+   the QP form min ‖Bφ − h‖² (singular P = 2BᵀB) goes to DAQP instead, which solves it exactly.
 3. *Cheapest among the closest* (stage 2) — min (φ − φ_int)ᵀC(φ − φ_int)  s.t.  limits,
    |B φ − w₁| ≤ δ componentwise, with w₁ = Bφ₁ from stage 1. The projection w* of h onto the
    achievable set B(limits) is unique, so stage 2 is well posed; δ absorbs stage 1's round-off
@@ -88,6 +88,21 @@ def closest_wrench_program(
         G=pad(constraints.G) if constraints.has_linear else None,
         h=constraints.g if constraints.has_linear else None,
         cones=tuple(cones),
+    )
+
+
+def closest_wrench_qp(grasp: Array, constraints: LimitConstraints, h: Array) -> QuadraticProgram:
+    """Program 2 as a QP for linear limits: min ‖Bφ − h‖² s.t. G φ ≤ g.
+
+    P = 2BᵀB is singular (rank 6); an active-set solver with proximal iterations (DAQP) solves
+    it exactly, which pins the closest wrench w* = Bφ down to round-off — the SOCP form only
+    to ≈ √(2‖h − w*‖·gap) along the boundary of the achievable set.
+    """
+    return QuadraticProgram(
+        P=2.0 * grasp.T @ grasp,
+        q=-2.0 * grasp.T @ np.asarray(h, float),
+        G=constraints.G if constraints.has_linear else None,
+        h=constraints.g if constraints.has_linear else None,
     )
 
 

@@ -1,10 +1,14 @@
 """The closest achievable net wrench: infeasibility certificate and least-squares answers.
 
-Stage 1 finds min ‖Bφ − h‖₂ over the limits (program 2 of `formulation`); its value decides
-feasibility — a remainder above `RESIDUAL_TOLERANCE` means no φ satisfies B φ = h and the limits,
-whatever any single solver said. Stage 2 then picks, among the φ that reach the closest wrench
+Stage 1 finds min ‖Bφ − h‖ over the limits (program 2 of `formulation`: exactly, by DAQP on
+the QP form, for linear limits; by an interior-point solver on the SOCP form with cones); its
+value decides feasibility — a remainder above `RESIDUAL_TOLERANCE` means no φ satisfies
+B φ = h and the limits. Stage 2 then picks, among the φ that reach the closest wrench
 w₁ = Bφ₁, the cheapest (program 3). The remainder h − Bφ is what the arms cannot deliver — what
 control-allocation users (QCAT, PX4) call the unallocated wrench.
+
+A stage-1 answer is checked against the limits but its optimality is the solver's word, so the
+caller does not use a solver for it that has just claimed success with a wrong answer.
 """
 
 from __future__ import annotations
@@ -15,19 +19,26 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..solvers import get_solver
+from ..solvers import SOLVERS, get_solver
 from ..solvers.quadratic_program import QuadraticProgram
 from ..solvers.solution import QPSolution
-from .formulation import cheapest_closest_program, closest_wrench_program
+from .formulation import cheapest_closest_program, closest_wrench_program, closest_wrench_qp
 from .stream_cache import PreparedProblem
 from .verification import RESIDUAL_TOLERANCE, check_answer, scale_of
 
 Array = NDArray[np.float64]
 
+EXACT_STAGE1 = "daqp"
+"""The solver that takes stage 1 in its QP form (singular P) for linear limits."""
+
 BAND = 1e-8
-"""Half-width δ of stage 2's band |Bφ − w₁| ≤ δ, relative to max(1, max|h|): stage 1's answer is
-accurate to ≈ 1e-10 relative, so a zero-width band could be empty by round-off; 1e-8 is well
-inside the 1e-7 residual tolerance, and moves the reported remainder by at most that."""
+"""Half-width δ of stage 2's band |Bφ − w₁| ≤ δ, relative to max(1, max|h|), after an
+interior-point stage 1: its answer is accurate to ≈ 1e-10 relative, so a zero-width band could
+be empty; 1e-8 is well inside the 1e-7 residual tolerance, and moves the reported remainder by
+at most that."""
+
+EXACT_BAND = 1e-12
+"""The band after DAQP's exact stage 1: round-off only, so the remainder stays exact."""
 
 
 @dataclass(frozen=True)
@@ -76,12 +87,19 @@ def _solve(
     return cached if cached is not None else get_solver(solver).solve(program)
 
 
+def stage1_solvers(prepared: PreparedProblem, conic_solvers: Sequence[str]) -> list[str]:
+    """Stage-1 solvers in order: DAQP on the QP form first when the limits are linear (exact),
+    then the conic solvers on the SOCP form."""
+    qp = [] if prepared.needs_cones or "daqp" not in SOLVERS else [EXACT_STAGE1]
+    return qp + list(conic_solvers)
+
+
 def closest_wrench(
     prepared: PreparedProblem,
     h: Array,
     q: Array,
-    conic_solvers: Sequence[str],
-    stage2_solvers: Sequence[str],
+    stage1: Sequence[str],
+    stage2: Sequence[str],
 ) -> ClosestWrench:
     """Stages 1 and 2 for required wrench h [N, N m] and linear cost q = −2Cφ_int.
 
@@ -93,20 +111,25 @@ def closest_wrench(
         Required wrench at the CoM, task axes.
     q
         Linear cost of the allocation program.
-    conic_solvers
-        Solvers for stage 1 (it always has a cone), tried in order.
-    stage2_solvers
+    stage1
+        Solvers for stage 1, tried in order (see `stage1_solvers`): ``daqp`` solves the QP form
+        (linear limits only), any other name the SOCP form, so it must take cones.
+    stage2
         Solvers for stage 2 (cones only if the limits have them), tried in order.
     """
     constraints = prepared.constraints
     grasp = prepared.grasp
     size = grasp.shape[1]
-    stage1 = closest_wrench_program(grasp, constraints, h)
     attempts: list[str] = []
     phi1: Array | None = None
     used: str | None = None
-    for name in conic_solvers:
-        solution = _solve(prepared, "closest", name, stage1)
+    for name in stage1:
+        if name == EXACT_STAGE1 and not prepared.needs_cones:
+            program = closest_wrench_qp(grasp, constraints, h)
+            solution = _solve(prepared, "closest_qp", name, program)
+        else:
+            program = closest_wrench_program(grasp, constraints, h)
+            solution = _solve(prepared, "closest_socp", name, program)
         if solution.infeasible:
             attempts.append(f"{name}: {solution.status}")
             return ClosestWrench(None, None, name, None, False, True, tuple(attempts))
@@ -119,10 +142,10 @@ def closest_wrench(
     if phi1 is None:
         return ClosestWrench(None, None, None, None, False, False, tuple(attempts))
     target = grasp @ phi1
-    band = BAND * scale_of(h)
-    stage2 = cheapest_closest_program(prepared.template, q, grasp, target, band)
-    for name in stage2_solvers:
-        solution = _solve(prepared, "cheapest", name, stage2)
+    band = (EXACT_BAND if used == EXACT_STAGE1 else BAND) * scale_of(h)
+    program2 = cheapest_closest_program(prepared.template, q, grasp, target, band)
+    for name in stage2:
+        solution = _solve(prepared, "cheapest", name, program2)
         if solution.x is not None:
             check = check_answer(constraints, grasp, h, solution.x, target=target)
             if check.ok:

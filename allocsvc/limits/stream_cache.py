@@ -123,8 +123,8 @@ class PreparedProblem:
     def solve(self, kind: str, solver: str, program: QuadraticProgram) -> QPSolution | None:
         """Solve `program` (of structure `kind`) with the cached session of `solver`.
 
-        Returns None when `solver` has no session type or its session is busy: the caller then
-        solves without the cache.
+        Returns None when `solver` has no session type: the caller then uses the registry's
+        backend. A session busy with another thread is not waited for: a private one answers.
         """
         key = (kind, solver)
         with self._lock:
@@ -140,7 +140,9 @@ class PreparedProblem:
             with self._lock:
                 slot = self._slots.setdefault(key, _Slot(session))
         if not slot.lock.acquire(blocking=False):
-            return None
+            # Busy with another thread: a private session answers the same, just slower.
+            factory = _session_factory(solver)
+            return None if factory is None else factory(program).solve(program)
         try:
             return slot.session.solve(program)
         finally:

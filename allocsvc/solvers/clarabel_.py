@@ -88,7 +88,7 @@ def conic_rhs(program: QuadraticProgram) -> Array:
     if program.ub is not None:
         parts.append(program.ub[np.isfinite(program.ub)])
     for cone in program.cones:
-        parts.append(np.concatenate([[cone.bound], -cone.offset]))
+        parts.append(np.concatenate([[cone.bound], cone.offset]))
     return np.concatenate(parts) if parts else np.zeros(0)
 
 

@@ -28,6 +28,12 @@ SETTINGS = {"primal_tol": 1e-10}
 """DAQP's default primal tolerance (1e-6) lets an inactive row be violated by up to 1e-6 before
 it joins the working set; the limits path promises 1e-7 relative, so tighten it."""
 
+SINGULAR_EPS_PROX = 1e-6
+"""Proximal-point regularisation for a singular P (the least-squares stage, P = 2BᵀB): DAQP
+then iterates to an exact minimiser of the singular problem. Measured on 20 random limited
+problems: the closest wrench to ≤ 4e-9 relative in ≤ 2 outer iterations (1e-8 and 1e-4 were no
+better; the automatic choice took up to 22 iterations)."""
+
 EQUALITY_SENSE = 5
 """DAQP's sense flag for an equality row."""
 
@@ -35,7 +41,8 @@ EQUALITY_SENSE = 5
 class DaqpSession:
     """DAQP with the stacked rows [A; G], their senses and bounds prepared once.
 
-    Only q, b and h are read from later programs; P, A and G must be those of the first.
+    Only q, b and h are read from later programs; P, A and G must be those of the first. A
+    singular P (positive semidefinite only) is solved by proximal-point iterations.
     Holds no solver state between calls, so it is safe to share, but it is cheap enough that
     the cache keeps one per structure anyway.
     """
@@ -62,6 +69,11 @@ class DaqpSession:
         sense = np.zeros(self.n_bounds + n_eq + n_in, dtype=np.int32)
         sense[self.n_bounds : self.n_bounds + n_eq] = EQUALITY_SENSE
         self._sense = sense
+        self._settings = dict(SETTINGS)
+        try:
+            np.linalg.cholesky(self._H)
+        except np.linalg.LinAlgError:
+            self._settings["eps_prox"] = SINGULAR_EPS_PROX
 
     def solve(self, program: QuadraticProgram) -> QPSolution:
         """Solve with `program`'s q, b and h (the structure of the first program)."""
@@ -87,7 +99,7 @@ class DaqpSession:
                 upper,
                 lower,
                 self._sense,
-                **SETTINGS,
+                **self._settings,
             )
         except Exception as exc:  # noqa: BLE001 — report, never raise
             return QPSolution(

@@ -61,6 +61,14 @@ LIMITS_CROSS_CHECK_TOLERANCE: dict[str, float] = {
 }
 
 
+REMAINDER_CROSS_CHECK_TOLERANCE = 1e-3
+"""An infeasible answer's cross-check compares the unallocated remainder u = h − Bφ (unique):
+max|u − u_check| ≤ this · max(1, max|h|). Why so loose: along the boundary of the achievable
+set a wrench at distance d from the optimum is only ≈ d²/(2‖u‖) worse, so an interior-point
+answer with objective error ε may sit √(2‖u‖ε) away — ≈ 1.4e-4 relative for cvxpy's default
+gap 1e-8. DAQP's QP form (linear limits) is exact; its cross-check partner is not."""
+
+
 def limits_cross_check_tolerance(solver: str) -> float:
     """Relative tolerance the named backend meets on problems with active limits."""
     return LIMITS_CROSS_CHECK_TOLERANCE.get(solver, max(cross_check_tolerance(solver), 1e-6))
