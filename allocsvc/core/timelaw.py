@@ -1,20 +1,23 @@
-"""The C² time law of waypoint trajectories: local piecewise-quintic Hermite step functions.
+"""The time law of waypoint trajectories: local, C³, piecewise degree-7 Hermite step functions.
 
 A trajectory through knots t_0 < … < t_N is written in cumulative form (see `trajectory`):
-the pose is the first waypoint followed by the N segment motions, segment k scaled by β_k(t).
-β_k is the interpolant of the step data y_j = [j ≥ k] — it is 0 before knot k−1, 1 after knot
-k, so the curve passes through every waypoint — built from quintic Hermite pieces whose knot
-velocities and accelerations are the 3-point finite differences of the data (exact for
-quadratics, one-sided at free ends). A quintic Hermite piece matches value, first and second
-derivative at both ends, so every β_k is C²; the finite differences are local, so β_k varies
-only on the three segments around segment k (evaluation is O(1) per time, setup O(N)).
+the first waypoint followed by the N segment motions, segment k scaled by β_k(t). β_k is the
+interpolant of the step data y_j = [j ≥ k] — 0 up to knot k−1, 1 from knot k on, so the curve
+passes through every waypoint — made of degree-7 Hermite pieces that match value, velocity,
+acceleration and jerk at both ends of each segment. The knot derivatives are those of the
+polynomial through the `STENCIL_NODES` nearest knots (exact for quartics; a window that
+cannot be centred is shifted inwards at the ends). Hence every β_k is C³ — continuous
+accelerations and jerks, so the nominal wrenches of a plan are C¹ — and local: β_k varies
+only on the few segments around segment k, so evaluation is O(1) per time and setup O(N).
 
-At a stop knot and at a rest end, velocity and acceleration are set to zero. Between two
-stops a segment is exactly its primitive with the minimum-jerk law 10s³ − 15s⁴ + 6s⁵.
+At a stop knot and at a rest end, velocity, acceleration and jerk are zero. Between two stops
+a segment follows exactly its primitive with the law 35s⁴ − 84s⁵ + 70s⁶ − 20s⁷ (zero velocity,
+acceleration and jerk at both ends).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -22,28 +25,38 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
+IntArray = NDArray[np.int_]
 
 Ends = Literal["rest", "free"]
 
-# Coefficients of the quintic Hermite piece q(s) = Σ_p c_p s^p on s ∈ [0, 1] in terms of
-# (y0, V0, A0, y1, V1, A1) with V = h·v and A = h²·a (rows: c_0 … c_5).
-_HERMITE = np.array(
-    [
-        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
-        [-10.0, -6.0, -1.5, 10.0, -4.0, 0.5],
-        [15.0, 8.0, 1.5, -15.0, 7.0, -1.0],
-        [-6.0, -3.0, -0.5, 6.0, -3.0, 0.5],
-    ]
-)
+CONTINUITY = 3
+"""Derivatives matched at every knot: 1 (velocity) … 3 (jerk); pieces have degree 7."""
 
-STEP_OFFSETS = (-1, 0, 1, 2)
-"""Steps k = j + r, r in these offsets, whose β_k has non-zero derivatives at knot j."""
+STENCIL_NODES = 5
+"""Knots whose interpolating polynomial gives a knot's derivatives (quartic: exact to jerk)."""
 
 
-def hermite_quintic(s: Array, h: Array, data: Array, order: int) -> Array:
-    """Derivative `order` (0, 1, 2) in time of the quintic Hermite pieces at local parameter s.
+def _hermite_matrix(order: int) -> Array:
+    """Coefficients c_p of q(s) = Σ c_p s^p as a matrix over the end data (scaled derivatives).
+
+    The data are (q(0), q'(0), …, q^(order)(0), q(1), q'(1), …, q^(order)(1)); the rows of the
+    constraint matrix evaluate derivative d of s^p at s = 0 and s = 1.
+    """
+    degree = 2 * order + 1
+    constraints = np.zeros((degree + 1, degree + 1))
+    for end, s in enumerate((0.0, 1.0)):
+        for d in range(order + 1):
+            for p in range(d, degree + 1):
+                falling = math.perm(p, d)
+                constraints[end * (order + 1) + d, p] = falling * s ** (p - d)
+    return np.asarray(np.linalg.inv(constraints), dtype=float)
+
+
+_HERMITE = _hermite_matrix(CONTINUITY)
+
+
+def hermite(s: Array, h: Array, data: Array, order: int) -> Array:
+    """Time derivative `order` of the Hermite pieces at local parameter s.
 
     Parameters
     ----------
@@ -52,17 +65,16 @@ def hermite_quintic(s: Array, h: Array, data: Array, order: int) -> Array:
     h
         Segment duration [s], shape (K,).
     data
-        (y0, v0, a0, y1, v1, a1) per time in physical units (v per second, a per second²),
-        shape (K, 6).
+        Per time, the value and the time derivatives 1 … `CONTINUITY` at the segment's start,
+        then the same at its end, in physical units (per second^d), shape (K, 2·CONTINUITY + 2).
     order
-        0: value, 1: first derivative [1/s], 2: second derivative [1/s²].
+        0: value, 1: first derivative [1/s], 2: second [1/s²], … .
     """
-    scaled = data * np.stack([np.ones_like(h), h, h * h, np.ones_like(h), h, h * h], axis=1)
-    coeffs = scaled @ _HERMITE.T  # (K, 6): c_0 … c_5
-    powers = np.arange(6)
-    factor = np.ones(6)
-    for r in range(order):
-        factor = factor * np.clip(powers - r, 0, None)
+    m = CONTINUITY + 1
+    scale = h[:, None] ** np.tile(np.arange(m), 2)[None, :]  # derivative d in s is h^d · in t
+    coeffs = (data * scale) @ _HERMITE.T
+    powers = np.arange(coeffs.shape[1])
+    factor = np.array([math.perm(int(p), order) for p in powers], dtype=float)
     exponents = np.clip(powers - order, 0, None)
     basis = factor[None, :] * s[:, None] ** exponents[None, :]
     return np.asarray(np.sum(coeffs * basis, axis=1) / h**order, dtype=float)
@@ -76,29 +88,50 @@ class StepBasis:
     ----------
     knots_s
         t_0 < … < t_N [s], shape (N + 1,).
-    velocities, accelerations
-        β̇_{j+r}(t_j) [1/s] and β̈_{j+r}(t_j) [1/s²] for r in `STEP_OFFSETS`, shape (N + 1, 4);
-        every other step has zero derivatives at knot j.
+    window_start
+        First knot of each knot's stencil, shape (N + 1,).
+    weights
+        weights[j, d − 1, c]: derivative d ∈ 1 … `CONTINUITY` at knot j of the polynomial
+        through knots window_start[j] + c [1/s^d], shape (N + 1, CONTINUITY, nodes); zero at
+        stops and rest ends.
     """
 
     knots_s: Array
-    velocities: Array
-    accelerations: Array
+    window_start: IntArray
+    weights: Array
 
     @property
     def n_segments(self) -> int:
         """N, the number of segments (steps)."""
         return int(self.knots_s.size - 1)
 
-    def segment_of(self, times_s: Array) -> Array:
-        """Index j of the segment [t_j, t_{j+1}] holding each time (the last one holds t_N)."""
+    @property
+    def steps_per_segment(self) -> int:
+        """How many consecutive steps may vary on one segment (the rest are 0 or 1 there)."""
+        nodes = self.weights.shape[2]
+        shift = int(np.max(np.diff(self.window_start))) if self.n_segments > 1 else 0
+        return min(shift + nodes - 1, self.n_segments)
+
+    def segment_of(self, times_s: Array) -> IntArray:
+        """Index j of the segment [t_j, t_{j+1}] holding each time (the last holds t_N)."""
         index = np.searchsorted(self.knots_s, times_s, side="right") - 1
-        return np.clip(index, 0, self.n_segments - 1)
+        return np.asarray(np.clip(index, 0, self.n_segments - 1), dtype=int)
 
-    def evaluate(self, times_s: ArrayLike, offset: int) -> tuple[Array, Array, Array]:
-        """β_k, β̇_k [1/s], β̈_k [1/s²] for k = j + offset, j the segment of each time.
+    def first_step(self, segments: IntArray) -> IntArray:
+        """The first step that may vary on each segment; every step before it is 1 there."""
+        return np.asarray(self.window_start[segments] + 1, dtype=int)
 
-        Only offsets 0, 1, 2 vary on segment j; steps below are 1, above are 0 there.
+    def knot_derivatives(self, knots: IntArray, steps: IntArray) -> Array:
+        """Derivatives 1 … `CONTINUITY` of β_step at the given knots, shape (K, CONTINUITY).
+
+        Zero for steps outside 1 … N, since derivative weights sum to zero.
+        """
+        nodes = self.window_start[knots][:, None] + np.arange(self.weights.shape[2])[None, :]
+        step_values = (nodes >= steps[:, None]).astype(float)  # y_i = [i ≥ k]
+        return np.asarray(np.einsum("kdc,kc->kd", self.weights[knots], step_values), dtype=float)
+
+    def evaluate(self, times_s: ArrayLike, steps: ArrayLike) -> tuple[Array, Array, Array]:
+        """β_k, β̇_k [1/s], β̈_k [1/s²] at each time, k the step given per time.
 
         Raises
         ------
@@ -106,43 +139,55 @@ class StepBasis:
             If a time lies outside [t_0, t_N].
         """
         t = np.atleast_1d(np.asarray(times_s, dtype=float))
+        k = np.broadcast_to(np.asarray(steps, dtype=int), t.shape)
         if t.size and (t.min() < self.knots_s[0] or t.max() > self.knots_s[-1]):
             raise ValueError("time outside the trajectory's span")
         j = self.segment_of(t)
         h = self.knots_s[j + 1] - self.knots_s[j]
         s = np.clip((t - self.knots_s[j]) / h, 0.0, 1.0)
-        r0 = STEP_OFFSETS.index(offset)  # k = j + offset seen from knot j
-        r1 = STEP_OFFSETS.index(offset - 1)  # the same k seen from knot j + 1
-        data = np.stack(
+        data = np.concatenate(
             [
-                np.full_like(t, 1.0 if offset <= 0 else 0.0),
-                self.velocities[j, r0],
-                self.accelerations[j, r0],
-                np.full_like(t, 1.0 if offset <= 1 else 0.0),
-                self.velocities[j + 1, r1],
-                self.accelerations[j + 1, r1],
+                (j >= k).astype(float)[:, None],
+                self.knot_derivatives(j, k),
+                (j + 1 >= k).astype(float)[:, None],
+                self.knot_derivatives(j + 1, k),
             ],
             axis=1,
         )
-        return (
-            hermite_quintic(s, h, data, 0),
-            hermite_quintic(s, h, data, 1),
-            hermite_quintic(s, h, data, 2),
-        )
+        return hermite(s, h, data, 0), hermite(s, h, data, 1), hermite(s, h, data, 2)
 
 
-def derivative_stencils(
+def derivative_weights(nodes_s: Array, at_s: float, order: int) -> Array:
+    """Weights w[d − 1, c] with Σ_c w·y_c = derivative d at `at_s` of the polynomial through
+    the nodes (d = 1 … order) [1/s^d]; exact for polynomials of degree < len(nodes)."""
+    scale = float(np.max(np.abs(nodes_s - at_s))) or 1.0
+    x = (nodes_s - at_s) / scale
+    vandermonde = x[:, None] ** np.arange(x.size)[None, :]
+    inverse = np.linalg.inv(vandermonde)  # row p: coefficient of x^p
+    weights = np.zeros((order, x.size))
+    for d in range(1, min(order, x.size - 1) + 1):
+        weights[d - 1] = math.factorial(d) * inverse[d] / scale**d
+    return weights
+
+
+def step_basis(
     knots_s: ArrayLike, stops: ArrayLike | None = None, ends: Ends = "rest"
-) -> tuple[Array, Array, Array]:
-    """3-point finite-difference stencils for the knot velocities and accelerations.
+) -> StepBasis:
+    """The C³ step functions β_k of knots t_0 < … < t_N (module docstring).
 
-    v_j = Σ_c wv[j, c]·y[idx[j, c]] and a_j = Σ_c wa[j, c]·y[idx[j, c]] are exact for
-    quadratics; central at interior knots, one-sided at free ends, zero at stops and rest ends.
+    Parameters
+    ----------
+    knots_s
+        Waypoint times [s], strictly increasing, at least two.
+    stops
+        Per knot: True to stop there (velocity, acceleration, jerk zero).
+    ends
+        ``rest``: stop at t_0 and t_N; ``free``: shifted-window estimates there.
 
-    Returns
-    -------
-    idx, wv, wa
-        Shapes (N + 1, 3): knot indices, velocity weights [1/s], acceleration weights [1/s²].
+    Raises
+    ------
+    ValueError
+        Fewer than two knots, or times not strictly increasing.
     """
     t = np.asarray(knots_s, dtype=float)
     n = t.size - 1
@@ -153,60 +198,11 @@ def derivative_stencils(
     stop = np.zeros(n + 1, dtype=bool) if stops is None else np.asarray(stops, dtype=bool).copy()
     if ends == "rest":
         stop[0] = stop[-1] = True
-    idx = np.zeros((n + 1, 3), dtype=int)
-    wv = np.zeros((n + 1, 3))
-    wa = np.zeros((n + 1, 3))
+    nodes = min(STENCIL_NODES, n + 1)
+    window_start = np.clip(np.arange(n + 1) - nodes // 2, 0, n + 1 - nodes).astype(int)
+    weights = np.zeros((n + 1, CONTINUITY, nodes))
     for j in range(n + 1):
-        if j in (0, n):
-            if n == 1:  # two knots: the chord, no curvature
-                idx[j] = (0, 1, 1)
-                wv[j] = (-1.0 / (t[1] - t[0]), 1.0 / (t[1] - t[0]), 0.0)
-            else:
-                lo = 0 if j == 0 else n - 2
-                idx[j] = (lo, lo + 1, lo + 2)
-                wv[j], wa[j] = _quadratic_weights(t[lo : lo + 3], t[j])
-        else:
-            idx[j] = (j - 1, j, j + 1)
-            wv[j], wa[j] = _quadratic_weights(t[j - 1 : j + 2], t[j])
-        if stop[j]:
-            wv[j] = 0.0
-            wa[j] = 0.0
-    return idx, wv, wa
-
-
-def _quadratic_weights(nodes: Array, at: float) -> tuple[Array, Array]:
-    """Weights of the first and second derivative at `at` of the quadratic through 3 nodes."""
-    x0, x1, x2 = nodes
-    # Derivatives of the Lagrange basis polynomials ℓ_i(x) = Π_{m≠i} (x − x_m)/(x_i − x_m).
-    denominators = np.array([(x0 - x1) * (x0 - x2), (x1 - x0) * (x1 - x2), (x2 - x0) * (x2 - x1)])
-    others = [(x1, x2), (x0, x2), (x0, x1)]
-    first = np.array([(2 * at - a - b) for a, b in others]) / denominators
-    second = 2.0 / denominators
-    return first, second
-
-
-def step_basis(
-    knots_s: ArrayLike, stops: ArrayLike | None = None, ends: Ends = "rest"
-) -> StepBasis:
-    """The C² step functions β_k of knots t_0 < … < t_N (module docstring).
-
-    Parameters
-    ----------
-    knots_s
-        Waypoint times [s], strictly increasing, at least two.
-    stops
-        Per knot: True to stop there (v = a = 0); interior knots only matter.
-    ends
-        ``rest``: v = a = 0 at t_0 and t_N; ``free``: one-sided finite differences there.
-    """
-    t = np.asarray(knots_s, dtype=float)
-    idx, wv, wa = derivative_stencils(t, stops, ends)
-    n = t.size - 1
-    j = np.arange(n + 1)[:, None, None]
-    k = j + np.asarray(STEP_OFFSETS)[None, :, None]
-    # y_i of step k is [i ≥ k]; steps outside 1 … N do not exist (their rows are zero).
-    step_values = (idx[:, None, :] >= k).astype(float)
-    exists = ((k >= 1) & (k <= n)).astype(float)[:, :, 0]
-    velocities = np.einsum("jrc,jc->jr", step_values, wv) * exists
-    accelerations = np.einsum("jrc,jc->jr", step_values, wa) * exists
-    return StepBasis(knots_s=t, velocities=velocities, accelerations=accelerations)
+        if not stop[j]:
+            window = t[window_start[j] : window_start[j] + nodes]
+            weights[j] = derivative_weights(window, float(t[j]), CONTINUITY)
+    return StepBasis(knots_s=t, window_start=window_start, weights=weights)

@@ -5,7 +5,7 @@ the task frame R, the velocity of L's origin and L's angular velocity ω, and th
 (classical) acceleration of L's origin and ω̇ — all in task axes.
 
 Waypoints are joined in cumulative form (Kim, Kim & Shin 1995 style, with interpolating basis
-functions): with segment motions Δ_k from waypoint k−1 to k and the C² step functions β_k of
+functions): with segment motions Δ_k from waypoint k−1 to k and the C³ step functions β_k of
 `timelaw`,
 
 - ``decoupled``: p(t) = p_0 + Σ_k β_k(t)·(p_k − p_{k−1}),  R(t) = R_0 · Π_k exp(β_k(t)·ω_k),
@@ -154,7 +154,7 @@ def _rotate_transposed(rotations: Array, vectors: Array) -> Array:
 
 
 class WaypointTrajectory:
-    """A C² load-frame trajectory through waypoints (module docstring).
+    """A C³ load-frame trajectory through waypoints (module docstring).
 
     Parameters
     ----------
@@ -185,9 +185,9 @@ class WaypointTrajectory:
         transforms = [w.transform_load_to_task for w in waypoints]
         self._rotations = np.array([tr.rotation for tr in transforms])
         self._positions = np.array([tr.translation for tr in transforms])
-        # Segment motions, padded: step 0 and steps N+1, N+2 are zero so that segment j always
-        # composes steps j, j+1, j+2 onto waypoint j−1 (waypoint −1 := waypoint 0).
-        self._steps = np.zeros((n + 2, 6))
+        # Segment motions Δ_1 … Δ_N, padded with zero steps after N so that every segment
+        # composes `steps_per_segment` steps onto the waypoint before its first varying step.
+        self._steps = np.zeros((n + 1 + self.basis.steps_per_segment, 6))
         for k in range(1, n):
             if interpolation == "screw":
                 self._steps[k] = pin.log6(transforms[k - 1].actInv(transforms[k])).vector
@@ -214,8 +214,8 @@ class WaypointTrajectory:
             If a time lies outside [t_0, t_N].
         """
         t = np.atleast_1d(np.asarray(times_s, dtype=float))
-        j = self.basis.segment_of(t)
-        base = np.maximum(j - 1, 0)
+        first = self.basis.first_step(self.basis.segment_of(t))
+        base = first - 1  # every step up to `base` is complete (β = 1) on this segment
         rotation = self._rotations[base].copy()
         position = self._positions[base].copy()
         # Body-frame twist of the composed motion and its derivative (origin velocity, ω).
@@ -223,9 +223,9 @@ class WaypointTrajectory:
         body_twist_rate = np.zeros((t.size, 6))
         linear_velocity = np.zeros((t.size, 3))
         linear_acceleration = np.zeros((t.size, 3))
-        for offset in (0, 1, 2):
-            beta, beta_rate, beta_rate2 = self.basis.evaluate(t, offset)
-            step = self._steps[j + offset]
+        for offset in range(self.basis.steps_per_segment):
+            beta, beta_rate, beta_rate2 = self.basis.evaluate(t, first + offset)
+            step = self._steps[first + offset]
             if self.interpolation == "screw":
                 rotation_e, translation_e = _exp6(beta[:, None] * step)
             else:

@@ -1,12 +1,12 @@
-"""Load trajectories: pass-through, C² at waypoints, no stop unless asked, primitives, samples.
+"""Load trajectories: pass-through, C²/C³ at waypoints, no stop unless asked, primitives, samples.
 
 Tolerances: pass-through is exact up to rounding of a few exp/products, 1e-12. Continuity at
 a knot t_j compares one-sided values at t_j ∓ ε, ε = 1e-7 s: a continuous quantity moves by
 at most 2ε·max|next derivative| ≲ 1e-4 here, while a jump in acceleration would be O(1).
 The centred differences across a knot (δ = 1e-5 s) equal the acceleration to within
-δ·|jerk jump|/4 ≲ 2e-3 — the time law is C², not C³, so jerk may jump at a waypoint (up to
-~500 m/s³ on these short random segments) — plus rounding 1e-16·|p|/δ² ≈ 1e-5; checked at
-1e-2, where a C¹-only curve would miss by half its acceleration jump, O(1).
+δ²·|snap|/12 plus rounding 1e-16·|p|/δ² ≈ 1e-5; checked at 1e-3, where a C¹-only curve
+would miss by half its acceleration jump, O(1). The time law is C³: the pieces on either side
+of a knot agree there in value, velocity, acceleration and jerk to 1e-9 relative (rounding).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from allocsvc.core.timelaw import derivative_stencils, hermite_quintic, step_basis
+from allocsvc.core.timelaw import CONTINUITY, derivative_weights, hermite, step_basis
 from allocsvc.core.trajectory import (
     LoadFrameStates,
     Waypoint,
@@ -74,15 +74,15 @@ def test_is_c2_at_interior_waypoints(seed: int, interpolation: str) -> None:
     second = (
         plus.positions_in_task - 2 * at.positions_in_task + minus.positions_in_task
     ) / delta**2
-    assert np.max(np.abs(second - at.accelerations_in_task)) < 1e-2
+    assert np.max(np.abs(second - at.accelerations_in_task)) < 1e-3
     omega_rate = (plus.angular_velocities_in_task - minus.angular_velocities_in_task) / (2 * delta)
-    assert np.max(np.abs(omega_rate - at.angular_accelerations_in_task)) < 1e-2
+    assert np.max(np.abs(omega_rate - at.angular_accelerations_in_task)) < 1e-3
 
 
 def test_does_not_stop_at_interior_waypoints_unless_asked() -> None:
     line = [Waypoint(float(t), pin.SE3(np.eye(3), np.array([t, 0.0, 0.0]))) for t in range(4)]
     states = WaypointTrajectory(line).evaluate([1.0, 2.0])
-    # The 3-point finite differences are exact for a uniform motion: full speed, no braking.
+    # The knot derivatives are exact for a uniform motion: full speed, no braking.
     assert np.allclose(states.velocities_in_task, [[1, 0, 0], [1, 0, 0]], atol=1e-14)
     assert np.allclose(states.accelerations_in_task, 0.0, atol=1e-14)
     stopped = [Waypoint(w.time_s, w.transform_load_to_task, stop=w.time_s == 1.0) for w in line]
@@ -99,7 +99,8 @@ def test_between_two_stops_a_segment_is_line_plus_slerp_or_a_screw(seed: int) ->
     a, b = random_pose(rng), random_pose(rng)
     b = pin.SE3(a.rotation @ pin.exp3(pin.log3(a.rotation.T @ b.rotation) * 0.7), b.translation)
     times = np.linspace(0.0, 2.0, 9)
-    law = 10 * (times / 2) ** 3 - 15 * (times / 2) ** 4 + 6 * (times / 2) ** 5  # minimum jerk
+    tau = times / 2
+    law = 35 * tau**4 - 84 * tau**5 + 70 * tau**6 - 20 * tau**7  # rest to rest, C³
     decoupled = WaypointTrajectory([Waypoint(0.0, a), Waypoint(2.0, b)]).evaluate(times)
     screw = WaypointTrajectory([Waypoint(0.0, a), Waypoint(2.0, b)], "screw").evaluate(times)
     qa, qb = pin.Quaternion(a.rotation), pin.Quaternion(b.rotation)
@@ -123,39 +124,78 @@ def test_batched_exp6_equals_pinocchio() -> None:
         assert np.allclose(translations[k], expected.translation, atol=1e-14)
 
 
-def test_min_jerk_numbers_for_two_waypoints_at_rest() -> None:
+def test_rest_to_rest_numbers_for_two_waypoints() -> None:
+    # s = 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷, τ = t/2: s(¼) = 1156/16384, ṡ = 140τ³(1−τ)³/2,
+    # s̈ = 420τ²(1−τ)²(1−2τ)/4.
     basis = step_basis([0.0, 2.0])
     value, rate, rate2 = basis.evaluate(np.array([0.0, 0.5, 1.0, 1.5, 2.0]), 1)
-    assert np.allclose(value, [0, 0.103515625, 0.5, 0.896484375, 1], atol=1e-15)
-    assert np.allclose(rate, [0, 0.52734375, 0.9375, 0.52734375, 0], atol=1e-15)
-    assert np.allclose(rate2, [0, 1.40625, 0, -1.40625, 0], atol=1e-14)
+    assert np.allclose(value, [0, 1156 / 16384, 0.5, 1 - 1156 / 16384, 1], atol=1e-14)
+    assert np.allclose(rate, [0, 0.46142578125, 1.09375, 0.46142578125, 0], atol=1e-13)
+    assert np.allclose(rate2, [0, 1.845703125, 0, -1.845703125, 0], atol=1e-12)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_hermite_pieces_match_their_end_data(seed: int) -> None:
     rng = np.random.default_rng(30 + seed)
-    data = rng.normal(size=(4, 6))
+    m = CONTINUITY + 1
+    data = rng.normal(size=(4, 2 * m))
     h = rng.uniform(0.1, 3.0, 4)
-    for order, (first, second) in enumerate([(0, 3), (1, 4), (2, 5)]):
-        assert np.allclose(hermite_quintic(np.zeros(4), h, data, order), data[:, first])
-        assert np.allclose(hermite_quintic(np.ones(4), h, data, order), data[:, second])
+    for order in range(m):
+        assert np.allclose(hermite(np.zeros(4), h, data, order), data[:, order])
+        assert np.allclose(hermite(np.ones(4), h, data, order), data[:, m + order])
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("ends", ["rest", "free"])
-def test_stencils_are_exact_for_quadratics(seed: int, ends: str) -> None:
+def test_step_functions_are_c3_at_every_knot(seed: int, ends: str) -> None:
+    rng = np.random.default_rng(60 + seed)
+    knots = np.concatenate([[0.0], np.cumsum(rng.uniform(0.2, 2.0, 7))])
+    basis = step_basis(knots, stops=rng.integers(0, 2, knots.size).astype(bool), ends=ends)  # type: ignore[arg-type]
+
+    def derivative(segment: int, local_s: float, k: int, order: int) -> float:
+        """Derivative `order` of β_k on one piece, evaluated on that piece at local_s."""
+        j, steps = np.array([segment]), np.array([k])
+        h = basis.knots_s[j + 1] - basis.knots_s[j]
+        data = np.concatenate(
+            [
+                (j >= steps).astype(float)[:, None],
+                basis.knot_derivatives(j, steps),
+                (j + 1 >= steps).astype(float)[:, None],
+                basis.knot_derivatives(j + 1, steps),
+            ],
+            axis=1,
+        )
+        return float(hermite(np.array([local_s]), h, data, order)[0])
+
+    for k in range(1, knots.size):
+        for knot in range(1, knots.size - 1):
+            for order in range(CONTINUITY + 1):
+                left = derivative(knot - 1, 1.0, k, order)  # the piece before the knot
+                right = derivative(knot, 0.0, k, order)  # the piece after it
+                assert abs(left - right) <= 1e-9 * (1 + abs(left)), (k, knot, order)
+            assert abs(derivative(knot, 0.0, k, 0) - float(knot >= k)) < 1e-15  # passes
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("ends", ["rest", "free"])
+def test_knot_derivatives_are_exact_for_quartics(seed: int, ends: str) -> None:
     rng = np.random.default_rng(40 + seed)
     knots = np.cumsum(rng.uniform(0.1, 2.0, 8))
-    c0, c1, c2 = rng.normal(size=3)
-    values = c0 + c1 * knots + c2 * knots**2
-    idx, wv, wa = derivative_stencils(knots, ends=ends)  # type: ignore[arg-type]
-    velocity = np.sum(wv * values[idx], axis=1)
-    acceleration = np.sum(wa * values[idx], axis=1)
+    c = rng.normal(size=5)
+    values = np.polynomial.polynomial.polyval(knots, c)
+    exact = [
+        np.polynomial.polynomial.polyval(knots, np.polynomial.polynomial.polyder(c, d))
+        for d in (1, 2, 3)
+    ]
+    basis = step_basis(knots, ends=ends)  # type: ignore[arg-type]
+    nodes = basis.window_start[:, None] + np.arange(basis.weights.shape[2])[None, :]
+    estimate = np.einsum("jdc,jc->jd", basis.weights, values[nodes])
     inner = slice(None) if ends == "free" else slice(1, -1)
-    assert np.allclose(velocity[inner], (c1 + 2 * c2 * knots)[inner])
-    assert np.allclose(acceleration[inner], 2 * c2)
+    for d in range(3):
+        assert np.allclose(estimate[inner, d], exact[d][inner], rtol=1e-8, atol=1e-8)
     if ends == "rest":
-        assert velocity[0] == velocity[-1] == acceleration[0] == acceleration[-1] == 0.0
+        assert np.all(estimate[[0, -1]] == 0.0)
+    assert np.allclose(derivative_weights(np.array([0.0, 1.0]), 0.0, 3), [[-1, 1], [0, 0], [0, 0]])
 
 
 def test_sample_grid_includes_the_end() -> None:
