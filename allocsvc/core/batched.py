@@ -402,7 +402,7 @@ def solve_batch(
     pos, c, h, cost = check_batch(grapple_positions, com, required_wrench, cost_diagonal)
     k, n = pos.shape[:2]
     out, residual = _outputs(k, n, out, residual)
-    step = k if chunk is None else max(1, int(chunk))
+    step = max(1, k if chunk is None else int(chunk))
     if not HAVE_NUMBA:
         for start in range(0, max(k, 1), step):
             part = slice(start, min(k, start + step))

@@ -1,0 +1,59 @@
+"""``allocsvc bench --quick`` runs and prints every row of issue 8 (no timing assertions)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROW_MARKERS = (
+    "one problem in-process",
+    "same geometry, new h",
+    "batched closed form n=2, diag costs",
+    "batched closed form n=2 vs a cvxpy loop",
+    "batched closed form n=4, diag costs",
+    "batched closed form n=4 vs a cvxpy loop",
+    "pure-numpy fallback",
+    "peak extra memory",
+    "numba JIT compile, cold cache",
+    "CLI solve .npz end to end",
+    "JSON Lines solve",
+    "service 2-arm solve, sequential round trip p50, cross-check ON",
+    "service 2-arm solve, sequential round trip p50, cross-check OFF",
+    "service throughput, 8 concurrent clients",
+    "service batch of",
+)
+
+
+@pytest.mark.timeout(900)
+def test_bench_quick_prints_every_row(tmp_path: Path) -> None:
+    report = tmp_path / "bench.json"
+    result = subprocess.run(
+        [sys.executable, "-m", "allocsvc.cli", "bench", "--quick", "--json", str(report)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    for marker in ROW_MARKERS:
+        assert marker in result.stdout, f"row {marker!r} missing:\n{result.stdout}"
+    data = json.loads(report.read_text())
+    assert data["quick"] is True and data["machine"]["nproc"]
+    figures = [row["figure"] for row in data["rows"]]
+    assert all(any(marker in f for f in figures) for marker in ROW_MARKERS)
+    for row in data["rows"]:
+        assert row["value"] == row["value"]  # not NaN
+
+
+def test_bench_plot_draws_a_png(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    from allocsvc.bench.plot import ARM_COUNTS, plot_solver_times
+
+    target = tmp_path / "times.png"
+    plot_solver_times(str(target), quick=True)
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(ARM_COUNTS) >= 4
