@@ -12,7 +12,7 @@ import logging
 import sys
 from collections.abc import Sequence
 
-SUBCOMMAND_MODULES: tuple[str, ...] = ("batch", "motion", "serve", "query")
+SUBCOMMAND_MODULES: tuple[str, ...] = ("batch", "motion", "serve", "query", "bench")
 """Modules under `allocsvc.cli` that add subcommands, in the order ``--help`` lists them."""
 
 
