@@ -1,0 +1,168 @@
+"""``allocsvc-compliance``: run a scenario against a running allocsvc service.
+
+    allocsvc-compliance --connect tcp/127.0.0.1:7447 --scenario squeeze --duration 2 \
+        [--no-internal-compliance] [--report FILE.json] [--plot FILE.png] [--compare]
+
+Exit codes: 0 the run finished; 1 the service (or an effector node) is unreachable, refused a
+request or answered outside the contract — one ``allocsvc-compliance: error: ...`` line on stderr,
+never a silent fallback; 2 bad arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from .controller import LAWS, ControlOptions
+from .effector import VirtualRobot
+from .effector_node import DEFAULT_NAMESPACE, RemoteRobot
+from .plot import PlotUnavailable, plot_reports
+from .report import build_report, summary_lines
+from .scenarios import SCENARIOS, ModellingErrors, make_scenario
+from .service_client import ServiceClient, ServiceError, ServiceUnreachable
+from .simulation import make_robots, simulate
+
+PROG = "allocsvc-compliance"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser."""
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description=(
+            "Simulated ideal effectors on one rigid load, driven through allocsvc over Zenoh: "
+            "internal compliance (counter-active wrenches from allocsvc/decompose driven to zero) "
+            "and external compliance (contact force) — Bruhm 1985, section V."
+        ),
+    )
+    parser.add_argument(
+        "--connect",
+        action="append",
+        required=True,
+        metavar="ENDPOINT",
+        help="Zenoh endpoint of the allocsvc service, e.g. tcp/127.0.0.1:7447 (repeatable)",
+    )
+    parser.add_argument("--scenario", choices=SCENARIOS, required=True)
+    parser.add_argument(
+        "--duration", type=float, required=True, metavar="S", help="simulated time [s]"
+    )
+    parser.add_argument(
+        "--no-internal-compliance",
+        action="store_true",
+        help="pure position control (+ nominal feed-forward): the baseline that squeezes",
+    )
+    parser.add_argument(
+        "--compare",
+        action="store_true",
+        help="run with and without internal compliance; report and plot both",
+    )
+    parser.add_argument("--law", choices=LAWS, default="damper", help="internal compliance law")
+    parser.add_argument(
+        "--query-rate",
+        type=float,
+        default=100.0,
+        metavar="HZ",
+        help="service queries per simulated second, each a solve and a decompose batch "
+        "(default 100; 1000 = every control tick)",
+    )
+    parser.add_argument("--report", metavar="FILE.json", help="write the JSON report here")
+    parser.add_argument("--plot", metavar="FILE.png", help="plot the counter-active force here")
+    parser.add_argument("--prefix", default="allocsvc", help="the service's key prefix")
+    parser.add_argument("--timeout", type=float, default=5.0, metavar="S", help="per query [s]")
+    parser.add_argument(
+        "--seed", type=int, default=6, help="seed of the modelling-error directions"
+    )
+    parser.add_argument(
+        "--remote-effector",
+        action="append",
+        default=[],
+        metavar="NAME=ENDPOINT",
+        help="drive robot NAME through its effector node at ENDPOINT "
+        "(allocsvc-compliance-effector) instead of in process (repeatable)",
+    )
+    return parser
+
+
+def _remote_robots(specs: list[str], names: tuple[str, ...]) -> dict[str, VirtualRobot]:
+    robots: dict[str, VirtualRobot] = {}
+    for spec in specs:
+        name, _, endpoint = spec.partition("=")
+        if name not in names or not endpoint:
+            raise ValueError(
+                f"--remote-effector {spec!r}: expected NAME=ENDPOINT, NAME one of {names}"
+            )
+        robots[name] = RemoteRobot(name, [endpoint], DEFAULT_NAMESPACE)
+    return robots
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Run what `args` ask for; return the report (raises on service trouble)."""
+    scenario = make_scenario(args.scenario, ModellingErrors(seed=args.seed))
+    if args.duration <= scenario.settle_time_s + 0.05:
+        raise ValueError(
+            f"--duration must exceed the settling time {scenario.settle_time_s:g} s "
+            f"of {args.scenario} (figures are taken after it)"
+        )
+    dt = ControlOptions().dt_s
+    query_every = max(1, round(1.0 / (args.query_rate * dt)))
+    variants = [True, False] if args.compare else [not args.no_internal_compliance]
+    reports = []
+    for internal in variants:
+        options = ControlOptions(
+            query_every=query_every, internal_compliance=internal, law=args.law
+        )
+        with ServiceClient(args.connect, args.prefix, args.timeout) as client:
+            info = client.info()
+            remote = _remote_robots(args.remote_effector, scenario.arm_names)
+            robots = make_robots(scenario, remote)
+            try:
+                coordinator, log = simulate(scenario, client, options, args.duration, robots)
+            finally:
+                for robot in robots:
+                    robot.close()
+            reports.append(
+                build_report(
+                    scenario, options, coordinator, log, client, args.duration, info, sorted(remote)
+                )
+            )
+    for report in reports:
+        print("\n".join(summary_lines(report)))
+    if args.plot:
+        plot_reports(reports, args.plot)
+    if not args.compare:
+        return reports[0]
+    with_ic, without = reports
+    ratio = without["counteractive_force_rms"] / max(with_ic["counteractive_force_rms"], 1e-300)
+    print(f"  => counter-active force rms {ratio:.0f}x lower with internal compliance")
+    return {
+        "scenario": args.scenario,
+        "compare": True,
+        "counteractive_force_rms_ratio": ratio,
+        "with_internal_compliance": with_ic,
+        "without_internal_compliance": without,
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        report = run(args)
+    except (ServiceUnreachable, ServiceError, PlotUnavailable) as exc:
+        sys.stderr.write(f"{PROG}: error: {exc}\n")
+        return 1
+    except ValueError as exc:
+        sys.stderr.write(f"{PROG}: error: {exc}\n")
+        return 2
+    if args.report:
+        with open(args.report, "w", encoding="utf-8") as out:
+            json.dump(report, out, indent=1)
+            out.write("\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

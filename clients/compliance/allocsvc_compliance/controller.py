@@ -1,0 +1,416 @@
+"""The coordinator: nominal commands from the service, internal and external active compliance.
+
+Every control tick (1 kHz) it reads the n robot states, and every `query_every` ticks it queries
+the service (the *query ticks*):
+
+1. ``solve`` — one batch, sent without waiting: the nominal wrenches φ_nom for the planned
+   load state two query periods ahead (with the scenario's limits, e.g. friction, so it may
+   squeeze), plus a closed-form item with ``return_distribution`` for D at the commanded load
+   pose of the next query tick. It is collected one period later, when both are first needed
+   (the plan is known ahead), so the loop never waits for solve. φ_nom is interpolated
+   linearly between knots, and from D the counter-active projector P⁻ = I − D (DᵀCD)⁻¹ DᵀC is
+   built — refreshed every query period as the load moves and turns.
+2. ``decompose`` — the measured wrenches (wrist sensors, negated and turned into task axes with
+   the *modelled* base frames) split physically relative to φ_nom; on query ticks the service's
+   counter-active part φ⁻ is what the law uses, in between P⁻ (φ_meas − φ_nom).
+
+Internal compliance (paper § V, Mason's methods), per arm i, task axes at the grapple origin,
+W = diag(k_t I₃, k_r I₃) the grasp stiffness:
+
+- generalized damper (rate-servoed, the default): ẋ_i = −K_d⁻¹ φ⁻_i with K_d = τ W;
+- generalized spring (position-servoed): Δx_i = −K⁻¹ φ⁻_i with K = W / g, executed by a servo
+  with time constant τ_s: d(Δx_i)/dt = (−K⁻¹ φ⁻_i − Δx_i) / τ_s.
+
+With K_d ∝ W, ẋ ∈ W⁻¹ null B: the correction changes no net wrench on the load (B W ẋ ∝ B φ⁻ = 0)
+and every counter-active mode decays with the one time constant τ. The damper drives φ⁻ to zero
+(integral action); the spring leaves φ⁻₀ / (1 + g).
+
+External compliance (``wall``): Mason's hybrid law at load level — along the wall normal n the
+commanded load position moves by a generalized damper, ṡ = (F_c − F̂) / b_e, with F̂ = n·(Σ f_i +
+m g − m a_c) from the same sensed wrenches; the other five directions follow the plan. The
+resulting load command is mapped to the n effectors by eq. 2, and the commanded contact force
+enters solve as ``task_wrench`` (feed-forward).
+
+Every hand command is eq. 2 with the modelled frames, H_i = Base_i⁻¹ · L · G_i, moved by the
+feed-forward W⁻¹ φ_nom,i (so the grasp springs carry the nominal wrench) plus the compliance
+correction, in motion mode in all six directions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .effector import EffectorCommand, EffectorState
+from .scenarios import GRAVITY_IN_TASK, Scenario
+from .service_client import PendingQuery, ServiceClient
+from .spatial import FloatArray, Pose, cross3, rotation_from_rotvec
+from .trajectory import LoadSample
+from .wire import (
+    arm_wrenches,
+    counteractive_projector,
+    decompose_request,
+    distribution,
+    distribution_request,
+    solve_request,
+)
+
+LAWS: tuple[str, ...] = ("damper", "spring")
+
+
+@dataclass(frozen=True)
+class ControlOptions:
+    """Gains and rates of the coordinator.
+
+    Attributes
+    ----------
+    dt_s
+        Control period [s] (the simulation's step too).
+    query_every
+        Ticks between service queries (10 → 100 Hz at 1 kHz).
+    internal_compliance
+        False: pure position control with the nominal feed-forward (the baseline).
+    law
+        ``damper`` or ``spring`` (see the module docstring).
+    damper_time_constant_s
+        τ of the damper law: K_d = τ W [s].
+    spring_gain
+        g of the spring law: K = W / g [-].
+    spring_servo_time_s
+        τ_s of the position servo executing the spring law [s].
+    wall_damping_ns_per_m
+        b_e of the external generalized damper [N s/m].
+    wall_filter_time_s
+        Time constant of the first-order filter on the contact-force estimate [s]: the sensed
+        wrenches also carry the load's unplanned inertial forces (the grasp-spring modes).
+    """
+
+    dt_s: float = 1e-3
+    query_every: int = 10
+    internal_compliance: bool = True
+    law: str = "damper"
+    damper_time_constant_s: float = 0.007
+    spring_gain: float = 200.0
+    spring_servo_time_s: float = 1.0
+    wall_damping_ns_per_m: float = 1500.0
+    wall_filter_time_s: float = 0.01
+
+    def gains(self) -> dict[str, Any]:
+        """The gains for the report, with units."""
+        return {
+            "law": self.law if self.internal_compliance else "none (position control)",
+            "damper_time_constant_s": self.damper_time_constant_s,
+            "damper_K_d": "tau * W (W = grasp stiffness diag(k_t I3, k_r I3))",
+            "spring_gain": self.spring_gain,
+            "spring_K": "W / spring_gain",
+            "spring_servo_time_s": self.spring_servo_time_s,
+            "wall_damping_ns_per_m": self.wall_damping_ns_per_m,
+            "wall_filter_time_s": self.wall_filter_time_s,
+        }
+
+
+@dataclass
+class QueryRecord:
+    """What one query tick produced, for the report.
+
+    Attributes
+    ----------
+    time_s
+        Tick time [s].
+    counteractive
+        (n, 6) φ⁻ from the service (the controller's view: sensed wrenches, modelled geometry).
+    counteractive_true
+        (n, 6) φ⁻ from the service for the ground truth, when the simulation sent one.
+    projector_difference_fresh
+        max |φ⁻_service − P⁻ (φ_meas − φ_nom)| with this tick's D [N, N m] (round-off: checks
+        that the local projector is the service's split).
+    projector_difference_stale
+        The same with the D of the previous query tick [N, N m] (what the ticks in between
+        lose by not querying).
+    """
+
+    time_s: float
+    counteractive: FloatArray
+    counteractive_true: FloatArray | None
+    projector_difference_fresh: float
+    projector_difference_stale: float
+
+
+@dataclass
+class Coordinator:
+    """The control law of the module docstring for one scenario (see `update`)."""
+
+    scenario: Scenario
+    client: ServiceClient
+    options: ControlOptions = field(default_factory=ControlOptions)
+
+    def __post_init__(self) -> None:
+        n = self.scenario.arm_count
+        self.stiffness_diagonal = self.scenario.grasp.stiffness_diagonal()
+        self.cost_matrix = np.diag(np.tile(np.broadcast_to(self.scenario.cost_diagonal, (6,)), n))
+        self.correction = np.zeros((n, 6))
+        self.correction_rate = np.zeros((n, 6))
+        self.wall_offset_m = 0.0
+        self.wall_rate_m_per_s = 0.0
+        self.knots: list[tuple[float, FloatArray]] = []
+        self._pending_nominal: tuple[int, list[float], PendingQuery] | None = None
+        self.projector: FloatArray | None = None
+        self.records: list[QueryRecord] = []
+        self.contact_force_estimate_n = 0.0
+        self.counteractive_local = np.zeros((n, 6))
+        self._seq = 0
+
+    # -- the plan, shifted by external compliance ----------------------------------------------
+
+    def commanded_sample(self, time_s: float) -> LoadSample:
+        """The commanded load state: the plan, moved along the wall normal by the force loop."""
+        sample = self.scenario.trajectory.sample(time_s)
+        if self.scenario.wall is None:
+            return sample
+        return sample.shifted(self.wall_offset_m * self.scenario.wall.normal_in_task)
+
+    # -- measurements --------------------------------------------------------------------------
+
+    def measured_wrenches(self, states: list[EffectorState]) -> FloatArray:
+        """(n, 6) φ_meas in solve's convention from the wrist sensors and the *modelled* bases.
+
+        The sensor reads the load's wrench on the hand in hand axes; the arm's wrench on the load
+        is its negative, turned into task axes by R_base,model · R_hand (the hand in its base is
+        known exactly; the base in the task frame only as modelled). The hand origin is taken for
+        the grapple origin (the grasp transform R_i is the identity).
+        """
+        rows = []
+        for base, state in zip(self.scenario.bases_model_in_task, states, strict=True):
+            rotation = base.rotation @ state.hand_in_base.rotation
+            rows.append(
+                -np.concatenate(
+                    [rotation @ state.sensor_in_hand[:3], rotation @ state.sensor_in_hand[3:]]
+                )
+            )
+        return np.array(rows)
+
+    def nominal(self, time_s: float) -> tuple[FloatArray, FloatArray]:
+        """φ_nom (n, 6) at `time_s` and its rate [N/s, N m/s], by linear interpolation of knots."""
+        segment = next(
+            (i for i in range(1, len(self.knots)) if time_s <= self.knots[i][0] + 1e-12), None
+        )
+        if segment is None:
+            raise RuntimeError(f"no nominal knot covers t = {time_s:g} s")
+        (t_a, phi_a), (t_b, phi_b) = self.knots[segment - 1], self.knots[segment]
+        rate = (phi_b - phi_a) / (t_b - t_a)
+        return phi_a + (time_s - t_a) * rate, rate
+
+    # -- service queries -----------------------------------------------------------------------
+
+    def _nominal_requests(
+        self, tick: int, knot_times: list[float], pose_time_s: float
+    ) -> list[Any]:
+        requests: list[Any] = [
+            solve_request(self.scenario, self.commanded_sample(t), f"nominal-{tick}-{j}")
+            for j, t in enumerate(knot_times)
+        ]
+        requests.append(
+            distribution_request(
+                self.scenario, self.commanded_sample(pose_time_s).load_in_task, f"D-{tick}"
+            )
+        )
+        return requests
+
+    def _absorb_nominal(self, knot_times: list[float], replies: list[Any]) -> None:
+        for t, reply in zip(knot_times, replies[:-1], strict=True):
+            self.knots.append((t, arm_wrenches(reply, self.scenario.arm_names)))
+        del self.knots[:-3]
+        self.projector = counteractive_projector(
+            distribution(replies[-1], self.scenario.arm_count), self.cost_matrix
+        )
+
+    def _issue_nominal(self, tick: int) -> None:
+        """Ask for the knot two query periods ahead and for D at the pose of the next query tick.
+
+        The reply is collected one query period later (`_collect_nominal`), when both are first
+        needed, so the service computes while the loop runs: the loop never waits for solve.
+        """
+        period = self.options.query_every
+        dt = self.options.dt_s
+        knot_times = [(tick + 2 * period) * dt]
+        pending = self.client.query_async(
+            "solve", self._nominal_requests(tick, knot_times, (tick + period) * dt)
+        )
+        self._pending_nominal = (tick + period, knot_times, pending)
+
+    def _collect_nominal(self, tick: int) -> None:
+        if self._pending_nominal is None or self._pending_nominal[0] != tick:
+            return
+        _, knot_times, pending = self._pending_nominal
+        self._pending_nominal = None
+        self._absorb_nominal(knot_times, pending.result())
+
+    def _query_split(
+        self,
+        tick: int,
+        time_s: float,
+        measured: FloatArray,
+        nominal: FloatArray,
+        truth: dict[str, Any] | None,
+        cached_projector: FloatArray | None,
+    ) -> FloatArray:
+        s = self.scenario
+        requests = [
+            decompose_request(
+                s.arm_names,
+                s.grapples_model_in_load,
+                s.cost_diagonal,
+                s.load.com_in_load,
+                self.commanded_sample(time_s).load_in_task,
+                measured,
+                nominal,
+                f"split-{tick}",
+            )
+        ]
+        if truth is not None:
+            requests.append(truth)
+        replies = self.client.query("decompose", requests)
+        counteractive = arm_wrenches(replies[0], s.arm_names, "counteractive")
+        true_part = arm_wrenches(replies[1], s.arm_names, "counteractive") if truth else None
+        fresh = self._local_split(measured, nominal, self.projector)
+        stale = self._local_split(measured, nominal, cached_projector)
+        self.records.append(
+            QueryRecord(
+                time_s,
+                counteractive,
+                true_part,
+                float(np.max(np.abs(fresh - counteractive))),
+                float(np.max(np.abs(stale - counteractive))),
+            )
+        )
+        return counteractive
+
+    def _local_split(
+        self, measured: FloatArray, nominal: FloatArray, projector: FloatArray | None
+    ) -> FloatArray:
+        assert projector is not None, "no D yet: initial_commands() queries it"
+        n = self.scenario.arm_count
+        return (projector @ (measured - nominal).reshape(6 * n)).reshape(n, 6)
+
+    def is_query_tick(self, tick: int) -> bool:
+        """Whether `tick` queries the service."""
+        return tick % self.options.query_every == 0
+
+    # -- one tick ------------------------------------------------------------------------------
+
+    def update(
+        self,
+        tick: int,
+        states: list[EffectorState],
+        truth_request: dict[str, Any] | None = None,
+    ) -> list[EffectorCommand]:
+        """Read the states of tick `tick`, return the commands for the next tick.
+
+        Parameters
+        ----------
+        tick
+            Tick number k (time k · dt).
+        states
+            The robots' states, in arm order.
+        truth_request
+            On query ticks, an optional ground-truth decompose item (built by the simulation)
+            to be sent in the same batch; its split is recorded, never used for control.
+        """
+        dt = self.options.dt_s
+        time_s = tick * dt
+        measured = self.measured_wrenches(states)
+        query_tick = self.is_query_tick(tick)
+        if query_tick:
+            cached = self.projector
+            self._collect_nominal(tick)
+            self._issue_nominal(tick)
+            nominal, _ = self.nominal(time_s)
+            counteractive = self._query_split(
+                tick, time_s, measured, nominal, truth_request, cached
+            )
+        else:
+            nominal, _ = self.nominal(time_s)
+            counteractive = self._local_split(measured, nominal, self.projector)
+        self.counteractive_local = counteractive
+        self._internal_compliance(counteractive, dt)
+        self._external_compliance(measured, time_s, dt)
+        return self.commands(time_s + dt)
+
+    def _internal_compliance(self, counteractive: FloatArray, dt: float) -> None:
+        if not self.options.internal_compliance:
+            return
+        compliance = counteractive / self.stiffness_diagonal  # W⁻¹ φ⁻, [m], [rad]
+        if self.options.law == "damper":
+            self.correction_rate = -compliance / self.options.damper_time_constant_s
+        else:
+            target = -self.options.spring_gain * compliance
+            self.correction_rate = (target - self.correction) / self.options.spring_servo_time_s
+        self.correction = self.correction + dt * self.correction_rate
+
+    def _external_compliance(self, measured: FloatArray, time_s: float, dt: float) -> None:
+        wall = self.scenario.wall
+        if wall is None:
+            return
+        load = self.scenario.load
+        _, com_acceleration = self.commanded_sample(time_s).com_motion(load.com_in_load)
+        on_environment = measured[:, :3].sum(axis=0) + load.mass_kg * (
+            GRAVITY_IN_TASK - com_acceleration
+        )
+        raw_n = float(wall.normal_in_task @ on_environment)
+        blend = dt / (self.options.wall_filter_time_s + dt)
+        self.contact_force_estimate_n += blend * (raw_n - self.contact_force_estimate_n)
+        error_n = self.scenario.contact_force_n - self.contact_force_estimate_n
+        self.wall_rate_m_per_s = error_n / self.options.wall_damping_ns_per_m
+        self.wall_offset_m += dt * self.wall_rate_m_per_s
+
+    def commands(self, time_s: float) -> list[EffectorCommand]:
+        """Motion commands for `time_s`: eq. 2 with the model, + feed-forward, + compliance."""
+        s = self.scenario
+        sample = self.commanded_sample(time_s)
+        nominal, nominal_rate = self.nominal(time_s)
+        offset = nominal / self.stiffness_diagonal + self.correction
+        offset_rate = nominal_rate / self.stiffness_diagonal + self.correction_rate
+        load = sample.load_in_task
+        wall_velocity = (
+            self.wall_rate_m_per_s * s.wall.normal_in_task if s.wall is not None else np.zeros(3)
+        )
+        commands = []
+        self._seq += 1
+        for i, (name, base, grapple) in enumerate(
+            zip(s.arm_names, s.bases_model_in_task, s.grapples_model_in_load, strict=True)
+        ):
+            grapple_in_task = load @ grapple
+            hand_in_task = Pose(
+                grapple_in_task.position + offset[i, :3],
+                rotation_from_rotvec(offset[i, 3:]) @ grapple_in_task.rotation,
+            )
+            lever = grapple_in_task.position - load.position
+            linear = (
+                sample.velocity_in_task
+                + cross3(sample.angular_velocity_in_task, lever)
+                + wall_velocity
+                + offset_rate[i, :3]
+            )
+            angular = sample.angular_velocity_in_task + offset_rate[i, 3:]
+            rt = base.rotation.T
+            commands.append(
+                EffectorCommand(
+                    robot=name,
+                    seq=self._seq,
+                    time_s=time_s,
+                    modes=("motion",) * 6,
+                    hand_in_base=base.inverse() @ hand_in_task,
+                    twist_in_base=np.concatenate([rt @ linear, rt @ angular]),
+                )
+            )
+        return commands
+
+    def initial_commands(self) -> list[EffectorCommand]:
+        """Commands for t = 0, after one blocking solve for the first two knots and D at t = 0."""
+        knot_times = [0.0, self.options.query_every * self.options.dt_s]
+        self._absorb_nominal(
+            knot_times, self.client.query("solve", self._nominal_requests(-1, knot_times, 0.0))
+        )
+        return self.commands(0.0)
