@@ -49,16 +49,18 @@ def plot_plan(reply: dict[str, Any], path: str | Path) -> None:
     arm's force [N] and torque [N m] on the load at its grapple, task axes, against time [s].
     """
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     times = np.array([s["t"] for s in reply["load"]["samples"]], dtype=float)
     load_path = np.array([s["pose"]["position"] for s in reply["load"]["samples"]], dtype=float)
     paths = hand_paths_in_task(reply)
     colors = [f"C{i}" for i in range(len(paths))]
 
-    figure = Figure(figsize=(15, 4.8), layout="constrained")
-    axes_path = figure.add_subplot(1, 3, 1, projection="3d")
-    axes_force = figure.add_subplot(1, 3, 2)
-    axes_torque = figure.add_subplot(1, 3, 3)
+    figure = Figure(figsize=(16, 5.2), layout="constrained")
+    grid = figure.add_gridspec(1, 3, width_ratios=(1.3, 1.0, 1.0), wspace=0.12)
+    axes_path = figure.add_subplot(grid[0], projection="3d")
+    axes_force = figure.add_subplot(grid[1])
+    axes_torque = figure.add_subplot(grid[2])
 
     axes_path.plot(*load_path.T, "k--", linewidth=1.0, label="load frame origin")
     for color, (name, points) in zip(colors, paths.items(), strict=True):
@@ -75,7 +77,9 @@ def plot_plan(reply: dict[str, Any], path: str | Path) -> None:
     axes_path.set_box_aspect(tuple(np.maximum(span, 0.25 * max(float(span.max()), 1e-9))))
     axes_path.set_xlabel("x [m]")
     axes_path.set_ylabel("y [m]")
-    axes_path.set_zlabel("z [m]")
+    axes_path.set_zlabel("z [m]", labelpad=8)
+    for axis in (axes_path.xaxis, axes_path.yaxis, axes_path.zaxis):
+        axis.set_major_locator(MaxNLocator(4))
     axes_path.set_title("hand paths, task frame (o start, □ end)")
     axes_path.legend(loc="upper left", fontsize="small")
 
@@ -96,5 +100,5 @@ def plot_plan(reply: dict[str, Any], path: str | Path) -> None:
     axes_torque.set_ylabel("t [N m]")
     for axes in (axes_force, axes_torque):
         axes.grid(True, alpha=0.3)
-        axes.legend(fontsize="small", ncol=2)
+        axes.legend(fontsize="small", ncol=2, loc="best", framealpha=0.8)
     figure.savefig(path, dpi=110)
