@@ -33,20 +33,23 @@ class Outcome:
 
 
 def _depth_exceeds(value: Any, limit: int) -> bool:
-    """True if `value` nests deeper than `limit` arrays/objects (iterative: no recursion)."""
-    stack = [(value, 1)]
-    while stack:
-        node, depth = stack.pop()
-        children: Any
-        if isinstance(node, dict):
-            children = node.values()
-        elif isinstance(node, list):
-            children = node
-        else:
-            continue
+    """True if `value` nests deeper than `limit` arrays/objects (iterative: no recursion).
+
+    Level by level: each level holds only containers, so scalars cost one type test and no
+    tuple or generator per child (this runs on every request of the hot path).
+    """
+    level = [value] if isinstance(value, (dict, list)) else []
+    depth = 1
+    while level:
         if depth > limit:
             return True
-        stack.extend((child, depth + 1) for child in children if isinstance(child, (dict, list)))
+        deeper = []
+        for node in level:
+            for child in node.values() if isinstance(node, dict) else node:
+                if isinstance(child, (dict, list)):
+                    deeper.append(child)
+        level = deeper
+        depth += 1
     return False
 
 

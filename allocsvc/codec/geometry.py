@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,7 +26,11 @@ def vector(values: Any, path: str, size: int | None = None) -> Array:
     array = np.asarray(values, dtype=float)
     if size is not None and array.shape != (size,):
         raise InvalidRequest(f"must be an array of {size} numbers", path)
-    if not np.all(np.isfinite(array)):
+    # A finite sum means every entry is finite (inf or NaN anywhere makes the sum non-finite);
+    # only when it is not is the exact per-entry test run (a sum can overflow on finite input).
+    if not math.isfinite(float(np.add.reduce(array, axis=None))) and not bool(
+        np.isfinite(array).all()
+    ):
         raise InvalidRequest("numbers must be finite", path)
     return array
 

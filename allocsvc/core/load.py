@@ -65,18 +65,21 @@ class RigidLoad:
 def momentum_rate(load: RigidLoad) -> Array:
     """Rate of change of the load's momentum at the CoM, task axes: [m·a_c; I_w·ω̇ + ω×(I_w·ω)].
 
-    Uses `pin.Inertia` at the CoM. Pinocchio's spatial acceleration is not the classical one:
-    its linear part is a_c − ω × v_c (DESIGN.md §5), so that correction is applied here.
+    The direct formula, equal to Pinocchio's ``I*α + I.vxiv(ν)`` with the spatial acceleration
+    α = (a_c − ω × v_c, ω̇) (DESIGN.md §5): at the CoM the linear terms m·(a_c − ω×v_c) + m·ω×v_c
+    collapse to m·a_c. Computed on Python floats: this runs once per solve request, where three
+    pin object round trips cost more than the whole closed form.
     """
-    inertia = pin.Inertia(load.mass, np.zeros(3), load.inertia_in_task)
-    velocity = pin.Motion(load.com_velocity_in_task, load.angular_velocity_in_task)
-    spatial_acceleration = pin.Motion(
-        load.com_acceleration_in_task
-        - np.cross(load.angular_velocity_in_task, load.com_velocity_in_task),
-        load.angular_acceleration_in_task,
-    )
-    rate = inertia * spatial_acceleration + inertia.vxiv(velocity)
-    return np.asarray(rate.vector, dtype=float)
+    w0, w1, w2 = np.asarray(load.angular_velocity_in_task, dtype=float).tolist()
+    inertia = load.inertia_in_task
+    l0, l1, l2 = (inertia @ np.asarray(load.angular_velocity_in_task, dtype=float)).tolist()
+    t0, t1, t2 = (inertia @ np.asarray(load.angular_acceleration_in_task, dtype=float)).tolist()
+    out = np.empty(6)
+    out[:3] = load.mass * np.asarray(load.com_acceleration_in_task, dtype=float)
+    out[3] = t0 + w1 * l2 - w2 * l1
+    out[4] = t1 + w2 * l0 - w0 * l2
+    out[5] = t2 + w0 * l1 - w1 * l0
+    return out
 
 
 def required_wrench(

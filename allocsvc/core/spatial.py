@@ -7,6 +7,8 @@ are [x, y, z, w] (scipy/ROS order; `pin.Quaternion(w, x, y, z)` takes w first, `
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -42,15 +44,16 @@ def rotation_from_quaternion(quaternion_xyzw: ArrayLike, path: str | None = None
     InvalidRequest
         If the norm is off by more than `QUATERNION_NORM_TOLERANCE` or an entry is not finite.
     """
-    q = np.asarray(quaternion_xyzw, dtype=float)
-    norm = float(np.linalg.norm(q)) if np.all(np.isfinite(q)) else float("nan")
+    # Four Python floats: cheaper than numpy calls on a 4-vector (once per pose per request).
+    x, y, z, w = np.asarray(quaternion_xyzw, dtype=float).tolist()
+    norm = math.sqrt(x * x + y * y + z * z + w * w)  # inf or NaN if an entry is not finite
     if not abs(norm - 1.0) <= QUATERNION_NORM_TOLERANCE:
         raise InvalidRequest(
             f"quaternion [x, y, z, w] must have unit norm (|q| = {norm:.9g}, "
             f"tolerance {QUATERNION_NORM_TOLERANCE:g})",
             path,
         )
-    x, y, z, w = q / norm
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
