@@ -367,6 +367,7 @@ class Service:
             with query:
                 try:
                     payload = query.payload.to_bytes() if query.payload is not None else b""
+                    LOG.debug("query on %s: %d bytes", key, len(payload))
                     outcome = handle_payload(operation, payload, self.context)
                     if outcome.ok:
                         query.reply(key, outcome.body, encoding=JSON_ENCODING)

@@ -61,11 +61,12 @@ def run_cli(
 class RunningService:
     """One ``allocsvc serve`` process; its stderr lines are collected as they come."""
 
-    def __init__(self, *extra: str, prefix: str = "allocsvc") -> None:
+    def __init__(self, *extra: str, prefix: str = "allocsvc", log_level: str | None = None) -> None:
         self.port = free_port()
         self.endpoint = f"tcp/127.0.0.1:{self.port}"
         self.prefix = prefix
-        args = ["serve", "--listen", self.endpoint, *extra]
+        args = ["--log-level", log_level] if log_level else []
+        args += ["serve", "--listen", self.endpoint, *extra]
         if prefix != "allocsvc":
             args += ["--prefix", prefix]
         self.process = subprocess.Popen(
@@ -106,6 +107,16 @@ class RunningService:
             if line.startswith("allocsvc: serving"):
                 return line
 
+    def wait_for_line(self, text: str, timeout: float = 60.0) -> str:
+        """Wait until a stderr line containing `text` has been printed; return it."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for line in list(self.lines):
+                if text in line:
+                    return line
+            time.sleep(0.01)
+        raise AssertionError(f"no line with {text!r} within {timeout} s: {self.lines[-5:]}")
+
     def client(self, **kwargs: object) -> Client:
         """A `Client` connected to this instance."""
         return Client([self.endpoint], prefix=self.prefix, **kwargs)  # type: ignore[arg-type]
@@ -135,8 +146,10 @@ def start_service() -> Iterator[Callable[..., RunningService]]:
     with SIGTERM and must exit 0 with an empty stdout."""
     started: list[RunningService] = []
 
-    def start(*extra: str, prefix: str = "allocsvc") -> RunningService:
-        instance = RunningService(*extra, prefix=prefix)
+    def start(
+        *extra: str, prefix: str = "allocsvc", log_level: str | None = None
+    ) -> RunningService:
+        instance = RunningService(*extra, prefix=prefix, log_level=log_level)
         started.append(instance)
         return instance
 

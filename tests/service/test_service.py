@@ -15,6 +15,7 @@ import zenoh
 from allocsvc.client import Client, ServiceUnavailable
 from allocsvc.errors import Infeasible, InvalidRequest, TooLarge, error_from_wire
 
+from ..vector_cases import assert_matches
 from .conftest import REPO, RunningService, free_port, run_cli, subprocess_env
 
 LOAD = {"mass": 10.0, "inertia": [[0.1, 0, 0], [0, 0.2, 0], [0, 0, 0.3]]}
@@ -576,9 +577,10 @@ def _batch_taking(client: Client, seconds: float) -> list[dict[str, Any]]:
 def test_sigterm_finishes_the_query_in_flight(
     start_service: Callable[..., RunningService], handler: str
 ) -> None:
-    instance = start_service("--handler", handler)
+    instance = start_service("--handler", handler, log_level="DEBUG")
     with instance.client(timeout=120.0) as client:
-        batch = _batch_taking(client, 2.0)
+        batch = _batch_taking(client, 3.0)
+        size = len(json.dumps(batch, separators=(",", ":")).encode())
         result: dict[str, Any] = {}
 
         def send() -> None:
@@ -588,19 +590,22 @@ def test_sigterm_finishes_the_query_in_flight(
                 result["error"] = exc
             result["at"] = time.monotonic()
 
+        sent = time.monotonic()
         sender = threading.Thread(target=send)
         sender.start()
-        time.sleep(0.5)  # the query has reached the service and is being served
+        # The service logs each query as it starts serving it (at DEBUG): wait for this one.
+        instance.wait_for_line(f"query on allocsvc/solve: {size} bytes")
         signalled = time.monotonic()
         code = instance.terminate()
         sender.join(120)
     assert "error" not in result, result.get("error")
     assert len(result["reply"]) == len(batch)
     assert all(item["status"] == "optimal" for item in result["reply"])
-    assert result["at"] > signalled  # it really was in flight when SIGTERM came
-    assert code == 0
+    # It really was in flight when SIGTERM came (a batch of ~3 s, signalled as it started).
+    assert result["at"] > signalled, (len(batch), result["at"] - sent)
+    assert code == 0, instance.lines
     assert instance.stdout() == b""
-    assert instance.lines[-1].strip() == "allocsvc: stopped"
+    assert instance.lines[-1].strip() == "allocsvc: stopped", instance.lines
 
 
 def test_sigint_also_stops_cleanly(start_service: Callable[..., RunningService]) -> None:
@@ -630,3 +635,50 @@ def test_layering_service_is_the_only_server_module_importing_zenoh() -> None:
         check=True,
     )
     assert result.stdout.strip() == "False"
+
+
+# -- the README tells the truth ----------------------------------------------------------------
+
+
+def _readme_section(title: str) -> str:
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    start = text.index(f"## {title}")
+    end = text.find("\n## ", start + 1)
+    return text[start : end if end != -1 else len(text)]
+
+
+def _code_blocks(section: str, language: str) -> list[str]:
+    parts = section.split(f"```{language}\n")[1:]
+    return [part.split("```", 1)[0] for part in parts]
+
+
+def test_readme_wire_example_is_what_the_service_answers(client: Client) -> None:
+    request, reply, error, batch = (
+        json.loads(block)
+        for block in _code_blocks(_readme_section("Wire contract by example"), "json")
+    )
+    assert_matches(reply, client.solve(request), 1e-6)
+    bad = solve_request(id=7)
+    bad["load"]["mass"] = -1
+    with pytest.raises(InvalidRequest) as caught:
+        client.solve(bad)
+    assert caught.value.to_wire() == error
+    assert_matches(
+        batch, client.solve([batch_item(batch[0]["id"], 1.0), batch_item("b", -1.0)]), 1e-9
+    )
+
+
+def batch_item(request_id: str, mass: float) -> dict[str, Any]:
+    """An item of the README's batch: one arm at the CoM of a 1 kg load (or a bad mass)."""
+    return {
+        "id": request_id,
+        "load": {"mass": mass, "inertia": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
+        "arms": [{"name": "solo", "grapple": {"position": [0, 0, 0]}}],
+    }
+
+
+def test_readme_python_snippet_is_copied_from_the_example() -> None:
+    example = (REPO / "examples" / "solve_over_zenoh.py").read_text(encoding="utf-8")
+    snippet = _code_blocks(_readme_section("Query it"), "python")[1]
+    for line in snippet.strip().splitlines():
+        assert line.strip() in example, line
