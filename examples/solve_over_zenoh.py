@@ -35,8 +35,8 @@ def main(conf: zenoh.Config, key: str, timeout: float) -> int:
             key, payload=json.dumps(REQUEST), encoding="application/json", timeout=timeout
         )
         for reply in replies:
-            if reply.err is not None:
-                print("error:", reply.err.payload.to_string())
+            if reply.ok is None:  # an error reply, {"error": {...}}
+                print("error:", reply.result.payload.to_string())
                 return 1
             answer = json.loads(reply.ok.payload.to_string())
             print(f"{key} answered {answer['id']}: {answer['status']} ({answer['method']})")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 
 import pytest
 import zenoh
@@ -12,13 +13,13 @@ from .conftest import RunningService
 
 
 @pytest.fixture(scope="module")
-def session(service: RunningService) -> zenoh.Session:
+def session(service: RunningService) -> Iterator[zenoh.Session]:
     """One plain Zenoh client session for all vectors."""
     config = zenoh.Config()
     config.insert_json5("mode", json.dumps("client"))
     config.insert_json5("connect/endpoints", json.dumps([service.endpoint]))
     opened = zenoh.open(config)
-    yield opened  # type: ignore[misc]
+    yield opened
     opened.close()
 
 
