@@ -61,7 +61,8 @@ DEFAULT_HANDLER = HANDLER_CHANNEL
 """The measured better design (README, "Handler design (measured)")."""
 
 DEFAULT_WORKERS = 4
-"""Worker threads per queryable in channel mode (README: 4 is the knee on 2 cores)."""
+"""Worker threads per queryable in channel mode: with ≥ 2 a lone request overtakes a large batch
+(5-7x the callback's throughput then); 4 had the best lone-request p99 measured (README)."""
 
 CHANNEL_CAPACITY = 1024
 """Queries a channel holds before Zenoh's thread that fills it has to wait for a worker."""
