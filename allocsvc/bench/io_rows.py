@@ -26,6 +26,12 @@ def _run(args: list[str], env: dict[str, str] | None = None) -> float:
     return time.perf_counter() - start
 
 
+def _run_module(module: str, args: list[str]) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", module, *args], check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
 def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     """`allocsvc solve IN.npz --out OUT.npz` end to end vs plain batched numpy in-process."""
     k = 20_000 if quick else 1_000_000
@@ -38,7 +44,7 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
         np.savez(source, grapple_positions=pos, com=com, required_wrench=h, cost_diagonal=cost)
         say(f"CLI .npz K={k:,}")
         _run(["solve", source, "--out", target])  # warm the page cache and the JIT cache
-        cli, plain, start_only = [], [], []
+        cli, plain, start_only, lean = [], [], [], []
         chunk = 100_000
         for _ in range(repeat):
             cli.append(_run(["solve", source, "--out", target]))
@@ -48,6 +54,7 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                 baselines.batched_numpy_plain(pos[part], com[part], h[part], cost[part])
             plain.append(time.perf_counter() - begin)
             start_only.append(_run(["--help"]))
+            lean.append(_run_module("allocsvc.cli.columnar", [source, target]))
         with np.load(target) as result:
             wrenches = result["wrenches"]
             residual = result["residual"]
@@ -68,6 +75,19 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                 f"process start, imports, JIT cache load, .npz read and write included; no "
                 f"cross-check (CLI default), max residual {float(residual.max()):.1e}; agrees "
                 f"to {agree:.1e} rel.; `allocsvc --help` alone takes {t_start:.2f} s",
+            )
+        )
+        t_lean = statistics.median(lean)
+        rows.append(
+            Row(
+                f"same, lean entry point python -m allocsvc.cli.columnar (K={k:,})",
+                t_lean,
+                "s",
+                "plain batched numpy in-process",
+                t_plain,
+                t_plain / t_lean,
+                note="the same code without the full parser, which imports every subcommand's "
+                "module (serve/motion pull in the solvers: cvxpy, qpsolvers, scipy)",
             )
         )
         env = dict(os.environ)

@@ -158,3 +158,17 @@ def run_npz(source: str | bytes, out_path: str | None, stdout: BinaryIO) -> int:
         sys.stderr.write(orjson.dumps(message).decode() + "\n")
         return 1
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m allocsvc.cli.columnar IN.npz OUT.npz``: the same path without the other CLI
+    subcommands' imports (the full ``allocsvc`` parser imports every subcommand's module)."""
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 2:
+        sys.stderr.write("usage: python -m allocsvc.cli.columnar IN.npz OUT.npz|-\n")
+        return 1
+    return run_npz(args[0], args[1], sys.stdout.buffer)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
