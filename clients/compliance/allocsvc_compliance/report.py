@@ -65,7 +65,6 @@ def build_report(
     position_error = np.array(log.position_error_m)[after]
     orientation_error = np.array(log.orientation_error_rad)[after]
     ticks = len(log.time_s)
-    latencies_ms = 1e3 * np.array(client.latencies_s)
     compute_s = max(log.loop_wall_s - log.query_wall_s, 1e-12)
     report: dict[str, Any] = {
         "report_version": REPORT_VERSION,
@@ -108,10 +107,14 @@ def build_report(
         "queries_by_operation": dict(client.queries),
         "query_items_by_operation": dict(client.items),
         "query_latency_ms": {
-            "mean": float(np.mean(latencies_ms)) if latencies_ms.size else 0.0,
-            "median": float(np.median(latencies_ms)) if latencies_ms.size else 0.0,
-            "max": float(np.max(latencies_ms)) if latencies_ms.size else 0.0,
+            operation: {
+                "median": 1e3 * float(np.median(values)),
+                "max": 1e3 * float(np.max(values)),
+                "median_wait": 1e3 * float(np.median(client.waits_s[operation])),
+            }
+            for operation, values in client.latencies_s.items()
         },
+        "query_wait_s": log.query_wall_s,
         "projector_check": {
             "fresh_max_abs_diff": max((r.projector_difference_fresh for r in records), default=0.0),
             "stale_max_abs_diff": max((r.projector_difference_stale for r in records), default=0.0),
@@ -154,6 +157,7 @@ def build_report(
 def summary_lines(report: dict[str, Any]) -> list[str]:
     """A few human-readable lines for stdout."""
     pose = report["pose_tracking_error"]
+    decompose = report["query_latency_ms"].get("decompose", {})
     lines = [
         f"scenario {report['scenario']}: internal compliance "
         f"{'on (' + str(report['law']) + ')' if report['internal_compliance'] else 'off'}, "
@@ -176,6 +180,6 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
         f"  loop {report['loop_rate_hz']:.0f} Hz (without query waits "
         f"{report['loop_rate_without_queries_hz']:.0f} Hz) at {report['control_rate_hz']:.0f} Hz "
         f"control; {report['queries']} queries ({report['query_rate_hz']:.0f}/s simulated, "
-        f"median {report['query_latency_ms']['median']:.2f} ms)"
+        f"decompose round trip median {decompose.get('median', 0.0):.2f} ms)"
     )
     return lines

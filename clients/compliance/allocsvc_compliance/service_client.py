@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections import Counter
+from collections import Counter, defaultdict
 from collections.abc import Sequence
 from typing import Any
 
@@ -94,8 +94,8 @@ class ServiceClient:
         self.timeout_s = timeout_s
         self.queries: Counter[str] = Counter()
         self.items: Counter[str] = Counter()
-        self.latencies_s: list[float] = []
-        self.waits_s: list[float] = []
+        self.latencies_s: dict[str, list[float]] = defaultdict(list)
+        self.waits_s: dict[str, list[float]] = defaultdict(list)
         self._session = open_session(self.connect)
 
     def close(self) -> None:
@@ -108,6 +108,10 @@ class ServiceClient:
 
     def __exit__(self, *_exc: object) -> None:
         self.close()
+
+    def total_wait_s(self) -> float:
+        """Time spent blocked waiting for replies, over all operations [s]."""
+        return sum(sum(waits) for waits in self.waits_s.values())
 
     @property
     def query_count(self) -> int:
@@ -192,8 +196,8 @@ class PendingQuery:
                 if reply.ok is not None:
                     data = json.loads(reply.ok.payload.to_bytes())
                     now = time.perf_counter()
-                    client.latencies_s.append(now - self._sent_s)
-                    client.waits_s.append(now - started)
+                    client.latencies_s[self._operation].append(now - self._sent_s)
+                    client.waits_s[self._operation].append(now - started)
                     return client.check_reply(self._operation, data)
                 error = reply.err
                 assert error is not None

@@ -106,7 +106,8 @@ class RunLog:
     contact_force_n, contact_force_estimate_n
         Wall force from the simulation and the coordinator's estimate [N] (wall only).
     loop_wall_s, query_wall_s
-        Wall-clock time of the loop and of the service queries in it [s].
+        Wall-clock time of the loop, and the part of it spent blocked waiting for service
+        replies [s].
     """
 
     time_s: list[float] = field(default_factory=list)
@@ -157,7 +158,7 @@ def simulate(
     log = RunLog()
     dt = options.dt_s
     ticks = round(duration_s / dt)
-    latency_before = sum(client.latencies_s)
+    wait_before = client.total_wait_s()
     started = time.perf_counter()
     commands = coordinator.initial_commands()
     states = [
@@ -190,5 +191,5 @@ def simulate(
             for robot, sensor, cmd in zip(robots, wrenches.sensor_in_hand, commands, strict=True)
         ]
     log.loop_wall_s = time.perf_counter() - started
-    log.query_wall_s = sum(client.latencies_s) - latency_before
+    log.query_wall_s = client.total_wait_s() - wait_before
     return coordinator, log
