@@ -161,15 +161,23 @@ class Coordinator:
         self.contact_force_estimate_n = 0.0
         self.counteractive_local = np.zeros((n, 6))
         self._seq = 0
+        self._sample_cache: dict[tuple[float, float], LoadSample] = {}
 
     # -- the plan, shifted by external compliance ----------------------------------------------
 
     def commanded_sample(self, time_s: float) -> LoadSample:
         """The commanded load state: the plan, moved along the wall normal by the force loop."""
+        key = (time_s, self.wall_offset_m)
+        cached = self._sample_cache.get(key)
+        if cached is not None:
+            return cached
         sample = self.scenario.trajectory.sample(time_s)
-        if self.scenario.wall is None:
-            return sample
-        return sample.shifted(self.wall_offset_m * self.scenario.wall.normal_in_task)
+        if self.scenario.wall is not None:
+            sample = sample.shifted(self.wall_offset_m * self.scenario.wall.normal_in_task)
+        if len(self._sample_cache) > 8:
+            self._sample_cache.clear()
+        self._sample_cache[key] = sample
+        return sample
 
     # -- measurements --------------------------------------------------------------------------
 

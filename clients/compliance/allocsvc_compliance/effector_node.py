@@ -50,7 +50,7 @@ class EffectorNode:
         self.key = f"{namespace.strip('/')}/{name}"
         self._lock = threading.Lock()
         self._pending: EffectorCommand | None = None
-        self._declared = [
+        self._declared: list[Any] = [
             session.declare_queryable(f"{self.key}/step", self._on_step),
             session.declare_queryable(f"{self.key}/state", self._on_state),
             session.declare_subscriber(f"{self.key}/command", self._on_command),

@@ -44,10 +44,16 @@ def plot_reports(reports: list[dict[str, Any]], path: str) -> None:
             if report["internal_compliance"]
             else f"position control only: rms {report['counteractive_force_rms']:.3g} N"
         )
-        values = [max(v, 1e-6) for v in series["counteractive_force_n"]]
+        values = [max(v, 1e-9) for v in series["counteractive_force_n"]]
         ax.semilogy(series["time_s"], values, label=label)
+    ax.set_ylim(bottom=1e-4)
     settle = reports[0]["settle_time_s"]
-    ax.axvline(settle, color="grey", linestyle=":", linewidth=1)
+    start, end = reports[0]["motion_s"]
+    for axis in axes:
+        axis.axvspan(
+            start, end, color="grey", alpha=0.08, label="planned motion" if axis is ax else None
+        )
+        axis.axvline(settle, color="grey", linestyle=":", linewidth=1)
     ax.set_ylabel("counter-active force [N]")
     ax.set_title(
         f"{reports[0]['scenario']}: ‖f⁻‖ from allocsvc/decompose (physical split vs. nominal)"
@@ -68,7 +74,6 @@ def plot_reports(reports: list[dict[str, Any]], path: str) -> None:
             ax2.axhline(contact["commanded_n"], color="k", linewidth=0.8)
         commanded = reports[0]["contact_force"]["commanded_n"]
         ax2.axhspan(0.95 * commanded, 1.05 * commanded, color="green", alpha=0.1, label="±5 %")
-        ax2.axvline(settle, color="grey", linestyle=":", linewidth=1)
         ax2.set_ylabel("contact force [N]")
         ax2.grid(True, alpha=0.3)
         ax2.legend(fontsize=8, loc="lower right")

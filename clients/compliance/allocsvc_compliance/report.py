@@ -75,6 +75,10 @@ def build_report(
         "gains": options.gains(),
         "duration_s": duration_s,
         "settle_time_s": settle,
+        "motion_s": [
+            scenario.trajectory.start_time_s,
+            scenario.trajectory.start_time_s + scenario.trajectory.duration_s,
+        ],
         "counteractive_force_rms": _rms(force[after_q]),
         "counteractive_force_max": _max(force[after_q]),
         "counteractive_torque_rms": _rms(torque[after_q]),

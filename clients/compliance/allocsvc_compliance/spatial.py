@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
@@ -40,7 +40,7 @@ def cross_rows(a: FloatArray, b: FloatArray) -> FloatArray:
     )
 
 
-def skew(vector: FloatArray) -> FloatArray:
+def skew(vector: ArrayLike) -> FloatArray:
     """The skew matrix X(r) with X(r) @ f = r × f; stacks ``(..., 3)`` → ``(..., 3, 3)``."""
     v = np.asarray(vector, dtype=float)
     out = np.zeros((*v.shape[:-1], 3, 3))
@@ -67,7 +67,7 @@ def _rotation_from_single_rotvec(rv: FloatArray) -> FloatArray:
     )
 
 
-def rotation_from_rotvec(rotvec_rad: FloatArray) -> FloatArray:
+def rotation_from_rotvec(rotvec_rad: ArrayLike) -> FloatArray:
     """Rodrigues' formula: rotation vector (axis · angle [rad]) → rotation matrix, stackable."""
     rv = np.asarray(rotvec_rad, dtype=float)
     if rv.ndim == 1:
@@ -82,7 +82,7 @@ def rotation_from_rotvec(rotvec_rad: FloatArray) -> FloatArray:
     return np.asarray(np.eye(3) + a * k + b * k2)
 
 
-def rotvec_from_rotation(rotation: FloatArray) -> FloatArray:
+def rotvec_from_rotation(rotation: ArrayLike) -> FloatArray:
     """Inverse of `rotation_from_rotvec` for angles below π (log map), stackable.
 
     Accurate for the small relative rotations of the grasp springs and for tracking errors;
@@ -101,10 +101,12 @@ def rotvec_from_rotation(rotation: FloatArray) -> FloatArray:
     return np.asarray(factor[..., None] * axis_sin)
 
 
-def rotation_angle_rad(rotation: FloatArray) -> FloatArray:
-    """Angle [rad] of a rotation (or a stack), in [0, π]."""
+def rotation_angle_rad(rotation: FloatArray) -> float:
+    """Angle [rad] of one rotation, in [0, π] (atan2 form: accurate near 0 and near π)."""
     r = np.asarray(rotation, dtype=float)
-    return np.asarray(np.linalg.norm(rotvec_from_rotation(r), axis=-1))
+    sin_axis = (r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1])
+    sin_twice = math.sqrt(sin_axis[0] ** 2 + sin_axis[1] ** 2 + sin_axis[2] ** 2)
+    return math.atan2(0.5 * sin_twice, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0))
 
 
 def quat_from_rotation(rotation: FloatArray) -> FloatArray:
@@ -155,7 +157,7 @@ def quat_multiply(a_xyzw: FloatArray, b_xyzw: FloatArray) -> FloatArray:
     )
 
 
-def quat_from_rotvec(rotvec_rad: FloatArray) -> FloatArray:
+def quat_from_rotvec(rotvec_rad: ArrayLike) -> FloatArray:
     """Rotation vector (axis · angle [rad]) → unit quaternion [x, y, z, w]."""
     rv = np.asarray(rotvec_rad, dtype=float)
     angle = float(np.linalg.norm(rv))
