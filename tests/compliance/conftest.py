@@ -115,6 +115,20 @@ class EffectorNodeProcess(Process):
         )
 
 
+def schema_validator(name: str) -> Any:
+    """A Draft 2020-12 validator of one schema of clients/compliance/schemas ($refs resolved)."""
+    jsonschema = pytest.importorskip("jsonschema")
+    referencing = pytest.importorskip("referencing")
+    resources = []
+    for path in (CLIENT_DIR / "schemas").glob("*.schema.json"):
+        contents = json.loads(path.read_text())
+        resource = referencing.Resource.from_contents(contents)
+        resources += [(path.name, resource), (contents["$id"], resource)]
+    registry = referencing.Registry().with_resources(resources)
+    schema = json.loads((CLIENT_DIR / "schemas" / name).read_text())
+    return jsonschema.Draft202012Validator(schema, registry=registry)
+
+
 def run_client(*args: str) -> subprocess.CompletedProcess[str]:
     """``python -m allocsvc_compliance ARGS`` to completion (bounded)."""
     return subprocess.run(

@@ -13,12 +13,18 @@ from typing import Any
 
 import pytest
 
-from .conftest import REPO, EffectorNodeProcess, Service, free_port, run_client, run_report
+from .conftest import (
+    EffectorNodeProcess,
+    Service,
+    free_port,
+    run_client,
+    run_report,
+    schema_validator,
+)
 
 DURATION_S = "1.5"
 """Simulated seconds per run: 0.5 s to settle, then 1 s of figures (motion included)."""
 SCENARIOS = ("carry", "squeeze", "wall")
-SCHEMAS = REPO / "clients" / "compliance" / "schemas"
 
 _reports: dict[tuple[str, bool], dict[str, Any]] = {}
 
@@ -41,9 +47,7 @@ def reports(service: Service, tmp_path: Path) -> Any:
 
 def validate_report(report: dict[str, Any]) -> None:
     """The report matches clients/compliance/schemas/report.schema.json."""
-    jsonschema = pytest.importorskip("jsonschema")
-    schema = json.loads((SCHEMAS / "report.schema.json").read_text())
-    jsonschema.Draft202012Validator(schema).validate(report)
+    schema_validator("report.schema.json").validate(report)
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
@@ -162,3 +166,49 @@ def test_an_endpoint_without_allocsvc_is_a_clear_error() -> None:
     assert done.returncode == 1
     assert "no allocsvc service answers allocsvc/info" in done.stderr, done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_effector_node_speaks_the_virtual_robot_interface_over_zenoh() -> None:
+    """Command via the subscriber, step and state via the queryables, errors as reply_err."""
+    zenoh = pytest.importorskip("zenoh")
+    node = EffectorNodeProcess("arm0")
+    command = {
+        "robot": "arm0",
+        "seq": 41,
+        "time": 0.0,
+        "modes": ["motion"] * 6,
+        "pose": {"position": [0.4, 0.0, 0.3], "orientation": [0.0, 0.0, 0.0, 1.0]},
+        "twist": {"linear": [0.1, 0.0, 0.0], "angular": [0.0, 0.0, 0.0]},
+    }
+    zero = {"force": [0.0, 0.0, 0.0], "torque": [0.0, 0.0, 0.0]}
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps("client"))
+    config.insert_json5("connect/endpoints", json.dumps([node.endpoint]))
+    try:
+        with zenoh.open(config) as session:
+
+            def get(key: str, message: Any) -> Any:
+                replies = list(
+                    session.get(
+                        f"compliance/robot/arm0/{key}", payload=json.dumps(message), timeout=10
+                    )
+                )
+                assert len(replies) == 1
+                return replies[0]
+
+            first = get("step", {"dt": 0.0, "sensor": zero, "command": command})
+            assert json.loads(first.ok.payload.to_bytes())["seq"] == 41
+            session.put("compliance/robot/arm0/command", json.dumps({**command, "seq": 42}))
+            state = None
+            for _ in range(50):  # the put is asynchronous: step until the command is applied
+                state = json.loads(get("step", {"dt": 0.001, "sensor": zero}).ok.payload.to_bytes())
+                if state["seq"] == 42:
+                    break
+            assert state is not None and state["seq"] == 42
+            now = json.loads(get("state", {}).ok.payload.to_bytes())
+            schema_validator("robot.state.schema.json").validate(now)
+            bad = get("step", {"dt": -1.0, "sensor": zero})
+            assert bad.err is not None
+            assert json.loads(bad.err.payload.to_bytes())["error"]["code"] == "invalid_message"
+    finally:
+        assert node.stop() == 0

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from .conftest import CLIENT_DIR, child_env
+from .conftest import schema_validator as validator
 
 sys.path.insert(0, str(CLIENT_DIR))
 
@@ -35,22 +36,7 @@ from allocsvc_compliance.spatial import (
 )
 from allocsvc_compliance.wire import counteractive_projector
 
-SCHEMAS = CLIENT_DIR / "schemas"
 PACKAGE = CLIENT_DIR / "allocsvc_compliance"
-
-
-def validator(name: str) -> Any:
-    """A Draft 2020-12 validator of one schema file, its $refs resolved within the directory."""
-    jsonschema = pytest.importorskip("jsonschema")
-    referencing = pytest.importorskip("referencing")
-    resources = []
-    for path in SCHEMAS.glob("*.schema.json"):
-        contents = json.loads(path.read_text())
-        resource = referencing.Resource.from_contents(contents)
-        resources += [(path.name, resource), (contents["$id"], resource)]
-    registry = referencing.Registry().with_resources(resources)
-    schema = json.loads((SCHEMAS / name).read_text())
-    return jsonschema.Draft202012Validator(schema, registry=registry)
 
 
 def a_command(modes: tuple[str, ...] = ("motion",) * 6, **fields: Any) -> EffectorCommand:
