@@ -10,6 +10,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import orjson
@@ -159,6 +160,52 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     return rows
 
 
+def json_stage_rows(quick: bool) -> list[Row]:
+    """Where a JSON solve spends its time: one row per stage of the codec path [µs/request]."""
+    from ..allocate import allocate
+    from ..codec.json_io import dump_json
+    from ..codec.solve import _validate_solve, decode_solve, encode_solve
+    from ..core.distribution import solve_closed_form
+    from ..dispatch import _depth_exceeds
+
+    count = 300 if quick else 2_000
+    lines = [orjson.dumps(problems.solve_request(2, seed=6, index=i)) for i in range(count)]
+    datas = [orjson.loads(line) for line in lines]
+    requests = [decode_solve(d, False) for d in datas]
+    allocations = [allocate(r.problem, r.options) for r in requests]
+    replies = [encode_solve(r, a) for r, a in zip(requests, allocations, strict=True)]
+    pairs = list(zip(requests, allocations, strict=True))
+    stages: list[tuple[str, Callable[[Any], object], list[Any]]] = [
+        ("orjson parse", orjson.loads, lines),
+        ("depth cap check (dispatch)", lambda d: _depth_exceeds(d, 32), datas),
+        ("schema validation (fastjsonschema)", _validate_solve, datas),
+        ("decode incl. validation (codec)", lambda d: decode_solve(d, False), datas),
+        ("closed form (solve_closed_form)", lambda r: solve_closed_form(r.problem), requests),
+        ("allocate (closed form + result)", lambda r: allocate(r.problem, r.options), requests),
+        ("encode reply", lambda pair: encode_solve(*pair), pairs),
+        ("orjson dump", dump_json, replies),
+    ]
+    rows = []
+    for name, fn, items in stages:
+        rounds = []
+        for _ in range(3 if quick else 7):
+            start = time.perf_counter()
+            for item in items:
+                fn(item)
+            rounds.append((time.perf_counter() - start) / len(items))
+        rows.append(
+            Row(
+                f"JSON solve profile: {name}",
+                statistics.median(rounds) * 1e6,
+                "µs",
+                note="per request, n=2, median of rounds; explains the JSON rows",
+            )
+        )
+    return rows
+
+
 def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     """The CLI rows."""
-    return npz_rows(quick, say) + jsonl_rows(quick, say)
+    out = npz_rows(quick, say) + jsonl_rows(quick, say)
+    say("JSON profile")
+    return out + json_stage_rows(quick)

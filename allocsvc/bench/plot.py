@@ -74,7 +74,7 @@ def plot_solver_times(path: str, quick: bool = False) -> None:
     axes.set_yscale("log")
     axes.set_xlabel("arms n")
     axes.set_ylabel("time per problem [µs]")
-    axes.set_title("allocsvc: closed forms vs QP solvers (2-arm … 8-arm, diagonal costs)")
+    axes.set_title("allocsvc: closed forms vs QP solvers (n = 1 … 8 arms, diagonal costs)")
     axes.grid(True, which="both", alpha=0.3)
     axes.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     figure.tight_layout()

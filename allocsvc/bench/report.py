@@ -75,7 +75,11 @@ def format_table(rows: Sequence[Row]) -> str:
     out = ["  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))]
     out.append("  ".join("-" * w for w in widths))
     out.extend("  ".join(c.ljust(w) for c, w in zip(line, widths, strict=True)) for line in lines)
-    notes = [f"[{i}] {row.note}" for i, row in enumerate(rows, 1) if row.note]
+    notes = []
+    for i, row in enumerate(rows, 1):
+        if row.note:
+            same = i > 1 and rows[i - 2].note == row.note
+            notes.append(f"[{i}] " + ("as above" if same else row.note))
     return "\n".join(out + (["", *notes] if notes else []))
 
 
@@ -94,6 +98,7 @@ def machine() -> dict[str, Any]:
 
     info: dict[str, Any] = {
         "nproc": os.cpu_count(),
+        "load_average_at_start": [round(v, 2) for v in os.getloadavg()],
         "cpu": model,
         "python": platform.python_version(),
         "numpy": numpy.__version__,

@@ -9,6 +9,7 @@ are met — a benchmark reports, it does not judge.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Any
 
@@ -38,9 +39,11 @@ def run_bench(args: argparse.Namespace) -> int:
     info = report.machine()
     say(f"{info['nproc']} cores, {info['cpu']}; quick={bool(args.quick)}")
     rows = report.run_all(quick=bool(args.quick), service=not args.no_service, log=say)
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
     sys.stdout.write(
         f"allocsvc bench{' --quick' if args.quick else ''} — {info['nproc']} cores, "
-        f"{info['cpu']}, Python {info['python']}, numpy {info['numpy']}, numba {info['numba']}\n\n"
+        f"{info['cpu']}, Python {info['python']}, numpy {info['numpy']}, numba {info['numba']}; "
+        f"load average at start {info['load_average_at_start'][0]:.1f}, at end {load}\n\n"
     )
     sys.stdout.write(report.format_table(rows) + "\n")
     sys.stdout.flush()
