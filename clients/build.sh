@@ -1,0 +1,107 @@
+#!/usr/bin/env bash
+# Build the allocsvc clients (and the router) with caches outside the clone.
+#
+#   clients/build.sh [all|rust|c|go|typescript|router]...   default: all
+#   clients/build.sh paths                               print NAME=path lines, build nothing
+#
+#   rust        allocsvc-query, allocsvc-vectors, liballocsvc.so  (cargo, release, --locked)
+#   c           the C example, test and vector runner over liballocsvc.so (gcc)
+#   go          the Go package (cgo over liballocsvc.so) and its vector runner
+#   typescript  npm ci + tsc in clients/typescript
+#   router      zenohd + REST and remote-api plugins (deploy/router.sh build)
+#
+# Caches: ALLOCSVC_CACHE (default $HOME/.cache/allocsvc) holds the cargo target directories
+# (clients-target/, router-target/) and the C binaries; a second run only relinks what changed.
+# Each step prints its wall time on stderr.
+set -euo pipefail
+
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+ROOT="$(cd "$HERE/.." && pwd)"
+CACHE="${ALLOCSVC_CACHE:-$HOME/.cache/allocsvc}"
+TARGET="${ALLOCSVC_CLIENTS_TARGET:-$CACHE/clients-target}"
+CBIN="$TARGET/c"
+
+paths() {
+  echo "RUST_BIN=$TARGET/release"
+  echo "ALLOCSVC_QUERY=$TARGET/release/allocsvc-query"
+  echo "ALLOCSVC_VECTORS_BIN=$TARGET/release/allocsvc-vectors"
+  echo "LIBALLOCSVC=$TARGET/release/liballocsvc.so"
+  echo "C_BIN=$CBIN"
+  echo "C_VECTORS_BIN=$CBIN/allocsvc_vectors_c"
+  echo "GO_VECTORS_BIN=$TARGET/go/allocsvc-vectors-go"
+  echo "GO_DIR=$HERE/go"
+  echo "TS_DIR=$HERE/typescript"
+  echo "TS_VECTORS_JS=$HERE/typescript/dist/src/vectors-cli.js"
+  "$ROOT/deploy/router.sh" paths
+}
+
+timed() {
+  local name="$1" start=$SECONDS
+  shift
+  "$@"
+  echo "build.sh: $name took $((SECONDS - start)) s" >&2
+}
+
+build_rust() {
+  command -v cargo >/dev/null || { echo "build.sh: cargo not found" >&2; return 1; }
+  # One invocation: the C ABI crate links the same allocsvc-client build.
+  CARGO_TARGET_DIR="$TARGET" cargo build --release --locked \
+    --manifest-path "$HERE/Cargo.toml" -p allocsvc-client -p allocsvc-c >&2
+}
+
+build_c() {
+  command -v gcc >/dev/null || { echo "build.sh: gcc not found" >&2; return 1; }
+  [[ -f "$TARGET/release/liballocsvc.so" ]] || build_rust
+  mkdir -p "$CBIN"
+  local lib="$TARGET/release" src="$HERE/c"
+  local cc=(gcc -std=c11 -O2 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -I "$src/include" -I "$src")
+  local link=(-L "$lib" -Wl,-rpath,"$lib" -lallocsvc -lm)
+  "${cc[@]}" -o "$CBIN/example" "$src/example.c" "${link[@]}"
+  "${cc[@]}" -o "$CBIN/test_allocsvc" "$src/test_allocsvc.c" "$src/json.c" "${link[@]}"
+  "${cc[@]}" -o "$CBIN/allocsvc_vectors_c" "$src/vectors.c" "$src/json.c" "${link[@]}"
+}
+
+build_go() {
+  command -v go >/dev/null || { echo "build.sh: go not found" >&2; return 1; }
+  [[ -f "$TARGET/release/liballocsvc.so" ]] || build_rust
+  local lib="$TARGET/release"
+  mkdir -p "$TARGET/go"
+  (cd "$HERE/go" && CGO_ENABLED=1 CGO_LDFLAGS="-L$lib -Wl,-rpath,$lib" \
+    go build -o "$TARGET/go/allocsvc-vectors-go" ./cmd/allocsvc-vectors-go)
+}
+
+build_typescript() {
+  command -v npm >/dev/null || { echo "build.sh: npm not found" >&2; return 1; }
+  cd "$HERE/typescript"
+  if [[ ! -d node_modules || package-lock.json -nt node_modules ]]; then
+    npm ci --no-audit --no-fund --prefer-offline >&2
+    touch node_modules
+  fi
+  npx --no-install tsc -p . >&2
+  cd - >/dev/null
+}
+
+build_router() {
+  "$ROOT/deploy/router.sh" build >/dev/null
+}
+
+steps=("$@")
+[[ ${#steps[@]} -gt 0 ]] || steps=(all)
+for step in "${steps[@]}"; do
+  case "$step" in
+    all)
+      timed rust build_rust
+      timed c build_c
+      timed go build_go
+      timed typescript build_typescript
+      timed router build_router
+      ;;
+    rust) timed rust build_rust ;;
+    c) timed c build_c ;;
+    go) timed go build_go ;;
+    typescript | ts) timed typescript build_typescript ;;
+    router) timed router build_router ;;
+    paths) paths ;;
+    *) sed -n '2,13p' "$0" >&2; exit 2 ;;
+  esac
+done

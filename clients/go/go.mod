@@ -1,0 +1,3 @@
+module allocsvc.dev/clients/go
+
+go 1.21

@@ -1,0 +1,85 @@
+// node:test suite. The matching-rule tests need nothing; the live tests need a router with the
+// remote-api plugin in front of a service: ALLOCSVC_WS=ws/127.0.0.1:PORT (tests/clients sets it).
+import assert from "node:assert/strict";
+import { dirname, join } from "node:path";
+import { test } from "node:test";
+import { fileURLToPath } from "node:url";
+
+import { AllocsvcClient, ServiceError, loadCases, matches, runVectors, summaryLine } from "../src/index.js";
+
+const vectorDir = process.env.ALLOCSVC_VECTORS ??
+  join(dirname(fileURLToPath(import.meta.url)), "..", "..", "..", "..", "schemas", "vectors");
+const ws = process.env.ALLOCSVC_WS;
+const live = ws ? {} : { skip: "ALLOCSVC_WS is not set (no router with remote-api to talk to)" };
+
+test("numbers match within the tolerance", () => {
+  assert.equal(matches(1, 1 + 5e-10, 1e-9), null);
+  assert.notEqual(matches(1, 1 + 2e-9, 1e-9), null);
+  assert.notEqual(matches(0, false, 1e-9), null);
+});
+
+test("objects match over the expected keys only; arrays need equal length", () => {
+  assert.equal(matches({ a: 1 }, { a: 1, b: 2 }, 1e-9), null);
+  assert.match(matches({ a: 1, c: 3 }, { a: 1 }, 1e-9) ?? "", /missing key "c"/);
+  assert.notEqual(matches([1, 2], [1, 2, 3], 1e-9), null);
+  assert.match(matches({ x: { y: [0, 1] } }, { x: { y: [0, 2] } }, 1e-9) ?? "", /^\/x\/y\/1:/);
+});
+
+test("strings, booleans and null match exactly", () => {
+  assert.equal(matches("optimal", "optimal", 0), null);
+  assert.notEqual(matches(null, 0, 1), null);
+  assert.notEqual(matches(true, 1, 1), null);
+});
+
+test("the shared vectors load", () => {
+  const cases = loadCases(vectorDir);
+  assert.ok(cases.some((c) => c.key === "solve") && cases.some((c) => c.key === "decompose"));
+});
+
+test("solve through the router: the paper's 2/3 : 1/3 split", live, async () => {
+  const client = await AllocsvcClient.open({ locator: ws! });
+  try {
+    const reply = await client.solve({
+      id: "ts-1",
+      load: { mass: 10, inertia: [[1, 0, 0], [0, 1, 0], [0, 0, 1]] },
+      arms: [
+        { name: "a", grapple: {}, cost: { weight: 1 } },
+        { name: "b", grapple: {}, cost: { weight: 2 } },
+      ],
+    });
+    assert.equal(reply.id, "ts-1");
+    assert.equal(reply.status, "optimal");
+    assert.ok(Math.abs(reply.arms[0].force[2] - (98.1 * 2) / 3) < 1e-9);
+    assert.ok(Math.abs(reply.arms[1].force[2] - 98.1 / 3) < 1e-9);
+  } finally {
+    await client.close();
+  }
+});
+
+test("an invalid request is a ServiceError with the service's code", live, async () => {
+  const client = await AllocsvcClient.open({ locator: ws! });
+  try {
+    await assert.rejects(client.query("solve", { load: {}, arms: [], colour: 1 }), (e: unknown) => {
+      assert.ok(e instanceof ServiceError);
+      assert.equal(e.error.code, "invalid_request");
+      return true;
+    });
+    const raw = await client.queryRaw("solve", '{"load": ');
+    assert.equal(raw.ok, false);
+    assert.equal(!raw.ok && raw.error.code, "invalid_json");
+  } finally {
+    await client.close();
+  }
+});
+
+test("every shared vector through the TypeScript client", live, async () => {
+  const client = await AllocsvcClient.open({ locator: ws! });
+  try {
+    const summary = await runVectors(client, loadCases(vectorDir));
+    console.log(`typescript: ${summaryLine(summary)}`);
+    assert.deepEqual(summary.failures, []);
+    assert.ok(summary.passed > 0);
+  } finally {
+    await client.close();
+  }
+});

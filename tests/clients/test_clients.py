@@ -1,0 +1,353 @@
+"""The clients in other languages against a real service (and a real zenohd), as programs.
+
+A service is started on a free loopback port (``python -m allocsvc serve --listen ...``), then
+every client runs against it: the Rust CLI and vector runner, the C API test and C vector runner
+(both over liballocsvc.so), and, through a zenohd started on free ports with the REST and
+remote-api plugins, HTTP and the TypeScript client (node:test). The builds come from
+``clients/build.sh`` (a no-op when its caches under ``$ALLOCSVC_CACHE`` are current; .ci/run runs
+it first). A test is skipped only when the toolchain it needs is not installed; a toolchain that
+is there but fails to build fails the test.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from allocsvc.operations import OPERATIONS
+
+from ..vector_cases import load_cases
+from .http_vectors import rest_get, run, unwrap
+
+ROOT = Path(__file__).resolve().parents[2]
+BUILD = ROOT / "clients" / "build.sh"
+ROUTER = ROOT / "deploy" / "router.sh"
+VECTORS = ROOT / "schemas" / "vectors"
+
+# A cold build (no cache) of the router takes tens of minutes on 2 cores; .ci/run builds first.
+pytestmark = pytest.mark.timeout(3600)
+
+SUMMARY = re.compile(r"^[\s#]*(\w+): (\d+) passed, (\d+) failed(?:, (\d+) skipped)?$", re.MULTILINE)
+
+
+def execute(args: list[str], **kwargs: Any) -> subprocess.CompletedProcess[str]:
+    """Run a program, capturing text output; the caller checks the return code."""
+    return subprocess.run(args, capture_output=True, text=True, check=False, **kwargs)
+
+
+def served_case_count() -> int:
+    """Vector cases whose key this build serves (the others are skipped by every runner)."""
+    return sum(1 for case in load_cases() if case.key in OPERATIONS)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def paths() -> dict[str, str]:
+    out = subprocess.run(["bash", str(BUILD), "paths"], capture_output=True, text=True, check=True)
+    return dict(line.split("=", 1) for line in out.stdout.splitlines() if "=" in line)
+
+
+def need(tools: list[str], step: str, artefacts: list[str]) -> dict[str, str]:
+    """The paths of `step`'s build; skip only if a tool is missing.
+
+    Built artefacts are used as they are (.ci/run runs clients/build.sh first, which rebuilds
+    what changed). Missing ones are built here under CI (CI=true) or with
+    ALLOCSVC_BUILD_CLIENTS=1; elsewhere the test is skipped with the command to run, so that a
+    plain `pytest` on a shared machine never starts a multi-minute cargo build by surprise.
+    """
+    missing = [tool for tool in tools if shutil.which(tool) is None]
+    if missing:
+        pytest.skip(f"toolchain not installed: {', '.join(missing)} (needed for {step})")
+    found = paths()
+    absent = [found[name] for name in artefacts if not Path(found[name]).exists()]
+    if absent:
+        if os.environ.get("CI") != "true" and os.environ.get("ALLOCSVC_BUILD_CLIENTS") != "1":
+            pytest.skip(
+                f"{step} not built yet ({absent[0]} missing): run `bash clients/build.sh {step}` "
+                "(CI builds it; ALLOCSVC_BUILD_CLIENTS=1 builds it here)"
+            )
+        build = execute(["bash", str(BUILD), step])
+        assert build.returncode == 0, f"clients/build.sh {step} failed:\n{build.stderr[-4000:]}"
+        for name in artefacts:
+            assert Path(found[name]).exists(), f"{found[name]} missing after building {step}"
+    return found
+
+
+def summary_of(output: str, label: str) -> tuple[int, int, int]:
+    lines = [m for m in SUMMARY.finditer(output) if m.group(1) == label]
+    assert lines, f"no '{label}: N passed, M failed' line in:\n{output[-3000:]}"
+    last = lines[-1]
+    return int(last.group(2)), int(last.group(3)), int(last.group(4) or 0)
+
+
+def assert_all_vectors_pass(output: str, label: str) -> None:
+    passed, failed, _ = summary_of(output, label)
+    failures = "\n".join(line for line in output.splitlines() if line.startswith("FAIL"))
+    assert failed == 0, f"{label}: {failed} failed\n{failures}"
+    assert passed == served_case_count(), f"{label}: {passed} passed of {served_case_count()}"
+
+
+class Process:
+    """A child process whose stderr is drained in a thread (kept for failure messages)."""
+
+    def __init__(self, args: list[str], ready: str, timeout: float = 90.0) -> None:
+        self.lines: list[str] = []
+        self.proc = subprocess.Popen(
+            args,
+            cwd=ROOT,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        self.ready = threading.Event()
+        threading.Thread(target=self._drain, args=(ready,), daemon=True).start()
+        if not self.ready.wait(timeout) or self.proc.poll() is not None:
+            self.stop()
+            raise AssertionError(f"{args} did not get ready:\n" + "".join(self.lines[-30:]))
+
+    def _drain(self, ready: str) -> None:
+        assert self.proc.stderr is not None
+        for line in self.proc.stderr:
+            self.lines.append(line)
+            if ready in line:
+                self.ready.set()
+        self.ready.set()  # exited
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(15)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+@pytest.fixture(scope="module")
+def service() -> Iterator[str]:
+    """A real allocsvc on a free loopback port; yields its endpoint."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    proc = Process(
+        [sys.executable, "-m", "allocsvc", "serve", "--listen", endpoint], "allocsvc: serving"
+    )
+    yield endpoint
+    proc.stop()
+
+
+@pytest.fixture(scope="module")
+def router(service: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
+    """zenohd with both plugins on free loopback ports, connected to the service."""
+    found = need(["cargo", "curl"], "router", ["ZENOHD"])
+    tmp = tmp_path_factory.mktemp("router")
+    env = {
+        **os.environ,
+        "ZENOHD": found["ZENOHD"],
+        "ZENOH_PLUGIN_DIR": found["PLUGIN_DIR"],
+        "ROUTER_ZENOH": f"tcp/127.0.0.1:{free_port()}",
+        "ROUTER_REST": f"127.0.0.1:{free_port()}",
+        "ROUTER_WS": f"127.0.0.1:{free_port()}",
+        "ROUTER_CONNECT": service,
+        "ROUTER_PIDFILE": str(tmp / "router.pid"),
+        "ROUTER_LOG": str(tmp / "router.log"),
+    }
+    start = execute(["bash", str(ROUTER), "start"], env=env)
+    assert start.returncode == 0, f"router.sh start failed:\n{start.stderr[-4000:]}"
+    pid = start.stdout.strip()
+    try:
+        base = f"http://{env['ROUTER_REST']}"
+        deadline = time.monotonic() + 30
+        while True:  # the service's queryables reach the router just after the connection
+            try:
+                if unwrap(rest_get(base, "allocsvc/info", b"{}"))[0]:
+                    break
+            except (LookupError, OSError):
+                pass
+            assert time.monotonic() < deadline, (tmp / "router.log").read_text()[-4000:]
+            time.sleep(0.2)
+        yield env
+    finally:
+        subprocess.run(["bash", str(ROUTER), "stop", pid], env=env, check=False)
+
+
+SOLVE = {
+    "id": "c-1",
+    "load": {"mass": 10, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+    "arms": [
+        {"name": "a", "grapple": {}, "cost": {"weight": 1}},
+        {"name": "b", "grapple": {}, "cost": {"weight": 2}},
+    ],
+}
+
+
+# -- Rust ---------------------------------------------------------------------------------------
+
+
+def test_rust_cli_prints_the_reply_and_the_error_json(service: str) -> None:
+    found = need(["cargo"], "rust", ["ALLOCSVC_QUERY"])
+    query = [found["ALLOCSVC_QUERY"], "--connect", service, "solve"]
+    ok = execute(query, input=json.dumps(SOLVE), timeout=60)
+    assert ok.returncode == 0, ok.stderr
+    reply = json.loads(ok.stdout)
+    assert reply["id"] == "c-1" and reply["status"] == "optimal"
+    assert abs(reply["arms"][0]["force"][2] - 98.1 * 2 / 3) < 1e-9
+    bad = execute(query, input='{"load": ', timeout=60)
+    assert bad.returncode == 1
+    assert json.loads(bad.stdout)["error"]["code"] == "invalid_json"
+    none = execute(
+        [found["ALLOCSVC_QUERY"], "--connect", service, "--retries", "0", "no_such_key"],
+        input="{}",
+        timeout=60,
+    )
+    assert none.returncode == 3
+    assert json.loads(none.stdout)["error"]["code"] == "no_service"
+
+
+def test_rust_vectors(service: str) -> None:
+    found = need(["cargo"], "rust", ["ALLOCSVC_VECTORS_BIN"])
+    run_ = execute(
+        [found["ALLOCSVC_VECTORS_BIN"], "--connect", service, "--dir", str(VECTORS)],
+        timeout=600,
+    )
+    assert_all_vectors_pass(run_.stdout, "rust")
+    assert run_.returncode == 0, run_.stderr
+
+
+def test_rust_unit_tests_of_the_matching_rule() -> None:
+    need(["cargo"], "rust", ["ALLOCSVC_VECTORS_BIN"])
+    target = paths()["RUST_BIN"].rsplit("/", 1)[0]
+    test = execute(
+        ["cargo", "test", "--release", "--locked", "-p", "allocsvc-client", "--lib"],
+        cwd=ROOT / "clients",
+        env={**os.environ, "CARGO_TARGET_DIR": target},
+        timeout=3000,
+    )
+    assert test.returncode == 0, test.stdout[-3000:] + test.stderr[-3000:]
+    assert re.search(r"test result: ok\. [1-9]\d* passed; 0 failed", test.stdout), test.stdout
+
+
+# -- C ------------------------------------------------------------------------------------------
+
+
+def test_c_api(service: str) -> None:
+    found = need(["cargo", "gcc"], "c", ["C_VECTORS_BIN"])
+    test = execute([f"{found['C_BIN']}/test_allocsvc", service], timeout=120)
+    assert test.returncode == 0, test.stdout + test.stderr
+    assert re.search(r"^[1-9]\d* passed, 0 failed$", test.stdout, re.MULTILINE), test.stdout
+
+
+def test_c_example(service: str) -> None:
+    found = need(["cargo", "gcc"], "c", ["C_VECTORS_BIN"])
+    example = execute([f"{found['C_BIN']}/example", service], timeout=60)
+    assert example.returncode == 0, example.stdout + example.stderr
+    assert example.stdout.startswith("ok: {")
+
+
+def test_c_vectors(service: str) -> None:
+    found = need(["cargo", "gcc"], "c", ["C_VECTORS_BIN"])
+    run_ = execute(
+        [f"{found['C_BIN']}/allocsvc_vectors_c", service, str(VECTORS)],
+        timeout=600,
+    )
+    assert_all_vectors_pass(run_.stdout, "c")
+    assert run_.returncode == 0, run_.stderr
+
+
+# -- Go (cgo over liballocsvc.so) --------------------------------------------------------------
+
+
+def test_go_vectors(service: str) -> None:
+    found = need(["cargo", "go"], "go", ["GO_VECTORS_BIN"])
+    run_ = execute([found["GO_VECTORS_BIN"], service, str(VECTORS)], timeout=600)
+    assert_all_vectors_pass(run_.stdout, "go")
+    assert run_.returncode == 0, run_.stderr
+
+
+def test_go_package_tests(service: str) -> None:
+    found = need(["cargo", "go"], "go", ["GO_VECTORS_BIN"])
+    lib = found["RUST_BIN"]
+    test = execute(
+        ["go", "test", "-count=1", "-v", "./..."],
+        cwd=found["GO_DIR"],
+        env={
+            **os.environ,
+            "ALLOCSVC_CONNECT": service,
+            "CGO_ENABLED": "1",
+            "CGO_LDFLAGS": f"-L{lib} -Wl,-rpath,{lib}",
+        },
+        timeout=900,
+    )
+    assert test.returncode == 0, test.stdout[-3000:] + test.stderr[-3000:]
+    assert "--- PASS: TestSolveLive" in test.stdout, test.stdout  # ran, not skipped
+
+
+# -- the router: plugins, HTTP ------------------------------------------------------------------
+
+
+def test_router_loaded_both_plugins(router: dict[str, str]) -> None:
+    smoke = execute(["bash", str(ROUTER), "smoke"], env=router)
+    assert smoke.returncode == 0, smoke.stdout + smoke.stderr
+    assert "plugin rest loaded" in smoke.stdout and "plugin remote_api loaded" in smoke.stdout
+
+
+def test_http_solve_and_error_wrapping(router: dict[str, str]) -> None:
+    base = f"http://{router['ROUTER_REST']}"
+    entries = rest_get(base, "allocsvc/solve", json.dumps(SOLVE).encode())
+    assert len(entries) == 1
+    assert entries[0]["key"] == "allocsvc/solve"
+    assert entries[0]["encoding"] == "application/json"
+    assert entries[0]["value"]["id"] == "c-1"
+    error = rest_get(base, "allocsvc/solve", b'{"load": ')
+    assert error[0]["key"] == "ERROR"
+    assert error[0]["value"]["error"]["code"] == "invalid_json"
+    # ?_raw: the first reply's payload itself, no wrapping.
+    request = urllib.request.Request(
+        f"{base}/allocsvc/solve?_raw=true", data=json.dumps(SOLVE).encode(), method="GET"
+    )
+    with urllib.request.urlopen(request, timeout=30) as response:
+        assert json.loads(response.read())["id"] == "c-1"
+
+
+def test_http_vectors(router: dict[str, str]) -> None:
+    passed, failed, _skipped, failures = run(f"http://{router['ROUTER_REST']}")
+    assert failed == 0, "\n".join(failures)
+    assert passed == served_case_count()
+
+
+# -- TypeScript ---------------------------------------------------------------------------------
+
+
+def test_typescript_client(router: dict[str, str]) -> None:
+    found = need(["node", "npm"], "typescript", ["TS_VECTORS_JS"])
+    test = execute(
+        ["npm", "test", "--silent"],
+        cwd=found["TS_DIR"],
+        env={
+            **os.environ,
+            "ALLOCSVC_WS": f"ws/{router['ROUTER_WS']}",
+            "ALLOCSVC_VECTORS": str(VECTORS),
+        },
+        timeout=900,
+    )
+    out = test.stdout
+    assert test.returncode == 0, out[-4000:] + test.stderr[-2000:]
+    assert re.search(r"^# skipped 0$", out, re.MULTILINE), out[-2000:]  # the live tests ran
+    assert_all_vectors_pass(out, "typescript")
