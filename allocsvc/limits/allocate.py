@@ -86,7 +86,7 @@ def allocate_with_limits(
             "them, else a solver) or qp",
             "/options/method",
         )
-    prepared = (cache or STREAM_CACHE).get(problem)
+    prepared = (cache if cache is not None else STREAM_CACHE).get(problem)
     needs_cones = prepared.needs_cones
     chain = solver_chain(needs_cones, options.solver)
     h = np.asarray(problem.required_wrench, dtype=float)

@@ -51,13 +51,20 @@ SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
 
 LIMITS_CROSS_CHECK_TOLERANCE: dict[str, float] = {
     # Problems with limits (allocsvc.limits): the optimum sits on a face, an edge or a cone
-    # boundary, where interior-point answers are less accurate than on the equality QP. Same
-    # rule: max|φ − φ_check| ≤ tol · max(1, max|φ|), tol the looser of the two solvers'.
-    # PROVISIONAL — replaced by measured figures.
-    "daqp": 1e-8,
-    "quadprog": 1e-8,
-    "clarabel_socp": 1e-7,
-    "cvxpy": 1e-5,
+    # boundary. Same rule: max|φ − φ_check| ≤ tol · max(1, max|φ|), tol the looser of the two
+    # solvers'. Measured by tests/limits/test_limits_solvers.py (48 seeded problems, 12 limit
+    # families, 2–8 arms) against cvxpy at tol 1e-10, whose own error is ≈ 5e-8 on linear
+    # limits and ≈ 1e-6 on cones; figures below are the worst case seen, then the margin.
+    "daqp": 1e-8,  # active set: ≤ 1e-12 against quadprog/proxqp
+    "quadprog": 1e-8,  # ditto
+    "proxqp": 1e-8,  # eps_abs 1e-10: ≤ 1e-12 against daqp
+    "highs": 1e-6,  # ≤ 4e-8 against the reference
+    "osqp": 1e-6,  # polished, eps 1e-10: ≤ 5e-8
+    "piqp": 1e-6,  # ≤ 1.6e-7
+    "clarabel": 3e-5,  # qpsolvers route at Clarabel's default 1e-8: ≤ 3e-6
+    "clarabel_socp": 2e-5,  # tol 1e-10: ≤ 1e-9 on linear limits, ≤ 2e-6 on cones
+    "cvxpy": 1e-4,  # default 1e-8 gap: ≤ 2.5e-5 on cones; may even break a limit by 1e-5 N
+    "scs": 1e-4,  # as for the equality QP
 }
 
 
