@@ -20,7 +20,7 @@ SCHEMAS_DIR = Path(__file__).resolve().parents[1] / "schemas"
 VECTORS_DIR = SCHEMAS_DIR / "vectors"
 BASE_URI = "https://allocsvc.dev/schemas/"
 DRAFT_2020_12 = "https://json-schema.org/draft/2020-12/schema"
-KEYS_WITH_SCHEMAS = ("solve", "decompose", "info")
+KEYS_WITH_SCHEMAS = ("solve", "decompose", "info", "motion", "plan")
 CODE_CHECK_MARK = "(code check)"
 
 SCHEMA_FILES = sorted(SCHEMAS_DIR.glob("*.schema.json"))
@@ -45,6 +45,15 @@ MINIMAL_REQUESTS: dict[str, dict[str, Any]] = {
         "measured": [{"name": "a", "force": [0, 0, 0], "torque": [0, 0, 0]}],
     },
     "info": {},
+    "motion": {
+        "trajectory": {"samples": [{"t": 0, "pose": {}}]},
+        "arms": [{"name": "a", "grapple": {}}],
+    },
+    "plan": {
+        "trajectory": {"samples": [{"t": 0, "pose": {}}]},
+        "load": {"mass": 1, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+        "arms": [{"name": "a", "grapple": {}}],
+    },
 }
 
 
