@@ -33,6 +33,7 @@ from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
 from ..solvers.quadratic_program import QuadraticProgram
 from ..solvers.tolerances import REMAINDER_CROSS_CHECK_TOLERANCE, limits_cross_check_tolerance
+from .constraints import violation_of
 from .formulation import linear_cost, with_request
 from .least_squares import ClosestWrench, closest_wrench, stage1_solvers
 from .solver_choice import conic_chain, cross_check_solver, solver_chain
@@ -96,11 +97,13 @@ def allocate_with_limits(
     diagnostics: list[Diagnostic] = []
 
     phi: Array | None = None
+    slacks: Array | None = None
     method = "closed_form"
     if options.method == "auto":
         closed = prepared.closed_form(h, problem.internal_wrench).reshape(-1)
-        if constraints.max_violation(closed) <= FAST_PATH_TOLERANCE * scale_of(h, closed):
-            phi = closed
+        closed_slacks = constraints.all_slacks(closed)
+        if violation_of(closed_slacks) <= FAST_PATH_TOLERANCE * scale_of(h, closed):
+            phi, slacks = closed, closed_slacks
 
     closest: ClosestWrench | None = None
     failures: list[str] = []
@@ -136,7 +139,7 @@ def allocate_with_limits(
             )
 
     if phi is not None:
-        allocation = _optimal(problem, prepared, h, phi, method, diagnostics, options)
+        allocation = _optimal(problem, prepared, h, phi, slacks, method, diagnostics, options)
         if options.cross_check:
             allocation = _cross_check_optimal(allocation, program, needs_cones, options)
         return allocation
@@ -187,12 +190,16 @@ def _optimal(
     prepared: PreparedProblem,
     h: Array,
     phi: Array,
+    slacks: Array | None,
     method: str,
     diagnostics: list[Diagnostic],
     options: SolveOptions,
 ) -> Allocation:
-    residual = float(np.max(np.abs(prepared.grasp @ phi - h)))
-    active = prepared.constraints.active(phi, ACTIVE_TOLERANCE * scale_of(h, phi))
+    residual = float(np.abs(prepared.grasp @ phi - h).max())
+    constraints = prepared.constraints
+    if slacks is None:
+        slacks = constraints.all_slacks(phi)
+    active = constraints.active_of(slacks, ACTIVE_TOLERANCE * scale_of(h, phi))
     return Allocation(
         status="optimal",
         method=method,

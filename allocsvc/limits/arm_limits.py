@@ -204,7 +204,14 @@ class ArmLimits:
         )
 
     def fingerprint(self) -> bytes:
-        """Bytes that identify these limits exactly (a cache key component)."""
+        """Bytes that identify these limits exactly (a cache key component); computed once."""
+        cached: bytes | None = self.__dict__.get("_fingerprint")
+        if cached is None:
+            cached = self._compute_fingerprint()
+            object.__setattr__(self, "_fingerprint", cached)
+        return cached
+
+    def _compute_fingerprint(self) -> bytes:
         parts: list[bytes] = [self.frame.encode()]
         parts.append(self.rotation_frame_to_task.tobytes())
         parts.append(self.rotation_grapple_to_task.tobytes())

@@ -68,6 +68,21 @@ class LimitConstraints:
     cones: tuple[SecondOrderCone, ...] = field(default=())
     cone_labels: tuple[Label, ...] = field(default=())
 
+    def __post_init__(self) -> None:
+        """Stack the cones once, so that their slacks are a few array operations."""
+        size = self.G.shape[1]
+        cones = self.cones
+        stack = object.__setattr__
+        stack(self, "_labels", self.linear_labels + self.cone_labels)
+        if not cones:
+            return
+        stack(self, "_cone_matrix", np.vstack([c.matrix for c in cones]))
+        stack(self, "_cone_offset", np.concatenate([c.offset for c in cones]))
+        stack(self, "_cone_direction", np.stack([c.direction for c in cones]).reshape(-1, size))
+        stack(self, "_cone_bound", np.array([c.bound for c in cones], dtype=float))
+        sizes = [c.matrix.shape[0] for c in cones]
+        stack(self, "_cone_starts", np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int))
+
     @property
     def has_linear(self) -> bool:
         """True if there is at least one linear row."""
@@ -84,19 +99,21 @@ class LimitConstraints:
         Units: [N] or [N m], like the limit the row states.
         """
         linear = self.g - self.G @ phi
-        conic = np.array(
-            [
-                float(c.direction @ phi + c.bound - np.linalg.norm(c.matrix @ phi + c.offset))
-                for c in self.cones
-            ]
-        )
+        if not self.cones:
+            return linear, np.zeros(0)
+        inside = self._cone_matrix @ phi + self._cone_offset  # type: ignore[attr-defined]
+        norms = np.sqrt(np.add.reduceat(inside * inside, self._cone_starts))  # type: ignore[attr-defined]
+        conic = self._cone_direction @ phi + self._cone_bound - norms  # type: ignore[attr-defined]
         return linear, conic
+
+    def all_slacks(self, phi: Array) -> Array:
+        """Every slack, rows then cones, in the order of the labels [N or N m]."""
+        linear, conic = self.slacks(phi)
+        return np.concatenate([linear, conic]) if conic.size else linear
 
     def max_violation(self, phi: Array) -> float:
         """max(0, −slack) over every row and cone [N or N m]: 0 when every limit holds."""
-        linear, conic = self.slacks(phi)
-        worst = -min(float(np.min(linear, initial=0.0)), float(np.min(conic, initial=0.0)))
-        return max(0.0, worst)
+        return violation_of(self.all_slacks(phi))
 
     def active(self, phi: Array, tolerance: float) -> tuple[tuple[str, ...], ...]:
         """Per arm, the names of the limits whose slack is at most `tolerance` [N or N m].
@@ -104,22 +121,22 @@ class LimitConstraints:
         A name appears once per arm (a pyramid or torsion limit has several rows), in the order
         the limits are listed in the module table.
         """
-        linear, conic = self.slacks(phi)
+        return self.active_of(self.all_slacks(phi), tolerance)
+
+    def active_of(self, slacks: Array, tolerance: float) -> tuple[tuple[str, ...], ...]:
+        """`active` for slacks already computed by `all_slacks`."""
         names: list[list[str]] = [[] for _ in range(self.n_arms)]
-        for (arm, name), slack in zip(
-            self.linear_labels + self.cone_labels, np.concatenate([linear, conic]), strict=True
-        ):
-            if slack <= tolerance and name not in names[arm]:
+        labels: tuple[Label, ...] = self._labels  # type: ignore[attr-defined]
+        for index in np.flatnonzero(slacks <= tolerance):
+            arm, name = labels[index]
+            if name not in names[arm]:
                 names[arm].append(name)
         return tuple(tuple(arm_names) for arm_names in names)
 
-    def fingerprint(self) -> bytes:
-        """Bytes that identify the constraints exactly (for cache keys)."""
-        parts = [self.G.tobytes(), self.g.tobytes(), repr(self.linear_labels).encode()]
-        for cone in self.cones:
-            parts.extend((cone.matrix.tobytes(), cone.offset.tobytes(), cone.direction.tobytes()))
-            parts.append(repr(cone.bound).encode())
-        return b"|".join(parts)
+
+def violation_of(slacks: Array) -> float:
+    """max(0, −min slack) [N or N m]."""
+    return max(0.0, -float(slacks.min())) if slacks.size else 0.0
 
 
 class _Builder:

@@ -47,9 +47,10 @@ POLISH_THRESHOLD = 1e-12
 
 def scale_of(h: Array, phi: Array | None = None) -> float:
     """s = max(1, max|h|, max|φ|) [N or N m]."""
-    s = max(1.0, float(np.max(np.abs(h), initial=0.0)))
-    if phi is not None:
-        s = max(s, float(np.max(np.abs(phi), initial=0.0)))
+    # ndarray.max() rather than np.max(): this runs several times per request.
+    s = max(1.0, float(np.abs(h).max())) if h.size else 1.0
+    if phi is not None and phi.size:
+        s = max(s, float(np.abs(phi).max()))
     return s
 
 
@@ -104,13 +105,12 @@ def check_answer(
     """
     if not np.all(np.isfinite(phi)):
         return Check(float("inf"), float("inf"), False, False)
-    s = scale_of(h, phi)
     violation = constraints.max_violation(phi)
     goal = h if target is None else target
-    residual = float(np.max(np.abs(grasp @ phi - goal)))
+    residual = float(np.abs(grasp @ phi - goal).max())
     return Check(
         violation=violation,
         residual=residual,
-        limits_ok=violation <= LIMIT_TOLERANCE * s,
+        limits_ok=violation <= LIMIT_TOLERANCE * scale_of(h, phi),
         residual_ok=residual <= RESIDUAL_TOLERANCE * scale_of(h),
     )
