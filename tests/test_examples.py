@@ -18,3 +18,12 @@ def test_two_arm_box_example_prints_the_allocation() -> None:
     assert float(lines[2].split()[1]) < 1e-12
     readme = (EXAMPLES.parent / "README.md").read_text(encoding="utf-8")
     assert result.stdout in readme  # the README quotes the real output
+
+
+def test_readme_cli_example_is_the_real_output() -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "allocsvc.cli", "solve", str(EXAMPLES / "box.json")],
+        capture_output=True, text=True, timeout=120, check=True,
+    )
+    readme = (EXAMPLES.parent / "README.md").read_text(encoding="utf-8")
+    assert "$ allocsvc solve examples/box.json\n" + result.stdout in readme
