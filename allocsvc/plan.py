@@ -100,17 +100,28 @@ class Plan:
     wrenches_at_hands: Array
 
 
-def rigid_load_at(body: LoadBody, states: LoadFrameStates, index: int) -> RigidLoad:
-    """The `RigidLoad` (CoM motion, task axes) of sample `index` of a load-frame trajectory."""
-    _, com_velocity, com_acceleration = point_motion(states.select([index]), body.com_in_load)
+def rigid_load_at(
+    body: LoadBody,
+    states: LoadFrameStates,
+    index: int,
+    com_motion: tuple[Array, Array, Array] | None = None,
+) -> RigidLoad:
+    """The `RigidLoad` (CoM motion, task axes) of sample `index` of a load-frame trajectory.
+
+    `com_motion` is ``point_motion(states, body.com_in_load)`` when already computed.
+    """
+    _, com_velocity, com_acceleration = com_motion or point_motion(
+        states.select([index]), body.com_in_load
+    )
+    row = index if com_motion is not None else 0
     return RigidLoad(
         mass=body.mass,
         inertia_in_load=body.inertia_in_load,
         com_in_load=body.com_in_load,
         transform_load_to_task=states.transform_load_to_task(index),
-        com_velocity_in_task=com_velocity[0],
+        com_velocity_in_task=com_velocity[row],
         angular_velocity_in_task=states.angular_velocities_in_task[index],
-        com_acceleration_in_task=com_acceleration[0],
+        com_acceleration_in_task=com_acceleration[row],
         angular_acceleration_in_task=states.angular_accelerations_in_task[index],
     )
 
@@ -122,9 +133,13 @@ def allocation_problem_at(
     index: int,
     gravity_in_task: Array = STANDARD_GRAVITY_IN_TASK,
     task_wrench_in_task: Array | None = None,
+    com_motion: tuple[Array, Array, Array] | None = None,
 ) -> AllocationProblem:
-    """The ``solve`` problem of sample `index`: the same B, C and h a solve request would give."""
-    load = rigid_load_at(body, states, index)
+    """The ``solve`` problem of sample `index`: the same B, C and h a solve request would give.
+
+    `com_motion` as in `rigid_load_at`.
+    """
+    load = rigid_load_at(body, states, index, com_motion)
     transform_load = load.transform_load_to_task
     grapples = [transform_load * arm.mount.transform_grapple_to_load for arm in arms]
     costs = []
@@ -161,14 +176,15 @@ def plan_trajectory(
     """
     mounts = [arm.mount for arm in arms]
     hands = tuple(hand_states(mount, states) for mount in mounts)
-    com, com_velocity, com_acceleration = point_motion(states, body.com_in_load)
+    com_motion = point_motion(states, body.com_in_load)
+    com, com_velocity, com_acceleration = com_motion
     k, n = len(states), len(arms)
     allocations: list[Allocation] = []
     wrenches = np.zeros((k, n, 6))
     at_hands = np.zeros((k, n, 6))
     for index in range(k):
         problem = allocation_problem_at(
-            body, arms, states, index, gravity_in_task, task_wrench_in_task
+            body, arms, states, index, gravity_in_task, task_wrench_in_task, com_motion
         )
         allocation = allocate(problem, options)
         if allocation.wrenches is None:

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .spatial import quaternion_from_rotation, rotation_from_rpy, rpy_from_rotation
+from .spatial import quaternion_from_rotation, rotation_from_rpy, rpy_from_rotation, skew
 from .trajectory import LoadFrameStates
 
 Array = NDArray[np.float64]
@@ -193,6 +193,6 @@ def wrench_at_hand(
     """
     w = np.asarray(wrench_at_grapple_in_task, dtype=float)
     lever = np.asarray(grapple_position_in_task, dtype=float) - transform_hand_to_task.translation
-    torque = w[3:] + np.cross(lever, w[:3])
+    torque = w[3:] + skew(lever) @ w[:3]  # (g − h) × f; np.cross costs 10× more on 3-vectors
     rotation_t = transform_hand_to_task.rotation.T
     return np.concatenate([rotation_t @ w[:3], rotation_t @ torque])

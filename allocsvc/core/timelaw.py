@@ -55,8 +55,8 @@ def _hermite_matrix(order: int) -> Array:
 _HERMITE = _hermite_matrix(CONTINUITY)
 
 
-def hermite(s: Array, h: Array, data: Array, order: int) -> Array:
-    """Time derivative `order` of the Hermite pieces at local parameter s.
+def hermite_derivatives(s: Array, h: Array, data: Array, highest: int) -> list[Array]:
+    """Time derivatives 0 … `highest` of the Hermite pieces at local parameter s.
 
     Parameters
     ----------
@@ -67,17 +67,27 @@ def hermite(s: Array, h: Array, data: Array, order: int) -> Array:
     data
         Per time, the value and the time derivatives 1 … `CONTINUITY` at the segment's start,
         then the same at its end, in physical units (per second^d), shape (K, 2·CONTINUITY + 2).
-    order
-        0: value, 1: first derivative [1/s], 2: second [1/s²], … .
+    highest
+        Highest derivative returned: 0 value, 1 first derivative [1/s], 2 second [1/s²], … .
     """
     m = CONTINUITY + 1
-    scale = h[:, None] ** np.tile(np.arange(m), 2)[None, :]  # derivative d in s is h^d · in t
-    coeffs = (data * scale) @ _HERMITE.T
-    powers = np.arange(coeffs.shape[1])
-    factor = np.array([math.perm(int(p), order) for p in powers], dtype=float)
-    exponents = np.clip(powers - order, 0, None)
-    basis = factor[None, :] * s[:, None] ** exponents[None, :]
-    return np.asarray(np.sum(coeffs * basis, axis=1) / h**order, dtype=float)
+    scale = np.ones_like(data)
+    for d in range(1, m):  # a derivative d in s is h^d times the one in t
+        scale[:, d] = scale[:, m + d] = scale[:, d - 1] * h
+    coeffs = (data * scale) @ _HERMITE.T  # (K, degree + 1): c_0 … c_degree in s
+    out: list[Array] = []
+    for order in range(highest + 1):
+        value = coeffs[:, -1].copy()  # Horner's rule in s
+        for p in range(coeffs.shape[1] - 2, -1, -1):
+            value = value * s + coeffs[:, p]
+        out.append(np.asarray(value / h**order, dtype=float))
+        coeffs = coeffs[:, 1:] * np.arange(1, coeffs.shape[1], dtype=float)[None, :]  # d/ds
+    return out
+
+
+def hermite(s: Array, h: Array, data: Array, order: int) -> Array:
+    """Time derivative `order` of the Hermite pieces (see `hermite_derivatives`)."""
+    return hermite_derivatives(s, h, data, order)[order]
 
 
 @dataclass(frozen=True)
@@ -154,7 +164,8 @@ class StepBasis:
             ],
             axis=1,
         )
-        return hermite(s, h, data, 0), hermite(s, h, data, 1), hermite(s, h, data, 2)
+        value, rate, rate2 = hermite_derivatives(s, h, data, 2)
+        return value, rate, rate2
 
 
 def derivative_weights(nodes_s: Array, at_s: float, order: int) -> Array:
