@@ -32,11 +32,12 @@ from ..errors import InvalidRequest, SolverFailed
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
 from ..solvers.quadratic_program import QuadraticProgram
+from ..solvers.solution import QPSolution
 from ..solvers.tolerances import REMAINDER_CROSS_CHECK_TOLERANCE, limits_cross_check_tolerance
 from .constraints import violation_of
 from .formulation import linear_cost, with_request
 from .least_squares import ClosestWrench, closest_wrench, stage1_solvers
-from .solver_choice import conic_chain, cross_check_solver, solver_chain
+from .solver_choice import conic_chain, cross_check_solver, solve_safely, solver_chain
 from .stream_cache import STREAM_CACHE, PreparedProblem, StreamCache
 from .verification import (
     ACTIVE_TOLERANCE,
@@ -159,9 +160,7 @@ def _first_good(
 ) -> tuple[Array | None, str]:
     """The first solver's answer that passes the checks (polished if need be), and its name."""
     for name in solvers:
-        solution = prepared.solve("allocation", name, program)
-        if solution is None:
-            solution = get_solver(name).solve(program)
+        solution = solve_safely(prepared, "allocation", name, program)
         if solution.x is None:
             failures.append(f"{name}: {solution.status}")
             continue
@@ -306,7 +305,10 @@ def _cross_check_optimal(
     assert allocation.wrenches is not None
     phi = allocation.wrenches.reshape(-1)
     name = cross_check_solver(needs_cones, allocation.method, options.cross_check_solver)
-    solution = get_solver(name).solve(program)
+    try:
+        solution = get_solver(name).solve(program)  # uncached: an independent re-solve
+    except Exception:  # noqa: BLE001 — a crashing check solver is a failed check
+        solution = QPSolution(name, None, False, "raised", 0.0)
     tolerance = _tolerance(allocation.method, name) * max(1.0, float(np.max(np.abs(phi))))
     if solution.x is None:
         return _with_check(allocation, CrossCheck(name, float("nan"), tolerance, False))

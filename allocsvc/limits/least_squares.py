@@ -19,10 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..solvers import SOLVERS, get_solver
-from ..solvers.quadratic_program import QuadraticProgram
-from ..solvers.solution import QPSolution
+from ..solvers import SOLVERS
 from .formulation import cheapest_closest_program, closest_wrench_program, closest_wrench_qp
+from .solver_choice import solve_safely
 from .stream_cache import PreparedProblem
 from .verification import RESIDUAL_TOLERANCE, check_answer, scale_of
 
@@ -80,13 +79,6 @@ class ClosestWrench:
         ) <= RESIDUAL_TOLERANCE * scale_of(h)
 
 
-def _solve(
-    prepared: PreparedProblem, kind: str, solver: str, program: QuadraticProgram
-) -> QPSolution:
-    cached = prepared.solve(kind, solver, program)
-    return cached if cached is not None else get_solver(solver).solve(program)
-
-
 def stage1_solvers(prepared: PreparedProblem, conic_solvers: Sequence[str]) -> list[str]:
     """Stage-1 solvers in order: DAQP on the QP form first when the limits are linear (exact),
     then the conic solvers on the SOCP form."""
@@ -126,10 +118,10 @@ def closest_wrench(
     for name in stage1:
         if name == EXACT_STAGE1 and not prepared.needs_cones:
             program = closest_wrench_qp(grasp, constraints, h)
-            solution = _solve(prepared, "closest_qp", name, program)
+            solution = solve_safely(prepared, "closest_qp", name, program)
         else:
             program = closest_wrench_program(grasp, constraints, h)
-            solution = _solve(prepared, "closest_socp", name, program)
+            solution = solve_safely(prepared, "closest_socp", name, program)
         if solution.infeasible:
             attempts.append(f"{name}: {solution.status}")
             return ClosestWrench(None, None, name, None, False, True, tuple(attempts))
@@ -145,7 +137,7 @@ def closest_wrench(
     band = (EXACT_BAND if used == EXACT_STAGE1 else BAND) * scale_of(h)
     program2 = cheapest_closest_program(prepared.template, q, grasp, target, band)
     for name in stage2:
-        solution = _solve(prepared, "cheapest", name, program2)
+        solution = solve_safely(prepared, "cheapest", name, program2)
         if solution.x is not None:
             check = check_answer(constraints, grasp, h, solution.x, target=target)
             if check.ok:

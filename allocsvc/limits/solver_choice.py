@@ -8,8 +8,17 @@ cones and norm bounds only conic solvers apply: clarabel_socp 0.2–0.6 ms, cvxp
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+import numpy as np
+
 from ..errors import InvalidRequest
 from ..solvers import SOLVERS, get_solver
+from ..solvers.quadratic_program import QuadraticProgram
+from ..solvers.solution import QPSolution
+
+if TYPE_CHECKING:
+    from .stream_cache import PreparedProblem
 
 QP_PREFERENCE: tuple[str, ...] = (
     "daqp",
@@ -89,3 +98,26 @@ def cross_check_solver(needs_cones: bool, primary: str, requested: str | None) -
         f"no second solver besides {primary!r} is installed for the cross-check",
         "/options/cross_check",
     )
+
+
+def solve_safely(
+    prepared: PreparedProblem, kind: str, solver: str, program: QuadraticProgram
+) -> QPSolution:
+    """Solve with the cached session of `solver` if it has one, else its registry backend.
+
+    Never raises for a solver's fault: an exception, or an answer of the wrong shape or with
+    non-finite entries, comes back as a failed `QPSolution` (a native binding that crashes
+    must not take the service down, nor pass garbage on to the checks).
+    """
+    try:
+        solution = prepared.solve(kind, solver, program)
+        if solution is None:
+            solution = get_solver(solver).solve(program)
+    except Exception as exc:  # noqa: BLE001 — any backend failure is a failed solve
+        return QPSolution(solver, None, False, f"raised {type(exc).__name__}", 0.0)
+    x = solution.x
+    if x is not None:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (program.P.shape[0],) or not np.all(np.isfinite(x)):
+            return QPSolution(solver, None, False, "malformed answer", solution.solve_time_s)
+    return solution

@@ -178,3 +178,35 @@ def test_clarabel_socp_states_cones_with_offsets_like_cvxpy() -> None:
         np.testing.assert_allclose(ours.x, x.value, atol=2e-5)
         value = float(ours.x @ ours.x + program.q @ ours.x)
         assert value == pytest.approx(reference.value, rel=1e-8, abs=1e-8)
+
+
+def test_a_crashing_or_malformed_solver_never_takes_the_request_down(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    class Raising:
+        name = "daqp"
+        supports_cones = False
+
+        def solve(self, program: QuadraticProgram) -> object:
+            raise RuntimeError("native crash")
+
+    class Malformed(Raising):
+        def solve(self, program: QuadraticProgram) -> object:
+            return type(SOLVERS["quadprog"].solve(program))("daqp", np.ones(3), True, "ok", 0.0)
+
+    rng = np.random.default_rng(303)
+    problem, _ = random_limited_problem(rng, 3, "pyramid")
+    reference = cvxpy_reference(problem)
+    assert reference is not None
+    for broken in (Raising(), Malformed()):
+        with monkeypatch.context() as patch:
+            patch.setitem(SOLVERS, "daqp", broken)
+            # No session either: the registry's (broken) daqp is what gets called.
+            patch.setattr("allocsvc.limits.stream_cache._session_factory", lambda solver: None)
+            allocation = allocate_with_limits(problem)
+            assert allocation.method == "quadprog" and allocation.wrenches is not None
+            assert np.max(np.abs(allocation.wrenches.reshape(-1) - reference)) < 1e-6 * np.max(
+                np.abs(reference)
+            )
+            with pytest.raises(SolverFailed):
+                allocate_with_limits(problem, SolveOptions(solver="daqp"))
