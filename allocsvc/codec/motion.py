@@ -107,14 +107,17 @@ def decode_trajectory(trajectory: dict[str, Any], path: str = "/trajectory") -> 
         }
         return DecodedTrajectory(states, used)
     waypoints = trajectory["waypoints"]
+    if len(waypoints) > MAX_SAMPLES:
+        raise TooLarge(f"{len(waypoints)} waypoints exceed the cap of {MAX_SAMPLES}", path)
     times = [float(w["t"]) for w in waypoints]
     _check_times(times, path, "waypoints")
     rate = float(trajectory["rate"])
-    count = sample_count(times[0], times[-1], rate)
-    if count > MAX_SAMPLES:
+    estimate = (times[-1] - times[0]) * rate  # checked as a float first: it may overflow
+    count = sample_count(times[0], times[-1], rate) if estimate < MAX_SAMPLES else MAX_SAMPLES + 1
+    if not np.isfinite(estimate) or count > MAX_SAMPLES:
         raise TooLarge(
-            f"{count} samples ({times[-1] - times[0]:g} s at {rate:g} Hz) exceed the cap of "
-            f"{MAX_SAMPLES}",
+            f"about {max(estimate, count):.6g} samples ({times[-1] - times[0]:g} s at "
+            f"{rate:g} Hz) exceed the cap of {MAX_SAMPLES}",
             f"{path}/rate",
         )
     ends = trajectory.get("ends", "rest")

@@ -186,3 +186,18 @@ def test_quaternions_are_sign_continuous() -> None:
     assert np.all(np.sum(quaternions[1:] * quaternions[:-1], axis=1) >= 0)
     for q, r in zip(quaternions, rotations, strict=True):
         assert np.allclose(rotation_from_quaternion(q), r, atol=1e-12)
+
+
+def test_the_motion_core_imports_neither_zenoh_nor_cli_libraries() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, allocsvc.core.motion, allocsvc.core.trajectory, allocsvc.core.timelaw; "
+        "print(sorted(m for m in ('zenoh', 'matplotlib', 'tqdm', 'orjson', 'fastjsonschema') "
+        "if m in sys.modules))"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip() == "[]"
