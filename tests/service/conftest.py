@@ -17,6 +17,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -59,11 +60,22 @@ def run_cli(
 
 
 class RunningService:
-    """One ``allocsvc serve`` process; its stderr lines are collected as they come."""
+    """One ``allocsvc serve`` process; its stderr lines are collected as they come.
 
-    def __init__(self, *extra: str, prefix: str = "allocsvc", log_level: str | None = None) -> None:
-        self.port = free_port()
-        self.endpoint = f"tcp/127.0.0.1:{self.port}"
+    `port` (default: a free one) lets a restarted instance listen where the last one did;
+    `protocol` is the endpoint's (``tcp``, or ``tls`` with a config file giving the keys).
+    """
+
+    def __init__(
+        self,
+        *extra: str,
+        prefix: str = "allocsvc",
+        log_level: str | None = None,
+        port: int | None = None,
+        protocol: str = "tcp",
+    ) -> None:
+        self.port = port if port is not None else free_port()
+        self.endpoint = f"{protocol}/127.0.0.1:{self.port}"
         self.prefix = prefix
         args = ["--log-level", log_level] if log_level else []
         args += ["serve", "--listen", self.endpoint, *extra]
@@ -142,14 +154,12 @@ class RunningService:
 
 @pytest.fixture(scope="session")
 def start_service() -> Iterator[Callable[..., RunningService]]:
-    """Start extra instances (``start_service("--no-cross-check")``); each is stopped at the end
-    with SIGTERM and must exit 0 with an empty stdout."""
+    """Start extra instances (``start_service("--no-cross-check")``, keywords as `RunningService`);
+    each is stopped at the end with SIGTERM and must exit 0 with an empty stdout."""
     started: list[RunningService] = []
 
-    def start(
-        *extra: str, prefix: str = "allocsvc", log_level: str | None = None
-    ) -> RunningService:
-        instance = RunningService(*extra, prefix=prefix, log_level=log_level)
+    def start(*extra: str, **options: Any) -> RunningService:
+        instance = RunningService(*extra, **options)
         started.append(instance)
         return instance
 
