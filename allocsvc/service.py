@@ -47,6 +47,13 @@ from .operations import OPERATIONS, Caps, OperationContext
 
 LOG = logging.getLogger("allocsvc.service")
 
+PAYLOAD_LOG = logging.getLogger("allocsvc.service.payloads")
+"""Request payloads, logged only when asked (``Service(log_payloads=True)``, ``serve
+--log-payloads``): no other log record carries payload content, at any level."""
+
+PAYLOAD_LOG_BYTES = 4096
+"""Longest prefix of a payload that is logged [bytes]."""
+
 DEFAULT_PREFIX = "allocsvc"
 """Key-expression prefix of every key (DESIGN.md §3)."""
 
@@ -211,6 +218,9 @@ class Service:
         Last chunk of the liveliness token; default the session's Zenoh id.
     operations
         Operation names to serve; default every name of `OPERATIONS`.
+    log_payloads
+        Log each request payload (its first `PAYLOAD_LOG_BYTES`) on `PAYLOAD_LOG` at INFO; off by
+        default, since requests describe the robot's task.
     """
 
     def __init__(
@@ -222,6 +232,7 @@ class Service:
         workers: int = DEFAULT_WORKERS,
         instance_id: str | None = None,
         operations: Iterable[str] | None = None,
+        log_payloads: bool = False,
     ) -> None:
         if handler not in HANDLERS:
             raise ValueError(f"handler must be one of {HANDLERS}, not {handler!r}")
@@ -231,6 +242,7 @@ class Service:
         self.prefix = check_prefix(prefix)
         self.handler = handler
         self.workers = workers
+        self.log_payloads = log_payloads
         self.instance_id = instance_id or str(session.zid())
         names = tuple(OPERATIONS if operations is None else operations)
         self.keys: dict[str, str] = {name: f"{self.prefix}/{name}" for name in names}
@@ -369,6 +381,8 @@ class Service:
                 try:
                     payload = query.payload.to_bytes() if query.payload is not None else b""
                     LOG.debug("query on %s: %d bytes", key, len(payload))
+                    if self.log_payloads:
+                        PAYLOAD_LOG.info("payload on %s: %r", key, payload[:PAYLOAD_LOG_BYTES])
                     outcome = handle_payload(operation, payload, self.context)
                     if outcome.ok:
                         query.reply(key, outcome.body, encoding=JSON_ENCODING)
@@ -399,6 +413,7 @@ def main(
     workers: int = DEFAULT_WORKERS,
     instance_id: str | None = None,
     stderr: TextIO | None = None,
+    log_payloads: bool = False,
 ) -> int:
     """Serve until SIGINT or SIGTERM, then shut down cleanly; return the exit code.
 
@@ -421,6 +436,8 @@ def main(
         See `Service`.
     stderr
         Where the readiness and error lines go; default `sys.stderr`.
+    log_payloads
+        See `Service`.
     """
     err = stderr if stderr is not None else sys.stderr
     stop = threading.Event()
@@ -440,7 +457,9 @@ def main(
             err.flush()
             return 1
         try:
-            service = Service(session, prefix, context, handler, workers, instance_id)
+            service = Service(
+                session, prefix, context, handler, workers, instance_id, log_payloads=log_payloads
+            )
             service.start()
             listen = _endpoints(config, "listen/endpoints")
             where = (

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 from typing import Any
 
@@ -146,6 +147,12 @@ def add_parser(subparsers: Any) -> None:
         default=caps.max_depth,
         help=f"deepest JSON nesting (default {caps.max_depth})",
     )
+    serve.add_argument(
+        "--log-payloads",
+        action="store_true",
+        help="log each request payload (first 4 KiB) at INFO on logger allocsvc.service.payloads; "
+        "off by default: no log line carries payload content otherwise",
+    )
     serve.set_defaults(func=run_serve)
 
     demo = subparsers.add_parser(
@@ -168,6 +175,8 @@ def run_serve(args: argparse.Namespace) -> int:
     except service.StartupError as exc:
         sys.stderr.write(f"allocsvc: error: {exc}\n")
         return EXIT_STARTUP
+    if args.log_payloads:  # shown whatever --log-level says: the flag is the explicit ask
+        logging.getLogger("allocsvc.service.payloads").setLevel(logging.INFO)
     caps = Caps(
         max_payload_bytes=args.max_payload_bytes,
         max_arms=args.max_arms,
@@ -182,6 +191,7 @@ def run_serve(args: argparse.Namespace) -> int:
         handler=args.handler or service.DEFAULT_HANDLER,
         workers=args.workers or service.DEFAULT_WORKERS,
         instance_id=args.instance_id,
+        log_payloads=args.log_payloads,
     )
 
 
