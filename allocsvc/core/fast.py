@@ -52,8 +52,16 @@ if HAVE_NUMBA:
 
     @numba.njit(cache=True, nogil=True)
     def _matvec(d: Array, h: Array) -> Array:
-        out = np.empty(d.shape[0])
-        _matvec_into(d, h, out)
+        # φ as (n, 6) directly: a reshape in Python would cost as much as the product.
+        n = d.shape[0] // 6
+        out = np.empty((n, 6))
+        for i in range(n):
+            for j in range(6):
+                row = 6 * i + j
+                s = 0.0
+                for m in range(6):
+                    s += d[row, m] * h[m]
+                out[i, j] = s
         return out
 
 
@@ -179,7 +187,7 @@ class CachedDistribution:
         h = _f64(required_wrench)
         if HAVE_NUMBA:
             if out is None:
-                return _matvec(self.distribution, h).reshape(self.n_arms, 6)  # type: ignore[no-any-return]
+                return _matvec(self.distribution, h)  # type: ignore[no-any-return]
             _matvec_into(self.distribution, h, out.reshape(-1))
             return out
         if out is None:
