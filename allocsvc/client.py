@@ -17,6 +17,13 @@ Errors:
   to `error_from_wire` to get the exception;
 - no connection, no service answering, or no reply within the timeout raises
   `ServiceUnavailable`. Its code ``unavailable`` is client-side only, never on the wire.
+
+Faults: when the service (or the router in between) stops or restarts, a query fails at once
+with `ServiceUnavailable` ("not connected to …") instead of waiting out its timeout, and the
+Zenoh session reconnects on its own in the background (client mode retries the ``connect``
+endpoints with back-off), so the same `Client` serves again once the service is back — no new
+`Client` is needed. `Client.wait_connected` blocks until then. Requests are pure functions of
+their payload, so resending one after a failure is safe.
 """
 
 from __future__ import annotations
@@ -148,6 +155,35 @@ class Client:
 
     # -- lifecycle ---------------------------------------------------------------------------
 
+    def connected(self) -> bool:
+        """True if the session has a live transport to at least one router or peer."""
+        if self._session.is_closed():
+            return False
+        info = self._session.info
+        return any(True for _ in info.routers_zid()) or any(True for _ in info.peers_zid())
+
+    def wait_connected(self, timeout: float = 10.0, poll: float = 0.05) -> bool:
+        """Wait until the session is connected again (after a service restart).
+
+        Parameters
+        ----------
+        timeout
+            Longest wait [s].
+        poll
+            Pause between checks [s].
+
+        Returns
+        -------
+        bool
+            True if connected within `timeout`.
+        """
+        deadline = time.monotonic() + timeout
+        while not self.connected():
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(poll)
+        return True
+
     def close(self) -> None:
         """Close the Zenoh session (idempotent)."""
         if not self._session.is_closed():
@@ -177,6 +213,12 @@ class Client:
         """
         key = self.key(operation)
         wait = self.timeout if timeout is None else timeout
+        if not self.connected():  # fail fast: nothing remote can answer while reconnecting
+            raise ServiceUnavailable(
+                f"not connected to {', '.join(self.connect) or 'the configured endpoints'}: "
+                f"the service (or router) is down or restarting; this client reconnects on its "
+                f"own, retry {key} later"
+            )
         try:
             replies = self._session.get(key, payload=payload, encoding=JSON_ENCODING, timeout=wait)
             for reply in replies:
