@@ -44,8 +44,9 @@ timed() {
 
 build_rust() {
   command -v cargo >/dev/null || { echo "build.sh: cargo not found" >&2; return 1; }
-  # One invocation: the C ABI crate links the same allocsvc-client build.
-  CARGO_TARGET_DIR="$TARGET" cargo build --release --locked \
+  # One invocation: the C ABI crate links the same allocsvc-client build; --all-targets also
+  # builds the examples (latency, solve) and the unit-test binary tests/clients runs.
+  CARGO_TARGET_DIR="$TARGET" cargo build --release --locked --all-targets \
     --manifest-path "$HERE/Cargo.toml" -p allocsvc-client -p allocsvc-c >&2
 }
 
@@ -59,6 +60,7 @@ build_c() {
   "${cc[@]}" -o "$CBIN/example" "$src/example.c" "${link[@]}"
   "${cc[@]}" -o "$CBIN/test_allocsvc" "$src/test_allocsvc.c" "$src/json.c" "${link[@]}"
   "${cc[@]}" -o "$CBIN/allocsvc_vectors_c" "$src/vectors.c" "$src/json.c" "${link[@]}"
+  "${cc[@]}" -o "$CBIN/latency" "$src/latency.c" "${link[@]}"
 }
 
 build_go() {

@@ -30,7 +30,12 @@ if [[ "${CONFORMANCE_SKIP_BUILD:-0}" != 1 ]]; then
       http) steps+=(router) ;;
     esac
   done
-  "$HERE/build.sh" "${steps[@]}" >/dev/null || { echo "conformance: build failed" >&2; exit 1; }
+  # Each step once, in a working order.
+  wanted=()
+  for step in rust c go typescript router; do
+    [[ " ${steps[*]} " == *" $step "* ]] && wanted+=("$step")
+  done
+  "$HERE/build.sh" "${wanted[@]}" >/dev/null || { echo "conformance: build failed" >&2; exit 1; }
 fi
 eval "$("$HERE/build.sh" paths)"
 

@@ -123,20 +123,24 @@ stop() {
 }
 
 smoke() {
-  # The admin space lists the plugins the router really loaded, under
-  # @/<zid>/router/plugins/<name>/__path__ (zenohd only answers for loaded, started plugins).
-  local url="http://$ROUTER_REST/@/*/router/plugins/**" body
+  # The admin space lists the plugins the router really loaded, one entry per plugin at
+  # @/<zid>/router/plugins/<name> with its "state" ("Started" once running) and library path.
+  local url="http://$ROUTER_REST/@/*/router/plugins/*" body
   body="$(curl -sf "$url")" || die "GET $url failed"
-  local name ok=0
-  for name in rest remote_api; do
-    if grep -q "router/plugins/$name/__path__" <<<"$body"; then
-      echo "router.sh: plugin $name loaded"
-    else
-      echo "router.sh: plugin $name NOT loaded" >&2
-      ok=1
-    fi
-  done
-  [[ $ok == 0 ]] || { echo "$body" >&2; die "smoke test failed"; }
+  python3 -c '
+import json, sys
+states = {e["key"].rsplit("/", 1)[1]: e["value"] for e in json.loads(sys.argv[1])}
+bad = 0
+for name in ("rest", "remote_api"):
+    plugin = states.get(name)
+    if plugin and plugin.get("state") == "Started":
+        version, path = plugin.get("version"), plugin.get("path")
+        print(f"router.sh: plugin {name} loaded: {version} from {path}")
+    else:
+        print(f"router.sh: plugin {name} NOT loaded: {plugin}", file=sys.stderr)
+        bad = 1
+sys.exit(bad)
+' "$body" || die "smoke test failed: $body"
   echo "router.sh: smoke test passed"
 }
 

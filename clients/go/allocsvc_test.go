@@ -59,3 +59,30 @@ func TestSolveLive(t *testing.T) {
 		t.Fatalf("expected invalid_json, got %v", err)
 	}
 }
+
+// go test -bench . with ALLOCSVC_CONNECT set: mean round trip of sequential queries.
+func benchmarkKey(b *testing.B, key, payload string) {
+	endpoint := os.Getenv("ALLOCSVC_CONNECT")
+	if endpoint == "" {
+		b.Skip("ALLOCSVC_CONNECT is not set")
+	}
+	client, err := Open(endpoint, "", 10000, 2)
+	if err != nil {
+		b.Fatal(err)
+	}
+	defer client.Close()
+	b.ResetTimer()
+	for i := 0; i < b.N; i++ {
+		if _, err := client.QueryRaw(key, payload); err != nil {
+			b.Fatal(err)
+		}
+	}
+}
+
+func BenchmarkInfo(b *testing.B) { benchmarkKey(b, "info", "{}") }
+
+func BenchmarkSolve(b *testing.B) {
+	benchmarkKey(b, "solve", `{"load": {"mass": 10, "inertia": [[0.1,0,0],[0,0.2,0],[0,0,0.3]]},
+	  "arms": [{"name": "left", "grapple": {"position": [0.3,0,0]}},
+	           {"name": "right", "grapple": {"position": [-0.3,0,0]}}]}`)
+}

@@ -287,54 +287,5 @@ fn init_logging() -> Result<()> {
     Ok(())
 }
 
-#[test]
-#[cfg(feature = "default")]
-fn test_default_features() {
-    assert_eq!(
-        zenoh::FEATURES,
-        concat!(
-            " zenoh/auth_pubkey",
-            " zenoh/auth_usrpwd",
-            // " zenoh/shared-memory",
-            // " zenoh/stats",
-            " zenoh/transport_multilink",
-            " zenoh/transport_quic",
-            // " zenoh/transport_serial",
-            // " zenoh/transport_unixpipe",
-            " zenoh/transport_tcp",
-            " zenoh/transport_tls",
-            " zenoh/transport_udp",
-            " zenoh/transport_unixsock-stream",
-            " zenoh/transport_ws",
-            // " zenoh/transport_vsock",
-            " zenoh/unstable",
-            " zenoh/default",
-        )
-    );
-}
-
-#[test]
-#[cfg(not(feature = "default"))]
-fn test_no_default_features() {
-    assert_eq!(
-        zenoh::FEATURES,
-        concat!(
-            // " zenoh/auth_pubkey",
-            // " zenoh/auth_usrpwd",
-            // " zenoh/shared-memory",
-            // " zenoh/stats",
-            // " zenoh/transport_multilink",
-            // " zenoh/transport_quic",
-            // " zenoh/transport_serial",
-            // " zenoh/transport_unixpipe",
-            // " zenoh/transport_tcp",
-            // " zenoh/transport_tls",
-            // " zenoh/transport_udp",
-            // " zenoh/transport_unixsock-stream",
-            // " zenoh/transport_ws",
-            // " zenoh/transport_vsock",
-            " zenoh/unstable",
-            // " zenoh/default",
-        )
-    );
-}
+// allocsvc: upstream's two #[test]s of zenoh::FEATURES (keyed on a `default` feature this
+// package does not have) are left out.
