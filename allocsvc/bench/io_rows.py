@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import orjson
 
+from ..core import batched
 from . import baselines, problems
 from .report import Row
 
@@ -44,65 +45,89 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
         source, target = os.path.join(tmp, "in.npz"), os.path.join(tmp, "out.npz")
         np.savez(source, grapple_positions=pos, com=com, required_wrench=h, cost_diagonal=cost)
         say(f"CLI .npz K={k:,}")
-        _run(["solve", source, "--out", target])  # warm the page cache and the JIT cache
-        cli, plain, start_only, lean = [], [], [], []
+        numba_args = ["solve", source, "--out", target, "--engine", "numba"]
+        _run(["solve", source, "--out", target])  # warm the page cache
+        _run(numba_args)  # and the JIT cache
+        times: dict[str, list[float]] = {
+            "cli": [],
+            "numba": [],
+            "lean": [],
+            "plain": [],
+            "help": [],
+        }
         chunk = 100_000
-        for _ in range(repeat):
-            cli.append(_run(["solve", source, "--out", target]))
+        for _ in range(repeat):  # interleaved rounds
+            times["cli"].append(_run(["solve", source, "--out", target]))
+            times["numba"].append(_run(numba_args))
+            times["lean"].append(_run_module("allocsvc.cli.columnar", [source, target]))
             begin = time.perf_counter()
             for s in range(0, k, chunk):
                 part = slice(s, s + chunk)
                 baselines.batched_numpy_plain(pos[part], com[part], h[part], cost[part])
-            plain.append(time.perf_counter() - begin)
-            start_only.append(_run(["--help"]))
-            lean.append(_run_module("allocsvc.cli.columnar", [source, target]))
+            times["plain"].append(time.perf_counter() - begin)
+            times["help"].append(_run(["--help"]))
         with np.load(target) as result:
             wrenches = result["wrenches"]
             residual = result["residual"]
         expected = baselines.batched_numpy_plain(pos[:1000], com[:1000], h[:1000], cost[:1000])
         agree = float(np.max(np.abs(wrenches[:1000] - expected)) / np.max(np.abs(expected)))
-        t_cli, t_plain = statistics.median(cli), statistics.median(plain)
-        t_start = statistics.median(start_only)
+        t = {name: statistics.median(values) for name, values in times.items()}
+        auto_engine = (
+            "numba kernel"
+            if batched.HAVE_NUMBA and k >= batched.NUMBA_MIN_PROBLEMS_PER_PROCESS
+            else "numpy fallback"
+        )
         rows.append(
             Row(
                 f"CLI solve .npz end to end, n=2, diag costs (K={k:,})",
-                t_cli,
+                t["cli"],
                 "s",
                 "plain batched numpy in-process",
-                t_plain,
-                t_plain / t_cli,
+                t["plain"],
+                t["plain"] / t["cli"],
                 "≥ 5×" + ("" if k >= 1_000_000 else " (at K = 10⁶)"),
-                (t_plain / t_cli >= 5.0) if k >= 1_000_000 else None,
-                f"process start, imports, JIT cache load, .npz read and write included; no "
-                f"cross-check (CLI default), max residual {float(residual.max()):.1e}; agrees "
-                f"to {agree:.1e} rel.; `allocsvc --help` alone takes {t_start:.2f} s",
+                (t["plain"] / t["cli"] >= 5.0) if k >= 1_000_000 else None,
+                f"--engine auto ran the {auto_engine}; process start, imports, .npz read and "
+                f"write included; no cross-check (CLI default); max residual "
+                f"{float(residual.max()):.1e}; agrees to {agree:.1e} rel.; `allocsvc --help` "
+                f"alone takes {t['help']:.2f} s",
             )
         )
-        t_lean = statistics.median(lean)
+        rows.append(
+            Row(
+                f"same, --engine numba (warm JIT cache) (K={k:,})",
+                t["numba"],
+                "s",
+                "plain batched numpy in-process",
+                t["plain"],
+                t["plain"] / t["numba"],
+                note="import numba and loading the cached kernels included",
+            )
+        )
         rows.append(
             Row(
                 f"same, lean entry point python -m allocsvc.cli.columnar (K={k:,})",
-                t_lean,
+                t["lean"],
                 "s",
                 "plain batched numpy in-process",
-                t_plain,
-                t_plain / t_lean,
-                note="the same code without the full parser, which imports every subcommand's "
+                t["plain"],
+                t["plain"] / t["lean"],
+                note="engine auto, without the full parser, which imports every subcommand's "
                 "module (serve/motion pull in the solvers: cvxpy, qpsolvers, scipy)",
             )
         )
         env = dict(os.environ)
         with tempfile.TemporaryDirectory() as cache:
             env["NUMBA_CACHE_DIR"] = cache
-            first = _run(["solve", source, "--out", target], env)
+            first = _run(numba_args, env)
         rows.append(
             Row(
-                f"CLI solve .npz, first run with a cold JIT cache (K={k:,})",
+                f"same, --engine numba, first run with a cold JIT cache (K={k:,})",
                 first,
                 "s",
                 "plain batched numpy in-process",
-                t_plain,
-                t_plain / first,
+                t["plain"],
+                t["plain"] / first,
                 note="includes compiling the kernel once (later runs load it from the cache)",
             )
         )

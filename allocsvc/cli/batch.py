@@ -50,6 +50,13 @@ def add_parser(subparsers: Any, operations: tuple[tuple[str, str], ...] = BATCH_
             metavar="FILE",
             help="output file; required for a columnar .npz input (solve only), - for stdout",
         )
+        parser.add_argument(
+            "--engine",
+            choices=("auto", "numba", "numpy"),
+            default="auto",
+            help="columnar .npz only: auto (numpy below 2e6 problems, where numba's start-up "
+            "costs more than it saves; numba above), numba, or numpy",
+        )
         parser.set_defaults(func=run_batch, operation=name)
 
 
@@ -61,7 +68,7 @@ def run_batch(args: argparse.Namespace) -> int:
     """Read, serve and write a whole input; return the exit code."""
     out_path = getattr(args, "out", None)
     if args.operation == "solve" and args.input != "-" and is_npz(args.input):
-        return run_npz(args.input, out_path, sys.stdout.buffer)
+        return run_npz(args.input, out_path, sys.stdout.buffer, getattr(args, "engine", "auto"))
     try:
         with _open(args.input) as handle:
             payload = handle.read()
@@ -79,7 +86,7 @@ def run_batch(args: argparse.Namespace) -> int:
         )
         return EXIT_FAILED
     if args.operation == "solve" and is_npz(args.input, payload[:4]):
-        return run_npz(payload, out_path, sys.stdout.buffer)
+        return run_npz(payload, out_path, sys.stdout.buffer, getattr(args, "engine", "auto"))
     from ..dispatch import handle_parsed
     from ..errors import InvalidJson
     from ..operations import OperationContext

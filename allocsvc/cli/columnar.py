@@ -24,6 +24,10 @@ NPZ_MAGIC = b"PK\x03\x04"
 INPUT_ARRAYS: tuple[str, ...] = ("grapple_positions", "com", "required_wrench", "cost_diagonal")
 REQUIRED_ARRAYS: tuple[str, ...] = INPUT_ARRAYS[:3]
 
+ENGINE = "auto-process"
+"""One batch per process: the numpy fallback below ≈ 2·10⁶ problems, where numba's start-up
+(import and cache load, ≈ 0.6 s) would cost more than it saves (`allocsvc.core.batched`)."""
+
 PROGRESS_MIN_PROBLEMS = 1_000_000
 """Batches at least this large show a progress bar on stderr (when it is a terminal)."""
 
@@ -82,7 +86,7 @@ def _array_named(message: str) -> str | None:
 
 
 def solve_arrays(
-    arrays: dict[str, np.ndarray], show_progress: bool | None = None
+    arrays: dict[str, np.ndarray], show_progress: bool | None = None, engine: str = "auto"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Wrenches (K, n, 6) and residuals (K,) of the arrays of a columnar batch.
 
@@ -93,6 +97,8 @@ def solve_arrays(
         and the first bad problem).
     """
     from ..core.batched import DEFAULT_CHUNK, check_batch, solve_batch
+
+    kernel_engine = ENGINE if engine == "auto" else engine
 
     for name, array in arrays.items():
         if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
@@ -114,10 +120,10 @@ def solve_arrays(
 
         with tqdm(total=k, unit="problem", unit_scale=True, file=sys.stderr, disable=None) as bar:
             wrenches, residual = solve_batch(
-                pos, com, h, cost, chunk=DEFAULT_CHUNK, progress=bar.update
+                pos, com, h, cost, chunk=DEFAULT_CHUNK, progress=bar.update, engine=kernel_engine
             )
     else:
-        wrenches, residual = solve_batch(pos, com, h, cost)
+        wrenches, residual = solve_batch(pos, com, h, cost, engine=kernel_engine)
     # A non-finite input makes its residual non-finite: checking (K,) values, not every input.
     bad = np.flatnonzero(~np.isfinite(residual))
     if bad.size:
@@ -131,7 +137,9 @@ def solve_arrays(
     return wrenches, residual
 
 
-def run_npz(source: str | bytes, out_path: str | None, stdout: BinaryIO) -> int:
+def run_npz(
+    source: str | bytes, out_path: str | None, stdout: BinaryIO, engine: str = "auto"
+) -> int:
     """Solve a columnar batch and write ``wrenches`` and ``residual`` to `out_path`.
 
     Returns the exit code: 0 served, 1 not served (a JSON error on stderr).
@@ -141,7 +149,7 @@ def run_npz(source: str | bytes, out_path: str | None, stdout: BinaryIO) -> int:
     try:
         if out_path is None:
             raise ColumnarError("a .npz input needs --out FILE.npz (or --out - for stdout)")
-        wrenches, residual = solve_arrays(load_arrays(source))
+        wrenches, residual = solve_arrays(load_arrays(source), engine=engine)
         if out_path == "-":
             buffer = io.BytesIO()
             np.savez(buffer, wrenches=wrenches, residual=residual)
@@ -152,6 +160,10 @@ def run_npz(source: str | bytes, out_path: str | None, stdout: BinaryIO) -> int:
                 np.savez(handle, wrenches=wrenches, residual=residual)
     except ColumnarError as error:
         sys.stderr.write(orjson.dumps(error.to_wire()).decode() + "\n")
+        return 1
+    except ValueError as exc:  # e.g. --engine numba without numba
+        message = {"error": {"code": "invalid_request", "message": str(exc)}}
+        sys.stderr.write(orjson.dumps(message).decode() + "\n")
         return 1
     except OSError as exc:
         message = {"error": {"code": "invalid_request", "message": f"cannot write: {exc}"}}

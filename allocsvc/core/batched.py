@@ -28,15 +28,19 @@ memory- and latency-bound, not BLAS-shaped. Measured on the 2-core target (DESIG
 
 numba is a PyPI wheel (no compiler, no build step in CI), where a Rust/C extension would need
 one for every platform for at best the same loop. Its cost is JIT compile time on the first call
-of a fresh cache (seconds) and the ≈ 0.3 s import of numba itself; ``cache=True`` stores the
-machine code beside this module (or in numba's user cache dir when that is read-only) so later
-processes only load it. `allocsvc bench` reports both figures. When numba is missing, or
-``ALLOCSVC_NO_NUMBA=1`` is set, everything falls back to `solve_batch_numpy`, which agrees with
-the kernel to 1e-12 relative (tests/perf).
+of a fresh cache (seconds) and, in every new process, ≈ 0.6 s to import numba and load the
+cached machine code (``cache=True`` keeps it beside `allocsvc.core._kernels`, or in numba's user
+cache dir when that is read-only); `allocsvc bench` reports both figures. So numba is imported
+lazily (this module needs only numpy), and a process that solves one batch and exits (the CLI:
+``engine="auto-process"``) uses the numpy fallback below `NUMBA_MIN_PROBLEMS_PER_PROCESS`
+problems, where it finishes first. When numba is missing, or ``ALLOCSVC_NO_NUMBA=1`` is set,
+everything falls back to `solve_batch_numpy`, which agrees with the kernel to 1e-12 relative
+(tests/perf; in practice bit for bit: the same formulas in the same order).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from collections.abc import Callable
 from typing import Any
@@ -55,157 +59,24 @@ DEFAULT_CHUNK = 1 << 18
 NUMPY_CHUNK = 1 << 14
 """Problems per chunk of the numpy fallback: its ≈ (40 + 9n) temporary columns stay in cache."""
 
-numba: Any
-try:  # pragma: no cover - exercised through HAVE_NUMBA
-    if os.environ.get("ALLOCSVC_NO_NUMBA"):
-        raise ImportError("disabled by ALLOCSVC_NO_NUMBA")
-    import numba
+HAVE_NUMBA = not os.environ.get("ALLOCSVC_NO_NUMBA") and (
+    importlib.util.find_spec("numba") is not None
+)
+"""numba is installed and not disabled by ``ALLOCSVC_NO_NUMBA=1``; it is imported lazily."""
 
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover
-    numba = None
-    HAVE_NUMBA = False
+NUMBA_MIN_PROBLEMS_PER_PROCESS = 2_000_000
+"""Below this many problems a *fresh process* is done sooner with the numpy fallback.
 
-
-# --------------------------------------------------------------------------------------------
-# Compiled kernel (numba). One routine for one problem; the batch loops call it per index.
-# --------------------------------------------------------------------------------------------
+Importing numba and loading the cached kernels costs ≈ 0.6 s (more on a loaded machine), the
+numpy fallback ≈ 0.3 µs per problem: `engine="auto-process"` (the CLI's) picks numpy below it.
+"""
 
 
-def _solve_into(
-    pos: Array, com: Array, h: Array, cost: Array, has_cost: bool, out: Array
-) -> float:  # pragma: no cover - compiled
-    """φ of one problem into `out` (n, 6); returns max|B·φ − h|.  Eq. 24b via the Schur form."""
-    n = pos.shape[0]
-    cx, cy, cz = com[0], com[1], com[2]
-    a0 = a1 = a2 = 0.0
-    # G = Σ Wf Xᵀ: only its six off-diagonal entries are non-zero.
-    g01 = g02 = g10 = g12 = g20 = g21 = 0.0
-    e00 = e11 = e22 = e01 = e02 = e12 = 0.0
-    for i in range(n):
-        x = pos[i, 0] - cx
-        y = pos[i, 1] - cy
-        z = pos[i, 2] - cz
-        if has_cost:
-            # W_i = C_i⁻¹, parked in `out` (overwritten by φ_i below): 6n divisions, not 12n.
-            w0 = out[i, 0] = 1.0 / cost[i, 0]
-            w1 = out[i, 1] = 1.0 / cost[i, 1]
-            w2 = out[i, 2] = 1.0 / cost[i, 2]
-            u0 = out[i, 3] = 1.0 / cost[i, 3]
-            u1 = out[i, 4] = 1.0 / cost[i, 4]
-            u2 = out[i, 5] = 1.0 / cost[i, 5]
-        else:
-            w0 = w1 = w2 = u0 = u1 = u2 = 1.0
-        a0 += w0
-        a1 += w1
-        a2 += w2
-        g01 += w0 * z
-        g02 -= w0 * y
-        g10 -= w1 * z
-        g12 += w1 * x
-        g20 += w2 * y
-        g21 -= w2 * x
-        e00 += w1 * z * z + w2 * y * y + u0
-        e11 += w0 * z * z + w2 * x * x + u1
-        e22 += w0 * y * y + w1 * x * x + u2
-        e01 -= w2 * x * y
-        e02 -= w1 * x * z
-        e12 -= w0 * y * z
-    ia0 = 1.0 / a0
-    ia1 = 1.0 / a1
-    ia2 = 1.0 / a2
-    # S = E − Gᵀ A⁻¹ G, (Gᵀ A⁻¹ G)_jk = Σ_m G_mj G_mk / a_m.
-    s00 = e00 - g10 * g10 * ia1 - g20 * g20 * ia2
-    s11 = e11 - g01 * g01 * ia0 - g21 * g21 * ia2
-    s22 = e22 - g02 * g02 * ia0 - g12 * g12 * ia1
-    s01 = e01 - g20 * g21 * ia2
-    s02 = e02 - g10 * g12 * ia1
-    s12 = e12 - g01 * g02 * ia0
-    hf0 = h[0] * ia0
-    hf1 = h[1] * ia1
-    hf2 = h[2] * ia2
-    r0 = h[3] - g10 * hf1 - g20 * hf2
-    r1 = h[4] - g01 * hf0 - g21 * hf2
-    r2 = h[5] - g02 * hf0 - g12 * hf1
-    # LDLᵀ of the 3×3 SPD S, then forward, diagonal and backward substitution.
-    d0 = s00
-    l10 = s01 / d0
-    l20 = s02 / d0
-    d1 = s11 - l10 * s01
-    l21 = (s12 - l20 * s01) / d1
-    d2 = s22 - l20 * s02 - l21 * l21 * d1
-    z1 = r1 - l10 * r0
-    z2 = r2 - l20 * r0 - l21 * z1
-    yt2 = z2 / d2
-    yt1 = z1 / d1 - l21 * yt2
-    yt0 = r0 / d0 - l10 * yt1 - l20 * yt2
-    yf0 = (h[0] - g01 * yt1 - g02 * yt2) * ia0
-    yf1 = (h[1] - g10 * yt0 - g12 * yt2) * ia1
-    yf2 = (h[2] - g20 * yt0 - g21 * yt1) * ia2
-    nf0 = -h[0]
-    nf1 = -h[1]
-    nf2 = -h[2]
-    nt0 = -h[3]
-    nt1 = -h[4]
-    nt2 = -h[5]
-    for i in range(n):
-        x = pos[i, 0] - cx
-        y = pos[i, 1] - cy
-        z = pos[i, 2] - cz
-        if has_cost:
-            w0 = out[i, 0]
-            w1 = out[i, 1]
-            w2 = out[i, 2]
-            u0 = out[i, 3]
-            u1 = out[i, 4]
-            u2 = out[i, 5]
-        else:
-            w0 = w1 = w2 = u0 = u1 = u2 = 1.0
-        # f_i = Wf (y_f + y_t × l_i), t_i = Wt y_t.
-        f0 = w0 * (yf0 + yt1 * z - yt2 * y)
-        f1 = w1 * (yf1 + yt2 * x - yt0 * z)
-        f2 = w2 * (yf2 + yt0 * y - yt1 * x)
-        t0 = u0 * yt0
-        t1 = u1 * yt1
-        t2 = u2 * yt2
-        out[i, 0] = f0
-        out[i, 1] = f1
-        out[i, 2] = f2
-        out[i, 3] = t0
-        out[i, 4] = t1
-        out[i, 5] = t2
-        nf0 += f0
-        nf1 += f1
-        nf2 += f2
-        nt0 += t0 + y * f2 - z * f1
-        nt1 += t1 + z * f0 - x * f2
-        nt2 += t2 + x * f1 - y * f0
-    return max(abs(nf0), abs(nf1), abs(nf2), abs(nt0), abs(nt1), abs(nt2))
+def kernels() -> Any:
+    """The compiled kernels' module (`allocsvc.core._kernels`), imported on first use."""
+    from . import _kernels
 
-
-def _batch_serial(
-    pos: Array, com: Array, h: Array, cost: Array, has_cost: bool, out: Array, residual: Array
-) -> None:  # pragma: no cover - compiled
-    for k in range(pos.shape[0]):
-        residual[k] = _solve_kernel(pos[k], com[k], h[k], cost[k], has_cost, out[k])
-
-
-def _batch_parallel(
-    pos: Array, com: Array, h: Array, cost: Array, has_cost: bool, out: Array, residual: Array
-) -> None:  # pragma: no cover - compiled
-    for k in numba.prange(pos.shape[0]):
-        residual[k] = _solve_kernel(pos[k], com[k], h[k], cost[k], has_cost, out[k])
-
-
-_solve_kernel: Any
-_serial_kernel: Any
-_parallel_kernel: Any
-if HAVE_NUMBA:
-    _solve_kernel = numba.njit(cache=True, inline="always", nogil=True)(_solve_into)
-    _serial_kernel = numba.njit(cache=True, nogil=True)(_batch_serial)
-    _parallel_kernel = numba.njit(cache=True, nogil=True, parallel=True)(_batch_parallel)
-else:  # pragma: no cover
-    _solve_kernel = _serial_kernel = _parallel_kernel = None
+    return _kernels
 
 
 # --------------------------------------------------------------------------------------------
@@ -366,6 +237,7 @@ def solve_batch(
     chunk: int | None = None,
     progress: Callable[[int], None] | None = None,
     parallel: bool = True,
+    engine: str = "auto",
 ) -> tuple[Array, Array]:
     """Optimal wrenches of K independent problems with diagonal costs (eq. 24b).
 
@@ -388,6 +260,10 @@ def solve_batch(
         Called with the number of problems finished in each chunk.
     parallel
         Use both cores (numba ``prange``) for batches of at least `PARALLEL_MIN_PROBLEMS`.
+    engine
+        ``auto`` (numba when installed), ``numba``, ``numpy`` (the fallback), or
+        ``auto-process`` (numpy below `NUMBA_MIN_PROBLEMS_PER_PROCESS` problems, for a process
+        that solves one batch and exits, where numba's start-up would dominate).
 
     Returns
     -------
@@ -403,7 +279,15 @@ def solve_batch(
     k, n = pos.shape[:2]
     out, residual = _outputs(k, n, out, residual)
     step = max(1, k if chunk is None else int(chunk))
-    if not HAVE_NUMBA:
+    if engine not in ("auto", "numba", "numpy", "auto-process"):
+        raise ValueError(f"unknown engine {engine!r}")
+    use_numba = HAVE_NUMBA and (
+        engine in ("auto", "numba")
+        or (engine == "auto-process" and k >= NUMBA_MIN_PROBLEMS_PER_PROCESS)
+    )
+    if engine == "numba" and not HAVE_NUMBA:
+        raise ValueError("engine 'numba' asked for, but numba is not available")
+    if not use_numba:
         for start in range(0, max(k, 1), step):
             part = slice(start, min(k, start + step))
             solve_batch_numpy(
@@ -420,13 +304,14 @@ def solve_batch(
     has_cost = cost is not None
     # Without costs a zero-stride stand-in keeps the kernel's signature; it is never read.
     cost_arg = cost if cost is not None else _dummy_cost(k)
+    compiled = kernels()
     for start in range(0, max(k, 1), step):
         stop = min(k, start + step)
         part = slice(start, stop)
         kernel = (
-            _parallel_kernel
+            compiled.batch_parallel
             if parallel and stop - start >= PARALLEL_MIN_PROBLEMS
-            else _serial_kernel
+            else compiled.batch_serial
         )
         kernel(pos[part], c[part], h[part], cost_arg[part], has_cost, out[part], residual[part])
         if progress is not None:
@@ -445,13 +330,12 @@ def warm_up() -> float:
 
     start = time.perf_counter()
     if HAVE_NUMBA:
-        for n in (1, 2):
-            pos = np.zeros((PARALLEL_MIN_PROBLEMS, n, 3))
-            pos[:, 0, 0] = 1.0
-            com = np.zeros((PARALLEL_MIN_PROBLEMS, 3))
-            h = np.zeros((PARALLEL_MIN_PROBLEMS, 6))
-            cost = np.ones((PARALLEL_MIN_PROBLEMS, n, 6))
-            for c_arg in (cost, None):
-                solve_batch(pos[:1], com[:1], h[:1], c_arg if c_arg is None else c_arg[:1])
-                solve_batch(pos, com, h, c_arg)
+        pos = np.zeros((PARALLEL_MIN_PROBLEMS, 2, 3))
+        pos[:, 0, 0] = 1.0
+        com = np.zeros((PARALLEL_MIN_PROBLEMS, 3))
+        h = np.zeros((PARALLEL_MIN_PROBLEMS, 6))
+        cost = np.ones((PARALLEL_MIN_PROBLEMS, 2, 6))
+        for c_arg in (cost, None):  # serial and parallel, with and without costs
+            solve_batch(pos[:1], com[:1], h[:1], None if c_arg is None else c_arg[:1])
+            solve_batch(pos, com, h, c_arg)
     return time.perf_counter() - start

@@ -1,7 +1,8 @@
 """In-process fast paths for one problem: arrays in, φ out, in about a microsecond.
 
 - `solve_one`: one problem with diagonal costs (eq. 24b through the 3×3 Schur complement), the
-  same compiled per-problem routine as `allocsvc.core.batched` (see its docstring for why numba).
+  same compiled per-problem routine as `allocsvc.core.batched` (its docstring says why numba),
+  from `allocsvc.core._kernels` (this module imports numba when it is installed).
   No 6n × 6n matrix is formed; a call costs the numba dispatch (≈ 0.3 µs) plus ≈ 0.1 µs of math.
 - `CachedDistribution`: same geometry and costs, new h (control loops): D (eq. 19b / 24b) is
   computed once by the reference numpy code, then every φ = D·h is one compiled 6n × 6 product.
@@ -26,44 +27,10 @@ from .grasp import grasp_blocks
 Array = NDArray[np.float64]
 
 if HAVE_NUMBA:
-    import numba
-
-    from .batched import _solve_kernel
-
-    @numba.njit(cache=True, nogil=True)
-    def _one(pos: Array, com: Array, h: Array, cost: Array, has_cost: bool) -> Array:
-        out = np.empty((pos.shape[0], 6))
-        _solve_kernel(pos, com, h, cost, has_cost, out)
-        return out
-
-    @numba.njit(cache=True, nogil=True)
-    def _one_into(
-        pos: Array, com: Array, h: Array, cost: Array, has_cost: bool, out: Array
-    ) -> float:
-        return _solve_kernel(pos, com, h, cost, has_cost, out)  # type: ignore[no-any-return]
-
-    @numba.njit(cache=True, nogil=True)
-    def _matvec_into(d: Array, h: Array, out: Array) -> None:
-        for i in range(d.shape[0]):
-            s = 0.0
-            for j in range(6):
-                s += d[i, j] * h[j]
-            out[i] = s
-
-    @numba.njit(cache=True, nogil=True)
-    def _matvec(d: Array, h: Array) -> Array:
-        # φ as (n, 6) directly: a reshape in Python would cost as much as the product.
-        n = d.shape[0] // 6
-        out = np.empty((n, 6))
-        for i in range(n):
-            for j in range(6):
-                row = 6 * i + j
-                s = 0.0
-                for m in range(6):
-                    s += d[row, m] * h[m]
-                out[i, j] = s
-        return out
-
+    from ._kernels import matvec as _matvec
+    from ._kernels import matvec_into as _matvec_into
+    from ._kernels import one as _one
+    from ._kernels import one_into as _one_into
 
 _ONES: dict[int, Array] = {}
 """Stand-in cost arrays (n, 6) for identity costs: never read, they keep one compiled signature."""

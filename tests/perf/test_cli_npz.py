@@ -35,12 +35,12 @@ def _arrays(k: int = 500, n: int = 3, cost: bool = True) -> dict[str, np.ndarray
     return out
 
 
-@pytest.mark.parametrize("cost", [True, False])
-def test_npz_round_trip(tmp_path: Path, cost: bool) -> None:
+@pytest.mark.parametrize(("cost", "engine"), [(True, "auto"), (False, "auto"), (True, "numba")])
+def test_npz_round_trip(tmp_path: Path, cost: bool, engine: str) -> None:
     arrays = _arrays(cost=cost)
     source, target = tmp_path / "in.npz", tmp_path / "out.npz"
     np.savez(source, **arrays)
-    result = run_cli("solve", str(source), "--out", str(target))
+    result = run_cli("solve", str(source), "--out", str(target), "--engine", engine)
     assert result.returncode == 0, result.stderr
     with np.load(target) as out:
         assert sorted(out.files) == ["residual", "wrenches"]
