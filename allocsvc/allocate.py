@@ -137,15 +137,15 @@ FEASIBILITY_TOLERANCE = 1e-6
 
 def _verified_solution(
     problem: AllocationProblem, program: Any, names: list[str]
-) -> tuple[str, Array]:
+) -> tuple[str, Array, list[str]]:
     """The first solver in `names` whose answer is finite and satisfies B·φ = h.
 
     A solver that raises, finds nothing, or returns an answer that fails the check is skipped
-    (logged in the error if every one fails): never a wrong φ.
+    (its failure is returned, and named in the error if every one fails): never a wrong φ.
     """
     h = problem.required_wrench
     bound = FEASIBILITY_TOLERANCE * max(1.0, float(np.max(np.abs(h))))
-    failures = []
+    failures: list[str] = []
     for name in names:
         try:
             solution = get_solver(name).solve(program)
@@ -163,18 +163,27 @@ def _verified_solution(
         if residual > bound:
             failures.append(f"{name}: answer violates B·phi = h by {residual:.3g}")
             continue
-        return name, x
+        return name, x, failures
     raise SolverFailed("no solver produced a valid answer (" + "; ".join(failures) + ")")
 
 
 def _allocate_by_solver(problem: AllocationProblem, options: SolveOptions) -> Allocation:
-    primary = options.solver or default_cross_check_solver()
-    if primary is None:
-        raise InvalidRequest("no QP solver is installed", "/options/solver")
-    get_solver(primary)
-    fallbacks = [s for s in CROSS_CHECK_PREFERENCE if s in SOLVERS and s != primary]
+    # A named solver is used alone (as with limits): the caller asked for it. Automatic choice
+    # walks the preference list and says so in a `solver_fallback` warning when it had to.
+    if options.solver is not None:
+        get_solver(options.solver)
+        chain = [options.solver]
+    else:
+        chain = [s for s in CROSS_CHECK_PREFERENCE if s in SOLVERS]
+        if not chain:
+            raise InvalidRequest("no QP solver is installed", "/options/solver")
     program = equality_qp(problem)
-    name, phi = _verified_solution(problem, program, [primary, *fallbacks])
+    name, phi, failures = _verified_solution(problem, program, chain)
+    fallback = (
+        (Diagnostic("solver_fallback", f"answered by {name} after: {'; '.join(failures)}"),)
+        if failures
+        else ()
+    )
     b_blocks = problem.grasp_blocks
     wrenches = phi.reshape(-1, 6)
     net = np.einsum("nij,nj->i", b_blocks, wrenches)
@@ -197,7 +206,6 @@ def _allocate_by_solver(problem: AllocationProblem, options: SolveOptions) -> Al
         residual=residual,
         cross_check=check,
         distribution=closed.distribution if options.return_distribution else None,
-        diagnostics=accuracy_diagnostics(
-            residual, problem.required_wrench, closed.condition_number
-        ),
+        diagnostics=fallback
+        + accuracy_diagnostics(residual, problem.required_wrench, closed.condition_number),
     )

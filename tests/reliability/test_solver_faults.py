@@ -49,12 +49,27 @@ def faulty_solvers(monkeypatch: pytest.MonkeyPatch) -> None:
 
 @pytest.mark.usefixtures("faulty_solvers")
 @pytest.mark.parametrize("broken", ["garbage", "raising"])
-def test_broken_primary_solver_falls_back(broken: str) -> None:
+def test_automatic_choice_falls_back_past_a_broken_solver(
+    broken: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr("allocsvc.allocate.CROSS_CHECK_PREFERENCE", (broken, "daqp"))
     problem = random_problem(np.random.default_rng(0), 2)
-    result = allocate(problem, SolveOptions(method="qp", solver=broken))
-    assert result.method != broken
+    result = allocate(problem, SolveOptions(method="qp"))
+    assert result.method == "daqp"
+    assert [d.code for d in result.diagnostics] == ["solver_fallback"]
+    assert broken in result.diagnostics[0].message
     assert result.wrenches is not None
     np.testing.assert_allclose(result.wrenches, solve_closed_form(problem).wrenches, atol=1e-7)
+
+
+@pytest.mark.usefixtures("faulty_solvers")
+@pytest.mark.parametrize("broken", ["garbage", "raising"])
+def test_a_named_broken_solver_is_solver_failed(broken: str) -> None:
+    """A named solver is used alone: its failure is reported, not papered over."""
+    problem = random_problem(np.random.default_rng(0), 2)
+    with pytest.raises(SolverFailed) as info:
+        allocate(problem, SolveOptions(method="qp", solver=broken))
+    assert broken in info.value.message
 
 
 @pytest.mark.usefixtures("faulty_solvers")
