@@ -71,7 +71,9 @@ unsafe fn str_arg<'a>(p: *const c_char, name: &str) -> Result<&'a str, Error> {
     if p.is_null() {
         return Err(Error::InvalidArgument(format!("{name} is NULL")));
     }
-    CStr::from_ptr(p).to_str().map_err(|_| Error::InvalidArgument(format!("{name} is not UTF-8")))
+    CStr::from_ptr(p)
+        .to_str()
+        .map_err(|_| Error::InvalidArgument(format!("{name} is not UTF-8")))
 }
 
 /// See allocsvc.h.
@@ -108,7 +110,10 @@ pub unsafe extern "C" fn allocsvc_open_ex(
             ptr::null_mut()
         }
         Err(_) => {
-            error_json(error_json_out, &Error::Transport("panic while opening".into()));
+            error_json(
+                error_json_out,
+                &Error::Transport("panic while opening".into()),
+            );
             ptr::null_mut()
         }
     }
@@ -119,7 +124,10 @@ pub unsafe extern "C" fn allocsvc_open_ex(
 /// # Safety
 /// `endpoint` NUL-terminated.
 #[no_mangle]
-pub unsafe extern "C" fn allocsvc_open(endpoint: *const c_char, timeout_ms: u32) -> *mut AllocsvcClient {
+pub unsafe extern "C" fn allocsvc_open(
+    endpoint: *const c_char,
+    timeout_ms: u32,
+) -> *mut AllocsvcClient {
     allocsvc_open_ex(endpoint, ptr::null(), timeout_ms, 2, ptr::null_mut())
 }
 

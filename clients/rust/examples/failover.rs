@@ -17,7 +17,10 @@ fn main() {
     config.timeout = Duration::from_secs(5);
     config.retries = 5;
     let client = Client::open(config).expect("connect");
-    println!("alive before: {:?}", client.alive_instances().unwrap_or_default());
+    println!(
+        "alive before: {:?}",
+        client.alive_instances().unwrap_or_default()
+    );
     let (mut answered, mut wrong, mut slowest) = (0u64, 0u64, (0u64, 0.0f64));
     let mut by_instance: BTreeMap<String, u64> = BTreeMap::new();
     for id in 0..n {
@@ -42,8 +45,14 @@ fn main() {
         }
         std::thread::sleep(pause);
     }
-    println!("alive after: {:?}", client.alive_instances().unwrap_or_default());
-    let spread: Vec<String> = by_instance.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    println!(
+        "alive after: {:?}",
+        client.alive_instances().unwrap_or_default()
+    );
+    let spread: Vec<String> = by_instance
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
     println!(
         "failover: answered {answered} of {n}, wrong ids {wrong}, instances {}, slowest {} in {:.1} ms",
         spread.join(","),

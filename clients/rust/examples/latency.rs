@@ -17,12 +17,18 @@ fn main() {
     let payload = if key == "info" { "{}" } else { SOLVE };
     let client = Client::connect(&endpoint).expect("connect");
     for _ in 0..20 {
-        client.query_raw(&key, payload.as_bytes()).expect("warm-up").expect("reply");
+        client
+            .query_raw(&key, payload.as_bytes())
+            .expect("warm-up")
+            .expect("reply");
     }
     let mut ms: Vec<f64> = (0..n)
         .map(|_| {
             let t = Instant::now();
-            client.query_raw(&key, payload.as_bytes()).expect("query").expect("reply");
+            client
+                .query_raw(&key, payload.as_bytes())
+                .expect("query")
+                .expect("reply");
             t.elapsed().as_secs_f64() * 1e3
         })
         .collect();
@@ -30,6 +36,9 @@ fn main() {
     let q = |p: f64| ms[((ms.len() - 1) as f64 * p).round() as usize];
     println!(
         "rust {key}: n={n} p50={:.3} p90={:.3} p99={:.3} max={:.3} ms",
-        q(0.5), q(0.9), q(0.99), q(1.0)
+        q(0.5),
+        q(0.9),
+        q(0.99),
+        q(1.0)
     );
 }

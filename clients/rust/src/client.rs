@@ -61,7 +61,10 @@ impl Default for ClientConfig {
 impl ClientConfig {
     /// The defaults, connecting to `endpoint`.
     pub fn new(endpoint: &str) -> Self {
-        ClientConfig { connect: vec![endpoint.to_owned()], ..Default::default() }
+        ClientConfig {
+            connect: vec![endpoint.to_owned()],
+            ..Default::default()
+        }
     }
 }
 
@@ -115,7 +118,10 @@ impl Client {
                 Err(e) => last = zenoh_text(e),
             }
         }
-        Err(Error::Transport(format!("cannot connect to {}: {last}", config.connect.join(", "))))
+        Err(Error::Transport(format!(
+            "cannot connect to {}: {last}",
+            config.connect.join(", ")
+        )))
     }
 
     /// Open with the defaults, connecting to `endpoint`.
@@ -198,11 +204,17 @@ impl Client {
         }
         let waited = started.elapsed().as_secs_f64();
         if let Some(text) = other {
-            Err(Error::BadReply(format!("{key}: error reply that is not allocsvc's: {text}")))
+            Err(Error::BadReply(format!(
+                "{key}: error reply that is not allocsvc's: {text}"
+            )))
         } else if timed_out || started.elapsed() >= self.config.timeout {
-            Err(Error::Timeout(format!("{key}: no reply within {waited:.3} s")))
+            Err(Error::Timeout(format!(
+                "{key}: no reply within {waited:.3} s"
+            )))
         } else {
-            Err(Error::NoService(format!("{key}: no allocsvc instance answered")))
+            Err(Error::NoService(format!(
+                "{key}: no allocsvc instance answered"
+            )))
         }
     }
 
@@ -234,12 +246,14 @@ impl Client {
         let items: Vec<Value> = self.query_typed("solve", &requests)?;
         items
             .into_iter()
-            .map(|item| match serde_json::from_value::<ErrorReply>(item.clone()) {
-                Ok(ErrorReply { error }) => Ok(Err(error)),
-                Err(_) => serde_json::from_value::<SolveReply>(item)
-                    .map(Ok)
-                    .map_err(|e| Error::BadReply(format!("batch item: {e}"))),
-            })
+            .map(
+                |item| match serde_json::from_value::<ErrorReply>(item.clone()) {
+                    Ok(ErrorReply { error }) => Ok(Err(error)),
+                    Err(_) => serde_json::from_value::<SolveReply>(item)
+                        .map(Ok)
+                        .map_err(|e| Error::BadReply(format!("batch item: {e}"))),
+                },
+            )
             .collect()
     }
 
@@ -279,6 +293,9 @@ impl Client {
 
     /// Close the session (also done on drop).
     pub fn close(self) -> Result<()> {
-        self.session.close().wait().map_err(|e| transport("close", e))
+        self.session
+            .close()
+            .wait()
+            .map_err(|e| transport("close", e))
     }
 }

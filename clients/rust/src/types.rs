@@ -46,7 +46,10 @@ pub struct Pose {
 impl Pose {
     /// A pose at `position` [m] with the identity orientation.
     pub fn at(position: Vec3) -> Self {
-        Pose { position: Some(position), orientation: None }
+        Pose {
+            position: Some(position),
+            orientation: None,
+        }
     }
 }
 
@@ -121,7 +124,11 @@ pub struct Arm {
 impl Arm {
     /// An arm named `name` grasping at `position` in the load frame [m], identity cost.
     pub fn at(name: &str, position: Vec3) -> Self {
-        Arm { name: name.to_owned(), grapple: Pose::at(position), ..Default::default() }
+        Arm {
+            name: name.to_owned(),
+            grapple: Pose::at(position),
+            ..Default::default()
+        }
     }
 }
 
@@ -302,4 +309,54 @@ pub struct ErrorBody {
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct ErrorReply {
     pub error: ErrorBody,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn requests_serialise_only_what_is_set() {
+        let mut arm = Arm::at("left", [0.3, 0.0, 0.0]);
+        arm.cost = Some(Cost::Weight(2.0));
+        let request = SolveRequest {
+            id: Some("t".into()),
+            load: Load {
+                mass: Some(10.0),
+                ..Default::default()
+            },
+            arms: vec![arm],
+            ..Default::default()
+        };
+        assert_eq!(
+            serde_json::to_value(&request).unwrap(),
+            json!({"id": "t", "load": {"mass": 10.0},
+                   "arms": [{"name": "left", "grapple": {"position": [0.3, 0.0, 0.0]},
+                             "cost": {"weight": 2.0}}]})
+        );
+    }
+
+    #[test]
+    fn costs_have_the_three_wire_forms() {
+        assert_eq!(
+            serde_json::to_value(Cost::Diagonal([1.0; 6])).unwrap(),
+            json!({"diagonal": [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]})
+        );
+        let cost: Cost = serde_json::from_value(json!({"weight": 3})).unwrap();
+        assert_eq!(cost, Cost::Weight(3.0));
+    }
+
+    #[test]
+    fn replies_ignore_unknown_fields() {
+        let reply: SolveReply = serde_json::from_value(json!({
+            "id": 7, "schema_version": 1, "status": "optimal", "method": "closed_form",
+            "arms": [{"name": "a", "force": [0, 0, 1], "torque": [0, 0, 0]}],
+            "required_wrench": {"force": [0, 0, 1], "torque": [0, 0, 0]},
+            "cost": 1.0, "residual": 0.0, "warnings": [], "something_new": true
+        }))
+        .unwrap();
+        assert_eq!(reply.id, Some(RequestId::Int(7)));
+        assert_eq!(reply.arms[0].force, [0.0, 0.0, 1.0]);
+    }
 }

@@ -57,12 +57,19 @@ pub fn load_cases(dir: &Path) -> std::result::Result<Vec<Case>, String> {
     files.sort();
     let mut cases = Vec::new();
     for path in files {
-        let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let data: Value =
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        let stem = path.file_stem().unwrap_or_default().to_string_lossy().into_owned();
+        let stem = path
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
         let file_key = data["key"].as_str().ok_or(format!("{stem}: no key"))?;
-        let list = data["cases"].as_array().ok_or(format!("{stem}: no cases"))?;
+        let list = data["cases"]
+            .as_array()
+            .ok_or(format!("{stem}: no cases"))?;
         for (index, case) in list.iter().enumerate() {
             let payload = match (case.get("raw_payload"), case.get("request")) {
                 (Some(Value::String(raw)), _) => raw.as_bytes().to_vec(),
@@ -72,7 +79,11 @@ pub fn load_cases(dir: &Path) -> std::result::Result<Vec<Case>, String> {
             let expect = match (case["expect"].get("error"), case["expect"].get("reply")) {
                 (Some(Value::String(code)), _) => Expect::Error(code.clone()),
                 (_, Some(reply)) => Expect::Reply(reply.clone()),
-                _ => return Err(format!("{stem}[{index}]: expect has neither reply nor error")),
+                _ => {
+                    return Err(format!(
+                        "{stem}[{index}]: expect has neither reply nor error"
+                    ))
+                }
             };
             cases.push(Case {
                 file: stem.clone(),
@@ -91,7 +102,10 @@ pub fn load_cases(dir: &Path) -> std::result::Result<Vec<Case>, String> {
 fn short(value: &Value) -> String {
     let text = value.to_string();
     if text.len() > 200 {
-        format!("{}…", &text[..text.char_indices().nth(200).map_or(text.len(), |(i, _)| i)])
+        format!(
+            "{}…",
+            &text[..text.char_indices().nth(200).map_or(text.len(), |(i, _)| i)]
+        )
     } else {
         text
     }
@@ -106,7 +120,10 @@ pub fn matches(expected: &Value, actual: &Value, tolerance: f64, path: &str) -> 
             match actual.as_f64() {
                 Some(a) if (a - e).abs() <= tolerance => Ok(()),
                 Some(a) => Err(format!("{here}: expected {e} ± {tolerance:e}, got {a}")),
-                None => Err(format!("{here}: expected a number {e}, got {}", short(actual))),
+                None => Err(format!(
+                    "{here}: expected a number {e}, got {}",
+                    short(actual)
+                )),
             }
         }
         Value::Array(items) => {
@@ -114,7 +131,11 @@ pub fn matches(expected: &Value, actual: &Value, tolerance: f64, path: &str) -> 
                 return Err(format!("{here}: expected an array, got {}", short(actual)));
             };
             if got.len() != items.len() {
-                return Err(format!("{here}: expected {} items, got {}", items.len(), got.len()));
+                return Err(format!(
+                    "{here}: expected {} items, got {}",
+                    items.len(),
+                    got.len()
+                ));
             }
             for (i, (e, a)) in items.iter().zip(got).enumerate() {
                 matches(e, a, tolerance, &format!("{path}/{i}"))?;
@@ -136,7 +157,11 @@ pub fn matches(expected: &Value, actual: &Value, tolerance: f64, path: &str) -> 
         }
         // Strings, booleans, null: only the identical value.
         _ if expected == actual => Ok(()),
-        _ => Err(format!("{here}: expected {}, got {}", short(expected), short(actual))),
+        _ => Err(format!(
+            "{here}: expected {}, got {}",
+            short(expected),
+            short(actual)
+        )),
     }
 }
 
@@ -144,16 +169,18 @@ pub fn matches(expected: &Value, actual: &Value, tolerance: f64, path: &str) -> 
 pub fn check(case: &Case, answer: &Answer) -> Result<(), String> {
     match (&case.expect, answer) {
         (Expect::Error(code), Err(body)) if &body.code == code => Ok(()),
-        (Expect::Error(code), Err(body)) => {
-            Err(format!("expected error {code}, got error {}: {}", body.code, body.message))
-        }
+        (Expect::Error(code), Err(body)) => Err(format!(
+            "expected error {code}, got error {}: {}",
+            body.code, body.message
+        )),
         (Expect::Error(code), Ok(bytes)) => Err(format!(
             "expected error {code}, got a reply: {}",
             String::from_utf8_lossy(&bytes[..bytes.len().min(200)])
         )),
-        (Expect::Reply(_), Err(body)) => {
-            Err(format!("expected a reply, got error {}: {}", body.code, body.message))
-        }
+        (Expect::Reply(_), Err(body)) => Err(format!(
+            "expected a reply, got error {}: {}",
+            body.code, body.message
+        )),
         (Expect::Reply(expected), Ok(bytes)) => {
             let actual: Value =
                 serde_json::from_slice(bytes).map_err(|e| format!("reply is not JSON: {e}"))?;
@@ -227,7 +254,10 @@ pub fn default_dir() -> Option<PathBuf> {
     if let Ok(dir) = std::env::var("ALLOCSVC_VECTORS") {
         return Some(PathBuf::from(dir));
     }
-    let starts = [std::env::current_dir().ok(), Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")))];
+    let starts = [
+        std::env::current_dir().ok(),
+        Some(PathBuf::from(env!("CARGO_MANIFEST_DIR"))),
+    ];
     for start in starts.into_iter().flatten() {
         for dir in start.ancestors() {
             let candidate = dir.join("schemas").join("vectors");
@@ -270,7 +300,12 @@ mod tests {
     fn objects_match_over_expected_keys_only() {
         assert!(ok(json!({"a": 1}), json!({"a": 1, "b": 2})));
         assert!(!ok(json!({"a": 1, "c": 3}), json!({"a": 1})));
-        let err = matches(&json!({"x": {"y": [0, 1]}}), &json!({"x": {"y": [0, 2]}}), 1e-9, "");
+        let err = matches(
+            &json!({"x": {"y": [0, 1]}}),
+            &json!({"x": {"y": [0, 2]}}),
+            1e-9,
+            "",
+        );
         assert!(err.unwrap_err().starts_with("/x/y/1:"));
     }
 

@@ -21,7 +21,10 @@ fn usage(message: &str) -> ExitCode {
 }
 
 fn main() -> ExitCode {
-    let mut config = ClientConfig { connect: Vec::new(), ..Default::default() };
+    let mut config = ClientConfig {
+        connect: Vec::new(),
+        ..Default::default()
+    };
     let mut key: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -29,7 +32,12 @@ fn main() -> ExitCode {
             Some((f, v)) if f.starts_with("--") => (f.to_owned(), Some(v.to_owned())),
             _ => (arg.clone(), None),
         };
-        let mut value = |name: &str| inline.clone().or_else(|| args.next()).ok_or(name.to_owned());
+        let mut value = |name: &str| {
+            inline
+                .clone()
+                .or_else(|| args.next())
+                .ok_or(name.to_owned())
+        };
         match flag.as_str() {
             "-h" | "--help" => {
                 println!("{USAGE}");
@@ -58,7 +66,9 @@ fn main() -> ExitCode {
             _ => return usage("exactly one KEY"),
         }
     }
-    let Some(key) = key else { return usage("KEY is missing (solve, decompose, info, ...)") };
+    let Some(key) = key else {
+        return usage("KEY is missing (solve, decompose, info, ...)");
+    };
     if config.connect.is_empty() {
         config.connect.push(
             std::env::var("ALLOCSVC_CONNECT").unwrap_or_else(|_| DEFAULT_ENDPOINT.to_owned()),
