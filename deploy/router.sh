@@ -78,33 +78,50 @@ json_list() {  # "a,b" -> ["a","b"]
   echo "[$out]"
 }
 
+launch() {  # one attempt: start zenohd, wait until both plugins run and REST answers
+  nohup "$ZENOHD" "${args[@]}" >"$LOG" 2>&1 </dev/null &
+  local pid=$! i
+  echo "$pid" >"$PIDFILE"
+  for ((i = 0; i < 60; i++)); do  # up to ~15 s
+    kill -0 "$pid" 2>/dev/null || return 1
+    if grep -q 'Successfully started plugin rest' "$LOG" &&
+      grep -q 'Successfully started plugin remote_api' "$LOG" &&
+      curl -sf --max-time 2 -o /dev/null "http://$ROUTER_REST/@/*/router"; then
+      echo "$pid"
+      return 0
+    fi
+    sleep 0.25
+  done
+  kill -9 "$pid" 2>/dev/null || true
+  wait "$pid" 2>/dev/null || true
+  return 1
+}
+
 start() {
   eval "$(paths)"
   built "$PLUGIN_DIR" || die "no router build in $PLUGIN_DIR: run '$0 build' first"
   mkdir -p "$(dirname "$PIDFILE")" "$(dirname "$LOG")"
-  local args=(-c "$ROUTER_CONFIG" --plugin-search-dir "$PLUGIN_DIR"
+  args=(-c "$ROUTER_CONFIG" --plugin-search-dir "$PLUGIN_DIR"
     --cfg "listen/endpoints:$(json_list "$ROUTER_ZENOH")"
     --cfg "plugins/rest/http_port:\"$ROUTER_REST\""
     --cfg "plugins/remote_api/websocket_port:\"$ROUTER_WS\"")
   if [[ -n "${ROUTER_CONNECT:-}" ]]; then
     args+=(--cfg "connect/endpoints:$(json_list "$ROUTER_CONNECT")")
   fi
-  nohup "$ZENOHD" "${args[@]}" >"$LOG" 2>&1 </dev/null &
-  local pid=$!
-  echo "$pid" >"$PIDFILE"
-  # Ready when the REST port answers (the plugins start after the Zenoh listener).
-  local host="${ROUTER_REST%:*}" port="${ROUTER_REST##*:}" i
-  for ((i = 0; i < 100; i++)); do
-    kill -0 "$pid" 2>/dev/null || { cat "$LOG" >&2; die "zenohd exited during startup"; }
-    if curl -sf -o /dev/null "http://$host:$port/@/*/router"; then
-      echo "$pid"
-      return
+  # Readiness is read from the log first, and only then asked over HTTP: an admin-space GET
+  # that reaches the REST plugin while zenohd is still inside the plugin's start() deadlocks
+  # zenohd 1.10.2 (gdb: the main thread blocks in RestPlugin::start waiting on the plugin's
+  # runtime, whose worker blocks in Session::query on a lock the starting thread holds). Any
+  # start that is still not ready after ~15 s is killed and retried.
+  local attempt
+  for attempt in 1 2 3; do
+    if launch; then
+      return 0
     fi
-    sleep 0.1
+    echo "router.sh: zenohd not ready (attempt $attempt), log tail:" >&2
+    tail -5 "$LOG" >&2
   done
-  cat "$LOG" >&2
-  kill "$pid" 2>/dev/null || true
-  die "zenohd did not answer on http://$ROUTER_REST within 10 s"
+  die "zenohd did not start with both plugins on http://$ROUTER_REST"
 }
 
 stop() {
