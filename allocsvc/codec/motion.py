@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -339,6 +340,11 @@ def run_plan(request: PlanRequest) -> Plan:
     )
 
 
+def _max_or_none(values: list[float]) -> float | None:
+    """The largest value, or None if any is NaN (a cross-check solver that found nothing)."""
+    return None if any(math.isnan(v) for v in values) else max(values)
+
+
 def encode_plan(request: PlanRequest, plan: Plan) -> dict[str, Any]:
     """The reply object of one plan (schemas/plan.reply.schema.json)."""
     reply = envelope(request.raw)
@@ -350,7 +356,7 @@ def encode_plan(request: PlanRequest, plan: Plan) -> dict[str, Any]:
     if checks:
         reply["cross_check"] = {
             "solver": checks[0].solver,
-            "max_abs_diff": max(float(c.max_abs_diff) for c in checks),
+            "max_abs_diff": _max_or_none([float(c.max_abs_diff) for c in checks]),
             "tolerance": max(float(c.tolerance) for c in checks),
             "agrees": all(c.agrees for c in checks),
         }

@@ -27,7 +27,7 @@ from .mutations import JSON_VALUES, SEEDS, mutated_requests
 # What the service adds to info replies (instance id, prefix, keys), so they validate too.
 CONTEXT = OperationContext(
     single=True,
-    cross_check_single=False,
+    cross_check_single=True,  # the service's default: cross-check replies are fuzzed too
     info={
         "instance_id": "fuzz",
         "prefix": "allocsvc",

@@ -19,7 +19,6 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
-import jsonschema
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
@@ -96,7 +95,7 @@ def _extremes(rng: random.Random) -> list[Query]:
     out.append((_key("solve"), b'{"id": "\xff\xfe"}'))  # invalid UTF-8
     out.append((_key("solve"), b'{"id": 1, "id": 2, "load": {}, "arms": []}'))
     out.append((_key("solve"), b"\x00" * 1000))
-    overflow = {  # the cross-check solver fails on it: the request behind `KNOWN_GAP`
+    overflow = {  # the cross-check solver fails on it: max_abs_diff null, agrees false
         "load": {},
         "required_wrench": {"force": [-(10**19) - 1, 10, 2], "torque": [0.2, 0.4, 0.6]},
         "arms": [
@@ -167,40 +166,13 @@ def check_answer(key: str, answer: Answer) -> str:
         code = data["error"]["code"]
         assert code in ERROR_CODES and code != "internal", data
         return str(code)
-    outcome = "ok"
     for item in data if isinstance(data, list) else [data]:
         if "error" in item:
             ERROR_VALIDATOR.validate(item)
             assert item["error"]["code"] != "internal", item
         elif operation in REPLY_VALIDATORS:
-            errors = list(REPLY_VALIDATORS[operation].iter_errors(item))
-            if errors and all(_known_gap(operation, item, error) for error in errors):
-                outcome = KNOWN_GAP
-                continue
-            for error in errors:
-                raise error
-    return outcome
-
-
-KNOWN_GAP = "known_gap:cross_check.max_abs_diff=null"
-"""A deviation from the reply schemas this test found and that is reported, not yet fixed: when
-the cross-check solver fails on an overflowing request (a force of 1e19 N), ``solve`` and
-``plan`` reply ``cross_check.max_abs_diff: null`` (codec/solve.py `_finite_or_none`; a NaN
-maximum in codec/motion.py) where the schemas say a number. Tolerated only in its exact,
-non-silent form (``agrees: false``, status ``cross_check_failed``) and counted; every other
-schema violation fails the test."""
-
-
-def _known_gap(operation: str, item: dict[str, Any], error: jsonschema.ValidationError) -> bool:
-    check = item.get("cross_check")
-    return (
-        operation in {"solve", "plan"}
-        and list(error.absolute_path) == ["cross_check", "max_abs_diff"]
-        and isinstance(check, dict)
-        and check.get("max_abs_diff") is None
-        and check.get("agrees") is False
-        and item.get("status") == "cross_check_failed"
-    )
+            REPLY_VALIDATORS[operation].validate(item)
+    return "ok"
 
 
 def run_fuzz(instance: RunningService, queries: list[Query]) -> Counter[str]:

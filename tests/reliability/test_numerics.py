@@ -27,14 +27,24 @@ def _request(lever: float, ratio: float, inertia_floor: float, seed: int) -> dic
     arms = []
     for i, direction in enumerate(directions):
         weight = ratio ** (i / 2)  # 1, √ratio, ratio
-        arms.append({"name": f"arm{i}", "grapple": {"position": (lever * direction).tolist()},
-                     "cost": {"diagonal": [weight] * 3 + [weight * ratio ** 0.5] * 3}})
+        arms.append(
+            {
+                "name": f"arm{i}",
+                "grapple": {"position": (lever * direction).tolist()},
+                "cost": {"diagonal": [weight] * 3 + [weight * ratio**0.5] * 3},
+            }
+        )
     inertia = np.diag([1.0, 1.0, inertia_floor])
     return {
-        "load": {"mass": 5.0, "inertia": inertia.tolist(),
-                 "twist": {"angular": rng.normal(size=3).tolist()},
-                 "acceleration": {"linear": rng.normal(size=3).tolist(),
-                                  "angular": rng.normal(size=3).tolist()}},
+        "load": {
+            "mass": 5.0,
+            "inertia": inertia.tolist(),
+            "twist": {"angular": rng.normal(size=3).tolist()},
+            "acceleration": {
+                "linear": rng.normal(size=3).tolist(),
+                "angular": rng.normal(size=3).tolist(),
+            },
+        },
         "arms": arms,
         "options": {"cross_check": False},
     }
@@ -51,8 +61,9 @@ def _net_wrench(request: dict, reply: dict) -> np.ndarray:
     return net
 
 
-@pytest.mark.parametrize(("lever", "ratio", "inertia_floor"),
-                         list(itertools.product(LEVERS, COST_RATIOS, [1.0, 1e-12])))
+@pytest.mark.parametrize(
+    ("lever", "ratio", "inertia_floor"), list(itertools.product(LEVERS, COST_RATIOS, [1.0, 1e-12]))
+)
 def test_accurate_or_flagged(lever: float, ratio: float, inertia_floor: float) -> None:
     request = _request(lever, ratio, inertia_floor, seed=int(np.log10(lever) + 10))
     outcome = handle_payload("solve", json.dumps(request).encode(), OperationContext())
@@ -69,21 +80,32 @@ def test_accurate_or_flagged(lever: float, ratio: float, inertia_floor: float) -
 
 def test_extreme_geometry_is_flagged_with_its_condition_number() -> None:
     """Two grapples 1 nm apart, 1000 km from the CoM (beyond any real lever): flagged."""
-    arms = [{"name": "a", "grapple": {"position": [1e6, 0.0, 0.0]}},
-            {"name": "b", "grapple": {"position": [1e6, 1e-9, 0.0]}}]
-    request = {"load": {}, "required_wrench": {"force": [1, 2, 3], "torque": [4, 5, 6]},
-               "arms": arms}
-    reply = json.loads(handle_payload("solve", json.dumps(request).encode(),
-                                      OperationContext()).body)
+    arms = [
+        {"name": "a", "grapple": {"position": [1e6, 0.0, 0.0]}},
+        {"name": "b", "grapple": {"position": [1e6, 1e-9, 0.0]}},
+    ]
+    request = {
+        "load": {},
+        "required_wrench": {"force": [1, 2, 3], "torque": [4, 5, 6]},
+        "arms": arms,
+    }
+    reply = json.loads(
+        handle_payload("solve", json.dumps(request).encode(), OperationContext()).body
+    )
     warned = [w for w in reply["warnings"] if w["code"] == "ill_conditioned"]
     assert warned and warned[0]["condition_number"] > 1e10
 
 
 def test_numerically_singular_geometry_is_an_error_not_an_answer() -> None:
-    arms = [{"name": "a", "grapple": {"position": [1e8, 0.0, 0.0]}},
-            {"name": "b", "grapple": {"position": [1e8, 1e-9, 0.0]}}]
-    request = {"load": {}, "required_wrench": {"force": [1, 2, 3], "torque": [4, 5, 6]},
-               "arms": arms}
+    arms = [
+        {"name": "a", "grapple": {"position": [1e8, 0.0, 0.0]}},
+        {"name": "b", "grapple": {"position": [1e8, 1e-9, 0.0]}},
+    ]
+    request = {
+        "load": {},
+        "required_wrench": {"force": [1, 2, 3], "torque": [4, 5, 6]},
+        "arms": arms,
+    }
     outcome = handle_payload("solve", json.dumps(request).encode(), OperationContext())
     assert not outcome.ok
     assert json.loads(outcome.body)["error"]["code"] == "solver_failed"
