@@ -281,6 +281,14 @@ class Client:
         """Co-/counter-active split of measured wrenches (``<prefix>/decompose``)."""
         return self.query("decompose", request, timeout)
 
+    def motion(self, request: Any, timeout: float | None = None) -> Any:
+        """Hand motions along a load trajectory (``<prefix>/motion``, eq. 1–5)."""
+        return self.query("motion", request, timeout)
+
+    def plan(self, request: Any, timeout: float | None = None) -> Any:
+        """Hand motions plus nominal wrenches along a trajectory (``<prefix>/plan``)."""
+        return self.query("plan", request, timeout)
+
     def info(self, request: Any = None, timeout: float | None = None) -> dict[str, Any]:
         """Version, schema version, solvers, limits, instance id (``<prefix>/info``)."""
         reply: dict[str, Any] = self.query("info", request, timeout)

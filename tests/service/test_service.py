@@ -76,6 +76,23 @@ def test_decompose_is_answered(client: Client) -> None:
         assert max(abs(x) for x in arm["coactive"]["force"]) < 1e-9
 
 
+def test_motion_and_plan_are_answered(client: Client) -> None:
+    """A static load: each hand sits at its grapple; the plan carries half the weight each."""
+    trajectory = {"samples": [{"t": 0.0, "pose": {}}, {"t": 0.5, "pose": {}}]}
+    arms = solve_request()["arms"]
+    motion = client.motion({"trajectory": trajectory, "arms": arms})
+    assert [arm["name"] for arm in motion["arms"]] == ["left", "right"]
+    for arm, request_arm in zip(motion["arms"], arms, strict=True):
+        assert [s["t"] for s in arm["samples"]] == [0.0, 0.5]
+        assert arm["samples"][0]["pose"]["position"] == pytest.approx(
+            request_arm["grapple"]["position"], abs=1e-12
+        )
+    plan = client.plan({"trajectory": trajectory, "arms": arms, "load": solve_request()["load"]})
+    assert plan["status"] == "optimal"
+    for arm in plan["arms"]:
+        assert arm["samples"][0]["wrench"]["force"][2] == pytest.approx(49.05, abs=1e-9)
+
+
 def test_info_is_answered(client: Client, service: RunningService) -> None:
     info = client.info()
     assert info["name"] == "allocsvc" and info["schema_version"] == 1
