@@ -6,6 +6,8 @@ an install hint. Every backend returns the same `QPSolution`.
 
 from __future__ import annotations
 
+import importlib.util
+
 from ..errors import SolverNotFound
 from .backend import Backend
 from .quadratic_program import QuadraticProgram, SecondOrderCone, equality_qp
@@ -30,12 +32,10 @@ try:
 except ImportError:  # pragma: no cover — clarabel is a dependency
     pass
 
-try:
+if importlib.util.find_spec("cvxpy") is not None:  # imported lazily, on first solve
     from .cvxpy_ import CvxpyBackend
 
     SOLVERS["cvxpy"] = CvxpyBackend()
-except ImportError:  # pragma: no cover
-    pass
 
 CROSS_CHECK_PREFERENCE: tuple[str, ...] = ("daqp", "quadprog", "proxqp", "piqp", "clarabel")
 """Fastest exact QP solvers first (measured on the 2-arm equality QP, see benchmarks)."""

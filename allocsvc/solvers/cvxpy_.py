@@ -1,11 +1,14 @@
-"""An independent formulation in cvxpy: the same program stated as a modelling problem."""
+"""An independent formulation in cvxpy: the same program stated as a modelling problem.
+
+cvxpy is imported on first use: it takes ≈ 0.8 s to import, which every CLI call and service
+start would otherwise pay even when no cross-check ever names cvxpy.
+"""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 
 from .quadratic_program import QuadraticProgram
@@ -21,6 +24,8 @@ class CvxpyBackend:
 
     def solve(self, program: QuadraticProgram) -> QPSolution:
         """Build and solve in cvxpy (rebuilt per call: a cross-check, not a hot path)."""
+        import cvxpy as cp
+
         x = cp.Variable(program.P.shape[0])
         # ½xᵀPx with P = 2C: psd_wrap skips cvxpy's own eigenvalue test, P is SPD by construction.
         objective = 0.5 * cp.quad_form(x, cp.psd_wrap(program.P)) + program.q @ x
