@@ -13,6 +13,7 @@ from typing import Any
 
 from . import __version__
 from .allocate import allocate
+from .caps import Caps
 from .codec.decompose import handle_decompose
 from .codec.envelope import SCHEMA_VERSION, check_envelope, envelope
 from .codec.motion import decode_plan, encode_plan, handle_motion, run_plan
@@ -20,16 +21,6 @@ from .codec.schemas import validator
 from .codec.solve import decode_solve, encode_solve
 from .errors import Infeasible, SolverFailed, TooLarge
 from .solvers import available_solvers, default_cross_check_solver
-
-
-@dataclass(frozen=True)
-class Caps:
-    """Size caps; beyond them a request is refused with ``too_large``."""
-
-    max_payload_bytes: int = 16 * 1024 * 1024
-    max_arms: int = 256
-    max_batch: int = 100_000
-    max_depth: int = 32
 
 
 @dataclass(frozen=True)

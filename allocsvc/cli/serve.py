@@ -16,7 +16,7 @@ import logging
 import sys
 from typing import Any
 
-from ..operations import Caps
+from ..caps import Caps
 
 EXIT_OK, EXIT_STARTUP = 0, 1
 
