@@ -71,9 +71,15 @@ def error_item(error: AllocError, index: int) -> dict[str, Any]:
     return error.to_wire(index=index)
 
 
-def handle_parsed(operation: str, data: Any, context: OperationContext) -> Outcome:
-    """Handle an already-parsed payload (object or batch array)."""
-    if _depth_exceeds(data, context.caps.max_depth):
+def handle_parsed(
+    operation: str, data: Any, context: OperationContext, check_depth: bool = True
+) -> Outcome:
+    """Handle an already-parsed payload (object or batch array).
+
+    `check_depth` False skips the nesting walk when the caller knows the text cannot nest
+    deeper than the cap (fewer opening brackets than `Caps.max_depth`).
+    """
+    if check_depth and _depth_exceeds(data, context.caps.max_depth):
         return Outcome(
             False,
             dump_json(
@@ -119,4 +125,6 @@ def handle_payload(operation: str, payload: bytes, context: OperationContext) ->
         return Outcome(False, dump_json(error.to_wire()))
     if context.received_at is None:
         context = replace(context, received_at=received_at)
-    return handle_parsed(operation, data, context)
+    # Nesting depth ≤ number of opening brackets: bytes.count is C-fast, the walk is not.
+    brackets = payload.count(b"[") + payload.count(b"{")
+    return handle_parsed(operation, data, context, check_depth=brackets > context.caps.max_depth)
