@@ -213,6 +213,16 @@ class Client:
         """
         key = self.key(operation)
         wait = self.timeout if timeout is None else timeout
+        return self._receive(key, self._send(key, payload, wait), wait)
+
+    def _send(self, key: str, payload: bytes, wait: float) -> Any:
+        """Start a get on `key` and return its reply handler at once (the reply is awaited later).
+
+        Raises
+        ------
+        ServiceUnavailable
+            If the session is not connected, or Zenoh refuses the get.
+        """
         if not self.connected():  # fail fast: nothing remote can answer while reconnecting
             raise ServiceUnavailable(
                 f"not connected to {', '.join(self.connect) or 'the configured endpoints'}: "
@@ -220,7 +230,19 @@ class Client:
                 f"own, retry {key} later"
             )
         try:
-            replies = self._session.get(key, payload=payload, encoding=JSON_ENCODING, timeout=wait)
+            return self._session.get(key, payload=payload, encoding=JSON_ENCODING, timeout=wait)
+        except zenoh.ZError as exc:
+            raise ServiceUnavailable(f"query on {key} failed: {_one_line(exc)}") from None
+
+    def _receive(self, key: str, replies: Any, wait: float) -> tuple[bool, bytes]:
+        """``(ok, body)`` of the first reply that `replies` (from `_send`) delivers.
+
+        Raises
+        ------
+        ServiceUnavailable
+            If nothing answers, or nothing answers within the timeout.
+        """
+        try:
             for reply in replies:
                 if reply.ok is not None:
                     return True, reply.ok.payload.to_bytes()
@@ -238,6 +260,16 @@ class Client:
             f"no allocsvc service answers {key} (is one running and reachable via "
             f"{', '.join(self.connect) or 'the configured endpoints'}?)"
         )
+
+    def _decode(self, key: str, ok: bool, body: bytes) -> Any:
+        """The parsed reply; an error reply is raised as its `AllocError` subclass."""
+        try:
+            data = orjson.loads(body)
+        except orjson.JSONDecodeError:
+            raise ServiceUnavailable(f"{key} answered with non-JSON") from None
+        if not ok:
+            raise error_from_wire(data)
+        return data
 
     def query(self, operation: str, payload: Any = None, timeout: float | None = None) -> Any:
         """Send one request (an object) or a batch (a list) and return the parsed reply.
@@ -265,13 +297,7 @@ class Client:
             If no service answered in time.
         """
         ok, body = self.query_raw(operation, encode_payload(payload), timeout)
-        try:
-            data = orjson.loads(body)
-        except orjson.JSONDecodeError:
-            raise ServiceUnavailable(f"{self.key(operation)} answered with non-JSON") from None
-        if not ok:
-            raise error_from_wire(data)
-        return data
+        return self._decode(self.key(operation), ok, body)
 
     def solve(self, request: Any, timeout: float | None = None) -> Any:
         """Optimal force distribution (``<prefix>/solve``); a list is a batch."""
@@ -294,9 +320,127 @@ class Client:
         reply: dict[str, Any] = self.query("info", request, timeout)
         return reply
 
-    def batch(self, operation: str, requests: Sequence[Any], timeout: float | None = None) -> Any:
-        """A batch of `requests` to `operation`: a list of the same length, in order."""
+    def batch(
+        self,
+        operation: str,
+        requests: Sequence[Any],
+        timeout: float | None = None,
+        spread: bool = False,
+    ) -> Any:
+        """A batch of `requests` to `operation`: a list of the same length, in order.
+
+        With `spread` True it is `spread_batch` (split over the live instances).
+        """
+        if spread:
+            return self.spread_batch(operation, requests, timeout)
         return self.query(operation, list(requests), timeout)
+
+    def instance_key(self, instance_id: str, operation: str) -> str:
+        """The key of `operation` on one instance: ``<prefix>/instance/<instance_id>/<op>``."""
+        return f"{self.prefix}/instance/{instance_id}/{operation}"
+
+    def spread_batch(
+        self, operation: str, requests: Sequence[Any], timeout: float | None = None
+    ) -> list[Any]:
+        """A batch split over the live instances; the replies in order, as from `batch`.
+
+        The instances are those whose liveliness tokens ``<prefix>/alive/*`` are visible. The
+        batch is cut into contiguous chunks, one per instance (sizes differing by at most one),
+        and every chunk is sent at once to its instance's own key
+        ``<prefix>/instance/<id>/<operation>``; the replies are put back together in the
+        original order. A chunk whose instance fails or does not answer within the timeout is
+        resent once to the public key ``<prefix>/<operation>`` (any instance), so every item
+        gets exactly one answer (requests are pure functions of their payload). A failed item
+        keeps its ``{"error": {..., "index": i}}`` with `i` its position in the *whole* batch.
+        With fewer than two instances (or items) this is an ordinary `batch`.
+
+        Caps (``max_batch``, ``max_payload_bytes``) apply per chunk, and a chunk that falls
+        back waits for up to two timeouts.
+
+        Parameters
+        ----------
+        operation
+            ``solve``, ``decompose``, ``motion``, ``plan`` or ``info`` (a plain name).
+        requests
+            The batch items.
+        timeout
+            Longest wait for one chunk's reply [s]; default the client's timeout.
+
+        Returns
+        -------
+        list
+            One reply (or per-item error object) per request, in order.
+
+        Raises
+        ------
+        AllocError
+            The subclass of a chunk's whole-query error reply (e.g. an item too deep to parse).
+        ServiceUnavailable
+            If a chunk is answered neither by its instance nor by the public key.
+        """
+        items = list(requests)
+        wait = self.timeout if timeout is None else timeout
+        instances = sorted(set(self.alive(timeout=min(2.0, wait))))
+        count = min(len(instances), len(items))
+        if count < 2:
+            data = self.query(operation, items, timeout)
+            return list(data)
+        bounds = [len(items) * number // count for number in range(count + 1)]
+        chunks = [items[bounds[n] : bounds[n + 1]] for n in range(count)]
+        keys = [self.instance_key(instance, operation) for instance in instances[:count]]
+        results = self._scatter(keys, chunks, wait)
+        failed = [n for n, result in enumerate(results) if isinstance(result, ServiceUnavailable)]
+        if failed:
+            public = self.key(operation)
+            retried = self._scatter([public] * len(failed), [chunks[n] for n in failed], wait)
+            for number, result in zip(failed, retried, strict=True):
+                if isinstance(result, ServiceUnavailable):
+                    raise ServiceUnavailable(
+                        f"chunk {number + 1} of {count} (items {bounds[number]}.."
+                        f"{bounds[number + 1] - 1}) unanswered by {keys[number]} and {public}: "
+                        f"{result}"
+                    )
+                results[number] = result
+        replies: list[Any] = []
+        for offset, result in zip(bounds, results, strict=False):
+            assert isinstance(result, list)
+            for item in result:
+                error = item.get("error") if isinstance(item, dict) else None
+                if isinstance(error, dict) and isinstance(error.get("index"), int):
+                    error["index"] += offset
+                replies.append(item)
+        return replies
+
+    def _scatter(
+        self, keys: Sequence[str], chunks: Sequence[list[Any]], wait: float
+    ) -> list[list[Any] | ServiceUnavailable]:
+        """Send every chunk to its key at once, then collect each reply (a list as long as its
+        chunk) or the `ServiceUnavailable` that stands for its failure.
+
+        Raises
+        ------
+        AllocError
+            A chunk's whole-query error reply (final: resending the same chunk would not help).
+        """
+        pending: list[Any] = []
+        for key, chunk in zip(keys, chunks, strict=True):
+            try:
+                pending.append(self._send(key, encode_payload(chunk), wait))
+            except ServiceUnavailable as exc:
+                pending.append(exc)
+        results: list[list[Any] | ServiceUnavailable] = []
+        for key, chunk, replies in zip(keys, chunks, pending, strict=True):
+            if isinstance(replies, ServiceUnavailable):
+                results.append(replies)
+                continue
+            try:
+                data = self._decode(key, *self._receive(key, replies, wait))
+                if not isinstance(data, list) or len(data) != len(chunk):
+                    raise ServiceUnavailable(f"{key} answered a batch of {len(chunk)} wrongly")
+                results.append(data)
+            except ServiceUnavailable as exc:
+                results.append(exc)
+        return results
 
     def alive(self, timeout: float = 2.0) -> list[str]:
         """Instance ids of the services whose liveliness tokens are visible under the prefix."""

@@ -10,6 +10,9 @@ Key expressions, under a configurable prefix (default ``allocsvc``):
   ``decompose``, ``info``, and later ``motion``, ``plan``) — replies are JSON with encoding
   ``application/json`` on the queryable's own key; a payload that cannot be served as a whole
   gets ``reply_err`` with the error JSON, also ``application/json``;
+- ``<prefix>/instance/<instance-id>/<operation>``: the same operations again, on this instance's
+  own key (same handler, same dispatch), so a client can address one instance — e.g.
+  `allocsvc.client.Client.spread_batch` splits a batch over the live instances;
 - ``<prefix>/alive/<instance-id>``: a liveliness token held while the instance serves.
 
 Handler design (measured by ``benchmarks/service_handlers.py``, figures in README): queries go
@@ -197,6 +200,11 @@ def check_prefix(prefix: str) -> str:
     return cleaned
 
 
+def instance_key(prefix: str, instance_id: str, operation: str) -> str:
+    """The key of `operation` on one instance: ``<prefix>/instance/<instance_id>/<operation>``."""
+    return f"{prefix}/instance/{instance_id}/{operation}"
+
+
 class Service:
     """allocsvc's queryables and liveliness token on an open Zenoh session.
 
@@ -215,7 +223,8 @@ class Service:
     workers
         Worker threads per queryable in channel mode (≥ 1).
     instance_id
-        Last chunk of the liveliness token; default the session's Zenoh id.
+        Last chunk of the liveliness token, and a chunk of the instance keys
+        (`instance_key`); default the session's Zenoh id.
     operations
         Operation names to serve; default every name of `OPERATIONS`.
     log_payloads
@@ -246,6 +255,9 @@ class Service:
         self.instance_id = instance_id or str(session.zid())
         names = tuple(OPERATIONS if operations is None else operations)
         self.keys: dict[str, str] = {name: f"{self.prefix}/{name}" for name in names}
+        self.instance_keys: dict[str, str] = {
+            name: instance_key(self.prefix, self.instance_id, name) for name in names
+        }
         self.alive_key = f"{self.prefix}/alive/{self.instance_id}"
         base = context if context is not None else OperationContext(cross_check_single=True)
         self.context = replace(
@@ -254,7 +266,7 @@ class Service:
                 **base.info,
                 "instance_id": self.instance_id,
                 "prefix": self.prefix,
-                "keys": list(self.keys.values()),
+                "keys": [*self.keys.values(), *self.instance_keys.values()],
                 "cross_check_default": base.cross_check_single,
             },
         )
@@ -270,17 +282,18 @@ class Service:
     # -- lifecycle ---------------------------------------------------------------------------
 
     def start(self) -> None:
-        """Declare every queryable (and its workers), then the liveliness token."""
+        """Declare every queryable (public and instance keys, with workers), then the token."""
         if self._started:
             return
         self._started = True
-        for operation, key in self.keys.items():
+        declared = [*self.keys.items(), *self.instance_keys.items()]
+        for operation, key in declared:
             if self.handler == HANDLER_CHANNEL:
                 self._declare_channel(operation, key)
             else:
                 self._declare_callback(operation, key)
         self._token = self.session.liveliness().declare_token(self.alive_key)
-        LOG.info("declared %s and token %s", ", ".join(self.keys.values()), self.alive_key)
+        LOG.info("declared %s and token %s", ", ".join(k for _, k in declared), self.alive_key)
 
     def stop(self, timeout: float = 30.0) -> bool:
         """Stop accepting, finish the queries already received, undeclare everything.
