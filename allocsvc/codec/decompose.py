@@ -52,8 +52,9 @@ def handle_decompose(request: Any) -> dict[str, Any]:
         split = splitter(measured, grasp, distribution, nominal)
         scale = float(np.max(np.abs(split.counteractive), initial=0.0))
         norm = scale * float(np.linalg.norm(split.counteractive / scale)) if scale > 0 else 0.0
-    if not (np.all(np.isfinite(split.coactive)) and np.all(np.isfinite(split.net))
-            and np.isfinite(norm)):
+    if not (
+        np.all(np.isfinite(split.coactive)) and np.all(np.isfinite(split.net)) and np.isfinite(norm)
+    ):
         raise InvalidRequest("the wrenches overflow the floating-point range", "/measured")
     reply = envelope(request)
     reply["split"] = split_name
