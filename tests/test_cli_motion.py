@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from .cli_runner import run_cli
+
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = {"samples": [{"t": 0, "pose": {}}, {"t": 1, "pose": {"position": [1, 0, 0]}}]}
 MOTION = {"trajectory": SAMPLES, "arms": [{"name": "a", "grapple": {"position": [0, 0.2, 0]}}]}
@@ -40,17 +42,6 @@ PLAN = {
         {"name": "right", "base": {"position": [0, -1, 0]}, "grapple": {"position": [0, -0.3, 0]}},
     ],
 }
-
-
-def run_cli(*args: str, stdin: bytes = b"") -> subprocess.CompletedProcess[bytes]:
-    return subprocess.run(
-        [sys.executable, "-m", "allocsvc.cli", *args],
-        input=stdin,
-        capture_output=True,
-        timeout=120,
-        check=False,
-        cwd=ROOT,
-    )
 
 
 def test_motion_object_array_and_json_lines() -> None:

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import pytest
+
+from .cli_runner import run_cli
 
 BOX = {
     "load": {"mass": 10.0, "inertia": [[0.2, 0, 0], [0, 0.3, 0], [0, 0, 0.4]]},
@@ -17,16 +17,6 @@ BOX = {
         {"name": "right", "grapple": {"position": [-0.3, 0, 0]}},
     ],
 }
-
-
-def run_cli(*args: str, stdin: bytes = b"") -> subprocess.CompletedProcess[bytes]:
-    return subprocess.run(
-        [sys.executable, "-m", "allocsvc.cli", *args],
-        input=stdin,
-        capture_output=True,
-        timeout=120,
-        check=False,
-    )
 
 
 def _lifts(reply: dict[str, Any]) -> list[float]:

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,15 +10,7 @@ import pytest
 
 from allocsvc.core import batched
 
-
-def run_cli(*args: str, stdin: bytes = b"") -> subprocess.CompletedProcess[bytes]:
-    return subprocess.run(
-        [sys.executable, "-m", "allocsvc.cli", *args],
-        input=stdin,
-        capture_output=True,
-        timeout=300,
-        check=False,
-    )
+from ..cli_runner import run_cli
 
 
 def _arrays(k: int = 500, n: int = 3, cost: bool = True) -> dict[str, np.ndarray]:
