@@ -103,7 +103,7 @@ def allocate(problem: AllocationProblem, options: SolveOptions | None = None) ->
     check = None
     status = "optimal"
     if options.cross_check:
-        solver = _cross_check_solver(options, exclude=None)
+        solver = _cross_check_solver(options)
         check = cross_check(equality_qp(problem), closed.phi, solver)
         status = "optimal" if check.agrees else "cross_check_failed"
     return Allocation(
@@ -119,13 +119,12 @@ def allocate(problem: AllocationProblem, options: SolveOptions | None = None) ->
     )
 
 
-def _cross_check_solver(options: SolveOptions, exclude: str | None) -> str:
+def _cross_check_solver(options: SolveOptions) -> str:
+    """The solver the options name for the cross-check, else the fastest exact one installed."""
     if options.cross_check_solver is not None:
         get_solver(options.cross_check_solver)  # raises SolverNotFound
         return options.cross_check_solver
     solver = default_cross_check_solver()
-    if solver is None or solver == exclude:
-        solver = next((s for s in CROSS_CHECK_PREFERENCE if s in SOLVERS and s != exclude), None)
     if solver is None:
         raise InvalidRequest("no solver is installed for the cross-check", "/options/cross_check")
     return solver

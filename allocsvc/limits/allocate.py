@@ -224,7 +224,6 @@ def _infeasible(
     diagnostics: list[Diagnostic],
     options: SolveOptions,
 ) -> Allocation:
-    n = prepared.grasp_blocks.shape[0]
     names = problem.arm_names
     if closest.remainder is None or closest.phi is None:
         why = (
@@ -235,16 +234,7 @@ def _infeasible(
         diagnostics.append(Diagnostic("infeasible", f"no phi satisfies B phi = h: {why}"))
         if not closest.limits_empty:
             raise SolverFailed(f"infeasibility could not be established: {why}")
-        return Allocation(
-            status="infeasible",
-            method=chain[0],
-            wrenches=None,
-            required_wrench=problem.required_wrench,
-            cost=None,
-            residual=None,
-            diagnostics=tuple(diagnostics),
-            active_limits=tuple(() for _ in range(n)),
-        )
+        return _infeasible_without_wrenches(problem, chain[0], diagnostics)
     phi = closest.phi
     active = prepared.constraints.active(phi, ACTIVE_TOLERANCE * scale_of(h, phi))
     binding = ", ".join(
@@ -268,16 +258,7 @@ def _infeasible(
         )
     least_squares = options.on_infeasible == "least_squares"
     if not least_squares:
-        return Allocation(
-            status="infeasible",
-            method=closest.solver or chain[0],
-            wrenches=None,
-            required_wrench=problem.required_wrench,
-            cost=None,
-            residual=None,
-            diagnostics=tuple(diagnostics),
-            active_limits=tuple(() for _ in range(n)),
-        )
+        return _infeasible_without_wrenches(problem, closest.solver or chain[0], diagnostics)
     return Allocation(
         status="infeasible",
         method=closest.phi_solver or chain[0],
@@ -339,3 +320,19 @@ def _tolerance(primary: str, check: str) -> float:
     if primary != "closed_form":
         tolerances.append(limits_cross_check_tolerance(primary))
     return max(tolerances)
+
+
+def _infeasible_without_wrenches(
+    problem: AllocationProblem, method: str, diagnostics: list[Diagnostic]
+) -> Allocation:
+    """Status ``infeasible`` with no wrenches (``on_infeasible: report``)."""
+    return Allocation(
+        status="infeasible",
+        method=method,
+        wrenches=None,
+        required_wrench=problem.required_wrench,
+        cost=None,
+        residual=None,
+        diagnostics=tuple(diagnostics),
+        active_limits=tuple(() for _ in range(problem.n_arms)),
+    )
