@@ -53,6 +53,11 @@ def wrench_to_message(wrench: FloatArray) -> dict[str, list[float]]:
     return {"force": [float(v) for v in wrench[:3]], "torque": [float(v) for v in wrench[3:]]}
 
 
+def twist_to_message(twist: FloatArray) -> dict[str, list[float]]:
+    """A 6-vector [linear; angular] as ``{"linear": [...], "angular": [...]}``."""
+    return {"linear": [float(v) for v in twist[:3]], "angular": [float(v) for v in twist[3:]]}
+
+
 def wrench_from_message(data: Any, where: str) -> FloatArray:
     """``{"force", "torque"}`` → 6-vector."""
     if not isinstance(data, dict):
@@ -125,10 +130,7 @@ class EffectorCommand:
             "time": float(self.time_s),
             "modes": list(self.modes),
             "pose": self.hand_in_base.to_wire(),
-            "twist": {
-                "linear": [float(v) for v in self.twist_in_base[:3]],
-                "angular": [float(v) for v in self.twist_in_base[3:]],
-            },
+            "twist": twist_to_message(self.twist_in_base),
             "wrench": wrench_to_message(self.wrench_in_base),
             "stiffness": [float(v) for v in self.stiffness],
             "damping": [float(v) for v in self.damping],
@@ -209,10 +211,7 @@ class EffectorState:
             "time": float(self.time_s),
             "modes": list(self.modes),
             "pose": self.hand_in_base.to_wire(),
-            "twist": {
-                "linear": [float(v) for v in self.twist_in_base[:3]],
-                "angular": [float(v) for v in self.twist_in_base[3:]],
-            },
+            "twist": twist_to_message(self.twist_in_base),
             "wrench": wrench_to_message(self.sensor_in_hand),
             "offset": [float(v) for v in self.offset_in_base],
         }
