@@ -21,7 +21,6 @@ def test_there_are_vectors_for_every_basic_key() -> None:
 
 @pytest.mark.parametrize("case", vector_params())
 def test_vector(case: VectorCase) -> None:
-    if case.key not in OPERATIONS:
-        pytest.skip(f"operation {case.key!r} is not implemented in this build")
+    assert case.key in OPERATIONS, f"vector for unknown operation {case.key!r}"
     outcome = handle_payload(case.key, case.payload, SERVICE_CONTEXT)
     check_outcome(case, outcome.ok, json.loads(outcome.body))

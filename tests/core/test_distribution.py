@@ -166,8 +166,9 @@ def test_cost_and_residual_are_reported() -> None:
     )
 
 
-def test_ill_conditioned_geometry_is_flagged() -> None:
-    """Two arms 1 µm apart at 1e4 m from the CoM: torques about the grasp axis are near singular."""
+def test_ill_conditioned_geometry_is_refined_to_accuracy() -> None:
+    """Arms 1 µm apart, 1e4 m from the CoM, cost ratio 1e12: the plain solve misses h by ≈ 2e-5
+    relative; iterative refinement brings it under 1e-9, so no warning is owed."""
     positions = np.array([[1e4, 0.0, 0.0], [1e4, 1e-6, 0.0]])
     problem = AllocationProblem(
         grasp_blocks(positions, np.zeros(3)),
@@ -176,11 +177,24 @@ def test_ill_conditioned_geometry_is_flagged() -> None:
         ("a", "b"),
     )
     result = solve_closed_form(problem)
-    relative = result.residual / 6.0
-    flagged = [d.code for d in result.diagnostics] == ["ill_conditioned"]
-    assert relative <= 1e-9 or flagged, (relative, result.diagnostics)
-    if result.condition_number > 1e10:
-        assert flagged and result.diagnostics[0].condition_number == result.condition_number
+    assert result.residual / 6.0 <= 1e-9
+    assert 1e8 < result.condition_number < 1e10  # large, but under the warning threshold
+    assert result.diagnostics == ()
+
+
+def test_condition_number_above_threshold_is_flagged() -> None:
+    """1 nm apart at 1e6 m: scaled cond(M) ≈ 4e12 > 1e10 — the answer carries the warning."""
+    positions = np.array([[1e6, 0.0, 0.0], [1e6, 1e-9, 0.0]])
+    problem = AllocationProblem(
+        grasp_blocks(positions, np.zeros(3)),
+        np.stack([np.eye(6), np.eye(6)]),
+        np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]),
+        ("a", "b"),
+    )
+    result = solve_closed_form(problem)
+    assert result.condition_number > 1e10
+    assert [d.code for d in result.diagnostics] == ["ill_conditioned"]
+    assert result.diagnostics[0].condition_number == result.condition_number
 
 
 def test_well_conditioned_problem_has_no_warning() -> None:
