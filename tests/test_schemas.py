@@ -255,8 +255,7 @@ def expected_items(case: dict[str, Any]) -> list[tuple[Any, Any]]:
 def test_vector_request_agrees_with_request_schema(item: tuple[str, str, dict[str, Any]]) -> None:
     """Reply cases pass the schema; invalid_request cases fail it unless marked (code check)."""
     _, key, case = item
-    if key not in KEYS_WITH_SCHEMAS:
-        pytest.skip(f"no request schema for {key} yet")
+    assert key in KEYS_WITH_SCHEMAS, f"vector for {key!r}, which has no request schema"
     check = request_validator(key)
     for request, expect in expected_items(case):
         errors = [e.message for e in check.iter_errors(request)]
@@ -269,8 +268,7 @@ def test_vector_request_agrees_with_request_schema(item: tuple[str, str, dict[st
 @pytest.mark.parametrize("item", [c for c in CASES if "reply" in c[2]["expect"]], ids=case_id)
 def test_expected_reply_fields_exist(item: tuple[str, str, dict[str, Any]]) -> None:
     _, key, case = item
-    if key not in KEYS_WITH_SCHEMAS:
-        pytest.skip(f"no reply schema for {key} yet")
+    assert key in KEYS_WITH_SCHEMAS, f"vector for {key!r}, which has no reply schema"
     known = set(SCHEMAS[f"{key}.reply.schema.json"]["properties"])
     replies = case["expect"]["reply"] if case.get("batch") else [case["expect"]["reply"]]
     for reply in replies:

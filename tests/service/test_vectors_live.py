@@ -32,8 +32,7 @@ def served_keys(service: RunningService) -> set[str]:
 
 @pytest.mark.parametrize("case", vector_params())
 def test_vector_over_zenoh(session: zenoh.Session, served_keys: set[str], case: VectorCase) -> None:
-    if case.key not in served_keys:
-        pytest.skip(f"operation {case.key!r} is not served by this build")
+    assert case.key in served_keys, f"the service does not serve {case.key!r}"
     replies = list(session.get(f"allocsvc/{case.key}", payload=case.payload, timeout=30.0))
     assert len(replies) == 1, "exactly one reply, never a timeout"
     reply = replies[0]
