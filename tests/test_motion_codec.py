@@ -10,8 +10,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-import fastjsonschema
 import jsonschema
+import jsonschema_rs
 import numpy as np
 import pytest
 from referencing import Registry, Resource
@@ -188,17 +188,12 @@ def test_vector_requests_agree_with_the_request_schemas(
 ) -> None:
     """Reply cases pass both validators; invalid_request cases fail unless marked (code check)."""
     check = schema_check(f"{case.key}.request.schema.json")
-    compiled = fastjsonschema.compile(
+    compiled = jsonschema_rs.validator_for(
         SCHEMAS[f"{case.key}.request.schema.json"],
-        handlers={"https": lambda uri: SCHEMAS[uri.rsplit("/", 1)[-1]]},
-        use_default=False,
+        registry=jsonschema_rs.Registry([(s["$id"], s) for s in SCHEMAS.values()]),
     )
     valid = check.is_valid(request_)
-    try:
-        compiled(copy.deepcopy(request_))
-        fast_valid = True
-    except fastjsonschema.JsonSchemaValueException:
-        fast_valid = False
+    fast_valid = compiled.is_valid(request_)
     assert valid == fast_valid
     is_error_item = "error" in expect and isinstance(expect["error"], (str, dict))
     code = expect["error"] if isinstance(expect.get("error"), str) else None

@@ -1,7 +1,7 @@
 """The wire contract in schemas/ is self-consistent: valid 2020-12 schemas, valid vector files.
 
-Checks only the JSON files (with jsonschema, and with fastjsonschema when installed, since the
-codec compiles the request schemas with it); no allocsvc code is imported.
+Checks only the JSON files (with jsonschema, the reference implementation, and with jsonschema-rs,
+which the codec compiles the request schemas with); no allocsvc code is imported.
 """
 
 from __future__ import annotations
@@ -113,7 +113,8 @@ def test_every_ref_resolves(path: Path) -> None:
 
 @pytest.mark.parametrize("path", SCHEMA_FILES, ids=lambda p: p.name)
 def test_ref_has_no_sibling_constraints(path: Path) -> None:
-    # fastjsonschema ignores keywords beside $ref; only annotations may sit there.
+    # Draft-07-era validators (other languages' clients) ignore keywords beside $ref; only
+    # annotations may sit there.
     annotations = {"$ref", "description", "default", "title", "$comment"}
     for pointer, node in walk(SCHEMAS[path.name]):
         if isinstance(node.get("$ref"), str) and not pointer.endswith("/properties"):
@@ -280,18 +281,15 @@ def test_expected_reply_fields_exist(item: tuple[str, str, dict[str, Any]]) -> N
         assert set(reply) <= known, sorted(set(reply) - known)
 
 
-def test_fastjsonschema_agrees_with_jsonschema() -> None:
-    fastjsonschema = pytest.importorskip("fastjsonschema")
+def test_jsonschema_rs_agrees_with_jsonschema() -> None:
+    import jsonschema_rs
 
-    def load_by_uri(uri: str) -> Any:
-        assert uri.startswith(BASE_URI), uri
-        return load_json(SCHEMAS_DIR / uri.removeprefix(BASE_URI))
-
+    registry = jsonschema_rs.Registry(
+        [(load_json(path)["$id"], load_json(path)) for path in SCHEMA_FILES]
+    )
     compiled = {
-        key: fastjsonschema.compile(
-            load_json(SCHEMAS_DIR / f"{key}.request.schema.json"),
-            handlers={"https": load_by_uri},
-            use_default=False,
+        key: jsonschema_rs.validator_for(
+            load_json(SCHEMAS_DIR / f"{key}.request.schema.json"), registry=registry
         )
         for key in KEYS_WITH_SCHEMAS
     }
@@ -301,11 +299,7 @@ def test_fastjsonschema_agrees_with_jsonschema() -> None:
             continue
         requests = case["request"] if case.get("batch") else [case["request"]]
         for request in requests:
-            try:
-                compiled[key](copy.deepcopy(request))
-                fast_ok = True
-            except fastjsonschema.JsonSchemaValueException:
-                fast_ok = False
+            fast_ok = compiled[key].is_valid(request)
             assert fast_ok == request_validator(key).is_valid(request), case["description"]
             checked += 1
     assert checked > 0

@@ -203,7 +203,7 @@ def json_stage_rows(quick: bool) -> list[Row]:
     stages: list[tuple[str, Callable[[Any], object], list[Any]]] = [
         ("orjson parse", orjson.loads, lines),
         ("depth cap check (dispatch)", lambda d: _depth_exceeds(d, 32), datas),
-        ("schema validation (fastjsonschema)", _validate_solve, datas),
+        ("schema validation (jsonschema-rs)", _validate_solve, datas),
         ("decode incl. validation (codec)", lambda d: decode_solve(d, False), datas),
         ("closed form (solve_closed_form)", lambda r: solve_closed_form(r.problem), requests),
         ("allocate (closed form + result)", lambda r: allocate(r.problem, r.options), requests),
