@@ -6,17 +6,47 @@ Input arrays: ``grapple_positions`` (K, n, 3) and ``com`` (K, 3) in task coordin
 load at grapple origin, task axes, in solve's convention — and ``residual`` (K,) = max|B·φ − h|.
 Like the JSON CLI, no cross-check runs: the residual is reported instead.
 
-Only numpy and the kernel are imported on this path (no solvers, no codec), so process start
-stays a small part of the end-to-end time.
+Only numpy and the kernel are imported on this path (no solvers, no codec, no orjson or tqdm
+unless an error or a terminal needs them), so process start stays a small part of the end-to-end
+time. Where the rest of the time goes, and what this module does about it (K = 10⁶, n = 2, diagonal
+costs: 216 MB in, 104 MB out; measured on the 2-core target, `allocsvc bench` rows 15–18):
+
+- reading: `np.load` copies every member out of the zip and checks its CRC-32 (≈ 0.14 s).
+  `load_arrays` maps the file instead and returns views of the stored (uncompressed) ``.npy``
+  members, parsing their headers with `numpy.lib.format` (≈ 5 ms; the data is paged in while it
+  is solved). The CRC of the input is not checked on this path — like `np.load` with
+  ``mmap_mode`` on a ``.npy`` — but every header, size, dtype and shape is; anything unusual
+  (compressed members, Fortran order, object dtypes, stdin) goes through `np.load` as before.
+- solving: the numpy fallback (``engine="auto-process"``: numba's start-up would cost more than
+  it saves at this size) runs ≈ 150 short ufunc calls per chunk. Two threads barely help
+  (0.30 → 0.21 s): every call hands the GIL over, and a hand-over costs about as much as the
+  call. This process solves one batch and exits, so it forks instead: one worker process per core
+  solves its slice into shared memory (0.30 → 0.15 s). The library (`allocsvc.core.batched`)
+  never forks: its callers may hold threads and locks (the service does).
+- writing: `np.savez` copies each array through `nditer` chunks and computes the CRC-32 on one
+  core (≈ 0.15 s). `write_npz` writes the same standard zip (stored members, version 1.0
+  ``.npy`` headers, ``wrenches`` data 64-byte aligned) straight from the arrays, with the CRC of a
+  large member computed in one thread per core (`zlib` releases the GIL) and combined. An existing
+  output file is overwritten in place and then cut to length: truncating it to zero first makes
+  ext4 flush the new data on close (its ``auto_da_alloc`` heuristic), ≈ 40–70 ms more here.
 """
 
 from __future__ import annotations
 
 import io
+import mmap
+import os
+import struct
 import sys
+import threading
+import time
+import zipfile
+import zlib
+from collections.abc import Callable, Sequence
 from typing import Any, BinaryIO
 
 import numpy as np
+from numpy.lib import format as npy_format
 
 NPZ_MAGIC = b"PK\x03\x04"
 """The first bytes of a zip archive, hence of every ``.npz``."""
@@ -25,11 +55,31 @@ INPUT_ARRAYS: tuple[str, ...] = ("grapple_positions", "com", "required_wrench", 
 REQUIRED_ARRAYS: tuple[str, ...] = INPUT_ARRAYS[:3]
 
 ENGINE = "auto-process"
-"""One batch per process: the numpy fallback below ≈ 2·10⁶ problems, where numba's start-up
-(import and cache load, ≈ 0.6 s) would cost more than it saves (`allocsvc.core.batched`)."""
+"""One batch per process: the numpy fallback below `NUMBA_MIN_PROBLEMS_PER_PROCESS` problems,
+where numba's start-up (import and cache load, ≈ 0.5 s) would cost more than it saves
+(`allocsvc.core.batched`)."""
+
+ENGINES: tuple[str, ...] = ("auto", "numba", "numpy")
+"""The ``--engine`` choices."""
 
 PROGRESS_MIN_PROBLEMS = 1_000_000
 """Batches at least this large show a progress bar on stderr (when it is a terminal)."""
+
+FORK_MIN_PROBLEMS = 100_000
+"""Problems per worker process at least: below, forking (≈ 2 ms) gains less than it costs."""
+
+CRC_PART_MIN_BYTES = 8 << 20
+"""Bytes per CRC-32 thread at least: below, starting a thread gains less than it costs."""
+
+ALIGN = 64
+"""Byte alignment of the array data in the written ``.npz`` (as `numpy.lib.format` aligns the
+data inside a ``.npy``), so a reader that maps the file gets aligned arrays without a copy."""
+
+_LOCAL = struct.Struct("<4s5H3L2H")  # zip local file header: 30 bytes
+_CENTRAL = struct.Struct("<4s6H3L5H2L")  # zip central directory entry: 46 bytes
+_END = struct.Struct("<4s4H2LH")  # zip end of central directory: 22 bytes
+_PADDING_ID = 0xD935  # extra field ID of the alignment padding (zipalign's, for Android APKs)
+_CRC_POLY = 0xEDB88320  # CRC-32 polynomial, reflected
 
 
 class ColumnarError(ValueError):
@@ -54,35 +104,198 @@ def is_npz(path: str, head: bytes | None = None) -> bool:
     return head is not None and head.startswith(NPZ_MAGIC)
 
 
+# --------------------------------------------------------------------------------------------
+# Reading: views of the stored members of a mapped file.
+# --------------------------------------------------------------------------------------------
+
+
+def _stored_member(handle: BinaryIO, mapped: mmap.mmap, info: zipfile.ZipInfo) -> np.ndarray | None:
+    """A view of the ``.npy`` member `info` in `mapped`; None unless plain and uncompressed."""
+    if info.compress_type != zipfile.ZIP_STORED or info.flag_bits & 1 or info.file_size < 10:
+        return None
+    handle.seek(info.header_offset)
+    local = handle.read(_LOCAL.size)
+    if len(local) != _LOCAL.size or not local.startswith(NPZ_MAGIC):
+        return None
+    *_, name_length, extra_length = _LOCAL.unpack(local)
+    start = info.header_offset + _LOCAL.size + name_length + extra_length
+    handle.seek(start)
+    try:
+        version = npy_format.read_magic(handle)
+        if version == (1, 0):
+            shape, fortran_order, dtype = npy_format.read_array_header_1_0(handle)
+        elif version == (2, 0):
+            shape, fortran_order, dtype = npy_format.read_array_header_2_0(handle)
+        else:
+            return None
+    except ValueError:
+        return None
+    if fortran_order or dtype.hasobject or dtype.names is not None or dtype.subdtype is not None:
+        return None
+    offset = handle.tell()
+    count = int(np.prod(shape, dtype=np.int64))
+    if offset - start + count * dtype.itemsize != info.file_size:
+        return None
+    return np.frombuffer(mapped, dtype, count, offset).reshape(shape)
+
+
+def _map_npz(path: str) -> dict[str, np.ndarray] | None:
+    """The members of the ``.npz`` at `path` as views of the mapped file (no copy, no CRC check).
+
+    The mapping is copy-on-write (``ACCESS_COPY``), so the views are writable arrays — numba
+    compiles read-only arrays as a separate signature — and the file is never modified. Returns
+    None if any member is not a plain stored ``.npy`` (or the file is not a zip): `np.load`
+    then reads it and reports what is wrong.
+    """
+    with open(path, "rb") as handle:
+        try:
+            members = zipfile.ZipFile(handle).infolist()
+            mapped = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_COPY)
+        except (zipfile.BadZipFile, OSError, ValueError):
+            return None
+        arrays = {}
+        for info in members:
+            array = _stored_member(handle, mapped, info) if info.filename.endswith(".npy") else None
+            if array is None:
+                return None
+            arrays[info.filename[: -len(".npy")]] = array
+    return arrays
+
+
 def load_arrays(source: str | bytes) -> dict[str, np.ndarray]:
     """The input arrays of a ``.npz`` file name or its bytes.
+
+    A file whose members are all stored ``.npy`` (what `np.savez` writes) is mapped, not read;
+    compressed archives and bytes from stdin go through `np.load`.
 
     Raises
     ------
     ColumnarError
         If it is not a readable ``.npz``, lacks a required array or has an unknown one.
     """
+    mapped = _map_npz(source) if isinstance(source, str) else None
+    if mapped is not None:
+        return _checked_names(mapped)
     try:
         archive = np.load(io.BytesIO(source) if isinstance(source, bytes) else source)
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
         raise ColumnarError(f"cannot read the .npz input: {exc}") from None
     if not hasattr(archive, "files"):
         raise ColumnarError("the input is a single .npy array, not a .npz archive")
     with archive:
-        unknown = sorted(set(archive.files) - set(INPUT_ARRAYS))
-        if unknown:
-            raise ColumnarError(
-                f"unknown array(s) {', '.join(unknown)}; expected {', '.join(INPUT_ARRAYS)}",
-                unknown[0],
-            )
-        missing = [name for name in REQUIRED_ARRAYS if name not in archive.files]
-        if missing:
-            raise ColumnarError(f"missing required array(s) {', '.join(missing)}", missing[0])
+        _checked_names(dict.fromkeys(archive.files))
         return {name: archive[name] for name in archive.files}
+
+
+def _checked_names(arrays: dict[str, Any]) -> dict[str, Any]:
+    unknown = sorted(set(arrays) - set(INPUT_ARRAYS))
+    if unknown:
+        raise ColumnarError(
+            f"unknown array(s) {', '.join(unknown)}; expected {', '.join(INPUT_ARRAYS)}",
+            unknown[0],
+        )
+    missing = [name for name in REQUIRED_ARRAYS if name not in arrays]
+    if missing:
+        raise ColumnarError(f"missing required array(s) {', '.join(missing)}", missing[0])
+    return arrays
+
+
+# --------------------------------------------------------------------------------------------
+# Solving.
+# --------------------------------------------------------------------------------------------
 
 
 def _array_named(message: str) -> str | None:
     return next((name for name in INPUT_ARRAYS if message.startswith(name)), None)
+
+
+def _cores() -> int:
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def _solve_numpy_forked(
+    pos: np.ndarray,
+    com: np.ndarray,
+    h: np.ndarray,
+    cost: np.ndarray | None,
+    progress: Callable[[int], None] | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy fallback on every core: one forked worker process per slice of the batch.
+
+    The outputs live in shared anonymous memory; each child solves its slice into it and exits
+    with ``os._exit`` (no cleanup, no buffered output flushed twice), the parent solves the
+    first slice (reporting `progress` for it, then for the others as they are done). A child
+    that fails — out of memory, killed — has its slice solved again here. Without ``os.fork``
+    (Windows) or below `FORK_MIN_PROBLEMS` per worker, one process does it all.
+    """
+    from ..core.batched import DEFAULT_CHUNK, solve_batch
+
+    k, n = pos.shape[:2]
+    workers = min(_cores(), k // FORK_MIN_PROBLEMS) if hasattr(os, "fork") else 1
+    if workers < 2:
+        return solve_batch(
+            pos, com, h, cost, chunk=DEFAULT_CHUNK, progress=progress, engine="numpy"
+        )
+    shared = mmap.mmap(-1, 8 * k * (6 * n + 1))
+    wrenches = np.frombuffer(shared, np.float64, k * n * 6).reshape(k, n, 6)
+    residual = np.frombuffer(shared, np.float64, k, offset=8 * k * n * 6)
+    bounds = [k * i // workers for i in range(workers + 1)]
+
+    def solve_part(i: int, report: Callable[[int], None] | None = None) -> None:
+        part = slice(bounds[i], bounds[i + 1])
+        solve_batch(
+            pos[part],
+            com[part],
+            h[part],
+            None if cost is None else cost[part],
+            out=wrenches[part],
+            residual=residual[part],
+            chunk=DEFAULT_CHUNK,
+            progress=report,
+            engine="numpy",
+        )
+
+    children: dict[int, int] = {}
+    try:
+        for i in range(1, workers):
+            pid = _fork()
+            if pid == 0:  # the child: its slice, then out without any cleanup
+                code = 1
+                try:
+                    solve_part(i)
+                    code = 0
+                finally:
+                    os._exit(code)
+            children[pid] = i
+        solve_part(0, progress)
+    finally:
+        done = {i: os.waitpid(pid, 0)[1] == 0 for pid, i in children.items()}
+    for i, ok in sorted(done.items()):
+        if not ok:
+            solve_part(i)
+        if progress is not None:
+            progress(bounds[i + 1] - bounds[i])
+    return wrenches, residual
+
+
+def _fork() -> int:
+    """``os.fork()``, without Python ≥ 3.12's warning about the process's other threads.
+
+    The only other threads here are idle (OpenBLAS's pool, tqdm's monitor); the child runs
+    numpy ufuncs on its own slice and leaves through ``os._exit``, taking no lock they may hold.
+    """
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        return os.fork()
+
+
+def _aligned_writable(array: np.ndarray) -> np.ndarray:
+    """`array`, copied if unaligned or read-only: numba compiles those as other signatures."""
+    return np.require(array, requirements=["ALIGNED", "WRITEABLE"])
 
 
 def solve_arrays(
@@ -90,13 +303,31 @@ def solve_arrays(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Wrenches (K, n, 6) and residuals (K,) of the arrays of a columnar batch.
 
+    Parameters
+    ----------
+    arrays
+        The input arrays by name (see the module docstring; positions [m], wrenches [N, N m]).
+    show_progress
+        Progress bar on stderr; None: for at least `PROGRESS_MIN_PROBLEMS` problems when stderr
+        is a terminal.
+    engine
+        ``auto`` (`ENGINE`: numpy on every core, numba for the largest batches), ``numba`` or
+        ``numpy``.
+
+    Returns
+    -------
+    wrenches, residual
+        φ (K, n, 6), arm on load at grapple origin, task axes [N, N m]; max|B·φ − h| (K,).
+
     Raises
     ------
     ColumnarError
         For a wrong shape or dtype, a non-positive cost, or a non-finite input (naming the array
         and the first bad problem).
+    ValueError
+        For an unknown engine, or ``numba`` when numba is not available.
     """
-    from ..core.batched import DEFAULT_CHUNK, check_batch, solve_batch
+    from ..core.batched import DEFAULT_CHUNK, check_batch, solve_batch, uses_numba
 
     kernel_engine = ENGINE if engine == "auto" else engine
 
@@ -114,16 +345,29 @@ def solve_arrays(
         raise ColumnarError(str(exc), _array_named(str(exc))) from None
     k = pos.shape[0]
     if show_progress is None:
-        show_progress = k >= PROGRESS_MIN_PROBLEMS
+        show_progress = k >= PROGRESS_MIN_PROBLEMS and sys.stderr.isatty()
+    bar = None
     if show_progress:
         from tqdm import tqdm
 
-        with tqdm(total=k, unit="problem", unit_scale=True, file=sys.stderr, disable=None) as bar:
+        bar = tqdm(total=k, unit="problem", unit_scale=True, file=sys.stderr)
+    try:
+        progress = None if bar is None else bar.update
+        if uses_numba(kernel_engine, k):
             wrenches, residual = solve_batch(
-                pos, com, h, cost, chunk=DEFAULT_CHUNK, progress=bar.update, engine=kernel_engine
+                _aligned_writable(pos),
+                _aligned_writable(com),
+                _aligned_writable(h),
+                None if cost is None else _aligned_writable(cost),
+                chunk=None if progress is None else DEFAULT_CHUNK,
+                progress=progress,
+                engine=kernel_engine,
             )
-    else:
-        wrenches, residual = solve_batch(pos, com, h, cost, engine=kernel_engine)
+        else:
+            wrenches, residual = _solve_numpy_forked(pos, com, h, cost, progress)
+    finally:
+        if bar is not None:
+            bar.close()
     # A non-finite input makes its residual non-finite: checking (K,) values, not every input.
     bad = np.flatnonzero(~np.isfinite(residual))
     if bad.size:
@@ -137,6 +381,127 @@ def solve_arrays(
     return wrenches, residual
 
 
+# --------------------------------------------------------------------------------------------
+# Writing: a standard .npz (stored members), CRC-32 on every core.
+# --------------------------------------------------------------------------------------------
+
+
+def _crc32_multiply(a: int, b: int) -> int:
+    """a·b modulo the CRC-32 polynomial (reflected bit order), as zlib's ``multmodp``."""
+    product = 0
+    for bit in range(31, -1, -1):
+        if a >> bit & 1:
+            product ^= b
+        b = (b >> 1) ^ _CRC_POLY if b & 1 else b >> 1
+    return product
+
+
+def crc32_combine(crc1: int, crc2: int, length2: int) -> int:
+    """CRC-32 of A + B from crc1 = CRC-32 of A and crc2 = CRC-32 of B, `length2` = len(B) [bytes].
+
+    zlib's ``crc32_combine`` (which Python's `zlib` does not expose): crc1 · x^(8 len2) + crc2
+    modulo the polynomial, the power by repeated squaring (≈ 70 multiplications, ≈ 0.5 ms).
+    """
+    power, square, exponent = 1 << 31, 1 << 30, 8 * length2  # x⁰, x¹ (reflected)
+    while exponent:
+        if exponent & 1:
+            power = _crc32_multiply(square, power)
+        square = _crc32_multiply(square, square)
+        exponent >>= 1
+    return _crc32_multiply(power, crc1) ^ crc2
+
+
+def _crc32(data: memoryview, value: int) -> int:
+    """``zlib.crc32(data, value)``, split over one thread per core for large `data`."""
+    parts = min(_cores(), len(data) // CRC_PART_MIN_BYTES)
+    if parts < 2:
+        return zlib.crc32(data, value)
+    bounds = [len(data) * i // parts for i in range(parts + 1)]
+    crcs = [0] * parts
+
+    def part(i: int) -> None:
+        crcs[i] = zlib.crc32(data[bounds[i] : bounds[i + 1]])
+
+    threads = [threading.Thread(target=part, args=(i,)) for i in range(1, parts)]
+    for thread in threads:
+        thread.start()
+    crcs[0] = zlib.crc32(data[: bounds[1]], value)
+    for thread in threads:
+        thread.join()
+    value = crcs[0]
+    for i in range(1, parts):
+        value = crc32_combine(value, crcs[i], bounds[i + 1] - bounds[i])
+    return value
+
+
+def _npy_header(array: np.ndarray) -> bytes:
+    header = io.BytesIO()
+    npy_format.write_array_header_1_0(header, npy_format.header_data_from_array_1_0(array))
+    return header.getvalue()
+
+
+def write_npz(stream: BinaryIO, arrays: dict[str, np.ndarray]) -> None:
+    """Write `arrays` to `stream` as a ``.npz``, as `np.savez` does, faster.
+
+    A standard zip: one stored (uncompressed) member ``NAME.npy`` per array, version 1.0 ``.npy``
+    headers, CRC-32 of every member, no data descriptors, so `np.load` and ``python -m zipfile
+    -t`` read it and `stream` need not be seekable. The data of each member starts on an
+    `ALIGN`-byte boundary (padding in a local extra field). An archive too large for plain
+    (non-zip64) headers is written by `np.savez`.
+
+    Parameters
+    ----------
+    stream
+        Binary output; C-contiguous arrays are written straight from their memory.
+    arrays
+        Arrays by member name (without ``.npy``).
+    """
+    arrays = {name: np.ascontiguousarray(array) for name, array in arrays.items()}
+    if sum(a.nbytes + 1024 for a in arrays.values()) >= zipfile.ZIP64_LIMIT:
+        np.savez(stream, **arrays)  # type: ignore[arg-type]
+        return
+    now = time.localtime()
+    dos_time = now.tm_hour << 11 | now.tm_min << 5 | now.tm_sec // 2
+    dos_date = (now.tm_year - 1980) << 9 | now.tm_mon << 5 | now.tm_mday
+    central = []
+    offset = 0
+    for name, array in arrays.items():
+        filename = f"{name}.npy".encode()
+        header = _npy_header(array)
+        data = memoryview(array.data).cast("B")
+        size = len(header) + len(data)
+        crc = _crc32(data, zlib.crc32(header))
+        pad = -(offset + _LOCAL.size + len(filename) + len(header)) % ALIGN
+        if 0 < pad < 4:  # an extra field takes 4 bytes at least
+            pad += ALIGN
+        extra = struct.pack("<2H", _PADDING_ID, pad - 4) + bytes(pad - 4) if pad else b""
+        common = (0, 0, dos_time, dos_date, crc, size, size, len(filename))
+        stream.write(_LOCAL.pack(NPZ_MAGIC, 20, *common, len(extra)) + filename + extra)
+        stream.write(header)
+        stream.write(data)
+        external = 0o100644 << 16  # a regular file, rw-r--r--
+        central.append(
+            _CENTRAL.pack(b"PK\x01\x02", 3 << 8 | 20, 20, *common, 0, 0, 0, 0, external, offset)
+            + filename
+        )
+        offset += _LOCAL.size + len(filename) + len(extra) + size
+    directory = b"".join(central)
+    count = len(central)
+    stream.write(
+        directory + _END.pack(b"PK\x05\x06", 0, 0, count, count, len(directory), offset, 0)
+    )
+
+
+def _open_output(path: str) -> BinaryIO:
+    """`path` for writing, created if missing but not truncated (`run_npz` cuts it to length).
+
+    Truncating a file to zero and rewriting it makes ext4 flush it on close (``auto_da_alloc``,
+    which guards against the replace-by-truncate pattern); here that is ≈ 40–70 ms for 104 MB.
+    """
+    flags = os.O_WRONLY | os.O_CREAT | getattr(os, "O_BINARY", 0)
+    return open(os.open(path, flags, 0o666), "wb")
+
+
 def run_npz(
     source: str | bytes, out_path: str | None, stdout: BinaryIO, engine: str = "auto"
 ) -> int:
@@ -144,32 +509,65 @@ def run_npz(
 
     Returns the exit code: 0 served, 1 not served (a JSON error on stderr).
     """
-    import orjson
-
     try:
         if out_path is None:
             raise ColumnarError("a .npz input needs --out FILE.npz (or --out - for stdout)")
         wrenches, residual = solve_arrays(load_arrays(source), engine=engine)
+        outputs = {"wrenches": wrenches, "residual": residual}
         if out_path == "-":
-            buffer = io.BytesIO()
-            np.savez(buffer, wrenches=wrenches, residual=residual)
-            stdout.write(buffer.getvalue())
+            write_npz(stdout, outputs)
             stdout.flush()
         else:
-            with open(out_path, "wb") as handle:  # a handle: savez would append ".npz"
-                np.savez(handle, wrenches=wrenches, residual=residual)
+            with _open_output(out_path) as handle:
+                write_npz(handle, outputs)
+                if handle.seekable():
+                    handle.truncate()
     except ColumnarError as error:
-        sys.stderr.write(orjson.dumps(error.to_wire()).decode() + "\n")
-        return 1
+        return _fail(error.to_wire())
     except ValueError as exc:  # e.g. --engine numba without numba
-        message = {"error": {"code": "invalid_request", "message": str(exc)}}
-        sys.stderr.write(orjson.dumps(message).decode() + "\n")
-        return 1
+        return _fail({"error": {"code": "invalid_request", "message": str(exc)}})
     except OSError as exc:
-        message = {"error": {"code": "invalid_request", "message": f"cannot write: {exc}"}}
-        sys.stderr.write(orjson.dumps(message).decode() + "\n")
-        return 1
+        return _fail({"error": {"code": "invalid_request", "message": f"cannot write: {exc}"}})
     return 0
+
+
+def _fail(message: dict[str, Any]) -> int:
+    import orjson
+
+    sys.stderr.write(orjson.dumps(message).decode() + "\n")
+    return 1
+
+
+def run_npz_argv(argv: Sequence[str]) -> int | None:
+    """Serve ``solve IN.npz [--out OUT] [--engine E]`` without building the full parser.
+
+    ``allocsvc``'s parser imports every subcommand's module (≈ 0.1 s, more with the solvers);
+    these arguments need none of them. Returns the exit code, or None for any other command
+    line (options abbreviated or repeated, other options, stdin, ``--help``): then the full
+    parser handles it, with the same result for these arguments.
+    """
+    if not argv or argv[0] != "solve":
+        return None
+    source: str | None = None
+    options: dict[str, str] = {}
+    rest = list(argv[1:])
+    while rest:
+        token = rest.pop(0)
+        name, equals, value = token.partition("=")
+        if name in ("--out", "--engine") and name not in options:
+            if not equals:
+                if not rest:
+                    return None
+                value = rest.pop(0)
+            options[name] = value
+        elif source is None and not token.startswith("-") and is_npz(token):
+            source = token
+        else:
+            return None
+    engine = options.get("--engine", "auto")
+    if source is None or engine not in ENGINES:
+        return None
+    return run_npz(source, options.get("--out"), sys.stdout.buffer, engine)
 
 
 def main(argv: list[str] | None = None) -> int:

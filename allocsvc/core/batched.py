@@ -279,15 +279,7 @@ def solve_batch(
     k, n = pos.shape[:2]
     out, residual = _outputs(k, n, out, residual)
     step = max(1, k if chunk is None else int(chunk))
-    if engine not in ("auto", "numba", "numpy", "auto-process"):
-        raise ValueError(f"unknown engine {engine!r}")
-    use_numba = HAVE_NUMBA and (
-        engine in ("auto", "numba")
-        or (engine == "auto-process" and k >= NUMBA_MIN_PROBLEMS_PER_PROCESS)
-    )
-    if engine == "numba" and not HAVE_NUMBA:
-        raise ValueError("engine 'numba' asked for, but numba is not available")
-    if not use_numba:
+    if not uses_numba(engine, k):
         for start in range(0, max(k, 1), step):
             part = slice(start, min(k, start + step))
             solve_batch_numpy(
@@ -317,6 +309,24 @@ def solve_batch(
         if progress is not None:
             progress(stop - start)
     return out, residual
+
+
+def uses_numba(engine: str, k: int) -> bool:
+    """Whether `solve_batch` runs the numba kernel for `engine` and a batch of `k` problems.
+
+    Raises
+    ------
+    ValueError
+        For an unknown engine, or ``numba`` when numba is not available.
+    """
+    if engine not in ("auto", "numba", "numpy", "auto-process"):
+        raise ValueError(f"unknown engine {engine!r}")
+    if engine == "numba" and not HAVE_NUMBA:
+        raise ValueError("engine 'numba' asked for, but numba is not available")
+    return HAVE_NUMBA and (
+        engine in ("auto", "numba")
+        or (engine == "auto-process" and k >= NUMBA_MIN_PROBLEMS_PER_PROCESS)
+    )
 
 
 def _dummy_cost(k: int) -> Array:
