@@ -36,6 +36,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``allocsvc``; returns the process exit code."""
+    from .columnar import run_npz_argv
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    served = run_npz_argv(argv)  # solve IN.npz --out OUT: no parser, no other subcommand imported
+    if served is not None:
+        return served
     args = build_parser().parse_args(argv)
     logging.basicConfig(
         level=getattr(logging, str(args.log_level).upper(), logging.WARNING),
