@@ -11,16 +11,60 @@ Shared by the Zenoh service and the CLI, so both follow DESIGN.md §4 to the let
 
 from __future__ import annotations
 
+import gc
 import logging
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import Any
 
 from .codec.json_io import dump_json, parse_json
 from .errors import AllocError, InternalError, InvalidRequest, TooLarge
-from .operations import OPERATIONS, OperationContext
+from .operations import FAST_LANES, LANE_MAX_DEPTH, OPERATIONS, OperationContext
 
 LOG = logging.getLogger("allocsvc")
+
+GC_PAUSE_MIN_ITEMS = 64
+GC_PAUSE_MIN_BYTES = 64 * 1024
+"""Payloads of at least this size (batches of `GC_PAUSE_MIN_ITEMS`) are parsed and handled
+with the cyclic garbage collector paused.
+
+Parsing and answering a 10⁴-item batch creates ≈ 10⁶ containers; every few hundred of them the
+collector runs and its older generations walk the whole parsed payload again: measured, the
+batch took 2.2× as long with it. Nothing here creates reference cycles, so reference counting
+frees everything; the collector resumes when the last paused batch ends (`paused_gc`).
+"""
+
+class _GcPause:
+    """Pause the cyclic GC while any thread is inside (a count, so threads may overlap)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._inside = 0
+        self._was_enabled = True
+
+    @contextmanager
+    def __call__(self, pause: bool = True) -> Iterator[None]:
+        if not pause:
+            yield
+            return
+        with self._lock:
+            if self._inside == 0:
+                self._was_enabled = gc.isenabled()
+                gc.disable()
+            self._inside += 1
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._inside -= 1
+                if self._inside == 0 and self._was_enabled:
+                    gc.enable()
+
+
+paused_gc = _GcPause()
 
 
 @dataclass(frozen=True)
@@ -71,60 +115,102 @@ def error_item(error: AllocError, index: int) -> dict[str, Any]:
     return error.to_wire(index=index)
 
 
+def _too_deep(context: OperationContext) -> Outcome:
+    error = TooLarge(f"payload nests deeper than {context.caps.max_depth} levels")
+    return Outcome(False, dump_json(error.to_wire()))
+
+
 def handle_parsed(
     operation: str, data: Any, context: OperationContext, check_depth: bool = True
 ) -> Outcome:
     """Handle an already-parsed payload (object or batch array).
 
     `check_depth` False skips the nesting walk when the caller knows the text cannot nest
-    deeper than the cap (fewer opening brackets than `Caps.max_depth`).
+    deeper than the cap (fewer opening brackets than `Caps.max_depth`). Items a fast lane
+    serves are schema-valid, hence at most `LANE_MAX_DEPTH` deep: only the others are walked.
     """
-    if check_depth and _depth_exceeds(data, context.caps.max_depth):
-        return Outcome(
-            False,
-            dump_json(
-                TooLarge(f"payload nests deeper than {context.caps.max_depth} levels").to_wire()
-            ),
-        )
+    max_depth = context.caps.max_depth
+    if check_depth and max_depth <= LANE_MAX_DEPTH and _depth_exceeds(data, max_depth):
+        return _too_deep(context)
     if isinstance(data, list):
         if len(data) > context.caps.max_batch:
             error = TooLarge(f"batch of {len(data)} exceeds the cap of {context.caps.max_batch}")
             return Outcome(False, dump_json(error.to_wire()))
-        item_context = replace(context, single=False)
-        replies: list[dict[str, Any]] = []
-        failed = 0
-        for index, item in enumerate(data):
-            try:
-                replies.append(run_item(operation, item, item_context))
-            except AllocError as error:
-                failed += 1
-                replies.append(error_item(error, index))
-        return Outcome(True, dump_json(replies), failed)
+        with paused_gc(len(data) >= GC_PAUSE_MIN_ITEMS):
+            return _handle_batch(operation, data, replace(context, single=False), check_depth)
+    reply = fast_lane_replies(operation, [data], context).get(0)
+    if reply is not None:
+        return Outcome(True, dump_json(reply))
+    if check_depth and _depth_exceeds(data, max_depth):
+        return _too_deep(context)
     try:
         return Outcome(True, dump_json(run_item(operation, data, context)))
     except AllocError as error:
         return Outcome(False, dump_json(error.to_wire()))
 
 
+def _handle_batch(
+    operation: str, data: list[Any], context: OperationContext, check_depth: bool
+) -> Outcome:
+    served = fast_lane_replies(operation, data, context)
+    if check_depth and len(served) < len(data):
+        rest = [item for index, item in enumerate(data) if index not in served]
+        if _depth_exceeds(rest, context.caps.max_depth):  # the list stands for the batch
+            return _too_deep(context)
+    replies: list[dict[str, Any]] = []
+    failed = 0
+    for index, item in enumerate(data):
+        reply = served.get(index)
+        if reply is not None:
+            replies.append(reply)
+            continue
+        try:
+            replies.append(run_item(operation, item, context))
+        except AllocError as error:
+            failed += 1
+            replies.append(error_item(error, index))
+    return Outcome(True, dump_json(replies), failed)
+
+
+def fast_lane_replies(
+    operation: str, items: list[Any], context: OperationContext
+) -> dict[int, dict[str, Any]]:
+    """What `operation`'s fast lane answers of `items`, by index ({} without a lane).
+
+    A lane that raises answers nothing (logged): every item then takes the reference path.
+    """
+    lane = FAST_LANES.get(operation) if context.fast_lane else None
+    if lane is None:
+        return {}
+    try:
+        return lane(items, context)
+    except Exception:
+        LOG.exception("the %s fast lane failed; serving by the reference path", operation)
+        return {}
+
+
 def handle_payload(operation: str, payload: bytes, context: OperationContext) -> Outcome:
     """Handle one raw payload for `operation` (``solve``, ``decompose``, ``info``, …)."""
     received_at = time.monotonic()
-    try:
-        if operation not in OPERATIONS:
-            raise InvalidRequest(f"unknown operation {operation!r}")
-        if len(payload) > context.caps.max_payload_bytes:
-            raise TooLarge(
-                f"payload of {len(payload)} bytes exceeds the cap of "
-                f"{context.caps.max_payload_bytes}"
-            )
-        if operation == "info" and not payload.strip():
-            data: Any = None
-        else:
-            data = parse_json(payload)
-    except AllocError as error:
-        return Outcome(False, dump_json(error.to_wire()))
     if context.received_at is None:
-        context = replace(context, received_at=received_at)
-    # Nesting depth ≤ number of opening brackets: bytes.count is C-fast, the walk is not.
-    brackets = payload.count(b"[") + payload.count(b"{")
-    return handle_parsed(operation, data, context, check_depth=brackets > context.caps.max_depth)
+        context = context.received(received_at)
+    with paused_gc(len(payload) >= GC_PAUSE_MIN_BYTES):
+        try:
+            if operation not in OPERATIONS:
+                raise InvalidRequest(f"unknown operation {operation!r}")
+            if len(payload) > context.caps.max_payload_bytes:
+                raise TooLarge(
+                    f"payload of {len(payload)} bytes exceeds the cap of "
+                    f"{context.caps.max_payload_bytes}"
+                )
+            if operation == "info" and not payload.strip():
+                data: Any = None
+            else:
+                data = parse_json(payload)
+        except AllocError as error:
+            return Outcome(False, dump_json(error.to_wire()))
+        # Nesting depth ≤ number of opening brackets: bytes.count is C-fast, the walk is not.
+        brackets = payload.count(b"[") + payload.count(b"{")
+        return handle_parsed(
+            operation, data, context, check_depth=brackets > context.caps.max_depth
+        )

@@ -6,6 +6,7 @@ The service exposes each under ``<prefix>/<name>``; the CLI as a subcommand. New
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,6 +20,7 @@ from .codec.envelope import SCHEMA_VERSION, check_envelope, envelope
 from .codec.motion import decode_plan, encode_plan, handle_motion, run_plan
 from .codec.schemas import validator
 from .codec.solve import decode_solve, encode_solve
+from .codec.solve_lane import SOLVE_REQUEST_MAX_DEPTH, fast_solve_replies
 from .errors import Infeasible, SolverFailed, TooLarge
 from .solvers import available_solvers, default_cross_check_solver
 
@@ -40,6 +42,9 @@ class OperationContext:
         Extra fields of the ``info`` reply (instance id, prefix, keys) from the service.
     received_at
         `time.monotonic()` when the payload arrived [s]: ``options.deadline_ms`` counts from it.
+    fast_lane
+        Let the operation's fast lane (`FAST_LANES`) serve what it can certify; False sends
+        every item down the reference path (tests compare the two).
     """
 
     single: bool = True
@@ -47,6 +52,13 @@ class OperationContext:
     caps: Caps = field(default_factory=Caps)
     info: dict[str, Any] = field(default_factory=dict)
     received_at: float | None = None
+    fast_lane: bool = True
+
+    def received(self, at: float) -> OperationContext:
+        """This context with `received_at` set (cheaper than `dataclasses.replace`)."""
+        context = copy.copy(self)
+        object.__setattr__(context, "received_at", at)
+        return context
 
 
 def _check_deadline(item: Any, context: OperationContext, stage: str) -> None:
@@ -131,7 +143,18 @@ def info_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     return reply
 
 
+def solve_fast_lane(items: list[Any], context: OperationContext) -> dict[int, dict[str, Any]]:
+    """Replies, by index, for the solve items the packed kernel certifies (codec.solve_lane)."""
+    return fast_solve_replies(
+        items,
+        default_cross_check=context.single and context.cross_check_single,
+        max_arms=context.caps.max_arms,
+        received_at=context.received_at,
+    )
+
+
 Operation = Callable[[Any, OperationContext], dict[str, Any]]
+FastLane = Callable[[list[Any], OperationContext], dict[int, dict[str, Any]]]
 
 OPERATIONS: dict[str, Operation] = {
     "solve": solve_operation,
@@ -140,3 +163,11 @@ OPERATIONS: dict[str, Operation] = {
     "motion": motion_operation,
     "plan": plan_operation,
 }
+
+FAST_LANES: dict[str, FastLane] = {"solve": solve_fast_lane}
+"""Operations with a fast lane: it answers the items it can (all of a batch at once), the
+operation itself the rest, one by one. A lane never refuses: errors come from the operation.
+A lane serves only schema-valid items, which nest at most `LANE_MAX_DEPTH` levels."""
+
+LANE_MAX_DEPTH = SOLVE_REQUEST_MAX_DEPTH + 1
+"""Levels a batch of fast-lane items nests at most (the batch array, then the item)."""

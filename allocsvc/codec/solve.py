@@ -111,22 +111,61 @@ def _finite_or_none(value: float | None) -> float | None:
     return None if value is None or not math.isfinite(value) else float(value)
 
 
+def solve_reply(
+    raw: dict[str, Any],
+    status: str,
+    method: str,
+    names: list[str] | tuple[str, ...],
+    wrench_rows: list[list[float]] | None,
+    required_wrench_row: list[float],
+    cost: float | None,
+    residual: float | None,
+) -> dict[str, Any]:
+    """The fields every solve reply starts with, from plain numbers (both solve paths use it).
+
+    Parameters
+    ----------
+    raw
+        The request (for ``id``).
+    wrench_rows
+        Per arm [f; t] (task axes, arm on load at the grapple origin) [N, N m], or None when
+        there is no answer (``arms`` is then empty).
+    required_wrench_row
+        h = [force; torque] at the CoM, task axes [N, N m].
+    """
+    reply = envelope(raw)
+    reply["status"] = status
+    reply["method"] = method
+    reply["arms"] = (
+        []
+        if wrench_rows is None
+        else [
+            {"name": name, "force": row[:3], "torque": row[3:]}
+            for name, row in zip(names, wrench_rows, strict=True)
+        ]
+    )
+    reply["required_wrench"] = {
+        "force": required_wrench_row[:3],
+        "torque": required_wrench_row[3:],
+    }
+    reply["cost"] = _finite_or_none(cost)
+    reply["residual"] = _finite_or_none(residual)
+    return reply
+
+
 def encode_solve(request: SolveRequest, allocation: Allocation) -> dict[str, Any]:
     """The reply object of one solved request (DESIGN.md §4, schemas/solve.reply.schema.json)."""
-    reply = envelope(request.raw)
-    reply["status"] = allocation.status
-    reply["method"] = allocation.method
     names = request.problem.arm_names
-    if allocation.wrenches is None:
-        reply["arms"] = []
-    else:
-        reply["arms"] = [
-            {"name": name, **encode_wrench(w)}
-            for name, w in zip(names, allocation.wrenches, strict=True)
-        ]
-    reply["required_wrench"] = encode_wrench(allocation.required_wrench)
-    reply["cost"] = _finite_or_none(allocation.cost)
-    reply["residual"] = _finite_or_none(allocation.residual)
+    reply = solve_reply(
+        request.raw,
+        allocation.status,
+        allocation.method,
+        names,
+        None if allocation.wrenches is None else np.asarray(allocation.wrenches).tolist(),
+        np.asarray(allocation.required_wrench, dtype=float).tolist(),
+        allocation.cost,
+        allocation.residual,
+    )
     if allocation.cross_check is not None:
         check = allocation.cross_check
         reply["cross_check"] = {

@@ -1,0 +1,230 @@
+"""The solve fast lane: JSON requests → packed rows → `allocsvc.core.packed` → reply objects.
+
+The reference path (`allocsvc.codec.solve.decode_solve` → `allocsvc.allocate.allocate` →
+`encode_solve`) serves every request; this lane serves the common ones in a fraction of the
+time, and only those whose answer it can certify is the reference path's (DESIGN.md §4 replies,
+same fields, same numbers to rounding — tests/test_solve_lane.py compares the two on seeded
+random requests and on every vector). A request takes the lane when all of these hold:
+
+- it is valid against ``solve.request.schema.json`` (the same compiled validator);
+- no arm has limits, no ``internal_wrench``, every cost is ``weight`` or ``diagonal`` (or
+  omitted), arm names are unique, at most `Caps.max_arms` arms;
+- the options ask for the closed form without a cross-check (``method`` ``auto`` or
+  ``closed_form``, ``cross_check`` false or defaulting to false there, no
+  ``return_distribution``) and name only installed solvers;
+- its ``deadline_ms``, if any, has not passed before or after the solve.
+
+and the kernel then certifies it (`allocsvc.core.packed`: unit quaternions, SPD inertia, finite
+numbers, a condition number and a residual that cannot trigger a warning). Anything else —
+including every request that must be refused — goes to the reference path, which answers or
+refuses it as it always has. The lane never produces an error of its own.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..core import packed
+from ..core.load import STANDARD_GRAVITY_IN_TASK
+from ..solvers import SOLVERS
+from .envelope import SCHEMA_VERSION
+from .schemas import compiled
+from .solve import solve_reply
+
+SOLVE_REQUEST_MAX_DEPTH = 6
+"""Levels a schema-valid solve request nests at most (the request object is level 1).
+
+Deepest paths: /arms/i/cost/matrix/row (request, arms, arm, cost, matrix, row) and
+/arms/i/limits/force_min (5). tests/test_solve_lane.py checks the deepest valid request.
+"""
+
+WARM_UP_MIN_ITEMS = 1000
+"""A batch this large loads the kernel (≈ 0.6 s, ≈ 6 s the first time on a machine) if no one
+has: the reference path would take ≈ 0.3 s per 1000 items. Smaller requests take the reference
+path until the kernel is ready (`allocsvc.core.packed.start_warm_up`, called by the service)."""
+
+_ZERO3 = (0.0, 0.0, 0.0)
+_ZERO6 = (0.0,) * 6
+_ONES6 = (1.0,) * 6
+_IDENTITY_QUATERNION = (0.0, 0.0, 0.0, 1.0)
+_IDENTITY3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+_GRAVITY = tuple(float(g) for g in STANDARD_GRAVITY_IN_TASK)
+_EMPTY: dict[str, Any] = {}
+_FRAME_CODES = {
+    "task": packed.COST_FRAME_TASK,
+    "load": packed.COST_FRAME_LOAD,
+    "grapple": packed.COST_FRAME_GRAPPLE,
+}
+_LANE_OPTIONS = frozenset(
+    {"method", "solver", "cross_check_solver", "cross_check", "strict", "on_infeasible",
+     "deadline_ms", "return_distribution"}
+)
+_is_valid_solve = compiled("solve.request.schema.json").is_valid
+
+
+def _takes_lane(item: Any, default_cross_check: bool, max_arms: int) -> bool:
+    """True if `item` is valid and asks for what the lane computes (the list in the docstring)."""
+    if not isinstance(item, dict):
+        return False
+    try:
+        if not _is_valid_solve(item):
+            return False
+    except ValueError:  # not plain JSON data (numpy scalars from a library caller)
+        return False
+    if item.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
+        return False  # newer: unsupported_version from the reference path
+    options = item.get("options")
+    cross_check = default_cross_check
+    if options:
+        if not _LANE_OPTIONS.issuperset(options):
+            return False
+        if options.get("method") == "qp" or options.get("return_distribution"):
+            return False
+        if options.get("cross_check") is not None:
+            cross_check = options["cross_check"]
+        for key in ("solver", "cross_check_solver"):
+            name = options.get(key)
+            if name is not None and name not in SOLVERS:
+                return False
+    if cross_check or item.get("internal_wrench") is not None:
+        return False
+    arms = item["arms"]
+    return len(arms) <= max_arms
+
+
+def _load_row(item: dict[str, Any]) -> list[Any]:
+    """The `allocsvc.core.packed` load row of a request (defaults as the schema states them)."""
+    load = item["load"]
+    pose = load.get("pose") or _EMPTY
+    twist = load.get("twist") or _EMPTY
+    acceleration = load.get("acceleration") or _EMPTY
+    task = item.get("task_wrench") or _EMPTY
+    given = item.get("required_wrench")
+    inertia = load.get("inertia")
+    return [
+        *pose.get("position", _ZERO3),
+        *pose.get("orientation", _IDENTITY_QUATERNION),
+        *load.get("com", _ZERO3),
+        *twist.get("linear", _ZERO3),
+        *twist.get("angular", _ZERO3),
+        *acceleration.get("linear", _ZERO3),
+        *acceleration.get("angular", _ZERO3),
+        load.get("mass", 1.0),
+        *(_IDENTITY3 if inertia is None else (*inertia[0], *inertia[1], *inertia[2])),
+        *item.get("gravity", _GRAVITY),
+        *task.get("force", _ZERO3),
+        *task.get("torque", _ZERO3),
+        *(_ZERO6 if given is None else (*given.get("force", _ZERO3), *given.get("torque", _ZERO3))),
+        0.0 if given is None else 1.0,
+        0.0 if inertia is None else 1.0,
+    ]
+
+
+def _arm_rows(arms: list[dict[str, Any]]) -> list[Any] | None:
+    """The arm rows of a request, or None if an arm has limits, a cost matrix or a reused name."""
+    rows: list[Any] = []
+    names = set()
+    for arm in arms:
+        if arm.get("limits"):
+            return None
+        cost = arm.get("cost")
+        if cost is None:
+            diagonal: Any = _ONES6
+        else:
+            diagonal = cost.get("diagonal")
+            if diagonal is None:
+                weight = cost.get("weight")
+                if weight is None:  # a full matrix: the reference path checks it is SPD
+                    return None
+                diagonal = (weight,) * 6
+        grapple = arm["grapple"]
+        rows += [
+            *grapple.get("position", _ZERO3),
+            *grapple.get("orientation", _IDENTITY_QUATERNION),
+            *diagonal,
+            _FRAME_CODES[arm.get("cost_frame", "task")],
+        ]
+        names.add(arm["name"])
+    return rows if len(names) == len(arms) else None
+
+
+def _deadline_passed(item: dict[str, Any], received_at: float | None) -> bool:
+    options = item.get("options")
+    budget = options.get("deadline_ms") if options else None
+    if budget is None or received_at is None:
+        return False
+    return (time.monotonic() - received_at) * 1e3 > budget
+
+
+def fast_solve_replies(
+    items: Sequence[Any],
+    default_cross_check: bool,
+    max_arms: int,
+    received_at: float | None = None,
+) -> dict[int, dict[str, Any]]:
+    """Replies for the items of `items` the lane serves, by index; the others are left out.
+
+    Parameters
+    ----------
+    items
+        Parsed solve requests (a batch, or one request as a list of one).
+    default_cross_check
+        What an omitted or null ``options.cross_check`` means for these items.
+    max_arms
+        Requests with more arms are left to the reference path (which refuses them).
+    received_at
+        `time.monotonic()` at receipt [s], for ``options.deadline_ms``.
+    """
+    if not packed.available:
+        return {}
+    if not packed.ready():
+        if len(items) < WARM_UP_MIN_ITEMS:
+            return {}  # not worth 0.6 s of loading here (a service warms up at start)
+        packed.warm_up()
+    indices: list[int] = []
+    load_values: list[Any] = []
+    arm_values: list[Any] = []
+    arm_start = [0]
+    for index, item in enumerate(items):
+        if not _takes_lane(item, default_cross_check, max_arms):
+            continue
+        rows = _arm_rows(item["arms"])
+        if rows is None or _deadline_passed(item, received_at):
+            continue
+        load_values += _load_row(item)
+        arm_values += rows
+        arm_start.append(arm_start[-1] + len(item["arms"]))
+        indices.append(index)
+    if not indices:
+        return {}
+    try:
+        loads = np.array(load_values, dtype=float).reshape(len(indices), packed.LOAD_FIELDS)
+        arms = np.array(arm_values, dtype=float).reshape(-1, packed.ARM_FIELDS)
+    except (OverflowError, TypeError, ValueError):  # an integer beyond float range, say
+        return {}
+    wrenches, summary = packed.solve_packed(loads, arms, np.array(arm_start, dtype=np.int64))
+    wrench_rows = wrenches.tolist()
+    replies: dict[int, dict[str, Any]] = {}
+    for position, (index, row) in enumerate(zip(indices, summary.tolist(), strict=True)):
+        item = items[index]
+        if row[packed.SUMMARY_STATUS] != packed.SOLVED or _deadline_passed(item, received_at):
+            continue
+        first, last = arm_start[position], arm_start[position + 1]
+        reply = solve_reply(
+            item,
+            "optimal",
+            "closed_form",
+            [arm["name"] for arm in item["arms"]],
+            wrench_rows[first:last],
+            row[packed.SUMMARY_REQUIRED_WRENCH : packed.SUMMARY_REQUIRED_WRENCH + 6],
+            row[packed.SUMMARY_COST],
+            row[packed.SUMMARY_RESIDUAL],
+        )
+        reply["warnings"] = []
+        replies[index] = reply
+    return replies
+
