@@ -25,6 +25,12 @@ if TYPE_CHECKING:
 
 EXIT_OK, EXIT_FAILED, EXIT_PARTIAL = 0, 1, 2
 
+LINES_PER_CHUNK = 4096
+"""JSON Lines are parsed and offered to the fast lane this many at a time."""
+
+_BLANK = object()
+"""Stands for a blank line (no output line)."""
+
 PROGRESS_MIN_LINES = 10_000
 """JSON Lines inputs at least this long show a progress bar on stderr (when it is a terminal)."""
 
@@ -112,37 +118,58 @@ def run_batch(args: argparse.Namespace) -> int:
 
 
 def _run_lines(operation: str, lines: list[bytes], context: OperationContext, out: BinaryIO) -> int:
-    """JSON Lines: one output line per input line; a bad line is an error line in place."""
-    from ..dispatch import handle_parsed
+    """JSON Lines: one output line per input line; a bad line is an error line in place.
+
+    Lines go in chunks of `LINES_PER_CHUNK`: the chunk's objects first meet the operation's
+    fast lane together (one kernel call for all of them), the rest are served line by line.
+    """
+    from ..codec.json_io import dump_json
+    from ..dispatch import fast_lane_replies, handle_parsed, paused_gc
     from ..errors import InvalidJson
 
     failed = False
-    blank = [not line.strip() for line in lines]
-    with tqdm(
-        total=len(lines),
-        unit="line",
-        file=sys.stderr,
-        disable=None if len(lines) >= PROGRESS_MIN_LINES else True,
-    ) as progress:
-        for index, line in enumerate(lines):
-            progress.update()
-            if blank[index]:
-                continue
-            try:
-                data = orjson.loads(line)
-            except orjson.JSONDecodeError as exc:
-                failed = True
-                error = InvalidJson(f"line {index + 1} is not JSON: {exc}").to_wire(index=index)
-                out.write(orjson.dumps(error) + b"\n")
-                continue
-            outcome = handle_parsed(operation, data, context)
-            if not outcome.ok:
-                failed = True
-                body = orjson.loads(outcome.body)
-                body["error"]["index"] = index
-                out.write(orjson.dumps(body) + b"\n")
-            else:
-                failed = failed or outcome.failed_items > 0
-                out.write(outcome.body + b"\n")
+    with (
+        tqdm(
+            total=len(lines),
+            unit="line",
+            file=sys.stderr,
+            disable=None if len(lines) >= PROGRESS_MIN_LINES else True,
+        ) as progress,
+        paused_gc(len(lines) >= PROGRESS_MIN_LINES),
+    ):
+        for start in range(0, len(lines), LINES_PER_CHUNK):
+            chunk = lines[start : start + LINES_PER_CHUNK]
+            parsed: list[Any] = []
+            for offset, line in enumerate(chunk):
+                if not line.strip():
+                    parsed.append(_BLANK)
+                    continue
+                try:
+                    parsed.append(orjson.loads(line))
+                except orjson.JSONDecodeError as exc:
+                    parsed.append(InvalidJson(f"line {start + offset + 1} is not JSON: {exc}"))
+            served = fast_lane_replies(operation, parsed, context)
+            for offset, data in enumerate(parsed):
+                index = start + offset
+                if data is _BLANK:
+                    continue
+                if isinstance(data, InvalidJson):
+                    failed = True
+                    out.write(orjson.dumps(data.to_wire(index=index)) + b"\n")
+                    continue
+                reply = served.get(offset)
+                if reply is not None:
+                    out.write(dump_json(reply) + b"\n")
+                    continue
+                outcome = handle_parsed(operation, data, context)
+                if not outcome.ok:
+                    failed = True
+                    body = orjson.loads(outcome.body)
+                    body["error"]["index"] = index
+                    out.write(orjson.dumps(body) + b"\n")
+                else:
+                    failed = failed or outcome.failed_items > 0
+                    out.write(outcome.body + b"\n")
+            progress.update(len(chunk))
     out.flush()
     return EXIT_PARTIAL if failed else EXIT_OK
