@@ -103,9 +103,7 @@ def allocate(problem: AllocationProblem, options: SolveOptions | None = None) ->
     check = None
     status = "optimal"
     if options.cross_check:
-        solver = _cross_check_solver(options)
-        check = cross_check(equality_qp(problem), closed.phi, solver)
-        status = "optimal" if check.agrees else "cross_check_failed"
+        check, status = cross_check_closed_form(problem, closed.phi, options.cross_check_solver)
     return Allocation(
         status=status,
         method="closed_form",
@@ -119,11 +117,32 @@ def allocate(problem: AllocationProblem, options: SolveOptions | None = None) ->
     )
 
 
-def _cross_check_solver(options: SolveOptions) -> str:
-    """The solver the options name for the cross-check, else the fastest exact one installed."""
-    if options.cross_check_solver is not None:
-        get_solver(options.cross_check_solver)  # raises SolverNotFound
-        return options.cross_check_solver
+def cross_check_closed_form(
+    problem: AllocationProblem, phi: Array, solver: str | None = None
+) -> tuple[CrossCheck, str]:
+    """Re-solve an unconstrained problem as the equivalent QP and compare with its closed form.
+
+    Parameters
+    ----------
+    phi
+        The closed-form answer, stacked (6n,) [N, N m].
+    solver
+        The backend (`options.cross_check_solver`); None: the fastest exact one installed.
+
+    Returns
+    -------
+    check, status
+        The comparison, and ``optimal`` or ``cross_check_failed``.
+    """
+    check = cross_check(equality_qp(problem), phi, _cross_check_solver(solver))
+    return check, "optimal" if check.agrees else "cross_check_failed"
+
+
+def _cross_check_solver(name: str | None) -> str:
+    """The solver named for the cross-check, else the fastest exact one installed."""
+    if name is not None:
+        get_solver(name)  # raises SolverNotFound
+        return name
     solver = default_cross_check_solver()
     if solver is None:
         raise InvalidRequest("no solver is installed for the cross-check", "/options/cross_check")

@@ -172,9 +172,10 @@ def test_packed_kernel_satisfies_the_equality_and_matches_eq_24b() -> None:
             arm_names=tuple(f"a{i}" for i in range(n)),
         )
         reference = solve_closed_form(problem)
-        net = np.einsum("nij,nj->i", blocks, wrenches[rows])
+        phi = wrenches[rows, packed.OUT_WRENCH : packed.OUT_WRENCH + 6]
+        net = np.einsum("nij,nj->i", blocks, phi)
         assert np.max(np.abs(net - h[index])) <= 1e-12 * max(1.0, np.max(np.abs(h[index])))
-        assert np.allclose(wrenches[rows], reference.wrenches, rtol=0, atol=1e-12 * 20)
+        assert np.allclose(phi, reference.wrenches, rtol=0, atol=1e-12 * 20)
         assert summary[index, packed.SUMMARY_COST] == pytest.approx(reference.cost, rel=1e-12)
 
 
@@ -207,7 +208,6 @@ LEFT_TO_THE_REFERENCE = {
     "limits": ("/arms/0/limits", {"force_max": [100, 100, 100]}),
     "internal wrench": ("/internal_wrench", [1.0] * 12),
     "internal wrench wrong length": ("/internal_wrench", [1.0] * 6),
-    "cross-check asked": ("/options", {"cross_check": True}),
     "method qp": ("/options", {"method": "qp"}),
     "distribution asked": ("/options", {"return_distribution": True}),
     "unknown solver": ("/options", {"solver": "no-such-solver"}),
@@ -238,10 +238,29 @@ def test_what_the_lane_cannot_certify_goes_to_the_reference_path(case: str) -> N
         assert lane["error"].get("path") == reference["error"].get("path")
 
 
-def test_cross_check_default_of_the_service_keeps_lone_requests_off_the_lane() -> None:
-    assert fast_solve_replies([BASE], default_cross_check=True, max_arms=64) == {}
-    off = _with(BASE, "/options", {"cross_check": False})
-    assert list(fast_solve_replies([off], default_cross_check=True, max_arms=64)) == [0]
+@pytest.mark.parametrize("seed", SEEDS[:4])
+def test_cross_checked_lane_replies_equal_the_reference_replies(seed: int) -> None:
+    """The service's default for a lone request: the lane answers, a QP solver re-checks."""
+    service_lane = OperationContext(single=True, cross_check_single=True)
+    service_reference = OperationContext(single=True, cross_check_single=True, fast_lane=False)
+    requests = lane_requests(seed)[::3]
+    served = fast_solve_replies(requests, default_cross_check=True, max_arms=64)
+    assert sorted(served) == list(range(len(requests)))
+    for request in requests:
+        request.pop("options", None)
+        ok_lane, lane = reply(request, service_lane)
+        ok_ref, reference = reply(request, service_reference)
+        assert ok_lane and ok_ref
+        assert lane["cross_check"]["agrees"] and reference["cross_check"]["agrees"]
+        assert lane["cross_check"]["solver"] == reference["cross_check"]["solver"]
+        assert_close(lane, reference, scale_of(reference))
+
+
+def test_a_named_cross_check_solver_is_used_by_the_lane() -> None:
+    request = _with(BASE, "/options", {"cross_check": True, "cross_check_solver": "quadprog"})
+    served = fast_solve_replies([request], default_cross_check=False, max_arms=64)
+    assert served[0]["cross_check"]["solver"] == "quadprog"
+    assert served[0]["status"] == "optimal"
 
 
 def test_more_arms_than_the_cap_go_to_the_reference_path() -> None:

@@ -13,6 +13,7 @@ from ..core.load import STANDARD_GRAVITY_IN_TASK, required_wrench
 from ..core.problem import AllocationProblem
 from ..errors import InvalidRequest
 from ..solvers import get_solver
+from ..solvers.cross_check import CrossCheck
 from .envelope import check_envelope, envelope
 from .geometry import decode_geometry, decode_wrench, encode_wrench, vector
 from .schemas import validator
@@ -153,6 +154,16 @@ def solve_reply(
     return reply
 
 
+def encode_cross_check(check: CrossCheck) -> dict[str, Any]:
+    """The reply's ``cross_check`` object."""
+    return {
+        "solver": check.solver,
+        "max_abs_diff": _finite_or_none(check.max_abs_diff),
+        "tolerance": check.tolerance,
+        "agrees": check.agrees,
+    }
+
+
 def encode_solve(request: SolveRequest, allocation: Allocation) -> dict[str, Any]:
     """The reply object of one solved request (DESIGN.md §4, schemas/solve.reply.schema.json)."""
     names = request.problem.arm_names
@@ -167,13 +178,7 @@ def encode_solve(request: SolveRequest, allocation: Allocation) -> dict[str, Any
         allocation.residual,
     )
     if allocation.cross_check is not None:
-        check = allocation.cross_check
-        reply["cross_check"] = {
-            "solver": check.solver,
-            "max_abs_diff": _finite_or_none(check.max_abs_diff),
-            "tolerance": check.tolerance,
-            "agrees": check.agrees,
-        }
+        reply["cross_check"] = encode_cross_check(allocation.cross_check)
     if allocation.active_limits is not None:
         reply["active_limits"] = [
             {"name": name, "limits": list(active)}

@@ -9,9 +9,10 @@ random requests and on every vector). A request takes the lane when all of these
 - it is valid against ``solve.request.schema.json`` (the same compiled validator);
 - no arm has limits, no ``internal_wrench``, every cost is ``weight`` or ``diagonal`` (or
   omitted), arm names are unique, at most `Caps.max_arms` arms;
-- the options ask for the closed form without a cross-check (``method`` ``auto`` or
-  ``closed_form``, ``cross_check`` false or defaulting to false there, no
-  ``return_distribution``) and name only installed solvers;
+- the options ask for the closed form (``method`` ``auto`` or ``closed_form``, no
+  ``return_distribution``) and name only installed solvers; a cross-check, asked or by
+  default, is the reference path's own (`allocsvc.allocate.cross_check_closed_form`, the
+  equivalent QP re-solved by a solver) on the lane's answer;
 - its ``deadline_ms``, if any, has not passed before or after the solve.
 
 and the kernel then certifies it (`allocsvc.core.packed`: unit quaternions, SPD inertia, finite
@@ -27,13 +28,21 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from ..allocate import cross_check_closed_form
 from ..core import packed
+from ..core.grasp import grasp_blocks
 from ..core.load import STANDARD_GRAVITY_IN_TASK
+from ..core.problem import AllocationProblem
+from ..errors import AllocError
 from ..solvers import SOLVERS
+from ..solvers.cross_check import CrossCheck
 from .envelope import SCHEMA_VERSION
 from .schemas import compiled
-from .solve import solve_reply
+from .solve import encode_cross_check, solve_reply
+
+Array = NDArray[np.float64]
 
 SOLVE_REQUEST_MAX_DEPTH = 6
 """Levels a schema-valid solve request nests at most (the request object is level 1).
@@ -66,34 +75,33 @@ _LANE_OPTIONS = frozenset(
 _is_valid_solve = compiled("solve.request.schema.json").is_valid
 
 
-def _takes_lane(item: Any, default_cross_check: bool, max_arms: int) -> bool:
-    """True if `item` is valid and asks for what the lane computes (the list in the docstring)."""
+def _lane_cross_check(item: Any, default_cross_check: bool, max_arms: int) -> bool | None:
+    """None if `item` is not for the lane (the list in the docstring), else its cross-check."""
     if not isinstance(item, dict):
-        return False
+        return None
     try:
         if not _is_valid_solve(item):
-            return False
+            return None
     except ValueError:  # not plain JSON data (numpy scalars from a library caller)
-        return False
+        return None
     if item.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
-        return False  # newer: unsupported_version from the reference path
+        return None  # newer: unsupported_version from the reference path
     options = item.get("options")
     cross_check = default_cross_check
     if options:
         if not _LANE_OPTIONS.issuperset(options):
-            return False
+            return None
         if options.get("method") == "qp" or options.get("return_distribution"):
-            return False
+            return None
         if options.get("cross_check") is not None:
             cross_check = options["cross_check"]
         for key in ("solver", "cross_check_solver"):
             name = options.get(key)
             if name is not None and name not in SOLVERS:
-                return False
-    if cross_check or item.get("internal_wrench") is not None:
-        return False
-    arms = item["arms"]
-    return len(arms) <= max_arms
+                return None
+    if item.get("internal_wrench") is not None or len(item["arms"]) > max_arms:
+        return None
+    return bool(cross_check)
 
 
 def _load_row(item: dict[str, Any]) -> list[Any]:
@@ -186,11 +194,13 @@ def fast_solve_replies(
             return {}  # not worth 0.6 s of loading here (a service warms up at start)
         packed.warm_up()
     indices: list[int] = []
+    checks: list[bool] = []
     load_values: list[Any] = []
     arm_values: list[Any] = []
     arm_start = [0]
     for index, item in enumerate(items):
-        if not _takes_lane(item, default_cross_check, max_arms):
+        check = _lane_cross_check(item, default_cross_check, max_arms)
+        if check is None:
             continue
         rows = _arm_rows(item["arms"])
         if rows is None or _deadline_passed(item, received_at):
@@ -199,6 +209,7 @@ def fast_solve_replies(
         arm_values += rows
         arm_start.append(arm_start[-1] + len(item["arms"]))
         indices.append(index)
+        checks.append(check)
     if not indices:
         return {}
     try:
@@ -206,17 +217,23 @@ def fast_solve_replies(
         arms = np.array(arm_values, dtype=float).reshape(-1, packed.ARM_FIELDS)
     except (OverflowError, TypeError, ValueError):  # an integer beyond float range, say
         return {}
-    wrenches, summary = packed.solve_packed(loads, arms, np.array(arm_start, dtype=np.int64))
-    wrench_rows = wrenches.tolist()
+    outputs, summary = packed.solve_packed(loads, arms, np.array(arm_start, dtype=np.int64))
+    wrench_rows = outputs[:, packed.OUT_WRENCH : packed.OUT_WRENCH + 6].tolist()
     replies: dict[int, dict[str, Any]] = {}
     for position, (index, row) in enumerate(zip(indices, summary.tolist(), strict=True)):
         item = items[index]
         if row[packed.SUMMARY_STATUS] != packed.SOLVED or _deadline_passed(item, received_at):
             continue
         first, last = arm_start[position], arm_start[position + 1]
+        status, cross_check = "optimal", None
+        if checks[position]:
+            try:
+                cross_check, status = _cross_check(item, outputs[first:last], arms[first:last], row)
+            except AllocError:  # no solver installed, say: the reference path says so
+                continue
         reply = solve_reply(
             item,
-            "optimal",
+            status,
             "closed_form",
             [arm["name"] for arm in item["arms"]],
             wrench_rows[first:last],
@@ -224,7 +241,36 @@ def fast_solve_replies(
             row[packed.SUMMARY_COST],
             row[packed.SUMMARY_RESIDUAL],
         )
+        if cross_check is not None:
+            reply["cross_check"] = encode_cross_check(cross_check)
         reply["warnings"] = []
         replies[index] = reply
     return replies
 
+
+def _cross_check(
+    item: dict[str, Any], outputs: Array, arms: Array, summary_row: list[float]
+) -> tuple[CrossCheck, str]:
+    """The reference cross-check (`allocsvc.allocate`) of one lane answer.
+
+    B and C in task axes are rebuilt from the kernel's levers and cost-frame rotations:
+    C_i = Q diag(c) Qᵀ with Q = blkdiag(R, R).
+    """
+    n = outputs.shape[0]
+    rotation = outputs[:, packed.OUT_COST_ROTATION : packed.OUT_COST_ROTATION + 9]
+    q = np.zeros((n, 6, 6))
+    q[:, :3, :3] = q[:, 3:, 3:] = rotation.reshape(n, 3, 3)
+    diagonal = arms[:, packed.ARM_COST : packed.ARM_COST + 6]
+    problem = AllocationProblem(
+        grasp_blocks=grasp_blocks(
+            outputs[:, packed.OUT_LEVER : packed.OUT_LEVER + 3], np.zeros(3)
+        ),
+        cost_blocks=np.einsum("nij,nj,nkj->nik", q, diagonal, q),
+        required_wrench=np.array(
+            summary_row[packed.SUMMARY_REQUIRED_WRENCH : packed.SUMMARY_REQUIRED_WRENCH + 6]
+        ),
+        arm_names=tuple(arm["name"] for arm in item["arms"]),
+    )
+    phi = outputs[:, packed.OUT_WRENCH : packed.OUT_WRENCH + 6].reshape(-1)
+    options = item.get("options") or _EMPTY
+    return cross_check_closed_form(problem, phi, options.get("cross_check_solver"))

@@ -37,6 +37,8 @@ from .packed import (
     LOAD_QUATERNION,
     LOAD_REQUIRED_WRENCH,
     LOAD_TASK_WRENCH,
+    OUT_COST_ROTATION,
+    OUT_LEVER,
     QUATERNION_NORM_TOLERANCE,
     SOLVED,
     SPD_PIVOT_MARGIN,
@@ -57,6 +59,7 @@ def frozen_constants() -> tuple[float, ...]:  # pragma: no cover - compiled
         float(LOAD_HAS_INERTIA),
         float(ARM_COST_FRAME),
         float(SUMMARY_STATUS),
+        float(OUT_COST_ROTATION),
         QUATERNION_NORM_TOLERANCE,
         SPD_PIVOT_MARGIN,
         ILL_CONDITIONED_THRESHOLD,
@@ -69,6 +72,7 @@ CONSTANTS = (
     float(LOAD_HAS_INERTIA),
     float(ARM_COST_FRAME),
     float(SUMMARY_STATUS),
+    float(OUT_COST_ROTATION),
     QUATERNION_NORM_TOLERANCE,
     SPD_PIVOT_MARGIN,
     ILL_CONDITIONED_THRESHOLD,
@@ -132,7 +136,7 @@ def _cost_rotation(
 def solve_requests(
     loads: Array, arms: Array, arm_start: NDArray[np.int64], wrenches: Array, summary: Array
 ) -> None:  # pragma: no cover - compiled
-    """Fill `wrenches` (A, 6) and `summary` (K, SUMMARY_FIELDS) (see `packed.solve_packed`)."""
+    """Fill `wrenches` (A, OUT_FIELDS) and `summary` (K, SUMMARY_FIELDS) (`packed.solve_packed`)."""
     quaternion_tolerance = QUATERNION_NORM_TOLERANCE
     spd_margin = SPD_PIVOT_MARGIN
     condition_threshold = ILL_CONDITIONED_THRESHOLD
@@ -259,9 +263,9 @@ def solve_requests(
                     ok = False
             if not ok:
                 break
-            # Grapple origin in the task frame (parked in wrenches[a, :3] until φ_a overwrites it).
+            # Lever r_i − r_c and the cost frame's rotation, kept in the arm's output row.
             for i in range(3):
-                wrenches[a, i] = (
+                wrenches[a, OUT_LEVER + i] = (
                     row[LOAD_POSITION + i]
                     + rl[i, 0] * arm[ARM_POSITION]
                     + rl[i, 1] * arm[ARM_POSITION + 1]
@@ -275,6 +279,10 @@ def solve_requests(
             e0 = 1.0 / arm[ARM_COST + 3]
             e1 = 1.0 / arm[ARM_COST + 4]
             e2 = 1.0 / arm[ARM_COST + 5]
+            _cost_rotation(arm, rl, rg, rc)
+            for i in range(3):
+                for j in range(3):
+                    wrenches[a, OUT_COST_ROTATION + 3 * i + j] = rc[i, j]
             if frame == COST_FRAME_TASK:
                 for i in range(3):
                     for j in range(3):
@@ -283,10 +291,11 @@ def solve_requests(
                 wf[0, 0], wf[1, 1], wf[2, 2] = d0, d1, d2
                 wt[0, 0], wt[1, 1], wt[2, 2] = e0, e1, e2
             else:
-                _cost_rotation(arm, rl, rg, rc)
                 _rotated_diagonal(rc, d0, d1, d2, wf)
                 _rotated_diagonal(rc, e0, e1, e2, wt)
-            x, yy, z = wrenches[a, 0], wrenches[a, 1], wrenches[a, 2]
+            x = wrenches[a, OUT_LEVER]
+            yy = wrenches[a, OUT_LEVER + 1]
+            z = wrenches[a, OUT_LEVER + 2]
             # X = skew(r): rows [0 -z y; z 0 -x; -y x 0]; XWf = X · Wf.
             for j in range(3):
                 xw0 = -z * wf[1, j] + yy * wf[2, j]
@@ -377,13 +386,15 @@ def solve_requests(
         cost = 0.0
         for a in range(first, last):
             arm = arms[a]
-            x, yy, z = wrenches[a, 0], wrenches[a, 1], wrenches[a, 2]
+            x = wrenches[a, OUT_LEVER]
+            yy = wrenches[a, OUT_LEVER + 1]
+            z = wrenches[a, OUT_LEVER + 2]
             u0 = y[0] + (y[4] * z - y[5] * yy)
             u1 = y[1] + (y[5] * x - y[3] * z)
             u2 = y[2] + (y[3] * yy - y[4] * x)
-            if arm[ARM_COST_FRAME] == COST_FRAME_GRAPPLE:
-                _rotation(arm, ARM_QUATERNION, quaternion_tolerance, rg)
-            _cost_rotation(arm, rl, rg, rc)
+            for i in range(3):
+                for j in range(3):
+                    rc[i, j] = wrenches[a, OUT_COST_ROTATION + 3 * i + j]
             d0 = 1.0 / arm[ARM_COST]
             d1 = 1.0 / arm[ARM_COST + 1]
             d2 = 1.0 / arm[ARM_COST + 2]

@@ -80,6 +80,12 @@ COST_FRAME_TASK = 0.0
 COST_FRAME_LOAD = 1.0
 COST_FRAME_GRAPPLE = 2.0
 
+# Arm output row: one per arm.
+OUT_WRENCH = 0  # φ_i = [f_i; t_i], arm on load at the grapple origin, task axes [N, N m] (6)
+OUT_LEVER = 6  # r_i − r_c, grapple origin relative to the CoM, task axes [m] (3)
+OUT_COST_ROTATION = 9  # R of the arm's cost frame in the task frame, row-major (9)
+OUT_FIELDS = 18
+
 # Summary row: one per request (outputs).
 SUMMARY_REQUIRED_WRENCH = 0  # h at the CoM, task axes [N, N m] (6)
 SUMMARY_COST = 6  # φᵀCφ (1)
@@ -177,8 +183,9 @@ def solve_packed(
 
     Returns
     -------
-    wrenches
-        (A, 6) φ_i = [f_i; t_i], arm on load at grapple origin, task axes [N, N m].
+    arm_outputs
+        (A, OUT_FIELDS) per arm: φ_i = [f_i; t_i] (arm on load at grapple origin, task axes
+        [N, N m]), the lever r_i − r_c [m] and the cost frame's rotation (task axes).
     summary
         (K, SUMMARY_FIELDS) per request: h, cost, residual and status (`SOLVED`, or a
         FALLBACK_* code: that request's other outputs are then meaningless).
@@ -191,7 +198,7 @@ def solve_packed(
 
 
 def _solve(loads: Array, arms: Array, arm_start: NDArray[np.int64]) -> tuple[Array, Array]:
-    wrenches = np.empty((arms.shape[0], 6))
+    wrenches = np.empty((arms.shape[0], OUT_FIELDS))
     summary = np.empty((loads.shape[0], SUMMARY_FIELDS))
     _kernel()(loads, arms, arm_start, wrenches, summary)
     return wrenches, summary

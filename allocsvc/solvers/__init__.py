@@ -25,6 +25,14 @@ except ImportError:  # pragma: no cover — qpsolvers is a dependency, but stay 
     pass
 
 try:
+    # DAQP direct (same solver, without qpsolvers' conversions: ≈ 4× less time per call).
+    from .daqp_ import DaqpBackend
+
+    SOLVERS["daqp"] = DaqpBackend()
+except ImportError:  # pragma: no cover — daqp is a dependency
+    pass
+
+try:
     # Clarabel direct, cones included; "clarabel" above stays the qpsolvers route (QPs only).
     from .clarabel_ import ClarabelBackend
 

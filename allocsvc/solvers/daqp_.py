@@ -1,9 +1,9 @@
-"""DAQP called directly, with its constraint stack built once: the stream cache's QP session.
+"""DAQP called directly: the registry's ``daqp`` backend and the stream cache's QP session.
 
-Not a registry entry (the registry's ``daqp`` goes through qpsolvers); the stream cache uses it
-for programs without cones when daqp is the chosen solver, and reports the answer as ``daqp``.
-Through qpsolvers one solve costs ≈ 40 µs at n = 2 of which DAQP itself spends ≈ 4 µs; the rest
-is conversion, which this session does once per structure (see benchmarks/limits.py).
+Through qpsolvers one solve cost ≈ 40 µs at n = 2 of which DAQP itself spent ≈ 4 µs; the rest
+was conversion and checks. `DaqpBackend` (the registry entry, hence the default cross-check
+solver) builds the constraint stack per call; `DaqpSession` (the stream cache) builds it once
+per structure and reuses it (see benchmarks/limits.py).
 """
 
 from __future__ import annotations
@@ -116,3 +116,16 @@ class DaqpSession:
             elapsed,
             infeasible=exitflag == -1,
         )
+
+
+class DaqpBackend:
+    """The registry's ``daqp``: one `DaqpSession` per program (no cones)."""
+
+    name = NAME
+    supports_cones = False
+
+    def solve(self, program: QuadraticProgram) -> QPSolution:
+        """Solve the QP; a raised solver error becomes ``found=False``."""
+        if program.has_cones:
+            return QPSolution(NAME, None, False, "cones_unsupported", 0.0)
+        return DaqpSession(program).solve(program)
