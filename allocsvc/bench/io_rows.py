@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import orjson
 
-from ..core import batched
+from ..core import batched, packed
 from . import baselines, problems
 from .report import Row
 
@@ -143,6 +143,7 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     lines = [orjson.dumps(problems.solve_request(2, seed=4, index=i)) for i in range(count)]
     context = OperationContext(single=True, cross_check_single=False)
     say(f"JSON Lines x{count:,}")
+    packed.warm_up()  # the fast lane's kernel (the CLI loads it for inputs ≥ 1000 lines)
     _run_lines("solve", lines[:200], context, io.BytesIO())  # first-call costs
     rounds, floor = [], []
     for _ in range(1 if quick else 3):
@@ -165,8 +166,9 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             rate / floor_rate,
             "≥ 50 k/s per core",
             rate >= 50_000,
-            "parse, validate, decode, closed form, encode per line; no cross-check (CLI "
-            "default); the baseline is the floor that any JSON Lines path pays",
+            "parse, validate, fast lane (chunks of 4096 lines: one kernel call each), encode "
+            "per line; no cross-check (CLI default); the baseline is the floor that any JSON "
+            "Lines path pays",
         )
     ]
     with tempfile.TemporaryDirectory() as tmp:
@@ -179,36 +181,59 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             f"JSON Lines solve via the CLI, end to end ({count:,} lines)",
             count / t / 1e3,
             "k/s",
-            note="process start (imports of the solvers and codec) included",
+            note="process start (imports of the solvers and codec, loading the lane's kernel "
+            "from numba's cache) included",
         )
     )
     return rows
 
 
 def json_stage_rows(quick: bool) -> list[Row]:
-    """Where a JSON solve spends its time: one row per stage of the codec path [µs/request]."""
+    """Where a JSON solve spends its time: one row per stage of each path [µs/request]."""
     from ..allocate import allocate
+    from ..codec import solve_lane
     from ..codec.json_io import dump_json
-    from ..codec.solve import _validate_solve, decode_solve, encode_solve
-    from ..core.distribution import solve_closed_form
-    from ..dispatch import _depth_exceeds
+    from ..codec.solve import decode_solve, encode_solve
 
     count = 300 if quick else 2_000
     lines = [orjson.dumps(problems.solve_request(2, seed=6, index=i)) for i in range(count)]
     datas = [orjson.loads(line) for line in lines]
+    packed.warm_up()
+    gathered = [(solve_lane._load_row(d), solve_lane._arm_rows(d["arms"])) for d in datas]
+    one_arm_start = np.array([0, 2], dtype=np.int64)
+    packed_rows = [
+        (np.array([load], dtype=float), np.array(arms, dtype=float).reshape(2, -1))
+        for load, arms in gathered
+    ]
+    lane_replies = [solve_lane.fast_solve_replies([d], False, 64)[0] for d in datas]
     requests = [decode_solve(d, False) for d in datas]
     allocations = [allocate(r.problem, r.options) for r in requests]
-    replies = [encode_solve(r, a) for r, a in zip(requests, allocations, strict=True)]
-    pairs = list(zip(requests, allocations, strict=True))
     stages: list[tuple[str, Callable[[Any], object], list[Any]]] = [
         ("orjson parse", orjson.loads, lines),
-        ("depth cap check (dispatch)", lambda d: _depth_exceeds(d, 32), datas),
-        ("schema validation (jsonschema-rs)", _validate_solve, datas),
-        ("decode incl. validation (codec)", lambda d: decode_solve(d, False), datas),
-        ("closed form (solve_closed_form)", lambda r: solve_closed_form(r.problem), requests),
-        ("allocate (closed form + result)", lambda r: allocate(r.problem, r.options), requests),
-        ("encode reply", lambda pair: encode_solve(*pair), pairs),
-        ("orjson dump", dump_json, replies),
+        ("lane: schema validation (jsonschema-rs)", solve_lane._is_valid_solve, datas),
+        (
+            "lane: gather rows (load + arms)",
+            lambda d: (solve_lane._load_row(d), solve_lane._arm_rows(d["arms"])),
+            datas,
+        ),
+        (
+            "lane: packed kernel, one request",
+            lambda rows: packed.solve_packed(rows[0], rows[1], one_arm_start),
+            packed_rows,
+        ),
+        (
+            "lane: whole lane, one request",
+            lambda d: solve_lane.fast_solve_replies([d], False, 64),
+            datas,
+        ),
+        ("orjson dump", dump_json, lane_replies),
+        ("reference: decode incl. validation", lambda d: decode_solve(d, False), datas),
+        ("reference: allocate (closed form)", lambda r: allocate(r.problem, r.options), requests),
+        (
+            "reference: encode reply",
+            lambda pair: encode_solve(*pair),
+            list(zip(requests, allocations, strict=True)),
+        ),
     ]
     rows = []
     for name, fn, items in stages:
@@ -223,7 +248,8 @@ def json_stage_rows(quick: bool) -> list[Row]:
                 f"JSON solve profile: {name}",
                 statistics.median(rounds) * 1e6,
                 "µs",
-                note="per request, n=2, median of rounds; explains the JSON rows",
+                note="per request, n=2, median of rounds; explains the JSON rows (the reference "
+                "path serves what the lane does not certify)",
             )
         )
     return rows
