@@ -109,3 +109,65 @@ def test_decompose_subcommand() -> None:
     left = reply["arms"][0]
     assert left["counteractive"]["force"] == pytest.approx([-5, 0, 0], abs=1e-12)
     assert left["coactive"]["force"] == pytest.approx([0, 0, 49.05], abs=1e-12)
+
+
+def test_long_json_lines_take_the_fast_lane_in_chunks_and_keep_every_line_in_place() -> None:
+    """5000 lines (two chunks of 4096 offered to the fast lane): replies in order, bad lines as
+    errors at their own index, answers equal to the reference path's."""
+    from allocsvc.dispatch import handle_parsed
+    from allocsvc.operations import OperationContext
+
+    requests: list[Any] = [
+        {**BOX, "id": i, "required_wrench": {"force": [0, 0, 10 + i % 7], "torque": [0, 0, 0]}}
+        for i in range(5000)
+    ]
+    lines = [json.dumps(r) for r in requests]
+    lines[10] = "{not json"
+    lines[4100] = json.dumps({**BOX, "id": 4100, "colour": "red"})  # refused: unknown field
+    lines[4200] = ""  # blank: no output line
+    result = run_cli("solve", "-", stdin=("\n".join(lines) + "\n").encode())
+    assert result.returncode == 2
+    out = [json.loads(line) for line in result.stdout.splitlines()]
+    assert len(out) == 4999
+    assert out[10]["error"] == {**out[10]["error"], "code": "invalid_json", "index": 10}
+    assert out[4100]["error"]["code"] == "invalid_request"
+    assert out[4100]["error"]["index"] == 4100 and out[4100]["error"]["path"] == "/colour"
+    kept = [i for i in range(5000) if i not in (10, 4100, 4200)]
+    assert [o.get("id") for o in out if "error" not in o] == kept
+    reference = OperationContext(single=True, cross_check_single=False, fast_lane=False)
+    for index in (0, 11, 4099, 4201, 4999):
+        expected = json.loads(handle_parsed("solve", requests[index], reference).body)
+        got = next(o for o in out if o.get("id") == index)
+        assert got["status"] == expected["status"] == "optimal"
+        for mine, theirs in zip(got["arms"], expected["arms"], strict=True):
+            assert mine["force"] == pytest.approx(theirs["force"], abs=1e-12)
+            assert mine["torque"] == pytest.approx(theirs["torque"], abs=1e-12)
+
+
+def test_json_lines_chunks_are_served_by_the_fast_lane(monkeypatch: pytest.MonkeyPatch) -> None:
+    """In-process, with a spy on the real lane: every valid line of a chunk is served there."""
+    import io
+
+    from allocsvc import dispatch
+    from allocsvc.cli.batch import _run_lines
+    from allocsvc.core import packed
+    from allocsvc.operations import OperationContext
+
+    if not packed.available:
+        pytest.skip("the lane needs numba")
+    served_counts: list[int] = []
+    real = dispatch.fast_lane_replies
+
+    def spy(operation: str, items: list[Any], context: OperationContext) -> dict[int, Any]:
+        served = real(operation, items, context)
+        served_counts.append(len(served))
+        return served
+
+    monkeypatch.setattr(dispatch, "fast_lane_replies", spy)
+    lines = [json.dumps({**BOX, "id": i}).encode() for i in range(1500)]
+    lines[3] = b"[1, 2"
+    sink = io.BytesIO()
+    code = _run_lines("solve", lines, OperationContext(single=True), sink)
+    assert code == 2
+    assert served_counts == [1499]
+    assert len(sink.getvalue().splitlines()) == 1500
