@@ -190,8 +190,10 @@ def fast_solve_replies(
     if not packed.available:
         return {}
     if not packed.ready():
-        if len(items) < WARM_UP_MIN_ITEMS:
-            return {}  # not worth 0.6 s of loading here (a service warms up at start)
+        if len(items) < WARM_UP_MIN_ITEMS or packed.warming():
+            # Not worth 0.6 s of loading here, or being loaded (the service's background
+            # warm-up, which may be compiling for seconds on a fresh machine): don't wait.
+            return {}
         packed.warm_up()
     indices: list[int] = []
     checks: list[bool] = []

@@ -166,6 +166,11 @@ def ready() -> bool:
     return _warm.is_set()
 
 
+def warming() -> bool:
+    """True while a `warm_up` runs (e.g. the service's background one)."""
+    return _warming.locked()
+
+
 def solve_packed(
     loads: Array, arms: Array, arm_start: NDArray[np.int64]
 ) -> tuple[Array, Array]:
