@@ -226,9 +226,16 @@ def _solve_numpy_forked(
 
     The outputs live in shared anonymous memory; each child solves its slice into it and exits
     with ``os._exit`` (no cleanup, no buffered output flushed twice), the parent solves the
-    first slice (reporting `progress` for it, then for the others as they are done). A child
-    that fails — out of memory, killed — has its slice solved again here. Without ``os.fork``
-    (Windows) or below `FORK_MIN_PROBLEMS` per worker, one process does it all.
+    first slice (reporting `progress` for it, then for the others as they are done). Each
+    slice's costs are checked where it is solved (`solve_batch`). A child that fails — a cost
+    entry not > 0 in its slice, out of memory, killed — has its slice solved again here, which
+    raises the input's error if there is one. Without ``os.fork`` (Windows) or below
+    `FORK_MIN_PROBLEMS` per worker, one process does it all.
+
+    Raises
+    ------
+    ValueError
+        If a cost entry is not > 0.
     """
     from ..core.batched import DEFAULT_CHUNK, solve_batch
 
@@ -238,9 +245,7 @@ def _solve_numpy_forked(
         return solve_batch(
             pos, com, h, cost, chunk=DEFAULT_CHUNK, progress=progress, engine="numpy"
         )
-    shared = mmap.mmap(-1, 8 * k * (6 * n + 1))
-    wrenches = np.frombuffer(shared, np.float64, k * n * 6).reshape(k, n, 6)
-    residual = np.frombuffer(shared, np.float64, k, offset=8 * k * n * 6)
+    wrenches, residual = _shared_empty((k, n, 6)), _shared_empty((k,))
     bounds = [k * i // workers for i in range(workers + 1)]
 
     def solve_part(i: int, report: Callable[[int], None] | None = None) -> None:
@@ -281,21 +286,41 @@ def _solve_numpy_forked(
 
 
 def _fork() -> int:
-    """``os.fork()``, without Python ≥ 3.12's warning about the process's other threads.
+    """``os.fork()`` after ``gc.freeze()``, without Python ≥ 3.12's warning about threads.
 
-    The only other threads here are idle (OpenBLAS's pool, tqdm's monitor); the child runs
-    numpy ufuncs on its own slice and leaves through ``os._exit``, taking no lock they may hold.
+    Freezing before a fork is what the `gc` docs advise (collections in the child do not write
+    to the parent's objects, so their pages stay shared); here it also spares this process's
+    exit a full collection over every object of numpy and the core (≈ 20 ms of a 0.5 s run).
+    The only other threads are idle (OpenBLAS's pool, tqdm's monitor); the child runs numpy
+    ufuncs on its own slice and leaves through ``os._exit``, taking no lock they may hold.
     """
+    import gc
     import warnings
 
+    gc.freeze()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         return os.fork()
 
 
-def _aligned_writable(array: np.ndarray) -> np.ndarray:
+def _shared_empty(shape: tuple[int, ...]) -> np.ndarray:
+    """A float64 array of `shape` in anonymous shared memory (zeroed, 4 KiB pages).
+
+    Shared, so forked workers can write it. And not `np.empty`: numpy asks for transparent huge
+    pages on large arrays, and on the target (THP ``defrag=madvise``) faulting those in stalls on
+    memory compaction — 384 MB took 0.5–0.9 s of system time there, 0.2 s in 4 KiB pages.
+    """
+    count = int(np.prod(shape))
+    return np.frombuffer(mmap.mmap(-1, max(8 * count, 1)), np.float64, count).reshape(shape)
+
+
+def _for_kernel(array: np.ndarray) -> np.ndarray:
     """`array`, copied if unaligned or read-only: numba compiles those as other signatures."""
-    return np.require(array, requirements=["ALIGNED", "WRITEABLE"])
+    if array.flags.aligned and array.flags.writeable:
+        return array
+    copy = _shared_empty(array.shape)
+    copy[...] = array
+    return copy
 
 
 def solve_arrays(
@@ -335,15 +360,18 @@ def solve_arrays(
         if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
             raise ColumnarError(f"{name} must hold real numbers, not {array.dtype}", name)
     try:
+        # Shapes here; the costs' signs in the solve, slice by slice (on every core, forked).
         pos, com, h, cost = check_batch(
             arrays["grapple_positions"],
             arrays["com"],
             arrays["required_wrench"],
             arrays.get("cost_diagonal"),
+            check_costs=False,
         )
     except ValueError as exc:
         raise ColumnarError(str(exc), _array_named(str(exc))) from None
     k = pos.shape[0]
+    numba = uses_numba(kernel_engine, k)
     if show_progress is None:
         show_progress = k >= PROGRESS_MIN_PROBLEMS and sys.stderr.isatty()
     bar = None
@@ -351,20 +379,24 @@ def solve_arrays(
         from tqdm import tqdm
 
         bar = tqdm(total=k, unit="problem", unit_scale=True, file=sys.stderr)
+    progress = None if bar is None else bar.update
     try:
-        progress = None if bar is None else bar.update
-        if uses_numba(kernel_engine, k):
+        if numba:
             wrenches, residual = solve_batch(
-                _aligned_writable(pos),
-                _aligned_writable(com),
-                _aligned_writable(h),
-                None if cost is None else _aligned_writable(cost),
+                _for_kernel(pos),
+                _for_kernel(com),
+                _for_kernel(h),
+                None if cost is None else _for_kernel(cost),
+                out=_shared_empty((k, pos.shape[1], 6)),
+                residual=_shared_empty((k,)),
                 chunk=None if progress is None else DEFAULT_CHUNK,
                 progress=progress,
                 engine=kernel_engine,
             )
         else:
             wrenches, residual = _solve_numpy_forked(pos, com, h, cost, progress)
+    except ValueError as exc:  # a cost entry not > 0
+        raise ColumnarError(str(exc), _array_named(str(exc))) from None
     finally:
         if bar is not None:
             bar.close()
@@ -581,4 +613,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # Nothing is left to clean up: the interpreter's teardown (numpy's and OpenBLAS's
+    # finalisation, ≈ 25 ms) would be a twentieth of this entry point's run time.
+    os._exit(exit_code)

@@ -64,11 +64,14 @@ HAVE_NUMBA = not os.environ.get("ALLOCSVC_NO_NUMBA") and (
 )
 """numba is installed and not disabled by ``ALLOCSVC_NO_NUMBA=1``; it is imported lazily."""
 
-NUMBA_MIN_PROBLEMS_PER_PROCESS = 2_000_000
+NUMBA_MIN_PROBLEMS_PER_PROCESS = 5_000_000
 """Below this many problems a *fresh process* is done sooner with the numpy fallback.
 
-Importing numba and loading the cached kernels costs ≈ 0.6 s (more on a loaded machine), the
-numpy fallback ≈ 0.3 µs per problem: `engine="auto-process"` (the CLI's) picks numpy below it.
+Importing numba and loading the cached kernels costs ≈ 0.5 s (more on a loaded machine); the
+CLI's numpy fallback, forked over both cores (`allocsvc.cli.columnar`), ≈ 0.15 µs per problem.
+End to end (`allocsvc solve IN.npz`, n = 2, 2 cores) numpy was faster at 4·10⁶ problems
+(1.5 s against 1.8 s) and numba at 8·10⁶ (3.0 s against 4.0 s): `engine="auto-process"` (the
+CLI's) picks numpy below this crossover.
 """
 
 
@@ -158,11 +161,15 @@ def check_batch(
     com: ArrayLike,
     required_wrench: ArrayLike,
     cost_diagonal: ArrayLike | None = None,
+    *,
+    check_costs: bool = True,
 ) -> tuple[Array, Array, Array, Array | None]:
     """The four arrays as C-contiguous float64 with consistent shapes.
 
     Copies only what is not already float64 and C-contiguous, so a conforming input costs no
-    extra memory.
+    extra memory. With ``check_costs=False`` the cost entries are not checked (one pass over
+    the costs, ≈ 10 ms per 10⁶ problems with n = 2): for a caller that solves the batch in
+    slices through `solve_batch`, which checks each slice.
 
     Raises
     ------
@@ -188,7 +195,8 @@ def check_batch(
             raise ValueError(
                 f"cost_diagonal must have shape (K, n, 6) = ({k}, {n}, 6), not {cost.shape}"
             )
-        if not bool(np.all(cost > 0.0)):
+        # min() is one pass without a boolean temporary; a NaN makes it NaN, hence not > 0.
+        if check_costs and cost.size and not cost.min() > 0.0:
             raise ValueError("cost_diagonal entries must all be > 0 (finite, positive weights)")
     return pos, c, h, cost
 
@@ -218,12 +226,19 @@ def solve_batch_numpy(
     pos, c, h, cost = check_batch(grapple_positions, com, required_wrench, cost_diagonal)
     k, n = pos.shape[:2]
     out, residual = _outputs(k, n, out, residual)
-    for start in range(0, k, NUMPY_CHUNK):
-        part = slice(start, min(k, start + NUMPY_CHUNK))
-        residual[part] = _numpy_chunk(
-            pos[part], c[part], h[part], None if cost is None else cost[part], out[part]
-        )
+    _solve_numpy(pos, c, h, cost, out, residual)
     return out, residual
+
+
+def _solve_numpy(
+    pos: Array, com: Array, h: Array, cost: Array | None, out: Array, residual: Array
+) -> None:
+    """The numpy fallback on arrays `check_batch` has passed, chunk by chunk, into the outputs."""
+    for start in range(0, pos.shape[0], NUMPY_CHUNK):
+        part = slice(start, min(pos.shape[0], start + NUMPY_CHUNK))
+        residual[part] = _numpy_chunk(
+            pos[part], com[part], h[part], None if cost is None else cost[part], out[part]
+        )
 
 
 def solve_batch(
@@ -282,13 +297,13 @@ def solve_batch(
     if not uses_numba(engine, k):
         for start in range(0, max(k, 1), step):
             part = slice(start, min(k, start + step))
-            solve_batch_numpy(
+            _solve_numpy(
                 pos[part],
                 c[part],
                 h[part],
                 None if cost is None else cost[part],
-                out=out[part],
-                residual=residual[part],
+                out[part],
+                residual[part],
             )
             if progress is not None:
                 progress(part.stop - part.start)

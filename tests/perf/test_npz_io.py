@@ -192,3 +192,16 @@ def test_stdout_output_is_the_same_archive(tmp_path: Path) -> None:
     assert len(stdout.getvalue()) == len(file_bytes) == os.path.getsize(target)
     with np.load(io.BytesIO(stdout.getvalue())) as out:
         assert out["residual"].shape == (40,)
+
+
+@pytest.mark.parametrize("bad", [10, 990])  # in the parent's slice, in a child's
+def test_forked_solve_names_a_non_positive_cost_in_any_slice(
+    monkeypatch: pytest.MonkeyPatch, bad: int
+) -> None:
+    monkeypatch.setattr(columnar, "FORK_MIN_PROBLEMS", 100)
+    monkeypatch.setattr(columnar, "_cores", lambda: 2)
+    arrays = _arrays(1000)
+    arrays["cost_diagonal"][bad, 1, 4] = 0.0
+    with pytest.raises(columnar.ColumnarError, match="cost_diagonal") as error:
+        columnar.solve_arrays(arrays, show_progress=False)
+    assert error.value.array == "cost_diagonal"
