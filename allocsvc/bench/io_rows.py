@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import orjson
 
+from ..cli import columnar
 from ..core import batched, packed
 from . import baselines, problems
 from .report import Row
@@ -75,7 +76,7 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
         auto_engine = (
             "numba kernel"
             if batched.HAVE_NUMBA and k >= batched.NUMBA_MIN_PROBLEMS_PER_PROCESS
-            else "numpy fallback"
+            else f"numpy fallback in {columnar.numpy_workers(k)} forked process(es)"
         )
         rows.append(
             Row(
@@ -87,8 +88,9 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                 t["plain"] / t["cli"],
                 "≥ 5×" + ("" if k >= 1_000_000 else " (at K = 10⁶)"),
                 (t["plain"] / t["cli"] >= 5.0) if k >= 1_000_000 else None,
-                f"--engine auto ran the {auto_engine}; process start, imports, .npz read and "
-                f"write included; no cross-check (CLI default); max residual "
+                f"--engine auto ran the {auto_engine}; process start, imports, .npz read "
+                f"(members mapped, not copied) and write (own zip writer, CRC-32 on every core) "
+                f"included; no cross-check (CLI default); max residual "
                 f"{float(residual.max()):.1e}; agrees to {agree:.1e} rel.; `allocsvc --help` "
                 f"alone takes {t['help']:.2f} s",
             )
@@ -112,8 +114,9 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                 "plain batched numpy in-process",
                 t["plain"],
                 t["plain"] / t["lean"],
-                note="engine auto, without the full parser, which imports every subcommand's "
-                "module (serve/motion pull in the solvers: cvxpy, qpsolvers, scipy)",
+                note="engine auto; the same path as `allocsvc solve` on these arguments (which "
+                "skips the full parser too), but it leaves through os._exit, without the "
+                "interpreter's teardown",
             )
         )
         env = dict(os.environ)

@@ -33,6 +33,7 @@ costs: 216 MB in, 104 MB out; measured on the 2-core target, `allocsvc bench` ro
 
 from __future__ import annotations
 
+import functools
 import io
 import mmap
 import os
@@ -215,6 +216,12 @@ def _cores() -> int:
     return os.cpu_count() or 1
 
 
+def numpy_workers(k: int) -> int:
+    """Processes the numpy fallback runs in for `k` problems: one per core, at least
+    `FORK_MIN_PROBLEMS` problems each; 1 without ``os.fork``."""
+    return max(1, min(_cores(), k // FORK_MIN_PROBLEMS)) if hasattr(os, "fork") else 1
+
+
 def _solve_numpy_forked(
     pos: np.ndarray,
     com: np.ndarray,
@@ -240,7 +247,7 @@ def _solve_numpy_forked(
     from ..core.batched import DEFAULT_CHUNK, solve_batch
 
     k, n = pos.shape[:2]
-    workers = min(_cores(), k // FORK_MIN_PROBLEMS) if hasattr(os, "fork") else 1
+    workers = numpy_workers(k)
     if workers < 2:
         return solve_batch(
             pos, com, h, cost, chunk=DEFAULT_CHUNK, progress=progress, engine="numpy"
@@ -472,12 +479,46 @@ def _npy_header(array: np.ndarray) -> bytes:
     return header.getvalue()
 
 
+def _local_header(name: bytes, extra: bytes, size: int, stamp: tuple[int, int], crc: int) -> bytes:
+    """The zip local file header of a stored member of `size` bytes."""
+    fields = (0, 0, *stamp, crc, size, size, len(name), len(extra))
+    return _LOCAL.pack(NPZ_MAGIC, 20, *fields) + name + extra
+
+
+def _write_patched(
+    stream: BinaryIO, local: Callable[[int], bytes], header: bytes, data: memoryview
+) -> int:
+    """Write a member (local header, ``.npy`` header, data) while threads compute its CRC-32,
+    then rewrite the local header with it; returns the CRC. `stream` must be seekable.
+
+    ``write`` and ``zlib.crc32`` both release the GIL: on 2 cores the output of K = 10⁶
+    problems (104 MB) takes ≈ 47 ms instead of ≈ 54 ms (CRC on both cores, then the write).
+    """
+    crc = [0]
+
+    def compute() -> None:
+        crc[0] = _crc32(data, zlib.crc32(header))
+
+    thread = threading.Thread(target=compute)
+    thread.start()
+    start = stream.tell()
+    stream.write(local(0) + header)
+    stream.write(data)
+    thread.join()
+    end = stream.tell()
+    stream.seek(start)
+    stream.write(local(crc[0]))
+    stream.seek(end)
+    return crc[0]
+
+
 def write_npz(stream: BinaryIO, arrays: dict[str, np.ndarray]) -> None:
     """Write `arrays` to `stream` as a ``.npz``, as `np.savez` does, faster.
 
     A standard zip: one stored (uncompressed) member ``NAME.npy`` per array, version 1.0 ``.npy``
     headers, CRC-32 of every member, no data descriptors, so `np.load` and ``python -m zipfile
-    -t`` read it and `stream` need not be seekable. The data of each member starts on an
+    -t`` read it and `stream` need not be seekable (when it is, a large member is written while
+    its CRC-32 is computed, `_write_patched`). The data of each member starts on an
     `ALIGN`-byte boundary (padding in a local extra field). An archive too large for plain
     (non-zip64) headers is written by `np.savez`.
 
@@ -493,8 +534,10 @@ def write_npz(stream: BinaryIO, arrays: dict[str, np.ndarray]) -> None:
         np.savez(stream, **arrays)  # type: ignore[arg-type]
         return
     now = time.localtime()
-    dos_time = now.tm_hour << 11 | now.tm_min << 5 | now.tm_sec // 2
-    dos_date = (now.tm_year - 1980) << 9 | now.tm_mon << 5 | now.tm_mday
+    stamp = (  # MS-DOS time and date
+        now.tm_hour << 11 | now.tm_min << 5 | now.tm_sec // 2,
+        (now.tm_year - 1980) << 9 | now.tm_mon << 5 | now.tm_mday,
+    )
     central = []
     offset = 0
     for name, array in arrays.items():
@@ -502,15 +545,18 @@ def write_npz(stream: BinaryIO, arrays: dict[str, np.ndarray]) -> None:
         header = _npy_header(array)
         data = memoryview(array.data).cast("B")
         size = len(header) + len(data)
-        crc = _crc32(data, zlib.crc32(header))
         pad = -(offset + _LOCAL.size + len(filename) + len(header)) % ALIGN
         if 0 < pad < 4:  # an extra field takes 4 bytes at least
             pad += ALIGN
         extra = struct.pack("<2H", _PADDING_ID, pad - 4) + bytes(pad - 4) if pad else b""
-        common = (0, 0, dos_time, dos_date, crc, size, size, len(filename))
-        stream.write(_LOCAL.pack(NPZ_MAGIC, 20, *common, len(extra)) + filename + extra)
-        stream.write(header)
-        stream.write(data)
+        local = functools.partial(_local_header, filename, extra, size, stamp)
+        if stream.seekable() and len(data) >= CRC_PART_MIN_BYTES:
+            crc = _write_patched(stream, local, header, data)
+        else:
+            crc = _crc32(data, zlib.crc32(header))
+            stream.write(local(crc) + header)
+            stream.write(data)
+        common = (0, 0, *stamp, crc, size, size, len(filename))
         external = 0o100644 << 16  # a regular file, rw-r--r--
         central.append(
             _CENTRAL.pack(b"PK\x01\x02", 3 << 8 | 20, 20, *common, 0, 0, 0, 0, external, offset)

@@ -205,3 +205,33 @@ def test_forked_solve_names_a_non_positive_cost_in_any_slice(
     with pytest.raises(columnar.ColumnarError, match="cost_diagonal") as error:
         columnar.solve_arrays(arrays, show_progress=False)
     assert error.value.array == "cost_diagonal"
+
+
+def test_seekable_and_unseekable_outputs_are_the_same_bytes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(columnar, "CRC_PART_MIN_BYTES", 1000)  # the patched path for wrenches
+    moment = columnar.time.strptime("2024-05-06 07:08:10", "%Y-%m-%d %H:%M:%S")
+    monkeypatch.setattr(columnar.time, "localtime", lambda: moment)
+    arrays = {"wrenches": np.arange(7200.0).reshape(600, 2, 6), "residual": np.ones(600)}
+    target = tmp_path / "out.npz"
+    with open(target, "wb") as handle:
+        columnar.write_npz(handle, arrays)  # seekable: CRC patched into the local header
+    piped = io.BytesIO()
+    unseekable = io.BufferedWriter(_Unseekable(piped))
+    columnar.write_npz(unseekable, arrays)
+    unseekable.flush()
+    assert target.read_bytes() == piped.getvalue()
+    with zipfile.ZipFile(target) as archive:
+        assert archive.testzip() is None
+
+
+class _Unseekable(io.RawIOBase):
+    def __init__(self, sink: io.BytesIO) -> None:
+        self.sink = sink
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, data: object) -> int:
+        return self.sink.write(data)  # type: ignore[arg-type]
