@@ -15,23 +15,61 @@ Key expressions, under a configurable prefix (default ``allocsvc``):
   `allocsvc.client.Client.spread_batch` splits a batch over the live instances;
 - ``<prefix>/alive/<instance-id>``: a liveliness token held while the instance serves.
 
-Handler design (measured by ``benchmarks/service_handlers.py``, figures in README): queries go
-into a bounded FIFO channel per queryable and a pool of worker threads per queryable answers
-them (`HANDLER_CHANNEL`, the default), or a callback answers them inline on the single thread
-zenoh-python dedicates to that queryable (`HANDLER_CALLBACK`). Neither runs on Zenoh's network
-threads; the channel lets a slow request (a large batch) not hold up the next one.
+Handler designs (`HANDLERS`). None runs Python on Zenoh's network threads.
 
-Shutdown (`Service.stop`) first undeclares the queryables, so no new query arrives; the queries
-already received are still answered (a closed channel delivers what it holds, a callback
-queryable runs its queued callbacks, then calls its drop hook); then the token is undeclared and
-the session closed.
+- `HANDLER_INLINE` (default): a callback queryable, so zenoh-python runs each queryable's queries
+  on one Python thread of its own, in order; a small payload (≤ `INLINE_MAX_BYTES`) of an
+  `INLINE_OPERATIONS` operation is answered right there. Larger payloads (batches) and the
+  trajectory operations go to one pool of `workers` threads shared by every queryable, so they
+  never hold up a lone request; while such long work runs and a worker is left after the queued
+  long work, lone requests go to the pool too, since the GIL is shared out per thread.
+- `HANDLER_CHANNEL`: a FIFO channel per queryable drained by `workers` threads each (the default
+  until this design; 4 × 10 queryables = 40 threads).
+- `HANDLER_CALLBACK`: every query on its queryable's callback thread (a batch holds up the lone
+  requests behind it).
+
+Measured (2-core VM shared with other work, Python 3.11, zenoh 1.10.2; interleaved, ratios are
+medians of back-to-back pairs; ``benchmarks/service_overhead.py`` and
+``benchmarks/service_handlers.py``). With ``handle_payload`` replaced by a constant 2-arm reply
+— the service's own overhead over the bare echo queryable of `allocsvc.bench.echo`:
+
+========================  ==========  ==============  =======================
+design                    p50 / echo  8 clients/echo  server CPU [µs/request]
+========================  ==========  ==============  =======================
+echo (0.27-0.31 ms p50)   1           1               47-49
+channel x4 (old default)  1.06-1.09   0.83-0.92       60-67
+inline (new default)      1.01        0.93-1.01       51-53
+========================  ==========  ==============  =======================
+
+A trivial Python statement costs ≈ 1 µs in the callback (measured: it runs cold, the CPU idles
+between queries), so the hot path is short: no lock (counts are `itertools.count`), the reply
+key a `zenoh.KeyExpr` made once, the encoding a constant, the payload copied once. What the
+channel design costs is the GIL passed between the 4 workers of a queryable: with the real JSON
+handling (≈ 0.5 ms a request in the service at the time) it inflated the CPU per request from ≈
+500 µs to 750-900 µs under 8 clients (the GIL, and the interpreter's working set with it, handed
+between threads on both cores), so 8-client throughput was 1170-1420 req/s vs 1970-2090 inline
+(service_overhead, cross-check off) and 1060-1270 vs 1730-2190 (service_handlers, cross-check
+on); the callback design is as fast as inline there. Lone requests beside batches
+(service_handlers, real solves, 8 clients): ``batches`` (4 clients send 100-item batches) 99-208
+lone req/s inline vs 58-97 for channel x4 and 36-43 for the callback (batch items/s inline and
+channel alike);
+``mixed`` (1 client sends batches) 370-420 lone req/s, p50 11-15 ms inline in most runs
+(850-1300 in some) vs 520-830, 7-11 ms for channel x4 and 220-270, 25-30 ms for the callback,
+with 1500-2000 batch items/s inline vs 1000-1350 — beside a single batch the GIL share of the
+lone requests is smaller than with 3 free channel workers. Where it does not help: at ≈ 25 µs of
+Python work per request (the JSON handling's target) one thread per queryable caps 8-client
+throughput at about the same 0.6-0.8 × echo as 2-4 channel workers (the reply's Rust work no
+longer overlaps another request's Python); ``sys.setswitchinterval`` (1 or 0.5 ms) bought
+nothing measurable.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 import logging
 import os
+import queue
 import re
 import signal
 import sys
@@ -63,21 +101,33 @@ DEFAULT_PREFIX = "allocsvc"
 DEFAULT_LISTEN: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
 """The embedded default's listen endpoint: loopback only, Zenoh's usual port."""
 
+HANDLER_INLINE = "inline"
 HANDLER_CHANNEL = "channel"
 HANDLER_CALLBACK = "callback"
-HANDLERS: tuple[str, ...] = (HANDLER_CHANNEL, HANDLER_CALLBACK)
+HANDLERS: tuple[str, ...] = (HANDLER_INLINE, HANDLER_CHANNEL, HANDLER_CALLBACK)
 
-DEFAULT_HANDLER = HANDLER_CHANNEL
-"""The measured better design (README, "Handler design (measured)")."""
+DEFAULT_HANDLER = HANDLER_INLINE
+"""The measured best design (module docstring, ``benchmarks/service_overhead.py``)."""
 
 DEFAULT_WORKERS = 4
-"""Worker threads per queryable in channel mode: with ≥ 2 a lone request overtakes a large batch
-(5-7x the callback's throughput then); 4 had the best lone-request p99 measured (README)."""
+"""Worker threads: of the shared pool in inline mode (large payloads, trajectories), of each
+queryable in channel mode. With ≥ 2 a lone request overtakes a large batch (README)."""
 
 CHANNEL_CAPACITY = 1024
 """Queries a channel holds before Zenoh's thread that fills it has to wait for a worker."""
 
+INLINE_MAX_BYTES = 4096
+"""Largest payload answered inline in inline mode [bytes]: a lone request (≈ 600 bytes with 2
+arms, ≈ 4 KiB with ≈ 15) or a batch of a few items; a larger payload goes to the pool."""
+
+INLINE_OPERATIONS = frozenset({"solve", "decompose", "info"})
+"""Operations that serve one problem per item, answered inline when small. Every other operation
+(``motion``, ``plan``: work that grows with the trajectory, not the payload) goes to the pool."""
+
 JSON_ENCODING = zenoh.Encoding.APPLICATION_JSON
+
+_Job = tuple[str, str, zenoh.KeyExpr, zenoh.Query]
+"""A query queued for the pool: operation, key, its `zenoh.KeyExpr`, the query."""
 
 STOP_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM)
 
@@ -218,10 +268,12 @@ class Service:
         How operations run: ``cross_check_single`` and ``caps``; ``info`` is filled in here
         (instance id, prefix, keys).
     handler
-        `HANDLER_CHANNEL` (FIFO channel + `workers` threads per queryable) or `HANDLER_CALLBACK`
-        (inline, one thread per queryable).
+        `HANDLER_INLINE` (default: small requests on the queryable's callback thread, the rest
+        on a shared pool of `workers` threads), `HANDLER_CHANNEL` (FIFO channel + `workers`
+        threads per queryable) or `HANDLER_CALLBACK` (everything inline, one thread per
+        queryable). See the module docstring.
     workers
-        Worker threads per queryable in channel mode (≥ 1).
+        Threads of the shared pool (inline mode) or of each queryable (channel mode), ≥ 1.
     instance_id
         Last chunk of the liveliness token, and a chunk of the instance keys
         (`instance_key`); default the session's Zenoh id.
@@ -273,10 +325,11 @@ class Service:
         self._queryables: list[zenoh.Queryable[Any]] = []
         self._threads: list[threading.Thread] = []
         self._drained: list[threading.Event] = []
+        self._pool: _Pool | None = None
         self._token: zenoh.LivelinessToken | None = None
-        self._lock = threading.Lock()
-        self._in_flight = 0
-        self._served = 0
+        # itertools.count: next() is one C call, atomic under the GIL — no lock per query.
+        self._received = itertools.count()
+        self._answered = itertools.count()
         self._started = False
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -287,11 +340,15 @@ class Service:
             return
         self._started = True
         declared = [*self.keys.items(), *self.instance_keys.items()]
+        if self.handler == HANDLER_INLINE:
+            self._pool = _Pool(self.workers)
+            for number in range(self.workers):
+                self._start_thread(self._pool_work, (self._pool,), f"allocsvc-pool-{number}")
         for operation, key in declared:
             if self.handler == HANDLER_CHANNEL:
                 self._declare_channel(operation, key)
             else:
-                self._declare_callback(operation, key)
+                self._declare_callback(operation, key, inline=self.handler == HANDLER_INLINE)
         self._token = self.session.liveliness().declare_token(self.alive_key)
         LOG.info("declared %s and token %s", ", ".join(k for _, k in declared), self.alive_key)
 
@@ -318,11 +375,15 @@ class Service:
                 LOG.warning("undeclaring a queryable failed: %s", zenoh_message(exc))
         deadline = time.monotonic() + timeout
         finished = True
+        # Callback threads run the queries they hold, then their drop hook: after the last hook
+        # nothing more reaches the pool, whose workers then drain it up to one sentinel each.
+        for event in self._drained:
+            finished = event.wait(max(0.0, deadline - time.monotonic())) and finished
+        if self._pool is not None:
+            self._pool.stop()
         for thread in self._threads:
             thread.join(max(0.0, deadline - time.monotonic()))
             finished = finished and not thread.is_alive()
-        for event in self._drained:
-            finished = event.wait(max(0.0, deadline - time.monotonic())) and finished
         if self._token is not None:
             try:
                 self._token.undeclare()
@@ -331,8 +392,9 @@ class Service:
         self._queryables.clear()
         self._threads.clear()
         self._drained.clear()
+        self._pool = None
         self._token = None
-        LOG.info("stopped after %d queries (%d unfinished)", self._served, self._in_flight)
+        LOG.info("stopped after %d queries (%d unfinished)", self.served, self.in_flight)
         return finished
 
     def __enter__(self) -> Service:
@@ -345,9 +407,19 @@ class Service:
     @property
     def served(self) -> int:
         """Queries answered so far."""
-        return self._served
+        return _count_value(self._answered)
+
+    @property
+    def in_flight(self) -> int:
+        """Queries received and not answered yet (queued for a worker or being served)."""
+        return _count_value(self._received) - _count_value(self._answered)
 
     # -- handlers ----------------------------------------------------------------------------
+
+    def _start_thread(self, target: Any, args: tuple[Any, ...], name: str) -> None:
+        thread = threading.Thread(target=target, args=args, name=name, daemon=True)
+        thread.start()
+        self._threads.append(thread)
 
     def _declare_channel(self, operation: str, key: str) -> None:
         queryable = self.session.declare_queryable(
@@ -357,48 +429,88 @@ class Service:
         # Workers read the handler, not the queryable: recv() on the queryable holds a borrow
         # that makes undeclare() fail ("Already borrowed") while a worker waits.
         channel = queryable.handler
+        job = (operation, key, zenoh.KeyExpr(key))
         for number in range(self.workers):
-            thread = threading.Thread(
-                target=self._work,
-                args=(operation, key, channel),
-                name=f"allocsvc-{operation}-{number}",
-                daemon=True,
-            )
-            thread.start()
-            self._threads.append(thread)
+            self._start_thread(self._channel_work, (job, channel), f"allocsvc-{operation}-{number}")
 
-    def _work(self, operation: str, key: str, channel: Any) -> None:
+    def _channel_work(self, job: tuple[str, str, zenoh.KeyExpr], channel: Any) -> None:
+        operation, key, key_expr = job
+        received = self._received
         while True:
             try:
                 query = channel.recv()
             except zenoh.ZError:  # closed by undeclare() and empty: every query is answered
                 return
-            self.answer(operation, key, query)
+            next(received)
+            self._serve(operation, key, key_expr, query, None)
 
-    def _declare_callback(self, operation: str, key: str) -> None:
+    def _declare_callback(self, operation: str, key: str, inline: bool) -> None:
+        """A callback queryable: zenoh-python runs `on_query` on one Python thread of its own.
+
+        `inline` (inline mode) keeps only small payloads of `INLINE_OPERATIONS` on that thread
+        and queues the rest for the pool; otherwise (callback mode) every query is served there.
+        """
         drained = threading.Event()
         self._drained.append(drained)
+        key_expr = zenoh.KeyExpr(key)
+        serve = self._serve
+        received = self._received
+        pool = self._pool if inline else None
+        limit = sys.maxsize  # callback mode: every query on this thread
+        if pool is not None:
+            limit = INLINE_MAX_BYTES if operation in INLINE_OPERATIONS else -1
 
         def on_query(query: zenoh.Query) -> None:
-            self.answer(operation, key, query)
+            next(received)
+            payload = query.payload
+            if payload is not None and len(payload) > limit:
+                assert pool is not None  # a limit below sys.maxsize comes with a pool
+                pool.put((operation, key, key_expr, query), long=True)  # copied there, not here
+            elif pool is not None and pool.long_busy and pool.lone_welcome():
+                pool.put((operation, key, key_expr, query), long=False)  # beside the long work
+            else:
+                serve(
+                    operation, key, key_expr, query, b"" if payload is None else payload.to_bytes()
+                )
 
         handler = zenoh.handlers.Callback(on_query, drained.set)
         self._queryables.append(self.session.declare_queryable(key, handler, complete=True))
 
+    def _pool_work(self, pool: _Pool) -> None:
+        while (item := pool.get()) is not None:
+            long, (operation, key, key_expr, query) = item
+            try:
+                self._serve(operation, key, key_expr, query, None)
+            finally:
+                pool.done(long)
+
     def answer(self, operation: str, key: str, query: zenoh.Query) -> None:
-        """Serve one query and finalise it, whatever happens (no client waits for a timeout)."""
-        with self._lock:
-            self._in_flight += 1
+        """Serve one query on `key` now, in this thread, and finalise it (counted as received)."""
+        next(self._received)
+        self._serve(operation, key, zenoh.KeyExpr(key), query, None)
+
+    def _serve(
+        self,
+        operation: str,
+        key: str,
+        key_expr: zenoh.KeyExpr,
+        query: zenoh.Query,
+        payload: bytes | None,
+    ) -> None:
+        """Answer one received query and finalise it, whatever happens (no client waits for a
+        timeout). `payload` None: read it from the query here. The hot path: every line here runs
+        once per query."""
         try:
             with query:
                 try:
-                    payload = query.payload.to_bytes() if query.payload is not None else b""
+                    if payload is None:
+                        payload = _payload(query)
                     LOG.debug("query on %s: %d bytes", key, len(payload))
                     if self.log_payloads:
                         PAYLOAD_LOG.info("payload on %s: %r", key, payload[:PAYLOAD_LOG_BYTES])
                     outcome = handle_payload(operation, payload, self.context)
                     if outcome.ok:
-                        query.reply(key, outcome.body, encoding=JSON_ENCODING)
+                        query.reply(key_expr, outcome.body, encoding=JSON_ENCODING)
                     else:
                         query.reply_err(outcome.body, encoding=JSON_ENCODING)
                 except Exception:
@@ -411,9 +523,69 @@ class Service:
                         # finalises it
                         LOG.warning("cannot send an error reply either: %s", exc)
         finally:
+            next(self._answered)
+
+
+class _Pool:
+    """The inline design's worker threads and their FIFO queue (C-level: a worker wakes with
+    one GIL acquisition).
+
+    They serve the long work (large payloads, trajectory operations) and, while some of it runs
+    and a worker is left for them, lone requests too: the GIL is shared out per thread, so a lone
+    request beside a batch then gets the share of every free worker (as with the channel
+    design's 4 workers) instead of half of it on its queryable's thread.
+    """
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self.long_busy = 0
+        """Workers serving long work (written under the lock, read without it: a hint)."""
+        self.long_queued = 0
+        """Long work queued, not started yet (idem)."""
+        self._jobs: queue.SimpleQueue[tuple[bool, _Job] | None] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+
+    def lone_welcome(self) -> bool:
+        """True while long work runs and, after the queued long work, a worker is left."""
+        return 0 < self.long_busy and self.long_busy + self.long_queued < self.size
+
+    def put(self, job: _Job, long: bool) -> None:
+        """Queue `job`: long work, or a lone request."""
+        if long:
             with self._lock:
-                self._in_flight -= 1
-                self._served += 1
+                self.long_queued += 1
+        self._jobs.put((long, job))
+
+    def get(self) -> tuple[bool, _Job] | None:
+        """The next job for a worker and whether it is long work (see `done`), or None: stop."""
+        item = self._jobs.get()
+        if item is not None and item[0]:
+            with self._lock:
+                self.long_queued -= 1
+                self.long_busy += 1
+        return item
+
+    def done(self, long: bool) -> None:
+        """A worker finished the job `get` gave it."""
+        if long:
+            with self._lock:
+                self.long_busy -= 1
+
+    def stop(self) -> None:
+        """Let every worker finish what is queued, then return."""
+        for _ in range(self.size):
+            self._jobs.put(None)
+
+
+def _payload(query: zenoh.Query) -> bytes:
+    """The query's payload as bytes (empty without one)."""
+    payload = query.payload
+    return payload.to_bytes() if payload is not None else b""
+
+
+def _count_value(counter: itertools.count[int]) -> int:
+    """How many times `next` was called on `counter` (read without advancing it)."""
+    return int(repr(counter)[6:-1])  # "count(7)"
 
 
 def main(
