@@ -3,6 +3,9 @@
 ``python -m allocsvc.bench.echo --listen tcp/127.0.0.1:PORT [--key benchecho/**]`` replies to
 each query with its own payload, through the same session configuration as the service
 (`allocsvc.service.build_config`), and prints ``allocsvc-echo: serving`` on stderr when ready.
+It is a callback queryable, so zenoh-python serves it on one Python thread of its own — as the
+service's default (inline) design serves each of its queryables — and does nothing else: the
+leanest Python queryable there is.
 """
 
 from __future__ import annotations
@@ -26,11 +29,12 @@ def main(listen: list[str], key: str = ECHO_KEY) -> int:
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     session = open_session(build_config(listen=listen))
+    encoding = zenoh.Encoding.APPLICATION_JSON  # made once, as the service does
 
     def on_query(query: Any) -> None:
         with query:
-            payload = query.payload.to_bytes() if query.payload is not None else b""
-            query.reply(query.key_expr, payload, encoding=zenoh.Encoding("application/json"))
+            payload = query.payload
+            query.reply(query.key_expr, payload.to_bytes() if payload else b"", encoding=encoding)
 
     queryable = session.declare_queryable(key, on_query, complete=True)
     sys.stderr.write(f"allocsvc-echo: serving {key} on {', '.join(listen)}\n")

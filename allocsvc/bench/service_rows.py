@@ -1,9 +1,14 @@
 """Service rows: the real service in a subprocess against a bare echo queryable.
 
-Both run as separate processes (``python -m allocsvc.cli serve`` and `allocsvc.bench.echo`), and
+Both run as separate processes (``python -m allocsvc.cli serve`` and `allocsvc.bench.echo`), with
+the same session configuration (`allocsvc.service.build_config` with one listen endpoint), and
 the same `allocsvc.client.Client` (one session to each: a Zenoh client-mode session talks to one
 endpoint) sends every query, so the echo measures exactly what Zenoh, the client and the process
-hop cost — the service's own work is the rest.
+hop cost — the service's own work is the rest. Echo and service take turns: sequential queries
+in blocks of 50 and 8-client throughput in rounds, in a rotating order, and the ratios are
+medians of the ratios of back-to-back measurements, so load from elsewhere on the machine hits
+both alike. (``benchmarks/service_overhead.py`` takes the JSON handling out: what is left is the
+service's own overhead.)
 """
 
 from __future__ import annotations
@@ -84,11 +89,24 @@ def _latencies(send: Callable[[], Any], count: int) -> list[float]:
     return out
 
 
+def _paired(values: list[float], base: list[float]) -> float:
+    """Median over rounds of value / base, each pair measured back to back."""
+    return statistics.median(v / b for v, b in zip(values, base, strict=True))
+
+
+def _rotated(items: list[Any], turn: int) -> list[Any]:
+    """`items` starting at position `turn` (mod len): no series always goes first."""
+    shift = turn % len(items)
+    return items[shift:] + items[:shift]
+
+
 def _throughput(
     make_client: Callable[[], Any], key: str, payload: bytes, clients: int, seconds: float
 ) -> float:
     """Replies per second with `clients` threads, each with its own session, for `seconds`."""
     sessions = [make_client() for _ in range(clients)]
+    for client in sessions:  # connected and warm before the clock starts
+        client.query_raw(key, payload)
     counts = [0] * clients
     stop = threading.Event()
     barrier = threading.Barrier(clients + 1)
@@ -126,7 +144,7 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     service_port, echo_port = free_port(), free_port()
     service_ep, echo_ep = f"tcp/127.0.0.1:{service_port}", f"tcp/127.0.0.1:{echo_port}"
     count = 300 if quick else 3_000
-    seconds = 1.0 if quick else 4.0
+    rounds, seconds = (1, 1.0) if quick else (4, 1.5)  # 8-client rounds, length of one [s]
     batch_size = 1_000 if quick else 10_000
     rows: list[Row] = []
     say("service: starting")
@@ -155,19 +173,26 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             client.query_raw("solve", default)
             echo.query_raw(ECHO_SOLVE, default)
         say("service: sequential")
-        lat: dict[str, list[float]] = {"echo": [], "default": [], "unchecked": []}
+        senders: list[tuple[str, Callable[[], Any]]] = [
+            ("echo", lambda: echo.query_raw(ECHO_SOLVE, default)),
+            ("default", lambda: client.query_raw("solve", default)),
+            ("unchecked", lambda: client.query_raw("solve", unchecked)),
+        ]
+        lat: dict[str, list[float]] = {name: [] for name, _ in senders}
+        block_p50: dict[str, list[float]] = {name: [] for name, _ in senders}
         block = 50
-        for _ in range(count // block):  # interleaved blocks: load hits every series alike
-            lat["echo"] += _latencies(lambda: echo.query_raw(ECHO_SOLVE, default), block)
-            lat["default"] += _latencies(lambda: client.query_raw("solve", default), block)
-            lat["unchecked"] += _latencies(lambda: client.query_raw("solve", unchecked), block)
+        for turn in range(count // block):  # interleaved blocks: load hits every series alike
+            for name, send in _rotated(senders, turn):
+                times = _latencies(send, block)
+                lat[name] += times
+                block_p50[name].append(statistics.median(times))
         p50 = {k: statistics.median(v) * MS for k, v in lat.items()}
         p99 = {k: percentile(v, 99) * MS for k, v in lat.items()}
         for name, label in (
             ("default", "cross-check ON (service default for a lone request)"),
             ("unchecked", "cross-check OFF (options.cross_check false)"),
         ):
-            ratio = p50[name] / p50["echo"]
+            ratio = _paired(block_p50[name], block_p50["echo"])
             rows.append(
                 Row(
                     f"service 2-arm solve, sequential round trip p50, {label}",
@@ -179,31 +204,37 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                     "≤ 1.3× echo (ratio = service/echo)",
                     ratio <= 1.3,
                     f"p99 {p99[name]:.3f} ms vs echo p99 {p99['echo']:.3f} ms; {count} "
-                    "queries each, one client session, interleaved blocks of 50",
+                    "queries each, one client session, interleaved blocks of 50 (ratio: median "
+                    "of the blocks' p50 ratios)",
                 )
             )
         say("service: 8 clients")
-        tput = {}
-        for name, endpoint, key, payload in (
+        series = [
             ("echo", echo_ep, ECHO_SOLVE, default),
             ("default", service_ep, "solve", default),
             ("unchecked", service_ep, "solve", unchecked),
-        ):
-            tput[name] = _throughput(partial(make_client, endpoint), key, payload, 8, seconds)
+        ]
+        tput: dict[str, list[float]] = {name: [] for name, *_ in series}
+        for turn in range(rounds):
+            for name, endpoint, key, payload in _rotated(series, turn):
+                tput[name].append(
+                    _throughput(partial(make_client, endpoint), key, payload, 8, seconds)
+                )
         for name, label in (("default", "cross-check ON"), ("unchecked", "cross-check OFF")):
-            ratio = tput[name] / tput["echo"]
+            ratio = _paired(tput[name], tput["echo"])
             rows.append(
                 Row(
                     f"service throughput, 8 concurrent clients, {label}",
-                    tput[name],
+                    statistics.median(tput[name]),
                     "req/s",
                     "echo, 8 clients",
-                    tput["echo"],
+                    statistics.median(tput["echo"]),
                     ratio,
                     "≥ 0.8× echo",
                     ratio >= 0.8,
-                    f"8 threads with a session each, {seconds:g} s per series; client, echo and "
-                    "service share the 2 cores",
+                    f"8 threads with a session each, {rounds} round(s) of {seconds:g} s per "
+                    "series, interleaved (median; ratio: median of the rounds' ratios); client, "
+                    "echo and service share the 2 cores",
                 )
             )
         say(f"service: batch of {batch_size:,}")
