@@ -7,28 +7,32 @@ load at grapple origin, task axes, in solve's convention — and ``residual`` (K
 Like the JSON CLI, no cross-check runs: the residual is reported instead.
 
 Only numpy and the kernel are imported on this path (no solvers, no codec, no orjson or tqdm
-unless an error or a terminal needs them), so process start stays a small part of the end-to-end
-time. Where the rest of the time goes, and what this module does about it (K = 10⁶, n = 2, diagonal
-costs: 216 MB in, 104 MB out; measured on the 2-core target, `allocsvc bench` rows 15–18):
+unless an error or a terminal needs them), and ``allocsvc solve IN.npz --out OUT`` comes here
+before the full parser (`run_npz_argv`). Where the time goes and what this module does about it
+(K = 10⁶, n = 2, diagonal costs: 216 MB in, 104 MB out; measured on the 2-core target with
+both cores free, `allocsvc bench` rows 15–18; before → after):
 
-- reading: `np.load` copies every member out of the zip and checks its CRC-32 (≈ 0.14 s).
-  `load_arrays` maps the file instead and returns views of the stored (uncompressed) ``.npy``
-  members, parsing their headers with `numpy.lib.format` (≈ 5 ms; the data is paged in while it
-  is solved). The CRC of the input is not checked on this path — like `np.load` with
-  ``mmap_mode`` on a ``.npy`` — but every header, size, dtype and shape is; anything unusual
-  (compressed members, Fortran order, object dtypes, stdin) goes through `np.load` as before.
-- solving: the numpy fallback (``engine="auto-process"``: numba's start-up would cost more than
-  it saves at this size) runs ≈ 150 short ufunc calls per chunk. Two threads barely help
-  (0.30 → 0.21 s): every call hands the GIL over, and a hand-over costs about as much as the
-  call. This process solves one batch and exits, so it forks instead: one worker process per core
-  solves its slice into shared memory (0.30 → 0.15 s). The library (`allocsvc.core.batched`)
-  never forks: its callers may hold threads and locks (the service does).
-- writing: `np.savez` copies each array through `nditer` chunks and computes the CRC-32 on one
-  core (≈ 0.15 s). `write_npz` writes the same standard zip (stored members, version 1.0
-  ``.npy`` headers, ``wrenches`` data 64-byte aligned) straight from the arrays, with the CRC of a
-  large member computed in one thread per core (`zlib` releases the GIL) and combined. An existing
-  output file is overwritten in place and then cut to length: truncating it to zero first makes
-  ext4 flush the new data on close (its ``auto_da_alloc`` heuristic), ≈ 40–70 ms more here.
+- reading (0.14 s → 1 ms): `np.load` copies every member out of the zip and checks its
+  CRC-32. `load_arrays` maps the file and returns views of the stored (uncompressed) ``.npy``
+  members, their headers parsed with `numpy.lib.format`; the data is paged in as it is solved.
+  The input's CRC is not checked on this path — as with `np.load` and ``mmap_mode`` on a
+  ``.npy`` — but every header, size, dtype and shape is; anything unusual (compressed members,
+  Fortran order, object dtypes, stdin) goes through `np.load`.
+- solving (0.30 s → 0.17–0.21 s): the numpy fallback (``engine="auto-process"``: numba's
+  start-up costs more than it saves below `NUMBA_MIN_PROBLEMS_PER_PROCESS`) makes ≈ 150 short
+  ufunc calls per chunk. Two threads barely help (0.21 s): every call hands the GIL over, which
+  costs about as much as the call. This process solves one batch and exits, so it forks: one
+  worker process per core solves its slice into shared memory, checking its slice's costs on
+  the way (`_solve_numpy_forked`). The library (`allocsvc.core.batched`) never forks: its
+  callers may hold threads and locks (the service does).
+- writing (0.15 s → 0.05 s): `np.savez` copies each array through `nditer` chunks and computes
+  the CRC-32 on one core. `write_npz` writes the same standard zip straight from the arrays,
+  the CRC-32 of a large member computed in one thread per core (`zlib` releases the GIL) while
+  the member is written. An existing output file is overwritten in place, then cut to length:
+  truncating it to zero first makes ext4 flush the new data on close (``auto_da_alloc``),
+  ≈ 40–70 ms more here.
+- exiting: the lean entry (``python -m allocsvc.cli.columnar``) leaves through ``os._exit``;
+  ``gc.freeze()`` before the fork spares the others the final collection (≈ 20 ms).
 """
 
 from __future__ import annotations
@@ -67,10 +71,12 @@ PROGRESS_MIN_PROBLEMS = 1_000_000
 """Batches at least this large show a progress bar on stderr (when it is a terminal)."""
 
 FORK_MIN_PROBLEMS = 100_000
-"""Problems per worker process at least: below, forking (≈ 2 ms) gains less than it costs."""
+"""Problems per worker process at least (≈ 25 ms of work): a fork costs ≈ 2 ms, and the
+worker's first touches of the inputs and outputs a few more."""
 
 CRC_PART_MIN_BYTES = 8 << 20
-"""Bytes per CRC-32 thread at least: below, starting a thread gains less than it costs."""
+"""Bytes per CRC-32 thread at least, and of a member written while its CRC-32 is computed:
+below, starting a thread gains less than it costs."""
 
 ALIGN = 64
 """Byte alignment of the array data in the written ``.npz`` (as `numpy.lib.format` aligns the
@@ -135,7 +141,8 @@ def _stored_member(handle: BinaryIO, mapped: mmap.mmap, info: zipfile.ZipInfo) -
         return None
     offset = handle.tell()
     count = int(np.prod(shape, dtype=np.int64))
-    if offset - start + count * dtype.itemsize != info.file_size:
+    end = offset + count * dtype.itemsize
+    if end - start != info.file_size or end > len(mapped):
         return None
     return np.frombuffer(mapped, dtype, count, offset).reshape(shape)
 
@@ -148,18 +155,19 @@ def _map_npz(path: str) -> dict[str, np.ndarray] | None:
     None if any member is not a plain stored ``.npy`` (or the file is not a zip): `np.load`
     then reads it and reports what is wrong.
     """
-    with open(path, "rb") as handle:
-        try:
+    try:
+        with open(path, "rb") as handle:
             members = zipfile.ZipFile(handle).infolist()
             mapped = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_COPY)
-        except (zipfile.BadZipFile, OSError, ValueError):
-            return None
-        arrays = {}
-        for info in members:
-            array = _stored_member(handle, mapped, info) if info.filename.endswith(".npy") else None
-            if array is None:
-                return None
-            arrays[info.filename[: -len(".npy")]] = array
+            arrays = {}
+            for info in members:
+                npy = info.filename.endswith(".npy")
+                array = _stored_member(handle, mapped, info) if npy else None
+                if array is None:
+                    return None
+                arrays[info.filename[: -len(".npy")]] = array
+    except (zipfile.BadZipFile, OSError, ValueError):  # missing, unreadable, not a zip, cut
+        return None
     return arrays
 
 
@@ -179,13 +187,15 @@ def load_arrays(source: str | bytes) -> dict[str, np.ndarray]:
         return _checked_names(mapped)
     try:
         archive = np.load(io.BytesIO(source) if isinstance(source, bytes) else source)
+        if not hasattr(archive, "files"):
+            raise ColumnarError("the input is a single .npy array, not a .npz archive")
+        with archive:
+            _checked_names(dict.fromkeys(archive.files))
+            return {name: archive[name] for name in archive.files}  # members read here
+    except ColumnarError:
+        raise
     except (OSError, ValueError, zipfile.BadZipFile) as exc:
         raise ColumnarError(f"cannot read the .npz input: {exc}") from None
-    if not hasattr(archive, "files"):
-        raise ColumnarError("the input is a single .npy array, not a .npz archive")
-    with archive:
-        _checked_names(dict.fromkeys(archive.files))
-        return {name: archive[name] for name in archive.files}
 
 
 def _checked_names(arrays: dict[str, Any]) -> dict[str, Any]:

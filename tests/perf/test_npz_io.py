@@ -235,3 +235,14 @@ class _Unseekable(io.RawIOBase):
 
     def write(self, data: object) -> int:
         return self.sink.write(data)  # type: ignore[arg-type]
+
+
+def test_a_member_claiming_more_bytes_than_the_file_falls_back(tmp_path: Path) -> None:
+    source = tmp_path / "in.npz"
+    np.savez(source, **_arrays(50))
+    cut = tmp_path / "cut.npz"
+    data = source.read_bytes()
+    cut.write_bytes(data[:1000] + data[-300:])  # members' data gone, central directory kept
+    assert columnar._map_npz(str(cut)) is None
+    with pytest.raises(columnar.ColumnarError):
+        columnar.load_arrays(str(cut))
