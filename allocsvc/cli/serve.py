@@ -114,13 +114,14 @@ def add_parser(subparsers: Any) -> None:
         "--workers",
         type=_positive_int,
         default=None,
-        help="worker threads per queryable (channel handler; default 4)",
+        help="worker threads: the shared pool for batches and trajectories (inline handler), "
+        "or per queryable (channel handler); default 4",
     )
     serve.add_argument(
         "--handler",
-        choices=("channel", "callback"),
+        choices=("inline", "channel", "callback"),
         default=None,
-        help="query handler design (default channel; see README 'Handler design')",
+        help="query handler design (default inline; see README 'Handler design')",
     )
     serve.add_argument("--instance-id", help="liveliness token id (default the Zenoh id)")
     serve.add_argument(
