@@ -56,8 +56,9 @@ PARALLEL_MIN_PROBLEMS = 2048
 DEFAULT_CHUNK = 1 << 18
 """Problems per chunk when a caller streams a batch (progress bars, bounded peak memory)."""
 
-NUMPY_CHUNK = 1 << 14
-"""Problems per chunk of the numpy fallback: its ≈ (40 + 9n) temporary columns stay in cache."""
+NUMPY_CHUNK = 1 << 13
+"""Problems per chunk of the numpy fallback: its ≈ (40 + 9n) temporary columns and transposed
+blocks stay in cache (n = 2, measured: 2¹² ≈ 4 % and 2¹⁴ ≈ 80 % slower)."""
 
 HAVE_NUMBA = not os.environ.get("ALLOCSVC_NO_NUMBA") and (
     importlib.util.find_spec("numba") is not None
@@ -91,15 +92,21 @@ def _numpy_chunk(pos: Array, com: Array, h: Array, cost: Array | None, out: Arra
     """Eq. 24b via the Schur form for a chunk; writes `out` (k, n, 6), returns residual (k,).
 
     The kernel's formulas line by line, on columns of length k (one Python loop over the arms),
-    so every operation is a long 1-D ufunc call instead of a reduction over a tiny axis.
+    so every operation is a long 1-D ufunc call instead of a reduction over a tiny axis. The
+    columns are rows of transposed copies — levers (3n, k), weights (6n, k), h (6, k), φ
+    (6n, k) — made and undone in one pass each: read in place, every column of a (k, n, 6)
+    array is a stride-96-byte pass over the whole chunk (≈ 15 % slower in all).
     """
-    n = pos.shape[1]
-    cx, cy, cz = com[:, 0], com[:, 1], com[:, 2]
-    levers = [(pos[:, i, 0] - cx, pos[:, i, 1] - cy, pos[:, i, 2] - cz) for i in range(n)]
-    one = np.ones(pos.shape[0])
-    weights = [
-        tuple(one if cost is None else 1.0 / cost[:, i, j] for j in range(6)) for i in range(n)
-    ]
+    k, n = pos.shape[:2]
+    lever_rows = (pos - com[:, None, :]).reshape(k, 3 * n).T.copy()
+    levers = [tuple(lever_rows[3 * i : 3 * i + 3]) for i in range(n)]
+    one = np.ones(k)
+    if cost is None:
+        weights = [(one,) * 6] * n
+    else:
+        weight_rows = (1.0 / cost).reshape(k, 6 * n).T.copy()
+        weights = [tuple(weight_rows[6 * i : 6 * i + 6]) for i in range(n)]
+    h0, h1, h2, h3, h4, h5 = h.T.copy()
     a0 = a1 = a2 = g01 = g02 = g10 = g12 = g20 = g21 = 0.0 * one
     e00 = e11 = e22 = e01 = e02 = e12 = 0.0 * one
     for (x, y, z), (w0, w1, w2, u0, u1, u2) in zip(levers, weights, strict=True):
@@ -118,10 +125,10 @@ def _numpy_chunk(pos: Array, com: Array, h: Array, cost: Array | None, out: Arra
     s01 = e01 - g20 * g21 * ia2
     s02 = e02 - g10 * g12 * ia1
     s12 = e12 - g01 * g02 * ia0
-    hf0, hf1, hf2 = h[:, 0] * ia0, h[:, 1] * ia1, h[:, 2] * ia2
-    r0 = h[:, 3] - g10 * hf1 - g20 * hf2
-    r1 = h[:, 4] - g01 * hf0 - g21 * hf2
-    r2 = h[:, 5] - g02 * hf0 - g12 * hf1
+    hf0, hf1, hf2 = h0 * ia0, h1 * ia1, h2 * ia2
+    r0 = h3 - g10 * hf1 - g20 * hf2
+    r1 = h4 - g01 * hf0 - g21 * hf2
+    r2 = h5 - g02 * hf0 - g12 * hf1
     l10, l20 = s01 / s00, s02 / s00
     d1 = s11 - l10 * s01
     l21 = (s12 - l20 * s01) / d1
@@ -130,22 +137,24 @@ def _numpy_chunk(pos: Array, com: Array, h: Array, cost: Array | None, out: Arra
     yt2 = (r2 - l20 * r0 - l21 * z1) / d2
     yt1 = z1 / d1 - l21 * yt2
     yt0 = r0 / s00 - l10 * yt1 - l20 * yt2
-    yf0 = (h[:, 0] - g01 * yt1 - g02 * yt2) * ia0
-    yf1 = (h[:, 1] - g10 * yt0 - g12 * yt2) * ia1
-    yf2 = (h[:, 2] - g20 * yt0 - g21 * yt1) * ia2
-    nf0, nf1, nf2 = -h[:, 0], -h[:, 1], -h[:, 2]
-    nt0, nt1, nt2 = -h[:, 3], -h[:, 4], -h[:, 5]
+    yf0 = (h0 - g01 * yt1 - g02 * yt2) * ia0
+    yf1 = (h1 - g10 * yt0 - g12 * yt2) * ia1
+    yf2 = (h2 - g20 * yt0 - g21 * yt1) * ia2
+    nf0, nf1, nf2 = -h0, -h1, -h2
+    nt0, nt1, nt2 = -h3, -h4, -h5
+    phi_rows = np.empty((6 * n, k))
     for i, ((x, y, z), (w0, w1, w2, u0, u1, u2)) in enumerate(zip(levers, weights, strict=True)):
         f0 = w0 * (yf0 + yt1 * z - yt2 * y)
         f1 = w1 * (yf1 + yt2 * x - yt0 * z)
         f2 = w2 * (yf2 + yt0 * y - yt1 * x)
         t0, t1, t2 = u0 * yt0, u1 * yt1, u2 * yt2
         for j, value in enumerate((f0, f1, f2, t0, t1, t2)):
-            out[:, i, j] = value
+            phi_rows[6 * i + j] = value
         nf0, nf1, nf2 = nf0 + f0, nf1 + f1, nf2 + f2
         nt0 = nt0 + (t0 + y * f2 - z * f1)
         nt1 = nt1 + (t1 + z * f0 - x * f2)
         nt2 = nt2 + (t2 + x * f1 - y * f0)
+    out.reshape(k, 6 * n)[...] = phi_rows.T
     return np.asarray(
         np.maximum.reduce([np.abs(v) for v in (nf0, nf1, nf2, nt0, nt1, nt2)]), dtype=float
     )
