@@ -245,9 +245,9 @@ def _solve_numpy_forked(
     with ``os._exit`` (no cleanup, no buffered output flushed twice), the parent solves the
     first slice (reporting `progress` for it, then for the others as they are done). Each
     slice's costs are checked where it is solved (`solve_batch`). A child that fails — a cost
-    entry not > 0 in its slice, out of memory, killed — has its slice solved again here, which
-    raises the input's error if there is one. Without ``os.fork`` (Windows) or below
-    `FORK_MIN_PROBLEMS` per worker, one process does it all.
+    entry not > 0 in its slice, out of memory, killed — or could not be forked has its slice
+    solved here, which raises the input's error if there is one. Without ``os.fork`` (Windows)
+    or below `FORK_MIN_PROBLEMS` per worker, one process does it all.
 
     Raises
     ------
@@ -279,10 +279,13 @@ def _solve_numpy_forked(
             engine="numpy",
         )
 
-    children: dict[int, int] = {}
+    children: dict[int, int] = {}  # pid: slice
     try:
         for i in range(1, workers):
-            pid = _fork()
+            try:
+                pid = _fork()
+            except OSError:  # no process to spare: the slices left are solved here
+                break
             if pid == 0:  # the child: its slice, then out without any cleanup
                 code = 1
                 try:
@@ -293,9 +296,9 @@ def _solve_numpy_forked(
             children[pid] = i
         solve_part(0, progress)
     finally:
-        done = {i: os.waitpid(pid, 0)[1] == 0 for pid, i in children.items()}
-    for i, ok in sorted(done.items()):
-        if not ok:
+        solved = {i for pid, i in children.items() if os.waitpid(pid, 0)[1] == 0}
+    for i in range(1, workers):
+        if i not in solved:
             solve_part(i)
         if progress is not None:
             progress(bounds[i + 1] - bounds[i])

@@ -7,6 +7,7 @@ import os
 import zipfile
 import zlib
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ from allocsvc.core import batched
 from ..cli_runner import run_cli
 
 
-def _arrays(k: int, n: int = 2, seed: int = 5) -> dict[str, np.ndarray]:
+def _arrays(k: int, n: int = 2, seed: int = 5) -> dict[str, Any]:  # Any: np.savez(**arrays)
     rng = np.random.default_rng(seed)
     return {
         "grapple_positions": rng.normal(size=(k, n, 3)),
@@ -246,3 +247,18 @@ def test_a_member_claiming_more_bytes_than_the_file_falls_back(tmp_path: Path) -
     assert columnar._map_npz(str(cut)) is None
     with pytest.raises(columnar.ColumnarError):
         columnar.load_arrays(str(cut))
+
+
+def test_forked_solve_without_a_process_to_spare_solves_every_slice_here(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def no_fork() -> int:
+        raise BlockingIOError("fork: Resource temporarily unavailable")
+
+    monkeypatch.setattr(columnar, "FORK_MIN_PROBLEMS", 100)
+    monkeypatch.setattr(columnar, "_cores", lambda: 3)
+    monkeypatch.setattr(columnar, "_fork", no_fork)
+    arrays = _arrays(500)
+    wrenches, _ = columnar.solve_arrays(arrays, show_progress=False, engine="numpy")
+    expected, _ = batched.solve_batch_numpy(*arrays.values())
+    np.testing.assert_array_equal(wrenches, expected)
