@@ -203,10 +203,12 @@ def json_stage_rows(quick: bool) -> list[Row]:
     datas = [orjson.loads(line) for line in lines]
     packed.warm_up()
     gathered = [(solve_lane._load_row(d), solve_lane._arm_rows(d["arms"])) for d in datas]
+    assert all(arms is not None for _, arms in gathered)  # typical requests: lane material
     one_arm_start = np.array([0, 2], dtype=np.int64)
     packed_rows = [
-        (np.array([load], dtype=float), np.array(arms, dtype=float).reshape(2, -1))
+        (np.array([load], dtype=float), np.array(arms[0], dtype=float).reshape(2, -1))
         for load, arms in gathered
+        if arms is not None
     ]
     lane_replies = [solve_lane.fast_solve_replies([d], False, 64)[0] for d in datas]
     requests = [decode_solve(d, False) for d in datas]

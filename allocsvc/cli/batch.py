@@ -149,27 +149,30 @@ def _run_lines(operation: str, lines: list[bytes], context: OperationContext, ou
                 except orjson.JSONDecodeError as exc:
                     parsed.append(InvalidJson(f"line {start + offset + 1} is not JSON: {exc}"))
             served = fast_lane_replies(operation, parsed, context)
+            written: list[bytes] = []
             for offset, data in enumerate(parsed):
                 index = start + offset
                 if data is _BLANK:
                     continue
                 if isinstance(data, InvalidJson):
                     failed = True
-                    out.write(orjson.dumps(data.to_wire(index=index)) + b"\n")
+                    written.append(dump_json(data.to_wire(index=index)))
                     continue
                 reply = served.get(offset)
                 if reply is not None:
-                    out.write(dump_json(reply) + b"\n")
+                    written.append(dump_json(reply))
                     continue
                 outcome = handle_parsed(operation, data, context)
                 if not outcome.ok:
                     failed = True
                     body = orjson.loads(outcome.body)
                     body["error"]["index"] = index
-                    out.write(orjson.dumps(body) + b"\n")
+                    written.append(dump_json(body))
                 else:
                     failed = failed or outcome.failed_items > 0
-                    out.write(outcome.body + b"\n")
+                    written.append(outcome.body)
+            if written:
+                out.write(b"\n".join(written) + b"\n")
             progress.update(len(chunk))
     out.flush()
     return EXIT_PARTIAL if failed else EXIT_OK

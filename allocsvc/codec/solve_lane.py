@@ -132,10 +132,11 @@ def _load_row(item: dict[str, Any]) -> list[Any]:
     ]
 
 
-def _arm_rows(arms: list[dict[str, Any]]) -> list[Any] | None:
-    """The arm rows of a request, or None if an arm has limits, a cost matrix or a reused name."""
+def _arm_rows(arms: list[dict[str, Any]]) -> tuple[list[Any], list[str]] | None:
+    """The arm rows and names of a request; None if an arm has limits, a cost matrix or a
+    reused name."""
     rows: list[Any] = []
-    names = set()
+    names: list[str] = []
     for arm in arms:
         if arm.get("limits"):
             return None
@@ -156,8 +157,8 @@ def _arm_rows(arms: list[dict[str, Any]]) -> list[Any] | None:
             *diagonal,
             _FRAME_CODES[arm.get("cost_frame", "task")],
         ]
-        names.add(arm["name"])
-    return rows if len(names) == len(arms) else None
+        names.append(arm["name"])
+    return (rows, names) if len(set(names)) == len(names) else None
 
 
 def _deadline_passed(item: dict[str, Any], received_at: float | None) -> bool:
@@ -197,6 +198,8 @@ def fast_solve_replies(
         packed.warm_up()
     indices: list[int] = []
     checks: list[bool] = []
+    arm_names: list[list[str]] = []
+    deadlines = received_at is not None
     load_values: list[Any] = []
     arm_values: list[Any] = []
     arm_start = [0]
@@ -204,11 +207,12 @@ def fast_solve_replies(
         check = _lane_cross_check(item, default_cross_check, max_arms)
         if check is None:
             continue
-        rows = _arm_rows(item["arms"])
-        if rows is None or _deadline_passed(item, received_at):
+        gathered = _arm_rows(item["arms"])
+        if gathered is None or (deadlines and _deadline_passed(item, received_at)):
             continue
         load_values += _load_row(item)
-        arm_values += rows
+        arm_values += gathered[0]
+        arm_names.append(gathered[1])
         arm_start.append(arm_start[-1] + len(item["arms"]))
         indices.append(index)
         checks.append(check)
@@ -224,7 +228,9 @@ def fast_solve_replies(
     replies: dict[int, dict[str, Any]] = {}
     for position, (index, row) in enumerate(zip(indices, summary.tolist(), strict=True)):
         item = items[index]
-        if row[packed.SUMMARY_STATUS] != packed.SOLVED or _deadline_passed(item, received_at):
+        if row[packed.SUMMARY_STATUS] != packed.SOLVED or (
+            deadlines and _deadline_passed(item, received_at)
+        ):
             continue
         first, last = arm_start[position], arm_start[position + 1]
         status, cross_check = "optimal", None
@@ -237,7 +243,7 @@ def fast_solve_replies(
             item,
             status,
             "closed_form",
-            [arm["name"] for arm in item["arms"]],
+            arm_names[position],
             wrench_rows[first:last],
             row[packed.SUMMARY_REQUIRED_WRENCH : packed.SUMMARY_REQUIRED_WRENCH + 6],
             row[packed.SUMMARY_COST],
