@@ -60,7 +60,7 @@ def add_parser(subparsers: Any, operations: tuple[tuple[str, str], ...] = BATCH_
             "--engine",
             choices=("auto", "numba", "numpy"),
             default="auto",
-            help="columnar .npz only: auto (numpy below 2e6 problems, where numba's start-up "
+            help="columnar .npz only: auto (numpy below 5e6 problems, where numba's start-up "
             "costs more than it saves; numba above), numba, or numpy",
         )
         parser.set_defaults(func=run_batch, operation=name)
