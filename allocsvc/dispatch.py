@@ -17,8 +17,8 @@ import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import replace
+from typing import Any, NamedTuple
 
 from .codec.json_io import dump_json, parse_json
 from .errors import AllocError, InternalError, InvalidRequest, TooLarge
@@ -67,9 +67,12 @@ class _GcPause:
 paused_gc = _GcPause()
 
 
-@dataclass(frozen=True)
-class Outcome:
-    """Result of one payload: ``ok`` False means the payload as a whole failed (reply_err)."""
+class Outcome(NamedTuple):
+    """Result of one payload: ``ok`` False means the payload as a whole failed (reply_err).
+
+    A named tuple, not a dataclass: built once per query, it costs a fraction of a frozen
+    dataclass's ``__init__`` (which matters on a service thread that wakes up cold).
+    """
 
     ok: bool
     body: bytes
@@ -191,26 +194,29 @@ def fast_lane_replies(
 
 def handle_payload(operation: str, payload: bytes, context: OperationContext) -> Outcome:
     """Handle one raw payload for `operation` (``solve``, ``decompose``, ``info``, …)."""
-    received_at = time.monotonic()
     if context.received_at is None:
-        context = context.received(received_at)
-    with paused_gc(len(payload) >= GC_PAUSE_MIN_BYTES):
-        try:
-            if operation not in OPERATIONS:
-                raise InvalidRequest(f"unknown operation {operation!r}")
-            if len(payload) > context.caps.max_payload_bytes:
-                raise TooLarge(
-                    f"payload of {len(payload)} bytes exceeds the cap of "
-                    f"{context.caps.max_payload_bytes}"
-                )
-            if operation == "info" and not payload.strip():
-                data: Any = None
-            else:
-                data = parse_json(payload)
-        except AllocError as error:
-            return Outcome(False, dump_json(error.to_wire()))
-        # Nesting depth ≤ number of opening brackets: bytes.count is C-fast, the walk is not.
-        brackets = payload.count(b"[") + payload.count(b"{")
-        return handle_parsed(
-            operation, data, context, check_depth=brackets > context.caps.max_depth
-        )
+        context = context.received(time.monotonic())
+    if len(payload) >= GC_PAUSE_MIN_BYTES:
+        with paused_gc():
+            return _handle_payload(operation, payload, context)
+    return _handle_payload(operation, payload, context)
+
+
+def _handle_payload(operation: str, payload: bytes, context: OperationContext) -> Outcome:
+    try:
+        if operation not in OPERATIONS:
+            raise InvalidRequest(f"unknown operation {operation!r}")
+        if len(payload) > context.caps.max_payload_bytes:
+            raise TooLarge(
+                f"payload of {len(payload)} bytes exceeds the cap of "
+                f"{context.caps.max_payload_bytes}"
+            )
+        if operation == "info" and not payload.strip():
+            data: Any = None
+        else:
+            data = parse_json(payload)
+    except AllocError as error:
+        return Outcome(False, dump_json(error.to_wire()))
+    # Nesting depth ≤ number of opening brackets: bytes.count is C-fast, the walk is not.
+    brackets = payload.count(b"[") + payload.count(b"{")
+    return handle_parsed(operation, data, context, check_depth=brackets > context.caps.max_depth)

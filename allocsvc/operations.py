@@ -6,7 +6,6 @@ The service exposes each under ``<prefix>/<name>``; the CLI as a subcommand. New
 
 from __future__ import annotations
 
-import copy
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -55,9 +54,11 @@ class OperationContext:
     fast_lane: bool = True
 
     def received(self, at: float) -> OperationContext:
-        """This context with `received_at` set (cheaper than `dataclasses.replace`)."""
-        context = copy.copy(self)
-        object.__setattr__(context, "received_at", at)
+        """This context with `received_at` set (a dict copy: far cheaper, once per query, than
+        `dataclasses.replace` or `copy.copy`)."""
+        context = object.__new__(OperationContext)
+        context.__dict__.update(self.__dict__)
+        context.__dict__["received_at"] = at
         return context
 
 

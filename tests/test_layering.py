@@ -32,10 +32,17 @@ def _modules_after(statement: str) -> set[str]:
 
 
 def test_core_is_pure_numerics() -> None:
-    loaded = _modules_after("import allocsvc.core")
+    loaded = _modules_after("from allocsvc.core import *; import allocsvc.core.packed")
     assert "numpy" in loaded and "pinocchio" in loaded
     leaked = [m for m in FORBIDDEN_IN_CORE if m in loaded]
     assert leaked == [], f"allocsvc.core pulled in {leaked}"
+
+
+def test_the_batched_kernel_module_needs_neither_pinocchio_nor_numba_at_import() -> None:
+    """The columnar CLI's start-up: `allocsvc.core.batched` alone (re-exports are lazy)."""
+    loaded = _modules_after("import allocsvc.core.batched")
+    assert "numpy" in loaded
+    assert "pinocchio" not in loaded and "numba" not in loaded
 
 
 @pytest.mark.parametrize(

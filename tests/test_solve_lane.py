@@ -329,3 +329,12 @@ def test_gc_pause_is_counted_across_overlapping_users() -> None:
             assert not gc.isenabled()
         assert not gc.isenabled()
     assert gc.isenabled()
+
+
+def test_received_context_is_dataclasses_replace() -> None:
+    """The hot path's cheap copy keeps every field (a new field cannot be forgotten)."""
+    import dataclasses
+
+    context = OperationContext(single=False, cross_check_single=True, info={"a": 1})
+    assert context.received(5.0) == dataclasses.replace(context, received_at=5.0)
+    assert context.received_at is None

@@ -6,11 +6,16 @@ parser's ``func`` default to a function taking the parsed arguments and returnin
 
 from __future__ import annotations
 
-import argparse
 import importlib
-import logging
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import argparse
+
+# argparse and logging are imported where used: `solve IN.npz --out OUT` is served before
+# either is needed (their import is ≈ 8 ms of that path's process start).
 
 SUBCOMMAND_MODULES: tuple[str, ...] = ("batch", "motion", "serve", "query", "bench")
 """Modules under `allocsvc.cli` that add subcommands, in the order ``--help`` lists them."""
@@ -18,6 +23,8 @@ SUBCOMMAND_MODULES: tuple[str, ...] = ("batch", "motion", "serve", "query", "ben
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every subcommand."""
+    import argparse
+
     from .. import __version__
 
     parser = argparse.ArgumentParser(
@@ -42,6 +49,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     served = run_npz_argv(argv)  # solve IN.npz --out OUT: no parser, no other subcommand imported
     if served is not None:
         return served
+    import logging
+
     args = build_parser().parse_args(argv)
     logging.basicConfig(
         level=getattr(logging, str(args.log_level).upper(), logging.WARNING),

@@ -13,21 +13,36 @@ Modules, one concept each:
 - `fast`, `batched`: the same closed form as compiled kernels for the hot paths (issue 8).
 """
 
-from .distribution import (
-    ClosedFormAllocation,
-    distribution_blocks,
-    distribution_matrix,
-    solve_closed_form,
-)
-from .grasp import grasp_blocks, grasp_matrix
-from .load import RigidLoad, required_wrench
-from .problem import AllocationProblem
-from .split import (
-    WrenchSplit,
-    counteractive_basis,
-    euclidean_split,
-    physical_split,
-)
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "ClosedFormAllocation": "distribution",
+    "distribution_blocks": "distribution",
+    "distribution_matrix": "distribution",
+    "solve_closed_form": "distribution",
+    "grasp_blocks": "grasp",
+    "grasp_matrix": "grasp",
+    "RigidLoad": "load",
+    "required_wrench": "load",
+    "AllocationProblem": "problem",
+    "WrenchSplit": "split",
+    "counteractive_basis": "split",
+    "euclidean_split": "split",
+    "physical_split": "split",
+}
+"""Re-exports, loaded on first use (PEP 562): the columnar CLI imports `batched` alone and so
+does not pay for Pinocchio (≈ 80 ms of process start) — `allocsvc.cli.columnar`."""
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+
 
 __all__ = [
     "AllocationProblem",
