@@ -82,6 +82,7 @@ from typing import Any, TextIO
 
 import zenoh
 
+from .core import packed
 from .dispatch import handle_payload
 from .errors import InternalError
 from .operations import OPERATIONS, Caps, OperationContext
@@ -282,6 +283,10 @@ class Service:
     log_payloads
         Log each request payload (its first `PAYLOAD_LOG_BYTES`) on `PAYLOAD_LOG` at INFO; off by
         default, since requests describe the robot's task.
+    warm_up
+        Load the solve fast lane's kernel in the background at `start` (≈ 0.6 s; ≈ 6 s the
+        first time on a machine); requests before it is ready take the reference path. `stop`
+        waits for it. Off for a service that answers one request and exits (``allocsvc demo``).
     """
 
     def __init__(
@@ -294,7 +299,10 @@ class Service:
         instance_id: str | None = None,
         operations: Iterable[str] | None = None,
         log_payloads: bool = False,
+        warm_up: bool = True,
     ) -> None:
+        self._warm_up = warm_up
+        self._warming: threading.Thread | None = None
         if handler not in HANDLERS:
             raise ValueError(f"handler must be one of {HANDLERS}, not {handler!r}")
         if workers < 1:
@@ -339,6 +347,8 @@ class Service:
         if self._started:
             return
         self._started = True
+        if self._warm_up:
+            self._warming = packed.start_warm_up()
         declared = [*self.keys.items(), *self.instance_keys.items()]
         if self.handler == HANDLER_INLINE:
             self._pool = _Pool(self.workers)
@@ -384,6 +394,9 @@ class Service:
         for thread in self._threads:
             thread.join(max(0.0, deadline - time.monotonic()))
             finished = finished and not thread.is_alive()
+        if self._warming is not None:  # interpreter shutdown mid-compile is not safe
+            self._warming.join(max(0.0, deadline - time.monotonic()))
+            self._warming = None
         if self._token is not None:
             try:
                 self._token.undeclare()

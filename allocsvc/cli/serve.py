@@ -169,7 +169,6 @@ def add_parser(subparsers: Any) -> None:
 def run_serve(args: argparse.Namespace) -> int:
     """``allocsvc serve``: serve until SIGINT/SIGTERM."""
     from .. import service
-    from ..core import packed
 
     service.route_zenoh_logs_to_stderr()
     try:
@@ -185,23 +184,16 @@ def run_serve(args: argparse.Namespace) -> int:
         max_batch=args.max_batch,
         max_depth=args.max_depth,
     )
-    # The solve fast lane's kernel loads while the service starts (requests before it is ready
-    # take the reference path); joined before exit.
-    warming = packed.start_warm_up()
-    try:
-        return service.main(
-            config,
-            args.prefix,
-            cross_check=not args.no_cross_check,
-            caps=caps,
-            handler=args.handler or service.DEFAULT_HANDLER,
-            workers=args.workers or service.DEFAULT_WORKERS,
-            instance_id=args.instance_id,
-            log_payloads=args.log_payloads,
-        )
-    finally:
-        if warming is not None:
-            warming.join(timeout=60.0)
+    return service.main(
+        config,
+        args.prefix,
+        cross_check=not args.no_cross_check,
+        caps=caps,
+        handler=args.handler or service.DEFAULT_HANDLER,
+        workers=args.workers or service.DEFAULT_WORKERS,
+        instance_id=args.instance_id,
+        log_payloads=args.log_payloads,
+    )
 
 
 def run_demo(args: argparse.Namespace) -> int:
@@ -218,7 +210,7 @@ def run_demo(args: argparse.Namespace) -> int:
         sys.stderr.write(f"allocsvc: error: {exc}\n")
         return EXIT_STARTUP
     try:
-        with service.Service(session, prefix) as running:
+        with service.Service(session, prefix, warm_up=False) as running:
             sys.stderr.write(
                 f"allocsvc: serving {prefix}/** on {', '.join(listen)} "
                 f"(instance {running.instance_id})\n"
