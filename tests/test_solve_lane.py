@@ -231,7 +231,6 @@ def test_what_the_lane_cannot_certify_goes_to_the_reference_path(case: str) -> N
     ok_ref, reference = reply(request, REFERENCE)
     assert ok_lane == ok_ref
     if ok_ref:
-        reference.pop("cross_check", None), lane.pop("cross_check", None)
         assert_close(lane, reference, scale_of(reference))
     else:
         assert lane["error"]["code"] == reference["error"]["code"]

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from ..allocate import cross_check_closed_form
 from ..core import packed
+from ..core.cost import cost_in_task
 from ..core.grasp import grasp_blocks
 from ..core.load import STANDARD_GRAVITY_IN_TASK
 from ..core.problem import AllocationProblem
@@ -261,19 +262,21 @@ def _cross_check(
 ) -> tuple[CrossCheck, str]:
     """The reference cross-check (`allocsvc.allocate`) of one lane answer.
 
-    B and C in task axes are rebuilt from the kernel's levers and cost-frame rotations:
-    C_i = Q diag(c) Qᵀ with Q = blkdiag(R, R).
+    B and C in task axes are rebuilt from the kernel's levers and cost-frame rotations, C_i by
+    the reference path's own `cost_in_task`.
     """
-    n = outputs.shape[0]
-    rotation = outputs[:, packed.OUT_COST_ROTATION : packed.OUT_COST_ROTATION + 9]
-    q = np.zeros((n, 6, 6))
-    q[:, :3, :3] = q[:, 3:, 3:] = rotation.reshape(n, 3, 3)
-    diagonal = arms[:, packed.ARM_COST : packed.ARM_COST + 6]
+    rotations = outputs[:, packed.OUT_COST_ROTATION : packed.OUT_COST_ROTATION + 9]
+    diagonals = arms[:, packed.ARM_COST : packed.ARM_COST + 6]
     problem = AllocationProblem(
         grasp_blocks=grasp_blocks(
             outputs[:, packed.OUT_LEVER : packed.OUT_LEVER + 3], np.zeros(3)
         ),
-        cost_blocks=np.einsum("nij,nj,nkj->nik", q, diagonal, q),
+        cost_blocks=np.stack(
+            [
+                cost_in_task(np.diag(diagonal), rotation.reshape(3, 3))
+                for diagonal, rotation in zip(diagonals, rotations, strict=True)
+            ]
+        ),
         required_wrench=np.array(
             summary_row[packed.SUMMARY_REQUIRED_WRENCH : packed.SUMMARY_REQUIRED_WRENCH + 6]
         ),

@@ -39,7 +39,6 @@ from .packed import (
     LOAD_TASK_WRENCH,
     OUT_COST_ROTATION,
     OUT_LEVER,
-    QUATERNION_NORM_TOLERANCE,
     SOLVED,
     SPD_PIVOT_MARGIN,
     SUMMARY_COST,
@@ -47,24 +46,9 @@ from .packed import (
     SUMMARY_RESIDUAL,
     SUMMARY_STATUS,
 )
+from .spatial import QUATERNION_NORM_TOLERANCE
 
 Array = NDArray[np.float64]
-
-
-@numba.njit(cache=True)
-def frozen_constants() -> tuple[float, ...]:  # pragma: no cover - compiled
-    """The module constants as compiled into the cached machine code (see `CONSTANTS`)."""
-    return (
-        float(LOAD_GIVEN_H),
-        float(LOAD_HAS_INERTIA),
-        float(ARM_COST_FRAME),
-        float(SUMMARY_STATUS),
-        float(OUT_COST_ROTATION),
-        QUATERNION_NORM_TOLERANCE,
-        SPD_PIVOT_MARGIN,
-        ILL_CONDITIONED_THRESHOLD,
-        RELATIVE_RESIDUAL_THRESHOLD,
-    )
 
 
 CONSTANTS = (
@@ -82,6 +66,12 @@ CONSTANTS = (
 layout or tolerance changed in `allocsvc.core.packed` would leave stale machine code behind.
 `allocsvc.core.packed` compares `frozen_constants()` with these once per process and
 recompiles on a difference."""
+
+
+@numba.njit(cache=True)
+def frozen_constants() -> tuple[float, ...]:  # pragma: no cover - compiled
+    """`CONSTANTS` as compiled into the cached machine code."""
+    return CONSTANTS
 
 
 @numba.njit(cache=True, inline="always", nogil=True)

@@ -13,13 +13,15 @@ It only answers what it can *certify* equal to the reference path's answer; ever
 gets a non-zero status and goes to the reference path, which then answers or refuses exactly as
 it always does:
 
-- a quaternion whose norm is off by more than `QUATERNION_NORM_TOLERANCE`, an inertia that is
-  not clearly symmetric positive definite, a non-finite input, h or output (`FALLBACK_INPUT`);
-- a scaled condition number that *may* exceed `ILL_CONDITIONED_THRESHOLD` (`FALLBACK_CONDITION`):
-  the bound used, (max Gershgorin row sum of the scaled M) · ‖L⁻¹‖_F², is ≥ the true condition
-  number (‖A⁻¹‖₂ ≤ ‖L⁻¹‖₂² ≤ ‖L⁻¹‖_F²), so a request under it cannot carry the reference's
-  ``ill_conditioned`` warning;
-- a relative residual above `RELATIVE_RESIDUAL_THRESHOLD` (`FALLBACK_RESIDUAL`): the reference
+- a quaternion whose norm is off by more than `spatial.QUATERNION_NORM_TOLERANCE`, an
+  inertia that is not clearly symmetric positive definite, a non-finite input, h or output
+  (`FALLBACK_INPUT`);
+- a scaled condition number that *may* exceed `distribution.ILL_CONDITIONED_THRESHOLD`
+  (`FALLBACK_CONDITION`): the bound used, (max Gershgorin row sum of the scaled M) · ‖L⁻¹‖_F²,
+  is ≥ the true condition number (‖A⁻¹‖₂ ≤ ‖L⁻¹‖₂² ≤ ‖L⁻¹‖_F²), so a request under it cannot
+  carry the reference's ``ill_conditioned`` warning;
+- a relative residual above `distribution.RELATIVE_RESIDUAL_THRESHOLD` (`FALLBACK_RESIDUAL`): the
+  reference
   refines such answers iteratively and may warn.
 
 Costs are diagonal in their cost frame (``weight`` or ``diagonal`` on the wire; a full
@@ -40,15 +42,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .batched import HAVE_NUMBA
-from .distribution import ILL_CONDITIONED_THRESHOLD, RELATIVE_RESIDUAL_THRESHOLD
-from .spatial import QUATERNION_NORM_TOLERANCE
-
-__all__ = [
-    "ILL_CONDITIONED_THRESHOLD",
-    "QUATERNION_NORM_TOLERANCE",
-    "RELATIVE_RESIDUAL_THRESHOLD",
-    "solve_packed",
-]
 
 Array = NDArray[np.float64]
 
