@@ -12,7 +12,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .core.distribution import Diagnostic, accuracy_diagnostics, solve_closed_form
+from .core.distribution import (
+    Diagnostic,
+    accuracy_diagnostics,
+    finite_cost,
+    solve_closed_form,
+)
 from .core.problem import AllocationProblem
 from .errors import InvalidRequest, SolverFailed
 from .solvers import (
@@ -24,6 +29,7 @@ from .solvers import (
     get_solver,
 )
 from .solvers.cross_check import CrossCheck, cross_check
+from .solvers.solve import solve_program
 
 Array = NDArray[np.float64]
 
@@ -150,33 +156,34 @@ def _cross_check_solver(name: str | None) -> str:
 
 
 FEASIBILITY_TOLERANCE = 1e-6
-"""A solver's φ is accepted only if max|B·φ − h| ≤ this · max(1, max|h|): garbage is caught."""
+"""A solver's φ is accepted only if max|B·φ − h| ≤ this · max|h|: garbage is caught."""
+
+
+def _size(vector: Array) -> float:
+    """max|v|, or 1 for a zero vector: the unit a relative tolerance is measured in."""
+    size = float(np.max(np.abs(vector), initial=0.0))
+    return size if size > 0.0 else 1.0
 
 
 def _verified_solution(
     problem: AllocationProblem, program: Any, names: list[str]
 ) -> tuple[str, Array, list[str]]:
-    """The first solver in `names` whose answer is finite and satisfies B·φ = h.
+    """The first solver in `names` whose answer is certified and satisfies B·φ = h.
 
-    A solver that raises, finds nothing, or returns an answer that fails the check is skipped
-    (its failure is returned, and named in the error if every one fails): never a wrong φ.
+    A solver that raises, finds nothing, or returns an answer that fails the certificate or
+    the check is skipped (its failure is returned, and named in the error if every one
+    fails): never a wrong φ.
     """
     h = problem.required_wrench
-    bound = FEASIBILITY_TOLERANCE * max(1.0, float(np.max(np.abs(h))))
+    unit = _size(h)
+    bound = FEASIBILITY_TOLERANCE * unit
     failures: list[str] = []
     for name in names:
-        try:
-            solution = get_solver(name).solve(program)
-        except Exception as exc:  # noqa: BLE001 — a backend that raises is a failed backend
-            failures.append(f"{name}: raised {type(exc).__name__}")
-            continue
+        solution = solve_program(program, name, variable_scale=unit)
         if not solution.found or solution.x is None:
             failures.append(f"{name}: {solution.status}")
             continue
-        x = np.asarray(solution.x, dtype=float)
-        if x.shape != (6 * problem.n_arms,) or not np.all(np.isfinite(x)):
-            failures.append(f"{name}: returned a malformed answer")
-            continue
+        x = solution.x
         residual = float(np.max(np.abs(problem.grasp @ x - h)))
         if residual > bound:
             failures.append(f"{name}: answer violates B·phi = h by {residual:.3g}")
@@ -212,7 +219,7 @@ def _allocate_by_solver(problem: AllocationProblem, options: SolveOptions) -> Al
     if options.cross_check:
         # The closed form is the independent answer for an unconstrained problem.
         diff = float(np.max(np.abs(phi - closed.phi)))
-        tolerance = cross_check_tolerance(name) * max(1.0, float(np.max(np.abs(closed.phi))))
+        tolerance = cross_check_tolerance(name) * _size(closed.phi)
         check = CrossCheck("closed_form", diff, tolerance, diff <= tolerance)
         status = "optimal" if check.agrees else "cross_check_failed"
     return Allocation(
@@ -220,7 +227,7 @@ def _allocate_by_solver(problem: AllocationProblem, options: SolveOptions) -> Al
         method=name,
         wrenches=wrenches,
         required_wrench=problem.required_wrench,
-        cost=float(phi @ problem.cost @ phi),
+        cost=finite_cost(float(phi @ problem.cost @ phi)),
         residual=residual,
         cross_check=check,
         distribution=closed.distribution if options.return_distribution else None,

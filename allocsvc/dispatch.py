@@ -37,6 +37,7 @@ batch took 2.2× as long with it. Nothing here creates reference cycles, so refe
 frees everything; the collector resumes when the last paused batch ends (`paused_gc`).
 """
 
+
 class _GcPause:
     """Pause the cyclic GC while any thread is inside (a count, so threads may overlap)."""
 

@@ -77,6 +77,20 @@ class Infeasible(AllocError):
     code = "infeasible"
 
 
+class OutOfRange(InvalidRequest):
+    """A request valid by the schema whose numbers take the answer out of float64's range.
+
+    Raised by the core without a path; the codec points it at the input to blame (`quantity`
+    says which intermediate left the range: ``required_wrench``, ``wrenches``, ``cost``
+    — the load's dynamics or the given h — or ``distribution`` — the arms' lever arms and
+    costs, through M = B C⁻¹ Bᵀ).
+    """
+
+    def __init__(self, message: str, quantity: str, path: str | None = None) -> None:
+        super().__init__(message, path)
+        self.quantity = quantity
+
+
 class SolverFailed(AllocError):
     """A numerical solver raised, returned no solution, or returned one that fails its checks."""
 

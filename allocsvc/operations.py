@@ -18,9 +18,9 @@ from .codec.decompose import handle_decompose
 from .codec.envelope import SCHEMA_VERSION, check_envelope, envelope
 from .codec.motion import decode_plan, encode_plan, handle_motion, run_plan
 from .codec.schemas import validator
-from .codec.solve import decode_solve, encode_solve
+from .codec.solve import decode_solve, encode_solve, locate_out_of_range
 from .codec.solve_lane import SOLVE_REQUEST_MAX_DEPTH, fast_solve_replies
-from .errors import Infeasible, SolverFailed, TooLarge
+from .errors import Infeasible, OutOfRange, SolverFailed, TooLarge
 from .solvers import available_solvers, default_cross_check_solver
 
 
@@ -89,7 +89,10 @@ def solve_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     _check_arm_count(item, context.caps)
     request = decode_solve(item, default_cross_check=context.single and context.cross_check_single)
     _check_deadline(item, context, "before solving")
-    allocation = allocate(request.problem, request.options)
+    try:
+        allocation = allocate(request.problem, request.options)
+    except OutOfRange as error:
+        raise locate_out_of_range(error, "required_wrench" in request.raw) from None
     _check_deadline(item, context, "while solving")
     if allocation.status == "infeasible" and request.options.strict:
         raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
@@ -112,7 +115,11 @@ def plan_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     """One ``plan`` request → its reply (hand motions plus nominal wrenches per sample)."""
     _check_arm_count(item, context.caps)
     request = decode_plan(item, default_cross_check=context.single and context.cross_check_single)
-    return encode_plan(request, run_plan(request))
+    try:
+        plan = run_plan(request)
+    except OutOfRange as error:
+        raise locate_out_of_range(error, given_h=False) from None
+    return encode_plan(request, plan)
 
 
 _validate_info = validator("info.request.schema.json")

@@ -10,8 +10,13 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def test_two_arm_box_example_prints_the_allocation() -> None:
-    result = subprocess.run([sys.executable, str(EXAMPLES / "two_arm_box.py")],
-                            capture_output=True, text=True, timeout=120, check=True)
+    result = subprocess.run(
+        [sys.executable, str(EXAMPLES / "two_arm_box.py")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
     lines = result.stdout.splitlines()
     assert lines[0].startswith("left force [N] [ 0.     0.    80.953]")
     assert lines[1].startswith("right force [N] [ 0.     0.    42.767]")
@@ -23,7 +28,10 @@ def test_two_arm_box_example_prints_the_allocation() -> None:
 def test_readme_cli_example_is_the_real_output() -> None:
     result = subprocess.run(
         [sys.executable, "-m", "allocsvc.cli", "solve", str(EXAMPLES / "box.json")],
-        capture_output=True, text=True, timeout=120, check=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
     )
     readme = (EXAMPLES.parent / "README.md").read_text(encoding="utf-8")
     assert "$ allocsvc solve examples/box.json\n" + result.stdout in readme

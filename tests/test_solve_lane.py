@@ -157,7 +157,7 @@ def test_packed_kernel_satisfies_the_equality_and_matches_eq_24b() -> None:
     h = rng.normal(size=(k, 6)) * 20
     loads[:, packed.LOAD_REQUIRED_WRENCH : packed.LOAD_REQUIRED_WRENCH + 6] = h
     arms = np.zeros((k * n, packed.ARM_FIELDS))
-    arms[:, : 3] = rng.normal(size=(k * n, 3)) * 0.5
+    arms[:, :3] = rng.normal(size=(k * n, 3)) * 0.5
     arms[:, packed.ARM_QUATERNION + 3] = 1.0
     arms[:, packed.ARM_COST : packed.ARM_COST + 6] = rng.uniform(0.2, 5.0, size=(k * n, 6))
     wrenches, summary = packed.solve_packed(loads, arms, np.arange(0, k * n + 1, n))
@@ -168,7 +168,9 @@ def test_packed_kernel_satisfies_the_equality_and_matches_eq_24b() -> None:
         blocks = grasp_blocks(arms[rows, :3], com)
         costs = np.stack([np.diag(c) for c in arms[rows, packed.ARM_COST : packed.ARM_COST + 6]])
         problem = AllocationProblem(
-            grasp_blocks=blocks, cost_blocks=costs, required_wrench=h[index],
+            grasp_blocks=blocks,
+            cost_blocks=costs,
+            required_wrench=h[index],
             arm_names=tuple(f"a{i}" for i in range(n)),
         )
         reference = solve_closed_form(problem)

@@ -11,7 +11,7 @@ import numpy as np
 from ..allocate import Allocation, SolveOptions
 from ..core.load import STANDARD_GRAVITY_IN_TASK, required_wrench
 from ..core.problem import AllocationProblem
-from ..errors import InvalidRequest
+from ..errors import InvalidRequest, OutOfRange
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
 from .envelope import check_envelope, envelope
@@ -78,6 +78,21 @@ def decode_solve(request: Any, default_cross_check: bool) -> SolveRequest:
     return SolveRequest(
         problem, _decode_options(request.get("options") or {}, default_cross_check), request
     )
+
+
+def locate_out_of_range(error: OutOfRange, given_h: bool) -> OutOfRange:
+    """Point an `OutOfRange` from the core at the request field to blame.
+
+    The distribution D depends on the arms only (lever arms and costs, through M); the
+    wrenches and their cost on h as well — the load's dynamics, or ``required_wrench`` when the
+    request gives h itself.
+    """
+    if error.path is None:
+        if error.quantity == "distribution":
+            error.path = "/arms"
+        else:
+            error.path = "/required_wrench" if given_h else "/load"
+    return error
 
 
 def _decode_limits(request: dict[str, Any], geometry: Any) -> tuple[Any, ...] | None:

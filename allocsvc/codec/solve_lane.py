@@ -70,8 +70,16 @@ _FRAME_CODES = {
     "grapple": packed.COST_FRAME_GRAPPLE,
 }
 _LANE_OPTIONS = frozenset(
-    {"method", "solver", "cross_check_solver", "cross_check", "strict", "on_infeasible",
-     "deadline_ms", "return_distribution"}
+    {
+        "method",
+        "solver",
+        "cross_check_solver",
+        "cross_check",
+        "strict",
+        "on_infeasible",
+        "deadline_ms",
+        "return_distribution",
+    }
 )
 _is_valid_solve = compiled("solve.request.schema.json").is_valid
 
@@ -268,9 +276,7 @@ def _cross_check(
     rotations = outputs[:, packed.OUT_COST_ROTATION : packed.OUT_COST_ROTATION + 9]
     diagonals = arms[:, packed.ARM_COST : packed.ARM_COST + 6]
     problem = AllocationProblem(
-        grasp_blocks=grasp_blocks(
-            outputs[:, packed.OUT_LEVER : packed.OUT_LEVER + 3], np.zeros(3)
-        ),
+        grasp_blocks=grasp_blocks(outputs[:, packed.OUT_LEVER : packed.OUT_LEVER + 3], np.zeros(3)),
         cost_blocks=np.stack(
             [
                 cost_in_task(np.diag(diagonal), rotation.reshape(3, 3))

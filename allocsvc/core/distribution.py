@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import SolverFailed
+from ..errors import OutOfRange
 from .problem import AllocationProblem
 
 Array = NDArray[np.float64]
@@ -102,23 +102,77 @@ def _blocks_and_m(grasp_blocks: Array, cost_blocks: Array) -> tuple[Array, Array
             # D_i = X_i M⁻¹ <=> M D_iᵀ = X_iᵀ (M symmetric): one factorisation, n right-hand sides.
             d_blocks = np.swapaxes(np.linalg.solve(m, np.swapaxes(cinv_bt, 1, 2)), 1, 2)
     except np.linalg.LinAlgError:
-        raise SolverFailed(
-            "closed form: M = B C^-1 B^T is numerically singular (costs or lever arms out of "
-            "floating-point range)"
+        raise OutOfRange(
+            "M = B C^-1 B^T is numerically singular: the lever arms or the costs are out of "
+            "floating-point range",
+            "distribution",
         ) from None
-    if not np.all(np.isfinite(d_blocks)):
-        raise SolverFailed(
-            "closed form: the distribution D is not finite (costs or lever arms out of "
-            "floating-point range)"
+    if not (np.all(np.isfinite(d_blocks)) and np.all(np.isfinite(m))):
+        raise OutOfRange(
+            "the distribution D is not finite: the lever arms or the costs are out of "
+            "floating-point range",
+            "distribution",
         )
     return d_blocks, m
 
 
 def scaled_condition_number(m: Array) -> float:
-    """Condition number of S·M·S with S = diag(M)^-½ (see `ILL_CONDITIONED_THRESHOLD`)."""
-    s = 1.0 / np.sqrt(np.diag(m))
-    eig = np.linalg.eigvalsh(m * s[:, None] * s[None, :])
-    return float(eig[-1] / eig[0]) if eig[0] > 0 else float("inf")
+    """Condition number of S·M·S with S = diag(M)^-½ (see `ILL_CONDITIONED_THRESHOLD`).
+
+    Raises
+    ------
+    OutOfRange
+        If M is not finite, or numerically singular (the scaled matrix has an eigenvalue at or
+        below round-off of the largest): then D = C⁻¹BᵀM⁻¹ has no correct digit to offer.
+    """
+    diagonal = np.diag(m)
+    if not (np.all(np.isfinite(m)) and np.all(diagonal > 0.0)):
+        raise OutOfRange(
+            "M = B C^-1 B^T is not finite: the lever arms or the costs are out of "
+            "floating-point range",
+            "distribution",
+        )
+    s = 1.0 / np.sqrt(diagonal)
+    try:
+        eig = np.linalg.eigvalsh(m * s[:, None] * s[None, :])
+    except np.linalg.LinAlgError:
+        eig = np.zeros(1)
+    if not (np.all(np.isfinite(eig)) and eig[0] > eig[-1] * np.finfo(float).eps):
+        raise OutOfRange(
+            "M = B C^-1 B^T is numerically singular: the lever arms or the costs span more "
+            "than floating-point precision",
+            "distribution",
+        )
+    return float(eig[-1] / eig[0])
+
+
+def wrench_scale(h: Array, phi: Array | None = None) -> float:
+    """max(max|h|, max|φ|) [N or N m], 1 when both are zero: the unit relative residuals use.
+
+    No absolute floor: a residual of 1e-10 N is round-off on a 10 N task and a 100 % error on
+    a 1e-10 N one.
+    """
+    scale = float(np.max(np.abs(h), initial=0.0))
+    if phi is not None:
+        scale = max(scale, float(np.max(np.abs(phi), initial=0.0)))
+    return scale if scale > 0.0 else 1.0
+
+
+def finite_cost(cost: float) -> float:
+    """`cost` if finite.
+
+    Raises
+    ------
+    OutOfRange
+        If φᵀCφ overflows (the wrenches are finite but their cost is not representable).
+    """
+    if not np.isfinite(cost):
+        raise OutOfRange(
+            "the cost phi^T C phi overflows the floating-point range: the required wrench and "
+            "the costs are too large together; state them in other units",
+            "cost",
+        )
+    return float(cost)
 
 
 def solve_closed_form(problem: AllocationProblem) -> ClosedFormAllocation:
@@ -137,16 +191,16 @@ def solve_closed_form(problem: AllocationProblem) -> ClosedFormAllocation:
         wrenches = squeeze + d_blocks @ (h - np.einsum("nij,nj->i", b_blocks, squeeze))
     net = np.einsum("nij,nj->i", b_blocks, wrenches)
     if not (np.all(np.isfinite(wrenches)) and np.all(np.isfinite(net))):
-        raise SolverFailed("closed form: wrenches overflow the floating-point range")
+        raise OutOfRange("the wrenches overflow the floating-point range", "wrenches")
     residual = float(np.max(np.abs(net - h)))
-    if residual > RELATIVE_RESIDUAL_THRESHOLD * max(1.0, float(np.max(np.abs(h)))):
+    if residual > RELATIVE_RESIDUAL_THRESHOLD * wrench_scale(h, wrenches):
         # Ill-conditioned M: iterative refinement φ ← φ + D·(h − B·φ) recovers digits lost in
         # the solve; stays in h + null B since B·D = I up to the same round-off.
         for _ in range(REFINEMENT_STEPS):
             wrenches = wrenches + d_blocks @ (h - net)
             net = np.einsum("nij,nj->i", b_blocks, wrenches)
             residual = float(np.max(np.abs(net - h)))
-    cost = float(np.einsum("ni,nij,nj->", wrenches, problem.cost_blocks, wrenches))
+    cost = finite_cost(float(np.einsum("ni,nij,nj->", wrenches, problem.cost_blocks, wrenches)))
     cond = scaled_condition_number(m)
     return ClosedFormAllocation(
         wrenches=wrenches,
@@ -162,7 +216,7 @@ def accuracy_diagnostics(
     residual: float, h: Array, condition_number: float
 ) -> tuple[Diagnostic, ...]:
     """Warnings owed to an answer: ill-conditioning, or a residual too large for its h."""
-    relative = residual / max(1.0, float(np.max(np.abs(h))))
+    relative = residual / wrench_scale(h)
     if condition_number > ILL_CONDITIONED_THRESHOLD or relative > RELATIVE_RESIDUAL_THRESHOLD:
         return (
             Diagnostic(

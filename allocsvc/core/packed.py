@@ -164,9 +164,7 @@ def warming() -> bool:
     return _warming.locked()
 
 
-def solve_packed(
-    loads: Array, arms: Array, arm_start: NDArray[np.int64]
-) -> tuple[Array, Array]:
+def solve_packed(loads: Array, arms: Array, arm_start: NDArray[np.int64]) -> tuple[Array, Array]:
     """Solve K packed requests.
 
     Parameters

@@ -22,17 +22,19 @@ and ``unallocated_wrench`` = h − Bφ, and ``strict`` still turns it into an er
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
 from ..allocate import Allocation, SolveOptions
-from ..core.distribution import Diagnostic, accuracy_diagnostics
+from ..core.distribution import Diagnostic, accuracy_diagnostics, finite_cost
 from ..core.problem import AllocationProblem
 from ..errors import InvalidRequest, SolverFailed
-from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
 from ..solvers.quadratic_program import QuadraticProgram
-from ..solvers.solution import QPSolution
+from ..solvers.scaling import variable_scale_at
+from ..solvers.solve import solve_program
 from ..solvers.tolerances import REMAINDER_CROSS_CHECK_TOLERANCE, limits_cross_check_tolerance
 from .constraints import violation_of
 from .formulation import linear_cost, with_request
@@ -100,30 +102,34 @@ def allocate_with_limits(
     phi: Array | None = None
     slacks: Array | None = None
     method = "closed_form"
+    closed = prepared.closed_form(h, problem.internal_wrench).reshape(-1)
+    # The size of the unconstrained optimum: the unit of the tolerances, and (through the cost
+    # there) the unit the solvers' programs are scaled to.
+    unit = scale_of(h, closed)
+    solver_unit = variable_scale_at(program, closed) or unit
     if options.method == "auto":
-        closed = prepared.closed_form(h, problem.internal_wrench).reshape(-1)
         closed_slacks = constraints.all_slacks(closed)
-        if violation_of(closed_slacks) <= FAST_PATH_TOLERANCE * scale_of(h, closed):
+        if violation_of(closed_slacks) <= FAST_PATH_TOLERANCE * unit:
             phi, slacks = closed, closed_slacks
 
     closest: ClosestWrench | None = None
     failures: list[str] = []
     if phi is None:
-        phi, method = _first_good(prepared, program, h, chain[:1], failures)
+        phi, method = _first_good(prepared, program, h, solver_unit, chain[:1], failures)
     if phi is None:
         # A solver that claimed success with a bad answer does not certify anything either.
         stage1 = stage1_solvers(prepared, conic_chain())
         independent = [
             s for s in stage1 if not any(f.startswith(s + ": claimed") for f in failures)
         ]
-        closest = closest_wrench(prepared, h, q, independent or stage1, chain)
+        closest = closest_wrench(prepared, h, q, independent or stage1, chain, solver_unit)
         if closest.feasible(h):
             if options.solver is not None:
                 raise SolverFailed(
                     f"solver {options.solver!r} found no answer that satisfies the limits and "
                     f"B phi = h, although one exists ({'; '.join(failures)})"
                 )
-            phi, method = _first_good(prepared, program, h, chain[1:], failures)
+            phi, method = _first_good(prepared, program, h, solver_unit, chain[1:], failures)
             if phi is None and closest.phi is not None and closest.phi_solver is not None:
                 if check_answer(constraints, prepared.grasp, h, closest.phi).ok:
                     phi, method = closest.phi, closest.phi_solver
@@ -142,7 +148,9 @@ def allocate_with_limits(
     if phi is not None:
         allocation = _optimal(problem, prepared, h, phi, slacks, method, diagnostics, options)
         if options.cross_check:
-            allocation = _cross_check_optimal(allocation, program, needs_cones, options)
+            allocation = _cross_check_optimal(
+                allocation, program, h, solver_unit, needs_cones, options
+            )
         return allocation
     assert closest is not None
     allocation = _infeasible(problem, prepared, h, closest, chain, diagnostics, options)
@@ -155,12 +163,16 @@ def _first_good(
     prepared: PreparedProblem,
     program: QuadraticProgram,
     h: Array,
+    unit: float,
     solvers: list[str],
     failures: list[str],
 ) -> tuple[Array | None, str]:
-    """The first solver's answer that passes the checks (polished if need be), and its name."""
+    """The first solver's answer that passes the checks (polished if need be), and its name.
+
+    `unit` is the variable scale the program is solved in [N or N m] (`solve_program`).
+    """
     for name in solvers:
-        solution = solve_safely(prepared, "allocation", name, program)
+        solution = solve_safely(prepared, "allocation", name, program, unit)
         if solution.x is None:
             failures.append(f"{name}: {solution.status}")
             continue
@@ -204,7 +216,7 @@ def _optimal(
         method=method,
         wrenches=phi.reshape(-1, 6).copy(),
         required_wrench=problem.required_wrench,
-        cost=float(phi @ prepared.cost @ phi),
+        cost=finite_cost(float(phi @ prepared.cost @ phi)),
         residual=residual,
         distribution=prepared.distribution_blocks.reshape(-1, 6)
         if options.return_distribution
@@ -244,7 +256,7 @@ def _infeasible(
         Diagnostic(
             "infeasible",
             "no phi satisfies B phi = h within the limits; the closest achievable net wrench "
-            f"misses h by {float(np.linalg.norm(closest.remainder)):.6g} (2-norm, N and N m)"
+            f"misses h by {math.hypot(*closest.remainder):.6g} (2-norm, N and N m)"
             + (f"; binding there: {binding}" if binding else ""),
         )
     )
@@ -264,7 +276,7 @@ def _infeasible(
         method=closest.phi_solver or chain[0],
         wrenches=phi.reshape(-1, 6).copy(),
         required_wrench=problem.required_wrench,
-        cost=float(phi @ prepared.cost @ phi),
+        cost=finite_cost(float(phi @ prepared.cost @ phi)),
         residual=float(np.max(np.abs(closest.remainder))),
         diagnostics=tuple(diagnostics),
         active_limits=active,
@@ -280,17 +292,20 @@ def _with_check(allocation: Allocation, check: CrossCheck) -> Allocation:
 
 
 def _cross_check_optimal(
-    allocation: Allocation, program: QuadraticProgram, needs_cones: bool, options: SolveOptions
+    allocation: Allocation,
+    program: QuadraticProgram,
+    h: Array,
+    solver_unit: float,
+    needs_cones: bool,
+    options: SolveOptions,
 ) -> Allocation:
     """Re-solve the same program with a second solver (uncached: independent) and compare φ."""
     assert allocation.wrenches is not None
     phi = allocation.wrenches.reshape(-1)
     name = cross_check_solver(needs_cones, allocation.method, options.cross_check_solver)
-    try:
-        solution = get_solver(name).solve(program)  # uncached: an independent re-solve
-    except Exception:  # noqa: BLE001 — a crashing check solver is a failed check
-        solution = QPSolution(name, None, False, "raised", 0.0)
-    tolerance = _tolerance(allocation.method, name) * max(1.0, float(np.max(np.abs(phi))))
+    # Uncached: an independent re-solve (scaled and certified like every solve).
+    solution = solve_program(program, name, variable_scale=solver_unit)
+    tolerance = _tolerance(allocation.method, name) * scale_of(h, phi)
     if solution.x is None:
         return _with_check(allocation, CrossCheck(name, float("nan"), tolerance, False))
     diff = float(np.max(np.abs(solution.x - phi)))

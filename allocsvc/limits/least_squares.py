@@ -92,6 +92,7 @@ def closest_wrench(
     q: Array,
     stage1: Sequence[str],
     stage2: Sequence[str],
+    unit: float | None = None,
 ) -> ClosestWrench:
     """Stages 1 and 2 for required wrench h [N, N m] and linear cost q = −2Cφ_int.
 
@@ -108,20 +109,23 @@ def closest_wrench(
         (linear limits only), any other name the SOCP form, so it must take cones.
     stage2
         Solvers for stage 2 (cones only if the limits have them), tried in order.
+    unit
+        The variable scale of the programs [N or N m]; default max|h|.
     """
     constraints = prepared.constraints
     grasp = prepared.grasp
     size = grasp.shape[1]
+    unit = unit or scale_of(h)
     attempts: list[str] = []
     phi1: Array | None = None
     used: str | None = None
     for name in stage1:
         if name == EXACT_STAGE1 and not prepared.needs_cones:
             program = closest_wrench_qp(grasp, constraints, h)
-            solution = solve_safely(prepared, "closest_qp", name, program)
+            solution = solve_safely(prepared, "closest_qp", name, program, unit)
         else:
             program = closest_wrench_program(grasp, constraints, h)
-            solution = solve_safely(prepared, "closest_socp", name, program)
+            solution = solve_safely(prepared, "closest_socp", name, program, unit)
         if solution.infeasible:
             attempts.append(f"{name}: {solution.status}")
             return ClosestWrench(None, None, name, None, False, True, tuple(attempts))
@@ -137,7 +141,7 @@ def closest_wrench(
     band = (EXACT_BAND if used == EXACT_STAGE1 else BAND) * scale_of(h)
     program2 = cheapest_closest_program(prepared.template, q, grasp, target, band)
     for name in stage2:
-        solution = solve_safely(prepared, "cheapest", name, program2)
+        solution = solve_safely(prepared, "cheapest", name, program2, unit)
         if solution.x is not None:
             check = check_answer(constraints, grasp, h, solution.x, target=target)
             if check.ok:

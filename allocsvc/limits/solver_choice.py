@@ -10,12 +10,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from ..errors import InvalidRequest
 from ..solvers import SOLVERS, get_solver
 from ..solvers.quadratic_program import QuadraticProgram
 from ..solvers.solution import QPSolution
+from ..solvers.solve import solve_program
 
 if TYPE_CHECKING:
     from .stream_cache import PreparedProblem
@@ -101,23 +100,27 @@ def cross_check_solver(needs_cones: bool, primary: str, requested: str | None) -
 
 
 def solve_safely(
-    prepared: PreparedProblem, kind: str, solver: str, program: QuadraticProgram
+    prepared: PreparedProblem,
+    kind: str,
+    solver: str,
+    program: QuadraticProgram,
+    variable_scale: float | None = None,
 ) -> QPSolution:
     """Solve with the cached session of `solver` if it has one, else its registry backend.
 
-    Never raises for a solver's fault: an exception, or an answer of the wrong shape or with
-    non-finite entries, comes back as a failed `QPSolution` (a native binding that crashes
-    must not take the service down, nor pass garbage on to the checks).
+    Through `solve_program`: the program is scaled before the solver sees it (sessions are set
+    up on scaled programs, whose matrices do not depend on h) and the answer is certified.
+    Never raises for a solver's fault: an exception, an answer of the wrong shape, with
+    non-finite entries or without a certificate comes back as a failed `QPSolution`.
+
+    Parameters
+    ----------
+    variable_scale
+        Expected magnitude of the answer [N or N m] (see `solve_program`).
     """
-    try:
-        solution = prepared.solve(kind, solver, program)
-        if solution is None:
-            solution = get_solver(solver).solve(program)
-    except Exception as exc:  # noqa: BLE001 — any backend failure is a failed solve
-        return QPSolution(solver, None, False, f"raised {type(exc).__name__}", 0.0)
-    x = solution.x
-    if x is not None:
-        x = np.asarray(x, dtype=float)
-        if x.shape != (program.P.shape[0],) or not np.all(np.isfinite(x)):
-            return QPSolution(solver, None, False, "malformed answer", solution.solve_time_s)
-    return solution
+
+    def run(scaled: QuadraticProgram) -> QPSolution:
+        solution = prepared.solve(kind, solver, scaled)
+        return get_solver(solver).solve(scaled) if solution is None else solution
+
+    return solve_program(program, solver, variable_scale=variable_scale, run=run)

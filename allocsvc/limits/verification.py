@@ -2,7 +2,8 @@
 
 A solver's word is not enough: an answer is returned only after `check_answer` has measured its
 limit slacks and its residual itself. All tolerances are relative to the problem's scale
-s = max(1, max|h|, max|φ|) [N or N m], so they mean the same for a 1 N and a 1 kN task.
+s = max(max|h|, max|φ|) [N or N m] (1 when both are zero), so they mean the same for a 1 mN
+and a 1 MN task: there is no absolute floor that would make them loose for small loads.
 """
 
 from __future__ import annotations
@@ -46,12 +47,12 @@ POLISH_THRESHOLD = 1e-12
 
 
 def scale_of(h: Array, phi: Array | None = None) -> float:
-    """s = max(1, max|h|, max|φ|) [N or N m]."""
+    """s = max(max|h|, max|φ|) [N or N m]; 1 when both are zero (nothing sets a unit then)."""
     # ndarray.max() rather than np.max(): this runs several times per request.
-    s = max(1.0, float(np.abs(h).max())) if h.size else 1.0
+    s = float(np.abs(h).max()) if h.size else 0.0
     if phi is not None and phi.size:
         s = max(s, float(np.abs(phi).max()))
-    return s
+    return s if s > 0.0 else 1.0
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,7 @@ class Check:
     limits_ok
         violation ≤ LIMIT_TOLERANCE · s.
     residual_ok
-        residual ≤ RESIDUAL_TOLERANCE · max(1, max|h|).
+        residual ≤ RESIDUAL_TOLERANCE · scale_of(h).
     """
 
     violation: float

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from scipy import sparse
 
 from .quadratic_program import QuadraticProgram
-from .solution import QPSolution
+from .solution import Duals, QPSolution
 from .tolerances import SOLVER_SETTINGS
 
 Array = NDArray[np.float64]
@@ -128,10 +128,45 @@ def conic_layout(program: QuadraticProgram) -> ConicLayout:
     )
 
 
-def _solution(result: object, elapsed: float) -> QPSolution:
+def conic_duals(program: QuadraticProgram, z: Array) -> Duals:
+    """Clarabel's z (one per row of `conic_layout`'s A) in the common convention.
+
+    Clarabel's stationarity is P x + q + Aᵀ z = 0 with z in the dual cones: the zero-cone rows
+    give y, the nonnegative rows G's z and the bounds (−I rows for lb, I rows for ub), and each
+    cone's rows −[aᵀ; M] its u directly.
+    """
+    n = program.P.shape[0]
+    k = 0
+    equality = inequality = bounds = None
+    if program.A is not None and program.b is not None and program.A.shape[0] > 0:
+        equality = z[: program.A.shape[0]]
+        k = program.A.shape[0]
+    if program.G is not None and program.h is not None:
+        inequality = z[k : k + program.G.shape[0]]
+        k += program.G.shape[0]
+    if program.lb is not None or program.ub is not None:
+        bounds = np.zeros(n)
+        if program.lb is not None:
+            finite = np.isfinite(program.lb)
+            bounds[finite] -= z[k : k + int(finite.sum())]
+            k += int(finite.sum())
+        if program.ub is not None:
+            finite = np.isfinite(program.ub)
+            bounds[finite] += z[k : k + int(finite.sum())]
+            k += int(finite.sum())
+    cones = []
+    for cone in program.cones:
+        size = cone.matrix.shape[0] + 1
+        cones.append(z[k : k + size])
+        k += size
+    return Duals(equality=equality, inequality=inequality, bounds=bounds, cones=tuple(cones))
+
+
+def _solution(program: QuadraticProgram, result: object, elapsed: float) -> QPSolution:
     status = str(getattr(result, "status", "Unsolved"))
     x = np.asarray(getattr(result, "x", []), dtype=float)
     found = status in _FOUND and x.size > 0 and bool(np.all(np.isfinite(x)))
+    z = np.asarray(getattr(result, "z", []), dtype=float)
     return QPSolution(
         NAME,
         x if found else None,
@@ -139,6 +174,7 @@ def _solution(result: object, elapsed: float) -> QPSolution:
         status,
         elapsed,
         infeasible=status in _INFEASIBLE,
+        duals=conic_duals(program, z) if found else None,
     )
 
 
@@ -184,7 +220,7 @@ class ClarabelSession:
             return QPSolution(
                 NAME, None, False, f"raised {type(exc).__name__}", time.perf_counter() - start
             )
-        return _solution(result, time.perf_counter() - start)
+        return _solution(program, result, time.perf_counter() - start)
 
 
 @dataclass
@@ -207,4 +243,4 @@ class ClarabelBackend:
             return QPSolution(
                 self.name, None, False, f"raised {type(exc).__name__}", time.perf_counter() - start
             )
-        return _solution(result, time.perf_counter() - start)
+        return _solution(program, result, time.perf_counter() - start)

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import get_solver
 from .quadratic_program import QuadraticProgram
+from .solve import solve_program
 from .tolerances import cross_check_tolerance
 
 Array = NDArray[np.float64]
@@ -25,7 +25,7 @@ class CrossCheck:
     max_abs_diff
         max|φ_solver − φ| [N or N m]; NaN when the solver found nothing.
     tolerance
-        The absolute tolerance applied: tol(solver) · max(1, max|φ|).
+        The absolute tolerance applied: tol(solver) · max|φ| (tol(solver) when φ = 0).
     agrees
         Whether max_abs_diff ≤ tolerance (False when the solver failed).
     """
@@ -37,9 +37,15 @@ class CrossCheck:
 
 
 def cross_check(program: QuadraticProgram, phi: Array, solver: str) -> CrossCheck:
-    """Solve `program` with `solver` and compare its answer with `phi`."""
-    solution = get_solver(solver).solve(program)
-    tolerance = cross_check_tolerance(solver) * max(1.0, float(np.max(np.abs(phi), initial=0.0)))
+    """Solve `program` with `solver` (scaled and certified) and compare its answer with `phi`.
+
+    The tolerance is relative to the size of the answer with no absolute floor, so it means
+    the same at every scale.
+    """
+    size = float(np.max(np.abs(phi), initial=0.0))
+    unit = size if size > 0.0 else 1.0
+    solution = solve_program(program, solver, variable_scale=unit)
+    tolerance = cross_check_tolerance(solver) * unit
     if not solution.found or solution.x is None:
         return CrossCheck(solver, float("nan"), tolerance, False)
     diff = float(np.max(np.abs(solution.x - phi), initial=0.0))

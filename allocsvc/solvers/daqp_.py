@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .quadratic_program import QuadraticProgram
-from .solution import QPSolution
+from .solution import Duals, QPSolution
 
 Array = NDArray[np.float64]
 
@@ -92,7 +92,7 @@ class DaqpSession:
             upper[k:] = program.h
             lower[k:] = -DAQP_INFINITY
         try:
-            x, _, exitflag, _ = daqp.solve(
+            x, _, exitflag, info = daqp.solve(
                 self._H,
                 np.asarray(program.q, float),
                 self._A,
@@ -115,6 +115,20 @@ class DaqpSession:
             f"exitflag {exitflag}",
             elapsed,
             infeasible=exitflag == -1,
+            duals=self._duals(info) if found else None,
+        )
+
+    def _duals(self, info: object) -> Duals | None:
+        """DAQP's λ (bounds first, then the rows; > 0 on an upper, < 0 on a lower side)."""
+        lam = info.get("lam") if isinstance(info, dict) else None
+        if lam is None:
+            return None
+        lam = np.asarray(lam, dtype=float)
+        k, n_eq = self.n_bounds, self.n_eq
+        return Duals(
+            equality=lam[k : k + n_eq] if n_eq else None,
+            inequality=lam[k + n_eq :] if self.n_in else None,
+            bounds=lam[:k] if k else None,
         )
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import qpsolvers
 
 from .quadratic_program import QuadraticProgram
-from .solution import QPSolution
+from .solution import Duals, QPSolution
 from .tolerances import SOLVER_SETTINGS
 
 SPARSE_SOLVERS = frozenset(qpsolvers.sparse_solvers)
@@ -57,7 +57,22 @@ class QpsolversBackend:
         x = solution.x
         found = bool(solution.found) and x is not None and bool(np.all(np.isfinite(x)))
         status = "solved" if found else "not_found"
-        return QPSolution(self.name, np.asarray(x) if found else None, found, status, elapsed)
+        duals = Duals(
+            equality=_vector(solution.y),
+            inequality=_vector(solution.z),
+            bounds=_vector(solution.z_box),
+        )
+        return QPSolution(
+            self.name, np.asarray(x) if found else None, found, status, elapsed, duals=duals
+        )
+
+
+def _vector(value: object) -> np.ndarray | None:
+    """qpsolvers' multipliers as a float vector (None when the backend gave none)."""
+    if value is None:
+        return None
+    array = np.asarray(value, dtype=float).reshape(-1)
+    return array if array.size else None
 
 
 def available() -> list[str]:

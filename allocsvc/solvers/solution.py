@@ -1,13 +1,43 @@
-"""One result type for every backend."""
+"""One result type for every backend, with the dual multipliers its certificate is built from."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Duals:
+    """Lagrange multipliers of a `QuadraticProgram`, in one convention for every backend.
+
+    With them the stationarity condition of the program reads
+
+        P x + q + Aᵀ y + Gᵀ z + z_bounds − Σ_k (a_k u_k,0 + M_kᵀ u_k,1:) = 0,
+
+    where u_k is the multiplier of cone k, ‖M_k x + c_k‖ ≤ a_kᵀ x + d_k (the cone's slack is
+    (a_kᵀx + d_k, M_k x + c_k) ∈ SOC; its multiplier lies in the same, self-dual, cone).
+
+    Attributes
+    ----------
+    equality
+        y, one per row of A (the certificate re-fits these: their sign convention differs).
+    inequality
+        z ≥ 0, one per row of G.
+    bounds
+        Signed box multipliers, one per variable: > 0 on an active upper bound, < 0 on an
+        active lower bound (qpsolvers' ``z_box``).
+    cones
+        u_k per cone, each of length 1 + rows of M_k.
+    """
+
+    equality: Array | None = None
+    inequality: Array | None = None
+    bounds: Array | None = None
+    cones: tuple[Array, ...] = field(default=())
 
 
 @dataclass(frozen=True)
@@ -21,11 +51,18 @@ class QPSolution:
     x
         The primal solution, or None when none was found.
     found
-        True only when the backend reports success *and* returned finite numbers.
+        True only when the backend reports success *and* returned finite numbers (and, once
+        through `solvers.solve_program`, when its optimality certificate holds).
     status
         The backend's own status word, for messages.
     solve_time_s
         Wall time of the backend call [s].
+    infeasible
+        The backend certified that no x satisfies the constraints.
+    duals
+        The multipliers, when the backend reports them (`solve_program` needs them to certify).
+    certificate
+        The optimality certificate `solve_program` measured, if it ran one.
     """
 
     solver: str
@@ -34,3 +71,5 @@ class QPSolution:
     status: str
     solve_time_s: float
     infeasible: bool = False
+    duals: Duals | None = None
+    certificate: object | None = None

@@ -84,3 +84,28 @@ def limits_cross_check_tolerance(solver: str) -> float:
 def cross_check_tolerance(solver: str) -> float:
     """Relative tolerance (see module doc) the named backend meets."""
     return CROSS_CHECK_TOLERANCE.get(solver, DEFAULT_TOLERANCE)
+
+
+CERTIFICATE_TOLERANCE: dict[str, float] = {
+    # The optimality certificate (solvers/certificate.py), measured on the scaled program: primal
+    # infeasibility, stationarity and gap, each relative. Active-set solvers return exact
+    # multipliers; interior-point and splitting methods stop at their own tolerances.
+    "daqp": 1e-9,
+    "quadprog": 1e-9,
+    "proxqp": 1e-7,
+    "piqp": 1e-7,
+    "clarabel": 1e-6,
+    "clarabel_socp": 1e-8,
+    "osqp": 1e-6,
+    "highs": 1e-6,
+    "cvxpy": 1e-6,
+    "scs": 1e-4,
+}
+
+DEFAULT_CERTIFICATE_TOLERANCE = 1e-6
+"""For a backend that is not in the table."""
+
+
+def certificate_tolerance(solver: str) -> float:
+    """Relative KKT tolerance the named backend's certified answers meet."""
+    return CERTIFICATE_TOLERANCE.get(solver, DEFAULT_CERTIFICATE_TOLERANCE)

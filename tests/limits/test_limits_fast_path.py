@@ -16,7 +16,7 @@ import pytest
 from allocsvc.allocate import SolveOptions
 from allocsvc.core.distribution import solve_closed_form
 from allocsvc.core.problem import AllocationProblem
-from allocsvc.limits import ArmLimits, FrictionLimits, allocate_with_limits
+from allocsvc.limits import ArmLimits, FrictionLimits, allocate_with_limits, solver_choice
 from allocsvc.limits import allocate as limits_allocate
 from allocsvc.limits.stream_cache import PreparedProblem
 
@@ -85,7 +85,8 @@ def test_fast_path_iff_the_closed_form_satisfies_every_limit(
         assert satisfied == (not violate)
         with monkeypatch.context() as patch:
             if satisfied:
-                patch.setattr(limits_allocate, "get_solver", NoSolver())
+                patch.setattr(limits_allocate, "solve_program", NoSolver())
+                patch.setattr(solver_choice, "solve_program", NoSolver())
                 patch.setattr(PreparedProblem, "solve", NoSolver())
             allocation = allocate_with_limits(problem)
         assert allocation.status == "optimal"

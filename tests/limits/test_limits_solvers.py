@@ -22,6 +22,7 @@ from allocsvc.dispatch import handle_payload
 from allocsvc.errors import InvalidRequest, SolverFailed
 from allocsvc.limits import allocate_with_limits
 from allocsvc.limits.solver_choice import solver_chain
+from allocsvc.limits.verification import scale_of
 from allocsvc.operations import OperationContext
 from allocsvc.solvers import SOLVERS, available_solvers
 from allocsvc.solvers.quadratic_program import QuadraticProgram, SecondOrderCone
@@ -90,7 +91,7 @@ def test_cross_check_agrees_with_the_stated_tolerance(kind: str) -> None:
     expected = max(
         limits_cross_check_tolerance(check.solver),
         limits_cross_check_tolerance(allocation.method),
-    ) * max(1.0, float(np.max(np.abs(allocation.wrenches))))
+    ) * scale_of(problem.required_wrench, allocation.wrenches.reshape(-1))
     assert check.tolerance == pytest.approx(expected)
 
 

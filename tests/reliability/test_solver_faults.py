@@ -78,7 +78,8 @@ def test_only_garbage_available_is_solver_failed(monkeypatch: pytest.MonkeyPatch
     problem = random_problem(np.random.default_rng(1), 3)
     with pytest.raises(SolverFailed) as info:
         allocate(problem, SolveOptions(method="qp", solver="garbage"))
-    assert "violates" in info.value.message
+    # Its claim of success is measured: the answer is neither feasible nor optimal.
+    assert "optimality not certified" in info.value.message
 
 
 @pytest.mark.usefixtures("faulty_solvers")

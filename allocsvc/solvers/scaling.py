@@ -1,0 +1,179 @@
+"""Normalisation of a program before any solver sees it, and the way back.
+
+A solver's tolerances are absolute numbers (DAQP's primal tolerance, Clarabel's gap and
+feasibility tolerances, OSQP's eps): stated on a problem whose costs are 1e8 or whose forces are
+1e6 N they mean something else than on a unit problem, and answers drift (measured: the exact
+friction cone was 24 % off in cost at cost weight 1e8, and DAQP found nothing at weight 1e12).
+So every program is restated in units where its data are of order one:
+
+    x = s · x̃                        (variable scale s [N or N m], from the caller's hint)
+    objective / ω, ω = s² · p        (p = max|P|, or s · max|q| when P = 0)
+    each row of A, G, each cone / r  (r = the row's largest entry)
+
+Every factor is rounded to a power of two, so the restatement itself is exact in floating
+point: a problem scaled by 2^k gives bit for bit the same answer, and any other factor the
+same answer up to the solver's own (now scale-free) accuracy. The matrices of the scaled
+program depend only on the original matrices, never on s: a solver session set up for one
+scaled program (the stream cache's) stays valid when only h, φ_int and with them s change.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .quadratic_program import QuadraticProgram, SecondOrderCone
+
+Array = NDArray[np.float64]
+
+
+def power_of_two(value: float) -> float:
+    """The power of two nearest to |value| (in log scale); 1 for 0, inf or NaN."""
+    if not math.isfinite(value) or value == 0.0:
+        return 1.0
+    mantissa, exponent = math.frexp(abs(value))  # |value| = mantissa · 2^exponent, ½ ≤ m < 1
+    if mantissa < math.sqrt(0.5):
+        exponent -= 1
+    return math.ldexp(1.0, exponent)
+
+
+def _row_scales(matrix: Array) -> Array:
+    """Power-of-two scale of each row's largest entry (1 for a zero row)."""
+    largest = np.abs(matrix).max(axis=1) if matrix.shape[1] else np.zeros(matrix.shape[0])
+    return np.array([power_of_two(float(v)) for v in largest])
+
+
+@dataclass(frozen=True)
+class ProgramScaling:
+    """How a program was restated (see the module docstring).
+
+    Attributes
+    ----------
+    variable
+        s: x = s · x̃ [units of x].
+    objective
+        ω: the scaled objective is the original one divided by ω.
+    """
+
+    variable: float
+    objective: float
+
+    def primal(self, x_scaled: Array) -> Array:
+        """x = s · x̃ in the original units."""
+        return np.asarray(x_scaled, dtype=float) * self.variable
+
+
+def default_variable_scale(program: QuadraticProgram) -> float:
+    """A magnitude of x from the program's own data, for callers without a better hint.
+
+    The largest right-hand side relative to its row (equalities, inequalities, cone offsets and
+    bounds, finite ones only) and, when P ≠ 0, max|q| / max|P|; 1 when all are zero. Callers
+    that know the size of the answer (the allocation knows h and the closed form) pass that
+    instead: a generous bound of 1e4 N on a 10 N task would otherwise set s too large.
+    """
+    candidates: list[float] = []
+    if program.A is not None and program.b is not None and program.A.shape[0]:
+        candidates.append(float(np.max(np.abs(program.b) / _row_scales(program.A))))
+    if program.G is not None and program.h is not None and program.G.shape[0]:
+        candidates.append(float(np.max(np.abs(program.h) / _row_scales(program.G))))
+    for bound in (program.lb, program.ub):
+        if bound is not None:
+            finite = np.abs(bound[np.isfinite(bound)])
+            if finite.size:
+                candidates.append(float(finite.max()))
+    for cone in program.cones:
+        r = power_of_two(float(max(np.abs(cone.matrix).max(), np.abs(cone.direction).max())))
+        candidates.append(float(max(np.abs(cone.offset).max(initial=0.0), abs(cone.bound))) / r)
+    p_max = float(np.abs(program.P).max()) if program.P.size else 0.0
+    if p_max > 0.0:
+        candidates.append(float(np.abs(program.q).max(initial=0.0)) / p_max)
+    finite_candidates = [c for c in candidates if math.isfinite(c) and c > 0.0]
+    return power_of_two(max(finite_candidates)) if finite_candidates else 1.0
+
+
+def scale_program(
+    program: QuadraticProgram, variable_scale: float | None = None
+) -> tuple[QuadraticProgram, ProgramScaling]:
+    """The program restated in scale-free units, and the scaling that maps its answer back.
+
+    Parameters
+    ----------
+    program
+        The program in its own units.
+    variable_scale
+        A magnitude of the answer x (rounded to a power of two here); None: derived from the
+        program (`default_variable_scale`).
+    """
+    s = (
+        power_of_two(variable_scale)
+        if variable_scale is not None and variable_scale > 0.0
+        else default_variable_scale(program)
+    )
+    p_max = float(np.abs(program.P).max()) if program.P.size else 0.0
+    if p_max > 0.0 and math.isfinite(p_max):
+        p = power_of_two(p_max)
+        objective = s * s * p
+        P = program.P / p
+        q = program.q / (s * p)
+    else:
+        r_q = power_of_two(float(np.abs(program.q).max(initial=0.0)))
+        objective = s * r_q
+        P = program.P
+        q = program.q / r_q
+    A, b = program.A, program.b
+    if A is not None and b is not None and A.shape[0]:
+        rows = _row_scales(A)
+        A, b = A / rows[:, None], b / (rows * s)
+    G, h = program.G, program.h
+    if G is not None and h is not None and G.shape[0]:
+        rows = _row_scales(G)
+        G, h = G / rows[:, None], h / (rows * s)
+    cones = tuple(_scaled_cone(cone, s) for cone in program.cones)
+    scaled = replace(
+        program,
+        P=P,
+        q=q,
+        A=A,
+        b=b,
+        G=G,
+        h=h,
+        lb=None if program.lb is None else program.lb / s,
+        ub=None if program.ub is None else program.ub / s,
+        cones=cones,
+    )
+    return scaled, ProgramScaling(variable=s, objective=objective)
+
+
+def _scaled_cone(cone: SecondOrderCone, s: float) -> SecondOrderCone:
+    r = power_of_two(float(max(np.abs(cone.matrix).max(), np.abs(cone.direction).max())))
+    return SecondOrderCone(
+        matrix=cone.matrix / r,
+        offset=cone.offset / (r * s),
+        direction=cone.direction / r,
+        bound=cone.bound / (r * s),
+    )
+
+
+def variable_scale_at(program: QuadraticProgram, guess: Array) -> float | None:
+    """The s that makes the scaled quadratic term ½ x̃ᵀP̃x̃ equal to 1 at `guess`.
+
+    `guess` is a point of the answer's expected size (for an allocation: the unconstrained
+    optimum, which costs no more than the constrained one). Interior-point solvers stop on an
+    absolute gap when the objective is below 1 and on a relative one above it; scaled so, the
+    objective is at least of order one and the gap tolerance is relative. Measured on the
+    seeded cone problems of the tests (36 problems, 2–8 arms): cost within 5e-11 of the
+    reference, against 5e-8 with s = max|h|. None when the quadratic term vanishes there.
+    """
+    p_max = float(np.abs(program.P).max()) if program.P.size else 0.0
+    guess = np.asarray(guess, dtype=float)
+    size = float(np.abs(guess).max(initial=0.0))
+    if not (p_max > 0.0 and math.isfinite(p_max) and 0.0 < size < math.inf):
+        return None
+    unit = guess / size  # the quadratic form of the unit vector: no overflow for any size
+    quadratic = 0.5 * float(unit @ program.P @ unit)
+    if not (quadratic > 0.0 and math.isfinite(quadratic)):
+        return None
+    return size * math.sqrt(quadratic / power_of_two(p_max))
