@@ -33,6 +33,14 @@ except ImportError:  # pragma: no cover — daqp is a dependency
     pass
 
 try:
+    # ProxQP direct: its infeasibility thresholds cannot be set through qpsolvers.
+    from .proxqp_ import ProxqpBackend
+
+    SOLVERS["proxqp"] = ProxqpBackend()
+except ImportError:  # pragma: no cover — proxsuite comes with qpsolvers[proxqp]
+    pass
+
+try:
     # Clarabel direct, cones included; "clarabel" above stays the qpsolvers route (QPs only).
     from .clarabel_ import ClarabelBackend
 

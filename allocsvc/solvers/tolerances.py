@@ -38,7 +38,9 @@ DEFAULT_TOLERANCE = 1e-6
 SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
     "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "max_iter": 200_000},
     "scs": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 200_000},
-    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
+    # ProxQP direct (solvers/proxqp_.py): its infeasibility tests at 1e-4 (absolute) fired on
+    # feasible normalised programs; 1e-12 leaves them to programs that are infeasible.
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "eps_primal_inf": 1e-12, "eps_dual_inf": 1e-12},
     "piqp": {"eps_abs": 1e-9, "eps_rel": 1e-9},
     # HiGHS prints a banner on stdout otherwise, which would corrupt the CLI's JSON output.
     "highs": {"output_flag": False},
@@ -109,3 +111,20 @@ DEFAULT_CERTIFICATE_TOLERANCE = 1e-6
 def certificate_tolerance(solver: str) -> float:
     """Relative KKT tolerance the named backend's certified answers meet."""
     return CERTIFICATE_TOLERANCE.get(solver, DEFAULT_CERTIFICATE_TOLERANCE)
+
+
+CLOSED_FORM_SCALE_TOLERANCE = 1e-12
+"""The closed form under a change of scale (uniform cost factor, or h and the limits scaled
+together): φ moves by at most this, relative to max|φ| — round-off of the 6 × 6 solves."""
+
+
+def scale_invariance_tolerance(method: str) -> float:
+    """How far two answers of one method to the same problem stated at two scales may differ,
+    relative to max|φ|: each is within the method's tolerance of the optimum, hence twice it.
+
+    The property tests (tests/solvers/test_scale_invariance.py) check this over cost factors
+    1e-12 … 1e12 and load factors 1e-6 … 1e6 for the closed form and every backend.
+    """
+    if method == "closed_form":
+        return CLOSED_FORM_SCALE_TOLERANCE
+    return 2.0 * limits_cross_check_tolerance(method)

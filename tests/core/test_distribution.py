@@ -161,8 +161,10 @@ def test_cost_and_residual_are_reported() -> None:
     assert result.cost == pytest.approx(
         float(result.phi @ block_diagonal(problem.cost_blocks) @ result.phi), rel=1e-12
     )
+    # B·φ summed in another order (the full B here, the blocks there): equal to round-off of h.
+    round_off = 16 * np.finfo(float).eps * float(np.max(np.abs(problem.required_wrench)))
     assert result.residual == pytest.approx(
-        float(np.max(np.abs(problem.grasp @ result.phi - problem.required_wrench))), abs=1e-15
+        float(np.max(np.abs(problem.grasp @ result.phi - problem.required_wrench))), abs=round_off
     )
 
 

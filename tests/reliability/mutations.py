@@ -100,3 +100,34 @@ def mutated_requests(draw: st.DrawFn) -> tuple[str, Any]:
             if isinstance(node, list) and node:
                 request = _replace(request, path, node * draw(st.integers(2, 40)))
     return case.key, request
+
+
+SCALED_QUANTITIES: dict[str, frozenset[str]] = {
+    "mass": frozenset({"mass", "inertia"}),
+    "cost": frozenset({"weight", "diagonal", "matrix"}),
+    "length": frozenset({"position", "com"}),
+    "wrench": frozenset({"force", "torque", "internal_wrench"}),
+}
+"""Which fields a change of unit rescales: masses (and with them inertias), costs, lengths,
+wrenches (given h, task wrenches, measured wrenches, squeezes)."""
+
+
+def scaled(value: Any, keys: frozenset[str], factor: float, inside: bool = False) -> Any:
+    """`value` with every number under one of `keys` multiplied by `factor`."""
+    if isinstance(value, dict):
+        return {k: scaled(v, keys, factor, inside or k in keys) for k, v in value.items()}
+    if isinstance(value, list):
+        return [scaled(v, keys, factor, inside) for v in value]
+    if inside and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return value * factor
+    return value
+
+
+@st.composite
+def scaled_requests(draw: st.DrawFn) -> tuple[str, Any, str, float]:
+    """A valid vector request with masses, costs, lengths or wrenches ×1e±k (k ≤ 12)."""
+    case = draw(st.sampled_from(SEEDS))
+    quantity = draw(st.sampled_from(sorted(SCALED_QUANTITIES)))
+    factor = 10.0 ** draw(st.integers(-12, 12))
+    request = scaled(case.case["request"], SCALED_QUANTITIES[quantity], factor)
+    return case.key, request, quantity, factor

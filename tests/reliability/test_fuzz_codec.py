@@ -22,7 +22,7 @@ from allocsvc.dispatch import handle_payload
 from allocsvc.errors import ERROR_CODES
 from allocsvc.operations import OPERATIONS, OperationContext
 
-from .mutations import JSON_VALUES, SEEDS, mutated_requests
+from .mutations import JSON_VALUES, SEEDS, mutated_requests, scaled_requests
 
 # What the service adds to info replies (instance id, prefix, keys), so they validate too.
 CONTEXT = OperationContext(
@@ -84,6 +84,17 @@ def check_answer(operation: str, payload: bytes) -> str:
 @given(mutated_requests())
 def test_mutated_vectors_never_crash(mutated: tuple[str, Any]) -> None:
     operation, request = mutated
+    check_answer(operation, json.dumps(request).encode())
+
+
+@settings(
+    max_examples=1500, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True
+)
+@given(scaled_requests())
+def test_valid_requests_in_other_units_never_crash(scaled: tuple[str, Any, str, float]) -> None:
+    """Valid vectors with masses, costs, lengths or wrenches ×1e±k: a reply that validates
+    (a number wherever the schema wants one) or a listed error, never internal or null."""
+    operation, request, _, _ = scaled
     check_answer(operation, json.dumps(request).encode())
 
 
