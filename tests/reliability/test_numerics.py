@@ -108,4 +108,8 @@ def test_numerically_singular_geometry_is_an_error_not_an_answer() -> None:
     }
     outcome = handle_payload("solve", json.dumps(request).encode(), OperationContext())
     assert not outcome.ok
-    assert json.loads(outcome.body)["error"]["code"] == "solver_failed"
+    # The geometry is to blame (M = B C^-1 B^T has no correct digit), not a solver.
+    error = json.loads(outcome.body)["error"]
+    assert error["code"] == "invalid_request"
+    assert error["path"] == "/arms"
+    assert "singular" in error["message"] or "not finite" in error["message"]
