@@ -107,8 +107,8 @@ def certify(
         Relative bound for each measure.
     """
     x = np.asarray(x, dtype=float)
-    has_inequalities = program.G is not None or program.has_cones or _has_bounds(program)
-    if has_inequalities and duals is None:
+    bounded = _has_bounds(program)
+    if (program.G is not None or program.cones or bounded) and duals is None:
         return _uncertifiable(tolerance)
     duals = duals or Duals()
     px = program.P @ x
@@ -120,10 +120,10 @@ def certify(
             return _uncertifiable(tolerance)
         z = np.maximum(duals.inequality, 0.0)
         slack = program.h - program.G @ x
-        violation = max(violation, float(np.max(-slack, initial=0.0)))
+        violation = max(violation, -float(slack.min(initial=0.0)))
         gradient = gradient + program.G.T @ z
         gap += float(z @ np.maximum(slack, 0.0))
-    if _has_bounds(program):
+    if bounded:
         if duals.bounds is None or duals.bounds.shape != x.shape:
             return _uncertifiable(tolerance)
         upper = np.inf * np.ones_like(x) if program.ub is None else program.ub
@@ -153,17 +153,31 @@ def certify(
             gradient = gradient - (cone.direction * u[0] + cone.matrix.T @ u[1:])
             gap += float(u[0] * t + u[1:] @ v)
     if program.A is not None and program.b is not None and program.A.shape[0]:
-        violation = max(violation, float(np.max(np.abs(program.A @ x - program.b))))
-        y, *_ = np.linalg.lstsq(program.A.T, -gradient, rcond=None)
-        gradient = gradient + program.A.T @ y
+        violation = max(violation, _largest(program.A @ x - program.b))
+        gradient = _with_equality_multipliers(program.A, gradient, duals.equality)
     objective = float(0.5 * x @ px + program.q @ x)
     return Certificate(
-        primal_infeasibility=violation / max(1.0, float(np.max(np.abs(x), initial=0.0))),
-        stationarity=float(np.max(np.abs(gradient), initial=0.0))
-        / max(1.0, float(np.max(np.abs(px), initial=0.0)), float(np.max(np.abs(program.q)))),
+        primal_infeasibility=violation / max(1.0, _largest(x)),
+        stationarity=_largest(gradient) / max(1.0, _largest(px), _largest(program.q)),
         gap=abs(gap) / max(1.0, abs(objective)),
         tolerance=tolerance,
     )
+
+
+def _largest(vector: Array) -> float:
+    """max|v| (0 for an empty v); ndarray methods, not np.max: this runs on every solve."""
+    return float(np.abs(vector).max()) if vector.size else 0.0
+
+
+def _with_equality_multipliers(a: Array, gradient: Array, y: Array | None) -> Array:
+    """The stationarity residual after Aᵀy: the backend's y if it closes it to round-off,
+    else y re-fitted by least squares (free multipliers; some backends use the other sign)."""
+    if y is not None and y.shape == (a.shape[0],):
+        residual = gradient + a.T @ y
+        if _largest(residual) <= 1e-12 * max(1.0, _largest(gradient)):
+            return residual
+    fitted, *_ = np.linalg.lstsq(a.T, -gradient, rcond=None)
+    return gradient + a.T @ fitted
 
 
 def certify_with_refit(

@@ -20,7 +20,7 @@ scaled program (the stream cache's) stays valid when only h, φ_int and with the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,9 +41,12 @@ def power_of_two(value: float) -> float:
 
 
 def _row_scales(matrix: Array) -> Array:
-    """Power-of-two scale of each row's largest entry (1 for a zero row)."""
+    """Power-of-two scale of each row's largest entry (1 for a zero or non-finite row)."""
     largest = np.abs(matrix).max(axis=1) if matrix.shape[1] else np.zeros(matrix.shape[0])
-    return np.array([power_of_two(float(v)) for v in largest])
+    mantissa, exponent = np.frexp(largest)
+    exponent = exponent - (mantissa < np.sqrt(0.5))
+    scales = np.ldexp(1.0, exponent)
+    return np.where(np.isfinite(largest) & (largest > 0.0), scales, 1.0)
 
 
 @dataclass(frozen=True)
@@ -116,33 +119,31 @@ def scale_program(
     if p_max > 0.0 and math.isfinite(p_max):
         p = power_of_two(p_max)
         objective = s * s * p
-        P = program.P / p
-        q = program.q / (s * p)
+        P = program.P * (1.0 / p)  # powers of two: multiplying by the inverse is exact
+        q = program.q * (1.0 / (s * p))
     else:
-        r_q = power_of_two(float(np.abs(program.q).max(initial=0.0)))
+        r_q = power_of_two(float(np.abs(program.q).max()) if program.q.size else 0.0)
         objective = s * r_q
         P = program.P
-        q = program.q / r_q
+        q = program.q * (1.0 / r_q)
     A, b = program.A, program.b
     if A is not None and b is not None and A.shape[0]:
-        rows = _row_scales(A)
-        A, b = A / rows[:, None], b / (rows * s)
+        inverse = 1.0 / _row_scales(A)
+        A, b = A * inverse[:, None], b * (inverse * (1.0 / s))
     G, h = program.G, program.h
     if G is not None and h is not None and G.shape[0]:
-        rows = _row_scales(G)
-        G, h = G / rows[:, None], h / (rows * s)
-    cones = tuple(_scaled_cone(cone, s) for cone in program.cones)
-    scaled = replace(
-        program,
+        inverse = 1.0 / _row_scales(G)
+        G, h = G * inverse[:, None], h * (inverse * (1.0 / s))
+    scaled = QuadraticProgram(
         P=P,
         q=q,
         A=A,
         b=b,
         G=G,
         h=h,
-        lb=None if program.lb is None else program.lb / s,
-        ub=None if program.ub is None else program.ub / s,
-        cones=cones,
+        lb=None if program.lb is None else program.lb * (1.0 / s),
+        ub=None if program.ub is None else program.ub * (1.0 / s),
+        cones=tuple(_scaled_cone(cone, s) for cone in program.cones),
     )
     return scaled, ProgramScaling(variable=s, objective=objective)
 
