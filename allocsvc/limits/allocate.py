@@ -106,7 +106,11 @@ def allocate_with_limits(
     # The size of the unconstrained optimum: the unit of the tolerances, and (through the cost
     # there) the unit the solvers' programs are scaled to.
     unit = scale_of(h, closed)
-    solver_unit = variable_scale_at(program, closed) or unit
+    # With h = 0 and no squeeze the closed form is 0 and tells no size: then the limits do
+    # (normal_min), and `solve_program` derives the scale from the program's data.
+    solver_unit = variable_scale_at(program, closed) or (
+        unit if np.abs(h).max() > 0.0 or np.abs(closed).max() > 0.0 else None
+    )
     if options.method == "auto":
         closed_slacks = constraints.all_slacks(closed)
         if violation_of(closed_slacks) <= FAST_PATH_TOLERANCE * unit:
@@ -163,7 +167,7 @@ def _first_good(
     prepared: PreparedProblem,
     program: QuadraticProgram,
     h: Array,
-    unit: float,
+    unit: float | None,
     solvers: list[str],
     failures: list[str],
 ) -> tuple[Array | None, str]:
@@ -295,7 +299,7 @@ def _cross_check_optimal(
     allocation: Allocation,
     program: QuadraticProgram,
     h: Array,
-    solver_unit: float,
+    solver_unit: float | None,
     needs_cones: bool,
     options: SolveOptions,
 ) -> Allocation:

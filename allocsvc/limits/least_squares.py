@@ -110,12 +110,11 @@ def closest_wrench(
     stage2
         Solvers for stage 2 (cones only if the limits have them), tried in order.
     unit
-        The variable scale of the programs [N or N m]; default max|h|.
+        The variable scale of the programs [N or N m]; None: derived from each program.
     """
     constraints = prepared.constraints
     grasp = prepared.grasp
     size = grasp.shape[1]
-    unit = unit or scale_of(h)
     attempts: list[str] = []
     phi1: Array | None = None
     used: str | None = None

@@ -188,3 +188,21 @@ def test_no_false_cross_check_failure_on_the_pyramid_at_weight_1e8() -> None:
     # The inscribed 4-facet pyramid gives μ cos 45° along a facet normal (grapple x here).
     squeeze = LIFT_PER_ARM / (0.6 * math.cos(math.pi / 4))
     assert reply["arms"][0]["force"] == pytest.approx([-squeeze, 0.0, LIFT_PER_ARM], rel=1e-9)
+
+
+@pytest.mark.parametrize("normal_min", [1e-6, 1.0, 1e6])
+def test_a_squeeze_set_by_normal_min_alone(normal_min: float) -> None:
+    """h = 0: the closed form is 0 and gives no size, only normal_min does. The cheapest answer
+    presses each contact with exactly normal_min (once: 5.5e-6 N for 1e-6, 1008993 N for 1e6,
+    the solver having been handed a program in the wrong units)."""
+    request = example("friction_grasp.json")
+    request["load"] = {}
+    request["required_wrench"] = {"force": [0.0, 0.0, 0.0], "torque": [0.0, 0.0, 0.0]}
+    for arm in request["arms"]:
+        arm["limits"]["friction"].update({"normal_min": normal_min, "normal_max": None})
+    ok, reply = solve(request)
+    assert ok, reply
+    assert reply["status"] == "optimal", reply.get("cross_check")
+    left, right = (arm["force"] for arm in reply["arms"])
+    assert left == pytest.approx([-normal_min, 0.0, 0.0], rel=1e-8, abs=1e-8 * normal_min)
+    assert right == pytest.approx([normal_min, 0.0, 0.0], rel=1e-8, abs=1e-8 * normal_min)
