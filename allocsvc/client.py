@@ -13,7 +13,7 @@ Errors:
   subclass of its wire code (`InvalidRequest`, `TooLarge`, …), carrying ``code``, ``message``,
   ``path`` and ``index`` — see `allocsvc.errors.error_from_wire`;
 - a failed item of a batch is *not* raised: it stays in place in the returned list as
-  ``{"error": {..., "index": i}}`` (one bad item never fails the others, DESIGN.md §4); pass it
+  ``{"error": {..., "index": i}}`` (one bad item never fails the others, docs/design.md §4); pass it
   to `error_from_wire` to get the exception;
 - no connection, no service answering, or no reply within the timeout raises
   `ServiceUnavailable`. Its code ``unavailable`` is client-side only, never on the wire.

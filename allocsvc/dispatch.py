@@ -1,6 +1,6 @@
 """Payload in, payload out: parsing, batches, caps and error mapping for every operation.
 
-Shared by the Zenoh service and the CLI, so both follow DESIGN.md §4 to the letter:
+Shared by the Zenoh service and the CLI, so both follow docs/design.md §4 to the letter:
 
 - a JSON object gets a reply object, or — when it cannot be served — an error object that the
   service sends with ``reply_err``;

@@ -1,6 +1,6 @@
 """One exception root for allocsvc; each subclass maps to exactly one wire error code.
 
-The wire's closed list of codes (DESIGN.md §4) is `ERROR_CODES`. Exceptions carry the data that
+The wire's closed list of codes (docs/design.md §4) is `ERROR_CODES`. Exceptions carry the data that
 explains them (a JSON Pointer `path` to the offending field, the batch `index`), so the codec can
 turn them into ``{"error": {...}}`` without a traceback ever leaving the process.
 """

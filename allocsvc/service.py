@@ -97,7 +97,7 @@ PAYLOAD_LOG_BYTES = 4096
 """Longest prefix of a payload that is logged [bytes]."""
 
 DEFAULT_PREFIX = "allocsvc"
-"""Key-expression prefix of every key (DESIGN.md §3)."""
+"""Key-expression prefix of every key (docs/design.md §3)."""
 
 DEFAULT_LISTEN: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
 """The embedded default's listen endpoint: loopback only, Zenoh's usual port."""
@@ -112,7 +112,7 @@ DEFAULT_HANDLER = HANDLER_INLINE
 
 DEFAULT_WORKERS = 4
 """Worker threads: of the shared pool in inline mode (large payloads, trajectories), of each
-queryable in channel mode. With ≥ 2 a lone request overtakes a large batch (README)."""
+queryable in channel mode. With ≥ 2 a lone request overtakes a large batch (docs/service.md)."""
 
 CHANNEL_CAPACITY = 1024
 """Queries a channel holds before Zenoh's thread that fills it has to wait for a worker."""

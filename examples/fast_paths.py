@@ -22,7 +22,7 @@ for step in range(2):  # a control loop: same grasp, new h every tick
     phi = loop.solve(h * (1.0 + 0.1 * step))
     print(f"tick {step}, arm forces z [N]:", np.round(phi[:, 2], 3))
 
-k = 100_000  # K problems at once, columnar (DESIGN.md §4)
+k = 100_000  # K problems at once, columnar (docs/design.md §4)
 wrenches, residual = solve_batch(
     np.broadcast_to(grapples, (k, 2, 3)),
     np.zeros((k, 3)),

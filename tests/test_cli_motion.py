@@ -137,9 +137,7 @@ def test_carry_and_turn_example_writes_the_readme_request_and_its_output_is_quot
         cwd=ROOT,
         timeout=120,
     ).stdout
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    assert "## Coordinated motion (eq. 1–5)" in readme
-    assert printed in readme  # the README quotes the real output
-    assert (
-        "docs/img/carry_and_turn.png" in readme and (ROOT / "docs/img/carry_and_turn.png").exists()
-    )
+    guide = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
+    assert "## Coordinated motion (eq. 1–5)" in guide
+    assert printed in guide  # the guide quotes the real output
+    assert "img/carry_and_turn.png" in guide and (ROOT / "docs/img/carry_and_turn.png").exists()

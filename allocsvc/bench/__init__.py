@@ -1,4 +1,4 @@
-"""``allocsvc bench``: every performance figure of issue 8, side by side with its baseline.
+"""``allocsvc bench``: every performance figure, side by side with its baseline.
 
 Each row is measured in the same run as its baseline (timings on a shared 2-core machine are
 noisy, so only same-run ratios mean anything) and repeated; medians are reported. Modules:

@@ -26,7 +26,7 @@ class Row:
         The figure against the baseline, oriented so that larger is better for speed-ups and
         throughputs ("×"), or the plain quotient where the target is a quotient (latency vs echo).
     target
-        The issue-8 target in words; empty for informational rows.
+        The target in words; empty for informational rows.
     met
         Whether the target is met (None: no target).
     note
@@ -117,7 +117,7 @@ def run_all(
     service: bool = True,
     log: Callable[[str], None] | None = None,
 ) -> list[Row]:
-    """Every row of issue 8, in the order of the issue."""
+    """Every row of the performance table, in its order."""
     from . import core_rows, io_rows
 
     say = log or (lambda _message: None)

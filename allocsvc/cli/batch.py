@@ -35,7 +35,7 @@ PROGRESS_MIN_LINES = 10_000
 """JSON Lines inputs at least this long show a progress bar on stderr (when it is a terminal)."""
 
 BATCH_OPERATIONS: tuple[tuple[str, str], ...] = (
-    ("solve", "optimal force distribution (DESIGN.md §4 solve)"),
+    ("solve", "optimal force distribution (docs/design.md §4 solve)"),
     ("decompose", "co-/counter-active split of measured wrenches"),
 )
 

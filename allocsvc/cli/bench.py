@@ -1,4 +1,4 @@
-"""``allocsvc bench [--quick] [--json FILE] [--plot FILE.png]``: the issue-8 performance table.
+"""``allocsvc bench [--quick] [--json FILE] [--plot FILE.png]``: the performance table.
 
 Runs every figure side by side with its baseline (`allocsvc.bench`) and prints one table on
 stdout (progress on stderr). ``--quick`` uses small sizes and few repeats: it proves the
@@ -17,7 +17,7 @@ from typing import Any
 def add_parser(subparsers: Any) -> None:
     """Add ``bench``."""
     parser = subparsers.add_parser(
-        "bench", help="run the performance benchmarks (issue 8)", description=__doc__
+        "bench", help="run the performance benchmarks", description=__doc__
     )
     parser.add_argument("--quick", action="store_true", help="small sizes, few repeats")
     parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")

@@ -1,4 +1,4 @@
-"""``allocsvc solve FILE.npz --out OUT.npz``: columnar batches (DESIGN.md §4) on the batched kernel.
+"""``allocsvc solve FILE.npz --out OUT.npz``: columnar batches (docs/design.md §4).
 
 Input arrays: ``grapple_positions`` (K, n, 3) and ``com`` (K, 3) in task coordinates [m],
 ``required_wrench`` (K, 6) at the CoM in task axes [N, N m], optional ``cost_diagonal``

@@ -121,7 +121,7 @@ def add_parser(subparsers: Any) -> None:
         "--handler",
         choices=("inline", "channel", "callback"),
         default=None,
-        help="query handler design (default inline; see README 'Handler design')",
+        help="query handler design (default inline; see docs/service.md 'Handler design')",
     )
     serve.add_argument("--instance-id", help="liveliness token id (default the Zenoh id)")
     serve.add_argument(

@@ -180,7 +180,7 @@ def encode_cross_check(check: CrossCheck) -> dict[str, Any]:
 
 
 def encode_solve(request: SolveRequest, allocation: Allocation) -> dict[str, Any]:
-    """The reply object of one solved request (DESIGN.md §4, schemas/solve.reply.schema.json)."""
+    """The reply object of one solved request (docs/design.md §4, solve.reply.schema.json)."""
     names = request.problem.arm_names
     reply = solve_reply(
         request.raw,

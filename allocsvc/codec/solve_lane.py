@@ -2,7 +2,7 @@
 
 The reference path (`allocsvc.codec.solve.decode_solve` → `allocsvc.allocate.allocate` →
 `encode_solve`) serves every request; this lane serves the common ones in a fraction of the
-time, and only those whose answer it can certify is the reference path's (DESIGN.md §4 replies,
+time, and only those whose answer it can certify is the reference path's (docs/design.md §4 replies,
 same fields, same numbers to rounding — tests/test_solve_lane.py compares the two on seeded
 random requests and on every vector). A request takes the lane when all of these hold:
 

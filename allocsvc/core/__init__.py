@@ -10,7 +10,7 @@ Modules, one concept each:
 - `distribution`: the closed-form optimal distribution D (eq. 19b, block form eq. 24b).
 - `split`: co-active / counter-active splits of measured wrenches (§ IV.4, § V).
 - `timelaw`, `trajectory`, `motion`: the load's trajectory and the nominal hand motions (eq. 1–5).
-- `fast`, `batched`: the same closed form as compiled kernels for the hot paths (issue 8).
+- `fast`, `batched`: the same closed form as compiled kernels for the hot paths.
 """
 
 from __future__ import annotations

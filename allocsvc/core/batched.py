@@ -1,6 +1,6 @@
 """Batched closed-form force distribution for diagonal costs (eq. 24b), K problems at once.
 
-Inputs are columnar (DESIGN.md §4): grapple positions r_i (K, n, 3) and CoM r_c (K, 3) in task
+Inputs are columnar (docs/design.md §4): grapple positions r_i (K, n, 3) and CoM r_c (K, 3) in task
 coordinates [m], required wrenches h (K, 6) [N, N m] at the CoM in task axes, and optionally the
 cost diagonals (K, n, 6) in task axes (identity when omitted). Output: φ (K, n, 6) — the wrench
 each arm applies to the load at its grapple origin, task axes — and residual max|B·φ − h| (K,).
@@ -16,7 +16,7 @@ f_i = Wf_i (y_f + y_t × (r_i − r_c)), t_i = Wt_i y_t. About 60 n + 80 flops a
 per problem, no 6×6 factorisation and no temporaries.
 
 Kernel technology — why numba. The kernel is a short scalar loop per problem; the work is
-memory- and latency-bound, not BLAS-shaped. Measured on the 2-core target (DESIGN.md §5,
+memory- and latency-bound, not BLAS-shaped. Measured on the 2-core target (docs/performance.md,
 `allocsvc bench`):
 
 - plain batched numpy (stacked 6×6 `np.linalg.solve`, einsum) reaches ≈ 0.5 M problems/s: the

@@ -76,7 +76,7 @@ class ClosedFormAllocation:
 def distribution_matrix(grasp: ArrayLike, cost: ArrayLike) -> Array:
     """D = C⁻¹ Bᵀ (B C⁻¹ Bᵀ)⁻¹ for any SPD 6n × 6n cost C (eq. 19b), shape (6n, 6).
 
-    The OCR of the paper shows "B⁻¹" for Bᵀ; DESIGN.md §2 gives the corrected form.
+    The OCR of the paper shows "B⁻¹" for Bᵀ; docs/design.md §2 gives the corrected form.
     """
     b = np.asarray(grasp, dtype=float)
     c = np.asarray(cost, dtype=float)

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 
 STANDARD_GRAVITY_IN_TASK: Array = np.array([0.0, 0.0, -9.81])
-"""Default gravity [m/s²] in task axes (DESIGN.md §4)."""
+"""Default gravity [m/s²] in task axes (docs/design.md §4)."""
 
 
 def _zeros3() -> Array:
@@ -66,9 +66,9 @@ def momentum_rate(load: RigidLoad) -> Array:
     """Rate of change of the load's momentum at the CoM, task axes: [m·a_c; I_w·ω̇ + ω×(I_w·ω)].
 
     The direct formula, equal to Pinocchio's ``I*α + I.vxiv(ν)`` with the spatial acceleration
-    α = (a_c − ω × v_c, ω̇) (DESIGN.md §5): at the CoM the linear terms m·(a_c − ω×v_c) + m·ω×v_c
-    collapse to m·a_c. Computed on Python floats: this runs once per solve request, where three
-    pin object round trips cost more than the whole closed form.
+    α = (a_c − ω × v_c, ω̇) (docs/design.md §5): at the CoM the linear terms
+    m·(a_c − ω×v_c) + m·ω×v_c collapse to m·a_c. Computed on Python floats: this runs once per
+    solve request, where three pin object round trips cost more than the whole closed form.
     """
     w0, w1, w2 = np.asarray(load.angular_velocity_in_task, dtype=float).tolist()
     inertia = load.inertia_in_task

@@ -2,9 +2,9 @@
 
 Grasping condition (eq. 1): L(t)·G_i·R_i = Base_i·H_i(t), hence (eq. 2)
 H_i(t) = Base_i⁻¹·L(t)·G_i·R_i. Generalized coordinates (eq. 3) x_i = (p, Ψ, Θ, Φ) with
-R = Rz(Φ)·Ry(Θ)·Rx(Ψ) (DESIGN.md §3).
+R = Rz(Φ)·Ry(Θ)·Rx(Ψ) (docs/design.md §3).
 
-Reference points and axes (DESIGN.md §3): a hand's twist is the velocity of the hand-frame
+Reference points and axes (docs/design.md §3): a hand's twist is the velocity of the hand-frame
 origin and ω in its base frame's axes; its acceleration is the ordinary one (centripetal terms
 included). The load state comes in at the load-frame origin in task axes (`trajectory`).
 """

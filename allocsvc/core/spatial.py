@@ -1,6 +1,6 @@
 """Spatial algebra: skew matrices, unit quaternions [x, y, z, w], roll-pitch-yaw, grasp blocks.
 
-Conventions (DESIGN.md §3): wrenches are [force; torque], twists [linear; angular]; quaternions
+Conventions (docs/design.md §3): wrenches are [force; torque], twists [linear; angular]; quaternions
 are [x, y, z, w] (scipy/ROS order; `pin.Quaternion(w, x, y, z)` takes w first, `coeffs()` returns
 [x, y, z, w]); roll-pitch-yaw is R = Rz(yaw)·Ry(pitch)·Rx(roll), Pinocchio's `pin.rpy` convention.
 """
@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InvalidRequest
 
 QUATERNION_NORM_TOLERANCE = 1e-6
-"""A quaternion whose norm is off by more than this is rejected (DESIGN.md §3)."""
+"""A quaternion whose norm is off by more than this is rejected (docs/design.md §3)."""
 
 GIMBAL_LOCK_COS_PITCH = 1e-3
 """|cos(pitch)| below this marks roll-pitch-yaw coordinates as near their singularity."""

@@ -1,6 +1,6 @@
 """The load's trajectory: load-frame states along time, from waypoints or from samples.
 
-Reference point and axes (DESIGN.md §3): a trajectory state is the pose of the load frame L in
+Reference point and axes (docs/design.md §3): a trajectory state is the pose of the load frame L in
 the task frame R, the velocity of L's origin and L's angular velocity ω, and the ordinary
 (classical) acceleration of L's origin and ω̇ — all in task axes.
 

@@ -1,6 +1,6 @@
 """Limits on the arms' wrenches and the constrained allocation that honours them.
 
-Beyond the paper (DESIGN.md §2 "Limits"): per-arm component bounds in a stated frame, force and
+Beyond the paper (docs/design.md §2 "Limits"): per-arm component bounds in a stated frame, force and
 torque norm bounds, unilateral frictional contacts (exact cone or polyhedral pyramid) with
 torsional friction. Modules, one concept each:
 

@@ -1,6 +1,6 @@
 """Allocation with limits: fast path, exact solver, verification, infeasibility, cross-check.
 
-The order of things (DESIGN.md §2 "Limits"):
+The order of things (docs/design.md §2 "Limits"):
 
 1. The closed form φ* = D h (+ squeeze) — if it satisfies every limit it is the constrained
    optimum (it minimises the cost over the larger set B φ = h), so it is returned as

@@ -1,7 +1,7 @@
 """Which solver answers a limited problem: the fastest exact one, or the one the request names.
 
 Measured per solve on the random problems of benchmarks/limits.py (2 cores, n = 2 … 8; see the
-README table): for boxes and pyramids daqp 25–45 µs, quadprog 30–105 µs, piqp 50–300 µs,
+docs/limits.md): for boxes and pyramids daqp 25–45 µs, quadprog 30–105 µs, piqp 50–300 µs,
 proxqp 140–550 µs, clarabel 300–650 µs, osqp 0.6–1.4 ms, highs 1.2–2 ms, cvxpy 4–6 ms; for exact
 cones and norm bounds only conic solvers apply: clarabel_socp 0.2–0.6 ms, cvxpy 4–6 ms.
 """

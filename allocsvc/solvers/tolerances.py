@@ -24,7 +24,7 @@ CROSS_CHECK_TOLERANCE: dict[str, float] = {
     "clarabel_socp": 1e-8,
     "piqp": 1e-6,  # eps_abs/eps_rel 1e-9 set below
     "proxqp": 1e-6,  # eps_abs 1e-10 set below; the ALM converges to ≈ 1e-9
-    # First-order splitting methods: accurate only with polishing / tight eps (DESIGN.md §5:
+    # First-order splitting methods: accurate only with polishing / tight eps (docs/design.md §5:
     # OSQP's defaults miss by 1e-3 … 1e-2).
     "osqp": 1e-6,
     "scs": 1e-4,  # SCS 3 converges slowly past 1e-6 even at eps 1e-9; its honest accuracy

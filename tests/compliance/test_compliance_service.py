@@ -1,4 +1,4 @@
-"""The compliance client against the real service, both as separate processes (issue 6).
+"""The compliance client against the real service, both as separate processes.
 
 Per scenario: with internal compliance the counter-active force after settling is at least 100×
 lower than with position control alone; the wall holds its commanded contact force within 5 %;

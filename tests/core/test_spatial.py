@@ -22,7 +22,7 @@ from ..random_problems import random_rotation
 
 @pytest.mark.parametrize("seed", range(10))
 def test_grasp_block_is_pinocchios_dual_action_matrix(seed: int) -> None:
-    """B_i = SE3(I, r_i − r_c).toDualActionMatrix(), [linear; angular] order (DESIGN.md §5)."""
+    """B_i = SE3(I, r_i − r_c).toDualActionMatrix(), [linear; angular] order (docs/design.md §5)."""
     lever = np.random.default_rng(seed).normal(size=3)
     expected = pin.SE3(np.eye(3), lever).toDualActionMatrix()
     np.testing.assert_array_equal(grasp_block(lever), expected)

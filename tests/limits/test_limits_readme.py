@@ -1,4 +1,4 @@
-"""The README's "Limits and friction" examples are the real output of `allocsvc solve`.
+"""The "Limits and friction" examples of docs/limits.md are the real output of `allocsvc solve`.
 
 Compared as JSON, numbers to 1e-9 relative + 1e-9 absolute (the interior-point digits past
 that may differ between machines), everything else exactly.
@@ -43,7 +43,7 @@ def test_readme_quotes_the_real_reply(example: str) -> None:
         check=True,
         cwd=REPO,
     )
-    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    readme = (REPO / "docs" / "limits.md").read_text(encoding="utf-8")
     prompt = f"$ allocsvc solve examples/{example}\n"
     assert prompt in readme
     quoted = readme.split(prompt, 1)[1].split("\n", 1)[0]

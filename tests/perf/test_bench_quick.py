@@ -1,4 +1,4 @@
-"""``allocsvc bench --quick`` runs and prints every row of issue 8 (no timing assertions)."""
+"""``allocsvc bench --quick`` runs and prints every row of the table (no timing assertions)."""
 
 from __future__ import annotations
 

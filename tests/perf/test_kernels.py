@@ -91,7 +91,7 @@ def test_zero_wrench_gives_zero_and_empty_batch_works() -> None:
 
 
 def test_paper_example_two_arms_at_the_com() -> None:
-    # DESIGN.md §2: two arms at the CoM, C_1 = I, C_2 = 2·I: arm 1 takes 2/3 of h, arm 2 1/3.
+    # docs/design.md §2: two arms at the CoM, C_1 = I, C_2 = 2·I: arm 1 takes 2/3 of h, arm 2 1/3.
     h = np.array([[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]])
     cost = np.stack([np.ones(6), 2 * np.ones(6)])[None]
     wrenches, _ = batched.solve_batch(np.zeros((1, 2, 3)), np.zeros((1, 3)), h, cost)

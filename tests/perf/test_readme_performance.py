@@ -1,4 +1,4 @@
-"""The README's Performance section quotes `examples/fast_paths.py` and its real output."""
+"""docs/performance.md quotes `examples/fast_paths.py` and its real output."""
 
 from __future__ import annotations
 
@@ -14,8 +14,7 @@ def test_readme_quotes_the_fast_paths_example_and_its_output() -> None:
     result = subprocess.run(
         [sys.executable, str(example)], capture_output=True, text=True, timeout=300, check=True
     )
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = readme[readme.index("## Performance") :]
+    section = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
     assert result.stdout in section
     code = example.read_text(encoding="utf-8").split('"""', 2)[2].strip()
     assert code in section

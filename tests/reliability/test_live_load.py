@@ -30,7 +30,7 @@ from .wire import percentile, rss_kib, soak
 CLIENTS = 16
 GRAVITY = 9.81
 RSS_BOUND_PER_100K = 0.05
-"""Largest relative RSS growth over 100 000 queries (issue 9)."""
+"""Largest relative RSS growth over 100 000 queries."""
 
 WARMUP_PER_CLIENT = 250
 

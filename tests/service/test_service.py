@@ -1,4 +1,4 @@
-"""The real service in another process, queried from this one over Zenoh (issue 3's "done when")."""
+"""The real service in another process, queried from this one over Zenoh."""
 
 from __future__ import annotations
 
@@ -654,11 +654,11 @@ def test_layering_service_is_the_only_server_module_importing_zenoh() -> None:
     assert result.stdout.strip() == "False"
 
 
-# -- the README tells the truth ----------------------------------------------------------------
+# -- the docs tell the truth ------------------------------------------------------------------
 
 
-def _readme_section(title: str) -> str:
-    text = (REPO / "README.md").read_text(encoding="utf-8")
+def _doc_section(title: str, document: str) -> str:
+    text = (REPO / document).read_text(encoding="utf-8")
     start = text.index(f"## {title}")
     end = text.find("\n## ", start + 1)
     return text[start : end if end != -1 else len(text)]
@@ -672,7 +672,7 @@ def _code_blocks(section: str, language: str) -> list[str]:
 def test_readme_wire_example_is_what_the_service_answers(client: Client) -> None:
     request, reply, error, batch = (
         json.loads(block)
-        for block in _code_blocks(_readme_section("Wire contract by example"), "json")
+        for block in _code_blocks(_doc_section("Wire contract by example", "docs/wire.md"), "json")
     )
     assert_matches(reply, client.solve(request), 1e-6)
     bad = solve_request(id=7)
@@ -686,7 +686,7 @@ def test_readme_wire_example_is_what_the_service_answers(client: Client) -> None
 
 
 def batch_item(request_id: str, mass: float) -> dict[str, Any]:
-    """An item of the README's batch: one arm at the CoM of a 1 kg load (or a bad mass)."""
+    """An item of the wire guide's batch: one arm at the CoM of a 1 kg load (or a bad mass)."""
     return {
         "id": request_id,
         "load": {"mass": mass, "inertia": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]},
@@ -696,6 +696,6 @@ def batch_item(request_id: str, mass: float) -> dict[str, Any]:
 
 def test_readme_python_snippet_is_copied_from_the_example() -> None:
     example = (REPO / "examples" / "solve_over_zenoh.py").read_text(encoding="utf-8")
-    snippet = _code_blocks(_readme_section("Query it"), "python")[1]
+    snippet = _code_blocks(_doc_section("Query it", "docs/service.md"), "python")[1]
     for line in snippet.strip().splitlines():
         assert line.strip() in example, line

@@ -1,7 +1,7 @@
 """Talking to a running allocsvc service over Zenoh — the client's only way to reach it.
 
 This package never imports allocsvc: it speaks the wire contract (``schemas/`` of the service,
-DESIGN.md §4) as any other language would. Every query is counted and timed; failures raise,
+docs/design.md §4) as any other language would. Every query is counted and timed; failures raise,
 there is no fallback: no session → `ServiceUnreachable`, no answer in time → `ServiceUnreachable`,
 a ``reply_err`` → `ServiceError` with the wire error's code and message.
 """

@@ -1,7 +1,7 @@
 """Spatial algebra for the simulation: rotations, quaternions, poses, rotation vectors.
 
 Numpy only, no I/O. Quaternions are [x, y, z, w] (scalar last, the wire convention of
-DESIGN.md §3). A rotation matrix ``R_a_b`` takes b-axes coordinates to a-axes coordinates; a
+docs/design.md §3). A rotation matrix ``R_a_b`` takes b-axes coordinates to a-axes coordinates; a
 `Pose` ``T_a_b`` is frame b in frame a. Functions that take stacks work on the last axes, so
 ``(n, 3)`` rotation vectors give ``(n, 3, 3)`` matrices.
 """

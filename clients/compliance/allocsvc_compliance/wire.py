@@ -1,4 +1,4 @@
-"""Requests to and replies from allocsvc, in its wire contract v1 (DESIGN.md §4).
+"""Requests to and replies from allocsvc, in its wire contract v1 (docs/design.md §4).
 
 Pure data transforms (numpy ↔ JSON objects), no I/O. Stacking: φ = col_i(f_i, t_i) in
 `Scenario.arm_names` order, every wrench the arm's on the load at its grapple origin, task axes.
@@ -52,7 +52,7 @@ def task_wrench(scenario: Scenario, load_in_task: Pose) -> dict[str, list[float]
 def solve_request(scenario: Scenario, sample: LoadSample, request_id: str) -> dict[str, Any]:
     """The nominal force distribution for a planned load state (limits included).
 
-    The load's twist and acceleration are its CoM's (DESIGN.md §3), transferred from the
+    The load's twist and acceleration are its CoM's (docs/design.md §3), transferred from the
     load-frame origin of `sample`.
     """
     com_velocity, com_acceleration = sample.com_motion(scenario.load.com_in_load)

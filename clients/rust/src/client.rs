@@ -1,6 +1,6 @@
 //! `Client`: one Zenoh session in client mode, queries with a timeout and retries.
 //!
-//! Query routing (DESIGN.md §4 keys, scale-out in README): every query is sent with
+//! Query routing (docs/design.md §4 keys, scale-out in README): every query is sent with
 //! `QueryTarget::BestMatching` — the service declares its queryables `complete`, so Zenoh routes
 //! each query to ONE instance (the nearest complete one) rather than to all of them — and with
 //! `ConsolidationMode::None`, so the first reply is handed over the moment it arrives instead of

@@ -1,4 +1,4 @@
-//! Typed requests and replies of the wire contract v1 (schemas/*.schema.json, DESIGN.md §4).
+//! Typed requests and replies of the wire contract v1 (schemas/*.schema.json, docs/design.md §4).
 //!
 //! Requests serialise only the fields that are set (the service rejects unknown fields, and an
 //! omitted field takes the documented default). Replies are open: unknown fields are ignored, and

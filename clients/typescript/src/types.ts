@@ -1,4 +1,4 @@
-// Typed requests and replies of the wire contract v1 (schemas/*.schema.json, DESIGN.md §4).
+// Typed requests and replies of the wire contract v1 (schemas/*.schema.json, docs/design.md §4).
 // SI units, task axes unless a field says otherwise; wrenches [force; torque]; quaternions
 // [x, y, z, w]. Replies are open: unknown fields may be present and must be ignored.
 
