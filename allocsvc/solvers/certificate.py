@@ -152,13 +152,16 @@ def certify(
             violation = max(violation, float(np.linalg.norm(v)) - t)
             gradient = gradient - (cone.direction * u[0] + cone.matrix.T @ u[1:])
             gap += float(u[0] * t + u[1:] @ v)
+    gradient_scale = max(1.0, _largest(px), _largest(program.q))
     if program.A is not None and program.b is not None and program.A.shape[0]:
         violation = max(violation, _largest(program.A @ x - program.b))
-        gradient = _with_equality_multipliers(program.A, gradient, duals.equality)
+        gradient = _with_equality_multipliers(
+            program.A, gradient, duals.equality, tolerance * gradient_scale
+        )
     objective = float(0.5 * x @ px + program.q @ x)
     return Certificate(
         primal_infeasibility=violation / max(1.0, _largest(x)),
-        stationarity=_largest(gradient) / max(1.0, _largest(px), _largest(program.q)),
+        stationarity=_largest(gradient) / gradient_scale,
         gap=abs(gap) / max(1.0, abs(objective)),
         tolerance=tolerance,
     )
@@ -169,12 +172,15 @@ def _largest(vector: Array) -> float:
     return float(np.abs(vector).max()) if vector.size else 0.0
 
 
-def _with_equality_multipliers(a: Array, gradient: Array, y: Array | None) -> Array:
-    """The stationarity residual after Aᵀy: the backend's y if it closes it to round-off,
-    else y re-fitted by least squares (free multipliers; some backends use the other sign)."""
+def _with_equality_multipliers(
+    a: Array, gradient: Array, y: Array | None, enough: float
+) -> Array:
+    """The stationarity residual after Aᵀy: with the backend's y if that leaves at most
+    `enough`, else with y re-fitted by least squares (y is free; a backend may use the other
+    sign)."""
     if y is not None and y.shape == (a.shape[0],):
         residual = gradient + a.T @ y
-        if _largest(residual) <= 1e-12 * max(1.0, _largest(gradient)):
+        if _largest(residual) <= enough:
             return residual
     fitted, *_ = np.linalg.lstsq(a.T, -gradient, rcond=None)
     return gradient + a.T @ fitted

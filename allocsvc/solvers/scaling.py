@@ -7,7 +7,7 @@ friction cone was 24 % off in cost at cost weight 1e8, and DAQP found nothing at
 So every program is restated in units where its data are of order one:
 
     x = s · x̃                        (variable scale s [N or N m], from the caller's hint)
-    objective / ω, ω = s² · p        (p = max|P|, or s · max|q| when P = 0)
+    objective / (s² · p)             (p = max|P|; by s · max|q| when P = 0)
     each row of A, G, each cone / r  (r = the row's largest entry)
 
 Every factor is rounded to a power of two, so the restatement itself is exact in floating
@@ -51,18 +51,15 @@ def _row_scales(matrix: Array) -> Array:
 
 @dataclass(frozen=True)
 class ProgramScaling:
-    """How a program was restated (see the module docstring).
+    """How a program was restated (see the module docstring): what maps its answer back.
 
     Attributes
     ----------
     variable
         s: x = s · x̃ [units of x].
-    objective
-        ω: the scaled objective is the original one divided by ω.
     """
 
     variable: float
-    objective: float
 
     def primal(self, x_scaled: Array) -> Array:
         """x = s · x̃ in the original units."""
@@ -88,7 +85,7 @@ def default_variable_scale(program: QuadraticProgram) -> float:
             if finite.size:
                 candidates.append(float(finite.max()))
     for cone in program.cones:
-        r = power_of_two(float(max(np.abs(cone.matrix).max(), np.abs(cone.direction).max())))
+        r = _cone_scale(cone)
         candidates.append(float(max(np.abs(cone.offset).max(initial=0.0), abs(cone.bound))) / r)
     p_max = float(np.abs(program.P).max()) if program.P.size else 0.0
     if p_max > 0.0:
@@ -118,12 +115,10 @@ def scale_program(
     p_max = float(np.abs(program.P).max()) if program.P.size else 0.0
     if p_max > 0.0 and math.isfinite(p_max):
         p = power_of_two(p_max)
-        objective = s * s * p
         P = program.P * (1.0 / p)  # powers of two: multiplying by the inverse is exact
         q = program.q * (1.0 / (s * p))
     else:
         r_q = power_of_two(float(np.abs(program.q).max()) if program.q.size else 0.0)
-        objective = s * r_q
         P = program.P
         q = program.q * (1.0 / r_q)
     A, b = program.A, program.b
@@ -145,11 +140,16 @@ def scale_program(
         ub=None if program.ub is None else program.ub * (1.0 / s),
         cones=tuple(_scaled_cone(cone, s) for cone in program.cones),
     )
-    return scaled, ProgramScaling(variable=s, objective=objective)
+    return scaled, ProgramScaling(variable=s)
+
+
+def _cone_scale(cone: SecondOrderCone) -> float:
+    """Power-of-two scale of a cone's largest coefficient (its rows scale together)."""
+    return power_of_two(float(max(np.abs(cone.matrix).max(), np.abs(cone.direction).max())))
 
 
 def _scaled_cone(cone: SecondOrderCone, s: float) -> SecondOrderCone:
-    r = power_of_two(float(max(np.abs(cone.matrix).max(), np.abs(cone.direction).max())))
+    r = _cone_scale(cone)
     return SecondOrderCone(
         matrix=cone.matrix / r,
         offset=cone.offset / (r * s),

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from .certificate import Certificate
 
 Array = NDArray[np.float64]
 
@@ -72,4 +76,4 @@ class QPSolution:
     solve_time_s: float
     infeasible: bool = False
     duals: Duals | None = None
-    certificate: object | None = None
+    certificate: Certificate | None = None

@@ -141,38 +141,27 @@ def _limited(seed: int, family: str) -> AllocationProblem:
     return problem
 
 
-@pytest.mark.parametrize("family", LINEAR_FAMILIES)
-@pytest.mark.parametrize("solver", QP_BACKENDS)
-@given(seed=SEEDS, cost=COST_EXPONENTS, load=LOAD_EXPONENTS)
-@settings(derandomize=True, max_examples=4, deadline=None)
-def test_binding_linear_limits_at_any_scale(
-    family: str, solver: str, seed: int, cost: float, load: float
-) -> None:
-    problem = _limited(seed, family)
-    options = SolveOptions(solver=solver)
-    reference = allocate_with_limits(problem, options, cache=StreamCache(0))
-    factor = 10.0**load
-    scaled = with_load_factor(with_cost_factor(problem, 10.0**cost), factor)
-    answer = allocate_with_limits(scaled, options, cache=StreamCache(0))
-    assert reference.status == answer.status == "optimal"
-    assert answer.active_limits == reference.active_limits
-    assert_same_phi(wrenches_of(reference), wrenches_of(answer) / factor, solver)
+LIMITED_CASES = [(family, solver, False) for family in LINEAR_FAMILIES for solver in QP_BACKENDS]
+LIMITED_CASES += [(family, solver, True) for family in CONE_FAMILIES for solver in CONE_BACKENDS]
+"""Binding boxes and pyramids on every QP backend; cones, torsion and norm bounds on both conic
+backends, cross-checked."""
 
 
-@pytest.mark.parametrize("family", CONE_FAMILIES)
-@pytest.mark.parametrize("solver", CONE_BACKENDS)
+@pytest.mark.parametrize(("family", "solver", "cones"), LIMITED_CASES)
 @given(seed=SEEDS, cost=COST_EXPONENTS, load=LOAD_EXPONENTS)
 @settings(derandomize=True, max_examples=4, deadline=None)
-def test_cones_and_torsion_at_any_scale(
-    family: str, solver: str, seed: int, cost: float, load: float
+def test_binding_limits_at_any_scale(
+    family: str, solver: str, cones: bool, seed: int, cost: float, load: float
 ) -> None:
     problem = _limited(seed, family)
-    options = SolveOptions(solver=solver, cross_check=True)
+    options = SolveOptions(solver=solver, cross_check=cones)
     reference = allocate_with_limits(problem, options, cache=StreamCache(0))
     factor = 10.0**load
     scaled = with_load_factor(with_cost_factor(problem, 10.0**cost), factor)
     answer = allocate_with_limits(scaled, options, cache=StreamCache(0))
     assert reference.status == answer.status == "optimal", answer.cross_check
+    if not cones:  # exact active sets: the same limits bind at every scale
+        assert answer.active_limits == reference.active_limits
     assert_same_phi(wrenches_of(reference), wrenches_of(answer) / factor, solver)
 
 
