@@ -134,9 +134,11 @@ def allocate_with_limits(
                     f"B phi = h, although one exists ({'; '.join(failures)})"
                 )
             phi, method = _first_good(prepared, program, h, solver_unit, chain[1:], failures)
-            if phi is None and closest.phi is not None and closest.phi_solver is not None:
+            # Stage 2's φ minimised the cost (within its band) and was certified: it may stand
+            # in. Stage 1's alone only reaches h — feasible, not optimal — so it may not.
+            if phi is None and closest.cheapest and closest.phi is not None:
                 if check_answer(constraints, prepared.grasp, h, closest.phi).ok:
-                    phi, method = closest.phi, closest.phi_solver
+                    phi, method = closest.phi, closest.phi_solver or chain[0]
             if phi is None:
                 raise SolverFailed(
                     "no solver found an answer that satisfies the limits and B phi = h "

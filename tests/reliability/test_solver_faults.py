@@ -121,3 +121,26 @@ def test_deadline_cuts_late_work_and_spares_others() -> None:
     assert replies[1]["status"] == "optimal" and replies[2]["status"] == "optimal"
     single = handle_payload("solve", json.dumps(slow).encode(), OperationContext())
     assert not single.ok and json.loads(single.body)["error"]["code"] == "solver_failed"
+
+
+def test_a_merely_feasible_least_squares_answer_is_never_called_optimal(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Every allocation solve fails and stage 2 (the cheapest φ at the closest wrench) finds
+    nothing: stage 1's φ reaches h but minimises nothing, so the answer is solver_failed, not
+    that φ as optimal (it once was: 1008993 N where normal_min = 1e6 N was the optimum)."""
+    from allocsvc.limits import allocate as limits_allocate
+    from allocsvc.limits import allocate_with_limits
+
+    from ..limits.problems import random_limited_problem
+
+    problem, _ = random_limited_problem(np.random.default_rng(7), 3, "cone")
+    real_closest = limits_allocate.closest_wrench
+
+    def stage1_only(prepared, h, q, stage1, stage2, unit=None):  # type: ignore[no-untyped-def]
+        return real_closest(prepared, h, q, stage1, [], unit)
+
+    monkeypatch.setattr(limits_allocate, "_first_good", lambda *args: (None, ""))
+    monkeypatch.setattr(limits_allocate, "closest_wrench", stage1_only)
+    with pytest.raises(SolverFailed):
+        allocate_with_limits(problem)
