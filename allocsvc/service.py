@@ -1,12 +1,12 @@
 """The Zenoh face of allocsvc: one queryable per operation, a liveliness token, clean shutdown.
 
 The only server-side module that imports zenoh. It carries bytes between Zenoh and
-`allocsvc.dispatch.handle_payload`, which owns every wire rule (batches, error objects, caps);
+`allocsvc.codec.dispatch.handle_payload`, which owns every wire rule (batches, error objects, caps);
 nothing here parses or builds a request or a reply.
 
 Key expressions, under a configurable prefix (default ``allocsvc``):
 
-- ``<prefix>/<operation>`` for every name in `allocsvc.operations.OPERATIONS` (``solve``,
+- ``<prefix>/<operation>`` for every name in `allocsvc.codec.operations.OPERATIONS` (``solve``,
   ``decompose``, ``info``, and later ``motion``, ``plan``) — replies are JSON with encoding
   ``application/json`` on the queryable's own key; a payload that cannot be served as a whole
   gets ``reply_err`` with the error JSON, also ``application/json``;
@@ -82,10 +82,10 @@ from typing import Any, TextIO
 
 import zenoh
 
-from .core import packed
-from .dispatch import handle_payload
+from .codec.dispatch import handle_payload
+from .codec.operations import OPERATIONS, Caps, OperationContext
 from .errors import InternalError
-from .operations import OPERATIONS, Caps, OperationContext
+from .kernels import packed
 
 LOG = logging.getLogger("allocsvc.service")
 

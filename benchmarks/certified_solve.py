@@ -32,8 +32,8 @@ REPO = Path(__file__).resolve().parents[1]
 WORKER = r"""
 import json, sys, time
 sys.path.insert(0, sys.argv[1])
-from allocsvc.dispatch import handle_payload
-from allocsvc.operations import OperationContext
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OperationContext
 context = OperationContext(single=True, cross_check_single=True)
 requests = json.loads(sys.argv[2])
 repeat = int(sys.argv[3])

@@ -33,11 +33,11 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from allocsvc.allocate import SolveOptions  # noqa: E402
+from allocsvc.allocation import SolveOptions  # noqa: E402
+from allocsvc.allocation.limits import StreamCache, allocate_with_limits  # noqa: E402
+from allocsvc.allocation.limits.formulation import linear_cost, with_request  # noqa: E402
+from allocsvc.allocation.limits.stream_cache import prepare  # noqa: E402
 from allocsvc.core.problem import AllocationProblem  # noqa: E402
-from allocsvc.limits import StreamCache, allocate_with_limits  # noqa: E402
-from allocsvc.limits.formulation import linear_cost, with_request  # noqa: E402
-from allocsvc.limits.stream_cache import prepare  # noqa: E402
 from allocsvc.solvers import SOLVERS  # noqa: E402
 from tests.limits.problems import random_limited_problem  # noqa: E402
 

@@ -2,7 +2,7 @@
 
 Starts, each in its own process, the bare echo queryable of `allocsvc.bench.echo` and the real
 service (`allocsvc.service.main`) in any of its handler designs, with
-`allocsvc.dispatch.handle_payload` replaced by one of:
+`allocsvc.codec.dispatch.handle_payload` replaced by one of:
 
 - ``const``: returns a fixed 2-arm solve reply at once — what is left is the service's own
   overhead (threads, GIL, logging, reply) on top of Zenoh's;
@@ -128,8 +128,8 @@ def serve(listen: str, spec: dict[str, str]) -> int:
 
         return echo.main([listen], "allocsvc/**")
     module = _service_module(spec.get("rev"))
-    from allocsvc.dispatch import Outcome, handle_payload
-    from allocsvc.operations import OperationContext
+    from allocsvc.codec.dispatch import Outcome, handle_payload
+    from allocsvc.codec.operations import OperationContext
 
     request = orjson.dumps(problems.solve_request(2, seed=7, cross_check=False))
     reply = handle_payload("solve", request, OperationContext()).body

@@ -69,8 +69,8 @@ def carry_and_turn_request() -> dict[str, Any]:
 
 def main(request_path: Path = REQUEST_PATH, plot_path: Path | None = None) -> dict[str, Any]:
     """Write the request, plan it, print a summary, optionally plot; return the reply."""
-    from allocsvc.dispatch import handle_payload
-    from allocsvc.operations import OperationContext
+    from allocsvc.codec.dispatch import handle_payload
+    from allocsvc.codec.operations import OperationContext
 
     request = carry_and_turn_request()
     request_path.write_text(json.dumps(request, indent=1) + "\n", encoding="utf-8")

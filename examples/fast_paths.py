@@ -6,8 +6,8 @@ so it takes the smaller share. Run: ``python examples/fast_paths.py``.
 
 import numpy as np
 
-from allocsvc.core.batched import solve_batch
-from allocsvc.core.fast import CachedDistribution, solve_one
+from allocsvc.kernels.batched import solve_batch
+from allocsvc.kernels.fast import CachedDistribution, solve_one
 
 grapples = np.array([[0.0, 0.3, 0.0], [0.0, -0.3, 0.0]])  # r_i, task frame [m]
 com = np.zeros(3)  # r_c, task frame [m]

@@ -114,8 +114,8 @@ def test_decompose_subcommand() -> None:
 def test_long_json_lines_take_the_fast_lane_in_chunks_and_keep_every_line_in_place() -> None:
     """5000 lines (two chunks of 4096 offered to the fast lane): replies in order, bad lines as
     errors at their own index, answers equal to the reference path's."""
-    from allocsvc.dispatch import handle_parsed
-    from allocsvc.operations import OperationContext
+    from allocsvc.codec.dispatch import handle_parsed
+    from allocsvc.codec.operations import OperationContext
 
     requests: list[Any] = [
         {**BOX, "id": i, "required_wrench": {"force": [0, 0, 10 + i % 7], "torque": [0, 0, 0]}}
@@ -148,10 +148,10 @@ def test_json_lines_chunks_are_served_by_the_fast_lane(monkeypatch: pytest.Monke
     """In-process, with a spy on the real lane: every valid line of a chunk is served there."""
     import io
 
-    from allocsvc import dispatch
     from allocsvc.cli.batch import _run_lines
-    from allocsvc.core import packed
-    from allocsvc.operations import OperationContext
+    from allocsvc.codec import dispatch
+    from allocsvc.codec.operations import OperationContext
+    from allocsvc.kernels import packed
 
     if not packed.available:
         pytest.skip("the lane needs numba")

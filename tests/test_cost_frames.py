@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from allocsvc.allocate import allocate
+from allocsvc.allocation import allocate
 from allocsvc.codec.solve import decode_solve
 from allocsvc.core.spatial import quaternion_from_rotation, rotation_from_quaternion
 

@@ -32,21 +32,22 @@ def _modules_after(statement: str) -> set[str]:
 
 
 def test_core_is_pure_numerics() -> None:
-    loaded = _modules_after("from allocsvc.core import *; import allocsvc.core.packed")
+    loaded = _modules_after("from allocsvc.core import *; import allocsvc.kernels.packed")
     assert "numpy" in loaded and "pinocchio" in loaded
     leaked = [m for m in FORBIDDEN_IN_CORE if m in loaded]
     assert leaked == [], f"allocsvc.core pulled in {leaked}"
 
 
 def test_the_batched_kernel_module_needs_neither_pinocchio_nor_numba_at_import() -> None:
-    """The columnar CLI's start-up: `allocsvc.core.batched` alone (re-exports are lazy)."""
-    loaded = _modules_after("import allocsvc.core.batched")
+    """The columnar CLI's start-up: `allocsvc.kernels.batched` alone (re-exports are lazy)."""
+    loaded = _modules_after("import allocsvc.kernels.batched")
     assert "numpy" in loaded
     assert "pinocchio" not in loaded and "numba" not in loaded
 
 
 @pytest.mark.parametrize(
-    "module", ["allocsvc", "allocsvc.codec", "allocsvc.dispatch", "allocsvc.allocate"]
+    "module",
+    ["allocsvc", "allocsvc.codec", "allocsvc.codec.dispatch", "allocsvc.allocation.allocate"],
 )
 def test_library_layers_do_not_import_zenoh_or_cli(module: str) -> None:
     loaded = _modules_after(f"import {module}")

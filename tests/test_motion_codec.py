@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from referencing import Registry, Resource
 
+from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.motion import MAX_SAMPLES
-from allocsvc.core.trajectory import Waypoint, WaypointTrajectory
-from allocsvc.dispatch import handle_payload
-from allocsvc.operations import OperationContext
-from allocsvc.plan import LoadBody, PlanArm, plan_trajectory
+from allocsvc.codec.operations import OperationContext
+from allocsvc.motion.plan import LoadBody, PlanArm, plan_trajectory
+from allocsvc.motion.trajectory import Waypoint, WaypointTrajectory
 
 from .core.motion_fixtures import random_mount, random_pose
 from .vector_cases import load_cases

@@ -16,13 +16,13 @@ from typing import Any
 import numpy as np
 import pytest
 
+from allocsvc.codec.dispatch import _depth_exceeds, handle_payload, paused_gc
+from allocsvc.codec.operations import OperationContext
 from allocsvc.codec.solve_lane import SOLVE_REQUEST_MAX_DEPTH, fast_solve_replies
-from allocsvc.core import packed
 from allocsvc.core.distribution import solve_closed_form
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
-from allocsvc.dispatch import _depth_exceeds, handle_payload, paused_gc
-from allocsvc.operations import OperationContext
+from allocsvc.kernels import packed
 
 from .random_problems import random_request
 

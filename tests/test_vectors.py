@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from allocsvc.dispatch import handle_payload
-from allocsvc.operations import OPERATIONS, OperationContext
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OPERATIONS, OperationContext
 
 from .vector_cases import VectorCase, check_outcome, load_cases, vector_params
 

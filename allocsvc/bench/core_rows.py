@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..core import batched, fast
+from ..kernels import batched, fast
 from . import baselines, problems
 from .report import Row
 from .timing import interleaved, percentile, samples

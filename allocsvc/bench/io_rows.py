@@ -16,7 +16,7 @@ import numpy as np
 import orjson
 
 from ..cli import columnar
-from ..core import batched, packed
+from ..kernels import batched, packed
 from . import baselines, problems
 from .report import Row
 
@@ -140,7 +140,7 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
 def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     """JSON Lines problems/s on one core: in-process steady state and the CLI end to end."""
     from ..cli.batch import _run_lines
-    from ..operations import OperationContext
+    from ..codec.operations import OperationContext
 
     count = 2_000 if quick else 20_000
     lines = [orjson.dumps(problems.solve_request(2, seed=4, index=i)) for i in range(count)]
@@ -193,7 +193,7 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
 
 def json_stage_rows(quick: bool) -> list[Row]:
     """Where a JSON solve spends its time: one row per stage of each path [µs/request]."""
-    from ..allocate import allocate
+    from ..allocation import allocate
     from ..codec import solve_lane
     from ..codec.json_io import dump_json
     from ..codec.solve import decode_solve, encode_solve

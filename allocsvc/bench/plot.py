@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from ..core import batched, fast
 from ..core.grasp import grasp_blocks
 from ..core.problem import AllocationProblem
+from ..kernels import batched, fast
 from . import baselines, problems
 from .timing import per_call
 

@@ -18,7 +18,7 @@ from tqdm import tqdm
 from .columnar import is_npz, run_npz
 
 if TYPE_CHECKING:
-    from ..operations import OperationContext
+    from ..codec.operations import OperationContext
 
 # The JSON path's modules (codec, solvers) are imported when a JSON input arrives, so that a
 # columnar .npz run does not pay for them at process start.
@@ -93,9 +93,9 @@ def run_batch(args: argparse.Namespace) -> int:
         return EXIT_FAILED
     if args.operation == "solve" and is_npz(args.input, payload[:4]):
         return run_npz(payload, out_path, sys.stdout.buffer, getattr(args, "engine", "auto"))
-    from ..dispatch import handle_parsed
+    from ..codec.dispatch import handle_parsed
+    from ..codec.operations import OperationContext
     from ..errors import InvalidJson
-    from ..operations import OperationContext
 
     context = OperationContext(single=True, cross_check_single=bool(args.cross_check))
     out = sys.stdout.buffer
@@ -123,8 +123,8 @@ def _run_lines(operation: str, lines: list[bytes], context: OperationContext, ou
     Lines go in chunks of `LINES_PER_CHUNK`: the chunk's objects first meet the operation's
     fast lane together (one kernel call for all of them), the rest are served line by line.
     """
+    from ..codec.dispatch import fast_lane_replies, handle_parsed, paused_gc
     from ..codec.json_io import dump_json
-    from ..dispatch import fast_lane_replies, handle_parsed, paused_gc
     from ..errors import InvalidJson
 
     failed = False

@@ -23,7 +23,7 @@ both cores free, `allocsvc bench` rows 15–18; before → after):
   ufunc calls per chunk. Two threads barely help (0.21 s): every call hands the GIL over, which
   costs about as much as the call. This process solves one batch and exits, so it forks: one
   worker process per core solves its slice into shared memory, checking its slice's costs on
-  the way (`_solve_numpy_forked`). The library (`allocsvc.core.batched`) never forks: its
+  the way (`_solve_numpy_forked`). The library (`allocsvc.kernels.batched`) never forks: its
   callers may hold threads and locks (the service does).
 - writing (0.15 s → 0.05 s): `np.savez` copies each array through `nditer` chunks and computes
   the CRC-32 on one core. `write_npz` writes the same standard zip straight from the arrays,
@@ -62,7 +62,7 @@ REQUIRED_ARRAYS: tuple[str, ...] = INPUT_ARRAYS[:3]
 ENGINE = "auto-process"
 """One batch per process: the numpy fallback below `NUMBA_MIN_PROBLEMS_PER_PROCESS` problems,
 where numba's start-up (import and cache load, ≈ 0.5 s) would cost more than it saves
-(`allocsvc.core.batched`)."""
+(`allocsvc.kernels.batched`)."""
 
 ENGINES: tuple[str, ...] = ("auto", "numba", "numpy")
 """The ``--engine`` choices."""
@@ -254,7 +254,7 @@ def _solve_numpy_forked(
     ValueError
         If a cost entry is not > 0.
     """
-    from ..core.batched import DEFAULT_CHUNK, solve_batch
+    from ..kernels.batched import DEFAULT_CHUNK, solve_batch
 
     k, n = pos.shape[:2]
     workers = numpy_workers(k)
@@ -372,7 +372,7 @@ def solve_arrays(
     ValueError
         For an unknown engine, or ``numba`` when numba is not available.
     """
-    from ..core.batched import DEFAULT_CHUNK, check_batch, solve_batch, uses_numba
+    from ..kernels.batched import DEFAULT_CHUNK, check_batch, solve_batch, uses_numba
 
     kernel_engine = ENGINE if engine == "auto" else engine
 

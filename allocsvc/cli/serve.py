@@ -16,7 +16,7 @@ import logging
 import sys
 from typing import Any
 
-from ..caps import Caps
+from ..codec.caps import Caps
 
 EXIT_OK, EXIT_STARTUP = 0, 1
 

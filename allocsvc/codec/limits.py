@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from ..allocation.limits.arm_limits import ArmLimits, FrictionLimits
 from ..errors import AllocError, InvalidRequest
-from ..limits.arm_limits import ArmLimits, FrictionLimits
 from .geometry import Geometry
 
 BOUND_FIELDS = ("force_min", "force_max", "torque_min", "torque_max")

@@ -10,17 +10,19 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..allocate import SolveOptions
+from ..allocation import SolveOptions
 from ..core.cost import check_spd
 from ..core.load import STANDARD_GRAVITY_IN_TASK
-from ..core.motion import (
+from ..errors import InvalidRequest, TooLarge
+from ..motion.hands import (
     ArmMount,
     HandStates,
     continuous_quaternions,
     coordinates_from_transform,
     hand_states,
 )
-from ..core.trajectory import (
+from ..motion.plan import LoadBody, Plan, PlanArm, plan_trajectory
+from ..motion.trajectory import (
     LoadFrameStates,
     Waypoint,
     WaypointTrajectory,
@@ -28,8 +30,6 @@ from ..core.trajectory import (
     sample_times,
     states_from_samples,
 )
-from ..errors import InvalidRequest, TooLarge
-from ..plan import LoadBody, Plan, PlanArm, plan_trajectory
 from .envelope import check_envelope, envelope
 from .geometry import decode_cost, decode_pair, decode_pose, decode_wrench, encode_wrench, vector
 from .schemas import validator

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..allocate import Allocation, SolveOptions
+from ..allocation import Allocation, SolveOptions
 from ..core.load import STANDARD_GRAVITY_IN_TASK, required_wrench
 from ..core.problem import AllocationProblem
 from ..errors import InvalidRequest, OutOfRange

@@ -1,6 +1,6 @@
-"""The solve fast lane: JSON requests → packed rows → `allocsvc.core.packed` → reply objects.
+"""The solve fast lane: JSON requests → packed rows → `allocsvc.kernels.packed` → reply objects.
 
-The reference path (`allocsvc.codec.solve.decode_solve` → `allocsvc.allocate.allocate` →
+The reference path (`allocsvc.codec.solve.decode_solve` → `allocsvc.allocation.allocate.allocate` →
 `encode_solve`) serves every request; this lane serves the common ones in a fraction of the
 time, and only those whose answer it can certify is the reference path's (docs/design.md §4 replies,
 same fields, same numbers to rounding — tests/test_solve_lane.py compares the two on seeded
@@ -11,11 +11,11 @@ random requests and on every vector). A request takes the lane when all of these
   omitted), arm names are unique, at most `Caps.max_arms` arms;
 - the options ask for the closed form (``method`` ``auto`` or ``closed_form``, no
   ``return_distribution``) and name only installed solvers; a cross-check, asked or by
-  default, is the reference path's own (`allocsvc.allocate.cross_check_closed_form`, the
+  default, is the reference path's own (`allocsvc.allocation.allocate.cross_check_closed_form`, the
   equivalent QP re-solved by a solver) on the lane's answer;
 - its ``deadline_ms``, if any, has not passed before or after the solve.
 
-and the kernel then certifies it (`allocsvc.core.packed`: unit quaternions, SPD inertia, finite
+and the kernel then certifies it (`allocsvc.kernels.packed`: unit quaternions, SPD inertia, finite
 numbers, a condition number and a residual that cannot trigger a warning). Anything else —
 including every request that must be refused — goes to the reference path, which answers or
 refuses it as it always has. The lane never produces an error of its own.
@@ -30,13 +30,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..allocate import cross_check_closed_form
-from ..core import packed
+from ..allocation.allocate import cross_check_closed_form
 from ..core.cost import cost_in_task
 from ..core.grasp import grasp_blocks
 from ..core.load import STANDARD_GRAVITY_IN_TASK
 from ..core.problem import AllocationProblem
 from ..errors import AllocError
+from ..kernels import packed
 from ..solvers import SOLVERS
 from ..solvers.cross_check import CrossCheck
 from .envelope import SCHEMA_VERSION
@@ -55,7 +55,7 @@ Deepest paths: /arms/i/cost/matrix/row (request, arms, arm, cost, matrix, row) a
 WARM_UP_MIN_ITEMS = 1000
 """A batch this large loads the kernel (≈ 0.6 s, ≈ 6 s the first time on a machine) if no one
 has: the reference path would take ≈ 0.3 s per 1000 items. Smaller requests take the reference
-path until the kernel is ready (`allocsvc.core.packed.start_warm_up`, called by the service)."""
+path until the kernel is ready (`allocsvc.kernels.packed.start_warm_up`, called by the service)."""
 
 _ZERO3 = (0.0, 0.0, 0.0)
 _ZERO6 = (0.0,) * 6
@@ -114,7 +114,7 @@ def _lane_cross_check(item: Any, default_cross_check: bool, max_arms: int) -> bo
 
 
 def _load_row(item: dict[str, Any]) -> list[Any]:
-    """The `allocsvc.core.packed` load row of a request (defaults as the schema states them)."""
+    """The `allocsvc.kernels.packed` load row of a request (defaults as the schema states them)."""
     load = item["load"]
     pose = load.get("pose") or _EMPTY
     twist = load.get("twist") or _EMPTY
@@ -268,7 +268,7 @@ def fast_solve_replies(
 def _cross_check(
     item: dict[str, Any], outputs: Array, arms: Array, summary_row: list[float]
 ) -> tuple[CrossCheck, str]:
-    """The reference cross-check (`allocsvc.allocate`) of one lane answer.
+    """The reference cross-check (`allocsvc.allocation.allocate`) of one lane answer.
 
     B and C in task axes are rebuilt from the kernel's levers and cost-frame rotations, C_i by
     the reference path's own `cost_in_task`.

@@ -24,53 +24,13 @@ a proof; where they come from does not matter.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from numpy.typing import NDArray
 
 from .quadratic_program import QuadraticProgram
-from .solution import Duals
+from .solution import Certificate, Duals
 
 Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Certificate:
-    """What was measured, in the scaled program's units (each relative, see `certify`).
-
-    Attributes
-    ----------
-    primal_infeasibility
-        Largest constraint violation, relative to max(1, max|x|).
-    stationarity
-        max|∇ₓL|, relative to max(1, max|P x|, max|q|).
-    gap
-        |complementarity|, relative to max(1, |f(x)|).
-    tolerance
-        The bound each of the three must meet.
-    """
-
-    primal_infeasibility: float
-    stationarity: float
-    gap: float
-    tolerance: float
-
-    @property
-    def ok(self) -> bool:
-        """True if all three measures are within the tolerance (NaN fails)."""
-        return bool(
-            self.primal_infeasibility <= self.tolerance
-            and self.stationarity <= self.tolerance
-            and self.gap <= self.tolerance
-        )
-
-    def describe(self) -> str:
-        """A short account for messages."""
-        return (
-            f"optimality not certified (primal {self.primal_infeasibility:.2g}, stationarity "
-            f"{self.stationarity:.2g}, gap {self.gap:.2g}; tolerance {self.tolerance:.2g})"
-        )
 
 
 def project_onto_cone(u: Array) -> Array:
@@ -172,9 +132,7 @@ def _largest(vector: Array) -> float:
     return float(np.abs(vector).max()) if vector.size else 0.0
 
 
-def _with_equality_multipliers(
-    a: Array, gradient: Array, y: Array | None, enough: float
-) -> Array:
+def _with_equality_multipliers(a: Array, gradient: Array, y: Array | None, enough: float) -> Array:
     """The stationarity residual after Aᵀy: with the backend's y if that leaves at most
     `enough`, else with y re-fitted by least squares (y is free; a backend may use the other
     sign)."""

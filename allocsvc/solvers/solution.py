@@ -3,15 +3,49 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:
-    from .certificate import Certificate
-
 Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What was measured, in the scaled program's units (each relative, see `certify`).
+
+    Attributes
+    ----------
+    primal_infeasibility
+        Largest constraint violation, relative to max(1, max|x|).
+    stationarity
+        max|∇ₓL|, relative to max(1, max|P x|, max|q|).
+    gap
+        |complementarity|, relative to max(1, |f(x)|).
+    tolerance
+        The bound each of the three must meet.
+    """
+
+    primal_infeasibility: float
+    stationarity: float
+    gap: float
+    tolerance: float
+
+    @property
+    def ok(self) -> bool:
+        """True if all three measures are within the tolerance (NaN fails)."""
+        return bool(
+            self.primal_infeasibility <= self.tolerance
+            and self.stationarity <= self.tolerance
+            and self.gap <= self.tolerance
+        )
+
+    def describe(self) -> str:
+        """A short account for messages."""
+        return (
+            f"optimality not certified (primal {self.primal_infeasibility:.2g}, stationarity "
+            f"{self.stationarity:.2g}, gap {self.gap:.2g}; tolerance {self.tolerance:.2g})"
+        )
 
 
 @dataclass(frozen=True)

@@ -52,8 +52,8 @@ SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
 
 
 LIMITS_CROSS_CHECK_TOLERANCE: dict[str, float] = {
-    # Problems with limits (allocsvc.limits): the optimum sits on a face, an edge or a cone
-    # boundary. Same rule: max|φ − φ_check| ≤ tol · max(1, max|φ|), tol the looser of the two
+    # Problems with limits (allocsvc.allocation.limits): the optimum sits on a face, an edge or a
+    # cone boundary. Same rule: max|φ − φ_check| ≤ tol · max(1, max|φ|), tol the looser of the two
     # solvers'. Measured by tests/limits/test_limits_solvers.py (48 seeded problems, 12 limit
     # families, 2–8 arms) against cvxpy at tol 1e-10, whose own error is ≈ 5e-8 on linear
     # limits and ≈ 1e-6 on cones; figures below are the worst case seen, then the margin.

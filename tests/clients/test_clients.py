@@ -28,7 +28,7 @@ from typing import Any
 
 import pytest
 
-from allocsvc.operations import OPERATIONS
+from allocsvc.codec.operations import OPERATIONS
 
 from ..vector_cases import load_cases
 from .http_vectors import rest_get, run, unwrap

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from allocsvc.core.motion import ArmMount
 from allocsvc.core.spatial import rotation_from_quaternion
-from allocsvc.core.trajectory import Interpolation, Waypoint, WaypointTrajectory
+from allocsvc.motion.hands import ArmMount
+from allocsvc.motion.trajectory import Interpolation, Waypoint, WaypointTrajectory
 
 
 def random_pose(rng: np.random.Generator, scale_m: float = 1.0) -> pin.SE3:

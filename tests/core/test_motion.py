@@ -14,7 +14,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from allocsvc.core.motion import (
+from allocsvc.core.spatial import rotation_from_quaternion, rotation_from_rpy
+from allocsvc.motion.hands import (
     ArmMount,
     continuous_quaternions,
     coordinates_from_transform,
@@ -24,7 +25,6 @@ from allocsvc.core.motion import (
     transform_hand_to_base,
     wrench_at_hand,
 )
-from allocsvc.core.spatial import rotation_from_quaternion, rotation_from_rpy
 
 from .motion_fixtures import random_mount, random_pose, random_trajectory, times_away_from_knots
 
@@ -108,7 +108,7 @@ def test_two_hands_on_a_rigid_load_keep_their_relative_pose(seed: int) -> None:
 
 
 def test_constant_rate_rotation_gives_omega_cross_r_and_centripetal_acceleration() -> None:
-    from allocsvc.core.trajectory import states_from_samples
+    from allocsvc.motion.trajectory import states_from_samples
 
     omega = 2.0
     times = np.linspace(0.0, 1.0, 5)
@@ -193,7 +193,7 @@ def test_the_motion_core_imports_neither_zenoh_nor_cli_libraries() -> None:
     import sys
 
     code = (
-        "import sys, allocsvc.core.motion, allocsvc.core.trajectory, allocsvc.core.timelaw; "
+        "import sys, allocsvc.motion.hands, allocsvc.motion.trajectory, allocsvc.motion.timelaw; "
         "print(sorted(m for m in ('zenoh', 'matplotlib', 'tqdm', 'orjson', 'fastjsonschema') "
         "if m in sys.modules))"
     )

@@ -15,8 +15,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from allocsvc.core.timelaw import CONTINUITY, derivative_weights, hermite, step_basis
-from allocsvc.core.trajectory import (
+from allocsvc.motion.timelaw import CONTINUITY, derivative_weights, hermite, step_basis
+from allocsvc.motion.trajectory import (
     LoadFrameStates,
     Waypoint,
     WaypointTrajectory,

@@ -6,7 +6,7 @@ D h (which carries no squeeze) typically is not — the limits bind.
 
 The cvxpy reference states every limit from the `ArmLimits` fields directly — rotations applied
 to cvxpy expressions, the pyramid as a convex hull of its edge rays (V-representation, where
-allocsvc uses facets) — so it shares no code with `allocsvc.limits.constraints`.
+allocsvc uses facets) — so it shares no code with `allocsvc.allocation.limits.constraints`.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
+from allocsvc.allocation.limits import ArmLimits, FrictionLimits
 from allocsvc.core.distribution import distribution_blocks
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
-from allocsvc.limits import ArmLimits, FrictionLimits
 
 Array = NDArray[np.float64]
 

@@ -19,8 +19,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from allocsvc.allocate import SolveOptions
-from allocsvc.limits import STREAM_CACHE, allocate_with_limits, limit_constraints
+from allocsvc.allocation import SolveOptions
+from allocsvc.allocation.limits import STREAM_CACHE, allocate_with_limits, limit_constraints
 
 from .problems import (
     CONE_KINDS,

@@ -9,11 +9,11 @@ from typing import Any
 import numpy as np
 import pytest
 
+from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.geometry import decode_geometry
 from allocsvc.codec.limits import decode_arm_limits
-from allocsvc.dispatch import handle_payload
+from allocsvc.codec.operations import OperationContext
 from allocsvc.errors import InvalidRequest
-from allocsvc.operations import OperationContext
 
 QUARTER_TURN_X = [0.7071067811865476, 0.0, 0.0, 0.7071067811865476]
 QUARTER_TURN_Z = [0.0, 0.0, 0.7071067811865476, 0.7071067811865476]

@@ -7,10 +7,15 @@ import math
 import numpy as np
 import pytest
 
+from allocsvc.allocation.limits import (
+    ArmLimits,
+    FrictionLimits,
+    allocate_with_limits,
+    limit_constraints,
+)
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
 from allocsvc.errors import InvalidRequest
-from allocsvc.limits import ArmLimits, FrictionLimits, allocate_with_limits, limit_constraints
 
 from .problems import random_rotation
 

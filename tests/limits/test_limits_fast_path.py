@@ -13,12 +13,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from allocsvc.allocate import SolveOptions
+from allocsvc.allocation import SolveOptions
+from allocsvc.allocation.limits import (
+    ArmLimits,
+    FrictionLimits,
+    allocate_with_limits,
+    solver_choice,
+)
+from allocsvc.allocation.limits import allocate as limits_allocate
+from allocsvc.allocation.limits.stream_cache import PreparedProblem
 from allocsvc.core.distribution import solve_closed_form
 from allocsvc.core.problem import AllocationProblem
-from allocsvc.limits import ArmLimits, FrictionLimits, allocate_with_limits, solver_choice
-from allocsvc.limits import allocate as limits_allocate
-from allocsvc.limits.stream_cache import PreparedProblem
 
 from .problems import arm_slacks, random_limited_problem
 

@@ -24,15 +24,20 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pytest
 
-from allocsvc.allocate import SolveOptions
+from allocsvc.allocation import SolveOptions
+from allocsvc.allocation.limits import (
+    ArmLimits,
+    FrictionLimits,
+    allocate_with_limits,
+    limit_constraints,
+)
+from allocsvc.allocation.limits.least_squares import BAND, EXACT_BAND
+from allocsvc.allocation.limits.stream_cache import PreparedProblem
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OperationContext
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
-from allocsvc.dispatch import handle_payload
 from allocsvc.errors import SolverFailed
-from allocsvc.limits import ArmLimits, FrictionLimits, allocate_with_limits, limit_constraints
-from allocsvc.limits.least_squares import BAND, EXACT_BAND
-from allocsvc.limits.stream_cache import PreparedProblem
-from allocsvc.operations import OperationContext
 from allocsvc.solvers import SOLVERS
 from allocsvc.solvers.quadratic_program import QuadraticProgram
 from allocsvc.solvers.solution import QPSolution

@@ -17,13 +17,13 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from allocsvc.allocate import SolveOptions
-from allocsvc.dispatch import handle_payload
+from allocsvc.allocation import SolveOptions
+from allocsvc.allocation.limits import allocate_with_limits
+from allocsvc.allocation.limits.solver_choice import solver_chain
+from allocsvc.allocation.limits.verification import scale_of
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OperationContext
 from allocsvc.errors import InvalidRequest, SolverFailed
-from allocsvc.limits import allocate_with_limits
-from allocsvc.limits.solver_choice import solver_chain
-from allocsvc.limits.verification import scale_of
-from allocsvc.operations import OperationContext
 from allocsvc.solvers import SOLVERS, available_solvers
 from allocsvc.solvers.quadratic_program import QuadraticProgram, SecondOrderCone
 from allocsvc.solvers.tolerances import limits_cross_check_tolerance
@@ -203,7 +203,9 @@ def test_a_crashing_or_malformed_solver_never_takes_the_request_down(
         with monkeypatch.context() as patch:
             patch.setitem(SOLVERS, "daqp", broken)
             # No session either: the registry's (broken) daqp is what gets called.
-            patch.setattr("allocsvc.limits.stream_cache._session_factory", lambda solver: None)
+            patch.setattr(
+                "allocsvc.allocation.limits.stream_cache._session_factory", lambda solver: None
+            )
             allocation = allocate_with_limits(problem)
             assert allocation.method == "quadprog" and allocation.wrenches is not None
             assert np.max(np.abs(allocation.wrenches.reshape(-1) - reference)) < 1e-6 * np.max(

@@ -7,9 +7,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from allocsvc.allocation.limits import StreamCache, allocate_with_limits
+from allocsvc.allocation.limits.stream_cache import cache_key
 from allocsvc.core.problem import AllocationProblem
-from allocsvc.limits import StreamCache, allocate_with_limits
-from allocsvc.limits.stream_cache import cache_key
 
 from .problems import CONE_KINDS, random_limited_problem
 

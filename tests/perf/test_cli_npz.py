@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from allocsvc.core import batched
+from allocsvc.kernels import batched
 
 from ..cli_runner import run_cli
 

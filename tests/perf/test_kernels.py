@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from allocsvc.core import batched, fast
 from allocsvc.core.distribution import solve_closed_form
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
+from allocsvc.kernels import batched, fast
 
 Array = NDArray[np.float64]
 RTOL = 1e-12

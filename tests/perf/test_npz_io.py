@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from allocsvc.cli import columnar
-from allocsvc.core import batched
+from allocsvc.kernels import batched
 
 from ..cli_runner import run_cli
 

@@ -12,7 +12,8 @@ def test_fallback_agrees_with_the_kernel_in_a_fresh_process() -> None:
     script = textwrap.dedent(
         """
         import numpy as np
-        from allocsvc.core import batched, fast
+        from allocsvc.kernels import batched
+        from allocsvc.kernels import fast
         assert not batched.HAVE_NUMBA
         rng = np.random.default_rng(7)
         pos = rng.normal(size=(300, 3, 3)); com = rng.normal(size=(300, 3)) * 0.1
@@ -29,7 +30,7 @@ def test_fallback_agrees_with_the_kernel_in_a_fresh_process() -> None:
 
     import numpy as np
 
-    from allocsvc.core import batched
+    from allocsvc.kernels import batched
 
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "w.npy")

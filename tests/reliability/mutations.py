@@ -10,7 +10,7 @@ from typing import Any
 
 from hypothesis import strategies as st
 
-from allocsvc.operations import OPERATIONS
+from allocsvc.codec.operations import OPERATIONS
 
 from ..vector_cases import load_cases
 

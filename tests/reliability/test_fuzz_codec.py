@@ -17,10 +17,10 @@ import referencing
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OPERATIONS, OperationContext
 from allocsvc.codec.schemas import SCHEMA_BASE_URI, load_schema, schema_directory
-from allocsvc.dispatch import handle_payload
 from allocsvc.errors import ERROR_CODES
-from allocsvc.operations import OPERATIONS, OperationContext
 
 from .mutations import JSON_VALUES, SEEDS, mutated_requests, scaled_requests
 

@@ -13,8 +13,8 @@ from typing import Any
 
 import pytest
 
+from allocsvc.codec.operations import Caps
 from allocsvc.errors import InvalidRequest, TooLarge
-from allocsvc.operations import Caps
 
 from ..service.conftest import RunningService, run_cli
 

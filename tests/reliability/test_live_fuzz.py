@@ -23,8 +23,8 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
+from allocsvc.codec.operations import OPERATIONS
 from allocsvc.errors import ERROR_CODES
-from allocsvc.operations import OPERATIONS
 
 from ..service.conftest import RunningService
 from .mutations import JSON_VALUES, SEEDS, mutated_requests

@@ -12,8 +12,8 @@ import json
 import numpy as np
 import pytest
 
-from allocsvc.dispatch import handle_payload
-from allocsvc.operations import OperationContext
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OperationContext
 
 RELATIVE_RESIDUAL = 1e-9
 LEVERS = [1e-6, 1e-3, 1.0, 1e2, 1e4]

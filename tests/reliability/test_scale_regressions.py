@@ -17,8 +17,8 @@ from typing import Any
 
 import pytest
 
-from allocsvc.dispatch import handle_payload
-from allocsvc.operations import OperationContext
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OperationContext
 
 from ..cli_runner import run_cli
 

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from allocsvc import solvers
-from allocsvc.allocate import SolveOptions, allocate
+from allocsvc.allocation import SolveOptions, allocate
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OperationContext
 from allocsvc.core import solve_closed_form
-from allocsvc.dispatch import handle_payload
 from allocsvc.errors import SolverFailed
-from allocsvc.operations import OperationContext
 from allocsvc.solvers import QPSolution, QuadraticProgram
 
 from ..random_problems import random_problem
@@ -52,7 +52,7 @@ def faulty_solvers(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_automatic_choice_falls_back_past_a_broken_solver(
     broken: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr("allocsvc.allocate.CROSS_CHECK_PREFERENCE", (broken, "daqp"))
+    monkeypatch.setattr("allocsvc.allocation.allocate.CROSS_CHECK_PREFERENCE", (broken, "daqp"))
     problem = random_problem(np.random.default_rng(0), 2)
     result = allocate(problem, SolveOptions(method="qp"))
     assert result.method == "daqp"
@@ -74,7 +74,7 @@ def test_a_named_broken_solver_is_solver_failed(broken: str) -> None:
 
 @pytest.mark.usefixtures("faulty_solvers")
 def test_only_garbage_available_is_solver_failed(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("allocsvc.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
+    monkeypatch.setattr("allocsvc.allocation.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
     problem = random_problem(np.random.default_rng(1), 3)
     with pytest.raises(SolverFailed) as info:
         allocate(problem, SolveOptions(method="qp", solver="garbage"))
@@ -92,7 +92,7 @@ def test_garbage_cross_check_is_never_silent() -> None:
 
 @pytest.mark.usefixtures("faulty_solvers")
 def test_solver_failed_reaches_the_wire(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("allocsvc.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
+    monkeypatch.setattr("allocsvc.allocation.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
     request = {
         "load": {"mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
         "arms": [{"name": "a", "grapple": {}}],
@@ -129,8 +129,8 @@ def test_a_merely_feasible_least_squares_answer_is_never_called_optimal(
     """Every allocation solve fails and stage 2 (the cheapest φ at the closest wrench) finds
     nothing: stage 1's φ reaches h but minimises nothing, so the answer is solver_failed, not
     that φ as optimal (it once was: 1008993 N where normal_min = 1e6 N was the optimum)."""
-    from allocsvc.limits import allocate as limits_allocate
-    from allocsvc.limits import allocate_with_limits
+    from allocsvc.allocation.limits import allocate as limits_allocate
+    from allocsvc.allocation.limits import allocate_with_limits
 
     from ..limits.problems import random_limited_problem
 

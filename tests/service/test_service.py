@@ -641,7 +641,7 @@ def test_layering_service_is_the_only_server_module_importing_zenoh() -> None:
 
     code = (
         "import sys; import allocsvc.cli, allocsvc.cli.serve, allocsvc.cli.query, "
-        "allocsvc.operations, allocsvc.dispatch; print('zenoh' in sys.modules)"
+        "allocsvc.codec.operations, allocsvc.codec.dispatch; print('zenoh' in sys.modules)"
     )
     result = subprocess.run(
         [sys.executable, "-c", code],

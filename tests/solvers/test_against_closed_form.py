@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from allocsvc.allocate import SolveOptions, allocate
+from allocsvc.allocation import SolveOptions, allocate
 from allocsvc.codec.solve import decode_solve
 from allocsvc.core import solve_closed_form
 from allocsvc.solvers import available_solvers, equality_qp, get_solver

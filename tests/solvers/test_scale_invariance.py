@@ -21,9 +21,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from allocsvc.allocate import Allocation, SolveOptions, allocate
+from allocsvc.allocation import Allocation, SolveOptions, allocate
+from allocsvc.allocation.limits import ArmLimits, FrictionLimits, StreamCache, allocate_with_limits
 from allocsvc.core.problem import AllocationProblem
-from allocsvc.limits import ArmLimits, FrictionLimits, StreamCache, allocate_with_limits
 from allocsvc.solvers import available_solvers
 from allocsvc.solvers.tolerances import scale_invariance_tolerance
 

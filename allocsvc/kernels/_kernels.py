@@ -1,7 +1,7 @@
-"""numba-compiled kernels of `allocsvc.core.batched` and `allocsvc.core.fast` (imports numba).
+"""numba-compiled kernels of `allocsvc.kernels.batched` and `allocsvc.kernels.fast` (imports numba).
 
 One routine solves one problem (eq. 24b through the 3×3 Schur complement; the math is in the
-docstring of `allocsvc.core.batched`); the batch loops and the single-problem entry points call
+docstring of `allocsvc.kernels.batched`); the batch loops and the single-problem entry points call
 it. Every function is compiled lazily on first call and cached on disk (``cache=True``).
 """
 

@@ -27,15 +27,15 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ..allocate import Allocation, SolveOptions
-from ..core.distribution import Diagnostic, accuracy_diagnostics, finite_cost
-from ..core.problem import AllocationProblem
-from ..errors import InvalidRequest, SolverFailed
-from ..solvers.cross_check import CrossCheck
-from ..solvers.quadratic_program import QuadraticProgram
-from ..solvers.scaling import variable_scale_at
-from ..solvers.solve import solve_program
-from ..solvers.tolerances import REMAINDER_CROSS_CHECK_TOLERANCE, limits_cross_check_tolerance
+from ...core.distribution import Diagnostic, accuracy_diagnostics, finite_cost
+from ...core.problem import AllocationProblem
+from ...errors import InvalidRequest, SolverFailed
+from ...solvers.cross_check import CrossCheck
+from ...solvers.quadratic_program import QuadraticProgram
+from ...solvers.scaling import variable_scale_at
+from ...solvers.solve import solve_program
+from ...solvers.tolerances import REMAINDER_CROSS_CHECK_TOLERANCE, limits_cross_check_tolerance
+from ..types import Allocation, SolveOptions
 from .constraints import violation_of
 from .formulation import linear_cost, with_request
 from .least_squares import ClosestWrench, closest_wrench, stage1_solvers

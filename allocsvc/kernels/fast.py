@@ -1,8 +1,8 @@
 """In-process fast paths for one problem: arrays in, φ out, in about a microsecond.
 
 - `solve_one`: one problem with diagonal costs (eq. 24b through the 3×3 Schur complement), the
-  same compiled per-problem routine as `allocsvc.core.batched` (its docstring says why numba),
-  from `allocsvc.core._kernels` (this module imports numba when it is installed).
+  same compiled per-problem routine as `allocsvc.kernels.batched` (its docstring says why numba),
+  from `allocsvc.kernels._kernels` (this module imports numba when it is installed).
   No 6n × 6n matrix is formed; a call costs the numba dispatch (≈ 0.3 µs) plus ≈ 0.1 µs of math.
 - `CachedDistribution`: same geometry and costs, new h (control loops): D (eq. 19b / 24b) is
   computed once by the reference numpy code, then every φ = D·h is one compiled 6n × 6 product.
@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..core.distribution import distribution_blocks
+from ..core.grasp import grasp_blocks
 from .batched import HAVE_NUMBA, solve_batch_numpy
-from .distribution import distribution_blocks
-from .grasp import grasp_blocks
 
 Array = NDArray[np.float64]
 

@@ -20,8 +20,8 @@ from contextlib import contextmanager
 from dataclasses import replace
 from typing import Any, NamedTuple
 
-from .codec.json_io import dump_json, parse_json
-from .errors import AllocError, InternalError, InvalidRequest, TooLarge
+from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
+from .json_io import dump_json, parse_json
 from .operations import FAST_LANES, LANE_MAX_DEPTH, OPERATIONS, OperationContext
 
 LOG = logging.getLogger("allocsvc")

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..solvers import SOLVERS
+from ...solvers import SOLVERS
 from .formulation import cheapest_closest_program, closest_wrench_program, closest_wrench_qp
 from .solver_choice import solve_safely
 from .stream_cache import PreparedProblem

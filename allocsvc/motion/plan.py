@@ -14,14 +14,14 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .allocate import Allocation, SolveOptions, allocate
-from .core.cost import cost_in_task
-from .core.grasp import grasp_blocks
-from .core.load import STANDARD_GRAVITY_IN_TASK, RigidLoad, required_wrench
-from .core.motion import ArmMount, HandStates, hand_states, point_motion, wrench_at_hand
-from .core.problem import AllocationProblem
-from .core.trajectory import LoadFrameStates
-from .errors import SolverFailed
+from ..allocation import Allocation, SolveOptions, allocate
+from ..core.cost import cost_in_task
+from ..core.grasp import grasp_blocks
+from ..core.load import STANDARD_GRAVITY_IN_TASK, RigidLoad, required_wrench
+from ..core.problem import AllocationProblem
+from ..errors import SolverFailed
+from .hands import ArmMount, HandStates, hand_states, point_motion, wrench_at_hand
+from .trajectory import LoadFrameStates
 
 Array = NDArray[np.float64]
 

@@ -29,7 +29,7 @@ memory- and latency-bound, not BLAS-shaped. Measured on the 2-core target (docs/
 numba is a PyPI wheel (no compiler, no build step in CI), where a Rust/C extension would need
 one for every platform for at best the same loop. Its cost is JIT compile time on the first call
 of a fresh cache (seconds) and, in every new process, ≈ 0.6 s to import numba and load the
-cached machine code (``cache=True`` keeps it beside `allocsvc.core._kernels`, or in numba's user
+cached machine code (``cache=True`` keeps it beside `allocsvc.kernels._kernels`, or in numba's user
 cache dir when that is read-only); `allocsvc bench` reports both figures. So numba is imported
 lazily (this module needs only numpy), and a process that solves one batch and exits (the CLI:
 ``engine="auto-process"``) uses the numpy fallback below `NUMBA_MIN_PROBLEMS_PER_PROCESS`
@@ -77,7 +77,7 @@ CLI's) picks numpy below this crossover.
 
 
 def kernels() -> Any:
-    """The compiled kernels' module (`allocsvc.core._kernels`), imported on first use."""
+    """The compiled kernels' module (`allocsvc.kernels._kernels`), imported on first use."""
     from . import _kernels
 
     return _kernels

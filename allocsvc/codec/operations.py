@@ -11,17 +11,17 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from . import __version__
-from .allocate import allocate
+from .. import __version__
+from ..allocation import allocate
+from ..errors import Infeasible, OutOfRange, SolverFailed, TooLarge
+from ..solvers import available_solvers, default_cross_check_solver
 from .caps import Caps
-from .codec.decompose import handle_decompose
-from .codec.envelope import SCHEMA_VERSION, check_envelope, envelope
-from .codec.motion import decode_plan, encode_plan, handle_motion, run_plan
-from .codec.schemas import validator
-from .codec.solve import decode_solve, encode_solve, locate_out_of_range
-from .codec.solve_lane import SOLVE_REQUEST_MAX_DEPTH, fast_solve_replies
-from .errors import Infeasible, OutOfRange, SolverFailed, TooLarge
-from .solvers import available_solvers, default_cross_check_solver
+from .decompose import handle_decompose
+from .envelope import SCHEMA_VERSION, check_envelope, envelope
+from .motion import decode_plan, encode_plan, handle_motion, run_plan
+from .schemas import validator
+from .solve import decode_solve, encode_solve, locate_out_of_range
+from .solve_lane import SOLVE_REQUEST_MAX_DEPTH, fast_solve_replies
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
-"""numba kernel of `allocsvc.core.packed` (imports numba): packed requests → φ, h, cost, residual.
+"""numba kernel of `allocsvc.kernels.packed` (imports numba): packed requests → φ, h, cost,
+residual.
 
-The formulas and the certification rules are in `allocsvc.core.packed`'s docstring; the order of
+The formulas and the certification rules are in `allocsvc.kernels.packed`'s docstring; the order of
 the floating-point operations for h follows `allocsvc.core.load` so both paths round alike.
 """
 
@@ -12,7 +13,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from .distribution import ILL_CONDITIONED_THRESHOLD, RELATIVE_RESIDUAL_THRESHOLD
+from ..core.distribution import ILL_CONDITIONED_THRESHOLD, RELATIVE_RESIDUAL_THRESHOLD
+from ..core.spatial import QUATERNION_NORM_TOLERANCE
 from .packed import (
     ARM_COST,
     ARM_COST_FRAME,
@@ -46,7 +48,6 @@ from .packed import (
     SUMMARY_RESIDUAL,
     SUMMARY_STATUS,
 )
-from .spatial import QUATERNION_NORM_TOLERANCE
 
 Array = NDArray[np.float64]
 
@@ -63,8 +64,8 @@ CONSTANTS = (
     RELATIVE_RESIDUAL_THRESHOLD,
 )
 """numba freezes globals into the code it caches, and its cache is keyed on *this* file only: a
-layout or tolerance changed in `allocsvc.core.packed` would leave stale machine code behind.
-`allocsvc.core.packed` compares `frozen_constants()` with these once per process and
+layout or tolerance changed in `allocsvc.kernels.packed` would leave stale machine code behind.
+`allocsvc.kernels.packed` compares `frozen_constants()` with these once per process and
 recompiles on a difference."""
 
 

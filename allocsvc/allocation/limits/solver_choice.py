@@ -10,11 +10,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ..errors import InvalidRequest
-from ..solvers import SOLVERS, get_solver
-from ..solvers.quadratic_program import QuadraticProgram
-from ..solvers.solution import QPSolution
-from ..solvers.solve import solve_program
+from ...errors import InvalidRequest
+from ...solvers import SOLVERS, get_solver
+from ...solvers.quadratic_program import QuadraticProgram
+from ...solvers.solution import QPSolution
+from ...solvers.solve import solve_program
 
 if TYPE_CHECKING:
     from .stream_cache import PreparedProblem

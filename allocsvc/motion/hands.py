@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .spatial import quaternion_from_rotation, rotation_from_rpy, rpy_from_rotation, skew
+from ..core.spatial import quaternion_from_rotation, rotation_from_rpy, rpy_from_rotation, skew
 from .trajectory import LoadFrameStates
 
 Array = NDArray[np.float64]

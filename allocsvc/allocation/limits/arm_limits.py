@@ -19,7 +19,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InvalidRequest
+from ...errors import InvalidRequest
 
 Array = NDArray[np.float64]
 

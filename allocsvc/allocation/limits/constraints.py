@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..solvers.quadratic_program import SecondOrderCone
+from ...solvers.quadratic_program import SecondOrderCone
 from .arm_limits import AXES, ArmLimits, FrictionLimits
 
 Array = NDArray[np.float64]

@@ -22,7 +22,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ..solvers.quadratic_program import QuadraticProgram, SecondOrderCone
+from ...solvers.quadratic_program import QuadraticProgram, SecondOrderCone
 from .constraints import LimitConstraints
 
 Array = NDArray[np.float64]

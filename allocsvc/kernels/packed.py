@@ -28,8 +28,8 @@ Costs are diagonal in their cost frame (``weight`` or ``diagonal`` on the wire; 
 ``matrix`` never reaches this module), so in task axes C_i⁻¹ = blkdiag(R W_f Rᵀ, R W_t Rᵀ) with
 R the cost frame's rotation: M has no force-torque coupling inside an arm's weight.
 
-Kernel technology: numba, like `allocsvc.core.batched` (the reasons are in its docstring). Without
-numba (or with ``ALLOCSVC_NO_NUMBA=1``) `available` is False and every request takes the
+Kernel technology: numba, like `allocsvc.kernels.batched` (the reasons are in its docstring).
+Without numba (or with ``ALLOCSVC_NO_NUMBA=1``) `available` is False and every request takes the
 reference path — slower, never different.
 """
 

@@ -27,10 +27,10 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.distribution import distribution_blocks, scaled_condition_number
-from ..core.problem import AllocationProblem
-from ..solvers.quadratic_program import QuadraticProgram
-from ..solvers.solution import QPSolution
+from ...core.distribution import distribution_blocks, scaled_condition_number
+from ...core.problem import AllocationProblem
+from ...solvers.quadratic_program import QuadraticProgram
+from ...solvers.solution import QPSolution
 from .arm_limits import ArmLimits
 from .constraints import LimitConstraints, limit_constraints
 from .formulation import allocation_program
@@ -54,11 +54,11 @@ def _session_factory(solver: str) -> Callable[[QuadraticProgram], Session] | Non
     """The session class for `solver`, if it has one and it is installed."""
     try:
         if solver == "clarabel_socp":
-            from ..solvers.clarabel_ import ClarabelSession
+            from ...solvers.clarabel_ import ClarabelSession
 
             return ClarabelSession
         if solver == "daqp":
-            from ..solvers.daqp_ import DaqpSession
+            from ...solvers.daqp_ import DaqpSession
 
             return DaqpSession
     except ImportError:  # pragma: no cover — both are dependencies
