@@ -31,7 +31,7 @@ Handler designs (`HANDLERS`). None runs Python on Zenoh's network threads.
 Measured (2-core VM shared with other work, Python 3.11, zenoh 1.10.2; interleaved, ratios are
 medians of back-to-back pairs; ``benchmarks/service_overhead.py`` and
 ``benchmarks/service_handlers.py``). With ``handle_payload`` replaced by a constant 2-arm reply
-— the service's own overhead over the bare echo queryable of `allocsvc.bench.echo`:
+— the service's own overhead over the bare echo queryable of `allocsvc_bench.echo`:
 
 ========================  ==========  ==============  =======================
 design                    p50 / echo  8 clients/echo  server CPU [µs/request]

@@ -1,6 +1,6 @@
 """What does the service cost beyond a bare Zenoh echo, with the JSON handling taken out?
 
-Starts, each in its own process, the bare echo queryable of `allocsvc.bench.echo` and the real
+Starts, each in its own process, the bare echo queryable of `allocsvc_bench.echo` and the real
 service (`allocsvc.service.main`) in any of its handler designs, with
 `allocsvc.codec.dispatch.handle_payload` replaced by one of:
 
@@ -53,8 +53,8 @@ import orjson
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from allocsvc.bench import problems  # noqa: E402
-from allocsvc.bench.timing import percentile  # noqa: E402
+from allocsvc_bench import problems  # noqa: E402
+from allocsvc_bench.timing import percentile  # noqa: E402
 
 OLD_DEFAULT_REV = "ee5567f"
 """The last revision whose default design was a FIFO channel + 4 workers per queryable."""
@@ -124,7 +124,7 @@ def serve(listen: str, spec: dict[str, str]) -> int:
     if "switch" in spec:
         sys.setswitchinterval(float(spec["switch"]))
     if "echo" in spec:
-        from allocsvc.bench import echo
+        from allocsvc_bench import echo
 
         return echo.main([listen], "allocsvc/**")
     module = _service_module(spec.get("rev"))

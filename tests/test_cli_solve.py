@@ -148,7 +148,7 @@ def test_json_lines_chunks_are_served_by_the_fast_lane(monkeypatch: pytest.Monke
     """In-process, with a spy on the real lane: every valid line of a chunk is served there."""
     import io
 
-    from allocsvc.cli.batch import _run_lines
+    from allocsvc.cli.batch import run_lines
     from allocsvc.codec import dispatch
     from allocsvc.codec.operations import OperationContext
     from allocsvc.kernels import packed
@@ -167,7 +167,7 @@ def test_json_lines_chunks_are_served_by_the_fast_lane(monkeypatch: pytest.Monke
     lines = [json.dumps({**BOX, "id": i}).encode() for i in range(1500)]
     lines[3] = b"[1, 2"
     sink = io.BytesIO()
-    code = _run_lines("solve", lines, OperationContext(single=True), sink)
+    code = run_lines("solve", lines, OperationContext(single=True), sink)
     assert code == 2
     assert served_counts == [1499]
     assert len(sink.getvalue().splitlines()) == 1500

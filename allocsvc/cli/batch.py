@@ -107,7 +107,7 @@ def run_batch(args: argparse.Namespace) -> int:
             error = InvalidJson("input is neither JSON nor JSON Lines").to_wire()
             sys.stderr.write(orjson.dumps(error).decode() + "\n")
             return EXIT_FAILED
-        return _run_lines(args.operation, lines, context, out)
+        return run_lines(args.operation, lines, context, out)
     outcome = handle_parsed(args.operation, data, context)
     if not outcome.ok:
         sys.stderr.write(outcome.body.decode() + "\n")
@@ -117,7 +117,7 @@ def run_batch(args: argparse.Namespace) -> int:
     return EXIT_PARTIAL if outcome.failed_items else EXIT_OK
 
 
-def _run_lines(operation: str, lines: list[bytes], context: OperationContext, out: BinaryIO) -> int:
+def run_lines(operation: str, lines: list[bytes], context: OperationContext, out: BinaryIO) -> int:
     """JSON Lines: one output line per input line; a bad line is an error line in place.
 
     Lines go in chunks of `LINES_PER_CHUNK`: the chunk's objects first meet the operation's

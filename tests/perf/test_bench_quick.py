@@ -51,9 +51,23 @@ def test_bench_quick_prints_every_row(tmp_path: Path) -> None:
 
 def test_bench_plot_draws_a_png(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
-    from allocsvc.bench.plot import ARM_COUNTS, plot_solver_times
+    from allocsvc_bench.plot import ARM_COUNTS, plot_solver_times
 
     target = tmp_path / "times.png"
     plot_solver_times(str(target), quick=True)
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(ARM_COUNTS) >= 4
+
+
+def test_bench_without_the_benchmark_package_says_so(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import argparse
+
+    from allocsvc.cli import bench
+
+    monkeypatch.setattr(bench, "BENCH_PACKAGE", "allocsvc_bench_not_installed")
+    args = argparse.Namespace(quick=True, json=None, plot=None, no_service=True)
+    assert bench.run_bench(args) == 1
+    error = capsys.readouterr().err
+    assert "allocsvc_bench_not_installed" in error and "not installed" in error

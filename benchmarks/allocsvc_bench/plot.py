@@ -7,9 +7,10 @@ from typing import Any
 
 import numpy as np
 
-from ..core.grasp import grasp_blocks
-from ..core.problem import AllocationProblem
-from ..kernels import batched, fast
+from allocsvc.core.grasp import grasp_blocks
+from allocsvc.core.problem import AllocationProblem
+from allocsvc.kernels import batched, fast
+
 from . import baselines, problems
 from .timing import per_call
 
@@ -41,15 +42,15 @@ def _times_for(n: int, number: int, solvers: Any, equality_qp: Any) -> dict[str,
             return backend.solve(program)
 
         out[f"{name} (QP)"] = per_call(solve, max(3, number // 10), 3)
-    from .core_rows import _cvxpy_rate
+    from .core_rows import cvxpy_rate
 
-    out["cvxpy (DPP)"] = 1.0 / _cvxpy_rate(n, 3 if number < 100 else 10)
+    out["cvxpy (DPP)"] = 1.0 / cvxpy_rate(n, 3 if number < 100 else 10)
     return out
 
 
 def solver_times(quick: bool = False) -> dict[str, list[float]]:
     """Seconds per problem for each method and each n in `ARM_COUNTS` (NaN: not available)."""
-    from ..solvers import SOLVERS, equality_qp
+    from allocsvc.solvers import SOLVERS, equality_qp
 
     number = 20 if quick else 200
     series: dict[str, list[float]] = {}

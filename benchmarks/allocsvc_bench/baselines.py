@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.distribution import distribution_matrix
-from ..core.grasp import grasp_matrix
+from allocsvc.core.distribution import distribution_matrix
+from allocsvc.core.grasp import grasp_matrix
 
 Array = NDArray[np.float64]
 

@@ -15,10 +15,11 @@ from typing import Any
 import numpy as np
 import orjson
 
-from ..cli import columnar
-from ..kernels import batched, packed
+from allocsvc.cli import columnar
+from allocsvc.kernels import batched, packed
+
 from . import baselines, problems
-from .report import Row
+from .table import Row
 
 CLI = (sys.executable, "-m", "allocsvc.cli")
 
@@ -139,19 +140,19 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
 
 def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     """JSON Lines problems/s on one core: in-process steady state and the CLI end to end."""
-    from ..cli.batch import _run_lines
-    from ..codec.operations import OperationContext
+    from allocsvc.cli.batch import run_lines
+    from allocsvc.codec.operations import OperationContext
 
     count = 2_000 if quick else 20_000
     lines = [orjson.dumps(problems.solve_request(2, seed=4, index=i)) for i in range(count)]
     context = OperationContext(single=True, cross_check_single=False)
     say(f"JSON Lines x{count:,}")
     packed.warm_up()  # the fast lane's kernel (the CLI loads it for inputs ≥ 1000 lines)
-    _run_lines("solve", lines[:200], context, io.BytesIO())  # first-call costs
+    run_lines("solve", lines[:200], context, io.BytesIO())  # first-call costs
     rounds, floor = [], []
     for _ in range(1 if quick else 3):
         start = time.perf_counter()
-        _run_lines("solve", lines, context, io.BytesIO())
+        run_lines("solve", lines, context, io.BytesIO())
         rounds.append(count / (time.perf_counter() - start))
         sink = io.BytesIO()
         start = time.perf_counter()
@@ -193,10 +194,10 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
 
 def json_stage_rows(quick: bool) -> list[Row]:
     """Where a JSON solve spends its time: one row per stage of each path [µs/request]."""
-    from ..allocation import allocate
-    from ..codec import solve_lane
-    from ..codec.json_io import dump_json
-    from ..codec.solve import decode_solve, encode_solve
+    from allocsvc.allocation import allocate
+    from allocsvc.codec import solve_lane
+    from allocsvc.codec.json_io import dump_json
+    from allocsvc.codec.solve import decode_solve, encode_solve
 
     count = 300 if quick else 2_000
     lines = [orjson.dumps(problems.solve_request(2, seed=6, index=i)) for i in range(count)]

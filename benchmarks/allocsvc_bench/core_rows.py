@@ -13,9 +13,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..kernels import batched, fast
+from allocsvc.kernels import batched, fast
+
 from . import baselines, problems
-from .report import Row
+from .table import Row
 from .timing import interleaved, percentile, samples
 
 US = 1e6
@@ -95,13 +96,13 @@ def _rate(fn: Callable[[], object], k: int, repeat: int) -> float:
     return k / statistics.median(rounds)
 
 
-def _cvxpy_rate(n: int, count: int) -> float:
+def cvxpy_rate(n: int, count: int) -> float:
     """cvxpy problems/s over `count` solves of a parameterised problem (first solve excluded)."""
     problem, _phi, b, params = baselines.cvxpy_problem(n)
     w, hp = params  # type: ignore[misc]
     pos, com, h, cost = problems.columnar(count + 1, n, seed=5)
     assert cost is not None
-    from ..core.grasp import grasp_matrix
+    from allocsvc.core.grasp import grasp_matrix
 
     def solve(i: int) -> None:
         b.value = grasp_matrix(pos[i], com[i])  # type: ignore[attr-defined]
@@ -159,7 +160,7 @@ def batched_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     for n, target in ((2, 20.0), (4, 8.0)):
         say(f"batched n={n}")
         med, agree = _batched_rates(n, k_fast, k_plain, repeat)
-        cvx = _cvxpy_rate(n, cvx_count) / 1e6
+        cvx = cvxpy_rate(n, cvx_count) / 1e6
         ratio = med["kernel"] / med["plain"]
         tech = f"numba, {threads} threads" if batched.HAVE_NUMBA else "numpy fallback (no numba)"
         rows.append(
@@ -254,7 +255,7 @@ def memory_rows(quick: bool) -> list[Row]:
 
 _JIT_SCRIPT = (
     "import time; t = time.perf_counter(); import numba; t1 = time.perf_counter(); "
-    "from allocsvc.core import batched, fast; w = batched.warm_up() + fast.warm_up(); "
+    "from allocsvc.kernels import batched, fast; w = batched.warm_up() + fast.warm_up(); "
     "print(t1 - t, w)"
 )
 

@@ -1,6 +1,6 @@
 """A bare Zenoh echo queryable: the baseline every service row is measured against.
 
-``python -m allocsvc.bench.echo --listen tcp/127.0.0.1:PORT [--key benchecho/**]`` replies to
+``python -m allocsvc_bench.echo --listen tcp/127.0.0.1:PORT [--key benchecho/**]`` replies to
 each query with its own payload, through the same session configuration as the service
 (`allocsvc.service.build_config`), and prints ``allocsvc-echo: serving`` on stderr when ready.
 It is a callback queryable, so zenoh-python serves it on one Python thread of its own — as the
@@ -23,7 +23,7 @@ def main(listen: list[str], key: str = ECHO_KEY) -> int:
     """Serve until SIGINT/SIGTERM; returns the exit code."""
     import zenoh
 
-    from ..service import build_config, open_session
+    from allocsvc.service import build_config, open_session
 
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())

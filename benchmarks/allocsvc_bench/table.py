@@ -1,13 +1,12 @@
-"""The benchmark's one table: `Row`, its formatting, ``--json`` and ``--plot`` output."""
+"""The benchmark's one table: `Row`, one figure against its baseline, and its plain-text form.
+
+Every row module builds `Row` objects; `report` runs the row modules and prints the table.
+"""
 
 from __future__ import annotations
 
-import json
-import os
-import platform
-from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 
 @dataclass
@@ -81,61 +80,3 @@ def format_table(rows: Sequence[Row]) -> str:
             same = i > 1 and rows[i - 2].note == row.note
             notes.append(f"[{i}] " + ("as above" if same else row.note))
     return "\n".join(out + (["", *notes] if notes else []))
-
-
-def machine() -> dict[str, Any]:
-    """nproc, CPU model, Python and library versions."""
-    model = platform.processor() or "unknown"
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as handle:
-            model = next(
-                (line.split(":", 1)[1].strip() for line in handle if line.startswith("model name")),
-                model,
-            )
-    except OSError:
-        pass
-    import numpy
-
-    info: dict[str, Any] = {
-        "nproc": os.cpu_count(),
-        "load_average_at_start": [round(v, 2) for v in os.getloadavg()],
-        "cpu": model,
-        "python": platform.python_version(),
-        "numpy": numpy.__version__,
-    }
-    try:
-        import numba
-
-        info["numba"] = numba.__version__
-    except ImportError:
-        info["numba"] = None
-    return info
-
-
-def run_all(
-    quick: bool = False,
-    service: bool = True,
-    log: Callable[[str], None] | None = None,
-) -> list[Row]:
-    """Every row of the performance table, in its order."""
-    from . import core_rows, io_rows
-
-    say = log or (lambda _message: None)
-    rows: list[Row] = []
-    for section in (core_rows.rows, io_rows.rows):
-        rows.extend(section(quick, say))
-    if service:
-        from . import service_rows
-
-        rows.extend(service_rows.rows(quick, say))
-    return rows
-
-
-def write_json(path: str, rows: Sequence[Row], quick: bool) -> None:
-    """Rows and machine as JSON."""
-    with open(path, "w", encoding="utf-8") as handle:
-        json.dump(
-            {"quick": quick, "machine": machine(), "rows": [asdict(r) for r in rows]},
-            handle,
-            indent=2,
-        )

@@ -1,6 +1,6 @@
 """Service rows: the real service in a subprocess against a bare echo queryable.
 
-Both run as separate processes (``python -m allocsvc.cli serve`` and `allocsvc.bench.echo`), with
+Both run as separate processes (``python -m allocsvc.cli serve`` and `allocsvc_bench.echo`), with
 the same session configuration (`allocsvc.service.build_config` with one listen endpoint), and
 the same `allocsvc.client.Client` (one session to each: a Zenoh client-mode session talks to one
 endpoint) sends every query, so the echo measures exactly what Zenoh, the client and the process
@@ -28,10 +28,12 @@ from typing import IO, Any
 import orjson
 
 from . import problems
-from .report import Row
+from .table import Row
 from .timing import percentile
 
 READY_TIMEOUT = 120.0
+PACKAGE_PARENT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+"""The directory holding `allocsvc_bench` (``benchmarks/`` of a checkout, or site-packages)."""
 MS = 1e3
 ECHO_SOLVE = "benchecho/solve"
 
@@ -63,7 +65,9 @@ def _wait_ready(stream: IO[str], marker: str, process: subprocess.Popen[str]) ->
 @contextmanager
 def spawned(args: list[str], marker: str) -> Iterator[subprocess.Popen[str]]:
     """Start a process, wait for `marker` on its stderr, terminate it on exit."""
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # The echo runs as ``python -m allocsvc_bench.echo``: importable there too from a checkout.
+    path = os.pathsep.join(filter(None, (PACKAGE_PARENT, os.environ.get("PYTHONPATH"))))
+    env = dict(os.environ, PYTHONUNBUFFERED="1", PYTHONPATH=path)
     process = subprocess.Popen(
         args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env
     )
@@ -137,8 +141,7 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     """Sequential latency, 8-client throughput and a 10⁴-problem batch, each vs the echo."""
     try:
         import allocsvc.service  # noqa: F401  (the service must exist in this build)
-
-        from ..client import Client
+        from allocsvc.client import Client
     except ImportError as exc:
         return [Row("service rows", 0.0, "—", note=f"skipped: {exc}")]
     service_port, echo_port = free_port(), free_port()
@@ -156,7 +159,7 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             )
         )
         stack.enter_context(
-            spawned([sys.executable, "-m", "allocsvc.bench.echo", "--listen", echo_ep], "serving")
+            spawned([sys.executable, "-m", "allocsvc_bench.echo", "--listen", echo_ep], "serving")
         )
 
         def make_client(endpoint: str) -> Any:
