@@ -45,6 +45,16 @@ def test_the_batched_kernel_module_needs_neither_pinocchio_nor_numba_at_import()
     assert "pinocchio" not in loaded and "numba" not in loaded
 
 
+def test_the_columnar_entry_point_starts_lean() -> None:
+    """``python -m allocsvc.cli.columnar`` (and ``allocsvc solve IN.npz``): numpy and the .npz
+    module only, no solvers, no JSON codec, no CLI libraries until an error or a terminal."""
+    loaded = _modules_after("import allocsvc.cli.columnar")
+    assert "numpy" in loaded and "allocsvc.codec.npz" in loaded
+    heavy = ("pinocchio", "numba", "orjson", "jsonschema_rs", "tqdm", "argparse", "zenoh")
+    assert [m for m in heavy if m in loaded] == []
+    assert [m for m in loaded if m.startswith(("allocsvc.solvers", "allocsvc.core."))] == []
+
+
 @pytest.mark.parametrize(
     "module",
     ["allocsvc", "allocsvc.codec", "allocsvc.codec.dispatch", "allocsvc.allocation.allocate"],

@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any, BinaryIO
 import orjson
 from tqdm import tqdm
 
-from .columnar import is_npz, run_npz
+from ..codec.npz import is_npz
+from .columnar import run_npz
 
 if TYPE_CHECKING:
     from ..codec.operations import OperationContext

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import orjson
 
-from allocsvc.cli import columnar
+from allocsvc.cli.fork_pool import numpy_workers
 from allocsvc.kernels import batched, packed
 
 from . import baselines, problems
@@ -77,7 +77,7 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
         auto_engine = (
             "numba kernel"
             if batched.HAVE_NUMBA and k >= batched.NUMBA_MIN_PROBLEMS_PER_PROCESS
-            else f"numpy fallback in {columnar.numpy_workers(k)} forked process(es)"
+            else f"numpy fallback in {numpy_workers(k)} forked process(es)"
         )
         rows.append(
             Row(

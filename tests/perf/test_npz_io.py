@@ -1,4 +1,5 @@
-"""The columnar CLI's own .npz reader and writer, its forked numpy solve, and its argv fast path."""
+"""The .npz reader and writer (`allocsvc.codec.npz`), the columnar CLI's forked numpy solve
+(`allocsvc.cli.fork_pool`) and its argv fast path (`allocsvc.cli.columnar`)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from allocsvc.cli import columnar
+from allocsvc.cli import columnar, fork_pool
+from allocsvc.codec import npz
 from allocsvc.kernels import batched
 
 from ..cli_runner import run_cli
@@ -31,24 +33,24 @@ def _arrays(k: int, n: int = 2, seed: int = 5) -> dict[str, Any]:  # Any: np.sav
 @pytest.mark.parametrize("split", [1, 7, 4096, 99_999])
 def test_crc32_combine_matches_zlib(split: int) -> None:
     data = np.random.default_rng(1).bytes(100_000)
-    combined = columnar.crc32_combine(
+    combined = npz.crc32_combine(
         zlib.crc32(data[:split]), zlib.crc32(data[split:]), len(data) - split
     )
     assert combined == zlib.crc32(data)
 
 
 def test_parallel_crc32_matches_zlib(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(columnar, "CRC_PART_MIN_BYTES", 1000)
-    monkeypatch.setattr(columnar, "_cores", lambda: 3)
+    monkeypatch.setattr(npz, "CRC_PART_MIN_BYTES", 1000)
+    monkeypatch.setattr(npz, "usable_cores", lambda: 3)
     data = np.random.default_rng(2).bytes(10_007)
-    assert columnar._crc32(memoryview(data), 12345) == zlib.crc32(data, 12345)
+    assert npz.parallel_crc32(memoryview(data), 12345) == zlib.crc32(data, 12345)
 
 
 def test_written_npz_is_a_standard_aligned_zip(tmp_path: Path) -> None:
     arrays = {"wrenches": np.arange(60.0).reshape(5, 2, 6), "residual": np.arange(5.0)}
     target = tmp_path / "out.npz"
     with open(target, "wb") as handle:
-        columnar.write_npz(handle, arrays)
+        npz.write_npz(handle, arrays)
     with zipfile.ZipFile(target) as archive:
         assert archive.testzip() is None  # every CRC-32 checks
         assert [i.compress_type for i in archive.infolist()] == [zipfile.ZIP_STORED] * 2
@@ -56,10 +58,10 @@ def test_written_npz_is_a_standard_aligned_zip(tmp_path: Path) -> None:
         assert loaded.files == ["wrenches", "residual"]
         for name, array in arrays.items():
             np.testing.assert_array_equal(loaded[name], array)
-    mapped = columnar._map_npz(str(target))
+    mapped = npz.map_npz(str(target))
     assert mapped is not None
     for name, array in arrays.items():
-        assert mapped[name].flags.aligned and mapped[name].ctypes.data % columnar.ALIGN == 0
+        assert mapped[name].flags.aligned and mapped[name].ctypes.data % npz.ALIGN == 0
         np.testing.assert_array_equal(mapped[name], array)
 
 
@@ -68,31 +70,31 @@ def test_mapped_input_equals_np_load_and_unusual_inputs_fall_back(tmp_path: Path
     plain, packed = tmp_path / "plain.npz", tmp_path / "packed.npz"
     np.savez(plain, **arrays)
     np.savez_compressed(packed, **arrays)
-    mapped = columnar._map_npz(str(plain))
+    mapped = npz.map_npz(str(plain))
     assert mapped is not None and sorted(mapped) == sorted(arrays)
     for name, array in arrays.items():
         np.testing.assert_array_equal(mapped[name], array)
         assert mapped[name].flags.writeable  # copy-on-write mapping
-    assert columnar._map_npz(str(packed)) is None
-    loaded = columnar.load_arrays(str(packed))  # through np.load
+    assert npz.map_npz(str(packed)) is None
+    loaded = npz.load_arrays(str(packed))  # through np.load
     np.testing.assert_array_equal(loaded["com"], arrays["com"])
     fortran = tmp_path / "fortran.npz"
     np.savez(fortran, **{**arrays, "com": np.asfortranarray(arrays["com"])})
-    assert columnar._map_npz(str(fortran)) is None
+    assert npz.map_npz(str(fortran)) is None
     (tmp_path / "junk.npz").write_bytes(b"PK\x03\x04 not really a zip")
-    assert columnar._map_npz(str(tmp_path / "junk.npz")) is None
-    with pytest.raises(columnar.ColumnarError, match="cannot read"):
-        columnar.load_arrays(str(tmp_path / "junk.npz"))
+    assert npz.map_npz(str(tmp_path / "junk.npz")) is None
+    with pytest.raises(npz.ColumnarError, match="cannot read"):
+        npz.load_arrays(str(tmp_path / "junk.npz"))
 
 
 def test_forked_solve_is_bit_identical_to_the_serial_fallback(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    monkeypatch.setattr(columnar, "FORK_MIN_PROBLEMS", 100)
-    monkeypatch.setattr(columnar, "_cores", lambda: 3)
+    monkeypatch.setattr(fork_pool, "FORK_MIN_PROBLEMS", 100)
+    monkeypatch.setattr(fork_pool, "usable_cores", lambda: 3)
     arrays = _arrays(1001, n=3)
     done: list[int] = []
-    wrenches, residual = columnar._solve_numpy_forked(
+    wrenches, residual = fork_pool.solve_numpy_forked(
         arrays["grapple_positions"],
         arrays["com"],
         arrays["required_wrench"],
@@ -139,7 +141,7 @@ def test_numba_engine_gets_aligned_writable_copies(tmp_path: Path) -> None:
     arrays = _arrays(300)
     source = tmp_path / "in.npz"
     np.savez(source, **arrays)
-    mapped = columnar.load_arrays(str(source))
+    mapped = npz.load_arrays(str(source))
     assert not mapped["grapple_positions"].flags.aligned  # np.savez leaves it at offset 199
     wrenches, _ = columnar.solve_arrays(mapped, engine="numba")
     expected, _ = batched.solve_batch_numpy(*arrays.values())
@@ -199,11 +201,11 @@ def test_stdout_output_is_the_same_archive(tmp_path: Path) -> None:
 def test_forked_solve_names_a_non_positive_cost_in_any_slice(
     monkeypatch: pytest.MonkeyPatch, bad: int
 ) -> None:
-    monkeypatch.setattr(columnar, "FORK_MIN_PROBLEMS", 100)
-    monkeypatch.setattr(columnar, "_cores", lambda: 2)
+    monkeypatch.setattr(fork_pool, "FORK_MIN_PROBLEMS", 100)
+    monkeypatch.setattr(fork_pool, "usable_cores", lambda: 2)
     arrays = _arrays(1000)
     arrays["cost_diagonal"][bad, 1, 4] = 0.0
-    with pytest.raises(columnar.ColumnarError, match="cost_diagonal") as error:
+    with pytest.raises(npz.ColumnarError, match="cost_diagonal") as error:
         columnar.solve_arrays(arrays, show_progress=False)
     assert error.value.array == "cost_diagonal"
 
@@ -211,16 +213,16 @@ def test_forked_solve_names_a_non_positive_cost_in_any_slice(
 def test_seekable_and_unseekable_outputs_are_the_same_bytes(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(columnar, "CRC_PART_MIN_BYTES", 1000)  # the patched path for wrenches
-    moment = columnar.time.strptime("2024-05-06 07:08:10", "%Y-%m-%d %H:%M:%S")
-    monkeypatch.setattr(columnar.time, "localtime", lambda: moment)
+    monkeypatch.setattr(npz, "CRC_PART_MIN_BYTES", 1000)  # the patched path for wrenches
+    moment = npz.time.strptime("2024-05-06 07:08:10", "%Y-%m-%d %H:%M:%S")
+    monkeypatch.setattr(npz.time, "localtime", lambda: moment)
     arrays = {"wrenches": np.arange(7200.0).reshape(600, 2, 6), "residual": np.ones(600)}
     target = tmp_path / "out.npz"
     with open(target, "wb") as handle:
-        columnar.write_npz(handle, arrays)  # seekable: CRC patched into the local header
+        npz.write_npz(handle, arrays)  # seekable: CRC patched into the local header
     piped = io.BytesIO()
     unseekable = io.BufferedWriter(_Unseekable(piped))
-    columnar.write_npz(unseekable, arrays)
+    npz.write_npz(unseekable, arrays)
     unseekable.flush()
     assert target.read_bytes() == piped.getvalue()
     with zipfile.ZipFile(target) as archive:
@@ -244,9 +246,9 @@ def test_a_member_claiming_more_bytes_than_the_file_falls_back(tmp_path: Path) -
     cut = tmp_path / "cut.npz"
     data = source.read_bytes()
     cut.write_bytes(data[:1000] + data[-300:])  # members' data gone, central directory kept
-    assert columnar._map_npz(str(cut)) is None
-    with pytest.raises(columnar.ColumnarError):
-        columnar.load_arrays(str(cut))
+    assert npz.map_npz(str(cut)) is None
+    with pytest.raises(npz.ColumnarError):
+        npz.load_arrays(str(cut))
 
 
 def test_forked_solve_without_a_process_to_spare_solves_every_slice_here(
@@ -255,9 +257,9 @@ def test_forked_solve_without_a_process_to_spare_solves_every_slice_here(
     def no_fork() -> int:
         raise BlockingIOError("fork: Resource temporarily unavailable")
 
-    monkeypatch.setattr(columnar, "FORK_MIN_PROBLEMS", 100)
-    monkeypatch.setattr(columnar, "_cores", lambda: 3)
-    monkeypatch.setattr(columnar, "_fork", no_fork)
+    monkeypatch.setattr(fork_pool, "FORK_MIN_PROBLEMS", 100)
+    monkeypatch.setattr(fork_pool, "usable_cores", lambda: 3)
+    monkeypatch.setattr(fork_pool, "fork_process", no_fork)
     arrays = _arrays(500)
     wrenches, _ = columnar.solve_arrays(arrays, show_progress=False, engine="numpy")
     expected, _ = batched.solve_batch_numpy(*arrays.values())

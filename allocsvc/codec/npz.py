@@ -1,0 +1,353 @@
+"""Columnar arrays in ``.npz`` archives: mapped reading, a faster writer, the input names.
+
+The columnar format (docs/design.md §4) is a standard ``.npz``: one ``NAME.npy`` member per
+array. `load_arrays` reads a batch's input arrays (`INPUT_ARRAYS`, checked by `check_names`),
+`write_npz` writes arrays; both are what `np.load` and `np.savez` do, faster on large batches,
+and either side reads what the other writes. Only numpy and the standard library are imported
+(the CLI's ``.npz`` path starts with this module), and nothing here solves anything.
+
+Measured (K = 10⁶ problems, n = 2, diagonal costs: 216 MB in, 104 MB out; 2-core target with
+both cores free; before → after):
+
+- reading (0.14 s → 1 ms): `np.load` copies every member out of the zip and checks its
+  CRC-32. `load_arrays` maps the file and returns views of the stored (uncompressed) ``.npy``
+  members (`map_npz`), their headers parsed with `numpy.lib.format`; the data is paged in as it
+  is used. The input's CRC is not checked on this path — as with `np.load` and ``mmap_mode`` on
+  a ``.npy`` — but every header, size, dtype and shape is; anything unusual (compressed
+  members, Fortran order, object dtypes, bytes from stdin) goes through `np.load`.
+- writing (0.15 s → 0.05 s): `np.savez` copies each array through `nditer` chunks and computes
+  the CRC-32 on one core. `write_npz` writes the same standard zip straight from the arrays,
+  the CRC-32 of a large member computed in one thread per core (`parallel_crc32`; `zlib`
+  releases the GIL) while the member is written.
+"""
+
+from __future__ import annotations
+
+import functools
+import io
+import mmap
+import os
+import struct
+import threading
+import time
+import zipfile
+import zlib
+from collections.abc import Callable
+from typing import Any, BinaryIO
+
+import numpy as np
+from numpy.lib import format as npy_format
+
+NPZ_MAGIC = b"PK\x03\x04"
+"""The first bytes of a zip archive, hence of every ``.npz``."""
+
+INPUT_ARRAYS: tuple[str, ...] = ("grapple_positions", "com", "required_wrench", "cost_diagonal")
+"""The arrays of a columnar solve batch, in their order (docs/design.md §4)."""
+
+REQUIRED_ARRAYS: tuple[str, ...] = INPUT_ARRAYS[:3]
+"""The arrays a batch must have (``cost_diagonal`` is optional: identity costs)."""
+
+CRC_PART_MIN_BYTES = 8 << 20
+"""Bytes per CRC-32 thread at least, and of a member written while its CRC-32 is computed:
+below, starting a thread gains less than it costs."""
+
+ALIGN = 64
+"""Byte alignment of the array data in the written ``.npz`` (as `numpy.lib.format` aligns the
+data inside a ``.npy``), so a reader that maps the file gets aligned arrays without a copy."""
+
+_LOCAL = struct.Struct("<4s5H3L2H")  # zip local file header: 30 bytes
+_CENTRAL = struct.Struct("<4s6H3L5H2L")  # zip central directory entry: 46 bytes
+_END = struct.Struct("<4s4H2LH")  # zip end of central directory: 22 bytes
+_PADDING_ID = 0xD935  # extra field ID of the alignment padding (zipalign's, for Android APKs)
+_CRC_POLY = 0xEDB88320  # CRC-32 polynomial, reflected
+
+
+class ColumnarError(ValueError):
+    """An input that cannot be served; `array` names the offending array (wire ``path``)."""
+
+    def __init__(self, message: str, array: str | None = None) -> None:
+        super().__init__(message)
+        self.array = array
+
+    def to_wire(self) -> dict[str, Any]:
+        """The ``{"error": {...}}`` object of the wire (the CLI writes it on stderr)."""
+        body: dict[str, Any] = {"code": "invalid_request", "message": str(self)}
+        if self.array is not None:
+            body["path"] = "/" + self.array
+        return {"error": body}
+
+
+def is_npz(path: str, head: bytes | None = None) -> bool:
+    """True for a ``.npz`` name, or for content that starts with the zip magic."""
+    if path.lower().endswith(".npz"):
+        return True
+    return head is not None and head.startswith(NPZ_MAGIC)
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity mask where the OS has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+# --------------------------------------------------------------------------------------------
+# Reading: views of the stored members of a mapped file.
+# --------------------------------------------------------------------------------------------
+
+
+def _stored_member(handle: BinaryIO, mapped: mmap.mmap, info: zipfile.ZipInfo) -> np.ndarray | None:
+    """A view of the ``.npy`` member `info` in `mapped`; None unless plain and uncompressed."""
+    if info.compress_type != zipfile.ZIP_STORED or info.flag_bits & 1 or info.file_size < 10:
+        return None
+    handle.seek(info.header_offset)
+    local = handle.read(_LOCAL.size)
+    if len(local) != _LOCAL.size or not local.startswith(NPZ_MAGIC):
+        return None
+    *_, name_length, extra_length = _LOCAL.unpack(local)
+    start = info.header_offset + _LOCAL.size + name_length + extra_length
+    handle.seek(start)
+    try:
+        version = npy_format.read_magic(handle)
+        if version == (1, 0):
+            shape, fortran_order, dtype = npy_format.read_array_header_1_0(handle)
+        elif version == (2, 0):
+            shape, fortran_order, dtype = npy_format.read_array_header_2_0(handle)
+        else:
+            return None
+    except ValueError:
+        return None
+    if fortran_order or dtype.hasobject or dtype.names is not None or dtype.subdtype is not None:
+        return None
+    offset = handle.tell()
+    count = int(np.prod(shape, dtype=np.int64))
+    end = offset + count * dtype.itemsize
+    if end - start != info.file_size or end > len(mapped):
+        return None
+    return np.frombuffer(mapped, dtype, count, offset).reshape(shape)
+
+
+def map_npz(path: str) -> dict[str, np.ndarray] | None:
+    """The members of the ``.npz`` at `path` as views of the mapped file (no copy, no CRC check).
+
+    The mapping is copy-on-write (``ACCESS_COPY``), so the views are writable arrays — numba
+    compiles read-only arrays as a separate signature — and the file is never modified. Returns
+    None if any member is not a plain stored ``.npy`` (or the file is not a zip): `np.load`
+    then reads it and reports what is wrong.
+    """
+    try:
+        with open(path, "rb") as handle:
+            members = zipfile.ZipFile(handle).infolist()
+            mapped = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_COPY)
+            arrays = {}
+            for info in members:
+                npy = info.filename.endswith(".npy")
+                array = _stored_member(handle, mapped, info) if npy else None
+                if array is None:
+                    return None
+                arrays[info.filename[: -len(".npy")]] = array
+    except (zipfile.BadZipFile, OSError, ValueError):  # missing, unreadable, not a zip, cut
+        return None
+    return arrays
+
+
+def load_arrays(source: str | bytes) -> dict[str, np.ndarray]:
+    """The input arrays of a ``.npz`` file name or its bytes, their names checked (`check_names`).
+
+    A file whose members are all stored ``.npy`` (what `np.savez` writes) is mapped, not read;
+    compressed archives and bytes from stdin go through `np.load`.
+
+    Raises
+    ------
+    ColumnarError
+        If it is not a readable ``.npz``, lacks a required array or has an unknown one.
+    """
+    mapped = map_npz(source) if isinstance(source, str) else None
+    if mapped is not None:
+        return check_names(mapped)
+    try:
+        archive = np.load(io.BytesIO(source) if isinstance(source, bytes) else source)
+        if not hasattr(archive, "files"):
+            raise ColumnarError("the input is a single .npy array, not a .npz archive")
+        with archive:
+            check_names(dict.fromkeys(archive.files))
+            return {name: archive[name] for name in archive.files}  # members read here
+    except ColumnarError:
+        raise
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+        raise ColumnarError(f"cannot read the .npz input: {exc}") from None
+
+
+def check_names(arrays: dict[str, Any]) -> dict[str, Any]:
+    """`arrays` itself, once its names are checked against `INPUT_ARRAYS` (keys only).
+
+    Raises
+    ------
+    ColumnarError
+        Naming an unknown array, or a missing one of `REQUIRED_ARRAYS`.
+    """
+    unknown = sorted(set(arrays) - set(INPUT_ARRAYS))
+    if unknown:
+        raise ColumnarError(
+            f"unknown array(s) {', '.join(unknown)}; expected {', '.join(INPUT_ARRAYS)}",
+            unknown[0],
+        )
+    missing = [name for name in REQUIRED_ARRAYS if name not in arrays]
+    if missing:
+        raise ColumnarError(f"missing required array(s) {', '.join(missing)}", missing[0])
+    return arrays
+
+
+def array_named(message: str) -> str | None:
+    """The input array an error message is about (one starting with its name), else None."""
+    return next((name for name in INPUT_ARRAYS if message.startswith(name)), None)
+
+
+# --------------------------------------------------------------------------------------------
+# Writing: a standard .npz (stored members), CRC-32 on every core.
+# --------------------------------------------------------------------------------------------
+
+
+def _crc32_multiply(a: int, b: int) -> int:
+    """a·b modulo the CRC-32 polynomial (reflected bit order), as zlib's ``multmodp``."""
+    product = 0
+    for bit in range(31, -1, -1):
+        if a >> bit & 1:
+            product ^= b
+        b = (b >> 1) ^ _CRC_POLY if b & 1 else b >> 1
+    return product
+
+
+def crc32_combine(crc1: int, crc2: int, length2: int) -> int:
+    """CRC-32 of A + B from crc1 = CRC-32 of A and crc2 = CRC-32 of B, `length2` = len(B) [bytes].
+
+    zlib's ``crc32_combine`` (which Python's `zlib` does not expose): crc1 · x^(8 len2) + crc2
+    modulo the polynomial, the power by repeated squaring (≈ 70 multiplications, ≈ 0.5 ms).
+    """
+    power, square, exponent = 1 << 31, 1 << 30, 8 * length2  # x⁰, x¹ (reflected)
+    while exponent:
+        if exponent & 1:
+            power = _crc32_multiply(square, power)
+        square = _crc32_multiply(square, square)
+        exponent >>= 1
+    return _crc32_multiply(power, crc1) ^ crc2
+
+
+def parallel_crc32(data: memoryview, value: int) -> int:
+    """``zlib.crc32(data, value)``, split over one thread per core for large `data`."""
+    parts = min(usable_cores(), len(data) // CRC_PART_MIN_BYTES)
+    if parts < 2:
+        return zlib.crc32(data, value)
+    bounds = [len(data) * i // parts for i in range(parts + 1)]
+    crcs = [0] * parts
+
+    def part(i: int) -> None:
+        crcs[i] = zlib.crc32(data[bounds[i] : bounds[i + 1]])
+
+    threads = [threading.Thread(target=part, args=(i,)) for i in range(1, parts)]
+    for thread in threads:
+        thread.start()
+    crcs[0] = zlib.crc32(data[: bounds[1]], value)
+    for thread in threads:
+        thread.join()
+    value = crcs[0]
+    for i in range(1, parts):
+        value = crc32_combine(value, crcs[i], bounds[i + 1] - bounds[i])
+    return value
+
+
+def _npy_header(array: np.ndarray) -> bytes:
+    header = io.BytesIO()
+    npy_format.write_array_header_1_0(header, npy_format.header_data_from_array_1_0(array))
+    return header.getvalue()
+
+
+def _local_header(name: bytes, extra: bytes, size: int, stamp: tuple[int, int], crc: int) -> bytes:
+    """The zip local file header of a stored member of `size` bytes."""
+    fields = (0, 0, *stamp, crc, size, size, len(name), len(extra))
+    return _LOCAL.pack(NPZ_MAGIC, 20, *fields) + name + extra
+
+
+def _write_patched(
+    stream: BinaryIO, local: Callable[[int], bytes], header: bytes, data: memoryview
+) -> int:
+    """Write a member (local header, ``.npy`` header, data) while threads compute its CRC-32,
+    then rewrite the local header with it; returns the CRC. `stream` must be seekable.
+
+    ``write`` and ``zlib.crc32`` both release the GIL: on 2 cores the output of K = 10⁶
+    problems (104 MB) takes ≈ 47 ms instead of ≈ 54 ms (CRC on both cores, then the write).
+    """
+    crc = [0]
+
+    def compute() -> None:
+        crc[0] = parallel_crc32(data, zlib.crc32(header))
+
+    thread = threading.Thread(target=compute)
+    thread.start()
+    start = stream.tell()
+    stream.write(local(0) + header)
+    stream.write(data)
+    thread.join()
+    end = stream.tell()
+    stream.seek(start)
+    stream.write(local(crc[0]))
+    stream.seek(end)
+    return crc[0]
+
+
+def write_npz(stream: BinaryIO, arrays: dict[str, np.ndarray]) -> None:
+    """Write `arrays` to `stream` as a ``.npz``, as `np.savez` does, faster.
+
+    A standard zip: one stored (uncompressed) member ``NAME.npy`` per array, version 1.0 ``.npy``
+    headers, CRC-32 of every member, no data descriptors, so `np.load` and ``python -m zipfile
+    -t`` read it and `stream` need not be seekable (when it is, a large member is written while
+    its CRC-32 is computed, `_write_patched`). The data of each member starts on an
+    `ALIGN`-byte boundary (padding in a local extra field). An archive too large for plain
+    (non-zip64) headers is written by `np.savez`.
+
+    Parameters
+    ----------
+    stream
+        Binary output; C-contiguous arrays are written straight from their memory.
+    arrays
+        Arrays by member name (without ``.npy``).
+    """
+    arrays = {name: np.ascontiguousarray(array) for name, array in arrays.items()}
+    if sum(a.nbytes + 1024 for a in arrays.values()) >= zipfile.ZIP64_LIMIT:
+        np.savez(stream, **arrays)  # type: ignore[arg-type]
+        return
+    now = time.localtime()
+    stamp = (  # MS-DOS time and date
+        now.tm_hour << 11 | now.tm_min << 5 | now.tm_sec // 2,
+        (now.tm_year - 1980) << 9 | now.tm_mon << 5 | now.tm_mday,
+    )
+    central = []
+    offset = 0
+    for name, array in arrays.items():
+        filename = f"{name}.npy".encode()
+        header = _npy_header(array)
+        data = memoryview(array.data).cast("B")
+        size = len(header) + len(data)
+        pad = -(offset + _LOCAL.size + len(filename) + len(header)) % ALIGN
+        if 0 < pad < 4:  # an extra field takes 4 bytes at least
+            pad += ALIGN
+        extra = struct.pack("<2H", _PADDING_ID, pad - 4) + bytes(pad - 4) if pad else b""
+        local = functools.partial(_local_header, filename, extra, size, stamp)
+        if stream.seekable() and len(data) >= CRC_PART_MIN_BYTES:
+            crc = _write_patched(stream, local, header, data)
+        else:
+            crc = parallel_crc32(data, zlib.crc32(header))
+            stream.write(local(crc) + header)
+            stream.write(data)
+        common = (0, 0, *stamp, crc, size, size, len(filename))
+        external = 0o100644 << 16  # a regular file, rw-r--r--
+        central.append(
+            _CENTRAL.pack(b"PK\x01\x02", 3 << 8 | 20, 20, *common, 0, 0, 0, 0, external, offset)
+            + filename
+        )
+        offset += _LOCAL.size + len(filename) + len(extra) + size
+    directory = b"".join(central)
+    count = len(central)
+    stream.write(
+        directory + _END.pack(b"PK\x05\x06", 0, 0, count, count, len(directory), offset, 0)
+    )
