@@ -12,6 +12,8 @@
 #
 # Caches: ALLOCSVC_CACHE (default $HOME/.cache/allocsvc) holds the cargo target directories
 # (clients-target/, router-target/) and the C binaries; a second run only relinks what changed.
+# cargo builds a copy of the workspace kept in $ALLOCSVC_CACHE/src (clients/cargo-workspace.sh):
+# a fresh clone, or a commit that leaves the Rust sources alone, rebuilds nothing.
 # Each step prints its wall time on stderr.
 set -euo pipefail
 
@@ -46,8 +48,8 @@ build_rust() {
   command -v cargo >/dev/null || { echo "build.sh: cargo not found" >&2; return 1; }
   # One invocation: the C ABI crate links the same allocsvc-client build; --all-targets also
   # builds the examples (latency, solve) and the unit-test binary tests/clients runs.
-  CARGO_TARGET_DIR="$TARGET" cargo build --release --locked --all-targets \
-    --manifest-path "$HERE/Cargo.toml" -p allocsvc-client -p allocsvc-c >&2
+  CARGO_TARGET_DIR="$TARGET" "$HERE/cargo-workspace.sh" build --release --locked --all-targets \
+    -p allocsvc-client -p allocsvc-c >&2
 }
 
 build_c() {
@@ -104,6 +106,6 @@ for step in "${steps[@]}"; do
     typescript | ts) timed typescript build_typescript ;;
     router) timed router build_router ;;
     paths) paths ;;
-    *) sed -n '2,13p' "$0" >&2; exit 2 ;;
+    *) sed -n '2,11p' "$0" >&2; exit 2 ;;
   esac
 done

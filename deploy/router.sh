@@ -21,7 +21,9 @@
 #
 # The three artefacts are built in ONE cargo invocation from the workspace in clients/ (one
 # Cargo.lock): cargo then compiles zenoh once with the union of the features the three ask for,
-# which is what makes the plugins loadable ("Incompatible Zenoh feature sets" otherwise).
+# which is what makes the plugins loadable ("Incompatible Zenoh feature sets" otherwise). cargo
+# runs on a copy of that workspace under $ALLOCSVC_CACHE/src (clients/cargo-workspace.sh), so a
+# fresh clone or a new commit does not rebuild a router whose sources did not change.
 set -euo pipefail
 
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -63,9 +65,9 @@ build() {
   else
     mkdir -p "$CACHE"
     local start=$SECONDS
-    # One invocation, three packages: one zenoh feature set (see the header).
-    CARGO_TARGET_DIR="$TARGET" cargo build --release --locked \
-      --manifest-path "$ROOT/clients/Cargo.toml" \
+    # One invocation, three packages: one zenoh feature set (see the header). It runs on the
+    # cache's copy of the workspace, so that a fresh clone finds the build current.
+    CARGO_TARGET_DIR="$TARGET" "$ROOT/clients/cargo-workspace.sh" build --release --locked \
       -p allocsvc-zenohd -p zenoh-plugin-rest -p zenoh-plugin-remote-api >&2
     echo "router.sh: build took $((SECONDS - start)) s" >&2
   fi
