@@ -3,7 +3,9 @@
 The same input and output rules as ``solve`` (one JSON request, a JSON array, or JSON Lines;
 exit codes 0 / 1 / 2), served by `batch.run_batch`. ``--plot`` additionally draws the first
 plan of the output — hand paths in the task frame and per-arm force and torque profiles — to a
-PNG with matplotlib's headless Agg renderer (imported only when ``--plot`` is given).
+PNG with matplotlib's headless Agg renderer (imported only when ``--plot`` is given). Without
+matplotlib (the ``plot`` extra), ``--plot`` is one ``allocsvc plan: error: ...`` line naming
+``pip install 'allocsvc[plot]'`` and exit code 1, before any plan is computed.
 """
 
 from __future__ import annotations
@@ -97,6 +99,12 @@ def run_plan(args: argparse.Namespace) -> int:
     """``allocsvc plan``: `run_batch`, then the plot if asked for."""
     if args.plot is None:
         return run_batch(args)
+    from .plot import matplotlib_missing, plot_plan
+
+    missing = matplotlib_missing()
+    if missing is not None:
+        sys.stderr.write(f"allocsvc plan: error: {missing}\n")
+        return EXIT_FAILED
     copy = io.BytesIO()
     with _captured_stdout(copy):
         code = run_batch(args)
@@ -106,8 +114,6 @@ def run_plan(args: argparse.Namespace) -> int:
     if not replies:
         sys.stderr.write("allocsvc plan --plot: no successful plan to draw\n")
         return EXIT_FAILED
-    from .plot import plot_plan
-
     plot_plan(replies[0], args.plot)
     if len(replies) > 1:
         sys.stderr.write(f"allocsvc plan --plot: drew the first of {len(replies)} plans\n")

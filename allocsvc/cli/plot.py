@@ -1,8 +1,9 @@
 """Headless picture of a plan reply: hand paths in the task frame, per-arm wrench profiles.
 
-matplotlib is an optional dependency (``allocsvc[plot]``); this module imports it, so import
-this module only when a plot is wanted. It never touches pyplot's global state: a `Figure`
-renders through the Agg canvas, so no display and no backend selection are needed.
+matplotlib is an optional dependency (``allocsvc[plot]``), imported by the functions here only
+when a plot is wanted; `matplotlib_missing` says, before any work, whether it can be. It never
+touches pyplot's global state: a `Figure` renders through the Agg canvas, so no display and no
+backend selection are needed.
 """
 
 from __future__ import annotations
@@ -17,6 +18,25 @@ Array = NDArray[np.float64]
 
 RUNGS = 7
 """How many instants of the rigid grasp (lines joining the hands) the path panel shows."""
+
+INSTALL_HINT = "pip install 'allocsvc[plot]'"
+"""What installs matplotlib for ``--plot`` (in a source checkout: ``pip install -e '.[plot]'``)."""
+
+
+def matplotlib_missing() -> str | None:
+    """None if the matplotlib modules `plot_plan` uses import; else a one-line reason to show.
+
+    The reason names the failed import and the command that installs the ``plot`` extra.
+    """
+    try:
+        import matplotlib.figure
+        import matplotlib.ticker  # noqa: F401
+    except ImportError as exc:
+        return (
+            f"--plot needs matplotlib, which cannot be imported here ({exc}); install it with "
+            f"{INSTALL_HINT} (in a source checkout: pip install -e '.[plot]')"
+        )
+    return None
 
 
 def _rotation(quaternion_xyzw: list[float]) -> Array:

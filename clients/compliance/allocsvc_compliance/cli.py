@@ -19,7 +19,7 @@ from typing import Any
 from .controller import LAWS, ControlOptions
 from .effector import VirtualRobot
 from .effector_node import DEFAULT_NAMESPACE, RemoteRobot
-from .plot import PlotUnavailable, plot_reports
+from .plot import PlotUnavailable, check_plotting, plot_reports
 from .report import build_report, summary_lines
 from .scenarios import SCENARIOS, ModellingErrors, make_scenario
 from .service_client import ServiceClient, ServiceError, ServiceUnreachable
@@ -100,6 +100,8 @@ def _remote_robots(specs: list[str], names: tuple[str, ...]) -> dict[str, Virtua
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Run what `args` ask for; return the report (raises on service trouble)."""
+    if args.plot:
+        check_plotting()  # no matplotlib: one error line before the run, not after it
     scenario = make_scenario(args.scenario, ModellingErrors(seed=args.seed))
     if args.duration <= scenario.settle_time_s + 0.05:
         raise ValueError(

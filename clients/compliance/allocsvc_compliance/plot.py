@@ -22,6 +22,11 @@ def _pyplot() -> Any:
     return plt
 
 
+def check_plotting() -> None:
+    """Raise `PlotUnavailable` now if matplotlib is missing (before a run, not after it)."""
+    _pyplot()
+
+
 def plot_reports(reports: list[dict[str, Any]], path: str) -> None:
     """Counter-active force over time for one or more runs of one scenario (log scale).
 
