@@ -15,52 +15,20 @@ Key expressions, under a configurable prefix (default ``allocsvc``):
   `allocsvc.client.Client.spread_batch` splits a batch over the live instances;
 - ``<prefix>/alive/<instance-id>``: a liveliness token held while the instance serves.
 
-Handler designs (`HANDLERS`). None runs Python on Zenoh's network threads.
+How queries are handled: every queryable is a callback queryable, so zenoh-python runs its
+queries on one Python thread of its own, in order, and no Python runs on Zenoh's network
+threads. A small payload (≤ `INLINE_MAX_BYTES`) of an `INLINE_OPERATIONS` operation — a lone
+request — is answered right there, handed to no other thread. Larger payloads (batches) and the
+trajectory operations go to one pool of `workers` threads shared by every queryable, so they
+never hold up a lone request; while such long work runs and a worker is left after the queued
+long work, lone requests go to the pool too, since the GIL is shared out per thread. The hot
+path is short: no lock (counts are `itertools.count`), the reply key a `zenoh.KeyExpr` made
+once, the encoding a constant, the payload copied once.
 
-- `HANDLER_INLINE` (default): a callback queryable, so zenoh-python runs each queryable's queries
-  on one Python thread of its own, in order; a small payload (≤ `INLINE_MAX_BYTES`) of an
-  `INLINE_OPERATIONS` operation is answered right there. Larger payloads (batches) and the
-  trajectory operations go to one pool of `workers` threads shared by every queryable, so they
-  never hold up a lone request; while such long work runs and a worker is left after the queued
-  long work, lone requests go to the pool too, since the GIL is shared out per thread.
-- `HANDLER_CHANNEL`: a FIFO channel per queryable drained by `workers` threads each (the default
-  until this design; 4 × 10 queryables = 40 threads).
-- `HANDLER_CALLBACK`: every query on its queryable's callback thread (a batch holds up the lone
-  requests behind it).
-
-Measured (2-core VM shared with other work, Python 3.11, zenoh 1.10.2; interleaved, ratios are
-medians of back-to-back pairs; ``benchmarks/service_overhead.py`` and
-``benchmarks/service_handlers.py``). With ``handle_payload`` replaced by a constant 2-arm reply
-— the service's own overhead over the bare echo queryable of `allocsvc_bench.echo`:
-
-========================  ==========  ==============  =======================
-design                    p50 / echo  8 clients/echo  server CPU [µs/request]
-========================  ==========  ==============  =======================
-echo (0.27-0.31 ms p50)   1           1               47-49
-channel x4 (old default)  1.06-1.09   0.83-0.92       60-67
-inline (new default)      1.01        0.93-1.01       51-53
-========================  ==========  ==============  =======================
-
-A trivial Python statement costs ≈ 1 µs in the callback (measured: it runs cold, the CPU idles
-between queries), so the hot path is short: no lock (counts are `itertools.count`), the reply
-key a `zenoh.KeyExpr` made once, the encoding a constant, the payload copied once. What the
-channel design costs is the GIL passed between the 4 workers of a queryable: with the real JSON
-handling (≈ 0.5 ms a request in the service at the time) it inflated the CPU per request from ≈
-500 µs to 750-900 µs under 8 clients (the GIL, and the interpreter's working set with it, handed
-between threads on both cores), so 8-client throughput was 1170-1420 req/s vs 1970-2090 inline
-(service_overhead, cross-check off) and 1060-1270 vs 1730-2190 (service_handlers, cross-check
-on); the callback design is as fast as inline there. Lone requests beside batches
-(service_handlers, real solves, 8 clients): ``batches`` (4 clients send 100-item batches) 99-208
-lone req/s inline vs 58-97 for channel x4 and 36-43 for the callback (batch items/s inline and
-channel alike);
-``mixed`` (1 client sends batches) 370-420 lone req/s, p50 11-15 ms inline in most runs
-(850-1300 in some) vs 520-830, 7-11 ms for channel x4 and 220-270, 25-30 ms for the callback,
-with 1500-2000 batch items/s inline vs 1000-1350 — beside a single batch the GIL share of the
-lone requests is smaller than with 3 free channel workers. Where it does not help: at ≈ 25 µs of
-Python work per request (the JSON handling's target) one thread per queryable caps 8-client
-throughput at about the same 0.6-0.8 × echo as 2-4 channel workers (the reply's Rust work no
-longer overlaps another request's Python); ``sys.setswitchinterval`` (1 or 0.5 ms) bought
-nothing measurable.
+Why this design: measured against a FIFO channel per queryable drained by worker threads, and
+against serving every query on its callback thread, it had the lowest overhead over a bare echo
+queryable and served the most lone requests beside batches (docs/performance.md, "The
+service's handler design").
 """
 
 from __future__ import annotations
@@ -102,24 +70,13 @@ DEFAULT_PREFIX = "allocsvc"
 DEFAULT_LISTEN: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
 """The embedded default's listen endpoint: loopback only, Zenoh's usual port."""
 
-HANDLER_INLINE = "inline"
-HANDLER_CHANNEL = "channel"
-HANDLER_CALLBACK = "callback"
-HANDLERS: tuple[str, ...] = (HANDLER_INLINE, HANDLER_CHANNEL, HANDLER_CALLBACK)
-
-DEFAULT_HANDLER = HANDLER_INLINE
-"""The measured best design (module docstring, ``benchmarks/service_overhead.py``)."""
-
 DEFAULT_WORKERS = 4
-"""Worker threads: of the shared pool in inline mode (large payloads, trajectories), of each
-queryable in channel mode. With ≥ 2 a lone request overtakes a large batch (docs/service.md)."""
-
-CHANNEL_CAPACITY = 1024
-"""Queries a channel holds before Zenoh's thread that fills it has to wait for a worker."""
+"""Threads of the shared pool (large payloads, trajectories). With ≥ 2 a lone request overtakes
+a large batch (docs/service.md)."""
 
 INLINE_MAX_BYTES = 4096
-"""Largest payload answered inline in inline mode [bytes]: a lone request (≈ 600 bytes with 2
-arms, ≈ 4 KiB with ≈ 15) or a batch of a few items; a larger payload goes to the pool."""
+"""Largest payload answered on its queryable's callback thread [bytes]: a lone request (≈ 600
+bytes with 2 arms, ≈ 4 KiB with ≈ 15) or a batch of a few items; a larger one goes to the pool."""
 
 INLINE_OPERATIONS = frozenset({"solve", "decompose", "info"})
 """Operations that serve one problem per item, answered inline when small. Every other operation
@@ -268,13 +225,8 @@ class Service:
     context
         How operations run: ``cross_check_single`` and ``caps``; ``info`` is filled in here
         (instance id, prefix, keys).
-    handler
-        `HANDLER_INLINE` (default: small requests on the queryable's callback thread, the rest
-        on a shared pool of `workers` threads), `HANDLER_CHANNEL` (FIFO channel + `workers`
-        threads per queryable) or `HANDLER_CALLBACK` (everything inline, one thread per
-        queryable). See the module docstring.
     workers
-        Threads of the shared pool (inline mode) or of each queryable (channel mode), ≥ 1.
+        Threads of the pool that serves large payloads and trajectories (module docstring), ≥ 1.
     instance_id
         Last chunk of the liveliness token, and a chunk of the instance keys
         (`instance_key`); default the session's Zenoh id.
@@ -294,7 +246,7 @@ class Service:
         session: zenoh.Session,
         prefix: str = DEFAULT_PREFIX,
         context: OperationContext | None = None,
-        handler: str = DEFAULT_HANDLER,
+        *,
         workers: int = DEFAULT_WORKERS,
         instance_id: str | None = None,
         operations: Iterable[str] | None = None,
@@ -303,13 +255,10 @@ class Service:
     ) -> None:
         self._warm_up = warm_up
         self._warming: threading.Thread | None = None
-        if handler not in HANDLERS:
-            raise ValueError(f"handler must be one of {HANDLERS}, not {handler!r}")
         if workers < 1:
             raise ValueError(f"workers must be >= 1, not {workers}")
         self.session = session
         self.prefix = check_prefix(prefix)
-        self.handler = handler
         self.workers = workers
         self.log_payloads = log_payloads
         self.instance_id = instance_id or str(session.zid())
@@ -333,7 +282,7 @@ class Service:
         self._queryables: list[zenoh.Queryable[Any]] = []
         self._threads: list[threading.Thread] = []
         self._drained: list[threading.Event] = []
-        self._pool: _Pool | None = None
+        self._pool: _Pool | None = None  # while started
         self._token: zenoh.LivelinessToken | None = None
         # itertools.count: next() is one C call, atomic under the GIL — no lock per query.
         self._received = itertools.count()
@@ -350,15 +299,11 @@ class Service:
         if self._warm_up:
             self._warming = packed.start_warm_up()
         declared = [*self.keys.items(), *self.instance_keys.items()]
-        if self.handler == HANDLER_INLINE:
-            self._pool = _Pool(self.workers)
-            for number in range(self.workers):
-                self._start_thread(self._pool_work, (self._pool,), f"allocsvc-pool-{number}")
+        pool = self._pool = _Pool(self.workers)
+        for number in range(self.workers):
+            self._start_thread(self._pool_work, (pool,), f"allocsvc-pool-{number}")
         for operation, key in declared:
-            if self.handler == HANDLER_CHANNEL:
-                self._declare_channel(operation, key)
-            else:
-                self._declare_callback(operation, key, inline=self.handler == HANDLER_INLINE)
+            self._declare(operation, key, pool)
         self._token = self.session.liveliness().declare_token(self.alive_key)
         LOG.info("declared %s and token %s", ", ".join(k for _, k in declared), self.alive_key)
 
@@ -434,52 +379,25 @@ class Service:
         thread.start()
         self._threads.append(thread)
 
-    def _declare_channel(self, operation: str, key: str) -> None:
-        queryable = self.session.declare_queryable(
-            key, zenoh.handlers.FifoChannel(CHANNEL_CAPACITY), complete=True
-        )
-        self._queryables.append(queryable)
-        # Workers read the handler, not the queryable: recv() on the queryable holds a borrow
-        # that makes undeclare() fail ("Already borrowed") while a worker waits.
-        channel = queryable.handler
-        job = (operation, key, zenoh.KeyExpr(key))
-        for number in range(self.workers):
-            self._start_thread(self._channel_work, (job, channel), f"allocsvc-{operation}-{number}")
-
-    def _channel_work(self, job: tuple[str, str, zenoh.KeyExpr], channel: Any) -> None:
-        operation, key, key_expr = job
-        received = self._received
-        while True:
-            try:
-                query = channel.recv()
-            except zenoh.ZError:  # closed by undeclare() and empty: every query is answered
-                return
-            next(received)
-            self._serve(operation, key, key_expr, query, None)
-
-    def _declare_callback(self, operation: str, key: str, inline: bool) -> None:
+    def _declare(self, operation: str, key: str, pool: _Pool) -> None:
         """A callback queryable: zenoh-python runs `on_query` on one Python thread of its own.
 
-        `inline` (inline mode) keeps only small payloads of `INLINE_OPERATIONS` on that thread
-        and queues the rest for the pool; otherwise (callback mode) every query is served there.
+        Small payloads of `INLINE_OPERATIONS` are served on that thread; the rest is queued for
+        `pool`, and so are lone requests while long work runs and a worker is left for them.
         """
         drained = threading.Event()
         self._drained.append(drained)
         key_expr = zenoh.KeyExpr(key)
         serve = self._serve
         received = self._received
-        pool = self._pool if inline else None
-        limit = sys.maxsize  # callback mode: every query on this thread
-        if pool is not None:
-            limit = INLINE_MAX_BYTES if operation in INLINE_OPERATIONS else -1
+        limit = INLINE_MAX_BYTES if operation in INLINE_OPERATIONS else -1
 
         def on_query(query: zenoh.Query) -> None:
             next(received)
             payload = query.payload
             if payload is not None and len(payload) > limit:
-                assert pool is not None  # a limit below sys.maxsize comes with a pool
                 pool.put((operation, key, key_expr, query), long=True)  # copied there, not here
-            elif pool is not None and pool.long_busy and pool.lone_welcome():
+            elif pool.long_busy and pool.lone_welcome():
                 pool.put((operation, key, key_expr, query), long=False)  # beside the long work
             else:
                 serve(
@@ -540,13 +458,13 @@ class Service:
 
 
 class _Pool:
-    """The inline design's worker threads and their FIFO queue (C-level: a worker wakes with
-    one GIL acquisition).
+    """The service's worker threads and their FIFO queue (C-level: a worker wakes with one GIL
+    acquisition).
 
     They serve the long work (large payloads, trajectory operations) and, while some of it runs
     and a worker is left for them, lone requests too: the GIL is shared out per thread, so a lone
-    request beside a batch then gets the share of every free worker (as with the channel
-    design's 4 workers) instead of half of it on its queryable's thread.
+    request beside a batch then gets the share of every free worker instead of half of it on its
+    queryable's thread.
     """
 
     def __init__(self, size: int) -> None:
@@ -607,7 +525,6 @@ def main(
     *,
     cross_check: bool = True,
     caps: Caps | None = None,
-    handler: str = DEFAULT_HANDLER,
     workers: int = DEFAULT_WORKERS,
     instance_id: str | None = None,
     stderr: TextIO | None = None,
@@ -630,7 +547,7 @@ def main(
         unless its items ask).
     caps
         Size caps; default `Caps()`.
-    handler, workers, instance_id
+    workers, instance_id
         See `Service`.
     stderr
         Where the readiness and error lines go; default `sys.stderr`.
@@ -656,7 +573,12 @@ def main(
             return 1
         try:
             service = Service(
-                session, prefix, context, handler, workers, instance_id, log_payloads=log_payloads
+                session,
+                prefix,
+                context,
+                workers=workers,
+                instance_id=instance_id,
+                log_payloads=log_payloads,
             )
             service.start()
             listen = _endpoints(config, "listen/endpoints")

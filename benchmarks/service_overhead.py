@@ -1,8 +1,8 @@
 """What does the service cost beyond a bare Zenoh echo, with the JSON handling taken out?
 
 Starts, each in its own process, the bare echo queryable of `allocsvc_bench.echo` and the real
-service (`allocsvc.service.main`) in any of its handler designs, with
-`allocsvc.codec.dispatch.handle_payload` replaced by one of:
+service (`allocsvc.service.main`), with `allocsvc.codec.dispatch.handle_payload` replaced by
+one of:
 
 - ``const``: returns a fixed 2-arm solve reply at once — what is left is the service's own
   overhead (threads, GIL, logging, reply) on top of Zenoh's;
@@ -17,17 +17,17 @@ from elsewhere on the machine hits every series alike), 8 concurrent client sess
 throughput over interleaved rounds) and the server's CPU time per request (user + system over
 all its threads, from ``/proc/<pid>/stat``, during the 8-client rounds).
 
-A variant is ``NAME=SPEC``, SPEC a comma-separated list of ``echo``, ``handler:H``, ``workers:N``,
-``body:B``, ``check:on`` (cross-check lone requests, the service's default; off here),
-``switch:S`` (``sys.setswitchinterval`` [s]) and ``rev:R`` (the ``service.py`` of git
-revision R — or the file at path R — instead of the checkout's, for before/after figures)::
+A variant is ``NAME=SPEC``, SPEC a comma-separated list of ``echo``, ``workers:N`` (the
+service's pool), ``body:B``, ``check:on`` (cross-check lone requests, the service's default; off
+here), ``switch:S`` (``sys.setswitchinterval`` [s]) and ``rev:R`` (the ``service.py`` of git
+revision R — or the file at path R — instead of the checkout's, for before/after figures; it
+must import what this checkout has)::
 
-    python benchmarks/service_overhead.py echo=echo \\
-        before=rev:ee5567f,handler:channel,body:const \\
-        inline=handler:inline,body:const callback=handler:callback,body:const
+    python benchmarks/service_overhead.py echo=echo before=rev:HEAD~1,body:const \\
+        after=body:const
 
-Without variants it measures the echo, the service's three designs and the old default (the
-channel design of revision ee5567f), each with ``body:const``.
+Without variants it measures the echo and the service, with ``body:const``. How the service's
+handler design was chosen with it: docs/performance.md, "The service's handler design".
 """
 
 from __future__ import annotations
@@ -56,16 +56,7 @@ sys.path.insert(0, str(REPO))
 from allocsvc_bench import problems  # noqa: E402
 from allocsvc_bench.timing import percentile  # noqa: E402
 
-OLD_DEFAULT_REV = "ee5567f"
-"""The last revision whose default design was a FIFO channel + 4 workers per queryable."""
-
-DEFAULT_VARIANTS = (
-    "echo=echo",
-    f"before(ch4)=rev:{OLD_DEFAULT_REV},handler:channel,body:const",
-    "inline=handler:inline,body:const",
-    "callback=handler:callback,body:const",
-    "channel4=handler:channel,body:const",
-)
+DEFAULT_VARIANTS = ("echo=echo", "service=body:const")
 BLOCK = 50
 shuffle = Random(8).shuffle
 
@@ -147,7 +138,7 @@ def serve(listen: str, spec: dict[str, str]) -> int:
     elif body != "real":
         raise SystemExit(f"unknown body {body!r}")
     config = module.build_config([listen])
-    options: dict[str, Any] = {"handler": spec.get("handler", module.DEFAULT_HANDLER)}
+    options: dict[str, Any] = {}
     if "workers" in spec:
         options["workers"] = int(spec["workers"])
     check = spec.get("check", "off") == "on"
@@ -166,7 +157,7 @@ def free_port() -> int:
 
 
 def parse_spec(text: str) -> dict[str, str]:
-    """``handler:inline,body:const`` → ``{"handler": "inline", "body": "const"}``."""
+    """``workers:2,body:const`` → ``{"workers": "2", "body": "const"}``."""
     spec = {}
     for part in filter(None, text.split(",")):
         name, _, value = part.partition(":")

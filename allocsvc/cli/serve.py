@@ -114,14 +114,8 @@ def add_parser(subparsers: Any) -> None:
         "--workers",
         type=_positive_int,
         default=None,
-        help="worker threads: the shared pool for batches and trajectories (inline handler), "
-        "or per queryable (channel handler); default 4",
-    )
-    serve.add_argument(
-        "--handler",
-        choices=("inline", "channel", "callback"),
-        default=None,
-        help="query handler design (default inline; see docs/service.md 'Handler design')",
+        help="threads of the pool that serves batches and trajectories (lone requests are "
+        "answered on their queryable's own thread); default 4",
     )
     serve.add_argument("--instance-id", help="liveliness token id (default the Zenoh id)")
     serve.add_argument(
@@ -189,7 +183,6 @@ def run_serve(args: argparse.Namespace) -> int:
         args.prefix,
         cross_check=not args.no_cross_check,
         caps=caps,
-        handler=args.handler or service.DEFAULT_HANDLER,
         workers=args.workers or service.DEFAULT_WORKERS,
         instance_id=args.instance_id,
         log_payloads=args.log_payloads,

@@ -590,11 +590,11 @@ def _batch_taking(client: Client, seconds: float) -> list[dict[str, Any]]:
     return [solve_request()] * max(400, int(seconds / per_item))
 
 
-@pytest.mark.parametrize("handler", ["channel", "callback"])
 def test_sigterm_finishes_the_query_in_flight(
-    start_service: Callable[..., RunningService], handler: str
+    start_service: Callable[..., RunningService],
 ) -> None:
-    instance = start_service("--handler", handler, log_level="DEBUG")
+    """A batch (served by the pool, not on its queryable's thread) that is in flight at SIGTERM."""
+    instance = start_service(log_level="DEBUG")
     with instance.client(timeout=120.0) as client:
         batch = _batch_taking(client, 3.0)
         size = len(json.dumps(batch, separators=(",", ":")).encode())

@@ -1,9 +1,10 @@
-"""Which query handler should the service use? Inline + pool, callback, or FIFO channel + N workers.
+"""Lone requests beside batches: the real service under 1 and 8 clients, at each pool size.
 
 Starts the real service (`allocsvc.service.main`, cross-check on as ``allocsvc serve``; through
-``benchmarks/service_overhead.py --serve``) in a separate process once per design, then drives it
-from this process with 1 and 8 concurrent clients (one Zenoh client session each) for a fixed
-time per scenario:
+``benchmarks/service_overhead.py --serve``) in a separate process once per pool size
+(``--workers``: the threads that serve batches and trajectories), then drives it from this
+process with 1 and 8 concurrent clients (one Zenoh client session each) for a fixed time per
+scenario:
 
 - ``solve``: lone solve requests (cross-checked, the service's default) — the common case;
 - ``info``: the cheapest query — the handler's own overhead;
@@ -11,42 +12,16 @@ time per scenario:
 - ``batches``: 4 clients send lone solves while 4 send 100-item batches — batches in parallel.
 
 Prints one table: throughput [requests/s], p50 and p99 latency [ms] of the lone requests, the
-throughput ratio against the callback baseline of the same scenario, and the batch items
-answered per second. The designs take
-turns within each round, so load from elsewhere on the machine falls on all of them alike.
+throughput ratio against the first pool size of the same scenario, and the batch items answered
+per second. The services take turns within each round, so load from elsewhere on the machine
+falls on all of them alike::
 
-A design is ``callback``, ``inline`` (callback + shared pool of `--pool` workers, the default),
-``inline xN`` (a pool of N), ``channel xN``, each optionally with ``@S`` (the same with
-``sys.setswitchinterval(S)``)::
+    python benchmarks/service_scenarios.py [--duration 2] [--rounds 3] [--workers 2,4]
+        [--scenarios solve,info,mixed,batches] [--body real]
 
-    python benchmarks/service_handlers.py [--duration 2] [--rounds 3] [--workers 1,2,4,8]
-        [--designs callback,inline,inline@0.001]
-
-One run (2-core VM, other work on it, load average ≈ 3; 3 rounds of 2 s; the real solves of
-the code of that day, ≈ 0.5 ms of JSON handling a request in the service, cross-check on;
-``--designs callback,inline --workers 4``). Single cells vary by ±20 % between runs, ``mixed``
-inline by up to 3×; the ranges over runs are in `allocsvc.service`'s docstring:
-
-| design | scenario | clients | lone [req/s] | vs callback | p50 [ms] | p99 [ms] | batch [items/s] |
-|---|---|---:|---:|---:|---:|---:|---:|
-| callback | solve | 1 | 928 | 1.00 | 1.06 | 2.21 | 0 |
-| inline | solve | 1 | 909 | 0.98 | 1.05 | 2.09 | 0 |
-| channel x4 | solve | 1 | 802 | 0.86 | 1.13 | 2.11 | 0 |
-| callback | solve | 8 | 1782 | 1.00 | 4.92 | 7.21 | 0 |
-| inline | solve | 8 | 1726 | 0.97 | 4.73 | 6.39 | 0 |
-| channel x4 | solve | 8 | 1059 | 0.59 | 7.05 | 16.50 | 0 |
-| callback | info | 1 | 3078 | 1.00 | 0.33 | 0.64 | 0 |
-| inline | info | 1 | 3111 | 1.01 | 0.31 | 0.66 | 0 |
-| channel x4 | info | 1 | 2852 | 0.93 | 0.35 | 0.76 | 0 |
-| callback | info | 8 | 10797 | 1.00 | 0.71 | 2.04 | 0 |
-| inline | info | 8 | 9496 | 0.88 | 0.79 | 2.08 | 0 |
-| channel x4 | info | 8 | 10036 | 0.93 | 0.73 | 2.33 | 0 |
-| callback | mixed | 8 | 253 | 1.00 | 26.09 | 45.66 | 3550 |
-| inline | mixed | 8 | 390 | 1.54 | 12.78 | 56.51 | 1650 |
-| channel x4 | mixed | 8 | 518 | 2.05 | 11.17 | 37.32 | 1150 |
-| callback | batches | 8 | 38 | 1.00 | 97.18 | 173.02 | 3700 |
-| inline | batches | 8 | 99 | 2.57 | 33.91 | 116.53 | 2450 |
-| channel x4 | batches | 8 | 61 | 1.58 | 59.85 | 181.41 | 2600 |
+This benchmark once compared the service's handler designs (it was
+``benchmarks/service_handlers.py``); those figures, and why one design was kept, are in
+docs/performance.md, "The service's handler design".
 """
 
 from __future__ import annotations
@@ -88,7 +63,7 @@ SERVE = (sys.executable, str(REPO / "benchmarks" / "service_overhead.py"), "--se
 class Result:
     """One scenario's measurements."""
 
-    design: str
+    workers: int  # threads of the service's pool
     scenario: str
     clients: int
     throughput: float  # lone requests answered per second [1/s]
@@ -105,14 +80,11 @@ def free_port() -> int:
         return port
 
 
-def design_spec(design: str, pool: int, body: str = "real") -> str:
-    """The `service_overhead.serve` spec of a design name (see the module docstring)."""
-    name, _, switch = design.partition("@")
-    handler, _, workers = name.partition(" x")
-    if handler not in ("inline", "callback", "channel") or (handler == "channel" and not workers):
-        raise ValueError(f"unknown design {design!r}")
-    spec = f"handler:{handler},workers:{int(workers or pool)}"
-    return spec + f",body:{body},check:on" + (f",switch:{float(switch)}" if switch else "")
+def pool_spec(workers: int, body: str = "real") -> str:
+    """The `service_overhead.serve` spec of the service with a pool of `workers` threads."""
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, not {workers}")
+    return f"workers:{workers},body:{body},check:on"
 
 
 def start_service(spec: str, endpoint: str) -> subprocess.Popen[bytes]:
@@ -187,40 +159,39 @@ def percentile(values: list[float], q: float) -> float:
 
 def main(
     duration: float,
-    names: list[str],
+    pools: list[int],
     scenarios: list[str],
     rounds: int,
-    pool: int,
     body: str = "real",
 ) -> list[Result]:
-    """Measure every design × scenario × client count; return the results.
+    """Measure every pool size × scenario × client count; return the results.
 
-    Every design's service runs at once (idle when not measured) and the designs take turns,
+    Every pool size's service runs at once (idle when not measured) and they take turns,
     scenario by scenario, for `rounds` rounds: a burst of load from elsewhere on the machine
-    then hits every design alike. Throughput is the median over rounds; latency percentiles
-    are over all rounds' requests.
+    then hits every one alike. Throughput is the median over rounds; latency percentiles are
+    over all rounds' requests.
     """
-    endpoints = [f"tcp/127.0.0.1:{free_port()}" for _ in names]
+    endpoints = [f"tcp/127.0.0.1:{free_port()}" for _ in pools]
     processes = []
     try:
-        for name, endpoint in zip(names, endpoints, strict=True):
-            processes.append(start_service(design_spec(name, pool, body), endpoint))
+        for workers, endpoint in zip(pools, endpoints, strict=True):
+            processes.append(start_service(pool_spec(workers, body), endpoint))
         runs = [
             (s, c) for s in scenarios for c in (1, 8) if not (s in ("mixed", "batches") and c == 1)
         ]
-        rates: dict[tuple[str, str, int], list[float]] = {}
-        latencies: dict[tuple[str, str, int], list[float]] = {}
-        items: dict[tuple[str, str, int], list[float]] = {}
+        rates: dict[tuple[int, str, int], list[float]] = {}
+        latencies: dict[tuple[int, str, int], list[float]] = {}
+        items: dict[tuple[int, str, int], list[float]] = {}
         for number in range(rounds):
             for scenario, clients in runs:
-                for name, endpoint in zip(names, endpoints, strict=True):
+                for workers, endpoint in zip(pools, endpoints, strict=True):
                     rate, lat, batch_rate = drive(endpoint, scenario, clients, duration)
-                    rates.setdefault((name, scenario, clients), []).append(rate)
-                    latencies.setdefault((name, scenario, clients), []).extend(lat)
-                    items.setdefault((name, scenario, clients), []).append(batch_rate)
+                    rates.setdefault((workers, scenario, clients), []).append(rate)
+                    latencies.setdefault((workers, scenario, clients), []).extend(lat)
+                    items.setdefault((workers, scenario, clients), []).append(batch_rate)
                     print(
-                        f"  round {number + 1}: {name:12s} {scenario:6s} {clients} clients: "
-                        f"{rate:8.0f}/s",
+                        f"  round {number + 1}: pool x{workers:<3d} {scenario:7s} {clients} "
+                        f"clients: {rate:8.0f}/s",
                         flush=True,
                     )
     finally:
@@ -229,32 +200,33 @@ def main(
             process.wait(30)
     return [
         Result(
-            name,
+            workers,
             scenario,
             clients,
-            statistics.median(rates[(name, scenario, clients)]),
-            1e3 * percentile(latencies[(name, scenario, clients)], 0.5),
-            1e3 * percentile(latencies[(name, scenario, clients)], 0.99),
-            statistics.median(items[(name, scenario, clients)]),
+            statistics.median(rates[(workers, scenario, clients)]),
+            1e3 * percentile(latencies[(workers, scenario, clients)], 0.5),
+            1e3 * percentile(latencies[(workers, scenario, clients)], 0.99),
+            statistics.median(items[(workers, scenario, clients)]),
         )
         for scenario, clients in runs
-        for name in names
+        for workers in pools
     ]
 
 
 def print_table(results: list[Result]) -> None:
-    """The results as a Markdown table with ratios against the callback design."""
-    base = {(r.scenario, r.clients): r.throughput for r in results if r.design == "callback"}
+    """The results as a Markdown table with ratios against the first pool size."""
+    first = results[0].workers
+    base = {(r.scenario, r.clients): r.throughput for r in results if r.workers == first}
     print()
     print(
-        "| design | scenario | clients | lone [req/s] | vs callback | p50 [ms] | p99 [ms] "
+        f"| pool | scenario | clients | lone [req/s] | vs pool x{first} | p50 [ms] | p99 [ms] "
         "| batch [items/s] |"
     )
     print("|---|---|---:|---:|---:|---:|---:|---:|")
     for r in results:
         ratio = r.throughput / base[(r.scenario, r.clients)]
         print(
-            f"| {r.design} | {r.scenario} | {r.clients} | {r.throughput:.0f} | {ratio:.2f} "
+            f"| x{r.workers} | {r.scenario} | {r.clients} | {r.throughput:.0f} | {ratio:.2f} "
             f"| {r.p50_ms:.2f} | {r.p99_ms:.2f} | {r.batch_items:.0f} |"
         )
 
@@ -263,26 +235,19 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=2.0, help="seconds per measurement")
     parser.add_argument("--rounds", type=int, default=3, help="rounds (median throughput)")
-    parser.add_argument("--workers", default="2,4", help="channel worker counts to measure")
-    parser.add_argument("--pool", type=int, default=4, help="pool workers of the inline design")
+    parser.add_argument("--workers", default="2,4", help="pool sizes to measure, comma-separated")
     parser.add_argument(
         "--body",
         default="real",
         help="handle_payload: real, or work:N (N µs of Python per request, service_overhead.py)",
     )
-    parser.add_argument(
-        "--designs", default="callback,inline", help="designs besides the channel ones"
-    )
-    parser.add_argument("--scenarios", default="solve,info,mixed", help="comma-separated")
+    parser.add_argument("--scenarios", default="solve,info,mixed,batches", help="comma-separated")
     args = parser.parse_args()
     print(
         f"python {sys.version.split()[0]}, {os.cpu_count()} cores, load average "
         f"{os.getloadavg()[0]:.1f}, {args.rounds} rounds of {args.duration:g} s"
     )
-    designs = [d for d in args.designs.split(",") if d]
-    designs += [f"channel x{int(n)}" for n in args.workers.split(",") if n]
-    if "callback" not in designs:
-        designs.insert(0, "callback")  # the baseline of the ratios
+    pools = [int(n) for n in args.workers.split(",") if n]
     scenarios = [s for s in args.scenarios.split(",") if s]
-    table = main(args.duration, designs, scenarios, args.rounds, args.pool, args.body)
+    table = main(args.duration, pools, scenarios, args.rounds, args.body)
     print_table(table)
