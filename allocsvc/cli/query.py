@@ -3,7 +3,8 @@
 KEY is an operation (``solve``, ``decompose``, ``info``, …, sent to ``<prefix>/KEY``) or a full
 key expression containing ``/``. The payload is FILE, or stdin for ``-`` (default; with no FILE
 and stdin a terminal the payload is empty). The session is a Zenoh *client* that connects to
-``--connect`` (default ``tcp/127.0.0.1:7447``), retrying ``--retries`` times.
+``--connect`` (default ``$ALLOCSVC_ENDPOINT``, else ``tcp/127.0.0.1:7447``), retrying
+``--retries`` times.
 
 Output: the reply JSON on stdout. Exit codes: 0 answered; 1 an error reply (its error JSON on
 stderr) or unreadable input; 2 a batch in which some items failed (their errors are in place in
@@ -18,6 +19,8 @@ from typing import Any
 
 import orjson
 
+from .endpoints import DEFAULT_HELP, default_endpoints
+
 EXIT_OK, EXIT_ERROR, EXIT_PARTIAL, EXIT_UNAVAILABLE = 0, 1, 2, 3
 
 
@@ -27,7 +30,7 @@ def _add_client_arguments(parser: argparse.ArgumentParser) -> None:
         "-e",
         action="append",
         metavar="ENDPOINT",
-        help="service or router endpoint, repeatable (default tcp/127.0.0.1:7447)",
+        help=f"service or router endpoint, repeatable ({DEFAULT_HELP})",
     )
     parser.add_argument("--prefix", default="allocsvc", help="key prefix (default allocsvc)")
     parser.add_argument(
@@ -80,7 +83,7 @@ def _write_json(body: bytes, pretty: bool, stream: Any) -> None:
 
 def run_query(args: argparse.Namespace) -> int:
     """Send the payload, print the reply; return the exit code."""
-    from ..client import DEFAULT_CONNECT, Client, ServiceUnavailable
+    from ..client import Client, ServiceUnavailable
 
     try:
         payload = _read_payload(args.input, args.key)
@@ -90,7 +93,7 @@ def run_query(args: argparse.Namespace) -> int:
         return EXIT_ERROR
     try:
         with Client(
-            connect=args.connect or list(DEFAULT_CONNECT),
+            connect=args.connect or default_endpoints(),
             prefix=args.prefix,
             timeout=args.timeout,
             connect_retries=max(0, args.retries),

@@ -17,6 +17,7 @@ import sys
 from typing import Any
 
 from ..codec.caps import Caps
+from .endpoints import DEFAULT_HELP, default_endpoints
 
 EXIT_OK, EXIT_STARTUP = 0, 1
 
@@ -76,7 +77,7 @@ def _add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
         "-l",
         action="append",
         metavar="ENDPOINT",
-        help="endpoint to listen on, repeatable (default tcp/127.0.0.1:7447)",
+        help=f"endpoint to listen on, repeatable ({DEFAULT_HELP}; with --config, the file's)",
     )
     parser.add_argument(
         "--connect",
@@ -153,8 +154,9 @@ def add_parser(subparsers: Any) -> None:
     demo = subparsers.add_parser(
         "demo",
         help="start the service, answer one worked 2-arm request from a client, exit",
-        description="Start the service (embedded default: peer, tcp/127.0.0.1:7447), query it "
-        "from a separate client session with a worked 2-arm request, print request and reply.",
+        description="Start the service (embedded default: peer on $ALLOCSVC_ENDPOINT, else "
+        "tcp/127.0.0.1:7447), query it from a separate client session with a worked 2-arm "
+        "request, print request and reply.",
     )
     _add_zenoh_arguments(demo)
     demo.set_defaults(func=run_demo)
@@ -165,8 +167,10 @@ def run_serve(args: argparse.Namespace) -> int:
     from .. import service
 
     service.route_zenoh_logs_to_stderr()
+    # Without --listen: $ALLOCSVC_ENDPOINT or the built-in endpoint, unless a --config file says.
+    listen = args.listen or (None if args.config else default_endpoints())
     try:
-        config = service.build_config(args.listen, args.connect, args.config, args.mode)
+        config = service.build_config(listen, args.connect, args.config, args.mode)
     except service.StartupError as exc:
         sys.stderr.write(f"allocsvc: error: {exc}\n")
         return EXIT_STARTUP
@@ -194,7 +198,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from .. import service
     from ..client import Client, ServiceUnavailable
 
-    listen = args.listen or list(service.DEFAULT_LISTEN)
+    listen = args.listen or default_endpoints()
     try:
         config = service.build_config(listen, args.connect, args.config, args.mode)
         prefix = service.check_prefix(args.prefix)
