@@ -53,7 +53,7 @@ import zenoh
 from .codec.dispatch import handle_payload
 from .codec.operations import OPERATIONS, Caps, OperationContext
 from .errors import InternalError
-from .kernels import packed
+from .kernels import requests as request_kernel
 
 LOG = logging.getLogger("allocsvc.service")
 
@@ -297,7 +297,7 @@ class Service:
             return
         self._started = True
         if self._warm_up:
-            self._warming = packed.start_warm_up()
+            self._warming = request_kernel.start_warm_up()
         declared = [*self.keys.items(), *self.instance_keys.items()]
         pool = self._pool = _Pool(self.workers)
         for number in range(self.workers):

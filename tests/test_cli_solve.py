@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from .cli_runner import run_cli
@@ -111,11 +112,10 @@ def test_decompose_subcommand() -> None:
     assert left["coactive"]["force"] == pytest.approx([0, 0, 49.05], abs=1e-12)
 
 
-def test_long_json_lines_take_the_fast_lane_in_chunks_and_keep_every_line_in_place() -> None:
-    """5000 lines (two chunks of 4096 offered to the fast lane): replies in order, bad lines as
-    errors at their own index, answers equal to the reference path's."""
-    from allocsvc.codec.dispatch import handle_parsed
-    from allocsvc.codec.operations import OperationContext
+def test_long_json_lines_are_solved_in_chunks_and_keep_every_line_in_place() -> None:
+    """5000 lines (two chunks of 4096 solved together): replies in order, bad lines as errors
+    at their own index, answers equal to the oracle's."""
+    from .oracle import oracle
 
     requests: list[Any] = [
         {**BOX, "id": i, "required_wrench": {"force": [0, 0, 10 + i % 7], "torque": [0, 0, 0]}}
@@ -134,40 +134,34 @@ def test_long_json_lines_take_the_fast_lane_in_chunks_and_keep_every_line_in_pla
     assert out[4100]["error"]["index"] == 4100 and out[4100]["error"]["path"] == "/colour"
     kept = [i for i in range(5000) if i not in (10, 4100, 4200)]
     assert [o.get("id") for o in out if "error" not in o] == kept
-    reference = OperationContext(single=True, cross_check_single=False, fast_lane=False)
     for index in (0, 11, 4099, 4201, 4999):
-        expected = json.loads(handle_parsed("solve", requests[index], reference).body)
+        expected = oracle(requests[index])
         got = next(o for o in out if o.get("id") == index)
-        assert got["status"] == expected["status"] == "optimal"
-        for mine, theirs in zip(got["arms"], expected["arms"], strict=True):
-            assert mine["force"] == pytest.approx(theirs["force"], abs=1e-12)
-            assert mine["torque"] == pytest.approx(theirs["torque"], abs=1e-12)
+        assert got["status"] == "optimal"
+        wrenches = np.array([arm["force"] + arm["torque"] for arm in got["arms"]])
+        assert np.max(np.abs(wrenches - expected.closed.wrenches)) <= 1e-12 * expected.scale
 
 
-def test_json_lines_chunks_are_served_by_the_fast_lane(monkeypatch: pytest.MonkeyPatch) -> None:
-    """In-process, with a spy on the real lane: every valid line of a chunk is served there."""
+def test_json_lines_chunks_meet_the_kernel_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """In-process, with a spy on the real kernel: a chunk's valid lines are one kernel call."""
     import io
 
     from allocsvc.cli.batch import run_lines
-    from allocsvc.codec import dispatch
+    from allocsvc.codec import solve as solve_codec
     from allocsvc.codec.operations import OperationContext
-    from allocsvc.kernels import packed
 
-    if not packed.available:
-        pytest.skip("the lane needs numba")
-    served_counts: list[int] = []
-    real = dispatch.fast_lane_replies
+    kernel_calls: list[int] = []
+    real = solve_codec.solve_packed
 
-    def spy(operation: str, items: list[Any], context: OperationContext) -> dict[int, Any]:
-        served = real(operation, items, context)
-        served_counts.append(len(served))
-        return served
+    def spy(loads: Any, arms: Any, arm_start: Any) -> Any:
+        kernel_calls.append(len(loads))
+        return real(loads, arms, arm_start)
 
-    monkeypatch.setattr(dispatch, "fast_lane_replies", spy)
+    monkeypatch.setattr(solve_codec, "solve_packed", spy)
     lines = [json.dumps({**BOX, "id": i}).encode() for i in range(1500)]
     lines[3] = b"[1, 2"
     sink = io.BytesIO()
     code = run_lines("solve", lines, OperationContext(single=True), sink)
     assert code == 2
-    assert served_counts == [1499]
+    assert kernel_calls == [1499]
     assert len(sink.getvalue().splitlines()) == 1500

@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 
 from allocsvc.allocation import allocate
-from allocsvc.codec.solve import decode_solve
+from allocsvc.codec.solve import problem_of
 from allocsvc.core.spatial import quaternion_from_rotation, rotation_from_quaternion
 
 from .random_problems import random_request, random_rotation
 
 
 def _solve(request: dict[str, Any]) -> np.ndarray:
-    decoded = decode_solve(request, default_cross_check=False)
-    wrenches = allocate(decoded.problem, decoded.options).wrenches
+    problem, options = problem_of(request)
+    wrenches = allocate(problem, options).wrenches
     assert wrenches is not None
     return wrenches
 

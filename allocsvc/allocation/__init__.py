@@ -1,11 +1,11 @@
 """The allocation layer: one problem (`AllocationProblem`) and options in, an `Allocation` out.
 
 - `types`: `SolveOptions`, `Allocation`.
-- `allocate`: the closed form, the equality QP by a solver, the cross-check.
+- `allocator`: `allocate` — the closed form, the equality QP by a solver, the cross-check.
 - `limits`: bounds, friction cones and the constrained allocation that honours them.
 """
 
-from .allocate import allocate, cross_check_closed_form
+from .allocator import allocate, cross_check_closed_form
 from .types import Allocation, SolveOptions
 
 __all__ = ["Allocation", "SolveOptions", "allocate", "cross_check_closed_form"]

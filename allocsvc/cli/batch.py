@@ -121,10 +121,10 @@ def run_batch(args: argparse.Namespace) -> int:
 def run_lines(operation: str, lines: list[bytes], context: OperationContext, out: BinaryIO) -> int:
     """JSON Lines: one output line per input line; a bad line is an error line in place.
 
-    Lines go in chunks of `LINES_PER_CHUNK`: the chunk's objects first meet the operation's
-    fast lane together (one kernel call for all of them), the rest are served line by line.
+    Lines go in chunks of `LINES_PER_CHUNK`, each chunk's requests answered together
+    (`allocsvc.codec.dispatch.handle_lone`: one kernel call for a chunk of solve requests).
     """
-    from ..codec.dispatch import fast_lane_replies, handle_parsed, paused_gc
+    from ..codec.dispatch import handle_lone, paused_gc
     from ..codec.json_io import dump_json
     from ..errors import InvalidJson
 
@@ -149,7 +149,18 @@ def run_lines(operation: str, lines: list[bytes], context: OperationContext, out
                     parsed.append(orjson.loads(line))
                 except orjson.JSONDecodeError as exc:
                     parsed.append(InvalidJson(f"line {start + offset + 1} is not JSON: {exc}"))
-            served = fast_lane_replies(operation, parsed, context)
+            requests = [
+                (offset, data)
+                for offset, data in enumerate(parsed)
+                if data is not _BLANK and not isinstance(data, InvalidJson)
+            ]
+            outcomes = dict(
+                zip(
+                    (offset for offset, _ in requests),
+                    handle_lone(operation, [data for _, data in requests], context),
+                    strict=True,
+                )
+            )
             written: list[bytes] = []
             for offset, data in enumerate(parsed):
                 index = start + offset
@@ -159,11 +170,7 @@ def run_lines(operation: str, lines: list[bytes], context: OperationContext, out
                     failed = True
                     written.append(dump_json(data.to_wire(index=index)))
                     continue
-                reply = served.get(offset)
-                if reply is not None:
-                    written.append(dump_json(reply))
-                    continue
-                outcome = handle_parsed(operation, data, context)
+                outcome = outcomes[offset]
                 if not outcome.ok:
                     failed = True
                     body = orjson.loads(outcome.body)

@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
 from .json_io import dump_json, parse_json
-from .operations import FAST_LANES, LANE_MAX_DEPTH, OPERATIONS, OperationContext
+from .operations import BATCH_ITEM_MAX_DEPTH, BATCH_OPERATIONS, OPERATIONS, OperationContext
 
 LOG = logging.getLogger("allocsvc")
 
@@ -130,67 +130,102 @@ def handle_parsed(
     """Handle an already-parsed payload (object or batch array).
 
     `check_depth` False skips the nesting walk when the caller knows the text cannot nest
-    deeper than the cap (fewer opening brackets than `Caps.max_depth`). Items a fast lane
-    serves are schema-valid, hence at most `LANE_MAX_DEPTH` deep: only the others are walked.
+    deeper than the cap (fewer opening brackets than `Caps.max_depth`). Items a batch
+    operation answers are schema-valid, hence at most `BATCH_ITEM_MAX_DEPTH` deep: only the
+    items it refuses are walked.
     """
     max_depth = context.caps.max_depth
-    if check_depth and max_depth <= LANE_MAX_DEPTH and _depth_exceeds(data, max_depth):
+    bounded = BATCH_ITEM_MAX_DEPTH.get(operation)
+    walk_refused = check_depth and bounded is not None and max_depth > bounded
+    if check_depth and not walk_refused and _depth_exceeds(data, max_depth):
         return _too_deep(context)
     if isinstance(data, list):
         if len(data) > context.caps.max_batch:
             error = TooLarge(f"batch of {len(data)} exceeds the cap of {context.caps.max_batch}")
             return Outcome(False, dump_json(error.to_wire()))
         with paused_gc(len(data) >= GC_PAUSE_MIN_ITEMS):
-            return _handle_batch(operation, data, replace(context, single=False), check_depth)
-    reply = fast_lane_replies(operation, [data], context).get(0)
-    if reply is not None:
-        return Outcome(True, dump_json(reply))
-    if check_depth and _depth_exceeds(data, max_depth):
-        return _too_deep(context)
+            return _handle_batch(operation, data, replace(context, single=False), walk_refused)
+    return handle_lone(operation, [data], context, walk_refused)[0]
+
+
+def handle_lone(
+    operation: str, items: list[Any], context: OperationContext, walk_refused: bool = True
+) -> list[Outcome]:
+    """Each of `items` as a lone request (JSON Lines: one per line), batch operations in one pass.
+
+    An item that is itself a list is a batch of its own (`handle_parsed`).
+    """
+    batched = BATCH_OPERATIONS.get(operation)
+    if batched is None:
+        return [_lone_item(operation, item, context) for item in items]
+    lone = [index for index, item in enumerate(items) if not isinstance(item, list)]
+    results = _run_batch(operation, [items[index] for index in lone], context)
+    outcomes: list[Outcome | None] = [None] * len(items)
+    for index, result in zip(lone, results, strict=True):
+        if not isinstance(result, AllocError):
+            outcomes[index] = Outcome(True, dump_json(result))
+        elif walk_refused and _depth_exceeds(items[index], context.caps.max_depth):
+            outcomes[index] = _too_deep(context)
+        else:
+            outcomes[index] = Outcome(False, dump_json(result.to_wire()))
+    return [
+        outcome if outcome is not None else handle_parsed(operation, items[index], context)
+        for index, outcome in enumerate(outcomes)
+    ]
+
+
+def _lone_item(operation: str, item: Any, context: OperationContext) -> Outcome:
+    if isinstance(item, list):
+        return handle_parsed(operation, item, context)
     try:
-        return Outcome(True, dump_json(run_item(operation, data, context)))
+        return Outcome(True, dump_json(run_item(operation, item, context)))
     except AllocError as error:
         return Outcome(False, dump_json(error.to_wire()))
 
 
+def _run_batch(
+    operation: str, items: list[Any], context: OperationContext
+) -> list[dict[str, Any] | AllocError]:
+    """`BATCH_OPERATIONS[operation]` on `items`; an unexpected failure fails every item."""
+    if not items:
+        return []
+    try:
+        return BATCH_OPERATIONS[operation](items, context)
+    except AllocError as error:
+        return [error] * len(items)
+    except Exception as exc:
+        LOG.exception("internal error in %s", operation)
+        internal = InternalError(f"internal error ({type(exc).__name__}); see the service log")
+        return [internal] * len(items)
+
+
 def _handle_batch(
-    operation: str, data: list[Any], context: OperationContext, check_depth: bool
+    operation: str, data: list[Any], context: OperationContext, walk_refused: bool
 ) -> Outcome:
-    served = fast_lane_replies(operation, data, context)
-    if check_depth and len(served) < len(data):
-        rest = [item for index, item in enumerate(data) if index not in served]
-        if _depth_exceeds(rest, context.caps.max_depth):  # the list stands for the batch
-            return _too_deep(context)
     replies: list[dict[str, Any]] = []
     failed = 0
+    if operation in BATCH_OPERATIONS:
+        results = _run_batch(operation, data, context)
+        if walk_refused:
+            refused = [
+                item for item, r in zip(data, results, strict=True) if isinstance(r, AllocError)
+            ]
+            if refused and _depth_exceeds(refused, context.caps.max_depth):  # stands for the batch
+                return _too_deep(context)
+        for index, result in enumerate(results):
+            if isinstance(result, AllocError):
+                failed += 1
+                replies.append(error_item(result, index))
+            else:
+                replies.append(result)
+        return Outcome(True, dump_json(replies), failed)
     for index, item in enumerate(data):
-        reply = served.get(index)
-        if reply is not None:
-            replies.append(reply)
-            continue
         try:
             replies.append(run_item(operation, item, context))
         except AllocError as error:
             failed += 1
             replies.append(error_item(error, index))
     return Outcome(True, dump_json(replies), failed)
-
-
-def fast_lane_replies(
-    operation: str, items: list[Any], context: OperationContext
-) -> dict[int, dict[str, Any]]:
-    """What `operation`'s fast lane answers of `items`, by index ({} without a lane).
-
-    A lane that raises answers nothing (logged): every item then takes the reference path.
-    """
-    lane = FAST_LANES.get(operation) if context.fast_lane else None
-    if lane is None:
-        return {}
-    try:
-        return lane(items, context)
-    except Exception:
-        LOG.exception("the %s fast lane failed; serving by the reference path", operation)
-        return {}
 
 
 def handle_payload(operation: str, payload: bytes, context: OperationContext) -> Outcome:

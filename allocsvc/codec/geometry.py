@@ -39,10 +39,11 @@ def decode_pose(pose: dict[str, Any] | None, path: str) -> pin.SE3:
     """A ``{position, orientation}`` object as a pin.SE3 (identity for what is omitted)."""
     pose = pose or {}
     position = vector(pose.get("position", (0.0, 0.0, 0.0)), path + "/position", 3)
-    rotation = rotation_from_quaternion(
-        vector(pose.get("orientation", IDENTITY_QUATERNION), path + "/orientation", 4),
-        path + "/orientation",
-    )
+    orientation = vector(pose.get("orientation", IDENTITY_QUATERNION), path + "/orientation", 4)
+    try:
+        rotation = rotation_from_quaternion(orientation)
+    except InvalidRequest as error:
+        raise error.at(path + "/orientation") from None
     return pin.SE3(rotation, position)
 
 
@@ -80,11 +81,7 @@ def decode_load(load: dict[str, Any], path: str, need_dynamics: bool) -> RigidLo
         if not (np.isfinite(mass) and mass > 0.0):
             raise InvalidRequest("mass must be a finite number > 0 [kg]", path + "/mass")
     if need_dynamics or "inertia" in load:
-        inertia = check_spd(
-            np.asarray(load["inertia"], dtype=float),
-            "inertia about the CoM",
-            path + "/inertia",
-        )
+        inertia = spd_at(load["inertia"], "inertia about the CoM", path + "/inertia")
     return RigidLoad(
         mass=mass,
         inertia_in_load=inertia,
@@ -125,7 +122,15 @@ def decode_cost(cost: dict[str, Any] | None, path: str) -> Array:
     matrix = np.asarray(cost["matrix"], dtype=float)
     if matrix.shape != (6, 6):
         raise InvalidRequest("matrix must be 6 rows of 6 numbers", path + "/matrix")
-    return check_spd(matrix, "cost matrix", path + "/matrix")
+    return spd_at(matrix, "cost matrix", path + "/matrix")
+
+
+def spd_at(matrix: Any, what: str, path: str) -> Array:
+    """`check_spd` of the matrix at `path`, its refusal pointing there."""
+    try:
+        return check_spd(np.asarray(matrix, dtype=float), what)
+    except InvalidRequest as error:
+        raise error.at(path) from None
 
 
 def decode_geometry(request: dict[str, Any], need_dynamics: bool) -> Geometry:

@@ -2,8 +2,8 @@
 
 The schema checks shapes and signs; this checks what a schema cannot (min ≤ max per component,
 normal_max ≥ normal_min, finiteness) and attaches the frames: bounds in ``frame`` (grapple by
-default, or task, or load) and friction always in the grapple frame, whose rotations come from
-the decoded geometry.
+default, or task, or load) and friction always in the grapple frame, whose rotations the caller
+passes in.
 """
 
 from __future__ import annotations
@@ -12,10 +12,12 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import ArmLimits, FrictionLimits
 from ..errors import AllocError, InvalidRequest
-from .geometry import Geometry
+
+Array = NDArray[np.float64]
 
 BOUND_FIELDS = ("force_min", "force_max", "torque_min", "torque_max")
 
@@ -70,7 +72,10 @@ def _friction(obj: dict[str, Any], path: str) -> FrictionLimits:
 
 
 def decode_arm_limits(
-    limits: dict[str, Any] | None, geometry: Geometry, index: int, path: str
+    limits: dict[str, Any] | None,
+    rotation_grapple_to_task: Array,
+    rotation_load_to_task: Array,
+    path: str,
 ) -> ArmLimits | None:
     """The limits of arm `index`, or None when absent.
 
@@ -78,11 +83,10 @@ def decode_arm_limits(
     ----------
     limits
         The arm's ``limits`` object (already schema-validated), or None.
-    geometry
-        The decoded geometry: ``transforms_grapple_to_task[index]`` gives the grapple axes,
-        ``load.transform_load_to_task`` the load axes.
-    index
-        The arm's position in ``arms``.
+    rotation_grapple_to_task
+        R of the arm's grapple frame in the task frame (the grapple axes).
+    rotation_load_to_task
+        R_L, the load frame in the task frame (the load axes).
     path
         JSON Pointer of the limits object, e.g. ``/arms/0/limits``.
 
@@ -96,12 +100,12 @@ def decode_arm_limits(
         return None
     if not isinstance(limits, dict):
         raise InvalidRequest("limits must be an object", path)
-    rotation_grapple = np.asarray(geometry.transforms_grapple_to_task[index].rotation, float)
+    rotation_grapple = np.asarray(rotation_grapple_to_task, dtype=float)
     frame = limits.get("frame", "grapple")
     if frame == "grapple":
         rotation_frame = rotation_grapple
     elif frame == "load":
-        rotation_frame = np.asarray(geometry.load.transform_load_to_task.rotation, float)
+        rotation_frame = np.asarray(rotation_load_to_task, dtype=float)
     elif frame == "task":
         rotation_frame = np.eye(3)
     else:

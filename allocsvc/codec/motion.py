@@ -11,7 +11,6 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..allocation import SolveOptions
-from ..core.cost import check_spd
 from ..core.load import STANDARD_GRAVITY_IN_TASK
 from ..errors import InvalidRequest, TooLarge
 from ..motion.hands import (
@@ -31,7 +30,15 @@ from ..motion.trajectory import (
     states_from_samples,
 )
 from .envelope import check_envelope, envelope
-from .geometry import decode_cost, decode_pair, decode_pose, decode_wrench, encode_wrench, vector
+from .geometry import (
+    decode_cost,
+    decode_pair,
+    decode_pose,
+    decode_wrench,
+    encode_wrench,
+    spd_at,
+    vector,
+)
 from .schemas import validator
 
 Array = NDArray[np.float64]
@@ -297,7 +304,7 @@ def decode_plan(request: Any, default_cross_check: bool) -> PlanRequest:
         raise InvalidRequest("mass must be a finite number > 0 [kg]", "/load/mass")
     body = LoadBody(
         mass=mass,
-        inertia_in_load=check_spd(load["inertia"], "inertia about the CoM", "/load/inertia"),
+        inertia_in_load=spd_at(load["inertia"], "inertia about the CoM", "/load/inertia"),
         com_in_load=vector(load.get("com", (0.0, 0.0, 0.0)), "/load/com", 3),
     )
     mounts = decode_mounts(request["arms"])

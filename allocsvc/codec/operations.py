@@ -6,22 +6,19 @@ The service exposes each under ``<prefix>/<name>``; the CLI as a subcommand. New
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from .. import __version__
-from ..allocation import allocate
-from ..errors import Infeasible, OutOfRange, SolverFailed, TooLarge
+from ..errors import AllocError, OutOfRange, TooLarge
 from ..solvers import available_solvers, default_cross_check_solver
+from ..version import __version__
 from .caps import Caps
 from .decompose import handle_decompose
 from .envelope import SCHEMA_VERSION, check_envelope, envelope
 from .motion import decode_plan, encode_plan, handle_motion, run_plan
 from .schemas import validator
-from .solve import decode_solve, encode_solve, locate_out_of_range
-from .solve_lane import SOLVE_REQUEST_MAX_DEPTH, fast_solve_replies
+from .solve import SOLVE_REQUEST_MAX_DEPTH, locate_out_of_range, solve_items
 
 
 @dataclass(frozen=True)
@@ -41,9 +38,6 @@ class OperationContext:
         Extra fields of the ``info`` reply (instance id, prefix, keys) from the service.
     received_at
         `time.monotonic()` when the payload arrived [s]: ``options.deadline_ms`` counts from it.
-    fast_lane
-        Let the operation's fast lane (`FAST_LANES`) serve what it can certify; False sends
-        every item down the reference path (tests compare the two).
     """
 
     single: bool = True
@@ -51,7 +45,6 @@ class OperationContext:
     caps: Caps = field(default_factory=Caps)
     info: dict[str, Any] = field(default_factory=dict)
     received_at: float | None = None
-    fast_lane: bool = True
 
     def received(self, at: float) -> OperationContext:
         """This context with `received_at` set (a dict copy: far cheaper, once per query, than
@@ -62,22 +55,6 @@ class OperationContext:
         return context
 
 
-def _check_deadline(item: Any, context: OperationContext, stage: str) -> None:
-    """Refuse (before) or cut (after) work past the request's ``options.deadline_ms``."""
-    if context.received_at is None or not isinstance(item, dict):
-        return
-    options = item.get("options")
-    budget = options.get("deadline_ms") if isinstance(options, dict) else None
-    if not isinstance(budget, (int, float)) or isinstance(budget, bool) or budget <= 0:
-        return
-    elapsed_ms = (time.monotonic() - context.received_at) * 1e3
-    if elapsed_ms > budget:
-        raise SolverFailed(
-            f"deadline of {budget:g} ms exceeded {stage} ({elapsed_ms:.3g} ms since receipt)",
-            "/options/deadline_ms",
-        )
-
-
 def _check_arm_count(item: Any, caps: Caps) -> None:
     if isinstance(item, dict) and isinstance(item.get("arms"), list):
         if len(item["arms"]) > caps.max_arms:
@@ -86,17 +63,20 @@ def _check_arm_count(item: Any, caps: Caps) -> None:
 
 def solve_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     """One ``solve`` request → its reply (``infeasible`` raises only with options.strict)."""
-    _check_arm_count(item, context.caps)
-    request = decode_solve(item, default_cross_check=context.single and context.cross_check_single)
-    _check_deadline(item, context, "before solving")
-    try:
-        allocation = allocate(request.problem, request.options)
-    except OutOfRange as error:
-        raise locate_out_of_range(error, "required_wrench" in request.raw) from None
-    _check_deadline(item, context, "while solving")
-    if allocation.status == "infeasible" and request.options.strict:
-        raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
-    return encode_solve(request, allocation)
+    (result,) = solve_batch([item], context)
+    if isinstance(result, AllocError):
+        raise result
+    return result
+
+
+def solve_batch(items: list[Any], context: OperationContext) -> list[dict[str, Any] | AllocError]:
+    """Every ``solve`` request of `items` in one pass (`allocsvc.codec.solve.solve_items`)."""
+    return solve_items(
+        items,
+        default_cross_check=context.single and context.cross_check_single,
+        max_arms=context.caps.max_arms,
+        received_at=context.received_at,
+    )
 
 
 def decompose_operation(item: Any, context: OperationContext) -> dict[str, Any]:
@@ -151,18 +131,8 @@ def info_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     return reply
 
 
-def solve_fast_lane(items: list[Any], context: OperationContext) -> dict[int, dict[str, Any]]:
-    """Replies, by index, for the solve items the packed kernel certifies (codec.solve_lane)."""
-    return fast_solve_replies(
-        items,
-        default_cross_check=context.single and context.cross_check_single,
-        max_arms=context.caps.max_arms,
-        received_at=context.received_at,
-    )
-
-
 Operation = Callable[[Any, OperationContext], dict[str, Any]]
-FastLane = Callable[[list[Any], OperationContext], dict[int, dict[str, Any]]]
+BatchOperation = Callable[[list[Any], OperationContext], list[dict[str, Any] | AllocError]]
 
 OPERATIONS: dict[str, Operation] = {
     "solve": solve_operation,
@@ -172,10 +142,10 @@ OPERATIONS: dict[str, Operation] = {
     "plan": plan_operation,
 }
 
-FAST_LANES: dict[str, FastLane] = {"solve": solve_fast_lane}
-"""Operations with a fast lane: it answers the items it can (all of a batch at once), the
-operation itself the rest, one by one. A lane never refuses: errors come from the operation.
-A lane serves only schema-valid items, which nest at most `LANE_MAX_DEPTH` levels."""
+BATCH_OPERATIONS: dict[str, BatchOperation] = {"solve": solve_batch}
+"""Operations that answer a whole batch in one pass (one reply or error per item, in order);
+the others run item by item."""
 
-LANE_MAX_DEPTH = SOLVE_REQUEST_MAX_DEPTH + 1
-"""Levels a batch of fast-lane items nests at most (the batch array, then the item)."""
+BATCH_ITEM_MAX_DEPTH = {"solve": SOLVE_REQUEST_MAX_DEPTH + 1}
+"""Levels a batch of schema-valid items nests at most (the batch array, then the item): only
+the items a batch operation refuses need the nesting walk."""

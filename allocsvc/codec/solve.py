@@ -1,82 +1,541 @@
-"""``solve`` requests → (`AllocationProblem`, `SolveOptions`) and `Allocation` → replies."""
+"""``solve`` requests → packed rows → the request kernel → replies: the one path of every solve.
+
+Each item of a batch (a lone request is a batch of one) is validated once — the envelope, the
+JSON schema, the arm cap, unique names, known solvers, the internal wrench's length, the
+deadline — and its numbers are packed into the rows of `allocsvc.kernels.requests`, defaults as
+the schema states them. One kernel call then checks and solves every request (unit
+quaternions, mass, SPD inertia and costs, h, costs in task axes, the closed form, residual,
+cost, condition bound) and says per request why it refuses one; `refusal` turns that code into
+the error and JSON pointer a caller sees. Items with limits or ``method: qp`` get their
+`AllocationProblem` from the kernel's arrays and go to `allocsvc.allocation.allocate`; the
+others are answered from the arrays directly, cross-checked (the equality QP re-solved by a
+solver) when asked or by default.
+"""
 
 from __future__ import annotations
 
+import logging
 import math
+import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from ..allocation import Allocation, SolveOptions
-from ..core.load import STANDARD_GRAVITY_IN_TASK, required_wrench
+from ..allocation import Allocation, SolveOptions, allocate, cross_check_closed_form
+from ..core.distribution import Diagnostic, accuracy_diagnostics, scaled_condition_number
+from ..core.grasp import grasp_blocks
+from ..core.load import STANDARD_GRAVITY_IN_TASK
 from ..core.problem import AllocationProblem
-from ..errors import InvalidRequest, OutOfRange
+from ..errors import (
+    AllocError,
+    Infeasible,
+    InternalError,
+    InvalidRequest,
+    OutOfRange,
+    SolverFailed,
+    TooLarge,
+)
+from ..kernels import request_rows as kernel
+from ..kernels.requests import solve_packed
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
+from ..tolerances import (
+    ILL_CONDITIONED_THRESHOLD,
+    QUATERNION_NORM_TOLERANCE,
+    RELATIVE_RESIDUAL_THRESHOLD,
+)
 from .envelope import check_envelope, envelope
-from .geometry import decode_geometry, decode_wrench, encode_wrench, vector
+from .geometry import encode_wrench
 from .schemas import validator
+
+LOG = logging.getLogger("allocsvc")
+
+Array = NDArray[np.float64]
+
+SOLVE_REQUEST_MAX_DEPTH = 6
+"""Levels a schema-valid solve request nests at most (the request object is level 1).
+
+Deepest paths: /arms/i/cost/matrix/row (request, arms, arm, cost, matrix, row) and
+/arms/i/limits/force_min (5). A test checks the deepest valid request.
+"""
 
 _validate_solve = validator("solve.request.schema.json")
 
+_ZERO3 = (0.0, 0.0, 0.0)
+_ZERO6 = (0.0,) * 6
+_IDENTITY_QUATERNION = (0.0, 0.0, 0.0, 1.0)
+_IDENTITY3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+_IDENTITY6 = tuple(1.0 if i == j else 0.0 for i in range(6) for j in range(6))
+_GRAVITY = tuple(float(g) for g in STANDARD_GRAVITY_IN_TASK)
+_EMPTY: dict[str, Any] = {}
+_FRAME_CODES = {
+    "task": kernel.COST_FRAME_TASK,
+    "load": kernel.COST_FRAME_LOAD,
+    "grapple": kernel.COST_FRAME_GRAPPLE,
+}
+_GRAPPLE_ROTATION = slice(kernel.ARM_OUT_GRAPPLE_ROTATION, kernel.ARM_OUT_GRAPPLE_ROTATION + 9)
+_LOAD_FIELD_PATHS = (
+    (kernel.LOAD_POSITION, "/load/pose/position"),
+    (kernel.LOAD_QUATERNION, "/load/pose/orientation"),
+    (kernel.LOAD_COM, "/load/com"),
+    (kernel.LOAD_VELOCITY, "/load/twist/linear"),
+    (kernel.LOAD_ANGULAR_VELOCITY, "/load/twist/angular"),
+    (kernel.LOAD_ACCELERATION, "/load/acceleration/linear"),
+    (kernel.LOAD_ANGULAR_ACCELERATION, "/load/acceleration/angular"),
+    (kernel.LOAD_MASS, "/load/mass"),
+    (kernel.LOAD_INERTIA, "/load/inertia"),
+    (kernel.LOAD_GRAVITY, "/gravity"),
+    (kernel.LOAD_TASK_WRENCH, "/task_wrench/force"),
+    (kernel.LOAD_TASK_WRENCH + 3, "/task_wrench/torque"),
+    (kernel.LOAD_REQUIRED_WRENCH, "/required_wrench/force"),
+    (kernel.LOAD_REQUIRED_WRENCH + 3, "/required_wrench/torque"),
+)
+"""Where each load-row field comes from: (first field, JSON pointer), in row order."""
 
-@dataclass(frozen=True)
-class SolveRequest:
-    """A decoded solve request."""
 
-    problem: AllocationProblem
-    options: SolveOptions
+@dataclass(frozen=True, slots=True)
+class DecodedRequest:
+    """What the codec keeps of one request while the kernel runs (its numbers are in rows)."""
+
+    index: int
     raw: dict[str, Any]
+    names: tuple[str, ...]
+    cost_kinds: tuple[str, ...]
+    options: SolveOptions
+    given_h: bool
+    needs_solver: bool
 
 
-def decode_solve(request: Any, default_cross_check: bool) -> SolveRequest:
-    """Validate and convert one solve request.
+def solve_items(
+    items: Sequence[Any],
+    default_cross_check: bool,
+    max_arms: int,
+    received_at: float | None = None,
+) -> list[dict[str, Any] | AllocError]:
+    """A reply object or the error to send, for each solve request of `items`, in order.
 
     Parameters
     ----------
-    request
-        The parsed JSON object.
+    items
+        Parsed solve requests (a batch, or one request as a list of one).
     default_cross_check
-        What ``options.cross_check: null`` (or omitted) means here: on for a single request to
-        the service, off for batches and the CLI.
+        What an omitted or null ``options.cross_check`` means for these items (on for a lone
+        request to the service, off for batches and the CLI).
+    max_arms
+        The arm cap (`Caps.max_arms`): more arms are ``too_large``.
+    received_at
+        `time.monotonic()` at receipt [s], for ``options.deadline_ms``.
+    """
+    results: list[dict[str, Any] | AllocError | None] = [None] * len(items)
+    decoded: list[DecodedRequest] = []
+    values: list[Any] = []  # every load row, then every arm row
+    arm_values: list[Any] = []
+    arm_start = [0]
+    for index, item in enumerate(items):
+        try:
+            entry, load_row, arm_rows = decode_request(index, item, default_cross_check, max_arms)
+            _check_deadline(item, received_at, "before solving")
+        except Exception as error:  # noqa: BLE001 - every item gets an answer
+            results[index] = _as_alloc_error(error)
+            continue
+        decoded.append(entry)
+        values += load_row
+        arm_values += arm_rows
+        arm_start.append(arm_start[-1] + len(entry.names))
+    if decoded:
+        values += arm_values
+        try:
+            numbers = np.array(values, dtype=float)
+        except (OverflowError, TypeError, ValueError):
+            # A number float64 cannot hold (a 400-digit JSON integer, say): find its request.
+            return solve_items_one_by_one(items, default_cross_check, max_arms, received_at)
+        k = len(decoded)
+        loads = numbers[: k * kernel.LOAD_FIELDS].reshape(k, kernel.LOAD_FIELDS)
+        arms = numbers[k * kernel.LOAD_FIELDS :].reshape(-1, kernel.ARM_FIELDS)
+        starts = _LONE_STARTS.get(arm_start[-1]) if k == 1 else None
+        if starts is None:
+            starts = np.array(arm_start, dtype=np.int64)
+        arm_out, summary = solve_packed(loads, arms, starts)
+        for position, entry in enumerate(decoded):
+            first, last = arm_start[position], arm_start[position + 1]
+            try:
+                reply = _answer(entry, arms[first:last], arm_out[first:last], summary[position])
+                _check_deadline(entry.raw, received_at, "while solving")
+                results[entry.index] = reply
+            except Exception as error:  # noqa: BLE001 - every item gets an answer
+                results[entry.index] = _as_alloc_error(error)
+    return results  # type: ignore[return-value]
+
+
+def solve_items_one_by_one(
+    items: Sequence[Any],
+    default_cross_check: bool,
+    max_arms: int,
+    received_at: float | None = None,
+) -> list[dict[str, Any] | AllocError]:
+    """`solve_items` item by item: a number out of float64's range fails its own item only."""
+    results: list[dict[str, Any] | AllocError] = []
+    for item in items:
+        try:
+            _, load_row, arm_rows = decode_request(0, item, default_cross_check, max_arms)
+            np.array(load_row + arm_rows, dtype=float)
+        except (OverflowError, TypeError, ValueError):
+            results.append(InvalidRequest("numbers must be finite and within the float64 range"))
+            continue
+        except Exception as error:  # noqa: BLE001 - every item gets an answer
+            results.append(_as_alloc_error(error))
+            continue
+        results.extend(solve_items([item], default_cross_check, max_arms, received_at))
+    return results
+
+
+_LONE_STARTS = {n: np.array([0, n], dtype=np.int64) for n in range(1, 17)}
+"""arm_start of a lone request with n arms (read only by the kernel): one array less per call."""
+
+
+def _as_alloc_error(error: BaseException) -> AllocError:
+    if isinstance(error, AllocError):
+        return error
+    if isinstance(error, RecursionError):
+        return TooLarge("request nests too deeply")
+    LOG.error("internal error in solve", exc_info=error)
+    return InternalError(f"internal error ({type(error).__name__}); see the service log")
+
+
+def decode_request(
+    index: int, item: Any, default_cross_check: bool, max_arms: int
+) -> tuple[DecodedRequest, list[Any], list[Any]]:
+    """Validate one request and pack its load row and arm rows (`allocsvc.kernels.request_rows`).
 
     Raises
     ------
-    InvalidRequest, UnsupportedVersion
-        With a JSON Pointer to the offending field.
+    AllocError
+        What the request breaks, with a JSON pointer.
     """
-    check_envelope(request)
-    _validate_solve(request)
-    given_h = "required_wrench" in request
-    geometry = decode_geometry(request, need_dynamics=not given_h)
-    if given_h:
-        h = decode_wrench(request["required_wrench"], "/required_wrench")
+    check_envelope(item)
+    arms = item.get("arms")
+    if isinstance(arms, list) and len(arms) > max_arms:
+        raise TooLarge(f"{len(arms)} arms exceed the cap of {max_arms}", "/arms")
+    _validate_solve(item)
+    options = _decode_options(item.get("options") or _EMPTY, default_cross_check)
+    names: list[str] = []
+    kinds: list[str] = []
+    internal = item.get("internal_wrench")
+    n = len(arms)
+    if internal is not None and len(internal) != 6 * n:
+        raise InvalidRequest(f"must be an array of {6 * n} numbers", "/internal_wrench")
+    arm_rows: list[Any] = []
+    has_limits = False
+    for arm_index, arm in enumerate(arms):
+        name = arm["name"]
+        if name in names:
+            raise InvalidRequest(f"arm name {name!r} is used twice", f"/arms/{arm_index}/name")
+        names.append(name)
+        cost = arm.get("cost")
+        matrix: Sequence[Any]
+        if cost is None:
+            kind, matrix = "identity", _IDENTITY6
+        elif "weight" in cost:
+            kind, matrix = "weight", _scaled_identity(cost["weight"])
+        elif "diagonal" in cost:
+            kind, matrix = "diagonal", _diagonal(cost["diagonal"])
+        else:
+            kind, matrix = "matrix", [value for row in cost["matrix"] for value in row]
+        kinds.append(kind)
+        grapple = arm["grapple"]
+        arm_rows += [
+            *grapple.get("position", _ZERO3),
+            *grapple.get("orientation", _IDENTITY_QUATERNION),
+            *matrix,
+            _FRAME_CODES[arm.get("cost_frame", "task")],
+            *(_ZERO6 if internal is None else internal[6 * arm_index : 6 * arm_index + 6]),
+        ]
+        has_limits = has_limits or bool(arm.get("limits"))
+    given_h = "required_wrench" in item
+    load_row = _load_row(item, given_h, internal is not None, options.return_distribution)
+    entry = DecodedRequest(
+        index=index,
+        raw=item,
+        names=tuple(names),
+        cost_kinds=tuple(kinds),
+        options=options,
+        given_h=given_h,
+        needs_solver=has_limits or options.method == "qp",
+    )
+    return entry, load_row, arm_rows
+
+
+def _scaled_identity(w: Any) -> tuple[Any, ...]:
+    """w·I₆ row-major."""
+    z = 0.0
+    return (w, z, z, z, z, z, z, w, z, z, z, z, z, z, w, z, z, z,
+            z, z, z, w, z, z, z, z, z, z, w, z, z, z, z, z, z, w)  # fmt: skip
+
+
+def _diagonal(d: list[Any]) -> tuple[Any, ...]:
+    """diag(d) row-major."""
+    z = 0.0
+    return (d[0], z, z, z, z, z, z, d[1], z, z, z, z, z, z, d[2], z, z, z,
+            z, z, z, d[3], z, z, z, z, z, z, d[4], z, z, z, z, z, z, d[5])  # fmt: skip
+
+
+def _load_row(
+    item: dict[str, Any], given_h: bool, has_internal: bool, wants_distribution: bool
+) -> list[Any]:
+    """The kernel's load row of a request (defaults as the schema states them)."""
+    load = item["load"]
+    pose = load.get("pose") or _EMPTY
+    twist = load.get("twist") or _EMPTY
+    acceleration = load.get("acceleration") or _EMPTY
+    inertia = load.get("inertia")
+    gravity: Any = _GRAVITY
+    task: dict[str, Any] = _EMPTY
+    given: dict[str, Any] = _EMPTY
+    if given_h:  # gravity and task_wrench are then not used (the schema says so)
+        given = item["required_wrench"]
     else:
-        h = required_wrench(
-            geometry.load,
-            vector(request.get("gravity", STANDARD_GRAVITY_IN_TASK), "/gravity", 3),
-            decode_wrench(request.get("task_wrench"), "/task_wrench"),
+        gravity = item.get("gravity", _GRAVITY)
+        task = item.get("task_wrench") or _EMPTY
+    return [
+        *pose.get("position", _ZERO3),
+        *pose.get("orientation", _IDENTITY_QUATERNION),
+        *load.get("com", _ZERO3),
+        *twist.get("linear", _ZERO3),
+        *twist.get("angular", _ZERO3),
+        *acceleration.get("linear", _ZERO3),
+        *acceleration.get("angular", _ZERO3),
+        load.get("mass", 1.0),
+        *(_IDENTITY3 if inertia is None else (*inertia[0], *inertia[1], *inertia[2])),
+        *gravity,
+        *task.get("force", _ZERO3),
+        *task.get("torque", _ZERO3),
+        *given.get("force", _ZERO3),
+        *given.get("torque", _ZERO3),
+        1.0 if given_h else 0.0,
+        1.0 if "mass" in load or not given_h else 0.0,
+        1.0 if inertia is not None else 0.0,
+        1.0 if has_internal else 0.0,
+        1.0 if wants_distribution else 0.0,
+    ]
+
+
+_DEFAULT_OPTIONS = {True: SolveOptions(cross_check=True), False: SolveOptions()}
+"""The options of a request that states none (frozen: shared)."""
+
+
+def _decode_options(options: dict[str, Any], default_cross_check: bool) -> SolveOptions:
+    if not options:
+        return _DEFAULT_OPTIONS[default_cross_check]
+    for name in ("solver", "cross_check_solver"):
+        if options.get(name) is not None:
+            get_solver(options[name])  # a typo is an error even when no solver runs
+    cross = options.get("cross_check")
+    return SolveOptions(
+        method=options.get("method", "auto"),
+        solver=options.get("solver"),
+        cross_check=default_cross_check if cross is None else bool(cross),
+        cross_check_solver=options.get("cross_check_solver"),
+        strict=bool(options.get("strict", False)),
+        return_distribution=bool(options.get("return_distribution", False)),
+        on_infeasible=options.get("on_infeasible", "report"),
+    )
+
+
+def _check_deadline(item: Any, received_at: float | None, stage: str) -> None:
+    """Refuse (before) or cut (after) work past the request's ``options.deadline_ms``."""
+    if received_at is None or not isinstance(item, dict):
+        return
+    options = item.get("options")
+    budget = options.get("deadline_ms") if isinstance(options, dict) else None
+    if not isinstance(budget, (int, float)) or isinstance(budget, bool) or budget <= 0:
+        return
+    elapsed_ms = (time.monotonic() - received_at) * 1e3
+    if elapsed_ms > budget:
+        raise SolverFailed(
+            f"deadline of {budget:g} ms exceeded {stage} ({elapsed_ms:.3g} ms since receipt)",
+            "/options/deadline_ms",
         )
-    if not np.all(np.isfinite(h)):
-        raise InvalidRequest(
-            "the required wrench overflows the floating-point range",
-            "/required_wrench" if given_h else "/load",
+
+
+def _answer(
+    entry: DecodedRequest, arms: Array, arm_out: Array, summary_row: Array
+) -> dict[str, Any]:
+    """The reply to one request the kernel has run (or the error it must get)."""
+    status = int(summary_row[kernel.OUT_STATUS])
+    if status != kernel.SOLVED:
+        raise refusal(entry, arms, summary_row)
+    h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
+    try:
+        if entry.needs_solver:
+            allocation = allocate(_problem(entry, arms, arm_out, h, summary_row), entry.options)
+            if allocation.status == "infeasible" and entry.options.strict:
+                raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
+            return encode_solve(entry.raw, entry.names, allocation)
+        return _closed_form_reply(entry, arms, arm_out, summary_row, h)
+    except OutOfRange as error:
+        raise locate_out_of_range(error, entry.given_h) from None
+
+
+def _problem(
+    entry: DecodedRequest, arms: Array, arm_out: Array, h: Array, summary_row: Array
+) -> AllocationProblem:
+    """The `AllocationProblem` of a request, from the kernel's arrays (task axes)."""
+    limits = None
+    if any(arm.get("limits") for arm in entry.raw["arms"]):
+        from .limits import decode_arm_limits
+
+        rotation_load = summary_row[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9]
+        limits = tuple(
+            decode_arm_limits(
+                arm.get("limits"),
+                arm_out[
+                    index, kernel.ARM_OUT_GRAPPLE_ROTATION : kernel.ARM_OUT_GRAPPLE_ROTATION + 9
+                ].reshape(3, 3),
+                rotation_load.reshape(3, 3),
+                f"/arms/{index}/limits",
+            )
+            for index, arm in enumerate(entry.raw["arms"])
         )
-    n = len(geometry.arm_names)
-    internal = request.get("internal_wrench")
-    internal_wrench = None if internal is None else vector(internal, "/internal_wrench", 6 * n)
-    limits = _decode_limits(request, geometry)
-    problem = AllocationProblem(
-        grasp_blocks=geometry.grasp_blocks,
-        cost_blocks=geometry.cost_blocks,
-        required_wrench=h,
-        arm_names=geometry.arm_names,
-        internal_wrench=internal_wrench,
+    internal = entry.raw.get("internal_wrench")
+    return AllocationProblem(
+        grasp_blocks=grasp_blocks(
+            arm_out[:, kernel.ARM_OUT_LEVER : kernel.ARM_OUT_LEVER + 3], np.zeros(3)
+        ),
+        cost_blocks=arm_out[:, kernel.ARM_OUT_COST : kernel.ARM_OUT_COST + 36].reshape(-1, 6, 6),
+        required_wrench=h.copy(),
+        arm_names=entry.names,
+        internal_wrench=None
+        if internal is None
+        else arms[:, kernel.ARM_INTERNAL : kernel.ARM_INTERNAL + 6].reshape(-1).copy(),
         limits=limits,
     )
-    return SolveRequest(
-        problem, _decode_options(request.get("options") or {}, default_cross_check), request
+
+
+def _closed_form_reply(
+    entry: DecodedRequest, arms: Array, arm_out: Array, summary_row: Array, h: Array
+) -> dict[str, Any]:
+    """The reply of a request without limits answered by the closed form (eq. 24b)."""
+    options = entry.options
+    summary = summary_row.tolist()
+    h_row = summary[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
+    residual = summary[kernel.OUT_RESIDUAL]
+    diagnostics: tuple[Diagnostic, ...] = ()
+    # A cheap filter first (most answers owe no warning); `accuracy_diagnostics` decides.
+    if summary[kernel.OUT_CONDITION_BOUND] > ILL_CONDITIONED_THRESHOLD or (
+        residual > RELATIVE_RESIDUAL_THRESHOLD * max(abs(value) for value in h_row)
+    ):
+        m = summary_row[kernel.OUT_M : kernel.OUT_M + 36].reshape(6, 6)
+        diagnostics = accuracy_diagnostics(residual, h, scaled_condition_number(m))
+    check: CrossCheck | None = None
+    status = "optimal"
+    wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
+    if options.cross_check:
+        problem = _problem(entry, arms, arm_out, h, summary_row)
+        check, status = cross_check_closed_form(
+            problem, wrenches.reshape(-1), options.cross_check_solver
+        )
+    reply = solve_reply(
+        entry.raw,
+        status,
+        "closed_form",
+        entry.names,
+        wrenches.tolist(),
+        h_row,
+        summary[kernel.OUT_COST],
+        residual,
+    )
+    if check is not None:
+        reply["cross_check"] = encode_cross_check(check)
+    reply["warnings"] = encode_warnings(diagnostics)
+    if options.return_distribution:
+        distribution = arm_out[:, kernel.ARM_OUT_DISTRIBUTION : kernel.ARM_OUT_DISTRIBUTION + 36]
+        reply["distribution"] = distribution.reshape(-1, 6).tolist()
+    return reply
+
+
+def refusal(entry: DecodedRequest, arms: Array, summary_row: Array) -> AllocError:
+    """The error of a request the kernel refused, pointing at the field to blame."""
+    status = int(summary_row[kernel.OUT_STATUS])
+    arm = int(summary_row[kernel.OUT_STATUS_ARM])
+    field = int(summary_row[kernel.OUT_STATUS_FIELD])
+    arm_path = f"/arms/{arm}"
+    blame_h = "/required_wrench" if entry.given_h else "/load"
+    if status == kernel.NON_FINITE_LOAD:
+        path = _LOAD_FIELD_PATHS[0][1]
+        for start, where in _LOAD_FIELD_PATHS:
+            if field >= start:
+                path = where
+        if path == "/load/mass":
+            return InvalidRequest("mass must be a finite number > 0 [kg]", path)
+        if path == "/load/inertia":
+            return InvalidRequest("inertia about the CoM must be finite", path)
+        return InvalidRequest("numbers must be finite", path)
+    if status == kernel.NON_FINITE_ARM:
+        if field < kernel.ARM_QUATERNION:
+            return InvalidRequest("numbers must be finite", arm_path + "/grapple/position")
+        if field < kernel.ARM_COST:
+            return InvalidRequest("numbers must be finite", arm_path + "/grapple/orientation")
+        if field < kernel.ARM_COST_FRAME:
+            return _cost_error(entry.cost_kinds[arm], arm_path + "/cost", finite=False)
+        return InvalidRequest("numbers must be finite", "/internal_wrench")
+    if status == kernel.LOAD_QUATERNION_NOT_UNIT:
+        quaternion = (entry.raw["load"].get("pose") or _EMPTY).get("orientation")
+        return _not_unit(quaternion, "/load/pose/orientation")
+    if status == kernel.ARM_QUATERNION_NOT_UNIT:
+        quaternion = entry.raw["arms"][arm]["grapple"].get("orientation")
+        return _not_unit(quaternion, arm_path + "/grapple/orientation")
+    if status == kernel.MASS_NOT_POSITIVE:
+        return InvalidRequest("mass must be a finite number > 0 [kg]", "/load/mass")
+    if status == kernel.INERTIA_NOT_SPD:
+        return InvalidRequest(
+            "inertia about the CoM must be symmetric positive definite", "/load/inertia"
+        )
+    if status == kernel.COST_NOT_SPD:
+        return _cost_error(entry.cost_kinds[arm], arm_path + "/cost", finite=True)
+    if status == kernel.REQUIRED_WRENCH_OVERFLOW:
+        return OutOfRange(
+            "the required wrench overflows the floating-point range", "required_wrench", blame_h
+        )
+    if status == kernel.DISTRIBUTION_SINGULAR:
+        return OutOfRange(
+            "M = B C^-1 B^T is numerically singular: the lever arms or the costs span more "
+            "than floating-point precision",
+            "distribution",
+            "/arms",
+        )
+    if status == kernel.WRENCH_OVERFLOW:
+        return OutOfRange("the wrenches overflow the floating-point range", "wrenches", blame_h)
+    if status == kernel.COST_OVERFLOW:
+        return OutOfRange(
+            "the cost phi^T C phi overflows the floating-point range: the required wrench and "
+            "the costs are too large together; state them in other units",
+            "cost",
+            blame_h,
+        )
+    return InternalError(f"the request kernel returned an unknown status {status}")
+
+
+def _cost_error(kind: str, path: str, finite: bool) -> InvalidRequest:
+    if kind == "weight":
+        return InvalidRequest("weight must be a finite number > 0", path + "/weight")
+    if kind == "diagonal":
+        if not finite:
+            return InvalidRequest("numbers must be finite", path + "/diagonal")
+        return InvalidRequest("every diagonal entry must be > 0", path + "/diagonal")
+    if not finite:
+        return InvalidRequest("cost matrix must be finite", path + "/matrix")
+    return InvalidRequest("cost matrix must be symmetric positive definite", path + "/matrix")
+
+
+def _not_unit(quaternion: Any, path: str) -> InvalidRequest:
+    norm = math.sqrt(sum(float(value) ** 2 for value in quaternion))
+    return InvalidRequest(
+        f"quaternion [x, y, z, w] must have unit norm (|q| = {norm:.9g}, "
+        f"tolerance {QUATERNION_NORM_TOLERANCE:g})",
+        path,
     )
 
 
@@ -95,49 +554,31 @@ def locate_out_of_range(error: OutOfRange, given_h: bool) -> OutOfRange:
     return error
 
 
-def _decode_limits(request: dict[str, Any], geometry: Any) -> tuple[Any, ...] | None:
-    arms = request["arms"]
-    if not any(arm.get("limits") for arm in arms):
-        return None
-    from .limits import decode_arm_limits
-
-    return tuple(
-        decode_arm_limits(arm.get("limits"), geometry, index, f"/arms/{index}/limits")
-        for index, arm in enumerate(arms)
-    )
-
-
-def _decode_options(options: dict[str, Any], default_cross_check: bool) -> SolveOptions:
-    for name in ("solver", "cross_check_solver"):
-        if options.get(name) is not None:
-            get_solver(options[name])  # a typo is an error even when no solver runs
-    cross = options.get("cross_check")
-    return SolveOptions(
-        method=options.get("method", "auto"),
-        solver=options.get("solver"),
-        cross_check=default_cross_check if cross is None else bool(cross),
-        cross_check_solver=options.get("cross_check_solver"),
-        strict=bool(options.get("strict", False)),
-        return_distribution=bool(options.get("return_distribution", False)),
-        on_infeasible=options.get("on_infeasible", "report"),
-    )
-
-
 def _finite_or_none(value: float | None) -> float | None:
     return None if value is None or not math.isfinite(value) else float(value)
+
+
+def encode_cross_check(check: CrossCheck) -> dict[str, Any]:
+    """The reply's ``cross_check`` object."""
+    return {
+        "solver": check.solver,
+        "max_abs_diff": _finite_or_none(check.max_abs_diff),
+        "tolerance": check.tolerance,
+        "agrees": check.agrees,
+    }
 
 
 def solve_reply(
     raw: dict[str, Any],
     status: str,
     method: str,
-    names: list[str] | tuple[str, ...],
+    names: Sequence[str],
     wrench_rows: list[list[float]] | None,
     required_wrench_row: list[float],
     cost: float | None,
     residual: float | None,
 ) -> dict[str, Any]:
-    """The fields every solve reply starts with, from plain numbers (both solve paths use it).
+    """The fields every solve reply starts with, from plain numbers.
 
     Parameters
     ----------
@@ -169,21 +610,28 @@ def solve_reply(
     return reply
 
 
-def encode_cross_check(check: CrossCheck) -> dict[str, Any]:
-    """The reply's ``cross_check`` object."""
-    return {
-        "solver": check.solver,
-        "max_abs_diff": _finite_or_none(check.max_abs_diff),
-        "tolerance": check.tolerance,
-        "agrees": check.agrees,
-    }
+def encode_warnings(diagnostics: Sequence[Diagnostic]) -> list[dict[str, Any]]:
+    """The reply's ``warnings``."""
+    return [
+        {
+            "code": d.code,
+            "message": d.message,
+            **(
+                {"condition_number": _finite_or_none(d.condition_number)}
+                if d.condition_number is not None
+                else {}
+            ),
+        }
+        for d in diagnostics
+    ]
 
 
-def encode_solve(request: SolveRequest, allocation: Allocation) -> dict[str, Any]:
+def encode_solve(
+    raw: dict[str, Any], names: Sequence[str], allocation: Allocation
+) -> dict[str, Any]:
     """The reply object of one solved request (docs/design.md §4, solve.reply.schema.json)."""
-    names = request.problem.arm_names
     reply = solve_reply(
-        request.raw,
+        raw,
         allocation.status,
         allocation.method,
         names,
@@ -201,18 +649,29 @@ def encode_solve(request: SolveRequest, allocation: Allocation) -> dict[str, Any
         ]
     if allocation.unallocated_wrench is not None:
         reply["unallocated_wrench"] = encode_wrench(allocation.unallocated_wrench)
-    reply["warnings"] = [
-        {
-            "code": d.code,
-            "message": d.message,
-            **(
-                {"condition_number": _finite_or_none(d.condition_number)}
-                if d.condition_number is not None
-                else {}
-            ),
-        }
-        for d in allocation.diagnostics
-    ]
+    reply["warnings"] = encode_warnings(allocation.diagnostics)
     if allocation.distribution is not None:
         reply["distribution"] = np.asarray(allocation.distribution).tolist()
     return reply
+
+
+def problem_of(request: dict[str, Any]) -> tuple[AllocationProblem, SolveOptions]:
+    """The `AllocationProblem` and options of one valid solve request (library and tests).
+
+    Raises
+    ------
+    AllocError
+        The error the service would send for this request.
+    """
+    entry, load_row, arm_rows = decode_request(0, request, False, 1 << 30)
+    try:
+        np.array(load_row + arm_rows, dtype=float)
+    except (OverflowError, TypeError, ValueError):
+        raise InvalidRequest("numbers must be finite and within the float64 range") from None
+    loads = np.array(load_row, dtype=float).reshape(1, kernel.LOAD_FIELDS)
+    arms = np.array(arm_rows, dtype=float).reshape(-1, kernel.ARM_FIELDS)
+    arm_out, summary = solve_packed(loads, arms, np.array([0, len(entry.names)]))
+    if int(summary[0, kernel.OUT_STATUS]) != kernel.SOLVED:
+        raise refusal(entry, arms, summary[0])
+    h = summary[0, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
+    return _problem(entry, arms, arm_out, h, summary[0]), entry.options

@@ -6,32 +6,30 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidRequest
+from ..tolerances import SYMMETRY_TOLERANCE
 from .spatial import block_rotation
 
 Array = NDArray[np.float64]
 
-SYMMETRY_TOLERANCE = 1e-9
-"""Relative asymmetry |C − Cᵀ| / |C| above which a cost matrix is rejected."""
 
-
-def check_spd(matrix: ArrayLike, what: str, path: str | None = None) -> Array:
+def check_spd(matrix: ArrayLike, what: str) -> Array:
     """Return `matrix` as a float array if it is finite, symmetric and positive definite.
 
     Raises
     ------
     InvalidRequest
-        Naming `what` and `path` otherwise.
+        Naming `what` otherwise (without a path: the caller knows which field it decoded).
     """
     m = np.asarray(matrix, dtype=float)
     if not np.all(np.isfinite(m)):
-        raise InvalidRequest(f"{what} must be finite", path)
+        raise InvalidRequest(f"{what} must be finite")
     scale = float(np.max(np.abs(m))) if m.size else 0.0
     if scale == 0.0 or np.max(np.abs(m - m.T)) > SYMMETRY_TOLERANCE * scale:
-        raise InvalidRequest(f"{what} must be symmetric positive definite", path)
+        raise InvalidRequest(f"{what} must be symmetric positive definite")
     try:
         np.linalg.cholesky(m)
     except np.linalg.LinAlgError:
-        raise InvalidRequest(f"{what} must be symmetric positive definite", path) from None
+        raise InvalidRequest(f"{what} must be symmetric positive definite") from None
     return 0.5 * (m + m.T)
 
 

@@ -8,23 +8,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import OutOfRange
+from ..tolerances import ILL_CONDITIONED_THRESHOLD, REFINEMENT_STEPS, RELATIVE_RESIDUAL_THRESHOLD
 from .problem import AllocationProblem
 
 Array = NDArray[np.float64]
-
-ILL_CONDITIONED_THRESHOLD = 1e10
-"""Condition number of the Jacobi-scaled M = B C⁻¹ Bᵀ above which a reply carries a warning.
-
-Jacobi scaling (M → S M S with S = diag(M)^-½) makes the figure independent of units and of the
-size of lever arms, so it measures the geometry and the cost ratios, not the choice of metres.
-"""
-
-RELATIVE_RESIDUAL_THRESHOLD = 1e-9
-"""max|B·φ − h| / max(1, max|h|) above which the answer is flagged as inaccurate."""
-
-
-REFINEMENT_STEPS = 2
-"""Iterative-refinement steps applied when the first residual is too large."""
 
 
 @dataclass(frozen=True)

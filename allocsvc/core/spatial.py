@@ -14,9 +14,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidRequest
-
-QUATERNION_NORM_TOLERANCE = 1e-6
-"""A quaternion whose norm is off by more than this is rejected (docs/design.md §3)."""
+from ..tolerances import QUATERNION_NORM_TOLERANCE
 
 GIMBAL_LOCK_COS_PITCH = 1e-3
 """|cos(pitch)| below this marks roll-pitch-yaw coordinates as near their singularity."""
@@ -36,13 +34,14 @@ def skew(vector: ArrayLike) -> Array:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-def rotation_from_quaternion(quaternion_xyzw: ArrayLike, path: str | None = None) -> Array:
+def rotation_from_quaternion(quaternion_xyzw: ArrayLike) -> Array:
     """Rotation matrix of a unit quaternion [x, y, z, w].
 
     Raises
     ------
     InvalidRequest
-        If the norm is off by more than `QUATERNION_NORM_TOLERANCE` or an entry is not finite.
+        If the norm is off by more than `QUATERNION_NORM_TOLERANCE` or an entry is not finite
+        (without a path: the caller knows which field it decoded).
     """
     # Four Python floats: cheaper than numpy calls on a 4-vector (once per pose per request).
     x, y, z, w = np.asarray(quaternion_xyzw, dtype=float).tolist()
@@ -50,8 +49,7 @@ def rotation_from_quaternion(quaternion_xyzw: ArrayLike, path: str | None = None
     if not abs(norm - 1.0) <= QUATERNION_NORM_TOLERANCE:
         raise InvalidRequest(
             f"quaternion [x, y, z, w] must have unit norm (|q| = {norm:.9g}, "
-            f"tolerance {QUATERNION_NORM_TOLERANCE:g})",
-            path,
+            f"tolerance {QUATERNION_NORM_TOLERANCE:g})"
         )
     x, y, z, w = x / norm, y / norm, z / norm, w / norm
     return np.array(

@@ -9,10 +9,10 @@ from __future__ import annotations
 import importlib.util
 
 from ..errors import SolverNotFound
+from ..tolerances import cross_check_tolerance
 from .backend import Backend
 from .quadratic_program import QuadraticProgram, SecondOrderCone, equality_qp
 from .solution import QPSolution
-from .tolerances import cross_check_tolerance
 
 SOLVERS: dict[str, Backend] = {}
 

@@ -24,9 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import sparse
 
+from ..tolerances import SOLVER_SETTINGS
 from .quadratic_program import QuadraticProgram
 from .solution import Duals, QPSolution
-from .tolerances import SOLVER_SETTINGS
 
 Array = NDArray[np.float64]
 

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..tolerances import cross_check_tolerance
 from .quadratic_program import QuadraticProgram
 from .solve import solve_program
-from .tolerances import cross_check_tolerance
 
 Array = NDArray[np.float64]
 

@@ -14,9 +14,9 @@ import numpy as np
 import proxsuite
 from numpy.typing import NDArray
 
+from ..tolerances import SOLVER_SETTINGS
 from .quadratic_program import QuadraticProgram
 from .solution import Duals, QPSolution
-from .tolerances import SOLVER_SETTINGS
 
 Array = NDArray[np.float64]
 

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 import qpsolvers
 
+from ..tolerances import SOLVER_SETTINGS
 from .quadratic_program import QuadraticProgram
 from .solution import Duals, QPSolution
-from .tolerances import SOLVER_SETTINGS
 
 SPARSE_SOLVERS = frozenset(qpsolvers.sparse_solvers)
 

@@ -13,12 +13,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..tolerances import certificate_tolerance
 from . import get_solver
 from .certificate import certify_with_refit
 from .quadratic_program import QuadraticProgram
 from .scaling import scale_program
 from .solution import QPSolution
-from .tolerances import certificate_tolerance
 
 Runner = Callable[[QuadraticProgram], QPSolution]
 """Solves a (scaled) program: a registry backend's ``solve`` or a cached solver session's."""

@@ -16,10 +16,12 @@ import numpy as np
 import orjson
 
 from allocsvc.cli.fork_pool import numpy_workers
-from allocsvc.kernels import batched, packed
+from allocsvc.kernels import batched
+from allocsvc.kernels import requests as request_kernel
 
 from . import baselines, problems
 from .table import Row
+from .timing import interleaved
 
 CLI = (sys.executable, "-m", "allocsvc.cli")
 
@@ -147,7 +149,7 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     lines = [orjson.dumps(problems.solve_request(2, seed=4, index=i)) for i in range(count)]
     context = OperationContext(single=True, cross_check_single=False)
     say(f"JSON Lines x{count:,}")
-    packed.warm_up()  # the fast lane's kernel (the CLI loads it for inputs ≥ 1000 lines)
+    request_kernel.warm_up()  # the request kernel (the CLI loads it for ≥ 64 requests)
     run_lines("solve", lines[:200], context, io.BytesIO())  # first-call costs
     rounds, floor = [], []
     for _ in range(1 if quick else 3):
@@ -170,9 +172,9 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             rate / floor_rate,
             "≥ 50 k/s per core",
             rate >= 50_000,
-            "parse, validate, fast lane (chunks of 4096 lines: one kernel call each), encode "
-            "per line; no cross-check (CLI default); the baseline is the floor that any JSON "
-            "Lines path pays",
+            "parse, validate and pack, the request kernel (chunks of 4096 lines: one call "
+            "each), encode per line; no cross-check (CLI default); the baseline is the floor "
+            "that any JSON Lines path pays",
         )
     ]
     with tempfile.TemporaryDirectory() as tmp:
@@ -185,7 +187,7 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             f"JSON Lines solve via the CLI, end to end ({count:,} lines)",
             count / t / 1e3,
             "k/s",
-            note="process start (imports of the solvers and codec, loading the lane's kernel "
+            note="process start (imports of the solvers and codec, loading the request kernel "
             "from numba's cache) included",
         )
     )
@@ -193,53 +195,32 @@ def jsonl_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
 
 
 def json_stage_rows(quick: bool) -> list[Row]:
-    """Where a JSON solve spends its time: one row per stage of each path [µs/request]."""
-    from allocsvc.allocation import allocate
-    from allocsvc.codec import solve_lane
+    """Where a JSON solve spends its time: one row per stage of the one path [µs/request]."""
     from allocsvc.codec.json_io import dump_json
-    from allocsvc.codec.solve import decode_solve, encode_solve
+    from allocsvc.codec.solve import decode_request, solve_items
 
     count = 300 if quick else 2_000
     lines = [orjson.dumps(problems.solve_request(2, seed=6, index=i)) for i in range(count)]
     datas = [orjson.loads(line) for line in lines]
-    packed.warm_up()
-    gathered = [(solve_lane._load_row(d), solve_lane._arm_rows(d["arms"])) for d in datas]
-    assert all(arms is not None for _, arms in gathered)  # typical requests: lane material
+    request_kernel.warm_up()
     one_arm_start = np.array([0, 2], dtype=np.int64)
-    packed_rows = [
-        (np.array([load], dtype=float), np.array(arms[0], dtype=float).reshape(2, -1))
-        for load, arms in gathered
-        if arms is not None
-    ]
-    lane_replies = [solve_lane.fast_solve_replies([d], False, 64)[0] for d in datas]
-    requests = [decode_solve(d, False) for d in datas]
-    allocations = [allocate(r.problem, r.options) for r in requests]
+    packed_rows = []
+    for data in datas:
+        _, load_row, arm_rows = decode_request(0, data, False, 64)
+        packed_rows.append(
+            (np.array([load_row], dtype=float), np.array(arm_rows, dtype=float).reshape(2, -1))
+        )
+    replies = [solve_items([d], False, 64)[0] for d in datas]
     stages: list[tuple[str, Callable[[Any], object], list[Any]]] = [
         ("orjson parse", orjson.loads, lines),
-        ("lane: schema validation (jsonschema-rs)", solve_lane._is_valid_solve, datas),
+        ("validate and pack one request", lambda d: decode_request(0, d, False, 64), datas),
         (
-            "lane: gather rows (load + arms)",
-            lambda d: (solve_lane._load_row(d), solve_lane._arm_rows(d["arms"])),
-            datas,
-        ),
-        (
-            "lane: packed kernel, one request",
-            lambda rows: packed.solve_packed(rows[0], rows[1], one_arm_start),
+            "request kernel, one request",
+            lambda rows: request_kernel.solve_packed(rows[0], rows[1], one_arm_start),
             packed_rows,
         ),
-        (
-            "lane: whole lane, one request",
-            lambda d: solve_lane.fast_solve_replies([d], False, 64),
-            datas,
-        ),
-        ("orjson dump", dump_json, lane_replies),
-        ("reference: decode incl. validation", lambda d: decode_solve(d, False), datas),
-        ("reference: allocate (closed form)", lambda r: allocate(r.problem, r.options), requests),
-        (
-            "reference: encode reply",
-            lambda pair: encode_solve(*pair),
-            list(zip(requests, allocations, strict=True)),
-        ),
+        ("whole solve path, one request", lambda d: solve_items([d], False, 64), datas),
+        ("orjson dump", dump_json, replies),
     ]
     rows = []
     for name, fn, items in stages:
@@ -254,15 +235,129 @@ def json_stage_rows(quick: bool) -> list[Row]:
                 f"JSON solve profile: {name}",
                 statistics.median(rounds) * 1e6,
                 "µs",
-                note="per request, n=2, median of rounds; explains the JSON rows (the reference "
-                "path serves what the lane does not certify)",
+                note="per request, n=2, median of rounds; explains the JSON rows",
             )
         )
     return rows
+
+
+def lone_request_forms() -> dict[str, dict[str, Any]]:
+    """One 2-arm request in each form the solve path serves (the diagonal form is the baseline)."""
+    base = problems.solve_request(2, seed=8, index=0)
+    forms: dict[str, dict[str, Any]] = {}
+    for name in ("diagonal", "weight", "matrix", "internal_wrench", "return_distribution"):
+        request = orjson.loads(orjson.dumps(base))
+        for number, arm in enumerate(request["arms"]):
+            diagonal = [1.0 + number, 1.0 + number, 1.0 + number, 0.5, 0.5, 0.5]
+            if name == "weight":
+                arm["cost"] = {"weight": 1.0 + number}
+            elif name == "matrix":
+                matrix = np.diag(diagonal) + 0.05 * (np.ones((6, 6)) - np.eye(6))
+                arm["cost"] = {"matrix": matrix.tolist()}
+            else:
+                arm["cost"] = {"diagonal": diagonal}
+        if name == "internal_wrench":
+            request["internal_wrench"] = [0.0, 5.0, 0.0, 0.0, 0.0, 0.0] * 2
+        if name == "return_distribution":
+            request["options"] = {"return_distribution": True}
+        forms[name] = request
+    return forms
+
+
+def lone_request_rows(quick: bool) -> list[Row]:
+    """Lone requests in-process (`handle_payload`), n = 2: every form against the diagonal form,
+    the cross-check's extra time, and the limits' three regimes."""
+    from allocsvc.codec.dispatch import handle_payload
+    from allocsvc.codec.operations import OperationContext
+
+    request_kernel.warm_up()
+    off = OperationContext(single=True, cross_check_single=False)
+    on = OperationContext(single=True, cross_check_single=True)
+    forms = lone_request_forms()
+    payloads = {name: orjson.dumps(request) for name, request in forms.items()}
+
+    def call(payload: bytes, context: OperationContext) -> Callable[[], Any]:
+        return lambda: handle_payload("solve", payload, context)
+
+    calls = {name: call(payload, off) for name, payload in payloads.items()}
+    calls["diagonal, cross-check on"] = call(payloads["diagonal"], on)
+    for regime, limits in LIMIT_REGIMES.items():
+        request = orjson.loads(payloads["diagonal"])
+        for arm in request["arms"]:
+            arm["limits"] = limits
+        calls[f"limits: {regime}"] = call(orjson.dumps(request), off)
+    for call in calls.values():
+        for _ in range(50):
+            call()
+    number, repeat = (100, 3) if quick else (1000, 7)
+    times = interleaved(calls, number, repeat)
+    base = times["diagonal"]
+    rows = []
+    for name in forms:
+        value = times[name] * 1e6
+        rows.append(
+            Row(
+                f"lone solve in-process, n=2, {name} (cross-check off)",
+                value,
+                "µs",
+                "diagonal form",
+                base * 1e6,
+                times[name] / base,
+                "≤ 1.25× the diagonal form and ≤ 25 µs",
+                times[name] <= 1.25 * base and value <= 25.0,
+                "handle_payload: parse, validate, pack, kernel, reply, dump",
+            )
+        )
+    extra = (times["diagonal, cross-check on"] - base) * 1e6
+    rows.append(
+        Row(
+            "cross-check on a lone request, n=2, diagonal: extra time",
+            extra,
+            "µs",
+            "diagonal form, cross-check off",
+            base * 1e6,
+            times["diagonal, cross-check on"] / base,
+            "≤ 15 µs extra",
+            extra <= 15.0,
+            "the equality QP from the kernel's arrays, solved and certified by DAQP",
+        )
+    )
+    for regime, target in LIMIT_TARGETS_US.items():
+        value = times[f"limits: {regime}"] * 1e6
+        rows.append(
+            Row(
+                f"lone solve in-process, n=2, limits: {regime}",
+                value,
+                "µs",
+                "diagonal form without limits",
+                base * 1e6,
+                times[f"limits: {regime}"] / base,
+                f"≤ {target:g} µs",
+                value <= target,
+                "cross-check off",
+            )
+        )
+    return rows
+
+
+LIMIT_REGIMES: dict[str, dict[str, Any]] = {
+    "slack box (closed-form fast path)": {"force_max": [1e4, 1e4, 1e4]},
+    "binding box": {"force_max": [1e4, 1e4, 20.0]},
+    "exact friction cone": {"friction": {"mu": 0.5}},
+}
+"""Limits on both arms of the lone 2-arm request: slack, binding, an exact cone."""
+
+LIMIT_TARGETS_US = {
+    "slack box (closed-form fast path)": 40.0,
+    "binding box": 80.0,
+    "exact friction cone": 250.0,
+}
 
 
 def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     """The CLI rows."""
     out = npz_rows(quick, say) + jsonl_rows(quick, say)
     say("JSON profile")
-    return out + json_stage_rows(quick)
+    out += json_stage_rows(quick)
+    say("lone requests in-process, every form")
+    return out + lone_request_rows(quick)

@@ -64,10 +64,11 @@ def test_quarter_turn_about_z() -> None:
 
 
 @pytest.mark.parametrize("bad", [[0, 0, 0, 1.001], [0, 0, 0, 0], [0.1, 0, 0, 1]])
-def test_non_unit_quaternion_is_rejected_with_its_path(bad: list[float]) -> None:
-    with pytest.raises(InvalidRequest) as info:
-        rotation_from_quaternion(bad, "/load/pose/orientation")
-    assert info.value.path == "/load/pose/orientation"
+def test_non_unit_quaternion_is_rejected_without_a_wire_path(bad: list[float]) -> None:
+    """The model says what is wrong; the codec, which knows the field, adds the pointer."""
+    with pytest.raises(InvalidRequest, match="unit norm") as info:
+        rotation_from_quaternion(bad)
+    assert info.value.path is None
 
 
 def test_nearly_unit_quaternion_is_accepted() -> None:

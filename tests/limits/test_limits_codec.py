@@ -13,6 +13,7 @@ from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.geometry import decode_geometry
 from allocsvc.codec.limits import decode_arm_limits
 from allocsvc.codec.operations import OperationContext
+from allocsvc.codec.solve import problem_of
 from allocsvc.errors import InvalidRequest
 
 QUARTER_TURN_X = [0.7071067811865476, 0.0, 0.0, 0.7071067811865476]
@@ -48,18 +49,29 @@ def _solve(request: dict[str, Any]) -> tuple[bool, dict[str, Any]]:
 
 
 def test_frames_come_from_the_geometry() -> None:
+    """The limits' axes are the grapple's, the load's or the task's, as Pinocchio composes them."""
     geometry = decode_geometry(REQUEST, need_dynamics=True)
     grapple = geometry.transforms_grapple_to_task[0].rotation
     load = geometry.load.transform_load_to_task.rotation
     for frame, expected in (("grapple", grapple), ("load", load), ("task", np.eye(3))):
         limits = decode_arm_limits(
-            {"frame": frame, "force_max": [1, None, 3]}, geometry, 0, "/arms/0/limits"
+            {"frame": frame, "force_max": [1, None, 3]}, grapple, load, "/arms/0/limits"
         )
         assert limits is not None
         np.testing.assert_allclose(limits.rotation_frame_to_task, expected, atol=1e-15)
         np.testing.assert_allclose(limits.rotation_grapple_to_task, grapple, atol=1e-15)
         assert limits.force_max is not None and np.isinf(limits.force_max[1])
-    assert decode_arm_limits(None, geometry, 0, "/arms/0/limits") is None
+    assert decode_arm_limits(None, grapple, load, "/arms/0/limits") is None
+    # The solve path's rotations (from the request kernel) are the same axes.
+    problem, _ = problem_of(REQUEST)
+    assert problem.limits is not None
+    for index, arm_limits in enumerate(problem.limits):
+        assert arm_limits is not None
+        np.testing.assert_allclose(
+            arm_limits.rotation_grapple_to_task,
+            geometry.transforms_grapple_to_task[index].rotation,
+            atol=1e-14,
+        )
 
 
 def test_squeezing_grasp_reply_shows_the_active_cone() -> None:
@@ -109,12 +121,14 @@ def test_bad_values_get_a_json_pointer(limits: dict[str, Any], pointer: str) -> 
 
 
 def test_decoder_alone_reports_pointers_for_what_a_schema_may_miss() -> None:
-    geometry = decode_geometry(REQUEST, need_dynamics=True)
+    identity = np.eye(3)
     with pytest.raises(InvalidRequest) as error:
-        decode_arm_limits({"force_max": [1, float("nan"), 3]}, geometry, 0, "/arms/0/limits")
+        decode_arm_limits({"force_max": [1, float("nan"), 3]}, identity, identity, "/arms/0/limits")
     assert error.value.path == "/arms/0/limits/force_max/1"
     with pytest.raises(InvalidRequest) as error:
-        decode_arm_limits({"friction": {"mu": 0.5, "facets": 3.5}}, geometry, 0, "/arms/0/limits")
+        decode_arm_limits(
+            {"friction": {"mu": 0.5, "facets": 3.5}}, identity, identity, "/arms/0/limits"
+        )
     assert error.value.path == "/arms/0/limits/friction/facets"
 
 

@@ -1,7 +1,7 @@
 """Every installed solver that can take a limited problem, compared; cone handling; choice rules.
 
 Per solver, the answer must agree with cvxpy's independent formulation (Clarabel at 1e-10) to
-limits_cross_check_tolerance(solver) · max(1, max|φ|) — the figures of solvers/tolerances.py,
+limits_cross_check_tolerance(solver) · max(1, max|φ|) — the figures of allocsvc/tolerances.py,
 which this test measured — plus the reference's own error (5e-8 on linear limits, 2e-6 on
 cones). Every returned answer has already passed allocsvc's own check (limits to 1e-7 relative,
 B φ = h); a solver whose answer fails it is refused with solver_failed. The only solver allowed
@@ -26,7 +26,7 @@ from allocsvc.codec.operations import OperationContext
 from allocsvc.errors import InvalidRequest, SolverFailed
 from allocsvc.solvers import SOLVERS, available_solvers
 from allocsvc.solvers.quadratic_program import QuadraticProgram, SecondOrderCone
-from allocsvc.solvers.tolerances import limits_cross_check_tolerance
+from allocsvc.tolerances import limits_cross_check_tolerance
 
 from .problems import CONE_KINDS, KINDS, cvxpy_reference, random_limited_problem
 

@@ -52,7 +52,7 @@ def faulty_solvers(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_automatic_choice_falls_back_past_a_broken_solver(
     broken: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr("allocsvc.allocation.allocate.CROSS_CHECK_PREFERENCE", (broken, "daqp"))
+    monkeypatch.setattr("allocsvc.allocation.allocator.CROSS_CHECK_PREFERENCE", (broken, "daqp"))
     problem = random_problem(np.random.default_rng(0), 2)
     result = allocate(problem, SolveOptions(method="qp"))
     assert result.method == "daqp"
@@ -74,7 +74,7 @@ def test_a_named_broken_solver_is_solver_failed(broken: str) -> None:
 
 @pytest.mark.usefixtures("faulty_solvers")
 def test_only_garbage_available_is_solver_failed(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("allocsvc.allocation.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
+    monkeypatch.setattr("allocsvc.allocation.allocator.CROSS_CHECK_PREFERENCE", ("garbage",))
     problem = random_problem(np.random.default_rng(1), 3)
     with pytest.raises(SolverFailed) as info:
         allocate(problem, SolveOptions(method="qp", solver="garbage"))
@@ -92,7 +92,7 @@ def test_garbage_cross_check_is_never_silent() -> None:
 
 @pytest.mark.usefixtures("faulty_solvers")
 def test_solver_failed_reaches_the_wire(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("allocsvc.allocation.allocate.CROSS_CHECK_PREFERENCE", ("garbage",))
+    monkeypatch.setattr("allocsvc.allocation.allocator.CROSS_CHECK_PREFERENCE", ("garbage",))
     request = {
         "load": {"mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
         "arms": [{"name": "a", "grapple": {}}],

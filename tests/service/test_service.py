@@ -584,6 +584,7 @@ def test_config_file(start_service: Callable[..., RunningService], tmp_path: Any
 def _batch_taking(client: Client, seconds: float) -> list[dict[str, Any]]:
     """A batch that takes about `seconds` to serve on this machine (measured, not guessed)."""
     probe = [solve_request()] * 200
+    client.solve(probe)  # the first batches may meet the kernel's warm-up
     started = time.monotonic()
     client.solve(probe)
     per_item = (time.monotonic() - started) / len(probe)

@@ -1,6 +1,6 @@
 """Every installed solver against the closed form, on seeded random problems.
 
-Tolerances live in `allocsvc.solvers.tolerances` (one place, with the reasons); this test is
+Tolerances live in `allocsvc.tolerances` (one place, with the reasons); this test is
 what measures that each solver meets its own.
 """
 
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from allocsvc.allocation import SolveOptions, allocate
-from allocsvc.codec.solve import decode_solve
+from allocsvc.codec.solve import problem_of
 from allocsvc.core import solve_closed_form
 from allocsvc.solvers import available_solvers, equality_qp, get_solver
 from allocsvc.solvers.cross_check import cross_check
-from allocsvc.solvers.tolerances import cross_check_tolerance
+from allocsvc.tolerances import cross_check_tolerance
 
 from ..random_problems import random_problem, random_request
 
@@ -55,10 +55,8 @@ def test_every_cost_frame_through_the_codec(solver: str, cost_frame: str, cost_k
     """Requests with every cost frame: method qp with a cross-check against the closed form."""
     rng = np.random.default_rng(hash((cost_frame, cost_kind)) % 2**32)
     for n_arms in (1, 3, 7):
-        decoded = decode_solve(random_request(rng, n_arms, cost_kind, cost_frame), False)
-        result = allocate(
-            decoded.problem, SolveOptions(method="qp", solver=solver, cross_check=True)
-        )
+        problem, _ = problem_of(random_request(rng, n_arms, cost_kind, cost_frame))
+        result = allocate(problem, SolveOptions(method="qp", solver=solver, cross_check=True))
         assert result.status == "optimal"
         assert result.cross_check is not None and result.cross_check.agrees
         assert result.residual is not None and result.residual < 1e-6

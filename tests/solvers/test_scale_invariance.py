@@ -9,7 +9,7 @@ For min φᵀCφ s.t. Bφ = h and the limits:
 Checked for the closed form, every QP backend (``method: qp`` and with binding linear limits),
 the exact cone and torsion (conic backends), least squares on infeasible problems and the
 stream cache, over costs k ∈ [1e-12, 1e12] and loads k ∈ [1e-6, 1e6], with seeded hypothesis
-examples. The tolerance is `scale_invariance_tolerance(method)` (solvers/tolerances.py).
+examples. The tolerance is `scale_invariance_tolerance(method)` (allocsvc/tolerances.py).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from allocsvc.allocation import Allocation, SolveOptions, allocate
 from allocsvc.allocation.limits import ArmLimits, FrictionLimits, StreamCache, allocate_with_limits
 from allocsvc.core.problem import AllocationProblem
 from allocsvc.solvers import available_solvers
-from allocsvc.solvers.tolerances import scale_invariance_tolerance
+from allocsvc.tolerances import scale_invariance_tolerance
 
 from ..limits.problems import random_limited_problem
 from ..random_problems import random_problem

@@ -34,20 +34,20 @@ from ...solvers.cross_check import CrossCheck
 from ...solvers.quadratic_program import QuadraticProgram
 from ...solvers.scaling import variable_scale_at
 from ...solvers.solve import solve_program
-from ...solvers.tolerances import REMAINDER_CROSS_CHECK_TOLERANCE, limits_cross_check_tolerance
+from ...tolerances import (
+    ACTIVE_TOLERANCE,
+    FAST_PATH_TOLERANCE,
+    POLISH_THRESHOLD,
+    REMAINDER_CROSS_CHECK_TOLERANCE,
+    limits_cross_check_tolerance,
+)
 from ..types import Allocation, SolveOptions
 from .constraints import violation_of
 from .formulation import linear_cost, with_request
 from .least_squares import ClosestWrench, closest_wrench, stage1_solvers
 from .solver_choice import conic_chain, cross_check_solver, solve_safely, solver_chain
 from .stream_cache import STREAM_CACHE, PreparedProblem, StreamCache
-from .verification import (
-    ACTIVE_TOLERANCE,
-    FAST_PATH_TOLERANCE,
-    POLISH_THRESHOLD,
-    check_answer,
-    scale_of,
-)
+from .verification import check_answer, scale_of
 
 Array = NDArray[np.float64]
 

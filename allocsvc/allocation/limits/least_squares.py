@@ -20,10 +20,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...solvers import SOLVERS
+from ...tolerances import RESIDUAL_TOLERANCE
 from .formulation import cheapest_closest_program, closest_wrench_program, closest_wrench_qp
 from .solver_choice import solve_safely
 from .stream_cache import PreparedProblem
-from .verification import RESIDUAL_TOLERANCE, check_answer, scale_of
+from .verification import check_answer, scale_of
 
 Array = NDArray[np.float64]
 

@@ -13,37 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ...tolerances import LIMIT_TOLERANCE, RESIDUAL_TOLERANCE
 from .constraints import LimitConstraints
 
 Array = NDArray[np.float64]
-
-LIMIT_TOLERANCE = 1e-7
-"""Largest limit violation an answer may have, relative to s.
-
-Active-set solvers (daqp, quadprog) meet limits to ≈ 1e-14 s; Clarabel at tol 1e-10 to ≈ 1e-11 s
-(measured on the random problems of tests/limits). 1e-7 leaves three decades of margin and is
-what the tests check cone and bound margins against.
-"""
-
-RESIDUAL_TOLERANCE = 1e-7
-"""Largest max|Bφ − h| an answer may have, relative to max(1, max|h|) — also the infeasibility
-threshold: when the closest achievable net wrench misses h by more than this, the problem is
-infeasible. The same number on both sides, so "feasible" and "answerable" coincide."""
-
-ACTIVE_TOLERANCE = 1e-6
-"""A limit whose slack is at most this (relative to s) is reported active.
-
-Interior-point answers leave active slacks at ≈ 1e-9 s; inactive limits that close are rare and
-harmless to report (they are active to within a micro-newton per newton).
-"""
-
-FAST_PATH_TOLERANCE = 1e-10
-"""The closed form φ* is taken as the constrained optimum when no limit is violated by more than
-this (relative to s): φ* is exact to round-off, so a violation below any solver's accuracy is
-round-off of a limit that φ* touches, and φ* is then more accurate than a solver's answer."""
-
-POLISH_THRESHOLD = 1e-12
-"""Residuals above this (relative) are polished by φ ← φ + D(h − Bφ) before the check."""
 
 
 def scale_of(h: Array, phi: Array | None = None) -> float:

@@ -1,14 +1,80 @@
-"""Per-solver cross-check tolerances, in one place, each with the reason beside it.
+"""Every tolerance of allocsvc, in one place, each with the reason for its value.
 
-A cross-check agrees when max|φ_solver − φ_closed_form| ≤ tol · max(1, max|φ_closed_form|):
-relative for large wrenches, absolute near zero. The figures are what the solver *meets* with
-the settings in `SOLVER_SETTINGS`, measured by `tests/solvers/test_against_closed_form.py` on
-seeded random problems with 1–16 arms (all cost frames, full and diagonal costs), with margin.
+The model's (quaternions, symmetry, conditioning, residuals), the solvers' (cross-checks, KKT
+certificates, scale invariance) and the limits' (violations, active limits, the closed-form
+fast path). Nothing here imports the rest of the package: every layer may read it. The request
+kernel receives the ones it needs as an argument (`allocsvc.kernels.requests.PARAMETERS`), so a
+changed value never leaves stale compiled code behind.
+
+Cross-check tolerances: a cross-check agrees when max|φ_solver − φ_closed_form| ≤ tol ·
+max(1, max|φ_closed_form|): relative for large wrenches, absolute near zero. The figures are
+what the solver *meets* with the settings in `SOLVER_SETTINGS`, measured by
+`tests/solvers/test_against_closed_form.py` on seeded random problems with 1–16 arms (all cost
+frames, full and diagonal costs), with margin.
 """
 
 from __future__ import annotations
 
 from typing import Any
+
+# The model: inputs, conditioning and residuals of the closed form.
+
+QUATERNION_NORM_TOLERANCE = 1e-6
+"""A quaternion whose norm is off by more than this is rejected (docs/design.md §3)."""
+
+SYMMETRY_TOLERANCE = 1e-9
+"""Relative asymmetry |C − Cᵀ| / |C| above which a cost matrix is rejected."""
+
+ILL_CONDITIONED_THRESHOLD = 1e10
+"""Condition number of the Jacobi-scaled M = B C⁻¹ Bᵀ above which a reply carries a warning.
+
+Jacobi scaling (M → S M S with S = diag(M)^-½) makes the figure independent of units and of the
+size of lever arms, so it measures the geometry and the cost ratios, not the choice of metres.
+"""
+
+RELATIVE_RESIDUAL_THRESHOLD = 1e-9
+"""max|B·φ − h| / max(1, max|h|) above which the answer is flagged as inaccurate."""
+
+REFINEMENT_STEPS = 2
+"""Iterative-refinement steps applied when the first residual is too large."""
+
+# Allocation by a solver without limits.
+
+FEASIBILITY_TOLERANCE = 1e-6
+"""A solver's φ is accepted only if max|B·φ − h| ≤ this · max|h|: garbage is caught."""
+
+# Limits: violations, active limits, the closed-form fast path.
+
+LIMIT_TOLERANCE = 1e-7
+"""Largest limit violation an answer may have, relative to s.
+
+Active-set solvers (daqp, quadprog) meet limits to ≈ 1e-14 s; Clarabel at tol 1e-10 to ≈ 1e-11 s
+(measured on the random problems of tests/limits). 1e-7 leaves three decades of margin and is
+what the tests check cone and bound margins against.
+"""
+
+RESIDUAL_TOLERANCE = 1e-7
+"""Largest max|Bφ − h| an answer may have, relative to max(1, max|h|) — also the infeasibility
+threshold: when the closest achievable net wrench misses h by more than this, the problem is
+infeasible. The same number on both sides, so "feasible" and "answerable" coincide."""
+
+ACTIVE_TOLERANCE = 1e-6
+"""A limit whose slack is at most this (relative to s) is reported active.
+
+Interior-point answers leave active slacks at ≈ 1e-9 s; inactive limits that close are rare and
+harmless to report (they are active to within a micro-newton per newton).
+"""
+
+FAST_PATH_TOLERANCE = 1e-10
+"""The closed form φ* is taken as the constrained optimum when no limit is violated by more than
+this (relative to s): φ* is exact to round-off, so a violation below any solver's accuracy is
+round-off of a limit that φ* touches, and φ* is then more accurate than a solver's answer."""
+
+POLISH_THRESHOLD = 1e-12
+"""Residuals above this (relative) are polished by φ ← φ + D(h − Bφ) before the check."""
+
+# Solvers: cross-checks, certificates, scale invariance.
+
 
 CROSS_CHECK_TOLERANCE: dict[str, float] = {
     # Active-set / direct KKT solvers: exact up to the factorisation's round-off.

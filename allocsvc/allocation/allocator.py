@@ -30,6 +30,7 @@ from ..solvers import (
 )
 from ..solvers.cross_check import CrossCheck, cross_check
 from ..solvers.solve import solve_program
+from ..tolerances import FEASIBILITY_TOLERANCE
 from .limits import allocate_with_limits
 from .types import Allocation, SolveOptions
 
@@ -91,10 +92,6 @@ def _cross_check_solver(name: str | None) -> str:
     if solver is None:
         raise InvalidRequest("no solver is installed for the cross-check", "/options/cross_check")
     return solver
-
-
-FEASIBILITY_TOLERANCE = 1e-6
-"""A solver's φ is accepted only if max|B·φ − h| ≤ this · max|h|: garbage is caught."""
 
 
 def _size(vector: Array) -> float:

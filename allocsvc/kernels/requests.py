@@ -1,0 +1,166 @@
+"""Whole solve requests as float rows, solved in one pass: the kernel every solve request uses.
+
+The codec (`allocsvc.codec.solve`) packs the numbers of many requests at once — one load row
+per request, one arm row per arm, the layouts in `allocsvc.kernels._request_arithmetic` — and
+this module runs, per request: the checks a request must pass (finite numbers, unit
+quaternions, mass > 0, SPD inertia and costs), h (eq. 6), the grapples and the costs in task
+axes (weight, diagonal or full matrix, stated in the task, load or grapple frame), M = Σ B_i
+C_i⁻¹ B_iᵀ, its Cholesky factor after Jacobi scaling with a bound of its condition number, φ
+(eq. 24b, with a commanded internal wrench, refined while the residual is large), the residual,
+the cost and, on request, the distribution D. Each request comes back with a status code
+(`SOLVED` or the reason it is refused, naming the arm and the field); the codec turns codes
+into errors with JSON pointers, so nothing is decoded twice.
+
+Kernel technology: numba (the reasons are in `allocsvc.kernels.batched`), compiled from the
+same source that runs interpreted without it. Compiling takes seconds once per machine (the
+machine code is cached on disk), loading it ≈ 0.6 s per process; until the compiled kernel is
+ready in a process the interpreted one answers small requests (the same operations in the same
+order), so a one-shot CLI call or a service that has just started never waits for numba.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import types
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..tolerances import (
+    QUATERNION_NORM_TOLERANCE,
+    REFINEMENT_STEPS,
+    RELATIVE_RESIDUAL_THRESHOLD,
+    SYMMETRY_TOLERANCE,
+)
+from . import request_rows as arithmetic
+from .batched import HAVE_NUMBA
+
+Array = NDArray[np.float64]
+Kernel = Callable[..., None]
+
+COMPILE_MIN_REQUESTS = 64
+"""A batch this large waits for the compiled kernel (loading it costs ≈ 0.6 s; the interpreted
+one takes ≈ 1 ms a request). Smaller ones use the interpreted kernel until it is ready."""
+
+PARAMETERS: Array = np.zeros(arithmetic.PARAMETERS)
+PARAMETERS[arithmetic.PARAMETER_QUATERNION_NORM] = QUATERNION_NORM_TOLERANCE
+PARAMETERS[arithmetic.PARAMETER_SYMMETRY] = SYMMETRY_TOLERANCE
+PARAMETERS[arithmetic.PARAMETER_RESIDUAL] = RELATIVE_RESIDUAL_THRESHOLD
+PARAMETERS[arithmetic.PARAMETER_REFINEMENT_STEPS] = REFINEMENT_STEPS
+PARAMETERS.flags.writeable = False
+
+_compiled: Kernel | None = None
+_ready = threading.Event()
+_compiling = threading.Lock()
+
+
+def _compile() -> Kernel:
+    """numba's compiled `solve_requests`, its helpers compiled inline beside it.
+
+    The helpers are compiled in a copy of the source module's namespace, so the module itself
+    stays plain Python (the interpreted kernel) and nothing is patched.
+    """
+    import numba
+
+    namespace = dict(vars(arithmetic))
+    for name in arithmetic.HELPERS:
+        function = types.FunctionType(getattr(arithmetic, name).__code__, namespace, name)
+        namespace[name] = numba.njit(cache=True, inline="always", nogil=True)(function)
+    kernel = types.FunctionType(arithmetic.solve_requests.__code__, namespace, "solve_requests")
+    return numba.njit(cache=True, nogil=True)(kernel)  # type: ignore[no-any-return]
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the kernel, blocking; seconds (0 without numba)."""
+    global _compiled  # noqa: PLW0603 - one kernel per process
+    start = time.perf_counter()
+    if not HAVE_NUMBA:
+        return 0.0
+    with _compiling:
+        if not _ready.is_set():
+            kernel = _compile()
+            loads, arms, arm_start = _trivial_request()
+            _run(kernel, loads, arms, arm_start)
+            _compiled = kernel
+            _ready.set()
+    return time.perf_counter() - start
+
+
+def start_warm_up() -> threading.Thread | None:
+    """`warm_up` in a background thread (a service calls this at start); None if not needed.
+
+    Join the thread before the process exits: interpreter shutdown in the middle of a compile
+    is not safe.
+    """
+    if not HAVE_NUMBA or _ready.is_set() or _compiling.locked():
+        return None
+    thread = threading.Thread(target=warm_up, name="allocsvc-warm-up", daemon=True)
+    thread.start()
+    return thread
+
+
+def compiled_ready() -> bool:
+    """True once the compiled kernel is loaded in this process (never blocks)."""
+    return _ready.is_set()
+
+
+def solve_packed(
+    loads: Array, arms: Array, arm_start: NDArray[np.int64], *, compiled: bool | None = None
+) -> tuple[Array, Array]:
+    """Solve K packed requests.
+
+    Parameters
+    ----------
+    loads
+        (K, LOAD_FIELDS) load rows, C-contiguous float64.
+    arms
+        (A, ARM_FIELDS) arm rows, C-contiguous float64; request k owns rows
+        arm_start[k]:arm_start[k + 1].
+    arm_start
+        (K + 1,) int64 offsets into `arms`, arm_start[0] = 0, arm_start[K] = A.
+    compiled
+        True: the compiled kernel (waits for it; interpreted without numba); False: the
+        interpreted one; None: compiled when ready or when K ≥ `COMPILE_MIN_REQUESTS`.
+
+    Returns
+    -------
+    arm_outputs
+        (A, ARM_OUT_FIELDS): φ_i, lever, grapple rotation, C_i in task axes, D_i if asked for.
+    summary
+        (K, OUT_FIELDS): h, cost, residual, condition bound, status (arm, field), R_L, M.
+    """
+    if compiled is None:
+        # Never wait for a warm-up already under way (a service's, at start): the interpreted
+        # kernel gives the same bits meanwhile.
+        compiled = _ready.is_set() or (
+            loads.shape[0] >= COMPILE_MIN_REQUESTS and not _compiling.locked()
+        )
+    if compiled and HAVE_NUMBA:
+        if not _ready.is_set():
+            warm_up()
+        assert _compiled is not None
+        return _run(_compiled, loads, arms, arm_start)
+    with np.errstate(all="ignore"):  # overflow is a status code, as in the compiled kernel
+        return _run(arithmetic.solve_requests, loads, arms, arm_start)
+
+
+def _run(
+    kernel: Kernel, loads: Array, arms: Array, arm_start: NDArray[np.int64]
+) -> tuple[Array, Array]:
+    arm_out = np.empty((arms.shape[0], arithmetic.ARM_OUT_FIELDS))
+    summary = np.empty((loads.shape[0], arithmetic.OUT_FIELDS))
+    kernel(loads, arms, arm_start, PARAMETERS, arm_out, summary)
+    return arm_out, summary
+
+
+def _trivial_request() -> tuple[Array, Array, NDArray[np.int64]]:
+    """One 1-arm request with h given (compiles the kernel for its one signature)."""
+    loads = np.zeros((1, arithmetic.LOAD_FIELDS))
+    loads[0, arithmetic.LOAD_QUATERNION + 3] = 1.0
+    loads[0, arithmetic.LOAD_GIVEN_H] = 1.0
+    arms = np.zeros((1, arithmetic.ARM_FIELDS))
+    arms[0, arithmetic.ARM_QUATERNION + 3] = 1.0
+    arms[0, arithmetic.ARM_COST : arithmetic.ARM_COST + 36 : 7] = 1.0
+    return loads, arms, np.array([0, 1], dtype=np.int64)
