@@ -442,3 +442,14 @@ def test_received_context_is_dataclasses_replace() -> None:
     context = OperationContext(single=False, cross_check_single=True, info={"a": 1})
     assert context.received(5.0) == dataclasses.replace(context, received_at=5.0)
     assert context.received_at is None
+
+
+def test_a_number_beyond_float64_fails_its_own_item_only() -> None:
+    """A 400-digit integer (valid JSON, valid for the schema) is refused where it stands."""
+    huge = _with(BASE, "/load/mass", 10**400)
+    outcome = handle_parsed("solve", [copy.deepcopy(BASE), huge, copy.deepcopy(BASE)], SERVICE)
+    body = json.loads(outcome.body)
+    assert outcome.ok and outcome.failed_items == 1
+    assert body[1]["error"]["code"] == "invalid_request" and body[1]["error"]["index"] == 1
+    assert body[0]["status"] == body[2]["status"] == "optimal"
+    assert body[0]["arms"] == body[2]["arms"]

@@ -132,11 +132,7 @@ def solve_packed(
         (K, OUT_FIELDS): h, cost, residual, condition bound, status (arm, field), R_L, M.
     """
     if compiled is None:
-        # Never wait for a warm-up already under way (a service's, at start): the interpreted
-        # kernel gives the same bits meanwhile.
-        compiled = _ready.is_set() or (
-            loads.shape[0] >= COMPILE_MIN_REQUESTS and not _compiling.locked()
-        )
+        compiled = _ready.is_set() or loads.shape[0] >= COMPILE_MIN_REQUESTS
     if compiled and HAVE_NUMBA:
         if not _ready.is_set():
             warm_up()

@@ -276,16 +276,16 @@ def lone_request_rows(quick: bool) -> list[Row]:
     forms = lone_request_forms()
     payloads = {name: orjson.dumps(request) for name, request in forms.items()}
 
-    def call(payload: bytes, context: OperationContext) -> Callable[[], Any]:
+    def sender(payload: bytes, context: OperationContext) -> Callable[[], Any]:
         return lambda: handle_payload("solve", payload, context)
 
-    calls = {name: call(payload, off) for name, payload in payloads.items()}
-    calls["diagonal, cross-check on"] = call(payloads["diagonal"], on)
+    calls = {name: sender(payload, off) for name, payload in payloads.items()}
+    calls["diagonal, cross-check on"] = sender(payloads["diagonal"], on)
     for regime, limits in LIMIT_REGIMES.items():
         request = orjson.loads(payloads["diagonal"])
         for arm in request["arms"]:
             arm["limits"] = limits
-        calls[f"limits: {regime}"] = call(orjson.dumps(request), off)
+        calls[f"limits: {regime}"] = sender(orjson.dumps(request), off)
     for call in calls.values():
         for _ in range(50):
             call()

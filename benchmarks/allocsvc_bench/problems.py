@@ -69,3 +69,12 @@ def solve_request(
     if cross_check is not None:
         request["options"] = {"cross_check": cross_check}
     return request
+
+
+def with_cost_matrices(request: dict[str, Any]) -> dict[str, Any]:
+    """`request` with each arm's diagonal cost stated as a full, coupled 6 × 6 matrix."""
+    for arm in request["arms"]:
+        diagonal = np.asarray(arm["cost"]["diagonal"], dtype=float)
+        coupling = 0.05 * float(diagonal.min()) * (np.ones((6, 6)) - np.eye(6))
+        arm["cost"] = {"matrix": (np.diag(diagonal) + coupling).tolist()}
+    return request

@@ -169,6 +169,7 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
         echo = stack.enter_context(make_client(echo_ep))
         default = orjson.dumps(problems.solve_request(2, seed=7))
         unchecked = orjson.dumps(problems.solve_request(2, seed=7, cross_check=False))
+        matrix = orjson.dumps(problems.with_cost_matrices(problems.solve_request(2, seed=7)))
         ok, body = client.query_raw("solve", default)
         if not ok or b'"optimal"' not in body:
             raise RuntimeError(f"the service did not solve the benchmark request: {body[:300]!r}")
@@ -180,6 +181,7 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             ("echo", lambda: echo.query_raw(ECHO_SOLVE, default)),
             ("default", lambda: client.query_raw("solve", default)),
             ("unchecked", lambda: client.query_raw("solve", unchecked)),
+            ("matrix", lambda: client.query_raw("solve", matrix)),
         ]
         lat: dict[str, list[float]] = {name: [] for name, _ in senders}
         block_p50: dict[str, list[float]] = {name: [] for name, _ in senders}
@@ -194,6 +196,7 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
         for name, label in (
             ("default", "cross-check ON (service default for a lone request)"),
             ("unchecked", "cross-check OFF (options.cross_check false)"),
+            ("matrix", "full cost matrices, cross-check ON"),
         ):
             ratio = _paired(block_p50[name], block_p50["echo"])
             rows.append(
