@@ -13,33 +13,22 @@ Requests (n = 2):
 
     python benchmarks/certified_solve.py [--baseline REV] [--repeat 300] [--rounds 5]
 
-The baseline is checked out with ``git worktree`` into a temporary directory and removed after.
+The baseline is checked out with ``git worktree`` (`allocsvc_bench.side_by_side`).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import statistics
-import subprocess
-import sys
-import tempfile
-from pathlib import Path
 from typing import Any
 
-REPO = Path(__file__).resolve().parents[1]
+from allocsvc_bench.side_by_side import REPO, compare, print_table
 
 WORKER = r"""
-import json, sys, time
-sys.path.insert(0, sys.argv[1])
-from allocsvc.codec.dispatch import handle_payload
-from allocsvc.codec.operations import OperationContext
 context = OperationContext(single=True, cross_check_single=True)
-requests = json.loads(sys.argv[2])
-repeat = int(sys.argv[3])
 for line in sys.stdin:
     name = line.strip()
-    payload = json.dumps(requests[name]).encode()
+    payload = json.dumps(cases[name]).encode()
     for _ in range(max(5, repeat // 10)):
         handle_payload("solve", payload, context)
     times = []
@@ -49,7 +38,7 @@ for line in sys.stdin:
         times.append(time.perf_counter() - start)
     assert outcome.ok and b'"optimal"' in outcome.body, outcome.body[:300]
     times.sort()
-    print(json.dumps(times[len(times) // 2]), flush=True)
+    print(json.dumps(times[len(times) // 2] * 1e6), flush=True)
 """
 
 
@@ -75,48 +64,7 @@ def requests() -> dict[str, Any]:
 def main(baseline: str, repeat: int, rounds: int) -> None:
     """Print one row per request: this checkout, the baseline, and the ratio."""
     cases = requests()
-    with tempfile.TemporaryDirectory() as directory:
-        tree = Path(directory) / "baseline"
-        subprocess.run(
-            ["git", "worktree", "add", "--detach", str(tree), baseline],
-            cwd=REPO,
-            check=True,
-            capture_output=True,
-        )
-        try:
-            workers = {
-                side: subprocess.Popen(
-                    [sys.executable, "-c", WORKER, str(root), json.dumps(cases), str(repeat)],
-                    stdin=subprocess.PIPE,
-                    stdout=subprocess.PIPE,
-                    text=True,
-                )
-                for side, root in (("this", REPO), ("baseline", tree))
-            }
-            medians: dict[tuple[str, str], list[float]] = {}
-            for round_index in range(rounds):
-                for name in cases:
-                    order = ("this", "baseline") if round_index % 2 else ("baseline", "this")
-                    for side in order:
-                        worker = workers[side]
-                        assert worker.stdin is not None and worker.stdout is not None
-                        worker.stdin.write(name + "\n")
-                        worker.stdin.flush()
-                        medians.setdefault((name, side), []).append(float(worker.stdout.readline()))
-                print(f"round {round_index + 1}/{rounds} done", file=sys.stderr)
-            for worker in workers.values():
-                assert worker.stdin is not None
-                worker.stdin.close()
-                worker.wait()
-        finally:
-            subprocess.run(
-                ["git", "worktree", "remove", "--force", str(tree)], cwd=REPO, check=False
-            )
-    print(f"{'request':<12} {'this [µs]':>10} {'baseline [µs]':>14} {'ratio':>7}")
-    for name in cases:
-        this = statistics.median(medians[(name, "this")]) * 1e6
-        base = statistics.median(medians[(name, "baseline")]) * 1e6
-        print(f"{name:<12} {this:>10.1f} {base:>14.1f} {this / base:>7.2f}")
+    print_table(compare(WORKER, cases, baseline, repeat, rounds), "µs", list(cases))
 
 
 if __name__ == "__main__":

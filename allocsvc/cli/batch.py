@@ -124,7 +124,7 @@ def run_lines(operation: str, lines: list[bytes], context: OperationContext, out
     Lines go in chunks of `LINES_PER_CHUNK`, each chunk's requests answered together
     (`allocsvc.codec.dispatch.handle_lone`: one kernel call for a chunk of solve requests).
     """
-    from ..codec.dispatch import handle_lone, paused_gc
+    from ..codec.dispatch import GC_PAUSE_MIN_ITEMS, handle_lone, paused_gc
     from ..codec.json_io import dump_json
     from ..errors import InvalidJson
 
@@ -136,7 +136,7 @@ def run_lines(operation: str, lines: list[bytes], context: OperationContext, out
             file=sys.stderr,
             disable=None if len(lines) >= PROGRESS_MIN_LINES else True,
         ) as progress,
-        paused_gc(len(lines) >= PROGRESS_MIN_LINES),
+        paused_gc(len(lines) >= GC_PAUSE_MIN_ITEMS),
     ):
         for start in range(0, len(lines), LINES_PER_CHUNK):
             chunk = lines[start : start + LINES_PER_CHUNK]

@@ -18,8 +18,7 @@ import logging
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -96,11 +95,14 @@ _LOAD_FIELD_PATHS = (
 """Where each load-row field comes from: (first field, JSON pointer), in row order."""
 
 
-@dataclass(frozen=True, slots=True)
-class DecodedRequest:
-    """What the codec keeps of one request while the kernel runs (its numbers are in rows)."""
+class DecodedRequest(NamedTuple):
+    """What the codec keeps of one request while the kernel runs (its numbers are in rows).
 
-    index: int
+    A named tuple: one is built per request on the hot path, at a fraction of a frozen
+    dataclass's cost.
+    """
+
+    item_index: int
     raw: dict[str, Any]
     names: tuple[str, ...]
     cost_kinds: tuple[str, ...]
@@ -159,14 +161,14 @@ def solve_items(
         if starts is None:
             starts = np.array(arm_start, dtype=np.int64)
         arm_out, summary = solve_packed(loads, arms, starts)
+        solved = _Solved(arms, arm_out, summary)
         for position, entry in enumerate(decoded):
-            first, last = arm_start[position], arm_start[position + 1]
             try:
-                reply = _answer(entry, arms[first:last], arm_out[first:last], summary[position])
+                reply = _answer(entry, solved, position, arm_start[position])
                 _check_deadline(entry.raw, received_at, "while solving")
-                results[entry.index] = reply
+                results[entry.item_index] = reply
             except Exception as error:  # noqa: BLE001 - every item gets an answer
-                results[entry.index] = _as_alloc_error(error)
+                results[entry.item_index] = _as_alloc_error(error)
     return results  # type: ignore[return-value]
 
 
@@ -246,18 +248,16 @@ def decode_request(
             kind, matrix = "matrix", [value for row in cost["matrix"] for value in row]
         kinds.append(kind)
         grapple = arm["grapple"]
-        arm_rows += [
-            *grapple.get("position", _ZERO3),
-            *grapple.get("orientation", _IDENTITY_QUATERNION),
-            *matrix,
-            _FRAME_CODES[arm.get("cost_frame", "task")],
-            *(_ZERO6 if internal is None else internal[6 * arm_index : 6 * arm_index + 6]),
-        ]
+        arm_rows.extend(grapple.get("position", _ZERO3))
+        arm_rows.extend(grapple.get("orientation", _IDENTITY_QUATERNION))
+        arm_rows.extend(matrix)
+        arm_rows.append(_FRAME_CODES[arm.get("cost_frame", "task")])
+        arm_rows.extend(_ZERO6 if internal is None else internal[6 * arm_index : 6 * arm_index + 6])
         has_limits = has_limits or bool(arm.get("limits"))
     given_h = "required_wrench" in item
     load_row = _load_row(item, given_h, internal is not None, options.return_distribution)
     entry = DecodedRequest(
-        index=index,
+        item_index=index,
         raw=item,
         names=tuple(names),
         cost_kinds=tuple(kinds),
@@ -360,21 +360,39 @@ def _check_deadline(item: Any, received_at: float | None, stage: str) -> None:
         )
 
 
-def _answer(
-    entry: DecodedRequest, arms: Array, arm_out: Array, summary_row: Array
-) -> dict[str, Any]:
-    """The reply to one request the kernel has run (or the error it must get)."""
-    status = int(summary_row[kernel.OUT_STATUS])
-    if status != kernel.SOLVED:
-        raise refusal(entry, arms, summary_row)
-    h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
+class _Solved:
+    """The kernel's outputs for a payload, with the lists every reply is built from (converted
+    once for the whole payload, not per request)."""
+
+    __slots__ = ("arm_out", "arms", "summary", "summary_rows", "wrench_rows")
+
+    def __init__(self, arms: Array, arm_out: Array, summary: Array) -> None:
+        self.arms = arms
+        self.arm_out = arm_out
+        self.summary = summary
+        self.wrench_rows = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6].tolist()
+        self.summary_rows = summary[:, : kernel.OUT_STATUS + 1].tolist()
+
+
+def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -> dict[str, Any]:
+    """The reply to request `position` of the kernel's run (or the error it must get); its arms
+    are rows first:first + n."""
+    last = first + len(entry.names)
+    summary = solved.summary_rows[position]
+    if summary[kernel.OUT_STATUS] != kernel.SOLVED:
+        raise refusal(entry, solved.arms[first:last], solved.summary[position])
     try:
         if entry.needs_solver:
-            allocation = allocate(_problem(entry, arms, arm_out, h, summary_row), entry.options)
+            summary_row = solved.summary[position]
+            h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
+            problem = _problem(
+                entry, solved.arms[first:last], solved.arm_out[first:last], h, summary_row
+            )
+            allocation = allocate(problem, entry.options)
             if allocation.status == "infeasible" and entry.options.strict:
                 raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
             return encode_solve(entry.raw, entry.names, allocation)
-        return _closed_form_reply(entry, arms, arm_out, summary_row, h)
+        return _closed_form_reply(entry, solved, position, first, last)
     except OutOfRange as error:
         raise locate_out_of_range(error, entry.given_h) from None
 
@@ -415,11 +433,11 @@ def _problem(
 
 
 def _closed_form_reply(
-    entry: DecodedRequest, arms: Array, arm_out: Array, summary_row: Array, h: Array
+    entry: DecodedRequest, solved: _Solved, position: int, first: int, last: int
 ) -> dict[str, Any]:
     """The reply of a request without limits answered by the closed form (eq. 24b)."""
     options = entry.options
-    summary = summary_row.tolist()
+    summary = solved.summary_rows[position]
     h_row = summary[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
     residual = summary[kernel.OUT_RESIDUAL]
     diagnostics: tuple[Diagnostic, ...] = ()
@@ -427,13 +445,16 @@ def _closed_form_reply(
     if summary[kernel.OUT_CONDITION_BOUND] > ILL_CONDITIONED_THRESHOLD or (
         residual > RELATIVE_RESIDUAL_THRESHOLD * max(abs(value) for value in h_row)
     ):
-        m = summary_row[kernel.OUT_M : kernel.OUT_M + 36].reshape(6, 6)
-        diagnostics = accuracy_diagnostics(residual, h, scaled_condition_number(m))
+        m = solved.summary[position, kernel.OUT_M : kernel.OUT_M + 36].reshape(6, 6)
+        diagnostics = accuracy_diagnostics(residual, np.array(h_row), scaled_condition_number(m))
     check: CrossCheck | None = None
     status = "optimal"
-    wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
     if options.cross_check:
-        problem = _problem(entry, arms, arm_out, h, summary_row)
+        arm_out = solved.arm_out[first:last]
+        problem = _problem(
+            entry, solved.arms[first:last], arm_out, np.array(h_row), solved.summary[position]
+        )
+        wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
         check, status = cross_check_closed_form(
             problem, wrenches.reshape(-1), options.cross_check_solver
         )
@@ -442,16 +463,18 @@ def _closed_form_reply(
         status,
         "closed_form",
         entry.names,
-        wrenches.tolist(),
+        solved.wrench_rows[first:last],
         h_row,
         summary[kernel.OUT_COST],
         residual,
     )
     if check is not None:
         reply["cross_check"] = encode_cross_check(check)
-    reply["warnings"] = encode_warnings(diagnostics)
+    reply["warnings"] = encode_warnings(diagnostics) if diagnostics else []
     if options.return_distribution:
-        distribution = arm_out[:, kernel.ARM_OUT_DISTRIBUTION : kernel.ARM_OUT_DISTRIBUTION + 36]
+        distribution = solved.arm_out[
+            first:last, kernel.ARM_OUT_DISTRIBUTION : kernel.ARM_OUT_DISTRIBUTION + 36
+        ]
         reply["distribution"] = distribution.reshape(-1, 6).tolist()
     return reply
 

@@ -1,0 +1,106 @@
+"""This checkout against a git revision, in two worker processes fed the same cases in turns.
+
+The baseline is checked out with ``git worktree`` into a temporary directory (removed after);
+each side runs in its own subprocess, so each imports its own code. Cases go to the two workers
+in alternating order, round after round, so load hits both alike; each case's figure is the
+median over rounds of a side's per-round figure.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+
+WORKER_PRELUDE = r"""
+import json, sys, time
+sys.path.insert(0, sys.argv[1])
+try:  # the layout since the one solve path
+    from allocsvc.codec.dispatch import handle_payload
+    from allocsvc.codec.operations import OperationContext
+except ImportError:  # earlier revisions
+    from allocsvc.dispatch import handle_payload
+    from allocsvc.operations import OperationContext
+with open(sys.argv[2], encoding="utf-8") as handle:
+    cases = json.load(handle)
+repeat = int(sys.argv[3])
+"""
+"""What every worker starts with: `handle_payload`, `OperationContext`, `cases`, `repeat`."""
+
+
+def compare(
+    worker: str, cases: dict[str, object], baseline: str, repeat: int, rounds: int
+) -> dict[str, tuple[float, float]]:
+    """Run `worker` (a script after `WORKER_PRELUDE` that answers each case name read from stdin
+    with one JSON number) on both sides; {case: (this checkout, baseline)}."""
+    with tempfile.TemporaryDirectory() as directory:
+        tree = Path(directory) / "baseline"
+        cases_file = Path(directory) / "cases.json"
+        cases_file.write_text(json.dumps(cases), encoding="utf-8")
+        subprocess.run(
+            ["git", "worktree", "add", "--detach", str(tree), baseline],
+            cwd=REPO,
+            check=True,
+            capture_output=True,
+        )
+        try:
+            workers = {
+                side: subprocess.Popen(
+                    [
+                        sys.executable,
+                        "-c",
+                        WORKER_PRELUDE + worker,
+                        str(root),
+                        str(cases_file),
+                        str(repeat),
+                    ],
+                    stdin=subprocess.PIPE,
+                    stdout=subprocess.PIPE,
+                    text=True,
+                )
+                for side, root in (("this", REPO), ("baseline", tree))
+            }
+            figures: dict[tuple[str, str], list[float]] = {}
+            for round_index in range(rounds):
+                for name in cases:
+                    order = ("this", "baseline") if round_index % 2 else ("baseline", "this")
+                    for side in order:
+                        process = workers[side]
+                        assert process.stdin is not None and process.stdout is not None
+                        process.stdin.write(name + "\n")
+                        process.stdin.flush()
+                        figures.setdefault((name, side), []).append(
+                            float(process.stdout.readline())
+                        )
+                print(f"round {round_index + 1}/{rounds} done", file=sys.stderr)
+            for process in workers.values():
+                assert process.stdin is not None
+                process.stdin.close()
+                process.wait()
+        finally:
+            subprocess.run(
+                ["git", "worktree", "remove", "--force", str(tree)], cwd=REPO, check=False
+            )
+    return {
+        name: (
+            statistics.median(figures[(name, "this")]),
+            statistics.median(figures[(name, "baseline")]),
+        )
+        for name in cases
+    }
+
+
+def print_table(rows: dict[str, tuple[float, float]], unit: str, names: Sequence[str]) -> None:
+    """One line per case: this checkout, the baseline and their ratio."""
+    width = max(len(name) for name in names)
+    this_unit, base_unit = f"this [{unit}]", f"baseline [{unit}]"
+    print(f"{'case':<{width}} {this_unit:>14} {base_unit:>18} {'ratio':>7}")
+    for name in names:
+        this, base = rows[name]
+        print(f"{name:<{width}} {this:>14.1f} {base:>18.1f} {this / base:>7.2f}")

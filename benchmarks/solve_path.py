@@ -1,0 +1,83 @@
+"""The one solve path against an earlier revision: lone requests of every form and JSON Lines.
+
+In-process, through `handle_payload` (parse, validate, solve, reply, dump) and the CLI's JSON
+Lines loop, n = 2; this checkout and the baseline run in two subprocesses fed the same cases in
+turns (`allocsvc_bench.side_by_side`). Cases: the diagonal, weight and full-matrix cost forms,
+a commanded internal wrench, D asked for, a slack box limit (closed-form fast path), the
+diagonal and matrix forms cross-checked (the service's default for a lone request), and 20 000
+JSON Lines (figure: µs per line).
+
+    python benchmarks/solve_path.py [--baseline REV] [--repeat 300] [--rounds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from allocsvc_bench import problems
+from allocsvc_bench.side_by_side import compare, print_table
+
+WORKER = r"""
+import io
+try:
+    from allocsvc.cli.batch import run_lines
+except ImportError:
+    from allocsvc.cli.batch import _run_lines as run_lines
+off = OperationContext(single=True, cross_check_single=False)
+on = OperationContext(single=True, cross_check_single=True)
+lines = [json.dumps(line).encode() for line in cases["JSON Lines, per line"]]
+for line in sys.stdin:
+    name = line.strip()
+    if name == "JSON Lines, per line":
+        run_lines("solve", lines[:500], off, io.BytesIO())
+        start = time.perf_counter()
+        run_lines("solve", lines, off, io.BytesIO())
+        print(json.dumps((time.perf_counter() - start) / len(lines) * 1e6), flush=True)
+        continue
+    payload = json.dumps(cases[name]["request"]).encode()
+    context = on if cases[name]["cross_check"] else off
+    for _ in range(max(5, repeat // 10)):
+        handle_payload("solve", payload, context)
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        outcome = handle_payload("solve", payload, context)
+        times.append(time.perf_counter() - start)
+    assert outcome.ok and b'"optimal"' in outcome.body, outcome.body[:300]
+    times.sort()
+    print(json.dumps(times[len(times) // 2] * 1e6), flush=True)
+"""
+
+
+def cases() -> dict[str, Any]:
+    """The cases, built from the benchmark's seeded requests."""
+    from allocsvc_bench.io_rows import lone_request_forms
+
+    forms = lone_request_forms()
+    out: dict[str, Any] = {name: {"request": r, "cross_check": False} for name, r in forms.items()}
+    slack = problems.solve_request(2, seed=8, index=0)
+    for arm in slack["arms"]:
+        arm["limits"] = {"force_max": [1e4, 1e4, 1e4]}
+    out["slack box"] = {"request": slack, "cross_check": False}
+    out["diagonal, cross-check on"] = {"request": forms["diagonal"], "cross_check": True}
+    out["matrix, cross-check on"] = {"request": forms["matrix"], "cross_check": True}
+    out["JSON Lines, per line"] = [
+        problems.solve_request(2, seed=4, index=i) for i in range(20_000)
+    ]
+    return out
+
+
+def main(baseline: str, repeat: int, rounds: int) -> None:
+    """Print one row per case: this checkout, the baseline, and the ratio [µs]."""
+    chosen = cases()
+    print_table(compare(WORKER, chosen, baseline, repeat, rounds), "µs", list(chosen))
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--baseline", default="641e428", help="git revision to compare with")
+    parser.add_argument("--repeat", type=int, default=300)
+    parser.add_argument("--rounds", type=int, default=5)
+    arguments = parser.parse_args()
+    main(arguments.baseline, arguments.repeat, arguments.rounds)
