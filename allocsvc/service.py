@@ -236,8 +236,8 @@ class Service:
         Log each request payload (its first `PAYLOAD_LOG_BYTES`) on `PAYLOAD_LOG` at INFO; off by
         default, since requests describe the robot's task.
     warm_up
-        Load the solve fast lane's kernel in the background at `start` (≈ 0.6 s; ≈ 6 s the
-        first time on a machine); requests before it is ready take the reference path. `stop`
+        Load the request kernel in the background at `start` (≈ 0.6 s; ≈ 17 s the first
+        time on a machine); until it is ready the same kernel runs interpreted. `stop`
         waits for it. Off for a service that answers one request and exits (``allocsvc demo``).
     """
 

@@ -33,7 +33,8 @@ size of lever arms, so it measures the geometry and the cost ratios, not the cho
 """
 
 RELATIVE_RESIDUAL_THRESHOLD = 1e-9
-"""max|B·φ − h| / max(1, max|h|) above which the answer is flagged as inaccurate."""
+"""max|B·φ − h| / max|h| (1 when h = 0; no absolute floor) above which the answer is flagged as
+inaccurate; the kernel refines while max|B·φ − h| exceeds it times max(max|h|, max|φ|)."""
 
 REFINEMENT_STEPS = 2
 """Iterative-refinement steps applied when the first residual is too large."""

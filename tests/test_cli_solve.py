@@ -165,3 +165,23 @@ def test_json_lines_chunks_meet_the_kernel_once(monkeypatch: pytest.MonkeyPatch)
     assert code == 2
     assert kernel_calls == [1499]
     assert len(sink.getvalue().splitlines()) == 1500
+
+
+def test_json_lines_keep_the_nesting_cap_for_every_operation() -> None:
+    """A line nests like a payload: too deep is too_large, whichever the operation."""
+    import io
+
+    from allocsvc.cli.batch import run_lines
+    from allocsvc.codec.caps import Caps
+    from allocsvc.codec.operations import OperationContext
+
+    deep = b'{"x":' + b"[" * 40 + b"]" * 40 + b"}"
+    for operation in ("decompose", "solve", "motion"):
+        sink = io.BytesIO()
+        run_lines(operation, [deep], OperationContext(single=True), sink)
+        assert json.loads(sink.getvalue())["error"]["code"] == "too_large", operation
+    # A cap below what a valid request nests: every line is walked.
+    sink = io.BytesIO()
+    shallow = OperationContext(single=True, caps=Caps(max_depth=4))
+    run_lines("solve", [json.dumps(BOX).encode()], shallow, sink)
+    assert json.loads(sink.getvalue())["error"]["code"] == "too_large"

@@ -453,3 +453,67 @@ def test_a_number_beyond_float64_fails_its_own_item_only() -> None:
     assert body[1]["error"]["code"] == "invalid_request" and body[1]["error"]["index"] == 1
     assert body[0]["status"] == body[2]["status"] == "optimal"
     assert body[0]["arms"] == body[2]["arms"]
+
+
+def test_refused_items_keep_no_traceback_alive() -> None:
+    """A kept traceback would hold the whole payload in a cycle (the GC is paused for large
+    payloads): the errors a batch returns carry none."""
+    bad = _with(BASE, "/load/pose/orientation", [0.0, 0.0, 0.0, 2.0])
+    results = solve_codec.solve_items([copy.deepcopy(BASE), bad, "not an object"], False, 64)
+    errors = [r for r in results if isinstance(r, Exception)]
+    assert len(errors) == 2 and all(e.__traceback__ is None for e in errors)
+
+
+def test_a_huge_quaternion_is_invalid_not_internal() -> None:
+    ok, body = reply(_with(BASE, "/load/pose/orientation", [1e200, 0.0, 0.0, 0.0]))
+    assert not ok and body["error"]["code"] == "invalid_request"
+    assert body["error"]["path"] == "/load/pose/orientation" and "inf" in body["error"]["message"]
+
+
+def test_a_cost_spanning_many_decades_in_a_rotated_frame_is_not_called_non_positive() -> None:
+    """W = Q C⁻¹ Qᵀ comes from the cost's own factor: no false 'entry must be > 0'."""
+    request = {
+        "load": {},
+        "required_wrench": {"force": [1.0, 2.0, 3.0], "torque": [0.1, 0.2, 0.3]},
+        "arms": [
+            {
+                "name": "a",
+                "grapple": {
+                    "orientation": (
+                        np.array([0.3, 0.5, -0.2, 0.8]) / np.linalg.norm([0.3, 0.5, -0.2, 0.8])
+                    ).tolist()
+                },
+                "cost": {"diagonal": [1e-9, 1e-9, 1e9, 1.0, 1.0, 1.0]},
+                "cost_frame": "grapple",
+            }
+        ],
+    }
+    ok, body = reply(request)
+    if ok:  # one arm: φ = B⁻¹ h whatever the cost
+        got = np.array(body["arms"][0]["force"] + body["arms"][0]["torque"])
+        assert np.allclose(got, [1.0, 2.0, 3.0, 0.1, 0.2, 0.3], atol=1e-6)
+    else:
+        assert body["error"]["path"] == "/arms", body
+
+
+def test_a_late_request_that_is_also_invalid_gets_its_refusal() -> None:
+    request = _with(BASE, "/load/pose/orientation", [0.0, 0.0, 0.0, 2.0])
+    request["options"] = {"deadline_ms": 500}
+    outcome = handle_parsed("solve", request, SERVICE.received(-10.0))
+    body = json.loads(outcome.body)
+    assert body["error"]["code"] == "invalid_request"
+    assert body["error"]["path"] == "/load/pose/orientation"
+
+
+def test_arms_as_a_tuple_still_meet_the_arm_cap() -> None:
+    from allocsvc.codec.caps import Caps
+
+    request = copy.deepcopy(BASE)
+    request["arms"] = tuple(request["arms"])
+    outcome = handle_parsed("solve", request, OperationContext(caps=Caps(max_arms=1)))
+    assert json.loads(outcome.body)["error"]["code"] == "too_large"
+
+
+def test_an_id_beyond_64_bits_is_not_echoed_and_does_not_break_the_reply() -> None:
+    outcome = handle_parsed("solve", {**copy.deepcopy(BASE), "id": 2**64}, SERVICE)
+    assert outcome.ok and "id" not in json.loads(outcome.body)

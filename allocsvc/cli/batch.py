@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 EXIT_OK, EXIT_FAILED, EXIT_PARTIAL = 0, 1, 2
 
 LINES_PER_CHUNK = 4096
-"""JSON Lines are parsed and offered to the fast lane this many at a time."""
+"""JSON Lines are parsed and solved this many at a time (one kernel call per chunk)."""
 
 _BLANK = object()
 """Stands for a blank line (no output line)."""

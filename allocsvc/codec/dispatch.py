@@ -131,13 +131,11 @@ def handle_parsed(
 
     `check_depth` False skips the nesting walk when the caller knows the text cannot nest
     deeper than the cap (fewer opening brackets than `Caps.max_depth`). Items a batch
-    operation answers are schema-valid, hence at most `BATCH_ITEM_MAX_DEPTH` deep: only the
-    items it refuses are walked.
+    operation answers are schema-valid, hence at most `BATCH_ITEM_MAX_DEPTH` deep: when the cap
+    is above that, only the items it refuses are walked.
     """
-    max_depth = context.caps.max_depth
-    bounded = BATCH_ITEM_MAX_DEPTH.get(operation)
-    walk_refused = check_depth and bounded is not None and max_depth > bounded
-    if check_depth and not walk_refused and _depth_exceeds(data, max_depth):
+    walk_refused = check_depth and _walks_refused_only(operation, context)
+    if check_depth and not walk_refused and _depth_exceeds(data, context.caps.max_depth):
         return _too_deep(context)
     if isinstance(data, list):
         if len(data) > context.caps.max_batch:
@@ -145,42 +143,50 @@ def handle_parsed(
             return Outcome(False, dump_json(error.to_wire()))
         with paused_gc(len(data) >= GC_PAUSE_MIN_ITEMS):
             return _handle_batch(operation, data, replace(context, single=False), walk_refused)
-    return handle_lone(operation, [data], context, walk_refused)[0]
+    if operation not in BATCH_OPERATIONS:
+        try:
+            return Outcome(True, dump_json(run_item(operation, data, context)))
+        except AllocError as error:
+            return Outcome(False, dump_json(error.to_wire()))
+    return _lone_requests(operation, [data], context, walk_refused)[0]
 
 
-def handle_lone(
-    operation: str, items: list[Any], context: OperationContext, walk_refused: bool = True
-) -> list[Outcome]:
-    """Each of `items` as a lone request (JSON Lines: one per line), batch operations in one pass.
-
-    An item that is itself a list is a batch of its own (`handle_parsed`).
-    """
-    batched = BATCH_OPERATIONS.get(operation)
-    if batched is None:
-        return [_lone_item(operation, item, context) for item in items]
-    lone = [index for index, item in enumerate(items) if not isinstance(item, list)]
-    results = _run_batch(operation, [items[index] for index in lone], context)
+def handle_lone(operation: str, items: list[Any], context: OperationContext) -> list[Outcome]:
+    """Each of `items` as a lone payload of its own (JSON Lines: one per line), a batch
+    operation's items in one pass; an item that is a list is a batch of its own."""
+    if not _walks_refused_only(operation, context):
+        return [handle_parsed(operation, item, context) for item in items]
     outcomes: list[Outcome | None] = [None] * len(items)
-    for index, result in zip(lone, results, strict=True):
-        if not isinstance(result, AllocError):
-            outcomes[index] = Outcome(True, dump_json(result))
-        elif walk_refused and _depth_exceeds(items[index], context.caps.max_depth):
-            outcomes[index] = _too_deep(context)
-        else:
-            outcomes[index] = Outcome(False, dump_json(result.to_wire()))
+    lone = [index for index, item in enumerate(items) if not isinstance(item, list)]
+    answered = _lone_requests(operation, [items[index] for index in lone], context, True)
+    for index, outcome in zip(lone, answered, strict=True):
+        outcomes[index] = outcome
     return [
         outcome if outcome is not None else handle_parsed(operation, items[index], context)
         for index, outcome in enumerate(outcomes)
     ]
 
 
-def _lone_item(operation: str, item: Any, context: OperationContext) -> Outcome:
-    if isinstance(item, list):
-        return handle_parsed(operation, item, context)
-    try:
-        return Outcome(True, dump_json(run_item(operation, item, context)))
-    except AllocError as error:
-        return Outcome(False, dump_json(error.to_wire()))
+def _walks_refused_only(operation: str, context: OperationContext) -> bool:
+    """True if only the items `operation` refuses need the nesting walk (see `handle_parsed`)."""
+    bounded = BATCH_ITEM_MAX_DEPTH.get(operation)
+    return bounded is not None and context.caps.max_depth > bounded
+
+
+def _lone_requests(
+    operation: str, items: list[Any], context: OperationContext, walk_refused: bool
+) -> list[Outcome]:
+    """Lone requests of a batch operation, answered in one pass; a refused one that nests too
+    deeply is ``too_large`` (when `walk_refused`)."""
+    outcomes = []
+    for item, result in zip(items, _run_batch(operation, items, context), strict=True):
+        if not isinstance(result, AllocError):
+            outcomes.append(Outcome(True, dump_json(result)))
+        elif walk_refused and _depth_exceeds(item, context.caps.max_depth):
+            outcomes.append(_too_deep(context))
+        else:
+            outcomes.append(Outcome(False, dump_json(result.to_wire())))
+    return outcomes
 
 
 def _run_batch(
@@ -192,6 +198,7 @@ def _run_batch(
     try:
         return BATCH_OPERATIONS[operation](items, context)
     except AllocError as error:
+        error.__traceback__ = None  # no frame (and payload) kept alive through the error
         return [error] * len(items)
     except Exception as exc:
         LOG.exception("internal error in %s", operation)

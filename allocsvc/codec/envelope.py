@@ -27,12 +27,19 @@ def check_envelope(request: Any) -> None:
 
 
 def request_id(request: Any) -> Any:
-    """The request's ``id`` if it is a string or an integer, else None (it is never guessed)."""
+    """The request's ``id`` if it is a string or an integer JSON can carry back (64 bits),
+    else None (it is never guessed)."""
     if isinstance(request, dict):
         value = request.get("id")
-        if isinstance(value, str) or (isinstance(value, int) and not isinstance(value, bool)):
+        if isinstance(value, str):
+            return value
+        if isinstance(value, int) and not isinstance(value, bool) and _ID_MIN <= value <= _ID_MAX:
             return value
     return None
+
+
+_ID_MIN, _ID_MAX = -(2**63), 2**64 - 1
+"""The integers the reply encoder writes (orjson: signed or unsigned 64-bit)."""
 
 
 def envelope(request: dict[str, Any]) -> dict[str, Any]:

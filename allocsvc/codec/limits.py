@@ -25,7 +25,10 @@ BOUND_FIELDS = ("force_min", "force_max", "torque_min", "torque_max")
 def _number(value: Any, path: str, what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InvalidRequest(f"{what} must be a number", path)
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond float64 (a library caller's)
+        number = math.inf
     if not math.isfinite(number):
         raise InvalidRequest(f"{what} must be finite", path)
     return number

@@ -132,6 +132,7 @@ def solve_items(
         `time.monotonic()` at receipt [s], for ``options.deadline_ms``.
     """
     results: list[dict[str, Any] | AllocError | None] = [None] * len(items)
+    late: dict[int, AllocError] = {}
     decoded: list[DecodedRequest] = []
     values: list[Any] = []  # every load row, then every arm row
     arm_values: list[Any] = []
@@ -139,10 +140,14 @@ def solve_items(
     for index, item in enumerate(items):
         try:
             entry, load_row, arm_rows = decode_request(index, item, default_cross_check, max_arms)
-            _check_deadline(item, received_at, "before solving")
         except Exception as error:  # noqa: BLE001 - every item gets an answer
             results[index] = _as_alloc_error(error)
             continue
+        try:
+            _check_deadline(item, received_at, "before solving")
+        except SolverFailed as error:
+            # Late, but a request the kernel refuses gets its refusal: it was never answerable.
+            late[index] = _as_alloc_error(error)
         decoded.append(entry)
         values += load_row
         arm_values += arm_rows
@@ -164,6 +169,8 @@ def solve_items(
         solved = _Solved(arms, arm_out, summary)
         for position, entry in enumerate(decoded):
             try:
+                if entry.item_index in late and _refused(solved, position) is None:
+                    raise late[entry.item_index]
                 reply = _answer(entry, solved, position, arm_start[position])
                 _check_deadline(entry.raw, received_at, "while solving")
                 results[entry.item_index] = reply
@@ -199,7 +206,13 @@ _LONE_STARTS = {n: np.array([0, n], dtype=np.int64) for n in range(1, 17)}
 
 
 def _as_alloc_error(error: BaseException) -> AllocError:
+    """The error to send for `error`, without its traceback.
+
+    A kept traceback holds the frame of `solve_items`, and so the whole payload, in a
+    reference cycle that only the cyclic collector frees — which is paused for large payloads.
+    """
     if isinstance(error, AllocError):
+        error.__traceback__ = None
         return error
     if isinstance(error, RecursionError):
         return TooLarge("request nests too deeply")
@@ -219,7 +232,7 @@ def decode_request(
     """
     check_envelope(item)
     arms = item.get("arms")
-    if isinstance(arms, list) and len(arms) > max_arms:
+    if isinstance(arms, (list, tuple)) and len(arms) > max_arms:
         raise TooLarge(f"{len(arms)} arms exceed the cap of {max_arms}", "/arms")
     _validate_solve(item)
     options = _decode_options(item.get("options") or _EMPTY, default_cross_check)
@@ -372,6 +385,12 @@ class _Solved:
         self.summary = summary
         self.wrench_rows = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6].tolist()
         self.summary_rows = summary[:, : kernel.OUT_STATUS + 1].tolist()
+
+
+def _refused(solved: _Solved, position: int) -> int | None:
+    """The kernel's refusal code for request `position`, None if it solved it."""
+    status = int(solved.summary_rows[position][kernel.OUT_STATUS])
+    return None if status == kernel.SOLVED else status
 
 
 def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -> dict[str, Any]:
@@ -554,7 +573,7 @@ def _cost_error(kind: str, path: str, finite: bool) -> InvalidRequest:
 
 
 def _not_unit(quaternion: Any, path: str) -> InvalidRequest:
-    norm = math.sqrt(sum(float(value) ** 2 for value in quaternion))
+    norm = math.sqrt(sum(float(value) * float(value) for value in quaternion))  # inf, not raise
     return InvalidRequest(
         f"quaternion [x, y, z, w] must have unit norm (|q| = {norm:.9g}, "
         f"tolerance {QUATERNION_NORM_TOLERANCE:g})",

@@ -173,6 +173,20 @@ def symmetric_is_spd(a: Array, size: int, symmetry: float, lower: Array) -> bool
     return cholesky(a, size, lower)
 
 
+def rotate_blocks(r: Array, source: Array, out: Array, start: int) -> None:
+    """out[start:start + 36] = Q S Qᵀ row-major, Q = blkdiag(R, R): a 6 × 6 [force; torque]
+    matrix stated in a frame with rotation R, in task axes."""
+    for bi in range(2):
+        for bj in range(2):
+            for i in range(3):
+                for j in range(3):
+                    v = 0.0
+                    for p in range(3):
+                        for q in range(3):
+                            v += r[i, p] * source[3 * bi + p, 3 * bj + q] * r[j, q]
+                    out[start + 6 * (3 * bi + i) + 3 * bj + j] = v
+
+
 def apply_grasp(lever: Array, wrench: Array, out: Array) -> None:
     """out = B_i φ_i: the wrench φ_i at the grapple seen at the CoM, [f; r × f + t] (6)."""
     x, y, z = lever[0], lever[1], lever[2]
@@ -277,7 +291,6 @@ def solve_requests(
     y = np.empty(6)
     column = np.empty(6)
     seen = np.empty(6)
-    com = np.empty(3)
     for k in range(loads.shape[0]):
         row = loads[k]
         first, last = arm_start[k], arm_start[k + 1]
@@ -340,16 +353,17 @@ def solve_requests(
                         rc[i, j] = rl[i, j]
                     else:
                         rc[i, j] = 1.0 if i == j else 0.0
-            # C in task axes: Q C Qᵀ with Q = blkdiag(R, R), 3×3 block by block.
-            for bi in range(2):
-                for bj in range(2):
-                    for i in range(3):
-                        for j in range(3):
-                            v = 0.0
-                            for p in range(3):
-                                for q in range(3):
-                                    v += rc[i, p] * cost[3 * bi + p, 3 * bj + q] * rc[j, q]
-                            arm_out[a, ARM_OUT_COST + 6 * (3 * bi + i) + 3 * bj + j] = v
+            # C and W = C⁻¹ in task axes: Q C Qᵀ and Q C⁻¹ Qᵀ with Q = blkdiag(R, R). W comes
+            # from the factor in the cost's own frame: no second factorisation, which a cost
+            # spanning many decades could fail after the rotation.
+            for c in range(6):
+                for j in range(6):
+                    column[j] = 1.0 if j == c else 0.0
+                cholesky_solve(cost_lower, 6, column, column)
+                for j in range(6):
+                    weight[j, c] = column[j]
+            rotate_blocks(rc, cost, arm_out[a], ARM_OUT_COST)
+            rotate_blocks(rc, weight, arm_out[a], ARM_OUT_DISTRIBUTION)
         if refused:
             continue
         # h (eq. 6) unless given.
@@ -365,40 +379,33 @@ def solve_requests(
         if not finite:
             refuse(summary, k, REQUIRED_WRENCH_OVERFLOW, -1, -1)
             continue
-        for i in range(3):
-            com[i] = (
-                row[LOAD_POSITION + i]
-                + rl[i, 0] * row[LOAD_COM]
-                + rl[i, 1] * row[LOAD_COM + 1]
-                + rl[i, 2] * row[LOAD_COM + 2]
-            )
         # M = Σ B_i W_i B_iᵀ, W_i = C_i⁻¹ in task axes; X_i = W_i B_iᵀ parked in the D_i slot.
         for i in range(6):
             for j in range(6):
                 m[i, j] = 0.0
         for a in range(first, last):
             lever = arm_out[a, ARM_OUT_LEVER : ARM_OUT_LEVER + 3]
+            # r_i − r_c = R_L (p_G − c): the difference in load coordinates first, so a load far
+            # from the task origin loses no digits of its lever arms.
             for i in range(3):
                 lever[i] = (
-                    row[LOAD_POSITION + i]
-                    + rl[i, 0] * arms[a, ARM_POSITION]
-                    + rl[i, 1] * arms[a, ARM_POSITION + 1]
-                    + rl[i, 2] * arms[a, ARM_POSITION + 2]
-                    - com[i]
+                    rl[i, 0] * (arms[a, ARM_POSITION] - row[LOAD_COM])
+                    + rl[i, 1] * (arms[a, ARM_POSITION + 1] - row[LOAD_COM + 1])
+                    + rl[i, 2] * (arms[a, ARM_POSITION + 2] - row[LOAD_COM + 2])
                 )
             for i in range(6):
                 for j in range(6):
-                    cost[i, j] = arm_out[a, ARM_OUT_COST + 6 * i + j]
-            if not cholesky(cost, 6, cost_lower):
-                refuse(summary, k, COST_NOT_SPD, a - first, ARM_COST)
-                refused = True
-                break
+                    weight[i, j] = arm_out[a, ARM_OUT_DISTRIBUTION + 6 * i + j]
             # Column c of X_i = W_i (B_iᵀ e_c); then M += B_i X_i column by column.
             for c in range(6):
                 for j in range(6):
                     y[j] = 1.0 if j == c else 0.0
-                apply_grasp_transpose(lever, y, column)
-                cholesky_solve(cost_lower, 6, column, column)
+                apply_grasp_transpose(lever, y, seen)
+                for i in range(6):
+                    v = 0.0
+                    for j in range(6):
+                        v += weight[i, j] * seen[j]
+                    column[i] = v
                 for j in range(6):
                     arm_out[a, ARM_OUT_DISTRIBUTION + 6 * j + c] = column[j]
                 apply_grasp(lever, column, seen)
@@ -549,6 +556,7 @@ def solve_requests(
 
 HELPERS = (
     "rotation_of_quaternion",
+    "rotate_blocks",
     "cholesky",
     "cholesky_solve",
     "symmetric_is_spd",

@@ -1,7 +1,7 @@
 """Whole solve requests as float rows, solved in one pass: the kernel every solve request uses.
 
 The codec (`allocsvc.codec.solve`) packs the numbers of many requests at once — one load row
-per request, one arm row per arm, the layouts in `allocsvc.kernels._request_arithmetic` — and
+per request, one arm row per arm, the layouts in `allocsvc.kernels.request_rows` — and
 this module runs, per request: the checks a request must pass (finite numbers, unit
 quaternions, mass > 0, SPD inertia and costs), h (eq. 6), the grapples and the costs in task
 axes (weight, diagonal or full matrix, stated in the task, load or grapple frame), M = Σ B_i
@@ -20,6 +20,7 @@ order), so a one-shot CLI call or a service that has just started never waits fo
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 import types
@@ -37,6 +38,8 @@ from ..tolerances import (
 from . import request_rows as arithmetic
 from .batched import HAVE_NUMBA
 
+LOG = logging.getLogger("allocsvc")
+
 Array = NDArray[np.float64]
 Kernel = Callable[..., None]
 
@@ -53,6 +56,7 @@ PARAMETERS.flags.writeable = False
 
 _compiled: Kernel | None = None
 _ready = threading.Event()
+_failed = threading.Event()
 _compiling = threading.Lock()
 
 
@@ -79,12 +83,17 @@ def warm_up() -> float:
     if not HAVE_NUMBA:
         return 0.0
     with _compiling:
-        if not _ready.is_set():
-            kernel = _compile()
-            loads, arms, arm_start = _trivial_request()
-            _run(kernel, loads, arms, arm_start)
-            _compiled = kernel
-            _ready.set()
+        if not _ready.is_set() and not _failed.is_set():
+            try:
+                kernel = _compile()
+                loads, arms, arm_start = _trivial_request()
+                _run(kernel, loads, arms, arm_start)
+            except Exception:  # a broken numba install: the interpreted kernel answers
+                LOG.exception("compiling the request kernel failed; the interpreted one serves")
+                _failed.set()
+            else:
+                _compiled = kernel
+                _ready.set()
     return time.perf_counter() - start
 
 
@@ -94,7 +103,7 @@ def start_warm_up() -> threading.Thread | None:
     Join the thread before the process exits: interpreter shutdown in the middle of a compile
     is not safe.
     """
-    if not HAVE_NUMBA or _ready.is_set() or _compiling.locked():
+    if not HAVE_NUMBA or _ready.is_set() or _failed.is_set() or _compiling.locked():
         return None
     thread = threading.Thread(target=warm_up, name="allocsvc-warm-up", daemon=True)
     thread.start()
@@ -133,11 +142,11 @@ def solve_packed(
     """
     if compiled is None:
         compiled = _ready.is_set() or loads.shape[0] >= COMPILE_MIN_REQUESTS
-    if compiled and HAVE_NUMBA:
+    if compiled and HAVE_NUMBA and not _failed.is_set():
         if not _ready.is_set():
             warm_up()
-        assert _compiled is not None
-        return _run(_compiled, loads, arms, arm_start)
+        if _compiled is not None:
+            return _run(_compiled, loads, arms, arm_start)
     with np.errstate(all="ignore"):  # overflow is a status code, as in the compiled kernel
         return _run(arithmetic.solve_requests, loads, arms, arm_start)
 
