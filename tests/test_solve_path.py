@@ -208,6 +208,14 @@ def _with(request: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
 BASE = random_request(np.random.default_rng(3), 2, "weight", "grapple")
 
 
+def _asymmetric(scale: float, asymmetry: float) -> np.ndarray:
+    """A zero matrix but for one off-diagonal pair that differs by `asymmetry` (added to a
+    scale·I cost: relative asymmetry asymmetry / scale)."""
+    extra = np.zeros((6, 6))
+    extra[0, 1] = asymmetry
+    return extra
+
+
 def test_h_zero_gives_phi_zero() -> None:
     request = copy.deepcopy(BASE)
     request["required_wrench"] = {"force": [0, 0, 0], "torque": [0, 0, 0]}
@@ -259,6 +267,18 @@ REFUSALS = {
     "cost matrix not symmetric": (
         "/arms/0/cost",
         {"matrix": (np.eye(6) + np.triu(np.ones((6, 6)), 1)).tolist()},
+        "invalid_request",
+        "/arms/0/cost/matrix",
+    ),
+    "cost matrix singular (positive semidefinite only)": (
+        "/arms/1/cost",
+        {"matrix": np.diag([1.0, 2, 3, 4, 5, 0]).tolist()},
+        "invalid_request",
+        "/arms/1/cost/matrix",
+    ),
+    "small cost matrix, asymmetric beyond round-off": (
+        "/arms/0/cost",
+        {"matrix": (1e-3 * np.eye(6) + _asymmetric(1e-3, 1e-11)).tolist()},
         "invalid_request",
         "/arms/0/cost/matrix",
     ),
@@ -517,3 +537,27 @@ def test_arms_as_a_tuple_still_meet_the_arm_cap() -> None:
 def test_an_id_beyond_64_bits_is_not_echoed_and_does_not_break_the_reply() -> None:
     outcome = handle_parsed("solve", {**copy.deepcopy(BASE), "id": 2**64}, SERVICE)
     assert outcome.ok and "id" not in json.loads(outcome.body)
+
+
+def test_round_off_asymmetry_of_a_large_cost_matrix_is_accepted(kernel_kind: str) -> None:
+    """Symmetry is judged relative to the matrix's size: 1e-7 on a 1e3 matrix is round-off."""
+    request = _with(
+        BASE, "/arms/0/cost", {"matrix": (1e3 * np.eye(6) + _asymmetric(1e3, 1e-7)).tolist()}
+    )
+    ok, body = reply(request)
+    assert ok, body
+    assert_reply_equals_oracle(request, body)
+
+
+def test_nearly_unit_quaternions_are_normalised_as_the_oracle_does(kernel_kind: str) -> None:
+    """Quaternions within the tolerance but not exactly unit (|q| = 1 + 5e-7): the rotation
+    is that of q/|q|, as the oracle computes it, to 1e-9 — not q itself (an error of 1e-6)."""
+    for request in requests_of_every_form(11)[::3]:
+        near = copy.deepcopy(request)
+        poses = [near["load"].get("pose")] + [arm["grapple"] for arm in near["arms"]]
+        for pose in poses:
+            if pose is not None and "orientation" in pose:
+                pose["orientation"] = (np.asarray(pose["orientation"]) * (1 + 5e-7)).tolist()
+        ok, body = reply(near)
+        assert ok, body
+        assert_reply_equals_oracle(near, body)

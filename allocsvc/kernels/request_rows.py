@@ -117,7 +117,8 @@ def rotation_of_quaternion(q: Array, start: int, tolerance: float, out: Array) -
 
 
 def cholesky(a: Array, size: int, lower: Array) -> bool:
-    """L with L Lᵀ = a[:size, :size] into `lower`; False if a pivot is not > 0 (not SPD)."""
+    """L with L Lᵀ = a[:size, :size] into `lower`'s lower triangle (its upper triangle is left
+    as it was and never read); False if a pivot is not > 0 (not SPD)."""
     for j in range(size):
         pivot = a[j, j]
         for p in range(j):
@@ -130,8 +131,6 @@ def cholesky(a: Array, size: int, lower: Array) -> bool:
             for p in range(j):
                 v -= lower[i, p] * lower[j, p]
             lower[i, j] = v / lower[j, j]
-        for i in range(j):
-            lower[i, j] = 0.0
     return True
 
 
