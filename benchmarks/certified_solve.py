@@ -27,18 +27,7 @@ from allocsvc_bench.side_by_side import REPO, compare, print_table
 WORKER = r"""
 context = OperationContext(single=True, cross_check_single=True)
 for line in sys.stdin:
-    name = line.strip()
-    payload = json.dumps(cases[name]).encode()
-    for _ in range(max(5, repeat // 10)):
-        handle_payload("solve", payload, context)
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        outcome = handle_payload("solve", payload, context)
-        times.append(time.perf_counter() - start)
-    assert outcome.ok and b'"optimal"' in outcome.body, outcome.body[:300]
-    times.sort()
-    print(json.dumps(times[len(times) // 2] * 1e6), flush=True)
+    print(json.dumps(median_solve_us(cases[line.strip()], context)), flush=True)
 """
 
 

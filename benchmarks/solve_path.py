@@ -35,18 +35,8 @@ for line in sys.stdin:
         run_lines("solve", lines, off, io.BytesIO())
         print(json.dumps((time.perf_counter() - start) / len(lines) * 1e6), flush=True)
         continue
-    payload = json.dumps(cases[name]["request"]).encode()
     context = on if cases[name]["cross_check"] else off
-    for _ in range(max(5, repeat // 10)):
-        handle_payload("solve", payload, context)
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        outcome = handle_payload("solve", payload, context)
-        times.append(time.perf_counter() - start)
-    assert outcome.ok and b'"optimal"' in outcome.body, outcome.body[:300]
-    times.sort()
-    print(json.dumps(times[len(times) // 2] * 1e6), flush=True)
+    print(json.dumps(median_solve_us(cases[name]["request"], context)), flush=True)
 """
 
 

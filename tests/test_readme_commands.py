@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import os
-import queue
 import re
 import shlex
 import shutil
@@ -27,13 +26,13 @@ import signal
 import socket
 import subprocess
 import sys
-import threading
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import pytest
+
+from .stderr_lines import StderrLines
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -169,38 +168,8 @@ class Service:
             stderr=subprocess.PIPE,
             start_new_session=True,
         )
-        self.lines: list[str] = []
-        self._queue: queue.Queue[str | None] = queue.Queue()
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-        self._wait_ready()
-
-    def _read(self) -> None:
-        assert self.process.stderr is not None
-        for raw in self.process.stderr:
-            line = raw.decode(errors="replace")
-            self.lines.append(line)
-            self._queue.put(line)
-        self._queue.put(None)
-
-    def _wait_ready(self) -> None:
-        deadline = time.monotonic() + READY_TIMEOUT
-        while True:
-            try:
-                line = self._queue.get(timeout=max(0.01, deadline - time.monotonic()))
-            except queue.Empty:
-                self.process.kill()
-                raise AssertionError(
-                    f"{self.command.text!r}: no readiness line in {READY_TIMEOUT} s"
-                ) from None
-            if line is None:
-                self.process.wait(10)
-                raise AssertionError(
-                    f"{self.command.text!r} exited ({self.process.returncode}) before ready:\n"
-                    + "".join(self.lines)
-                )
-            if line.startswith("allocsvc: serving"):
-                return
+        self.stderr = StderrLines(self.process)
+        self.stderr.wait_for("allocsvc: serving", READY_TIMEOUT, repr(command.text))
 
     def stop(self) -> tuple[int, bytes]:
         """SIGTERM; the exit code and what it wrote on stdout."""
@@ -214,7 +183,7 @@ class Service:
             raise AssertionError(
                 f"{self.command.text!r} did not stop in {STOP_TIMEOUT} s"
             ) from None
-        self._reader.join(10)
+        self.stderr.join()
         assert self.process.stdout is not None
         return code, self.process.stdout.read()
 

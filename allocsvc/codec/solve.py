@@ -108,7 +108,12 @@ class DecodedRequest(NamedTuple):
     cost_kinds: tuple[str, ...]
     options: SolveOptions
     given_h: bool
-    needs_solver: bool
+    has_limits: bool
+
+    @property
+    def needs_solver(self) -> bool:
+        """Limits, or ``method: qp``: the answer comes from `allocsvc.allocation.allocate`."""
+        return self.has_limits or self.options.method == "qp"
 
 
 def solve_items(
@@ -276,7 +281,7 @@ def decode_request(
         cost_kinds=tuple(kinds),
         options=options,
         given_h=given_h,
-        needs_solver=has_limits or options.method == "qp",
+        has_limits=has_limits,
     )
     return entry, load_row, arm_rows
 
@@ -421,7 +426,7 @@ def _problem(
 ) -> AllocationProblem:
     """The `AllocationProblem` of a request, from the kernel's arrays (task axes)."""
     limits = None
-    if any(arm.get("limits") for arm in entry.raw["arms"]):
+    if entry.has_limits:
         from .limits import decode_arm_limits
 
         rotation_load = summary_row[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9]
@@ -489,7 +494,7 @@ def _closed_form_reply(
     )
     if check is not None:
         reply["cross_check"] = encode_cross_check(check)
-    reply["warnings"] = encode_warnings(diagnostics) if diagnostics else []
+    reply["warnings"] = encode_warnings(diagnostics)
     if options.return_distribution:
         distribution = solved.arm_out[
             first:last, kernel.ARM_OUT_DISTRIBUTION : kernel.ARM_OUT_DISTRIBUTION + 36

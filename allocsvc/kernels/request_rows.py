@@ -444,10 +444,7 @@ def solve_requests(
         # cond(A) ≤ (max Gershgorin row sum) · ‖L⁻¹‖_F², since ‖A⁻¹‖₂ ≤ ‖L⁻¹‖_F².
         frobenius = 0.0
         for c in range(6):
-            for i in range(6):
-                if i < c:
-                    inverse_lower[i, c] = 0.0
-                    continue
+            for i in range(c, 6):  # L⁻¹ is lower triangular: rows from c on
                 v = 1.0 if i == c else 0.0
                 for p in range(c, i):
                     v -= lower[i, p] * inverse_lower[p, c]

@@ -110,11 +110,6 @@ def start_warm_up() -> threading.Thread | None:
     return thread
 
 
-def compiled_ready() -> bool:
-    """True once the compiled kernel is loaded in this process (never blocks)."""
-    return _ready.is_set()
-
-
 def solve_packed(
     loads: Array, arms: Array, arm_start: NDArray[np.int64], *, compiled: bool | None = None
 ) -> tuple[Array, Array]:

@@ -24,14 +24,32 @@ sys.path.insert(0, sys.argv[1])
 try:  # the layout since the one solve path
     from allocsvc.codec.dispatch import handle_payload
     from allocsvc.codec.operations import OperationContext
+    from allocsvc.kernels.requests import warm_up
 except ImportError:  # earlier revisions
     from allocsvc.dispatch import handle_payload
     from allocsvc.operations import OperationContext
+    from allocsvc.core.packed import warm_up
+warm_up()  # as a service does at start: no case meets a kernel still loading
 with open(sys.argv[2], encoding="utf-8") as handle:
     cases = json.load(handle)
 repeat = int(sys.argv[3])
+
+
+def median_solve_us(request, context):  # median time of one solve request [µs], warmed up
+    payload = json.dumps(request).encode()
+    for _ in range(max(5, repeat // 10)):
+        handle_payload("solve", payload, context)
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        outcome = handle_payload("solve", payload, context)
+        times.append(time.perf_counter() - start)
+    assert outcome.ok and b'"optimal"' in outcome.body, outcome.body[:300]
+    times.sort()
+    return times[len(times) // 2] * 1e6
 """
-"""What every worker starts with: `handle_payload`, `OperationContext`, `cases`, `repeat`."""
+"""What every worker starts with: `handle_payload`, `OperationContext`, `cases`, `repeat` and
+`median_solve_us(request, context)`."""
 
 
 def compare(

@@ -8,12 +8,10 @@ its stdout empty (logs go to stderr only).
 from __future__ import annotations
 
 import os
-import queue
 import signal
 import socket
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -22,6 +20,8 @@ from typing import Any
 import pytest
 
 from allocsvc.client import Client
+
+from ..stderr_lines import StderrLines
 
 REPO = Path(__file__).resolve().parents[2]
 READY_TIMEOUT = 90.0
@@ -89,35 +89,10 @@ class RunningService:
             env=subprocess_env(),
             cwd=REPO,
         )
-        self.lines: list[str] = []
-        self._queue: queue.Queue[str | None] = queue.Queue()
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-        self.ready_line = self._wait_ready()
+        self.stderr = StderrLines(self.process)
+        self.lines = self.stderr.lines
+        self.ready_line = self.stderr.wait_for("allocsvc: serving", READY_TIMEOUT, "service")
         self.instance_id = self.ready_line.rsplit("(instance ", 1)[1].rstrip(")\n ")
-
-    def _read(self) -> None:
-        assert self.process.stderr is not None
-        for raw in self.process.stderr:
-            line = raw.decode(errors="replace")
-            self.lines.append(line)
-            self._queue.put(line)
-        self._queue.put(None)
-
-    def _wait_ready(self) -> str:
-        deadline = time.monotonic() + READY_TIMEOUT
-        while True:
-            try:
-                line = self._queue.get(timeout=max(0.01, deadline - time.monotonic()))
-            except queue.Empty:
-                self.process.kill()
-                raise AssertionError(
-                    f"no readiness line in {READY_TIMEOUT} s: {self.lines}"
-                ) from None
-            if line is None:
-                raise AssertionError(f"service exited before ready: {''.join(self.lines)}")
-            if line.startswith("allocsvc: serving"):
-                return line
 
     def wait_for_line(self, text: str, timeout: float = 60.0) -> str:
         """Wait until a stderr line containing `text` has been printed; return it."""
@@ -143,7 +118,7 @@ class RunningService:
             self.process.kill()
             self.process.wait(10)
             raise AssertionError(f"service did not stop within {timeout} s") from None
-        self._reader.join(10)
+        self.stderr.join()
         return code
 
     def stdout(self) -> bytes:
