@@ -195,3 +195,12 @@ def scale_invariance_tolerance(method: str) -> float:
     if method == "closed_form":
         return CLOSED_FORM_SCALE_TOLERANCE
     return 2.0 * limits_cross_check_tolerance(method)
+
+
+GRASP_MISMATCH_POSITION_THRESHOLD = 1e-3
+"""[m] A robot's held frame (base · FK(q) · frame) farther than this from where the grasp puts
+it (L · G_i · frame_in_grapple) earns a ``grasp_mismatch`` warning: a millimetre is above any
+URDF's kinematic round-off and below what a hand can be off and still hold a rigid grasp."""
+
+GRASP_MISMATCH_ANGLE_THRESHOLD = 1e-2
+"""[rad] The rotational counterpart of `GRASP_MISMATCH_POSITION_THRESHOLD` (≈ 0.57°)."""

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import AllocError, OutOfRange, TooLarge
+from ..robots.models import MAX_URDF_BYTES, registry_models
 from ..solvers import available_solvers, default_cross_check_solver
 from ..version import __version__
 from .caps import Caps
@@ -124,7 +125,9 @@ def info_operation(item: Any, context: OperationContext) -> dict[str, Any]:
                 "max_arms": context.caps.max_arms,
                 "max_batch": context.caps.max_batch,
                 "max_depth": context.caps.max_depth,
+                "max_urdf_bytes": MAX_URDF_BYTES,
             },
+            "robots": [robot.describe() for robot in registry_models()],
         }
     )
     reply.update(context.info)

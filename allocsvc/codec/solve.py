@@ -109,6 +109,8 @@ class DecodedRequest(NamedTuple):
     options: SolveOptions
     given_h: bool
     has_limits: bool
+    robots: tuple[Any, ...] | None = None
+    """Per arm its `allocsvc.robots.ArmRobot` or None; None when no arm has a robot."""
 
     @property
     def needs_solver(self) -> bool:
@@ -272,6 +274,12 @@ def decode_request(
         arm_rows.append(_FRAME_CODES[arm.get("cost_frame", "task")])
         arm_rows.extend(_ZERO6 if internal is None else internal[6 * arm_index : 6 * arm_index + 6])
         has_limits = has_limits or bool(arm.get("limits"))
+    robots = None
+    if any("robot" in arm for arm in arms):
+        from .robot import decode_arm_robots, enforces_effort
+
+        robots = decode_arm_robots(arms)
+        has_limits = has_limits or enforces_effort(robots)
     given_h = "required_wrench" in item
     load_row = _load_row(item, given_h, internal is not None, options.return_distribution)
     entry = DecodedRequest(
@@ -282,6 +290,7 @@ def decode_request(
         options=options,
         given_h=given_h,
         has_limits=has_limits,
+        robots=robots,
     )
     return entry, load_row, arm_rows
 
@@ -406,25 +415,48 @@ def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -
     if summary[kernel.OUT_STATUS] != kernel.SOLVED:
         raise refusal(entry, solved.arms[first:last], solved.summary[position])
     try:
+        robots = None
+        if entry.robots is not None:
+            robots = _robot_arms(entry, solved.arm_out[first:last], solved.summary[position])
         if entry.needs_solver:
             summary_row = solved.summary[position]
             h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
             problem = _problem(
-                entry, solved.arms[first:last], solved.arm_out[first:last], h, summary_row
+                entry, solved.arms[first:last], solved.arm_out[first:last], h, summary_row, robots
             )
             allocation = allocate(problem, entry.options)
             if allocation.status == "infeasible" and entry.options.strict:
                 raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
-            return encode_solve(entry.raw, entry.names, allocation)
-        return _closed_form_reply(entry, solved, position, first, last)
+            reply = encode_solve(entry.raw, entry.names, allocation)
+        else:
+            reply = _closed_form_reply(entry, solved, position, first, last)
+        if robots is not None:
+            robots.annotate(reply, entry.names)
+        return reply
     except OutOfRange as error:
         raise locate_out_of_range(error, entry.given_h) from None
 
 
+def _robot_arms(entry: DecodedRequest, arm_out: Array, summary_row: Array) -> Any:
+    """The request's `allocsvc.codec.robot.RobotArms` (its robots' torque maps)."""
+    from .robot import RobotArms, grapple_poses_in_task, request_gravity
+
+    rotations = arm_out[:, _GRAPPLE_ROTATION].reshape(-1, 3, 3)
+    rotation_load = summary_row[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9]
+    grapples = grapple_poses_in_task(entry.raw, rotations, rotation_load.reshape(3, 3))
+    return RobotArms(entry.robots or (), grapples, request_gravity(entry.raw))
+
+
 def _problem(
-    entry: DecodedRequest, arms: Array, arm_out: Array, h: Array, summary_row: Array
+    entry: DecodedRequest,
+    arms: Array,
+    arm_out: Array,
+    h: Array,
+    summary_row: Array,
+    robots: Any = None,
 ) -> AllocationProblem:
-    """The `AllocationProblem` of a request, from the kernel's arrays (task axes)."""
+    """The `AllocationProblem` of a request, from the kernel's arrays (task axes); with
+    `robots` (`allocsvc.codec.robot.RobotArms`) their effort limits join the limits."""
     limits = None
     if entry.has_limits:
         from .limits import decode_arm_limits
@@ -441,6 +473,8 @@ def _problem(
             )
             for index, arm in enumerate(entry.raw["arms"])
         )
+    if robots is not None and entry.has_limits:
+        limits = robots.with_effort_limits(limits)
     internal = entry.raw.get("internal_wrench")
     return AllocationProblem(
         grasp_blocks=grasp_blocks(
@@ -721,4 +755,5 @@ def problem_of(request: dict[str, Any]) -> tuple[AllocationProblem, SolveOptions
     if int(summary[0, kernel.OUT_STATUS]) != kernel.SOLVED:
         raise refusal(entry, arms, summary[0])
     h = summary[0, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
-    return _problem(entry, arms, arm_out, h, summary[0]), entry.options
+    robots = None if entry.robots is None else _robot_arms(entry, arm_out, summary[0])
+    return _problem(entry, arms, arm_out, h, summary[0], robots), entry.options

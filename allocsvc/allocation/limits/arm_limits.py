@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import InvalidRequest
+from .effort import EffortLimits
 
 Array = NDArray[np.float64]
 
@@ -128,6 +129,8 @@ class ArmLimits:
         ‖t‖ ≤ torque_norm_max [N m], > 0; None for none.
     friction
         The contact model, or None for a rigid grasp.
+    effort
+        The joint effort limits of the arm's robot (rows on φ_i), or None.
 
     Raises
     ------
@@ -146,6 +149,7 @@ class ArmLimits:
     force_norm_max: float | None = None
     torque_norm_max: float | None = None
     friction: FrictionLimits | None = None
+    effort: EffortLimits | None = None
 
     def __post_init__(self) -> None:
         """Normalise the bounds (None components → ±inf) and check them."""
@@ -192,6 +196,7 @@ class ArmLimits:
             and self.force_norm_max is None
             and self.torque_norm_max is None
             and self.friction is None
+            and self.effort is None
         )
 
     @property
@@ -218,4 +223,6 @@ class ArmLimits:
         for bound in (self.force_min, self.force_max, self.torque_min, self.torque_max):
             parts.append(b"-" if bound is None else bound.tobytes())
         parts.append(repr((self.force_norm_max, self.torque_norm_max, self.friction)).encode())
+        if self.effort is not None:
+            parts.append(self.effort.fingerprint())
         return b"|".join(parts)

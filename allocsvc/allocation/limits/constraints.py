@@ -19,6 +19,8 @@ torsion             ±zᵀ t ≤ γ zᵀ f                              linear, 
 friction_cone       ‖(xᵀ f, yᵀ f)‖ ≤ μ zᵀ f                      SOC
 force_norm_max      ‖f‖ ≤ F                                     SOC
 torque_norm_max     ‖t‖ ≤ T                                     SOC
+effort:<joint>:max  A_j φ_i ≤ limit_j − τ₀_j (normalised)        linear (`effort`)
+effort:<joint>:min  −A_j φ_i ≤ limit_j + τ₀_j (normalised)       linear
 ==================  ==========================================  ======================
 
 with θ_j = 2πj/k and c = cos(π/k) for the inscribed pyramid (its vertices lie on the cone, so
@@ -36,6 +38,7 @@ from numpy.typing import NDArray
 
 from ...solvers.quadratic_program import SecondOrderCone
 from .arm_limits import AXES, ArmLimits, FrictionLimits
+from .effort import EffortLimits
 
 Array = NDArray[np.float64]
 
@@ -227,6 +230,11 @@ class _Builder:
         if limits.torque_norm_max is not None:
             self.cone(arm, np.eye(3), 3, None, limits.torque_norm_max, "torque_norm_max")
 
+    def effort(self, arm: int, effort: EffortLimits) -> None:
+        rows, rhs, names = effort.rows()
+        for row, bound, name in zip(rows, rhs, names, strict=True):
+            self.row(arm, row[:3], row[3:], float(bound), name)
+
     def build(self) -> LimitConstraints:
         g_matrix = np.array(self.rows) if self.rows else np.zeros((0, self.size))
         return LimitConstraints(
@@ -255,4 +263,6 @@ def limit_constraints(limits: Sequence[ArmLimits | None]) -> LimitConstraints:
         if arm_limits.friction is not None:
             builder.friction(arm, arm_limits.friction, arm_limits.rotation_grapple_to_task)
         builder.norms(arm, arm_limits)
+        if arm_limits.effort is not None:
+            builder.effort(arm, arm_limits.effort)
     return builder.build()

@@ -1,0 +1,66 @@
+"""Joint effort limits as linear rows on an arm's wrench.
+
+A robot's joint torques are affine in the wrench φ_i its hand applies to the load:
+τ = τ₀ + A φ_i (`allocsvc.robots.torque_map`). The bound −limit ≤ τ ≤ limit is then two rows
+per joint with a finite limit,
+
+    A_j φ_i ≤ limit_j − τ₀_j       (``effort:<joint>:max``)
+    −A_j φ_i ≤ limit_j + τ₀_j      (``effort:<joint>:min``)
+
+each divided by ‖A_j‖, so that a row's slack is in newtons like the other limits' and the
+tolerances mean the same. A joint the hand's wrench cannot move (A_j = 0, a gripper finger,
+say) gives no row: nothing the allocation chooses changes its torque.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class EffortLimits:
+    """|τ_j| ≤ limit_j with τ = bias + matrix · φ_i (φ_i in task axes, at the grapple origin).
+
+    Attributes
+    ----------
+    bias
+        τ₀ (nv) [N m or N].
+    matrix
+        A (nv × 6) [m or 1].
+    limit
+        Bounds (nv), +inf for an unbounded joint [N m or N].
+    joint_names
+        One per velocity coordinate: the rows' labels name them.
+    """
+
+    bias: Array
+    matrix: Array
+    limit: Array
+    joint_names: tuple[str, ...]
+
+    def rows(self) -> tuple[Array, Array, tuple[str, ...]]:
+        """(rows on φ_i (m × 6), right-hand sides (m), names): the normalised rows above."""
+        norms = np.linalg.norm(self.matrix, axis=1)
+        keep = np.flatnonzero(np.isfinite(self.limit) & (norms > 0.0))
+        scale = norms[keep]
+        upper = self.matrix[keep] / scale[:, None]
+        rows = np.concatenate([upper, -upper])
+        rhs = np.concatenate(
+            [
+                (self.limit[keep] - self.bias[keep]) / scale,
+                (self.limit[keep] + self.bias[keep]) / scale,
+            ]
+        )
+        names = tuple(f"effort:{self.joint_names[j]}:max" for j in keep) + tuple(
+            f"effort:{self.joint_names[j]}:min" for j in keep
+        )
+        return rows, rhs, names
+
+    def fingerprint(self) -> bytes:
+        """Bytes that identify these limits exactly (a cache key component)."""
+        return b"|".join((self.bias.tobytes(), self.matrix.tobytes(), self.limit.tobytes()))

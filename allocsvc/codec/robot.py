@@ -1,0 +1,219 @@
+"""An arm's ``robot`` object → `ArmRobot`; joint torques, effort ratios and ``grasp_mismatch``
+warnings into the reply.
+
+The robot of an arm is optional (solve, motion, plan). Decoding checks what the schema cannot:
+a known model or a URDF that parses, a frame the model has, vector lengths nq / nv, unit
+quaternions, unit (cos, sin) pairs of continuous joints. Errors point into
+``/arms/<i>/robot``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ..allocation.limits.arm_limits import ArmLimits
+from ..allocation.limits.effort import EffortLimits
+from ..errors import AllocError, InvalidRequest
+from ..robots import ArmRobot, TorqueMap, effort_ratio, named_model, pose_error, urdf_model
+from ..tolerances import (
+    GRASP_MISMATCH_ANGLE_THRESHOLD,
+    GRASP_MISMATCH_POSITION_THRESHOLD,
+    QUATERNION_NORM_TOLERANCE,
+)
+from .geometry import decode_pose, vector
+
+Array = NDArray[np.float64]
+
+
+def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
+    """The `ArmRobot` of one arm's (schema-valid) ``robot`` object at JSON pointer `path`.
+
+    Raises
+    ------
+    AllocError
+        ``invalid_request`` (or ``too_large`` for an oversized URDF) with a pointer below
+        `path`.
+    """
+    try:
+        robot = named_model(obj["model"]) if "model" in obj else urdf_model(obj["urdf"])
+    except AllocError as error:
+        raise error.at(path) from None
+    frame = obj.get("frame", robot.default_frame)
+    if frame is None:
+        raise InvalidRequest("a robot given as urdf needs a frame", path + "/frame")
+    try:
+        frame_id = robot.frame_id(frame)
+    except AllocError as error:
+        raise error.at(path) from None
+    q = vector(obj["q"], path + "/q", robot.nq)
+    if robot.nq != robot.nv and not pin.isNormalized(robot.model, q, QUATERNION_NORM_TOLERANCE):
+        raise InvalidRequest(
+            "the (cos, sin) pairs of continuous joints must have unit norm", path + "/q"
+        )
+    zero = np.zeros(robot.nv)
+    dq = vector(obj["dq"], path + "/dq", robot.nv) if "dq" in obj else zero
+    ddq = vector(obj["ddq"], path + "/ddq", robot.nv) if "ddq" in obj else zero
+    limit = robot.effort_limit
+    if obj.get("effort_limit") is not None:
+        limit = _effort_override(obj["effort_limit"], robot.nv, path + "/effort_limit")
+    return ArmRobot(
+        robot=robot,
+        frame=frame,
+        frame_id=frame_id,
+        frame_in_grapple=decode_pose(obj.get("frame_in_grapple"), path + "/frame_in_grapple"),
+        base_in_task=decode_pose(obj.get("base"), path + "/base"),
+        q=q,
+        dq=dq,
+        ddq=ddq,
+        effort_limit=limit,
+        enforce_effort_limit=bool(obj.get("enforce_effort_limit", True)),
+    )
+
+
+def _effort_override(values: Sequence[Any], nv: int, path: str) -> Array:
+    if len(values) != nv:
+        raise InvalidRequest(f"must be an array of {nv} numbers or nulls", path)
+    limit = np.empty(nv)
+    for j, value in enumerate(values):
+        number = math.inf if value is None else float(value)
+        if math.isnan(number) or number <= 0.0:
+            raise InvalidRequest("effort limits must be numbers > 0 or null", f"{path}/{j}")
+        limit[j] = number
+    return limit
+
+
+def decode_arm_robots(arms: Sequence[dict[str, Any]]) -> tuple[ArmRobot | None, ...] | None:
+    """Each arm's robot (None for an arm without), or None when no arm has one."""
+    if not any("robot" in arm for arm in arms):
+        return None
+    return tuple(
+        None if "robot" not in arm else decode_robot(arm["robot"], f"/arms/{index}/robot")
+        for index, arm in enumerate(arms)
+    )
+
+
+def enforces_effort(robots: Sequence[ArmRobot | None] | None) -> bool:
+    """True if some arm's effort limits constrain the allocation."""
+    return robots is not None and any(
+        r is not None and r.enforce_effort_limit and r.has_effort_limit for r in robots
+    )
+
+
+def grapple_poses_in_task(
+    raw: dict[str, Any], grapple_rotations_in_task: Array, rotation_load_to_task: Array
+) -> list[pin.SE3]:
+    """G_i in the task frame: origin p_L + R_L p_G, axes from the request kernel (n × 3 × 3)."""
+    pose = raw["load"].get("pose") or {}
+    load_position = np.asarray(pose.get("position", (0.0, 0.0, 0.0)), dtype=float)
+    return [
+        pin.SE3(
+            np.asarray(rotation, dtype=float),
+            load_position
+            + rotation_load_to_task @ np.asarray(arm["grapple"].get("position", (0, 0, 0)), float),
+        )
+        for arm, rotation in zip(raw["arms"], grapple_rotations_in_task, strict=True)
+    ]
+
+
+def request_gravity(raw: dict[str, Any]) -> Array:
+    """The request's gravity, task axes [m/s²]: it weighs on the robots even when
+    ``required_wrench`` replaces the load's dynamics."""
+    return np.asarray(raw.get("gravity", (0.0, 0.0, -9.81)), dtype=float)
+
+
+class RobotArms:
+    """The robots of one request with their torque maps (task-frame grapples known)."""
+
+    __slots__ = ("grapples", "maps", "robots")
+
+    def __init__(
+        self,
+        robots: Sequence[ArmRobot | None],
+        grapples: Sequence[pin.SE3],
+        gravity_in_task: Array,
+    ) -> None:
+        from ..robots import torque_map
+
+        self.robots = tuple(robots)
+        self.grapples = tuple(grapples)
+        self.maps: tuple[TorqueMap | None, ...] = tuple(
+            None if robot is None else torque_map(robot, grapple, gravity_in_task)
+            for robot, grapple in zip(robots, grapples, strict=True)
+        )
+
+    def with_effort_limits(
+        self, limits: Sequence[ArmLimits | None] | None
+    ) -> tuple[ArmLimits | None, ...]:
+        """`limits` (per arm, or None) with each enforcing robot's effort rows added."""
+        from dataclasses import replace
+
+        out: list[ArmLimits | None] = []
+        for index, (robot, torque) in enumerate(zip(self.robots, self.maps, strict=True)):
+            arm_limits = None if limits is None else limits[index]
+            if robot is not None and torque is not None and robot.enforce_effort_limit:
+                if robot.has_effort_limit:
+                    effort = EffortLimits(
+                        torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names
+                    )
+                    if arm_limits is None:
+                        arm_limits = ArmLimits(
+                            rotation_grapple_to_task=self.grapples[index].rotation, effort=effort
+                        )
+                    else:
+                        arm_limits = replace(arm_limits, effort=effort)
+            out.append(arm_limits)
+        return tuple(out)
+
+    def annotate(self, reply: dict[str, Any], names: Sequence[str]) -> None:
+        """Add ``joint_torques`` and ``effort_ratio`` to the reply's arms (when it has
+        wrenches) and ``grasp_mismatch`` / ``effort_limit_unreachable`` warnings."""
+        arms = reply.get("arms") or []
+        warnings = reply.setdefault("warnings", [])
+        for index, (robot, torque) in enumerate(zip(self.robots, self.maps, strict=True)):
+            if robot is None or torque is None:
+                continue
+            name = names[index]
+            expected = self.grapples[index] * robot.frame_in_grapple
+            error = pose_error(torque.hand_in_task, expected)
+            if (
+                error.position > GRASP_MISMATCH_POSITION_THRESHOLD
+                or error.angle > GRASP_MISMATCH_ANGLE_THRESHOLD
+            ):
+                warnings.append(
+                    {
+                        "code": "grasp_mismatch",
+                        "message": f"arm {name!r}: the robot's frame {robot.frame!r} is "
+                        f"{error.position:.6g} m and {error.angle:.6g} rad from where the grasp "
+                        "puts it",
+                        "arm": name,
+                        "position_error": error.position,
+                        "angle_error": error.angle,
+                    }
+                )
+            unreachable = [
+                robot.robot.joint_names[j]
+                for j in np.flatnonzero(
+                    (np.linalg.norm(torque.matrix, axis=1) == 0.0)
+                    & (np.abs(torque.bias) > robot.effort_limit)
+                )
+            ]
+            if unreachable:
+                warnings.append(
+                    {
+                        "code": "effort_limit_unreachable",
+                        "message": f"arm {name!r}: joints {', '.join(unreachable)} exceed "
+                        "their effort limit whatever the load's wrench (their own dynamics)",
+                        "arm": name,
+                    }
+                )
+            if index < len(arms):
+                phi = np.array([*arms[index]["force"], *arms[index]["torque"]], dtype=float)
+                tau = torque.torques(phi)
+                arms[index]["joint_torques"] = tau.tolist()
+                arms[index]["effort_ratio"] = effort_ratio(tau, robot.effort_limit)

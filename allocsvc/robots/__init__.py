@@ -1,0 +1,25 @@
+"""Robot models of the arms (Pinocchio): the registry, URDF text, joint torques, kinematics.
+
+A layer of its own between the model (`allocsvc.core`) and the kernels: it knows rigid bodies
+and joints, never JSON. Modules:
+
+- `models`: `RobotModel`, the named registry (example-robot-data) and URDF text, cached.
+- `arm_robot`: an arm's robot in a request and the affine map φ_i ↦ τ_i (RNEA, Jacobian).
+"""
+
+from .arm_robot import ArmRobot, PoseError, TorqueMap, effort_ratio, pose_error, torque_map
+from .models import REGISTRY, RobotModel, named_model, registry_models, urdf_model
+
+__all__ = [
+    "REGISTRY",
+    "ArmRobot",
+    "PoseError",
+    "RobotModel",
+    "TorqueMap",
+    "effort_ratio",
+    "named_model",
+    "pose_error",
+    "registry_models",
+    "torque_map",
+    "urdf_model",
+]

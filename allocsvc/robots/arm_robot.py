@@ -1,0 +1,164 @@
+"""An arm's robot in one request, and the joint torques the load's wrench costs it.
+
+Frames: the task frame R; the robot's root (Pinocchio's universe) frame ``base`` with pose
+``base_in_task`` in R; the model frame F that the hand holds (``frame``), rigidly at
+``frame_in_grapple`` in the grapple frame G_i. φ_i = [f_i; t_i] is the wrench the arm applies
+TO THE LOAD at the grapple origin r_i, task axes; the load applies −φ_i to the robot there.
+
+Joint torques (RNEA with the external wrench on the joint that carries F):
+
+    τ_i = RNEA(q, dq, ddq; g_base, f_ext = −φ_i at r_i) = τ₀ + A_i φ_i,
+    τ₀ = RNEA(q, dq, ddq; g_base),   A_i = J_iᵀ · diag(R_baseᵀ, R_baseᵀ),
+
+with J_i the Jacobian of the point r_i moving with that joint, [linear; angular] rows in base
+axes: J_i = [J_v − X(r_i − o_F)·J_ω; J_ω] from F's world-aligned Jacobian at its origin o_F.
+The arm's own weight is in τ₀ through g_base = R_baseᵀ g.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .models import RobotModel
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ArmRobot:
+    """The robot of one arm in one request.
+
+    Attributes
+    ----------
+    robot
+        The model.
+    frame
+        Name of the model frame F held at the grapple.
+    frame_id
+        Pinocchio's index of F.
+    frame_in_grapple
+        Pose of F in the grapple frame G_i.
+    base_in_task
+        Pose of the model's root frame in the task frame.
+    q, dq, ddq
+        Configuration (nq), velocity and acceleration (nv) [rad, m; per s; per s²].
+    effort_limit
+        |τ_j| bounds (nv) [N m or N], +inf for unbounded joints.
+    enforce_effort_limit
+        True: |τ_j| ≤ limit_j constrains the allocation.
+    """
+
+    robot: RobotModel
+    frame: str
+    frame_id: int
+    frame_in_grapple: pin.SE3
+    base_in_task: pin.SE3
+    q: Array
+    dq: Array
+    ddq: Array
+    effort_limit: Array
+    enforce_effort_limit: bool = True
+
+    @property
+    def has_effort_limit(self) -> bool:
+        """True if any joint has a finite effort limit."""
+        return bool(np.isfinite(self.effort_limit).any())
+
+
+@dataclass(frozen=True)
+class TorqueMap:
+    """τ = bias + matrix · φ for one arm: φ the arm's wrench on the load, task axes.
+
+    Attributes
+    ----------
+    bias
+        τ₀ (nv): the torques with no load — the robot's own dynamics and weight [N m or N].
+    matrix
+        A (nv × 6): the torques per unit of φ = [f [N]; t about the grapple origin [N m]].
+    hand_in_task
+        base · FK(q) · F: where the robot's held frame is [m, rotation].
+    """
+
+    bias: Array
+    matrix: Array
+    hand_in_task: pin.SE3
+
+    def torques(self, wrench_on_load: Array) -> Array:
+        """τ for the arm wrench φ_i = [f; t] (task axes, at the grapple origin)."""
+        return np.asarray(self.bias + self.matrix @ wrench_on_load, dtype=float)
+
+
+class _Workspace(threading.local):
+    """Per thread, a model copy (its gravity is set per request) and its data."""
+
+    def __init__(self) -> None:
+        self.by_key: dict[str, tuple[pin.Model, pin.Data]] = {}
+
+
+_WORKSPACE = _Workspace()
+
+
+def workspace(robot: RobotModel) -> tuple[pin.Model, pin.Data]:
+    """This thread's copy of `robot`'s model and a data for it (the shared model stays as
+    loaded: Pinocchio reads gravity from the model, and requests differ in gravity)."""
+    entry = _WORKSPACE.by_key.get(robot.key)
+    if entry is None or entry[0].nv != robot.nv:
+        model = pin.Model(robot.model)
+        entry = (model, model.createData())
+        _WORKSPACE.by_key[robot.key] = entry
+    return entry
+
+
+def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) -> TorqueMap:
+    """τ₀ and A_i of `arm` (module docstring), with the grapple frame G_i in the task frame.
+
+    Parameters
+    ----------
+    grapple_in_task
+        Pose of G_i in the task frame: its origin r_i is where φ_i acts.
+    gravity_in_task
+        g, task axes [m/s²].
+    """
+    model, data = workspace(arm.robot)
+    rotation_base = arm.base_in_task.rotation
+    model.gravity.linear = rotation_base.T @ np.asarray(gravity_in_task, dtype=float)
+    bias = pin.rnea(model, data, arm.q, arm.dq, arm.ddq).copy()
+    jacobian = pin.computeFrameJacobian(model, data, arm.q, arm.frame_id, pin.LOCAL_WORLD_ALIGNED)
+    frame_in_base = data.oMf[arm.frame_id]
+    point_in_base = arm.base_in_task.actInv(grapple_in_task.translation)
+    lever = point_in_base - frame_in_base.translation
+    linear = jacobian[:3] - pin.skew(lever) @ jacobian[3:]
+    matrix = np.empty((arm.robot.nv, 6))
+    matrix[:, :3] = linear.T @ rotation_base.T
+    matrix[:, 3:] = jacobian[3:].T @ rotation_base.T
+    return TorqueMap(bias, matrix, arm.base_in_task * frame_in_base)
+
+
+def effort_ratio(torques: Array, effort_limit: Array) -> float | None:
+    """max_j |τ_j| / limit_j over the joints with a finite limit; None if there is none."""
+    finite = np.isfinite(effort_limit)
+    if not finite.any():
+        return None
+    return float(np.max(np.abs(torques[finite]) / effort_limit[finite]))
+
+
+@dataclass(frozen=True)
+class PoseError:
+    """How far the robot's held frame is from where the grasp puts it."""
+
+    position: float
+    """‖p_FK − p_grasp‖ [m]."""
+    angle: float
+    """Angle of R_FKᵀ R_grasp [rad]."""
+
+
+def pose_error(hand_in_task: pin.SE3, expected_in_task: pin.SE3) -> PoseError:
+    """The distance between two poses (translation [m], rotation angle [rad])."""
+    position = float(np.linalg.norm(hand_in_task.translation - expected_in_task.translation))
+    relative = hand_in_task.rotation.T @ expected_in_task.rotation
+    return PoseError(position, float(np.linalg.norm(pin.log3(relative))))

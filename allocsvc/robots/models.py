@@ -1,0 +1,261 @@
+"""Robot models: the named registry (example-robot-data's URDFs) and URDF text from a request.
+
+A model is Pinocchio's kinematic and dynamic tree only — no geometry: the URDF's meshes are
+never opened. Named models come from the ``example-robot-data`` package installed beside
+allocsvc; a request's ``urdf`` text is parsed from the string itself (`pin.buildModelFromXML`,
+which reads no file), capped in size and kept in a bounded cache keyed by the text's SHA-256,
+so a control loop that sends the same URDF every tick parses it once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import math
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ..errors import InvalidRequest, TooLarge
+
+Array = NDArray[np.float64]
+
+MAX_URDF_BYTES = 1 << 20
+"""Largest URDF text a request may carry [bytes] (the registry's largest arm is ≈ 15 kB)."""
+
+URDF_CACHE_CAPACITY = 32
+"""Parsed URDF texts kept (least recently used out first)."""
+
+
+@dataclass(frozen=True)
+class RegistryEntry:
+    """Where a named model's URDF lives in example-robot-data, and the frame a hand holds."""
+
+    urdf: str
+    default_frame: str
+
+
+REGISTRY: dict[str, RegistryEntry] = {
+    "ur3": RegistryEntry("ur_description/urdf/ur3_robot.urdf", "tool0"),
+    "ur5": RegistryEntry("ur_description/urdf/ur5_robot.urdf", "tool0"),
+    "ur10": RegistryEntry("ur_description/urdf/ur10_robot.urdf", "tool0"),
+    "panda": RegistryEntry("panda_description/urdf/panda.urdf", "panda_hand_tcp"),
+    "kinova": RegistryEntry("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
+}
+"""The named models. example-robot-data 6.0.0 ships no KUKA iiwa, so there is none here."""
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """One robot's kinematic and dynamic model, with the limits its URDF states.
+
+    Attributes
+    ----------
+    name
+        The registry name, or ``urdf:<first 12 hex digits of the text's SHA-256>``.
+    model
+        Pinocchio's model (shared: never mutate it; `allocsvc.robots.workspace` gives each
+        thread its own copy to compute with).
+    default_frame
+        The frame a hand holds when a request names none (None for URDF text: then the request
+        must name one).
+    joint_names
+        One name per velocity coordinate (nv), in the model's order: a joint with several
+        velocity coordinates repeats its name with ``.0``, ``.1``… suffixes.
+    effort_limit
+        |τ_j| bound per velocity coordinate [N m or N]; +inf where the URDF states none (≤ 0).
+    velocity_limit
+        |dq_j| bound per velocity coordinate [rad/s or m/s]; +inf where none.
+    position_lower, position_upper
+        Bounds on the configuration of one-coordinate joints (nq entries, ±inf where none or
+        where the joint is unbounded, such as a continuous joint in cos/sin form) [rad or m].
+    key
+        Identifies the model in caches (the registry name or the text's full hash).
+    """
+
+    name: str
+    model: pin.Model
+    default_frame: str | None
+    joint_names: tuple[str, ...]
+    effort_limit: Array
+    velocity_limit: Array
+    position_lower: Array
+    position_upper: Array
+    key: str
+    _frame_ids: dict[str, int] = field(default_factory=dict, repr=False)
+
+    @property
+    def nq(self) -> int:
+        """Size of a configuration q."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Size of a velocity dq (and of τ)."""
+        return int(self.model.nv)
+
+    def frame_id(self, frame: str) -> int:
+        """Pinocchio's index of `frame`.
+
+        Raises
+        ------
+        InvalidRequest
+            The model has no such frame (path ``/frame``).
+        """
+        index = self._frame_ids.get(frame)
+        if index is None:
+            if not self.model.existFrame(frame):
+                raise InvalidRequest(f"model {self.name!r} has no frame {frame!r}", "/frame")
+            index = int(self.model.getFrameId(frame))
+            self._frame_ids[frame] = index
+        return index
+
+    def describe(self) -> dict[str, object]:
+        """What ``info`` lists of this model (limits ±inf as null)."""
+        return {
+            "name": self.name,
+            "nq": self.nq,
+            "nv": self.nv,
+            "joint_names": list(self.joint_names),
+            "default_frame": self.default_frame,
+            "effort_limit": [_finite_or_none(v) for v in self.effort_limit],
+            "velocity_limit": [_finite_or_none(v) for v in self.velocity_limit],
+        }
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def _limits(values: Array, size: int) -> Array:
+    """A URDF limit vector with +inf where it states none (Pinocchio reads none as 0 or huge)."""
+    array = np.array(values, dtype=float).reshape(size)
+    unbounded = ~np.isfinite(array) | (array <= 0.0) | (array >= 1e300)
+    array[unbounded] = math.inf
+    return array
+
+
+def robot_model(model: pin.Model, name: str, default_frame: str | None, key: str) -> RobotModel:
+    """Wrap a Pinocchio model: joint names per velocity coordinate and the URDF's limits."""
+    joint_names: list[str] = []
+    lower = np.full(model.nq, -math.inf)
+    upper = np.full(model.nq, math.inf)
+    for joint_id in range(1, model.njoints):
+        joint = model.joints[joint_id]
+        joint_name = str(model.names[joint_id])
+        if joint.nv == 1:
+            joint_names.append(joint_name)
+        else:
+            joint_names.extend(f"{joint_name}.{k}" for k in range(joint.nv))
+        if joint.nq == joint.nv == 1:  # cos/sin joints and free flyers have no scalar range
+            lower[joint.idx_q] = model.lowerPositionLimit[joint.idx_q]
+            upper[joint.idx_q] = model.upperPositionLimit[joint.idx_q]
+    lower[~np.isfinite(lower) | (lower <= -1e300)] = -math.inf
+    upper[~np.isfinite(upper) | (upper >= 1e300)] = math.inf
+    return RobotModel(
+        name=name,
+        model=model,
+        default_frame=default_frame,
+        joint_names=tuple(joint_names),
+        effort_limit=_limits(model.effortLimit, model.nv),
+        velocity_limit=_limits(model.velocityLimit, model.nv),
+        position_lower=lower,
+        position_upper=upper,
+        key=key,
+    )
+
+
+def robots_directory() -> Path:
+    """example-robot-data's ``robots`` folder in the installed package."""
+    distribution = importlib.metadata.distribution("example-robot-data")
+    return Path(str(distribution.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+
+
+_LOCK = threading.Lock()
+_NAMED: dict[str, RobotModel] = {}
+_URDF_CACHE: OrderedDict[str, RobotModel] = OrderedDict()
+
+
+def named_model(name: str) -> RobotModel:
+    """The registry's model `name`, loaded once per process.
+
+    Raises
+    ------
+    InvalidRequest
+        No model of that name (path ``/model``), or example-robot-data is not installed.
+    """
+    cached = _NAMED.get(name)
+    if cached is not None:
+        return cached
+    entry = REGISTRY.get(name)
+    if entry is None:
+        raise InvalidRequest(
+            f"unknown robot model {name!r}; known: {', '.join(sorted(REGISTRY))}", "/model"
+        )
+    try:
+        path = robots_directory() / entry.urdf
+    except importlib.metadata.PackageNotFoundError:
+        raise InvalidRequest(
+            "named robot models need the example-robot-data package", "/model"
+        ) from None
+    # Read the text and parse it from the string: the same route as a request's URDF.
+    model = _parse(path.read_text(encoding="utf-8"), "/model")
+    robot = robot_model(model, name, entry.default_frame, key=name)
+    with _LOCK:
+        return _NAMED.setdefault(name, robot)
+
+
+def urdf_model(text: str) -> RobotModel:
+    """The model of URDF `text` (kinematics and dynamics), cached by the text's SHA-256.
+
+    Raises
+    ------
+    TooLarge
+        The text exceeds `MAX_URDF_BYTES` (path ``/urdf``).
+    InvalidRequest
+        The text does not parse as a URDF (path ``/urdf``).
+    """
+    data = text.encode("utf-8")
+    if len(data) > MAX_URDF_BYTES:
+        raise TooLarge(f"urdf of {len(data)} bytes exceeds the cap of {MAX_URDF_BYTES}", "/urdf")
+    digest = hashlib.sha256(data).hexdigest()
+    with _LOCK:
+        cached = _URDF_CACHE.get(digest)
+        if cached is not None:
+            _URDF_CACHE.move_to_end(digest)
+            return cached
+    robot = robot_model(_parse(text, "/urdf"), f"urdf:{digest[:12]}", None, key=digest)
+    with _LOCK:
+        _URDF_CACHE[digest] = robot
+        while len(_URDF_CACHE) > URDF_CACHE_CAPACITY:
+            _URDF_CACHE.popitem(last=False)
+    return robot
+
+
+def _parse(text: str, path: str) -> pin.Model:
+    """Pinocchio's model of URDF text (no file, no mesh is opened); a fixed base."""
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as error:
+        first_line = str(error).strip().splitlines()[0] if str(error).strip() else "no detail"
+        raise InvalidRequest(f"urdf does not parse: {first_line}", path) from None
+    if model.nv == 0:
+        raise InvalidRequest("urdf has no movable joint", path)
+    return model
+
+
+def registry_models() -> list[RobotModel]:
+    """Every model of the registry that loads (all of them when example-robot-data is
+    installed), in name order."""
+    models = []
+    for name in sorted(REGISTRY):
+        try:
+            models.append(named_model(name))
+        except InvalidRequest:
+            continue
+    return models

@@ -1,0 +1,140 @@
+"""Requests with robot arms whose geometry agrees (FK(q) at the grapple), and the tests' oracle
+for joint torques: Pinocchio's ``rnea`` called with the external forces directly.
+
+The oracle shares nothing with `allocsvc.robots.arm_robot` but the URDF: it builds its own
+model from the file, puts gravity on that model in base axes and hands the load's wrench on the
+hand (−φ_i, at the grapple origin, task axes) to ``rnea`` as a spatial force in the local frame
+of the joint that carries the held frame.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from allocsvc.robots.models import REGISTRY, robots_directory
+
+Array = NDArray[np.float64]
+
+UR5_READY = (0.0, -1.2, 1.6, -1.9, -1.57, 0.0)
+"""A UR5 configuration with its tool pointing down, elbow up (a carrying posture) [rad]."""
+
+
+def pose_object(placement: pin.SE3) -> dict[str, list[float]]:
+    """A pin.SE3 as the wire's {position, orientation [x, y, z, w]}."""
+    quaternion = pin.Quaternion(placement.rotation)
+    return {
+        "position": placement.translation.tolist(),
+        "orientation": [quaternion.x, quaternion.y, quaternion.z, quaternion.w],
+    }
+
+
+def oracle_model(name: str) -> pin.Model:
+    """A fresh Pinocchio model of registry model `name`, from the URDF file."""
+    return pin.buildModelFromUrdf(str(robots_directory() / REGISTRY[name].urdf))
+
+
+def frame_in_base(name: str, q: Array, frame: str | None = None) -> pin.SE3:
+    """FK of the held frame (default: the registry's) in the model's root frame."""
+    model = oracle_model(name)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
+    return data.oMf[model.getFrameId(frame or REGISTRY[name].default_frame)].copy()
+
+
+def base_holding(
+    name: str, q: Array, grapple_in_task: pin.SE3, frame_in_grapple: pin.SE3 | None = None
+) -> pin.SE3:
+    """The base pose for which the robot at q holds its frame exactly where the grasp puts it."""
+    held = grapple_in_task * (frame_in_grapple or pin.SE3.Identity())
+    return held * frame_in_base(name, q).inverse()
+
+
+def two_ur5_box(
+    mass: float = 12.0,
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    half_width: float = 0.25,
+    q: tuple[float, ...] = UR5_READY,
+    load_position: tuple[float, float, float] = (0.0, 0.0, 0.8),
+    effort_limit: list[float | None] | None = None,
+    acceleration: tuple[float, ...] = (0.0, 0.0, 0.0),
+) -> dict[str, Any]:
+    """Two UR5s hold a box from either side (grapple z into the box... tool z down onto it).
+
+    The grapples sit at y = ±half_width in the load frame with their z axes pointing down;
+    each base is placed so that FK(q) of tool0 is exactly the grapple.
+    """
+    load = pin.SE3(np.eye(3), np.array(load_position, dtype=float))
+    arms = []
+    for name, side, yaw in (("left", 1.0, 0.0), ("right", -1.0, np.pi)):
+        grapple = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0.0, yaw), np.array([0, side * half_width, 0]))
+        base = base_holding("ur5", np.array(q), load * grapple)
+        robot: dict[str, Any] = {"model": "ur5", "q": list(q), "base": pose_object(base)}
+        if effort_limit is not None:
+            robot["effort_limit"] = effort_limit
+        arms.append({"name": name, "grapple": pose_object(grapple), "robot": robot})
+    return {
+        "load": {
+            "mass": mass,
+            "inertia": [[0.2, 0, 0], [0, 0.3, 0], [0, 0, 0.4]],
+            "com": list(com),
+            "pose": pose_object(load),
+            "acceleration": {"linear": list(acceleration), "angular": [0, 0, 0]},
+        },
+        "arms": arms,
+    }
+
+
+def rnea_with_fext(
+    name: str,
+    q: Array,
+    dq: Array,
+    ddq: Array,
+    base_in_task: pin.SE3,
+    gravity_in_task: Array,
+    grapple_origin_in_task: Array,
+    wrench_on_load: Array,
+    frame: str | None = None,
+) -> Array:
+    """τ by ``pin.rnea(model, data, q, dq, ddq, fext)``: the load's wrench on the hand is
+    −φ_i at the grapple origin (task axes), given to the joint that carries the held frame as
+    a spatial force in that joint's local frame."""
+    model = oracle_model(name)
+    data = model.createData()
+    model.gravity = pin.Motion(base_in_task.rotation.T @ np.asarray(gravity_in_task), np.zeros(3))
+    pin.forwardKinematics(model, data, q)
+    joint = model.frames[model.getFrameId(frame or REGISTRY[name].default_frame)].parentJoint
+    force_task = -np.asarray(wrench_on_load[:3], dtype=float)
+    torque_task = -np.asarray(wrench_on_load[3:], dtype=float)
+    # About the task origin, then into base axes and about the base origin, then into the joint.
+    at_task_origin = pin.Force(
+        force_task, torque_task + np.cross(grapple_origin_in_task, force_task)
+    )
+    in_base = base_in_task.actInv(at_task_origin)
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext[joint] = data.oMi[joint].actInv(in_base)
+    return np.asarray(pin.rnea(model, data, q, dq, ddq, fext), dtype=float).copy()
+
+
+def arm_pose(arm: dict[str, Any], key: str) -> pin.SE3:
+    """A pose field of a request arm (``grapple``) or of its robot (``base``) as pin.SE3."""
+    obj = arm["grapple"] if key == "grapple" else arm["robot"].get(key, {})
+    x, y, z, w = obj.get("orientation", (0, 0, 0, 1))
+    return pin.SE3(
+        pin.Quaternion(w, x, y, z).normalized().matrix(),
+        np.array(obj.get("position", (0, 0, 0)), dtype=float),
+    )
+
+
+def grapple_in_task(request: dict[str, Any], arm: dict[str, Any]) -> pin.SE3:
+    """L · G_i from the request's fields."""
+    load = request["load"].get("pose", {})
+    x, y, z, w = load.get("orientation", (0, 0, 0, 1))
+    placement = pin.SE3(
+        pin.Quaternion(w, x, y, z).normalized().matrix(),
+        np.array(load.get("position", (0, 0, 0)), dtype=float),
+    )
+    return placement * arm_pose(arm, "grapple")
