@@ -52,6 +52,9 @@ def _friction(obj: dict[str, Any], path: str) -> FrictionLimits:
     normal_max = obj.get("normal_max")
     torsion_mu = obj.get("torsion_mu")
     facets = obj.get("facets", 4)
+    patch = obj.get("patch") or {}
+    if obj.get("model") == "surface" and not patch:
+        raise InvalidRequest("a surface contact needs a patch", path + "/patch")
     if isinstance(facets, bool) or not isinstance(facets, int):
         if not (isinstance(facets, float) and facets.is_integer()):
             raise InvalidRequest("facets must be an integer >= 3", path + "/facets")
@@ -67,6 +70,11 @@ def _friction(obj: dict[str, Any], path: str) -> FrictionLimits:
             torsion_mu=None
             if torsion_mu is None
             else _number(torsion_mu, path + "/torsion_mu", "torsion_mu"),
+            **{
+                name: _number(patch[name], f"{path}/patch/{name}", name)
+                for name in ("half_length", "half_width")
+                if name in patch
+            },
         )
     except AllocError as error:
         if error.path is not None and error.path.startswith(path):

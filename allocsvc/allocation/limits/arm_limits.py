@@ -25,7 +25,7 @@ from .effort import EffortLimits
 Array = NDArray[np.float64]
 
 BoundFrame = Literal["grapple", "task", "load"]
-FrictionModel = Literal["cone", "pyramid", "pyramid_outer"]
+FrictionModel = Literal["cone", "pyramid", "pyramid_outer", "surface"]
 
 AXES = ("x", "y", "z")
 """Component suffixes of the bound names (``force_max.x`` …), along the bound frame's axes."""
@@ -47,11 +47,16 @@ class FrictionLimits:
         ``cone`` — the exact second-order cone; ``pyramid`` — the inscribed polyhedral pyramid
         with `facets` faces (it lies inside the cone, so the true cone always holds);
         ``pyramid_outer`` — the circumscribed pyramid (contains the cone; may exceed it by a
-        factor 1/cos(π/facets)).
+        factor 1/cos(π/facets));
+        ``surface`` — a rectangular pad (`half_length` × `half_width`) pressed onto the load: the
+        contact wrench cone of four corner point contacts with pyramid friction
+        (`allocsvc.allocation.limits.surface`), which also bounds the torque.
     facets
         Number of faces of a pyramid (≥ 3); ignored by the cone.
     torsion_mu
         Torsional friction γ ≥ 0 [m]: |τ_n| ≤ γ·f_n; None for no torsional limit.
+    half_length, half_width
+        The pad's half extents along x_G and y_G [m] (model ``surface`` only).
     """
 
     mu: float
@@ -60,6 +65,8 @@ class FrictionLimits:
     model: FrictionModel = "cone"
     facets: int = 4
     torsion_mu: float | None = None
+    half_length: float | None = None
+    half_width: float | None = None
 
     def __post_init__(self) -> None:
         """Reject values no contact can have (paths relative to the friction object)."""
@@ -76,8 +83,16 @@ class FrictionLimits:
                     f"({self.normal_min:g} N)",
                     "/normal_max",
                 )
-        if self.model not in ("cone", "pyramid", "pyramid_outer"):
-            raise InvalidRequest("model must be cone, pyramid or pyramid_outer", "/model")
+        if self.model not in ("cone", "pyramid", "pyramid_outer", "surface"):
+            raise InvalidRequest("model must be cone, pyramid, pyramid_outer or surface", "/model")
+        if self.model == "surface":
+            for name in ("half_length", "half_width"):
+                value = getattr(self, name)
+                if value is None or not (math.isfinite(value) and value >= 0.0):
+                    raise InvalidRequest(
+                        f"a surface contact needs patch.{name}, a finite number >= 0 [m]",
+                        f"/patch/{name}",
+                    )
         if int(self.facets) != self.facets or self.facets < 3:
             raise InvalidRequest("facets must be an integer >= 3", "/facets")
         if self.torsion_mu is not None and not (

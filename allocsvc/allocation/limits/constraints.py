@@ -19,6 +19,9 @@ torsion             ±zᵀ t ≤ γ zᵀ f                              linear, 
 friction_cone       ‖(xᵀ f, yᵀ f)‖ ≤ μ zᵀ f                      SOC
 force_norm_max      ‖f‖ ≤ F                                     SOC
 torque_norm_max     ‖t‖ ≤ T                                     SOC
+surface_friction    |f_x|, |f_y| ≤ μ f_z of a pad (grapple axes)  linear, 4 rows (`surface`)
+surface_cop         |τ_x| ≤ Y f_z, |τ_y| ≤ X f_z                linear, 4 rows
+surface_yaw         τ_min ≤ τ_z ≤ τ_max                         linear, 8 rows
 effort:<joint>:max  A_j φ_i ≤ limit_j − τ₀_j (normalised)        linear (`effort`)
 effort:<joint>:min  −A_j φ_i ≤ limit_j + τ₀_j (normalised)       linear
 ==================  ==========================================  ======================
@@ -39,6 +42,7 @@ from numpy.typing import NDArray
 from ...solvers.quadratic_program import SecondOrderCone
 from .arm_limits import AXES, ArmLimits, FrictionLimits
 from .effort import EffortLimits
+from .surface import SURFACE_ROW_NAMES, surface_rows
 
 Array = NDArray[np.float64]
 
@@ -209,7 +213,12 @@ class _Builder:
         if friction.normal_max is not None:
             self.row(arm, z, None, friction.normal_max, "normal_max")
         mu = friction.mu
-        if friction.model == "cone":
+        if friction.model == "surface":
+            assert friction.half_length is not None and friction.half_width is not None
+            rows = surface_rows(mu, friction.half_length, friction.half_width)
+            for row, name in zip(rows, SURFACE_ROW_NAMES, strict=True):
+                self.row(arm, grapple_axes @ row[:3], grapple_axes @ row[3:], 0.0, name)
+        elif friction.model == "cone":
             self.cone(arm, np.stack([x, y]), 0, mu * z, 0.0, "friction_cone")
         else:
             k = int(friction.facets)
