@@ -30,13 +30,18 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
 import orjson
 import zenoh
+from numpy.typing import ArrayLike
 
+from .codec.columnar import NPZ_ENCODING, OUTPUT_ARRAYS, encode_arrays
+from .codec.npz import ColumnarError, read_npz
 from .errors import AllocError, error_from_wire
+from .transport import SharedPayloads
 
 DEFAULT_CONNECT: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
 """Where the embedded-default service listens."""
@@ -47,6 +52,7 @@ DEFAULT_TIMEOUT = 10.0
 """Longest wait for one reply [s]; a large batch may need more."""
 
 JSON_ENCODING = zenoh.Encoding.APPLICATION_JSON
+COLUMNAR_ENCODING = zenoh.Encoding(NPZ_ENCODING)
 
 
 class ServiceUnavailable(AllocError):
@@ -137,6 +143,7 @@ class Client:
         self.timeout = timeout
         self._config = client_config(self.connect, mode, config)
         self._session = self._open(connect_retries, retry_delay)
+        self._shared = SharedPayloads()  # columnar requests, through shared memory when local
 
     def _open(self, retries: int, delay: float) -> zenoh.Session:
         last: BaseException | None = None
@@ -215,7 +222,9 @@ class Client:
         wait = self.timeout if timeout is None else timeout
         return self._receive(key, self._send(key, payload, wait), wait)
 
-    def _send(self, key: str, payload: bytes, wait: float) -> Any:
+    def _send(
+        self, key: str, payload: Any, wait: float, encoding: zenoh.Encoding = JSON_ENCODING
+    ) -> Any:
         """Start a get on `key` and return its reply handler at once (the reply is awaited later).
 
         Raises
@@ -230,7 +239,7 @@ class Client:
                 f"own, retry {key} later"
             )
         try:
-            return self._session.get(key, payload=payload, encoding=JSON_ENCODING, timeout=wait)
+            return self._session.get(key, payload=payload, encoding=encoding, timeout=wait)
         except zenoh.ZError as exc:
             raise ServiceUnavailable(f"query on {key} failed: {_one_line(exc)}") from None
 
@@ -442,6 +451,116 @@ class Client:
                 results.append(exc)
         return results
 
+    # -- columnar batches --------------------------------------------------------------------
+
+    def solve_columnar(
+        self,
+        arrays: Mapping[str, ArrayLike],
+        timeout: float | None = None,
+        spread: bool = False,
+    ) -> dict[str, np.ndarray]:
+        """A columnar batch of K problems, sent as one ``.npz`` (encoding ``application/x-npz``).
+
+        Parameters
+        ----------
+        arrays
+            ``grapple_positions`` (K, n, 3), ``com`` (K, 3) [m], ``required_wrench`` (K, 6)
+            [N, N m], optionally ``cost_diagonal`` (K, n, 6): task frame, as the CLI's columnar
+            files (``schemas/columnar.md``).
+        timeout
+            Longest wait for the reply (or one chunk's) [s]; default the client's timeout.
+        spread
+            Split the batch over the live instances, as `spread_batch` does for JSON batches.
+
+        Returns
+        -------
+        dict
+            ``wrenches`` (K, n, 6) arm on load at the grapple origin, task axes [N, N m];
+            ``residual`` (K,) max|B·φ − h|; ``status`` (K,) int8, 0 optimal, 1 inaccurate.
+            Read-only views of the received reply (copy one to write to it).
+
+        Raises
+        ------
+        AllocError
+            The error reply's subclass (``invalid_request`` or ``too_large``, its ``path``
+            naming the array), when the batch as a whole cannot be served.
+        ServiceUnavailable
+            If no service answered in time.
+        """
+        columns = {name: np.asarray(value) for name, value in arrays.items()}
+        wait = self.timeout if timeout is None else timeout
+        k = _problem_count(columns)
+        instances = sorted(set(self.alive(timeout=min(2.0, wait)))) if spread else []
+        count = min(len(instances), k)
+        if count < 2:
+            key = self.key("solve")
+            replies = self._send_columnar(key, columns, wait)
+            return self._columnar_reply(key, *self._receive(key, replies, wait))
+        bounds = [k * number // count for number in range(count + 1)]
+        chunks = [
+            {name: value[bounds[n] : bounds[n + 1]] for name, value in columns.items()}
+            for n in range(count)
+        ]
+        keys = [self.instance_key(instance, "solve") for instance in instances[:count]]
+        answers = self._scatter_columnar(keys, chunks, wait)
+        failed = [n for n, answer in enumerate(answers) if isinstance(answer, ServiceUnavailable)]
+        if failed:
+            public = self.key("solve")
+            again = [chunks[n] for n in failed]
+            retried = self._scatter_columnar([public] * len(failed), again, wait)
+            for number, answer in zip(failed, retried, strict=True):
+                if isinstance(answer, ServiceUnavailable):
+                    raise ServiceUnavailable(
+                        f"chunk {number + 1} of {count} (problems {bounds[number]}.."
+                        f"{bounds[number + 1] - 1}) unanswered by {keys[number]} and {public}: "
+                        f"{answer}"
+                    )
+                answers[number] = answer
+        parts = [answer for answer in answers if isinstance(answer, dict)]
+        return {name: np.concatenate([part[name] for part in parts]) for name in OUTPUT_ARRAYS}
+
+    def _send_columnar(self, key: str, columns: Mapping[str, np.ndarray], wait: float) -> Any:
+        payload = self._shared.payload(encode_arrays(dict(columns)))
+        return self._send(key, payload, wait, COLUMNAR_ENCODING)
+
+    def _scatter_columnar(
+        self, keys: Sequence[str], chunks: Sequence[Mapping[str, np.ndarray]], wait: float
+    ) -> list[dict[str, np.ndarray] | ServiceUnavailable]:
+        """Every chunk sent to its key at once, then each answer collected (or the
+        `ServiceUnavailable` that stands for its failure); an error reply is raised."""
+        pending: list[Any] = []
+        for key, chunk in zip(keys, chunks, strict=True):
+            try:
+                pending.append(self._send_columnar(key, chunk, wait))
+            except ServiceUnavailable as exc:
+                pending.append(exc)
+        answers: list[dict[str, np.ndarray] | ServiceUnavailable] = []
+        for key, chunk, replies in zip(keys, chunks, pending, strict=True):
+            if isinstance(replies, ServiceUnavailable):
+                answers.append(replies)
+                continue
+            try:
+                answer = self._columnar_reply(key, *self._receive(key, replies, wait))
+                if len(answer["residual"]) != _problem_count(chunk):
+                    raise ServiceUnavailable(f"{key} answered a columnar chunk wrongly")
+                answers.append(answer)
+            except ServiceUnavailable as exc:
+                answers.append(exc)
+        return answers
+
+    def _columnar_reply(self, key: str, ok: bool, body: bytes) -> dict[str, np.ndarray]:
+        """The answer arrays of a columnar reply; an error reply is raised."""
+        if not ok:
+            self._decode(key, ok, body)  # raises the error reply's AllocError
+        try:
+            answer = read_npz(body)
+        except ColumnarError:
+            raise ServiceUnavailable(f"{key} answered with neither .npz nor an error") from None
+        missing = [name for name in OUTPUT_ARRAYS if name not in answer]
+        if missing:
+            raise ServiceUnavailable(f"{key} answered without {', '.join(missing)}")
+        return answer
+
     def alive(self, timeout: float = 2.0) -> list[str]:
         """Instance ids of the services whose liveliness tokens are visible under the prefix."""
         prefix = f"{self.prefix}/alive/"
@@ -450,3 +569,10 @@ class Client:
             if reply.ok is not None:
                 found.append(str(reply.ok.key_expr)[len(prefix) :])
         return found
+
+
+def _problem_count(columns: Mapping[str, np.ndarray]) -> int:
+    """K of a columnar batch (the first axis of ``grapple_positions``), 0 when there is none:
+    such a batch goes to the service whole, which names what is wrong."""
+    positions = columns.get("grapple_positions")
+    return int(positions.shape[0]) if positions is not None and positions.ndim else 0

@@ -50,10 +50,13 @@ from typing import Any, TextIO
 
 import zenoh
 
+from .codec import columnar
+from .codec.columnar import NPZ_ENCODING, handle_columnar
 from .codec.dispatch import handle_payload
 from .codec.operations import OPERATIONS, Caps, OperationContext
 from .errors import InternalError
 from .kernels import requests as request_kernel
+from .transport import SharedPayloads
 
 LOG = logging.getLogger("allocsvc.service")
 
@@ -83,9 +86,12 @@ INLINE_OPERATIONS = frozenset({"solve", "decompose", "info"})
 (``motion``, ``plan``: work that grows with the trajectory, not the payload) goes to the pool."""
 
 JSON_ENCODING = zenoh.Encoding.APPLICATION_JSON
+COLUMNAR_ENCODING = zenoh.Encoding(NPZ_ENCODING)
+"""Columnar payloads (``.npz``) and their replies; always served by the pool."""
 
-_Job = tuple[str, str, zenoh.KeyExpr, zenoh.Query]
-"""A query queued for the pool: operation, key, its `zenoh.KeyExpr`, the query."""
+_Job = tuple[str, str, zenoh.KeyExpr, zenoh.Query, bool]
+"""A query queued for the pool: operation, key, its `zenoh.KeyExpr`, the query, whether its
+payload is columnar."""
 
 STOP_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM)
 
@@ -237,8 +243,10 @@ class Service:
         default, since requests describe the robot's task.
     warm_up
         Load the request kernel in the background at `start` (≈ 0.6 s; ≈ 17 s the first
-        time on a machine); until it is ready the same kernel runs interpreted. `stop`
-        waits for it. Off for a service that answers one request and exits (``allocsvc demo``).
+        time on a machine); until it is ready the same kernel runs interpreted. The batched
+        kernel of columnar payloads is loaded beside it (a columnar query meanwhile waits for
+        it). `stop` waits for both. Off for a service that answers one request and exits
+        (``allocsvc demo``).
     """
 
     def __init__(
@@ -255,6 +263,7 @@ class Service:
     ) -> None:
         self._warm_up = warm_up
         self._warming: threading.Thread | None = None
+        self._warming_columnar: threading.Thread | None = None
         if workers < 1:
             raise ValueError(f"workers must be >= 1, not {workers}")
         self.session = session
@@ -288,6 +297,7 @@ class Service:
         self._received = itertools.count()
         self._answered = itertools.count()
         self._started = False
+        self._shared = SharedPayloads()  # columnar replies, through shared memory when local
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -298,6 +308,10 @@ class Service:
         self._started = True
         if self._warm_up:
             self._warming = request_kernel.start_warm_up()
+            self._warming_columnar = threading.Thread(
+                target=columnar.warm_up, name="allocsvc-warm-up-columnar", daemon=True
+            )
+            self._warming_columnar.start()
         declared = [*self.keys.items(), *self.instance_keys.items()]
         pool = self._pool = _Pool(self.workers)
         for number in range(self.workers):
@@ -342,6 +356,9 @@ class Service:
         if self._warming is not None:  # interpreter shutdown mid-compile is not safe
             self._warming.join(max(0.0, deadline - time.monotonic()))
             self._warming = None
+        if self._warming_columnar is not None:
+            self._warming_columnar.join(max(0.0, deadline - time.monotonic()))
+            self._warming_columnar = None
         if self._token is not None:
             try:
                 self._token.undeclare()
@@ -395,10 +412,12 @@ class Service:
         def on_query(query: zenoh.Query) -> None:
             next(received)
             payload = query.payload
-            if payload is not None and len(payload) > limit:
-                pool.put((operation, key, key_expr, query), long=True)  # copied there, not here
+            if query.encoding == COLUMNAR_ENCODING:
+                pool.put((operation, key, key_expr, query, True), long=True)
+            elif payload is not None and len(payload) > limit:
+                pool.put((operation, key, key_expr, query, False), long=True)  # copied there
             elif pool.long_busy and pool.lone_welcome():
-                pool.put((operation, key, key_expr, query), long=False)  # beside the long work
+                pool.put((operation, key, key_expr, query, False), long=False)  # beside long work
             else:
                 serve(
                     operation, key, key_expr, query, b"" if payload is None else payload.to_bytes()
@@ -409,16 +428,17 @@ class Service:
 
     def _pool_work(self, pool: _Pool) -> None:
         while (item := pool.get()) is not None:
-            long, (operation, key, key_expr, query) = item
+            long, (operation, key, key_expr, query, columnar) = item
             try:
-                self._serve(operation, key, key_expr, query, None)
+                self._serve(operation, key, key_expr, query, None, columnar)
             finally:
                 pool.done(long)
 
     def answer(self, operation: str, key: str, query: zenoh.Query) -> None:
         """Serve one query on `key` now, in this thread, and finalise it (counted as received)."""
         next(self._received)
-        self._serve(operation, key, zenoh.KeyExpr(key), query, None)
+        columnar = query.encoding == COLUMNAR_ENCODING
+        self._serve(operation, key, zenoh.KeyExpr(key), query, None, columnar)
 
     def _serve(
         self,
@@ -427,10 +447,12 @@ class Service:
         key_expr: zenoh.KeyExpr,
         query: zenoh.Query,
         payload: bytes | None,
+        columnar: bool = False,
     ) -> None:
         """Answer one received query and finalise it, whatever happens (no client waits for a
-        timeout). `payload` None: read it from the query here. The hot path: every line here runs
-        once per query."""
+        timeout). `payload` None: read it from the query here; `columnar`: it is an ``.npz``
+        (answered with one, or with a JSON error). The hot path: every line here runs once per
+        query."""
         try:
             with query:
                 try:
@@ -439,6 +461,9 @@ class Service:
                     LOG.debug("query on %s: %d bytes", key, len(payload))
                     if self.log_payloads:
                         PAYLOAD_LOG.info("payload on %s: %r", key, payload[:PAYLOAD_LOG_BYTES])
+                    if columnar:
+                        self._serve_columnar(operation, key_expr, query, payload)
+                        return
                     outcome = handle_payload(operation, payload, self.context)
                     if outcome.ok:
                         query.reply(key_expr, outcome.body, encoding=JSON_ENCODING)
@@ -455,6 +480,18 @@ class Service:
                         LOG.warning("cannot send an error reply either: %s", exc)
         finally:
             next(self._answered)
+
+    def _serve_columnar(
+        self, operation: str, key_expr: zenoh.KeyExpr, query: zenoh.Query, payload: bytes
+    ) -> None:
+        """Answer a columnar payload: its ``.npz`` answer (through shared memory when the
+        client is on this machine, `allocsvc.transport`), or the JSON error."""
+        caps = self.context.caps
+        outcome = handle_columnar(operation, payload, caps.max_columnar_problems, caps.max_arms)
+        if outcome.ok:
+            query.reply(key_expr, self._shared.payload(outcome.body), encoding=COLUMNAR_ENCODING)
+        else:
+            query.reply_err(outcome.body, encoding=JSON_ENCODING)
 
 
 class _Pool:

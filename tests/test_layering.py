@@ -73,6 +73,7 @@ LAYERS = (
     ("allocsvc.allocation",),
     ("allocsvc.motion",),
     ("allocsvc.codec",),
+    ("allocsvc.transport",),
     ("allocsvc.service", "allocsvc.client", "allocsvc.cli", "allocsvc.__main__"),
 )
 """The layers, lowest first: a module may import its own layer and the ones below it."""

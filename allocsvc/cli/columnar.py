@@ -31,7 +31,8 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from ..codec.npz import ColumnarError, array_named, is_npz, load_arrays, write_npz
+from ..codec.columnar import blame_non_finite, checked_arrays, problem_status
+from ..codec.npz import ColumnarError, array_named, is_npz, read_npz, write_npz
 from .fork_pool import shared_empty, solve_numpy_forked
 
 ENGINE = "auto-process"
@@ -84,24 +85,11 @@ def solve_arrays(
     ValueError
         For an unknown engine, or ``numba`` when numba is not available.
     """
-    from ..kernels.batched import DEFAULT_CHUNK, check_batch, solve_batch, uses_numba
+    from ..kernels.batched import DEFAULT_CHUNK, solve_batch, uses_numba
 
     kernel_engine = ENGINE if engine == "auto" else engine
-
-    for name, array in arrays.items():
-        if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
-            raise ColumnarError(f"{name} must hold real numbers, not {array.dtype}", name)
-    try:
-        # Shapes here; the costs' signs in the solve, slice by slice (on every core, forked).
-        pos, com, h, cost = check_batch(
-            arrays["grapple_positions"],
-            arrays["com"],
-            arrays["required_wrench"],
-            arrays.get("cost_diagonal"),
-            check_costs=False,
-        )
-    except ValueError as exc:
-        raise ColumnarError(str(exc), array_named(str(exc))) from None
+    # Shapes here; the costs' signs in the solve, slice by slice (on every core, forked).
+    pos, com, h, cost = checked_arrays(arrays, check_costs=False)
     k = pos.shape[0]
     numba = uses_numba(kernel_engine, k)
     if show_progress is None:
@@ -132,16 +120,7 @@ def solve_arrays(
     finally:
         if bar is not None:
             bar.close()
-    # A non-finite input makes its residual non-finite: checking (K,) values, not every input.
-    bad = np.flatnonzero(~np.isfinite(residual))
-    if bad.size:
-        index = int(bad[0])
-        named = [("grapple_positions", pos), ("com", com), ("required_wrench", h)]
-        if cost is not None:
-            named.append(("cost_diagonal", cost))
-        culprit = next((name for name, a in named if not np.all(np.isfinite(a[index]))), None)
-        what = "is not finite" if culprit else "gives a singular system"
-        raise ColumnarError(f"problem {index}: {culprit or 'the input'} {what}", culprit)
+    blame_non_finite(pos, com, h, cost, residual)
     return wrenches, residual
 
 
@@ -165,8 +144,10 @@ def run_npz(
     try:
         if out_path is None:
             raise ColumnarError("a .npz input needs --out FILE.npz (or --out - for stdout)")
-        wrenches, residual = solve_arrays(load_arrays(source), engine=engine)
-        outputs = {"wrenches": wrenches, "residual": residual}
+        arrays = read_npz(source)
+        wrenches, residual = solve_arrays(arrays, engine=engine)
+        status = problem_status(np.asarray(arrays["required_wrench"], dtype=float), residual)
+        outputs = {"wrenches": wrenches, "residual": residual, "status": status}
         if out_path == "-":
             write_npz(stdout, outputs)
             stdout.flush()

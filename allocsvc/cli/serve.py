@@ -144,6 +144,12 @@ def add_parser(subparsers: Any) -> None:
         help=f"deepest JSON nesting (default {caps.max_depth})",
     )
     serve.add_argument(
+        "--max-columnar-problems",
+        type=_positive_int,
+        default=caps.max_columnar_problems,
+        help=f"most problems per columnar (.npz) payload (default {caps.max_columnar_problems})",
+    )
+    serve.add_argument(
         "--log-payloads",
         action="store_true",
         help="log each request payload (first 4 KiB) at INFO on logger allocsvc.service.payloads; "
@@ -181,6 +187,7 @@ def run_serve(args: argparse.Namespace) -> int:
         max_arms=args.max_arms,
         max_batch=args.max_batch,
         max_depth=args.max_depth,
+        max_columnar_problems=args.max_columnar_problems,
     )
     return service.main(
         config,

@@ -14,3 +14,6 @@ class Caps:
     max_arms: int = 256
     max_batch: int = 100_000
     max_depth: int = 32
+    max_columnar_problems: int = 1_000_000
+    """Most problems in one columnar (``.npz``) payload: it counts problems, not bytes (10⁶
+    problems with 2 arms are 216 MB in, 104 MB out)."""

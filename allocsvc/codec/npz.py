@@ -38,6 +38,11 @@ from typing import Any, BinaryIO
 import numpy as np
 from numpy.lib import format as npy_format
 
+try:  # ISA-L's CRC-32 (SIMD): ≈ 10× zlib's on the target; the same checksum
+    from isal.isal_zlib import crc32 as _crc32
+except ImportError:  # pragma: no cover - isal is a dependency; zlib is the fallback
+    _crc32 = zlib.crc32
+
 NPZ_MAGIC = b"PK\x03\x04"
 """The first bytes of a zip archive, hence of every ``.npz``."""
 
@@ -96,8 +101,11 @@ def usable_cores() -> int:
 # --------------------------------------------------------------------------------------------
 
 
-def _stored_member(handle: BinaryIO, mapped: mmap.mmap, info: zipfile.ZipInfo) -> np.ndarray | None:
-    """A view of the ``.npy`` member `info` in `mapped`; None unless plain and uncompressed."""
+def _stored_member(
+    handle: BinaryIO, mapped: mmap.mmap | bytes, info: zipfile.ZipInfo
+) -> np.ndarray | None:
+    """A view of the ``.npy`` member `info` in `mapped` (the bytes `handle` reads); None unless
+    plain and uncompressed."""
     if info.compress_type != zipfile.ZIP_STORED or info.flag_bits & 1 or info.file_size < 10:
         return None
     handle.seek(info.header_offset)
@@ -151,31 +159,64 @@ def map_npz(path: str) -> dict[str, np.ndarray] | None:
     return arrays
 
 
-def load_arrays(source: str | bytes) -> dict[str, np.ndarray]:
-    """The input arrays of a ``.npz`` file name or its bytes, their names checked (`check_names`).
+def view_npz(buffer: bytes) -> dict[str, np.ndarray] | None:
+    """The members of the ``.npz`` held in `buffer` as views of it (no copy, no CRC check).
 
-    A file whose members are all stored ``.npy`` (what `np.savez` writes) is mapped, not read;
-    compressed archives and bytes from stdin go through `np.load`.
+    What `map_npz` does for a file, for bytes received from the network: the arrays are
+    read-only views of `buffer` and keep it alive. Returns None if any member is not a plain
+    stored ``.npy`` (or the bytes are not a zip): `np.load` then reads it and reports what is
+    wrong.
+    """
+    handle = io.BytesIO(buffer)
+    try:
+        arrays = {}
+        for info in zipfile.ZipFile(handle).infolist():
+            npy = info.filename.endswith(".npy")
+            array = _stored_member(handle, buffer, info) if npy else None
+            if array is None:
+                return None
+            arrays[info.filename[: -len(".npy")]] = array
+    except (zipfile.BadZipFile, OSError, ValueError):  # not a zip, cut short
+        return None
+    return arrays
+
+
+def read_npz(source: str | bytes) -> dict[str, np.ndarray]:
+    """Every array of a ``.npz`` file name or its bytes, by member name (without ``.npy``).
+
+    Plain stored members (what `np.savez` and `write_npz` write) are views of the mapped file
+    (`map_npz`) or of the bytes (`view_npz`); anything else goes through `np.load`.
+
+    Raises
+    ------
+    ColumnarError
+        If it is not a readable ``.npz``.
+    """
+    viewed = map_npz(source) if isinstance(source, str) else view_npz(source)
+    if viewed is not None:
+        return viewed
+    try:
+        archive = np.load(io.BytesIO(source) if isinstance(source, bytes) else source)
+        if not hasattr(archive, "files"):
+            raise ColumnarError("the input is a single .npy array, not a .npz archive")
+        with archive:
+            return {name: archive[name] for name in archive.files}  # members read here
+    except ColumnarError:
+        raise
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+        raise ColumnarError(f"cannot read the .npz input: {exc}") from None
+
+
+def load_arrays(source: str | bytes) -> dict[str, np.ndarray]:
+    """The input arrays of a ``.npz`` file name or its bytes (`read_npz`), names checked
+    (`check_names`).
 
     Raises
     ------
     ColumnarError
         If it is not a readable ``.npz``, lacks a required array or has an unknown one.
     """
-    mapped = map_npz(source) if isinstance(source, str) else None
-    if mapped is not None:
-        return check_names(mapped)
-    try:
-        archive = np.load(io.BytesIO(source) if isinstance(source, bytes) else source)
-        if not hasattr(archive, "files"):
-            raise ColumnarError("the input is a single .npy array, not a .npz archive")
-        with archive:
-            check_names(dict.fromkeys(archive.files))
-            return {name: archive[name] for name in archive.files}  # members read here
-    except ColumnarError:
-        raise
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
-        raise ColumnarError(f"cannot read the .npz input: {exc}") from None
+    return check_names(read_npz(source))
 
 
 def check_names(arrays: dict[str, Any]) -> dict[str, Any]:
@@ -237,17 +278,17 @@ def parallel_crc32(data: memoryview, value: int) -> int:
     """``zlib.crc32(data, value)``, split over one thread per core for large `data`."""
     parts = min(usable_cores(), len(data) // CRC_PART_MIN_BYTES)
     if parts < 2:
-        return zlib.crc32(data, value)
+        return int(_crc32(data, value))
     bounds = [len(data) * i // parts for i in range(parts + 1)]
     crcs = [0] * parts
 
     def part(i: int) -> None:
-        crcs[i] = zlib.crc32(data[bounds[i] : bounds[i + 1]])
+        crcs[i] = int(_crc32(data[bounds[i] : bounds[i + 1]]))
 
     threads = [threading.Thread(target=part, args=(i,)) for i in range(1, parts)]
     for thread in threads:
         thread.start()
-    crcs[0] = zlib.crc32(data[: bounds[1]], value)
+    crcs[0] = int(_crc32(data[: bounds[1]], value))
     for thread in threads:
         thread.join()
     value = crcs[0]
@@ -280,7 +321,7 @@ def _write_patched(
     crc = [0]
 
     def compute() -> None:
-        crc[0] = parallel_crc32(data, zlib.crc32(header))
+        crc[0] = parallel_crc32(data, int(_crc32(header)))
 
     thread = threading.Thread(target=compute)
     thread.start()
@@ -336,7 +377,7 @@ def write_npz(stream: BinaryIO, arrays: dict[str, np.ndarray]) -> None:
         if stream.seekable() and len(data) >= CRC_PART_MIN_BYTES:
             crc = _write_patched(stream, local, header, data)
         else:
-            crc = parallel_crc32(data, zlib.crc32(header))
+            crc = parallel_crc32(data, int(_crc32(header)))
             stream.write(local(crc) + header)
             stream.write(data)
         common = (0, 0, *stamp, crc, size, size, len(filename))
@@ -351,3 +392,56 @@ def write_npz(stream: BinaryIO, arrays: dict[str, np.ndarray]) -> None:
     stream.write(
         directory + _END.pack(b"PK\x05\x06", 0, 0, count, count, len(directory), offset, 0)
     )
+
+
+class _BufferWriter:
+    """A seekable binary stream over a preallocated `bytearray` (`npz_bytes`): every write is
+    one copy into it, with no growth and no final copy out."""
+
+    def __init__(self, size: int) -> None:
+        self.buffer = bytearray(size)
+        self._view = memoryview(self.buffer)
+        self._position = 0
+        self.end = 0
+
+    def write(self, data: bytes | memoryview) -> int:
+        size = len(data) if isinstance(data, bytes) else data.nbytes
+        self._view[self._position : self._position + size] = data
+        self._position += size
+        self.end = max(self.end, self._position)
+        return size
+
+    def tell(self) -> int:
+        return self._position
+
+    def seek(self, position: int, whence: int = 0) -> int:
+        self._position = position
+        return position
+
+    def seekable(self) -> bool:
+        return True
+
+    def flush(self) -> None:
+        """Nothing is buffered."""
+
+    def close(self) -> None:
+        """Release the view into the buffer (a bytearray with an exported view cannot shrink)."""
+        self._view.release()
+
+
+def npz_bytes(arrays: dict[str, np.ndarray]) -> bytearray:
+    """`arrays` as the bytes of one ``.npz``, as `write_npz` writes it, in one buffer.
+
+    The buffer is allocated once at an upper bound of the archive's size and cut to length
+    in place: the arrays' data is copied once, into it.
+    """
+    arrays = {name: np.ascontiguousarray(array) for name, array in arrays.items()}
+    bound = 22 + sum(
+        2 * (_LOCAL.size + _CENTRAL.size + len(name) + 8) + 2 * ALIGN + 4096 + array.nbytes
+        for name, array in arrays.items()
+    )
+    writer = _BufferWriter(bound)
+    write_npz(writer, arrays)  # type: ignore[arg-type]
+    writer.close()
+    del writer.buffer[writer.end :]  # in place: no view of it is left
+    return writer.buffer

@@ -126,6 +126,7 @@ def info_operation(item: Any, context: OperationContext) -> dict[str, Any]:
                 "max_batch": context.caps.max_batch,
                 "max_depth": context.caps.max_depth,
                 "max_urdf_bytes": MAX_URDF_BYTES,
+                "max_columnar_problems": context.caps.max_columnar_problems,
             },
             "robots": [robot.describe() for robot in registry_models()],
         }

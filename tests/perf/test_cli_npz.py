@@ -33,8 +33,9 @@ def test_npz_round_trip(tmp_path: Path, cost: bool, engine: str) -> None:
     result = run_cli("solve", str(source), "--out", str(target), "--engine", engine)
     assert result.returncode == 0, result.stderr
     with np.load(target) as out:
-        assert sorted(out.files) == ["residual", "wrenches"]
+        assert sorted(out.files) == ["residual", "status", "wrenches"]
         wrenches, residual = out["wrenches"], out["residual"]
+        assert out["status"].dtype == np.int8 and np.all(out["status"] == 0)
     expected, _ = batched.solve_batch_numpy(
         arrays["grapple_positions"],
         arrays["com"],

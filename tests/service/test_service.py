@@ -388,6 +388,7 @@ def test_caps_flags_give_too_large(start_service: Callable[..., RunningService])
             "max_arms": 2,
             "max_batch": 3,
             "max_depth": 8,
+            "max_columnar_problems": 1_000_000,
         }
         padded = solve_request(id="x" * 3000)
         with pytest.raises(TooLarge):

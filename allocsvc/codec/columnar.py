@@ -1,0 +1,210 @@
+"""Columnar solve batches: the checks every ``.npz`` input gets, and the service's ``.npz`` replies.
+
+One batch of K problems with n arms each, as arrays (``schemas/columnar.md`` states
+the layout): ``grapple_positions`` (K, n, 3) and ``com`` (K, 3) in task coordinates [m],
+``required_wrench`` (K, 6) at the CoM in task axes [N, N m], optional ``cost_diagonal``
+(K, n, 6) in task axes. The answer: ``wrenches`` (K, n, 6) in solve's convention (arm on load,
+grapple origin, task axes), ``residual`` (K,) = max|B·φ − h| and ``status`` (K,) per problem.
+
+The CLI (``allocsvc solve IN.npz``) and the service (a query with the encoding
+`NPZ_ENCODING` on ``<prefix>/solve``) share `checked_arrays` and `blame_non_finite`, so a bad
+array gets the same error naming it on either path; the service solves with the compiled batched
+kernel (`allocsvc.kernels.batched`, both cores, GIL released) and writes the reply once.
+Only numpy, the ``.npz`` module and the errors are imported at module load: the CLI's lean
+columnar entry point imports this module.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import NamedTuple
+
+import numpy as np
+
+from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
+from ..tolerances import RELATIVE_RESIDUAL_THRESHOLD
+from .npz import ColumnarError, array_named, check_names, npz_bytes, read_npz
+
+LOG = logging.getLogger("allocsvc")
+
+NPZ_ENCODING = "application/x-npz"
+"""The Zenoh encoding of a columnar request and of its reply."""
+
+OUTPUT_ARRAYS: tuple[str, ...] = ("wrenches", "residual", "status")
+"""The arrays of a columnar answer, in their order."""
+
+STATUS_OPTIMAL = 0
+"""The problem is solved and its residual is within `RELATIVE_RESIDUAL_THRESHOLD` of max|h|."""
+
+STATUS_INACCURATE = 1
+"""Solved, but max|B·φ − h| exceeds `RELATIVE_RESIDUAL_THRESHOLD` · max|h| (1 when h = 0): the
+JSON reply to the same problem would carry an ``ill_conditioned`` warning. The wrenches are
+the closed form's answer; the residual says how far it is off."""
+
+STATUS_DTYPE = np.int8
+
+
+def checked_arrays(
+    arrays: dict[str, np.ndarray], check_costs: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The input arrays as C-contiguous float64 with consistent shapes (copied only if not
+    already so), their names, dtypes and shapes checked.
+
+    Parameters
+    ----------
+    arrays
+        The input arrays by name (module docstring).
+    check_costs
+        Check that every cost entry is > 0 here (one pass); False for a caller whose solve
+        checks them slice by slice.
+
+    Raises
+    ------
+    ColumnarError
+        Naming the array that is missing, unknown, of a non-real dtype, of a wrong shape, or
+        (with `check_costs`) the cost diagonal if an entry is not > 0.
+    """
+    from ..kernels.batched import check_batch
+
+    check_names(arrays)
+    for name, array in arrays.items():
+        if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
+            raise ColumnarError(f"{name} must hold real numbers, not {array.dtype}", name)
+    try:
+        return check_batch(
+            arrays["grapple_positions"],
+            arrays["com"],
+            arrays["required_wrench"],
+            arrays.get("cost_diagonal"),
+            check_costs=check_costs,
+        )
+    except ValueError as exc:
+        raise ColumnarError(str(exc), array_named(str(exc))) from None
+
+
+def blame_non_finite(
+    pos: np.ndarray, com: np.ndarray, h: np.ndarray, cost: np.ndarray | None, residual: np.ndarray
+) -> None:
+    """Refuse a batch with a non-finite residual, naming the first such problem's bad array.
+
+    A non-finite input makes its residual non-finite, so this checks K values, not every input.
+
+    Raises
+    ------
+    ColumnarError
+        Naming the array and the problem, or the problem alone if its inputs are finite and
+        the system is numerically singular.
+    """
+    bad = np.flatnonzero(~np.isfinite(residual))
+    if not bad.size:
+        return
+    index = int(bad[0])
+    named = [("grapple_positions", pos), ("com", com), ("required_wrench", h)]
+    if cost is not None:
+        named.append(("cost_diagonal", cost))
+    culprit = next((name for name, a in named if not np.all(np.isfinite(a[index]))), None)
+    what = "is not finite" if culprit else "gives a singular system"
+    raise ColumnarError(f"problem {index}: {culprit or 'the input'} {what}", culprit)
+
+
+def problem_status(h: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """`STATUS_OPTIMAL` or `STATUS_INACCURATE` per problem (K,), from h (K, 6) and the residual."""
+    scale = np.abs(h).max(axis=1) if h.shape[0] else np.ones(0)
+    scale[scale == 0.0] = 1.0
+    return (residual > RELATIVE_RESIDUAL_THRESHOLD * scale).astype(STATUS_DTYPE)
+
+
+def solve_columnar(
+    arrays: dict[str, np.ndarray], max_problems: int, max_arms: int
+) -> dict[str, np.ndarray]:
+    """The answer arrays (`OUTPUT_ARRAYS`) of a columnar batch, solved by the batched kernel.
+
+    Raises
+    ------
+    ColumnarError
+        For a bad array (named).
+    TooLarge
+        For more than `max_problems` problems or `max_arms` arms, naming ``grapple_positions``.
+    """
+    from ..kernels.batched import solve_batch
+
+    positions = arrays.get("grapple_positions")
+    if positions is not None and positions.ndim == 3:  # the caps before any pass over the data
+        if positions.shape[0] > max_problems:
+            raise TooLarge(
+                f"{positions.shape[0]} problems exceed the cap of {max_problems}",
+                "/grapple_positions",
+            )
+        if positions.shape[1] > max_arms:
+            raise TooLarge(
+                f"{positions.shape[1]} arms exceed the cap of {max_arms}", "/grapple_positions"
+            )
+    pos, com, h, cost = checked_arrays(arrays)
+    wrenches, residual = solve_batch(pos, com, h, cost)
+    blame_non_finite(pos, com, h, cost, residual)
+    return {"wrenches": wrenches, "residual": residual, "status": problem_status(h, residual)}
+
+
+def encode_arrays(arrays: dict[str, np.ndarray]) -> bytearray:
+    """`arrays` as the bytes of one ``.npz`` (`allocsvc.codec.npz.npz_bytes`)."""
+    return npz_bytes(arrays)
+
+
+class ColumnarOutcome(NamedTuple):
+    """Result of one columnar payload: ``ok`` with the answer's ``.npz``, or (``ok`` False)
+    the JSON error object that the service sends with ``reply_err``."""
+
+    ok: bool
+    body: bytes | bytearray
+
+
+def handle_columnar(
+    operation: str, payload: bytes, max_problems: int, max_arms: int
+) -> ColumnarOutcome:
+    """One ``.npz`` payload for `operation`: the answer's ``.npz``, or the JSON error (its
+    ``path`` naming the array).
+
+    Never raises: anything unexpected is logged and answered as ``internal``.
+    """
+    from .json_io import dump_json
+
+    try:
+        if operation != "solve":
+            raise InvalidRequest(
+                f"{NPZ_ENCODING} payloads are served on solve only, not on {operation}"
+            )
+        answer = solve_columnar(read_npz(payload), max_problems, max_arms)
+        return ColumnarOutcome(True, encode_arrays(answer))
+    except (ColumnarError, AllocError) as error:
+        return ColumnarOutcome(False, dump_json(error.to_wire()))
+    except Exception as exc:  # no traceback leaves the process
+        LOG.exception("internal error in a columnar %s", operation)
+        internal = InternalError(f"internal error ({type(exc).__name__}); see the service log")
+        return ColumnarOutcome(False, dump_json(internal.to_wire()))
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the batched kernel for what a service receives:
+    read-only views of a received payload, with and without costs, serial and parallel sizes.
+    Seconds taken (a service calls this in the background at start)."""
+    import time
+
+    from ..kernels.batched import HAVE_NUMBA, PARALLEL_MIN_PROBLEMS
+
+    start = time.perf_counter()
+    if not HAVE_NUMBA:
+        return 0.0
+    k = PARALLEL_MIN_PROBLEMS
+    positions = np.zeros((k, 2, 3))
+    positions[:, 0, 0] = 1.0
+    arrays = {
+        "grapple_positions": positions,
+        "com": np.zeros((k, 3)),
+        "required_wrench": np.zeros((k, 6)),
+        "cost_diagonal": np.ones((k, 2, 6)),
+    }
+    for names in (tuple(arrays), tuple(arrays)[:3]):
+        for size in (1, k):
+            received = read_npz(bytes(npz_bytes({n: arrays[n][:size] for n in names})))
+            solve_columnar(received, size, 2)
+    return time.perf_counter() - start

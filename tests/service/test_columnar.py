@@ -1,0 +1,269 @@
+"""Columnar (``.npz``, encoding ``application/x-npz``) solve batches through the real service.
+
+The service runs in another process (`conftest.RunningService`); its answers must equal the
+CLI's columnar answers for the same file (the same kernel), the Pinocchio-free closed form of
+the core for every problem (`allocsvc.core.distribution.solve_closed_form`, the oracle), and
+the JSON replies to the same problems. Bad arrays get the JSON error reply naming the array;
+a 10⁵-problem payload (beyond the JSON byte cap) is served by default.
+"""
+
+from __future__ import annotations
+
+import io
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import zenoh
+
+from allocsvc.client import COLUMNAR_ENCODING, Client
+from allocsvc.codec.columnar import STATUS_OPTIMAL, encode_arrays
+from allocsvc.core.distribution import solve_closed_form
+from allocsvc.core.grasp import grasp_blocks
+from allocsvc.core.problem import AllocationProblem
+from allocsvc.errors import AllocError, InvalidRequest, TooLarge
+
+from ..cli_runner import run_cli
+from .conftest import RunningService
+
+pytestmark = pytest.mark.timeout(300)
+
+COLUMNAR_TIMEOUT = 120.0
+"""Longest wait for a columnar answer [s]: the first one may wait for the batched kernel to
+compile on a fresh machine."""
+
+AGREEMENT = 1e-10
+"""Service against the oracle, relative to max(1, max|φ|): two closed forms in float64."""
+
+
+def columnar_batch(k: int, n: int = 2, cost: bool = True, seed: int = 3) -> dict[str, np.ndarray]:
+    """A random columnar batch of `k` problems with `n` arms (task frame, SI units)."""
+    rng = np.random.default_rng(seed)
+    arrays = {
+        "grapple_positions": rng.normal(size=(k, n, 3)),
+        "com": rng.normal(size=(k, 3)) * 0.1,
+        "required_wrench": rng.normal(size=(k, 6)) * 20,
+    }
+    if cost:
+        arrays["cost_diagonal"] = rng.uniform(0.5, 3.0, size=(k, n, 6))
+    return arrays
+
+
+def oracle_wrenches(arrays: dict[str, np.ndarray], index: int) -> np.ndarray:
+    """φ (n, 6) of problem `index` by the core's closed form (eq. 19b), one problem at a time."""
+    positions = arrays["grapple_positions"][index]
+    n = positions.shape[0]
+    diagonal = arrays.get("cost_diagonal")
+    costs = np.stack(
+        [np.diag(diagonal[index, i]) if diagonal is not None else np.eye(6) for i in range(n)]
+    )
+    problem = AllocationProblem(
+        grasp_blocks=grasp_blocks(positions, arrays["com"][index]),
+        cost_blocks=costs,
+        required_wrench=arrays["required_wrench"][index],
+        arm_names=tuple(f"arm{i}" for i in range(n)),
+    )
+    return np.asarray(solve_closed_form(problem).wrenches).reshape(n, 6)
+
+
+def json_request(arrays: dict[str, np.ndarray], index: int) -> dict[str, Any]:
+    """The same problem as a JSON solve request: load frame = task frame (identity pose)."""
+    positions = arrays["grapple_positions"][index]
+    h = arrays["required_wrench"][index]
+    arms = []
+    for i, position in enumerate(positions):
+        arm: dict[str, Any] = {"name": f"arm{i}", "grapple": {"position": position.tolist()}}
+        if "cost_diagonal" in arrays:
+            arm["cost"] = {"diagonal": arrays["cost_diagonal"][index, i].tolist()}
+        arms.append(arm)
+    return {
+        "load": {"com": arrays["com"][index].tolist()},
+        "required_wrench": {"force": h[:3].tolist(), "torque": h[3:].tolist()},
+        "arms": arms,
+    }
+
+
+@pytest.mark.parametrize(("n", "cost"), [(2, True), (3, False), (1, True)])
+def test_columnar_answers_equal_the_cli_and_the_oracle(
+    client: Client, tmp_path: Path, n: int, cost: bool
+) -> None:
+    arrays = columnar_batch(400, n, cost)
+    answer = client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
+    assert answer["wrenches"].shape == (400, n, 6) and answer["wrenches"].dtype == np.float64
+    assert answer["residual"].shape == (400,) and answer["status"].shape == (400,)
+    assert np.all(answer["status"] == STATUS_OPTIMAL)
+    assert float(answer["residual"].max()) < 1e-9 * float(np.abs(arrays["required_wrench"]).max())
+    source, target = tmp_path / "in.npz", tmp_path / "out.npz"
+    np.savez(source, **arrays)
+    result = run_cli("solve", str(source), "--out", str(target), "--engine", "numba")
+    assert result.returncode == 0, result.stderr
+    with np.load(target) as cli:
+        assert np.array_equal(cli["wrenches"], answer["wrenches"])  # the same kernel
+        assert np.array_equal(cli["residual"], answer["residual"])
+        assert np.array_equal(cli["status"], answer["status"])
+    for index in range(0, 400, 7):
+        expected = oracle_wrenches(arrays, index)
+        scale = max(1.0, float(np.abs(expected).max()))
+        assert np.abs(answer["wrenches"][index] - expected).max() <= AGREEMENT * scale, index
+
+
+def test_columnar_answers_equal_the_json_replies(client: Client) -> None:
+    arrays = columnar_batch(60, 2, True, seed=5)
+    answer = client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
+    replies = client.solve([json_request(arrays, index) for index in range(60)])
+    for index, reply in enumerate(replies):
+        assert reply["status"] == "optimal", reply
+        wrenches = np.array([[*arm["force"], *arm["torque"]] for arm in reply["arms"]])
+        scale = max(1.0, float(np.abs(wrenches).max()))
+        assert np.abs(answer["wrenches"][index] - wrenches).max() <= AGREEMENT * scale
+        assert answer["residual"][index] <= AGREEMENT * scale
+
+
+def test_a_payload_beyond_the_json_byte_cap_is_served(client: Client) -> None:
+    """10⁵ problems with costs: 21.6 MB, beyond max_payload_bytes (16 MiB) of JSON payloads."""
+    arrays = columnar_batch(100_000, 2, True, seed=9)
+    assert len(encode_arrays(arrays)) > client.info()["limits"]["max_payload_bytes"]
+    answer = client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
+    assert answer["wrenches"].shape == (100_000, 2, 6)
+    assert np.all(answer["status"] == STATUS_OPTIMAL)
+    for index in (0, 54_321, 99_999):
+        expected = oracle_wrenches(arrays, index)
+        scale = max(1.0, float(np.abs(expected).max()))
+        assert np.abs(answer["wrenches"][index] - expected).max() <= AGREEMENT * scale
+
+
+def _bad(change: Callable[[dict[str, np.ndarray]], None]) -> dict[str, np.ndarray]:
+    arrays = columnar_batch(50, 2, True, seed=1)
+    change(arrays)
+    return arrays
+
+
+def _set(name: str, value: Any) -> Callable[[dict[str, np.ndarray]], None]:
+    return lambda arrays: arrays.__setitem__(name, value)
+
+
+def _poke(name: str, index: tuple[int, ...], value: float) -> Callable[[dict[str, Any]], None]:
+    def change(arrays: dict[str, np.ndarray]) -> None:
+        arrays[name] = arrays[name].copy()
+        arrays[name][index] = value
+
+    return change
+
+
+@pytest.mark.parametrize(
+    ("change", "name", "words"),
+    [
+        (_set("grapple_positions", np.zeros((50, 2, 2))), "grapple_positions", "shape"),
+        (_set("com", np.zeros((49, 3))), "com", "shape"),
+        (_set("required_wrench", np.zeros((50, 3))), "required_wrench", "shape"),
+        (_set("cost_diagonal", np.ones((50, 3, 6))), "cost_diagonal", "shape"),
+        (_set("com", np.zeros((50, 3), dtype=np.complex128)), "com", "real numbers"),
+        (_set("required_wrench", np.zeros((50, 6), dtype=bool)), "required_wrench", "real"),
+        (_set("bogus", np.zeros(3)), "bogus", "unknown"),
+        (lambda arrays: arrays.pop("com"), "com", "missing"),
+        (_poke("required_wrench", (7, 2), np.nan), "required_wrench", "problem 7"),
+        (_poke("grapple_positions", (3, 1, 0), np.inf), "grapple_positions", "problem 3"),
+        (_poke("com", (11, 0), -np.inf), "com", "problem 11"),
+        (_poke("cost_diagonal", (4, 0, 5), -1.0), "cost_diagonal", "> 0"),
+        (_poke("cost_diagonal", (9, 1, 1), np.nan), "cost_diagonal", "> 0"),
+    ],
+)
+def test_bad_arrays_get_the_json_error_naming_them(
+    client: Client, change: Callable[[dict[str, np.ndarray]], None], name: str, words: str
+) -> None:
+    with pytest.raises(InvalidRequest) as caught:
+        client.solve_columnar(_bad(change), timeout=COLUMNAR_TIMEOUT)
+    assert caught.value.path == "/" + name
+    assert words in caught.value.message
+
+
+def test_caps_count_problems_and_arms(start_service: Callable[..., RunningService]) -> None:
+    service = start_service("--max-columnar-problems", "40", "--max-arms", "3")
+    with service.client(timeout=COLUMNAR_TIMEOUT) as capped:
+        assert capped.info()["limits"]["max_columnar_problems"] == 40
+        assert capped.solve_columnar(columnar_batch(40, 3))["wrenches"].shape == (40, 3, 6)
+        for arrays, words in (
+            (columnar_batch(41, 2), "41 problems"),
+            (columnar_batch(5, 4), "4 arms"),
+        ):
+            with pytest.raises(TooLarge) as caught:
+                capped.solve_columnar(arrays)
+            assert caught.value.path == "/grapple_positions" and words in caught.value.message
+
+
+def _raw(service: RunningService, key: str, payload: bytes) -> zenoh.Reply:
+    config = zenoh.Config()
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("connect/endpoints", f'["{service.endpoint}"]')
+    with zenoh.open(config) as session:
+        replies = list(
+            session.get(key, payload=payload, encoding=COLUMNAR_ENCODING, timeout=COLUMNAR_TIMEOUT)
+        )
+    assert len(replies) == 1
+    return replies[0]
+
+
+def test_not_an_npz_and_other_operations_are_refused(service: RunningService) -> None:
+    reply = _raw(service, "allocsvc/solve", b"not a zip archive")
+    assert reply.err is not None and str(reply.err.encoding).startswith("application/json")
+    assert b'"invalid_request"' in reply.err.payload.to_bytes()
+    one_array = io.BytesIO()
+    np.save(one_array, np.zeros(3))
+    reply = _raw(service, "allocsvc/solve", one_array.getvalue())
+    assert reply.err is not None and b"invalid_request" in reply.err.payload.to_bytes()
+    for operation in ("decompose", "info", "motion"):
+        reply = _raw(service, f"allocsvc/{operation}", bytes(encode_arrays(columnar_batch(3))))
+        assert reply.err is not None
+        body = reply.err.payload.to_bytes()
+        assert b'"invalid_request"' in body and b"solve only" in body, body
+
+
+def test_a_plain_zenoh_client_reads_the_reply_with_np_load(service: RunningService) -> None:
+    """The reply is a standard .npz (CRC-32 checked by np.load's zip reader)."""
+    arrays = columnar_batch(30, 2)
+    reply = _raw(service, "allocsvc/solve", bytes(encode_arrays(arrays)))
+    assert reply.ok is not None and str(reply.ok.encoding) == "application/x-npz"
+    with np.load(io.BytesIO(reply.ok.payload.to_bytes())) as answer:
+        assert sorted(answer.files) == ["residual", "status", "wrenches"]
+        assert answer["status"].dtype == np.int8
+        for index in (0, 29):
+            assert np.abs(answer["wrenches"][index] - oracle_wrenches(arrays, index)).max() < 1e-9
+
+
+def test_concurrent_clients_each_get_their_own_answers(service: RunningService) -> None:
+    """Eight clients at once, each with its own session, mixing lone JSON requests and columnar
+    batches of their own problems: every answer belongs to its own question."""
+    failures: list[str] = []
+    barrier = threading.Barrier(8)
+
+    def work(number: int) -> None:
+        try:
+            with service.client(timeout=COLUMNAR_TIMEOUT) as mine:
+                barrier.wait()
+                for round_number in range(6):
+                    seed = 100 * number + round_number
+                    arrays = columnar_batch(20 + number, 2, True, seed=seed)
+                    answer = mine.solve_columnar(arrays)
+                    if answer["wrenches"].shape[0] != 20 + number:
+                        failures.append(f"client {number}: wrong batch size")
+                    index = round_number % (20 + number)
+                    expected = oracle_wrenches(arrays, index)
+                    if np.abs(answer["wrenches"][index] - expected).max() > 1e-9:
+                        failures.append(f"client {number}: columnar answer not its own")
+                    request = json_request(arrays, index) | {"id": f"c{number}-{round_number}"}
+                    reply = mine.solve(request)
+                    got = np.array([[*arm["force"], *arm["torque"]] for arm in reply["arms"]])
+                    if reply.get("id") != request["id"] or np.abs(got - expected).max() > 1e-9:
+                        failures.append(f"client {number}: JSON reply not its own: {reply}")
+        except (AllocError, AssertionError, threading.BrokenBarrierError) as exc:
+            failures.append(f"client {number}: {exc!r}")
+
+    threads = [threading.Thread(target=work, args=(number,)) for number in range(8)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(240)
+    assert failures == []
