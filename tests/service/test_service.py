@@ -14,6 +14,7 @@ import zenoh
 
 from allocsvc.client import Client, ServiceUnavailable
 from allocsvc.errors import Infeasible, InvalidRequest, TooLarge, error_from_wire
+from allocsvc.robots.models import MAX_URDF_BYTES
 
 from ..vector_cases import assert_matches
 from .conftest import REPO, RunningService, free_port, run_cli, subprocess_env
@@ -388,6 +389,7 @@ def test_caps_flags_give_too_large(start_service: Callable[..., RunningService])
             "max_arms": 2,
             "max_batch": 3,
             "max_depth": 8,
+            "max_urdf_bytes": MAX_URDF_BYTES,
             "max_columnar_problems": 1_000_000,
         }
         padded = solve_request(id="x" * 3000)
