@@ -43,10 +43,10 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import replace
 from types import FrameType
-from typing import Any, TextIO
+from typing import Any, Protocol, TextIO
 
 import zenoh
 
@@ -54,7 +54,7 @@ from .codec import columnar
 from .codec.columnar import NPZ_ENCODING, handle_columnar
 from .codec.dispatch import handle_payload
 from .codec.operations import OPERATIONS, Caps, OperationContext
-from .errors import InternalError
+from .errors import AllocError, InternalError
 from .kernels import requests as request_kernel
 from .transport import SharedPayloads
 
@@ -97,6 +97,19 @@ STOP_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM)
 
 _RUST_LOCATION = re.compile(r"\s+at\s+\S+\.rs:\d+\.?")
 _JSON5_MESSAGE = re.compile(r'msg: "(.*?)", location')
+
+
+class Companion(Protocol):
+    """Another face of the service on its session (the ROS 2 node): see `main`."""
+
+    @property
+    def summary(self) -> str:
+        """One line printed before the readiness line."""
+        ...
+
+    def start(self) -> None: ...
+
+    def stop(self, timeout: float = 30.0) -> bool: ...
 
 
 class StartupError(RuntimeError):
@@ -566,6 +579,7 @@ def main(
     instance_id: str | None = None,
     stderr: TextIO | None = None,
     log_payloads: bool = False,
+    companions: Sequence[Callable[[zenoh.Session, OperationContext], Companion]] = (),
 ) -> int:
     """Serve until SIGINT or SIGTERM, then shut down cleanly; return the exit code.
 
@@ -590,6 +604,11 @@ def main(
         Where the readiness and error lines go; default `sys.stderr`.
     log_payloads
         See `Service`.
+    companions
+        Factories of more faces on the same session and context (``serve --ros``: the ROS 2
+        node), started after the service and before the readiness line, which their
+        `Companion.summary` lines precede; stopped before it. A factory that raises
+        `StartupError` or `AllocError` is a start-up failure.
     """
     err = stderr if stderr is not None else sys.stderr
     stop = threading.Event()
@@ -618,6 +637,20 @@ def main(
                 log_payloads=log_payloads,
             )
             service.start()
+            started: list[Companion] = []
+            try:
+                for make in companions:
+                    started.append(make(session, service.context))
+                    started[-1].start()
+            except (StartupError, AllocError) as exc:
+                for companion in reversed(started):
+                    companion.stop()
+                service.stop()
+                err.write(f"allocsvc: error: {getattr(exc, 'message', exc)}\n")
+                err.flush()
+                return 1
+            for companion in started:
+                err.write(f"allocsvc: {companion.summary}\n")
             listen = _endpoints(config, "listen/endpoints")
             where = (
                 f"on {', '.join(listen)}"
@@ -628,6 +661,8 @@ def main(
             err.flush()
             while not stop.wait(0.2):
                 pass
+            for companion in reversed(started):
+                companion.stop()
             finished = service.stop()
             if not finished:
                 LOG.warning("some queries were still running at shutdown")

@@ -74,6 +74,7 @@ LAYERS = (
     ("allocsvc.motion",),
     ("allocsvc.codec",),
     ("allocsvc.transport",),
+    ("allocsvc.ros",),  # the ROS 2 node: translates to the codec's requests, beside the service
     ("allocsvc.service", "allocsvc.client", "allocsvc.cli", "allocsvc.__main__"),
 )
 """The layers, lowest first: a module may import its own layer and the ones below it."""

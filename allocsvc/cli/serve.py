@@ -13,11 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
+from collections.abc import Callable
 from typing import Any
 
 from ..codec.caps import Caps
-from .endpoints import DEFAULT_HELP, default_endpoints
+from .endpoints import DEFAULT_HELP, ENDPOINT_VARIABLE, default_endpoints
 
 EXIT_OK, EXIT_STARTUP = 0, 1
 
@@ -99,6 +101,42 @@ def _add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--prefix", default="allocsvc", help="key prefix (default allocsvc)")
 
 
+ROS_ROUTER = "tcp/127.0.0.1:7447"
+"""Where a ROS 2 router (``ros2 run rmw_zenoh_cpp rmw_zenohd``) listens by default."""
+
+ROS_LISTEN = "tcp/127.0.0.1:0"
+"""``serve --ros`` listens here unless told: a port of the system's choosing, as rmw_zenoh's
+sessions do (the router tells peers where), so the router keeps 7447."""
+
+
+def _add_ros_arguments(parser: argparse.ArgumentParser) -> None:
+    ros = parser.add_argument_group(
+        "ROS 2", "serve allocsvc_interfaces through rmw_zenoh's conventions (docs/ros.md)"
+    )
+    ros.add_argument(
+        "--ros",
+        action="store_true",
+        help="also be a ROS 2 node: services solve and decompose, topics load_task -> "
+        "wrench_commands; connects to the ROS router and, without --listen, listens on "
+        f"{ROS_LISTEN} (or $ALLOCSVC_ENDPOINT)",
+    )
+    ros.add_argument(
+        "--ros-domain",
+        type=int,
+        default=None,
+        metavar="ID",
+        help="ROS domain id (default $ROS_DOMAIN_ID, else 0)",
+    )
+    ros.add_argument("--ros-namespace", default="/", help="the node's namespace (default /)")
+    ros.add_argument("--ros-node", default="allocsvc", help="the node's name (default allocsvc)")
+    ros.add_argument(
+        "--ros-router",
+        default=ROS_ROUTER,
+        metavar="ENDPOINT",
+        help=f"the ROS router to connect to (default {ROS_ROUTER}); 'none': connect nowhere",
+    )
+
+
 def add_parser(subparsers: Any) -> None:
     """Add ``serve`` and ``demo``."""
     caps = Caps()
@@ -155,6 +193,7 @@ def add_parser(subparsers: Any) -> None:
         help="log each request payload (first 4 KiB) at INFO on logger allocsvc.service.payloads; "
         "off by default: no log line carries payload content otherwise",
     )
+    _add_ros_arguments(serve)
     serve.set_defaults(func=run_serve)
 
     demo = subparsers.add_parser(
@@ -175,8 +214,20 @@ def run_serve(args: argparse.Namespace) -> int:
     service.route_zenoh_logs_to_stderr()
     # Without --listen: $ALLOCSVC_ENDPOINT or the built-in endpoint, unless a --config file says.
     listen = args.listen or (None if args.config else default_endpoints())
+    connect = args.connect
+    companions = []
+    if args.ros:
+        if (
+            not args.listen
+            and not args.config
+            and not os.environ.get(ENDPOINT_VARIABLE, "").strip()
+        ):
+            listen = [ROS_LISTEN]
+        if args.ros_router != "none":
+            connect = [*(connect or []), args.ros_router]
+        companions.append(_ros_node_factory(args))
     try:
-        config = service.build_config(listen, args.connect, args.config, args.mode)
+        config = service.build_config(listen, connect, args.config, args.mode)
     except service.StartupError as exc:
         sys.stderr.write(f"allocsvc: error: {exc}\n")
         return EXIT_STARTUP
@@ -197,7 +248,22 @@ def run_serve(args: argparse.Namespace) -> int:
         workers=args.workers or service.DEFAULT_WORKERS,
         instance_id=args.instance_id,
         log_payloads=args.log_payloads,
+        companions=companions,
     )
+
+
+def _ros_node_factory(args: argparse.Namespace) -> Callable[..., Any]:
+    """Makes the ROS 2 node on the service's session (rosbags is imported only then)."""
+
+    def make(session: Any, context: Any) -> Any:
+        from ..ros.node import RosNode, default_domain
+
+        domain = default_domain() if args.ros_domain is None else args.ros_domain
+        return RosNode(
+            session, context, domain=domain, namespace=args.ros_namespace, node_name=args.ros_node
+        )
+
+    return make
 
 
 def run_demo(args: argparse.Namespace) -> int:

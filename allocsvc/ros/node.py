@@ -1,0 +1,297 @@
+"""allocsvc as a ROS 2 node on rmw_zenoh: the ``Solve`` and ``Decompose`` services and the
+``LoadTask`` → ``WrenchCommands`` topic pair, declared on an open Zenoh session.
+
+Every request or state message is translated to the JSON contract's request
+(`allocsvc.ros.translate`) and answered by `allocsvc.codec.dispatch.handle_payload`, the one
+function every JSON query of the service goes through, with the service's own
+`OperationContext`: a ROS reply is the JSON reply in ROS types. Anything that goes wrong — a
+payload that is not CDR of the type, a request the contract refuses, a failed solve — fills
+``error_code`` and ``error_message``; no request goes unanswered.
+
+Queries and samples are served on the callback thread zenoh-python gives each queryable and
+subscriber: a lone request is short, and an answer per state message keeps the order of a
+control loop. The stream's geometry cache is the solve path's own (the same geometry, costs
+and limits tick after tick hit it).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable
+from typing import Any
+
+import zenoh
+
+from ..codec.dispatch import handle_payload
+from ..codec.json_io import dump_json, parse_json
+from ..codec.operations import OperationContext
+from ..errors import AllocError, InternalError, InvalidRequest
+from . import graph
+from .interfaces import Interfaces, load_interfaces
+from .translate import ReplyBuilder, decompose_request, solve_request
+
+LOG = logging.getLogger("allocsvc.ros")
+
+CDR_ENCODING = zenoh.Encoding.APPLICATION_CDR
+
+DEFAULT_DOMAIN = 0
+DEFAULT_NAMESPACE = "/"
+DEFAULT_NODE_NAME = "allocsvc"
+STATE_TOPIC = "load_task"
+COMMAND_TOPIC = "wrench_commands"
+
+
+def default_domain() -> int:
+    """``$ROS_DOMAIN_ID`` if set (as every ROS 2 node reads it), else 0."""
+    value = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    return int(value) if value.isdigit() else DEFAULT_DOMAIN
+
+
+class RosNode:
+    """The ROS 2 face of allocsvc on `session`.
+
+    Parameters
+    ----------
+    session
+        An open Zenoh session (the service's own); never closed here.
+    context
+        How operations run (the service's: cross-check default, caps).
+    domain
+        ROS domain id (the first chunk of every key).
+    namespace, node_name
+        The node; its services and topics are private names: with the defaults
+        ``/allocsvc/solve``, ``/allocsvc/decompose``, ``/allocsvc/load_task`` (subscribed) and
+        ``/allocsvc/wrench_commands`` (published).
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        context: OperationContext,
+        *,
+        domain: int = DEFAULT_DOMAIN,
+        namespace: str = DEFAULT_NAMESPACE,
+        node_name: str = DEFAULT_NODE_NAME,
+        interfaces: Interfaces | None = None,
+    ) -> None:
+        if domain < 0:
+            raise InvalidRequest(f"ROS domain id must be >= 0, not {domain}")
+        if not node_name.isidentifier():
+            raise InvalidRequest(f"invalid ROS node name {node_name!r}")
+        self.session = session
+        self.context = context
+        self.interfaces = interfaces or load_interfaces()
+        self.identity = graph.NodeIdentity(
+            domain, str(session.zid()), 0, graph.check_namespace(namespace), node_name
+        )
+        self.replies = ReplyBuilder(self.interfaces.message_class)
+        self._entity_ids = iter(range(1, 1 << 30))
+        self._declared: list[Any] = []  # queryables, subscriber, publisher, tokens
+        self._publisher: zenoh.Publisher | None = None
+        self._published = 0
+        self.names: dict[str, str] = {}
+        """Fully qualified name of each service and topic (``solve`` → ``/allocsvc/solve``)."""
+        self.keys: dict[str, str] = {}
+        """Data key expression of each (``solve`` → ``0/allocsvc/solve/<type>/<hash>``)."""
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Declare the node, both services, the subscription and the publisher, with tokens."""
+        liveliness = self.session.liveliness()
+        self._declared.append(liveliness.declare_token(self.identity.node_token()))
+        solve, decompose = self.interfaces.services["Solve"], self.interfaces.services["Decompose"]
+        self._serve("solve", solve, self.answer_solve)
+        self._serve("decompose", decompose, self.answer_decompose)
+        commands = self.interfaces.messages["WrenchCommands"]
+        key, gid = self._entity(COMMAND_TOPIC, "MP", commands)
+        self._publisher_gid = gid
+        self._publisher = self.session.declare_publisher(key, encoding=CDR_ENCODING)
+        self._declared.append(self._publisher)
+        key, _ = self._entity(STATE_TOPIC, "MS", self.interfaces.messages["LoadTask"])
+        self._declared.append(
+            self.session.declare_subscriber(key, zenoh.handlers.Callback(self._on_state))
+        )
+        LOG.info("ROS 2 node declared: %s", ", ".join(self.keys.values()))
+
+    def stop(self, timeout: float = 30.0) -> bool:
+        """Undeclare everything, last declared first (`timeout` unused: answers are inline)."""
+        del timeout
+        for entity in reversed(self._declared):
+            try:
+                entity.undeclare()
+            except zenoh.ZError as exc:  # the session may be closing
+                LOG.warning("undeclaring a ROS entity failed: %s", exc)
+        self._declared.clear()
+        self._publisher = None
+        return True
+
+    @property
+    def summary(self) -> str:
+        """One line for the service's start-up message."""
+        node = graph.private_name(self.identity.namespace, self.identity.name, "").rstrip("/")
+        return (
+            f"ROS 2 node {node} (domain {self.identity.domain}): services "
+            f"{self.names['solve']}, {self.names['decompose']}; subscribes "
+            f"{self.names[STATE_TOPIC]}, publishes {self.names[COMMAND_TOPIC]}"
+        )
+
+    def _entity(self, name: str, kind: str, ros_type: Any) -> tuple[str, bytes]:
+        """Name, key and liveliness token of one service or topic; returns (key, GID)."""
+        identity = self.identity
+        qualified = graph.private_name(identity.namespace, identity.name, name)
+        key = graph.data_key(identity.domain, qualified, ros_type.dds_name, ros_type.type_hash)
+        token = identity.entity_token(
+            next(self._entity_ids), kind, qualified, ros_type.dds_name, ros_type.type_hash
+        )
+        self.names[name], self.keys[name] = qualified, key
+        self._declared.append(self.session.liveliness().declare_token(token))
+        return key, graph.gid_of(token)
+
+    # -- services ------------------------------------------------------------------------------
+
+    def _serve(self, name: str, ros_type: Any, answer: Callable[[bytes], bytes]) -> None:
+        key, _ = self._entity(name, "SS", ros_type)
+        key_expr = zenoh.KeyExpr(key)
+
+        def on_query(query: zenoh.Query) -> None:
+            with query:
+                try:
+                    payload = query.payload
+                    response = answer(b"" if payload is None else payload.to_bytes())
+                    query.reply(
+                        key_expr,
+                        response,
+                        encoding=CDR_ENCODING,
+                        attachment=_reply_attachment(query.attachment),
+                    )
+                except Exception:  # a reply that cannot be sent: the query is finalised anyway
+                    LOG.exception("answering a ROS request on %s failed", key)
+
+        self._declared.append(
+            self.session.declare_queryable(key, zenoh.handlers.Callback(on_query), complete=True)
+        )
+
+    def _answer(
+        self, operation: str, payload: bytes, store_name: str, build: Callable[..., Any]
+    ) -> tuple[Any, dict[str, Any] | None, dict[str, Any] | None]:
+        """Decode, translate and answer one request: (message, JSON reply, wire error)."""
+        try:
+            message = self.interfaces.decode(payload, store_name)
+        except Exception as exc:  # noqa: BLE001 - rosbags raises several kinds on a foreign payload
+            error = InvalidRequest(f"not a CDR-encoded {store_name.rsplit('/', 1)[1]}: {exc}")
+            return None, None, error.to_wire()["error"]
+        try:
+            request = build(message)
+        except AllocError as exc:
+            return message, None, exc.to_wire()["error"]
+        outcome = handle_payload(operation, dump_json(request), self.context)
+        body = parse_json(outcome.body)
+        return (message, body, None) if outcome.ok else (message, None, body["error"])
+
+    def answer_solve(self, payload: bytes) -> bytes:
+        """The CDR ``Solve`` response to a CDR ``Solve`` request (never raises)."""
+        request_type = Interfaces.store_name("Solve", "Request")
+        response_type = Interfaces.store_name("Solve", "Response")
+        message, reply, error = self._answer(
+            "solve", payload, request_type, lambda m: solve_request(m, m.id)
+        )
+        request_id = message.id if message is not None else ""
+        try:
+            if reply is not None:
+                fields = {**self.replies.solve_fields(reply), **self.replies.solve_extras(reply)}
+            else:
+                fields = {
+                    **self.replies.empty_solve_fields(error or {}),
+                    **self.replies.empty_solve_extras(),
+                }
+            response = self.interfaces.message_class(response_type)(id=request_id, **fields)
+            return self.interfaces.encode(response, response_type)
+        except Exception:
+            LOG.exception("building a Solve response failed")
+            fields = {
+                **self.replies.empty_solve_fields(_internal()),
+                **self.replies.empty_solve_extras(),
+            }
+            response = self.interfaces.message_class(response_type)(id=request_id, **fields)
+            return self.interfaces.encode(response, response_type)
+
+    def answer_decompose(self, payload: bytes) -> bytes:
+        """The CDR ``Decompose`` response to a CDR ``Decompose`` request (never raises)."""
+        request_type = Interfaces.store_name("Decompose", "Request")
+        response_type = Interfaces.store_name("Decompose", "Response")
+        message, reply, error = self._answer("decompose", payload, request_type, decompose_request)
+        request_id = message.id if message is not None else ""
+        try:
+            fields = self.replies.decompose_fields(reply, error)
+            response = self.interfaces.message_class(response_type)(id=request_id, **fields)
+            return self.interfaces.encode(response, response_type)
+        except Exception:
+            LOG.exception("building a Decompose response failed")
+            fields = self.replies.decompose_fields(None, _internal())
+            response = self.interfaces.message_class(response_type)(id=request_id, **fields)
+            return self.interfaces.encode(response, response_type)
+
+    # -- the topic pair ------------------------------------------------------------------------
+
+    def _on_state(self, sample: zenoh.Sample) -> None:
+        publisher = self._publisher
+        if publisher is None:
+            return
+        try:
+            commands = self.answer_state(sample.payload.to_bytes())
+            self._published += 1
+            publisher.put(
+                commands, attachment=graph.attachment(self._published, self._publisher_gid)
+            )
+        except Exception:
+            LOG.exception("answering a LoadTask message failed")
+
+    def answer_state(self, payload: bytes) -> bytes:
+        """The CDR ``WrenchCommands`` answer to a CDR ``LoadTask`` message (never raises)."""
+        task_type = "allocsvc_interfaces/msg/LoadTask"
+        commands_type = "allocsvc_interfaces/msg/WrenchCommands"
+        message, reply, error = self._answer(
+            "solve", payload, task_type, lambda m: solve_request(m, None)
+        )
+        header = message.header if message is not None else self._empty_header()
+        try:
+            fields = (
+                self.replies.solve_fields(reply)
+                if reply is not None
+                else self.replies.empty_solve_fields(error or {})
+            )
+            commands = self.interfaces.message_class(commands_type)(header=header, **fields)
+            return self.interfaces.encode(commands, commands_type)
+        except Exception:
+            LOG.exception("building a WrenchCommands message failed")
+            fields = self.replies.empty_solve_fields(_internal())
+            commands = self.interfaces.message_class(commands_type)(
+                header=self._empty_header(), **fields
+            )
+            return self.interfaces.encode(commands, commands_type)
+
+    def _empty_header(self) -> Any:
+        time_class = self.interfaces.message_class("builtin_interfaces/msg/Time")
+        header_class = self.interfaces.message_class("std_msgs/msg/Header")
+        return header_class(stamp=time_class(sec=0, nanosec=0), frame_id="")
+
+
+def _internal() -> dict[str, Any]:
+    return InternalError("the service failed to build its ROS answer; see its log").to_wire()[
+        "error"
+    ]
+
+
+def _reply_attachment(request: zenoh.ZBytes | None) -> bytes | None:
+    """The request's sequence number and client GID, with the reply's own source timestamp
+    (as rmw_zenoh's service servers send it); None when the request carried none."""
+    if request is None:
+        return None
+    try:
+        sequence, _, gid = graph.parse_attachment(request.to_bytes())
+    except ValueError as exc:
+        LOG.warning("a ROS request's attachment is malformed: %s", exc)
+        return None
+    return graph.attachment(sequence, gid)
