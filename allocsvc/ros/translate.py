@@ -41,21 +41,23 @@ CROSS_CHECK_CHOICES = {0: None, 1: True, 2: False}
 _OPTIONAL_MEMBERS = ("limits", "friction", "robot")
 """JSON members that are ``T[<=1]`` arrays on the ROS side (a ``[0]`` in the ROS field path)."""
 
-_JSON_TO_ROS_FIELDS = (
+_JSON_TO_ROS_PREFIXES = (
     ("/load/mass", "/load/inertia/m"),
     ("/load/inertia", "/load/inertia/ixx..izz"),
     ("/load/com", "/load/inertia/com"),
     ("/required_wrench", "/required_wrench/0"),
-    ("/patch/half_length", "/patch_half_length"),
-    ("/patch/half_width", "/patch_half_width"),
 )
+"""Request members whose ROS field has another name (the first that matches applies)."""
 
 
 def ros_field(path: str) -> str:
     """The ROS field a JSON Pointer of the translated request points at:
     ``/arms/1/limits/force_max/2`` → ``arms[1].limits[0].force_max[2]``."""
-    for json_prefix, ros_prefix in _JSON_TO_ROS_FIELDS:
-        path = path.replace(json_prefix, ros_prefix, 1) if json_prefix in path else path
+    for json_prefix, ros_prefix in _JSON_TO_ROS_PREFIXES:
+        if path == json_prefix or path.startswith(json_prefix + "/"):
+            path = ros_prefix + path[len(json_prefix) :]
+            break
+    path = re.sub(r"/patch/half_(length|width)", r"/patch_half_\1", path)
     for member in _OPTIONAL_MEMBERS:
         path = re.sub(rf"/{member}(?=/|$)", f"/{member}/0", path)
     text = re.sub(r"/(\d+)", r"[\1]", path)
