@@ -204,3 +204,13 @@ URDF's kinematic round-off and below what a hand can be off and still hold a rig
 
 GRASP_MISMATCH_ANGLE_THRESHOLD = 1e-2
 """[rad] The rotational counterpart of `GRASP_MISMATCH_POSITION_THRESHOLD` (≈ 0.57°)."""
+
+IK_CONVERGENCE_TOLERANCE = 1e-10
+"""[m or rad] Differential IK stops when the held frame's pose error ‖log6(FK⁻¹ T)‖ is this
+small: far below the 1 mm / 0.01 rad that count as a tracking failure, and reached in one or two
+Gauss–Newton steps from the previous sample."""
+
+EFFORT_RATIO_TOLERANCE = 1e-6
+"""[-] A plan's joint counts as beyond its velocity or effort limit when |value| / limit exceeds
+1 by more than this: an enforced effort limit holds to the limits' own tolerance (1e-7 of the
+problem's scale), which this covers."""

@@ -21,6 +21,7 @@ from ..motion.hands import (
     hand_states,
 )
 from ..motion.plan import LoadBody, Plan, PlanArm, plan_trajectory
+from ..motion.robot_plan import Violation
 from ..motion.trajectory import (
     LoadFrameStates,
     Waypoint,
@@ -38,6 +39,13 @@ from .geometry import (
     encode_wrench,
     spd_at,
     vector,
+)
+from .robot_motion import (
+    PlanLimits,
+    add_joint_samples,
+    decode_motion_robots,
+    feasibility,
+    joint_paths,
 )
 from .schemas import validator
 
@@ -271,6 +279,7 @@ def handle_motion(request: Any) -> dict[str, Any]:
     check_envelope(request)
     _validate_motion(request)
     mounts = decode_mounts(request["arms"])
+    robots, mounts = decode_motion_robots(request["arms"], mounts)
     trajectory = decode_trajectory(request["trajectory"])
     _check_size(trajectory.states, len(mounts))
     hands = tuple(hand_states(mount, trajectory.states) for mount in mounts)
@@ -278,6 +287,13 @@ def handle_motion(request: Any) -> dict[str, Any]:
     reply["trajectory"] = trajectory.used
     reply["load"] = {"samples": encode_load_samples(trajectory.states)}
     reply["arms"], reply["warnings"] = _encode_arms(mounts, hands)
+    if robots is not None:
+        paths = joint_paths(robots, mounts, trajectory.states)
+        for arm_reply, robot, path in zip(reply["arms"], robots, paths, strict=True):
+            if robot is not None and path is not None:
+                add_joint_samples(arm_reply, robot, path, None)
+        names = tuple(mount.name for mount in mounts)
+        reply["feasibility"] = feasibility(names, robots, paths, trajectory.states.times_s, None)
     return reply
 
 
@@ -292,6 +308,9 @@ class PlanRequest:
     task_wrench_in_task: Array
     options: SolveOptions
     raw: dict[str, Any]
+    robot_limits: PlanLimits | None = None
+    """With robots or limits: their per-sample limits (and, after `run_plan`, the robots' joint
+    paths and torque maps)."""
 
 
 def decode_plan(request: Any, default_cross_check: bool) -> PlanRequest:
@@ -308,6 +327,7 @@ def decode_plan(request: Any, default_cross_check: bool) -> PlanRequest:
         com_in_load=vector(load.get("com", (0.0, 0.0, 0.0)), "/load/com", 3),
     )
     mounts = decode_mounts(request["arms"])
+    robots, mounts = decode_motion_robots(request["arms"], mounts)
     arms = tuple(
         PlanArm(
             mount=mount,
@@ -320,23 +340,37 @@ def decode_plan(request: Any, default_cross_check: bool) -> PlanRequest:
     _check_size(trajectory.states, len(arms))
     options = request.get("options") or {}
     cross = options.get("cross_check")
+    gravity = vector(request.get("gravity", STANDARD_GRAVITY_IN_TASK), "/gravity", 3)
+    robot_limits = None
+    if robots is not None or any(arm.get("limits") for arm in request["arms"]):
+        robot_limits = PlanLimits(request["arms"], mounts, robots, None, trajectory.states, gravity)
+        robot_limits(0)  # bad limits fail here, before any work, with their pointer
+        robot_limits.maps.clear()
     return PlanRequest(
         body=body,
         arms=arms,
         trajectory=trajectory,
-        gravity_in_task=vector(request.get("gravity", STANDARD_GRAVITY_IN_TASK), "/gravity", 3),
+        gravity_in_task=gravity,
         task_wrench_in_task=decode_wrench(request.get("task_wrench"), "/task_wrench"),
         options=SolveOptions(
             method=options.get("method", "auto"),
             solver=options.get("solver"),
             cross_check=default_cross_check if cross is None else bool(cross),
+            # With limits a sample may be infeasible: the plan goes on with the closest
+            # achievable wrench there and says so (status, feasibility).
+            on_infeasible="report" if robot_limits is None else "least_squares",
         ),
         raw=request,
+        robot_limits=robot_limits,
     )
 
 
 def run_plan(request: PlanRequest) -> Plan:
     """The plan of a decoded request (through `allocate`, like solve)."""
+    hook = request.robot_limits
+    if hook is not None and any(robot is not None for robot in hook.robots):
+        mounts = tuple(arm.mount for arm in request.arms)
+        hook.paths = joint_paths(hook.robots, mounts, request.trajectory.states)
     return plan_trajectory(
         request.body,
         request.arms,
@@ -344,6 +378,7 @@ def run_plan(request: PlanRequest) -> Plan:
         request.gravity_in_task,
         request.task_wrench_in_task,
         request.options,
+        limits_at=hook,
     )
 
 
@@ -358,7 +393,8 @@ def encode_plan(request: PlanRequest, plan: Plan) -> dict[str, Any]:
     allocations = plan.allocations
     checks = [a.cross_check for a in allocations if a.cross_check is not None]
     failed = any(a.status == "cross_check_failed" for a in allocations)
-    reply["status"] = "cross_check_failed" if failed else "optimal"
+    infeasible = [k for k, a in enumerate(allocations) if a.status == "infeasible"]
+    reply["status"] = "cross_check_failed" if failed else "infeasible" if infeasible else "optimal"
     reply["method"] = allocations[0].method
     if checks:
         reply["cross_check"] = {
@@ -389,9 +425,57 @@ def encode_plan(request: PlanRequest, plan: Plan) -> dict[str, Any]:
             sample["wrench"] = encode_wrench(plan.wrenches_in_task[k, i])
             sample["wrench_at_hand"] = encode_wrench(plan.wrenches_at_hands[k, i])
     reply["arms"] = arms
+    hook = request.robot_limits
+    if hook is not None:
+        _add_robot_samples(reply, plan, hook, infeasible)
     warnings.extend(_conditioning_warnings(plan))
     reply["warnings"] = warnings
     return reply
+
+
+def _add_robot_samples(
+    reply: dict[str, Any], plan: Plan, hook: PlanLimits, infeasible: list[int]
+) -> None:
+    """Joint samples of the robots, the samples' status and the feasibility summary."""
+    times = plan.load_states.times_s
+    for k in infeasible:
+        allocation = plan.allocations[k]
+        reply["load"]["samples"][k]["status"] = "infeasible"
+        if allocation.unallocated_wrench is not None:
+            reply["load"]["samples"][k]["unallocated_wrench"] = encode_wrench(
+                allocation.unallocated_wrench
+            )
+    torques = [hook.torques(plan.wrenches_in_task, i) for i in range(len(hook.mounts))]
+    for i, arm_reply in enumerate(reply["arms"]):
+        robot, path = hook.robots[i], hook.paths[i]
+        if robot is not None and path is not None:
+            add_joint_samples(arm_reply, robot, path, torques[i])
+        if plan.allocations[0].active_limits is not None:
+            for k, sample in enumerate(arm_reply["samples"]):
+                active = plan.allocations[k].active_limits
+                sample["active_limits"] = list(active[i]) if active is not None else []
+    wrench_violation = None
+    if infeasible:
+        k = infeasible[0]
+        allocation = plan.allocations[k]
+        active = allocation.active_limits or ()
+        blamed = next(
+            (reply["arms"][i]["name"] for i, names in enumerate(active) if names),
+            reply["arms"][0]["name"],
+        )
+        missing = allocation.unallocated_wrench
+        wrench_violation = Violation(
+            float(times[k]),
+            blamed,
+            None,
+            "wrench",
+            0.0 if missing is None else float(np.linalg.norm(missing)),
+            0.0,
+        )
+    names = tuple(arm["name"] for arm in reply["arms"])
+    reply["feasibility"] = feasibility(
+        names, hook.robots, hook.paths, times, torques, wrench_violation
+    )
 
 
 def _conditioning_warnings(plan: Plan) -> list[dict[str, Any]]:

@@ -129,7 +129,7 @@ def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) 
     model.gravity.linear = rotation_base.T @ np.asarray(gravity_in_task, dtype=float)
     bias = pin.rnea(model, data, arm.q, arm.dq, arm.ddq).copy()
     jacobian = pin.computeFrameJacobian(model, data, arm.q, arm.frame_id, pin.LOCAL_WORLD_ALIGNED)
-    frame_in_base = data.oMf[arm.frame_id]
+    frame_in_base = pin.updateFramePlacement(model, data, arm.frame_id)
     point_in_base = arm.base_in_task.actInv(grapple_in_task.translation)
     lever = point_in_base - frame_in_base.translation
     linear = jacobian[:3] - pin.skew(lever) @ jacobian[3:]

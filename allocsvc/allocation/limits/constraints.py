@@ -241,8 +241,11 @@ class _Builder:
 
     def effort(self, arm: int, effort: EffortLimits) -> None:
         rows, rhs, names = effort.rows()
-        for row, bound, name in zip(rows, rhs, names, strict=True):
-            self.row(arm, row[:3], row[3:], float(bound), name)
+        block = np.zeros((rows.shape[0], self.size))
+        block[:, 6 * arm : 6 * arm + 6] = rows
+        self.rows.extend(block)
+        self.rhs.extend(rhs.tolist())
+        self.labels.extend((arm, name) for name in names)
 
     def build(self) -> LimitConstraints:
         g_matrix = np.array(self.rows) if self.rows else np.zeros((0, self.size))
