@@ -5,7 +5,13 @@
 - `limits`: bounds, friction cones and the constrained allocation that honours them.
 """
 
-from .allocator import allocate, cross_check_closed_form
+from .allocator import allocate, cross_check_closed_form, cross_check_equality_program
 from .types import Allocation, SolveOptions
 
-__all__ = ["Allocation", "SolveOptions", "allocate", "cross_check_closed_form"]
+__all__ = [
+    "Allocation",
+    "SolveOptions",
+    "allocate",
+    "cross_check_closed_form",
+    "cross_check_equality_program",
+]

@@ -29,6 +29,7 @@ from ..solvers import (
     get_solver,
 )
 from ..solvers.cross_check import CrossCheck, cross_check
+from ..solvers.quadratic_program import QuadraticProgram
 from ..solvers.solve import solve_program
 from ..tolerances import FEASIBILITY_TOLERANCE
 from .limits import allocate_with_limits
@@ -79,7 +80,15 @@ def cross_check_closed_form(
     check, status
         The comparison, and ``optimal`` or ``cross_check_failed``.
     """
-    check = cross_check(equality_qp(problem), phi, _cross_check_solver(solver))
+    return cross_check_equality_program(equality_qp(problem), phi, solver)
+
+
+def cross_check_equality_program(
+    program: QuadraticProgram, phi: Array, solver: str | None = None
+) -> tuple[CrossCheck, str]:
+    """`cross_check_closed_form` with the equality QP already built (min ½φᵀPφ + qᵀφ, Aφ = h,
+    P = 2C; the codec builds it from the request kernel's arrays)."""
+    check = cross_check(program, phi, _cross_check_solver(solver))
     return check, "optimal" if check.agrees else "cross_check_failed"
 
 

@@ -23,7 +23,12 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ..allocation import Allocation, SolveOptions, allocate, cross_check_closed_form
+from ..allocation import (
+    Allocation,
+    SolveOptions,
+    allocate,
+    cross_check_equality_program,
+)
 from ..core.distribution import Diagnostic, accuracy_diagnostics, scaled_condition_number
 from ..core.grasp import grasp_blocks
 from ..core.load import STANDARD_GRAVITY_IN_TASK
@@ -38,9 +43,11 @@ from ..errors import (
     TooLarge,
 )
 from ..kernels import request_rows as kernel
+from ..kernels.programs import kernel as program_kernel
 from ..kernels.requests import solve_packed
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
+from ..solvers.quadratic_program import QuadraticProgram
 from ..tolerances import (
     ILL_CONDITIONED_THRESHOLD,
     QUATERNION_NORM_TOLERANCE,
@@ -173,7 +180,7 @@ def solve_items(
         if starts is None:
             starts = np.array(arm_start, dtype=np.int64)
         arm_out, summary = solve_packed(loads, arms, starts)
-        solved = _Solved(arms, arm_out, summary)
+        solved = _Solved(loads, arms, arm_out, summary)
         for position, entry in enumerate(decoded):
             try:
                 if entry.item_index in late and _refused(solved, position) is None:
@@ -391,9 +398,10 @@ class _Solved:
     """The kernel's outputs for a payload, with the lists every reply is built from (converted
     once for the whole payload, not per request)."""
 
-    __slots__ = ("arm_out", "arms", "summary", "summary_rows", "wrench_rows")
+    __slots__ = ("arm_out", "arms", "loads", "summary", "summary_rows", "wrench_rows")
 
-    def __init__(self, arms: Array, arm_out: Array, summary: Array) -> None:
+    def __init__(self, loads: Array, arms: Array, arm_out: Array, summary: Array) -> None:
+        self.loads = loads
         self.arms = arms
         self.arm_out = arm_out
         self.summary = summary
@@ -508,13 +516,11 @@ def _closed_form_reply(
     check: CrossCheck | None = None
     status = "optimal"
     if options.cross_check:
-        arm_out = solved.arm_out[first:last]
-        problem = _problem(
-            entry, solved.arms[first:last], arm_out, np.array(h_row), solved.summary[position]
-        )
-        wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
-        check, status = cross_check_closed_form(
-            problem, wrenches.reshape(-1), options.cross_check_solver
+        wrenches = solved.arm_out[first:last, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
+        check, status = cross_check_equality_program(
+            equality_program(solved, position, first, last),
+            wrenches.reshape(-1),
+            options.cross_check_solver,
         )
     reply = solve_reply(
         entry.raw,
@@ -535,6 +541,19 @@ def _closed_form_reply(
         ]
         reply["distribution"] = distribution.reshape(-1, 6).tolist()
     return reply
+
+
+def equality_program(solved: _Solved, position: int, first: int, last: int) -> QuadraticProgram:
+    """The equality QP of request `position` (arms first:last) from the kernel's arrays: P = 2C,
+    q = −2C·φ_int, A = B, b = h, task axes (`program_rows.equality_program_of_rows`)."""
+    n = 6 * (last - first)
+    p, q, a = np.empty((n, n)), np.empty(n), np.empty((6, n))
+    has_internal = bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0)
+    program_kernel("equality_program_of_rows")(
+        solved.arms, solved.arm_out, first, last, has_internal, p, q, a
+    )
+    h = solved.summary[position, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
+    return QuadraticProgram(P=p, q=q, A=a, b=h.copy())
 
 
 def refusal(entry: DecodedRequest, arms: Array, summary_row: Array) -> AllocError:

@@ -25,6 +25,7 @@ import threading
 import time
 import types
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,13 +36,14 @@ from ..tolerances import (
     RELATIVE_RESIDUAL_THRESHOLD,
     SYMMETRY_TOLERANCE,
 )
+from . import programs
 from . import request_rows as arithmetic
 from .batched import HAVE_NUMBA
 
 LOG = logging.getLogger("allocsvc")
 
 Array = NDArray[np.float64]
-Kernel = Callable[..., None]
+Kernel = Callable[..., Any]
 
 COMPILE_MIN_REQUESTS = 64
 """A batch this large waits for the compiled kernel (loading it costs ≈ 0.6 s; the interpreted
@@ -60,20 +62,27 @@ _failed = threading.Event()
 _compiling = threading.Lock()
 
 
-def _compile() -> Kernel:
-    """numba's compiled `solve_requests`, its helpers compiled inline beside it.
+def compile_entry(module: types.ModuleType, entry: str) -> Kernel:
+    """numba's compiled `module.entry`, the module's ``HELPERS`` compiled inline beside it.
 
     The helpers are compiled in a copy of the source module's namespace, so the module itself
     stays plain Python (the interpreted kernel) and nothing is patched.
     """
     import numba
 
-    namespace = dict(vars(arithmetic))
-    for name in arithmetic.HELPERS:
-        function = types.FunctionType(getattr(arithmetic, name).__code__, namespace, name)
+    namespace = dict(vars(module))
+    for name in module.HELPERS:
+        function = types.FunctionType(getattr(module, name).__code__, namespace, name)
         namespace[name] = numba.njit(cache=True, inline="always", nogil=True)(function)
-    kernel = types.FunctionType(arithmetic.solve_requests.__code__, namespace, "solve_requests")
+    kernel = types.FunctionType(getattr(module, entry).__code__, namespace, entry)
     return numba.njit(cache=True, nogil=True)(kernel)  # type: ignore[no-any-return]
+
+
+def _compile() -> Kernel:
+    """The compiled `solve_requests`; the program kernels (`programs`) are compiled with it."""
+    kernel = compile_entry(arithmetic, "solve_requests")
+    programs.install(compile_entry)
+    return kernel
 
 
 def warm_up() -> float:

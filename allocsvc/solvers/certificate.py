@@ -27,6 +27,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ..kernels import program_rows
+from ..kernels.programs import bounds_of, kernel, rows_of
 from .quadratic_program import QuadraticProgram
 from .solution import Certificate, Duals
 
@@ -66,82 +68,131 @@ def certify(
     tolerance
         Relative bound for each measure.
     """
-    x = np.asarray(x, dtype=float)
+    x = np.ascontiguousarray(x, dtype=float)
+    n = x.shape[0]
     bounded = _has_bounds(program)
     if (program.G is not None or program.cones or bounded) and duals is None:
         return _uncertifiable(tolerance)
     duals = duals or Duals()
-    px = program.P @ x
-    gradient = px + program.q
-    violation = 0.0
-    gap = 0.0
-    if program.G is not None and program.h is not None and program.G.shape[0]:
-        if duals.inequality is None or duals.inequality.shape != (program.G.shape[0],):
+    a, b = rows_of(program.A, program.b, n)
+    g, h = rows_of(program.G, program.h, n)
+    z = _EMPTY
+    if g.shape[0]:
+        if duals.inequality is None or duals.inequality.shape != (g.shape[0],):
             return _uncertifiable(tolerance)
-        z = np.maximum(duals.inequality, 0.0)
-        slack = program.h - program.G @ x
-        violation = max(violation, -float(slack.min(initial=0.0)))
-        gradient = gradient + program.G.T @ z
-        gap += float(z @ np.maximum(slack, 0.0))
+        z = np.ascontiguousarray(duals.inequality, dtype=float)
+    lower, upper = bounds_of(program.lb, program.ub, n)
+    z_bounds = _EMPTY
     if bounded:
         if duals.bounds is None or duals.bounds.shape != x.shape:
             return _uncertifiable(tolerance)
-        upper = np.inf * np.ones_like(x) if program.ub is None else program.ub
-        lower = -np.inf * np.ones_like(x) if program.lb is None else program.lb
-        z_upper = np.where(np.isfinite(upper), np.maximum(duals.bounds, 0.0), 0.0)
-        z_lower = np.where(np.isfinite(lower), np.maximum(-duals.bounds, 0.0), 0.0)
-        finite_upper = np.where(np.isfinite(upper), upper, x)
-        finite_lower = np.where(np.isfinite(lower), lower, x)
-        violation = max(
-            violation,
-            float(np.max(x - finite_upper, initial=0.0)),
-            float(np.max(finite_lower - x, initial=0.0)),
+        z_bounds = np.ascontiguousarray(duals.bounds, dtype=float)
+    cone_terms = _cone_terms(program, x, duals, n)
+    if cone_terms is None:
+        return _uncertifiable(tolerance)
+    y = _EMPTY
+    if duals.equality is not None and a.shape[0] and duals.equality.shape == (a.shape[0],):
+        y = np.ascontiguousarray(duals.equality, dtype=float)
+    p = np.ascontiguousarray(program.P, dtype=float)
+    q = np.ascontiguousarray(program.q, dtype=float)
+    return _measure(p, q, a, b, g, h, lower, upper, x, y, z, z_bounds, cone_terms, tolerance)
+
+
+def certify_arrays(
+    p: Array, q: Array, a: Array, b: Array, x: Array, y: Array, tolerance: float
+) -> Certificate:
+    """`certify` for a program with equalities only, from C-contiguous arrays (y: the
+    backend's multipliers of A, or empty)."""
+    none, empty, cone_terms = absent_parts(p.shape[0])
+    y = y if y.shape == (a.shape[0],) else _EMPTY
+    return _measure(
+        p, q, a, b, none, empty, empty, empty, x, y, empty, empty, cone_terms, tolerance
+    )
+
+
+def _measure(
+    p: Array,
+    q: Array,
+    a: Array,
+    b: Array,
+    g: Array,
+    h: Array,
+    lower: Array,
+    upper: Array,
+    x: Array,
+    y: Array,
+    z: Array,
+    z_bounds: Array,
+    cone_terms: Array,
+    tolerance: float,
+) -> Certificate:
+    """The certificate from the program kernel's measures (y re-fitted when the backend's
+    does not fit)."""
+    n = x.shape[0]
+    gradient = np.empty(n)
+    measures = np.empty(program_rows.MEASURES)
+    kernel("certificate_measures")(
+        p, q, a, b, g, h, lower, upper, x, y, z, z_bounds, cone_terms, tolerance, gradient, measures
+    )
+    if measures[program_rows.MEASURE_FINITE] != 1.0:
+        return _uncertifiable(tolerance)
+    stationarity = float(measures[program_rows.MEASURE_STATIONARITY])
+    if measures[program_rows.MEASURE_NEEDS_FIT] != 0.0:
+        # y is free and backends differ in its sign: the least-squares y.
+        fitted, *_ = np.linalg.lstsq(a.T, -gradient, rcond=None)
+        stationarity = _largest(gradient + a.T @ fitted) / float(
+            measures[program_rows.MEASURE_GRADIENT_SCALE]
         )
-        gradient = gradient + z_upper - z_lower
-        gap += float(z_upper @ np.maximum(finite_upper - x, 0.0))
-        gap += float(z_lower @ np.maximum(x - finite_lower, 0.0))
-    if program.cones:
-        if len(duals.cones) != len(program.cones):
-            return _uncertifiable(tolerance)
-        for cone, multiplier in zip(program.cones, duals.cones, strict=True):
-            if multiplier.shape != (cone.matrix.shape[0] + 1,):
-                return _uncertifiable(tolerance)
-            u = project_onto_cone(np.asarray(multiplier, dtype=float))
-            t = float(cone.direction @ x + cone.bound)
-            v = cone.matrix @ x + cone.offset
-            violation = max(violation, float(np.linalg.norm(v)) - t)
-            gradient = gradient - (cone.direction * u[0] + cone.matrix.T @ u[1:])
-            gap += float(u[0] * t + u[1:] @ v)
-    gradient_scale = max(1.0, _largest(px), _largest(program.q))
-    if program.A is not None and program.b is not None and program.A.shape[0]:
-        violation = max(violation, _largest(program.A @ x - program.b))
-        gradient = _with_equality_multipliers(
-            program.A, gradient, duals.equality, tolerance * gradient_scale
-        )
-    objective = float(0.5 * x @ px + program.q @ x)
     return Certificate(
-        primal_infeasibility=violation / max(1.0, _largest(x)),
-        stationarity=_largest(gradient) / gradient_scale,
-        gap=abs(gap) / max(1.0, abs(objective)),
+        primal_infeasibility=float(measures[program_rows.MEASURE_PRIMAL]),
+        stationarity=stationarity,
+        gap=float(measures[program_rows.MEASURE_GAP]),
         tolerance=tolerance,
     )
 
 
+_ABSENT: dict[int, tuple[Array, Array, Array]] = {}
+
+
+def absent_parts(n: int) -> tuple[Array, Array, Array]:
+    """Stand-ins for what a program of n variables lacks, as the program kernels take them: no
+    rows (0 × n), an empty vector, zero cone terms (n + 2). Shared, so never written (the
+    kernels only read them; flagging them read-only would give numba another signature)."""
+    parts = _ABSENT.get(n)
+    if parts is None:
+        parts = (np.zeros((0, n)), np.zeros(0), np.zeros(n + 2))
+        _ABSENT[n] = parts
+    return parts
+
+
+_EMPTY = np.zeros(0)  # zero-size: nothing writes it (not read-only: numba types those apart)
+
+
+def _cone_terms(program: QuadraticProgram, x: Array, duals: Duals, n: int) -> Array | None:
+    """What the cones add to the measures: stationarity (n), violation, complementarity; None
+    when the backend's cone multipliers do not match the cones."""
+    terms = np.zeros(n + 2)
+    if not program.cones:
+        return terms
+    if len(duals.cones) != len(program.cones):
+        return None
+    violation = 0.0
+    for cone, multiplier in zip(program.cones, duals.cones, strict=True):
+        if multiplier.shape != (cone.matrix.shape[0] + 1,):
+            return None
+        u = project_onto_cone(np.asarray(multiplier, dtype=float))
+        t = float(cone.direction @ x + cone.bound)
+        v = cone.matrix @ x + cone.offset
+        violation = max(violation, float(np.linalg.norm(v)) - t)
+        terms[:n] -= cone.direction * u[0] + cone.matrix.T @ u[1:]
+        terms[n + 1] += float(u[0] * t + u[1:] @ v)
+    terms[n] = violation
+    return terms
+
+
 def _largest(vector: Array) -> float:
-    """max|v| (0 for an empty v); ndarray methods, not np.max: this runs on every solve."""
+    """max|v| (0 for an empty v)."""
     return float(np.abs(vector).max()) if vector.size else 0.0
-
-
-def _with_equality_multipliers(a: Array, gradient: Array, y: Array | None, enough: float) -> Array:
-    """The stationarity residual after Aᵀy: with the backend's y if that leaves at most
-    `enough`, else with y re-fitted by least squares (y is free; a backend may use the other
-    sign)."""
-    if y is not None and y.shape == (a.shape[0],):
-        residual = gradient + a.T @ y
-        if _largest(residual) <= enough:
-            return residual
-    fitted, *_ = np.linalg.lstsq(a.T, -gradient, rcond=None)
-    return gradient + a.T @ fitted
 
 
 def certify_with_refit(

@@ -14,6 +14,7 @@ import daqp
 import numpy as np
 from numpy.typing import NDArray
 
+from ..kernels.programs import positive_definite
 from .quadratic_program import QuadraticProgram
 from .solution import Duals, QPSolution
 
@@ -34,8 +35,15 @@ then iterates to an exact minimiser of the singular problem. Measured on 20 rand
 problems: the closest wrench to ≤ 4e-9 relative in ≤ 2 outer iterations (1e-8 and 1e-4 were no
 better; the automatic choice took up to 22 iterations)."""
 
+SINGULAR_SETTINGS = {**SETTINGS, "eps_prox": SINGULAR_EPS_PROX}
+"""The settings for a P that is positive semidefinite only."""
+
 EQUALITY_SENSE = 5
 """DAQP's sense flag for an equality row."""
+
+
+_EQUALITY_SENSES = {m: np.full(m, EQUALITY_SENSE, dtype=np.int32) for m in range(1, 13)}
+"""Sense arrays of m equality rows, shared (DAQP takes them as writable memory, never writes)."""
 
 
 class DaqpSession:
@@ -53,48 +61,58 @@ class DaqpSession:
         n = program.P.shape[0]
         rows = []
         n_eq = 0
-        if program.A is not None:
-            rows.append(np.asarray(program.A, float))
+        if program.A is not None and program.A.shape[0]:
+            rows.append(program.A)
             n_eq = program.A.shape[0]
         n_in = 0
-        if program.G is not None:
-            rows.append(np.asarray(program.G, float))
+        if program.G is not None and program.G.shape[0]:
+            rows.append(program.G)
             n_in = program.G.shape[0]
         self._lb = None if program.lb is None else np.asarray(program.lb, float)
         self._ub = None if program.ub is None else np.asarray(program.ub, float)
         self.n_bounds = n if (self._lb is not None or self._ub is not None) else 0
         self._H = np.ascontiguousarray(program.P, dtype=float)
-        self._A = np.ascontiguousarray(np.vstack(rows) if rows else np.zeros((0, n)))
+        stacked = rows[0] if len(rows) == 1 else np.vstack(rows) if rows else np.zeros((0, n))
+        self._A = np.ascontiguousarray(stacked, dtype=float)
         self.n_eq, self.n_in = n_eq, n_in
         sense = np.zeros(self.n_bounds + n_eq + n_in, dtype=np.int32)
         sense[self.n_bounds : self.n_bounds + n_eq] = EQUALITY_SENSE
         self._sense = sense
-        self._settings = dict(SETTINGS)
-        try:
-            np.linalg.cholesky(self._H)
-        except np.linalg.LinAlgError:
-            self._settings["eps_prox"] = SINGULAR_EPS_PROX
+        self._settings = SETTINGS if positive_definite(self._H) else SINGULAR_SETTINGS
+        self._fixed_bounds: Array | None = None
+        if self.n_bounds:
+            self._fixed_bounds = np.empty((2, self.n_bounds))
+            self._fixed_bounds[0] = (
+                DAQP_INFINITY if self._ub is None else np.minimum(self._ub, DAQP_INFINITY)
+            )
+            self._fixed_bounds[1] = (
+                -DAQP_INFINITY if self._lb is None else np.maximum(self._lb, -DAQP_INFINITY)
+            )
 
     def solve(self, program: QuadraticProgram) -> QPSolution:
         """Solve with `program`'s q, b and h (the structure of the first program)."""
         start = time.perf_counter()
-        upper = np.empty(self.n_bounds + self.n_eq + self.n_in)
-        lower = np.empty_like(upper)
-        k = self.n_bounds
-        if k:
-            upper[:k] = DAQP_INFINITY if self._ub is None else np.minimum(self._ub, DAQP_INFINITY)
-            lower[:k] = -DAQP_INFINITY if self._lb is None else np.maximum(self._lb, -DAQP_INFINITY)
-        if self.n_eq and program.b is not None:
-            upper[k : k + self.n_eq] = program.b
-            lower[k : k + self.n_eq] = program.b
-        k += self.n_eq
-        if self.n_in and program.h is not None:
-            upper[k:] = program.h
-            lower[k:] = -DAQP_INFINITY
+        if self.n_bounds or self.n_in:
+            upper = np.empty(self.n_bounds + self.n_eq + self.n_in)
+            lower = np.empty_like(upper)
+            k = self.n_bounds
+            if k and self._fixed_bounds is not None:
+                upper[:k] = self._fixed_bounds[0]
+                lower[:k] = self._fixed_bounds[1]
+            if self.n_eq and program.b is not None:
+                upper[k : k + self.n_eq] = program.b
+                lower[k : k + self.n_eq] = program.b
+            k += self.n_eq
+            if self.n_in and program.h is not None:
+                upper[k:] = program.h
+                lower[k:] = -DAQP_INFINITY
+        else:  # equalities only: both sides are b
+            upper = np.ascontiguousarray(program.b, dtype=float)
+            lower = upper.copy()
         try:
             x, _, exitflag, info = daqp.solve(
                 self._H,
-                np.asarray(program.q, float),
+                np.ascontiguousarray(program.q, dtype=float),
                 self._A,
                 upper,
                 lower,
@@ -106,8 +124,7 @@ class DaqpSession:
                 NAME, None, False, f"raised {type(exc).__name__}", time.perf_counter() - start
             )
         elapsed = time.perf_counter() - start
-        x = np.asarray(x, dtype=float)
-        found = exitflag in (1, 2) and bool(np.all(np.isfinite(x)))
+        found = exitflag in (1, 2) and bool(np.isfinite(x).all())
         return QPSolution(
             NAME,
             x if found else None,
@@ -137,6 +154,34 @@ class DaqpBackend:
 
     name = NAME
     supports_cones = False
+
+    def solve_equalities(
+        self, p: Array, q: Array, a: Array, b: Array
+    ) -> tuple[Array | None, Array | None, str]:
+        """min ½xᵀPx + qᵀx s.t. Ax = b from C-contiguous arrays, no objects built (the route
+        `solvers.solve_program` takes for programs with equalities only).
+
+        Returns
+        -------
+        x, y, status
+            x and the multipliers of A (DAQP's λ), both None when DAQP found nothing.
+        """
+        settings = SETTINGS if positive_definite(p) else SINGULAR_SETTINGS
+        sense = _EQUALITY_SENSES.get(a.shape[0])
+        if sense is None:
+            sense = np.full(a.shape[0], EQUALITY_SENSE, dtype=np.int32)
+        try:
+            x, _, exitflag, info = daqp.solve(p, q, a, b, b.copy(), sense, **settings)
+        except Exception as exc:  # noqa: BLE001 — report, never raise
+            return None, None, f"raised {type(exc).__name__}"
+        if exitflag not in (1, 2):
+            return None, None, f"exitflag {exitflag}"
+        lam = info.get("lam") if isinstance(info, dict) else None
+        return (
+            x,
+            None if lam is None else np.ascontiguousarray(lam, dtype=float),
+            f"exitflag {exitflag}",
+        )
 
     def solve(self, program: QuadraticProgram) -> QPSolution:
         """Solve the QP; a raised solver error becomes ``found=False``."""

@@ -25,28 +25,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..kernels.program_rows import power_of_two
+from ..kernels.programs import bounds_of, kernel, rows_of
 from .quadratic_program import QuadraticProgram, SecondOrderCone
 
 Array = NDArray[np.float64]
 
 
-def power_of_two(value: float) -> float:
-    """The power of two nearest to |value| (in log scale); 1 for 0, inf or NaN."""
-    if not math.isfinite(value) or value == 0.0:
-        return 1.0
-    mantissa, exponent = math.frexp(abs(value))  # |value| = mantissa · 2^exponent, ½ ≤ m < 1
-    if mantissa < math.sqrt(0.5):
-        exponent -= 1
-    return math.ldexp(1.0, exponent)
-
-
 def _row_scales(matrix: Array) -> Array:
     """Power-of-two scale of each row's largest entry (1 for a zero or non-finite row)."""
     largest = np.abs(matrix).max(axis=1) if matrix.shape[1] else np.zeros(matrix.shape[0])
-    mantissa, exponent = np.frexp(largest)
-    exponent = exponent - (mantissa < np.sqrt(0.5))
-    scales = np.ldexp(1.0, exponent)
-    return np.where(np.isfinite(largest) & (largest > 0.0), scales, 1.0)
+    return np.array([power_of_two(float(value)) for value in largest])
 
 
 @dataclass(frozen=True)
@@ -112,32 +101,27 @@ def scale_program(
         if variable_scale is not None and variable_scale > 0.0
         else default_variable_scale(program)
     )
-    p_max = float(np.abs(program.P).max()) if program.P.size else 0.0
-    if p_max > 0.0 and math.isfinite(p_max):
-        p = power_of_two(p_max)
-        P = program.P * (1.0 / p)  # powers of two: multiplying by the inverse is exact
-        q = program.q * (1.0 / (s * p))
-    else:
-        r_q = power_of_two(float(np.abs(program.q).max()) if program.q.size else 0.0)
-        P = program.P
-        q = program.q * (1.0 / r_q)
-    A, b = program.A, program.b
-    if A is not None and b is not None and A.shape[0]:
-        inverse = 1.0 / _row_scales(A)
-        A, b = A * inverse[:, None], b * (inverse * (1.0 / s))
-    G, h = program.G, program.h
-    if G is not None and h is not None and G.shape[0]:
-        inverse = 1.0 / _row_scales(G)
-        G, h = G * inverse[:, None], h * (inverse * (1.0 / s))
+    p = np.ascontiguousarray(program.P, dtype=float)
+    n = p.shape[0]
+    a, b = rows_of(program.A, program.b, n)
+    g, h = rows_of(program.G, program.h, n)
+    lower, upper = bounds_of(program.lb, program.ub, n)
+    out = [np.empty_like(part) for part in (p, program.q, a, b, g, h, lower, upper)]
+    kernel("scale_program_arrays")(
+        p, np.ascontiguousarray(program.q, dtype=float), a, b, g, h, lower, upper, s, *out
+    )
+    out_p, out_q, out_a, out_b, out_g, out_h, out_lower, out_upper = out
+    has_a = program.A is not None and program.b is not None
+    has_g = program.G is not None and program.h is not None
     scaled = QuadraticProgram(
-        P=P,
-        q=q,
-        A=A,
-        b=b,
-        G=G,
-        h=h,
-        lb=None if program.lb is None else program.lb * (1.0 / s),
-        ub=None if program.ub is None else program.ub * (1.0 / s),
+        P=out_p,
+        q=out_q,
+        A=out_a if has_a else program.A,
+        b=out_b if has_a else program.b,
+        G=out_g if has_g else program.G,
+        h=out_h if has_g else program.h,
+        lb=None if program.lb is None else out_lower,
+        ub=None if program.ub is None else out_upper,
         cones=tuple(_scaled_cone(cone, s) for cone in program.cones),
     )
     return scaled, ProgramScaling(variable=s)

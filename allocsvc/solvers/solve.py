@@ -12,13 +12,19 @@ from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
+from numpy.typing import NDArray
 
+from ..kernels.program_rows import power_of_two
+from ..kernels.programs import kernel
 from ..tolerances import certificate_tolerance
 from . import get_solver
-from .certificate import certify_with_refit
+from .certificate import absent_parts, certify_arrays, certify_with_refit
 from .quadratic_program import QuadraticProgram
-from .scaling import scale_program
+from .scaling import default_variable_scale, scale_program
 from .solution import QPSolution
+
+Array = NDArray[np.float64]
+_EMPTY = np.zeros(0)  # zero-size: nothing writes it (not read-only: numba types those apart)
 
 Runner = Callable[[QuadraticProgram], QPSolution]
 """Solves a (scaled) program: a registry backend's ``solve`` or a cached solver session's."""
@@ -54,6 +60,10 @@ def solve_program(
         an uncertified answer is a solution with ``found=False`` and a status that says why.
     """
     start = time.perf_counter()
+    if run is None and _equalities_only(program):
+        fast = getattr(get_solver(solver), "solve_equalities", None)
+        if fast is not None:
+            return _solve_equalities(program, solver, variable_scale, fast, start)
     try:
         scaled, scaling = scale_program(program, variable_scale)
         raw = (run or get_solver(solver).solve)(scaled)
@@ -62,8 +72,9 @@ def solve_program(
     if not raw.found or raw.x is None:
         return replace(raw, x=None, found=False, duals=None)
     x_scaled = np.asarray(raw.x, dtype=float)
-    if x_scaled.shape != (program.P.shape[0],) or not np.all(np.isfinite(x_scaled)):
+    if x_scaled.shape != (program.P.shape[0],):
         return QPSolution(solver, None, False, "malformed answer", raw.solve_time_s)
+    # A non-finite x is not certifiable: the certificate fails it.
     certificate = certify_with_refit(scaled, x_scaled, raw.duals, certificate_tolerance(solver))
     if not certificate.ok:
         return QPSolution(
@@ -74,7 +85,82 @@ def solve_program(
             raw.solve_time_s,
             certificate=certificate,
         )
-    return replace(raw, x=scaling.primal(x_scaled), duals=None, certificate=certificate)
+    return QPSolution(
+        raw.solver,
+        scaling.primal(x_scaled),
+        True,
+        raw.status,
+        raw.solve_time_s,
+        infeasible=raw.infeasible,
+        certificate=certificate,
+    )
+
+
+def _equalities_only(program: QuadraticProgram) -> bool:
+    return (
+        program.A is not None
+        and program.b is not None
+        and program.G is None
+        and program.lb is None
+        and program.ub is None
+        and not program.cones
+    )
+
+
+def _solve_equalities(
+    program: QuadraticProgram,
+    solver: str,
+    variable_scale: float | None,
+    solve_equalities: Callable[
+        [Array, Array, Array, Array], tuple[Array | None, Array | None, str]
+    ],
+    start: float,
+) -> QPSolution:
+    """The route of a program with equalities only (the cross-check, ``method: qp``): the same
+    scaling and certificate as every program (`scaling`, `certificate`), straight from arrays.
+
+    A backend that offers ``solve_equalities(P, q, A, b)`` (DAQP) takes such a program from the
+    scaled arrays; no program, session or multiplier objects are built in between.
+    """
+    assert program.A is not None and program.b is not None  # _equalities_only
+    s = (
+        power_of_two(variable_scale)
+        if variable_scale is not None and variable_scale > 0.0
+        else default_variable_scale(program)
+    )
+    p = np.ascontiguousarray(program.P, dtype=float)
+    q = np.ascontiguousarray(program.q, dtype=float)
+    a = np.ascontiguousarray(program.A, dtype=float)
+    b = np.ascontiguousarray(program.b, dtype=float)
+    n, m = p.shape[0], a.shape[0]
+    none, empty, _ = absent_parts(n)
+    p_s, q_s, a_s, b_s = np.empty((n, n)), np.empty(n), np.empty((m, n)), np.empty(m)
+    try:
+        kernel("scale_program_arrays")(
+            p, q, a, b, none, empty, empty, empty, s, p_s, q_s, a_s, b_s, none, empty, empty, empty
+        )
+        x, y, status = solve_equalities(p_s, q_s, a_s, b_s)
+    except Exception as exc:  # noqa: BLE001 — a backend's failure is a failed solve
+        return QPSolution(solver, None, False, f"raised {type(exc).__name__}", _since(start))
+    elapsed = _since(start)
+    if x is None:
+        return QPSolution(solver, None, False, status, elapsed)
+    x = np.ascontiguousarray(x, dtype=float)
+    if x.shape != (n,):
+        return QPSolution(solver, None, False, "malformed answer", elapsed)
+    certificate = certify_arrays(
+        p_s, q_s, a_s, b_s, x, _EMPTY if y is None else y[:m], certificate_tolerance(solver)
+    )
+    if not certificate.ok:
+        return QPSolution(
+            solver,
+            None,
+            False,
+            f"{status}, but {certificate.describe()}",
+            elapsed,
+            certificate=certificate,
+        )
+    return QPSolution(solver, x * s, True, status, elapsed, certificate=certificate)
 
 
 def _since(start: float) -> float:

@@ -1,0 +1,303 @@
+"""Dense QP arithmetic on float64 arrays: the scaling and the optimality measures of a program.
+
+`allocsvc.solvers.scaling` and `allocsvc.solvers.certificate` state what is computed and
+why; this module is how, for the parts of a program that are arrays (P, q, A, b, G, h and the
+bounds; second-order cones stay with their callers). Like `allocsvc.kernels.request_rows`,
+plain Python written as scalar loops, compiled by numba unchanged (`allocsvc.kernels.programs`)
+and run interpreted without it: one source, the same operations in the same order, the same
+bits. A program of a few dozen variables then costs a few microseconds to scale and to
+certify, against tens of microseconds for the same work as numpy calls on tiny matrices.
+
+Absent parts are passed as empty arrays (A, G with zero rows) or infinite bounds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .request_rows import ARM_INTERNAL, ARM_OUT_COST, ARM_OUT_LEVER, apply_grasp, cholesky
+
+Array = NDArray[np.float64]
+
+# The measures `certificate_measures` writes into its `out` vector.
+MEASURE_PRIMAL = 0  # largest violation / max(1, max|x|)
+MEASURE_STATIONARITY = 1  # max|∇L| / gradient scale (only when MEASURE_NEEDS_FIT is 0)
+MEASURE_GAP = 2  # |complementarity| / max(1, |f(x)|)
+MEASURE_NEEDS_FIT = 3  # 1: the backend's y leaves too much; the caller re-fits y
+MEASURE_GRADIENT_SCALE = 4  # max(1, max|P x|, max|q|)
+MEASURE_FINITE = 5  # 1 if x and every measure are finite (0: not certifiable)
+MEASURES = 6
+
+SQRT_HALF = math.sqrt(0.5)
+
+
+def power_of_two(value: float) -> float:
+    """The power of two nearest to |value| (in log scale); 1 for 0, inf or NaN."""
+    if not math.isfinite(value) or value == 0.0:
+        return 1.0
+    mantissa, exponent = math.frexp(abs(value))  # |value| = mantissa · 2^exponent, ½ ≤ m < 1
+    if mantissa < SQRT_HALF:
+        exponent -= 1
+    return math.ldexp(1.0, exponent)
+
+
+def largest_entry(matrix: Array) -> float:
+    """max|a_ij| of a 2-D array (0 when empty; NaN propagates as inf would not)."""
+    big = 0.0
+    for i in range(matrix.shape[0]):
+        for j in range(matrix.shape[1]):
+            v = abs(matrix[i, j])
+            if not v <= big:
+                big = v
+    return big
+
+
+def largest_of(vector: Array) -> float:
+    """max|v_i| of a 1-D array (0 when empty)."""
+    big = 0.0
+    for i in range(vector.shape[0]):
+        v = abs(vector[i])
+        if not v <= big:
+            big = v
+    return big
+
+
+def scale_rows(matrix: Array, rhs: Array, s: float, out_matrix: Array, out_rhs: Array) -> None:
+    """Each row divided by the power of two nearest its largest entry; rhs also by s."""
+    for i in range(matrix.shape[0]):
+        big = 0.0
+        for j in range(matrix.shape[1]):
+            v = abs(matrix[i, j])
+            if not v <= big:
+                big = v
+        inverse = 1.0 / power_of_two(big) if big > 0.0 and math.isfinite(big) else 1.0
+        for j in range(matrix.shape[1]):
+            out_matrix[i, j] = matrix[i, j] * inverse
+        out_rhs[i] = rhs[i] * (inverse * (1.0 / s))
+
+
+def scale_program_arrays(
+    p: Array,
+    q: Array,
+    a: Array,
+    b: Array,
+    g: Array,
+    h: Array,
+    lower: Array,
+    upper: Array,
+    s: float,
+    out_p: Array,
+    out_q: Array,
+    out_a: Array,
+    out_b: Array,
+    out_g: Array,
+    out_h: Array,
+    out_lower: Array,
+    out_upper: Array,
+) -> None:
+    """The array parts of a program restated in scale-free units (`allocsvc.solvers.scaling`).
+
+    x = s · x̃; the objective divided by s² · pow2(max|P|) (by s · pow2(max|q|) when P = 0);
+    each row of A and G, with its right-hand side, by pow2 of its largest entry; the bounds by
+    s. Every factor is a power of two, so the restatement is exact.
+    """
+    n = p.shape[0]
+    p_max = largest_entry(p)
+    if p_max > 0.0 and math.isfinite(p_max):
+        inverse = 1.0 / power_of_two(p_max)
+        for i in range(n):
+            for j in range(n):
+                out_p[i, j] = p[i, j] * inverse
+        factor = 1.0 / (s * power_of_two(p_max))
+    else:
+        for i in range(n):
+            for j in range(n):
+                out_p[i, j] = p[i, j]
+        factor = 1.0 / power_of_two(largest_of(q))
+    for i in range(n):
+        out_q[i] = q[i] * factor
+    scale_rows(a, b, s, out_a, out_b)
+    scale_rows(g, h, s, out_g, out_h)
+    inverse_s = 1.0 / s
+    for i in range(lower.shape[0]):
+        out_lower[i] = lower[i] * inverse_s
+        out_upper[i] = upper[i] * inverse_s
+
+
+def certificate_measures(
+    p: Array,
+    q: Array,
+    a: Array,
+    b: Array,
+    g: Array,
+    h: Array,
+    lower: Array,
+    upper: Array,
+    x: Array,
+    y: Array,
+    z: Array,
+    z_bounds: Array,
+    cone_terms: Array,
+    tolerance: float,
+    gradient: Array,
+    out: Array,
+) -> None:
+    """The KKT measures of a program at x (`allocsvc.solvers.certificate.certify`).
+
+    Parameters
+    ----------
+    y, z, z_bounds
+        The backend's multipliers of A (empty: none given), G (projected onto z ≥ 0 here) and
+        the bounds (signed: > 0 on an upper bound, < 0 on a lower one; read only where a bound
+        is finite).
+    cone_terms
+        What the second-order cones add, measured by the caller: the stationarity vector
+        (n), then the violation and the complementarity (n + 2 entries).
+    gradient
+        Out (n): P x + q + Gᵀz + bound terms + cone terms + Aᵀy, or without Aᵀy when the
+        backend's y does not fit (`out[MEASURE_NEEDS_FIT]` = 1: the caller fits y itself).
+    out
+        Out (`MEASURES`): the measures, by the `MEASURE_*` positions.
+    """
+    n = x.shape[0]
+    finite = True
+    for i in range(n):
+        if not math.isfinite(x[i]):
+            finite = False
+    px_max = 0.0
+    objective = 0.0
+    for i in range(n):
+        v = 0.0
+        for j in range(n):
+            v += p[i, j] * x[j]
+        px_max = max(px_max, abs(v))
+        objective += 0.5 * x[i] * v + q[i] * x[i]
+        gradient[i] = v + q[i]
+    violation = 0.0
+    gap = 0.0
+    for r in range(g.shape[0]):
+        gx = 0.0
+        for j in range(n):
+            gx += g[r, j] * x[j]
+        slack = h[r] - gx
+        zr = max(z[r], 0.0)
+        violation = max(violation, -min(slack, 0.0))
+        for j in range(n):
+            gradient[j] += g[r, j] * zr
+        gap += zr * max(slack, 0.0)
+    for i in range(lower.shape[0]):
+        if math.isfinite(upper[i]):
+            zu = max(z_bounds[i], 0.0)
+            violation = max(violation, x[i] - upper[i])
+            gradient[i] += zu
+            gap += zu * max(upper[i] - x[i], 0.0)
+        if math.isfinite(lower[i]):
+            zl = max(-z_bounds[i], 0.0)
+            violation = max(violation, lower[i] - x[i])
+            gradient[i] -= zl
+            gap += zl * max(x[i] - lower[i], 0.0)
+    for i in range(n):
+        gradient[i] += cone_terms[i]
+    violation = max(violation, float(cone_terms[n]))
+    gap += cone_terms[n + 1]
+    gradient_scale = max(1.0, px_max, largest_of(q))
+    for r in range(a.shape[0]):
+        ax = 0.0
+        for j in range(n):
+            ax += a[r, j] * x[j]
+        violation = max(violation, abs(ax - b[r]))
+    needs_fit = 0.0
+    if a.shape[0] > 0:
+        needs_fit = 1.0
+        if y.shape[0] == a.shape[0]:
+            worst = 0.0
+            for j in range(n):
+                v = gradient[j]
+                for r in range(a.shape[0]):
+                    v += a[r, j] * y[r]
+                worst = max(worst, abs(v))
+            if worst <= tolerance * gradient_scale:
+                needs_fit = 0.0
+                for j in range(n):
+                    for r in range(a.shape[0]):
+                        gradient[j] += a[r, j] * y[r]
+    for i in range(n):
+        if not math.isfinite(gradient[i]):
+            finite = False
+    if not (math.isfinite(violation) and math.isfinite(gap) and math.isfinite(objective)):
+        finite = False
+    out[MEASURE_PRIMAL] = violation / max(1.0, largest_of(x))
+    out[MEASURE_STATIONARITY] = largest_of(gradient) / gradient_scale
+    out[MEASURE_GAP] = abs(gap) / max(1.0, abs(objective))
+    out[MEASURE_NEEDS_FIT] = needs_fit
+    out[MEASURE_GRADIENT_SCALE] = gradient_scale
+    out[MEASURE_FINITE] = 1.0 if finite else 0.0
+
+
+def equality_program_of_rows(
+    arms: Array,
+    arm_out: Array,
+    first: int,
+    last: int,
+    has_internal: bool,
+    p: Array,
+    q: Array,
+    a: Array,
+) -> None:
+    """The equality QP of a solved request from the request kernel's rows (task axes).
+
+    min ½ φᵀPφ + qᵀφ s.t. Aφ = h with P = 2C (C = blkdiag(C_i), the costs in task axes),
+    q = −2C·φ_int and A = B = [B_1 … B_n] (eq. 9–11, the kernel's own B_i·e_j); b = h is the
+    kernel's h. Its minimiser is the closed form φ = D·h + (I − D·B)·φ_int (eq. 12–19).
+    """
+    n = 6 * (last - first)
+    for i in range(n):
+        q[i] = 0.0
+        for j in range(n):
+            p[i, j] = 0.0
+    unit = np.zeros(6)
+    column = np.empty(6)
+    for k in range(last - first):
+        arm = first + k
+        for i in range(6):
+            for j in range(6):
+                p[6 * k + i, 6 * k + j] = 2.0 * arm_out[arm, ARM_OUT_COST + 6 * i + j]
+        if has_internal:
+            for i in range(6):
+                v = 0.0
+                for j in range(6):
+                    v += arm_out[arm, ARM_OUT_COST + 6 * i + j] * arms[arm, ARM_INTERNAL + j]
+                q[6 * k + i] = -2.0 * v
+        for j in range(6):
+            unit[j] = 1.0
+            apply_grasp(arm_out[arm, ARM_OUT_LEVER : ARM_OUT_LEVER + 3], unit, column)
+            unit[j] = 0.0
+            for i in range(6):
+                a[i, 6 * k + j] = column[i]
+
+
+def positive_definite(p: Array, lower: Array) -> bool:
+    """True if the Cholesky factorisation of p succeeds (every pivot > 0); L into `lower`."""
+    return cholesky(p, p.shape[0], lower)
+
+
+ENTRIES = (
+    "scale_program_arrays",
+    "certificate_measures",
+    "equality_program_of_rows",
+    "positive_definite",
+)
+"""The functions `allocsvc.kernels.programs` compiles, each with `HELPERS` inline."""
+
+HELPERS = (
+    "power_of_two",
+    "largest_entry",
+    "largest_of",
+    "scale_rows",
+    "apply_grasp",
+    "cholesky",
+)
+"""The functions the entries call."""
