@@ -81,7 +81,10 @@ def compile_entry(module: types.ModuleType, entry: str) -> Kernel:
 def _compile() -> Kernel:
     """The compiled `solve_requests`; the program kernels (`programs`) are compiled with it."""
     kernel = compile_entry(arithmetic, "solve_requests")
-    programs.install(compile_entry)
+    try:
+        programs.install(compile_entry)
+    except Exception:  # the interpreted program kernels serve; the request kernel need not wait
+        LOG.exception("compiling the program kernels failed; the interpreted ones serve")
     return kernel
 
 

@@ -203,7 +203,7 @@ def test_the_equality_program_from_the_rows_is_the_problems(seed: int, internal:
 def test_a_wrong_closed_form_fails_the_cross_check_of_the_service(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """A closed form that is off (the kernel's φ perturbed) is ``cross_check_failed`` on the wire."""
+    """A closed form that is off (the kernel's φ perturbed) is ``cross_check_failed``."""
     request = random_request(np.random.default_rng(3), 3, "matrix", "load")
 
     def off_by_a_little(*arguments: Any, **keywords: Any) -> Any:
