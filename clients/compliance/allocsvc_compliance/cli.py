@@ -2,6 +2,11 @@
 
     allocsvc-compliance --connect tcp/127.0.0.1:7447 --scenario squeeze --duration 2 \
         [--no-internal-compliance] [--report FILE.json] [--plot FILE.png] [--compare]
+    allocsvc-compliance --connect ... --engine mujoco --robots ur5,ur5 --scenario carry ...
+
+``--engine ideal`` (the default) is the fast world of ideal effectors (`simulation`);
+``--engine mujoco`` runs real arm models under joint-torque control in MuJoCo
+(`mujoco_world`), with noisy biased sensors, a command delay and load-parameter errors.
 
 Exit codes: 0 the run finished; 1 the service (or an effector node) is unreachable, refused a
 request or answered outside the contract — one ``allocsvc-compliance: error: ...`` line on stderr,
@@ -21,11 +26,13 @@ from .effector import VirtualRobot
 from .effector_node import DEFAULT_NAMESPACE, RemoteRobot
 from .plot import PlotUnavailable, check_plotting, plot_reports
 from .report import build_report, summary_lines
+from .robot_models import RobotModelUnavailable
 from .scenarios import SCENARIOS, ModellingErrors, make_scenario
 from .service_client import ServiceClient, ServiceError, ServiceUnreachable
 from .simulation import make_robots, simulate
 
 PROG = "allocsvc-compliance"
+ENGINES: tuple[str, ...] = ("ideal", "mujoco")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,6 +53,32 @@ def build_parser() -> argparse.ArgumentParser:
         help="Zenoh endpoint of the allocsvc service, e.g. tcp/127.0.0.1:7447 (repeatable)",
     )
     parser.add_argument("--scenario", choices=SCENARIOS, required=True)
+    parser.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="ideal",
+        help="ideal: the fast world of ideal effectors; mujoco: real arms in MuJoCo",
+    )
+    parser.add_argument(
+        "--robots",
+        default="ur5,ur5",
+        metavar="NAMES",
+        help="mujoco: one robot model per arm, comma-separated (ur5, panda; carry takes 2 or 3)",
+    )
+    parser.add_argument(
+        "--command-delay",
+        type=int,
+        default=None,
+        metavar="TICKS",
+        help="mujoco: command path delay in 1 ms ticks (default 2)",
+    )
+    parser.add_argument(
+        "--error-scale",
+        type=float,
+        default=1.0,
+        metavar="F",
+        help="mujoco: scale every stated error (kinematic, sensor, stiffness, load) by F",
+    )
     parser.add_argument(
         "--duration", type=float, required=True, metavar="S", help="simulated time [s]"
     )
@@ -73,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--prefix", default="allocsvc", help="the service's key prefix")
     parser.add_argument("--timeout", type=float, default=5.0, metavar="S", help="per query [s]")
     parser.add_argument(
-        "--seed", type=int, default=6, help="seed of the modelling-error directions"
+        "--seed", type=int, default=6, help="seed of the modelling-error directions (and noise)"
     )
     parser.add_argument(
         "--remote-effector",
@@ -98,19 +131,82 @@ def _remote_robots(specs: list[str], names: tuple[str, ...]) -> dict[str, Virtua
     return robots
 
 
+def _mujoco_runs(args: argparse.Namespace, variants: list[bool]) -> list[dict[str, Any]]:
+    """The MuJoCo world's runs of `variants` (internal compliance on/off)."""
+    from dataclasses import replace
+
+    from .mujoco_scenarios import WorldErrors, make_mujoco_scenario
+    from .mujoco_world import mujoco_control_options, mujoco_report_fields, simulate_mujoco
+
+    robots = tuple(r.strip() for r in args.robots.split(",") if r.strip())
+    errors = WorldErrors()
+    errors = replace(errors, kinematic=replace(errors.kinematic, seed=args.seed))
+    errors = errors.scaled(args.error_scale)
+    if args.command_delay is not None:
+        if args.command_delay < 0:
+            raise ValueError("--command-delay must be >= 0")
+        errors = replace(errors, command_delay_ticks=args.command_delay)
+    world = make_mujoco_scenario(args.scenario, robots, errors)
+    _check_duration(args, world.scenario.settle_time_s)
+    reports = []
+    dt = ControlOptions().dt_s
+    query_every = max(1, round(1.0 / (args.query_rate * dt)))
+    for internal in variants:
+        options = mujoco_control_options(internal, args.law, query_every)
+        with ServiceClient(args.connect, args.prefix, args.timeout) as client:
+            info = client.info()
+            coordinator, log, extra = simulate_mujoco(world, client, options, args.duration)
+            report = build_report(
+                world.scenario, options, coordinator, log, client, args.duration, info, []
+            )
+        report.update(mujoco_report_fields(world, extra, log, args.duration))
+        reports.append(report)
+    return reports
+
+
+def _check_duration(args: argparse.Namespace, settle_time_s: float) -> None:
+    if args.duration <= settle_time_s + 0.05:
+        raise ValueError(
+            f"--duration must exceed the settling time {settle_time_s:g} s "
+            f"of {args.scenario} (figures are taken after it)"
+        )
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Run what `args` ask for; return the report (raises on service trouble)."""
     if args.plot:
         check_plotting()  # no matplotlib: one error line before the run, not after it
+    variants = [True, False] if args.compare else [not args.no_internal_compliance]
+    if args.engine == "mujoco":
+        if args.remote_effector:
+            raise ValueError("--remote-effector drives ideal effectors; not with --engine mujoco")
+        reports = _mujoco_runs(args, variants)
+    else:
+        reports = _ideal_runs(args, variants)
+    for report in reports:
+        print("\n".join(summary_lines(report)))
+    if args.plot:
+        plot_reports(reports, args.plot)
+    if not args.compare:
+        return reports[0]
+    with_ic, without = reports
+    ratio = without["counteractive_force_rms"] / max(with_ic["counteractive_force_rms"], 1e-300)
+    print(f"  => true counter-active force rms {ratio:.0f}x lower with internal compliance")
+    return {
+        "scenario": args.scenario,
+        "compare": True,
+        "counteractive_force_rms_ratio": ratio,
+        "with_internal_compliance": with_ic,
+        "without_internal_compliance": without,
+    }
+
+
+def _ideal_runs(args: argparse.Namespace, variants: list[bool]) -> list[dict[str, Any]]:
+    """The fast world's runs of `variants` (internal compliance on/off)."""
     scenario = make_scenario(args.scenario, ModellingErrors(seed=args.seed))
-    if args.duration <= scenario.settle_time_s + 0.05:
-        raise ValueError(
-            f"--duration must exceed the settling time {scenario.settle_time_s:g} s "
-            f"of {args.scenario} (figures are taken after it)"
-        )
+    _check_duration(args, scenario.settle_time_s)
     dt = ControlOptions().dt_s
     query_every = max(1, round(1.0 / (args.query_rate * dt)))
-    variants = [True, False] if args.compare else [not args.no_internal_compliance]
     reports = []
     for internal in variants:
         options = ControlOptions(
@@ -130,22 +226,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                     scenario, options, coordinator, log, client, args.duration, info, sorted(remote)
                 )
             )
-    for report in reports:
-        print("\n".join(summary_lines(report)))
-    if args.plot:
-        plot_reports(reports, args.plot)
-    if not args.compare:
-        return reports[0]
-    with_ic, without = reports
-    ratio = without["counteractive_force_rms"] / max(with_ic["counteractive_force_rms"], 1e-300)
-    print(f"  => counter-active force rms {ratio:.0f}x lower with internal compliance")
-    return {
-        "scenario": args.scenario,
-        "compare": True,
-        "counteractive_force_rms_ratio": ratio,
-        "with_internal_compliance": with_ic,
-        "without_internal_compliance": without,
-    }
+    return reports
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -153,7 +234,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         report = run(args)
-    except (ServiceUnreachable, ServiceError, PlotUnavailable) as exc:
+    except (ServiceUnreachable, ServiceError, PlotUnavailable, RobotModelUnavailable) as exc:
         sys.stderr.write(f"{PROG}: error: {exc}\n")
         return 1
     except ValueError as exc:

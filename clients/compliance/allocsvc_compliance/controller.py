@@ -58,6 +58,7 @@ from .wire import (
 )
 
 LAWS: tuple[str, ...] = ("damper", "spring")
+FEEDFORWARDS: tuple[str, ...] = ("pose", "wrench")
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,14 @@ class ControlOptions:
     wall_filter_time_s
         Time constant of the first-order filter on the contact-force estimate [s]: the sensed
         wrenches also carry the load's unplanned inertial forces (the grasp-spring modes).
+    feedforward
+        How φ_nom reaches the hands: ``pose`` — the reference pose moves by W⁻¹ φ_nom so the
+        grasp springs carry it (ideal effectors, motion mode); ``wrench`` — φ_nom is the hand's
+        commanded wrench, executed by a torque-controlled arm (τ = g + Jᵀ w + impedance) in
+        compliance mode around the eq. 2 pose (the MuJoCo world).
+    hand_stiffness, hand_damping
+        The Cartesian impedance commanded in ``wrench`` mode, per base-axis direction
+        [N/m ×3, N m/rad ×3], [N s/m ×3, N m s/rad ×3].
     """
 
     dt_s: float = 1e-3
@@ -96,6 +105,9 @@ class ControlOptions:
     spring_servo_time_s: float = 1.0
     wall_damping_ns_per_m: float = 1500.0
     wall_filter_time_s: float = 0.01
+    feedforward: str = "pose"
+    hand_stiffness: tuple[float, ...] = (0.0,) * 6
+    hand_damping: tuple[float, ...] = (0.0,) * 6
 
     def gains(self) -> dict[str, Any]:
         """The gains for the report, with units."""
@@ -108,6 +120,9 @@ class ControlOptions:
             "spring_servo_time_s": self.spring_servo_time_s,
             "wall_damping_ns_per_m": self.wall_damping_ns_per_m,
             "wall_filter_time_s": self.wall_filter_time_s,
+            "feedforward": self.feedforward,
+            "hand_stiffness": list(self.hand_stiffness),
+            "hand_damping": list(self.hand_damping),
         }
 
 
@@ -270,7 +285,7 @@ class Coordinator:
                 s.arm_names,
                 s.grapples_model_in_load,
                 s.cost_diagonal,
-                s.load.com_in_load,
+                s.load_assumed.com_in_load,
                 self.commanded_sample(time_s).load_in_task,
                 measured,
                 nominal,
@@ -361,7 +376,7 @@ class Coordinator:
         wall = self.scenario.wall
         if wall is None:
             return
-        load = self.scenario.load
+        load = self.scenario.load_assumed
         _, com_acceleration = self.commanded_sample(time_s).com_motion(load.com_in_load)
         on_environment = measured[:, :3].sum(axis=0) + load.mass_kg * (
             GRAVITY_IN_TASK - com_acceleration
@@ -378,8 +393,12 @@ class Coordinator:
         s = self.scenario
         sample = self.commanded_sample(time_s)
         nominal, nominal_rate = self.nominal(time_s)
-        offset = nominal / self.stiffness_diagonal + self.correction
-        offset_rate = nominal_rate / self.stiffness_diagonal + self.correction_rate
+        by_wrench = self.options.feedforward == "wrench"
+        if by_wrench:
+            offset, offset_rate = self.correction, self.correction_rate
+        else:
+            offset = nominal / self.stiffness_diagonal + self.correction
+            offset_rate = nominal_rate / self.stiffness_diagonal + self.correction_rate
         load = sample.load_in_task
         wall_velocity = (
             self.wall_rate_m_per_s * s.wall.normal_in_task if s.wall is not None else np.zeros(3)
@@ -403,16 +422,40 @@ class Coordinator:
             )
             angular = sample.angular_velocity_in_task + offset_rate[i, 3:]
             rt = base.rotation.T
-            commands.append(
-                EffectorCommand(
+            twist_in_base = np.concatenate([rt @ linear, rt @ angular])
+            omega = sample.angular_velocity_in_task
+            linear_acceleration = (
+                sample.acceleration_in_task
+                + cross3(sample.angular_acceleration_in_task, lever)
+                + cross3(omega, cross3(omega, lever))
+            )
+            acceleration_in_base = np.concatenate(
+                [rt @ linear_acceleration, rt @ sample.angular_acceleration_in_task]
+            )
+            if by_wrench:
+                command = EffectorCommand(
+                    robot=name,
+                    seq=self._seq,
+                    time_s=time_s,
+                    modes=("compliance",) * 6,
+                    hand_in_base=base.inverse() @ hand_in_task,
+                    twist_in_base=twist_in_base,
+                    acceleration_in_base=acceleration_in_base,
+                    wrench_in_base=np.concatenate([rt @ nominal[i, :3], rt @ nominal[i, 3:]]),
+                    stiffness=np.array(self.options.hand_stiffness, dtype=float),
+                    damping=np.array(self.options.hand_damping, dtype=float),
+                )
+            else:
+                command = EffectorCommand(
                     robot=name,
                     seq=self._seq,
                     time_s=time_s,
                     modes=("motion",) * 6,
                     hand_in_base=base.inverse() @ hand_in_task,
-                    twist_in_base=np.concatenate([rt @ linear, rt @ angular]),
+                    twist_in_base=twist_in_base,
+                    acceleration_in_base=acceleration_in_base,
                 )
-            )
+            commands.append(command)
         return commands
 
     def initial_commands(self) -> list[EffectorCommand]:

@@ -104,6 +104,8 @@ class EffectorCommand:
         Reference pose of the hand frame in the base frame.
     twist_in_base
         Reference twist of the hand origin, base axes [m/s, rad/s].
+    acceleration_in_base
+        Reference acceleration of the hand origin, base axes [m/s², rad/s²] (classical).
     wrench_in_base
         Wrench the hand should apply to the load at the hand origin, base axes [N, N m].
     stiffness
@@ -118,6 +120,7 @@ class EffectorCommand:
     modes: tuple[str, ...]
     hand_in_base: Pose
     twist_in_base: FloatArray = field(default_factory=lambda: np.zeros(6))
+    acceleration_in_base: FloatArray = field(default_factory=lambda: np.zeros(6))
     wrench_in_base: FloatArray = field(default_factory=lambda: np.zeros(6))
     stiffness: FloatArray = field(default_factory=lambda: np.zeros(6))
     damping: FloatArray = field(default_factory=DEFAULT_DAMPING.copy)
@@ -131,6 +134,7 @@ class EffectorCommand:
             "modes": list(self.modes),
             "pose": self.hand_in_base.to_wire(),
             "twist": twist_to_message(self.twist_in_base),
+            "acceleration": twist_to_message(self.acceleration_in_base),
             "wrench": wrench_to_message(self.wrench_in_base),
             "stiffness": [float(v) for v in self.stiffness],
             "damping": [float(v) for v in self.damping],
@@ -148,8 +152,9 @@ class EffectorCommand:
         if not isinstance(data, dict):
             raise MessageError("command: expected an object")
         twist = data.get("twist", {"linear": [0, 0, 0], "angular": [0, 0, 0]})
-        if not isinstance(twist, dict):
-            raise MessageError("command/twist: expected an object")
+        acceleration = data.get("acceleration", {"linear": [0, 0, 0], "angular": [0, 0, 0]})
+        if not isinstance(twist, dict) or not isinstance(acceleration, dict):
+            raise MessageError("command/twist and command/acceleration: expected objects")
         damping = _vec(data.get("damping", DEFAULT_DAMPING), 6, "command/damping")
         stiffness = _vec(data.get("stiffness", np.zeros(6)), 6, "command/stiffness")
         if np.any(damping <= 0.0) or np.any(stiffness < 0.0):
@@ -166,6 +171,12 @@ class EffectorCommand:
                 [
                     _vec(twist.get("linear"), 3, "command/twist/linear"),
                     _vec(twist.get("angular"), 3, "command/twist/angular"),
+                ]
+            ),
+            acceleration_in_base=np.concatenate(
+                [
+                    _vec(acceleration.get("linear"), 3, "command/acceleration/linear"),
+                    _vec(acceleration.get("angular"), 3, "command/acceleration/angular"),
                 ]
             ),
             wrench_in_base=wrench_from_message(

@@ -27,31 +27,51 @@ def check_plotting() -> None:
     _pyplot()
 
 
+def _tag(report: dict[str, Any]) -> str:
+    if report["internal_compliance"]:
+        return f"internal compliance ({report['law']})"
+    return "position control only"
+
+
 def plot_reports(reports: list[dict[str, Any]], path: str) -> None:
-    """Counter-active force over time for one or more runs of one scenario (log scale).
+    """The runs of one scenario over time (typically with and without internal compliance).
+
+    Panels: the counter-active force — true (solid, the headline) and sensed (dashed) — on a
+    log scale; the load's pose tracking error; for the MuJoCo world the joints' effort ratio
+    per arm; for ``wall`` the true contact force against its ±5 % band.
 
     Parameters
     ----------
     reports
-        Reports of `build_report` (typically: with and without internal compliance).
+        Reports of `build_report`.
     path
         Output image file (PNG).
     """
     plt = _pyplot()
     wall = any(r.get("contact_force") is not None for r in reports)
-    fig, axes = plt.subplots(2 if wall else 1, 1, figsize=(7.5, 5.6 if wall else 3.6), sharex=True)
-    axes = list(axes) if wall else [axes]
+    effort = any("effort_series" in r for r in reports)
+    rows = 2 + int(effort) + int(wall)
+    fig, axes = plt.subplots(rows, 1, figsize=(7.5, 2.3 * rows + 0.6), sharex=True)
+    axes = list(axes)
     ax = axes[0]
-    for report in reports:
+    colours = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
+    for colour, report in zip(colours, reports, strict=False):
         series = report["series"]
-        label = (
-            f"internal compliance ({report['law']}): rms {report['counteractive_force_rms']:.3g} N"
-            if report["internal_compliance"]
-            else f"position control only: rms {report['counteractive_force_rms']:.3g} N"
+        ax.semilogy(
+            series["time_s"],
+            [max(v, 1e-9) for v in series["counteractive_force_true_n"]],
+            color=colour,
+            label=f"{_tag(report)}: true, rms {report['counteractive_force_rms']:.3g} N",
         )
-        values = [max(v, 1e-9) for v in series["counteractive_force_n"]]
-        ax.semilogy(series["time_s"], values, label=label)
-    ax.set_ylim(bottom=1e-4)
+        ax.semilogy(
+            series["time_s"],
+            [max(v, 1e-9) for v in series["counteractive_force_n"]],
+            color=colour,
+            linestyle="--",
+            linewidth=0.8,
+            label=f"sensed, rms {report['sensed']['counteractive_force_rms']:.3g} N",
+        )
+    ax.set_ylim(bottom=1e-3)
     settle = reports[0]["settle_time_s"]
     start, end = reports[0]["motion_s"]
     for axis in axes:
@@ -59,30 +79,71 @@ def plot_reports(reports: list[dict[str, Any]], path: str) -> None:
             start, end, color="grey", alpha=0.08, label="planned motion" if axis is ax else None
         )
         axis.axvline(settle, color="grey", linestyle=":", linewidth=1)
+        axis.grid(True, which="both", alpha=0.3)
+    engine = reports[0].get("engine", "ideal")
+    robots = ",".join(reports[0].get("robots", {}).values())
     ax.set_ylabel("counter-active force [N]")
     ax.set_title(
-        f"{reports[0]['scenario']}: ‖f⁻‖ from allocsvc/decompose (physical split vs. nominal)"
+        f"{reports[0]['scenario']} ({engine}{' ' + robots if robots else ''}): "
+        "‖f⁻‖ from allocsvc/decompose"
     )
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=7, loc="lower left", ncol=2)
+    pose_ax = axes[1]
+    for colour, report in zip(colours, reports, strict=False):
+        series = report["series"]
+        pose_ax.plot(
+            series["time_s"],
+            [1e3 * v for v in series["position_error_m"]],
+            color=colour,
+            label=f"{_tag(report)}: position [mm]",
+        )
+        pose_ax.plot(
+            series["time_s"],
+            [57.29577951308232 * v for v in series["orientation_error_rad"]],
+            color=colour,
+            linestyle="--",
+            linewidth=0.8,
+            label="orientation [deg]",
+        )
+    pose_ax.set_ylabel("load pose error")
+    pose_ax.legend(fontsize=7, loc="upper right", ncol=2)
+    row = 2
+    if effort:
+        effort_ax = axes[row]
+        row += 1
+        for colour, report in zip(colours, reports, strict=False):
+            for k, (arm, values) in enumerate(report.get("effort_series", {}).items()):
+                effort_ax.plot(
+                    report["series"]["time_s"][: len(values)],
+                    values,
+                    color=colour,
+                    linestyle=["-", "--", ":"][k % 3],
+                    linewidth=0.9,
+                    label=f"{arm}: peak {report['effort']['peak_ratio'][arm]:.2f}",
+                )
+        effort_ax.axhline(1.0, color="k", linewidth=0.8)
+        effort_ax.set_ylabel("max |τ_j| / limit_j")
+        effort_ax.legend(fontsize=7, loc="upper right", ncol=2)
     if wall:
-        ax2 = axes[1]
-        for report in reports:
+        contact_ax = axes[row]
+        for colour, report in zip(colours, reports, strict=False):
             series = report["series"]
-            contact = report["contact_force"]
             if not series.get("contact_force_n"):
                 continue
-            step_s = series["time_s"][1] - series["time_s"][0] if len(series["time_s"]) > 1 else 0
-            times = [i * step_s for i in range(len(series["contact_force_n"]))]
-            tag = "with" if report["internal_compliance"] else "without"
-            ax2.plot(times, series["contact_force_n"], label=f"{tag} internal compliance")
-            ax2.axhline(contact["commanded_n"], color="k", linewidth=0.8)
+            contact_ax.plot(
+                series["time_s"][: len(series["contact_force_n"])],
+                series["contact_force_n"],
+                color=colour,
+                label=_tag(report),
+            )
         commanded = reports[0]["contact_force"]["commanded_n"]
-        ax2.axhspan(0.95 * commanded, 1.05 * commanded, color="green", alpha=0.1, label="±5 %")
-        ax2.set_ylabel("contact force [N]")
-        ax2.grid(True, alpha=0.3)
-        ax2.legend(fontsize=8, loc="lower right")
+        contact_ax.axhline(commanded, color="k", linewidth=0.8)
+        contact_ax.axhspan(
+            0.95 * commanded, 1.05 * commanded, color="green", alpha=0.1, label="±5 %"
+        )
+        contact_ax.set_ylabel("contact force [N]")
+        contact_ax.legend(fontsize=7, loc="lower right")
     axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)

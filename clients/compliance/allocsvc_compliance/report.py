@@ -4,13 +4,17 @@ All figures are taken *after settling*, over t ≥ `Scenario.settle_time_s`. The
 force is ‖(f⁻_1, …, f⁻_n)‖ — the Euclidean norm of the force parts of the physical counter-active
 deviation φ⁻ = (I − D B)(φ − φ_nom) — [N]; its torque analogue in [N m]. Three views:
 
-- ``counteractive_force_*``: the service's ``decompose`` of what the controller senses (wrist
-  sensors, turned into task axes with the modelled frames; modelled geometry) on every query
-  tick — what the law drives to zero;
-- ``ground_truth``: the service's ``decompose`` of the simulator's true grasp wrenches with the
-  true geometry, sent in the same batch (never used for control);
+- ``counteractive_force_*`` (the headline) and ``ground_truth`` (the same figures): the
+  service's ``decompose`` of the simulator's true grasp wrenches at the true grapples with the
+  true geometry, sent in the same batch as the controller's item, never used for control;
+- ``sensed``: the service's ``decompose`` of what the controller senses (wrist sensors, turned
+  into task axes with the modelled frames; modelled geometry) on every query tick — what the
+  law drives to zero, so it says how well the law works, not how much the load is squeezed;
 - ``local_1khz``: the φ⁻ the law used at every tick (the service's on query ticks, the local
   projector from the service's D in between).
+
+``at_rest`` repeats the true figures over the rest after the planned motion (from its end plus
+`AT_REST_DELAY_S`), where no motion lag remains.
 """
 
 from __future__ import annotations
@@ -26,6 +30,9 @@ from .simulation import RunLog
 from .spatial import FloatArray
 
 REPORT_VERSION = 1
+
+AT_REST_DELAY_S = 0.3
+"""The ``at_rest`` window starts this long after the planned motion ends [s]."""
 
 
 def _rms(values: FloatArray) -> float:
@@ -59,6 +66,16 @@ def build_report(
     truth = [r.counteractive_true for r in records if r.counteractive_true is not None]
     force = _norms(sensed, slice(0, 3))
     torque = _norms(sensed, slice(3, 6))
+    true_force = _norms(truth, slice(0, 3))
+    true_torque = _norms(truth, slice(3, 6))
+    motion_end = scenario.trajectory.start_time_s + scenario.trajectory.duration_s
+    at_rest = query_time >= motion_end + AT_REST_DELAY_S
+    true_figures = {
+        "counteractive_force_rms": _rms(true_force[after_q]),
+        "counteractive_force_max": _max(true_force[after_q]),
+        "counteractive_torque_rms": _rms(true_torque[after_q]),
+        "counteractive_torque_max": _max(true_torque[after_q]),
+    }
     time_s = np.array(log.time_s)
     after = time_s >= settle
     local = np.array(log.counteractive_local_force_n)
@@ -79,16 +96,19 @@ def build_report(
             scenario.trajectory.start_time_s,
             scenario.trajectory.start_time_s + scenario.trajectory.duration_s,
         ],
-        "counteractive_force_rms": _rms(force[after_q]),
-        "counteractive_force_max": _max(force[after_q]),
-        "counteractive_torque_rms": _rms(torque[after_q]),
-        "counteractive_torque_max": _max(torque[after_q]),
+        **true_figures,
         "counteractive_samples": int(np.count_nonzero(after_q)),
-        "ground_truth": {
-            "counteractive_force_rms": _rms(_norms(truth, slice(0, 3))[after_q]),
-            "counteractive_force_max": _max(_norms(truth, slice(0, 3))[after_q]),
-            "counteractive_torque_rms": _rms(_norms(truth, slice(3, 6))[after_q]),
-            "counteractive_torque_max": _max(_norms(truth, slice(3, 6))[after_q]),
+        "ground_truth": dict(true_figures),
+        "sensed": {
+            "counteractive_force_rms": _rms(force[after_q]),
+            "counteractive_force_max": _max(force[after_q]),
+            "counteractive_torque_rms": _rms(torque[after_q]),
+            "counteractive_torque_max": _max(torque[after_q]),
+        },
+        "at_rest": {
+            "from_s": motion_end + AT_REST_DELAY_S,
+            "counteractive_force_rms": _rms(true_force[at_rest]),
+            "counteractive_force_max": _max(true_force[at_rest]),
         },
         "local_1khz": {
             "counteractive_force_rms": _rms(local[after]),
@@ -133,7 +153,11 @@ def build_report(
         "series": {
             "time_s": [float(t) for t in query_time],
             "counteractive_force_n": [float(v) for v in force],
-            "counteractive_force_true_n": [float(v) for v in _norms(truth, slice(0, 3))],
+            "counteractive_force_true_n": [float(v) for v in true_force],
+            "position_error_m": [float(v) for v in log.position_error_m[:: options.query_every]],
+            "orientation_error_rad": [
+                float(v) for v in log.orientation_error_rad[:: options.query_every]
+            ],
         },
     }
     if scenario.wall is not None:
@@ -167,8 +191,8 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
         f"{'on (' + str(report['law']) + ')' if report['internal_compliance'] else 'off'}, "
         f"{report['duration_s']:g} s simulated, figures after {report['settle_time_s']:g} s",
         f"  counter-active force  rms {report['counteractive_force_rms']:.4g} N  "
-        f"max {report['counteractive_force_max']:.4g} N  (ground truth rms "
-        f"{report['ground_truth']['counteractive_force_rms']:.4g} N)",
+        f"max {report['counteractive_force_max']:.4g} N  (true; sensed rms "
+        f"{report['sensed']['counteractive_force_rms']:.4g} N)",
         f"  counter-active torque rms {report['counteractive_torque_rms']:.4g} N m  "
         f"max {report['counteractive_torque_max']:.4g} N m",
         f"  pose tracking error   max {1e3 * pose['position_max_m']:.3g} mm, "
@@ -179,6 +203,23 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
         lines.append(
             f"  contact force         mean {c['mean_n']:.4g} N of {c['commanded_n']:g} N, "
             f"max error {100 * e['max_relative']:.3g} %"
+        )
+    if report.get("engine") == "mujoco":
+        effort = ", ".join(
+            f"{arm} {ratio:.2f} ({report['effort']['peak_joint'][arm]})"
+            for arm, ratio in report["effort"]["peak_ratio"].items()
+        )
+        lines.append(f"  peak effort ratio     {effort}")
+        slip = report["slip"]
+        usage = slip["friction_usage_max"]
+        lines.append(
+            f"  slip                  {'YES' if slip['slipped'] else 'none'} (max "
+            f"{1e3 * max(slip['max_m'].values()):.2g} mm"
+            + (f", friction usage {usage:.2f})" if usage is not None else ")")
+        )
+        lines.append(
+            f"  real-time factor      {report['real_time_factor']:.2f} "
+            f"({report['wall_time_s']:.1f} s of wall time, {report['cpu_time_s']:.1f} s of CPU)"
         )
     lines.append(
         f"  loop {report['loop_rate_hz']:.0f} Hz (without query waits "

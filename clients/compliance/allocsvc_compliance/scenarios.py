@@ -90,6 +90,11 @@ class Scenario:
         Commanded force the load exerts on the wall [N] (wall only).
     settle_time_s
         Start of the window the figures are taken over [s].
+    load_model
+        The controller's model of the load when it differs from `load` (a parameter error),
+        else None.
+    robots
+        Robot model per arm (the MuJoCo world), empty for ideal effectors.
     """
 
     name: str
@@ -106,6 +111,13 @@ class Scenario:
     wall: Wall | None = None
     contact_force_n: float = 0.0
     settle_time_s: float = 0.5
+    load_model: LoadParameters | None = None
+    robots: tuple[str, ...] = ()
+
+    @property
+    def load_assumed(self) -> LoadParameters:
+        """The load parameters the controller uses (`load_model`, else the true ones)."""
+        return self.load_model if self.load_model is not None else self.load
 
     @property
     def arm_count(self) -> int:

@@ -45,7 +45,7 @@ def task_wrench(scenario: Scenario, load_in_task: Pose) -> dict[str, list[float]
         return {"force": [0.0, 0.0, 0.0], "torque": [0.0, 0.0, 0.0]}
     wall = scenario.wall
     force = scenario.contact_force_n * np.asarray(wall.normal_in_task)
-    lever = load_in_task.rotation @ (wall.contact_point_in_load - scenario.load.com_in_load)
+    lever = load_in_task.rotation @ (wall.contact_point_in_load - scenario.load_assumed.com_in_load)
     return {"force": _vec(force), "torque": _vec(cross3(lever, force))}
 
 
@@ -55,9 +55,9 @@ def solve_request(scenario: Scenario, sample: LoadSample, request_id: str) -> di
     The load's twist and acceleration are its CoM's (docs/design.md §3), transferred from the
     load-frame origin of `sample`.
     """
-    com_velocity, com_acceleration = sample.com_motion(scenario.load.com_in_load)
+    com_velocity, com_acceleration = sample.com_motion(scenario.load_assumed.com_in_load)
     load = {
-        **scenario.load.to_wire(),
+        **scenario.load_assumed.to_wire(),
         "pose": sample.load_in_task.to_wire(),
         "twist": {"linear": _vec(com_velocity), "angular": _vec(sample.angular_velocity_in_task)},
         "acceleration": {
@@ -81,7 +81,7 @@ def distribution_request(scenario: Scenario, load_in_task: Pose, request_id: str
     """
     return {
         "id": request_id,
-        "load": {**scenario.load.to_wire(), "pose": load_in_task.to_wire()},
+        "load": {**scenario.load_assumed.to_wire(), "pose": load_in_task.to_wire()},
         "arms": _arms(scenario, with_limits=False),
         "options": {"method": "closed_form", "return_distribution": True},
     }
