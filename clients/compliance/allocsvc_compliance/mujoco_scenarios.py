@@ -3,9 +3,10 @@ wrong.
 
 Each builds the same `Scenario` the coordinator runs on (true and modelled frames, the plan, the
 load) plus the `SceneSpec` MuJoCo simulates, for real arms (``--robots ur5,ur5``) standing
-around the load: every base 0.45 m outward of its grapple and 0.25 m below it, its x axis
-towards the load; the hand (tool frame) holds the grapple with its z axis pointing into the
-load, x up. The initial joint positions come from inverse kinematics on the true frames.
+around the load: every base outward of its grapple and below it (`RobotSpec.reach_m`,
+`RobotSpec.rise_m`: 0.45 m and 0.25 m for a UR5), its x axis towards the load; the hand (tool
+frame) holds the grapple with its z axis pointing into the load, x up. The initial joint
+positions come from inverse kinematics on the true frames.
 
 `WorldErrors` lists every error the controller lives with, each stated and seeded: kinematic
 (base and grapple frames, as in the fast world), wrist-sensor noise and bias, a command delay,
@@ -23,7 +24,7 @@ from .environment import Wall
 from .grasp import GraspStiffness
 from .mujoco_scene import Grasp, SceneSpec, WallGeometry
 from .rigid_body import LoadParameters
-from .robot_models import ArmModel
+from .robot_models import ArmModel, robot_spec
 from .scenarios import GRAVITY_IN_TASK, ModellingErrors, Scenario
 from .spatial import FloatArray, Pose, rotation_from_rotvec
 from .trajectory import LoadTrajectory
@@ -138,13 +139,14 @@ def inward_grapple(angle_rad: float, radius_m: float) -> Pose:
     return Pose(radius_m * outward, np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis]))
 
 
-def _bases(grapples_in_task: list[Pose]) -> list[Pose]:
+def _bases(grapples_in_task: list[Pose], robots: tuple[str, ...]) -> list[Pose]:
     bases = []
-    for grapple in grapples_in_task:
+    for grapple, robot in zip(grapples_in_task, robots, strict=True):
+        spec = robot_spec(robot)
         outward = grapple.position.copy()
         outward[2] = 0.0
         outward /= np.linalg.norm(outward)
-        position = grapple.position + 0.45 * outward - np.array([0.0, 0.0, 0.25])
+        position = grapple.position + spec.reach_m * outward - np.array([0.0, 0.0, spec.rise_m])
         yaw = float(np.arctan2(-outward[1], -outward[0]))
         bases.append(Pose(position, rotation_from_rotvec([0.0, 0.0, yaw])))
     return bases
@@ -179,8 +181,10 @@ def make_mujoco_scenario(
     - ``squeeze``: two arms hold a 3 kg box between palm pads by friction (true μ = 0.5; solve
       plans with μ = 0.3, a margin against slipping) and lift it 0.08 m off a table
       (t = 0.3 … 1.3 s).
-    - ``wall``: two arms weld-grasp a 4 kg box, press it with 30 N against a wall (friction 0.2)
-      and slide it 0.10 m along the wall (t = 0.6 … 1.6 s).
+    - ``wall``: two arms weld-grasp a 4 kg box, press it through a rounded bumper with 30 N
+      against a frictionless wall and slide it 0.10 m along the wall (t = 0.6 … 1.6 s). (With
+      friction 0.2 the contact chatters while it slides — stick-slip the controller is not
+      designed for; `Grasp.wall_friction` sets it.)
     """
     errors = errors or WorldErrors()
     n = len(robots)
@@ -222,10 +226,10 @@ def make_mujoco_scenario(
         load = LoadParameters(4.0, box_inertia(4.0, half), np.zeros(3))
         grapples = [inward_grapple(np.pi / 2, 0.15), inward_grapple(-np.pi / 2, 0.15)]
         start = Pose(np.array([0.0, 0.0, 0.6]), np.eye(3))
-        contact = np.array([half[0], 0.0, 0.0])
+        contact = np.array([half[0] + 0.01, 0.0, 0.0])  # the bumper's tip, 1 cm out of the face
         normal = np.array([1.0, 0.0, 0.0])
         offset = float(start.transform_point(contact)[0]) + 0.001  # 1 mm gap at t = 0
-        wall_geometry = WallGeometry(normal, offset)
+        wall_geometry = WallGeometry(normal, offset, contact)
         extra["wall"] = Wall(normal_in_task=normal, offset_m=offset, contact_point_in_load=contact)
         extra["contact_force_n"] = 30.0
         trajectory = LoadTrajectory(
@@ -234,7 +238,7 @@ def make_mujoco_scenario(
     else:
         raise ValueError(f"unknown scenario {name!r}; choose one of carry, squeeze, wall")
     start = trajectory.start_in_task
-    bases = _bases([start @ g for g in grapples])
+    bases = _bases([start @ g for g in grapples], robots)
     k = errors.kinematic
     rng = np.random.default_rng(k.seed)
     true_bases = k.perturb(bases, k.base_error_mm, k.base_error_deg, rng)

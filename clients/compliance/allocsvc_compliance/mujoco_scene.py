@@ -12,7 +12,7 @@ the prefix ``<arm>/`` at the arm's *true* base pose in the task frame = MuJoCo's
   (MuJoCo's soft constraint, time constant `Grasp.weld_time_constant_s`; the stiffness it
   realises is measured and reported); ``palm`` — a pad on the hand that touches the box face:
   a one-sided contact with friction μ (elliptic cone), which can open and slip;
-- ``wall``: a static box whose face is the wall plane, contact friction `Grasp.wall_friction`;
+- ``wall``: a static plane (one-sided), contact friction `Grasp.wall_friction`;
 - ``table`` (palm grasps): a small static slab the box rests on until it is lifted;
 - gravity [0, 0, −9.81] m/s², time step 1 ms, ``implicitfast`` integration.
 
@@ -63,21 +63,29 @@ class Grasp:
     friction
         μ of the pads on the box (MuJoCo uses the larger of the two geoms' values).
     wall_friction
-        μ of the load on the wall.
+        μ of the load on the wall (0: frictionless, the default).
     """
 
     kind: str = "weld"
     weld_time_constant_s: float = 0.004
     friction: float = 0.5
-    wall_friction: float = 0.2
+    wall_friction: float = 0.0
 
 
 @dataclass(frozen=True)
 class WallGeometry:
-    """A wall plane ``normal · x = offset`` (task frame) the load touches with one face."""
+    """A wall plane ``normal · x = offset`` (task frame) and the load's bumper that touches it.
+
+    The bumper is a sphere of `bumper_radius_m` fixed to the load whose outermost point is
+    `contact_point_in_load`: one contact point, as a rounded nub on the box face gives (a flat
+    face on a flat wall touches at its four corners, and with friction it rocks from corner to
+    corner while it slides).
+    """
 
     normal_in_task: FloatArray
     offset_m: float
+    contact_point_in_load: FloatArray
+    bumper_radius_m: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -224,23 +232,40 @@ def build_model(scene: SceneSpec) -> Any:
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[float(v) for v in scene.box_half_size_m],
         density=0.0,
-        friction=[scene.grasp.friction, 0.005, 0.0001],
-        condim=4,
+        # MuJoCo takes the larger of two geoms' friction: the box has none of its own, so each
+        # contact has its partner's (pad, wall, table)
+        friction=[0.0, 0.0, 0.0],
+        condim=3,
         contype=1,
         conaffinity=1,
         rgba=[0.85, 0.55, 0.2, 1.0],
     )
     if scene.wall is not None:
+        normal_in_load = load_pose.rotation.T @ np.asarray(scene.wall.normal_in_task, dtype=float)
+        radius = scene.wall.bumper_radius_m
+        load.add_geom(
+            name="bumper",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[radius, 0.0, 0.0],
+            pos=[float(v) for v in scene.wall.contact_point_in_load - radius * normal_in_load],
+            density=0.0,
+            friction=[0.0, 0.0, 0.0],
+            condim=3,
+            contype=1,
+            conaffinity=1,
+            rgba=[0.3, 0.3, 0.3, 1.0],
+        )
+        # a plane: one-sided, its z axis (the outward normal) pointing back at the load
         normal = np.asarray(scene.wall.normal_in_task, dtype=float)
-        thickness = 0.02
-        centre = (scene.wall.offset_m + thickness) * normal
+        centre = scene.wall.offset_m * normal
         centre = centre + (load_pose.position - normal * (normal @ load_pose.position))
+        outward = _frame_with_x(-normal)
         world.add_geom(
             name="wall",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[thickness, 0.6, 0.6],
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[0.6, 0.6, 0.01],
             pos=[float(v) for v in centre],
-            quat=wxyz(_frame_with_x(normal)),
+            quat=wxyz(np.column_stack([outward[:, 1], outward[:, 2], outward[:, 0]])),
             friction=[scene.grasp.wall_friction, 0.005, 0.0001],
             condim=3,
             contype=1,

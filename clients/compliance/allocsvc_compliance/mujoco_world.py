@@ -380,8 +380,10 @@ def simulate_mujoco(
             )
         ]
         truth = None
-        wrenches, wall_n = world.true_wrenches()
-        if coordinator.is_query_tick(tick):
+        query_tick = coordinator.is_query_tick(tick)
+        if query_tick or scenario.wall is not None:
+            wrenches, wall_n = world.true_wrenches()
+        if query_tick:
             truth = truth_item(world, wrenches, coordinator.nominal(tick * dt)[0], tick)
             if world.geom_owner:
                 usage = max(usage, world.friction_usage())

@@ -51,8 +51,11 @@ class RobotSpec:
     locked_joints
         Joints made fixed before loading (fingers).
     home_q
-        Seeds of the inverse kinematics [rad], in model joint order; the first that converges
-        within the joint limits is used.
+        Seeds of the inverse kinematics [rad], in model joint order; the first is the arm's
+        natural posture for a horizontal tool pointing forward, x up.
+    reach_m, rise_m
+        Where the arm stands: its base this far behind the grapple [m] (horizontally) and this
+        far below it [m] — a comfortable, elbow-up posture for that hand pose.
     """
 
     name: str
@@ -61,6 +64,8 @@ class RobotSpec:
     tool_frame: str
     locked_joints: tuple[str, ...] = ()
     home_q: tuple[tuple[float, ...], ...] = ()
+    reach_m: float = 0.45
+    rise_m: float = 0.25
 
 
 ROBOTS: dict[str, RobotSpec] = {
@@ -81,11 +86,9 @@ ROBOTS: dict[str, RobotSpec] = {
         flange_link="panda_link7",
         tool_frame="panda_hand_tcp",
         locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
-        home_q=(
-            (0.0, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785),
-            (0.0, -0.3, 0.0, -2.4, 0.0, 2.0, 0.785),
-            (0.0, 0.6, 0.0, -1.6, 0.0, 2.6, 0.785),
-        ),
+        home_q=((0.0, -0.3, 0.0, -2.2, 0.0, 3.47, 0.785),),
+        reach_m=0.55,
+        rise_m=0.62,
     ),
 }
 
@@ -223,10 +226,10 @@ class ArmModel:
         self.model.gravity.linear = np.asarray(gravity_in_base, dtype=float)
         return np.array(self._pin.computeGeneralizedGravity(self.model, self.data, q))
 
-    def inverse_kinematics(
-        self, target_in_base: Pose, seeds: list[FloatArray] | None = None
-    ) -> FloatArray:
-        """q with the tool frame at `target_in_base` (damped Newton from the spec's seeds).
+    def inverse_kinematics(self, target_in_base: Pose) -> FloatArray:
+        """q with the tool frame at `target_in_base`: damped Newton steps kept inside the joint
+        limits, from the spec's seeds and seeded random ones; of the solutions found, the one
+        nearest the first seed (the arm's natural posture, elbow up).
 
         Raises
         ------
@@ -235,10 +238,17 @@ class ArmModel:
         """
         from .spatial import rotvec_from_rotation
 
-        candidates = seeds or [np.array(s, dtype=float) for s in self.spec.home_q]
-        for seed in candidates:
-            q = np.clip(seed.copy(), self.lower, self.upper)
-            for _ in range(200):
+        rng = np.random.default_rng(0)
+        margin = 0.05 * (self.upper - self.lower)
+        seeds = [np.array(s, dtype=float) for s in self.spec.home_q] + [
+            rng.uniform(self.lower + margin, self.upper - margin) for _ in range(40)
+        ]
+        solutions: list[FloatArray] = []
+        for seed in seeds:
+            if len(solutions) >= 6:
+                break
+            q = np.clip(seed, self.lower, self.upper)
+            for _ in range(100):
                 pose, jacobian = self.kinematics(q)
                 error = np.concatenate(
                     [
@@ -247,12 +257,12 @@ class ArmModel:
                     ]
                 )
                 if np.max(np.abs(error)) < 1e-10:
+                    solutions.append(q)
                     break
-                step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + 1e-8 * np.eye(6), error)
-                q = q + step
-            inside = bool(np.all(q >= self.lower - 1e-9) and np.all(q <= self.upper + 1e-9))
-            if np.max(np.abs(error)) < 1e-8 and inside:
-                return q
+                step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + 1e-6 * np.eye(6), error)
+                q = np.clip(q + step, self.lower, self.upper)
+        if solutions:
+            return min(solutions, key=lambda q: float(np.linalg.norm(q - seeds[0])))
         raise RobotModelUnavailable(
             f"{self.spec.name}: the grasp pose is out of reach from its base "
             f"(tool at {np.round(target_in_base.position, 3).tolist()} m in the base frame)"

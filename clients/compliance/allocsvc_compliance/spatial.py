@@ -82,6 +82,17 @@ def rotation_from_rotvec(rotvec_rad: ArrayLike) -> FloatArray:
     return np.asarray(np.eye(3) + a * k + b * k2)
 
 
+def _rotvec_from_single_rotation(r: FloatArray) -> FloatArray:
+    """`rotvec_from_rotation` of one 3 × 3 matrix, in scalars (the controllers call it per tick)."""
+    cos_angle = min(1.0, max(-1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)))
+    angle = math.acos(cos_angle)
+    x = 0.5 * (r[2, 1] - r[1, 2])
+    y = 0.5 * (r[0, 2] - r[2, 0])
+    z = 0.5 * (r[1, 0] - r[0, 1])
+    factor = 1.0 + angle * angle / 6.0 if angle < _SMALL_ANGLE else angle / math.sin(angle)
+    return np.array([factor * x, factor * y, factor * z])
+
+
 def rotvec_from_rotation(rotation: ArrayLike) -> FloatArray:
     """Inverse of `rotation_from_rotvec` for angles below π (log map), stackable.
 
@@ -89,6 +100,8 @@ def rotvec_from_rotation(rotation: ArrayLike) -> FloatArray:
     angles within 1e-6 of π are not expected here and lose accuracy.
     """
     r = np.asarray(rotation, dtype=float)
+    if r.ndim == 2:
+        return _rotvec_from_single_rotation(r)
     cos_angle = np.clip((np.trace(r, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
     angle = np.arccos(cos_angle)
     axis_sin = 0.5 * np.stack(

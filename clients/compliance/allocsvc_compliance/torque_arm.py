@@ -103,7 +103,8 @@ class TorqueArm:
         if command is None:
             return self.model.gravity_torque(q, self.gravity_in_base)
         pose, jacobian = self._pose, self._jacobian
-        pseudo_inverse = np.linalg.pinv(jacobian)
+        # J⁺ = Jᵀ (J Jᵀ)⁻¹ (J has full row rank away from singularities)
+        pseudo_inverse = np.linalg.solve(jacobian @ jacobian.T, jacobian).T
         ddq_ref = pseudo_inverse @ (
             command.acceleration_in_base - self.model.hand_bias_acceleration(q, dq)
         )
