@@ -62,7 +62,7 @@ def mujoco_control_options(internal_compliance: bool, law: str, query_every: int
         query_every=query_every,
         internal_compliance=internal_compliance,
         law=law,
-        damper_time_constant_s=0.03,
+        damper_time_constant_s=0.06,
         wall_damping_ns_per_m=600.0,
         wall_filter_time_s=0.02,
         feedforward="wrench",
@@ -90,6 +90,8 @@ class MujocoLog:
     friction_usage_max
         Max over the pads (f_n > `PAD_LOADED_THRESHOLD_N`) of |f_t| / (μ f_n) [-] (palm grasps),
         else None.
+    friction_usage_time_s
+        When that maximum occurred [s].
     grasp_stiffness_n_per_m
         Median |f| / |violation| of the weld rows (the stiffness the soft weld realised).
     effort_series
@@ -105,6 +107,7 @@ class MujocoLog:
     slip_m: list[float] = field(default_factory=list)
     slip_time_s: list[float | None] = field(default_factory=list)
     friction_usage_max: float | None = None
+    friction_usage_time_s: float | None = None
     grasp_stiffness_n_per_m: float | None = None
     stiffness_samples: list[float] = field(default_factory=list)
     cpu_s: float = 0.0
@@ -385,8 +388,12 @@ def simulate_mujoco(
             wrenches, wall_n = world.true_wrenches()
         if query_tick:
             truth = truth_item(world, wrenches, coordinator.nominal(tick * dt)[0], tick)
-            if world.geom_owner:
-                usage = max(usage, world.friction_usage())
+            if (
+                world.geom_owner and tick > 0
+            ):  # t = 0: the initial contact solve, before any command
+                now = world.friction_usage()
+                if now > usage:
+                    usage, extra.friction_usage_time_s = now, tick * dt
             extra.stiffness_samples.extend(world.weld_stiffness_samples())
         pipeline.append(coordinator.update(tick, states, truth))
         if len(pipeline) > delay:
@@ -480,6 +487,7 @@ def mujoco_report_fields(
             "first_time_s": dict(zip(names, extra.slip_time_s, strict=True)),
             "slipped": any(slipped),
             "friction_usage_max": extra.friction_usage_max,
+            "friction_usage_max_time_s": extra.friction_usage_time_s,
         },
         "errors": world_spec.errors.describe(),
         "effort_series": {

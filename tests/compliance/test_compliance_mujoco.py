@@ -1,0 +1,204 @@
+"""The MuJoCo world: real arm models under joint-torque control, against the real service.
+
+Model checks (no service): MuJoCo's own URDF import and Pinocchio (the arm controllers' model)
+agree on gravity, Coriolis and hand poses; the wrist sensor reads the wrench the simulator's
+constraint solver puts on the load. Runs (seeded, the client and the service as separate
+processes): internal compliance lowers the *true* counter-active force ≥ 20× on carry and
+squeeze, the load tracks its plan within 1 cm and 2°, the wall force holds within 5 %, no joint
+exceeds its effort limit, no contact slips, the loop runs 1 kHz simulated with ≥ 100 queries per
+simulated second.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from .conftest import Service, run_client, run_report, schema_validator
+
+DURATION_S = {"carry": "1.8", "squeeze": "1.8", "wall": "1.9"}
+"""Simulated seconds: the motion ends at 1.3 s (wall 1.6 s); figures from 0.5 s."""
+
+_reports: dict[tuple[str, bool], dict[str, Any]] = {}
+
+
+@pytest.fixture
+def mujoco_reports(service: Service, tmp_path: Path) -> Any:
+    """Run (once per module) and return the report of (scenario, internal compliance)."""
+
+    def get(scenario: str, internal: bool) -> dict[str, Any]:
+        key = (scenario, internal)
+        if key not in _reports:
+            extra = [] if internal else ["--no-internal-compliance"]
+            _reports[key] = run_report(
+                tmp_path,
+                service.endpoint,
+                "--engine",
+                "mujoco",
+                "--robots",
+                "ur5,ur5",
+                "--scenario",
+                scenario,
+                "--duration",
+                DURATION_S[scenario],
+                *extra,
+            )
+        return _reports[key]
+
+    return get
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_mujoco_and_pinocchio_agree_on_the_arm(robot: str) -> None:
+    """Two parsers of one URDF: MuJoCo's bias force is RNEA(q, q̇, 0); hand poses coincide."""
+    import mujoco
+
+    from allocsvc_compliance.mujoco_scenarios import make_mujoco_scenario
+    from allocsvc_compliance.mujoco_world import MujocoWorld
+
+    world = MujocoWorld(make_mujoco_scenario("carry", (robot, robot)))
+    model = world.arm_models[0]
+    base = world.spec.scenario.bases_true_in_task[0]
+    gravity_in_base = base.rotation.T @ np.array([0.0, 0.0, -9.81])
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = rng.uniform(model.lower, model.upper)
+        dq = rng.normal(size=model.nq)
+        world.data.qpos[world.qpos_slices[0]] = q
+        world.data.qvel[:] = 0.0
+        world.data.qvel[world.qvel_slices[0]] = dq
+        mujoco.mj_forward(world.model, world.data)
+        expected = model.inverse_dynamics(q, dq, np.zeros(model.nq), gravity_in_base)
+        np.testing.assert_allclose(world.data.qfrc_bias[world.qvel_slices[0]], expected, atol=1e-8)
+        hand, _ = model.kinematics(q)
+        in_task = base @ hand
+        body = world.hand_bodies[0]
+        np.testing.assert_allclose(world.data.xpos[body], in_task.position, atol=1e-10)
+        np.testing.assert_allclose(
+            world.data.xmat[body].reshape(3, 3), in_task.rotation, atol=1e-10
+        )
+
+
+def test_the_wrist_sensor_reads_the_wrench_the_constraints_put_on_the_load() -> None:
+    """Held still (gravity + half the weight through Jᵀ), the negated sensor reading in task
+    axes is the ground truth from the constraint forces, and the true forces carry the box."""
+    from allocsvc_compliance.mujoco_scenarios import make_mujoco_scenario
+    from allocsvc_compliance.mujoco_world import MujocoWorld
+
+    spec = make_mujoco_scenario("carry", ("ur5", "ur5"))
+    world = MujocoWorld(spec)
+    weight = spec.scenario.load.mass_kg * 9.81
+    for _ in range(400):
+        torques = []
+        for model, base, rows, dofs in zip(
+            world.arm_models,
+            spec.scenario.bases_true_in_task,
+            world.qpos_slices,
+            world.qvel_slices,
+            strict=True,
+        ):
+            q, dq = world.data.qpos[rows], world.data.qvel[dofs]
+            _, jacobian = model.kinematics(q)
+            lift_in_base = base.rotation.T @ np.array([0.0, 0.0, weight / 2])
+            torques.append(
+                model.gravity_torque(q, base.rotation.T @ np.array([0.0, 0.0, -9.81]))
+                + jacobian.T @ np.concatenate([lift_in_base, np.zeros(3)])
+                - 5.0 * dq
+            )
+        world.step(torques)
+    truth, wall_n = world.true_wrenches()
+    readings = world.sensor_readings()
+    assert wall_n == 0.0
+    for i, body in enumerate(world.hand_bodies):
+        rotation = world.data.xmat[body].reshape(3, 3)
+        on_load = -np.concatenate([rotation @ readings[i, :3], rotation @ readings[i, 3:]])
+        np.testing.assert_allclose(on_load[:3], truth[i, :3], atol=1e-6)
+        # torques about the hand vs the true grapple: apart by the weld's stretch (< 0.1 mm)
+        np.testing.assert_allclose(on_load[3:], truth[i, 3:], atol=5e-3)
+    assert truth[:, 2].sum() == pytest.approx(weight, rel=5e-3)
+
+
+def _validate(report: dict[str, Any]) -> None:
+    schema_validator("report.schema.json").validate(report)
+
+
+@pytest.mark.parametrize("scenario", ["carry", "squeeze"])
+def test_internal_compliance_lowers_the_true_squeeze_20x(scenario: str, mujoco_reports: Any) -> None:
+    with_ic, without = mujoco_reports(scenario, True), mujoco_reports(scenario, False)
+    for report in (with_ic, without):
+        _validate(report)
+        assert report["engine"] == "mujoco"
+        assert report["robots"] == {"arm0": "ur5", "arm1": "ur5"}
+    # the headline is the simulator's truth, not the sensed signal the law drives to zero
+    assert with_ic["counteractive_force_rms"] == with_ic["ground_truth"]["counteractive_force_rms"]
+    ratio = without["counteractive_force_rms"] / with_ic["counteractive_force_rms"]
+    assert ratio >= 20.0, (scenario, with_ic["counteractive_force_rms"], ratio)
+    # noise and bias: the true figure does not fall to round-off as the sensed one would
+    assert with_ic["counteractive_force_rms"] > 1e-3
+
+
+@pytest.mark.parametrize("scenario", ["carry", "squeeze", "wall"])
+def test_the_load_tracks_its_plan_within_1_cm_and_2_degrees(
+    scenario: str, mujoco_reports: Any
+) -> None:
+    pose = mujoco_reports(scenario, True)["pose_tracking_error"]
+    assert pose["position_max_m"] <= 0.01, pose
+    assert np.degrees(pose["orientation_max_rad"]) <= 2.0, pose
+
+
+def test_the_wall_force_holds_within_5_percent(mujoco_reports: Any) -> None:
+    report = mujoco_reports("wall", True)
+    _validate(report)
+    assert report["contact_force"]["commanded_n"] == pytest.approx(30.0)
+    assert report["contact_force_error"]["max_relative"] <= 0.05, report["contact_force"]
+
+
+@pytest.mark.parametrize(
+    "key", [("carry", True), ("carry", False), ("squeeze", True), ("squeeze", False), ("wall", True)]
+)
+def test_no_joint_exceeds_its_effort_limit(key: tuple[str, bool], mujoco_reports: Any) -> None:
+    effort = mujoco_reports(*key)["effort"]
+    assert all(0.0 < ratio < 1.0 for ratio in effort["peak_ratio"].values()), effort
+    assert all(ticks == 0 for ticks in effort["saturated_ticks"].values()), effort
+
+
+def test_no_contact_slips_in_the_squeeze(mujoco_reports: Any) -> None:
+    slip = mujoco_reports("squeeze", True)["slip"]
+    assert slip["slipped"] is False, slip
+    assert all(m < slip["threshold_m"] for m in slip["max_m"].values()), slip
+    assert slip["friction_usage_max"] is not None and 0.0 < slip["friction_usage_max"] < 1.0
+
+
+def test_the_loop_runs_1_khz_and_queries_at_least_100_hz(mujoco_reports: Any) -> None:
+    report = mujoco_reports("carry", True)
+    assert report["control_rate_hz"] == pytest.approx(1000.0)
+    duration = float(DURATION_S["carry"])
+    for operation in ("solve", "decompose"):
+        assert report["queries_by_operation"][operation] / duration >= 100.0
+    assert report["real_time_factor"] > 0.0
+    assert len(report["series"]["time_s"]) == round(duration * 100)
+
+
+def test_unknown_robots_and_arm_counts_are_clear_errors(service: Service) -> None:
+    for robots, scenario, needle in (
+        ("ur5,kuka", "carry", "unknown robot 'kuka'"),
+        ("ur5,ur5,ur5", "squeeze", "squeeze needs 2 robots"),
+    ):
+        done = run_client(
+            "--connect",
+            service.endpoint,
+            "--engine",
+            "mujoco",
+            "--robots",
+            robots,
+            "--scenario",
+            scenario,
+            "--duration",
+            "1",
+        )
+        assert done.returncode == 2, done.stderr
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0], done.stderr
