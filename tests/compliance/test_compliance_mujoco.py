@@ -55,7 +55,6 @@ def mujoco_reports(service: Service, tmp_path: Path) -> Any:
 def test_mujoco_and_pinocchio_agree_on_the_arm(robot: str) -> None:
     """Two parsers of one URDF: MuJoCo's bias force is RNEA(q, q̇, 0); hand poses coincide."""
     import mujoco
-
     from allocsvc_compliance.mujoco_scenarios import make_mujoco_scenario
     from allocsvc_compliance.mujoco_world import MujocoWorld
 
@@ -126,7 +125,9 @@ def _validate(report: dict[str, Any]) -> None:
 
 
 @pytest.mark.parametrize("scenario", ["carry", "squeeze"])
-def test_internal_compliance_lowers_the_true_squeeze_20x(scenario: str, mujoco_reports: Any) -> None:
+def test_internal_compliance_lowers_the_true_squeeze_20x(
+    scenario: str, mujoco_reports: Any
+) -> None:
     with_ic, without = mujoco_reports(scenario, True), mujoco_reports(scenario, False)
     for report in (with_ic, without):
         _validate(report)
@@ -157,7 +158,8 @@ def test_the_wall_force_holds_within_5_percent(mujoco_reports: Any) -> None:
 
 
 @pytest.mark.parametrize(
-    "key", [("carry", True), ("carry", False), ("squeeze", True), ("squeeze", False), ("wall", True)]
+    "key",
+    [("carry", True), ("carry", False), ("squeeze", True), ("squeeze", False), ("wall", True)],
 )
 def test_no_joint_exceeds_its_effort_limit(key: tuple[str, bool], mujoco_reports: Any) -> None:
     effort = mujoco_reports(*key)["effort"]
