@@ -67,6 +67,8 @@ def plot_plan(reply: dict[str, Any], path: str | Path) -> None:
     Left: the load-frame origin and every hand origin in the task frame [m], with a few rungs
     joining the hands (they keep their distance: the grasp is rigid). Middle and right: each
     arm's force [N] and torque [N m] on the load at its grapple, task axes, against time [s].
+    With robots, a fourth panel: each arm's effort ratio max_j |τ_j| / limit_j against time (1 is
+    the limit: where a curve runs along it, that arm's joints are saturated).
     """
     from matplotlib.figure import Figure
     from matplotlib.ticker import MaxNLocator
@@ -76,8 +78,14 @@ def plot_plan(reply: dict[str, Any], path: str | Path) -> None:
     paths = hand_paths_in_task(reply)
     colors = [f"C{i}" for i in range(len(paths))]
 
-    figure = Figure(figsize=(16, 5.2), layout="constrained")
-    grid = figure.add_gridspec(1, 3, width_ratios=(1.3, 1.0, 1.0), wspace=0.12)
+    efforts = {
+        arm["name"]: [s.get("effort_ratio") for s in arm["samples"]]
+        for arm in reply["arms"]
+        if arm["samples"] and "effort_ratio" in arm["samples"][0]
+    }
+    panels = 4 if efforts else 3
+    figure = Figure(figsize=(16 + 5 * (panels - 3), 5.2), layout="constrained")
+    grid = figure.add_gridspec(1, panels, width_ratios=(1.3, 1.0, 1.0, 1.0)[:panels], wspace=0.12)
     axes_path = figure.add_subplot(grid[0], projection="3d")
     axes_force = figure.add_subplot(grid[1])
     axes_torque = figure.add_subplot(grid[2])
@@ -121,4 +129,16 @@ def plot_plan(reply: dict[str, Any], path: str | Path) -> None:
     for axes in (axes_force, axes_torque):
         axes.grid(True, alpha=0.3)
         axes.legend(fontsize="small", ncol=2, loc="best", framealpha=0.8)
+    if efforts:
+        axes_effort = figure.add_subplot(grid[3])
+        for index, (color, (name, ratios)) in enumerate(zip(colors, efforts.items(), strict=True)):
+            values = np.array([np.nan if r is None else r for r in ratios], dtype=float)
+            width = max(2.4 - 0.6 * index, 1.0)
+            axes_effort.plot(times, values, color, lw=width, label=name)
+        axes_effort.axhline(1.0, color="0.3", linestyle="--", linewidth=1.0, label="limit")
+        axes_effort.set_title("effort ratio max |tau_j| / limit_j")
+        axes_effort.set_xlabel("t [s]")
+        axes_effort.set_ylabel("[-]")
+        axes_effort.grid(True, alpha=0.3)
+        axes_effort.legend(fontsize="small", loc="best", framealpha=0.8)
     figure.savefig(path, dpi=110)

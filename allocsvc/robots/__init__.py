@@ -5,9 +5,18 @@ and joints, never JSON. Modules:
 
 - `models`: `RobotModel`, the named registry (example-robot-data) and URDF text, cached.
 - `arm_robot`: an arm's robot in a request and the affine map φ_i ↦ τ_i (RNEA, Jacobian).
+- `ik`: differential inverse kinematics along a hand trajectory.
 """
 
-from .arm_robot import ArmRobot, PoseError, TorqueMap, effort_ratio, pose_error, torque_map
+from .arm_robot import (
+    ArmRobot,
+    PoseError,
+    TorqueMap,
+    base_holding,
+    effort_ratio,
+    pose_error,
+    torque_map,
+)
 from .models import REGISTRY, RobotModel, named_model, registry_models, urdf_model
 
 __all__ = [
@@ -16,6 +25,7 @@ __all__ = [
     "PoseError",
     "RobotModel",
     "TorqueMap",
+    "base_holding",
     "effort_ratio",
     "named_model",
     "pose_error",

@@ -162,3 +162,16 @@ def pose_error(hand_in_task: pin.SE3, expected_in_task: pin.SE3) -> PoseError:
     position = float(np.linalg.norm(hand_in_task.translation - expected_in_task.translation))
     relative = hand_in_task.rotation.T @ expected_in_task.rotation
     return PoseError(position, float(np.linalg.norm(pin.log3(relative))))
+
+
+def base_holding(robot: RobotModel, q: Array, frame: str, frame_in_task: pin.SE3) -> pin.SE3:
+    """The base pose (root frame in the task frame) for which `robot` at configuration `q`
+    holds `frame` exactly at `frame_in_task`: frame_in_task · FK(q)⁻¹.
+
+    Where to mount an arm so that a chosen posture grasps the load (examples, simulations).
+    """
+    model = pin.Model(robot.model)
+    data = model.createData()
+    frame_id = robot.frame_id(frame)
+    pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
+    return frame_in_task * pin.updateFramePlacement(model, data, frame_id).inverse()
