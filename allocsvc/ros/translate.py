@@ -11,8 +11,9 @@ Where ROS and JSON differ, the mapping is:
   empty string is the member's default; `SolveOptions` fields at zero are the defaults.
 - ``geometry_msgs/Inertia`` carries mass, CoM and the six inertia entries; ``cost`` has 0, 1, 6
   or 36 numbers for identity, weight, diagonal and matrix.
-- component bounds are 3 numbers with an infinity for "unbounded" (JSON's null); a NaN anywhere
-  is refused (JSON has none).
+- component bounds are 3 numbers and effort limits nv numbers, an infinity for "unbounded"
+  (JSON's null); a NaN in an array is refused (JSON has none), and so is any other non-finite
+  number (by the schema: it arrives as null).
 - a reply's null (no cost when infeasible) is NaN; warnings are ``"code: message"`` strings.
 - an error is ``error_code`` (the contract's code) and ``error_message`` (its message and the
   ROS field to blame).
@@ -77,20 +78,28 @@ def _wrench(wrench: Message) -> dict[str, list[float]]:
     return {"force": _vector3(wrench.force), "torque": _vector3(wrench.torque)}
 
 
-def _floats(values: Sequence[float]) -> list[float]:
-    return [float(v) for v in values]
-
-
 def _check_no_nan(values: Sequence[float], path: str) -> None:
     for index, value in enumerate(values):
         if math.isnan(value):
             raise InvalidRequest("NaN is not a number the contract accepts", f"{path}/{index}")
 
 
+def _floats(values: Sequence[float], path: str) -> list[float]:
+    """A float array as JSON numbers; NaN refused. An infinity becomes JSON's null (orjson):
+    "unbounded" where the contract allows null, refused by the schema elsewhere."""
+    _check_no_nan(values, path)
+    return [float(v) for v in values]
+
+
+def _optional(values: Sequence[float], path: str) -> float:
+    """The one number of a ``float64[<=1]`` that is not empty."""
+    _check_no_nan(values, path)
+    return float(values[0])
+
+
 def _bound3(values: Sequence[float], path: str) -> list[float | None]:
     """Component bounds: an infinite entry is unbounded (JSON null)."""
-    _check_no_nan(values, path)
-    return [None if math.isinf(v) else float(v) for v in values]
+    return [None if math.isinf(v) else v for v in _floats(values, path)]
 
 
 def _load(load: Message, dynamics: bool) -> dict[str, Any]:
@@ -124,24 +133,24 @@ def _cost(values: Sequence[float], path: str) -> dict[str, Any] | None:
             f"cost has {count} numbers: 0 (identity), 1 (weight), 6 (diagonal) or 36 (matrix)",
             path,
         )
+    flat = _floats(values, path)
     if form == "weight":
-        return {"weight": float(values[0])}
+        return {"weight": flat[0]}
     if form == "diagonal":
-        return {"diagonal": _floats(values)}
-    flat = _floats(values)
+        return {"diagonal": flat}
     return {"matrix": [flat[row * 6 : row * 6 + 6] for row in range(6)]}
 
 
 def _friction(friction: Message, path: str) -> dict[str, Any]:
     out: dict[str, Any] = {"mu": friction.mu, "normal_min": friction.normal_min}
     if len(friction.normal_max):
-        out["normal_max"] = float(friction.normal_max[0])
+        out["normal_max"] = _optional(friction.normal_max, f"{path}/normal_max")
     if friction.model:
         out["model"] = friction.model
     if friction.facets:
         out["facets"] = int(friction.facets)
     if len(friction.torsion_mu):
-        out["torsion_mu"] = float(friction.torsion_mu[0])
+        out["torsion_mu"] = _optional(friction.torsion_mu, f"{path}/torsion_mu")
     if friction.model == "surface":
         out["patch"] = {
             "half_length": friction.patch_half_length,
@@ -163,13 +172,13 @@ def _limits(limits: Message, path: str) -> dict[str, Any]:
     for name in ("force_norm_max", "torque_norm_max"):
         values = getattr(limits, name)
         if len(values):
-            out[name] = float(values[0])
+            out[name] = _optional(values, f"{path}/{name}")
     if len(limits.friction):
         out["friction"] = _friction(limits.friction[0], f"{path}/friction")
     return out
 
 
-def _robot(robot: Message) -> dict[str, Any]:
+def _robot(robot: Message, path: str) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if robot.model:
         out["model"] = robot.model
@@ -179,11 +188,11 @@ def _robot(robot: Message) -> dict[str, Any]:
         out["frame"] = robot.frame
     out["frame_in_grapple"] = _pose(robot.frame_in_grapple)
     out["base"] = _pose(robot.base)
-    out["q"] = _floats(robot.q)
-    for name in ("dq", "ddq", "effort_limit"):
+    out["q"] = _floats(robot.q, f"{path}/q")
+    for name in ("dq", "ddq", "effort_limit"):  # effort_limit: +inf (null) is no limit
         values = getattr(robot, name)
         if len(values):
-            out[name] = _floats(values)
+            out[name] = _floats(values, f"{path}/{name}")
     out["enforce_effort_limit"] = bool(robot.enforce_effort_limit)
     return out
 
@@ -204,7 +213,7 @@ def _arm(arm: Message, path: str, with_limits: bool) -> dict[str, Any]:
         if member == "limits":
             out["limits"] = _limits(given[0], f"{path}/limits")
         else:
-            out["robot"] = _robot(given[0])
+            out["robot"] = _robot(given[0], f"{path}/robot")
     return out
 
 
@@ -257,8 +266,7 @@ def solve_request(message: Message, request_id: str | None) -> dict[str, Any]:
         _arm(arm, f"/arms/{index}", with_limits=True) for index, arm in enumerate(message.arms)
     ]
     if len(message.internal_wrench):
-        _check_no_nan(message.internal_wrench, "/internal_wrench")
-        request["internal_wrench"] = _floats(message.internal_wrench)
+        request["internal_wrench"] = _floats(message.internal_wrench, "/internal_wrench")
     options = _options(message.options)
     if options:
         request["options"] = options

@@ -104,6 +104,24 @@ class Messages:
             friction=[self.friction(limits["friction"])] if "friction" in limits else [],
         )
 
+    def robot(self, robot: dict[str, Any]) -> Any:
+        limit = robot.get("effort_limit")
+        return self.RobotModel(
+            model=robot.get("model", ""),
+            urdf=robot.get("urdf", ""),
+            frame=robot.get("frame", ""),
+            frame_in_grapple=self.pose(robot.get("frame_in_grapple")),
+            base=self.pose(robot.get("base")),
+            q=np.array(robot["q"], dtype=np.float64),
+            dq=np.array(robot.get("dq", []), dtype=np.float64),
+            ddq=np.array(robot.get("ddq", []), dtype=np.float64),
+            effort_limit=np.array(
+                [] if limit is None else [math.inf if v is None else v for v in limit],
+                dtype=np.float64,
+            ),
+            enforce_effort_limit=bool(robot.get("enforce_effort_limit", True)),
+        )
+
     def arm(self, arm: dict[str, Any]) -> Any:
         cost = arm.get("cost", {})
         if "weight" in cost:
@@ -120,7 +138,7 @@ class Messages:
             cost=np.array(values, dtype=np.float64),
             cost_frame=arm.get("cost_frame", ""),
             limits=[self.limits(arm["limits"])] if "limits" in arm else [],
-            robot=[],
+            robot=[self.robot(arm["robot"])] if "robot" in arm else [],
         )
 
     def options(self, options: dict[str, Any]) -> Any:
@@ -171,7 +189,15 @@ def solve_answer(response: Any) -> dict[str, Any]:
     return {
         "status": response.status,
         "method": response.method,
-        "arms": [{"name": arm.name, **wrench_of(arm.wrench)} for arm in response.arms],
+        "arms": [
+            {
+                "name": arm.name,
+                **wrench_of(arm.wrench),
+                "joint_torques": arm.joint_torques.tolist(),
+                "effort_ratio": None if math.isnan(arm.effort_ratio) else arm.effort_ratio,
+            }
+            for arm in response.arms
+        ],
         "required_wrench": wrench_of(response.required_wrench),
         "cost": None if math.isnan(response.cost) else response.cost,
         "residual": None if math.isnan(response.residual) else response.residual,
@@ -185,7 +211,13 @@ def expected_answer(reply: dict[str, Any]) -> dict[str, Any]:
         "status": reply["status"],
         "method": reply["method"],
         "arms": [
-            {"name": arm["name"], "force": arm["force"], "torque": arm["torque"]}
+            {
+                "name": arm["name"],
+                "force": arm["force"],
+                "torque": arm["torque"],
+                "joint_torques": arm.get("joint_torques", []),
+                "effort_ratio": arm.get("effort_ratio"),
+            }
             for arm in reply["arms"]
         ],
         "required_wrench": reply["required_wrench"],

@@ -17,6 +17,7 @@ import zenoh
 from allocsvc.client import Client
 from allocsvc.ros.interfaces import load_interfaces
 
+from ..robots.scenes import two_ur5_box
 from ..service.conftest import RunningService
 from .conftest import RosRouter
 from .ros_messages import Messages, expected_answer, solve_answer, wrench_of
@@ -92,6 +93,9 @@ CASES: dict[str, dict[str, Any]] = {
         ],
     },
     "infeasible, least squares": _example("friction_grasp_heavy.json"),
+    "two UR5s with effort limits": two_ur5_box(
+        effort_limit=[150.0, 150.0, 150.0, 28.0, 28.0, None]
+    ),
 }
 
 
@@ -164,6 +168,7 @@ def test_the_cases_cover_what_they_claim(json_client: Client) -> None:
     assert replies["friction and bounds"]["active_limits"]
     assert replies["friction and bounds"]["method"] != "closed_form"
     assert "distribution" in replies["cost forms and frames"]
+    assert all(arm["joint_torques"] for arm in replies["two UR5s with effort limits"]["arms"])
 
 
 def test_a_refused_request_fills_error_code_and_message(
@@ -332,12 +337,16 @@ def test_liveliness_tokens_follow_rmw_zenoh(
     config.insert_json5("connect/endpoints", json.dumps([ros_router.endpoint]))
     config.insert_json5("scouting/multicast/enabled", "false")
     with zenoh.open(config) as session:
-        keys = sorted(
-            str(reply.ok.key_expr)
-            for reply in session.liveliness().get("@ros2_lv/0/**", timeout=5.0)
-            if reply.ok is not None
-        )
-    ours = [key for key in keys if "/allocsvc" in key and "/%/%/allocsvc" in key]
+        deadline = time.monotonic() + CALL_TIMEOUT
+        ours: list[str] = []
+        while len(ours) < 5 and time.monotonic() < deadline:  # routes may still be forming
+            time.sleep(0.2)
+            keys = sorted(
+                str(reply.ok.key_expr)
+                for reply in session.liveliness().get("@ros2_lv/0/**", timeout=5.0)
+                if reply.ok is not None
+            )
+            ours = [key for key in keys if "/%/%/allocsvc" in key]
     session_id = ros_service.instance_id
     solve = interfaces.services["Solve"]
     commands = interfaces.messages["WrenchCommands"]
@@ -350,9 +359,25 @@ def test_liveliness_tokens_follow_rmw_zenoh(
     tails = {key.split("/", 5)[5] for key in ours if key.startswith(f"@ros2_lv/0/{session_id}/0/")}
     assert expected_tail <= tails
     assert len(ours) == 5  # node, two servers, a publisher, a subscription
-    services = dict(get_service_names_and_types(router_port=ros_router.port, timeout=2.0))
+    services = _eventually(
+        lambda: dict(get_service_names_and_types(router_port=ros_router.port, timeout=2.0)),
+        lambda found: {"/allocsvc/solve", "/allocsvc/decompose"} <= set(found),
+    )
     assert services["/allocsvc/solve"] == ["allocsvc_interfaces/srv/Solve"]
     assert services["/allocsvc/decompose"] == ["allocsvc_interfaces/srv/Decompose"]
-    topics = dict(get_topic_names_and_types(router_port=ros_router.port, timeout=2.0))
+    topics = _eventually(
+        lambda: dict(get_topic_names_and_types(router_port=ros_router.port, timeout=2.0)),
+        lambda found: {"/allocsvc/wrench_commands", "/allocsvc/load_task"} <= set(found),
+    )
     assert topics["/allocsvc/wrench_commands"] == ["allocsvc_interfaces/msg/WrenchCommands"]
     assert topics["/allocsvc/load_task"] == ["allocsvc_interfaces/msg/LoadTask"]
+
+
+def _eventually(look: Any, done: Any) -> Any:
+    """`look()` until `done` holds for its result (a fresh session learns the graph)."""
+    deadline = time.monotonic() + CALL_TIMEOUT
+    found = look()
+    while not done(found) and time.monotonic() < deadline:
+        time.sleep(0.2)
+        found = look()
+    return found

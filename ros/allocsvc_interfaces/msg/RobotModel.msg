@@ -21,7 +21,7 @@ float64[] q
 float64[] dq
 float64[] ddq
 
-# Joint effort limits (nv) [N m or N]; empty: the model's own.
+# Joint effort limits (nv) [N m or N], +inf for a joint without one; empty: the model's own.
 float64[] effort_limit
 
 # Keep every joint torque within its limit (a limit of the allocation).

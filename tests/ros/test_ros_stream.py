@@ -1,0 +1,144 @@
+"""The topic pair of ``serve --ros``: every ``LoadTask`` on ``/allocsvc/load_task`` is answered
+by one ``WrenchCommands`` on ``/allocsvc/wrench_commands``, equal to the JSON service's reply."""
+
+from __future__ import annotations
+
+import copy
+import json
+import queue
+import struct
+import time
+from typing import Any
+
+import pytest
+
+from allocsvc.client import Client
+from allocsvc.ros.graph import data_key
+from allocsvc.ros.interfaces import load_interfaces
+
+from ..service.conftest import RunningService
+from .conftest import RosRouter
+from .ros_messages import Messages, expected_answer, solve_answer
+from .test_ros_service import CASES
+
+ANSWER_TIMEOUT = 30.0
+
+
+class Stream:
+    """An SDK publisher of LoadTask and subscriber of WrenchCommands, and a plain Zenoh
+    subscriber of the same commands that keeps their attachments."""
+
+    def __init__(self, router: RosRouter) -> None:
+        from zenoh_ros2_sdk import ROS2Publisher, ROS2Subscriber
+
+        interfaces = load_interfaces()
+        self.answers: queue.Queue[Any] = queue.Queue()
+        self.subscriber = ROS2Subscriber(
+            "/allocsvc/wrench_commands",
+            "allocsvc_interfaces/msg/WrenchCommands",
+            self.answers.put,
+            router_port=router.port,  # the SDK hashes this type itself (no bounded sequence)
+        )
+        self.publisher = ROS2Publisher(
+            "/allocsvc/load_task",
+            "allocsvc_interfaces/msg/LoadTask",
+            router_port=router.port,
+            # The SDK 0.1.8 hashes bounded sequences (T[<=N]) wrongly; see test_ros_service.
+            type_hash=interfaces.messages["LoadTask"].type_hash,
+        )
+        self.messages = Messages(self.publisher.session_mgr.store)
+        commands = interfaces.messages["WrenchCommands"]
+        key = data_key(0, "/allocsvc/wrench_commands", commands.dds_name, commands.type_hash)
+        self.attachments: queue.Queue[bytes] = queue.Queue()
+        self.raw = self.publisher.session_mgr.session.declare_subscriber(
+            key, lambda sample: self.attachments.put(sample.attachment.to_bytes())
+        )
+
+    def send(self, request: dict[str, Any], sec: int, nanosec: int) -> None:
+        fields = self.messages.solve_fields(request)
+        self.publisher.publish(header=self.messages.header(sec, nanosec), **fields)
+
+    def answer(self) -> Any:
+        return self.answers.get(timeout=ANSWER_TIMEOUT)
+
+    def close(self) -> None:
+        self.raw.undeclare()
+        self.publisher.close()
+        self.subscriber.close()
+
+
+@pytest.fixture(scope="module")
+def stream(ros_service: RunningService, ros_router: RosRouter, sdk_registry: Any) -> Any:
+    del ros_service, sdk_registry
+    opened = Stream(ros_router)
+    deadline = time.monotonic() + 60.0
+    while True:  # until the routes are in place: one answer to a warm-up tick
+        opened.send(CASES["box"], 0, 1)
+        try:
+            opened.answers.get(timeout=1.0)
+            break
+        except queue.Empty:
+            assert time.monotonic() < deadline, "no WrenchCommands answer within 60 s"
+    time.sleep(0.5)
+    while not opened.answers.empty():
+        opened.answers.get()
+    while not opened.attachments.empty():
+        opened.attachments.get()
+    yield opened
+    opened.close()
+
+
+def _bits(value: Any) -> str:
+    return json.dumps(value, sort_keys=True)
+
+
+def test_every_state_message_gets_its_answer_equal_to_the_json_reply(
+    stream: Stream, json_client: Client
+) -> None:
+    requests = []
+    for tick in range(12):
+        request = copy.deepcopy(CASES["cost forms and frames"])
+        request["load"]["acceleration"]["linear"][2] = 0.1 * tick
+        request["options"] = {}
+        requests.append(request)
+    for tick, request in enumerate(requests):
+        stream.send(request, 100 + tick, 1000 * tick)
+    for tick, request in enumerate(requests):
+        answer = stream.answer()
+        assert (answer.header.stamp.sec, answer.header.stamp.nanosec) == (100 + tick, 1000 * tick)
+        assert answer.header.frame_id == "task" and answer.error_code == ""
+        expected = json_client.solve(copy.deepcopy(request))
+        assert _bits(solve_answer(answer)) == _bits(expected_answer(expected))
+
+
+def test_limits_on_the_stream_equal_the_json_reply(stream: Stream, json_client: Client) -> None:
+    request = CASES["friction and bounds"]
+    stream.send(request, 7, 7)
+    answer = stream.answer()
+    assert answer.header.stamp.sec == 7
+    assert _bits(solve_answer(answer)) == _bits(expected_answer(json_client.solve(request)))
+    assert answer.method != "closed_form" and any(arm.active_limits for arm in answer.arms)
+
+
+def test_a_refused_state_message_is_answered_with_its_error(stream: Stream) -> None:
+    request = copy.deepcopy(CASES["box"])
+    request["load"]["mass"] = 0.0
+    stream.send(request, 9, 9)
+    answer = stream.answer()
+    assert (answer.header.stamp.sec, answer.error_code) == (9, "invalid_request")
+    assert "(field load.inertia.m)" in answer.error_message
+    assert len(answer.arms) == 0
+
+
+def test_commands_carry_rmw_zenoh_attachments(stream: Stream) -> None:
+    for tick in range(3):
+        stream.send(CASES["box"], 20 + tick, 0)
+    attachments = [stream.attachments.get(timeout=ANSWER_TIMEOUT) for _ in range(3)]
+    for _ in range(3):
+        stream.answer()
+    parsed = [(*struct.unpack_from("<qqB", a), a[17:]) for a in attachments]
+    sequences = [p[0] for p in parsed]
+    assert sequences == list(range(sequences[0], sequences[0] + 3))
+    assert {p[2] for p in parsed} == {16} and len({p[3] for p in parsed}) == 1
+    now = time.time_ns()
+    assert all(now - 60e9 < p[1] <= now for p in parsed)
