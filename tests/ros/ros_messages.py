@@ -225,3 +225,55 @@ def expected_answer(reply: dict[str, Any]) -> dict[str, Any]:
         "residual": reply["residual"],
         "warnings": [f"{w['code']}: {w['message']}" for w in reply["warnings"]],
     }
+
+
+MESSAGE_DEFAULTS = {
+    ("geometry_msgs/msg/Quaternion", "w"): 1.0,
+    ("allocsvc_interfaces/msg/RobotModel", "enforce_effort_limit"): True,
+}
+"""Default values the definitions state (everything else defaults to zero, empty, false)."""
+
+_NUMERIC = {"float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64"}
+
+
+def default_message(store: Any, type_name: str) -> Any:
+    """A message with every field at its default, as a ROS 2 node (or ``ros2 service call``)
+    constructs it before setting the fields it is given."""
+    fields = {}
+    for name, (kind, detail) in store.fielddefs[type_name][1]:
+        default = MESSAGE_DEFAULTS.get((type_name, name))
+        if kind == 1:  # base
+            primitive = detail[0]
+            zero: Any = "" if primitive == "string" else False if primitive == "bool" else 0
+            zero = 0.0 if primitive.startswith("float") else zero
+            fields[name] = zero if default is None else default
+        elif kind == 2:
+            fields[name] = default_message(store, detail)
+        else:
+            (element_kind, element), count = detail
+            numeric = element_kind == 1 and element[0] in _NUMERIC
+            size = count if kind == 3 else 0
+            fields[name] = np.zeros(size) if numeric else []
+    return store.types[type_name](**fields)
+
+
+def set_fields(store: Any, message: Any, values: dict[str, Any]) -> Any:
+    """`message` with the fields of `values` set, nested dicts into nested messages (what
+    ``ros2 service call`` does with its YAML)."""
+    table = dict(store.fielddefs[message.__msgtype__][1])
+    for name, value in values.items():
+        kind, detail = table[name]
+        if kind == 2:
+            set_fields(store, getattr(message, name), value)
+        elif kind in (3, 4) and detail[0][0] == 2:
+            element = detail[0][1]
+            setattr(
+                message,
+                name,
+                [set_fields(store, default_message(store, element), v) for v in value],
+            )
+        elif kind in (3, 4):
+            setattr(message, name, np.array(value, dtype=np.float64))
+        else:
+            setattr(message, name, value)
+    return message

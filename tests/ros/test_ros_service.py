@@ -20,9 +20,17 @@ from allocsvc.ros.interfaces import load_interfaces
 from ..robots.scenes import two_ur5_box
 from ..service.conftest import RunningService
 from .conftest import RosRouter
-from .ros_messages import Messages, expected_answer, solve_answer, wrench_of
+from .ros_messages import (
+    Messages,
+    default_message,
+    expected_answer,
+    set_fields,
+    solve_answer,
+    wrench_of,
+)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+ROS_DOC = Path(__file__).resolve().parents[2] / "docs" / "ros.md"
 CALL_TIMEOUT = 60.0
 
 
@@ -159,6 +167,31 @@ def test_a_ros_solve_equals_the_json_reply_to_the_last_bit(
     if "unallocated_wrench" in expected:
         (unallocated,) = response.unallocated_wrench
         assert _bits(wrench_of(unallocated)) == _bits(expected["unallocated_wrench"])
+
+
+def test_the_documented_ros2_service_call_answers_like_box_json(
+    solve_client: Any, json_client: Client
+) -> None:
+    """docs/ros.md's ``ros2 service call`` line, its YAML set on a default request as ros2cli
+    does, is examples/box.json: the same answer."""
+    import shlex
+
+    import yaml
+
+    (line,) = [
+        text for text in ROS_DOC.read_text().splitlines() if text.startswith("ros2 service call")
+    ]
+    _, _, _, service, service_type, request_yaml = shlex.split(line)
+    assert (service, service_type) == ("/allocsvc/solve", "allocsvc_interfaces/srv/Solve")
+    store = solve_client.session_mgr.store
+    request = set_fields(
+        store, default_message(store, solve_client.request_store_type), yaml.safe_load(request_yaml)
+    )
+    fields = {name: getattr(request, name) for name in request.__dataclass_fields__}
+    response = _call(solve_client, **fields)
+    expected = json_client.solve(_example("box.json"))
+    assert response.error_code == "" and response.id == expected["id"]
+    assert _bits(solve_answer(response)) == _bits(expected_answer(expected))
 
 
 def test_the_cases_cover_what_they_claim(json_client: Client) -> None:
