@@ -322,7 +322,8 @@ def lone_request_rows(quick: bool) -> list[Row]:
             "the equality QP from the kernel's arrays, solved and certified by DAQP",
         )
     )
-    for regime, target in LIMIT_TARGETS_US.items():
+    for regime in LIMIT_REGIMES:
+        target = LIMIT_TARGETS_US.get(regime)
         value = times[f"limits: {regime}"] * 1e6
         rows.append(
             Row(
@@ -332,8 +333,8 @@ def lone_request_rows(quick: bool) -> list[Row]:
                 "diagonal form without limits",
                 base * 1e6,
                 times[f"limits: {regime}"] / base,
-                f"≤ {target:g} µs",
-                value <= target,
+                "" if target is None else f"≤ {target:g} µs",
+                None if target is None else value <= target,
                 "cross-check off",
             )
         )
@@ -342,10 +343,14 @@ def lone_request_rows(quick: bool) -> list[Row]:
 
 LIMIT_REGIMES: dict[str, dict[str, Any]] = {
     "slack box (closed-form fast path)": {"force_max": [1e4, 1e4, 1e4]},
-    "binding box": {"force_max": [1e4, 1e4, 20.0]},
+    "binding box": {"force_max": [1e4, 1e4, 70.0]},
     "exact friction cone": {"friction": {"mu": 0.5}},
+    "infeasible box (closest wrench)": {"force_max": [1e4, 1e4, 20.0]},
 }
-"""Limits on both arms of the lone 2-arm request: slack, binding, an exact cone."""
+"""Limits on both arms of the lone 2-arm request: slack; binding (the closed form puts 79 N
+on arm0's z, the bound 70 N: a QP whose optimum is on the bound); an exact cone (the closed
+form is inside it); infeasible (2 × 20 N cannot lift the 12 kg load: the closest-wrench stages
+run, the reply is ``infeasible``)."""
 
 LIMIT_TARGETS_US = {
     "slack box (closed-form fast path)": 40.0,

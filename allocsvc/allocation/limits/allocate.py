@@ -94,8 +94,6 @@ def allocate_with_limits(
     needs_cones = prepared.needs_cones
     chain = solver_chain(needs_cones, options.solver)
     h = np.asarray(problem.required_wrench, dtype=float)
-    q = linear_cost(prepared.cost, problem.internal_wrench)
-    program = with_request(prepared.template, h, q)
     constraints = prepared.constraints
     diagnostics: list[Diagnostic] = []
 
@@ -106,15 +104,19 @@ def allocate_with_limits(
     # The size of the unconstrained optimum: the unit of the tolerances, and (through the cost
     # there) the unit the solvers' programs are scaled to.
     unit = scale_of(h, closed)
+    if options.method == "auto":
+        closed_slacks = constraints.all_slacks(closed)
+        if violation_of(closed_slacks) <= FAST_PATH_TOLERANCE * unit:
+            phi, slacks = closed, closed_slacks
+            if not options.cross_check:  # the fast path: no program is needed
+                return _optimal(problem, prepared, h, phi, slacks, method, diagnostics, options)
+    q = linear_cost(prepared.cost, problem.internal_wrench)
+    program = with_request(prepared.template, h, q)
     # With h = 0 and no squeeze the closed form is 0 and tells no size: then the limits do
     # (normal_min), and `solve_program` derives the scale from the program's data.
     solver_unit = variable_scale_at(program, closed) or (
         unit if np.abs(h).max() > 0.0 or np.abs(closed).max() > 0.0 else None
     )
-    if options.method == "auto":
-        closed_slacks = constraints.all_slacks(closed)
-        if violation_of(closed_slacks) <= FAST_PATH_TOLERANCE * unit:
-            phi, slacks = closed, closed_slacks
 
     closest: ClosestWrench | None = None
     failures: list[str] = []
