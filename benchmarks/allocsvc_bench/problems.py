@@ -33,6 +33,32 @@ def columnar(
     return pos, com, h, cost
 
 
+def columnar_arrays(k: int, n: int, seed: int = 0, costs: bool = True) -> dict[str, Array]:
+    """`columnar` as the named arrays of a columnar batch (``schemas/columnar.md``)."""
+    pos, com, h, cost = columnar(k, n, seed, costs)
+    arrays = {"grapple_positions": pos, "com": com, "required_wrench": h}
+    if cost is not None:
+        arrays["cost_diagonal"] = cost
+    return arrays
+
+
+def columnar_as_request(arrays: dict[str, Array], index: int) -> dict[str, Any]:
+    """Problem `index` of a columnar batch as a JSON solve request: the load frame is the task
+    frame (identity pose), so positions, CoM and costs carry over unchanged."""
+    h = arrays["required_wrench"][index]
+    arms = []
+    for arm, position in enumerate(arrays["grapple_positions"][index]):
+        item: dict[str, Any] = {"name": f"arm{arm}", "grapple": {"position": position.tolist()}}
+        if "cost_diagonal" in arrays:
+            item["cost"] = {"diagonal": arrays["cost_diagonal"][index, arm].tolist()}
+        arms.append(item)
+    return {
+        "load": {"com": arrays["com"][index].tolist()},
+        "required_wrench": {"force": h[:3].tolist(), "torque": h[3:].tolist()},
+        "arms": arms,
+    }
+
+
 def solve_request(
     n: int = 2, seed: int = 0, index: int = 0, cross_check: bool | None = None
 ) -> dict[str, Any]:

@@ -27,6 +27,8 @@ from typing import IO, Any
 
 import orjson
 
+from allocsvc.codec.columnar import encode_arrays
+
 from . import problems
 from .table import Row
 from .timing import percentile
@@ -36,6 +38,8 @@ PACKAGE_PARENT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 """The directory holding `allocsvc_bench` (``benchmarks/`` of a checkout, or site-packages)."""
 MS = 1e3
 ECHO_SOLVE = "benchecho/solve"
+JSON_BATCH_CAP_BYTES = 1 << 28
+"""The bench service's JSON byte cap [bytes]: room for the JSON batch of the columnar problems."""
 
 
 def free_port() -> int:
@@ -154,7 +158,17 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     with ExitStack() as stack:
         stack.enter_context(
             spawned(
-                [sys.executable, "-m", "allocsvc.cli", "serve", "--listen", service_ep],
+                # A JSON batch of the columnar row's problems is ≈ 33 MB: beyond the default cap.
+                [
+                    sys.executable,
+                    "-m",
+                    "allocsvc.cli",
+                    "serve",
+                    "--listen",
+                    service_ep,
+                    "--max-payload-bytes",
+                    str(JSON_BATCH_CAP_BYTES),
+                ],
                 "serving",
             )
         )
@@ -185,12 +199,14 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
         ]
         lat: dict[str, list[float]] = {name: [] for name, _ in senders}
         block_p50: dict[str, list[float]] = {name: [] for name, _ in senders}
+        block_p99: dict[str, list[float]] = {name: [] for name, _ in senders}
         block = 50
         for turn in range(count // block):  # interleaved blocks: load hits every series alike
             for name, send in _rotated(senders, turn):
                 times = _latencies(send, block)
                 lat[name] += times
                 block_p50[name].append(statistics.median(times))
+                block_p99[name].append(percentile(times, 99))
         p50 = {k: statistics.median(v) * MS for k, v in lat.items()}
         p99 = {k: percentile(v, 99) * MS for k, v in lat.items()}
         for name, label in (
@@ -214,6 +230,22 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                     "of the blocks' p50 ratios)",
                 )
             )
+        p99_ratio = _paired(block_p99["default"], block_p99["echo"])
+        rows.append(
+            Row(
+                "service 2-arm solve, sequential round trip p99, cross-check ON",
+                p99["default"],
+                "ms",
+                "bare echo queryable p99",
+                p99["echo"],
+                p99_ratio,
+                "≤ 1.5× echo p99",
+                p99_ratio <= 1.5,
+                f"{count} queries each, interleaved blocks of 50 (ratio: median of the blocks' p99 "
+                f"ratios; over all queries {p99['default'] / p99['echo']:.2f}×); cross-check OFF "
+                f"p99 {p99['unchecked']:.3f} ms",
+            )
+        )
         say("service: 8 clients")
         series = [
             ("echo", echo_ep, ECHO_SOLVE, default),
@@ -276,4 +308,52 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                 f"items); {t_service:.2f} s per batch",
             )
         )
+        rows.append(_columnar_row(quick, say, client, echo))
     return rows
+
+
+def _columnar_row(quick: bool, say: Callable[[str], None], client: Any, echo: Any) -> Row:
+    """A columnar batch (`Client.solve_columnar`) against the JSON batch of the same problems."""
+    size = 10_000 if quick else 100_000
+    json_size = size // 10 if quick else size
+    arrays = problems.columnar_arrays(size, 2, seed=12)
+    say(f"service: columnar batch of {size:,}")
+    client.solve_columnar(arrays, timeout=120.0)  # the first one may wait for the kernel
+    columnar: list[float] = []
+    echoed: list[float] = []
+    payload = bytes(encode_arrays(arrays))
+    for _ in range(3 if quick else 7):
+        start = time.perf_counter()
+        answer = client.solve_columnar(arrays, timeout=120.0)
+        columnar.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        echo.query_raw(ECHO_SOLVE, payload, timeout=120.0)
+        echoed.append(time.perf_counter() - start)
+    if not (answer["status"] == 0).all():
+        raise RuntimeError("the columnar batch was not solved")
+    say(f"service: the same {json_size:,} problems as a JSON batch")
+    batch = orjson.dumps([problems.columnar_as_request(arrays, i) for i in range(json_size)])
+    json_times = []
+    for _ in range(1 if quick else 2):
+        start = time.perf_counter()
+        ok, body = client.query_raw("solve", batch, timeout=600.0)
+        json_times.append(time.perf_counter() - start)
+        if not ok:
+            raise RuntimeError(f"the JSON batch failed: {body[:300]!r}")
+    rate = size / statistics.median(columnar)
+    json_rate = json_size / statistics.median(json_times)
+    ratio = rate / json_rate
+    return Row(
+        f"service columnar batch (.npz) of {size:,} problems, end to end, Python client",
+        rate / 1e6,
+        "M/s",
+        f"JSON batch of the same problems{'' if json_size == size else f' ({json_size:,})'}",
+        json_rate / 1e6,
+        ratio,
+        "≥ 2 M/s and ≥ 50× JSON",
+        rate >= 2e6 and ratio >= 50 if not quick else None,
+        f"n=2, diag costs; {len(payload) / 1e6:.1f} MB in, shared memory (same machine); "
+        f"median of {len(columnar)} ({min(columnar) * 1e3:.0f}–{max(columnar) * 1e3:.0f} ms); "
+        f"echo of the same payload as plain bytes {statistics.median(echoed) * 1e3:.0f} ms; "
+        f"JSON {len(batch) / 1e6:.0f} MB, {statistics.median(json_times):.2f} s",
+    )

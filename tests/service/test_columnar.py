@@ -25,6 +25,7 @@ from allocsvc.core.distribution import solve_closed_form
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
 from allocsvc.errors import AllocError, InvalidRequest, TooLarge
+from allocsvc_bench.problems import columnar_as_request
 
 from ..cli_runner import run_cli
 from .conftest import RunningService
@@ -69,23 +70,6 @@ def oracle_wrenches(arrays: dict[str, np.ndarray], index: int) -> np.ndarray:
     return np.asarray(solve_closed_form(problem).wrenches).reshape(n, 6)
 
 
-def json_request(arrays: dict[str, np.ndarray], index: int) -> dict[str, Any]:
-    """The same problem as a JSON solve request: load frame = task frame (identity pose)."""
-    positions = arrays["grapple_positions"][index]
-    h = arrays["required_wrench"][index]
-    arms = []
-    for i, position in enumerate(positions):
-        arm: dict[str, Any] = {"name": f"arm{i}", "grapple": {"position": position.tolist()}}
-        if "cost_diagonal" in arrays:
-            arm["cost"] = {"diagonal": arrays["cost_diagonal"][index, i].tolist()}
-        arms.append(arm)
-    return {
-        "load": {"com": arrays["com"][index].tolist()},
-        "required_wrench": {"force": h[:3].tolist(), "torque": h[3:].tolist()},
-        "arms": arms,
-    }
-
-
 @pytest.mark.parametrize(("n", "cost"), [(2, True), (3, False), (1, True)])
 def test_columnar_answers_equal_the_cli_and_the_oracle(
     client: Client, tmp_path: Path, n: int, cost: bool
@@ -113,7 +97,7 @@ def test_columnar_answers_equal_the_cli_and_the_oracle(
 def test_columnar_answers_equal_the_json_replies(client: Client) -> None:
     arrays = columnar_batch(60, 2, True, seed=5)
     answer = client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
-    replies = client.solve([json_request(arrays, index) for index in range(60)])
+    replies = client.solve([columnar_as_request(arrays, index) for index in range(60)])
     for index, reply in enumerate(replies):
         assert reply["status"] == "optimal", reply
         wrenches = np.array([[*arm["force"], *arm["torque"]] for arm in reply["arms"]])
@@ -253,7 +237,9 @@ def test_concurrent_clients_each_get_their_own_answers(service: RunningService) 
                     expected = oracle_wrenches(arrays, index)
                     if np.abs(answer["wrenches"][index] - expected).max() > 1e-9:
                         failures.append(f"client {number}: columnar answer not its own")
-                    request = json_request(arrays, index) | {"id": f"c{number}-{round_number}"}
+                    request = columnar_as_request(arrays, index) | {
+                        "id": f"c{number}-{round_number}"
+                    }
                     reply = mine.solve(request)
                     got = np.array([[*arm["force"], *arm["torque"]] for arm in reply["arms"]])
                     if reply.get("id") != request["id"] or np.abs(got - expected).max() > 1e-9:
