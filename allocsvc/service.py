@@ -9,7 +9,10 @@ Key expressions, under a configurable prefix (default ``allocsvc``):
 - ``<prefix>/<operation>`` for every name in `allocsvc.codec.operations.OPERATIONS` (``solve``,
   ``decompose``, ``info``, and later ``motion``, ``plan``) — replies are JSON with encoding
   ``application/json`` on the queryable's own key; a payload that cannot be served as a whole
-  gets ``reply_err`` with the error JSON, also ``application/json``;
+  gets ``reply_err`` with the error JSON, also ``application/json``; a columnar payload
+  (encoding ``application/x-npz``, ``schemas/columnar.md``) on ``solve`` is answered with an
+  ``.npz`` (`allocsvc.codec.columnar`), through Zenoh shared memory when the client is on this
+  machine (`allocsvc.transport`);
 - ``<prefix>/instance/<instance-id>/<operation>``: the same operations again, on this instance's
   own key (same handler, same dispatch), so a client can address one instance — e.g.
   `allocsvc.client.Client.spread_batch` splits a batch over the live instances;
@@ -17,8 +20,12 @@ Key expressions, under a configurable prefix (default ``allocsvc``):
 
 How queries are handled: every queryable is a callback queryable, so zenoh-python runs its
 queries on one Python thread of its own, in order, and no Python runs on Zenoh's network
-threads. A small payload (≤ `INLINE_MAX_BYTES`) of an `INLINE_OPERATIONS` operation — a lone
-request — is answered right there, handed to no other thread. Larger payloads (batches) and the
+threads. A lone ``solve`` request (a small JSON payload) is queued for one gathering worker
+(`_Gatherer`), which answers every lone request that has arrived by then in one pass of the
+codec and one kernel call (`allocsvc.codec.lone`): under concurrent clients the per-request
+overhead is shared out, each reply still the bytes it would be alone. Another small payload
+(≤ `INLINE_MAX_BYTES`) of an `INLINE_OPERATIONS` operation is answered on the callback
+thread, handed to no other thread. Larger payloads (batches) and the
 trajectory operations go to one pool of `workers` threads shared by every queryable, so they
 never hold up a lone request; while such long work runs and a worker is left after the queued
 long work, lone requests go to the pool too, since the GIL is shared out per thread. The hot
@@ -53,6 +60,7 @@ import zenoh
 from .codec import columnar
 from .codec.columnar import NPZ_ENCODING, handle_columnar
 from .codec.dispatch import handle_payload
+from .codec.lone import handle_lone_payloads
 from .codec.operations import OPERATIONS, Caps, OperationContext
 from .errors import AllocError, InternalError
 from .kernels import requests as request_kernel
@@ -84,6 +92,13 @@ bytes with 2 arms, ≈ 4 KiB with ≈ 15) or a batch of a few items; a larger on
 INLINE_OPERATIONS = frozenset({"solve", "decompose", "info"})
 """Operations that serve one problem per item, answered inline when small. Every other operation
 (``motion``, ``plan``: work that grows with the trajectory, not the payload) goes to the pool."""
+
+GATHERED_OPERATIONS = frozenset({"solve"})
+"""Operations whose lone requests are handed to the gatherer (`_Gatherer`): the requests that
+arrive while it is busy are answered together, in one pass of the codec and one kernel call."""
+
+GATHER_MAX = 64
+"""Most lone requests answered in one pass: bounds the wait of the first of them."""
 
 JSON_ENCODING = zenoh.Encoding.APPLICATION_JSON
 COLUMNAR_ENCODING = zenoh.Encoding(NPZ_ENCODING)
@@ -305,6 +320,7 @@ class Service:
         self._threads: list[threading.Thread] = []
         self._drained: list[threading.Event] = []
         self._pool: _Pool | None = None  # while started
+        self._gatherer: _Gatherer | None = None  # while started
         self._token: zenoh.LivelinessToken | None = None
         # itertools.count: next() is one C call, atomic under the GIL — no lock per query.
         self._received = itertools.count()
@@ -327,6 +343,8 @@ class Service:
             self._warming_columnar.start()
         declared = [*self.keys.items(), *self.instance_keys.items()]
         pool = self._pool = _Pool(self.workers)
+        self._gatherer = _Gatherer()
+        self._start_thread(self._gather_work, (self._gatherer,), "allocsvc-gatherer")
         for number in range(self.workers):
             self._start_thread(self._pool_work, (pool,), f"allocsvc-pool-{number}")
         for operation, key in declared:
@@ -363,6 +381,8 @@ class Service:
             finished = event.wait(max(0.0, deadline - time.monotonic())) and finished
         if self._pool is not None:
             self._pool.stop()
+        if self._gatherer is not None:
+            self._gatherer.stop()
         for thread in self._threads:
             thread.join(max(0.0, deadline - time.monotonic()))
             finished = finished and not thread.is_alive()
@@ -381,6 +401,7 @@ class Service:
         self._threads.clear()
         self._drained.clear()
         self._pool = None
+        self._gatherer = None
         self._token = None
         LOG.info("stopped after %d queries (%d unfinished)", self.served, self.in_flight)
         return finished
@@ -421,6 +442,7 @@ class Service:
         serve = self._serve
         received = self._received
         limit = INLINE_MAX_BYTES if operation in INLINE_OPERATIONS else -1
+        gatherer = self._gatherer if operation in GATHERED_OPERATIONS else None
 
         def on_query(query: zenoh.Query) -> None:
             next(received)
@@ -429,6 +451,8 @@ class Service:
                 pool.put((operation, key, key_expr, query, True), long=True)
             elif payload is not None and len(payload) > limit:
                 pool.put((operation, key, key_expr, query, False), long=True)  # copied there
+            elif gatherer is not None:
+                gatherer.put(key, key_expr, query, b"" if payload is None else payload.to_bytes())
             elif pool.long_busy and pool.lone_welcome():
                 pool.put((operation, key, key_expr, query, False), long=False)  # beside long work
             else:
@@ -446,6 +470,45 @@ class Service:
                 self._serve(operation, key, key_expr, query, None, columnar)
             finally:
                 pool.done(long)
+
+    def _gather_work(self, gatherer: _Gatherer) -> None:
+        while (jobs := gatherer.get()) is not None:
+            self._serve_gathered(jobs)
+
+    def _serve_gathered(self, jobs: list[_Lone]) -> None:
+        """Answer lone ``solve`` requests that arrived together, in one pass
+        (`allocsvc.codec.lone.handle_lone_payloads`), and finalise every query, whatever
+        happens. Each reply is the one `_serve` would send for its query alone."""
+        try:
+            for key, _, _, payload, _ in jobs:
+                LOG.debug("query on %s: %d bytes", key, len(payload))
+                if self.log_payloads:
+                    PAYLOAD_LOG.info("payload on %s: %r", key, payload[:PAYLOAD_LOG_BYTES])
+            if len(jobs) > 1:
+                LOG.debug("answering %d lone requests together", len(jobs))
+            context = self.context.received(jobs[0][4])  # the earliest receipt
+            outcomes = handle_lone_payloads("solve", [job[3] for job in jobs], context)
+            for (key, key_expr, query, _, _), outcome in zip(jobs, outcomes, strict=True):
+                with query:
+                    try:
+                        if outcome.ok:
+                            query.reply(key_expr, outcome.body, encoding=JSON_ENCODING)
+                        else:
+                            query.reply_err(outcome.body, encoding=JSON_ENCODING)
+                    except Exception:  # Zenoh failing to send (e.g. closing)
+                        LOG.exception("answering a query on %s failed", key)
+        except Exception:  # the codec never raises; whatever did, no query waits for a timeout
+            LOG.exception("answering %d gathered queries failed", len(jobs))
+            error = json.dumps(InternalError("the service failed to answer").to_wire()).encode()
+            for _, _, query, _, _ in jobs:
+                try:
+                    with query:
+                        query.reply_err(error, encoding=JSON_ENCODING)
+                except (zenoh.ZError, RuntimeError):  # already answered and finalised
+                    pass
+        finally:
+            for _ in jobs:
+                next(self._answered)
 
     def answer(self, operation: str, key: str, query: zenoh.Query) -> None:
         """Serve one query on `key` now, in this thread, and finalise it (counted as received)."""
@@ -505,6 +568,49 @@ class Service:
             query.reply(key_expr, self._shared.payload(outcome.body), encoding=COLUMNAR_ENCODING)
         else:
             query.reply_err(outcome.body, encoding=JSON_ENCODING)
+
+
+_Lone = tuple[str, zenoh.KeyExpr, zenoh.Query, bytes, float]
+"""A lone request for the gatherer: key, its `zenoh.KeyExpr`, the query, its payload, and
+`time.monotonic()` at receipt [s]."""
+
+
+class _Gatherer:
+    """The queue of lone ``solve`` requests and its one worker: it takes whatever has arrived
+    (up to `GATHER_MAX`) and answers it in one pass.
+
+    The callback threads only copy the payload and queue the query, so they are back in Zenoh
+    at once for the next one; while the worker answers a group, the next group gathers. A
+    request alone is answered alone, one thread hop after its arrival.
+    """
+
+    def __init__(self) -> None:
+        self._jobs: queue.SimpleQueue[_Lone | None] = queue.SimpleQueue()
+
+    def put(self, key: str, key_expr: zenoh.KeyExpr, query: zenoh.Query, payload: bytes) -> None:
+        """Queue one lone request, stamped with its time of receipt."""
+        self._jobs.put((key, key_expr, query, payload, time.monotonic()))
+
+    def get(self) -> list[_Lone] | None:
+        """The requests that have arrived (waiting for the first), oldest first; None: stop."""
+        first = self._jobs.get()
+        if first is None:
+            return None
+        jobs = [first]
+        while len(jobs) < GATHER_MAX:
+            try:
+                job = self._jobs.get_nowait()
+            except queue.Empty:
+                break
+            if job is None:  # stop after these: put the sentinel back for the next call
+                self._jobs.put(None)
+                break
+            jobs.append(job)
+        return jobs
+
+    def stop(self) -> None:
+        """Let the worker answer what is queued, then return."""
+        self._jobs.put(None)
 
 
 class _Pool:
