@@ -3,9 +3,11 @@
 #
 #   clients/build.sh [all|rust|c|go|typescript|router]...   default: all
 #   clients/build.sh paths                               print NAME=path lines, build nothing
+#   clients/build.sh install PREFIX                      install the C library (DESTDIR honoured)
 #
-#   rust        allocsvc-query, allocsvc-vectors, liballocsvc.so  (cargo, release, --locked)
-#   c           the C example, test and vector runner over liballocsvc.so (gcc)
+#   rust        allocsvc-query, allocsvc-vectors, liballocsvc.so.0 and .a, allocsvc.pc
+#               (cargo, release, --locked)
+#   c           the C example, test and vector runner over liballocsvc.so (gcc, plain C11)
 #   go          the Go package (cgo over liballocsvc.so) and its vector runner
 #   typescript  npm ci + tsc in clients/typescript
 #   router      zenohd + REST and remote-api plugins (deploy/router.sh build)
@@ -28,6 +30,7 @@ paths() {
   echo "ALLOCSVC_QUERY=$TARGET/release/allocsvc-query"
   echo "ALLOCSVC_VECTORS_BIN=$TARGET/release/allocsvc-vectors"
   echo "LIBALLOCSVC=$TARGET/release/liballocsvc.so"
+  echo "PKG_CONFIG_DIR=$TARGET/release/pkgconfig"
   echo "C_BIN=$CBIN"
   echo "C_VECTORS_BIN=$CBIN/allocsvc_vectors_c"
   echo "GO_VECTORS_BIN=$TARGET/go/allocsvc-vectors-go"
@@ -49,7 +52,38 @@ build_rust() {
   # One invocation: the C ABI crate links the same allocsvc-client build; --all-targets also
   # builds the examples (latency, solve) and the unit-test binary tests/clients runs.
   CARGO_TARGET_DIR="$TARGET" "$HERE/cargo-workspace.sh" build --release --locked --all-targets \
-    -p allocsvc-client -p allocsvc-c >&2
+    -p allocsvc-client -p allocsvc-conformance -p allocsvc-c >&2
+  # The loader looks for the SONAME; pkg-config finds the build tree through PKG_CONFIG_DIR.
+  ln -sfn liballocsvc.so "$TARGET/release/liballocsvc.so.$(c_version major)"
+  write_pc "$TARGET/release" "$HERE/c/include" "$TARGET/release/pkgconfig/allocsvc.pc"
+}
+
+c_version() {  # [major]: the version include/allocsvc.h states (build.rs checks Cargo's agrees)
+  local version
+  version="$(sed -n 's/^#define ALLOCSVC_VERSION "\(.*\)"$/\1/p' "$HERE/c/include/allocsvc.h")"
+  [[ "${1:-}" == major ]] && version="${version%%.*}"
+  echo "$version"
+}
+
+write_pc() {  # LIBDIR INCLUDEDIR OUT: allocsvc.pc from c/allocsvc.pc.in
+  mkdir -p "$(dirname "$3")"
+  sed -e "s|@PREFIX@|$(dirname "$1")|" -e "s|@LIBDIR@|$1|" -e "s|@INCLUDEDIR@|$2|" \
+    -e "s|@VERSION@|$(c_version)|" "$HERE/c/allocsvc.pc.in" >"$3"
+}
+
+install_c() {  # PREFIX: lib/liballocsvc.so.X.Y.Z (+ .so.X, .so), lib/liballocsvc.a, header, .pc
+  local prefix="${1:?install needs a PREFIX}" version major lib="$TARGET/release"
+  [[ -f "$lib/liballocsvc.so" && -f "$lib/liballocsvc.a" ]] || build_rust
+  version="$(c_version)" major="$(c_version major)"
+  local libdir="${DESTDIR:-}$prefix/lib" includedir="${DESTDIR:-}$prefix/include"
+  install -d "$libdir/pkgconfig" "$includedir"
+  install -m 755 "$lib/liballocsvc.so" "$libdir/liballocsvc.so.$version"
+  ln -sfn "liballocsvc.so.$version" "$libdir/liballocsvc.so.$major"
+  ln -sfn "liballocsvc.so.$major" "$libdir/liballocsvc.so"
+  install -m 644 "$lib/liballocsvc.a" "$libdir/liballocsvc.a"
+  install -m 644 "$HERE/c/include/allocsvc.h" "$includedir/allocsvc.h"
+  write_pc "$prefix/lib" "$prefix/include" "$libdir/pkgconfig/allocsvc.pc"
+  echo "build.sh: installed liballocsvc $version under ${DESTDIR:-}$prefix" >&2
 }
 
 build_c() {
@@ -57,7 +91,8 @@ build_c() {
   [[ -f "$TARGET/release/liballocsvc.so" ]] || build_rust
   mkdir -p "$CBIN"
   local lib="$TARGET/release" src="$HERE/c"
-  local cc=(gcc -std=c11 -O2 -Wall -Wextra -Werror -D_DEFAULT_SOURCE -I "$src/include" -I "$src")
+  # Plain C11, no feature-test macros: what a user's strict build sees.
+  local cc=(gcc -std=c11 -O2 -Wall -Wextra -Wpedantic -Werror -I "$src/include" -I "$src")
   local link=(-L "$lib" -Wl,-rpath,"$lib" -lallocsvc -lm)
   "${cc[@]}" -o "$CBIN/example" "$src/example.c" "${link[@]}"
   "${cc[@]}" -o "$CBIN/test_allocsvc" "$src/test_allocsvc.c" "$src/json.c" "${link[@]}"
@@ -106,6 +141,7 @@ for step in "${steps[@]}"; do
     typescript | ts) timed typescript build_typescript ;;
     router) timed router build_router ;;
     paths) paths ;;
-    *) sed -n '2,11p' "$0" >&2; exit 2 ;;
+    install) install_c "${steps[1]:-}"; break ;;
+    *) sed -n '2,13p' "$0" >&2; exit 2 ;;
   esac
 done

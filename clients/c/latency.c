@@ -1,4 +1,5 @@
-/* latency ENDPOINT [N] [KEY]: p50/p90/p99/max [ms] of N sequential queries through the C API. */
+/* latency ENDPOINT [N] [KEY]: p50/p90/p99/max [ms] of N sequential queries through the C API.
+ * Plain C11: timespec_get (TIME_UTC) instead of POSIX clock_gettime. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,9 +28,9 @@ int main(int argc, char **argv) {
   for (int i = -20; i < n; i++) {
     struct timespec t0, t1;
     char *reply = NULL;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
+    timespec_get(&t0, TIME_UTC);
     int status = allocsvc_query(client, key, payload, &reply);
-    clock_gettime(CLOCK_MONOTONIC, &t1);
+    timespec_get(&t1, TIME_UTC);
     allocsvc_free(reply);
     if (status != ALLOCSVC_OK) return 1;
     if (i >= 0) ms[i] = (t1.tv_sec - t0.tv_sec) * 1e3 + (t1.tv_nsec - t0.tv_nsec) / 1e6;

@@ -1,7 +1,10 @@
-/* C API test against a live service: ./test_allocsvc ENDPOINT
+/* C API test against a live service: ./test_allocsvc ENDPOINT [NUL_ENDPOINT]
  * Solves the paper's 6-D example (two arms at the CoM, C_1 = I, C_2 = 2 I: arm 1 takes 2/3 of h),
  * checks the numbers, then checks the error statuses (invalid_json, invalid_request, no_service,
- * a bad endpoint). Prints "N passed, M failed". */
+ * invalid keys, bad and unreachable endpoints, a payload holding a NUL). With NUL_ENDPOINT (a
+ * Zenoh peer whose key allocsvc/nul replies with bytes holding a NUL) also checks that such a
+ * reply is refused by allocsvc_query and returned whole by allocsvc_query_len.
+ * Prints "N passed, M failed". */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +22,14 @@ static void check(int ok, const char *what, const char *detail) {
     failed++;
     printf("FAIL %s: %.300s\n", what, detail ? detail : "");
   }
+}
+
+/* 1 if text reads as words: no Rust Debug output, no source path of the cargo registry. */
+static int plain(const char *text) {
+  static const char *leaks[] = {".rs:", "/.cargo/", "Json5Err", "Message {", "Single("};
+  for (size_t i = 0; i < sizeof leaks / sizeof *leaks; i++)
+    if (strstr(text ? text : "", leaks[i])) return 0;
+  return 1;
 }
 
 static const char *error_code(const jnode *reply) {
@@ -76,6 +87,31 @@ int main(int argc, char **argv) {
   json_free(tree);
   allocsvc_free(reply);
 
+  /* Keys that are not key expressions: refused at once (with 2 retries a retried failure
+   * would sleep 0.1 + 0.2 s), never sent. */
+  static const char *bad_keys[][2] = {{"a//b", "empty chunks"}, {"allocsvc/solve?x", "forbidden"},
+                                      {"allocsvc/", "trailing slashes"}};
+  for (size_t i = 0; i < sizeof bad_keys / sizeof *bad_keys; i++) {
+    status = allocsvc_query(client, bad_keys[i][0], "{}", &reply);
+    tree = json_parse(reply, NULL);
+    check(status == ALLOCSVC_ERR_INVALID_ARGUMENT && strcmp(error_code(tree), "invalid_argument") == 0 &&
+              strstr(reply, bad_keys[i][1]) && plain(reply),
+          bad_keys[i][0], reply);
+    json_free(tree);
+    allocsvc_free(reply);
+  }
+
+  /* A payload holding a NUL reaches the service whole: not JSON. */
+  static const char nul_payload[] = "{\"load\": \0}";
+  size_t reply_len = 0;
+  status = allocsvc_query_len(client, "solve", nul_payload, sizeof nul_payload - 1, &reply, &reply_len);
+  tree = json_parse(reply, NULL);
+  check(status == ALLOCSVC_ERR_SERVICE && strcmp(error_code(tree), "invalid_json") == 0 &&
+            reply_len == strlen(reply),
+        "payload with a NUL is invalid_json", reply);
+  json_free(tree);
+  allocsvc_free(reply);
+
   status = allocsvc_query(NULL, "solve", "{}", &reply);
   check(status == ALLOCSVC_ERR_INVALID_ARGUMENT, "NULL client", reply);
   allocsvc_free(reply);
@@ -84,9 +120,40 @@ int main(int argc, char **argv) {
   char *err = NULL;
   allocsvc_client *none = allocsvc_open_ex("tcp/127.0.0.1:1", NULL, 1000, 0, &err);
   tree = json_parse(err ? err : "", NULL);
-  check(none == NULL && strcmp(error_code(tree), "transport") == 0, "unreachable endpoint", err);
+  check(none == NULL && strcmp(error_code(tree), "transport") == 0 && plain(err),
+        "unreachable endpoint", err);
+  check(strcmp(allocsvc_last_error(), err ? err : "") == 0, "last error of open_ex", allocsvc_last_error());
   json_free(tree);
   allocsvc_free(err);
+
+  none = allocsvc_open("foo", 1000);
+  const char *why = allocsvc_last_error();
+  tree = json_parse(why, NULL);
+  check(none == NULL && strcmp(error_code(tree), "invalid_argument") == 0 &&
+            strstr(why, "expected <protocol>/<address>") && plain(why),
+        "allocsvc_open says why", why);
+  json_free(tree);
+
+  check(strcmp(allocsvc_version(), ALLOCSVC_VERSION) == 0, "library and header versions", allocsvc_version());
+
+  if (argc > 2) {
+    allocsvc_client *foreign = allocsvc_open(argv[2], 10000);
+    check(foreign != NULL, "open NUL_ENDPOINT", allocsvc_last_error());
+    if (foreign) {
+      status = allocsvc_query(foreign, "nul", "{}", &reply);
+      tree = json_parse(reply, NULL);
+      check(status == ALLOCSVC_ERR_BAD_REPLY && strcmp(error_code(tree), "bad_reply") == 0 &&
+                strstr(reply, "NUL byte at offset"),
+            "a reply with a NUL is refused, not cut", reply);
+      json_free(tree);
+      allocsvc_free(reply);
+      status = allocsvc_query_len(foreign, "nul", "{}", 2, &reply, &reply_len);
+      check(status == ALLOCSVC_OK && reply_len == 10 && memcmp(reply, "{\"a\": \"\0\"}", 10) == 0,
+            "allocsvc_query_len returns it whole", reply);
+      allocsvc_free(reply);
+      allocsvc_close(foreign);
+    }
+  }
 
   printf("%d passed, %d failed\n", passed, failed);
   return failed ? 1 : 0;

@@ -22,6 +22,14 @@ static char *read_file(const char *path) {
   return buf;
 }
 
+/* strdup is POSIX, not C11: a copy of s that the caller frees. */
+static char *copy_string(const char *s) {
+  size_t len = strlen(s);
+  char *out = malloc(len + 1);
+  if (out) memcpy(out, s, len + 1);
+  return out;
+}
+
 static int cmp(const void *a, const void *b) {
   return strcmp(*(char *const *)a, *(char *const *)b);
 }
@@ -70,7 +78,7 @@ int main(int argc, char **argv) {
   struct dirent *e;
   while ((e = readdir(d)) && count < 256) {
     size_t len = strlen(e->d_name);
-    if (len > 5 && strcmp(e->d_name + len - 5, ".json") == 0) names[count++] = strdup(e->d_name);
+    if (len > 5 && strcmp(e->d_name + len - 5, ".json") == 0) names[count++] = copy_string(e->d_name);
   }
   closedir(d);
   qsort(names, count, sizeof *names, cmp);
@@ -96,7 +104,7 @@ int main(int argc, char **argv) {
       const char *key = (k ? k : file_key)->string;
       if (!served(keys, key)) { skipped++; continue; }
       const jnode *raw = json_get(c, "raw_payload");
-      char *payload = raw ? strdup(raw->string) : copy_span(json_get(c, "request"));
+      char *payload = raw ? copy_string(raw->string) : copy_span(json_get(c, "request"));
       const jnode *tol = json_get(c, "tolerance");
       double tolerance = tol ? tol->number : 1e-9;
       const jnode *expect = json_get(c, "expect");

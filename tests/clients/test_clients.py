@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+import zenoh
 
 from allocsvc.codec.operations import OPERATIONS
 
@@ -221,6 +222,59 @@ def test_rust_cli_prints_the_reply_and_the_error_json(service: str) -> None:
     assert json.loads(none.stdout)["error"]["code"] == "no_service"
 
 
+# Keys that are not key expressions, and what Zenoh's rule says about each.
+INVALID_KEYS = {
+    "a//b": "empty chunks are forbidden",
+    "allocsvc/solve?x=1": "forbidden characters",
+    "allocsvc/": "trailing slashes",
+}
+
+
+def assert_plain_text(message: str) -> None:
+    """An error text for users: no Rust Debug output, no source paths of the cargo registry."""
+    for leak in (".rs:", "/.cargo/", "registry/src", "Json5Err", "Message {", "Some(", "Single("):
+        assert leak not in message, f"{leak!r} in {message!r}"
+
+
+def test_rust_cli_refuses_invalid_keys_at_once_and_never_retries(service: str) -> None:
+    found = need(["cargo"], "rust", ["ALLOCSVC_QUERY"])
+    for key, rule in INVALID_KEYS.items():
+        started = time.monotonic()
+        # With 4 retries a retried failure sleeps 0.1 + 0.2 + 0.4 + 0.8 s between attempts.
+        run_ = execute(
+            [found["ALLOCSVC_QUERY"], "--connect", service, "--retries", "4", key],
+            input="{}",
+            timeout=60,
+        )
+        elapsed = time.monotonic() - started
+        assert run_.returncode == 2, (key, run_.stdout, run_.stderr)
+        error = json.loads(run_.stdout)["error"]
+        assert error["code"] == "invalid_argument", error
+        assert rule in error["message"] and json.dumps(key) in error["message"], error
+        assert_plain_text(error["message"])
+        assert elapsed < 1.5, f"{key}: {elapsed:.2f} s, as if retried with back-off"
+
+
+def test_rust_cli_says_what_is_wrong_with_an_endpoint(service: str) -> None:
+    found = need(["cargo"], "rust", ["ALLOCSVC_QUERY"])
+    for endpoint, says, exit_code in [
+        ("foo", "expected <protocol>/<address>", 2),
+        ("udp/127.0.0.1:7447", 'protocol "udp" is not built into this client', 2),
+        ("tcp/127.0.0.1", "expected <host>:<port>", 2),
+        (f"tcp/127.0.0.1:{free_port()}", "nothing answered there", 4),
+    ]:
+        run_ = execute(
+            [found["ALLOCSVC_QUERY"], "--connect", endpoint, "--retries", "0", "info"],
+            input="{}",
+            timeout=60,
+        )
+        assert run_.returncode == exit_code, (endpoint, run_.stdout, run_.stderr)
+        error = json.loads(run_.stdout)["error"]
+        assert says in error["message"], error
+        assert_plain_text(error["message"])
+        assert_plain_text(run_.stderr)
+
+
 def test_rust_vectors(service: str) -> None:
     found = need(["cargo"], "rust", ["ALLOCSVC_VECTORS_BIN"])
     run_ = execute(
@@ -234,22 +288,50 @@ def test_rust_vectors(service: str) -> None:
 def test_rust_unit_tests_of_the_matching_rule() -> None:
     need(["cargo"], "rust", ["ALLOCSVC_VECTORS_BIN"])
     target = paths()["RUST_BIN"].rsplit("/", 1)[0]
+    # The crate's own tests and the vector runner's (the matching rule), in the cached copy of
+    # the workspace that clients/build.sh builds.
+    workspace = str(ROOT / "clients" / "cargo-workspace.sh")
+    packages = ["-p", "allocsvc-client", "-p", "allocsvc-conformance", "--lib", "--bins"]
     test = execute(
-        ["cargo", "test", "--release", "--locked", "-p", "allocsvc-client", "--lib"],
-        cwd=ROOT / "clients",
-        env={**os.environ, "CARGO_TARGET_DIR": target},
+        [workspace, "test", "--release", "--locked", *packages],
+        env={**os.environ, "CARGO_TARGET_DIR": target, "ALLOCSVC_VECTORS": str(VECTORS)},
         timeout=3000,
     )
     assert test.returncode == 0, test.stdout[-3000:] + test.stderr[-3000:]
-    assert re.search(r"test result: ok\. [1-9]\d* passed; 0 failed", test.stdout), test.stdout
+    results = re.findall(r"test result: ok\. (\d+) passed; 0 failed", test.stdout)
+    # The client's library tests and the vector runner's binary tests (allocsvc-query has none).
+    assert len([n for n in results if int(n) > 0]) >= 2, test.stdout
 
 
 # -- C ------------------------------------------------------------------------------------------
 
 
-def test_c_api(service: str) -> None:
+NUL_REPLY = b'{"a": "\x00"}'
+
+
+@pytest.fixture(scope="module")
+def nul_replier() -> Iterator[str]:
+    """A Zenoh peer on a free port whose ``allocsvc/nul`` replies bytes holding a NUL.
+
+    The service never sends such a reply (JSON has no raw NUL), but a C string cannot carry one:
+    the C client must refuse it rather than cut it short.
+    """
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("listen/endpoints", json.dumps([endpoint]))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    with zenoh.open(conf) as session:
+        queryable = session.declare_queryable(
+            "allocsvc/nul", lambda query: query.reply(query.key_expr, NUL_REPLY)
+        )
+        yield endpoint
+        queryable.undeclare()
+
+
+def test_c_api(service: str, nul_replier: str) -> None:
     found = need(["cargo", "gcc"], "c", ["C_VECTORS_BIN"])
-    test = execute([f"{found['C_BIN']}/test_allocsvc", service], timeout=120)
+    test = execute([f"{found['C_BIN']}/test_allocsvc", service, nul_replier], timeout=120)
     assert test.returncode == 0, test.stdout + test.stderr
     assert re.search(r"^[1-9]\d* passed, 0 failed$", test.stdout, re.MULTILINE), test.stdout
 

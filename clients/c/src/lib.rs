@@ -2,14 +2,17 @@
 //!
 //! Every string crossing the boundary is NUL-terminated UTF-8. Strings returned to C are
 //! allocated with the C library's `malloc` (free them with `allocsvc_free` or `free`). No panic
-//! crosses the boundary: one becomes `ALLOCSVC_ERR_INTERNAL`.
+//! crosses the boundary: one becomes `ALLOCSVC_ERR_INTERNAL`. A reply is never cut short: one
+//! holding a NUL byte is `ALLOCSVC_ERR_BAD_REPLY` for `allocsvc_query` (a C string cannot hold
+//! it) and returned whole, with its length, by `allocsvc_query_len`.
 
-use std::ffi::{c_char, c_int, c_void, CStr};
+use std::cell::RefCell;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 use std::time::Duration;
 
-use allocsvc_client::{Client, ClientConfig, Error};
+use allocsvc_client::{Client, ClientConfig, Error, Wait};
 
 pub const ALLOCSVC_OK: c_int = 0;
 pub const ALLOCSVC_ERR_SERVICE: c_int = 1;
@@ -38,12 +41,23 @@ fn status_of(error: &Error) -> c_int {
         Error::Transport(_) => ALLOCSVC_ERR_TRANSPORT,
         Error::BadReply(_) => ALLOCSVC_ERR_BAD_REPLY,
         Error::InvalidArgument(_) => ALLOCSVC_ERR_INVALID_ARGUMENT,
+        _ => ALLOCSVC_ERR_INTERNAL,
     }
 }
 
-/// A malloc'd, NUL-terminated copy of `bytes` (a NUL inside is cut there); null if out of memory.
+thread_local! {
+    /// The error JSON of this thread's last failed open (see `allocsvc_last_error`).
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_last_error(error: &Error) {
+    let text = CString::new(error.to_json().to_string()).unwrap_or_default();
+    LAST_ERROR.with(|last| *last.borrow_mut() = text);
+}
+
+/// A malloc'd copy of `bytes` with a NUL after them; null if out of memory.
 fn c_string(bytes: &[u8]) -> *mut c_char {
-    let len = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    let len = bytes.len();
     // SAFETY: malloc returns len + 1 writable bytes or null.
     unsafe {
         let out = malloc(len + 1) as *mut u8;
@@ -59,6 +73,18 @@ fn set_out(out: *mut *mut c_char, bytes: &[u8]) {
     if !out.is_null() {
         // SAFETY: the caller passes a valid char** (or null, checked).
         unsafe { *out = c_string(bytes) };
+    }
+}
+
+/// `Err(BadReply)` if `bytes` hold a NUL: as a C string the reply would end there, silently.
+fn without_nul(bytes: &[u8]) -> Result<&[u8], Error> {
+    match bytes.iter().position(|&b| b == 0) {
+        None => Ok(bytes),
+        Some(at) => Err(Error::BadReply(format!(
+            "the reply holds a NUL byte at offset {at} of {}: not a C string (allocsvc_query_len \
+             returns it whole)",
+            bytes.len()
+        ))),
     }
 }
 
@@ -101,22 +127,16 @@ pub unsafe extern "C" fn allocsvc_open_ex(
             config.timeout = Duration::from_millis(u64::from(timeout_ms));
         }
         config.retries = retries;
-        Client::open(config)
+        Client::open(config).wait()
     }));
-    match result {
-        Ok(Ok(client)) => Box::into_raw(Box::new(AllocsvcClient { client })),
-        Ok(Err(e)) => {
-            error_json(error_json_out, &e);
-            ptr::null_mut()
-        }
-        Err(_) => {
-            error_json(
-                error_json_out,
-                &Error::Transport("panic while opening".into()),
-            );
-            ptr::null_mut()
-        }
-    }
+    let error = match result {
+        Ok(Ok(client)) => return Box::into_raw(Box::new(AllocsvcClient { client })),
+        Ok(Err(e)) => e,
+        Err(_) => Error::Transport("panic while opening".into()),
+    };
+    set_last_error(&error);
+    error_json(error_json_out, &error);
+    ptr::null_mut()
 }
 
 /// See allocsvc.h.
@@ -131,6 +151,52 @@ pub unsafe extern "C" fn allocsvc_open(
     allocsvc_open_ex(endpoint, ptr::null(), timeout_ms, 2, ptr::null_mut())
 }
 
+/// Send `payload` to `key` through `client`, writing the answer (reply or error JSON) to
+/// `reply` and its length to `reply_len`; `whole` returns a reply holding a NUL as it is.
+///
+/// # Safety
+/// As `allocsvc_query_len`.
+unsafe fn query(
+    client: *const AllocsvcClient,
+    key: *const c_char,
+    payload: Result<&[u8], Error>,
+    reply: *mut *mut c_char,
+    reply_len: *mut usize,
+    whole: bool,
+) -> c_int {
+    if reply.is_null() {
+        return ALLOCSVC_ERR_INVALID_ARGUMENT;
+    }
+    *reply = ptr::null_mut();
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        if client.is_null() {
+            return Err(Error::InvalidArgument("client is NULL".into()));
+        }
+        let key = str_arg(key, "key")?;
+        (*client).client.query_raw(key, payload?).wait()
+    }));
+    let (status, bytes) = match result {
+        Ok(Ok(Ok(bytes))) => match if whole { Ok(&bytes[..]) } else { without_nul(&bytes) } {
+            Ok(text) => (ALLOCSVC_OK, text.to_vec()),
+            Err(e) => (status_of(&e), e.to_json().to_string().into_bytes()),
+        },
+        Ok(Ok(Err(body))) => {
+            let error = Error::Service(body);
+            (status_of(&error), error.to_json().to_string().into_bytes())
+        }
+        Ok(Err(e)) => (status_of(&e), e.to_json().to_string().into_bytes()),
+        Err(_) => {
+            let body = serde_json::json!({"error": {"code": "internal", "message": "panic in liballocsvc"}});
+            (ALLOCSVC_ERR_INTERNAL, body.to_string().into_bytes())
+        }
+    };
+    set_out(reply, &bytes);
+    if !reply_len.is_null() {
+        *reply_len = if (*reply).is_null() { 0 } else { bytes.len() };
+    }
+    status
+}
+
 /// See allocsvc.h.
 ///
 /// # Safety
@@ -143,34 +209,35 @@ pub unsafe extern "C" fn allocsvc_query(
     json: *const c_char,
     reply: *mut *mut c_char,
 ) -> c_int {
-    if reply.is_null() {
-        return ALLOCSVC_ERR_INVALID_ARGUMENT;
-    }
-    *reply = ptr::null_mut();
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        if client.is_null() {
-            return Err(Error::InvalidArgument("client is NULL".into()));
-        }
-        let key = str_arg(key, "key")?;
-        if json.is_null() {
-            return Err(Error::InvalidArgument("json is NULL".into()));
-        }
-        let payload = CStr::from_ptr(json).to_bytes();
-        (*client).client.query_raw(key, payload)
-    }));
-    match result {
-        Ok(Ok(Ok(bytes))) => {
-            set_out(reply, &bytes);
-            ALLOCSVC_OK
-        }
-        Ok(Ok(Err(body))) => error_json(reply, &Error::Service(body)),
-        Ok(Err(e)) => error_json(reply, &e),
-        Err(_) => {
-            let body = serde_json::json!({"error": {"code": "internal", "message": "panic in liballocsvc"}});
-            set_out(reply, body.to_string().as_bytes());
-            ALLOCSVC_ERR_INTERNAL
-        }
-    }
+    let payload = if json.is_null() {
+        Err(Error::InvalidArgument("json is NULL".into()))
+    } else {
+        Ok(CStr::from_ptr(json).to_bytes())
+    };
+    query(client, key, payload, reply, ptr::null_mut(), false)
+}
+
+/// See allocsvc.h.
+///
+/// # Safety
+/// `client` from `allocsvc_open*`; `key` NUL-terminated; `payload` `payload_len` readable bytes
+/// (NULL only with length 0); `reply` a valid `char **`; `reply_len` NULL or a valid `size_t *`.
+#[no_mangle]
+pub unsafe extern "C" fn allocsvc_query_len(
+    client: *const AllocsvcClient,
+    key: *const c_char,
+    payload: *const c_char,
+    payload_len: usize,
+    reply: *mut *mut c_char,
+    reply_len: *mut usize,
+) -> c_int {
+    let payload = match (payload.is_null(), payload_len) {
+        (true, 0) => Ok(&[][..]),
+        (true, _) => Err(Error::InvalidArgument("payload is NULL".into())),
+        // SAFETY: the caller passes payload_len readable bytes.
+        (false, len) => Ok(std::slice::from_raw_parts(payload as *const u8, len)),
+    };
+    query(client, key, payload, reply, reply_len, true)
 }
 
 /// See allocsvc.h.
@@ -194,6 +261,13 @@ pub unsafe extern "C" fn allocsvc_close(client: *mut AllocsvcClient) {
         let boxed = Box::from_raw(client);
         let _ = catch_unwind(AssertUnwindSafe(|| boxed.client.close()));
     }
+}
+
+/// See allocsvc.h.
+#[no_mangle]
+pub extern "C" fn allocsvc_last_error() -> *const c_char {
+    // The CString lives in this thread's slot until the next failed open replaces it.
+    LAST_ERROR.with(|last| last.borrow().as_ptr())
 }
 
 /// See allocsvc.h.

@@ -4,8 +4,12 @@ use std::fmt;
 
 use crate::types::ErrorBody;
 
-/// Why a query produced no reply.
+/// Why an operation produced no reply.
+///
+/// [`Error::code`] gives the code of the error JSON: the service's own one for
+/// [`Error::Service`], a client-side one otherwise.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// The service answered with an error reply (`reply_err`): the payload as a whole cannot be
     /// served. Deterministic: never retried.
@@ -18,7 +22,8 @@ pub enum Error {
     Transport(String),
     /// A reply that is not the JSON the contract promises.
     BadReply(String),
-    /// A bad argument from the caller (e.g. a key that is not a key expression).
+    /// A bad argument from the caller: a key that is not a key expression, an endpoint that is
+    /// not one, a request that does not serialise. Never retried.
     InvalidArgument(String),
 }
 
@@ -26,9 +31,9 @@ impl Error {
     /// The code of the error JSON: the service's own code for `Service`, otherwise a client-side
     /// code (`timeout`, `no_service`, `transport`, `bad_reply`, `invalid_argument`) that the
     /// service never sends.
-    pub fn code(&self) -> &str {
+    pub fn code(&self) -> &'static str {
         match self {
-            Error::Service(body) => &body.code,
+            Error::Service(body) => body.code.as_str(),
             Error::Timeout(_) => "timeout",
             Error::NoService(_) => "no_service",
             Error::Transport(_) => "transport",
@@ -37,17 +42,23 @@ impl Error {
         }
     }
 
-    /// `{"error": {"code", "message", ...}}`: the service's error JSON, or one in the same shape.
-    pub fn to_json(&self) -> serde_json::Value {
+    /// The human-readable part.
+    pub fn message(&self) -> &str {
         match self {
-            Error::Service(body) => serde_json::json!({ "error": body }),
+            Error::Service(body) => &body.message,
             Error::Timeout(m)
             | Error::NoService(m)
             | Error::Transport(m)
             | Error::BadReply(m)
-            | Error::InvalidArgument(m) => {
-                serde_json::json!({"error": {"code": self.code(), "message": m}})
-            }
+            | Error::InvalidArgument(m) => m,
+        }
+    }
+
+    /// `{"error": {"code", "message", ...}}`: the service's error JSON, or one in the same shape.
+    pub fn to_json(&self) -> serde_json::Value {
+        match self {
+            Error::Service(body) => serde_json::json!({ "error": body }),
+            _ => serde_json::json!({"error": {"code": self.code(), "message": self.message()}}),
         }
     }
 }
@@ -56,11 +67,7 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::Service(body) => write!(f, "service error {}: {}", body.code, body.message),
-            Error::Timeout(m) => write!(f, "timeout: {m}"),
-            Error::NoService(m) => write!(f, "no service: {m}"),
-            Error::Transport(m) => write!(f, "transport: {m}"),
-            Error::BadReply(m) => write!(f, "bad reply: {m}"),
-            Error::InvalidArgument(m) => write!(f, "invalid argument: {m}"),
+            _ => write!(f, "{}: {}", self.code().replace('_', " "), self.message()),
         }
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! Sends stdin, byte for byte, to `<prefix>/KEY` and prints the reply JSON on stdout (exit 0), or
 //! the error JSON `{"error": {"code", "message", ...}}` on stdout with a non-zero exit:
-//! 1 the service's error reply, 2 usage, 3 no answer (timeout, no service), 4 transport or a
+//! 1 the service's error reply, 2 usage or an invalid argument (a KEY that is not a key
+//! expression, an endpoint that is not one), 3 no answer (timeout, no service), 4 transport or a
 //! reply that is not the contract's JSON. `--connect` defaults to `$ALLOCSVC_CONNECT`, then
 //! tcp/127.0.0.1:7447.
 
@@ -10,7 +11,7 @@ use std::io::{Read, Write};
 use std::process::ExitCode;
 use std::time::Duration;
 
-use allocsvc_client::{Client, ClientConfig, Error, DEFAULT_ENDPOINT};
+use allocsvc_client::{Client, ClientConfig, Error, Wait, DEFAULT_ENDPOINT};
 
 const USAGE: &str = "usage: allocsvc-query [--connect EP]... [--prefix P] [--timeout-ms N] \
                      [--retries N] KEY < request.json";
@@ -21,10 +22,8 @@ fn usage(message: &str) -> ExitCode {
 }
 
 fn main() -> ExitCode {
-    let mut config = ClientConfig {
-        connect: Vec::new(),
-        ..Default::default()
-    };
+    let mut config = ClientConfig::default();
+    config.connect.clear();
     let mut key: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -78,7 +77,9 @@ fn main() -> ExitCode {
     if let Err(e) = std::io::stdin().read_to_end(&mut payload) {
         return usage(&format!("cannot read stdin: {e}"));
     }
-    let result = Client::open(config).and_then(|client| client.query_raw(&key, &payload));
+    let result = Client::open(config)
+        .wait()
+        .and_then(|client| client.query_raw(&key, &payload).wait());
     let mut out = std::io::stdout().lock();
     let code = match result {
         Ok(Ok(reply)) => {
@@ -96,7 +97,7 @@ fn main() -> ExitCode {
                 Error::Service(_) => 1,
                 Error::InvalidArgument(_) => 2,
                 Error::Timeout(_) | Error::NoService(_) => 3,
-                Error::Transport(_) | Error::BadReply(_) => 4,
+                _ => 4,
             }
         }
     };

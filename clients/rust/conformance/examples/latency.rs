@@ -3,7 +3,7 @@
 //! (`info`, or `solve`: a two-arm box, cross-checked as every lone request is by default).
 use std::time::Instant;
 
-use allocsvc_client::Client;
+use allocsvc_client::{Client, Wait};
 
 const SOLVE: &str = r#"{"load": {"mass": 10, "inertia": [[0.1,0,0],[0,0.2,0],[0,0,0.3]]},
   "arms": [{"name": "left", "grapple": {"position": [0.3,0,0]}},
@@ -15,10 +15,11 @@ fn main() {
     let n: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(300);
     let key = args.next().unwrap_or_else(|| "solve".into());
     let payload = if key == "info" { "{}" } else { SOLVE };
-    let client = Client::connect(&endpoint).expect("connect");
+    let client = Client::connect(&endpoint).wait().expect("connect");
     for _ in 0..20 {
         client
             .query_raw(&key, payload.as_bytes())
+            .wait()
             .expect("warm-up")
             .expect("reply");
     }
@@ -27,6 +28,7 @@ fn main() {
             let t = Instant::now();
             client
                 .query_raw(&key, payload.as_bytes())
+            .wait()
                 .expect("query")
                 .expect("reply");
             t.elapsed().as_secs_f64() * 1e3

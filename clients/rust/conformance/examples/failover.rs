@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-use allocsvc_client::{Client, ClientConfig};
+use allocsvc_client::{Client, ClientConfig, Wait};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -16,17 +16,17 @@ fn main() {
     let mut config = ClientConfig::new(&endpoint);
     config.timeout = Duration::from_secs(5);
     config.retries = 5;
-    let client = Client::open(config).expect("connect");
+    let client = Client::open(config).wait().expect("connect");
     println!(
         "alive before: {:?}",
-        client.alive_instances().unwrap_or_default()
+        client.alive_instances().wait().unwrap_or_default()
     );
     let (mut answered, mut wrong, mut slowest) = (0u64, 0u64, (0u64, 0.0f64));
     let mut by_instance: BTreeMap<String, u64> = BTreeMap::new();
     for id in 0..n {
         let request = serde_json::json!({ "id": id });
         let started = std::time::Instant::now();
-        let result = client.query_json("info", &request);
+        let result = client.query_json("info", &request).wait();
         let ms = started.elapsed().as_secs_f64() * 1e3;
         if ms > slowest.1 {
             slowest = (id, ms);
@@ -47,7 +47,7 @@ fn main() {
     }
     println!(
         "alive after: {:?}",
-        client.alive_instances().unwrap_or_default()
+        client.alive_instances().wait().unwrap_or_default()
     );
     let spread: Vec<String> = by_instance
         .iter()

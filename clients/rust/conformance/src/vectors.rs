@@ -9,8 +9,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::client::{Answer, Client};
-use crate::error::Error;
+use allocsvc_client::{Answer, Client, Error, Wait};
 
 /// Tolerance of a case that names none.
 pub const DEFAULT_TOLERANCE: f64 = 1e-9;
@@ -168,7 +167,7 @@ pub fn matches(expected: &Value, actual: &Value, tolerance: f64, path: &str) -> 
 /// Check one answer against the case: `Ok(())` or why not.
 pub fn check(case: &Case, answer: &Answer) -> Result<(), String> {
     match (&case.expect, answer) {
-        (Expect::Error(code), Err(body)) if &body.code == code => Ok(()),
+        (Expect::Error(code), Err(body)) if body.code.as_str() == code => Ok(()),
         (Expect::Error(code), Err(body)) => Err(format!(
             "expected error {code}, got error {}: {}",
             body.code, body.message
@@ -220,14 +219,14 @@ impl Summary {
 /// Run every case against the service behind `client`, calling `report` after each.
 pub fn run(client: &Client, cases: &[Case], mut report: impl FnMut(&Case, &Outcome)) -> Summary {
     // The keys the service serves (motion/plan may come later): ask its info once.
-    let served: Option<Vec<String>> = client.info().ok().map(|info| info.keys);
+    let served: Option<Vec<String>> = client.info().wait().ok().map(|info| info.keys);
     let mut summary = Summary::default();
     for case in cases {
         let full = client.full_key(&case.key);
         let outcome = if served.as_ref().is_some_and(|keys| !keys.contains(&full)) {
             Outcome::Skipped(format!("the service does not serve {full}"))
         } else {
-            match client.query_raw(&case.key, &case.payload) {
+            match client.query_raw(&case.key, &case.payload).wait() {
                 Ok(answer) => match check(case, &answer) {
                     Ok(()) => Outcome::Passed,
                     Err(why) => Outcome::Failed(why),
@@ -272,7 +271,7 @@ pub fn default_dir() -> Option<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::types::ErrorBody;
+    use allocsvc_client::ErrorBody;
     use serde_json::json;
 
     fn ok(e: Value, a: Value) -> bool {
@@ -329,11 +328,8 @@ mod tests {
             tolerance: 1e-9,
             expect: Expect::Error("invalid_json".into()),
         };
-        let body = |code: &str| ErrorBody {
-            code: code.into(),
-            message: "m".into(),
-            path: None,
-            index: None,
+        let body = |code: &str| -> ErrorBody {
+            serde_json::from_value(json!({"code": code, "message": "m"})).unwrap()
         };
         assert!(check(&case, &Err(body("invalid_json"))).is_ok());
         assert!(check(&case, &Err(body("invalid_request"))).is_err());

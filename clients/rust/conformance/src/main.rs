@@ -7,8 +7,10 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
-use allocsvc_client::vectors::{self, Outcome};
-use allocsvc_client::{Client, ClientConfig, DEFAULT_ENDPOINT};
+mod vectors;
+
+use allocsvc_client::{Client, ClientConfig, Wait, DEFAULT_ENDPOINT};
+use vectors::Outcome;
 
 fn main() -> ExitCode {
     let mut connect: Option<String> = std::env::var("ALLOCSVC_CONNECT").ok();
@@ -43,7 +45,7 @@ fn main() -> ExitCode {
     };
     let mut config = ClientConfig::new(connect.as_deref().unwrap_or(DEFAULT_ENDPOINT));
     config.prefix = prefix;
-    let client = match Client::open(config) {
+    let client = match Client::open(config).wait() {
         Ok(client) => client,
         Err(e) => {
             eprintln!("allocsvc-vectors: {e}");
