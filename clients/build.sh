@@ -36,7 +36,7 @@ paths() {
   echo "GO_VECTORS_BIN=$TARGET/go/allocsvc-vectors-go"
   echo "GO_DIR=$HERE/go"
   echo "TS_DIR=$HERE/typescript"
-  echo "TS_VECTORS_JS=$HERE/typescript/dist/src/vectors-cli.js"
+  echo "TS_VECTORS_JS=$HERE/typescript/dist/tools/vectors-cli.js"
   "$ROOT/deploy/router.sh" paths
 }
 
@@ -102,10 +102,11 @@ build_c() {
 
 build_go() {
   command -v go >/dev/null || { echo "build.sh: go not found" >&2; return 1; }
-  [[ -f "$TARGET/release/liballocsvc.so" ]] || build_rust
+  [[ -f "$TARGET/release/pkgconfig/allocsvc.pc" ]] || build_rust
   local lib="$TARGET/release"
   mkdir -p "$TARGET/go"
-  (cd "$HERE/go" && CGO_ENABLED=1 CGO_LDFLAGS="-L$lib -Wl,-rpath,$lib" \
+  # pkg-config finds liballocsvc (the build tree's allocsvc.pc); the rpath finds it at run time.
+  (cd "$HERE/go" && CGO_ENABLED=1 PKG_CONFIG_PATH="$lib/pkgconfig" CGO_LDFLAGS="-Wl,-rpath,$lib" \
     go build -o "$TARGET/go/allocsvc-vectors-go" ./cmd/allocsvc-vectors-go)
 }
 
@@ -116,6 +117,7 @@ build_typescript() {
     npm ci --no-audit --no-fund --prefer-offline >&2
     touch node_modules
   fi
+  rm -rf dist  # tsc leaves the outputs of deleted sources behind
   npx --no-install tsc -p . >&2
   cd - >/dev/null
 }

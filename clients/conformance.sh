@@ -94,7 +94,7 @@ for lang in $LANGS; do
     typescript)
       if start_router; then
         out="$(cd "$TS_DIR" && ALLOCSVC_VECTORS="$VECTORS" node --experimental-websocket \
-          --experimental-wasm-modules --no-warnings dist/src/vectors-cli.js \
+          --experimental-wasm-modules --no-warnings dist/tools/vectors-cli.js \
           --locator "ws/$ROUTER_WS" 2>/dev/null)"
         summary typescript "$out" $?
       else

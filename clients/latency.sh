@@ -33,7 +33,7 @@ for key in info solve; do
     go test -run XXX -bench "^Benchmark${key^}\$" -benchtime "${N}x" 2>/dev/null |
     awk -v k="$key" '/^Benchmark/ {printf "go %s: n=%s mean=%.3f ms (go test -bench)\n", k, $2, $3 / 1e6}')
   (cd "$TS_DIR" && node --experimental-websocket --experimental-wasm-modules --no-warnings \
-    dist/src/latency.js "ws/$ROUTER_WS" "$N" "$key")
+    dist/tools/latency.js "ws/$ROUTER_WS" "$N" "$key")
   python3 - "$ENDPOINT" "$ROUTER_REST" "$N" "$key" <<'EOF'
 import http.client, json, sys, time
 from allocsvc import Client

@@ -275,6 +275,26 @@ def test_rust_cli_says_what_is_wrong_with_an_endpoint(service: str) -> None:
         assert_plain_text(run_.stderr)
 
 
+def test_rust_examples_blocking_and_async(service: str) -> None:
+    found = need(["cargo"], "rust", ["ALLOCSVC_QUERY"])
+    examples = Path(found["RUST_BIN"]) / "examples"
+    blocking = execute([str(examples / "solve"), service], timeout=60)
+    assert blocking.returncode == 0, blocking.stdout + blocking.stderr
+    # Two arms at +-0.3 m on the x axis share 10 kg at rest: 49.05 N up each.
+    lines = blocking.stdout.splitlines()
+    assert lines[0].startswith("left force [") and "49.05" in lines[0], blocking.stdout
+    assert lines[-1] == "status optimal by closed_form", blocking.stdout
+    asynchronous = execute([str(examples / "solve_async"), service], timeout=60)
+    assert asynchronous.returncode == 0, asynchronous.stdout + asynchronous.stderr
+    out = asynchronous.stdout.splitlines()
+    assert out[0].startswith("allocsvc ") and "allocsvc/solve" in out[0], out
+    assert out[1:] == [
+        "5 kg: left lifts 24.525 N",
+        "10 kg: left lifts 49.050 N",
+        "20 kg: left lifts 98.100 N",
+    ], out
+
+
 def test_rust_vectors(service: str) -> None:
     found = need(["cargo"], "rust", ["ALLOCSVC_VECTORS_BIN"])
     run_ = execute(
@@ -343,6 +363,26 @@ def test_c_example(service: str) -> None:
     assert example.stdout.startswith("ok: {")
 
 
+def test_c_readme_example_builds_with_pkg_config_and_runs(service: str, tmp_path: Path) -> None:
+    found = need(["cargo", "gcc", "pkg-config"], "c", ["C_VECTORS_BIN"])
+    readme = (ROOT / "clients" / "c" / "README.md").read_text()
+    source = re.search(r"^```c\n(.*?)^```$", readme, re.MULTILINE | re.DOTALL)
+    assert source, "no C example in clients/c/README.md"
+    (tmp_path / "example.c").write_text(source.group(1).replace("tcp/127.0.0.1:7447", service))
+    flags = execute(
+        ["pkg-config", "--cflags", "--libs", "allocsvc"],
+        env={**os.environ, "PKG_CONFIG_PATH": found["PKG_CONFIG_DIR"]},
+    )
+    assert flags.returncode == 0, flags.stderr
+    strict = ["gcc", "-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
+    files = ["-o", str(tmp_path / "example"), str(tmp_path / "example.c")]
+    build = execute([*strict, *files, *flags.stdout.split(), f"-Wl,-rpath,{found['RUST_BIN']}"])
+    assert build.returncode == 0, build.stderr
+    run_ = execute([str(tmp_path / "example")], timeout=60)
+    assert run_.returncode == 0, run_.stdout + run_.stderr
+    assert run_.stdout.startswith('ok: {"schema_version":1,"status":"optimal"'), run_.stdout
+
+
 def test_c_vectors(service: str) -> None:
     found = need(["cargo", "gcc"], "c", ["C_VECTORS_BIN"])
     run_ = execute(
@@ -373,12 +413,20 @@ def test_go_package_tests(service: str) -> None:
             **os.environ,
             "ALLOCSVC_CONNECT": service,
             "CGO_ENABLED": "1",
-            "CGO_LDFLAGS": f"-L{lib} -Wl,-rpath,{lib}",
+            "PKG_CONFIG_PATH": found["PKG_CONFIG_DIR"],
+            "CGO_LDFLAGS": f"-Wl,-rpath,{lib}",
         },
         timeout=900,
     )
     assert test.returncode == 0, test.stdout[-3000:] + test.stderr[-3000:]
-    assert "--- PASS: TestSolveLive" in test.stdout, test.stdout  # ran, not skipped
+    for live in (
+        "TestSolveLive",
+        "TestServiceErrorsMatchWithErrorsIs",
+        "TestInvalidKeysAreRefusedAtOnce",
+        "TestContextEndsTheWait",
+        "TestCloseWithQueriesInFlight",
+    ):
+        assert f"--- PASS: {live}" in test.stdout, test.stdout  # ran, not skipped
 
 
 # -- the router: plugins, HTTP ------------------------------------------------------------------

@@ -217,6 +217,8 @@ wire_enum! {
         Pyramid => "pyramid",
         /// The circumscribed pyramid: may exceed the true cone.
         PyramidOuter => "pyramid_outer",
+        /// The contact wrench cone of a rectangular patch (`Friction::patch`).
+        Surface => "surface",
     }
 }
 
@@ -346,9 +348,81 @@ pub struct Friction {
     /// Faces of a pyramid model (≥ 3); default 4.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub facets: Option<u32>,
+    /// The rectangle of a `surface` contact (required there, ignored otherwise).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub patch: Option<Patch>,
     /// Torsional friction γ: |τ_n| ≤ γ·f_n [m]; default none.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub torsion_mu: Option<f64>,
+}
+
+/// A rectangular contact patch centred on the grapple origin, grapple axes.
+#[derive(Serialize, Deserialize, Debug, Clone, Default, PartialEq)]
+#[serde(deny_unknown_fields)]
+#[non_exhaustive]
+pub struct Patch {
+    /// Half extent along x_G [m], ≥ 0.
+    pub half_length: f64,
+    /// Half extent along y_G [m], ≥ 0.
+    pub half_width: f64,
+}
+
+impl Patch {
+    /// A patch of `2 half_length` × `2 half_width` [m].
+    pub fn new(half_length: f64, half_width: f64) -> Self {
+        Patch {
+            half_length,
+            half_width,
+        }
+    }
+}
+
+/// The robot model of an arm: its joint torques join the answer (and its effort limits the
+/// limits). Exactly one of `model` and `urdf`.
+#[derive(Serialize, Deserialize, Debug, Clone, Default, PartialEq)]
+#[serde(deny_unknown_fields)]
+#[non_exhaustive]
+pub struct Robot {
+    /// A name listed by `info`'s robots (e.g. `ur5`).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub model: Option<String>,
+    /// URDF text (kinematics and dynamics; meshes are ignored).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub urdf: Option<String>,
+    /// The model frame held rigidly at the grapple; default the named model's.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub frame: Option<String>,
+    /// That frame in the grapple frame; default the identity.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub frame_in_grapple: Option<Pose>,
+    /// The model's root frame in the task frame; default the identity.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub base: Option<Pose>,
+    /// Joint configuration, model order, length nq [rad or m].
+    pub q: Vec<f64>,
+    /// Joint velocities, length nv [rad/s or m/s]; default zero.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub dq: Option<Vec<f64>>,
+    /// Joint accelerations, length nv [rad/s² or m/s²]; default zero.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub ddq: Option<Vec<f64>>,
+    /// Override of the URDF's effort limits, length nv, `None` entries unbounded [N m or N].
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub effort_limit: Option<Vec<Option<f64>>>,
+    /// Whether −limit ≤ τ ≤ limit joins the limits; default true.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub enforce_effort_limit: Option<bool>,
+}
+
+impl Robot {
+    /// The registry model `model` at joint configuration `q`.
+    pub fn named(model: &str, q: Vec<f64>) -> Self {
+        Robot {
+            model: Some(model.to_owned()),
+            q,
+            ..Default::default()
+        }
+    }
 }
 
 impl Friction {
@@ -409,6 +483,9 @@ pub struct Arm {
     /// Bounds and friction; default none.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub limits: Option<Limits>,
+    /// The arm's robot model; default none.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub robot: Option<Robot>,
 }
 
 impl Arm {
@@ -504,6 +581,13 @@ pub struct ArmWrench {
     pub force: Vec3,
     /// Torque about the grapple origin [N m].
     pub torque: Vec3,
+    /// In a reply, for an arm with a robot: its joint torques, model order [N m or N].
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub joint_torques: Option<Vec<f64>>,
+    /// In a reply, for an arm with a robot: max |τ_j| / limit_j (> 1: beyond a limit); `None`
+    /// when no joint has a limit.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub effort_ratio: Option<f64>,
 }
 
 impl ArmWrench {
@@ -513,6 +597,7 @@ impl ArmWrench {
             name: name.to_owned(),
             force,
             torque,
+            ..Default::default()
         }
     }
 }
@@ -773,7 +858,8 @@ mod tests {
     #[test]
     fn limits_serialise_with_the_schema_names() {
         let mut friction = Friction::new(0.5);
-        friction.model = Some(FrictionModel::PyramidOuter);
+        friction.model = Some(FrictionModel::Surface);
+        friction.patch = Some(Patch::new(0.05, 0.02));
         let limits = Limits {
             frame: Some(Frame::Task),
             force_max: Some([None, None, Some(40.0)]),
@@ -783,7 +869,8 @@ mod tests {
         assert_eq!(
             serde_json::to_value(&limits).unwrap(),
             json!({"frame": "task", "force_max": [null, null, 40.0],
-                   "friction": {"mu": 0.5, "model": "pyramid_outer"}})
+                   "friction": {"mu": 0.5, "model": "surface",
+                                "patch": {"half_length": 0.05, "half_width": 0.02}}})
         );
     }
 

@@ -5,7 +5,8 @@ import { dirname, join } from "node:path";
 import { test } from "node:test";
 import { fileURLToPath } from "node:url";
 
-import { AllocsvcClient, ServiceError, loadCases, matches, runVectors, summaryLine } from "../src/index.js";
+import { AllocsvcClient, ClientError, ServiceError } from "../src/index.js";
+import { loadCases, matches, runVectors, summaryLine } from "../tools/vectors.js";
 
 const vectorDir = process.env.ALLOCSVC_VECTORS ??
   join(dirname(fileURLToPath(import.meta.url)), "..", "..", "..", "..", "schemas", "vectors");
@@ -67,6 +68,65 @@ test("an invalid request is a ServiceError with the service's code", live, async
     const raw = await client.queryRaw("solve", '{"load": ');
     assert.equal(raw.ok, false);
     assert.equal(!raw.ok && raw.error.code, "invalid_json");
+  } finally {
+    await client.close();
+  }
+});
+
+test("error classes are named, and the client leaves console alone", async () => {
+  const service = new ServiceError({ code: "invalid_request", message: "m", path: "/load/mass" });
+  assert.equal(service.name, "ServiceError");
+  assert.equal(String(service), "ServiceError: invalid_request at /load/mass: m");
+  const client = new ClientError("timeout", "t");
+  assert.equal(client.name, "ClientError");
+  assert.deepEqual(client.toJSON(), { error: { code: "timeout", message: "t" } });
+  const index = await import("../src/index.js");
+  assert.deepEqual(Object.keys(index).sort(), ["AllocsvcClient", "ClientError", "ServiceError"]);
+  await assert.rejects(AllocsvcClient.open({ locator: "foo" }), (e: unknown) =>
+    e instanceof ClientError && e.code === "invalid_argument" && /expected ws\/<host>:<port>/.test(e.message));
+});
+
+test("console.log and console.warn stay the application's through open, query and close", live, async () => {
+  const { log, warn } = console;
+  let ticks = 0;
+  let seen = 0;
+  const mine = () => { seen++; };
+  console.log = mine;
+  console.warn = mine;
+  // The application logs all along; every one of its calls must reach its own console.log.
+  const ticker = setInterval(() => { ticks++; console.log("tick"); }, 1);
+  try {
+    const client = await AllocsvcClient.open({ locator: ws! });
+    await client.info();
+    await client.close();
+    await new Promise((resolve) => setTimeout(resolve, 5));
+    assert.equal(console.log, mine);
+    assert.equal(console.warn, mine);
+  } finally {
+    clearInterval(ticker);
+    console.log = log;
+    console.warn = warn;
+  }
+  assert.ok(ticks > 0 && seen >= ticks, `${ticks} ticks, ${seen} calls seen`);
+});
+
+test("invalid keys are invalid_argument at once, never retried; unencodable requests never sent", live, async () => {
+  // With 4 retries, a retried failure would sleep 0.1 + 0.2 + 0.4 + 0.8 s.
+  const client = await AllocsvcClient.open({ locator: ws!, retries: 4 });
+  try {
+    for (const [key, rule] of [["a//b", "empty chunks"], ["allocsvc/solve?x=1", "forbidden characters"], ["allocsvc/", "trailing slashes"]]) {
+      const started = Date.now();
+      await assert.rejects(client.queryRaw(key, "{}"), (e: unknown) => {
+        assert.ok(e instanceof ClientError, String(e));
+        assert.equal(e.code, "invalid_argument");
+        assert.ok(e.message.includes(rule) && e.message.includes(JSON.stringify(key)), e.message);
+        assert.ok(!e.message.includes(".rs:") && !e.message.includes(".cargo"), e.message);
+        return true;
+      });
+      assert.ok(Date.now() - started < 1500, `${key}: as if retried`);
+    }
+    await assert.rejects(client.query("solve", { load: { mass: 10n } }), (e: unknown) =>
+      e instanceof ClientError && e.code === "invalid_request");
   } finally {
     await client.close();
   }

@@ -3,10 +3,12 @@
 package main
 
 import (
+	"context"
 	"fmt"
 	"os"
 
-	allocsvc "allocsvc.dev/clients/go"
+	"allocsvc.dev/clients/go/allocsvc"
+	"allocsvc.dev/clients/go/internal/vectors"
 )
 
 func main() {
@@ -14,19 +16,22 @@ func main() {
 		fmt.Fprintln(os.Stderr, "usage: allocsvc-vectors-go ENDPOINT DIR")
 		os.Exit(2)
 	}
-	cases, err := allocsvc.LoadCases(os.Args[2])
+	cases, err := vectors.LoadCases(os.Args[2])
 	if err != nil {
 		fmt.Fprintln(os.Stderr, err)
 		os.Exit(2)
 	}
-	client, err := allocsvc.Open(os.Args[1], os.Getenv("ALLOCSVC_PREFIX"), 10000, 2)
+	ctx := context.Background()
+	config := allocsvc.DefaultConfig(os.Args[1])
+	config.Prefix = os.Getenv("ALLOCSVC_PREFIX")
+	client, err := allocsvc.Open(ctx, config)
 	if err != nil {
 		fmt.Fprintln(os.Stderr, err)
 		fmt.Printf("go: 0 passed, %d failed\n", len(cases))
 		os.Exit(1)
 	}
 	defer client.Close()
-	passed, failed, skipped, failures := client.RunVectors(cases)
+	passed, failed, skipped, failures := vectors.Run(ctx, client, cases)
 	for _, line := range failures {
 		fmt.Println(line)
 	}

@@ -6,7 +6,7 @@
 import { readFileSync, readdirSync } from "node:fs";
 import { join } from "node:path";
 
-import { AllocsvcClient, type Answer, ClientError } from "./client.js";
+import { AllocsvcClient, type Answer, ClientError } from "../src/client.js";
 
 export const DEFAULT_TOLERANCE = 1e-9;
 

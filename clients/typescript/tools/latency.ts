@@ -1,6 +1,6 @@
 // node --experimental-websocket --experimental-wasm-modules dist/src/latency.js LOCATOR [N] [KEY]
 // p50/p90/p99/max [ms] of N sequential queries through the router's remote-api WebSocket.
-import { AllocsvcClient } from "./client.js";
+import { AllocsvcClient } from "../src/client.js";
 
 const [locator = "ws/127.0.0.1:10000", n = "300", key = "solve"] = process.argv.slice(2);
 const SOLVE = JSON.stringify({

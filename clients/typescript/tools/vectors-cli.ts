@@ -5,7 +5,7 @@
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 
-import { AllocsvcClient } from "./client.js";
+import { AllocsvcClient } from "../src/client.js";
 import { loadCases, runVectors, summaryLine } from "./vectors.js";
 
 const args = process.argv.slice(2);

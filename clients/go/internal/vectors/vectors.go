@@ -1,13 +1,19 @@
-package allocsvc
+// Package vectors runs the shared vectors of schemas/vectors through the Go client, with the
+// one matching rule of schemas/vectors.schema.json. Internal: a test harness, not API.
+package vectors
 
 import (
+	"context"
 	"encoding/json"
+	"errors"
 	"fmt"
 	"math"
 	"os"
 	"path/filepath"
 	"sort"
 	"strings"
+
+	"allocsvc.dev/clients/go/allocsvc"
 )
 
 // Case is one case of the shared vectors (schemas/vectors.schema.json).
@@ -112,10 +118,11 @@ func Match(expected, actual any, tol float64, path string) string {
 }
 
 // Check runs one case: "" if it passed, else why not.
-func (c *Client) Check(k Case) string {
-	text, err := c.QueryRaw(k.Key, k.Payload)
+func Check(ctx context.Context, client *allocsvc.Client, k Case) string {
+	text, err := client.QueryRaw(ctx, k.Key, []byte(k.Payload))
 	if k.ExpectError != "" {
-		if e, ok := err.(*Error); ok && e.Status == ErrService && e.Body.Code == k.ExpectError {
+		var e *allocsvc.Error
+		if errors.As(err, &e) && errors.Is(err, allocsvc.ErrService) && e.Body.Code == k.ExpectError {
 			return ""
 		}
 		return fmt.Sprintf("expected error %s, got %v %.200s", k.ExpectError, err, text)
@@ -124,26 +131,26 @@ func (c *Client) Check(k Case) string {
 		return fmt.Sprintf("expected a reply, got %v", err)
 	}
 	var actual any
-	if err := json.Unmarshal([]byte(text), &actual); err != nil {
+	if err := json.Unmarshal(text, &actual); err != nil {
 		return fmt.Sprintf("reply is not JSON: %v", err)
 	}
 	return Match(k.Reply, actual, k.Tolerance, "")
 }
 
-// RunVectors runs every case whose key the service lists in info.keys.
-func (c *Client) RunVectors(cases []Case) (passed, failed, skipped int, failures []string) {
-	var info struct{ Keys []string }
-	_ = c.Query("info", map[string]any{}, &info)
+// Run runs every case whose key the service lists in info.keys.
+func Run(ctx context.Context, client *allocsvc.Client, cases []Case) (passed, failed, skipped int, failures []string) {
 	served := map[string]bool{}
-	for _, k := range info.Keys {
-		served[k[strings.LastIndex(k, "/")+1:]] = true
+	if info, err := client.Info(ctx); err == nil {
+		for _, k := range info.Keys {
+			served[k[strings.LastIndex(k, "/")+1:]] = true
+		}
 	}
 	for _, k := range cases {
 		if len(served) > 0 && !served[k.Key] {
 			skipped++
 			continue
 		}
-		if why := c.Check(k); why != "" {
+		if why := Check(ctx, client, k); why != "" {
 			failed++
 			failures = append(failures, fmt.Sprintf("FAIL %s[%d] %s: %s", k.File, k.Index, k.Description, why))
 		} else {
