@@ -18,10 +18,14 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import ArmLimits
+from ..allocation.limits.constraints import limit_constraints, violation_of
 from ..allocation.limits.effort import EffortLimits
+from ..allocation.limits.verification import scale_of
 from ..errors import AllocError, InvalidRequest
 from ..robots import ArmRobot, TorqueMap, effort_ratio, named_model, pose_error, urdf_model
 from ..tolerances import (
+    ACTIVE_TOLERANCE,
+    FAST_PATH_TOLERANCE,
     GRASP_MISMATCH_ANGLE_THRESHOLD,
     GRASP_MISMATCH_POSITION_THRESHOLD,
     QUATERNION_NORM_TOLERANCE,
@@ -170,6 +174,23 @@ class RobotArms:
             out.append(arm_limits)
         return tuple(out)
 
+    def closed_form_active(
+        self, wrenches_in_task: Array, required_wrench: Array
+    ) -> tuple[tuple[str, ...], ...] | None:
+        """Per arm the active effort limits at the closed form φ, or None when φ breaks one.
+
+        The limits' fast path (`allocsvc.allocation.limits.allocate_with_limits`, step 1) with
+        the same rows, tolerances and scale, taken before the allocation problem is built: a
+        closed form that keeps every joint within its limit is the constrained optimum.
+        """
+        constraints = limit_constraints(list(self.with_effort_limits(None)))
+        phi = np.asarray(wrenches_in_task, dtype=float).reshape(-1)
+        slacks = constraints.all_slacks(phi)
+        unit = scale_of(required_wrench, phi)
+        if violation_of(slacks) > FAST_PATH_TOLERANCE * unit:
+            return None
+        return constraints.active_of(slacks, ACTIVE_TOLERANCE * unit)
+
     def annotate(self, reply: dict[str, Any], names: Sequence[str]) -> None:
         """Add ``joint_torques`` and ``effort_ratio`` to the reply's arms (when it has
         wrenches) and ``grasp_mismatch`` / ``effort_limit_unreachable`` warnings."""
@@ -199,8 +220,7 @@ class RobotArms:
             unreachable = [
                 robot.robot.joint_names[j]
                 for j in np.flatnonzero(
-                    (np.linalg.norm(torque.matrix, axis=1) == 0.0)
-                    & (np.abs(torque.bias) > robot.effort_limit)
+                    (np.abs(torque.bias) > robot.effort_limit) & ~np.any(torque.matrix, axis=1)
                 )
             ]
             if unreachable:

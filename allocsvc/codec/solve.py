@@ -426,7 +426,26 @@ def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -
         robots = None
         if entry.robots is not None:
             robots = _robot_arms(entry, solved.arm_out[first:last], solved.summary[position])
-        if entry.needs_solver:
+        active = None
+        if (
+            robots is not None
+            and entry.has_limits
+            and entry.options.method == "auto"
+            and not _has_arm_limits(entry)
+        ):
+            # Only effort limits: the closed form answers when it keeps every joint within.
+            wrenches = solved.arm_out[first:last, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
+            h_row = solved.summary[
+                position, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6
+            ]
+            active = robots.closed_form_active(wrenches, h_row)
+        if active is not None:
+            reply = _closed_form_reply(entry, solved, position, first, last)
+            reply["active_limits"] = [
+                {"name": name, "limits": list(limits)}
+                for name, limits in zip(entry.names, active, strict=True)
+            ]
+        elif entry.needs_solver:
             summary_row = solved.summary[position]
             h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
             problem = _problem(
@@ -443,6 +462,11 @@ def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -
         return reply
     except OutOfRange as error:
         raise locate_out_of_range(error, entry.given_h) from None
+
+
+def _has_arm_limits(entry: DecodedRequest) -> bool:
+    """True if an arm carries a ``limits`` object (not only its robot's effort limits)."""
+    return any(arm.get("limits") for arm in entry.raw["arms"])
 
 
 def _robot_arms(entry: DecodedRequest, arm_out: Array, summary_row: Array) -> Any:

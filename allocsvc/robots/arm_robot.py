@@ -98,6 +98,7 @@ class _Workspace(threading.local):
 
     def __init__(self) -> None:
         self.by_key: dict[str, tuple[pin.Model, pin.Data]] = {}
+        self.gravity: dict[str, bytes] = {}
 
 
 _WORKSPACE = _Workspace()
@@ -107,11 +108,19 @@ def workspace(robot: RobotModel) -> tuple[pin.Model, pin.Data]:
     """This thread's copy of `robot`'s model and a data for it (the shared model stays as
     loaded: Pinocchio reads gravity from the model, and requests differ in gravity)."""
     entry = _WORKSPACE.by_key.get(robot.key)
-    if entry is None or entry[0].nv != robot.nv:
+    if entry is None:
         model = pin.Model(robot.model)
         entry = (model, model.createData())
         _WORKSPACE.by_key[robot.key] = entry
     return entry
+
+
+def _set_gravity(robot: RobotModel, model: pin.Model, gravity_in_base: Array) -> None:
+    """model.gravity = g in base axes, skipped when it already is (setting it is the costlier)."""
+    key = gravity_in_base.tobytes()
+    if _WORKSPACE.gravity.get(robot.key) != key:
+        model.gravity.linear = gravity_in_base
+        _WORKSPACE.gravity[robot.key] = key
 
 
 def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) -> TorqueMap:
@@ -125,18 +134,17 @@ def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) 
         g, task axes [m/s²].
     """
     model, data = workspace(arm.robot)
-    rotation_base = arm.base_in_task.rotation
-    model.gravity.linear = rotation_base.T @ np.asarray(gravity_in_task, dtype=float)
+    base = arm.base_in_task
+    rotation_base = base.rotation
+    _set_gravity(arm.robot, model, rotation_base.T @ np.asarray(gravity_in_task, dtype=float))
     bias = pin.rnea(model, data, arm.q, arm.dq, arm.ddq).copy()
     jacobian = pin.computeFrameJacobian(model, data, arm.q, arm.frame_id, pin.LOCAL_WORLD_ALIGNED)
     frame_in_base = pin.updateFramePlacement(model, data, arm.frame_id)
-    point_in_base = arm.base_in_task.actInv(grapple_in_task.translation)
-    lever = point_in_base - frame_in_base.translation
-    linear = jacobian[:3] - pin.skew(lever) @ jacobian[3:]
-    matrix = np.empty((arm.robot.nv, 6))
-    matrix[:, :3] = linear.T @ rotation_base.T
-    matrix[:, 3:] = jacobian[3:].T @ rotation_base.T
-    return TorqueMap(bias, matrix, arm.base_in_task * frame_in_base)
+    lever = base.actInv(grapple_in_task.translation) - frame_in_base.translation
+    # A = J_pᵀ diag(R_bᵀ, R_bᵀ) with J_p = [[I, −X(lever)], [0, I]] J: the transpose of that
+    # product is [[R_bᵀ, 0], [X(lever) R_bᵀ, R_bᵀ]], the dual action matrix of (R_bᵀ, lever).
+    task_to_point = pin.SE3(rotation_base.T, lever).toDualActionMatrix()
+    return TorqueMap(bias, jacobian.T @ task_to_point, base * frame_in_base)
 
 
 def effort_ratio(torques: Array, effort_limit: Array) -> float | None:

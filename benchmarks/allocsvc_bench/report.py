@@ -1,7 +1,7 @@
 """The whole run: every row module in its order, the machine it ran on, ``--json`` output.
 
-The row modules (`core_rows`, `io_rows`, `service_rows`) build `table.Row` objects and know
-nothing of this module; `format_table` (from `table`) prints them.
+The row modules (`core_rows`, `io_rows`, `robot_rows`, `service_rows`) build `table.Row`
+objects and know nothing of this module; `format_table` (from `table`) prints them.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from typing import Any
 
-from . import core_rows, io_rows, service_rows
+from . import core_rows, io_rows, robot_rows, service_rows
 from .table import Row, format_table
 
 __all__ = ["Row", "format_table", "machine", "run_all", "write_json"]
@@ -56,7 +56,7 @@ def run_all(
     """Every row of the performance table, in its order (`service`: also the service rows)."""
     say = log or (lambda _message: None)
     rows: list[Row] = []
-    for section in (core_rows.rows, io_rows.rows):
+    for section in (core_rows.rows, io_rows.rows, robot_rows.rows):
         rows.extend(section(quick, say))
     if service:
         rows.extend(service_rows.rows(quick, say))

@@ -45,17 +45,13 @@ class EffortLimits:
 
     def rows(self) -> tuple[Array, Array, tuple[str, ...]]:
         """(rows on φ_i (m × 6), right-hand sides (m), names): the normalised rows above."""
-        norms = np.linalg.norm(self.matrix, axis=1)
-        keep = np.flatnonzero(np.isfinite(self.limit) & (norms > 0.0))
+        norms = np.sqrt((self.matrix * self.matrix).sum(axis=1))
+        keep = np.flatnonzero((self.limit < np.inf) & (norms > 0.0))
         scale = norms[keep]
         upper = self.matrix[keep] / scale[:, None]
-        rows = np.concatenate([upper, -upper])
-        rhs = np.concatenate(
-            [
-                (self.limit[keep] - self.bias[keep]) / scale,
-                (self.limit[keep] + self.bias[keep]) / scale,
-            ]
-        )
+        rows = np.concatenate((upper, -upper))
+        limit, bias = self.limit[keep], self.bias[keep]
+        rhs = np.concatenate(((limit - bias) / scale, (limit + bias) / scale))
         names = tuple(f"effort:{self.joint_names[j]}:max" for j in keep) + tuple(
             f"effort:{self.joint_names[j]}:min" for j in keep
         )

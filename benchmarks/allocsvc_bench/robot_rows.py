@@ -1,0 +1,184 @@
+"""In-process rows for arms with robot models: a 2-robot solve with effort limits slack and
+binding, the joint torques of one arm, and a 2-robot plan with IK — each beside the same work
+without robots, measured in the same run (rounds interleaved)."""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from allocsvc.codec.operations import OperationContext, plan_operation, solve_operation
+from allocsvc.codec.robot import decode_robot
+from allocsvc.kernels import requests as request_kernel
+from allocsvc.robots import base_holding, named_model, torque_map
+
+from .table import Row
+from .timing import interleaved
+
+US = 1e6
+CARRYING_POSTURE = (0.0, -1.2, 1.6, -1.9, -1.57, 0.0)
+
+
+def _pose(placement: pin.SE3) -> dict[str, list[float]]:
+    quaternion = pin.Quaternion(placement.rotation)
+    return {
+        "position": placement.translation.tolist(),
+        "orientation": [quaternion.x, quaternion.y, quaternion.z, quaternion.w],
+    }
+
+
+def two_ur5_request(mass: float, com: tuple[float, float, float]) -> dict[str, Any]:
+    """Two UR5s hold a box from above at y = ±0.25 m, bases placed so FK is at the grapples."""
+    ur5 = named_model("ur5")
+    load = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.8]))
+    arms = []
+    for name, side, yaw in (("left", 1.0, 0.0), ("right", -1.0, np.pi)):
+        grapple = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0.0, yaw), np.array([0.0, 0.25 * side, 0]))
+        base = base_holding(ur5, np.array(CARRYING_POSTURE), "tool0", load * grapple)
+        arms.append(
+            {
+                "name": name,
+                "grapple": _pose(grapple),
+                "robot": {"model": "ur5", "q": list(CARRYING_POSTURE), "base": _pose(base)},
+            }
+        )
+    return {
+        "load": {
+            "mass": mass,
+            "inertia": [[0.2, 0, 0], [0, 0.3, 0], [0, 0, 0.4]],
+            "com": list(com),
+            "pose": _pose(load),
+        },
+        "arms": arms,
+    }
+
+
+def _without_robots(request: dict[str, Any]) -> dict[str, Any]:
+    plain = copy.deepcopy(request)
+    for arm in plain["arms"]:
+        del arm["robot"]
+    return plain
+
+
+def _plan(request: dict[str, Any], samples: int) -> dict[str, Any]:
+    start = request["load"]["pose"]["position"]
+    end = [start[0] + 0.15, start[1], start[2] + 0.1]
+    plan = {
+        "trajectory": {
+            "waypoints": [
+                {"t": 0.0, "pose": {"position": start}},
+                {"t": 2.0, "pose": {"position": end}},
+            ],
+            "rate": (samples - 1) / 2.0,
+        },
+        "load": {k: v for k, v in request["load"].items() if k != "pose"},
+        "arms": [{k: v for k, v in arm.items()} for arm in request["arms"]],
+    }
+    return plan
+
+
+def _solvers(
+    context: OperationContext, request: dict[str, Any], plain: dict[str, Any]
+) -> dict[str, Callable[[], Any]]:
+    return {
+        "robots": lambda: solve_operation(request, context),
+        "plain": lambda: solve_operation(plain, context),
+    }
+
+
+def _once(fn: Callable[[], Any], repeat: int) -> float:
+    best = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        best.append(time.perf_counter() - start)
+    return sorted(best)[len(best) // 2]
+
+
+def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
+    """The robot rows (targets: solve ≤ 100 µs slack, ≤ 150 µs binding; τ ≤ 10 µs per arm;
+    plan of 1000 samples with IK ≤ 1 s)."""
+    say("robot rows")
+    request_kernel.warm_up()  # as a service does: the compiled request kernel, not the interpreted
+    context = OperationContext()
+    number, repeat = (100, 5) if quick else (500, 9)
+    out: list[Row] = []
+    for regime, mass, com, target in (
+        ("slack", 12.0, (0.0, 0.0, 0.0), 100.0),
+        ("binding", 40.0, (0.0, 0.15, 0.0), 150.0),
+    ):
+        request = two_ur5_request(mass, com)
+        reply = solve_operation(request, context)
+        expected = "closed_form" if regime == "slack" else "daqp"
+        plain = _without_robots(request)
+        t = interleaved(_solvers(context, request, plain), number, repeat)
+        out.append(
+            Row(
+                f"2-robot solve (UR5 + UR5), effort limits {regime}",
+                t["robots"] * US,
+                "µs",
+                "same request without robots",
+                t["plain"] * US,
+                t["robots"] / t["plain"],
+                f"≤ {target:g} µs",
+                t["robots"] * US <= target,
+                f"solve_operation in-process, no cross-check; method {reply['method']} "
+                f"(expected {expected}); active {[a['limits'] for a in reply['active_limits']]}",
+            )
+        )
+    request = two_ur5_request(12.0, (0.0, 0.0, 0.0))
+    arm = decode_robot(request["arms"][0]["robot"], "/arms/0/robot")
+    grapple = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0), np.array([0.0, 0.25, 0.8]))
+    gravity = np.array([0.0, 0.0, -9.81])
+    phi = np.array([0.0, 0.0, 58.86, 0.0, 0.0, 0.0])
+    model = arm.robot.model
+    data = model.createData()
+    t = interleaved(
+        {
+            "torques": lambda: torque_map(arm, grapple, gravity).torques(phi),
+            "rnea": lambda: pin.rnea(model, data, arm.q, arm.dq, arm.ddq),
+        },
+        number * 10,
+        repeat,
+    )
+    out.append(
+        Row(
+            "joint torques of one arm (UR5): tau0 + A phi",
+            t["torques"] * US,
+            "µs",
+            "one bare pin.rnea",
+            t["rnea"] * US,
+            t["torques"] / t["rnea"],
+            "≤ 10 µs per arm",
+            t["torques"] * US <= 10.0,
+            "torque_map (rnea + frame Jacobian + the map to task axes) and τ for one φ",
+        )
+    )
+    samples = 200 if quick else 1000
+    plan = _plan(request, samples)
+    plain_plan = _plan(_without_robots(request), samples)
+    runs = 1 if quick else 3
+    robots_s = _once(lambda: plan_operation(plan, context), runs)
+    plain_s = _once(lambda: plan_operation(plain_plan, context), runs)
+    scaled = robots_s * 1000 / samples
+    out.append(
+        Row(
+            f"2-robot plan with IK, {samples} samples",
+            robots_s,
+            "s",
+            "same plan without robots",
+            plain_s,
+            robots_s / plain_s,
+            "≤ 1 s for 1000 samples",
+            scaled <= 1.0,
+            f"plan_operation in-process: IK, torque maps, effort-limited allocation per sample, "
+            f"reply built; median of {runs}"
+            + ("" if samples == 1000 else f"; ×{1000 / samples:g} → {scaled:.2f} s"),
+        )
+    )
+    return out
