@@ -378,7 +378,7 @@ def run_plan(request: PlanRequest) -> Plan:
         request.gravity_in_task,
         request.task_wrench_in_task,
         request.options,
-        limits_at=hook,
+        allocate_sample=None if hook is None else hook.allocate,
     )
 
 

@@ -177,19 +177,8 @@ class RobotArms:
     def closed_form_active(
         self, wrenches_in_task: Array, required_wrench: Array
     ) -> tuple[tuple[str, ...], ...] | None:
-        """Per arm the active effort limits at the closed form φ, or None when φ breaks one.
-
-        The limits' fast path (`allocsvc.allocation.limits.allocate_with_limits`, step 1) with
-        the same rows, tolerances and scale, taken before the allocation problem is built: a
-        closed form that keeps every joint within its limit is the constrained optimum.
-        """
-        constraints = limit_constraints(list(self.with_effort_limits(None)))
-        phi = np.asarray(wrenches_in_task, dtype=float).reshape(-1)
-        slacks = constraints.all_slacks(phi)
-        unit = scale_of(required_wrench, phi)
-        if violation_of(slacks) > FAST_PATH_TOLERANCE * unit:
-            return None
-        return constraints.active_of(slacks, ACTIVE_TOLERANCE * unit)
+        """`closed_form_active` of these robots' effort limits."""
+        return closed_form_active(self.with_effort_limits(None), wrenches_in_task, required_wrench)
 
     def annotate(self, reply: dict[str, Any], names: Sequence[str]) -> None:
         """Add ``joint_torques`` and ``effort_ratio`` to the reply's arms (when it has
@@ -237,3 +226,21 @@ class RobotArms:
                 tau = torque.torques(phi)
                 arms[index]["joint_torques"] = tau.tolist()
                 arms[index]["effort_ratio"] = effort_ratio(tau, robot.effort_limit)
+
+
+def closed_form_active(
+    limits: Sequence[ArmLimits | None], wrenches_in_task: Array, required_wrench: Array
+) -> tuple[tuple[str, ...], ...] | None:
+    """Per arm the limits active at the closed form φ, or None when φ breaks one.
+
+    The limits' fast path (`allocsvc.allocation.limits.allocate_with_limits`, step 1) with the
+    same rows, tolerances and scale, taken before the allocation problem is built: a closed
+    form that satisfies every limit is the constrained optimum.
+    """
+    constraints = limit_constraints(list(limits))
+    phi = np.asarray(wrenches_in_task, dtype=float).reshape(-1)
+    slacks = constraints.all_slacks(phi)
+    unit = scale_of(np.asarray(required_wrench, dtype=float), phi)
+    if violation_of(slacks) > FAST_PATH_TOLERANCE * unit:
+        return None
+    return constraints.active_of(slacks, ACTIVE_TOLERANCE * unit)

@@ -15,8 +15,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..allocation import Allocation, SolveOptions, allocate
 from ..allocation.limits.arm_limits import ArmLimits
 from ..allocation.limits.effort import EffortLimits
+from ..core.problem import AllocationProblem
 from ..motion.hands import ArmMount, hand_states
 from ..motion.robot_plan import (
     ArmFollowing,
@@ -30,7 +32,7 @@ from ..motion.robot_plan import (
 from ..motion.trajectory import LoadFrameStates
 from ..robots import ArmRobot, TorqueMap
 from .limits import decode_arm_limits
-from .robot import decode_robot
+from .robot import closed_form_active, decode_robot
 
 Array = NDArray[np.float64]
 
@@ -122,6 +124,24 @@ class PlanLimits:
             maps.append(torque)
         self.maps.append(maps)
         return tuple(limits)
+
+    def allocate(
+        self, index: int, problem: AllocationProblem, options: SolveOptions | None
+    ) -> Allocation:
+        """Sample `index`'s allocation with the limits there: when they are only robots'
+        effort limits and the closed form keeps every joint within them, the closed form
+        (the limits' fast path, taken before their problem is built), else `allocate`."""
+        limits = self(index)
+        if all(arm_limits is None for arm_limits in limits):
+            return allocate(problem, options)
+        only_effort = all(arm.get("limits") is None for arm in self.raw_arms)
+        if only_effort and (options is None or options.method == "auto"):
+            closed = allocate(problem, options)
+            if closed.wrenches is not None:
+                active = closed_form_active(limits, closed.wrenches, problem.required_wrench)
+                if active is not None:
+                    return replace(closed, active_limits=active)
+        return allocate(replace(problem, limits=limits), options)
 
     def torques(self, wrenches_in_task: Array, arm: int) -> Array | None:
         """τ per sample (K, nv) of arm `arm` for the plan's φ (K, n, 6); None without robot."""

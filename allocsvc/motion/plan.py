@@ -8,8 +8,8 @@ through the same `allocate` as ``solve`` (the distribution is not re-implemented
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import pinocchio as pin
@@ -167,13 +167,13 @@ def plan_trajectory(
     gravity_in_task: Array = STANDARD_GRAVITY_IN_TASK,
     task_wrench_in_task: Array | None = None,
     options: SolveOptions | None = None,
-    limits_at: Callable[[int], tuple[Any, ...] | None] | None = None,
+    allocate_sample: Callable[[int, AllocationProblem, SolveOptions | None], Allocation]
+    | None = None,
 ) -> Plan:
     """Hand motions and nominal wrenches along `states` (fig. 1, dynamic control level).
 
-    `limits_at(index)` gives the arms' limits at sample `index` (per arm an
-    `allocsvc.allocation.limits.ArmLimits` or None; they may change along the trajectory, as a
-    robot's effort limits do), None for none.
+    `allocate_sample(index, problem, options)` answers sample `index` instead of `allocate`
+    (it may add limits that change along the trajectory, as a robot's effort limits do).
 
     Raises
     ------
@@ -192,9 +192,10 @@ def plan_trajectory(
         problem = allocation_problem_at(
             body, arms, states, index, gravity_in_task, task_wrench_in_task, com_motion
         )
-        if limits_at is not None:
-            problem = replace(problem, limits=limits_at(index))
-        allocation = allocate(problem, options)
+        if allocate_sample is None:
+            allocation = allocate(problem, options)
+        else:
+            allocation = allocate_sample(index, problem, options)
         if allocation.wrenches is None:
             raise SolverFailed(f"no wrenches at sample {index} (status {allocation.status})")
         allocations.append(allocation)

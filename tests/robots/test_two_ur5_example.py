@@ -25,7 +25,8 @@ def _run(*arguments: str) -> str:
 
 
 def test_one_ur5_cannot_lift_the_box_and_two_saturate_their_wrists_on_the_way() -> None:
-    lines = _run().splitlines()
+    output = _run()
+    lines = output.splitlines()
     assert lines[0].startswith("one UR5 alone: infeasible (without its limits it would need")
     assert float(lines[0].split("need ")[1].split("x")[0]) > 1.0
     assert lines[1] == "two UR5s: plan optimal, feasible True"
@@ -33,6 +34,8 @@ def test_one_ur5_cannot_lift_the_box_and_two_saturate_their_wrists_on_the_way() 
     assert saturated, "the wrists must reach their limit somewhere"
     assert all(" 1.000 / 1.000" in line for line in saturated)
     assert lines[-1].startswith("the left wrist is at its limit from t = ")
+    docs = (ROOT / "docs" / "robots.md").read_text(encoding="utf-8")
+    assert "$ python examples/two_ur5_carry.py\n" + output in docs  # the docs quote it
 
 
 def test_the_json_file_is_the_request_the_example_builds() -> None:
