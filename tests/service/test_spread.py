@@ -16,11 +16,14 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 import pytest
 
 from allocsvc.client import Client
+from allocsvc_bench import problems
 
 from .conftest import RunningService
+from .test_columnar import COLUMNAR_TIMEOUT
 from .test_service import solve_request
 
 pytestmark = pytest.mark.timeout(300)
@@ -111,3 +114,24 @@ def test_spread_after_an_instance_is_killed(
         if victim.process.poll() is None:
             victim.process.kill()
         victim.process.wait(10)
+
+
+def test_a_columnar_batch_spreads_over_both_instances(
+    pair: tuple[RunningService, RunningService], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`Client.solve_columnar(spread=True)`: one slice per instance, on its own key, the
+    answers put back in order — the same arrays as one instance's answer; a slice whose
+    instance serves nothing is resent to the public key."""
+    arrays = problems.columnar_arrays(3001, 3, seed=4)
+    with peer_client(*pair) as client:
+        whole = client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
+        spread = client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT, spread=True)
+        for name in ("wrenches", "residual", "status"):
+            assert np.array_equal(spread[name], whole[name]), name
+        monkeypatch.setattr(client, "alive", lambda timeout=2.0: [pair[1].instance_id, "ghost"])
+        fallback = client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT, spread=True)
+        assert np.array_equal(fallback["wrenches"], whole["wrenches"])
+    for instance in pair:  # a slice (≈ 0.4 MB) on each instance's own key, not a JSON chunk
+        marker = f"query on allocsvc/instance/{instance.instance_id}/solve: "
+        sizes = [int(line.split(marker)[1].split()[0]) for line in instance.lines if marker in line]
+        assert max(sizes) > 100_000, sizes
