@@ -1,4 +1,10 @@
-"""The fast paths and the batched kernel agree with the reference closed form (eq. 19b/24b)."""
+"""The compiled kernels (serial, parallel, single problem, D·h) and their numpy fallback agree
+with the reference closed form (eq. 19b/24b) on small inputs: the fast subset sees a kernel fault.
+
+The serial and the parallel batch kernel are called directly, so that the parallel one is
+checked on a batch far below the size from which `solve_batch` picks it; `tests/perf` keeps
+only what needs large inputs (the dispatch to the parallel kernel, chunk boundaries).
+"""
 
 from __future__ import annotations
 
@@ -10,6 +16,8 @@ from allocsvc.core.distribution import solve_closed_form
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
 from allocsvc.kernels import batched, fast
+
+needs_numba = pytest.mark.skipif(not batched.HAVE_NUMBA, reason="numba is off or missing")
 
 Array = NDArray[np.float64]
 RTOL = 1e-12
@@ -60,7 +68,7 @@ def test_batched_kernel_matches_solve_closed_form(n: int, with_cost: bool) -> No
 @pytest.mark.parametrize("with_cost", [True, False])
 def test_numpy_fallback_matches_kernel(n: int, with_cost: bool) -> None:
     rng = np.random.default_rng(200 + n)
-    pos, com, h, cost = _random(rng, 5000, n)
+    pos, com, h, cost = _random(rng, 50, n)
     c = cost if with_cost else None
     kernel, kernel_res = batched.solve_batch(pos, com, h, c)
     numpy_, numpy_res = batched.solve_batch_numpy(pos, com, h, c)
@@ -69,16 +77,34 @@ def test_numpy_fallback_matches_kernel(n: int, with_cost: bool) -> None:
     np.testing.assert_allclose(numpy_res, kernel_res, rtol=0, atol=1e-10)
 
 
-def test_parallel_and_chunked_batches_equal_serial() -> None:
+@needs_numba
+@pytest.mark.parametrize("n", [1, 2, 5])
+@pytest.mark.parametrize("with_cost", [True, False])
+def test_serial_and_parallel_kernels_match_solve_closed_form(n: int, with_cost: bool) -> None:
+    rng = np.random.default_rng(400 + n)
+    pos, com, h, cost = _random(rng, 9, n)
+    c = cost if with_cost else None
+    cost_arg = cost if with_cost else np.ones((9, n, 6))
+    compiled = batched.kernels()
+    for kernel in (compiled.batch_serial, compiled.batch_parallel):
+        wrenches, residual = np.full((9, n, 6), np.nan), np.full(9, np.nan)
+        kernel(pos, com, h, cost_arg, with_cost, wrenches, residual)
+        for k in range(len(pos)):
+            expected = _reference(pos[k], com[k], h[k], None if c is None else c[k])
+            assert _rel(wrenches[k], expected) <= RTOL
+        np.testing.assert_allclose(residual, np.max(np.abs(_net(pos, com, wrenches) - h), 1),
+                                   rtol=0, atol=1e-12)  # fmt: skip
+        assert np.all(residual <= 1e-10)
+
+
+def test_chunked_batches_equal_one_chunk() -> None:
     rng = np.random.default_rng(3)
-    pos, com, h, cost = _random(rng, 3 * batched.PARALLEL_MIN_PROBLEMS + 17, 2)
-    serial, _ = batched.solve_batch(pos, com, h, cost, parallel=False)
+    pos, com, h, cost = _random(rng, 23, 2)
+    whole, _ = batched.solve_batch(pos, com, h, cost)
     done: list[int] = []
-    chunked, _ = batched.solve_batch(pos, com, h, cost, chunk=1000, progress=done.append)
-    parallel, _ = batched.solve_batch(pos, com, h, cost)
-    assert sum(done) == len(pos) and max(done) == 1000
-    np.testing.assert_array_equal(serial, chunked)
-    np.testing.assert_array_equal(serial, parallel)
+    chunked, _ = batched.solve_batch(pos, com, h, cost, chunk=5, progress=done.append)
+    assert done == [5, 5, 5, 5, 3]
+    np.testing.assert_array_equal(whole, chunked)
 
 
 def test_zero_wrench_gives_zero_and_empty_batch_works() -> None:

@@ -1,0 +1,38 @@
+"""The fast subset's marker and the property tests' hypothesis profile.
+
+The fast subset is the list ``[tool.mutmut] pytest_add_cli_args_test_selection`` of
+pyproject.toml — the tests mutation testing runs (`tests.mutation`) — and every test collected
+from it carries the ``fast`` marker, so that ``python3 -m pytest -q -m fast`` runs it.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import pytest
+from hypothesis import settings
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Property tests are seeded: the same examples every run, no example database that a failure
+# (or a mutant under test) would leave behind, and no deadline on a shared 2-core machine.
+settings.register_profile("allocsvc", derandomize=True, database=None, deadline=None)
+settings.load_profile("allocsvc")
+
+
+def fast_subset() -> tuple[Path, ...]:
+    """The fast subset's paths, from pyproject.toml."""
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    return tuple(
+        ROOT / path for path in data["tool"]["mutmut"]["pytest_add_cli_args_test_selection"]
+    )
+
+
+FAST_SUBSET = fast_subset()
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if any(item.path == path or item.path.is_relative_to(path) for path in FAST_SUBSET):
+            item.add_marker(pytest.mark.fast)

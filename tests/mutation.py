@@ -1,0 +1,282 @@
+"""Mutation testing on demand: mutmut over the numerical modules, against the fast subset.
+
+    python3 -m tests.mutation [MODULE ...] [--timeout S] [--max-children N] [--work DIR]
+
+MODULE is a path or glob under the repository (``allocsvc/kernels/request_rows.py``,
+``allocsvc/allocation/limits/*``; the ``allocsvc/`` prefix may be left out); without one, every
+module of ``[tool.mutmut] only_mutate`` in pyproject.toml. The run happens in a scratch copy of
+this checkout (``--work``, default ``$TMPDIR/allocsvc-mutation``), never in the checkout itself:
+mutmut writes a ``mutants/`` tree of rewritten sources beside the code it mutates. A later run
+in the same scratch copy re-tests only the functions whose source changed (mutmut keeps each
+verdict with a hash of its function), so running module by module adds up.
+
+The tests are the fast subset (``[tool.mutmut] pytest_add_cli_args_test_selection``, also the
+``fast`` marker of ``tests/conftest.py``), run with ``ALLOCSVC_NO_NUMBA=1``: numba cannot compile
+mutmut's rewritten functions, and the request kernel's interpreted run is the same source.
+
+At the deadline (``--timeout``) the run is stopped; what was checked by then is kept and the
+report says how many mutants were not checked. The report: per module the mutants killed,
+survived, not covered by any test of the subset, timed out and not checked; the score
+killed / (checked − explained equivalents); and every survivor with its diff, marked with the
+reason when `tests.mutation_equivalents` explains it as equivalent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .mutation_equivalents import EQUIVALENT
+
+ROOT = Path(__file__).resolve().parents[1]
+LOG_NAME = "mutmut.log"
+STOP_GRACE_SECONDS = 60.0
+"""After the deadline, how long mutmut may take to stop its workers and save, before SIGKILL."""
+
+KILLED = frozenset({"killed", "timeout", "segfault", "caught by type check"})
+"""Verdicts that mean a test noticed the mutant (a timeout or a crash is noticed too)."""
+NOT_RUN = frozenset({"not checked", "check was interrupted by user", "skipped"})
+
+
+@dataclass
+class ModuleReport:
+    """The verdicts of one mutated module."""
+
+    path: str
+    verdicts: Counter[str] = field(default_factory=Counter)
+    survivors: list[str] = field(default_factory=list)
+
+
+def mutmut_config() -> dict[str, object]:
+    """The ``[tool.mutmut]`` table of this checkout's pyproject.toml."""
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    config: dict[str, object] = data["tool"]["mutmut"]
+    return config
+
+
+def module_patterns(modules: list[str]) -> list[str]:
+    """The only_mutate globs of the requested modules (the ``allocsvc/`` prefix optional)."""
+    if not modules:
+        default = mutmut_config()["only_mutate"]
+        assert isinstance(default, list)
+        return [str(pattern) for pattern in default]
+    return [m if m.startswith("allocsvc/") else f"allocsvc/{m}" for m in modules]
+
+
+def checkout_files() -> list[str]:
+    """The files of this checkout as git sees them: tracked and untracked, not ignored."""
+    listed = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"],
+        cwd=ROOT,
+        capture_output=True,
+        check=True,
+    ).stdout.decode()
+    return [name for name in listed.split("\0") if name and (ROOT / name).is_file()]
+
+
+def sync_scratch_copy(scratch: Path) -> int:
+    """Copy the checkout into `scratch`, only the files that differ (mtimes kept, so mutmut
+    regenerates only changed modules); remove files the checkout no longer has. Returns the
+    number of files copied."""
+    wanted = set(checkout_files())
+    copied = 0
+    for name in sorted(wanted):
+        source, target = ROOT / name, scratch / name
+        if target.is_file() and target.read_bytes() == source.read_bytes():
+            continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(source, target)
+        copied += 1
+    for target in scratch.rglob("*"):
+        relative = target.relative_to(scratch).as_posix()
+        if relative.split("/")[0] in {"mutants", LOG_NAME} or not target.is_file():
+            continue
+        if relative not in wanted and "__pycache__" not in relative:
+            target.unlink()
+    return copied
+
+
+def write_only_mutate(scratch: Path, patterns: list[str]) -> None:
+    """Point the scratch copy's ``[tool.mutmut] only_mutate`` at the requested modules."""
+    pyproject = scratch / "pyproject.toml"
+    text = pyproject.read_text(encoding="utf-8")
+    replaced, count = re.subn(
+        r"^only_mutate = \[[^\]]*\]", f"only_mutate = {json.dumps(patterns)}", text, flags=re.M
+    )
+    assert count == 1, "pyproject.toml: [tool.mutmut] needs exactly one `only_mutate = [...]`"
+    pyproject.write_text(replaced, encoding="utf-8")
+
+
+def run_mutmut(scratch: Path, max_children: int, timeout_s: float, log: Path) -> bool:
+    """``mutmut run`` in `scratch` until done or the deadline; True if it finished."""
+    env = {
+        key: value
+        for key, value in os.environ.items()
+        if key not in {"PYTHONPATH", "MUTANT_UNDER_TEST"}
+    }
+    # mutmut imports from scratch/mutants; the benchmarks and the compliance client from here.
+    env["PYTHONPATH"] = os.pathsep.join(
+        str(scratch / "mutants" / sub) for sub in ("benchmarks", "clients/compliance")
+    )
+    env["ALLOCSVC_NO_NUMBA"] = "1"
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(max_children)]
+    with log.open("w", encoding="utf-8") as out:
+        process = subprocess.Popen(
+            command, cwd=scratch, env=env, stdout=out, stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL, start_new_session=True,
+        )  # fmt: skip
+        try:
+            process.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGINT)  # mutmut stops its workers and saves
+            try:
+                process.wait(STOP_GRACE_SECONDS)
+            except subprocess.TimeoutExpired:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+            return False
+    return process.returncode == 0
+
+
+def collect_reports(scratch: Path, patterns: list[str]) -> list[ModuleReport]:
+    """The verdicts recorded in the ``.meta`` files of the requested modules."""
+    from mutmut.stats import status_by_exit_code
+
+    reports = []
+    for meta in sorted((scratch / "mutants").rglob("*.py.meta")):
+        path = meta.relative_to(scratch / "mutants").as_posix().removesuffix(".meta")
+        if not any(fnmatch.fnmatch(path, pattern) for pattern in patterns):
+            continue
+        data = json.loads(meta.read_text(encoding="utf-8"))
+        report = ModuleReport(path)
+        for name, code in sorted(data["exit_code_by_key"].items()):
+            verdict = status_by_exit_code[code]
+            report.verdicts[verdict] += 1
+            if verdict in {"survived", "no tests", "suspicious"}:
+                report.survivors.append(name)
+        reports.append(report)
+    return reports
+
+
+def survivor_diffs(scratch: Path, names: list[str]) -> dict[str, str]:
+    """`mutmut show`'s diff of each named mutant, in one process."""
+    if not names:
+        return {}
+    script = (
+        "import json, sys\n"
+        "from mutmut.mutation.diff_apply import get_diff_for_mutant\n"
+        "names = json.load(sys.stdin)\n"
+        "print(json.dumps({n: get_diff_for_mutant(n) for n in names}))\n"
+    )
+    shown = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=scratch,
+        input=json.dumps(names),
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    diffs: dict[str, str] = json.loads(shown.stdout)
+    return diffs
+
+
+def mutated_lines(diff: str) -> str:
+    """The ``+`` lines of a diff, stripped and joined: what an explanation is checked against."""
+    lines = diff.splitlines()
+    return " | ".join(
+        line[1:].strip() for line in lines if line.startswith("+") and not line.startswith("+++")
+    )
+
+
+def print_report(reports: list[ModuleReport], diffs: dict[str, str], finished: bool) -> float:
+    """Print the score and the survivors; return the score [%]."""
+    total: Counter[str] = Counter()
+    equivalent = 0
+    unexplained: list[str] = []
+    for report in reports:
+        total.update(report.verdicts)
+        checked = sum(n for verdict, n in report.verdicts.items() if verdict not in NOT_RUN)
+        killed = sum(report.verdicts[v] for v in KILLED)
+        print(
+            f"{report.path}: {checked} checked of {sum(report.verdicts.values())}, "
+            f"{killed} killed, {report.verdicts['survived']} survived, "
+            f"{report.verdicts['no tests']} without a test, "
+            f"{report.verdicts['not checked']} not checked"
+        )
+        for name in report.survivors:
+            plus = mutated_lines(diffs.get(name, ""))
+            explained = EQUIVALENT.get(name)
+            if explained is not None and explained[0] == plus:
+                equivalent += 1
+                print(f"  equivalent {name}: {explained[1]}")
+            else:
+                stale = " (stale explanation)" if explained is not None else ""
+                unexplained.append(name)
+                print(f"  SURVIVED{stale} {name}")
+                for line in diffs.get(name, "").splitlines()[2:]:
+                    print(f"      {line}")
+    checked = sum(n for verdict, n in total.items() if verdict not in NOT_RUN)
+    killed = sum(total[v] for v in KILLED)
+    denominator = checked - equivalent
+    state = "complete" if finished and not total["not checked"] else "PARTIAL"
+    score = 100.0 * killed / denominator if denominator else float("nan")
+    print(
+        f"\n{state}: {checked} mutants checked, {total['not checked']} not checked; "
+        f"{killed} killed, {equivalent} equivalent (explained), {len(unexplained)} unexplained "
+        f"survivors; score {killed}/{denominator} = {score:.1f} % of the non-equivalent mutants"
+    )
+    return score
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python3 -m tests.mutation", description=__doc__)
+    parser.add_argument("modules", nargs="*", help="paths or globs under allocsvc/")
+    parser.add_argument("--timeout", type=float, default=1800.0, help="deadline [s]")
+    parser.add_argument("--max-children", type=int, default=2, help="parallel mutant workers")
+    parser.add_argument(
+        "--work",
+        type=Path,
+        default=Path(tempfile.gettempdir()) / "allocsvc-mutation",
+        help="scratch copy of the checkout (reused: verdicts of unchanged functions are kept)",
+    )
+    parser.add_argument(
+        "--report-only", action="store_true", help="print the last run's verdicts, run nothing"
+    )
+    args = parser.parse_args(argv)
+    patterns = module_patterns(args.modules)
+    scratch = args.work.resolve()
+    assert not scratch.is_relative_to(ROOT), "--work must be outside the checkout"
+    finished = True
+    if not args.report_only:
+        scratch.mkdir(parents=True, exist_ok=True)
+        copied = sync_scratch_copy(scratch)
+        write_only_mutate(scratch, patterns)
+        print(f"mutating {', '.join(patterns)} in {scratch} ({copied} files updated)", flush=True)
+        started = time.monotonic()
+        finished = run_mutmut(scratch, args.max_children, args.timeout, scratch / LOG_NAME)
+        print(f"mutmut ran {time.monotonic() - started:.0f} s; its log: {scratch / LOG_NAME}")
+    reports = collect_reports(scratch, patterns)
+    if not reports:
+        print(f"no mutants recorded for {patterns}: see {scratch / LOG_NAME}")
+        return 1
+    names = [name for report in reports for name in report.survivors]
+    print_report(reports, survivor_diffs(scratch, names), finished)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
