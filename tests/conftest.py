@@ -7,18 +7,24 @@ from it carries the ``fast`` marker, so that ``python3 -m pytest -q -m fast`` ru
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 
 import pytest
-from hypothesis import settings
+from hypothesis import Phase, settings
 
 ROOT = Path(__file__).resolve().parents[1]
 
 # Property tests are seeded: the same examples every run, no example database that a failure
 # (or a mutant under test) would leave behind, and no deadline on a shared 2-core machine.
+# Under mutation testing (`tests.mutation` sets ALLOCSVC_HYPOTHESIS_PROFILE=mutation) a failing
+# example is not shrunk: the verdict is all that is wanted, and shrinking takes minutes.
 settings.register_profile("allocsvc", derandomize=True, database=None, deadline=None)
-settings.load_profile("allocsvc")
+settings.register_profile(
+    "mutation", settings.get_profile("allocsvc"), phases=(Phase.explicit, Phase.generate)
+)
+settings.load_profile(os.environ.get("ALLOCSVC_HYPOTHESIS_PROFILE", "allocsvc"))
 
 
 def fast_subset() -> tuple[Path, ...]:

@@ -132,6 +132,7 @@ def run_mutmut(scratch: Path, max_children: int, timeout_s: float, log: Path) ->
         str(scratch / "mutants" / sub) for sub in ("benchmarks", "clients/compliance")
     )
     env["ALLOCSVC_NO_NUMBA"] = "1"
+    env["ALLOCSVC_HYPOTHESIS_PROFILE"] = "mutation"
     env["PYTHONDONTWRITEBYTECODE"] = "1"
     command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(max_children)]
     with log.open("w", encoding="utf-8") as out:

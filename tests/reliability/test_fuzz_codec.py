@@ -114,12 +114,22 @@ def test_random_bytes_never_crash(operation: str, payload: bytes) -> None:
     check_answer(operation, payload)
 
 
-@pytest.mark.parametrize("depth", [10, 33, 200, 5000, 100_000])
-def test_deep_nesting_is_refused_not_crashed(depth: int) -> None:
+@pytest.mark.parametrize(
+    ("depth", "arrays", "objects"),
+    [
+        (10, "ok", "invalid_request"),  # within the cap of 32 levels: answered (a batch) or refused
+        (32, "ok", "too_large"),  # the object payload has one level more than its depth
+        (33, "too_large", "too_large"),
+        (200, "too_large", "too_large"),
+        (5000, "too_large", "too_large"),  # beyond the parser's own limit (1024): still too_large
+        (100_000, "too_large", "too_large"),
+    ],
+)
+def test_deep_nesting_is_refused_not_crashed(depth: int, arrays: str, objects: str) -> None:
     payload = b"[" * depth + b"]" * depth
-    assert check_answer("solve", payload) in {"ok", "too_large", "invalid_request", "invalid_json"}
+    assert check_answer("solve", payload) == arrays
     nested = b'{"load": ' + b'{"a": ' * depth + b"1" + b"}" * depth + b', "arms": []}'
-    assert check_answer("solve", nested) in {"too_large", "invalid_request", "invalid_json"}
+    assert check_answer("solve", nested) == objects
 
 
 @pytest.mark.parametrize("token", [b"NaN", b"Infinity", b"-Infinity", b"1e999"])
