@@ -7,7 +7,8 @@ kernel receives the ones it needs as an argument (`allocsvc.kernels.requests.PAR
 changed value never leaves stale compiled code behind.
 
 Cross-check tolerances: a cross-check agrees when max|φ_solver − φ_closed_form| ≤ tol ·
-max(1, max|φ_closed_form|): relative for large wrenches, absolute near zero. The figures are
+max|φ_closed_form| (tol alone when φ = 0): relative at every size, with no absolute floor
+(docs/numerics.md; tests/properties/test_tolerances.py checks it at 1e-6 … 1e6). The figures are
 what the solver *meets* with the settings in `SOLVER_SETTINGS`, measured by
 `tests/solvers/test_against_closed_form.py` on seeded random problems with 1–16 arms (all cost
 frames, full and diagonal costs), with margin.
@@ -120,10 +121,11 @@ SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
 
 LIMITS_CROSS_CHECK_TOLERANCE: dict[str, float] = {
     # Problems with limits (allocsvc.allocation.limits): the optimum sits on a face, an edge or a
-    # cone boundary. Same rule: max|φ − φ_check| ≤ tol · max(1, max|φ|), tol the looser of the two
-    # solvers'. Measured by tests/limits/test_limits_solvers.py (48 seeded problems, 12 limit
-    # families, 2–8 arms) against cvxpy at tol 1e-10, whose own error is ≈ 5e-8 on linear
-    # limits and ≈ 1e-6 on cones; figures below are the worst case seen, then the margin.
+    # cone boundary. Same rule, relative to s = max(max|h|, max|φ|): max|φ − φ_check| ≤ tol · s,
+    # tol the looser of the two solvers'. Measured by tests/limits/test_limits_solvers.py (48
+    # seeded problems, 12 limit families, 2–8 arms) against cvxpy at tol 1e-10, whose own error
+    # is ≈ 5e-8 on linear limits and ≈ 1e-6 on cones; figures below are the worst case seen,
+    # then the margin.
     "daqp": 1e-8,  # active set: ≤ 1e-12 against quadprog/proxqp
     "quadprog": 1e-8,  # ditto
     "proxqp": 1e-8,  # eps_abs 1e-10: ≤ 1e-12 against daqp

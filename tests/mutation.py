@@ -109,15 +109,19 @@ def sync_scratch_copy(scratch: Path) -> int:
     return copied
 
 
-def write_only_mutate(scratch: Path, patterns: list[str]) -> None:
-    """Point the scratch copy's ``[tool.mutmut] only_mutate`` at the requested modules."""
+def write_mutmut_config(scratch: Path, patterns: list[str], tests: list[str] | None) -> None:
+    """Point the scratch copy's ``[tool.mutmut]`` at the requested modules (and tests)."""
     pyproject = scratch / "pyproject.toml"
     text = pyproject.read_text(encoding="utf-8")
-    replaced, count = re.subn(
-        r"^only_mutate = \[[^\]]*\]", f"only_mutate = {json.dumps(patterns)}", text, flags=re.M
-    )
-    assert count == 1, "pyproject.toml: [tool.mutmut] needs exactly one `only_mutate = [...]`"
-    pyproject.write_text(replaced, encoding="utf-8")
+    settings = {"only_mutate": patterns}
+    if tests:
+        settings["pytest_add_cli_args_test_selection"] = tests
+    for key, value in settings.items():
+        text, count = re.subn(
+            rf"^{key} = \[[^\]]*\]", f"{key} = {json.dumps(value)}", text, flags=re.M
+        )
+        assert count == 1, f"pyproject.toml: [tool.mutmut] needs exactly one `{key} = [...]`"
+    pyproject.write_text(text, encoding="utf-8")
 
 
 def run_mutmut(scratch: Path, max_children: int, timeout_s: float, log: Path) -> bool:
@@ -135,6 +139,10 @@ def run_mutmut(scratch: Path, max_children: int, timeout_s: float, log: Path) ->
     env["ALLOCSVC_HYPOTHESIS_PROFILE"] = "mutation"
     env["PYTHONDONTWRITEBYTECODE"] = "1"
     command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(max_children)]
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        # A shell starts background jobs with SIGINT ignored, and mutmut would inherit that:
+        # with a handler here, mutmut starts with the default, so the deadline can stop it.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     with log.open("w", encoding="utf-8") as out:
         process = subprocess.Popen(
             command, cwd=scratch, env=env, stdout=out, stderr=subprocess.STDOUT,
@@ -243,6 +251,81 @@ def print_report(reports: list[ModuleReport], diffs: dict[str, str], finished: b
     return score
 
 
+TOLERANCE_PINS = ("tests/properties/test_tolerances.py",)
+"""The tests that pin the tolerances (`--tolerances` runs them with each value moved)."""
+UNPINNED = frozenset({"CLOSED_FORM_SCALE_TOLERANCE", "REFINEMENT_STEPS"})
+"""A bound the tests themselves assert with (a looser one cannot fail a test), and a count."""
+
+
+def tolerance_variants(source: str) -> list[tuple[str, str]]:
+    """(label, changed source) for every tolerance of allocsvc/tolerances.py × 10 and ÷ 10: a
+    scalar alone, a per-solver table all entries at once."""
+    variants = []
+    lines = source.splitlines(keepends=True)
+    table: str | None = None
+    tables: dict[str, list[int]] = {}
+    for index, line in enumerate(lines):
+        scalar = re.match(r"^([A-Z_]+) = ([0-9.e+-]+)\n", line)
+        if scalar and scalar.group(1) not in UNPINNED:
+            for factor in (10.0, 0.1):
+                changed = [*lines]
+                changed[index] = f"{scalar.group(1)} = {float(scalar.group(2)) * factor!r}\n"
+                variants.append((f"{scalar.group(1)} x {factor:g}", "".join(changed)))
+        start = re.match(r"^([A-Z_]+_TOLERANCE): dict\[str, float\] = \{", line)
+        if start:
+            table = start.group(1)
+            tables[table] = []
+        elif table and line.startswith("}"):
+            table = None
+        elif table and re.match(r'^    "\w+": [0-9.e+-]+,', line):
+            tables[table].append(index)
+    for name, rows in tables.items():
+        for factor in (10.0, 0.1):
+            changed = [*lines]
+            for index in rows:
+                key, value = re.match(r'^    ("\w+"): ([0-9.e+-]+),', lines[index]).groups()  # type: ignore[union-attr]
+                changed[index] = (
+                    f"    {key}: {float(value) * factor!r},{lines[index].split(',', 1)[1]}"
+                )
+            variants.append((f"{name} (every entry) x {factor:g}", "".join(changed)))
+    return variants
+
+
+def run_tolerance_pins(scratch: Path) -> int:
+    """Run the pins with each tolerance moved 10× either way; each must fail. Returns how many
+    moved tolerances the pins did not notice."""
+    path = scratch / "allocsvc" / "tolerances.py"
+    original = path.read_text(encoding="utf-8")
+    env = {**os.environ, "PYTHONPATH": str(scratch), "ALLOCSVC_NO_NUMBA": "1"}
+    command = [
+        sys.executable,
+        "-m",
+        "pytest",
+        "-q",
+        "-x",
+        "-p",
+        "no:cacheprovider",
+        *TOLERANCE_PINS,
+    ]
+
+    def pins_pass() -> bool:
+        done = subprocess.run(command, cwd=scratch, env=env, capture_output=True, check=False)
+        return done.returncode == 0
+
+    assert pins_pass(), "the pins must pass at the documented values"
+    missed = 0
+    try:
+        for label, changed in tolerance_variants(original):
+            path.write_text(changed, encoding="utf-8")
+            caught = not pins_pass()
+            missed += not caught
+            print(f"  {'caught' if caught else 'NOT CAUGHT'}: {label}", flush=True)
+    finally:
+        path.write_text(original, encoding="utf-8")
+    print(f"{missed} moved tolerance(s) not caught by {', '.join(TOLERANCE_PINS)}")
+    return missed
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python3 -m tests.mutation", description=__doc__)
     parser.add_argument("modules", nargs="*", help="paths or globs under allocsvc/")
@@ -255,17 +338,32 @@ def main(argv: list[str] | None = None) -> int:
         help="scratch copy of the checkout (reused: verdicts of unchanged functions are kept)",
     )
     parser.add_argument(
+        "--tests",
+        nargs="+",
+        help="a subset of the fast subset to run instead (its score is then a lower bound)",
+    )
+    parser.add_argument(
         "--report-only", action="store_true", help="print the last run's verdicts, run nothing"
+    )
+    parser.add_argument(
+        "--tolerances",
+        action="store_true",
+        help="instead: move each tolerance 10x either way and check that its pin fails",
     )
     args = parser.parse_args(argv)
     patterns = module_patterns(args.modules)
     scratch = args.work.resolve()
     assert not scratch.is_relative_to(ROOT), "--work must be outside the checkout"
+    if args.tolerances:
+        scratch = scratch / "tolerances"
+        scratch.mkdir(parents=True, exist_ok=True)
+        sync_scratch_copy(scratch)
+        return 1 if run_tolerance_pins(scratch) else 0
     finished = True
     if not args.report_only:
         scratch.mkdir(parents=True, exist_ok=True)
         copied = sync_scratch_copy(scratch)
-        write_only_mutate(scratch, patterns)
+        write_mutmut_config(scratch, patterns, args.tests)
         print(f"mutating {', '.join(patterns)} in {scratch} ({copied} files updated)", flush=True)
         started = time.monotonic()
         finished = run_mutmut(scratch, args.max_children, args.timeout, scratch / LOG_NAME)
