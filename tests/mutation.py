@@ -188,8 +188,12 @@ def survivor_diffs(scratch: Path, names: list[str]) -> dict[str, str]:
     script = (
         "import json, sys\n"
         "from mutmut.mutation.diff_apply import get_diff_for_mutant\n"
-        "names = json.load(sys.stdin)\n"
-        "print(json.dumps({n: get_diff_for_mutant(n) for n in names}))\n"
+        "def diff(name):\n"
+        "    try:\n"
+        "        return get_diff_for_mutant(name)\n"
+        "    except Exception as error:  # a meta file mutmut is writing right now\n"
+        "        return f'(no diff: {error!r})'\n"
+        "print(json.dumps({name: diff(name) for name in json.load(sys.stdin)}))\n"
     )
     shown = subprocess.run(
         [sys.executable, "-c", script],

@@ -8,4 +8,29 @@ or whose line changed, is reported as unexplained.
 
 from __future__ import annotations
 
-EQUIVALENT: dict[str, tuple[str, str]] = {}
+_ROWS = "allocsvc.kernels.request_rows."
+_CHOLESKY_ROWS = (
+    "the column loop also visits rows i <= j: it writes the upper triangle, which nothing reads "
+    "(cholesky_solve reads the lower one), and recomputes L[j, j] as pivot / sqrt(pivot), "
+    "sqrt(pivot) to the last bit"
+)
+_SCRATCH = "a 3 x 3 scratch array allocated larger: only its [0:3, 0:3] block is written and read"
+
+EQUIVALENT: dict[str, tuple[str, str]] = {
+    _ROWS + "x_cholesky__mutmut_15": ("for i in range(size):", _CHOLESKY_ROWS),
+    _ROWS + "x_cholesky__mutmut_17": ("for i in range(j - 1, size):", _CHOLESKY_ROWS),
+    _ROWS + "x_required_wrench_of__mutmut_3": ("tmp = np.empty((4, 3))", _SCRATCH),
+    _ROWS + "x_required_wrench_of__mutmut_4": ("tmp = np.empty((3, 4))", _SCRATCH),
+    _ROWS + "x_required_wrench_of__mutmut_7": ("iw = np.empty((4, 3))", _SCRATCH),
+    _ROWS + "x_required_wrench_of__mutmut_8": ("iw = np.empty((3, 4))", _SCRATCH),
+    _ROWS + "x_symmetric_is_spd__mutmut_31": (
+        "for j in range(size):",
+        "the symmetrising loop also visits pairs already made symmetric and the diagonal: "
+        "0.5 (a + a) = a exactly",
+    ),
+    _ROWS + "x_required_wrench_of__mutmut_129": (
+        "for j in range(4):",
+        "the force loop also sets h[3] = m * row[LOAD_ACCELERATION + 3], which the next line "
+        "overwrites with the torque",
+    ),
+}

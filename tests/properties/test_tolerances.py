@@ -129,6 +129,16 @@ def test_symmetry_tolerance_is_1e_9_relative() -> None:
         assert ("status" in body) == accepted, body
 
 
+def test_an_asymmetry_of_exactly_the_tolerance_is_accepted() -> None:
+    """ "Above which a cost matrix is rejected": at |C − Cᵀ| = 1e-9 · max|C| exactly, accepted."""
+    matrix = np.diag([2.0, 2.0, 2.0, 1.0, 1.0, 1.0])
+    matrix[0, 1] = 1e-9 * 2.0  # the kernel's own product: |C01 − C10| == symmetry · max|C|
+    assert _reply(_two_arms(cost={"matrix": matrix.tolist()})).get("status") == "optimal"
+    check_spd(matrix, "cost")
+    matrix[0, 1] = np.nextafter(matrix[0, 1], 1.0)
+    assert _reply(_two_arms(cost={"matrix": matrix.tolist()}))["error"]["code"] == "invalid_request"
+
+
 def _one_arm_with_torque_cost(torque_cost: float) -> dict[str, Any]:
     return {
         "load": {"mass": 2.0, "inertia": np.eye(3).tolist()},
