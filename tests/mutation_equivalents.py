@@ -28,6 +28,20 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         "the symmetrising loop also visits pairs already made symmetric and the diagonal: "
         "0.5 (a + a) = a exactly",
     ),
+    _ROWS + "x_symmetric_is_spd__mutmut_32": (
+        "for j in range(i + 1, ):",
+        "range(i + 1) visits every pair (i, j < i) instead of (i, j > i): the same pairs, each "
+        "once, and the diagonal, where 0.5 (a + a) = a exactly",
+    ),
+    _ROWS + "x_symmetric_is_spd__mutmut_33": (
+        "for j in range(i - 1, size):",
+        "also visits (i, i - 1), already symmetric, and the diagonal: 0.5 (a + a) = a exactly",
+    ),
+    _ROWS + "x_rotation_of_quaternion__mutmut_21": (
+        "if not abs(norm - 1.0) < tolerance:",
+        "<= and < differ only when |norm - 1| equals the tolerance exactly; near 1, |norm - 1| "
+        "is a multiple of 2^-53 and 1e-6 is not, so no quaternion reaches the boundary",
+    ),
     _ROWS + "x_required_wrench_of__mutmut_129": (
         "for j in range(4):",
         "the force loop also sets h[3] = m * row[LOAD_ACCELERATION + 3], which the next line "

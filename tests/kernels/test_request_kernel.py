@@ -114,3 +114,16 @@ def test_refinement_runs_when_the_first_residual_is_large_and_reduces_it() -> No
         request, refinement_steps=2, residual_threshold=first[rows.OUT_RESIDUAL] / scale * 10
     )
     assert unrefined[rows.OUT_RESIDUAL] == first[rows.OUT_RESIDUAL]
+
+
+def test_an_accepted_asymmetric_cost_is_used_symmetrised() -> None:
+    """A cost asymmetric within the tolerance is used as ½(C + Cᵀ), as the oracle uses it:
+    the answers agree to round-off, far below what the asymmetry itself would move φ."""
+    request = request_of_form(11, 2, "matrix", "task", True, False)
+    matrix = np.array(request["arms"][0]["cost"]["matrix"])
+    matrix[1, 0] += 8e-10 * np.abs(matrix).max()  # accepted: below 1e-9 of max|C|
+    matrix[3, 5] -= 8e-10 * np.abs(matrix).max()
+    request["arms"][0]["cost"]["matrix"] = matrix.tolist()
+    phi, _ = run_kernel(request, refinement_steps=0, residual_threshold=np.inf)
+    expected = oracle(request)  # decodes the cost through core.cost: ½(C + Cᵀ)
+    assert np.max(np.abs(phi - expected.closed.wrenches)) <= 1e-13 * expected.scale
