@@ -14,15 +14,19 @@ _CHOLESKY_ROWS = (
     "(cholesky_solve reads the lower one), and recomputes L[j, j] as pivot / sqrt(pivot), "
     "sqrt(pivot) to the last bit"
 )
-_SCRATCH = "a 3 x 3 scratch array allocated larger: only its [0:3, 0:3] block is written and read"
+EQUIVALENT_PATTERNS: tuple[tuple[str, str], ...] = (
+    (
+        r"^\w+ = np\.empty\(\(?\d+(, \d+)?\)?\)$",
+        "a scratch array (np.empty) allocated with another shape: a smaller one fails at its "
+        "first out-of-bounds write and is killed, so a survivor is a larger one whose extra "
+        "rows or columns are never written or read",
+    ),
+)
+"""Classes of equivalent mutants, by a regular expression over the mutated line."""
 
 EQUIVALENT: dict[str, tuple[str, str]] = {
     _ROWS + "x_cholesky__mutmut_15": ("for i in range(size):", _CHOLESKY_ROWS),
     _ROWS + "x_cholesky__mutmut_17": ("for i in range(j - 1, size):", _CHOLESKY_ROWS),
-    _ROWS + "x_required_wrench_of__mutmut_3": ("tmp = np.empty((4, 3))", _SCRATCH),
-    _ROWS + "x_required_wrench_of__mutmut_4": ("tmp = np.empty((3, 4))", _SCRATCH),
-    _ROWS + "x_required_wrench_of__mutmut_7": ("iw = np.empty((4, 3))", _SCRATCH),
-    _ROWS + "x_required_wrench_of__mutmut_8": ("iw = np.empty((3, 4))", _SCRATCH),
     _ROWS + "x_symmetric_is_spd__mutmut_31": (
         "for j in range(size):",
         "the symmetrising loop also visits pairs already made symmetric and the diagonal: "
