@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import AllocError, OutOfRange, TooLarge
-from ..robots.models import MAX_URDF_BYTES, registry_models
+from ..robots.models import MAX_ROBOT_JOINTS, MAX_URDF_BYTES, registry_models
 from ..solvers import available_solvers, default_cross_check_solver
 from ..version import __version__
 from .caps import Caps
@@ -126,6 +126,7 @@ def info_operation(item: Any, context: OperationContext) -> dict[str, Any]:
                 "max_batch": context.caps.max_batch,
                 "max_depth": context.caps.max_depth,
                 "max_urdf_bytes": MAX_URDF_BYTES,
+                "max_robot_joints": MAX_ROBOT_JOINTS,
                 "max_columnar_problems": context.caps.max_columnar_problems,
             },
             "robots": [robot.describe() for robot in registry_models()],

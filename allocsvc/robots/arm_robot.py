@@ -18,13 +18,14 @@ The arm's own weight is in τ₀ through g_base = R_baseᵀ g.
 from __future__ import annotations
 
 import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .models import RobotModel
+from .models import REGISTRY, URDF_CACHE_CAPACITY, RobotModel
 
 Array = NDArray[np.float64]
 
@@ -94,12 +95,17 @@ class TorqueMap:
 
 
 class _Workspace(threading.local):
-    """Per thread, a model copy (its gravity is set per request) and its data."""
+    """Per thread, model copies (their gravity is set per request) and their data, the most
+    recently used `WORKSPACE_CAPACITY` of them: requests may carry ever new URDF texts, and a
+    copy of a model that left the text cache must not stay behind in every thread."""
 
     def __init__(self) -> None:
-        self.by_key: dict[str, tuple[pin.Model, pin.Data]] = {}
+        self.by_key: OrderedDict[str, tuple[pin.Model, pin.Data]] = OrderedDict()
         self.gravity: dict[str, bytes] = {}
 
+
+WORKSPACE_CAPACITY = URDF_CACHE_CAPACITY + len(REGISTRY)
+"""Model copies kept per thread: as many as the parsed models the process keeps."""
 
 _WORKSPACE = _Workspace()
 
@@ -107,11 +113,17 @@ _WORKSPACE = _Workspace()
 def workspace(robot: RobotModel) -> tuple[pin.Model, pin.Data]:
     """This thread's copy of `robot`'s model and a data for it (the shared model stays as
     loaded: Pinocchio reads gravity from the model, and requests differ in gravity)."""
-    entry = _WORKSPACE.by_key.get(robot.key)
+    by_key = _WORKSPACE.by_key
+    entry = by_key.get(robot.key)
     if entry is None:
         model = pin.Model(robot.model)
         entry = (model, model.createData())
-        _WORKSPACE.by_key[robot.key] = entry
+        by_key[robot.key] = entry
+        while len(by_key) > WORKSPACE_CAPACITY:
+            evicted, _ = by_key.popitem(last=False)
+            _WORKSPACE.gravity.pop(evicted, None)  # the next copy starts from the URDF's gravity
+    else:
+        by_key.move_to_end(robot.key)
     return entry
 
 

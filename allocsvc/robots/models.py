@@ -28,6 +28,16 @@ Array = NDArray[np.float64]
 MAX_URDF_BYTES = 1 << 20
 """Largest URDF text a request may carry [bytes] (the registry's largest arm is ≈ 15 kB)."""
 
+MAX_ROBOT_JOINTS = 128
+"""Most velocity coordinates (nv) a request's robot may have. A URDF within `MAX_URDF_BYTES`
+can hold thousands of joints, and Pinocchio's data for a model costs about nv³ to make
+(measured on the 2-core target: 0.09 s at nv = 64, 0.73 s at 128, 2.8 s at 200, memory
+exhausted at 3000); the largest model in example-robot-data (TIAGo dual) has nv = 101."""
+
+MAX_URDF_ELEMENTS = 1024
+"""Most ``<link`` and ``<joint`` tags a URDF text may hold, counted before it is parsed: the
+parse grows faster than linearly with them (7.7 s for 6000 in a 0.9 MiB text)."""
+
 URDF_CACHE_CAPACITY = 32
 """Parsed URDF texts kept (least recently used out first)."""
 
@@ -216,20 +226,33 @@ def urdf_model(text: str) -> RobotModel:
     Raises
     ------
     TooLarge
-        The text exceeds `MAX_URDF_BYTES` (path ``/urdf``).
+        The text exceeds `MAX_URDF_BYTES` or `MAX_URDF_ELEMENTS`, or the model has more than
+        `MAX_ROBOT_JOINTS` velocity coordinates (path ``/urdf``).
     InvalidRequest
         The text does not parse as a URDF (path ``/urdf``).
     """
     data = text.encode("utf-8")
     if len(data) > MAX_URDF_BYTES:
         raise TooLarge(f"urdf of {len(data)} bytes exceeds the cap of {MAX_URDF_BYTES}", "/urdf")
+    elements = text.count("<link") + text.count("<joint")
+    if elements > MAX_URDF_ELEMENTS:
+        raise TooLarge(
+            f"urdf with {elements} link and joint tags exceeds the cap of {MAX_URDF_ELEMENTS}",
+            "/urdf",
+        )
     digest = hashlib.sha256(data).hexdigest()
     with _LOCK:
         cached = _URDF_CACHE.get(digest)
         if cached is not None:
             _URDF_CACHE.move_to_end(digest)
             return cached
-    robot = robot_model(_parse(text, "/urdf"), f"urdf:{digest[:12]}", None, key=digest)
+    model = _parse(text, "/urdf")
+    if model.nv > MAX_ROBOT_JOINTS:
+        raise TooLarge(
+            f"urdf with {model.nv} joint coordinates exceeds the cap of {MAX_ROBOT_JOINTS}",
+            "/urdf",
+        )
+    robot = robot_model(model, f"urdf:{digest[:12]}", None, key=digest)
     with _LOCK:
         _URDF_CACHE[digest] = robot
         while len(_URDF_CACHE) > URDF_CACHE_CAPACITY:

@@ -5,20 +5,25 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+import numpy as np
 import pinocchio as pin
 import pytest
 
 from allocsvc.codec.operations import OperationContext, info_operation, solve_operation
 from allocsvc.errors import AllocError
+from allocsvc.robots import arm_robot
+from allocsvc.robots.arm_robot import WORKSPACE_CAPACITY
 from allocsvc.robots.models import (
+    MAX_ROBOT_JOINTS,
     MAX_URDF_BYTES,
+    MAX_URDF_ELEMENTS,
     REGISTRY,
     named_model,
     robots_directory,
     urdf_model,
 )
 
-from .scenes import oracle_model, two_ur5_box
+from .scenes import arm_pose, grapple_in_task, oracle_model, rnea_with_fext, two_ur5_box
 
 
 def test_info_lists_every_registry_model_with_its_urdf_facts() -> None:
@@ -122,3 +127,76 @@ def test_continuous_joints_take_unit_cos_sin_pairs() -> None:
     request["arms"][0]["robot"]["q"] = bad.tolist()
     error = _error(request)
     assert error.path == "/arms/0/robot/q"
+
+
+def _chain_urdf(joints: int) -> str:
+    """A serial chain of `joints` revolute joints (each link 1 kg), as URDF text."""
+    inertial = (
+        '<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" '
+        'iyz="0"/></inertial>'
+    )
+    links = ['<link name="l0"/>'] + [
+        f'<link name="l{i}">{inertial}</link>' for i in range(1, 1 + joints)
+    ]
+    chain = [
+        f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+        '<origin xyz="0 0 0.01"/><axis xyz="0 0 1"/>'
+        '<limit effort="100" velocity="1" lower="-3" upper="3"/></joint>'
+        for i in range(1, 1 + joints)
+    ]
+    return f'<robot name="chain">{"".join(links)}{"".join(chain)}</robot>'
+
+
+@pytest.mark.parametrize(
+    ("joints", "message"),
+    [(MAX_ROBOT_JOINTS + 1, "joint coordinates"), (MAX_URDF_ELEMENTS // 2 + 1, "tags")],
+)
+def test_urdf_with_too_many_joints_is_too_large_before_its_data_is_made(
+    joints: int, message: str
+) -> None:
+    """A URDF far under the byte cap can still hold thousands of joints; Pinocchio's data for
+    such a model takes seconds to gigabytes to make, so the joint count has caps of its own."""
+    text = _chain_urdf(joints)
+    assert len(text.encode()) < MAX_URDF_BYTES
+    fields = {"model": None, "urdf": text, "frame": f"l{joints}", "q": [0.0] * joints}
+    error = _error(_with_robot(**fields))
+    assert (error.code, error.path) == ("too_large", "/arms/1/robot/urdf")
+    assert message in error.message
+    assert info_operation({}, OperationContext())["limits"]["max_robot_joints"] == MAX_ROBOT_JOINTS
+
+
+def test_a_chain_at_the_joint_cap_is_served() -> None:
+    joints = MAX_ROBOT_JOINTS
+    request = _with_robot(
+        model=None, urdf=_chain_urdf(joints), frame=f"l{joints}", q=[0.0] * joints
+    )
+    request["arms"][1]["robot"]["enforce_effort_limit"] = False
+    reply = solve_operation(request, OperationContext())
+    assert len(reply["arms"][1]["joint_torques"]) == joints
+
+
+def test_each_thread_keeps_a_bounded_number_of_model_copies_with_their_own_gravity() -> None:
+    """Ever new URDF texts (here the UR5's with a comment) must not pile up model copies in a
+    thread; a copy made again after eviction gets the request's gravity, not a stale mark."""
+    gravity = [1.0, -2.0, -9.0]
+    first = _with_robot(model=None, urdf=_ur5_text() + "<!-- 0 -->", frame="tool0")
+    first["gravity"] = gravity
+    before = solve_operation(copy.deepcopy(first), OperationContext())
+    for k in range(1, WORKSPACE_CAPACITY + 2):
+        other = _with_robot(model=None, urdf=_ur5_text() + f"<!-- {k} -->", frame="tool0")
+        solve_operation(other, OperationContext())
+    assert len(arm_robot._WORKSPACE.by_key) <= WORKSPACE_CAPACITY
+    assert set(arm_robot._WORKSPACE.gravity) <= set(arm_robot._WORKSPACE.by_key)
+    after = solve_operation(copy.deepcopy(first), OperationContext())
+    assert after["arms"][1]["joint_torques"] == before["arms"][1]["joint_torques"]
+    expected = rnea_with_fext(
+        "ur5",
+        np.array(first["arms"][1]["robot"]["q"]),
+        np.zeros(6),
+        np.zeros(6),
+        arm_pose(first["arms"][1], "base"),
+        np.array(gravity),
+        grapple_in_task(first, first["arms"][1]).translation,
+        np.array([*after["arms"][1]["force"], *after["arms"][1]["torque"]]),
+    )
+    assert np.allclose(after["arms"][1]["joint_torques"], expected, rtol=0, atol=1e-9)

@@ -14,7 +14,7 @@ import zenoh
 
 from allocsvc.client import Client, ServiceUnavailable
 from allocsvc.errors import Infeasible, InvalidRequest, TooLarge, error_from_wire
-from allocsvc.robots.models import MAX_URDF_BYTES
+from allocsvc.robots.models import MAX_ROBOT_JOINTS, MAX_URDF_BYTES
 
 from ..vector_cases import assert_matches
 from .conftest import REPO, RunningService, free_port, run_cli, subprocess_env
@@ -390,6 +390,7 @@ def test_caps_flags_give_too_large(start_service: Callable[..., RunningService])
             "max_batch": 3,
             "max_depth": 8,
             "max_urdf_bytes": MAX_URDF_BYTES,
+            "max_robot_joints": MAX_ROBOT_JOINTS,
             "max_columnar_problems": 1_000_000,
         }
         padded = solve_request(id="x" * 3000)
