@@ -5,8 +5,9 @@
 #
 #   clients/check.sh [rust|c|go|typescript]...   default: all four
 #
-#   rust        cargo clippy -D warnings (every target of the client, the C ABI, the vector
-#               runner), cargo package of allocsvc-client (no warning allowed)
+#   rust        cargo fmt --check; cargo clippy -D warnings (every target of the client, the C
+#               ABI, the vector runner) and clippy::pedantic on the client's library; cargo
+#               package of allocsvc-client (no warning allowed)
 #   c           every .c with gcc -std=c11 -Wall -Wextra -Wpedantic -Werror and no defines; the
 #               example built through pkg-config against an install (shared and static); the
 #               SONAME; the exported symbols are exactly those of allocsvc.map
@@ -36,9 +37,13 @@ check() {  # NAME COMMAND...: run, print "check: NAME ok|FAILED (N s)", keep the
 
 cargo_ws() { CARGO_TARGET_DIR="$(dirname "$RUST_BIN")" "$HERE/cargo-workspace.sh" "$@"; }
 
+RUST_PACKAGES=(-p allocsvc-client -p allocsvc-conformance -p allocsvc-c)
+
+rust_fmt() { cargo_ws fmt --check "${RUST_PACKAGES[@]}"; }
+
 clippy() {
-  cargo_ws clippy --release --locked --all-targets -p allocsvc-client -p allocsvc-conformance \
-    -p allocsvc-c -- -D warnings
+  cargo_ws clippy --release --locked --all-targets "${RUST_PACKAGES[@]}" -- -D warnings &&
+    cargo_ws clippy --release --locked --lib -p allocsvc-client -- -D warnings -W clippy::pedantic
 }
 
 package() {  # cargo package must not warn (metadata, readme, files)
@@ -122,7 +127,11 @@ steps=("$@")
 total=$SECONDS
 for step in "${steps[@]}"; do
   case "$step" in
-    rust) check "rust clippy -D warnings" clippy; check "rust cargo package" package ;;
+    rust)
+      check "rust cargo fmt --check" rust_fmt
+      check "rust clippy -D warnings (pedantic for the library)" clippy
+      check "rust cargo package" package
+      ;;
     c)
       check "c -std=c11 -Wall -Wextra -Wpedantic" c_strict
       check "c SONAME and symbol list" c_symbols
@@ -135,7 +144,7 @@ for step in "${steps[@]}"; do
       check "go get from a module proxy" go_get
       ;;
     typescript | ts) check "typescript tsc --strict" ts_strict; check "typescript npm pack files" ts_pack ;;
-    *) sed -n '2,16p' "$0" >&2; exit 2 ;;
+    *) sed -n '2,17p' "$0" >&2; exit 2 ;;
   esac
 done
 echo "check: all took $((SECONDS - total)) s"

@@ -8,7 +8,10 @@ fn main() {
     let major = env!("CARGO_PKG_VERSION_MAJOR");
     println!("cargo:rustc-cdylib-link-arg=-Wl,-soname,liballocsvc.so.{major}");
     let map = Path::new(dir).join("allocsvc.map");
-    println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", map.display());
+    println!(
+        "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
+        map.display()
+    );
     println!("cargo:rerun-if-changed=allocsvc.map");
     println!("cargo:rerun-if-changed=include/allocsvc.h");
     let header = std::fs::read_to_string(Path::new(dir).join("include/allocsvc.h"))
@@ -19,8 +22,19 @@ fn main() {
         ("ALLOCSVC_VERSION_PATCH", env!("CARGO_PKG_VERSION_PATCH")),
     ] {
         let line = format!("#define {name} {value}\n");
-        assert!(header.contains(&line), "include/allocsvc.h must say `{}`", line.trim());
+        assert!(
+            header.contains(&line),
+            "include/allocsvc.h must say `{}`",
+            line.trim()
+        );
     }
-    let full = format!("#define ALLOCSVC_VERSION \"{}\"\n", env!("CARGO_PKG_VERSION"));
-    assert!(header.contains(&full), "include/allocsvc.h must say `{}`", full.trim());
+    let full = format!(
+        "#define ALLOCSVC_VERSION \"{}\"\n",
+        env!("CARGO_PKG_VERSION")
+    );
+    assert!(
+        header.contains(&full),
+        "include/allocsvc.h must say `{}`",
+        full.trim()
+    );
 }

@@ -176,7 +176,11 @@ unsafe fn query(
         (*client).client.query_raw(key, payload?).wait()
     }));
     let (status, bytes) = match result {
-        Ok(Ok(Ok(bytes))) => match if whole { Ok(&bytes[..]) } else { without_nul(&bytes) } {
+        Ok(Ok(Ok(bytes))) => match if whole {
+            Ok(&bytes[..])
+        } else {
+            without_nul(&bytes)
+        } {
             Ok(text) => (ALLOCSVC_OK, text.to_vec()),
             Err(e) => (status_of(&e), e.to_json().to_string().into_bytes()),
         },

@@ -70,6 +70,7 @@ impl Default for ClientConfig {
 
 impl ClientConfig {
     /// The defaults, connecting to `endpoint`.
+    #[must_use]
     pub fn new(endpoint: &str) -> Self {
         ClientConfig {
             connect: vec![endpoint.to_owned()],
@@ -136,7 +137,10 @@ pub struct Pending<'a, T> {
 /// What a `Pending` sends.
 enum Job {
     /// A get on `key` with `payload` (or the error that encoding the request gave).
-    Get { key: String, payload: Result<Vec<u8>> },
+    Get {
+        key: String,
+        payload: Result<Vec<u8>>,
+    },
     /// A liveliness get on `<prefix>/alive/*`.
     Alive,
 }
@@ -246,7 +250,9 @@ fn key_expr(key: &str) -> Result<KeyExpr<'_>> {
     KeyExpr::try_from(key).map_err(|e| {
         let text = zenoh_text(e);
         // Zenoh says "Invalid Key Expr `k`: <rule>"; keep the rule, name the key once.
-        let rule = text.split_once("`: ").map_or(text.as_str(), |(_, rule)| rule);
+        let rule = text
+            .split_once("`: ")
+            .map_or(text.as_str(), |(_, rule)| rule);
         Error::InvalidArgument(format!("invalid key expression {key:?}: {rule}"))
     })
 }
@@ -338,11 +344,13 @@ impl Client {
     }
 
     /// The configuration this client was opened with.
+    #[must_use]
     pub fn config(&self) -> &ClientConfig {
         &self.config
     }
 
     /// The full key for `key`: `<prefix>/<key>`, or `key` itself when it holds a `/`.
+    #[must_use]
     pub fn full_key(&self, key: &str) -> String {
         if key.contains('/') {
             key.to_owned()
@@ -421,12 +429,14 @@ impl Client {
                 .map_err(|e| Error::BadReply(format!("{key}: {e}")))?;
             items
                 .into_iter()
-                .map(|item| match serde_json::from_value::<ErrorReply>(item.clone()) {
-                    Ok(ErrorReply { error }) => Ok(Err(error)),
-                    Err(_) => serde_json::from_value::<SolveReply>(item)
-                        .map(Ok)
-                        .map_err(|e| Error::BadReply(format!("{key}: batch item: {e}"))),
-                })
+                .map(
+                    |item| match serde_json::from_value::<ErrorReply>(item.clone()) {
+                        Ok(ErrorReply { error }) => Ok(Err(error)),
+                        Err(_) => serde_json::from_value::<SolveReply>(item)
+                            .map(Ok)
+                            .map_err(|e| Error::BadReply(format!("{key}: batch item: {e}"))),
+                    },
+                )
                 .collect()
         })
     }
@@ -455,6 +465,10 @@ impl Client {
     }
 
     /// Close the session (also done on drop).
+    ///
+    /// # Errors
+    ///
+    /// `Error::Transport` if Zenoh fails to close the session.
     pub fn close(self) -> Result<()> {
         self.session
             .close()
@@ -504,7 +518,12 @@ impl Client {
         }
     }
 
-    fn attempt_blocking(&self, key: &str, key_expr: &KeyExpr<'_>, payload: &[u8]) -> Result<Answer> {
+    fn attempt_blocking(
+        &self,
+        key: &str,
+        key_expr: &KeyExpr<'_>,
+        payload: &[u8],
+    ) -> Result<Answer> {
         let mut attempt = Attempt::new(key);
         let replies: FifoChannelHandler<Reply> = self
             .get_request(key_expr, payload)
@@ -578,7 +597,12 @@ impl Client {
 /// The instance id of a liveliness reply (the last chunk of its key).
 fn instance_id(reply: &Reply) -> Option<String> {
     let sample = reply.result().ok()?;
-    sample.key_expr().as_str().rsplit('/').next().map(str::to_owned)
+    sample
+        .key_expr()
+        .as_str()
+        .rsplit('/')
+        .next()
+        .map(str::to_owned)
 }
 
 fn sorted(mut ids: Vec<String>) -> Vec<String> {

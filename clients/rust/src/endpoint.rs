@@ -8,7 +8,11 @@ const PROTOCOLS: &[&str] = &["tcp"];
 /// `Ok(())` if `endpoint` is `<protocol>/<host>:<port>[?<metadata>][#<config>]` with a protocol
 /// this client speaks; otherwise `InvalidArgument` saying what is wrong, in words.
 pub(crate) fn check_endpoint(endpoint: &str) -> Result<()> {
-    let invalid = |why: String| Err(Error::InvalidArgument(format!("endpoint {endpoint:?}: {why}")));
+    let invalid = |why: String| {
+        Err(Error::InvalidArgument(format!(
+            "endpoint {endpoint:?}: {why}"
+        )))
+    };
     let Some((protocol, rest)) = endpoint.split_once('/') else {
         return invalid("expected <protocol>/<address>, e.g. tcp/127.0.0.1:7447".into());
     };
@@ -63,13 +67,19 @@ mod tests {
         assert!(check_endpoint("tcp/localhost:0").is_ok());
         for (endpoint, says) in [
             ("foo", "expected <protocol>/<address>"),
-            ("udp/1.2.3.4:5", "protocol \"udp\" is not built into this client"),
+            (
+                "udp/1.2.3.4:5",
+                "protocol \"udp\" is not built into this client",
+            ),
             ("tcp/127.0.0.1", "expected <host>:<port>"),
             ("tcp/:7447", "the host is empty"),
             ("tcp/h:99999", "port \"99999\""),
         ] {
             let message = check_endpoint(endpoint).unwrap_err().to_string();
-            assert!(message.starts_with("invalid argument: endpoint"), "{message}");
+            assert!(
+                message.starts_with("invalid argument: endpoint"),
+                "{message}"
+            );
             assert!(message.contains(says), "{endpoint}: {message}");
         }
     }

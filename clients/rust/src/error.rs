@@ -31,6 +31,7 @@ impl Error {
     /// The code of the error JSON: the service's own code for `Service`, otherwise a client-side
     /// code (`timeout`, `no_service`, `transport`, `bad_reply`, `invalid_argument`) that the
     /// service never sends.
+    #[must_use]
     pub fn code(&self) -> &'static str {
         match self {
             Error::Service(body) => body.code.as_str(),
@@ -43,6 +44,7 @@ impl Error {
     }
 
     /// The human-readable part.
+    #[must_use]
     pub fn message(&self) -> &str {
         match self {
             Error::Service(body) => &body.message,
@@ -55,6 +57,7 @@ impl Error {
     }
 
     /// `{"error": {"code", "message", ...}}`: the service's error JSON, or one in the same shape.
+    #[must_use]
     pub fn to_json(&self) -> serde_json::Value {
         match self {
             Error::Service(body) => serde_json::json!({ "error": body }),

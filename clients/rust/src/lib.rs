@@ -37,7 +37,9 @@ mod error;
 mod sleep;
 mod types;
 
-pub use client::{Answer, Client, ClientConfig, Opening, Pending, DEFAULT_ENDPOINT, DEFAULT_PREFIX};
+pub use client::{
+    Answer, Client, ClientConfig, Opening, Pending, DEFAULT_ENDPOINT, DEFAULT_PREFIX,
+};
 pub use error::{Error, Result};
 pub use types::*;
 /// Resolves a [`Pending`] or an [`Opening`] on the calling thread (Zenoh's trait).

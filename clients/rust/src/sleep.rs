@@ -25,7 +25,9 @@ pub(crate) fn sleep(duration: Duration) -> Sleep {
     let shared = Arc::clone(&state);
     std::thread::spawn(move || {
         std::thread::sleep(duration);
-        let mut state = shared.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let mut state = shared
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         state.done = true;
         if let Some(waker) = state.waker.take() {
             waker.wake();
@@ -38,7 +40,10 @@ impl Future for Sleep {
     type Output = ();
 
     fn poll(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<()> {
-        let mut state = self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let mut state = self
+            .state
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         if state.done {
             Poll::Ready(())
         } else {

@@ -65,6 +65,7 @@ pub struct Pose {
 
 impl Pose {
     /// A pose at `position` [m] with the identity orientation.
+    #[must_use]
     pub fn at(position: Vec3) -> Self {
         Pose {
             position: Some(position),
@@ -73,6 +74,7 @@ impl Pose {
     }
 
     /// A pose at `position` [m] with `orientation` `[x, y, z, w]`.
+    #[must_use]
     pub fn new(position: Vec3, orientation: Quaternion) -> Self {
         Pose {
             position: Some(position),
@@ -95,6 +97,7 @@ pub struct Motion {
 
 impl Motion {
     /// Both parts given.
+    #[must_use]
     pub fn new(linear: Vec3, angular: Vec3) -> Self {
         Motion {
             linear: Some(linear),
@@ -115,6 +118,7 @@ pub struct Wrench {
 
 impl Wrench {
     /// A wrench of `force` [N] and `torque` [N m].
+    #[must_use]
     pub fn new(force: Vec3, torque: Vec3) -> Self {
         Wrench { force, torque }
     }
@@ -128,25 +132,26 @@ pub struct Load {
     /// Mass [kg], > 0.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub mass: Option<f64>,
-    /// Inertia about the CoM, load-frame axes [kg m²], symmetric positive definite.
+    /// Inertia about the `CoM`, load-frame axes [kg m²], symmetric positive definite.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub inertia: Option<Matrix3>,
-    /// CoM in the load frame [m]; default the load frame's origin.
+    /// `CoM` in the load frame [m]; default the load frame's origin.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub com: Option<Vec3>,
     /// Load frame in the task frame; default the identity.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub pose: Option<Pose>,
-    /// Twist of the CoM, task axes; default zero.
+    /// Twist of the `CoM`, task axes; default zero.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub twist: Option<Motion>,
-    /// Desired acceleration of the CoM, task axes; default zero.
+    /// Desired acceleration of the `CoM`, task axes; default zero.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub acceleration: Option<Motion>,
 }
 
 impl Load {
-    /// A load of `mass` [kg] and `inertia` about its CoM [kg m²], at rest at the origin.
+    /// A load of `mass` [kg] and `inertia` about its `CoM` [kg m²], at rest at the origin.
+    #[must_use]
     pub fn new(mass: f64, inertia: Matrix3) -> Self {
         Load {
             mass: Some(mass),
@@ -156,7 +161,7 @@ impl Load {
     }
 }
 
-/// An arm's cost C_i: exactly one of the three forms, [force; torque] order.
+/// An arm's cost `C_i`: exactly one of the three forms, [force; torque] order.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
@@ -203,7 +208,7 @@ wire_enum! {
         Task => "task",
         /// The load frame L.
         Load => "load",
-        /// The arm's grapple frame G_i.
+        /// The arm's grapple frame `G_i`.
         Grapple => "grapple",
     }
 }
@@ -298,6 +303,7 @@ pub enum SolvedBy {
 
 impl SolvedBy {
     /// The value as the wire spells it.
+    #[must_use]
     pub fn as_str(&self) -> &str {
         match self {
             SolvedBy::ClosedForm => "closed_form",
@@ -334,7 +340,7 @@ impl<'de> Deserialize<'de> for SolvedBy {
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
 pub struct Friction {
-    /// Coulomb coefficient μ: |f_t| ≤ μ·f_n [-], ≥ 0.
+    /// Coulomb coefficient μ: |`f_t`| ≤ `μ·f_n` [-], ≥ 0.
     pub mu: f64,
     /// Lower bound on the normal force [N]; default 0 (the arm may not pull).
     #[serde(skip_serializing_if = "Option::is_none", default)]
@@ -351,7 +357,7 @@ pub struct Friction {
     /// The rectangle of a `surface` contact (required there, ignored otherwise).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub patch: Option<Patch>,
-    /// Torsional friction γ: |τ_n| ≤ γ·f_n [m]; default none.
+    /// Torsional friction γ: |`τ_n`| ≤ `γ·f_n` [m]; default none.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub torsion_mu: Option<f64>,
 }
@@ -361,14 +367,15 @@ pub struct Friction {
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
 pub struct Patch {
-    /// Half extent along x_G [m], ≥ 0.
+    /// Half extent along `x_G` [m], ≥ 0.
     pub half_length: f64,
-    /// Half extent along y_G [m], ≥ 0.
+    /// Half extent along `y_G` [m], ≥ 0.
     pub half_width: f64,
 }
 
 impl Patch {
     /// A patch of `2 half_length` × `2 half_width` [m].
+    #[must_use]
     pub fn new(half_length: f64, half_width: f64) -> Self {
         Patch {
             half_length,
@@ -416,6 +423,7 @@ pub struct Robot {
 
 impl Robot {
     /// The registry model `model` at joint configuration `q`.
+    #[must_use]
     pub fn named(model: &str, q: Vec<f64>) -> Self {
         Robot {
             model: Some(model.to_owned()),
@@ -427,6 +435,7 @@ impl Robot {
 
 impl Friction {
     /// A contact with coefficient `mu`, the other members at their defaults.
+    #[must_use]
     pub fn new(mu: f64) -> Self {
         Friction {
             mu,
@@ -474,7 +483,7 @@ pub struct Arm {
     pub name: String,
     /// Grapple frame in the load frame.
     pub grapple: Pose,
-    /// C_i; default the identity.
+    /// `C_i`; default the identity.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub cost: Option<Cost>,
     /// The frame the cost is stated in; default the task frame.
@@ -490,6 +499,7 @@ pub struct Arm {
 
 impl Arm {
     /// An arm named `name` grasping at `position` in the load frame [m], identity cost.
+    #[must_use]
     pub fn at(name: &str, position: Vec3) -> Self {
         Arm {
             name: name.to_owned(),
@@ -544,7 +554,7 @@ pub struct SolveRequest {
     /// Gravity, task axes [m/s²]; default [0, 0, -9.81].
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub gravity: Option<Vec3>,
-    /// What the load exerts ON the environment, at the CoM, task axes; default zero.
+    /// What the load exerts ON the environment, at the `CoM`, task axes; default zero.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub task_wrench: Option<Wrench>,
     /// h itself (then the dynamics are not evaluated).
@@ -552,7 +562,7 @@ pub struct SolveRequest {
     pub required_wrench: Option<Wrench>,
     /// The arms holding the load.
     pub arms: Vec<Arm>,
-    /// A commanded squeeze φ_int, 6n numbers stacked like φ, projected onto null B.
+    /// A commanded squeeze `φ_int`, 6n numbers stacked like φ, projected onto null B.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub internal_wrench: Option<Vec<f64>>,
     /// Method, solver, cross-check and strictness.
@@ -562,6 +572,7 @@ pub struct SolveRequest {
 
 impl SolveRequest {
     /// A request for `load` held by `arms`, everything else at its default.
+    #[must_use]
     pub fn new(load: Load, arms: Vec<Arm>) -> Self {
         SolveRequest {
             load,
@@ -584,7 +595,7 @@ pub struct ArmWrench {
     /// In a reply, for an arm with a robot: its joint torques, model order [N m or N].
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub joint_torques: Option<Vec<f64>>,
-    /// In a reply, for an arm with a robot: max |τ_j| / limit_j (> 1: beyond a limit); `None`
+    /// In a reply, for an arm with a robot: max |`τ_j`| / `limit_j` (> 1: beyond a limit); `None`
     /// when no joint has a limit.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub effort_ratio: Option<f64>,
@@ -592,6 +603,7 @@ pub struct ArmWrench {
 
 impl ArmWrench {
     /// The wrench of arm `name`.
+    #[must_use]
     pub fn new(name: &str, force: Vec3, torque: Vec3) -> Self {
         ArmWrench {
             name: name.to_owned(),
@@ -630,7 +642,7 @@ pub struct ActiveLimits {
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct Warning {
-    /// Machine-readable, snake_case.
+    /// Machine-readable, `snake_case`.
     pub code: String,
     /// Human-readable.
     pub message: String,
@@ -654,7 +666,7 @@ pub struct SolveReply {
     pub method: SolvedBy,
     /// Per arm (request order), the wrench it applies to the load.
     pub arms: Vec<ArmWrench>,
-    /// h: the net wrench the arms must apply, at the CoM, task axes.
+    /// h: the net wrench the arms must apply, at the `CoM`, task axes.
     pub required_wrench: Wrench,
     /// φᵀCφ; `None` only when arms is empty.
     pub cost: Option<f64>,
@@ -687,7 +699,7 @@ pub struct DecomposeRequest {
     /// The contract version the request is written for.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub schema_version: Option<u32>,
-    /// The payload (pose and CoM matter).
+    /// The payload (pose and `CoM` matter).
     pub load: Load,
     /// The arms, with grapples and costs.
     pub arms: Vec<Arm>,
@@ -703,6 +715,7 @@ pub struct DecomposeRequest {
 
 impl DecomposeRequest {
     /// A request to split `measured` for `load` held by `arms`.
+    #[must_use]
     pub fn new(load: Load, arms: Vec<Arm>, measured: Vec<ArmWrench>) -> Self {
         DecomposeRequest {
             load,
@@ -738,7 +751,7 @@ pub struct DecomposeReply {
     pub split: Split,
     /// Per arm (request order).
     pub arms: Vec<ArmSplit>,
-    /// B·φ, at the CoM, task axes.
+    /// B·φ, at the `CoM`, task axes.
     pub net_wrench: Wrench,
     /// Norm of the stacked counter-active wrenches.
     pub counteractive_norm: f64,

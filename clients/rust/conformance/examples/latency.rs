@@ -28,7 +28,7 @@ fn main() {
             let t = Instant::now();
             client
                 .query_raw(&key, payload.as_bytes())
-            .wait()
+                .wait()
                 .expect("query")
                 .expect("reply");
             t.elapsed().as_secs_f64() * 1e3
