@@ -78,28 +78,26 @@ def _wrench(wrench: Message) -> dict[str, list[float]]:
     return {"force": _vector3(wrench.force), "torque": _vector3(wrench.torque)}
 
 
-def _check_no_nan(values: Sequence[float], path: str) -> None:
-    for index, value in enumerate(values):
-        if math.isnan(value):
-            raise InvalidRequest("NaN is not a number the contract accepts", f"{path}/{index}")
+def _floats(values: Any, path: str) -> list[float]:
+    """A float array (numpy, as rosbags decodes it) as JSON numbers; NaN refused. An infinity
+    becomes JSON's null (orjson): "unbounded" where the contract allows null, refused by the
+    schema elsewhere."""
+    listed: list[float] = values.tolist() if isinstance(values, np.ndarray) else list(values)
+    if listed and math.isnan(sum(listed)):  # one C call; inf - inf also lands here: look
+        for index, value in enumerate(listed):
+            if math.isnan(value):
+                raise InvalidRequest("NaN is not a number the contract accepts", f"{path}/{index}")
+    return listed
 
 
-def _floats(values: Sequence[float], path: str) -> list[float]:
-    """A float array as JSON numbers; NaN refused. An infinity becomes JSON's null (orjson):
-    "unbounded" where the contract allows null, refused by the schema elsewhere."""
-    _check_no_nan(values, path)
-    return [float(v) for v in values]
-
-
-def _optional(values: Sequence[float], path: str) -> float:
+def _optional(values: Any, path: str) -> float:
     """The one number of a ``float64[<=1]`` that is not empty."""
-    _check_no_nan(values, path)
-    return float(values[0])
+    return _floats(values, path)[0]
 
 
-def _bound3(values: Sequence[float], path: str) -> list[float | None]:
+def _bound3(values: Any, path: str) -> list[float | None]:
     """Component bounds: an infinite entry is unbounded (JSON null)."""
-    return [None if math.isinf(v) else v for v in _floats(values, path)]
+    return [None if v in (math.inf, -math.inf) else v for v in _floats(values, path)]
 
 
 def _load(load: Message, dynamics: bool) -> dict[str, Any]:
@@ -123,7 +121,7 @@ def _load(load: Message, dynamics: bool) -> dict[str, Any]:
     return out
 
 
-def _cost(values: Sequence[float], path: str) -> dict[str, Any] | None:
+def _cost(values: Any, path: str) -> dict[str, Any] | None:
     count = len(values)
     if count == 0:
         return None
@@ -294,6 +292,11 @@ def decompose_request(message: Message) -> dict[str, Any]:
     return request
 
 
+NO_NUMBERS = np.zeros(0, dtype=np.float64)
+NO_NUMBERS.setflags(write=False)
+"""The empty float array of every reply field without numbers (one object, never written)."""
+
+
 class ReplyBuilder:
     """Builds response messages from JSON replies with the classes of one type store.
 
@@ -323,7 +326,7 @@ class ReplyBuilder:
                 name=arm["name"],
                 wrench=self.wrench(arm),
                 active_limits=list(active.get(arm["name"], ())),
-                joint_torques=np.array(arm.get("joint_torques") or (), dtype=np.float64),
+                joint_torques=_array(arm.get("joint_torques")),
                 effort_ratio=_number(arm.get("effort_ratio")),
             )
             for arm in reply["arms"]
@@ -357,7 +360,9 @@ class ReplyBuilder:
                 )
             ],
             "unallocated_wrench": [] if unallocated is None else [self.wrench(unallocated)],
-            "distribution": np.array(distribution or (), dtype=np.float64).reshape(-1),
+            "distribution": _array(
+                None if distribution is None else [x for row in distribution for x in row]
+            ),
         }
 
     def empty_solve_fields(self, error: dict[str, Any]) -> dict[str, Any]:
@@ -380,7 +385,7 @@ class ReplyBuilder:
         return {
             "cross_check": [],
             "unallocated_wrench": [],
-            "distribution": np.zeros(0, dtype=np.float64),
+            "distribution": NO_NUMBERS,
         }
 
     def decompose_fields(
@@ -412,6 +417,10 @@ class ReplyBuilder:
             "error_code": "",
             "error_message": "",
         }
+
+
+def _array(values: list[float] | None) -> Any:
+    return NO_NUMBERS if not values else np.array(values, dtype=np.float64)
 
 
 def _number(value: float | None) -> float:

@@ -1,7 +1,7 @@
 """The whole run: every row module in its order, the machine it ran on, ``--json`` output.
 
-The row modules (`core_rows`, `io_rows`, `robot_rows`, `service_rows`) build `table.Row`
-objects and know nothing of this module; `format_table` (from `table`) prints them.
+The row modules (`core_rows`, `io_rows`, `robot_rows`, `service_rows`, `ros_rows`) build
+`table.Row` objects and know nothing of this module; `format_table` (from `table`) prints them.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from typing import Any
 
-from . import core_rows, io_rows, robot_rows, service_rows
+from . import core_rows, io_rows, robot_rows, ros_rows, service_rows
 from .table import Row, format_table
 
 __all__ = ["Row", "format_table", "machine", "run_all", "write_json"]
@@ -60,6 +60,7 @@ def run_all(
         rows.extend(section(quick, say))
     if service:
         rows.extend(service_rows.rows(quick, say))
+        rows.extend(ros_rows.rows(quick, say))
     return rows
 
 

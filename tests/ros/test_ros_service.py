@@ -16,18 +16,12 @@ import zenoh
 
 from allocsvc.client import Client
 from allocsvc.ros.interfaces import load_interfaces
+from allocsvc.ros.messages import message_from
 
 from ..robots.scenes import two_ur5_box
 from ..service.conftest import RunningService
 from .conftest import RosRouter
-from .ros_messages import (
-    Messages,
-    default_message,
-    expected_answer,
-    set_fields,
-    solve_answer,
-    wrench_of,
-)
+from .ros_messages import Messages, expected_answer, solve_answer, wrench_of
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 ROS_DOC = Path(__file__).resolve().parents[2] / "docs" / "ros.md"
@@ -184,9 +178,7 @@ def test_the_documented_ros2_service_call_answers_like_box_json(
     _, _, _, service, service_type, request_yaml = shlex.split(line)
     assert (service, service_type) == ("/allocsvc/solve", "allocsvc_interfaces/srv/Solve")
     store = solve_client.session_mgr.store
-    request = set_fields(
-        store, default_message(store, solve_client.request_store_type), yaml.safe_load(request_yaml)
-    )
+    request = message_from(store, solve_client.request_store_type, yaml.safe_load(request_yaml))
     fields = {name: getattr(request, name) for name in request.__dataclass_fields__}
     response = _call(solve_client, **fields)
     expected = json_client.solve(_example("box.json"))

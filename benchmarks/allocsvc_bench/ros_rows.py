@@ -1,0 +1,277 @@
+"""ROS 2 rows: ``serve --ros``'s service round trip against the JSON service's, and the topic
+pair at 1 kHz.
+
+One service process (``allocsvc serve --ros --ros-router none``) answers both faces; one client
+Zenoh session connected to it sends both: a query with the JSON payload on ``allocsvc/solve``
+and one with the CDR payload and an rmw_zenoh attachment on the ROS key, the same 2-arm problem,
+payloads encoded once beforehand and replies taken as bytes — the same client machinery, so
+the ratio is what the ROS face costs the service (CDR in and out, the translation) on top of
+the JSON path it goes through. Blocks of 50 alternate, and the ratio is the median of the
+blocks' p50 ratios. The topic pair: ``LoadTask`` messages put at 1 kHz (each with its index in
+the header stamp), every ``WrenchCommands`` answer timed from its put to its arrival in the
+same process.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import threading
+import time
+from collections.abc import Callable
+from contextlib import ExitStack
+from typing import Any
+
+import orjson
+
+from . import problems
+from .service_rows import MS, _latencies, _paired, _rotated, free_port, spawned
+from .table import Row
+from .timing import percentile
+
+ROS_ARGS = ("--ros", "--ros-router", "none")
+"""The client connects to the service directly, as rmw_zenoh's peers do once the router has
+introduced them."""
+RATE_HZ = 1000.0
+TICK_TARGET_MS = 2.0
+
+
+def _ros_values(request: dict[str, Any]) -> dict[str, Any]:
+    """The ``Solve`` fields of a `problems.solve_request` (pose, dynamics, diagonal costs)."""
+
+    def xyz(values: list[float]) -> dict[str, float]:
+        return dict(zip("xyz", map(float, values), strict=True))
+
+    def pose(value: dict[str, Any]) -> dict[str, Any]:
+        orientation = value.get("orientation", [0.0, 0.0, 0.0, 1.0])
+        return {
+            "position": xyz(value["position"]),
+            "orientation": dict(zip("xyzw", map(float, orientation), strict=True)),
+        }
+
+    load = request["load"]
+    inertia = load["inertia"]
+    values: dict[str, Any] = {
+        "id": str(request.get("id", "")),
+        "load": {
+            "inertia": {
+                "m": float(load["mass"]),
+                "com": xyz(load["com"]),
+                **{f"i{a}{b}": float(inertia[i][j]) for i, j, a, b in _UPPER},
+            },
+            "pose": pose(load["pose"]),
+            "twist": {k: xyz(v) for k, v in load.get("twist", {}).items()},
+            "acceleration": {k: xyz(v) for k, v in load.get("acceleration", {}).items()},
+        },
+        "gravity": xyz(request.get("gravity", [0.0, 0.0, -9.81])),
+        "arms": [
+            {"name": a["name"], "grapple": pose(a["grapple"]), "cost": a["cost"]["diagonal"]}
+            for a in request["arms"]
+        ],
+    }
+    cross_check = request.get("options", {}).get("cross_check")
+    if cross_check is not None:
+        values["options"] = {"cross_check": 1 if cross_check else 2}
+    return values
+
+
+_UPPER = tuple((i, j, "xyz"[i], "xyz"[j]) for i in range(3) for j in range(i, 3))
+"""The upper triangle of the inertia: row, column and the axes of its ``i<a><b>`` field."""
+
+
+def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
+    """The ROS service's round trip vs the JSON service's, and the topic pair at 1 kHz."""
+    try:
+        import zenoh
+
+        from allocsvc.ros.graph import attachment, data_key
+        from allocsvc.ros.interfaces import Interfaces, load_interfaces
+        from allocsvc.ros.messages import message_from
+    except ImportError as exc:
+        return [Row("ROS rows", 0.0, "—", note=f"skipped: {exc}")]
+    interfaces = load_interfaces()
+    request_type = Interfaces.store_name("Solve", "Request")
+    response_type = Interfaces.store_name("Solve", "Response")
+    solve = interfaces.services["Solve"]
+    solve_key = data_key(0, "/allocsvc/solve", solve.dds_name, solve.type_hash)
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    count = 300 if quick else 3_000
+    ticks = 1_000 if quick else 5_000
+    out: list[Row] = []
+    say("ros: starting")
+    with ExitStack() as stack:
+        stack.enter_context(
+            spawned(
+                [sys.executable, "-m", "allocsvc.cli", "serve", "--listen", endpoint, *ROS_ARGS],
+                "serving",
+            )
+        )
+        config = zenoh.Config()
+        config.insert_json5("mode", '"peer"')
+        config.insert_json5("connect/endpoints", orjson.dumps([endpoint]).decode())
+        config.insert_json5("scouting/multicast/enabled", "false")
+        session = stack.enter_context(zenoh.open(config))
+        gid = bytes(range(16))
+        series: list[tuple[str, Callable[[], Any]]] = []
+        for checked in (None, False):
+            request = problems.solve_request(2, seed=7, cross_check=checked)
+            json_payload = orjson.dumps(request)
+            ros_message = message_from(interfaces.store, request_type, _ros_values(request))
+            ros_payload = interfaces.encode(ros_message, request_type)
+            json_reply = orjson.loads(_get(session, "allocsvc/solve", json_payload, None))
+            ros_reply = interfaces.decode(
+                _get(session, solve_key, ros_payload, attachment(1, gid)), response_type
+            )
+            same = [[a.wrench.force.x, a.wrench.torque.z] for a in ros_reply.arms] == [
+                [a["force"][0], a["torque"][2]] for a in json_reply["arms"]
+            ]
+            if not same or ros_reply.error_code:
+                raise RuntimeError(f"ROS and JSON answers differ: {ros_reply} vs {json_reply}")
+            tag = "ON" if checked is None else "OFF"
+            series.append((f"json {tag}", _sender(session, "allocsvc/solve", json_payload, None)))
+            series.append((f"ros {tag}", _sender(session, solve_key, ros_payload, gid)))
+        for _, send in series:  # warm every path
+            for _ in range(100):
+                send()
+        say("ros: service round trips")
+        block = 50
+        lat: dict[str, list[float]] = {name: [] for name, _ in series}
+        block_p50: dict[str, list[float]] = {name: [] for name, _ in series}
+        for turn in range(count // block):
+            for name, send in _rotated(series, turn):
+                times = _latencies(send, block)
+                lat[name] += times
+                block_p50[name].append(statistics.median(times))
+        for tag, label in (("ON", "cross-check ON (default)"), ("OFF", "cross-check OFF")):
+            ros, json_ = f"ros {tag}", f"json {tag}"
+            ratio = _paired(block_p50[ros], block_p50[json_])
+            out.append(
+                Row(
+                    f"ROS 2 service /allocsvc/solve round trip p50, 2 arms, {label}",
+                    statistics.median(lat[ros]) * MS,
+                    "ms",
+                    "JSON allocsvc/solve p50, same client session",
+                    statistics.median(lat[json_]) * MS,
+                    ratio,
+                    "≤ 1.3× the JSON service's",
+                    ratio <= 1.3,
+                    f"p99 {percentile(lat[ros], 99) * MS:.3f} ms vs JSON p99 "
+                    f"{percentile(lat[json_], 99) * MS:.3f} ms; {count} queries each, "
+                    "interleaved blocks of 50 (ratio: median of the blocks' p50 ratios)",
+                )
+            )
+        for checked in (None, False):
+            say(f"ros: topic pair at 1 kHz, cross-check {'ON' if checked is None else 'OFF'}")
+            out.append(_topic_row(session, interfaces, message_from, checked, ticks))
+    return out
+
+
+def _get(session: Any, key: str, payload: bytes, attached: bytes | None) -> bytes:
+    import zenoh
+
+    for reply in session.get(
+        key,
+        payload=payload,
+        attachment=attached,
+        target=zenoh.QueryTarget.ALL_COMPLETE,
+        timeout=60.0,
+    ):
+        if reply.ok is not None:
+            return bytes(reply.ok.payload.to_bytes())
+        raise RuntimeError(f"error reply on {key}: {reply.err.payload.to_bytes()[:300]!r}")
+    raise RuntimeError(f"no reply on {key}")
+
+
+def _sender(session: Any, key: str, payload: bytes, gid: bytes | None) -> Callable[[], bytes]:
+    """One round trip per call; a ROS request carries a fresh rmw_zenoh attachment."""
+    from allocsvc.ros.graph import attachment
+
+    sequence = iter(range(1, 1 << 62))
+    if gid is None:
+        return lambda: _get(session, key, payload, None)
+    return lambda: _get(session, key, payload, attachment(next(sequence), gid))
+
+
+def _topic_row(
+    session: Any, interfaces: Any, message_from: Any, checked: bool | None, ticks: int
+) -> Row:
+    """`ticks` LoadTask messages at `RATE_HZ`; latency from each put to its answer's arrival."""
+    from allocsvc.ros.graph import attachment, data_key
+
+    task, commands = interfaces.messages["LoadTask"], interfaces.messages["WrenchCommands"]
+    task_key = data_key(0, "/allocsvc/load_task", task.dds_name, task.type_hash)
+    commands_key = data_key(0, "/allocsvc/wrench_commands", commands.dds_name, commands.type_hash)
+    values = _ros_values(problems.solve_request(2, seed=7, cross_check=checked))
+    values.pop("id")
+    payloads = []
+    for index in range(ticks + 200):  # 200 warm-up ticks first
+        values["header"] = {"stamp": {"sec": index}, "frame_id": "task"}
+        message = message_from(interfaces.store, task.name, values)
+        payloads.append(interfaces.encode(message, task.name))
+    sent = [0.0] * len(payloads)
+    arrived = [0.0] * len(payloads)
+    failed = []
+    done = threading.Event()
+    stamp_offset = 4 + 0  # CDR header, then the header's stamp.sec (int32)
+
+    def on_answer(sample: Any) -> None:
+        data = sample.payload.to_bytes()
+        index = int.from_bytes(data[stamp_offset : stamp_offset + 4], "little")
+        arrived[index] = time.perf_counter()
+        if b"invalid_request" in data or b"internal" in data:
+            failed.append(index)
+        if index == len(payloads) - 1:
+            done.set()
+
+    subscriber = session.declare_subscriber(commands_key, on_answer)
+    publisher = session.declare_publisher(task_key)
+    gid = bytes(range(16, 32))
+    try:
+        time.sleep(0.5)  # the subscription reaches the service
+        period = 1.0 / RATE_HZ
+        start = time.perf_counter()
+        for index, payload in enumerate(payloads):
+            due = start + index * period
+            while time.perf_counter() < due:
+                pass
+            sent[index] = time.perf_counter()
+            publisher.put(payload, attachment=attachment(index + 1, gid))
+        done.wait(30.0)
+    finally:
+        publisher.undeclare()
+        subscriber.undeclare()
+    measured = range(200, len(payloads))
+    latencies = [arrived[i] - sent[i] for i in measured if arrived[i]]
+    lost = sum(1 for i in measured if not arrived[i])
+    if not latencies:
+        return Row("ROS 2 topic pair at 1 kHz", 0.0, "—", note="no answers arrived")
+    first = min(arrived[i] for i in measured if arrived[i])
+    last = max(arrived[i] for i in measured if arrived[i])
+    rate = (len(latencies) - 1) / (last - first) if last > first else 0.0
+    p99 = percentile(latencies, 99) * MS
+    label = "cross-check ON (default)" if checked is None else "cross-check OFF"
+    return Row(
+        f"ROS 2 topic pair LoadTask -> WrenchCommands at 1 kHz, p99 latency, 2 arms, {label}",
+        p99,
+        "ms",
+        "target",
+        TICK_TARGET_MS,
+        p99 / TICK_TARGET_MS,
+        f"p99 ≤ {TICK_TARGET_MS:g} ms, every message answered at 1 kHz",
+        p99 <= TICK_TARGET_MS and lost == 0 and not failed and rate >= 0.99 * RATE_HZ,
+        f"p50 {statistics.median(latencies) * MS:.3f} ms, max {max(latencies) * MS:.3f} ms; "
+        f"{len(latencies)} of {len(measured)} answered ({lost} lost, {len(failed)} errors), "
+        f"answers at {rate:.0f} Hz; put to arrival in one client session",
+    )
+
+
+def main() -> None:
+    """``python -m allocsvc_bench.ros_rows [--quick]``: print the ROS rows."""
+    from .table import format_table
+
+    quick = "--quick" in sys.argv[1:]
+    print(format_table(rows(quick, lambda message: print(message, file=sys.stderr))))
+
+
+if __name__ == "__main__":
+    main()
