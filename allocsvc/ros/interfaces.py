@@ -15,6 +15,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from .cdr import ENCAPSULATION_LE, compile_codec
 from .type_hash import FieldTable, message_hash, service_hash
 
 PACKAGE = "allocsvc_interfaces"
@@ -87,6 +88,11 @@ class Interfaces:
             for path in sorted((directory / "msg").glob("*.msg"))
         }
         self.services = {name: self._service(f"{PACKAGE}/srv/{name}") for name in SERVICES}
+        own = [t.name for t in self.messages.values()]
+        own += [
+            self.store_name(name, part) for name in SERVICES for part in ("Request", "Response")
+        ]
+        self._codecs = compile_codec(self.store, own)
 
     @staticmethod
     def store_name(service: str, part: str) -> str:
@@ -104,11 +110,18 @@ class Interfaces:
         return self.store.types[name]
 
     def decode(self, payload: bytes, name: str) -> Any:
-        """A CDR payload (with its 4-byte encapsulation header) as a message of type `name`."""
+        """A CDR payload (with its 4-byte encapsulation header) as a message of type `name`:
+        the package's types little endian by the compiled codec, the rest by rosbags."""
+        codec = self._codecs.get(name)
+        if codec is not None and payload[:2] == ENCAPSULATION_LE[:2]:
+            return codec[0](payload)
         return self.store.deserialize_cdr(payload, name)
 
     def encode(self, message: Any, name: str) -> bytes:
         """`message` as CDR, little endian, with its encapsulation header (``00 01 00 00``)."""
+        codec = self._codecs.get(name)
+        if codec is not None:
+            return codec[1](message)
         return bytes(self.store.serialize_cdr(message, name))
 
     def hash_of(self, name: str) -> str:
