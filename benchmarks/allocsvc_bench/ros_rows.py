@@ -7,9 +7,9 @@ and one with the CDR payload and an rmw_zenoh attachment on the ROS key, the sam
 payloads encoded once beforehand and replies taken as bytes — the same client machinery, so
 the ratio is what the ROS face costs the service (CDR in and out, the translation) on top of
 the JSON path it goes through. Blocks of 50 alternate, and the ratio is the median of the
-blocks' p50 ratios. The topic pair: ``LoadTask`` messages put at 1 kHz (each with its index in
-the header stamp), every ``WrenchCommands`` answer timed from its put to its arrival in the
-same process.
+blocks' p50 ratios. The topic pair: ``LoadTask`` messages put at 1 kHz on an absolute
+schedule (sleeping between puts; each with its index in the header stamp), every
+``WrenchCommands`` answer timed from its put to its arrival in the same process.
 """
 
 from __future__ import annotations
@@ -231,9 +231,9 @@ def _topic_row(
         period = 1.0 / RATE_HZ
         start = time.perf_counter()
         for index, payload in enumerate(payloads):
-            due = start + index * period
-            while time.perf_counter() < due:
-                pass
+            delay = start + index * period - time.perf_counter()
+            if delay > 0:  # sleep, not spin: the service shares the machine's cores
+                time.sleep(delay)
             sent[index] = time.perf_counter()
             publisher.put(payload, attachment=attachment(index + 1, gid))
         done.wait(30.0)
