@@ -11,7 +11,9 @@ payload that is not CDR of the type, a request the contract refuses, a failed so
 Queries and samples are served on the callback thread zenoh-python gives each queryable and
 subscriber: a lone request is short, and an answer per state message keeps the order of a
 control loop. The stream's geometry cache is the solve path's own (the same geometry, costs
-and limits tick after tick hit it).
+and limits tick after tick hit it). A state message is not cross-checked unless it asks
+(a 1 kHz loop has no time for a second solver per tick; every answer carries its residual), a
+service request is, as a lone JSON request is.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import zenoh
@@ -81,6 +84,9 @@ class RosNode:
             raise InvalidRequest(f"invalid ROS node name {node_name!r}")
         self.session = session
         self.context = context
+        self.stream_context = replace(context, cross_check_single=False)
+        """The stream's: no cross-check unless a message asks (``CROSS_CHECK_ON``), as for
+        batches; every answer still carries its residual."""
         self.interfaces = interfaces or load_interfaces()
         self.identity = graph.NodeIdentity(
             domain, str(session.zid()), 0, graph.check_namespace(namespace), node_name
@@ -174,7 +180,12 @@ class RosNode:
         )
 
     def _answer(
-        self, operation: str, payload: bytes, store_name: str, build: Callable[..., Any]
+        self,
+        operation: str,
+        payload: bytes,
+        store_name: str,
+        build: Callable[..., Any],
+        context: OperationContext | None = None,
     ) -> tuple[Any, dict[str, Any] | None, dict[str, Any] | None]:
         """Decode, translate and answer one request: (message, JSON reply, wire error)."""
         try:
@@ -186,7 +197,7 @@ class RosNode:
             request = build(message)
         except AllocError as exc:
             return message, None, exc.to_wire()["error"]
-        outcome = handle_payload(operation, dump_json(request), self.context)
+        outcome = handle_payload(operation, dump_json(request), context or self.context)
         body = parse_json(outcome.body)
         return (message, body, None) if outcome.ok else (message, None, body["error"])
 
@@ -253,7 +264,7 @@ class RosNode:
         task_type = "allocsvc_interfaces/msg/LoadTask"
         commands_type = "allocsvc_interfaces/msg/WrenchCommands"
         message, reply, error = self._answer(
-            "solve", payload, task_type, lambda m: solve_request(m, None)
+            "solve", payload, task_type, lambda m: solve_request(m, None), self.stream_context
         )
         header = message.header if message is not None else self._empty_header()
         try:

@@ -160,8 +160,8 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                     "interleaved blocks of 50 (ratio: median of the blocks' p50 ratios)",
                 )
             )
-        for checked in (None, False):
-            say(f"ros: topic pair at 1 kHz, cross-check {'ON' if checked is None else 'OFF'}")
+        for checked in (None, True):
+            say(f"ros: topic pair at 1 kHz, cross-check {'ON' if checked else 'default (off)'}")
             out.append(_topic_row(session, interfaces, message_from, checked, ticks))
     return out
 
@@ -249,7 +249,9 @@ def _topic_row(
     last = max(arrived[i] for i in measured if arrived[i])
     rate = (len(latencies) - 1) / (last - first) if last > first else 0.0
     p99 = percentile(latencies, 99) * MS
-    label = "cross-check ON (default)" if checked is None else "cross-check OFF"
+    label = (
+        "cross-check ON (asked per message)" if checked else "the stream's default, no cross-check"
+    )
     return Row(
         f"ROS 2 topic pair LoadTask -> WrenchCommands at 1 kHz, p99 latency, 2 arms, {label}",
         p99,
