@@ -29,7 +29,7 @@ import zenoh
 from ..codec.dispatch import handle_payload
 from ..codec.json_io import dump_json, parse_json
 from ..codec.operations import OperationContext
-from ..errors import AllocError, InternalError, InvalidRequest
+from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
 from . import graph
 from .interfaces import Interfaces, load_interfaces
 from .translate import ReplyBuilder, decompose_request, solve_request
@@ -187,7 +187,14 @@ class RosNode:
         build: Callable[..., Any],
         context: OperationContext | None = None,
     ) -> tuple[Any, dict[str, Any] | None, dict[str, Any] | None]:
-        """Decode, translate and answer one request: (message, JSON reply, wire error)."""
+        """Decode, translate and answer one request: (message, JSON reply, wire error).
+
+        The JSON payload's byte cap holds for the CDR payload too, before it is decoded.
+        """
+        cap = self.context.caps.max_payload_bytes
+        if len(payload) > cap:
+            error = TooLarge(f"payload of {len(payload)} bytes exceeds the cap of {cap}")
+            return None, None, error.to_wire()["error"]
         try:
             message = self.interfaces.decode(payload, store_name)
         except Exception as exc:  # noqa: BLE001 - rosbags raises several kinds on a foreign payload
