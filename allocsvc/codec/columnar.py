@@ -16,10 +16,13 @@ columnar entry point imports this module.
 
 from __future__ import annotations
 
+import io
 import logging
+import zipfile
 from typing import NamedTuple
 
 import numpy as np
+from numpy.lib import format as npy_format
 
 from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
 from ..tolerances import RELATIVE_RESIDUAL_THRESHOLD
@@ -42,6 +45,12 @@ JSON reply to the same problem would carry an ``ill_conditioned`` warning. The w
 the closed form's answer; the residual says how far it is off."""
 
 STATUS_DTYPE = np.int8
+
+MAX_ITEM_BYTES = 16
+"""Largest size of one entry of a real dtype (``longdouble``) [bytes]."""
+
+MEMBER_OVERHEAD_BYTES = 1 << 16
+"""What a member may hold beside its entries (the ``.npy`` header) [bytes]."""
 
 
 def checked_arrays(
@@ -145,6 +154,60 @@ def solve_columnar(
     return {"wrenches": wrenches, "residual": residual, "status": problem_status(h, residual)}
 
 
+def check_expansion(payload: bytes, max_problems: int, max_arms: int) -> None:
+    """Refuse a compressed archive that would inflate beyond what its problems need, before
+    `numpy.load` inflates it.
+
+    Stored members are views of the payload (nothing grows), but a compressed one is inflated
+    whole: a few megabytes of deflated zeros become gigabytes. K and n come from the header of
+    ``grapple_positions`` alone (the problem and arm caps apply there first); the members'
+    sizes in the zip directory, which bound what zipfile inflates, may then total no more than
+    K problems of n arms in the widest real dtype, (9n + 9) · K entries of `MAX_ITEM_BYTES`.
+
+    Raises
+    ------
+    ColumnarError
+        An unknown or missing member (as `check_names` says).
+    TooLarge
+        Over the problem or arm cap (``/grapple_positions``), or members that inflate beyond
+        that bound.
+    """
+    try:
+        archive = zipfile.ZipFile(io.BytesIO(payload))
+        members = archive.infolist()
+    except (zipfile.BadZipFile, OSError, ValueError):
+        return  # not a zip: read_npz says so
+    if all(info.compress_type == zipfile.ZIP_STORED for info in members):
+        return
+    by_name = {info.filename.removesuffix(".npy"): info for info in members}
+    check_names(by_name)
+    try:
+        with archive.open(by_name["grapple_positions"]) as member:
+            version = npy_format.read_magic(member)
+            read_header = (
+                npy_format.read_array_header_1_0
+                if version == (1, 0)
+                else npy_format.read_array_header_2_0
+            )
+            shape = tuple(read_header(member)[0])
+    except (zipfile.BadZipFile, OSError, ValueError, RuntimeError, EOFError):
+        shape = ()  # numpy.load reports the member; the bound below still holds
+    problems, arms = (int(shape[0]), int(shape[1])) if len(shape) == 3 else (0, 0)
+    if problems > max_problems:
+        raise TooLarge(
+            f"{problems} problems exceed the cap of {max_problems}", "/grapple_positions"
+        )
+    if arms > max_arms:
+        raise TooLarge(f"{arms} arms exceed the cap of {max_arms}", "/grapple_positions")
+    inflated = sum(info.file_size for info in members)
+    bound = len(members) * MEMBER_OVERHEAD_BYTES + (9 * arms + 9) * problems * MAX_ITEM_BYTES
+    if inflated > bound:
+        raise TooLarge(
+            f"the archive's members inflate to {inflated} bytes, more than {problems} problems "
+            f"of {arms} arms need ({bound})"
+        )
+
+
 def encode_arrays(arrays: dict[str, np.ndarray]) -> bytearray:
     """`arrays` as the bytes of one ``.npz`` (`allocsvc.codec.npz.npz_bytes`)."""
     return npz_bytes(arrays)
@@ -173,6 +236,7 @@ def handle_columnar(
             raise InvalidRequest(
                 f"{NPZ_ENCODING} payloads are served on solve only, not on {operation}"
             )
+        check_expansion(payload, max_problems, max_arms)
         answer = solve_columnar(read_npz(payload), max_problems, max_arms)
         return ColumnarOutcome(True, encode_arrays(answer))
     except (ColumnarError, AllocError) as error:

@@ -193,8 +193,8 @@ class RosNode:
         """
         cap = self.context.caps.max_payload_bytes
         if len(payload) > cap:
-            error = TooLarge(f"payload of {len(payload)} bytes exceeds the cap of {cap}")
-            return None, None, error.to_wire()["error"]
+            too_large = TooLarge(f"payload of {len(payload)} bytes exceeds the cap of {cap}")
+            return None, None, too_large.to_wire()["error"]
         try:
             message = self.interfaces.decode(payload, store_name)
         except Exception as exc:  # noqa: BLE001 - rosbags raises several kinds on a foreign payload
