@@ -197,3 +197,30 @@ def test_surface_allocation_equals_a_corner_force_model(seed: int) -> None:
     assert np.abs(ours - np.asarray(phi.value)).max() <= 1e-6 * scale
     names = {name for active in reply["active_limits"] for name in active["limits"]}
     assert names & {"surface_friction", "surface_cop", "surface_yaw", "normal_min"}
+
+
+@pytest.mark.parametrize(
+    ("friction", "path"),
+    [
+        ({"mu": 0.5, "model": "surface"}, "/arms/0/limits/friction/patch"),
+        (
+            {"mu": 0.5, "model": "surface", "patch": {"half_length": 0.1}},
+            "/arms/0/limits/friction/patch",
+        ),
+        (
+            {"mu": 0.5, "model": "surface", "patch": {"half_length": -0.1, "half_width": 0.1}},
+            "/arms/0/limits/friction/patch/half_length",
+        ),
+    ],
+)
+def test_a_surface_without_a_valid_patch_is_refused(friction: dict[str, Any], path: str) -> None:
+    from allocsvc.errors import InvalidRequest
+
+    request = {
+        "required_wrench": {"force": [0, 0, 10]},
+        "load": {},
+        "arms": [{"name": "pad", "grapple": {}, "limits": {"friction": friction}}],
+    }
+    with pytest.raises(InvalidRequest) as caught:
+        solve_operation(request, OperationContext())
+    assert caught.value.path is not None and caught.value.path.startswith(path)
