@@ -177,6 +177,10 @@ class Coordinator:
         self.counteractive_local = np.zeros((n, 6))
         self._seq = 0
         self._sample_cache: dict[tuple[float, float], LoadSample] = {}
+        self.arm_robots: list[dict[str, Any]] | None = None
+        """Wire ``robot`` objects of the arms (set by a world with robot models before each
+        query tick): the nominal solve then returns joint torques within the effort limits."""
+        self.planned_effort_ratio: list[float] = [0.0] * n
 
     # -- the plan, shifted by external compliance ----------------------------------------------
 
@@ -231,7 +235,9 @@ class Coordinator:
         self, tick: int, knot_times: list[float], pose_time_s: float
     ) -> list[Any]:
         requests: list[Any] = [
-            solve_request(self.scenario, self.commanded_sample(t), f"nominal-{tick}-{j}")
+            solve_request(
+                self.scenario, self.commanded_sample(t), f"nominal-{tick}-{j}", self.arm_robots
+            )
             for j, t in enumerate(knot_times)
         ]
         requests.append(
@@ -244,6 +250,11 @@ class Coordinator:
     def _absorb_nominal(self, knot_times: list[float], replies: list[Any]) -> None:
         for t, reply in zip(knot_times, replies[:-1], strict=True):
             self.knots.append((t, arm_wrenches(reply, self.scenario.arm_names)))
+            for arm in reply["arms"]:
+                ratio = arm.get("effort_ratio")
+                if ratio is not None:
+                    i = self.scenario.arm_names.index(arm["name"])
+                    self.planned_effort_ratio[i] = max(self.planned_effort_ratio[i], float(ratio))
         del self.knots[:-3]
         self.projector = counteractive_projector(
             distribution(replies[-1], self.scenario.arm_count), self.cost_matrix

@@ -30,12 +30,12 @@ from .controller import ControlOptions, Coordinator
 from .effector import EffectorCommand
 from .mujoco_scenarios import HAND_DAMPING, HAND_STIFFNESS, MujocoScenario, gravity_in_model_base
 from .mujoco_scene import build_model
-from .robot_models import ArmModel
+from .robot_models import ArmModel, prepared_urdf
 from .service_client import ServiceClient
 from .simulation import RunLog
 from .spatial import FloatArray, Pose, cross_rows, rotation_angle_rad
 from .torque_arm import TorqueArm
-from .wire import decompose_request
+from .wire import decompose_request, robot_object
 
 SLIP_THRESHOLD_M = 1e-3
 """A hand whose contact point moved more than this along the box face has slipped [m]."""
@@ -96,6 +96,9 @@ class MujocoLog:
         Median |f| / |violation| of the weld rows (the stiffness the soft weld realised).
     effort_series
         On every query tick, per arm, max_j |τ_j| / limit_j of that tick's demand [-].
+    planned_effort_ratio
+        Per arm, the peak effort ratio of the service's nominal solves (its RNEA at the measured
+        joint state with the nominal wrench), beside the simulated demand's.
     cpu_s
         Processor time of the loop in this process [s] (the service's is not included): on a
         shared machine the wall time also counts the waits for a core.
@@ -111,6 +114,7 @@ class MujocoLog:
     grasp_stiffness_n_per_m: float | None = None
     stiffness_samples: list[float] = field(default_factory=list)
     cpu_s: float = 0.0
+    planned_effort_ratio: list[float] = field(default_factory=list)
     effort_series: list[list[float]] = field(default_factory=list)
 
 
@@ -354,6 +358,23 @@ def simulate_mujoco(
         )
     ]
     coordinator = Coordinator(scenario, client, options)
+    urdfs = [prepared_urdf(r) for r in world_spec.scene.robots]
+
+    def arm_robots() -> list[dict[str, Any]]:
+        """Each arm's model, frame, modelled base and current joint state, for solve."""
+        d = world.data
+        return [
+            robot_object(urdf, model.spec.tool_frame, base, d.qpos[qs], d.qvel[vs])
+            for urdf, model, base, qs, vs in zip(
+                urdfs,
+                world.arm_models,
+                scenario.bases_model_in_task,
+                world.qpos_slices,
+                world.qvel_slices,
+                strict=True,
+            )
+        ]
+
     log = RunLog()
     extra = MujocoLog(
         effort_ratio_max=[0.0] * len(arms),
@@ -369,6 +390,7 @@ def simulate_mujoco(
     wait_before = client.total_wait_s()
     started = time.perf_counter()
     cpu_started = time.process_time()
+    coordinator.arm_robots = arm_robots()
     commands = coordinator.initial_commands()
     for arm, command in zip(arms, commands, strict=True):
         arm.apply(command)
@@ -387,6 +409,7 @@ def simulate_mujoco(
         if query_tick or scenario.wall is not None:
             wrenches, wall_n = world.true_wrenches()
         if query_tick:
+            coordinator.arm_robots = arm_robots()
             truth = truth_item(world, wrenches, coordinator.nominal(tick * dt)[0], tick)
             if (
                 world.geom_owner and tick > 0
@@ -443,6 +466,7 @@ def simulate_mujoco(
     extra.cpu_s = time.process_time() - cpu_started
     log.query_wall_s = client.total_wait_s() - wait_before
     extra.friction_usage_max = usage if world.geom_owner else None
+    extra.planned_effort_ratio = list(coordinator.planned_effort_ratio)
     if extra.stiffness_samples:
         extra.grasp_stiffness_n_per_m = float(np.median(extra.stiffness_samples))
     return coordinator, log, extra
@@ -464,6 +488,7 @@ def mujoco_report_fields(
             "peak_ratio": dict(zip(names, extra.effort_ratio_max, strict=True)),
             "peak_joint": dict(zip(names, extra.effort_ratio_joint, strict=True)),
             "saturated_ticks": dict(zip(names, extra.saturated_ticks, strict=True)),
+            "service_peak_ratio": dict(zip(names, extra.planned_effort_ratio, strict=True)),
             "limits": "URDF effort limits; the ratio is the demand's, before the drives limit it",
         },
         "real_time_factor": duration_s / wall_s if wall_s > 0 else 0.0,

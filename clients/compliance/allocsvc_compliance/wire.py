@@ -19,13 +19,17 @@ def _vec(values: FloatArray) -> list[float]:
     return [float(v) for v in values]
 
 
-def _arms(scenario: Scenario, with_limits: bool) -> list[dict[str, Any]]:
+def _arms(
+    scenario: Scenario, with_limits: bool, robots: list[dict[str, Any]] | None = None
+) -> list[dict[str, Any]]:
     arms = []
-    for name, grapple, cost in zip(
-        scenario.arm_names,
-        scenario.grapples_model_in_load,
-        np.broadcast_to(scenario.cost_diagonal, (scenario.arm_count, 6)),
-        strict=True,
+    for i, (name, grapple, cost) in enumerate(
+        zip(
+            scenario.arm_names,
+            scenario.grapples_model_in_load,
+            np.broadcast_to(scenario.cost_diagonal, (scenario.arm_count, 6)),
+            strict=True,
+        )
     ):
         arm: dict[str, Any] = {
             "name": name,
@@ -35,6 +39,8 @@ def _arms(scenario: Scenario, with_limits: bool) -> list[dict[str, Any]]:
         }
         if with_limits and scenario.limits is not None:
             arm["limits"] = scenario.limits
+        if robots is not None:
+            arm["robot"] = robots[i]
         arms.append(arm)
     return arms
 
@@ -49,11 +55,17 @@ def task_wrench(scenario: Scenario, load_in_task: Pose) -> dict[str, list[float]
     return {"force": _vec(force), "torque": _vec(cross3(lever, force))}
 
 
-def solve_request(scenario: Scenario, sample: LoadSample, request_id: str) -> dict[str, Any]:
+def solve_request(
+    scenario: Scenario,
+    sample: LoadSample,
+    request_id: str,
+    robots: list[dict[str, Any]] | None = None,
+) -> dict[str, Any]:
     """The nominal force distribution for a planned load state (limits included).
 
     The load's twist and acceleration are its CoM's (docs/design.md §3), transferred from the
-    load-frame origin of `sample`.
+    load-frame origin of `sample`. With `robots` (one wire ``robot`` object per arm) the service
+    also returns each arm's joint torques and holds them within the effort limits.
     """
     com_velocity, com_acceleration = sample.com_motion(scenario.load_assumed.com_in_load)
     load = {
@@ -70,7 +82,7 @@ def solve_request(scenario: Scenario, sample: LoadSample, request_id: str) -> di
         "load": load,
         "gravity": _vec(GRAVITY_IN_TASK),
         "task_wrench": task_wrench(scenario, sample.load_in_task),
-        "arms": _arms(scenario, with_limits=True),
+        "arms": _arms(scenario, with_limits=True, robots=robots),
     }
 
 
@@ -84,6 +96,20 @@ def distribution_request(scenario: Scenario, load_in_task: Pose, request_id: str
         "load": {**scenario.load_assumed.to_wire(), "pose": load_in_task.to_wire()},
         "arms": _arms(scenario, with_limits=False),
         "options": {"method": "closed_form", "return_distribution": True},
+    }
+
+
+def robot_object(
+    urdf: str, frame: str, base_in_task: Pose, q: FloatArray, dq: FloatArray
+) -> dict[str, Any]:
+    """A wire ``robot`` object: URDF text, the frame held at the grapple, base, joint state."""
+    return {
+        "urdf": urdf,
+        "frame": frame,
+        "base": base_in_task.to_wire(),
+        "q": _vec(q),
+        "dq": _vec(dq),
+        "enforce_effort_limit": True,
     }
 
 
