@@ -73,6 +73,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="mujoco: command path delay in 1 ms ticks (default 2)",
     )
     parser.add_argument(
+        "--sweep",
+        choices=("delay", "monte-carlo"),
+        help="mujoco: the delay margin (internal compliance at growing command delays) or the "
+        "Monte-Carlo spread (seeds x error sizes, with and without internal compliance)",
+    )
+    parser.add_argument(
+        "--seeds", type=int, default=5, metavar="N", help="--sweep monte-carlo: seeds 1..N"
+    )
+    parser.add_argument(
         "--error-scale",
         type=float,
         default=1.0,
@@ -131,14 +140,12 @@ def _remote_robots(specs: list[str], names: tuple[str, ...]) -> dict[str, Virtua
     return robots
 
 
-def _mujoco_runs(args: argparse.Namespace, variants: list[bool]) -> list[dict[str, Any]]:
-    """The MuJoCo world's runs of `variants` (internal compliance on/off)."""
+def _mujoco_errors(args: argparse.Namespace) -> Any:
+    """The stated `WorldErrors` with the seed, scale and delay of `args`."""
     from dataclasses import replace
 
-    from .mujoco_scenarios import WorldErrors, make_mujoco_scenario
-    from .mujoco_world import mujoco_control_options, mujoco_report_fields, simulate_mujoco
+    from .mujoco_scenarios import WorldErrors
 
-    robots = tuple(r.strip() for r in args.robots.split(",") if r.strip())
     errors = WorldErrors()
     errors = replace(errors, kinematic=replace(errors.kinematic, seed=args.seed))
     errors = errors.scaled(args.error_scale)
@@ -146,22 +153,57 @@ def _mujoco_runs(args: argparse.Namespace, variants: list[bool]) -> list[dict[st
         if args.command_delay < 0:
             raise ValueError("--command-delay must be >= 0")
         errors = replace(errors, command_delay_ticks=args.command_delay)
+    return errors
+
+
+def _mujoco_run(args: argparse.Namespace, errors: Any, internal: bool) -> dict[str, Any]:
+    """One MuJoCo run with `errors`, internal compliance on or off; its report."""
+    from .mujoco_scenarios import make_mujoco_scenario
+    from .mujoco_world import mujoco_control_options, mujoco_report_fields, simulate_mujoco
+
+    robots = tuple(r.strip() for r in args.robots.split(",") if r.strip())
     world = make_mujoco_scenario(args.scenario, robots, errors)
     _check_duration(args, world.scenario.settle_time_s)
-    reports = []
     dt = ControlOptions().dt_s
     query_every = max(1, round(1.0 / (args.query_rate * dt)))
-    for internal in variants:
-        options = mujoco_control_options(internal, args.law, query_every)
-        with ServiceClient(args.connect, args.prefix, args.timeout) as client:
-            info = client.info()
-            coordinator, log, extra = simulate_mujoco(world, client, options, args.duration)
-            report = build_report(
-                world.scenario, options, coordinator, log, client, args.duration, info, []
-            )
-        report.update(mujoco_report_fields(world, extra, log, args.duration))
-        reports.append(report)
-    return reports
+    options = mujoco_control_options(internal, args.law, query_every)
+    with ServiceClient(args.connect, args.prefix, args.timeout) as client:
+        info = client.info()
+        coordinator, log, extra = simulate_mujoco(world, client, options, args.duration)
+        report = build_report(
+            world.scenario, options, coordinator, log, client, args.duration, info, []
+        )
+    report.update(mujoco_report_fields(world, extra, log, args.duration))
+    return report
+
+
+def _mujoco_runs(args: argparse.Namespace, variants: list[bool]) -> list[dict[str, Any]]:
+    """The MuJoCo world's runs of `variants` (internal compliance on/off)."""
+    errors = _mujoco_errors(args)
+    return [_mujoco_run(args, errors, internal) for internal in variants]
+
+
+def _sweep(args: argparse.Namespace) -> dict[str, Any]:
+    """``--sweep``: the delay margin or the Monte-Carlo spread (module `sweeps`)."""
+    from .sweeps import delay_sweep, monte_carlo_sweep, sweep_lines
+
+    if args.engine != "mujoco":
+        raise ValueError("--sweep needs --engine mujoco")
+    if args.seeds < 1:
+        raise ValueError("--seeds must be >= 1")
+
+    def run_one(errors: Any, internal: bool) -> dict[str, Any]:
+        return _mujoco_run(args, errors, internal)
+
+    errors = _mujoco_errors(args)
+    if args.sweep == "delay":
+        result = delay_sweep(run_one, errors)
+    else:
+        result = monte_carlo_sweep(run_one, errors, args.seeds)
+    result = {"scenario": args.scenario, "robots": args.robots, **result}
+    print(f"scenario {args.scenario} ({args.robots}), sweep {args.sweep}:")
+    print("\n".join(sweep_lines(result)))
+    return result
 
 
 def _check_duration(args: argparse.Namespace, settle_time_s: float) -> None:
@@ -176,6 +218,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     """Run what `args` ask for; return the report (raises on service trouble)."""
     if args.plot:
         check_plotting()  # no matplotlib: one error line before the run, not after it
+    if args.sweep:
+        return _sweep(args)
     variants = [True, False] if args.compare else [not args.no_internal_compliance]
     if args.engine == "mujoco":
         if args.remote_effector:
