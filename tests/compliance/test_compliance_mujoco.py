@@ -208,3 +208,38 @@ def test_unknown_robots_and_arm_counts_are_clear_errors(service: Service) -> Non
         assert done.returncode == 2, done.stderr
         lines = done.stderr.strip().splitlines()
         assert len(lines) == 1 and needle in lines[0], done.stderr
+
+
+def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_path: Path) -> None:
+    """Where an offscreen GL context exists a PNG strip is written; elsewhere one error line."""
+    import struct
+
+    from allocsvc_compliance.video import VideoUnavailable, check_video
+
+    path = tmp_path / "strip.png"
+    try:
+        check_video(str(path))
+        renders = True
+    except VideoUnavailable:
+        renders = False
+    done = run_client(
+        "--connect",
+        service.endpoint,
+        "--engine",
+        "mujoco",
+        "--scenario",
+        "carry",
+        "--duration",
+        "0.6",
+        "--video",
+        str(path),
+    )
+    if not renders:
+        assert done.returncode == 1
+        assert "no offscreen OpenGL context" in done.stderr
+        return
+    assert done.returncode == 0, done.stderr
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = struct.unpack(">II", data[16:24])
+    assert (width, height) == (320 * 2, 240 * 2)  # 3 frames (0, 0.25, 0.5 s) in two rows of 2

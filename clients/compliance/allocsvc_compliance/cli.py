@@ -30,6 +30,7 @@ from .robot_models import RobotModelUnavailable
 from .scenarios import SCENARIOS, ModellingErrors, make_scenario
 from .service_client import ServiceClient, ServiceError, ServiceUnreachable
 from .simulation import make_robots, simulate
+from .video import VideoUnavailable, check_video
 
 PROG = "allocsvc-compliance"
 ENGINES: tuple[str, ...] = ("ideal", "mujoco")
@@ -112,6 +113,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--report", metavar="FILE.json", help="write the JSON report here")
     parser.add_argument("--plot", metavar="FILE.png", help="plot the counter-active force here")
+    parser.add_argument(
+        "--video",
+        metavar="FILE",
+        help="mujoco: render the (first) run offscreen: FILE.png a strip of frames every "
+        "0.25 s, FILE.mp4 a video (needs the video extra); a clear error where no GL exists",
+    )
     parser.add_argument("--prefix", default="allocsvc", help="the service's key prefix")
     parser.add_argument("--timeout", type=float, default=5.0, metavar="S", help="per query [s]")
     parser.add_argument(
@@ -156,7 +163,9 @@ def _mujoco_errors(args: argparse.Namespace) -> Any:
     return errors
 
 
-def _mujoco_run(args: argparse.Namespace, errors: Any, internal: bool) -> dict[str, Any]:
+def _mujoco_run(
+    args: argparse.Namespace, errors: Any, internal: bool, video: str | None = None
+) -> dict[str, Any]:
     """One MuJoCo run with `errors`, internal compliance on or off; its report."""
     from .mujoco_scenarios import make_mujoco_scenario
     from .mujoco_world import mujoco_control_options, mujoco_report_fields, simulate_mujoco
@@ -169,7 +178,7 @@ def _mujoco_run(args: argparse.Namespace, errors: Any, internal: bool) -> dict[s
     options = mujoco_control_options(internal, args.law, query_every)
     with ServiceClient(args.connect, args.prefix, args.timeout) as client:
         info = client.info()
-        coordinator, log, extra = simulate_mujoco(world, client, options, args.duration)
+        coordinator, log, extra = simulate_mujoco(world, client, options, args.duration, video)
         report = build_report(
             world.scenario, options, coordinator, log, client, args.duration, info, []
         )
@@ -180,7 +189,10 @@ def _mujoco_run(args: argparse.Namespace, errors: Any, internal: bool) -> dict[s
 def _mujoco_runs(args: argparse.Namespace, variants: list[bool]) -> list[dict[str, Any]]:
     """The MuJoCo world's runs of `variants` (internal compliance on/off)."""
     errors = _mujoco_errors(args)
-    return [_mujoco_run(args, errors, internal) for internal in variants]
+    return [
+        _mujoco_run(args, errors, internal, args.video if k == 0 else None)
+        for k, internal in enumerate(variants)
+    ]
 
 
 def _sweep(args: argparse.Namespace) -> dict[str, Any]:
@@ -218,6 +230,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     """Run what `args` ask for; return the report (raises on service trouble)."""
     if args.plot:
         check_plotting()  # no matplotlib: one error line before the run, not after it
+    if args.video:
+        if args.engine != "mujoco" or args.sweep:
+            raise ValueError("--video renders a MuJoCo run: --engine mujoco, without --sweep")
+        check_video(args.video)  # no GL context: one error line before the run
     if args.sweep:
         return _sweep(args)
     variants = [True, False] if args.compare else [not args.no_internal_compliance]
@@ -278,7 +294,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         report = run(args)
-    except (ServiceUnreachable, ServiceError, PlotUnavailable, RobotModelUnavailable) as exc:
+    except (
+        ServiceUnreachable,
+        ServiceError,
+        PlotUnavailable,
+        RobotModelUnavailable,
+        VideoUnavailable,
+    ) as exc:
         sys.stderr.write(f"{PROG}: error: {exc}\n")
         return 1
     except ValueError as exc:

@@ -174,6 +174,19 @@ def build_model(scene: SceneSpec) -> Any:
         for body in child.bodies:
             positions = [np.array(c.pos, dtype=float) for c in body.bodies]
             _capsules(body, positions)
+        world.add_geom(  # a pedestal under the base, drawn only
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            fromto=[
+                *[float(v) for v in base.position],
+                float(base.position[0]),
+                float(base.position[1]),
+                0.0,
+            ],
+            size=[0.08, 0.0, 0.0],
+            contype=0,
+            conaffinity=0,
+            rgba=[0.35, 0.35, 0.4, 1.0],
+        )
         frame = world.add_frame(pos=[float(v) for v in base.position], quat=wxyz(base.rotation))
         spec.attach(child, prefix=f"{arm}/", frame=frame)
         model = ArmModel(robot)

@@ -346,10 +346,20 @@ def simulate_mujoco(
     client: ServiceClient,
     options: ControlOptions,
     duration_s: float,
+    video_path: str | None = None,
 ) -> tuple[Coordinator, RunLog, MujocoLog]:
-    """Run the MuJoCo world for `duration_s` [s] simulated; return coordinator and logs."""
+    """Run the MuJoCo world for `duration_s` [s] simulated; return coordinator and logs.
+
+    With `video_path` the run is also rendered offscreen (`video`; outside the timed loop's
+    figures only in that rendering takes its share of the wall time).
+    """
     scenario = world_spec.scenario
     world = MujocoWorld(world_spec)
+    recorder = None
+    if video_path is not None:
+        from .video import VideoRecorder
+
+        recorder = VideoRecorder(world.model, video_path, world_spec.scene.load_in_task.position)
     sensors = SensorModel(world_spec)
     arms = [
         TorqueArm(name, model, gravity_in_model_base(scenario, i), q)
@@ -453,6 +463,8 @@ def simulate_mujoco(
         if coordinator.is_query_tick(tick):
             extra.effort_series.append(tick_ratios)
         world.step(torques)
+        if recorder is not None:
+            recorder.capture(world.data, (tick + 1) * dt)
         sensed = sensors.read(world.sensor_readings())
         if world.geom_owner:
             moved = world.hands_in_load() - world.hand_on_box_initial
@@ -464,6 +476,8 @@ def simulate_mujoco(
                     extra.slip_time_s[i] = (tick + 1) * dt
     log.loop_wall_s = time.perf_counter() - started
     extra.cpu_s = time.process_time() - cpu_started
+    if recorder is not None:
+        recorder.close()
     log.query_wall_s = client.total_wait_s() - wait_before
     extra.friction_usage_max = usage if world.geom_owner else None
     extra.planned_effort_ratio = list(coordinator.planned_effort_ratio)
