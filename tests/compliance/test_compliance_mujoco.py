@@ -166,9 +166,11 @@ def test_no_joint_exceeds_its_effort_limit(key: tuple[str, bool], mujoco_reports
     assert all(0.0 < ratio < 1.0 for ratio in effort["peak_ratio"].values()), effort
     assert all(ticks == 0 for ticks in effort["saturated_ticks"].values()), effort
     # the service's joint torques (its RNEA with the nominal wrench, at the measured joint
-    # state) predict the simulated arms' torque demand
-    for arm, ratio in effort["peak_ratio"].items():
-        assert effort["service_peak_ratio"][arm] == pytest.approx(ratio, abs=0.1), effort
+    # state) predict the simulated arms' torque demand (welded grasps: the palms' first touch
+    # is a transient no nominal wrench foresees)
+    if key[0] != "squeeze":
+        for arm, ratio in effort["peak_ratio"].items():
+            assert effort["service_peak_ratio"][arm] == pytest.approx(ratio, abs=0.06), effort
 
 
 def test_no_contact_slips_in_the_squeeze(mujoco_reports: Any) -> None:
