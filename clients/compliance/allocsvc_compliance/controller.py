@@ -443,29 +443,23 @@ class Coordinator:
             acceleration_in_base = np.concatenate(
                 [rt @ linear_acceleration, rt @ sample.angular_acceleration_in_task]
             )
-            if by_wrench:
-                command = EffectorCommand(
-                    robot=name,
-                    seq=self._seq,
-                    time_s=time_s,
-                    modes=("compliance",) * 6,
-                    hand_in_base=base.inverse() @ hand_in_task,
-                    twist_in_base=twist_in_base,
-                    acceleration_in_base=acceleration_in_base,
-                    wrench_in_base=np.concatenate([rt @ nominal[i, :3], rt @ nominal[i, 3:]]),
-                    stiffness=np.array(self.options.hand_stiffness, dtype=float),
-                    damping=np.array(self.options.hand_damping, dtype=float),
-                )
-            else:
-                command = EffectorCommand(
-                    robot=name,
-                    seq=self._seq,
-                    time_s=time_s,
-                    modes=("motion",) * 6,
-                    hand_in_base=base.inverse() @ hand_in_task,
-                    twist_in_base=twist_in_base,
-                    acceleration_in_base=acceleration_in_base,
-                )
+            executed: dict[str, Any] = {}
+            if by_wrench:  # φ_nom as the hand's wrench, around the pose by the impedance
+                executed = {
+                    "wrench_in_base": np.concatenate([rt @ nominal[i, :3], rt @ nominal[i, 3:]]),
+                    "stiffness": np.array(self.options.hand_stiffness, dtype=float),
+                    "damping": np.array(self.options.hand_damping, dtype=float),
+                }
+            command = EffectorCommand(
+                robot=name,
+                seq=self._seq,
+                time_s=time_s,
+                modes=("compliance" if by_wrench else "motion",) * 6,
+                hand_in_base=base.inverse() @ hand_in_task,
+                twist_in_base=twist_in_base,
+                acceleration_in_base=acceleration_in_base,
+                **executed,
+            )
             commands.append(command)
         return commands
 

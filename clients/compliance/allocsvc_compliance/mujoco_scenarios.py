@@ -25,7 +25,7 @@ from .grasp import GraspStiffness
 from .mujoco_scene import Grasp, SceneSpec, WallGeometry
 from .rigid_body import LoadParameters
 from .robot_models import ArmModel, robot_spec
-from .scenarios import GRAVITY_IN_TASK, ModellingErrors, Scenario
+from .scenarios import GRAVITY_IN_TASK, ModellingErrors, Scenario, build_scenario
 from .spatial import FloatArray, Pose, rotation_from_rotvec
 from .trajectory import LoadTrajectory
 
@@ -238,31 +238,26 @@ def make_mujoco_scenario(
     else:
         raise ValueError(f"unknown scenario {name!r}; choose one of carry, squeeze, wall")
     start = trajectory.start_in_task
-    bases = _bases([start @ g for g in grapples], robots)
-    k = errors.kinematic
-    rng = np.random.default_rng(k.seed)
-    true_bases = k.perturb(bases, k.base_error_mm, k.base_error_deg, rng)
-    true_grapples = k.perturb(grapples, k.grapple_error_mm, k.grapple_error_deg, rng)
-    load_model = _load_model(load, errors, rng)
-    arm_names = tuple(f"arm{i}" for i in range(n))
+    rng = np.random.default_rng(errors.seed)
     assumed = (1.0 + errors.stiffness_error) * np.array(HAND_STIFFNESS)
-    scenario = Scenario(
-        name=name,
-        load=load,
-        arm_names=arm_names,
-        grapples_true_in_load=tuple(true_grapples),
-        grapples_model_in_load=tuple(grapples),
-        bases_true_in_task=tuple(true_bases),
-        bases_model_in_task=tuple(bases),
-        trajectory=trajectory,
-        grasp=GraspStiffness(
+    scenario = build_scenario(
+        name,
+        load,
+        grapples,
+        _bases([start @ g for g in grapples], robots),
+        trajectory,
+        errors.kinematic,
+        np.array([1, 1, 1, 10, 10, 10.0]),
+        GraspStiffness(
             translational_n_per_m=float(assumed[0]), rotational_nm_per_rad=float(assumed[3])
         ),
-        cost_diagonal=np.array([1, 1, 1, 10, 10, 10.0]),
-        load_model=load_model,
+        rng,
         robots=robots,
         **extra,
     )
+    scenario = replace(scenario, load_model=_load_model(load, errors, rng))
+    arm_names = scenario.arm_names
+    true_bases, true_grapples = scenario.bases_true_in_task, scenario.grapples_true_in_load
     q_initial = []
     for robot, base, grapple in zip(robots, true_bases, true_grapples, strict=True):
         target = base.inverse() @ start @ grapple

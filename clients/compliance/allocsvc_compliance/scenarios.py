@@ -172,7 +172,29 @@ def _build(
 ) -> Scenario:
     start = trajectory.start_in_task
     bases = _bases_facing([start @ g for g in grapples], reach_m=0.45, drop_m=0.25)
-    rng = np.random.default_rng(errors.seed)
+    return build_scenario(
+        name, load, grapples, bases, trajectory, errors, cost_diagonal, GraspStiffness(), **extra
+    )
+
+
+def build_scenario(
+    name: str,
+    load: LoadParameters,
+    grapples: list[Pose],
+    bases: list[Pose],
+    trajectory: LoadTrajectory,
+    errors: ModellingErrors,
+    cost_diagonal: FloatArray,
+    grasp: GraspStiffness,
+    rng: np.random.Generator | None = None,
+    **extra: Any,
+) -> Scenario:
+    """A scenario whose true frames are the modelled `bases` and `grapples` moved by `errors`.
+
+    The directions come from `rng` (default: a generator seeded with ``errors.seed``), bases
+    first, then grapples; arms are named ``arm0``, ``arm1`` …
+    """
+    rng = rng if rng is not None else np.random.default_rng(errors.seed)
     true_bases = errors.perturb(bases, errors.base_error_mm, errors.base_error_deg, rng)
     true_grapples = errors.perturb(grapples, errors.grapple_error_mm, errors.grapple_error_deg, rng)
     names = tuple(f"arm{i}" for i in range(len(grapples)))
@@ -185,7 +207,7 @@ def _build(
         bases_true_in_task=tuple(true_bases),
         bases_model_in_task=tuple(bases),
         trajectory=trajectory,
-        grasp=GraspStiffness(),
+        grasp=grasp,
         cost_diagonal=cost_diagonal,
         **extra,
     )
