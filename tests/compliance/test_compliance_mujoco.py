@@ -213,17 +213,14 @@ def test_unknown_robots_and_arm_counts_are_clear_errors(service: Service) -> Non
 
 
 def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_path: Path) -> None:
-    """Where an offscreen GL context exists a PNG strip is written; elsewhere one error line."""
+    """Where an offscreen GL context exists a PNG strip is written; elsewhere one error line.
+
+    Whether this machine renders is the client process's to find out (it chooses EGL before
+    MuJoCo loads; this test process may have loaded MuJoCo already).
+    """
     import struct
 
-    from allocsvc_compliance.video import VideoUnavailable, check_video
-
     path = tmp_path / "strip.png"
-    try:
-        check_video(str(path))
-        renders = True
-    except VideoUnavailable:
-        renders = False
     done = run_client(
         "--connect",
         service.endpoint,
@@ -236,9 +233,10 @@ def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_pa
         "--video",
         str(path),
     )
-    if not renders:
-        assert done.returncode == 1
-        assert "no offscreen OpenGL context" in done.stderr
+    if done.returncode == 1:
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and "no offscreen OpenGL context" in lines[0], done.stderr
+        assert not path.exists()
         return
     assert done.returncode == 0, done.stderr
     data = path.read_bytes()
