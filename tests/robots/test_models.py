@@ -200,3 +200,27 @@ def test_each_thread_keeps_a_bounded_number_of_model_copies_with_their_own_gravi
         np.array([*after["arms"][1]["force"], *after["arms"][1]["torque"]]),
     )
     assert np.allclose(after["arms"][1]["joint_torques"], expected, rtol=0, atol=1e-9)
+
+
+def test_a_bad_robot_fails_its_own_batch_item_only() -> None:
+    from allocsvc.codec.operations import solve_batch
+
+    good = two_ur5_box()
+    bad = two_ur5_box()
+    bad["arms"][0]["robot"]["frame"] = "no_such_frame"
+    results = solve_batch([good, bad, good], OperationContext(single=False))
+    assert [isinstance(r, AllocError) for r in results] == [False, True, False]
+    error = results[1]
+    assert isinstance(error, AllocError) and error.path == "/arms/0/robot/frame"
+    assert results[0]["arms"][0]["joint_torques"] == results[2]["arms"][0]["joint_torques"]
+
+
+def test_method_closed_form_needs_the_effort_limits_off() -> None:
+    request = two_ur5_box()
+    request["options"] = {"method": "closed_form"}
+    error = _error(copy.deepcopy(request))
+    assert error.path == "/options/method"
+    for arm in request["arms"]:
+        arm["robot"]["enforce_effort_limit"] = False
+    reply = solve_operation(request, OperationContext())
+    assert reply["method"] == "closed_form" and "active_limits" not in reply
