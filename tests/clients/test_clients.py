@@ -305,7 +305,7 @@ def test_rust_vectors(service: str) -> None:
     assert run_.returncode == 0, run_.stderr
 
 
-def test_rust_unit_tests_of_the_matching_rule() -> None:
+def test_rust_unit_tests_and_live_tests_blocking_and_async(service: str) -> None:
     need(["cargo"], "rust", ["ALLOCSVC_VECTORS_BIN"])
     target = paths()["RUST_BIN"].rsplit("/", 1)[0]
     # The crate's own tests and the vector runner's (the matching rule), in the cached copy of
@@ -314,13 +314,24 @@ def test_rust_unit_tests_of_the_matching_rule() -> None:
     packages = ["-p", "allocsvc-client", "-p", "allocsvc-conformance", "--lib", "--bins"]
     test = execute(
         [workspace, "test", "--release", "--locked", *packages],
-        env={**os.environ, "CARGO_TARGET_DIR": target, "ALLOCSVC_VECTORS": str(VECTORS)},
+        env={
+            **os.environ,
+            "CARGO_TARGET_DIR": target,
+            "ALLOCSVC_VECTORS": str(VECTORS),
+            "ALLOCSVC_CONNECT": service,
+        },
         timeout=3000,
     )
     assert test.returncode == 0, test.stdout[-3000:] + test.stderr[-3000:]
     results = re.findall(r"test result: ok\. (\d+) passed; 0 failed", test.stdout)
     # The client's library tests and the vector runner's binary tests (allocsvc-query has none).
     assert len([n for n in results if int(n) > 0]) >= 2, test.stdout
+    for live in (
+        "blocking_invalid_keys_are_refused_at_once",
+        "async_solve_and_invalid_keys",
+        "async_open_says_what_is_wrong_with_an_endpoint",
+    ):
+        assert f"test live_tests::{live} ... ok" in test.stdout, test.stdout
 
 
 # -- C ------------------------------------------------------------------------------------------

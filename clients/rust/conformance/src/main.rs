@@ -7,6 +7,8 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
+#[cfg(test)]
+mod live_tests;
 mod vectors;
 
 use allocsvc_client::{Client, ClientConfig, Wait, DEFAULT_ENDPOINT};
