@@ -41,9 +41,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
         description=(
-            "Simulated ideal effectors on one rigid load, driven through allocsvc over Zenoh: "
-            "internal compliance (counter-active wrenches from allocsvc/decompose driven to zero) "
-            "and external compliance (contact force) — Bruhm 1985, section V."
+            "Arms on one rigid load, driven through allocsvc over Zenoh: internal compliance "
+            "(counter-active wrenches from allocsvc/decompose driven to zero) and external "
+            "compliance (contact force) — Bruhm 1985, section V. Ideal effectors in a fast world, "
+            "or real arm models under joint-torque control in MuJoCo (--engine mujoco)."
         ),
     )
     parser.add_argument(
@@ -112,7 +113,11 @@ def build_parser() -> argparse.ArgumentParser:
         "(default 100; 1000 = every control tick)",
     )
     parser.add_argument("--report", metavar="FILE.json", help="write the JSON report here")
-    parser.add_argument("--plot", metavar="FILE.png", help="plot the counter-active force here")
+    parser.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="plot the run(s) here: true and sensed counter-active force, pose error, effort",
+    )
     parser.add_argument(
         "--video",
         metavar="FILE",
