@@ -256,12 +256,23 @@ def _ros_node_factory(args: argparse.Namespace) -> Callable[..., Any]:
     """Makes the ROS 2 node on the service's session (rosbags is imported only then)."""
 
     def make(session: Any, context: Any) -> Any:
-        from ..ros.node import RosNode, default_domain
+        from .. import service
 
-        domain = default_domain() if args.ros_domain is None else args.ros_domain
-        return RosNode(
-            session, context, domain=domain, namespace=args.ros_namespace, node_name=args.ros_node
-        )
+        try:
+            from ..ros.node import RosNode, default_domain
+
+            domain = default_domain() if args.ros_domain is None else args.ros_domain
+            return RosNode(
+                session,
+                context,
+                domain=domain,
+                namespace=args.ros_namespace,
+                node_name=args.ros_node,
+            )
+        except ImportError as exc:
+            raise service.StartupError(
+                f"serve --ros needs rosbags ({exc}): pip install 'allocsvc[ros]'"
+            ) from None
 
     return make
 

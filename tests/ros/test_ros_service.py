@@ -406,3 +406,84 @@ def _eventually(look: Any, done: Any) -> Any:
         time.sleep(0.2)
         found = look()
     return found
+
+
+def test_domain_namespace_and_node_name_shape_every_name(
+    ros_router: RosRouter, sdk_registry: Any
+) -> None:
+    """``--ros-domain 3 --ros-namespace /robot1 --ros-node arms``: the keys, tokens and service
+    name follow, and a client of that domain reaches it."""
+    from zenoh_ros2_sdk import ROS2ServiceClient
+
+    del sdk_registry
+    service = RunningService(
+        "--ros",
+        "--ros-domain",
+        "3",
+        "--ros-namespace",
+        "/robot1",
+        "--ros-node",
+        "arms",
+        "--ros-router",
+        ros_router.endpoint,
+    )
+    assert any(
+        "ROS 2 node /robot1/arms (domain 3): services /robot1/arms/solve" in line
+        for line in service.lines
+    )
+    solve = load_interfaces().services["Solve"]
+    config = zenoh.Config()
+    config.insert_json5("connect/endpoints", json.dumps([service.endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    with zenoh.open(config) as session:
+        time.sleep(0.5)
+        tokens = {
+            str(reply.ok.key_expr)
+            for reply in session.liveliness().get("@ros2_lv/3/**", timeout=5.0)
+            if reply.ok is not None
+        }
+    head = f"@ros2_lv/3/{service.instance_id}/0"
+    assert f"{head}/0/NN/%/%robot1/arms" in tokens
+    assert (
+        f"{head}/1/SS/%/%robot1/arms/%robot1%arms%solve/{solve.dds_name}/{solve.type_hash}/"
+        "::,10:,:,:,," in tokens
+    )
+    try:
+        client = ROS2ServiceClient(
+            "/robot1/arms/solve",
+            "allocsvc_interfaces/srv/Solve",
+            domain_id=3,
+            router_port=ros_router.port,
+            timeout=CALL_TIMEOUT,
+            type_hash=solve.type_hash,
+        )
+        assert client.keyexpr.startswith("3/robot1/arms/solve/")
+        fields = Messages(client.session_mgr.store).solve_fields(CASES["box"])
+        response = _call(client, id="ns", **fields)
+        client.close()
+    finally:
+        assert service.terminate() == 0
+    assert response is not None and response.status == "optimal"
+
+
+def test_an_invalid_namespace_is_a_startup_error(ros_router: RosRouter) -> None:
+    from ..service.conftest import run_cli
+
+    result = run_cli(
+        "serve",
+        "--ros",
+        "--ros-namespace",
+        "/bad name",
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--ros-router",
+        ros_router.endpoint,
+        timeout=120,
+    )
+    assert result.returncode == 1
+    assert (
+        result.stderr.decode()
+        .strip()
+        .endswith("invalid ROS namespace '/bad name': letters, digits, _ and /")
+    )
+    assert b"Traceback" not in result.stderr
