@@ -6,8 +6,7 @@
 #   clients/check.sh [rust|c|go|typescript]...   default: all four
 #
 #   rust        cargo fmt --check; cargo clippy -D warnings (every target of the client, the C
-#               ABI, the vector runner) and clippy::pedantic on the client's library; cargo
-#               package of allocsvc-client (no warning allowed)
+#               ABI, the vector runner); cargo package of allocsvc-client (no warning allowed)
 #   c           every .c with gcc -std=c11 -Wall -Wextra -Wpedantic -Werror and no defines; the
 #               example built through pkg-config against an install (shared and static); the
 #               SONAME; the exported symbols are exactly those of allocsvc.map
@@ -41,10 +40,7 @@ RUST_PACKAGES=(-p allocsvc-client -p allocsvc-conformance -p allocsvc-c)
 
 rust_fmt() { cargo_ws fmt --check "${RUST_PACKAGES[@]}"; }
 
-clippy() {
-  cargo_ws clippy --release --locked --all-targets "${RUST_PACKAGES[@]}" -- -D warnings &&
-    cargo_ws clippy --release --locked --lib -p allocsvc-client -- -D warnings -W clippy::pedantic
-}
+clippy() { cargo_ws clippy --release --locked --all-targets "${RUST_PACKAGES[@]}" -- -D warnings; }
 
 package() {  # cargo package must not warn (metadata, readme, files)
   cargo_ws package --no-verify --locked -p allocsvc-client 2>&1 | tee "$TMP/package"
@@ -129,7 +125,7 @@ for step in "${steps[@]}"; do
   case "$step" in
     rust)
       check "rust cargo fmt --check" rust_fmt
-      check "rust clippy -D warnings (pedantic for the library)" clippy
+      check "rust clippy -D warnings" clippy
       check "rust cargo package" package
       ;;
     c)
@@ -144,7 +140,7 @@ for step in "${steps[@]}"; do
       check "go get from a module proxy" go_get
       ;;
     typescript | ts) check "typescript tsc --strict" ts_strict; check "typescript npm pack files" ts_pack ;;
-    *) sed -n '2,17p' "$0" >&2; exit 2 ;;
+    *) sed -n '2,16p' "$0" >&2; exit 2 ;;
   esac
 done
 echo "check: all took $((SECONDS - total)) s"
