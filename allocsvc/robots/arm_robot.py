@@ -135,6 +135,12 @@ def _set_gravity(robot: RobotModel, model: pin.Model, gravity_in_base: Array) ->
         _WORKSPACE.gravity[robot.key] = key
 
 
+def frame_jacobian(jacobian: Array) -> Array:
+    """A Jacobian from Pinocchio as 6 × nv (eigenpy hands a one-joint robot's 6 × 1 matrix
+    over as a vector of 6)."""
+    return np.asarray(jacobian, dtype=float).reshape(6, -1)
+
+
 def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) -> TorqueMap:
     """τ₀ and A_i of `arm` (module docstring), with the grapple frame G_i in the task frame.
 
@@ -150,7 +156,9 @@ def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) 
     rotation_base = base.rotation
     _set_gravity(arm.robot, model, rotation_base.T @ np.asarray(gravity_in_task, dtype=float))
     bias = pin.rnea(model, data, arm.q, arm.dq, arm.ddq).copy()
-    jacobian = pin.computeFrameJacobian(model, data, arm.q, arm.frame_id, pin.LOCAL_WORLD_ALIGNED)
+    jacobian = frame_jacobian(
+        pin.computeFrameJacobian(model, data, arm.q, arm.frame_id, pin.LOCAL_WORLD_ALIGNED)
+    )
     frame_in_base = pin.updateFramePlacement(model, data, arm.frame_id)
     lever = base.actInv(grapple_in_task.translation) - frame_in_base.translation
     # A = J_pᵀ diag(R_bᵀ, R_bᵀ) with J_p = [[I, −X(lever)], [0, I]] J: the transpose of that

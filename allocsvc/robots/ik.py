@@ -25,7 +25,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..tolerances import IK_CONVERGENCE_TOLERANCE
-from .arm_robot import ArmRobot, workspace
+from .arm_robot import ArmRobot, frame_jacobian, workspace
 
 Array = NDArray[np.float64]
 
@@ -104,11 +104,13 @@ def follow_frame(
                 or iteration == IK_MAX_ITERATIONS
             ):
                 break
-            jacobian = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL)
+            jacobian = frame_jacobian(pin.getFrameJacobian(model, data, frame_id, pin.LOCAL))
             q = pin.integrate(model, q, _damped_solve(jacobian, error))
         position_error[k] = float(np.linalg.norm(reached.translation - target.translation))
         angle_error[k] = float(np.linalg.norm(pin.log3(reached.rotation.T @ target.rotation)))
-        world_aligned = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
+        world_aligned = frame_jacobian(
+            pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
+        )
         qs[k] = q
         dqs[k] = _damped_solve(world_aligned, twists_in_base[k])
     ddqs: Array = np.zeros_like(dqs)

@@ -30,13 +30,13 @@ MAX_URDF_BYTES = 1 << 20
 
 MAX_ROBOT_JOINTS = 128
 """Most velocity coordinates (nv) a request's robot may have. A URDF within `MAX_URDF_BYTES`
-can hold thousands of joints, and Pinocchio's data for a model costs about nv³ to make
-(measured on the 2-core target: 0.09 s at nv = 64, 0.73 s at 128, 2.8 s at 200, memory
-exhausted at 3000); the largest model in example-robot-data (TIAGo dual) has nv = 101."""
+can hold thousands of joints, and making Pinocchio's data for a model costs about nv³ (seconds
+at a few hundred joints, all memory at a few thousand); the largest model in
+example-robot-data (TIAGo dual) has nv = 101."""
 
 MAX_URDF_ELEMENTS = 1024
 """Most ``<link`` and ``<joint`` tags a URDF text may hold, counted before it is parsed: the
-parse grows faster than linearly with them (7.7 s for 6000 in a 0.9 MiB text)."""
+parse grows faster than linearly with them (seconds for a few thousand)."""
 
 URDF_CACHE_CAPACITY = 32
 """Parsed URDF texts kept (least recently used out first)."""
@@ -269,6 +269,13 @@ def _parse(text: str, path: str) -> pin.Model:
         raise InvalidRequest(f"urdf does not parse: {first_line}", path) from None
     if model.nv == 0:
         raise InvalidRequest("urdf has no movable joint", path)
+    for joint_id, inertia in enumerate(model.inertias):
+        if not (inertia.mass >= 0.0 and np.isfinite(inertia.inertia).all()):
+            raise InvalidRequest(
+                f"urdf: the body of joint {model.names[joint_id]!r} has a negative or "
+                "non-finite mass or inertia",
+                path,
+            )
     return model
 
 

@@ -12,7 +12,8 @@ import pytest
 from allocsvc.codec.operations import OperationContext, info_operation, solve_operation
 from allocsvc.errors import AllocError
 from allocsvc.robots import arm_robot
-from allocsvc.robots.arm_robot import WORKSPACE_CAPACITY
+from allocsvc.robots.arm_robot import WORKSPACE_CAPACITY, ArmRobot
+from allocsvc.robots.ik import follow_frame
 from allocsvc.robots.models import (
     MAX_ROBOT_JOINTS,
     MAX_URDF_BYTES,
@@ -65,6 +66,16 @@ def _error(request: dict[str, Any]) -> AllocError:
     return caught.value
 
 
+ONE_JOINT_URDF = (
+    '<robot name="turntable"><link name="a"/><link name="b"><inertial><origin xyz="0.1 0 0"/>'
+    '<mass value="2"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/>'
+    '</inertial></link><joint name="yaw" type="revolute"><parent link="a"/><child link="b"/>'
+    '<axis xyz="0 0 1"/><limit effort="1000" velocity="1" lower="-3" upper="3"/></joint></robot>'
+)
+"""One revolute joint about the base's z axis at the base origin (Pinocchio hands such a
+robot's 6 × 1 Jacobian over as a vector)."""
+
+
 def _with_robot(**fields: Any) -> dict[str, Any]:
     request = two_ur5_box()
     robot = request["arms"][1]["robot"]
@@ -100,6 +111,16 @@ def _with_robot(**fields: Any) -> dict[str, Any]:
         ({"model": None, "urdf": _ur5_text()}, "invalid_request", "/arms/1/robot/frame"),
         ({"model": None, "urdf": " " * (MAX_URDF_BYTES + 1)}, "too_large", "/arms/1/robot/urdf"),
         ({"typo": 1}, "invalid_request", "/arms/1/robot"),
+        (
+            {
+                "model": None,
+                "urdf": ONE_JOINT_URDF.replace('mass value="2"', 'mass value="-2"'),
+                "frame": "b",
+                "q": [0.0],
+            },
+            "invalid_request",
+            "/arms/1/robot/urdf",
+        ),
     ],
 )
 def test_bad_robots_get_structured_errors(fields: dict[str, Any], code: str, path: str) -> None:
@@ -224,3 +245,39 @@ def test_method_closed_form_needs_the_effort_limits_off() -> None:
         arm["robot"]["enforce_effort_limit"] = False
     reply = solve_operation(request, OperationContext())
     assert reply["method"] == "closed_form" and "active_limits" not in reply
+
+
+def test_a_one_joint_robot_gets_the_torque_of_the_wrench_about_its_axis() -> None:
+    """τ = e_z · (t + (r − o) × f) with o the joint at the base origin (base = task frame):
+    gravity along −z puts no torque on a vertical axis. Effort limits enforced (slack)."""
+    request = _with_robot(model=None, urdf=ONE_JOINT_URDF, frame="b", q=[0.0], base=None)
+    request["load"]["acceleration"]["linear"] = [2.0, 0.0, 0.0]  # horizontal forces
+    reply = solve_operation(request, OperationContext())
+    assert reply["status"] == "optimal"
+    arm = reply["arms"][1]
+    grapple = grapple_in_task(request, request["arms"][1]).translation
+    torque = np.array(arm["torque"]) + np.cross(grapple, np.array(arm["force"]))
+    assert arm["joint_torques"] == pytest.approx([torque[2]], abs=1e-9)
+    assert abs(torque[2]) > 1.0  # the check is not 0 = 0
+    assert arm["effort_ratio"] == pytest.approx(abs(torque[2]) / 1000.0)
+
+
+def test_ik_turns_a_one_joint_robot_to_its_target() -> None:
+    robot = urdf_model(ONE_JOINT_URDF)
+    arm = ArmRobot(
+        robot=robot,
+        frame="b",
+        frame_id=robot.frame_id("b"),
+        frame_in_grapple=pin.SE3.Identity(),
+        base_in_task=pin.SE3.Identity(),
+        q=np.zeros(1),
+        dq=np.zeros(1),
+        ddq=np.zeros(1),
+        effort_limit=robot.effort_limit,
+    )
+    angles = np.array([0.1, 0.2, 0.3])
+    targets = [pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, angle), np.zeros(3)) for angle in angles]
+    twists = np.tile([0.0, 0.0, 0.0, 0.0, 0.0, 2.0], (3, 1))  # 2 rad/s about z
+    path = follow_frame(arm, targets, twists, np.array([0.0, 0.05, 0.1]))
+    assert path.q[:, 0] == pytest.approx(angles, abs=1e-8)
+    assert path.dq[:, 0] == pytest.approx([2.0] * 3, abs=1e-8)
