@@ -204,6 +204,9 @@ class RosNode:
             request = build(message)
         except AllocError as exc:
             return message, None, exc.to_wire()["error"]
+        except Exception:  # a message the translation trips on is still answered
+            LOG.exception("translating a ROS %s failed", store_name)
+            return message, None, _internal()
         outcome = handle_payload(operation, dump_json(request), context or self.context)
         body = parse_json(outcome.body)
         return (message, body, None) if outcome.ok else (message, None, body["error"])

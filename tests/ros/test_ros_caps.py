@@ -12,6 +12,7 @@ import zenoh
 from allocsvc.codec.caps import Caps
 from allocsvc.codec.operations import OperationContext
 from allocsvc.ros.interfaces import Interfaces
+from allocsvc.ros.messages import message_from
 from allocsvc.ros.node import RosNode
 
 CAP_BYTES = 512
@@ -51,3 +52,20 @@ def test_a_cdr_payload_over_the_byte_cap_is_too_large(node: RosNode) -> None:
 def test_a_foreign_payload_under_the_cap_is_an_invalid_request(node: RosNode) -> None:
     code, _ = _solve_error(node, b"\x00\x01" + bytes(10))
     assert code == "invalid_request"
+
+
+def test_a_translation_that_fails_unexpectedly_is_still_answered_as_internal(
+    node: RosNode,
+) -> None:
+    """Whatever goes wrong between decoding and the JSON request, the request gets its
+    response: ``internal`` with the request's id, not silence until the client's timeout."""
+    request_type = Interfaces.store_name("Solve", "Request")
+    message = message_from(node.interfaces.store, request_type, {"id": "r1"})
+    payload = node.interfaces.encode(message, request_type)
+
+    def broken(_: object) -> dict[str, object]:
+        raise KeyError("a field the translation did not expect")
+
+    decoded, reply, error = node._answer("solve", payload, request_type, broken)
+    assert decoded.id == "r1" and reply is None
+    assert error is not None and error["code"] == "internal"
