@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -22,7 +23,15 @@ from ..allocation.limits.constraints import limit_constraints, violation_of
 from ..allocation.limits.effort import EffortLimits
 from ..allocation.limits.verification import scale_of
 from ..errors import AllocError, InvalidRequest
-from ..robots import ArmRobot, TorqueMap, effort_ratio, named_model, pose_error, urdf_model
+from ..robots import (
+    ArmRobot,
+    TorqueMap,
+    effort_ratio,
+    named_model,
+    pose_error,
+    torque_map,
+    urdf_model,
+)
 from ..tolerances import (
     ACTIVE_TOLERANCE,
     FAST_PATH_TOLERANCE,
@@ -142,8 +151,6 @@ class RobotArms:
         grapples: Sequence[pin.SE3],
         gravity_in_task: Array,
     ) -> None:
-        from ..robots import torque_map
-
         self.robots = tuple(robots)
         self.grapples = tuple(grapples)
         self.maps: tuple[TorqueMap | None, ...] = tuple(
@@ -155,24 +162,15 @@ class RobotArms:
         self, limits: Sequence[ArmLimits | None] | None
     ) -> tuple[ArmLimits | None, ...]:
         """`limits` (per arm, or None) with each enforcing robot's effort rows added."""
-        from dataclasses import replace
-
-        out: list[ArmLimits | None] = []
-        for index, (robot, torque) in enumerate(zip(self.robots, self.maps, strict=True)):
-            arm_limits = None if limits is None else limits[index]
-            if robot is not None and torque is not None and robot.enforce_effort_limit:
-                if robot.has_effort_limit:
-                    effort = EffortLimits(
-                        torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names
-                    )
-                    if arm_limits is None:
-                        arm_limits = ArmLimits(
-                            rotation_grapple_to_task=self.grapples[index].rotation, effort=effort
-                        )
-                    else:
-                        arm_limits = replace(arm_limits, effort=effort)
-            out.append(arm_limits)
-        return tuple(out)
+        return tuple(
+            with_effort_limit(
+                None if limits is None else limits[index],
+                robot,
+                torque,
+                self.grapples[index].rotation,
+            )
+            for index, (robot, torque) in enumerate(zip(self.robots, self.maps, strict=True))
+        )
 
     def closed_form_active(
         self, wrenches_in_task: Array, required_wrench: Array
@@ -244,3 +242,21 @@ def closed_form_active(
     if violation_of(slacks) > FAST_PATH_TOLERANCE * unit:
         return None
     return constraints.active_of(slacks, ACTIVE_TOLERANCE * unit)
+
+
+def with_effort_limit(
+    arm_limits: ArmLimits | None,
+    robot: ArmRobot | None,
+    torque: TorqueMap | None,
+    rotation_grapple_to_task: Array,
+) -> ArmLimits | None:
+    """An arm's limits with its robot's effort rows (τ = τ₀ + A φ at this state) when the robot
+    enforces finite effort limits; the limits unchanged otherwise."""
+    if robot is None or torque is None or not robot.enforce_effort_limit:
+        return arm_limits
+    if not robot.has_effort_limit:
+        return arm_limits
+    effort = EffortLimits(torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names)
+    if arm_limits is None:
+        return ArmLimits(rotation_grapple_to_task=rotation_grapple_to_task, effort=effort)
+    return replace(arm_limits, effort=effort)

@@ -17,7 +17,6 @@ from numpy.typing import NDArray
 
 from ..allocation import Allocation, SolveOptions, allocate
 from ..allocation.limits.arm_limits import ArmLimits
-from ..allocation.limits.effort import EffortLimits
 from ..core.problem import AllocationProblem
 from ..motion.hands import ArmMount, hand_states
 from ..motion.robot_plan import (
@@ -32,7 +31,7 @@ from ..motion.robot_plan import (
 from ..motion.trajectory import LoadFrameStates
 from ..robots import ArmRobot, TorqueMap
 from .limits import decode_arm_limits
-from .robot import closed_form_active, decode_robot
+from .robot import closed_form_active, decode_robot, with_effort_limit
 
 Array = NDArray[np.float64]
 
@@ -111,16 +110,7 @@ class PlanLimits:
             torque = None
             if robot is not None and path is not None:
                 torque = torque_map_at(robot, path, mount, self.states, index, self.gravity_in_task)
-                if robot.enforce_effort_limit and robot.has_effort_limit:
-                    effort = EffortLimits(
-                        torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names
-                    )
-                    arm_limits = (
-                        ArmLimits(rotation_grapple_to_task=rotation_grapple, effort=effort)
-                        if arm_limits is None
-                        else replace(arm_limits, effort=effort)
-                    )
-            limits.append(arm_limits)
+            limits.append(with_effort_limit(arm_limits, robot, torque, rotation_grapple))
             maps.append(torque)
         self.maps.append(maps)
         return tuple(limits)
