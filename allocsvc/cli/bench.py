@@ -34,6 +34,9 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--no-service", action="store_true", help="skip the rows that start the Zenoh service"
     )
+    parser.add_argument(
+        "--service-only", action="store_true", help="only the rows that start the Zenoh service"
+    )
     parser.set_defaults(func=run_bench)
 
 
@@ -54,7 +57,12 @@ def run_bench(args: argparse.Namespace) -> int:
 
     info = report.machine()
     say(f"{info['nproc']} cores, {info['cpu']}; quick={bool(args.quick)}")
-    rows = report.run_all(quick=bool(args.quick), service=not args.no_service, log=say)
+    rows = report.run_all(
+        quick=bool(args.quick),
+        service=not args.no_service,
+        log=say,
+        in_process=not args.service_only,
+    )
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
     sys.stdout.write(
         f"allocsvc bench{' --quick' if args.quick else ''} — {info['nproc']} cores, "

@@ -85,11 +85,23 @@ def solve_arrays(
     ValueError
         For an unknown engine, or ``numba`` when numba is not available.
     """
+    # Shapes here; the costs' signs in the solve, slice by slice (on every core, forked).
+    pos, com, h, cost = checked_arrays(arrays, check_costs=False)
+    return _solve_checked(pos, com, h, cost, show_progress, engine)
+
+
+def _solve_checked(
+    pos: np.ndarray,
+    com: np.ndarray,
+    h: np.ndarray,
+    cost: np.ndarray | None,
+    show_progress: bool | None,
+    engine: str,
+) -> tuple[np.ndarray, np.ndarray]:
+    """`solve_arrays` on arrays `checked_arrays` has passed."""
     from ..kernels.batched import DEFAULT_CHUNK, solve_batch, uses_numba
 
     kernel_engine = ENGINE if engine == "auto" else engine
-    # Shapes here; the costs' signs in the solve, slice by slice (on every core, forked).
-    pos, com, h, cost = checked_arrays(arrays, check_costs=False)
     k = pos.shape[0]
     numba = uses_numba(kernel_engine, k)
     if show_progress is None:
@@ -144,10 +156,13 @@ def run_npz(
     try:
         if out_path is None:
             raise ColumnarError("a .npz input needs --out FILE.npz (or --out - for stdout)")
-        arrays = read_npz(source)
-        wrenches, residual = solve_arrays(arrays, engine=engine)
-        status = problem_status(np.asarray(arrays["required_wrench"], dtype=float), residual)
-        outputs = {"wrenches": wrenches, "residual": residual, "status": status}
+        pos, com, h, cost = checked_arrays(read_npz(source), check_costs=False)
+        wrenches, residual = _solve_checked(pos, com, h, cost, None, engine)
+        outputs = {
+            "wrenches": wrenches,
+            "residual": residual,
+            "status": problem_status(h, residual),
+        }
         if out_path == "-":
             write_npz(stdout, outputs)
             stdout.flush()

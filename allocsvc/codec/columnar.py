@@ -19,7 +19,7 @@ from __future__ import annotations
 import io
 import logging
 import zipfile
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.lib import format as npy_format
@@ -75,20 +75,132 @@ def checked_arrays(
     """
     from ..kernels.batched import check_batch
 
-    check_names(arrays)
+    load_state = check_input_names(arrays)
     for name, array in arrays.items():
         if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
             raise ColumnarError(f"{name} must hold real numbers, not {array.dtype}", name)
+    if load_state and "required_wrench" in arrays:
+        raise ColumnarError(
+            f"give required_wrench or the load state ({', '.join(load_state)}), not both",
+            load_state[0],
+        )
+    h = arrays.get("required_wrench")
+    if h is None:
+        positions = arrays["grapple_positions"]
+        h = required_wrench_of_load_state(arrays, positions.shape[0] if positions.ndim else 0)
     try:
         return check_batch(
             arrays["grapple_positions"],
             arrays["com"],
-            arrays["required_wrench"],
+            h,
             arrays.get("cost_diagonal"),
             check_costs=check_costs,
         )
     except ValueError as exc:
         raise ColumnarError(str(exc), array_named(str(exc))) from None
+
+
+LOAD_STATE_COLUMNS: dict[str, tuple[int, ...]] = {
+    "mass": (),
+    "inertia": (3, 3),
+    "orientation": (4,),
+    "com_acceleration": (3,),
+    "angular_velocity": (3,),
+    "angular_acceleration": (3,),
+    "gravity": (3,),
+    "task_wrench": (6,),
+}
+"""The load-state arrays that stand for ``required_wrench`` (h from the dynamics, eq. 6), with
+the shape of one problem's entry; ``gravity`` may also be one (3,) vector for every problem.
+Their places in the request kernel's load row are filled in by `required_wrench_of_load_state`."""
+
+
+LOAD_STATE_ENTRIES = sum(int(np.prod(shape)) for shape in LOAD_STATE_COLUMNS.values())
+"""Numbers per problem in the load-state arrays (gravity counted per problem)."""
+
+
+def check_input_names(arrays: dict[str, Any]) -> list[str]:
+    """Check the names of a columnar request (`allocsvc.codec.npz.check_names`), the load-state
+    arrays standing for ``required_wrench``; return the load-state names present.
+
+    Raises
+    ------
+    ColumnarError
+        Naming an unknown array, or a missing required one.
+    """
+    load_state = [name for name in LOAD_STATE_COLUMNS if name in arrays]
+    named = {name: value for name, value in arrays.items() if name not in load_state}
+    check_names({**named, "required_wrench": None} if load_state else named)
+    return load_state
+
+
+def required_wrench_of_load_state(arrays: dict[str, np.ndarray], k: int) -> np.ndarray:
+    """h (K, 6) at the CoM in task axes [N, N m] from the load-state arrays (eq. 6).
+
+    The request kernel computes it, exactly as for a JSON request stating the same load
+    (`allocsvc.kernels.request_rows`: one load row per problem, one placeholder arm), and checks
+    what it checks there: finite numbers, mass > 0, SPD inertia, unit quaternions.
+
+    Raises
+    ------
+    ColumnarError
+        Naming the array of a wrong shape or dtype, or the first problem it refuses.
+    """
+    from ..kernels import request_rows as rows
+    from ..kernels.requests import solve_packed
+
+    if "mass" not in arrays:
+        raise ColumnarError("give required_wrench or the load state with its mass", "mass")
+    places = {
+        "mass": rows.LOAD_MASS,
+        "inertia": rows.LOAD_INERTIA,
+        "orientation": rows.LOAD_QUATERNION,
+        "com_acceleration": rows.LOAD_ACCELERATION,
+        "angular_velocity": rows.LOAD_ANGULAR_VELOCITY,
+        "angular_acceleration": rows.LOAD_ANGULAR_ACCELERATION,
+        "gravity": rows.LOAD_GRAVITY,
+        "task_wrench": rows.LOAD_TASK_WRENCH,
+    }
+    loads = np.zeros((k, rows.LOAD_FIELDS))
+    loads[:, rows.LOAD_QUATERNION + 3] = 1.0  # identity orientation
+    loads[:, rows.LOAD_INERTIA : rows.LOAD_INERTIA + 9] = np.eye(3).reshape(9)
+    loads[:, rows.LOAD_GRAVITY + 2] = -9.81
+    loads[:, rows.LOAD_HAS_MASS] = 1.0
+    loads[:, rows.LOAD_HAS_INERTIA] = 1.0 if "inertia" in arrays else 0.0
+    for name, place in places.items():
+        if name not in arrays:
+            continue
+        entry = LOAD_STATE_COLUMNS[name]
+        array = np.asarray(arrays[name], dtype=np.float64)
+        if name == "gravity" and array.shape == (3,):
+            array = np.broadcast_to(array, (k, 3))
+        if array.shape != (k, *entry):
+            expected = ", ".join(str(d) for d in (k, *entry))
+            raise ColumnarError(f"{name} must have shape ({expected}), not {array.shape}", name)
+        loads[:, place : place + max(1, int(np.prod(entry)))] = array.reshape(k, -1)
+    arms = np.zeros((k, rows.ARM_FIELDS))  # one arm at the CoM, identity cost: B = I, φ = h
+    arms[:, rows.ARM_QUATERNION + 3] = 1.0
+    arms[:, rows.ARM_COST : rows.ARM_COST + 36] = np.eye(6).reshape(36)
+    arms[:, rows.ARM_COST_FRAME] = rows.COST_FRAME_TASK
+    _, summary = solve_packed(loads, arms, np.arange(k + 1, dtype=np.int64))
+    refused = np.flatnonzero(summary[:, rows.OUT_STATUS] != rows.SOLVED)
+    if refused.size:
+        index = int(refused[0])
+        status = int(summary[index, rows.OUT_STATUS])
+        field = int(summary[index, rows.OUT_STATUS_FIELD])
+        name = next(
+            (n for n, place in sorted(places.items(), key=lambda item: -item[1]) if field >= place),
+            "mass",
+        )
+        reasons = {
+            rows.NON_FINITE_LOAD: (name, "is not finite"),
+            rows.LOAD_QUATERNION_NOT_UNIT: ("orientation", "is not a unit quaternion [x, y, z, w]"),
+            rows.MASS_NOT_POSITIVE: ("mass", "must be > 0 [kg]"),
+            rows.INERTIA_NOT_SPD: ("inertia", "must be symmetric positive definite"),
+        }
+        culprit, what = reasons.get(status, ("mass", "gives a required wrench beyond float64"))
+        raise ColumnarError(f"problem {index}: {culprit} {what}", culprit)
+    return summary[:, rows.OUT_REQUIRED_WRENCH : rows.OUT_REQUIRED_WRENCH + 6].copy()
 
 
 def blame_non_finite(
@@ -162,7 +274,8 @@ def check_expansion(payload: bytes, max_problems: int, max_arms: int) -> None:
     whole: a few megabytes of deflated zeros become gigabytes. K and n come from the header of
     ``grapple_positions`` alone (the problem and arm caps apply there first); the members'
     sizes in the zip directory, which bound what zipfile inflates, may then total no more than
-    K problems of n arms in the widest real dtype, (9n + 9) · K entries of `MAX_ITEM_BYTES`.
+    K problems of n arms in the widest real dtype: (9n + 9) · K entries of `MAX_ITEM_BYTES`, and
+    `LOAD_STATE_ENTRIES` more per problem when the load state stands for h.
 
     Raises
     ------
@@ -180,7 +293,7 @@ def check_expansion(payload: bytes, max_problems: int, max_arms: int) -> None:
     if all(info.compress_type == zipfile.ZIP_STORED for info in members):
         return
     by_name = {info.filename.removesuffix(".npy"): info for info in members}
-    check_names(by_name)
+    check_input_names(by_name)
     try:
         with archive.open(by_name["grapple_positions"]) as member:
             version = npy_format.read_magic(member)
@@ -200,7 +313,8 @@ def check_expansion(payload: bytes, max_problems: int, max_arms: int) -> None:
     if arms > max_arms:
         raise TooLarge(f"{arms} arms exceed the cap of {max_arms}", "/grapple_positions")
     inflated = sum(info.file_size for info in members)
-    bound = len(members) * MEMBER_OVERHEAD_BYTES + (9 * arms + 9) * problems * MAX_ITEM_BYTES
+    entries = 9 * arms + 9 + LOAD_STATE_ENTRIES  # positions, costs, com, h or the load state
+    bound = len(members) * MEMBER_OVERHEAD_BYTES + entries * problems * MAX_ITEM_BYTES
     if inflated > bound:
         raise TooLarge(
             f"the archive's members inflate to {inflated} bytes, more than {problems} problems "

@@ -52,11 +52,13 @@ def run_all(
     quick: bool = False,
     service: bool = True,
     log: Callable[[str], None] | None = None,
+    in_process: bool = True,
 ) -> list[Row]:
-    """Every row of the performance table, in its order (`service`: also the service rows)."""
+    """Every row of the performance table, in its order (`service`: the service rows too;
+    `in_process`: the in-process rows too)."""
     say = log or (lambda _message: None)
     rows: list[Row] = []
-    for section in (core_rows.rows, io_rows.rows, robot_rows.rows):
+    for section in (core_rows.rows, io_rows.rows, robot_rows.rows) if in_process else ():
         rows.extend(section(quick, say))
     if service:
         rows.extend(service_rows.rows(quick, say))

@@ -253,3 +253,78 @@ def test_concurrent_clients_each_get_their_own_answers(service: RunningService) 
     for thread in threads:
         thread.join(240)
     assert failures == []
+
+
+def load_state_batch(k: int, seed: int = 6) -> dict[str, np.ndarray]:
+    """A columnar batch whose h comes from the load state (eq. 6) instead of required_wrench."""
+    rng = np.random.default_rng(seed)
+    arrays = columnar_batch(k, 2, True, seed=seed)
+    del arrays["required_wrench"]
+    quaternions = rng.normal(size=(k, 4))
+    arrays.update(
+        mass=rng.uniform(1.0, 20.0, k),
+        inertia=np.stack([np.diag(rng.uniform(0.1, 1.0, 3)) for _ in range(k)]),
+        orientation=quaternions / np.linalg.norm(quaternions, axis=1, keepdims=True),
+        com_acceleration=rng.normal(size=(k, 3)),
+        angular_velocity=rng.normal(size=(k, 3)),
+        angular_acceleration=rng.normal(size=(k, 3)),
+        task_wrench=rng.normal(size=(k, 6)),
+        gravity=np.array([0.0, 0.0, -1.62]),
+    )
+    return arrays
+
+
+def test_load_state_columns_give_the_json_required_wrench(client: Client) -> None:
+    """h from the load state is the one a JSON request with the same load gets (bit for bit:
+    the same kernel computes it), and the wrenches are the oracle's for that h."""
+    arrays = load_state_batch(40)
+    answer = client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
+    assert np.all(answer["status"] == STATUS_OPTIMAL)
+    for index in range(0, 40, 3):
+        request = {
+            "load": {
+                "mass": float(arrays["mass"][index]),
+                "inertia": arrays["inertia"][index].tolist(),
+                "pose": {"orientation": arrays["orientation"][index].tolist()},
+                "twist": {"angular": arrays["angular_velocity"][index].tolist()},
+                "acceleration": {
+                    "linear": arrays["com_acceleration"][index].tolist(),
+                    "angular": arrays["angular_acceleration"][index].tolist(),
+                },
+            },
+            "gravity": arrays["gravity"].tolist(),
+            "task_wrench": {
+                "force": arrays["task_wrench"][index, :3].tolist(),
+                "torque": arrays["task_wrench"][index, 3:].tolist(),
+            },
+            "arms": [{"name": "a", "grapple": {"position": [0.5, 0.0, 0.0]}}],
+        }
+        reply = client.solve(request)
+        h = np.array([*reply["required_wrench"]["force"], *reply["required_wrench"]["torque"]])
+        given = {name: arrays[name] for name in ("grapple_positions", "com", "cost_diagonal")}
+        expected = oracle_wrenches({**given, "required_wrench": np.tile(h, (40, 1))}, index)
+        scale = max(1.0, float(np.abs(expected).max()))
+        assert np.abs(answer["wrenches"][index] - expected).max() <= AGREEMENT * scale
+
+
+@pytest.mark.parametrize(
+    ("change", "name", "words"),
+    [
+        (_poke("mass", (4,), -1.0), "mass", "problem 4: mass must be > 0"),
+        (_poke("angular_velocity", (3, 1), np.nan), "angular_velocity", "problem 3"),
+        (_poke("orientation", (2, 0), 3.0), "orientation", "problem 2"),
+        (_poke("inertia", (5, 0, 0), -2.0), "inertia", "problem 5"),
+        (_set("inertia", np.ones((40, 3))), "inertia", "shape"),
+        (_set("required_wrench", np.zeros((40, 6))), "mass", "not both"),
+        (lambda arrays: arrays.pop("mass"), "mass", "mass"),
+    ],
+)
+def test_bad_load_state_arrays_are_named(
+    client: Client, change: Callable[[dict[str, np.ndarray]], None], name: str, words: str
+) -> None:
+    arrays = load_state_batch(40)
+    change(arrays)
+    with pytest.raises(InvalidRequest) as caught:
+        client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
+    assert caught.value.path == "/" + name
+    assert words in caught.value.message
