@@ -28,7 +28,9 @@ ROW_MARKERS = (
     "service 2-arm solve, sequential round trip p50, cross-check ON",
     "service 2-arm solve, sequential round trip p50, cross-check OFF",
     "service throughput, 8 concurrent clients",
+    "service 2-arm solve, sequential round trip p99, cross-check ON",
     "service batch of",
+    "service columnar batch (.npz) of",
 )
 
 
