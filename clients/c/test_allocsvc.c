@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <threads.h>
 
 #include "allocsvc.h"
 #include "json.h"
@@ -30,6 +31,26 @@ static int plain(const char *text) {
   for (size_t i = 0; i < sizeof leaks / sizeof *leaks; i++)
     if (strstr(text ? text : "", leaks[i])) return 0;
   return 1;
+}
+
+/* One handle, 8 threads, 25 solves each: every reply is the solve's (checked by its id). */
+enum { THREADS = 8, PER_THREAD = 25 };
+static const allocsvc_client *shared_client;
+
+static int solve_many(void *arg) {
+  int thread = *(const int *)arg, good = 0;
+  for (int i = 0; i < PER_THREAD; i++) {
+    char request[256], id[32];
+    snprintf(id, sizeof id, "\"id\":\"t%d-%d\"", thread, i);
+    snprintf(request, sizeof request,
+             "{%s, \"load\": {\"mass\": 1, \"inertia\": [[1,0,0],[0,1,0],[0,0,1]]},"
+             " \"arms\": [{\"name\": \"a\", \"grapple\": {}}]}", id);
+    char *reply = NULL;
+    int status = allocsvc_query(shared_client, "solve", request, &reply);
+    if (status == ALLOCSVC_OK && strstr(reply, id)) good++;
+    allocsvc_free(reply);
+  }
+  return good;
 }
 
 static const char *error_code(const jnode *reply) {
@@ -111,6 +132,20 @@ int main(int argc, char **argv) {
         "payload with a NUL is invalid_json", reply);
   json_free(tree);
   allocsvc_free(reply);
+
+  shared_client = client;
+  thrd_t threads[THREADS];
+  int numbers[THREADS], good = 0, started = 0;
+  for (int t = 0; t < THREADS; t++) {
+    numbers[t] = t;
+    if (thrd_create(&threads[t], solve_many, &numbers[t]) == thrd_success) started++;
+  }
+  for (int t = 0; t < started; t++) {
+    int result = 0;
+    thrd_join(threads[t], &result);
+    good += result;
+  }
+  check(started == THREADS && good == THREADS * PER_THREAD, "8 threads on one handle", NULL);
 
   status = allocsvc_query(NULL, "solve", "{}", &reply);
   check(status == ALLOCSVC_ERR_INVALID_ARGUMENT, "NULL client", reply);

@@ -374,6 +374,27 @@ def test_c_example(service: str) -> None:
     assert example.stdout.startswith("ok: {")
 
 
+def test_c_api_under_asan_and_ubsan(service: str, nul_replier: str, tmp_path: Path) -> None:
+    """The same C test (8 threads on one handle among its checks) built with the sanitizers."""
+    found = need(["cargo", "gcc"], "c", ["C_VECTORS_BIN"])
+    c_dir, lib = ROOT / "clients" / "c", found["RUST_BIN"]
+    binary = tmp_path / "test_allocsvc_sanitized"
+    strict = ["gcc", "-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
+    sanitize = ["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
+    includes = ["-I", str(c_dir / "include"), "-I", str(c_dir), "-o", str(binary)]
+    sources = [str(c_dir / "test_allocsvc.c"), str(c_dir / "json.c")]
+    link = ["-L", lib, f"-Wl,-rpath,{lib}", "-lallocsvc", "-lm"]
+    build = execute([*strict, *sanitize, *includes, *sources, *link])
+    assert build.returncode == 0, build.stderr
+    run_ = execute(
+        [str(binary), service, nul_replier],
+        env={**os.environ, "ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "halt_on_error=1"},
+        timeout=300,
+    )
+    assert run_.returncode == 0, run_.stdout + run_.stderr[-4000:]
+    assert re.search(r"^[1-9]\d* passed, 0 failed$", run_.stdout, re.MULTILINE), run_.stdout
+
+
 def test_c_readme_example_builds_with_pkg_config_and_runs(service: str, tmp_path: Path) -> None:
     found = need(["cargo", "gcc", "pkg-config"], "c", ["C_VECTORS_BIN"])
     readme = (ROOT / "clients" / "c" / "README.md").read_text()
