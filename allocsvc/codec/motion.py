@@ -30,6 +30,7 @@ from ..motion.trajectory import (
     sample_times,
     states_from_samples,
 )
+from ..robots import ArmRobot
 from .envelope import check_envelope, envelope
 from .geometry import (
     decode_cost,
@@ -56,6 +57,12 @@ MAX_SAMPLES = 100_000
 
 MAX_HAND_SAMPLES = 1_000_000
 """Samples × arms per request: the reply's size is proportional to it."""
+
+MAX_ROBOT_HAND_SAMPLES = 20_000
+"""Samples × arms with a robot per request: each such hand sample is an IK solve (in plan also
+a torque map and an allocation with effort rows), milliseconds where a hand alone takes
+microseconds, so at `MAX_HAND_SAMPLES` one request would hold a worker for hours (and its
+reply would be gigabytes). 20 000 is 10 s of two robots at 1 kHz."""
 
 _validate_motion = validator("motion.request.schema.json")
 _validate_plan = validator("plan.request.schema.json")
@@ -177,10 +184,19 @@ def decode_mounts(arms: list[dict[str, Any]], path: str = "/arms") -> tuple[ArmM
     return tuple(mounts)
 
 
-def _check_size(states: LoadFrameStates, n_arms: int) -> None:
+def _check_size(
+    states: LoadFrameStates, n_arms: int, robots: tuple[ArmRobot | None, ...] | None
+) -> None:
     if len(states) * n_arms > MAX_HAND_SAMPLES:
         raise TooLarge(
             f"{len(states)} samples × {n_arms} arms exceed the cap of {MAX_HAND_SAMPLES}",
+            "/trajectory",
+        )
+    n_robots = 0 if robots is None else sum(robot is not None for robot in robots)
+    if len(states) * n_robots > MAX_ROBOT_HAND_SAMPLES:
+        raise TooLarge(
+            f"{len(states)} samples × {n_robots} arms with a robot exceed the cap of "
+            f"{MAX_ROBOT_HAND_SAMPLES}",
             "/trajectory",
         )
 
@@ -281,7 +297,7 @@ def handle_motion(request: Any) -> dict[str, Any]:
     mounts = decode_mounts(request["arms"])
     robots, mounts = decode_motion_robots(request["arms"], mounts)
     trajectory = decode_trajectory(request["trajectory"])
-    _check_size(trajectory.states, len(mounts))
+    _check_size(trajectory.states, len(mounts), robots)
     hands = tuple(hand_states(mount, trajectory.states) for mount in mounts)
     reply = envelope(request)
     reply["trajectory"] = trajectory.used
@@ -337,7 +353,7 @@ def decode_plan(request: Any, default_cross_check: bool) -> PlanRequest:
         for index, (mount, arm) in enumerate(zip(mounts, request["arms"], strict=True))
     )
     trajectory = decode_trajectory(request["trajectory"])
-    _check_size(trajectory.states, len(arms))
+    _check_size(trajectory.states, len(arms), robots)
     options = request.get("options") or {}
     cross = options.get("cross_check")
     gravity = vector(request.get("gravity", STANDARD_GRAVITY_IN_TASK), "/gravity", 3)

@@ -10,7 +10,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from allocsvc.codec.motion import MAX_ROBOT_HAND_SAMPLES
 from allocsvc.codec.operations import OperationContext, motion_operation, plan_operation
+from allocsvc.errors import TooLarge
 
 from .scenes import arm_pose, oracle_model, rnea_with_fext, two_ur5_box
 
@@ -166,3 +168,21 @@ def test_a_fast_move_violates_a_velocity_limit_where_the_reply_says() -> None:
     assert violation["t"] == first[0]
     assert violation["joint"] == names[first[2]]
     assert violation["limit"] == limits[first[2]]
+
+
+def test_robot_hand_samples_have_a_cap_of_their_own() -> None:
+    """Each hand sample of an arm with a robot costs an IK solve (and in plan an allocation
+    with effort rows): 10⁴ samples × 2 robots is refused at once, before any IK runs; the same
+    trajectory without robots is within the plain cap."""
+    rate = (MAX_ROBOT_HAND_SAMPLES // 2 + 1000) / 2.0  # 2 s: just over the cap with 2 robots
+    for operation in (motion_operation, plan_operation):
+        request = _carry(rate=rate, with_load=operation is plan_operation)
+        with pytest.raises(TooLarge) as caught:
+            operation(request, OperationContext())
+        assert caught.value.path == "/trajectory"
+        assert "with a robot" in caught.value.message
+    request = _carry(rate=rate, with_load=False)
+    for arm in request["arms"]:
+        del arm["robot"]
+    reply = motion_operation(request, OperationContext())
+    assert len(reply["load"]["samples"]) * 2 > MAX_ROBOT_HAND_SAMPLES
