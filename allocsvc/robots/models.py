@@ -120,7 +120,7 @@ class RobotModel:
         index = self._frame_ids.get(frame)
         if index is None:
             if not self.model.existFrame(frame):
-                raise InvalidRequest(f"model {self.name!r} has no frame {frame!r}", "/frame")
+                raise InvalidRequest(f"model {self.name!r} has no frame {quoted(frame)}", "/frame")
             index = int(self.model.getFrameId(frame))
             self._frame_ids[frame] = index
         return index
@@ -136,6 +136,18 @@ class RobotModel:
             "effort_limit": [_finite_or_none(v) for v in self.effort_limit],
             "velocity_limit": [_finite_or_none(v) for v in self.velocity_limit],
         }
+
+
+QUOTED_NAME_CHARS = 80
+"""Longest request-given name an error message repeats (a longer one is cut, with "…")."""
+
+
+def quoted(name: str) -> str:
+    """`name` quoted for an error message, cut to `QUOTED_NAME_CHARS`: a request's names are
+    only bounded by the payload cap, and an error need not echo megabytes."""
+    if len(name) <= QUOTED_NAME_CHARS:
+        return repr(name)
+    return repr(name[: QUOTED_NAME_CHARS - 1]) + "…"
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -205,7 +217,7 @@ def named_model(name: str) -> RobotModel:
     entry = REGISTRY.get(name)
     if entry is None:
         raise InvalidRequest(
-            f"unknown robot model {name!r}; known: {', '.join(sorted(REGISTRY))}", "/model"
+            f"unknown robot model {quoted(name)}; known: {', '.join(sorted(REGISTRY))}", "/model"
         )
     try:
         path = robots_directory() / entry.urdf

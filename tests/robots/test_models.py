@@ -281,3 +281,12 @@ def test_ik_turns_a_one_joint_robot_to_its_target() -> None:
     path = follow_frame(arm, targets, twists, np.array([0.0, 0.05, 0.1]))
     assert path.q[:, 0] == pytest.approx(angles, abs=1e-8)
     assert path.dq[:, 0] == pytest.approx([2.0] * 3, abs=1e-8)
+
+
+@pytest.mark.parametrize(
+    ("field", "path"), [("model", "/arms/1/robot/model"), ("frame", "/arms/1/robot/frame")]
+)
+def test_an_unknown_name_of_a_megabyte_is_not_echoed_whole(field: str, path: str) -> None:
+    error = _error(_with_robot(**{field: "x" * 1_000_000}))
+    assert (error.code, error.path) == ("invalid_request", path)
+    assert "xxxx" in error.message and len(error.message) < 300
