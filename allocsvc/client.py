@@ -39,6 +39,7 @@ import zenoh
 from numpy.typing import ArrayLike
 
 from .codec.columnar import NPZ_ENCODING, OUTPUT_ARRAYS, encode_arrays
+from .codec.columnar_decompose import DECOMPOSE_OUTPUTS
 from .codec.npz import ColumnarError, read_npz
 from .errors import AllocError, error_from_wire
 from .transport import SharedPayloads
@@ -487,27 +488,69 @@ class Client:
         ServiceUnavailable
             If no service answered in time.
         """
+        return self._columnar("solve", arrays, timeout, spread, OUTPUT_ARRAYS)
+
+    def decompose_columnar(
+        self,
+        arrays: Mapping[str, ArrayLike],
+        timeout: float | None = None,
+        spread: bool = False,
+    ) -> dict[str, np.ndarray]:
+        """A columnar ``decompose`` batch: the physical split of K problems' measured wrenches.
+
+        Parameters
+        ----------
+        arrays
+            ``grapple_positions`` (K, n, 3), ``com`` (K, 3) [m], optionally ``cost_diagonal``
+            (K, n, 6), ``measured`` and optionally ``nominal`` (K, n, 6) in solve's convention
+            [N, N m] (``schemas/columnar.md``).
+        timeout, spread
+            As for `solve_columnar`.
+
+        Returns
+        -------
+        dict
+            ``coactive``, ``counteractive`` (K, n, 6) and ``net_wrench`` (K, 6) = B·φ at the
+            CoM, task axes [N, N m]; read-only views of the reply.
+
+        Raises
+        ------
+        AllocError, ServiceUnavailable
+            As for `solve_columnar`.
+        """
+        return self._columnar("decompose", arrays, timeout, spread, DECOMPOSE_OUTPUTS)
+
+    def _columnar(
+        self,
+        operation: str,
+        arrays: Mapping[str, ArrayLike],
+        timeout: float | None,
+        spread: bool,
+        outputs: Sequence[str],
+    ) -> dict[str, np.ndarray]:
+        """A columnar batch to `operation`, whole or spread over the instances (`spread_batch`'s
+        rules); the answer arrays `outputs` concatenated in order."""
         columns = {name: np.asarray(value) for name, value in arrays.items()}
         wait = self.timeout if timeout is None else timeout
         k = _problem_count(columns)
         instances = sorted(set(self.alive(timeout=min(2.0, wait)))) if spread else []
         count = min(len(instances), k)
         if count < 2:
-            key = self.key("solve")
+            key = self.key(operation)
             replies = self._send_columnar(key, columns, wait)
-            return self._columnar_reply(key, *self._receive(key, replies, wait))
+            return self._columnar_reply(key, *self._receive(key, replies, wait), outputs)
         bounds = [k * number // count for number in range(count + 1)]
         chunks = [
             {name: value[bounds[n] : bounds[n + 1]] for name, value in columns.items()}
             for n in range(count)
         ]
-        keys = [self.instance_key(instance, "solve") for instance in instances[:count]]
-        answers = self._scatter_columnar(keys, chunks, wait)
+        keys = [self.instance_key(instance, operation) for instance in instances[:count]]
+        answers = self._scatter_columnar(keys, chunks, wait, outputs)
         failed = [n for n, answer in enumerate(answers) if isinstance(answer, ServiceUnavailable)]
         if failed:
-            public = self.key("solve")
+            public = self.key(operation)
             again = [chunks[n] for n in failed]
-            retried = self._scatter_columnar([public] * len(failed), again, wait)
+            retried = self._scatter_columnar([public] * len(failed), again, wait, outputs)
             for number, answer in zip(failed, retried, strict=True):
                 if isinstance(answer, ServiceUnavailable):
                     raise ServiceUnavailable(
@@ -517,14 +560,18 @@ class Client:
                     )
                 answers[number] = answer
         parts = [answer for answer in answers if isinstance(answer, dict)]
-        return {name: np.concatenate([part[name] for part in parts]) for name in OUTPUT_ARRAYS}
+        return {name: np.concatenate([part[name] for part in parts]) for name in outputs}
 
     def _send_columnar(self, key: str, columns: Mapping[str, np.ndarray], wait: float) -> Any:
         payload = self._shared.payload(encode_arrays(dict(columns)))
         return self._send(key, payload, wait, COLUMNAR_ENCODING)
 
     def _scatter_columnar(
-        self, keys: Sequence[str], chunks: Sequence[Mapping[str, np.ndarray]], wait: float
+        self,
+        keys: Sequence[str],
+        chunks: Sequence[Mapping[str, np.ndarray]],
+        wait: float,
+        outputs: Sequence[str],
     ) -> list[dict[str, np.ndarray] | ServiceUnavailable]:
         """Every chunk sent to its key at once, then each answer collected (or the
         `ServiceUnavailable` that stands for its failure); an error reply is raised."""
@@ -540,15 +587,17 @@ class Client:
                 answers.append(replies)
                 continue
             try:
-                answer = self._columnar_reply(key, *self._receive(key, replies, wait))
-                if len(answer["residual"]) != _problem_count(chunk):
+                answer = self._columnar_reply(key, *self._receive(key, replies, wait), outputs)
+                if len(answer[outputs[0]]) != _problem_count(chunk):
                     raise ServiceUnavailable(f"{key} answered a columnar chunk wrongly")
                 answers.append(answer)
             except ServiceUnavailable as exc:
                 answers.append(exc)
         return answers
 
-    def _columnar_reply(self, key: str, ok: bool, body: bytes) -> dict[str, np.ndarray]:
+    def _columnar_reply(
+        self, key: str, ok: bool, body: bytes, outputs: Sequence[str]
+    ) -> dict[str, np.ndarray]:
         """The answer arrays of a columnar reply; an error reply is raised."""
         if not ok:
             self._decode(key, ok, body)  # raises the error reply's AllocError
@@ -556,7 +605,7 @@ class Client:
             answer = read_npz(body)
         except ColumnarError:
             raise ServiceUnavailable(f"{key} answered with neither .npz nor an error") from None
-        missing = [name for name in OUTPUT_ARRAYS if name not in answer]
+        missing = [name for name in outputs if name not in answer]
         if missing:
             raise ServiceUnavailable(f"{key} answered without {', '.join(missing)}")
         return answer

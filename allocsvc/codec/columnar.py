@@ -19,6 +19,7 @@ from __future__ import annotations
 import io
 import logging
 import zipfile
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -26,6 +27,11 @@ from numpy.lib import format as npy_format
 
 from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
 from ..tolerances import RELATIVE_RESIDUAL_THRESHOLD
+from .columnar_decompose import (
+    DECOMPOSE_ENTRIES_PER_ARM,
+    check_decompose_names,
+    decompose_columnar,
+)
 from .npz import ColumnarError, array_named, check_names, npz_bytes, read_npz
 
 LOG = logging.getLogger("allocsvc")
@@ -235,6 +241,28 @@ def problem_status(h: np.ndarray, residual: np.ndarray) -> np.ndarray:
     return (residual > RELATIVE_RESIDUAL_THRESHOLD * scale).astype(STATUS_DTYPE)
 
 
+def check_caps(arrays: dict[str, np.ndarray], max_problems: int, max_arms: int) -> None:
+    """The problem and arm caps, from the shape of ``grapple_positions``, before any pass over
+    the data.
+
+    Raises
+    ------
+    TooLarge
+        Naming ``grapple_positions``.
+    """
+    positions = arrays.get("grapple_positions")
+    if positions is not None and positions.ndim == 3:
+        if positions.shape[0] > max_problems:
+            raise TooLarge(
+                f"{positions.shape[0]} problems exceed the cap of {max_problems}",
+                "/grapple_positions",
+            )
+        if positions.shape[1] > max_arms:
+            raise TooLarge(
+                f"{positions.shape[1]} arms exceed the cap of {max_arms}", "/grapple_positions"
+            )
+
+
 def solve_columnar(
     arrays: dict[str, np.ndarray], max_problems: int, max_arms: int
 ) -> dict[str, np.ndarray]:
@@ -249,24 +277,20 @@ def solve_columnar(
     """
     from ..kernels.batched import solve_batch
 
-    positions = arrays.get("grapple_positions")
-    if positions is not None and positions.ndim == 3:  # the caps before any pass over the data
-        if positions.shape[0] > max_problems:
-            raise TooLarge(
-                f"{positions.shape[0]} problems exceed the cap of {max_problems}",
-                "/grapple_positions",
-            )
-        if positions.shape[1] > max_arms:
-            raise TooLarge(
-                f"{positions.shape[1]} arms exceed the cap of {max_arms}", "/grapple_positions"
-            )
+    check_caps(arrays, max_problems, max_arms)
     pos, com, h, cost = checked_arrays(arrays)
     wrenches, residual = solve_batch(pos, com, h, cost)
     blame_non_finite(pos, com, h, cost, residual)
     return {"wrenches": wrenches, "residual": residual, "status": problem_status(h, residual)}
 
 
-def check_expansion(payload: bytes, max_problems: int, max_arms: int) -> None:
+def check_expansion(
+    payload: bytes,
+    max_problems: int,
+    max_arms: int,
+    names: Callable[[dict[str, Any]], object] | None = None,
+    entries_per_arm: int = 9,
+) -> None:
     """Refuse a compressed archive that would inflate beyond what its problems need, before
     `numpy.load` inflates it.
 
@@ -293,7 +317,7 @@ def check_expansion(payload: bytes, max_problems: int, max_arms: int) -> None:
     if all(info.compress_type == zipfile.ZIP_STORED for info in members):
         return
     by_name = {info.filename.removesuffix(".npy"): info for info in members}
-    check_input_names(by_name)
+    (names or check_input_names)(by_name)
     try:
         with archive.open(by_name["grapple_positions"]) as member:
             version = npy_format.read_magic(member)
@@ -313,7 +337,8 @@ def check_expansion(payload: bytes, max_problems: int, max_arms: int) -> None:
     if arms > max_arms:
         raise TooLarge(f"{arms} arms exceed the cap of {max_arms}", "/grapple_positions")
     inflated = sum(info.file_size for info in members)
-    entries = 9 * arms + 9 + LOAD_STATE_ENTRIES  # positions, costs, com, h or the load state
+    # per arm: positions and costs (decompose: and wrenches); per problem: com, h or the load state
+    entries = entries_per_arm * arms + 9 + LOAD_STATE_ENTRIES
     bound = len(members) * MEMBER_OVERHEAD_BYTES + entries * problems * MAX_ITEM_BYTES
     if inflated > bound:
         raise TooLarge(
@@ -346,9 +371,17 @@ def handle_columnar(
     from .json_io import dump_json
 
     try:
+        if operation == "decompose":
+            check_expansion(
+                payload, max_problems, max_arms, check_decompose_names, DECOMPOSE_ENTRIES_PER_ARM
+            )
+            arrays = read_npz(payload)
+            check_caps(arrays, max_problems, max_arms)
+            return ColumnarOutcome(True, encode_arrays(decompose_columnar(arrays)))
         if operation != "solve":
             raise InvalidRequest(
-                f"{NPZ_ENCODING} payloads are served on solve only, not on {operation}"
+                f"{NPZ_ENCODING} payloads are served on solve and decompose only, not on "
+                f"{operation}"
             )
         check_expansion(payload, max_problems, max_arms)
         answer = solve_columnar(read_npz(payload), max_problems, max_arms)

@@ -198,11 +198,11 @@ def test_not_an_npz_and_other_operations_are_refused(service: RunningService) ->
     np.save(one_array, np.zeros(3))
     reply = _raw(service, "allocsvc/solve", one_array.getvalue())
     assert reply.err is not None and b"invalid_request" in reply.err.payload.to_bytes()
-    for operation in ("decompose", "info", "motion"):
+    for operation in ("info", "motion", "plan"):
         reply = _raw(service, f"allocsvc/{operation}", bytes(encode_arrays(columnar_batch(3))))
         assert reply.err is not None
         body = reply.err.payload.to_bytes()
-        assert b'"invalid_request"' in body and b"solve only" in body, body
+        assert b'"invalid_request"' in body and b"solve and decompose only" in body, body
 
 
 def test_a_plain_zenoh_client_reads_the_reply_with_np_load(service: RunningService) -> None:
@@ -326,5 +326,67 @@ def test_bad_load_state_arrays_are_named(
     change(arrays)
     with pytest.raises(InvalidRequest) as caught:
         client.solve_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
+    assert caught.value.path == "/" + name
+    assert words in caught.value.message
+
+
+def decompose_batch(k: int, n: int = 3, seed: int = 8) -> dict[str, np.ndarray]:
+    """A columnar decompose batch: geometry and costs, measured and nominal wrenches."""
+    rng = np.random.default_rng(seed)
+    arrays = columnar_batch(k, n, True, seed=seed)
+    del arrays["required_wrench"]
+    arrays["measured"] = rng.normal(size=(k, n, 6)) * 10
+    arrays["nominal"] = rng.normal(size=(k, n, 6))
+    return arrays
+
+
+def _wrench_rows(items: list[dict[str, Any]], part: str) -> np.ndarray:
+    return np.array([[*item[part]["force"], *item[part]["torque"]] for item in items])
+
+
+def test_columnar_decompose_equals_the_json_decompose(client: Client) -> None:
+    """The physical split of each problem is the JSON decompose's for the same problem, and the
+    counter-active part moves nothing: B·φ⁻ = 0 (its net wrench is the measured one's)."""
+    arrays = decompose_batch(30)
+    answer = client.decompose_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
+    assert answer["coactive"].shape == (30, 3, 6) and answer["net_wrench"].shape == (30, 6)
+    for index in range(0, 30, 4):
+        request = columnar_as_request({**arrays, "required_wrench": np.zeros((30, 6))}, index)
+        del request["required_wrench"]
+        for name in ("measured", "nominal"):
+            request[name] = [
+                {"name": f"arm{i}", "force": w[:3].tolist(), "torque": w[3:].tolist()}
+                for i, w in enumerate(arrays[name][index])
+            ]
+        reply = client.decompose(request)
+        scale = max(1.0, float(np.abs(arrays["measured"][index]).max()))
+        for part in ("coactive", "counteractive"):
+            got = answer[part][index]
+            assert np.abs(got - _wrench_rows(reply["arms"], part)).max() <= AGREEMENT * scale
+        net = reply["net_wrench"]
+        expected_net = np.array([*net["force"], *net["torque"]])
+        assert np.abs(answer["net_wrench"][index] - expected_net).max() <= AGREEMENT * scale
+    total = answer["coactive"] + answer["counteractive"]
+    assert np.abs(total - arrays["measured"]).max() <= AGREEMENT * 10
+
+
+@pytest.mark.parametrize(
+    ("change", "name", "words"),
+    [
+        (_set("measured", np.zeros((30, 3, 5))), "measured", "shape"),
+        (_set("nominal", np.zeros((30, 2, 6))), "nominal", "shape"),
+        (_poke("measured", (6, 1, 2), np.nan), "measured", "problem 6"),
+        (lambda arrays: arrays.pop("measured"), "measured", "missing"),
+        (_set("required_wrench", np.zeros((30, 6))), "required_wrench", "unknown"),
+        (_poke("cost_diagonal", (2, 0, 0), 0.0), "cost_diagonal", "> 0"),
+    ],
+)
+def test_bad_decompose_arrays_are_named(
+    client: Client, change: Callable[[dict[str, np.ndarray]], None], name: str, words: str
+) -> None:
+    arrays = decompose_batch(30)
+    change(arrays)
+    with pytest.raises(InvalidRequest) as caught:
+        client.decompose_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
     assert caught.value.path == "/" + name
     assert words in caught.value.message
