@@ -533,7 +533,7 @@ def _closed_form_reply(
     diagnostics: tuple[Diagnostic, ...] = ()
     # A cheap filter first (most answers owe no warning); `accuracy_diagnostics` decides.
     if summary[kernel.OUT_CONDITION_BOUND] > ILL_CONDITIONED_THRESHOLD or (
-        residual > RELATIVE_RESIDUAL_THRESHOLD * max(abs(value) for value in h_row)
+        residual > RELATIVE_RESIDUAL_THRESHOLD * max(map(abs, h_row))
     ):
         m = solved.summary[position, kernel.OUT_M : kernel.OUT_M + 36].reshape(6, 6)
         diagnostics = accuracy_diagnostics(residual, np.array(h_row), scaled_condition_number(m))

@@ -42,11 +42,11 @@ def cross_check(program: QuadraticProgram, phi: Array, solver: str) -> CrossChec
     The tolerance is relative to the size of the answer with no absolute floor, so it means
     the same at every scale.
     """
-    size = float(np.max(np.abs(phi), initial=0.0))
+    size = float(np.abs(phi).max()) if phi.size else 0.0  # the method: np.max costs more
     unit = size if size > 0.0 else 1.0
     solution = solve_program(program, solver, variable_scale=unit)
     tolerance = cross_check_tolerance(solver) * unit
     if not solution.found or solution.x is None:
         return CrossCheck(solver, float("nan"), tolerance, False)
-    diff = float(np.max(np.abs(solution.x - phi), initial=0.0))
+    diff = float(np.abs(solution.x - phi).max()) if phi.size else 0.0
     return CrossCheck(solver, diff, tolerance, diff <= tolerance)
