@@ -3,8 +3,9 @@
 In-process, through `handle_payload` (parse, validate, solve, reply, dump) and the CLI's JSON
 Lines loop, n = 2; this checkout and the baseline run in two subprocesses fed the same cases in
 turns (`allocsvc_bench.side_by_side`). Cases: the diagonal, weight and full-matrix cost forms,
-a commanded internal wrench, D asked for, a slack box limit (closed-form fast path), the
-diagonal and matrix forms cross-checked (the service's default for a lone request), and 20 000
+a commanded internal wrench, D asked for, a slack box limit (closed-form fast path), a
+binding box and an exact friction cone (the bench's limit regimes), the diagonal and matrix
+forms cross-checked (the service's default for a lone request), and 20 000
 JSON Lines (figure: µs per line).
 
     python benchmarks/solve_path.py [--baseline REV] [--repeat 300] [--rounds 5]
@@ -14,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 from typing import Any
+
+import orjson
 
 from allocsvc_bench import problems
 from allocsvc_bench.side_by_side import compare, print_table
@@ -42,7 +45,7 @@ for line in sys.stdin:
 
 def cases() -> dict[str, Any]:
     """The cases, built from the benchmark's seeded requests."""
-    from allocsvc_bench.io_rows import lone_request_forms
+    from allocsvc_bench.io_rows import LIMIT_REGIMES, lone_request_forms
 
     forms = lone_request_forms()
     out: dict[str, Any] = {name: {"request": r, "cross_check": False} for name, r in forms.items()}
@@ -50,6 +53,11 @@ def cases() -> dict[str, Any]:
     for arm in slack["arms"]:
         arm["limits"] = {"force_max": [1e4, 1e4, 1e4]}
     out["slack box"] = {"request": slack, "cross_check": False}
+    for name in ("binding box", "exact friction cone"):  # the bench's regimes, diagonal costs
+        limited = orjson.loads(orjson.dumps(forms["diagonal"]))
+        for arm in limited["arms"]:
+            arm["limits"] = LIMIT_REGIMES[name]
+        out[name] = {"request": limited, "cross_check": False}
     out["diagonal, cross-check on"] = {"request": forms["diagonal"], "cross_check": True}
     out["matrix, cross-check on"] = {"request": forms["matrix"], "cross_check": True}
     out["JSON Lines, per line"] = [

@@ -286,6 +286,7 @@ def lone_request_rows(quick: bool) -> list[Row]:
         for arm in request["arms"]:
             arm["limits"] = limits
         calls[f"limits: {regime}"] = sender(orjson.dumps(request), off)
+    calls["raw daqp.solve"] = raw_daqp_call(forms["diagonal"])
     for call in calls.values():
         for _ in range(50):
             call()
@@ -322,6 +323,15 @@ def lone_request_rows(quick: bool) -> list[Row]:
             "the equality QP from the kernel's arrays, solved and certified by DAQP",
         )
     )
+    rows.append(
+        Row(
+            "raw daqp.solve of the same equality QP (12 variables, 6 equalities), scaled",
+            times["raw daqp.solve"] * 1e6,
+            "µs",
+            note="the cross-check's floor: DAQP's own call on the arrays the cross-check hands "
+            "it, no scaling, certificate or comparison",
+        )
+    )
     for regime in LIMIT_REGIMES:
         target = LIMIT_TARGETS_US.get(regime)
         value = times[f"limits: {regime}"] * 1e6
@@ -339,6 +349,23 @@ def lone_request_rows(quick: bool) -> list[Row]:
             )
         )
     return rows
+
+
+def raw_daqp_call(request: dict[str, Any]) -> Callable[[], Any]:
+    """DAQP's own call on the scaled equality QP of `request`, as the cross-check makes it."""
+    import daqp
+
+    from allocsvc.codec.solve import problem_of
+    from allocsvc.solvers import equality_qp
+    from allocsvc.solvers.daqp_ import EQUALITY_SENSE, SETTINGS
+    from allocsvc.solvers.scaling import scale_program
+
+    problem, _ = problem_of(request)
+    scaled, _ = scale_program(equality_qp(problem), float(np.abs(problem.required_wrench).max()))
+    assert scaled.A is not None and scaled.b is not None
+    p, q, a, b = (np.ascontiguousarray(part) for part in (scaled.P, scaled.q, scaled.A, scaled.b))
+    sense = np.full(a.shape[0], EQUALITY_SENSE, dtype=np.int32)
+    return lambda: daqp.solve(p, q, a, b, b.copy(), sense, **SETTINGS)
 
 
 LIMIT_REGIMES: dict[str, dict[str, Any]] = {
