@@ -573,7 +573,7 @@ def equality_program(solved: _Solved, position: int, first: int, last: int) -> Q
     n = 6 * (last - first)
     p, q, a = np.empty((n, n)), np.empty(n), np.empty((6, n))
     has_internal = bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0)
-    program_kernel("equality_program_of_rows")(
+    program_kernel("equality_program_of_rows", variables=n)(
         solved.arms, solved.arm_out, first, last, has_internal, p, q, a
     )
     h = solved.summary[position, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]

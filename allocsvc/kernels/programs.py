@@ -1,13 +1,16 @@
 """The program kernels (`allocsvc.kernels.program_rows`): compiled beside the request kernel.
 
 `allocsvc.kernels.requests.warm_up` compiles them (numba, cached on disk) together with the
-request kernel and installs them here; until then, and without numba, the same source runs
-interpreted — the same operations in the same order, so the same bits (a test checks).
+request kernel, and a program of `COMPILE_MIN_VARIABLES` or more compiles them on first use;
+until then, and without numba, the same source runs interpreted — the same operations in the
+same order, so the same bits (a test checks).
 Callers pass C-contiguous float64 arrays only: each kernel is compiled for that one signature.
 """
 
 from __future__ import annotations
 
+import logging
+import threading
 import types
 from collections.abc import Callable
 from typing import Any
@@ -16,14 +19,28 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import program_rows
+from .batched import HAVE_NUMBA
+
+LOG = logging.getLogger("allocsvc")
 
 Array = NDArray[np.float64]
 Kernel = Callable[..., Any]
 
+COMPILE_MIN_VARIABLES = 36
+"""A program this large (6 arms) waits for the compiled kernels when they are not loaded yet.
+
+Interpreted, the kernels' loops cost ≈ n² Python steps per call: measured on a box-limited
+problem (`method: qp`, several solves and certificates), 2 arms 3.4 ms against 1.6 ms
+compiled, 8 arms 24 ms against 1.8 ms, 16 arms 117 ms against 3.8 ms; loading the compiled
+kernels from numba's cache costs ≈ 0.6 s once per process. Smaller programs do not wait,
+as the request kernel's small batches do not."""
+
 _compiled: dict[str, Kernel] = {}
+_installing = threading.Lock()
+_install_failed = threading.Event()
 
 
-def kernel(name: str, *, compiled: bool | None = None) -> Kernel:
+def kernel(name: str, *, compiled: bool | None = None, variables: int = 0) -> Kernel:
     """The program kernel `name` (one of `program_rows.ENTRIES`).
 
     Parameters
@@ -31,12 +48,54 @@ def kernel(name: str, *, compiled: bool | None = None) -> Kernel:
     compiled
         True or None: the compiled kernel once installed (the interpreted one before); False:
         the interpreted one.
+    variables
+        The program's number of variables: from `COMPILE_MIN_VARIABLES` on, a None `compiled`
+        waits for the compiled kernels (`install`).
     """
     if compiled is not False:
         found = _compiled.get(name)
+        if found is None and variables >= COMPILE_MIN_VARIABLES and HAVE_NUMBA:
+            install()
+            found = _compiled.get(name)
         if found is not None:
             return found
     return _interpreted[name]
+
+
+def compile_entry(module: types.ModuleType, entry: str) -> Kernel:
+    """numba's compiled `module.entry`, the module's ``HELPERS`` compiled inline beside it.
+
+    The helpers are compiled in a copy of the source module's namespace, so the module itself
+    stays plain Python (the interpreted kernel) and nothing is patched.
+    """
+    import numba
+
+    namespace = dict(vars(module))
+    for name in module.HELPERS:
+        function = types.FunctionType(getattr(module, name).__code__, namespace, name)
+        namespace[name] = numba.njit(cache=True, inline="always", nogil=True)(function)
+    compiled = types.FunctionType(getattr(module, entry).__code__, namespace, entry)
+    return numba.njit(cache=True, nogil=True)(compiled)  # type: ignore[no-any-return]
+
+
+def install() -> None:
+    """Compile (or load from numba's cache) every entry, run each once on a trivial program
+    (numba compiles or loads on the first call), then install them; once per process. A
+    failure is logged and leaves the interpreted kernels serving."""
+    if not HAVE_NUMBA:
+        return
+    with _installing:
+        if _compiled or _install_failed.is_set():
+            return
+        try:
+            compiled = {name: compile_entry(program_rows, name) for name in program_rows.ENTRIES}
+            for name, function in compiled.items():
+                _TRIVIAL_CALLS[name](function)
+        except Exception:  # a broken numba install: the interpreted kernels answer
+            LOG.exception("compiling the program kernels failed; the interpreted ones serve")
+            _install_failed.set()
+            return
+        _compiled.update(compiled)
 
 
 def rows_of(matrix: Array | None, rhs: Array | None, n: int) -> tuple[Array, Array]:
@@ -72,15 +131,6 @@ _interpreted: dict[str, Kernel] = {
 }
 
 
-def install(compile_entry: Callable[[types.ModuleType, str], Kernel]) -> None:
-    """Compile every entry with `compile_entry` (the request kernel's compiler), run each once
-    on a trivial program (numba compiles or loads on the first call), then install them."""
-    compiled = {name: compile_entry(program_rows, name) for name in program_rows.ENTRIES}
-    for name, function in compiled.items():
-        _TRIVIAL_CALLS[name](function)
-    _compiled.update(compiled)
-
-
 def _trivial_scale(function: Kernel) -> None:
     n = 1
     eye, one, none = np.eye(n), np.ones(n), np.zeros((0, n))
@@ -109,7 +159,7 @@ def _trivial_equality_program(function: Kernel) -> None:
 
 def positive_definite(p: Array) -> bool:
     """True if the symmetric matrix p (C-contiguous float64) has a Cholesky factor."""
-    return bool(kernel("positive_definite")(p, np.empty_like(p)))
+    return bool(kernel("positive_definite", variables=p.shape[0])(p, np.empty_like(p)))
 
 
 _TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {

@@ -23,7 +23,6 @@ from __future__ import annotations
 import logging
 import threading
 import time
-import types
 from collections.abc import Callable
 from typing import Any
 
@@ -39,6 +38,7 @@ from ..tolerances import (
 from . import programs
 from . import request_rows as arithmetic
 from .batched import HAVE_NUMBA
+from .programs import compile_entry
 
 LOG = logging.getLogger("allocsvc")
 
@@ -62,29 +62,10 @@ _failed = threading.Event()
 _compiling = threading.Lock()
 
 
-def compile_entry(module: types.ModuleType, entry: str) -> Kernel:
-    """numba's compiled `module.entry`, the module's ``HELPERS`` compiled inline beside it.
-
-    The helpers are compiled in a copy of the source module's namespace, so the module itself
-    stays plain Python (the interpreted kernel) and nothing is patched.
-    """
-    import numba
-
-    namespace = dict(vars(module))
-    for name in module.HELPERS:
-        function = types.FunctionType(getattr(module, name).__code__, namespace, name)
-        namespace[name] = numba.njit(cache=True, inline="always", nogil=True)(function)
-    kernel = types.FunctionType(getattr(module, entry).__code__, namespace, entry)
-    return numba.njit(cache=True, nogil=True)(kernel)  # type: ignore[no-any-return]
-
-
 def _compile() -> Kernel:
     """The compiled `solve_requests`; the program kernels (`programs`) are compiled with it."""
     kernel = compile_entry(arithmetic, "solve_requests")
-    try:
-        programs.install(compile_entry)
-    except Exception:  # the interpreted program kernels serve; the request kernel need not wait
-        LOG.exception("compiling the program kernels failed; the interpreted ones serve")
+    programs.install()  # a failure there leaves the interpreted program kernels serving
     return kernel
 
 

@@ -131,7 +131,7 @@ def _measure(
     n = x.shape[0]
     gradient = np.empty(n)
     measures = np.empty(program_rows.MEASURES)
-    kernel("certificate_measures")(
+    kernel("certificate_measures", variables=n)(
         p, q, a, b, g, h, lower, upper, x, y, z, z_bounds, cone_terms, tolerance, gradient, measures
     )
     if measures[program_rows.MEASURE_FINITE] != 1.0:

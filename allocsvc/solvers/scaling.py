@@ -107,7 +107,7 @@ def scale_program(
     g, h = rows_of(program.G, program.h, n)
     lower, upper = bounds_of(program.lb, program.ub, n)
     out = [np.empty_like(part) for part in (p, program.q, a, b, g, h, lower, upper)]
-    kernel("scale_program_arrays")(
+    kernel("scale_program_arrays", variables=n)(
         p, np.ascontiguousarray(program.q, dtype=float), a, b, g, h, lower, upper, s, *out
     )
     out_p, out_q, out_a, out_b, out_g, out_h, out_lower, out_upper = out

@@ -136,7 +136,7 @@ def _solve_equalities(
     none, empty, _ = absent_parts(n)
     p_s, q_s, a_s, b_s = np.empty((n, n)), np.empty(n), np.empty((m, n)), np.empty(m)
     try:
-        kernel("scale_program_arrays")(
+        kernel("scale_program_arrays", variables=n)(
             p, q, a, b, none, empty, empty, empty, s, p_s, q_s, a_s, b_s, none, empty, empty, empty
         )
         x, y, status = solve_equalities(p_s, q_s, a_s, b_s)

@@ -260,3 +260,11 @@ def test_the_equality_route_serves_the_interpreted_kernels_too(
     second = solve_program(program, "daqp")
     assert first.found and second.found and first.x is not None and second.x is not None
     assert first.x.tobytes() == second.x.tobytes()
+
+
+@needs_numba
+def test_a_large_program_waits_for_the_compiled_kernels() -> None:
+    """From `COMPILE_MIN_VARIABLES` on, interpreted loops would cost n² Python steps per call."""
+    large = programs.kernel("certificate_measures", variables=programs.COMPILE_MIN_VARIABLES)
+    assert large is not programs.kernel("certificate_measures", compiled=False)
+    assert hasattr(large, "signatures")  # a numba dispatcher
