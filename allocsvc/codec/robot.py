@@ -143,7 +143,7 @@ def request_gravity(raw: dict[str, Any]) -> Array:
 class RobotArms:
     """The robots of one request with their torque maps (task-frame grapples known)."""
 
-    __slots__ = ("grapples", "maps", "robots")
+    __slots__ = ("_efforts", "grapples", "maps", "robots")
 
     def __init__(
         self,
@@ -157,19 +157,24 @@ class RobotArms:
             None if robot is None else torque_map(robot, grapple, gravity_in_task)
             for robot, grapple in zip(robots, grapples, strict=True)
         )
+        self._efforts: tuple[EffortLimits | None, ...] | None = None
 
     def with_effort_limits(
         self, limits: Sequence[ArmLimits | None] | None
     ) -> tuple[ArmLimits | None, ...]:
-        """`limits` (per arm, or None) with each enforcing robot's effort rows added."""
-        return tuple(
-            with_effort_limit(
-                None if limits is None else limits[index],
-                robot,
-                torque,
-                self.grapples[index].rotation,
+        """`limits` (per arm, or None) with each enforcing robot's effort rows added (the
+        effort limits are built once per request, so their rows are normalised once whether
+        the closed form's check, the solver or both use them)."""
+        if self._efforts is None:
+            self._efforts = tuple(
+                effort_limits_of(robot, torque)
+                for robot, torque in zip(self.robots, self.maps, strict=True)
             )
-            for index, (robot, torque) in enumerate(zip(self.robots, self.maps, strict=True))
+        return tuple(
+            _join_effort(
+                None if limits is None else limits[index], effort, self.grapples[index].rotation
+            )
+            for index, effort in enumerate(self._efforts)
         )
 
     def closed_form_active(
@@ -252,11 +257,23 @@ def with_effort_limit(
 ) -> ArmLimits | None:
     """An arm's limits with its robot's effort rows (τ = τ₀ + A φ at this state) when the robot
     enforces finite effort limits; the limits unchanged otherwise."""
+    return _join_effort(arm_limits, effort_limits_of(robot, torque), rotation_grapple_to_task)
+
+
+def effort_limits_of(robot: ArmRobot | None, torque: TorqueMap | None) -> EffortLimits | None:
+    """The `EffortLimits` of an arm's robot at this state, None when it enforces none."""
     if robot is None or torque is None or not robot.enforce_effort_limit:
-        return arm_limits
+        return None
     if not robot.has_effort_limit:
+        return None
+    return EffortLimits(torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names)
+
+
+def _join_effort(
+    arm_limits: ArmLimits | None, effort: EffortLimits | None, rotation_grapple_to_task: Array
+) -> ArmLimits | None:
+    if effort is None:
         return arm_limits
-    effort = EffortLimits(torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names)
     if arm_limits is None:
         return ArmLimits(rotation_grapple_to_task=rotation_grapple_to_task, effort=effort)
     return replace(arm_limits, effort=effort)

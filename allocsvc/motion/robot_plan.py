@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ..robots import ArmRobot, TorqueMap, effort_ratio, torque_map
+from ..robots import ArmRobot, TorqueMap, effort_ratios, torque_map
 from ..robots.ik import JointPath, follow_frame
 from ..tolerances import (
     EFFORT_RATIO_TOLERANCE,
@@ -185,7 +185,9 @@ def _joint_names_of_q(robot: ArmRobot) -> list[str]:
 
 def sample_effort_ratios(robot: ArmRobot, torques: Array) -> list[float | None]:
     """effort_ratio per sample of a (K, nv) torque array."""
-    return [effort_ratio(row, robot.effort_limit) for row in torques]
+    return effort_ratios(
+        np.asarray(torques, dtype=float).reshape(len(torques), -1), robot.effort_limit
+    )
 
 
 __all__ = [

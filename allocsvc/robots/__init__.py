@@ -14,6 +14,7 @@ from .arm_robot import (
     TorqueMap,
     base_holding,
     effort_ratio,
+    effort_ratios,
     pose_error,
     torque_map,
 )
@@ -27,6 +28,7 @@ __all__ = [
     "TorqueMap",
     "base_holding",
     "effort_ratio",
+    "effort_ratios",
     "named_model",
     "pose_error",
     "registry_models",

@@ -169,10 +169,18 @@ def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) 
 
 def effort_ratio(torques: Array, effort_limit: Array) -> float | None:
     """max_j |τ_j| / limit_j over the joints with a finite limit; None if there is none."""
+    return effort_ratios(np.asarray(torques, dtype=float).reshape(1, -1), effort_limit)[0]
+
+
+def effort_ratios(torques: Array, effort_limit: Array) -> list[float | None]:
+    """`effort_ratio` of each row of a (K, nv) torque array, in one vectorised pass."""
     finite = np.isfinite(effort_limit)
     if not finite.any():
-        return None
-    return float(np.max(np.abs(torques[finite]) / effort_limit[finite]))
+        return [None] * len(torques)
+    ratios: list[float | None] = np.max(
+        np.abs(torques[:, finite]) / effort_limit[finite], axis=1
+    ).tolist()
+    return ratios
 
 
 @dataclass(frozen=True)

@@ -180,3 +180,29 @@ def test_an_effort_limit_override_and_unbounded_joints() -> None:
     _solve_cvxpy(model)
     phi = np.array([[*a["force"], *a["torque"]] for a in reply["arms"]]).reshape(-1)
     assert np.abs(phi - phi_variable.value).max() <= PHI_TOLERANCE * max(1, np.abs(phi).max())
+
+
+def test_effort_rows_are_the_normalised_torque_bounds_built_once() -> None:
+    """EffortLimits' rows, joint by joint from their definition (A_j φ ≤ limit_j − τ₀_j and
+    −A_j φ ≤ limit_j + τ₀_j, over ‖A_j‖; none for an unbounded or unmovable joint), and the
+    same read-only arrays on every call: the fast path and the solver share them."""
+    from allocsvc.allocation.limits.effort import EffortLimits
+
+    rng = np.random.default_rng(7)
+    matrix = rng.normal(size=(5, 6))
+    matrix[2] = 0.0  # a joint the hand's wrench cannot move
+    bias = rng.normal(size=5)
+    limit = np.array([3.0, np.inf, 2.0, 4.0, 1.5])
+    effort = EffortLimits(bias, matrix, limit, ("a", "b", "c", "d", "e"))
+    rows, rhs, names = effort.rows()
+    kept = [0, 3, 4]
+    expected_rows = [matrix[j] / np.linalg.norm(matrix[j]) for j in kept]
+    expected_rows += [-matrix[j] / np.linalg.norm(matrix[j]) for j in kept]
+    expected_rhs = [(limit[j] - bias[j]) / np.linalg.norm(matrix[j]) for j in kept]
+    expected_rhs += [(limit[j] + bias[j]) / np.linalg.norm(matrix[j]) for j in kept]
+    np.testing.assert_allclose(rows, np.array(expected_rows), rtol=1e-15, atol=0)
+    np.testing.assert_allclose(rhs, np.array(expected_rhs), rtol=1e-15, atol=0)
+    assert names == tuple(f"effort:{j}:{side}" for side in ("max", "min") for j in "ade")
+    again = effort.rows()
+    assert again[0] is rows and again[1] is rhs
+    assert not rows.flags.writeable and not rhs.flags.writeable

@@ -14,7 +14,8 @@ say) gives no row: nothing the allocation chooses changes its torque.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,8 +44,21 @@ class EffortLimits:
     limit: Array
     joint_names: tuple[str, ...]
 
+    _rows: tuple[Array, Array, tuple[str, ...]] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
+
     def rows(self) -> tuple[Array, Array, tuple[str, ...]]:
-        """(rows on φ_i (m × 6), right-hand sides (m), names): the normalised rows above."""
+        """(rows on φ_i (m × 6), right-hand sides (m), names): the normalised rows above.
+
+        Computed once per instance (the fast path and the solver both ask for them) and
+        returned read-only."""
+        if self._rows is None:
+            object.__setattr__(self, "_rows", self._compute_rows())
+        assert self._rows is not None
+        return self._rows
+
+    def _compute_rows(self) -> tuple[Array, Array, tuple[str, ...]]:
         norms = np.sqrt((self.matrix * self.matrix).sum(axis=1))
         keep = np.flatnonzero((self.limit < np.inf) & (norms > 0.0))
         scale = norms[keep]
@@ -52,11 +66,19 @@ class EffortLimits:
         rows = np.concatenate((upper, -upper))
         limit, bias = self.limit[keep], self.bias[keep]
         rhs = np.concatenate(((limit - bias) / scale, (limit + bias) / scale))
-        names = tuple(f"effort:{self.joint_names[j]}:max" for j in keep) + tuple(
-            f"effort:{self.joint_names[j]}:min" for j in keep
-        )
-        return rows, rhs, names
+        rows.setflags(write=False)
+        rhs.setflags(write=False)
+        return rows, rhs, _row_names(self.joint_names, tuple(keep.tolist()))
 
     def fingerprint(self) -> bytes:
         """Bytes that identify these limits exactly (a cache key component)."""
         return b"|".join((self.bias.tobytes(), self.matrix.tobytes(), self.limit.tobytes()))
+
+
+@lru_cache(maxsize=256)
+def _row_names(joint_names: tuple[str, ...], keep: tuple[int, ...]) -> tuple[str, ...]:
+    """The rows' labels: every kept joint's ``:max`` row, then its ``:min`` row (a robot's
+    kept joints rarely change between requests, so the strings are built once)."""
+    return tuple(f"effort:{joint_names[j]}:max" for j in keep) + tuple(
+        f"effort:{joint_names[j]}:min" for j in keep
+    )
