@@ -1,0 +1,64 @@
+"""The certificate's second chance: multipliers re-fitted on the rows active at x.
+
+A program with an active inequality, an active upper and lower bound and an equality, whose
+optimum and multipliers are known in closed form. Without multipliers the certificate cannot
+pass; with re-fitted ones it must, and the re-fitted multipliers must be the known ones. An x
+moved off the optimum must not be certified by any multipliers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from allocsvc.solvers.certificate import certify, certify_with_refit, refit_duals
+from allocsvc.solvers.quadratic_program import QuadraticProgram
+
+TOLERANCE = 1e-9
+
+# min ½‖x‖² + qᵀx  s.t.  x0 ≤ 0.5 (G), x2 = 0.25 (A), x1 ≤ 0.6 (ub), x3 ≥ −0.3 (lb).
+# Unconstrained the optimum would be −q = (2, 1, 0, −1): the inequality and both bounds bind.
+PROGRAM = QuadraticProgram(
+    P=np.eye(4),
+    q=np.array([-2.0, -1.0, 0.0, 1.0]),
+    A=np.array([[0.0, 0.0, 1.0, 0.0]]),
+    b=np.array([0.25]),
+    G=np.array([[1.0, 0.0, 0.0, 0.0]]),
+    h=np.array([0.5]),
+    lb=np.array([-np.inf, -np.inf, -np.inf, -0.3]),
+    ub=np.array([np.inf, 0.6, np.inf, np.inf]),
+)
+OPTIMUM = np.array([0.5, 0.6, 0.25, -0.3])
+# Stationarity P x + q + Aᵀ y + Gᵀ z + z_bounds = 0, component by component:
+INEQUALITY = 1.5  # 0.5 − 2 + z = 0
+BOUNDS = np.array([0.0, 0.4, 0.0, -0.7])  # 0.6 − 1 + 0.4 = 0 (upper); −0.3 + 1 − 0.7 = 0 (lower)
+EQUALITY = -0.25  # 0.25 + y = 0
+
+
+def test_without_multipliers_there_is_no_certificate() -> None:
+    assert not certify(PROGRAM, OPTIMUM, None, TOLERANCE).ok
+
+
+def test_refitted_multipliers_are_the_known_ones_and_certify_the_optimum() -> None:
+    duals = refit_duals(PROGRAM, OPTIMUM, TOLERANCE)
+    assert duals is not None and duals.inequality is not None and duals.bounds is not None
+    assert duals.equality is not None
+    np.testing.assert_allclose(duals.inequality, [INEQUALITY], atol=1e-9)
+    np.testing.assert_allclose(duals.bounds, BOUNDS, atol=1e-9)
+    np.testing.assert_allclose(duals.equality, [EQUALITY], atol=1e-9)
+    assert certify(PROGRAM, OPTIMUM, duals, TOLERANCE).ok
+    assert certify_with_refit(PROGRAM, OPTIMUM, None, TOLERANCE).ok
+
+
+def test_a_point_off_the_optimum_is_not_certified() -> None:
+    for moved in (
+        OPTIMUM + np.array([-0.1, 0.0, 0.0, 0.0]),  # the inequality no longer active
+        OPTIMUM + np.array([0.0, -0.05, 0.0, 0.0]),  # the upper bound no longer active
+        OPTIMUM + np.array([0.0, 0.0, 0.0, 0.2]),  # the lower bound no longer active
+    ):
+        assert not certify_with_refit(PROGRAM, moved, None, TOLERANCE).ok
+
+
+def test_with_nothing_active_and_no_equality_there_is_nothing_to_refit() -> None:
+    free = QuadraticProgram(P=np.eye(2), q=np.array([1.0, -1.0]), G=np.array([[1.0, 1.0]]),
+                            h=np.array([5.0]))  # fmt: skip
+    assert refit_duals(free, np.array([-1.0, 1.0]), TOLERANCE) is None
