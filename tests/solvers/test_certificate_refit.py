@@ -35,7 +35,11 @@ EQUALITY = -0.25  # 0.25 + y = 0
 
 
 def test_without_multipliers_there_is_no_certificate() -> None:
-    assert not certify(PROGRAM, OPTIMUM, None, TOLERANCE).ok
+    certificate = certify(PROGRAM, OPTIMUM, None, TOLERANCE)
+    assert not certificate.ok
+    measures = (certificate.primal_infeasibility, certificate.stationarity, certificate.gap)
+    assert all(np.isnan(measure) for measure in measures), certificate
+    assert "primal nan, stationarity nan, gap nan" in certificate.describe()
 
 
 def test_refitted_multipliers_are_the_known_ones_and_certify_the_optimum() -> None:
