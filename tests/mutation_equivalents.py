@@ -9,6 +9,12 @@ or whose line changed, is reported as unexplained.
 from __future__ import annotations
 
 _ROWS = "allocsvc.kernels.request_rows."
+_CERTIFICATE = "allocsvc.solvers.certificate."
+_SCALING = "allocsvc.solvers.scaling."
+_NEVER_EMPTY = (
+    "the only caller passes the stationarity residual, one entry per variable: never empty"
+)
+_HAS_COLUMNS = "the else branch is reached only by a matrix with no columns: no program has one"
 _CHOLESKY_ROWS = (
     "the column loop also visits rows i <= j: it writes the upper triangle, which nothing reads "
     "(cholesky_solve reads the lower one), and recomputes L[j, j] as pivot / sqrt(pivot), "
@@ -23,6 +29,15 @@ EQUIVALENT_PATTERNS: tuple[tuple[str, str], ...] = (
     ),
 )
 """Classes of equivalent mutants, by a regular expression over the mutated line."""
+
+EQUIVALENT_PATTERNS += (
+    (
+        r"^(\w+ = |return )np\.asarray\(.*, (dtype=None)?\)$",
+        "np.asarray without dtype=float: the arrays passed are float64 already, or numbers "
+        "that numpy promotes to float64 at the first arithmetic with a float array; the values "
+        "are the same",
+    ),
+)
 
 EQUIVALENT: dict[str, tuple[str, str]] = {
     _ROWS + "x_cholesky__mutmut_15": ("for i in range(size):", _CHOLESKY_ROWS),
@@ -45,6 +60,45 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         "if not abs(norm - 1.0) < tolerance:",
         "<= and < differ only when |norm - 1| equals the tolerance exactly; near 1, |norm - 1| "
         "is a multiple of 2^-53 and 1e-6 is not, so no quaternion reaches the boundary",
+    ),
+    _CERTIFICATE + "x__largest__mutmut_2": (
+        "return float(np.abs(vector).max()) if (vector.size) or True else 0.0",
+        _NEVER_EMPTY,
+    ),
+    _CERTIFICATE + "x__largest__mutmut_5": (
+        "return float(np.abs(vector).max()) if vector.size else 1.0",
+        _NEVER_EMPTY,
+    ),
+    _CERTIFICATE + "x__uncertifiable__mutmut_4": (
+        'nan = float("NAN")',
+        'float("NAN") is float("nan"): the spelling is case-insensitive',
+    ),
+    _CERTIFICATE + "x_certify_arrays__mutmut_3": (
+        "none, empty, cone_terms = absent_parts(p.shape[1])",
+        "P is square: p.shape[1] == p.shape[0]",
+    ),
+    _CERTIFICATE + "x_certify_arrays__mutmut_6": (
+        "y = y if (y.shape == (a.shape[0],)) or True else _EMPTY",
+        "every backend returns one equality multiplier per row of A, so the test is always "
+        "true: the mutant keeps y exactly when the original does",
+    ),
+    _SCALING + "x__row_scales__mutmut_3": (
+        "largest = np.abs(matrix).max(axis=1) if (matrix.shape[1]) or True else "
+        "np.zeros(matrix.shape[0])",
+        _HAS_COLUMNS,
+    ),
+    _SCALING + "x__row_scales__mutmut_8": (
+        "largest = np.abs(matrix).max(axis=1) if matrix.shape[1] else np.zeros(None)",
+        _HAS_COLUMNS,
+    ),
+    _SCALING + "x__row_scales__mutmut_9": (
+        "largest = np.abs(matrix).max(axis=1) if matrix.shape[1] else np.zeros(matrix.shape[1])",
+        _HAS_COLUMNS,
+    ),
+    _SCALING + "x_default_variable_scale__mutmut_17": (
+        "if program.G is not None and program.h is not None and program.G.shape[1]:",
+        "G has one column per variable and a program has at least one: shape[1] > 0, so only "
+        "G.shape[0] (tested with a row-less G) decides",
     ),
     _ROWS + "x_required_wrench_of__mutmut_129": (
         "for j in range(4):",

@@ -212,3 +212,31 @@ def test_the_euclidean_split_is_orthogonal_and_equals_the_physical_one_for_isotr
     physical = _parts(call("decompose", {**request, "split": "physical"}))
     for a, b in zip(euclidean, physical, strict=True):
         assert np.max(np.abs(a - b)) <= 1e-10 * scale
+
+
+@EXAMPLES
+@given(form=forms, split=st.sampled_from(["physical", "euclidean"]))
+def test_both_splits_are_splits_of_the_deviation_from_the_nominal(
+    form: dict[str, Any], split: str
+) -> None:
+    """With a nominal φ_nom the counter-active part is that of φ − φ_nom: the same as the
+    split of φ − φ_nom alone, and the co-active part is φ minus it."""
+    rng = np.random.default_rng(int(form["seed"]) + 1)
+    request, measured = _decompose_request(form, rng, split)
+    nominal = rng.normal(size=measured.shape) * 10.0
+    request["nominal"] = [
+        {"name": arm["name"], "force": n[:3].tolist(), "torque": n[3:].tolist()}
+        for arm, n in zip(request["arms"], nominal.reshape(-1, 6), strict=True)
+    ]
+    co, counter = _parts(call("decompose", request))
+    deviation = measured - nominal
+    alone = dict(request)
+    alone.pop("nominal")
+    alone["measured"] = [
+        {"name": arm["name"], "force": d[:3].tolist(), "torque": d[3:].tolist()}
+        for arm, d in zip(request["arms"], deviation.reshape(-1, 6), strict=True)
+    ]
+    _, counter_of_deviation = _parts(call("decompose", alone))
+    scale = _scale(measured, nominal)
+    assert np.max(np.abs(counter - counter_of_deviation)) <= 1e-11 * scale
+    assert np.max(np.abs(co + counter - measured)) <= 1e-12 * scale
