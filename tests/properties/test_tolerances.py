@@ -363,3 +363,26 @@ def test_the_remainder_cross_check_tolerance_is_1e_3() -> None:
     s = float(np.abs(H).max())
     assert 1e-3 * s * INSIDE < allocation.cross_check.tolerance < 1e-3 * s * OUTSIDE
     assert allocation.cross_check.agrees
+
+
+# -- robots --------------------------------------------------------------------------------------
+
+
+def test_grasp_mismatch_thresholds_are_1_mm_and_0_01_rad() -> None:
+    """The held frame off its grasp by 1/3 and 3 × each threshold, one at a time (the position
+    through frame_in_grapple's offset, the angle through its turn about the grapple's z)."""
+    from allocsvc.codec.operations import solve_operation
+
+    from ..robots.scenes import two_ur5_box
+
+    def mismatched(frame_in_grapple: dict[str, Any]) -> list[str]:
+        request = two_ur5_box()
+        request["arms"][1]["robot"]["frame_in_grapple"] = frame_in_grapple
+        reply = solve_operation(request, OperationContext())
+        return [w["arm"] for w in reply["warnings"] if w["code"] == "grasp_mismatch"]
+
+    for factor, warned in ((INSIDE, []), (OUTSIDE, ["right"])):
+        assert mismatched({"position": [0.0, 0.0, 1e-3 * factor]}) == warned
+        half = 0.5 * 1e-2 * factor
+        turn = [0.0, 0.0, float(np.sin(half)), float(np.cos(half))]
+        assert mismatched({"orientation": turn}) == warned
