@@ -66,3 +66,22 @@ def test_with_nothing_active_and_no_equality_there_is_nothing_to_refit() -> None
     free = QuadraticProgram(P=np.eye(2), q=np.array([1.0, -1.0]), G=np.array([[1.0, 1.0]]),
                             h=np.array([5.0]))  # fmt: skip
     assert refit_duals(free, np.array([-1.0, 1.0]), TOLERANCE) is None
+
+
+def test_refitting_two_equalities_of_either_sign_and_an_inactive_row() -> None:
+    """Two equalities whose multipliers have opposite signs, one active and one inactive
+    inequality: each multiplier lands on its own row, with its sign; the inactive row gets 0."""
+    program = QuadraticProgram(
+        P=np.eye(3),
+        q=np.array([-2.0, 0.0, 0.0]),
+        A=np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+        b=np.array([0.5, -0.75]),
+        G=np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]),
+        h=np.array([1.0, 10.0]),
+    )
+    optimum = np.array([1.0, 0.5, -0.75])  # x0 = 1 on its face (unconstrained: 2)
+    duals = refit_duals(program, optimum, TOLERANCE)
+    assert duals is not None and duals.equality is not None and duals.inequality is not None
+    np.testing.assert_allclose(duals.equality, [-0.5, 0.75], atol=1e-9)  # x_k + y_k = 0
+    np.testing.assert_allclose(duals.inequality, [1.0, 0.0], atol=1e-9)  # 1 − 2 + z = 0
+    assert certify_with_refit(program, optimum, None, TOLERANCE).ok
