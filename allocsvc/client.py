@@ -65,6 +65,17 @@ class ServiceUnavailable(AllocError):
     code = "unavailable"
 
 
+class InvalidArgument(AllocError):
+    """An argument of a client call is invalid, found before anything is sent (client-side only).
+
+    Raised for a key (prefix or operation) that is not a Zenoh key expression, such as ``a//b``.
+    It is never retried: no service could answer it. Its ``code`` (``invalid_argument``) is
+    never sent on the wire and is not one of `ERROR_CODES`.
+    """
+
+    code = "invalid_argument"
+
+
 def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split(" at /")[0].split())
 
@@ -206,8 +217,20 @@ class Client:
     # -- queries -----------------------------------------------------------------------------
 
     def key(self, operation: str) -> str:
-        """The key expression of `operation` (a full key containing ``/`` is kept as is)."""
-        return operation if "/" in operation else f"{self.prefix}/{operation}"
+        """The key expression of `operation` (a full key containing ``/`` is kept as is).
+
+        Raises
+        ------
+        InvalidArgument
+            If the key is not a Zenoh key expression (empty chunks, ``#``, ``?``, ...).
+        """
+        key = operation if "/" in operation else f"{self.prefix}/{operation}"
+        try:
+            zenoh.KeyExpr(key)
+        except zenoh.ZError as exc:
+            reason = _one_line(exc).split("`: ", 1)[-1]
+            raise InvalidArgument(f"invalid key expression {key!r}: {reason}") from None
+        return key
 
     def query_raw(
         self, operation: str, payload: bytes, timeout: float | None = None

@@ -83,7 +83,7 @@ def _write_json(body: bytes, pretty: bool, stream: Any) -> None:
 
 def run_query(args: argparse.Namespace) -> int:
     """Send the payload, print the reply; return the exit code."""
-    from ..client import Client, ServiceUnavailable
+    from ..client import Client, InvalidArgument, ServiceUnavailable
 
     try:
         payload = _read_payload(args.input, args.key)
@@ -99,6 +99,9 @@ def run_query(args: argparse.Namespace) -> int:
             connect_retries=max(0, args.retries),
         ) as client:
             ok, body = client.query_raw(args.key, payload)
+    except InvalidArgument as exc:
+        sys.stderr.write(orjson.dumps(exc.to_wire()).decode() + "\n")
+        return EXIT_ERROR
     except ServiceUnavailable as exc:
         sys.stderr.write(f"allocsvc: {exc}\n")
         return EXIT_UNAVAILABLE

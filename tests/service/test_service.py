@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 import zenoh
 
-from allocsvc.client import Client, ServiceUnavailable
+from allocsvc.client import Client, InvalidArgument, ServiceUnavailable
 from allocsvc.errors import Infeasible, InvalidRequest, TooLarge, error_from_wire
 from allocsvc.robots.models import MAX_ROBOT_JOINTS, MAX_URDF_BYTES
 
@@ -472,6 +472,31 @@ def test_cli_query_without_a_service(tmp_path: Any) -> None:
     assert result.returncode == 3
     assert b"cannot connect" in result.stderr
     assert result.stdout == b""
+
+
+@pytest.mark.parametrize("key", ["a//b", "allocsvc/solve/", "allocsvc/so?lve", "allocsvc/#"])
+def test_invalid_key_is_refused_at_once_never_retried(service: RunningService, key: str) -> None:
+    """A key that is no key expression is the caller's mistake: no query, no retry, no wait."""
+    with service.client(timeout=30.0) as client:
+        started = time.monotonic()
+        with pytest.raises(InvalidArgument, match="invalid key expression") as raised:
+            client.query(key, solve_request())
+        assert time.monotonic() - started < 1.0
+        assert raised.value.code == "invalid_argument"
+        assert " at /" not in raised.value.message  # no source path of zenoh's build
+        assert client.query("solve", solve_request())["status"] == "optimal"  # still usable
+
+
+def test_cli_query_with_an_invalid_key(service: RunningService) -> None:
+    result = run_cli(
+        "query", "a//b", "-", "--connect", service.endpoint, "--retries", "4",
+        stdin=json.dumps(solve_request()).encode(),
+    )
+    assert result.returncode == 1
+    assert result.stdout == b""
+    error = json.loads(result.stderr)["error"]
+    assert error["code"] == "invalid_argument"
+    assert "empty chunks are forbidden" in error["message"]
 
 
 def test_client_without_a_service() -> None:
