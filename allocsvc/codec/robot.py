@@ -209,12 +209,15 @@ class RobotArms:
                         "angle_error": error.angle,
                     }
                 )
-            unreachable = [
-                robot.robot.joint_names[j]
-                for j in np.flatnonzero(
-                    (np.abs(torque.bias) > robot.effort_limit) & ~np.any(torque.matrix, axis=1)
-                )
-            ]
+            beyond = np.abs(torque.bias) > robot.effort_limit
+            unreachable = (
+                [
+                    robot.robot.joint_names[j]
+                    for j in np.flatnonzero(beyond & ~np.any(torque.matrix, axis=1))
+                ]
+                if beyond.any()  # the usual case has none: skip the rest
+                else []
+            )
             if unreachable:
                 warnings.append(
                     {

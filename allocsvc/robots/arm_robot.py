@@ -17,6 +17,7 @@ The arm's own weight is in τ₀ through g_base = R_baseᵀ g.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -195,9 +196,10 @@ class PoseError:
 
 def pose_error(hand_in_task: pin.SE3, expected_in_task: pin.SE3) -> PoseError:
     """The distance between two poses (translation [m], rotation angle [rad])."""
-    position = float(np.linalg.norm(hand_in_task.translation - expected_in_task.translation))
-    relative = hand_in_task.rotation.T @ expected_in_task.rotation
-    return PoseError(position, float(np.linalg.norm(pin.log3(relative))))
+    # ‖v‖ as sqrt(v·v), what np.linalg.norm computes for a vector, without its dispatch.
+    offset = hand_in_task.translation - expected_in_task.translation
+    rotation_vector = pin.log3(hand_in_task.rotation.T @ expected_in_task.rotation)
+    return PoseError(math.sqrt(offset.dot(offset)), math.sqrt(rotation_vector.dot(rotation_vector)))
 
 
 def base_holding(robot: RobotModel, q: Array, frame: str, frame_in_task: pin.SE3) -> pin.SE3:
