@@ -170,18 +170,23 @@ def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) 
 
 def effort_ratio(torques: Array, effort_limit: Array) -> float | None:
     """max_j |τ_j| / limit_j over the joints with a finite limit; None if there is none."""
-    return effort_ratios(np.asarray(torques, dtype=float).reshape(1, -1), effort_limit)[0]
+    ratio = _effort_ratio_over_last_axis(torques, effort_limit)
+    return None if ratio is None else float(ratio)
 
 
 def effort_ratios(torques: Array, effort_limit: Array) -> list[float | None]:
     """`effort_ratio` of each row of a (K, nv) torque array, in one vectorised pass."""
+    ratios = _effort_ratio_over_last_axis(torques, effort_limit)
+    return [None] * len(torques) if ratios is None else list(ratios.tolist())
+
+
+def _effort_ratio_over_last_axis(torques: Array, effort_limit: Array) -> Array | None:
+    """max over the last axis of |τ| / limit on the finitely limited joints (ndarray methods,
+    not the slower `np.max` wrapper); None when no joint has a finite limit."""
     finite = np.isfinite(effort_limit)
     if not finite.any():
-        return [None] * len(torques)
-    ratios: list[float | None] = np.max(
-        np.abs(torques[:, finite]) / effort_limit[finite], axis=1
-    ).tolist()
-    return ratios
+        return None
+    return np.asarray((np.abs(torques[..., finite]) / effort_limit[finite]).max(axis=-1))
 
 
 @dataclass(frozen=True)

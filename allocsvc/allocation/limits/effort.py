@@ -14,6 +14,7 @@ say) gives no row: nothing the allocation chooses changes its torque.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -60,15 +61,26 @@ class EffortLimits:
 
     def _compute_rows(self) -> tuple[Array, Array, tuple[str, ...]]:
         norms = np.sqrt((self.matrix * self.matrix).sum(axis=1))
-        keep = np.flatnonzero((self.limit < np.inf) & (norms > 0.0))
-        scale = norms[keep]
-        upper = self.matrix[keep] / scale[:, None]
-        rows = np.concatenate((upper, -upper))
-        limit, bias = self.limit[keep], self.bias[keep]
-        rhs = np.concatenate(((limit - bias) / scale, (limit + bias) / scale))
+        kept = (self.limit < np.inf) & (norms > 0.0)
+        if kept.all():  # the usual arm: every joint bounded and moved by the hand's wrench
+            keep: Sequence[int] = range(len(norms))
+            matrix, limit, bias, scale = self.matrix, self.limit, self.bias, norms
+        else:
+            keep = np.flatnonzero(kept).tolist()
+            matrix, limit, bias, scale = (
+                self.matrix[keep],
+                self.limit[keep],
+                self.bias[keep],
+                norms[keep],
+            )
+        # Both halves over one stacked scale: (−a)/s is −(a/s) exactly, so the rows are the
+        # same bits as dividing each half on its own.
+        scale_twice = np.concatenate((scale, scale))
+        rows = np.concatenate((matrix, -matrix)) / scale_twice[:, None]
+        rhs = np.concatenate((limit - bias, limit + bias)) / scale_twice
         rows.setflags(write=False)
         rhs.setflags(write=False)
-        return rows, rhs, _row_names(self.joint_names, tuple(keep.tolist()))
+        return rows, rhs, _row_names(self.joint_names, tuple(keep))
 
     def fingerprint(self) -> bytes:
         """Bytes that identify these limits exactly (a cache key component)."""
