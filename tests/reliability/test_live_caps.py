@@ -15,12 +15,16 @@ import pytest
 
 from allocsvc.codec.operations import Caps
 from allocsvc.errors import InvalidRequest, TooLarge
+from allocsvc.robots.models import MAX_ROBOT_JOINTS, MAX_URDF_BYTES
 
 from ..service.conftest import RunningService, run_cli
 
 MIB = 1024 * 1024
 
 SMALL = {"max_payload_bytes": 2048, "max_arms": 3, "max_batch": 4, "max_depth": 6}
+
+ROBOT_CAPS = {"max_urdf_bytes": MAX_URDF_BYTES, "max_robot_joints": MAX_ROBOT_JOINTS}
+"""Caps of robot models: fixed by the robots layer, not set by ``serve`` flags."""
 """The caps of the small instance, as ``info`` names them."""
 
 
@@ -58,11 +62,12 @@ def test_default_limits_are_reported_and_documented(service: RunningService) -> 
         "max_arms": defaults.max_arms,
         "max_batch": defaults.max_batch,
         "max_depth": defaults.max_depth,
+        "max_columnar_problems": defaults.max_columnar_problems,
     }
     assert defaults.max_payload_bytes == 16 * MIB
     with service.client() as client:
-        assert client.info()["limits"] == expected
-    help_text = run_cli("serve", "--help").stdout.decode()
+        assert client.info()["limits"] == {**expected, **ROBOT_CAPS}
+    help_text = " ".join(run_cli("serve", "--help").stdout.decode().split())  # argparse wraps
     for value in expected.values():
         assert f"(default {value})" in help_text
 
@@ -78,7 +83,8 @@ def test_default_payload_cap_is_16_mib(service: RunningService) -> None:
 
 def test_small_caps_are_reported(small: RunningService) -> None:
     with small.client() as client:
-        assert client.info()["limits"] == SMALL
+        limits = client.info()["limits"]
+    assert limits == {**SMALL, "max_columnar_problems": Caps().max_columnar_problems, **ROBOT_CAPS}
 
 
 def test_payload_cap_flag(small: RunningService) -> None:

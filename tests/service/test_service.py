@@ -612,12 +612,15 @@ def test_config_file(start_service: Callable[..., RunningService], tmp_path: Any
 
 def _batch_taking(client: Client, seconds: float) -> list[dict[str, Any]]:
     """A batch that takes about `seconds` to serve on this machine (measured, not guessed)."""
-    probe = [solve_request()] * 200
+    probe = [solve_request()] * 1000
     client.solve(probe)  # the first batches may meet the kernel's warm-up
-    started = time.monotonic()
-    client.solve(probe)
-    per_item = (time.monotonic() - started) / len(probe)
-    return [solve_request()] * max(400, int(seconds / per_item))
+    times = []
+    for _ in range(3):  # the fastest of three: a hiccup must not shrink the batch
+        started = time.monotonic()
+        client.solve(probe)
+        times.append(time.monotonic() - started)
+    per_item = min(times) / len(probe)
+    return [solve_request()] * min(100_000, max(2000, int(seconds / per_item)))
 
 
 def test_sigterm_finishes_the_query_in_flight(
