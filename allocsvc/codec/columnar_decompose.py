@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .npz import ColumnarError
+from .npz import ColumnarError, check_names
 
 DECOMPOSE_INPUTS: tuple[str, ...] = (
     "grapple_positions",
@@ -32,15 +32,7 @@ DECOMPOSE_ENTRIES_PER_ARM = 21
 
 def check_decompose_names(arrays: dict[str, Any]) -> None:
     """Refuse an unknown or a missing array of a columnar decompose request (named)."""
-    unknown = sorted(set(arrays) - set(DECOMPOSE_INPUTS))
-    if unknown:
-        raise ColumnarError(
-            f"unknown array(s) {', '.join(unknown)}; expected {', '.join(DECOMPOSE_INPUTS)}",
-            unknown[0],
-        )
-    missing = [name for name in DECOMPOSE_REQUIRED if name not in arrays]
-    if missing:
-        raise ColumnarError(f"missing required array(s) {', '.join(missing)}", missing[0])
+    check_names(arrays, DECOMPOSE_INPUTS, DECOMPOSE_REQUIRED)
 
 
 def decompose_columnar(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

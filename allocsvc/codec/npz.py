@@ -219,21 +219,26 @@ def load_arrays(source: str | bytes) -> dict[str, np.ndarray]:
     return check_names(read_npz(source))
 
 
-def check_names(arrays: dict[str, Any]) -> dict[str, Any]:
-    """`arrays` itself, once its names are checked against `INPUT_ARRAYS` (keys only).
+def check_names(
+    arrays: dict[str, Any],
+    inputs: tuple[str, ...] = INPUT_ARRAYS,
+    required: tuple[str, ...] = REQUIRED_ARRAYS,
+) -> dict[str, Any]:
+    """`arrays` itself, once its names are checked against `inputs` (keys only; by default
+    those of a columnar solve).
 
     Raises
     ------
     ColumnarError
-        Naming an unknown array, or a missing one of `REQUIRED_ARRAYS`.
+        Naming an unknown array, or a missing one of `required`.
     """
-    unknown = sorted(set(arrays) - set(INPUT_ARRAYS))
+    unknown = sorted(set(arrays) - set(inputs))
     if unknown:
         raise ColumnarError(
-            f"unknown array(s) {', '.join(unknown)}; expected {', '.join(INPUT_ARRAYS)}",
+            f"unknown array(s) {', '.join(unknown)}; expected {', '.join(inputs)}",
             unknown[0],
         )
-    missing = [name for name in REQUIRED_ARRAYS if name not in arrays]
+    missing = [name for name in required if name not in arrays]
     if missing:
         raise ColumnarError(f"missing required array(s) {', '.join(missing)}", missing[0])
     return arrays
