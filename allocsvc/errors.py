@@ -16,6 +16,7 @@ ERROR_CODES: tuple[str, ...] = (
     "solver_failed",
     "too_large",
     "unsupported_version",
+    "overloaded",
     "internal",
 )
 
@@ -109,6 +110,13 @@ class UnsupportedVersion(AllocError):
     code = "unsupported_version"
 
 
+class Overloaded(AllocError):
+    """The service has as many queries waiting as it holds: it refuses this one at once instead of
+    queueing it without bound. Nothing was computed; the same query may be sent again later."""
+
+    code = "overloaded"
+
+
 class InternalError(AllocError):
     """A bug: something raised that should not have. Logged in full, reported without detail."""
 
@@ -124,6 +132,7 @@ ERROR_CLASSES: dict[str, type[AllocError]] = {
         SolverFailed,
         TooLarge,
         UnsupportedVersion,
+        Overloaded,
         InternalError,
     )
 }

@@ -62,7 +62,7 @@ from .codec.columnar import NPZ_ENCODING, handle_columnar
 from .codec.dispatch import handle_payload
 from .codec.lone import handle_lone_payloads
 from .codec.operations import OPERATIONS, Caps, OperationContext
-from .errors import AllocError, InternalError
+from .errors import AllocError, InternalError, Overloaded
 from .kernels import requests as request_kernel
 from .transport import SharedPayloads
 
@@ -99,6 +99,16 @@ arrive while it is busy are answered together, in one pass of the codec and one 
 
 GATHER_MAX = 64
 """Most lone requests answered in one pass: bounds the wait of the first of them."""
+
+DEFAULT_MAX_QUEUED = 1024
+"""Most queries a service holds at once (received, not answered yet: queued or being served).
+One more is refused at once with ``overloaded`` instead of queued: a client that sends faster
+than the service answers gets told so, and the service's memory stays bounded."""
+
+DEFAULT_MAX_QUEUED_BYTES = 512 << 20
+"""Most payload bytes waiting for a pool worker [bytes] (batches, columnar payloads): a payload
+that would take them beyond it is refused with ``overloaded``, unless nothing waits (so one
+payload of any size the caps allow is always taken)."""
 
 JSON_ENCODING = zenoh.Encoding.APPLICATION_JSON
 COLUMNAR_ENCODING = zenoh.Encoding(NPZ_ENCODING)
@@ -269,6 +279,11 @@ class Service:
     log_payloads
         Log each request payload (its first `PAYLOAD_LOG_BYTES`) on `PAYLOAD_LOG` at INFO; off by
         default, since requests describe the robot's task.
+    max_queued
+        Most queries held at once (`DEFAULT_MAX_QUEUED`), ≥ 1; one more is answered with
+        ``overloaded`` on arrival.
+    max_queued_bytes
+        Most payload bytes waiting for the pool (`DEFAULT_MAX_QUEUED_BYTES`).
     warm_up
         Load the request kernel in the background at `start` (≈ 0.6 s; ≈ 17 s the first
         time on a machine); until it is ready the same kernel runs interpreted. The batched
@@ -287,9 +302,15 @@ class Service:
         instance_id: str | None = None,
         operations: Iterable[str] | None = None,
         log_payloads: bool = False,
+        max_queued: int = DEFAULT_MAX_QUEUED,
+        max_queued_bytes: int = DEFAULT_MAX_QUEUED_BYTES,
         warm_up: bool = True,
     ) -> None:
         self._warm_up = warm_up
+        if max_queued < 1:
+            raise ValueError(f"max_queued must be >= 1, not {max_queued}")
+        self.max_queued = max_queued
+        self.max_queued_bytes = max_queued_bytes
         self._warming: threading.Thread | None = None
         self._warming_columnar: threading.Thread | None = None
         if workers < 1:
@@ -325,6 +346,7 @@ class Service:
         # itertools.count: next() is one C call, atomic under the GIL — no lock per query.
         self._received = itertools.count()
         self._answered = itertools.count()
+        self._refused = itertools.count()
         self._started = False
         self._shared = SharedPayloads()  # columnar replies, through shared memory when local
 
@@ -342,7 +364,7 @@ class Service:
             )
             self._warming_columnar.start()
         declared = [*self.keys.items(), *self.instance_keys.items()]
-        pool = self._pool = _Pool(self.workers)
+        pool = self._pool = _Pool(self.workers, self.max_queued_bytes)
         self._gatherer = _Gatherer()
         self._start_thread(self._gather_work, (self._gatherer,), "allocsvc-gatherer")
         for number in range(self.workers):
@@ -419,6 +441,11 @@ class Service:
         return _count_value(self._answered)
 
     @property
+    def refused(self) -> int:
+        """Queries answered with ``overloaded`` so far (counted in `served` too)."""
+        return _count_value(self._refused)
+
+    @property
     def in_flight(self) -> int:
         """Queries received and not answered yet (queued for a worker or being served)."""
         return _count_value(self._received) - _count_value(self._answered)
@@ -440,17 +467,26 @@ class Service:
         self._drained.append(drained)
         key_expr = zenoh.KeyExpr(key)
         serve = self._serve
+        refuse = self._refuse
         received = self._received
+        answered = self._answered
+        max_queued = self.max_queued
         limit = INLINE_MAX_BYTES if operation in INLINE_OPERATIONS else -1
         gatherer = self._gatherer if operation in GATHERED_OPERATIONS else None
 
         def on_query(query: zenoh.Query) -> None:
             next(received)
+            if _count_value(received) - _count_value(answered) > max_queued:
+                refuse(key, query, "queries")
+                return
             payload = query.payload
-            if query.encoding == COLUMNAR_ENCODING:
-                pool.put((operation, key, key_expr, query, True), long=True)
-            elif payload is not None and len(payload) > limit:
-                pool.put((operation, key, key_expr, query, False), long=True)  # copied there
+            if query.encoding == COLUMNAR_ENCODING or (
+                payload is not None and len(payload) > limit
+            ):  # copied in the worker
+                size = 0 if payload is None else len(payload)
+                job = (operation, key, key_expr, query, query.encoding == COLUMNAR_ENCODING)
+                if not pool.put(job, long=True, size=size):
+                    refuse(key, query, "payload bytes")
             elif gatherer is not None:
                 gatherer.put(key, key_expr, query, b"" if payload is None else payload.to_bytes())
             elif pool.long_busy and pool.lone_welcome():
@@ -462,6 +498,33 @@ class Service:
 
         handler = zenoh.handlers.Callback(on_query, drained.set)
         self._queryables.append(self.session.declare_queryable(key, handler, complete=True))
+
+    def _refuse(self, key: str, query: zenoh.Query, what: str) -> None:
+        """Answer `query` with ``overloaded`` now, on the callback thread, and finalise it: the
+        service holds as many `what` as it may (`max_queued`, `max_queued_bytes`)."""
+        refused = next(self._refused)
+        if refused % 1000 == 0:  # the first and every 1000th: a flood of them is one line a while
+            LOG.warning(
+                "overloaded: refused a query on %s (%d so far; too many %s held)",
+                key,
+                refused + 1,
+                what,
+            )
+        limit = (
+            f"{self.max_queued} queries"
+            if what == "queries"
+            else f"{self.max_queued_bytes} payload bytes waiting"
+        )
+        error = Overloaded(
+            f"the service holds as many {what} as it may ({limit}); send it again later"
+        )
+        try:
+            with query:
+                query.reply_err(json.dumps(error.to_wire()).encode(), encoding=JSON_ENCODING)
+        except (zenoh.ZError, RuntimeError) as exc:  # the query is gone
+            LOG.warning("cannot send the overloaded reply: %s", exc)
+        finally:
+            next(self._answered)
 
     def _pool_work(self, pool: _Pool) -> None:
         while (item := pool.get()) is not None:
@@ -623,34 +686,47 @@ class _Pool:
     queryable's thread.
     """
 
-    def __init__(self, size: int) -> None:
+    def __init__(self, size: int, max_queued_bytes: int) -> None:
         self.size = size
+        self.max_queued_bytes = max_queued_bytes
+        self.queued_bytes = 0
+        """Payload bytes of the long work queued (under the lock)."""
         self.long_busy = 0
         """Workers serving long work (written under the lock, read without it: a hint)."""
         self.long_queued = 0
         """Long work queued, not started yet (idem)."""
-        self._jobs: queue.SimpleQueue[tuple[bool, _Job] | None] = queue.SimpleQueue()
+        self._jobs: queue.SimpleQueue[tuple[bool, _Job, int] | None] = queue.SimpleQueue()
         self._lock = threading.Lock()
 
     def lone_welcome(self) -> bool:
         """True while long work runs and, after the queued long work, a worker is left."""
         return 0 < self.long_busy and self.long_busy + self.long_queued < self.size
 
-    def put(self, job: _Job, long: bool) -> None:
-        """Queue `job`: long work, or a lone request."""
+    def put(self, job: _Job, long: bool, size: int = 0) -> bool:
+        """Queue `job`: long work of a `size`-byte payload, or a lone request. False (nothing
+        queued): long work that would take the queued bytes beyond `max_queued_bytes` while
+        other long work waits."""
         if long:
             with self._lock:
+                if self.queued_bytes and self.queued_bytes + size > self.max_queued_bytes:
+                    return False
                 self.long_queued += 1
-        self._jobs.put((long, job))
+                self.queued_bytes += size
+        self._jobs.put((long, job, size))
+        return True
 
     def get(self) -> tuple[bool, _Job] | None:
         """The next job for a worker and whether it is long work (see `done`), or None: stop."""
         item = self._jobs.get()
-        if item is not None and item[0]:
+        if item is None:
+            return None
+        long, job, size = item
+        if long:
             with self._lock:
                 self.long_queued -= 1
+                self.queued_bytes -= size
                 self.long_busy += 1
-        return item
+        return long, job
 
     def done(self, long: bool) -> None:
         """A worker finished the job `get` gave it."""
@@ -685,6 +761,7 @@ def main(
     instance_id: str | None = None,
     stderr: TextIO | None = None,
     log_payloads: bool = False,
+    max_queued: int = DEFAULT_MAX_QUEUED,
     companions: Sequence[Callable[[zenoh.Session, OperationContext], Companion]] = (),
 ) -> int:
     """Serve until SIGINT or SIGTERM, then shut down cleanly; return the exit code.
@@ -708,7 +785,7 @@ def main(
         See `Service`.
     stderr
         Where the readiness and error lines go; default `sys.stderr`.
-    log_payloads
+    log_payloads, max_queued
         See `Service`.
     companions
         Factories of more faces on the same session and context (``serve --ros``: the ROS 2
@@ -741,6 +818,7 @@ def main(
                 workers=workers,
                 instance_id=instance_id,
                 log_payloads=log_payloads,
+                max_queued=max_queued,
             )
             service.start()
             started: list[Companion] = []

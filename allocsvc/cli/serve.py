@@ -188,6 +188,14 @@ def add_parser(subparsers: Any) -> None:
         help=f"most problems per columnar (.npz) payload (default {caps.max_columnar_problems})",
     )
     serve.add_argument(
+        "--max-queued",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="most queries held at once (queued or being served); one more is refused with "
+        "the error overloaded (default 1024)",
+    )
+    serve.add_argument(
         "--log-payloads",
         action="store_true",
         help="log each request payload (first 4 KiB) at INFO on logger allocsvc.service.payloads; "
@@ -248,6 +256,7 @@ def run_serve(args: argparse.Namespace) -> int:
         workers=args.workers or service.DEFAULT_WORKERS,
         instance_id=args.instance_id,
         log_payloads=args.log_payloads,
+        max_queued=args.max_queued or service.DEFAULT_MAX_QUEUED,
         companions=companions,
     )
 

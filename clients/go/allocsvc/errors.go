@@ -41,6 +41,7 @@ var (
 	ErrSolverFailed       = errors.New("allocsvc: solver_failed")
 	ErrTooLarge           = errors.New("allocsvc: too_large")
 	ErrUnsupportedVersion = errors.New("allocsvc: unsupported_version")
+	ErrOverloaded         = errors.New("allocsvc: overloaded")
 	ErrServiceInternal    = errors.New("allocsvc: internal (the service's)")
 )
 
@@ -61,6 +62,7 @@ var byCode = map[string]error{
 	"solver_failed":       ErrSolverFailed,
 	"too_large":           ErrTooLarge,
 	"unsupported_version": ErrUnsupportedVersion,
+	"overloaded":          ErrOverloaded,
 }
 
 // ErrorBody is the "error" object: the service's code (invalid_json, invalid_request, ...) or a

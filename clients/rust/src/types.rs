@@ -286,6 +286,8 @@ wire_enum! {
         TooLarge => "too_large",
         /// A `schema_version` newer than the service's.
         UnsupportedVersion => "unsupported_version",
+        /// The service holds as many queries as it may; nothing was computed, send again later.
+        Overloaded => "overloaded",
         /// A fault of the service.
         Internal => "internal",
     }

@@ -165,7 +165,7 @@ export interface InfoReply {
 /** The service's error codes (the contract's closed list). */
 export type ServiceErrorCode =
   | "invalid_json" | "invalid_request" | "infeasible" | "solver_failed" | "too_large"
-  | "unsupported_version" | "internal";
+  | "unsupported_version" | "overloaded" | "internal";
 
 /** The error object: the service's code, or a client-side one (timeout, no_service, ...). */
 export interface ErrorBody { code: string; message: string; path?: string; index?: number }
