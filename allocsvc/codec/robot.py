@@ -79,14 +79,20 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
         robot=robot,
         frame=frame,
         frame_id=frame_id,
-        frame_in_grapple=decode_pose(obj.get("frame_in_grapple"), path + "/frame_in_grapple"),
-        base_in_task=decode_pose(obj.get("base"), path + "/base"),
+        frame_in_grapple=_pose_or_identity(obj.get("frame_in_grapple"), path + "/frame_in_grapple"),
+        base_in_task=_pose_or_identity(obj.get("base"), path + "/base"),
         q=q,
         dq=dq,
         ddq=ddq,
         effort_limit=limit,
         enforce_effort_limit=bool(obj.get("enforce_effort_limit", True)),
     )
+
+
+def _pose_or_identity(pose: dict[str, Any] | None, path: str) -> pin.SE3:
+    """`decode_pose`, without its vector checks when the pose is omitted (the usual
+    ``frame_in_grapple``)."""
+    return pin.SE3.Identity() if pose is None else decode_pose(pose, path)
 
 
 def _effort_override(values: Sequence[Any], nv: int, path: str) -> Array:

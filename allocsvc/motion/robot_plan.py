@@ -9,7 +9,7 @@ a solve request, with the torque map at that sample's joint state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,9 +42,9 @@ def torque_map_at(
     gravity_in_task: Array,
 ) -> TorqueMap:
     """τ = τ₀ + A φ at sample `index` of the path (its q, dq, ddq; the grapple there)."""
-    at_sample = replace(robot, q=path.q[index], dq=path.dq[index], ddq=path.ddq[index])
     grapple = states.transform_load_to_task(index) * mount.transform_grapple_to_load
-    return torque_map(at_sample, grapple, gravity_in_task)
+    state = (path.q[index], path.dq[index], path.ddq[index])
+    return torque_map(robot, grapple, gravity_in_task, state)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,8 @@ Joint torques (RNEA with the external wrench on the joint that carries F):
 
 with J_i the Jacobian of the point r_i moving with that joint, [linear; angular] rows in base
 axes: J_i = [J_v − X(r_i − o_F)·J_ω; J_ω] from F's world-aligned Jacobian at its origin o_F.
-The arm's own weight is in τ₀ through g_base = R_baseᵀ g.
+The arm's own weight is in τ₀ through g_base = R_baseᵀ g. A_iᵀ = diag(R_b, R_b) J_i is one
+Pinocchio call: the Jacobian, in its own axes, of a frame at r_i with the task's axes.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -53,6 +54,10 @@ class ArmRobot:
         |τ_j| bounds (nv) [N m or N], +inf for unbounded joints.
     enforce_effort_limit
         True: |τ_j| ≤ limit_j constrains the allocation.
+    task_in_base
+        The task frame in the root frame, base_in_task⁻¹ (derived once per arm).
+    joint_id
+        Pinocchio's index of the joint that carries F (derived).
     """
 
     robot: RobotModel
@@ -65,6 +70,12 @@ class ArmRobot:
     ddq: Array
     effort_limit: Array
     enforce_effort_limit: bool = True
+    task_in_base: pin.SE3 = field(init=False, repr=False, compare=False)
+    joint_id: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "task_in_base", self.base_in_task.inverse())
+        object.__setattr__(self, "joint_id", self.robot.joint_of_frame(self.frame_id))
 
     @property
     def has_effort_limit(self) -> bool:
@@ -142,7 +153,12 @@ def frame_jacobian(jacobian: Array) -> Array:
     return np.asarray(jacobian, dtype=float).reshape(6, -1)
 
 
-def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) -> TorqueMap:
+def torque_map(
+    arm: ArmRobot,
+    grapple_in_task: pin.SE3,
+    gravity_in_task: Array,
+    state: tuple[Array, Array, Array] | None = None,
+) -> TorqueMap:
     """τ₀ and A_i of `arm` (module docstring), with the grapple frame G_i in the task frame.
 
     Parameters
@@ -151,21 +167,24 @@ def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) 
         Pose of G_i in the task frame: its origin r_i is where φ_i acts.
     gravity_in_task
         g, task axes [m/s²].
+    state
+        (q, dq, ddq) in place of the arm's own (a plan's sample).
     """
+    q, dq, ddq = (arm.q, arm.dq, arm.ddq) if state is None else state
     model, data = workspace(arm.robot)
-    base = arm.base_in_task
-    rotation_base = base.rotation
-    _set_gravity(arm.robot, model, rotation_base.T @ np.asarray(gravity_in_task, dtype=float))
-    bias = pin.rnea(model, data, arm.q, arm.dq, arm.ddq).copy()
-    jacobian = frame_jacobian(
-        pin.computeFrameJacobian(model, data, arm.q, arm.frame_id, pin.LOCAL_WORLD_ALIGNED)
-    )
-    frame_in_base = pin.updateFramePlacement(model, data, arm.frame_id)
-    lever = base.actInv(grapple_in_task.translation) - frame_in_base.translation
-    # A = J_pᵀ diag(R_bᵀ, R_bᵀ) with J_p = [[I, −X(lever)], [0, I]] J: the transpose of that
-    # product is [[R_bᵀ, 0], [X(lever) R_bᵀ, R_bᵀ]], the dual action matrix of (R_bᵀ, lever).
-    task_to_point = pin.SE3(rotation_base.T, lever).toDualActionMatrix()
-    return TorqueMap(bias, jacobian.T @ task_to_point, base * frame_in_base)
+    task_in_base = arm.task_in_base
+    _set_gravity(arm.robot, model, task_in_base.rotation @ np.asarray(gravity_in_task, dtype=float))
+    bias = pin.rnea(model, data, q, dq, ddq).copy()
+    # rnea works in joint-local frames and leaves data.oMi alone: one pass of forward
+    # kinematics with the joint Jacobians serves both F's placement and A_i.
+    pin.computeJointJacobians(model, data, q)
+    # A_i is the transpose of the Jacobian of the frame at r_i with task axes, moving with F's
+    # joint, in its own axes: J_i of the module docstring, with diag(R_bᵀ, R_bᵀ) folded in.
+    point_in_base = pin.SE3(task_in_base.rotation, task_in_base.act(grapple_in_task.translation))
+    point_in_joint = data.oMi[arm.joint_id].actInv(point_in_base)
+    jacobian = pin.getFrameJacobian(model, data, arm.joint_id, point_in_joint, pin.LOCAL)
+    hand_in_task = arm.base_in_task * pin.updateFramePlacement(model, data, arm.frame_id)
+    return TorqueMap(bias, frame_jacobian(jacobian).T, hand_in_task)
 
 
 def effort_ratio(torques: Array, effort_limit: Array) -> float | None:

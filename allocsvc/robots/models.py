@@ -12,7 +12,9 @@ from __future__ import annotations
 import hashlib
 import importlib.metadata
 import math
+import re
 import threading
+import xml.etree.ElementTree as ElementTree
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -98,16 +100,15 @@ class RobotModel:
     position_upper: Array
     key: str
     _frame_ids: dict[str, int] = field(default_factory=dict, repr=False)
+    _frame_joints: dict[int, int] = field(default_factory=dict, repr=False)
+    nq: int = field(init=False)
+    """Size of a configuration q (read once from the model: every request asks)."""
+    nv: int = field(init=False)
+    """Size of a velocity dq (and of τ)."""
 
-    @property
-    def nq(self) -> int:
-        """Size of a configuration q."""
-        return int(self.model.nq)
-
-    @property
-    def nv(self) -> int:
-        """Size of a velocity dq (and of τ)."""
-        return int(self.model.nv)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "nq", int(self.model.nq))
+        object.__setattr__(self, "nv", int(self.model.nv))
 
     def frame_id(self, frame: str) -> int:
         """Pinocchio's index of `frame`.
@@ -124,6 +125,14 @@ class RobotModel:
             index = int(self.model.getFrameId(frame))
             self._frame_ids[frame] = index
         return index
+
+    def joint_of_frame(self, frame_id: int) -> int:
+        """Pinocchio's index of the joint that carries frame `frame_id` (kept per frame)."""
+        joint = self._frame_joints.get(frame_id)
+        if joint is None:
+            joint = int(self.model.frames[frame_id].parentJoint)
+            self._frame_joints[frame_id] = joint
+        return joint
 
     def describe(self) -> dict[str, object]:
         """What ``info`` lists of this model (limits ±inf as null)."""
@@ -281,6 +290,7 @@ def _parse(text: str, path: str) -> pin.Model:
         raise InvalidRequest(f"urdf does not parse: {first_line}", path) from None
     if model.nv == 0:
         raise InvalidRequest("urdf has no movable joint", path)
+    _check_inertials(text, path)
     for joint_id, inertia in enumerate(model.inertias):
         if not (inertia.mass >= 0.0 and np.isfinite(inertia.inertia).all()):
             raise InvalidRequest(
@@ -289,6 +299,59 @@ def _parse(text: str, path: str) -> pin.Model:
                 path,
             )
     return model
+
+
+URDF_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+"""A decimal number as urdfdom reads one (no ``nan``, ``inf`` or digit separators, which
+Python's float would take)."""
+
+INERTIA_ATTRIBUTES = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _check_inertials(text: str, path: str) -> None:
+    """Refuse a link's ``<inertial>`` that does not parse: urdfdom reports it on stderr and
+    drops the link's mass and inertia, and the robot would then weigh less than it does.
+
+    Raises
+    ------
+    InvalidRequest
+        Naming the link and the element or attribute (path `path`).
+    """
+    try:
+        root = ElementTree.fromstring(text)
+    except ElementTree.ParseError as error:
+        raise InvalidRequest(f"urdf does not parse: {error}", path) from None
+    for link in root.iter("link"):
+        for inertial in link.iter("inertial"):
+            where = f"urdf link {quoted(link.get('name', ''))}: inertial"
+            mass = inertial.find("mass")
+            inertia = inertial.find("inertia")
+            if mass is None or inertia is None:
+                missing = "mass" if mass is None else "inertia"
+                raise InvalidRequest(f"{where} has no <{missing}> element", path)
+            _finite_numbers(mass.get("value"), 1, f"{where}/mass/@value", path)
+            for attribute in INERTIA_ATTRIBUTES:
+                _finite_numbers(inertia.get(attribute), 1, f"{where}/inertia/@{attribute}", path)
+            origin = inertial.find("origin")
+            if origin is not None:
+                for attribute in ("xyz", "rpy"):
+                    if origin.get(attribute) is not None:
+                        _finite_numbers(
+                            origin.get(attribute), 3, f"{where}/origin/@{attribute}", path
+                        )
+
+
+def _finite_numbers(value: str | None, count: int, field_name: str, path: str) -> None:
+    """`value` is `count` finite numbers separated by blanks, or InvalidRequest naming
+    `field_name`."""
+    if value is None:
+        raise InvalidRequest(f"{field_name} is missing", path)
+    words = value.split()
+    if len(words) != count or not all(
+        URDF_NUMBER.fullmatch(word) and math.isfinite(float(word)) for word in words
+    ):
+        unit = "a finite number" if count == 1 else f"{count} finite numbers"
+        raise InvalidRequest(f"{field_name} must be {unit}, not {quoted(value)}", path)
 
 
 def registry_models() -> list[RobotModel]:

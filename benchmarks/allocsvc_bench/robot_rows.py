@@ -182,3 +182,71 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
         )
     )
     return out
+
+
+SIDE_BY_SIDE_WORKER = r"""
+import numpy as np
+import pinocchio as pin
+from allocsvc.codec.robot import decode_robot
+from allocsvc.robots import torque_map
+
+context = OperationContext()
+arm_robot = decode_robot(cases["torques"]["arms"][0]["robot"], "/arms/0/robot")
+grapple = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0), np.array([0.0, 0.25, 0.8]))
+gravity = np.array([0.0, 0.0, -9.81])
+phi = np.array([0.0, 0.0, 58.86, 0.0, 0.0, 0.0])
+
+
+def median_us(fn):
+    for _ in range(max(5, repeat // 10)):
+        fn()
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    times.sort()
+    return times[len(times) // 2] * 1e6
+
+
+for line in sys.stdin:
+    name = line.strip()
+    if name == "torques":
+        figure = median_us(lambda: torque_map(arm_robot, grapple, gravity).torques(phi))
+    elif name == "decode_robot":
+        robot = cases[name]["arms"][0]["robot"]
+        figure = median_us(lambda: decode_robot(robot, "/arms/0/robot"))
+    else:
+        figure = median_solve_us(cases[name], context)
+    print(figure, flush=True)
+"""
+"""The side-by-side worker: the solve cases through `handle_payload`, the torque map and the
+robot decoding of the slack request's first arm."""
+
+
+def side_by_side(baseline: str, repeat: int, rounds: int) -> None:
+    """Print the robot path of this checkout against `baseline` (a git revision), same cases,
+    two processes fed in turns (`allocsvc_bench.side_by_side`)."""
+    from .side_by_side import compare, print_table
+
+    slack = two_ur5_request(12.0, (0.0, 0.0, 0.0))
+    cases: dict[str, object] = {
+        "solve slack (2 UR5)": slack,
+        "solve binding (2 UR5)": two_ur5_request(40.0, (0.0, 0.15, 0.0)),
+        "solve without robots": _without_robots(slack),
+        "torques": slack,
+        "decode_robot": slack,
+    }
+    figures = compare(SIDE_BY_SIDE_WORKER, cases, baseline, repeat, rounds)
+    print_table(figures, "µs", list(cases))
+
+
+if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(description=side_by_side.__doc__)
+    parser.add_argument("baseline", help="git revision to compare with, e.g. main")
+    parser.add_argument("--repeat", type=int, default=400)
+    parser.add_argument("--rounds", type=int, default=5)
+    arguments = parser.parse_args()
+    side_by_side(arguments.baseline, arguments.repeat, arguments.rounds)

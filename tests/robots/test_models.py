@@ -20,6 +20,7 @@ from allocsvc.robots.models import (
     MAX_URDF_ELEMENTS,
     REGISTRY,
     named_model,
+    registry_models,
     robots_directory,
     urdf_model,
 )
@@ -127,6 +128,44 @@ def test_bad_robots_get_structured_errors(fields: dict[str, Any], code: str, pat
     error = _error(_with_robot(**fields))
     assert error.code == code
     assert error.path is not None and error.path.startswith(path), (error.path, error.message)
+
+
+@pytest.mark.parametrize(
+    ("good", "bad", "field_name"),
+    [
+        ('ixx="0.01"', 'ixx="abc"', "inertia/@ixx"),
+        ('ixx="0.01"', 'ixx="nan"', "inertia/@ixx"),
+        ('ixx="0.01"', 'ixx="1_0"', "inertia/@ixx"),
+        ('ixx="0.01"', "", "inertia/@ixx is missing"),
+        ('mass value="2"', 'mass value="two"', "mass/@value"),
+        ('<mass value="2"/>', "", "no <mass>"),
+        ('origin xyz="0.1 0 0"', 'origin xyz="0.1 a 0"', "origin/@xyz"),
+        ('origin xyz="0.1 0 0"', 'origin xyz="0.1 0"', "origin/@xyz"),
+    ],
+)
+def test_an_inertial_that_does_not_parse_is_refused_naming_its_field(
+    good: str, bad: str, field_name: str
+) -> None:
+    # urdfdom would drop the link's mass and inertia (and say so only on stderr).
+    urdf = ONE_JOINT_URDF.replace(good, bad)
+    assert urdf != ONE_JOINT_URDF
+    error = _error(_with_robot(model=None, urdf=urdf, frame="b", q=[0.0]))
+    assert error.code == "invalid_request"
+    assert error.path == "/arms/1/robot/urdf"
+    assert "link 'b'" in error.message and field_name in error.message, error.message
+
+
+def test_the_inertial_check_keeps_what_urdfdom_reads() -> None:
+    """Every registry URDF passes, and the one-joint robot keeps its link's weight: with
+    gravity along −y, 2 kg at x = 0.1 m needs τ = m g · 0.1 about z beside the hand's wrench."""
+    assert [robot.name for robot in registry_models()] == sorted(REGISTRY)
+    request = _with_robot(model=None, urdf=ONE_JOINT_URDF, frame="b", q=[0.0], base=None)
+    request["gravity"] = [0.0, -9.81, 0.0]
+    reply = solve_operation(request, OperationContext())
+    arm = reply["arms"][1]
+    grapple = grapple_in_task(request, request["arms"][1]).translation
+    torque = np.array(arm["torque"]) + np.cross(grapple, np.array(arm["force"]))
+    assert arm["joint_torques"] == pytest.approx([2.0 * 9.81 * 0.1 + torque[2]], abs=1e-9)
 
 
 def test_continuous_joints_take_unit_cos_sin_pairs() -> None:
