@@ -14,10 +14,10 @@ import importlib.metadata
 import math
 import re
 import threading
-import xml.etree.ElementTree as ElementTree
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
