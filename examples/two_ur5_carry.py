@@ -38,22 +38,28 @@ def pose(placement: pin.SE3) -> dict[str, list[float]]:
     }
 
 
-def plan_request() -> dict[str, Any]:
-    """The plan: two UR5s grasp the box from above at y = ±0.25 m; each base is placed so that
-    the carrying posture holds its tool exactly at the grapple."""
+def arms_holding(load_in_task: pin.SE3) -> list[dict[str, Any]]:
+    """The two arms of this scene (also the robot bench's and the tests'): UR5s grasp the box
+    from above at y = ±0.25 m in the load frame, each base placed so that the carrying posture
+    holds its tool exactly at the grapple when the load is at `load_in_task`."""
     ur5 = named_model("ur5")
-    load_start = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.8]))
     arms = []
     for name, side, yaw in (("left", 1.0, 0.0), ("right", -1.0, np.pi)):
         grapple = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0.0, yaw), np.array([0.0, 0.25 * side, 0.0]))
-        base = base_holding(ur5, np.array(CARRYING_POSTURE), "tool0", load_start * grapple)
+        base = base_holding(ur5, np.array(CARRYING_POSTURE), "tool0", load_in_task * grapple)
         arms.append(
             {
                 "name": name,
                 "grapple": pose(grapple),
-                "robot": {"model": "ur5", "q": CARRYING_POSTURE, "base": pose(base)},
+                "robot": {"model": "ur5", "q": list(CARRYING_POSTURE), "base": pose(base)},
             }
         )
+    return arms
+
+
+def plan_request() -> dict[str, Any]:
+    """The plan: the box starts at 0.8 m height, held by `arms_holding`."""
+    arms = arms_holding(pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.8])))
     pitch = -0.6
     return {
         "id": "two-ur5-carry",

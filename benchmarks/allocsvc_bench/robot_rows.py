@@ -5,8 +5,10 @@ without robots, measured in the same run (rounds interleaved)."""
 from __future__ import annotations
 
 import copy
+import importlib.util
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -15,46 +17,37 @@ import pinocchio as pin
 from allocsvc.codec.operations import OperationContext, plan_operation, solve_operation
 from allocsvc.codec.robot import decode_robot
 from allocsvc.kernels import requests as request_kernel
-from allocsvc.robots import base_holding, named_model, torque_map
+from allocsvc.robots import torque_map
 
 from .table import Row
 from .timing import interleaved
 
 US = 1e6
-CARRYING_POSTURE = (0.0, -1.2, 1.6, -1.9, -1.57, 0.0)
+REPO = Path(__file__).resolve().parents[2]
 
 
-def _pose(placement: pin.SE3) -> dict[str, list[float]]:
-    quaternion = pin.Quaternion(placement.rotation)
-    return {
-        "position": placement.translation.tolist(),
-        "orientation": [quaternion.x, quaternion.y, quaternion.z, quaternion.w],
-    }
+def _two_ur5_example() -> Any:
+    """examples/two_ur5_carry.py as a module: the one definition of the two-UR5 scene."""
+    path = REPO / "examples" / "two_ur5_carry.py"
+    spec = importlib.util.spec_from_file_location("two_ur5_carry", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def two_ur5_request(mass: float, com: tuple[float, float, float]) -> dict[str, Any]:
-    """Two UR5s hold a box from above at y = ±0.25 m, bases placed so FK is at the grapples."""
-    ur5 = named_model("ur5")
+    """The worked example's two UR5s (grasps from above at y = ±0.25 m, bases where the
+    carrying posture holds the tools at the grapples) around a box at 0.8 m."""
     load = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.8]))
-    arms = []
-    for name, side, yaw in (("left", 1.0, 0.0), ("right", -1.0, np.pi)):
-        grapple = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0.0, yaw), np.array([0.0, 0.25 * side, 0]))
-        base = base_holding(ur5, np.array(CARRYING_POSTURE), "tool0", load * grapple)
-        arms.append(
-            {
-                "name": name,
-                "grapple": _pose(grapple),
-                "robot": {"model": "ur5", "q": list(CARRYING_POSTURE), "base": _pose(base)},
-            }
-        )
     return {
         "load": {
             "mass": mass,
             "inertia": [[0.2, 0, 0], [0, 0.3, 0], [0, 0, 0.4]],
             "com": list(com),
-            "pose": _pose(load),
+            "pose": {"position": load.translation.tolist()},
         },
-        "arms": arms,
+        "arms": _two_ur5_example().arms_holding(load),
     }
 
 

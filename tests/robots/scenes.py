@@ -9,6 +9,8 @@ of the joint that carries the held frame.
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,9 +20,6 @@ from numpy.typing import NDArray
 from allocsvc.robots.models import REGISTRY, robots_directory
 
 Array = NDArray[np.float64]
-
-UR5_READY = (0.0, -1.2, 1.6, -1.9, -1.57, 0.0)
-"""A UR5 configuration with its tool pointing down, elbow up (a carrying posture) [rad]."""
 
 
 def pose_object(placement: pin.SE3) -> dict[str, list[float]]:
@@ -53,29 +52,33 @@ def base_holding(
     return held * frame_in_base(name, q).inverse()
 
 
+def _two_ur5_example() -> Any:
+    """examples/two_ur5_carry.py as a module: the one definition of the two-UR5 scene."""
+    path = Path(__file__).resolve().parents[2] / "examples" / "two_ur5_carry.py"
+    spec = importlib.util.spec_from_file_location("two_ur5_carry", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+TWO_UR5_EXAMPLE = _two_ur5_example()
+
+
 def two_ur5_box(
     mass: float = 12.0,
     com: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    half_width: float = 0.25,
-    q: tuple[float, ...] = UR5_READY,
-    load_position: tuple[float, float, float] = (0.0, 0.0, 0.8),
     effort_limit: list[float | None] | None = None,
     acceleration: tuple[float, ...] = (0.0, 0.0, 0.0),
 ) -> dict[str, Any]:
-    """Two UR5s hold a box from either side (grapple z into the box... tool z down onto it).
-
-    The grapples sit at y = ±half_width in the load frame with their z axes pointing down;
-    each base is placed so that FK(q) of tool0 is exactly the grapple.
+    """The worked example's two UR5s (`arms_holding`: grapples from above at y = ±0.25 m, tool z
+    down, bases where the carrying posture holds tool0 at the grapples) around a box at 0.8 m.
     """
-    load = pin.SE3(np.eye(3), np.array(load_position, dtype=float))
-    arms = []
-    for name, side, yaw in (("left", 1.0, 0.0), ("right", -1.0, np.pi)):
-        grapple = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0.0, yaw), np.array([0, side * half_width, 0]))
-        base = base_holding("ur5", np.array(q), load * grapple)
-        robot: dict[str, Any] = {"model": "ur5", "q": list(q), "base": pose_object(base)}
-        if effort_limit is not None:
-            robot["effort_limit"] = effort_limit
-        arms.append({"name": name, "grapple": pose_object(grapple), "robot": robot})
+    load = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.8]))
+    arms = TWO_UR5_EXAMPLE.arms_holding(load)
+    if effort_limit is not None:
+        for arm in arms:
+            arm["robot"]["effort_limit"] = effort_limit
     return {
         "load": {
             "mass": mass,
