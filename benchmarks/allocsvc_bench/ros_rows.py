@@ -9,7 +9,12 @@ the ratio is what the ROS face costs the service (CDR in and out, the translatio
 the JSON path it goes through. Blocks of 50 alternate, and the ratio is the median of the
 blocks' p50 ratios. The topic pair: ``LoadTask`` messages put at 1 kHz on an absolute
 schedule (sleeping between puts; each with its index in the header stamp), every
-``WrenchCommands`` answer timed from its put to its arrival in the same process.
+``WrenchCommands`` answer timed from its put to its arrival in the same process. Just before
+each topic run the same payloads go through a bare topic echo (`ros_echo`, a process of its
+own that republishes each sample): its tail is the client's, the transport's and the
+machine's, the baseline the topic pair's tail is read against.
+
+``python -m allocsvc_bench.ros_rows [--quick] [--only=service|--only=topic]``.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import threading
 import time
 from collections.abc import Callable
 from contextlib import ExitStack
+from dataclasses import dataclass
 from typing import Any
 
 import orjson
@@ -79,24 +85,23 @@ _UPPER = tuple((i, j, "xyz"[i], "xyz"[j]) for i in range(3) for j in range(i, 3)
 """The upper triangle of the inertia: row, column and the axes of its ``i<a><b>`` field."""
 
 
-def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
-    """The ROS service's round trip vs the JSON service's, and the topic pair at 1 kHz."""
+PARTS = ("service", "topic")
+"""What `rows` measures: the service round trips, the topic pair (``--only`` picks one)."""
+
+
+def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS) -> list[Row]:
+    """The ROS service's round trip vs the JSON service's, and the topic pair at 1 kHz beside
+    a bare topic echo (`ros_echo`) in a process of its own."""
     try:
         import zenoh
 
-        from allocsvc.ros.graph import attachment, data_key
-        from allocsvc.ros.interfaces import Interfaces, load_interfaces
+        from allocsvc.ros.interfaces import load_interfaces
         from allocsvc.ros.messages import message_from
     except ImportError as exc:
         return [Row("ROS rows", 0.0, "—", note=f"skipped: {exc}")]
     interfaces = load_interfaces()
-    request_type = Interfaces.store_name("Solve", "Request")
-    response_type = Interfaces.store_name("Solve", "Response")
-    solve = interfaces.services["Solve"]
-    solve_key = data_key(0, "/allocsvc/solve", solve.dds_name, solve.type_hash)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    count = 300 if quick else 3_000
-    ticks = 1_000 if quick else 5_000
+    echo_endpoint = f"tcp/127.0.0.1:{free_port()}"
     out: list[Row] = []
     say("ros: starting")
     with ExitStack() as stack:
@@ -106,63 +111,93 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                 "serving",
             )
         )
+        echo_args = ["--listen", echo_endpoint, "--subscribe", ECHO_KEYS[0]]
+        stack.enter_context(
+            spawned(
+                [
+                    sys.executable,
+                    "-m",
+                    "allocsvc_bench.ros_echo",
+                    *echo_args,
+                    "--publish",
+                    ECHO_KEYS[1],
+                ],
+                "allocsvc-ros-echo: serving",
+            )
+        )
         config = zenoh.Config()
         config.insert_json5("mode", '"peer"')
-        config.insert_json5("connect/endpoints", orjson.dumps([endpoint]).decode())
+        config.insert_json5("connect/endpoints", orjson.dumps([endpoint, echo_endpoint]).decode())
         config.insert_json5("scouting/multicast/enabled", "false")
         session = stack.enter_context(zenoh.open(config))
-        gid = bytes(range(16))
-        series: list[tuple[str, Callable[[], Any]]] = []
-        for checked in (None, False):
-            request = problems.solve_request(2, seed=7, cross_check=checked)
-            json_payload = orjson.dumps(request)
-            ros_message = message_from(interfaces.store, request_type, _ros_values(request))
-            ros_payload = interfaces.encode(ros_message, request_type)
-            json_reply = orjson.loads(_get(session, "allocsvc/solve", json_payload, None))
-            ros_reply = interfaces.decode(
-                _get(session, solve_key, ros_payload, attachment(1, gid)), response_type
+        if "service" in parts:
+            out += _service_rows(session, interfaces, message_from, 300 if quick else 3_000, say)
+        if "topic" in parts:
+            out += _topic_rows(session, interfaces, message_from, 1_000 if quick else 5_000, say)
+    return out
+
+
+def _service_rows(
+    session: Any, interfaces: Any, message_from: Any, count: int, say: Callable[[str], None]
+) -> list[Row]:
+    """The ROS service's round trip against the JSON service's, cross-check on and off."""
+    from allocsvc.ros.graph import attachment, data_key
+    from allocsvc.ros.interfaces import Interfaces
+
+    request_type = Interfaces.store_name("Solve", "Request")
+    response_type = Interfaces.store_name("Solve", "Response")
+    solve = interfaces.services["Solve"]
+    solve_key = data_key(0, "/allocsvc/solve", solve.dds_name, solve.type_hash)
+    gid = bytes(range(16))
+    series: list[tuple[str, Callable[[], Any]]] = []
+    for checked in (None, False):
+        request = problems.solve_request(2, seed=7, cross_check=checked)
+        json_payload = orjson.dumps(request)
+        ros_message = message_from(interfaces.store, request_type, _ros_values(request))
+        ros_payload = interfaces.encode(ros_message, request_type)
+        json_reply = orjson.loads(_get(session, "allocsvc/solve", json_payload, None))
+        ros_reply = interfaces.decode(
+            _get(session, solve_key, ros_payload, attachment(1, gid)), response_type
+        )
+        same = [[a.wrench.force.x, a.wrench.torque.z] for a in ros_reply.arms] == [
+            [a["force"][0], a["torque"][2]] for a in json_reply["arms"]
+        ]
+        if not same or ros_reply.error_code:
+            raise RuntimeError(f"ROS and JSON answers differ: {ros_reply} vs {json_reply}")
+        tag = "ON" if checked is None else "OFF"
+        series.append((f"json {tag}", _sender(session, "allocsvc/solve", json_payload, None)))
+        series.append((f"ros {tag}", _sender(session, solve_key, ros_payload, gid)))
+    for _, send in series:  # warm every path
+        for _ in range(100):
+            send()
+    say("ros: service round trips")
+    block = 50
+    lat: dict[str, list[float]] = {name: [] for name, _ in series}
+    block_p50: dict[str, list[float]] = {name: [] for name, _ in series}
+    for turn in range(count // block):
+        for name, send in _rotated(series, turn):
+            times = _latencies(send, block)
+            lat[name] += times
+            block_p50[name].append(statistics.median(times))
+    out = []
+    for tag, label in (("ON", "cross-check ON (default)"), ("OFF", "cross-check OFF")):
+        ros, json_ = f"ros {tag}", f"json {tag}"
+        ratio = _paired(block_p50[ros], block_p50[json_])
+        out.append(
+            Row(
+                f"ROS 2 service /allocsvc/solve round trip p50, 2 arms, {label}",
+                statistics.median(lat[ros]) * MS,
+                "ms",
+                "JSON allocsvc/solve p50, same client session",
+                statistics.median(lat[json_]) * MS,
+                ratio,
+                "≤ 1.3× the JSON service's",
+                ratio <= 1.3,
+                f"p99 {percentile(lat[ros], 99) * MS:.3f} ms vs JSON p99 "
+                f"{percentile(lat[json_], 99) * MS:.3f} ms; {count} queries each, "
+                "interleaved blocks of 50 (ratio: median of the blocks' p50 ratios)",
             )
-            same = [[a.wrench.force.x, a.wrench.torque.z] for a in ros_reply.arms] == [
-                [a["force"][0], a["torque"][2]] for a in json_reply["arms"]
-            ]
-            if not same or ros_reply.error_code:
-                raise RuntimeError(f"ROS and JSON answers differ: {ros_reply} vs {json_reply}")
-            tag = "ON" if checked is None else "OFF"
-            series.append((f"json {tag}", _sender(session, "allocsvc/solve", json_payload, None)))
-            series.append((f"ros {tag}", _sender(session, solve_key, ros_payload, gid)))
-        for _, send in series:  # warm every path
-            for _ in range(100):
-                send()
-        say("ros: service round trips")
-        block = 50
-        lat: dict[str, list[float]] = {name: [] for name, _ in series}
-        block_p50: dict[str, list[float]] = {name: [] for name, _ in series}
-        for turn in range(count // block):
-            for name, send in _rotated(series, turn):
-                times = _latencies(send, block)
-                lat[name] += times
-                block_p50[name].append(statistics.median(times))
-        for tag, label in (("ON", "cross-check ON (default)"), ("OFF", "cross-check OFF")):
-            ros, json_ = f"ros {tag}", f"json {tag}"
-            ratio = _paired(block_p50[ros], block_p50[json_])
-            out.append(
-                Row(
-                    f"ROS 2 service /allocsvc/solve round trip p50, 2 arms, {label}",
-                    statistics.median(lat[ros]) * MS,
-                    "ms",
-                    "JSON allocsvc/solve p50, same client session",
-                    statistics.median(lat[json_]) * MS,
-                    ratio,
-                    "≤ 1.3× the JSON service's",
-                    ratio <= 1.3,
-                    f"p99 {percentile(lat[ros], 99) * MS:.3f} ms vs JSON p99 "
-                    f"{percentile(lat[json_], 99) * MS:.3f} ms; {count} queries each, "
-                    "interleaved blocks of 50 (ratio: median of the blocks' p50 ratios)",
-                )
-            )
-        for checked in (None, True):
-            say(f"ros: topic pair at 1 kHz, cross-check {'ON' if checked else 'default (off)'}")
-            out.append(_topic_row(session, interfaces, message_from, checked, ticks))
+        )
     return out
 
 
@@ -192,22 +227,59 @@ def _sender(session: Any, key: str, payload: bytes, gid: bytes | None) -> Callab
     return lambda: _get(session, key, payload, attachment(next(sequence), gid))
 
 
-def _topic_row(
-    session: Any, interfaces: Any, message_from: Any, checked: bool | None, ticks: int
-) -> Row:
-    """`ticks` LoadTask messages at `RATE_HZ`; latency from each put to its answer's arrival."""
-    from allocsvc.ros.graph import attachment, data_key
+ECHO_KEYS = ("benchros/load_task", "benchros/wrench_commands")
+"""The echo process's topics (`ros_echo`): the same payloads, put and taken back, no work."""
 
-    task, commands = interfaces.messages["LoadTask"], interfaces.messages["WrenchCommands"]
-    task_key = data_key(0, "/allocsvc/load_task", task.dds_name, task.type_hash)
-    commands_key = data_key(0, "/allocsvc/wrench_commands", commands.dds_name, commands.type_hash)
+
+def _task_payloads(
+    interfaces: Any, message_from: Any, checked: bool | None, ticks: int
+) -> list[bytes]:
+    """`ticks` + 200 warm-up CDR ``LoadTask`` messages, each with its index as header stamp."""
+    task = interfaces.messages["LoadTask"]
     values = _ros_values(problems.solve_request(2, seed=7, cross_check=checked))
     values.pop("id")
     payloads = []
-    for index in range(ticks + 200):  # 200 warm-up ticks first
+    for index in range(ticks + WARM_UP_TICKS):
         values["header"] = {"stamp": {"sec": index}, "frame_id": "task"}
         message = message_from(interfaces.store, task.name, values)
         payloads.append(interfaces.encode(message, task.name))
+    return payloads
+
+
+WARM_UP_TICKS = 200
+
+
+@dataclass
+class _Stream:
+    """One run of the topic pair: latency of each answered message [s], what went wrong."""
+
+    latencies: list[float]
+    lost: int
+    failed: int
+    rate_hz: float
+
+    @property
+    def met(self) -> bool:
+        return (
+            percentile(self.latencies, 99) * MS <= TICK_TARGET_MS
+            and self.lost == 0
+            and self.failed == 0
+            and self.rate_hz >= 0.99 * RATE_HZ
+        )
+
+    def summary(self) -> str:
+        return (
+            f"p50 {statistics.median(self.latencies) * MS:.3f} ms, "
+            f"p99 {percentile(self.latencies, 99) * MS:.3f} ms, "
+            f"max {max(self.latencies) * MS:.3f} ms"
+        )
+
+
+def _stream(session: Any, task_key: str, commands_key: str, payloads: list[bytes]) -> _Stream:
+    """Put `payloads` at `RATE_HZ` on `task_key`; time each answer on `commands_key` from its
+    put to its arrival (matched by the header stamp's index)."""
+    from allocsvc.ros.graph import attachment
+
     sent = [0.0] * len(payloads)
     arrived = [0.0] * len(payloads)
     failed = []
@@ -240,39 +312,70 @@ def _topic_row(
     finally:
         publisher.undeclare()
         subscriber.undeclare()
-    measured = range(200, len(payloads))
-    latencies = [arrived[i] - sent[i] for i in measured if arrived[i]]
-    lost = sum(1 for i in measured if not arrived[i])
-    if not latencies:
-        return Row("ROS 2 topic pair at 1 kHz", 0.0, "—", note="no answers arrived")
-    first = min(arrived[i] for i in measured if arrived[i])
-    last = max(arrived[i] for i in measured if arrived[i])
-    rate = (len(latencies) - 1) / (last - first) if last > first else 0.0
-    p99 = percentile(latencies, 99) * MS
-    label = (
-        "cross-check ON (asked per message)" if checked else "the stream's default, no cross-check"
+    measured = range(WARM_UP_TICKS, len(payloads))
+    answered = [i for i in measured if arrived[i]]
+    latencies = [arrived[i] - sent[i] for i in answered] or [float("nan")]
+    first, last = (
+        (min(arrived[i] for i in answered), max(arrived[i] for i in answered))
+        if answered
+        else (0.0, 0.0)
     )
-    return Row(
-        f"ROS 2 topic pair LoadTask -> WrenchCommands at 1 kHz, p99 latency, 2 arms, {label}",
-        p99,
-        "ms",
-        "target",
-        TICK_TARGET_MS,
-        p99 / TICK_TARGET_MS,
-        f"p99 ≤ {TICK_TARGET_MS:g} ms, every message answered at 1 kHz",
-        p99 <= TICK_TARGET_MS and lost == 0 and not failed and rate >= 0.99 * RATE_HZ,
-        f"p50 {statistics.median(latencies) * MS:.3f} ms, max {max(latencies) * MS:.3f} ms; "
-        f"{len(latencies)} of {len(measured)} answered ({lost} lost, {len(failed)} errors), "
-        f"answers at {rate:.0f} Hz; put to arrival in one client session",
-    )
+    rate = (len(answered) - 1) / (last - first) if last > first else 0.0
+    return _Stream(latencies, len(measured) - len(answered), len(failed), rate)
+
+
+def _topic_rows(
+    session: Any, interfaces: Any, message_from: Any, ticks: int, say: Callable[[str], None]
+) -> list[Row]:
+    """The topic pair at 1 kHz, the stream's default and with cross-checks asked, each run
+    right after the bare echo with the same payloads (its p99 is the row's baseline)."""
+    from allocsvc.ros.graph import data_key
+
+    task, commands = interfaces.messages["LoadTask"], interfaces.messages["WrenchCommands"]
+    task_key = data_key(0, "/allocsvc/load_task", task.dds_name, task.type_hash)
+    commands_key = data_key(0, "/allocsvc/wrench_commands", commands.dds_name, commands.type_hash)
+    out = []
+    for checked in (None, True):
+        label = (
+            "cross-check ON (asked per message)"
+            if checked
+            else "the stream's default, no cross-check"
+        )
+        payloads = _task_payloads(interfaces, message_from, checked, ticks)
+        say(f"ros: topic echo at 1 kHz, then the topic pair, {label}")
+        echo = _stream(session, *ECHO_KEYS, payloads)
+        pair = _stream(session, task_key, commands_key, payloads)
+        p99 = percentile(pair.latencies, 99) * MS
+        echo_p99 = percentile(echo.latencies, 99) * MS
+        out.append(
+            Row(
+                f"ROS 2 topic pair LoadTask -> WrenchCommands at 1 kHz, p99 latency, 2 arms, "
+                f"{label}",
+                p99,
+                "ms",
+                "bare topic echo p99 (no work, same payloads, just before)",
+                echo_p99,
+                p99 / TICK_TARGET_MS,
+                f"p99 ≤ {TICK_TARGET_MS:g} ms (ratio: p99 / {TICK_TARGET_MS:g} ms), every "
+                "message answered at 1 kHz",
+                pair.met,
+                f"{pair.summary()}; {len(pair.latencies)} of {ticks} answered ({pair.lost} lost, "
+                f"{pair.failed} errors) at {pair.rate_hz:.0f} Hz; echo {echo.summary()}, "
+                f"{echo.lost} lost; put to arrival in one client session",
+            )
+        )
+    return out
 
 
 def main() -> None:
-    """``python -m allocsvc_bench.ros_rows [--quick]``: print the ROS rows."""
+    """``python -m allocsvc_bench.ros_rows [--quick] [--only=service|--only=topic]``: print the
+    ROS rows (all of them unless told)."""
     from .table import format_table
 
-    quick = "--quick" in sys.argv[1:]
-    print(format_table(rows(quick, lambda message: print(message, file=sys.stderr))))
+    arguments = sys.argv[1:]
+    quick = "--quick" in arguments
+    parts = tuple(p for p in PARTS if f"--only={p}" in arguments) or PARTS
+    print(format_table(rows(quick, lambda message: print(message, file=sys.stderr), parts)))
 
 
 if __name__ == "__main__":
