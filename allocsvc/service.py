@@ -132,6 +132,11 @@ class Companion(Protocol):
         """One line printed before the readiness line."""
         ...
 
+    @property
+    def info(self) -> dict[str, Any]:
+        """Fields it adds to the service's ``info`` reply once started."""
+        ...
+
     def start(self) -> None: ...
 
     def stop(self, timeout: float = 30.0) -> bool: ...
@@ -349,6 +354,10 @@ class Service:
         self._refused = itertools.count()
         self._started = False
         self._shared = SharedPayloads()  # columnar replies, through shared memory when local
+
+    def extend_info(self, fields: dict[str, Any]) -> None:
+        """Add `fields` to every later ``info`` reply (a companion face's, such as ``ros``)."""
+        self.context = replace(self.context, info={**self.context.info, **fields})
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -826,6 +835,7 @@ def main(
                 for make in companions:
                     started.append(make(session, service.context))
                     started[-1].start()
+                    service.extend_info(started[-1].info)
             except (StartupError, AllocError) as exc:
                 for companion in reversed(started):
                     companion.stop()

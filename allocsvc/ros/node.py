@@ -100,6 +100,11 @@ class RosNode:
         """Fully qualified name of each service and topic (``solve`` → ``/allocsvc/solve``)."""
         self.keys: dict[str, str] = {}
         """Data key expression of each (``solve`` → ``0/allocsvc/solve/<type>/<hash>``)."""
+        self._entities: dict[str, list[dict[str, str]]] = {
+            "services": [],
+            "subscriptions": [],
+            "publishers": [],
+        }
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -130,6 +135,8 @@ class RosNode:
             except zenoh.ZError as exc:  # the session may be closing
                 LOG.warning("undeclaring a ROS entity failed: %s", exc)
         self._declared.clear()
+        for entities in self._entities.values():
+            entities.clear()
         self._publisher = None
         return True
 
@@ -143,6 +150,19 @@ class RosNode:
             f"{self.names[STATE_TOPIC]}, publishes {self.names[COMMAND_TOPIC]}"
         )
 
+    @property
+    def info(self) -> dict[str, Any]:
+        """The ``ros`` field of the service's ``info`` reply: the node, and each service and
+        topic with its ROS type, RIHS01 type hash and Zenoh key expression."""
+        node = graph.private_name(self.identity.namespace, self.identity.name, "").rstrip("/")
+        return {
+            "ros": {
+                "domain": self.identity.domain,
+                "node": node,
+                **{kind: list(entities) for kind, entities in self._entities.items()},
+            }
+        }
+
     def _entity(self, name: str, kind: str, ros_type: Any) -> tuple[str, bytes]:
         """Name, key and liveliness token of one service or topic; returns (key, GID)."""
         identity = self.identity
@@ -152,6 +172,9 @@ class RosNode:
             next(self._entity_ids), kind, qualified, ros_type.dds_name, ros_type.type_hash
         )
         self.names[name], self.keys[name] = qualified, key
+        self._entities[_INFO_KINDS[kind]].append(
+            {"name": qualified, "type": ros_type.name, "type_hash": ros_type.type_hash, "key": key}
+        )
         self._declared.append(self.session.liveliness().declare_token(token))
         return key, graph.gid_of(token)
 
@@ -297,6 +320,10 @@ class RosNode:
         time_class = self.interfaces.message_class("builtin_interfaces/msg/Time")
         header_class = self.interfaces.message_class("std_msgs/msg/Header")
         return header_class(stamp=time_class(sec=0, nanosec=0), frame_id="")
+
+
+_INFO_KINDS = {"SS": "services", "MS": "subscriptions", "MP": "publishers"}
+"""The ``info`` list of each liveliness entity kind."""
 
 
 def _internal() -> dict[str, Any]:

@@ -7,6 +7,7 @@ import copy
 import json
 import struct
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -361,20 +362,15 @@ def test_liveliness_tokens_follow_rmw_zenoh(
     config = zenoh.Config()
     config.insert_json5("connect/endpoints", json.dumps([ros_router.endpoint]))
     config.insert_json5("scouting/multicast/enabled", "false")
-    with zenoh.open(config) as session:
-        deadline = time.monotonic() + CALL_TIMEOUT
-        ours: list[str] = []
-        while len(ours) < 5 and time.monotonic() < deadline:  # routes may still be forming
-            time.sleep(0.2)
-            keys = sorted(
-                str(reply.ok.key_expr)
-                for reply in session.liveliness().get("@ros2_lv/0/**", timeout=5.0)
-                if reply.ok is not None
-            )
-            ours = [key for key in keys if "/%/%/allocsvc" in key]
     session_id = ros_service.instance_id
     solve = interfaces.services["Solve"]
     commands = interfaces.messages["WrenchCommands"]
+
+    def ours_in(keys: set[str]) -> list[str]:
+        return sorted(key for key in keys if "/%/%/allocsvc" in key)
+
+    with zenoh.open(config) as session:  # node, two servers, a publisher, a subscription
+        ours = ours_in(_liveliness_keys(session, "@ros2_lv/0/**", lambda k: len(ours_in(k)) >= 5))
     assert f"@ros2_lv/0/{session_id}/0/0/NN/%/%/allocsvc" in ours
     expected_tail = {
         f"SS/%/%/allocsvc/%allocsvc%solve/{solve.dds_name}/{solve.type_hash}/::,10:,:,:,,",
@@ -396,6 +392,53 @@ def test_liveliness_tokens_follow_rmw_zenoh(
     )
     assert topics["/allocsvc/wrench_commands"] == ["allocsvc_interfaces/msg/WrenchCommands"]
     assert topics["/allocsvc/load_task"] == ["allocsvc_interfaces/msg/LoadTask"]
+
+
+def test_info_lists_the_ros_names_types_hashes_and_keys(
+    json_client: Client, solve_client: Any
+) -> None:
+    """``allocsvc/info`` of a ``serve --ros`` instance names its ROS node, services and topics
+    with their types, hashes and keys; the SDK's own key for the service is the one listed."""
+    from allocsvc.codec.schemas import validator
+
+    interfaces = load_interfaces()
+
+    def entity(name: str, ros_type: Any) -> dict[str, str]:
+        key = f"0/{name.lstrip('/')}/{ros_type.dds_name}/{ros_type.type_hash}"
+        return {"name": name, "type": ros_type.name, "type_hash": ros_type.type_hash, "key": key}
+
+    info = json_client.info()
+    validator("info.reply.schema.json")(info)
+    assert info["ros"] == {
+        "domain": 0,
+        "node": "/allocsvc",
+        "services": [
+            entity("/allocsvc/solve", interfaces.services["Solve"]),
+            entity("/allocsvc/decompose", interfaces.services["Decompose"]),
+        ],
+        "subscriptions": [entity("/allocsvc/load_task", interfaces.messages["LoadTask"])],
+        "publishers": [entity("/allocsvc/wrench_commands", interfaces.messages["WrenchCommands"])],
+    }
+    assert info["ros"]["services"][0]["type"] == "allocsvc_interfaces/srv/Solve"
+    assert solve_client.keyexpr == info["ros"]["services"][0]["key"]
+
+
+def _liveliness_keys(
+    session: zenoh.Session, selector: str, done: Callable[[set[str]], bool]
+) -> set[str]:
+    """The liveliness tokens under `selector`, asked again until `done` holds for them or
+    `CALL_TIMEOUT` has passed (a fresh session may not have its routes yet: a wait for the
+    condition, not a fixed sleep, holds on a loaded machine)."""
+    deadline = time.monotonic() + CALL_TIMEOUT
+    while True:
+        keys = {
+            str(reply.ok.key_expr)
+            for reply in session.liveliness().get(selector, timeout=5.0)
+            if reply.ok is not None
+        }
+        if done(keys) or time.monotonic() > deadline:
+            return keys
+        time.sleep(0.1)
 
 
 def _eventually(look: Any, done: Any) -> Any:
@@ -435,19 +478,19 @@ def test_domain_namespace_and_node_name_shape_every_name(
     config = zenoh.Config()
     config.insert_json5("connect/endpoints", json.dumps([service.endpoint]))
     config.insert_json5("scouting/multicast/enabled", "false")
-    with zenoh.open(config) as session:
-        time.sleep(0.5)
-        tokens = {
-            str(reply.ok.key_expr)
-            for reply in session.liveliness().get("@ros2_lv/3/**", timeout=5.0)
-            if reply.ok is not None
-        }
     head = f"@ros2_lv/3/{service.instance_id}/0"
-    assert f"{head}/0/NN/%/%robot1/arms" in tokens
-    assert (
+    wanted = {
+        f"{head}/0/NN/%/%robot1/arms",
         f"{head}/1/SS/%/%robot1/arms/%robot1%arms%solve/{solve.dds_name}/{solve.type_hash}/"
-        "::,10:,:,:,," in tokens
-    )
+        "::,10:,:,:,,",
+    }
+    with zenoh.open(config) as session:
+        tokens = _liveliness_keys(session, "@ros2_lv/3/**", wanted.issubset)
+    assert wanted <= tokens
+    with service.client() as client:
+        ros_info = client.info()["ros"]
+    assert (ros_info["domain"], ros_info["node"]) == (3, "/robot1/arms")
+    assert ros_info["services"][0]["key"].startswith("3/robot1/arms/solve/")
     try:
         client = ROS2ServiceClient(
             "/robot1/arms/solve",
