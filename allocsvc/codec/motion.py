@@ -31,6 +31,7 @@ from ..motion.trajectory import (
     states_from_samples,
 )
 from ..robots import ArmRobot
+from .deadline import deadline_checker
 from .envelope import check_envelope, envelope
 from .geometry import (
     decode_cost,
@@ -290,10 +291,14 @@ def _encode_arms(
     return arms, warnings
 
 
-def handle_motion(request: Any) -> dict[str, Any]:
-    """Decode, compute and encode one motion request."""
+def handle_motion(request: Any, received_at: float | None = None) -> dict[str, Any]:
+    """Decode, compute and encode one motion request (`received_at`: `time.monotonic()` at
+    receipt [s], for ``options.deadline_ms``)."""
     check_envelope(request)
     _validate_motion(request)
+    check_deadline = deadline_checker(request, received_at)
+    if check_deadline is not None:
+        check_deadline("before the motion")
     mounts = decode_mounts(request["arms"])
     robots, mounts = decode_motion_robots(request["arms"], mounts)
     trajectory = decode_trajectory(request["trajectory"])
@@ -304,7 +309,7 @@ def handle_motion(request: Any) -> dict[str, Any]:
     reply["load"] = {"samples": encode_load_samples(trajectory.states)}
     reply["arms"], reply["warnings"] = _encode_arms(mounts, hands)
     if robots is not None:
-        paths = joint_paths(robots, mounts, trajectory.states)
+        paths = joint_paths(robots, mounts, trajectory.states, check_deadline)
         for arm_reply, robot, path in zip(reply["arms"], robots, paths, strict=True):
             if robot is not None and path is not None:
                 add_joint_samples(arm_reply, robot, path, None)
@@ -381,12 +386,16 @@ def decode_plan(request: Any, default_cross_check: bool) -> PlanRequest:
     )
 
 
-def run_plan(request: PlanRequest) -> Plan:
-    """The plan of a decoded request (through `allocate`, like solve)."""
+def run_plan(request: PlanRequest, received_at: float | None = None) -> Plan:
+    """The plan of a decoded request (through `allocate`, like solve); `received_at` as in
+    `handle_motion`."""
+    check_deadline = deadline_checker(request.raw, received_at)
+    if check_deadline is not None:
+        check_deadline("before the plan")
     hook = request.robot_limits
     if hook is not None and any(robot is not None for robot in hook.robots):
         mounts = tuple(arm.mount for arm in request.arms)
-        hook.paths = joint_paths(hook.robots, mounts, request.trajectory.states)
+        hook.paths = joint_paths(hook.robots, mounts, request.trajectory.states, check_deadline)
     return plan_trajectory(
         request.body,
         request.arms,
@@ -395,6 +404,7 @@ def run_plan(request: PlanRequest) -> Plan:
         request.task_wrench_in_task,
         request.options,
         allocate_sample=None if hook is None else hook.allocate,
+        check_deadline=check_deadline,
     )
 
 

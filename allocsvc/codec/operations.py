@@ -89,7 +89,7 @@ def decompose_operation(item: Any, context: OperationContext) -> dict[str, Any]:
 def motion_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     """One ``motion`` request → its reply (hand motions along a load trajectory, eq. 1–5)."""
     _check_arm_count(item, context.caps)
-    return handle_motion(item)
+    return handle_motion(item, context.received_at)
 
 
 def plan_operation(item: Any, context: OperationContext) -> dict[str, Any]:
@@ -97,7 +97,7 @@ def plan_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     _check_arm_count(item, context.caps)
     request = decode_plan(item, default_cross_check=context.single and context.cross_check_single)
     try:
-        plan = run_plan(request)
+        plan = run_plan(request, context.received_at)
     except OutOfRange as error:
         raise locate_out_of_range(error, given_h=False) from None
     return encode_plan(request, plan)

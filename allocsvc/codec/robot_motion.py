@@ -9,6 +9,7 @@ frame (the IK target).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -62,13 +63,19 @@ def decode_motion_robots(
 
 
 def joint_paths(
-    robots: tuple[ArmRobot | None, ...], mounts: tuple[ArmMount, ...], states: LoadFrameStates
+    robots: tuple[ArmRobot | None, ...],
+    mounts: tuple[ArmMount, ...],
+    states: LoadFrameStates,
+    check_deadline: Callable[[str], None] | None = None,
 ) -> tuple[JointPath | None, ...]:
-    """Each robot's joint path along its hand's nominal motion."""
-    return tuple(
-        None if robot is None else joint_path(robot, hand_states(mount, states))
-        for robot, mount in zip(robots, mounts, strict=True)
-    )
+    """Each robot's joint path along its hand's nominal motion (`check_deadline`, if given,
+    after each arm's inverse kinematics)."""
+    paths = []
+    for index, (robot, mount) in enumerate(zip(robots, mounts, strict=True)):
+        paths.append(None if robot is None else joint_path(robot, hand_states(mount, states)))
+        if robot is not None and check_deadline is not None:
+            check_deadline(f"in the inverse kinematics of arm {index}")
+    return tuple(paths)
 
 
 class PlanLimits:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import logging
 import math
-import time
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
@@ -53,6 +52,7 @@ from ..tolerances import (
     QUATERNION_NORM_TOLERANCE,
     RELATIVE_RESIDUAL_THRESHOLD,
 )
+from .deadline import check_deadline
 from .envelope import check_envelope, envelope
 from .geometry import encode_wrench
 from .schemas import validator
@@ -158,7 +158,7 @@ def solve_items(
             results[index] = _as_alloc_error(error)
             continue
         try:
-            _check_deadline(item, received_at, "before solving")
+            check_deadline(item, received_at, "before solving")
         except SolverFailed as error:
             # Late, but a request the kernel refuses gets its refusal: it was never answerable.
             late[index] = _as_alloc_error(error)
@@ -186,7 +186,7 @@ def solve_items(
                 if entry.item_index in late and _refused(solved, position) is None:
                     raise late[entry.item_index]
                 reply = _answer(entry, solved, position, arm_start[position])
-                _check_deadline(entry.raw, received_at, "while solving")
+                check_deadline(entry.raw, received_at, "while solving")
                 results[entry.item_index] = reply
             except Exception as error:  # noqa: BLE001 - every item gets an answer
                 results[entry.item_index] = _as_alloc_error(error)
@@ -376,22 +376,6 @@ def _decode_options(options: dict[str, Any], default_cross_check: bool) -> Solve
         return_distribution=bool(options.get("return_distribution", False)),
         on_infeasible=options.get("on_infeasible", "report"),
     )
-
-
-def _check_deadline(item: Any, received_at: float | None, stage: str) -> None:
-    """Refuse (before) or cut (after) work past the request's ``options.deadline_ms``."""
-    if received_at is None or not isinstance(item, dict):
-        return
-    options = item.get("options")
-    budget = options.get("deadline_ms") if isinstance(options, dict) else None
-    if not isinstance(budget, (int, float)) or isinstance(budget, bool) or budget <= 0:
-        return
-    elapsed_ms = (time.monotonic() - received_at) * 1e3
-    if elapsed_ms > budget:
-        raise SolverFailed(
-            f"deadline of {budget:g} ms exceeded {stage} ({elapsed_ms:.3g} ms since receipt)",
-            "/options/deadline_ms",
-        )
 
 
 class _Solved:

@@ -169,11 +169,14 @@ def plan_trajectory(
     options: SolveOptions | None = None,
     allocate_sample: Callable[[int, AllocationProblem, SolveOptions | None], Allocation]
     | None = None,
+    check_deadline: Callable[[str], None] | None = None,
 ) -> Plan:
     """Hand motions and nominal wrenches along `states` (fig. 1, dynamic control level).
 
     `allocate_sample(index, problem, options)` answers sample `index` instead of `allocate`
     (it may add limits that change along the trajectory, as a robot's effort limits do).
+    `check_deadline(stage)`, if given, runs after every sample: it raises to cut a plan that
+    overruns its time budget.
 
     Raises
     ------
@@ -198,6 +201,8 @@ def plan_trajectory(
             allocation = allocate_sample(index, problem, options)
         if allocation.wrenches is None:
             raise SolverFailed(f"no wrenches at sample {index} (status {allocation.status})")
+        if check_deadline is not None:
+            check_deadline(f"at sample {index} of {k}")
         allocations.append(allocation)
         wrenches[index] = allocation.wrenches
         transform_load = states.transform_load_to_task(index)

@@ -1,0 +1,39 @@
+"""``options.deadline_ms``: a request's time budget, counted from the payload's receipt.
+
+Work that cannot start within it is refused and work that ends after it is cut, both as
+``solver_failed`` at ``/options/deadline_ms``: never a late answer. solve checks before and
+after its pass; motion and plan also between their stages and after every sample.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+from ..errors import SolverFailed
+
+
+def check_deadline(item: Any, received_at: float | None, stage: str) -> None:
+    """Refuse (before) or cut (after) work past the request's ``options.deadline_ms``."""
+    if received_at is None or not isinstance(item, dict):
+        return
+    options = item.get("options")
+    budget = options.get("deadline_ms") if isinstance(options, dict) else None
+    if not isinstance(budget, (int, float)) or isinstance(budget, bool) or budget <= 0:
+        return
+    elapsed_ms = (time.monotonic() - received_at) * 1e3
+    if elapsed_ms > budget:
+        raise SolverFailed(
+            f"deadline of {budget:g} ms exceeded {stage} ({elapsed_ms:.3g} ms since receipt)",
+            "/options/deadline_ms",
+        )
+
+
+def deadline_checker(item: Any, received_at: float | None) -> Callable[[str], None] | None:
+    """`check_deadline` bound to a request, or None when it has no budget (or no receipt
+    time): the stages of a long operation call it with the stage's name."""
+    options = item.get("options") if isinstance(item, dict) else None
+    if received_at is None or not isinstance(options, dict) or options.get("deadline_ms") is None:
+        return None
+    return lambda stage: check_deadline(item, received_at, stage)
