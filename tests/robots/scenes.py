@@ -22,6 +22,16 @@ from allocsvc.robots.models import REGISTRY, robots_directory
 Array = NDArray[np.float64]
 
 
+ONE_JOINT_URDF = (
+    '<robot name="turntable"><link name="a"/><link name="b"><inertial><origin xyz="0.1 0 0"/>'
+    '<mass value="2"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/>'
+    '</inertial></link><joint name="yaw" type="revolute"><parent link="a"/><child link="b"/>'
+    '<axis xyz="0 0 1"/><limit effort="1000" velocity="1" lower="-3" upper="3"/></joint></robot>'
+)
+"""One revolute joint about the base's z axis at the base origin (Pinocchio hands such a
+robot's 6 × 1 Jacobian over as a vector)."""
+
+
 def pose_object(placement: pin.SE3) -> dict[str, list[float]]:
     """A pin.SE3 as the wire's {position, orientation [x, y, z, w]}."""
     quaternion = pin.Quaternion(placement.rotation)

@@ -25,7 +25,14 @@ from allocsvc.robots.models import (
     urdf_model,
 )
 
-from .scenes import arm_pose, grapple_in_task, oracle_model, rnea_with_fext, two_ur5_box
+from .scenes import (
+    ONE_JOINT_URDF,
+    arm_pose,
+    grapple_in_task,
+    oracle_model,
+    rnea_with_fext,
+    two_ur5_box,
+)
 
 
 def test_info_lists_every_registry_model_with_its_urdf_facts() -> None:
@@ -65,16 +72,6 @@ def _error(request: dict[str, Any]) -> AllocError:
     with pytest.raises(AllocError) as caught:
         solve_operation(request, OperationContext())
     return caught.value
-
-
-ONE_JOINT_URDF = (
-    '<robot name="turntable"><link name="a"/><link name="b"><inertial><origin xyz="0.1 0 0"/>'
-    '<mass value="2"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/>'
-    '</inertial></link><joint name="yaw" type="revolute"><parent link="a"/><child link="b"/>'
-    '<axis xyz="0 0 1"/><limit effort="1000" velocity="1" lower="-3" upper="3"/></joint></robot>'
-)
-"""One revolute joint about the base's z axis at the base origin (Pinocchio hands such a
-robot's 6 × 1 Jacobian over as a vector)."""
 
 
 def _with_robot(**fields: Any) -> dict[str, Any]:
