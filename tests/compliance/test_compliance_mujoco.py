@@ -186,6 +186,9 @@ def test_the_loop_runs_1_khz_and_queries_at_least_100_hz(mujoco_reports: Any) ->
     duration = float(DURATION_S["carry"])
     for operation in ("solve", "decompose"):
         assert report["queries_by_operation"][operation] / duration >= 100.0
+    # the nominal hand motion and wrenches: one plan for the whole run, before the loop
+    assert report["queries_by_operation"]["plan"] == 1
+    assert report["gains"]["nominal_source"] == "plan"
     assert report["real_time_factor"] > 0.0
     assert len(report["series"]["time_s"]) == round(duration * 100)
 
@@ -243,3 +246,147 @@ def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_pa
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     width, height = struct.unpack(">II", data[16:24])
     assert (width, height) == (320 * 2, 240 * 2)  # 3 frames (0, 0.25, 0.5 s) in two rows of 2
+
+
+def test_video_writes_an_mp4_whose_frames_decode_back(service: Service, tmp_path: Path) -> None:
+    """``--video FILE.mp4``: a 25 fps H.264 file of the run, read back frame by frame (or the
+    same one error line as the strip where no GL context exists)."""
+    import imageio.v2 as imageio
+
+    path = tmp_path / "run.mp4"
+    done = run_client(
+        "--connect",
+        service.endpoint,
+        "--engine",
+        "mujoco",
+        "--scenario",
+        "carry",
+        "--duration",
+        "0.6",
+        "--video",
+        str(path),
+    )
+    if done.returncode == 1:
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and "no offscreen OpenGL context" in lines[0], done.stderr
+        return
+    assert done.returncode == 0, done.stderr
+    reader = imageio.get_reader(str(path))
+    frames = list(reader)
+    assert reader.get_meta_data()["fps"] == pytest.approx(25.0)
+    assert len(frames) == 16  # t = 0, 0.04, …, 0.6 s
+    assert all(frame.shape == (240, 320, 3) for frame in frames)
+    # a rendered scene (floor, arms, box), not a blank frame
+    assert all(float(frame.std()) > 10.0 for frame in frames)
+
+
+def test_the_start_blend_fades_from_one_to_zero_without_a_jump() -> None:
+    from allocsvc_compliance.controller import start_blend
+
+    blend_s = 0.3
+    assert start_blend(0.0, blend_s) == (1.0, 0.0, 0.0)
+    assert start_blend(blend_s, blend_s) == (0.0, 0.0, 0.0)
+    assert start_blend(0.15, blend_s)[0] == pytest.approx(0.5)
+    assert start_blend(0.2, 0.0) == (0.0, 0.0, 0.0)
+    # the rate and the acceleration are the weight's derivatives (central differences)
+    step = 1e-6
+    for t in (0.03, 0.1, 0.21, 0.29):
+        weight, rate, acceleration = start_blend(t, blend_s)
+        before, after = start_blend(t - step, blend_s), start_blend(t + step, blend_s)
+        assert rate == pytest.approx((after[0] - before[0]) / (2 * step), rel=1e-6, abs=1e-9)
+        assert acceleration == pytest.approx((after[1] - before[1]) / (2 * step), rel=1e-5)
+        assert 0.0 < weight < 1.0
+
+
+def test_the_plan_interpolated_per_tick_matches_the_plan_sampled_at_1_khz(
+    service: Service,
+) -> None:
+    """The nominal the MuJoCo loop reads every tick (the service's plan at 100 Hz, Hermite in
+    between) against the service's own plan sampled at every tick (the oracle)."""
+    from allocsvc_compliance.mujoco_scenarios import WorldErrors, make_mujoco_scenario
+    from allocsvc_compliance.nominal_plan import NominalPlan
+    from allocsvc_compliance.service_client import ServiceClient
+    from allocsvc_compliance.spatial import rotation_angle_rad
+    from allocsvc_compliance.wire import plan_request
+
+    scenario = make_mujoco_scenario("carry", ("ur5", "ur5"), WorldErrors()).scenario
+    with ServiceClient([service.endpoint], timeout_s=60.0) as client:
+        coarse = NominalPlan(
+            client.query("plan", plan_request(scenario, 100.0, 1.4, "coarse")),
+            scenario.arm_names,
+        )
+        fine = NominalPlan(
+            client.query("plan", plan_request(scenario, 1000.0, 1.4, "fine")),
+            scenario.arm_names,
+        )
+    worst = np.zeros(5)
+    for k, t in enumerate(fine.times_s):
+        hands = coarse.hands(float(t))
+        wrench, _ = coarse.wrench(float(t))
+        for i, (pose, twist, acceleration) in enumerate(hands):
+            worst = np.maximum(
+                worst,
+                [
+                    np.linalg.norm(pose.position - fine.positions[i, k]),
+                    rotation_angle_rad(pose.rotation @ fine.rotations[i, k].T),
+                    np.max(np.abs(twist - fine.twists[i, k])),
+                    np.max(np.abs(acceleration - fine.accelerations[i, k])),
+                    np.max(np.abs(wrench[i] - fine.wrenches[k, i])),
+                ],
+            )
+    # peak hand speed ≈ 0.3 m/s, acceleration ≈ 1 m/s², wrenches ≈ 30 N in this plan
+    assert worst[0] < 1e-6 and worst[1] < 1e-6, worst
+    assert worst[2] < 1e-4 and worst[3] < 2e-2, worst
+    assert worst[4] < 0.05, worst
+
+
+def test_no_contact_slips_in_the_squeeze_over_seeds_and_robots(
+    service: Service, tmp_path: Path
+) -> None:
+    """The bumpless start and MuJoCo's noslip pass: no palm slips for other seeds either, nor
+    with Pandas."""
+    for robots, seed in (("ur5,ur5", "1"), ("ur5,ur5", "2"), ("panda,panda", "0")):
+        report = run_report(
+            tmp_path,
+            service.endpoint,
+            "--engine",
+            "mujoco",
+            "--robots",
+            robots,
+            "--scenario",
+            "squeeze",
+            "--duration",
+            "1.4",
+            "--seed",
+            seed,
+        )
+        slip = report["slip"]
+        assert slip["slipped"] is False, (robots, seed, slip)
+        assert all(m < slip["threshold_m"] for m in slip["max_m"].values()), (robots, seed, slip)
+        assert 0.0 < slip["friction_usage_max"] < 1.0, slip
+
+
+def test_the_pandas_carry_meets_20x_within_their_effort_limits(
+    service: Service, tmp_path: Path
+) -> None:
+    report = run_report(
+        tmp_path,
+        service.endpoint,
+        "--engine",
+        "mujoco",
+        "--robots",
+        "panda,panda",
+        "--scenario",
+        "carry",
+        "--duration",
+        "1.6",
+        "--compare",
+    )
+    with_ic = report["with_internal_compliance"]
+    assert report["counteractive_force_rms_ratio"] >= 20.0, report["counteractive_force_rms_ratio"]
+    assert with_ic["robots"] == {"arm0": "panda", "arm1": "panda"}
+    pose = with_ic["pose_tracking_error"]
+    assert pose["position_max_m"] <= 0.01 and np.degrees(pose["orientation_max_rad"]) <= 2.0
+    effort = with_ic["effort"]
+    assert all(0.0 < ratio < 1.0 for ratio in effort["peak_ratio"].values()), effort
+    assert all(ticks == 0 for ticks in effort["saturated_ticks"].values()), effort

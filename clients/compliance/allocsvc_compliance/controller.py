@@ -44,9 +44,10 @@ from typing import Any
 import numpy as np
 
 from .effector import EffectorCommand, EffectorState
+from .nominal_plan import PLAN_RATE_HZ, PLAN_TIMEOUT_S, NominalPlan
 from .scenarios import GRAVITY_IN_TASK, Scenario
 from .service_client import PendingQuery, ServiceClient
-from .spatial import FloatArray, Pose, cross3, rotation_from_rotvec
+from .spatial import FloatArray, Pose, cross3, rotation_from_rotvec, rotvec_from_rotation
 from .trajectory import LoadSample
 from .wire import (
     arm_wrenches,
@@ -54,11 +55,13 @@ from .wire import (
     decompose_request,
     distribution,
     distribution_request,
+    plan_request,
     solve_request,
 )
 
 LAWS: tuple[str, ...] = ("damper", "spring")
 FEEDFORWARDS: tuple[str, ...] = ("pose", "wrench")
+NOMINAL_SOURCES: tuple[str, ...] = ("solve", "plan")
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,15 @@ class ControlOptions:
     hand_stiffness, hand_damping
         The Cartesian impedance commanded in ``wrench`` mode, per base-axis direction
         [N/m ×3, N m/rad ×3], [N s/m ×3, N m s/rad ×3].
+    start_blend_s
+        Bumpless start [s]: when `Coordinator.initial_commands` gets the measured states, every
+        hand's first reference is its measured pose, and the difference to the plan's fades
+        out over this time (`start_blend`); 0: the first reference is the plan's.
+    nominal_source
+        ``solve`` — φ_nom from a solve per query tick (knots two periods ahead), the hands'
+        motion by eq. 2 here; ``plan`` — one ``plan`` query before the loop gives both, the
+        hands' motion (eq. 2, the service's) and φ_nom for the whole run at `PLAN_RATE_HZ`,
+        interpolated every tick (`NominalPlan`); the query ticks then ask solve only for D.
     """
 
     dt_s: float = 1e-3
@@ -108,6 +120,8 @@ class ControlOptions:
     feedforward: str = "pose"
     hand_stiffness: tuple[float, ...] = (0.0,) * 6
     hand_damping: tuple[float, ...] = (0.0,) * 6
+    start_blend_s: float = 0.0
+    nominal_source: str = "solve"
 
     def gains(self) -> dict[str, Any]:
         """The gains for the report, with units."""
@@ -123,7 +137,25 @@ class ControlOptions:
             "feedforward": self.feedforward,
             "hand_stiffness": list(self.hand_stiffness),
             "hand_damping": list(self.hand_damping),
+            "start_blend_s": self.start_blend_s,
+            "nominal_source": self.nominal_source,
+            "plan_rate_hz": PLAN_RATE_HZ if self.nominal_source == "plan" else None,
         }
+
+
+def start_blend(time_s: float, blend_s: float) -> tuple[float, float, float]:
+    """The weight of the start offset at `time_s` and its first two time derivatives.
+
+    1 − (10 s³ − 15 s⁴ + 6 s⁵), s = t / `blend_s`: from 1 to 0 with zero rate and zero
+    acceleration at both ends, so the blend itself adds no jump to the hands' references.
+    """
+    if blend_s <= 0.0 or time_s >= blend_s:
+        return 0.0, 0.0, 0.0
+    s = max(time_s, 0.0) / blend_s
+    weight = 1.0 - s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+    rate = -30.0 * s**2 * (1.0 - s) ** 2 / blend_s
+    acceleration = -60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / blend_s**2
+    return weight, rate, acceleration
 
 
 @dataclass
@@ -181,6 +213,11 @@ class Coordinator:
         """Wire ``robot`` objects of the arms (set by a world with robot models before each
         query tick): the nominal solve then returns joint torques within the effort limits."""
         self.planned_effort_ratio: list[float] = [0.0] * n
+        self.plan: NominalPlan | None = None
+        """The run's nominal plan (``nominal_source`` ``plan``, from `initial_commands`)."""
+        self.start_offset = np.zeros((n, 6))
+        """Per arm, measured hand pose ⊖ the plan's first reference, base axes ([m], [rad]),
+        faded out by `start_blend` (set by `initial_commands` from the measured states)."""
 
     # -- the plan, shifted by external compliance ----------------------------------------------
 
@@ -219,7 +256,10 @@ class Coordinator:
         return np.array(rows)
 
     def nominal(self, time_s: float) -> tuple[FloatArray, FloatArray]:
-        """φ_nom (n, 6) at `time_s` and its rate [N/s, N m/s], by linear interpolation of knots."""
+        """φ_nom (n, 6) at `time_s` and its rate [N/s, N m/s], by linear interpolation of knots
+        (or of the plan's samples)."""
+        if self.plan is not None:
+            return self.plan.wrench(time_s)
         segment = next(
             (i for i in range(1, len(self.knots)) if time_s <= self.knots[i][0] + 1e-12), None
         )
@@ -268,7 +308,7 @@ class Coordinator:
         """
         period = self.options.query_every
         dt = self.options.dt_s
-        knot_times = [(tick + 2 * period) * dt]
+        knot_times = [] if self.plan is not None else [(tick + 2 * period) * dt]
         pending = self.client.query_async(
             "solve", self._nominal_requests(tick, knot_times, (tick + period) * dt)
         )
@@ -414,35 +454,61 @@ class Coordinator:
         wall_velocity = (
             self.wall_rate_m_per_s * s.wall.normal_in_task if s.wall is not None else np.zeros(3)
         )
+        wall_shift = (
+            self.wall_offset_m * s.wall.normal_in_task if s.wall is not None else np.zeros(3)
+        )
+        planned = self.plan.hands(time_s) if self.plan is not None else None
         commands = []
         self._seq += 1
         for i, (name, base, grapple) in enumerate(
             zip(s.arm_names, s.bases_model_in_task, s.grapples_model_in_load, strict=True)
         ):
-            grapple_in_task = load @ grapple
+            rt = base.rotation.T
+            if planned is not None:  # the service's eq. 2, + the wall loop's shift
+                hand_planned, twist_planned, acceleration_in_base = planned[i]
+                nominal_in_task = base @ hand_planned
+                grapple_in_task = Pose(
+                    nominal_in_task.position + wall_shift, nominal_in_task.rotation
+                )
+                twist_in_base = twist_planned + np.concatenate(
+                    [rt @ (wall_velocity + offset_rate[i, :3]), rt @ offset_rate[i, 3:]]
+                )
+            else:
+                grapple_in_task = load @ grapple
+                lever = grapple_in_task.position - load.position
+                linear = (
+                    sample.velocity_in_task
+                    + cross3(sample.angular_velocity_in_task, lever)
+                    + wall_velocity
+                    + offset_rate[i, :3]
+                )
+                angular = sample.angular_velocity_in_task + offset_rate[i, 3:]
+                twist_in_base = np.concatenate([rt @ linear, rt @ angular])
+                omega = sample.angular_velocity_in_task
+                linear_acceleration = (
+                    sample.acceleration_in_task
+                    + cross3(sample.angular_acceleration_in_task, lever)
+                    + cross3(omega, cross3(omega, lever))
+                )
+                acceleration_in_base = np.concatenate(
+                    [rt @ linear_acceleration, rt @ sample.angular_acceleration_in_task]
+                )
             hand_in_task = Pose(
                 grapple_in_task.position + offset[i, :3],
                 rotation_from_rotvec(offset[i, 3:]) @ grapple_in_task.rotation,
             )
-            lever = grapple_in_task.position - load.position
-            linear = (
-                sample.velocity_in_task
-                + cross3(sample.angular_velocity_in_task, lever)
-                + wall_velocity
-                + offset_rate[i, :3]
+            hand_in_base = base.inverse() @ hand_in_task
+            weight, weight_rate, weight_acceleration = start_blend(
+                time_s, self.options.start_blend_s
             )
-            angular = sample.angular_velocity_in_task + offset_rate[i, 3:]
-            rt = base.rotation.T
-            twist_in_base = np.concatenate([rt @ linear, rt @ angular])
-            omega = sample.angular_velocity_in_task
-            linear_acceleration = (
-                sample.acceleration_in_task
-                + cross3(sample.angular_acceleration_in_task, lever)
-                + cross3(omega, cross3(omega, lever))
-            )
-            acceleration_in_base = np.concatenate(
-                [rt @ linear_acceleration, rt @ sample.angular_acceleration_in_task]
-            )
+            if weight > 0.0:  # bumpless start: from the measured pose to the plan's
+                start = self.start_offset[i]
+                hand_in_base = Pose(
+                    hand_in_base.position + weight * start[:3],
+                    rotation_from_rotvec(weight * start[3:]) @ hand_in_base.rotation,
+                )
+                twist_in_base = twist_in_base + weight_rate * start
+                acceleration_in_base = acceleration_in_base + weight_acceleration * start
             executed: dict[str, Any] = {}
             if by_wrench:  # φ_nom as the hand's wrench, around the pose by the impedance
                 executed = {
@@ -455,7 +521,7 @@ class Coordinator:
                 seq=self._seq,
                 time_s=time_s,
                 modes=("compliance" if by_wrench else "motion",) * 6,
-                hand_in_base=base.inverse() @ hand_in_task,
+                hand_in_base=hand_in_base,
                 twist_in_base=twist_in_base,
                 acceleration_in_base=acceleration_in_base,
                 **executed,
@@ -463,10 +529,36 @@ class Coordinator:
             commands.append(command)
         return commands
 
-    def initial_commands(self) -> list[EffectorCommand]:
-        """Commands for t = 0, after one blocking solve for the first two knots and D at t = 0."""
+    def initial_commands(
+        self, states: list[EffectorState] | None = None, until_s: float = 0.0
+    ) -> list[EffectorCommand]:
+        """Commands for t = 0, after one blocking solve for the first two knots and D at t = 0
+        (``nominal_source`` ``plan``: after the run's plan, to `until_s` [s], and D).
+
+        With the measured `states` and `ControlOptions.start_blend_s` > 0 the start is bumpless:
+        every hand's first reference is where its encoders say it is (a real arm does not jump
+        to a reference its calibration errors put elsewhere), and the plan takes over smoothly.
+        """
         knot_times = [0.0, self.options.query_every * self.options.dt_s]
+        if self.options.nominal_source == "plan":
+            horizon = max(until_s, 0.0) + 2 * knot_times[1]
+            reply = self.client.query(
+                "plan",
+                plan_request(self.scenario, PLAN_RATE_HZ, horizon, "plan", self.arm_robots),
+                PLAN_TIMEOUT_S,
+            )
+            self.plan = NominalPlan(reply, self.scenario.arm_names)
+            self.planned_effort_ratio = [float(r) for r in self.plan.effort_ratio]
+            knot_times = []
         self._absorb_nominal(
             knot_times, self.client.query("solve", self._nominal_requests(-1, knot_times, 0.0))
         )
+        self.start_offset = np.zeros((self.scenario.arm_count, 6))
+        if states is not None and self.options.start_blend_s > 0.0:
+            for i, (state, planned) in enumerate(zip(states, self.commands(0.0), strict=True)):
+                measured, reference = state.hand_in_base, planned.hand_in_base
+                self.start_offset[i, :3] = measured.position - reference.position
+                self.start_offset[i, 3:] = rotvec_from_rotation(
+                    measured.rotation @ reference.rotation.T
+                )
         return self.commands(0.0)

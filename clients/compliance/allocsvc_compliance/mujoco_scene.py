@@ -150,6 +150,10 @@ def _capsules(body: Any, child_positions: list[FloatArray]) -> None:
         )
 
 
+NOSLIP_ITERATIONS = 20
+"""Iterations of MuJoCo's noslip solver (a post-pass on the friction rows, see `build_model`)."""
+
+
 def build_model(scene: SceneSpec) -> Any:
     """Compile the scene into an ``mujoco.MjModel`` (see the module docstring)."""
     mujoco = _mj()
@@ -160,6 +164,9 @@ def build_model(scene: SceneSpec) -> Any:
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
     spec.option.impratio = 10.0
+    # MuJoCo's soft friction lets a loaded contact creep at a small steady rate (≈ 0.25 mm/s
+    # on the palms under the box's weight); the noslip post-pass removes that drift
+    spec.option.noslip_iterations = NOSLIP_ITERATIONS
     world = spec.worldbody
     world.add_light(pos=[0.0, 0.0, 3.0], dir=[0.0, 0.0, -1.0])
     world.add_geom(

@@ -37,6 +37,10 @@ from .spatial import FloatArray, Pose, cross_rows, rotation_angle_rad
 from .torque_arm import TorqueArm
 from .wire import decompose_request, robot_object
 
+START_BLEND_S = 0.3
+"""Bumpless start [s]: the hands' references fade from their measured poses to the plan's over
+this time, before the load moves (the plans start at 0.3 s or later)."""
+
 SLIP_THRESHOLD_M = 1e-3
 """A hand whose contact point moved more than this along the box face has slipped [m]."""
 
@@ -56,7 +60,12 @@ def mujoco_control_options(internal_compliance: bool, law: str, query_every: int
 
     The damper's time constant is 60 ms, not the fast world's 7 ms: the hands now follow their
     references through an impedance with its own dynamics (≈ 10–20 Hz), and the compliance loop
-    must stay slower than that.
+    must stay slower than that. The start is bumpless (`START_BLEND_S`): at t = 0 the hands
+    stand on the true grapples while the plan's references come from the modelled frames, and
+    an impedance pulling them there at once (≈ K · 5 mm = 30 N sideways, before the palms grip)
+    would make them slip. The nominal (hand motion and φ_nom) comes from one ``plan`` query
+    for the whole run, with every arm's robot model and effort limits, interpolated per tick;
+    the query ticks ask for D and the split only.
     """
     return ControlOptions(
         query_every=query_every,
@@ -68,6 +77,8 @@ def mujoco_control_options(internal_compliance: bool, law: str, query_every: int
         feedforward="wrench",
         hand_stiffness=HAND_STIFFNESS,
         hand_damping=HAND_DAMPING,
+        start_blend_s=START_BLEND_S,
+        nominal_source="plan",
     )
 
 
@@ -401,25 +412,31 @@ def simulate_mujoco(
     started = time.perf_counter()
     cpu_started = time.process_time()
     coordinator.arm_robots = arm_robots()
-    commands = coordinator.initial_commands()
-    for arm, command in zip(arms, commands, strict=True):
-        arm.apply(command)
-    usage = 0.0
     sensed = sensors.read(world.sensor_readings())
-    for tick in range(ticks):
+
+    def measured_states(tick: int) -> list[Any]:
         d = world.data
-        states = [
+        return [
             arm.state(tick * dt, d.qpos[qs], d.qvel[vs], reading)
             for arm, qs, vs, reading in zip(
                 arms, world.qpos_slices, world.qvel_slices, sensed, strict=True
             )
         ]
+
+    commands = coordinator.initial_commands(measured_states(0), duration_s)
+    for arm, command in zip(arms, commands, strict=True):
+        arm.apply(command)
+    usage = 0.0
+    for tick in range(ticks):
+        d = world.data
+        states = measured_states(tick)
         truth = None
         query_tick = coordinator.is_query_tick(tick)
         if query_tick or scenario.wall is not None:
             wrenches, wall_n = world.true_wrenches()
         if query_tick:
-            coordinator.arm_robots = arm_robots()
+            if options.nominal_source == "solve":
+                coordinator.arm_robots = arm_robots()
             truth = truth_item(world, wrenches, coordinator.nominal(tick * dt)[0], tick)
             if (
                 world.geom_owner and tick > 0

@@ -118,8 +118,9 @@ class ServiceClient:
         """Zenoh queries made so far (a batch is one query)."""
         return sum(self.queries.values())
 
-    def query(self, operation: str, payload: Any) -> Any:
-        """Send one request object or a batch (a list); wait for and return the parsed reply.
+    def query(self, operation: str, payload: Any, timeout_s: float | None = None) -> Any:
+        """Send one request object or a batch (a list); wait for and return the parsed reply
+        (within `timeout_s` [s], default the client's).
 
         Raises
         ------
@@ -128,9 +129,11 @@ class ServiceClient:
         ServiceError
             An error reply, or a batch item that failed or is infeasible.
         """
-        return self.query_async(operation, payload).result()
+        return self.query_async(operation, payload, timeout_s).result()
 
-    def query_async(self, operation: str, payload: Any) -> PendingQuery:
+    def query_async(
+        self, operation: str, payload: Any, timeout_s: float | None = None
+    ) -> PendingQuery:
         """Send a query now, collect its reply later with `PendingQuery.result`.
 
         Zenoh delivers the reply into a channel in the background, so the caller can compute
@@ -145,11 +148,13 @@ class ServiceClient:
                 key,
                 payload=body,
                 encoding=zenoh.Encoding.APPLICATION_JSON,
-                timeout=self.timeout_s,
+                timeout=self.timeout_s if timeout_s is None else timeout_s,
             )
         except zenoh.ZError as exc:
             raise ServiceUnreachable(f"query on {key} failed: {_one_line(exc)}") from None
-        return PendingQuery(self, operation, key, replies, time.perf_counter())
+        return PendingQuery(
+            self, operation, key, replies, time.perf_counter(), timeout_s or self.timeout_s
+        )
 
     @staticmethod
     def check_reply(operation: str, data: Any) -> Any:
@@ -179,13 +184,20 @@ class PendingQuery:
     """A query in flight (see `ServiceClient.query_async`)."""
 
     def __init__(
-        self, client: ServiceClient, operation: str, key: str, replies: Any, sent_s: float
+        self,
+        client: ServiceClient,
+        operation: str,
+        key: str,
+        replies: Any,
+        sent_s: float,
+        timeout_s: float,
     ) -> None:
         self._client = client
         self._operation = operation
         self._key = key
         self._replies = replies
         self._sent_s = sent_s
+        self._timeout_s = timeout_s
 
     def result(self) -> Any:
         """The parsed reply (blocks until it arrives; raises like `ServiceClient.query`)."""
@@ -206,7 +218,7 @@ class PendingQuery:
                     wire = json.loads(text)["error"]
                 except (ValueError, KeyError, TypeError):
                     raise ServiceUnreachable(
-                        f"no reply from {key} within {client.timeout_s:g} s "
+                        f"no reply from {key} within {self._timeout_s:g} s "
                         f"({text.decode(errors='replace')})"
                     ) from None
                 raise ServiceError(

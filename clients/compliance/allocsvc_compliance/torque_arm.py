@@ -7,15 +7,19 @@ turns them into joint torques from its encoders (q, q̇) and its own model (Pino
 URDF MuJoCo simulates):
 
     τ = RNEA(q, q̇, q̈_ref) + J(q)ᵀ [w + K ∘ e + D ∘ (v_ref − J q̇)]
-        + (I − Jᵀ J⁺ᵀ) (k_n (q_home − q) − d_n q̇)
+    q̈_ref = J⁺ (a_ref − J̇ q̇) + (I − J⁺ J) (ω_n² (q_home − q) − 2 ζ ω_n q̇)
 
 with e = (p_ref − p, log(R_ref Rᵀ)) the hand's pose error (base axes), J the hand Jacobian
-([linear; angular], base axes, at the hand origin), and the last term a joint-space posture
-impedance in the null space of J (it acts only on a redundant arm, the Panda's elbow).
-RNEA(q, q̇, q̈_ref) = M q̈_ref + C q̇ + g(q) is the arm's own inverse dynamics (gravity in the
-*modelled* base axes), q̈_ref = J⁺ (a_ref − J̇ q̇) with a_ref the command's acceleration (the
-plan's, eq. 2 differentiated twice): without it the arms' own inertia makes every hand lag its
-reference differently while the load accelerates, which squeezes the load. The torques are
+([linear; angular], base axes, at the hand origin), J⁺ = Jᵀ (J Jᵀ)⁻¹, and a_ref the command's
+acceleration (the plan's). RNEA(q, q̇, q̈) = M q̈ + C q̇ + g(q) is the arm's own inverse
+dynamics (gravity in the *modelled* base axes): without the acceleration feed-forward the arms'
+own inertia makes every hand lag its reference differently while the load accelerates, which
+squeezes the load. The last term of q̈_ref is a posture behaviour in the null space of J (it
+acts only on a redundant arm, the Panda's elbow), stated as an *acceleration* and executed
+through RNEA: with an exact model the closed loop then obeys M (q̈ − q̈_ref) = Jᵀ (hand force
+error), so the elbow's own motion puts no force on the hand. (A posture *torque* projected with
+I − Jᵀ J⁺ᵀ holds statically but not in motion: M⁻¹ couples it into the hand's acceleration,
+and the two Pandas squeezed the load by 2–3.5 N while it moved.) The torques are
 limited to the URDF's effort limits (a drive saturates); the unlimited demand is kept for the
 report's effort ratio.
 """
@@ -33,18 +37,18 @@ from .spatial import FloatArray, Pose, rotvec_from_rotation
 
 @dataclass(frozen=True)
 class PostureGains:
-    """The null-space posture impedance of a redundant arm.
+    """The null-space posture behaviour of a redundant arm (a joint-space acceleration).
 
     Attributes
     ----------
-    stiffness_nm_per_rad
-        k_n [N m/rad].
-    damping_nms_per_rad
-        d_n [N m s/rad].
+    natural_frequency_rad_s
+        ω_n [rad/s].
+    damping_ratio
+        ζ [-].
     """
 
-    stiffness_nm_per_rad: float = 20.0
-    damping_nms_per_rad: float = 2.0
+    natural_frequency_rad_s: float = 6.0
+    damping_ratio: float = 1.0
 
 
 class TorqueArm:
@@ -108,6 +112,11 @@ class TorqueArm:
         ddq_ref = pseudo_inverse @ (
             command.acceleration_in_base - self.model.hand_bias_acceleration(q, dq)
         )
+        if self.redundant:
+            gains = self.posture
+            omega = gains.natural_frequency_rad_s
+            posture = omega * omega * (self.q_home - q) - 2.0 * gains.damping_ratio * omega * dq
+            ddq_ref = ddq_ref + posture - pseudo_inverse @ (jacobian @ posture)
         tau = self.model.inverse_dynamics(q, dq, ddq_ref, self.gravity_in_base)
         error = np.concatenate(
             [
@@ -120,14 +129,7 @@ class TorqueArm:
             + command.stiffness * error
             + command.damping * (command.twist_in_base - jacobian @ dq)
         )
-        tau = tau + jacobian.T @ wrench
-        if self.redundant:
-            null = np.eye(self.model.nq) - jacobian.T @ pseudo_inverse.T
-            gains = self.posture
-            tau = tau + null @ (
-                gains.stiffness_nm_per_rad * (self.q_home - q) - gains.damping_nms_per_rad * dq
-            )
-        return tau
+        return np.asarray(tau + jacobian.T @ wrench)
 
     def apply(self, command: EffectorCommand) -> None:
         """Take `command` (it stays in force until the next one)."""

@@ -86,6 +86,54 @@ def solve_request(
     }
 
 
+def plan_request(
+    scenario: Scenario,
+    rate_hz: float,
+    until_s: float,
+    request_id: str,
+    robots: list[dict[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """One ``plan`` for the whole run: the load's planned samples at `rate_hz` from 0 to at
+    least `until_s` [s], every arm at its *modelled* base and grapple (limits included).
+
+    The reply gives, per arm and sample, the nominal hand motion (eq. 2: pose, twist and
+    acceleration in the arm's base frame) and the nominal wrench of the same allocation as
+    ``solve``; with `robots`, also IK joint states and joint torques within the effort limits.
+    The commanded contact force enters as the constant ``task_wrench`` (the plan's load does
+    not turn in the wall scenario).
+    """
+    count = int(np.ceil(until_s * rate_hz - 1e-9)) + 1
+    samples = []
+    for k in range(count):
+        sample = scenario.trajectory.sample(k / rate_hz)
+        samples.append(
+            {
+                "t": k / rate_hz,
+                "pose": sample.load_in_task.to_wire(),
+                "twist": {
+                    "linear": _vec(sample.velocity_in_task),
+                    "angular": _vec(sample.angular_velocity_in_task),
+                },
+                "acceleration": {
+                    "linear": _vec(sample.acceleration_in_task),
+                    "angular": _vec(sample.angular_acceleration_in_task),
+                },
+            }
+        )
+    arms = _arms(scenario, with_limits=True, robots=robots)
+    for arm, base in zip(arms, scenario.bases_model_in_task, strict=True):
+        arm["base"] = base.to_wire()
+    start = scenario.trajectory.sample(0.0).load_in_task
+    return {
+        "id": request_id,
+        "trajectory": {"samples": samples},
+        "load": scenario.load_assumed.to_wire(),
+        "gravity": _vec(GRAVITY_IN_TASK),
+        "task_wrench": task_wrench(scenario, start),
+        "arms": arms,
+    }
+
+
 def distribution_request(scenario: Scenario, load_in_task: Pose, request_id: str) -> dict[str, Any]:
     """A closed-form solve at `load_in_task` asking only for D (``return_distribution``).
 
