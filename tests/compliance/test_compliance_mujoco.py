@@ -272,7 +272,7 @@ def test_video_writes_an_mp4_whose_frames_decode_back(service: Service, tmp_path
         return
     assert done.returncode == 0, done.stderr
     reader = imageio.get_reader(str(path))
-    frames = list(reader)
+    frames = list(reader.iter_data())  # (its len() is inf: ffmpeg does not count ahead)
     assert reader.get_meta_data()["fps"] == pytest.approx(25.0)
     assert len(frames) == 16  # t = 0, 0.04, …, 0.6 s
     assert all(frame.shape == (240, 320, 3) for frame in frames)

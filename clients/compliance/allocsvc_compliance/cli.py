@@ -185,7 +185,7 @@ def _mujoco_run(
         info = client.info()
         coordinator, log, extra = simulate_mujoco(world, client, options, args.duration, video)
         report = build_report(
-            world.scenario, options, coordinator, log, client, args.duration, info, []
+            world.scenario, coordinator.options, coordinator, log, client, args.duration, info, []
         )
     report.update(mujoco_report_fields(world, extra, log, args.duration))
     return report
