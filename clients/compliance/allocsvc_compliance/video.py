@@ -138,4 +138,5 @@ class VideoRecorder:
             return
         import imageio.v2 as imageio
 
-        imageio.mimwrite(self.path, self.frames, fps=VIDEO_FPS)
+        frames: list[Any] = list(self.frames)  # imageio types its frames list as invariant
+        imageio.mimwrite(self.path, frames, fps=VIDEO_FPS)
