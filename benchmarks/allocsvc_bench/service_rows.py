@@ -309,7 +309,60 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             )
         )
         rows.append(_columnar_row(quick, say, client, echo))
+        rows.append(_rust_columnar_row(quick, say, service_ep, rows[-1]))
     return rows
+
+
+def _rust_example(name: str) -> str | None:
+    """The Rust client's example `name` as ``clients/build.sh rust`` built it, if it did."""
+    build = os.path.join(os.path.dirname(PACKAGE_PARENT), "clients", "build.sh")
+    if not os.path.exists(build):
+        return None
+    paths = subprocess.run([build, "paths"], capture_output=True, text=True, check=False).stdout
+    found = dict(line.split("=", 1) for line in paths.splitlines() if "=" in line)
+    example = os.path.join(found.get("RUST_BIN", ""), "examples", name)
+    return example if os.access(example, os.X_OK) else None
+
+
+def _rust_columnar_row(
+    quick: bool, say: Callable[[str], None], service_ep: str, python_row: Row
+) -> Row:
+    """The same columnar batch through the Rust client (``clients/rust/examples/columnar.rs``,
+    its own problems of the same shape), against the Python client's row of this run."""
+    figure = "service columnar batch (.npz) of {:,} problems, end to end, Rust client"
+    size = 10_000 if quick else 100_000
+    example = _rust_example("columnar")
+    if example is None:
+        return Row(
+            figure.format(size), 0.0, "—", note="skipped: build it with clients/build.sh rust"
+        )
+    say(f"service: columnar batch of {size:,} through the Rust client")
+    rounds = 3 if quick else 7
+    done = subprocess.run(
+        [example, service_ep, str(size), str(rounds)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"the Rust columnar example failed: {done.stderr[-500:]}")
+    result = orjson.loads(done.stdout.strip().splitlines()[-1])
+    times = result["seconds"]
+    rate = size / statistics.median(times)
+    return Row(
+        figure.format(size),
+        rate / 1e6,
+        "M/s",
+        "Python client, same size (the row above)",
+        python_row.value,
+        rate / 1e6 / python_row.value if python_row.value else 0.0,
+        "≥ 2 M/s",
+        rate >= 2e6 if not quick else None,
+        f"n=2, diag costs; {result['payload_bytes'] / 1e6:.1f} MB in, as bytes over TCP (the "
+        f"Rust client has no shared memory); median of {len(times)} "
+        f"({min(times) * 1e3:.0f}–{max(times) * 1e3:.0f} ms)",
+    )
 
 
 def _columnar_row(quick: bool, say: Callable[[str], None], client: Any, echo: Any) -> Row:

@@ -330,6 +330,7 @@ def test_rust_unit_tests_and_live_tests_blocking_and_async(service: str) -> None
         "blocking_invalid_keys_are_refused_at_once",
         "async_solve_and_invalid_keys",
         "async_open_says_what_is_wrong_with_an_endpoint",
+        "columnar_solve_and_refusals",
     ):
         assert f"test live_tests::{live} ... ok" in test.stdout, test.stdout
 

@@ -24,6 +24,7 @@ use zenoh::key_expr::KeyExpr;
 use zenoh::query::{ConsolidationMode, QueryTarget, Reply};
 use zenoh::{Resolvable, Session, Wait};
 
+use crate::columnar::{ColumnarAnswer, ColumnarProblems, NPZ_ENCODING};
 use crate::endpoint::{check_endpoint, zenoh_text};
 use crate::error::{Error, Result};
 use crate::sleep::sleep;
@@ -140,6 +141,7 @@ enum Job {
     Get {
         key: String,
         payload: Result<Vec<u8>>,
+        columnar: bool,
     },
     /// A liveliness get on `<prefix>/alive/*`.
     Alive,
@@ -158,8 +160,12 @@ impl<T> Resolvable for Pending<'_, T> {
 impl<T> Wait for Pending<'_, T> {
     fn wait(self) -> Result<T> {
         match self.job {
-            Job::Get { key, payload } => {
-                let answer = self.client.get_blocking(&key, &payload?)?;
+            Job::Get {
+                key,
+                payload,
+                columnar,
+            } => {
+                let answer = self.client.get_blocking(&key, &payload?, columnar)?;
                 (self.finish)(&key, Done::Answer(answer))
             }
             Job::Alive => (self.finish)("", Done::Alive(self.client.alive_blocking()?)),
@@ -174,8 +180,12 @@ impl<'a, T: Send + 'a> IntoFuture for Pending<'a, T> {
     fn into_future(self) -> Self::IntoFuture {
         Box::pin(async move {
             match self.job {
-                Job::Get { key, payload } => {
-                    let answer = self.client.get_async(&key, &payload?).await?;
+                Job::Get {
+                    key,
+                    payload,
+                    columnar,
+                } => {
+                    let answer = self.client.get_async(&key, &payload?, columnar).await?;
                     (self.finish)(&key, Done::Answer(answer))
                 }
                 Job::Alive => (self.finish)("", Done::Alive(self.client.alive_async().await?)),
@@ -370,9 +380,30 @@ impl Client {
             job: Job::Get {
                 key: self.full_key(key),
                 payload,
+                columnar: false,
             },
             finish,
         }
+    }
+
+    /// A columnar solve: the K problems of `problems` in one `.npz` (encoding
+    /// `application/x-npz`), answered with their wrenches, residuals and status codes
+    /// (`schemas/columnar.md`). Arrays that do not make a payload (lengths that disagree with K
+    /// and n) are `Error::InvalidArgument`, never sent; a bad array the service refuses is
+    /// `Error::Service` with its `path` naming the array.
+    pub fn solve_columnar(&self, problems: &ColumnarProblems) -> Pending<'_, ColumnarAnswer> {
+        let payload = problems.to_npz().map_err(Error::InvalidArgument);
+        let mut pending = self.pending("solve", payload, |key, done| match done {
+            Done::Answer(Ok(bytes)) => {
+                ColumnarAnswer::from_npz(&bytes).map_err(|e| Error::BadReply(format!("{key}: {e}")))
+            }
+            Done::Answer(Err(body)) => Err(Error::Service(body)),
+            Done::Alive(_) => unreachable!("a get yields an answer"),
+        });
+        if let Job::Get { columnar, .. } = &mut pending.job {
+            *columnar = true;
+        }
+        pending
     }
 
     /// Send `payload` (JSON bytes, sent as they are) to `key`, with retries.
@@ -480,21 +511,27 @@ impl Client {
         &'a self,
         key: &KeyExpr<'k>,
         payload: &[u8],
+        columnar: bool,
     ) -> zenoh::session::SessionGetBuilder<'a, 'k, zenoh::handlers::DefaultHandler> {
+        let encoding = if columnar {
+            Encoding::from(NPZ_ENCODING)
+        } else {
+            Encoding::APPLICATION_JSON
+        };
         self.session
             .get(key.clone())
             .payload(payload.to_vec())
-            .encoding(Encoding::APPLICATION_JSON)
+            .encoding(encoding)
             .target(QueryTarget::BestMatching)
             .consolidation(ConsolidationMode::None)
             .timeout(self.config.timeout)
     }
 
-    fn get_blocking(&self, key: &str, payload: &[u8]) -> Result<Answer> {
+    fn get_blocking(&self, key: &str, payload: &[u8], columnar: bool) -> Result<Answer> {
         let key_expr = key_expr(key)?;
         let mut attempt = 0;
         loop {
-            match self.attempt_blocking(key, &key_expr, payload) {
+            match self.attempt_blocking(key, &key_expr, payload, columnar) {
                 Err(e) if retryable(&e) && attempt < self.config.retries => {
                     std::thread::sleep(self.config.backoff * 2u32.pow(attempt));
                     attempt += 1;
@@ -504,11 +541,11 @@ impl Client {
         }
     }
 
-    async fn get_async(&self, key: &str, payload: &[u8]) -> Result<Answer> {
+    async fn get_async(&self, key: &str, payload: &[u8], columnar: bool) -> Result<Answer> {
         let key_expr = key_expr(key)?;
         let mut attempt = 0;
         loop {
-            match self.attempt_async(key, &key_expr, payload).await {
+            match self.attempt_async(key, &key_expr, payload, columnar).await {
                 Err(e) if retryable(&e) && attempt < self.config.retries => {
                     sleep(self.config.backoff * 2u32.pow(attempt)).await;
                     attempt += 1;
@@ -523,10 +560,11 @@ impl Client {
         key: &str,
         key_expr: &KeyExpr<'_>,
         payload: &[u8],
+        columnar: bool,
     ) -> Result<Answer> {
         let mut attempt = Attempt::new(key);
         let replies: FifoChannelHandler<Reply> = self
-            .get_request(key_expr, payload)
+            .get_request(key_expr, payload, columnar)
             .wait()
             .map_err(|e| transport(&format!("query {key}"), e))?;
         // The channel ends when the query is final (every replier done, or the timeout).
@@ -543,10 +581,11 @@ impl Client {
         key: &str,
         key_expr: &KeyExpr<'_>,
         payload: &[u8],
+        columnar: bool,
     ) -> Result<Answer> {
         let mut attempt = Attempt::new(key);
         let replies: FifoChannelHandler<Reply> = self
-            .get_request(key_expr, payload)
+            .get_request(key_expr, payload, columnar)
             .await
             .map_err(|e| transport(&format!("query {key}"), e))?;
         while let Ok(reply) = replies.recv_async().await {

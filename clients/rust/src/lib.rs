@@ -32,14 +32,17 @@
 #![warn(missing_docs)]
 
 mod client;
+mod columnar;
 mod endpoint;
 mod error;
+mod npz;
 mod sleep;
 mod types;
 
 pub use client::{
     Answer, Client, ClientConfig, Opening, Pending, DEFAULT_ENDPOINT, DEFAULT_PREFIX,
 };
+pub use columnar::{ColumnarAnswer, ColumnarProblems, NPZ_ENCODING};
 pub use error::{Error, Result};
 pub use types::*;
 /// Resolves a [`Pending`] or an [`Opening`] on the calling thread (Zenoh's trait).

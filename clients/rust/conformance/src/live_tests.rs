@@ -3,7 +3,9 @@
 
 use std::time::{Duration, Instant};
 
-use allocsvc_client::{Arm, Client, ClientConfig, Cost, Error, Load, SolveRequest, Wait};
+use allocsvc_client::{
+    Arm, Client, ClientConfig, ColumnarProblems, Cost, Error, Load, SolveRequest, Wait,
+};
 
 fn config(retries: u32) -> ClientConfig {
     let endpoint = std::env::var("ALLOCSVC_CONNECT").expect("ALLOCSVC_CONNECT names a service");
@@ -100,4 +102,63 @@ fn async_open_says_what_is_wrong_with_an_endpoint() {
             other => panic!("expected InvalidArgument, got {:?}", other.map(drop)),
         }
     });
+}
+
+/// K copies of the paper's example as columnar arrays: both arms at the CoM, C_1 = I,
+/// C_2 = 2 I, h = [0, 0, 98.1 k, 1, 0, 0] for problem k (k = 1..K).
+fn paper_columns(count: usize) -> ColumnarProblems {
+    let mut required_wrench = Vec::new();
+    for k in 1..=count {
+        required_wrench.extend([0.0, 0.0, 98.1 * k as f64, 1.0, 0.0, 0.0]);
+    }
+    let costs = [[1.0; 6], [2.0; 6]].concat();
+    let mut problems = ColumnarProblems::new(
+        2,
+        vec![0.0; count * 2 * 3],
+        vec![0.0; count * 3],
+        required_wrench,
+    );
+    problems.cost_diagonal = Some(costs.repeat(count));
+    problems
+}
+
+#[test]
+fn columnar_solve_and_refusals() {
+    let client = Client::open(config(0)).wait().expect("open");
+    let problems = paper_columns(3);
+    let answer = client
+        .solve_columnar(&problems)
+        .wait()
+        .expect("columnar solve");
+    assert_eq!((answer.arms, answer.status.clone()), (2, vec![0, 0, 0]));
+    for k in 0..3 {
+        let h = &problems.required_wrench[6 * k..6 * k + 6];
+        for (arm, share) in [(0, 2.0 / 3.0), (1, 1.0 / 3.0)] {
+            let wrench = &answer.wrenches[12 * k + 6 * arm..12 * k + 6 * arm + 6];
+            for (got, want) in wrench.iter().zip(h) {
+                assert!(
+                    (got - share * want).abs() < 1e-9 * (1.0 + want.abs()),
+                    "{wrench:?}"
+                );
+            }
+        }
+        assert!(answer.residual[k] < 1e-9, "{:?}", answer.residual);
+    }
+    let mut zero_cost = problems.clone();
+    zero_cost.cost_diagonal.as_mut().expect("costs")[7] = 0.0;
+    match client.solve_columnar(&zero_cost).wait() {
+        Err(Error::Service(body)) => {
+            assert_eq!(body.code.as_str(), "invalid_request");
+            assert_eq!(body.path.as_deref(), Some("/cost_diagonal"));
+        }
+        other => panic!("expected invalid_request, got {other:?}"),
+    }
+    let mut short = problems;
+    short.required_wrench.pop();
+    match client.solve_columnar(&short).wait() {
+        Err(Error::InvalidArgument(message)) => {
+            assert!(message.contains("required_wrench"), "{message}")
+        }
+        other => panic!("expected InvalidArgument, got {other:?}"),
+    }
 }

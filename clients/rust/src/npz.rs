@@ -1,0 +1,361 @@
+//! The `.npz` archives of columnar payloads: a zip of stored (uncompressed) `NAME.npy` members,
+//! what `numpy.savez` writes and the service reads and answers (`schemas/columnar.md`).
+//!
+//! Only what the columnar contract needs: little-endian float64 and int8 arrays in C order,
+//! stored members with their CRC-32, no zip64 (an archive below 4 GiB). The writer builds the
+//! whole archive in one buffer; the reader checks every member's CRC-32 and header before
+//! copying its data out.
+
+use std::collections::HashMap;
+
+/// Element types of the columnar arrays, as `.npy` headers name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Dtype {
+    /// `<f8`: little-endian IEEE float64.
+    F64,
+    /// `|i1`: int8.
+    I8,
+}
+
+impl Dtype {
+    fn descr(self) -> &'static str {
+        match self {
+            Dtype::F64 => "<f8",
+            Dtype::I8 => "|i1",
+        }
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Dtype::F64 => 8,
+            Dtype::I8 => 1,
+        }
+    }
+}
+
+/// One float64 member to write: its name (without `.npy`), shape and values in C order.
+pub(crate) struct Member<'a> {
+    pub name: &'a str,
+    pub shape: Vec<usize>,
+    pub values: &'a [f64],
+}
+
+const LOCAL_SIGNATURE: u32 = 0x0403_4b50;
+const CENTRAL_SIGNATURE: u32 = 0x0201_4b50;
+const END_SIGNATURE: u32 = 0x0605_4b50;
+const LOCAL_SIZE: usize = 30;
+const CENTRAL_SIZE: usize = 46;
+const END_SIZE: usize = 22;
+/// 1980-01-01 00:00, the earliest MS-DOS date: the archive carries no clock.
+const DOS_DATE: u16 = (1 << 5) | 1;
+
+fn npy_header(dtype: Dtype, shape: &[usize]) -> Vec<u8> {
+    let dims = match shape {
+        [one] => format!("({one},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let mut text = format!(
+        "{{'descr': '{}', 'fortran_order': False, 'shape': {dims}, }}",
+        dtype.descr()
+    );
+    // Magic (6), version (2), length (2), text ending in '\n': a multiple of 64 in all.
+    let total = 10 + text.len() + 1;
+    text.push_str(&" ".repeat((64 - total % 64) % 64));
+    text.push('\n');
+    let mut header = Vec::with_capacity(10 + text.len());
+    header.extend_from_slice(b"\x93NUMPY\x01\x00");
+    header.extend_from_slice(&(text.len() as u16).to_le_bytes());
+    header.extend_from_slice(text.as_bytes());
+    header
+}
+
+fn put_u16(out: &mut Vec<u8>, value: u16) {
+    out.extend_from_slice(&value.to_le_bytes());
+}
+
+fn put_u32(out: &mut Vec<u8>, value: u32) {
+    out.extend_from_slice(&value.to_le_bytes());
+}
+
+/// The `.npz` of `members`, in one buffer; `Err` if it would need zip64 (≥ 4 GiB).
+pub(crate) fn write(members: &[Member<'_>]) -> Result<Vec<u8>, String> {
+    let headers: Vec<Vec<u8>> = members
+        .iter()
+        .map(|m| npy_header(Dtype::F64, &m.shape))
+        .collect();
+    let bound: usize = members
+        .iter()
+        .zip(&headers)
+        .map(|(m, h)| {
+            2 * (m.name.len() + 4) + LOCAL_SIZE + CENTRAL_SIZE + h.len() + 8 * m.values.len()
+        })
+        .sum::<usize>()
+        + END_SIZE;
+    if bound >= u32::MAX as usize {
+        return Err(format!("a columnar payload of {bound} bytes needs zip64"));
+    }
+    let mut out = Vec::with_capacity(bound);
+    let mut directory = Vec::new();
+    for (member, header) in members.iter().zip(&headers) {
+        let values = member.values;
+        let filename = format!("{}.npy", member.name);
+        let offset = out.len() as u32;
+        let size = (header.len() + 8 * values.len()) as u32;
+        let local = out.len();
+        out.resize(local + LOCAL_SIZE, 0); // filled in once the CRC-32 is known
+        out.extend_from_slice(filename.as_bytes());
+        let data_start = out.len();
+        out.extend_from_slice(header);
+        let values_start = out.len();
+        out.resize(values_start + 8 * values.len(), 0);
+        for (chunk, value) in out[values_start..].chunks_exact_mut(8).zip(values.iter()) {
+            chunk.copy_from_slice(&value.to_le_bytes());
+        }
+        let crc = crc32fast::hash(&out[data_start..]);
+        let mut fixed = Vec::with_capacity(LOCAL_SIZE);
+        put_u32(&mut fixed, LOCAL_SIGNATURE);
+        for value in [20, 0, 0, 0, DOS_DATE] {
+            put_u16(&mut fixed, value); // version needed, flags, stored, time, date
+        }
+        for value in [crc, size, size] {
+            put_u32(&mut fixed, value);
+        }
+        put_u16(&mut fixed, filename.len() as u16);
+        put_u16(&mut fixed, 0); // no extra field
+        out[local..local + LOCAL_SIZE].copy_from_slice(&fixed);
+        put_u32(&mut directory, CENTRAL_SIGNATURE);
+        for value in [(3 << 8) | 20, 20, 0, 0, 0, DOS_DATE] {
+            put_u16(&mut directory, value); // made by (unix), needed, flags, stored, time, date
+        }
+        for value in [crc, size, size] {
+            put_u32(&mut directory, value);
+        }
+        for value in [filename.len() as u16, 0, 0, 0, 0] {
+            put_u16(&mut directory, value); // name, extra, comment, disk, internal attributes
+        }
+        put_u32(&mut directory, 0o100_644 << 16); // a regular file, rw-r--r--
+        put_u32(&mut directory, offset);
+        directory.extend_from_slice(filename.as_bytes());
+    }
+    let directory_offset = out.len() as u32;
+    out.extend_from_slice(&directory);
+    put_u32(&mut out, END_SIGNATURE);
+    let count = members.len() as u16;
+    for value in [0, 0, count, count] {
+        put_u16(&mut out, value);
+    }
+    put_u32(&mut out, directory.len() as u32);
+    put_u32(&mut out, directory_offset);
+    put_u16(&mut out, 0); // no comment
+    Ok(out)
+}
+
+/// One member of a read archive: its `.npy` dtype, shape and data bytes (borrowed).
+#[derive(Debug)]
+pub(crate) struct Array<'a> {
+    pub dtype: Dtype,
+    pub shape: Vec<usize>,
+    pub data: &'a [u8],
+}
+
+impl Array<'_> {
+    /// The values of a float64 member.
+    pub fn to_f64(&self) -> Vec<f64> {
+        self.data
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("chunks of 8")))
+            .collect()
+    }
+
+    /// The values of an int8 member.
+    pub fn to_i8(&self) -> Vec<i8> {
+        self.data.iter().map(|&b| b as i8).collect()
+    }
+}
+
+fn u16_at(bytes: &[u8], at: usize) -> Result<u16, String> {
+    bytes
+        .get(at..at + 2)
+        .map(|b| u16::from_le_bytes([b[0], b[1]]))
+        .ok_or_else(|| "the archive ends early".to_owned())
+}
+
+fn u32_at(bytes: &[u8], at: usize) -> Result<u32, String> {
+    bytes
+        .get(at..at + 4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .ok_or_else(|| "the archive ends early".to_owned())
+}
+
+/// The members of the `.npz` in `bytes` by name (without `.npy`), borrowing their data.
+pub(crate) fn read(bytes: &[u8]) -> Result<HashMap<String, Array<'_>>, String> {
+    if bytes.len() < END_SIZE {
+        return Err("not a zip archive".to_owned());
+    }
+    let end = (0..=bytes.len() - END_SIZE)
+        .rev()
+        .take(END_SIZE + 0xffff)
+        .find(|&at| u32_at(bytes, at) == Ok(END_SIGNATURE))
+        .ok_or("not a zip archive")?;
+    let count = u16_at(bytes, end + 10)? as usize;
+    let mut at = u32_at(bytes, end + 16)? as usize;
+    let mut arrays = HashMap::with_capacity(count);
+    for _ in 0..count {
+        if u32_at(bytes, at)? != CENTRAL_SIGNATURE {
+            return Err("a broken zip directory".to_owned());
+        }
+        let method = u16_at(bytes, at + 10)?;
+        let crc = u32_at(bytes, at + 16)?;
+        let size = u32_at(bytes, at + 24)? as usize;
+        let name_len = u16_at(bytes, at + 28)? as usize;
+        let skip = name_len + u16_at(bytes, at + 30)? as usize + u16_at(bytes, at + 32)? as usize;
+        let local = u32_at(bytes, at + 42)? as usize;
+        let name = bytes
+            .get(at + CENTRAL_SIZE..at + CENTRAL_SIZE + name_len)
+            .and_then(|n| std::str::from_utf8(n).ok())
+            .ok_or("a broken zip member name")?;
+        at += CENTRAL_SIZE + skip;
+        if method != 0 {
+            return Err(format!("member {name} is compressed"));
+        }
+        if u32_at(bytes, local)? != LOCAL_SIGNATURE {
+            return Err(format!("member {name}: a broken local header"));
+        }
+        let start = local
+            + LOCAL_SIZE
+            + u16_at(bytes, local + 26)? as usize
+            + u16_at(bytes, local + 28)? as usize;
+        let member = bytes
+            .get(start..start + size)
+            .ok_or_else(|| format!("member {name} ends beyond the archive"))?;
+        if crc32fast::hash(member) != crc {
+            return Err(format!("member {name}: CRC-32 mismatch"));
+        }
+        let array = parse_npy(member).map_err(|e| format!("member {name}: {e}"))?;
+        arrays.insert(name.trim_end_matches(".npy").to_owned(), array);
+    }
+    Ok(arrays)
+}
+
+/// A `.npy` member (version 1.0 to 3.0, C order, float64 or int8).
+fn parse_npy(member: &[u8]) -> Result<Array<'_>, String> {
+    if member.get(..6) != Some(b"\x93NUMPY".as_slice()) {
+        return Err("not a .npy".to_owned());
+    }
+    let (text_start, text_len) = match member.get(6) {
+        Some(1) => (10, u16_at(member, 8)? as usize),
+        Some(2 | 3) => (12, u32_at(member, 8)? as usize),
+        _ => return Err("an unknown .npy version".to_owned()),
+    };
+    let text = member
+        .get(text_start..text_start + text_len)
+        .and_then(|t| std::str::from_utf8(t).ok())
+        .ok_or("a broken .npy header")?;
+    let field = |key: &str| -> Result<&str, String> {
+        let after = text
+            .split_once(&format!("'{key}':"))
+            .ok_or_else(|| format!("no {key} in the .npy header"))?
+            .1
+            .trim_start();
+        Ok(after)
+    };
+    let descr = field("descr")?;
+    let dtype = if descr.starts_with("'<f8'") {
+        Dtype::F64
+    } else if descr.starts_with("'|i1'") || descr.starts_with("'<i1'") {
+        Dtype::I8
+    } else {
+        return Err(format!(
+            "dtype {} is not float64 or int8",
+            descr.split(',').next().unwrap_or("")
+        ));
+    };
+    if !field("fortran_order")?.starts_with("False") {
+        return Err("Fortran order".to_owned());
+    }
+    let dims = field("shape")?;
+    let dims = dims
+        .strip_prefix('(')
+        .and_then(|d| d.split_once(')'))
+        .ok_or("a broken shape")?
+        .0;
+    let shape = dims
+        .split(',')
+        .map(str::trim)
+        .filter(|d| !d.is_empty())
+        .map(|d| {
+            d.parse::<usize>()
+                .map_err(|_| format!("a broken shape ({dims})"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let data = &member[text_start + text_len..];
+    if data.len() != shape.iter().product::<usize>() * dtype.size() {
+        return Err(format!("{} data bytes for shape {shape:?}", data.len()));
+    }
+    Ok(Array { dtype, shape, data })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn what_is_written_reads_back() {
+        let values: Vec<f64> = (0..24).map(|i| f64::from(i) * 0.5 - 3.0).collect();
+        let one = [f64::MIN_POSITIVE, -0.0, 1e300];
+        let bytes = write(&[
+            Member {
+                name: "a",
+                shape: vec![2, 4, 3],
+                values: &values,
+            },
+            Member {
+                name: "b",
+                shape: vec![3],
+                values: &one,
+            },
+        ])
+        .unwrap();
+        let arrays = read(&bytes).unwrap();
+        assert_eq!(arrays["a"].shape, vec![2, 4, 3]);
+        assert_eq!(arrays["a"].dtype, Dtype::F64);
+        assert_eq!(arrays["a"].to_f64(), values);
+        assert_eq!(arrays["b"].shape, vec![3]);
+        let read_one = arrays["b"].to_f64();
+        assert!(read_one
+            .iter()
+            .zip(one)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+
+    #[test]
+    fn a_header_is_64_byte_aligned_and_names_its_shape() {
+        let header = npy_header(Dtype::F64, &[5]);
+        assert_eq!(header.len() % 64, 0);
+        let text = std::str::from_utf8(&header[10..]).unwrap();
+        assert!(text.contains("'shape': (5,)"), "{text}");
+        assert!(text.ends_with('\n'));
+    }
+
+    #[test]
+    fn a_corrupted_member_is_refused() {
+        let values = [1.0, 2.0];
+        let mut bytes = write(&[Member {
+            name: "a",
+            shape: vec![2],
+            values: &values,
+        }])
+        .unwrap();
+        let last_data = bytes.len() - END_SIZE - CENTRAL_SIZE - "a.npy".len() - 1;
+        bytes[last_data] ^= 1;
+        assert!(read(&bytes).unwrap_err().contains("CRC-32"));
+        assert!(read(b"not a zip at all, not at all").is_err());
+    }
+}
