@@ -32,6 +32,11 @@ long work, lone requests go to the pool too, since the GIL is shared out per thr
 path is short: no lock (counts are `itertools.count`), the reply key a `zenoh.KeyExpr` made
 once, the encoding a constant, the payload copied once.
 
+Bounded: a query that arrives while the service holds `max_queued` queries (received, not
+answered), or a long payload that would take the bytes waiting for the pool beyond
+`max_queued_bytes`, is answered at once on the callback thread with ``overloaded``
+(`allocsvc.errors.Overloaded`) instead of queued, so neither queue grows without bound.
+
 Why this design: measured against a FIFO channel per queryable drained by worker threads, and
 against serving every query on its callback thread, it had the lowest overhead over a bare echo
 queryable and served the most lone requests beside batches (docs/performance.md, "The
