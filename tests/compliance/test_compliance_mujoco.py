@@ -390,3 +390,23 @@ def test_the_pandas_carry_meets_20x_within_their_effort_limits(
     effort = with_ic["effort"]
     assert all(0.0 < ratio < 1.0 for ratio in effort["peak_ratio"].values()), effort
     assert all(ticks == 0 for ticks in effort["saturated_ticks"].values()), effort
+
+
+def test_a_delay_sweep_too_short_to_reach_rest_is_a_clear_error(service: Service) -> None:
+    """Settling is judged at rest after the motion (the wall's ends at 1.6 s, rest from 1.9 s):
+    a sweep whose runs end before that would call every delay settled, so it refuses."""
+    done = run_client(
+        "--connect",
+        service.endpoint,
+        "--engine",
+        "mujoco",
+        "--scenario",
+        "wall",
+        "--duration",
+        "1.0",
+        "--sweep",
+        "delay",
+    )
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--sweep delay needs --duration beyond 1.9 s" in lines[0], lines

@@ -63,8 +63,15 @@ def delay_sweep(run: RunFn, errors: WorldErrors) -> dict[str, Any]:
     for delay in sorted({errors.command_delay_ticks, *DELAYS_TICKS}):
         if delay < errors.command_delay_ticks:
             continue
-        summary = _summary(run(replace(errors, command_delay_ticks=delay), True))
+        report = run(replace(errors, command_delay_ticks=delay), True)
+        summary = _summary(report)
         if reference is None:
+            if report["duration_s"] <= report["at_rest"]["from_s"]:
+                # no at-rest window: every delay would "settle" on an empty figure
+                raise ValueError(
+                    f"--sweep delay needs --duration beyond {report['at_rest']['from_s']:g} s "
+                    f"for {report['scenario']} (settling is judged at rest, after the motion)"
+                )
             reference = summary["at_rest_force_rms"]
         settled = (
             np.isfinite(summary["at_rest_force_rms"])
