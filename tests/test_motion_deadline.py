@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import json
+import time
 from pathlib import Path
 from typing import Any
 
@@ -103,3 +104,22 @@ def test_a_plan_is_checked_after_each_robot_s_ik_and_after_every_sample() -> Non
             check_deadline=cut_at_sample_5,
         )
     assert stages == [f"at sample {index} of {k}" for index in range(6)]
+
+
+def test_a_motion_that_overruns_while_its_reply_is_built_is_cut_not_answered_late() -> None:
+    """Without robots no inverse kinematics checks the budget: a long motion passes the check
+    before it starts and spends its time on the hands and their samples, and is still cut."""
+    request = _motion()
+    for arm in request["arms"]:
+        del arm["robot"]
+    request["trajectory"]["rate"] = 500.0  # 1501 samples: far more than the budget to encode
+    warm = copy.deepcopy(request)
+    warm["trajectory"]["rate"] = 2.0
+    assert handle_payload("motion", json.dumps(warm).encode(), OperationContext()).ok  # schemas
+    late = _with_deadline(request, 25.0)
+    context = OperationContext().received(time.monotonic())
+    outcome = handle_payload("motion", json.dumps(late).encode(), context)
+    assert not outcome.ok, "a reply after its deadline"
+    error = json.loads(outcome.body)["error"]
+    assert (error["code"], error["path"]) == ("solver_failed", "/options/deadline_ms")
+    assert "exceeded after the motion" in error["message"], error["message"]

@@ -2,7 +2,8 @@
 
 Work that cannot start within it is refused and work that ends after it is cut, both as
 ``solver_failed`` at ``/options/deadline_ms``: never a late answer. solve checks before and
-after its pass; motion and plan also between their stages and after every sample.
+after its pass; motion and plan also after each robot's inverse kinematics, plan after every
+sample, and both once their reply is built.
 """
 
 from __future__ import annotations

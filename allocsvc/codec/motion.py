@@ -315,6 +315,8 @@ def handle_motion(request: Any, received_at: float | None = None) -> dict[str, A
                 add_joint_samples(arm_reply, robot, path, None)
         names = tuple(mount.name for mount in mounts)
         reply["feasibility"] = feasibility(names, robots, paths, trajectory.states.times_s, None)
+    if check_deadline is not None:  # the samples' encoding counts too: never a late answer
+        check_deadline("after the motion")
     return reply
 
 

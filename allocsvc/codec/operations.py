@@ -15,6 +15,7 @@ from ..robots.models import MAX_ROBOT_JOINTS, MAX_URDF_BYTES, registry_models
 from ..solvers import available_solvers, default_cross_check_solver
 from ..version import __version__
 from .caps import Caps
+from .deadline import check_deadline
 from .decompose import handle_decompose
 from .envelope import SCHEMA_VERSION, check_envelope, envelope
 from .motion import decode_plan, encode_plan, handle_motion, run_plan
@@ -100,7 +101,9 @@ def plan_operation(item: Any, context: OperationContext) -> dict[str, Any]:
         plan = run_plan(request, context.received_at)
     except OutOfRange as error:
         raise locate_out_of_range(error, given_h=False) from None
-    return encode_plan(request, plan)
+    reply = encode_plan(request, plan)
+    check_deadline(item, context.received_at, "after the plan")  # never a late answer
+    return reply
 
 
 _validate_info = validator("info.request.schema.json")
