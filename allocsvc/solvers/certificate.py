@@ -213,6 +213,9 @@ def refit_duals(program: QuadraticProgram, x: Array, tolerance: float) -> Duals 
     """Multipliers for the rows active at x (slack ≤ tolerance), by non-negative least squares.
 
     Minimises ‖P x + q + Aᵀ y + G_activeᵀ z + bound terms‖ over z ≥ 0 (y free, as y⁺ − y⁻).
+    With no equality and nothing active the only multipliers KKT allows are zeros: they are
+    returned, so that an interior optimum (P x + q = 0) is certified and any other point is not.
+    None when the least-squares fit fails.
     """
     from scipy.optimize import nnls
 
@@ -238,14 +241,14 @@ def refit_duals(program: QuadraticProgram, x: Array, tolerance: float) -> Duals 
         for active_index in np.flatnonzero(active):
             columns.append(sign * eye[active_index])
             kinds.append((side, int(active_index)))
-    gradient = program.P @ x + program.q
-    if not columns:
-        return None
-    matrix = np.column_stack(columns)
-    try:
-        weights, _ = nnls(matrix, -gradient, maxiter=50 * matrix.shape[1])
-    except (RuntimeError, ValueError):
-        return None
+    weights: Array = np.zeros(0)
+    if columns:
+        matrix = np.column_stack(columns)
+        gradient = program.P @ x + program.q
+        try:
+            weights, _ = nnls(matrix, -gradient, maxiter=50 * matrix.shape[1])
+        except (RuntimeError, ValueError):
+            return None
     equality = np.zeros(0 if program.A is None else program.A.shape[0])
     inequality = None if program.G is None else np.zeros(program.G.shape[0])
     bounds = None if program.lb is None and program.ub is None else np.zeros(n)

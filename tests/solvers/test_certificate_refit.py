@@ -62,10 +62,21 @@ def test_a_point_off_the_optimum_is_not_certified() -> None:
         assert not certify_with_refit(PROGRAM, moved, None, TOLERANCE).ok
 
 
-def test_with_nothing_active_and_no_equality_there_is_nothing_to_refit() -> None:
+def test_with_nothing_active_and_no_equality_zero_multipliers_certify_an_interior_optimum() -> None:
+    """An interior optimum (P x + q = 0, the one row slack) without backend multipliers: the
+    refit gives zeros, which certify it; an interior point that is not the optimum stays
+    uncertified."""
     free = QuadraticProgram(P=np.eye(2), q=np.array([1.0, -1.0]), G=np.array([[1.0, 1.0]]),
-                            h=np.array([5.0]))  # fmt: skip
-    assert refit_duals(free, np.array([-1.0, 1.0]), TOLERANCE) is None
+                            h=np.array([5.0]), ub=np.array([np.inf, 4.0]))  # fmt: skip
+    optimum = np.array([-1.0, 1.0])
+    duals = refit_duals(free, optimum, TOLERANCE)
+    assert duals is not None and duals.inequality is not None and duals.bounds is not None
+    assert duals.equality is None
+    np.testing.assert_array_equal(duals.inequality, [0.0])
+    np.testing.assert_array_equal(duals.bounds, [0.0, 0.0])
+    assert not certify(free, optimum, None, TOLERANCE).ok
+    assert certify_with_refit(free, optimum, None, TOLERANCE).ok
+    assert not certify_with_refit(free, optimum + np.array([0.01, 0.0]), None, TOLERANCE).ok
 
 
 def test_refitting_two_equalities_of_either_sign_and_an_inactive_row() -> None:
