@@ -28,6 +28,9 @@ from ..allocation import (
     allocate,
     cross_check_equality_program,
 )
+from ..allocation.limits import ArmLimits, limit_constraints
+from ..allocation.limits.solver_choice import solver_chain
+from ..allocation.limits.verification import fast_path
 from ..core.distribution import Diagnostic, accuracy_diagnostics, scaled_condition_number
 from ..core.grasp import grasp_blocks
 from ..core.load import STANDARD_GRAVITY_IN_TASK
@@ -424,21 +427,34 @@ def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -
             ]
             active = robots.closed_form_active(wrenches, h_row)
         if active is not None:
-            reply = _closed_form_reply(entry, solved, position, first, last)
-            reply["active_limits"] = [
-                {"name": name, "limits": list(limits)}
-                for name, limits in zip(entry.names, active, strict=True)
-            ]
+            reply = _closed_form_reply(entry, solved, position, first, last, active)
         elif entry.needs_solver:
             summary_row = solved.summary[position]
             h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
-            problem = _problem(
-                entry, solved.arms[first:last], solved.arm_out[first:last], h, summary_row, robots
-            )
-            allocation = allocate(problem, entry.options)
-            if allocation.status == "infeasible" and entry.options.strict:
-                raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
-            reply = encode_solve(entry.raw, entry.names, allocation)
+            arm_out = solved.arm_out[first:last]
+            limits = _limits(entry, arm_out, summary_row, robots)
+            standing = None
+            if (
+                limits is not None
+                and entry.options.method == "auto"
+                and not entry.options.cross_check
+                and any(arm_limits is not None for arm_limits in limits)
+            ):
+                # The limits' fast path on the kernel's φ, before any AllocationProblem: a
+                # closed form within every limit is the constrained optimum. A solver the
+                # request names is refused as `allocate_with_limits` refuses it.
+                constraints = limit_constraints(limits)
+                solver_chain(constraints.has_cones, entry.options.solver)
+                wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
+                standing = fast_path(constraints, wrenches.reshape(-1), h)
+            if standing is not None:
+                reply = _closed_form_reply(entry, solved, position, first, last, standing.active)
+            else:
+                problem = _problem(entry, solved.arms[first:last], arm_out, h, limits)
+                allocation = allocate(problem, entry.options)
+                if allocation.status == "infeasible" and entry.options.strict:
+                    raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
+                reply = encode_solve(entry.raw, entry.names, allocation)
         else:
             reply = _closed_form_reply(entry, solved, position, first, last)
         if robots is not None:
@@ -463,34 +479,42 @@ def _robot_arms(entry: DecodedRequest, arm_out: Array, summary_row: Array) -> An
     return RobotArms(entry.robots or (), grapples, request_gravity(entry.raw))
 
 
+def _limits(
+    entry: DecodedRequest, arm_out: Array, summary_row: Array, robots: Any = None
+) -> tuple[ArmLimits | None, ...] | None:
+    """Per arm its decoded `ArmLimits` (None for an arm without), task axes from the kernel's
+    rotations; with `robots` (`allocsvc.codec.robot.RobotArms`) their effort limits join.
+    None when the request has no limits."""
+    if not entry.has_limits:
+        return None
+    from .limits import decode_arm_limits
+
+    rotation_load = summary_row[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9]
+    limits = tuple(
+        decode_arm_limits(
+            arm.get("limits"),
+            arm_out[
+                index, kernel.ARM_OUT_GRAPPLE_ROTATION : kernel.ARM_OUT_GRAPPLE_ROTATION + 9
+            ].reshape(3, 3),
+            rotation_load.reshape(3, 3),
+            f"/arms/{index}/limits",
+        )
+        for index, arm in enumerate(entry.raw["arms"])
+    )
+    if robots is not None:
+        limits = robots.with_effort_limits(limits)
+    return limits  # type: ignore[no-any-return]
+
+
 def _problem(
     entry: DecodedRequest,
     arms: Array,
     arm_out: Array,
     h: Array,
-    summary_row: Array,
-    robots: Any = None,
+    limits: Sequence[ArmLimits | None] | None,
 ) -> AllocationProblem:
-    """The `AllocationProblem` of a request, from the kernel's arrays (task axes); with
-    `robots` (`allocsvc.codec.robot.RobotArms`) their effort limits join the limits."""
-    limits = None
-    if entry.has_limits:
-        from .limits import decode_arm_limits
-
-        rotation_load = summary_row[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9]
-        limits = tuple(
-            decode_arm_limits(
-                arm.get("limits"),
-                arm_out[
-                    index, kernel.ARM_OUT_GRAPPLE_ROTATION : kernel.ARM_OUT_GRAPPLE_ROTATION + 9
-                ].reshape(3, 3),
-                rotation_load.reshape(3, 3),
-                f"/arms/{index}/limits",
-            )
-            for index, arm in enumerate(entry.raw["arms"])
-        )
-    if robots is not None and entry.has_limits:
-        limits = robots.with_effort_limits(limits)
+    """The `AllocationProblem` of a request, from the kernel's arrays (task axes) and its
+    decoded limits (`_limits`)."""
     internal = entry.raw.get("internal_wrench")
     return AllocationProblem(
         grasp_blocks=grasp_blocks(
@@ -502,14 +526,20 @@ def _problem(
         internal_wrench=None
         if internal is None
         else arms[:, kernel.ARM_INTERNAL : kernel.ARM_INTERNAL + 6].reshape(-1).copy(),
-        limits=limits,
+        limits=None if limits is None else tuple(limits),
     )
 
 
 def _closed_form_reply(
-    entry: DecodedRequest, solved: _Solved, position: int, first: int, last: int
+    entry: DecodedRequest,
+    solved: _Solved,
+    position: int,
+    first: int,
+    last: int,
+    active: Sequence[Sequence[str]] | None = None,
 ) -> dict[str, Any]:
-    """The reply of a request without limits answered by the closed form (eq. 24b)."""
+    """The reply of a request answered by the closed form (eq. 24b): without limits, or with
+    limits it satisfies (`active`: per arm the limits it touches)."""
     options = entry.options
     summary = solved.summary_rows[position]
     h_row = summary[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
@@ -542,6 +572,11 @@ def _closed_form_reply(
     )
     if check is not None:
         reply["cross_check"] = encode_cross_check(check)
+    if active is not None:
+        reply["active_limits"] = [
+            {"name": name, "limits": list(limits)}
+            for name, limits in zip(entry.names, active, strict=True)
+        ]
     reply["warnings"] = encode_warnings(diagnostics)
     if options.return_distribution:
         distribution = solved.arm_out[
@@ -783,4 +818,5 @@ def problem_of(request: dict[str, Any]) -> tuple[AllocationProblem, SolveOptions
         raise refusal(entry, arms, summary[0])
     h = summary[0, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
     robots = None if entry.robots is None else _robot_arms(entry, arm_out, summary[0])
-    return _problem(entry, arms, arm_out, h, summary[0], robots), entry.options
+    limits = _limits(entry, arm_out, summary[0], robots)
+    return _problem(entry, arms, arm_out, h, limits), entry.options

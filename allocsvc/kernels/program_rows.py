@@ -284,11 +284,63 @@ def positive_definite(p: Array, lower: Array) -> bool:
     return cholesky(p, p.shape[0], lower)
 
 
+def limit_slacks(
+    rows: Array,
+    rhs: Array,
+    row_arm: NDArray[np.int64],
+    cone_matrices: Array,
+    cone_parts: NDArray[np.int64],
+    cone_directions: Array,
+    cone_bounds: Array,
+    cone_arm: NDArray[np.int64],
+    phi: Array,
+    out: Array,
+) -> float:
+    """The slack of every packed limit row and cone at φ, into `out`; returns the smallest.
+
+    Row r acts on arm a = row_arm[r] only: out[r] = rhs[r] − rows[r]·φ[6a : 6a + 6].
+    Cone c (arm a, part p = 0 for the force, 3 for the torque):
+    out[m + c] = directions[c]·f_a + bounds[c] − ‖matrices[c]·φ[6a + p : 6a + p + 3]‖
+    (a 2-row cone has a zero third row). The smallest slack is inf when there is none, NaN
+    when one is NaN.
+    `allocsvc.allocation.limits.constraints.LimitConstraints` states what the rows mean.
+    """
+    smallest = math.inf
+    m = rows.shape[0]
+    for r in range(m):
+        start = 6 * row_arm[r]
+        total = 0.0
+        for j in range(6):
+            total += rows[r, j] * phi[start + j]
+        slack = rhs[r] - total
+        out[r] = slack
+        if slack < smallest or math.isnan(slack):  # a NaN stays
+            smallest = slack
+    for c in range(cone_bounds.shape[0]):
+        force = 6 * cone_arm[c]
+        part = force + cone_parts[c]
+        squares = 0.0
+        for i in range(3):
+            inside = 0.0
+            for j in range(3):
+                inside += cone_matrices[c, i, j] * phi[part + j]
+            squares += inside * inside
+        along = 0.0
+        for j in range(3):
+            along += cone_directions[c, j] * phi[force + j]
+        slack = along + cone_bounds[c] - math.sqrt(squares)
+        out[m + c] = slack
+        if slack < smallest or math.isnan(slack):  # a NaN stays
+            smallest = slack
+    return smallest
+
+
 ENTRIES = (
     "scale_program_arrays",
     "certificate_measures",
     "equality_program_of_rows",
     "positive_definite",
+    "limit_slacks",
 )
 """The functions `allocsvc.kernels.programs` compiles, each with `HELPERS` inline."""
 

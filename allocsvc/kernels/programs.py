@@ -157,6 +157,14 @@ def _trivial_equality_program(function: Kernel) -> None:
     function(arms, arm_out, 0, 1, False, np.empty((6, 6)), np.empty(6), np.empty((6, 6)))
 
 
+def _trivial_limit_slacks(function: Kernel) -> None:
+    none = np.zeros(0, dtype=np.int64)
+    function(
+        np.zeros((1, 6)), np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros((0, 3, 3)), none,
+        np.zeros((0, 3)), np.zeros(0), none, np.zeros(6), np.empty(1),
+    )  # fmt: skip
+
+
 def positive_definite(p: Array) -> bool:
     """True if the symmetric matrix p (C-contiguous float64) has a Cholesky factor."""
     return bool(kernel("positive_definite", variables=p.shape[0])(p, np.empty_like(p)))
@@ -167,4 +175,5 @@ _TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {
     "certificate_measures": _trivial_certificate,
     "equality_program_of_rows": _trivial_equality_program,
     "positive_definite": lambda function: function(np.eye(1), np.empty((1, 1))),
+    "limit_slacks": _trivial_limit_slacks,
 }

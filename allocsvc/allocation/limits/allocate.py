@@ -36,18 +36,16 @@ from ...solvers.scaling import variable_scale_at
 from ...solvers.solve import solve_program
 from ...tolerances import (
     ACTIVE_TOLERANCE,
-    FAST_PATH_TOLERANCE,
     POLISH_THRESHOLD,
     REMAINDER_CROSS_CHECK_TOLERANCE,
     limits_cross_check_tolerance,
 )
 from ..types import Allocation, SolveOptions
-from .constraints import violation_of
 from .formulation import linear_cost, with_request
 from .least_squares import ClosestWrench, closest_wrench, stage1_solvers
 from .solver_choice import conic_chain, cross_check_solver, solve_safely, solver_chain
 from .stream_cache import STREAM_CACHE, PreparedProblem, StreamCache
-from .verification import check_answer, scale_of
+from .verification import check_answer, fast_path, scale_of
 
 Array = NDArray[np.float64]
 
@@ -105,9 +103,9 @@ def allocate_with_limits(
     # there) the unit the solvers' programs are scaled to.
     unit = scale_of(h, closed)
     if options.method == "auto":
-        closed_slacks = constraints.all_slacks(closed)
-        if violation_of(closed_slacks) <= FAST_PATH_TOLERANCE * unit:
-            phi, slacks = closed, closed_slacks
+        standing = fast_path(constraints, closed, h)
+        if standing is not None:
+            phi, slacks = closed, standing.slacks
             if not options.cross_check:  # the fast path: no program is needed
                 return _optimal(problem, prepared, h, phi, slacks, method, diagnostics, options)
     q = linear_cost(prepared.cost, problem.internal_wrench)

@@ -35,10 +35,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ...kernels.programs import kernel as program_kernel
 from ...solvers.quadratic_program import SecondOrderCone
 from .arm_limits import AXES, ArmLimits, FrictionLimits
 from .effort import EffortLimits
@@ -52,71 +54,122 @@ Label = tuple[int, str]
 
 @dataclass(frozen=True)
 class LimitConstraints:
-    """All limits of one problem as constraints on φ ∈ R^{6n}.
+    """All limits of one problem as constraints on φ ∈ R^{6n}, packed per arm.
+
+    Every row and cone acts on one arm's φ_a = [f_a; t_a] only, so each is stored as its 6
+    (or 3) coefficients on that arm: the packed form the slack kernel reads
+    (`allocsvc.kernels.program_rows.limit_slacks`), with no AllocationProblem and no dense
+    matrix. The dense G and the `SecondOrderCone` objects a solver's program needs are built
+    from it on first use.
+
+    Any block of rows G·φ ≤ g joins the same way: `_Builder.packed_rows` takes (m × 6)
+    coefficients on one arm, their right-hand sides and names (the effort rows of a robot go
+    in so), and `slacks`, `fast_path_active` and the programs then treat them like every
+    other limit.
 
     Attributes
     ----------
     n_arms
         Number of arms n.
-    G, g
-        Linear rows G·φ ≤ g, shapes (m, 6n) and (m,) [N or N m]; rows have norm ≥ 1.
+    arm_rows, row_arm, g
+        Linear rows: row r is arm_rows[r]·φ_{row_arm[r]} ≤ g[r], shapes (m, 6), (m,) int64 and
+        (m,) [N or N m]; rows have norm ≥ 1.
     linear_labels
         (arm, name) of each row.
-    cones
-        ‖M·φ + c‖ ≤ aᵀ·φ + d, one per cone limit.
+    cone_matrices, cone_parts, cone_sizes, cone_directions, cone_bounds, cone_arm
+        Cone c: ‖M_c·φ_a[p : p + 3]‖ ≤ d_cᵀ·f_a + b_c with a = cone_arm[c], p = cone_parts[c]
+        (0: the force, 3: the torque), M_c = cone_matrices[c] (3 × 3, its first
+        cone_sizes[c] rows used, the others zero), d_c = cone_directions[c] (on the force).
     cone_labels
         (arm, name) of each cone.
     """
 
     n_arms: int
-    G: Array
+    arm_rows: Array
+    row_arm: NDArray[np.int64]
     g: Array
     linear_labels: tuple[Label, ...]
-    cones: tuple[SecondOrderCone, ...] = field(default=())
+    cone_matrices: Array = field(default_factory=lambda: np.zeros((0, 3, 3)))
+    cone_parts: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    cone_sizes: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    cone_directions: Array = field(default_factory=lambda: np.zeros((0, 3)))
+    cone_bounds: Array = field(default_factory=lambda: np.zeros(0))
+    cone_arm: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     cone_labels: tuple[Label, ...] = field(default=())
-
-    def __post_init__(self) -> None:
-        """Stack the cones once, so that their slacks are a few array operations."""
-        size = self.G.shape[1]
-        cones = self.cones
-        stack = object.__setattr__
-        stack(self, "_labels", self.linear_labels + self.cone_labels)
-        if not cones:
-            return
-        stack(self, "_cone_matrix", np.vstack([c.matrix for c in cones]))
-        stack(self, "_cone_offset", np.concatenate([c.offset for c in cones]))
-        stack(self, "_cone_direction", np.stack([c.direction for c in cones]).reshape(-1, size))
-        stack(self, "_cone_bound", np.array([c.bound for c in cones], dtype=float))
-        sizes = [c.matrix.shape[0] for c in cones]
-        stack(self, "_cone_starts", np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int))
 
     @property
     def has_linear(self) -> bool:
         """True if there is at least one linear row."""
-        return self.G.shape[0] > 0
+        return self.arm_rows.shape[0] > 0
 
     @property
     def has_cones(self) -> bool:
         """True if an exact formulation needs a conic solver."""
-        return bool(self.cones)
+        return self.cone_bounds.shape[0] > 0
+
+    @cached_property
+    def G(self) -> Array:  # noqa: N802 - the matrix's name in G·φ ≤ g
+        """The rows as one dense (m, 6n) matrix [-], for a solver's program."""
+        m = self.arm_rows.shape[0]
+        dense = np.zeros((m, 6 * self.n_arms))
+        columns = 6 * self.row_arm[:, None] + np.arange(6)
+        dense[np.arange(m)[:, None], columns] = self.arm_rows
+        return dense
+
+    @cached_property
+    def cones(self) -> tuple[SecondOrderCone, ...]:
+        """‖M·φ + c‖ ≤ aᵀ·φ + d on the whole φ, one per cone, for a solver's program."""
+        size = 6 * self.n_arms
+        out = []
+        for c in range(self.cone_bounds.shape[0]):
+            rows = int(self.cone_sizes[c])
+            start = 6 * int(self.cone_arm[c])
+            part = start + int(self.cone_parts[c])
+            matrix = np.zeros((rows, size))
+            matrix[:, part : part + 3] = self.cone_matrices[c, :rows]
+            direction = np.zeros(size)
+            direction[start : start + 3] = self.cone_directions[c]
+            out.append(
+                SecondOrderCone(matrix, np.zeros(rows), direction, float(self.cone_bounds[c]))
+            )
+        return tuple(out)
+
+    @cached_property
+    def _labels(self) -> tuple[Label, ...]:
+        return self.linear_labels + self.cone_labels
+
+    def slacks_into(self, phi: Array, out: Array) -> float:
+        """Every slack, rows then cones, into `out` (size m + k); returns the smallest (inf when
+        there is none, NaN when one is NaN) [N or N m]. φ: float64, C-contiguous, size 6n."""
+        return float(
+            program_kernel("limit_slacks", variables=phi.shape[0])(
+                self.arm_rows,
+                self.g,
+                self.row_arm,
+                self.cone_matrices,
+                self.cone_parts,
+                self.cone_directions,
+                self.cone_bounds,
+                self.cone_arm,
+                phi,
+                out,
+            )
+        )
 
     def slacks(self, phi: Array) -> tuple[Array, Array]:
         """Slack of every row (g − G·φ) and every cone (aᵀφ + d − ‖Mφ + c‖); ≥ 0 holds.
 
         Units: [N] or [N m], like the limit the row states.
         """
-        linear = self.g - self.G @ phi
-        if not self.cones:
-            return linear, np.zeros(0)
-        inside = self._cone_matrix @ phi + self._cone_offset  # type: ignore[attr-defined]
-        norms = np.sqrt(np.add.reduceat(inside * inside, self._cone_starts))  # type: ignore[attr-defined]
-        conic = self._cone_direction @ phi + self._cone_bound - norms  # type: ignore[attr-defined]
-        return linear, conic
+        both = self.all_slacks(phi)
+        m = self.arm_rows.shape[0]
+        return both[:m], both[m:]
 
     def all_slacks(self, phi: Array) -> Array:
         """Every slack, rows then cones, in the order of the labels [N or N m]."""
-        linear, conic = self.slacks(phi)
-        return np.concatenate([linear, conic]) if conic.size else linear
+        out = np.empty(self.arm_rows.shape[0] + self.cone_bounds.shape[0])
+        self.slacks_into(np.ascontiguousarray(phi, dtype=float), out)
+        return out
 
     def max_violation(self, phi: Array) -> float:
         """max(0, −slack) over every row and cone [N or N m]: 0 when every limit holds."""
@@ -133,8 +186,8 @@ class LimitConstraints:
     def active_of(self, slacks: Array, tolerance: float) -> tuple[tuple[str, ...], ...]:
         """`active` for slacks already computed by `all_slacks`."""
         names: list[list[str]] = [[] for _ in range(self.n_arms)]
-        labels: tuple[Label, ...] = self._labels  # type: ignore[attr-defined]
-        for index in np.flatnonzero(slacks <= tolerance):
+        labels = self._labels
+        for index in np.flatnonzero(slacks <= tolerance).tolist():
             arm, name = labels[index]
             if name not in names[arm]:
                 names[arm].append(name)
@@ -147,29 +200,43 @@ def violation_of(slacks: Array) -> float:
 
 
 class _Builder:
-    """Accumulates rows and cones for one problem."""
+    """Accumulates packed rows and cones for one problem."""
 
     def __init__(self, n_arms: int) -> None:
-        self.size = 6 * n_arms
         self.n_arms = n_arms
         self.rows: list[Array] = []
+        self.row_arm: list[int] = []
         self.rhs: list[float] = []
         self.labels: list[Label] = []
-        self.cones: list[SecondOrderCone] = []
+        self.cone_matrices: list[Array] = []
+        self.cone_parts: list[int] = []
+        self.cone_sizes: list[int] = []
+        self.cone_directions: list[Array] = []
+        self.cone_bounds: list[float] = []
+        self.cone_arm: list[int] = []
         self.cone_labels: list[Label] = []
 
     def row(
         self, arm: int, force: Array | None, torque: Array | None, rhs: float, name: str
     ) -> None:
         """Add (force, torque)·φ_arm ≤ rhs."""
-        row = np.zeros(self.size)
+        row = np.zeros(6)
         if force is not None:
-            row[6 * arm : 6 * arm + 3] = force
+            row[:3] = force
         if torque is not None:
-            row[6 * arm + 3 : 6 * arm + 6] = torque
+            row[3:] = torque
         self.rows.append(row)
+        self.row_arm.append(arm)
         self.rhs.append(rhs)
         self.labels.append((arm, name))
+
+    def packed_rows(self, arm: int, rows: Array, rhs: Array, names: Sequence[str]) -> None:
+        """Add the block rows·φ_arm ≤ rhs: rows (m × 6) on the arm's φ_a = [f; t] in task axes,
+        rhs (m) [N or N m], one name per row."""
+        self.rows.extend(np.asarray(rows, dtype=float))
+        self.row_arm.extend([arm] * len(names))
+        self.rhs.extend(np.asarray(rhs, dtype=float).tolist())
+        self.labels.extend((arm, name) for name in names)
 
     def cone(
         self,
@@ -181,15 +248,16 @@ class _Builder:
         name: str,
     ) -> None:
         """Add ‖matrix·φ_arm[part] ‖ ≤ direction·f_arm + bound (part 0: force, 3: torque)."""
-        matrix = np.zeros((matrix_on_part.shape[0], self.size))
-        start = 6 * arm + part
-        matrix[:, start : start + 3] = matrix_on_part
-        direction = np.zeros(self.size)
-        if direction_on_force is not None:
-            direction[6 * arm : 6 * arm + 3] = direction_on_force
-        self.cones.append(
-            SecondOrderCone(matrix, np.zeros(matrix.shape[0]), direction, float(bound))
+        matrix = np.zeros((3, 3))
+        matrix[: matrix_on_part.shape[0]] = matrix_on_part
+        self.cone_matrices.append(matrix)
+        self.cone_parts.append(part)
+        self.cone_sizes.append(matrix_on_part.shape[0])
+        self.cone_directions.append(
+            np.zeros(3) if direction_on_force is None else np.asarray(direction_on_force, float)
         )
+        self.cone_bounds.append(float(bound))
+        self.cone_arm.append(arm)
         self.cone_labels.append((arm, name))
 
     def bounds(self, arm: int, limits: ArmLimits) -> None:
@@ -241,20 +309,25 @@ class _Builder:
 
     def effort(self, arm: int, effort: EffortLimits) -> None:
         rows, rhs, names = effort.rows()
-        block = np.zeros((rows.shape[0], self.size))
-        block[:, 6 * arm : 6 * arm + 6] = rows
-        self.rows.extend(block)
-        self.rhs.extend(rhs.tolist())
-        self.labels.extend((arm, name) for name in names)
+        self.packed_rows(arm, rows, rhs, names)
 
     def build(self) -> LimitConstraints:
-        g_matrix = np.array(self.rows) if self.rows else np.zeros((0, self.size))
+        def indices(values: list[int]) -> NDArray[np.int64]:
+            return np.array(values, dtype=np.int64)
+
+        cones = bool(self.cone_bounds)
         return LimitConstraints(
             n_arms=self.n_arms,
-            G=g_matrix,
+            arm_rows=np.array(self.rows) if self.rows else np.zeros((0, 6)),
+            row_arm=indices(self.row_arm),
             g=np.array(self.rhs, dtype=float),
             linear_labels=tuple(self.labels),
-            cones=tuple(self.cones),
+            cone_matrices=np.array(self.cone_matrices) if cones else np.zeros((0, 3, 3)),
+            cone_parts=indices(self.cone_parts),
+            cone_sizes=indices(self.cone_sizes),
+            cone_directions=np.array(self.cone_directions) if cones else np.zeros((0, 3)),
+            cone_bounds=np.array(self.cone_bounds, dtype=float),
+            cone_arm=indices(self.cone_arm),
             cone_labels=tuple(self.cone_labels),
         )
 

@@ -8,12 +8,19 @@ and a 1 MN task: there is no absolute floor that would make them loose for small
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ...tolerances import LIMIT_TOLERANCE, RESIDUAL_TOLERANCE
+from ...tolerances import (
+    ACTIVE_TOLERANCE,
+    FAST_PATH_TOLERANCE,
+    LIMIT_TOLERANCE,
+    RESIDUAL_TOLERANCE,
+)
 from .constraints import LimitConstraints
 
 Array = NDArray[np.float64]
@@ -88,3 +95,31 @@ def check_answer(
         limits_ok=violation <= LIMIT_TOLERANCE * scale_of(h, phi),
         residual_ok=residual <= RESIDUAL_TOLERANCE * scale_of(h),
     )
+
+
+class FastPath(NamedTuple):
+    """The closed form's standing against the limits when it satisfies every one of them."""
+
+    slacks: Array
+    """Every slack at φ, rows then cones [N or N m] (`LimitConstraints.all_slacks`)."""
+    active: tuple[tuple[str, ...], ...]
+    """Per arm the limits whose slack is within ACTIVE_TOLERANCE · s."""
+
+
+def fast_path(constraints: LimitConstraints, phi: Array, h: Array) -> FastPath | None:
+    """The fast path's test (`allocate_with_limits`, step 1) on the closed form φ: its slacks and
+    active limits when φ satisfies every limit within FAST_PATH_TOLERANCE · s (it is then the
+    constrained optimum: it minimises the cost over the larger set B φ = h), None when it
+    breaks one. s = `scale_of(h, φ)`.
+
+    One compiled pass over the packed rows and cones (`LimitConstraints.slacks_into`), with no
+    `AllocationProblem`: the codec calls it on the request kernel's φ before building one, and
+    any row block that enters `LimitConstraints` (bounds, friction, surface, effort rows) is
+    checked by it. φ: float64, size 6n, task axes; h: the required wrench [N, N m].
+    """
+    slacks = np.empty(constraints.arm_rows.shape[0] + constraints.cone_bounds.shape[0])
+    smallest = constraints.slacks_into(np.ascontiguousarray(phi, dtype=float), slacks)
+    unit = scale_of(h, phi)
+    if max(0.0, -smallest) > FAST_PATH_TOLERANCE * unit or math.isnan(smallest):
+        return None
+    return FastPath(slacks, constraints.active_of(slacks, ACTIVE_TOLERANCE * unit))
