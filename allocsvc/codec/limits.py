@@ -38,6 +38,8 @@ def _bound(values: Any, path: str, name: str) -> list[float | None]:
     """A 3-component bound; null components are unbounded."""
     if not isinstance(values, list) or len(values) != 3:
         raise InvalidRequest(f"{name} must be an array of 3 numbers (or nulls)", path)
+    if all(v is None or (type(v) is float and math.isfinite(v)) for v in values):
+        return values  # the usual JSON bound: no per-component messages to prepare
     return [
         None if v is None else _number(v, f"{path}/{k}", f"{name}[{k}]")
         for k, v in enumerate(values)

@@ -105,18 +105,16 @@ def _bound(values: ArrayLike | None, fill: float, name: str) -> Array | None:
     """A 3-vector bound with ±inf for unbounded components, or None when absent."""
     if values is None:
         return None
-    array = np.array(
-        [fill if v is None else float(v) for v in np.asarray(values, dtype=object).reshape(-1)],
-        dtype=float,
-    )
-    if array.shape != (3,):
+    items = values if isinstance(values, list) else np.asarray(values, dtype=object).reshape(-1)
+    components = [fill if v is None else float(v) for v in items]
+    if len(components) != 3:
         raise InvalidRequest(f"{name} must have 3 components", f"/{name}")
-    for k, value in enumerate(array):
+    for k, value in enumerate(components):
         if math.isnan(value) or value == -fill:
             raise InvalidRequest(
                 f"{name} components must be finite numbers or null", f"/{name}/{k}"
             )
-    return array
+    return np.array(components, dtype=float)
 
 
 @dataclass(frozen=True)

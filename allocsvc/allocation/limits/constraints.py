@@ -52,6 +52,16 @@ Label = tuple[int, str]
 """(arm index, limit name) of one row or cone."""
 
 
+_NO_ROWS = np.zeros((0, 6))
+_NO_CONE_MATRICES = np.zeros((0, 3, 3))
+_NO_CONE_DIRECTIONS = np.zeros((0, 3))
+_NO_CONE_BOUNDS = np.zeros(0)
+_NO_INDICES = np.zeros(0, dtype=np.int64)
+"""The empty fields of constraints without rows or without cones, shared: they have no
+element to write (and stay writable, so the slack kernel sees the one array type it is
+compiled for)."""
+
+
 @dataclass(frozen=True)
 class LimitConstraints:
     """All limits of one problem as constraints on φ ∈ R^{6n}, packed per arm.
@@ -62,10 +72,13 @@ class LimitConstraints:
     matrix. The dense G and the `SecondOrderCone` objects a solver's program needs are built
     from it on first use.
 
-    Any block of rows G·φ ≤ g joins the same way: `_Builder.packed_rows` takes (m × 6)
-    coefficients on one arm, their right-hand sides and names (the effort rows of a robot go
-    in so), and `slacks`, `fast_path_active` and the programs then treat them like every
-    other limit.
+    Any block of rows G·φ ≤ g on one arm joins the same way: a member of `ArmLimits` that
+    `limit_constraints` hands to `_Builder.packed_rows` as (m × 6) coefficients on that arm's
+    φ_a (task axes), m right-hand sides and m names — as the robot's effort rows
+    (`EffortLimits.rows`) do. The slacks (`slacks_into`, one compiled pass), the closed form's
+    fast path (`allocsvc.allocation.limits.verification.fast_path(constraints, φ, h)`, on the
+    request kernel's φ with no AllocationProblem), the active limits and every solver's
+    program then treat the block like every other limit.
 
     Attributes
     ----------
@@ -89,12 +102,12 @@ class LimitConstraints:
     row_arm: NDArray[np.int64]
     g: Array
     linear_labels: tuple[Label, ...]
-    cone_matrices: Array = field(default_factory=lambda: np.zeros((0, 3, 3)))
-    cone_parts: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    cone_sizes: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    cone_directions: Array = field(default_factory=lambda: np.zeros((0, 3)))
-    cone_bounds: Array = field(default_factory=lambda: np.zeros(0))
-    cone_arm: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    cone_matrices: Array = field(default_factory=lambda: _NO_CONE_MATRICES)
+    cone_parts: NDArray[np.int64] = field(default_factory=lambda: _NO_INDICES)
+    cone_sizes: NDArray[np.int64] = field(default_factory=lambda: _NO_INDICES)
+    cone_directions: Array = field(default_factory=lambda: _NO_CONE_DIRECTIONS)
+    cone_bounds: Array = field(default_factory=lambda: _NO_CONE_BOUNDS)
+    cone_arm: NDArray[np.int64] = field(default_factory=lambda: _NO_INDICES)
     cone_labels: tuple[Label, ...] = field(default=())
 
     @property
@@ -260,20 +273,33 @@ class _Builder:
         self.cone_arm.append(arm)
         self.cone_labels.append((arm, name))
 
+    def coefficients(self, arm: int, row: list[float], rhs: float, name: str) -> None:
+        """Add row·φ_arm ≤ rhs, the row's 6 coefficients as a list."""
+        self.rows.append(row)  # type: ignore[arg-type]  # np.array in `build` stacks it
+        self.row_arm.append(arm)
+        self.rhs.append(rhs)
+        self.labels.append((arm, name))
+
     def bounds(self, arm: int, limits: ArmLimits) -> None:
-        axes = limits.rotation_frame_to_task
+        axes = limits.rotation_frame_to_task.T.tolist()  # axes[k]: the bound frame's axis k
+        zero = [0.0, 0.0, 0.0]
         for quantity, low, high in (
             ("force", limits.force_min, limits.force_max),
             ("torque", limits.torque_min, limits.torque_max),
         ):
+            if low is None and high is None:
+                continue
+            highs = [math.inf] * 3 if high is None else high.tolist()
+            lows = [-math.inf] * 3 if low is None else low.tolist()
             for k in range(3):
-                e = axes[:, k]
-                pair = (e, None) if quantity == "force" else (None, e)
-                if high is not None and math.isfinite(high[k]):
-                    self.row(arm, pair[0], pair[1], float(high[k]), f"{quantity}_max.{AXES[k]}")
-                if low is not None and math.isfinite(low[k]):
-                    neg = (None if pair[0] is None else -e, None if pair[1] is None else -e)
-                    self.row(arm, neg[0], neg[1], -float(low[k]), f"{quantity}_min.{AXES[k]}")
+                e = axes[k]
+                if math.isfinite(highs[k]):
+                    row = e + zero if quantity == "force" else zero + e
+                    self.coefficients(arm, row, highs[k], f"{quantity}_max.{AXES[k]}")
+                if math.isfinite(lows[k]):
+                    minus = [-v for v in e]
+                    row = minus + zero if quantity == "force" else zero + minus
+                    self.coefficients(arm, row, -lows[k], f"{quantity}_min.{AXES[k]}")
 
     def friction(self, arm: int, friction: FrictionLimits, grapple_axes: Array) -> None:
         x, y, z = grapple_axes[:, 0], grapple_axes[:, 1], grapple_axes[:, 2]
@@ -312,22 +338,24 @@ class _Builder:
         self.packed_rows(arm, rows, rhs, names)
 
     def build(self) -> LimitConstraints:
-        def indices(values: list[int]) -> NDArray[np.int64]:
-            return np.array(values, dtype=np.int64)
-
-        cones = bool(self.cone_bounds)
-        return LimitConstraints(
+        rows = np.array(self.rows, dtype=float) if self.rows else _NO_ROWS
+        linear = dict(
             n_arms=self.n_arms,
-            arm_rows=np.array(self.rows) if self.rows else np.zeros((0, 6)),
-            row_arm=indices(self.row_arm),
+            arm_rows=rows,
+            row_arm=np.array(self.row_arm, dtype=np.int64),
             g=np.array(self.rhs, dtype=float),
             linear_labels=tuple(self.labels),
-            cone_matrices=np.array(self.cone_matrices) if cones else np.zeros((0, 3, 3)),
-            cone_parts=indices(self.cone_parts),
-            cone_sizes=indices(self.cone_sizes),
-            cone_directions=np.array(self.cone_directions) if cones else np.zeros((0, 3)),
+        )
+        if not self.cone_bounds:  # the usual box or pyramid: the empty cone fields' defaults
+            return LimitConstraints(**linear)  # type: ignore[arg-type]
+        return LimitConstraints(
+            **linear,  # type: ignore[arg-type]
+            cone_matrices=np.array(self.cone_matrices),
+            cone_parts=np.array(self.cone_parts, dtype=np.int64),
+            cone_sizes=np.array(self.cone_sizes, dtype=np.int64),
+            cone_directions=np.array(self.cone_directions),
             cone_bounds=np.array(self.cone_bounds, dtype=float),
-            cone_arm=indices(self.cone_arm),
+            cone_arm=np.array(self.cone_arm, dtype=np.int64),
             cone_labels=tuple(self.cone_labels),
         )
 
