@@ -29,7 +29,7 @@ from ..solvers import (
     get_solver,
 )
 from ..solvers.cross_check import CrossCheck, cross_check
-from ..solvers.quadratic_program import QuadraticProgram
+from ..solvers.quadratic_program import EqualityRows, QuadraticProgram
 from ..solvers.solve import solve_program
 from ..tolerances import FEASIBILITY_TOLERANCE
 from .limits import allocate_with_limits
@@ -84,7 +84,7 @@ def cross_check_closed_form(
 
 
 def cross_check_equality_program(
-    program: QuadraticProgram, phi: Array, solver: str | None = None
+    program: QuadraticProgram | EqualityRows, phi: Array, solver: str | None = None
 ) -> tuple[CrossCheck, str]:
     """`cross_check_closed_form` with the equality QP already built (min ½φᵀPφ + qᵀφ, Aφ = h,
     P = 2C; the codec builds it from the request kernel's arrays)."""

@@ -45,11 +45,10 @@ from ..errors import (
     TooLarge,
 )
 from ..kernels import request_rows as kernel
-from ..kernels.programs import kernel as program_kernel
 from ..kernels.requests import solve_packed
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
-from ..solvers.quadratic_program import QuadraticProgram
+from ..solvers.quadratic_program import EqualityRows
 from ..tolerances import (
     ILL_CONDITIONED_THRESHOLD,
     QUATERNION_NORM_TOLERANCE,
@@ -586,17 +585,12 @@ def _closed_form_reply(
     return reply
 
 
-def equality_program(solved: _Solved, position: int, first: int, last: int) -> QuadraticProgram:
-    """The equality QP of request `position` (arms first:last) from the kernel's arrays: P = 2C,
-    q = −2C·φ_int, A = B, b = h, task axes (`program_rows.equality_program_of_rows`)."""
-    n = 6 * (last - first)
-    p, q, a = np.empty((n, n)), np.empty(n), np.empty((6, n))
+def equality_program(solved: _Solved, position: int, first: int, last: int) -> EqualityRows:
+    """The equality QP of request `position` (arms first:last) as the kernel's arrays: P = 2C,
+    q = −2C·φ_int, A = B, b = h, task axes (`solve_program` builds it from them)."""
     has_internal = bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0)
-    program_kernel("equality_program_of_rows", variables=n)(
-        solved.arms, solved.arm_out, first, last, has_internal, p, q, a
-    )
     h = solved.summary[position, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
-    return QuadraticProgram(P=p, q=q, A=a, b=h.copy())
+    return EqualityRows(solved.arms, solved.arm_out, first, last, has_internal, h)
 
 
 def refusal(entry: DecodedRequest, arms: Array, summary_row: Array) -> AllocError:

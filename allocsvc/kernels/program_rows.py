@@ -279,6 +279,35 @@ def equality_program_of_rows(
                 a[i, 6 * k + j] = column[i]
 
 
+def scaled_equality_program_of_rows(
+    arms: Array,
+    arm_out: Array,
+    first: int,
+    last: int,
+    has_internal: bool,
+    b: Array,
+    s: float,
+    p: Array,
+    q: Array,
+    a: Array,
+    out_p: Array,
+    out_q: Array,
+    out_a: Array,
+    out_b: Array,
+) -> None:
+    """`equality_program_of_rows` (into p, q, a; b = h is given) and then
+    `scale_program_arrays` with variable scale s (into out_*): the cross-check's program ready
+    for a backend in one call, the same operations as the two calls in turn."""
+    equality_program_of_rows(arms, arm_out, first, last, has_internal, p, q, a)
+    n = p.shape[0]
+    none = np.zeros((0, n))
+    empty = np.zeros(0)
+    scale_program_arrays(
+        p, q, a, b, none, empty, empty, empty, s, out_p, out_q, out_a, out_b, none, empty, empty,
+        empty,
+    )  # fmt: skip
+
+
 def positive_definite(p: Array, lower: Array) -> bool:
     """True if the Cholesky factorisation of p succeeds (every pivot > 0); L into `lower`."""
     return cholesky(p, p.shape[0], lower)
@@ -341,10 +370,13 @@ ENTRIES = (
     "equality_program_of_rows",
     "positive_definite",
     "limit_slacks",
+    "scaled_equality_program_of_rows",
 )
 """The functions `allocsvc.kernels.programs` compiles, each with `HELPERS` inline."""
 
 HELPERS = (
+    "equality_program_of_rows",
+    "scale_program_arrays",
     "power_of_two",
     "largest_entry",
     "largest_of",

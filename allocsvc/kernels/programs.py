@@ -157,6 +157,17 @@ def _trivial_equality_program(function: Kernel) -> None:
     function(arms, arm_out, 0, 1, False, np.empty((6, 6)), np.empty(6), np.empty((6, 6)))
 
 
+def _trivial_scaled_equality_program(function: Kernel) -> None:
+    from .request_rows import ARM_FIELDS, ARM_OUT_FIELDS
+
+    arms, arm_out = np.zeros((1, ARM_FIELDS)), np.zeros((1, ARM_OUT_FIELDS))
+    six, six_by_six = np.zeros(6), np.empty((6, 6))
+    function(
+        arms, arm_out, 0, 1, False, six, 1.0, six_by_six, np.empty(6), np.empty((6, 6)),
+        np.empty((6, 6)), np.empty(6), np.empty((6, 6)), np.empty(6),
+    )  # fmt: skip
+
+
 def _trivial_limit_slacks(function: Kernel) -> None:
     none = np.zeros(0, dtype=np.int64)
     function(
@@ -176,4 +187,5 @@ _TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {
     "equality_program_of_rows": _trivial_equality_program,
     "positive_definite": lambda function: function(np.eye(1), np.empty((1, 1))),
     "limit_slacks": _trivial_limit_slacks,
+    "scaled_equality_program_of_rows": _trivial_scaled_equality_program,
 }

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..tolerances import cross_check_tolerance
-from .quadratic_program import QuadraticProgram
+from .quadratic_program import EqualityRows, QuadraticProgram
 from .solve import solve_program
 
 Array = NDArray[np.float64]
@@ -36,7 +36,7 @@ class CrossCheck:
     agrees: bool
 
 
-def cross_check(program: QuadraticProgram, phi: Array, solver: str) -> CrossCheck:
+def cross_check(program: QuadraticProgram | EqualityRows, phi: Array, solver: str) -> CrossCheck:
     """Solve `program` with `solver` (scaled and certified) and compare its answer with `phi`.
 
     The tolerance is relative to the size of the answer with no absolute floor, so it means

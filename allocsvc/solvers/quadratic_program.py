@@ -10,11 +10,13 @@ is the closed form φ = D·h + (I − D·B)·φ_int, which is what every cross-c
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..core.problem import AllocationProblem
+from ..kernels.programs import kernel
 
 Array = NDArray[np.float64]
 
@@ -62,3 +64,40 @@ def equality_qp(problem: AllocationProblem) -> QuadraticProgram:
     if problem.internal_wrench is not None:
         q = -2.0 * cost @ problem.internal_wrench
     return QuadraticProgram(P=p, q=q, A=problem.grasp, b=np.asarray(problem.required_wrench))
+
+
+class EqualityRows(NamedTuple):
+    """The equality QP of one solved request as the request kernel left it: P = 2C,
+    q = −2C·φ_int, A = B, b = h (task axes), not yet built (`program` builds it).
+
+    `solve_program` takes this shape whole: for a backend with ``solve_equalities`` (DAQP) one
+    compiled call builds and scales the program (`program_rows.scaled_equality_program_of_rows`),
+    with the same operations, so the same bits, as building it and then scaling it.
+    """
+
+    arms: Array
+    """The request kernel's arm rows (`allocsvc.kernels.request_rows`)."""
+    arm_out: Array
+    """Its per-arm outputs."""
+    first: int
+    """The request's first arm row."""
+    last: int
+    """One past its last arm row."""
+    has_internal: bool
+    """True when the request commands an internal wrench φ_int."""
+    required_wrench: Array
+    """h [N, N m], C-contiguous float64 (6)."""
+
+    @property
+    def variables(self) -> int:
+        """6n."""
+        return 6 * (self.last - self.first)
+
+    def program(self) -> QuadraticProgram:
+        """The program as dense arrays (`program_rows.equality_program_of_rows`)."""
+        n = self.variables
+        p, q, a = np.empty((n, n)), np.empty(n), np.empty((6, n))
+        kernel("equality_program_of_rows", variables=n)(
+            self.arms, self.arm_out, self.first, self.last, self.has_internal, p, q, a
+        )
+        return QuadraticProgram(P=p, q=q, A=a, b=self.required_wrench.copy())

@@ -19,7 +19,7 @@ from ..kernels.programs import kernel
 from ..tolerances import certificate_tolerance
 from . import get_solver
 from .certificate import absent_parts, certify_arrays, certify_with_refit
-from .quadratic_program import QuadraticProgram
+from .quadratic_program import EqualityRows, QuadraticProgram
 from .scaling import default_variable_scale, scale_program
 from .solution import QPSolution
 
@@ -29,9 +29,12 @@ _EMPTY = np.zeros(0)  # zero-size: nothing writes it (not read-only: numba types
 Runner = Callable[[QuadraticProgram], QPSolution]
 """Solves a (scaled) program: a registry backend's ``solve`` or a cached solver session's."""
 
+EqualitySolver = Callable[[Array, Array, Array, Array], tuple[Array | None, Array | None, str]]
+"""A backend's ``solve_equalities(P, q, A, b)``: x, the multipliers of A, and a status."""
+
 
 def solve_program(
-    program: QuadraticProgram,
+    program: QuadraticProgram | EqualityRows,
     solver: str,
     *,
     variable_scale: float | None = None,
@@ -42,7 +45,8 @@ def solve_program(
     Parameters
     ----------
     program
-        The program in its own units.
+        The program in its own units; or the equality QP of a solved request as the request
+        kernel's rows (`EqualityRows`: the cross-check's shape, built here).
     solver
         Registry name of the backend (names the tolerance and, without `run`, the backend).
     variable_scale
@@ -60,6 +64,11 @@ def solve_program(
         an uncertified answer is a solution with ``found=False`` and a status that says why.
     """
     start = time.perf_counter()
+    if isinstance(program, EqualityRows):
+        fast = getattr(get_solver(solver), "solve_equalities", None)
+        if run is None and fast is not None and variable_scale is not None and variable_scale > 0:
+            return _solve_equality_rows(program, solver, variable_scale, fast, start)
+        program = program.program()
     if run is None and _equalities_only(program):
         fast = getattr(get_solver(solver), "solve_equalities", None)
         if fast is not None:
@@ -111,9 +120,7 @@ def _solve_equalities(
     program: QuadraticProgram,
     solver: str,
     variable_scale: float | None,
-    solve_equalities: Callable[
-        [Array, Array, Array, Array], tuple[Array | None, Array | None, str]
-    ],
+    solve_equalities: EqualitySolver,
     start: float,
 ) -> QPSolution:
     """The route of a program with equalities only (the cross-check, ``method: qp``): the same
@@ -139,6 +146,45 @@ def _solve_equalities(
         kernel("scale_program_arrays", variables=n)(
             p, q, a, b, none, empty, empty, empty, s, p_s, q_s, a_s, b_s, none, empty, empty, empty
         )
+    except Exception as exc:  # noqa: BLE001 — a backend's failure is a failed solve
+        return QPSolution(solver, None, False, f"raised {type(exc).__name__}", _since(start))
+    return _equalities_scaled(p_s, q_s, a_s, b_s, s, solver, solve_equalities, start)
+
+
+def _solve_equality_rows(
+    rows: EqualityRows,
+    solver: str,
+    variable_scale: float,
+    solve_equalities: EqualitySolver,
+    start: float,
+) -> QPSolution:
+    """`_solve_equalities` for the equality QP still as the request kernel's rows: built and
+    scaled in one compiled call (the same bits as building, then scaling), then solved and
+    certified the same way."""
+    s = power_of_two(variable_scale)
+    n = rows.variables
+    p, q, a = np.empty((n, n)), np.empty(n), np.empty((6, n))
+    p_s, q_s, a_s, b_s = np.empty((n, n)), np.empty(n), np.empty((6, n)), np.empty(6)
+    kernel("scaled_equality_program_of_rows", variables=n)(
+        rows.arms, rows.arm_out, rows.first, rows.last, rows.has_internal, rows.required_wrench,
+        s, p, q, a, p_s, q_s, a_s, b_s,
+    )  # fmt: skip
+    return _equalities_scaled(p_s, q_s, a_s, b_s, s, solver, solve_equalities, start)
+
+
+def _equalities_scaled(
+    p_s: Array,
+    q_s: Array,
+    a_s: Array,
+    b_s: Array,
+    s: float,
+    solver: str,
+    solve_equalities: EqualitySolver,
+    start: float,
+) -> QPSolution:
+    """Solve the scaled equality program, certify the answer and map it back (x = s·x̃)."""
+    n, m = p_s.shape[0], a_s.shape[0]
+    try:
         x, y, status = solve_equalities(p_s, q_s, a_s, b_s)
     except Exception as exc:  # noqa: BLE001 — a backend's failure is a failed solve
         return QPSolution(solver, None, False, f"raised {type(exc).__name__}", _since(start))

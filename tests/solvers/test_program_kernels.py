@@ -190,7 +190,7 @@ def test_the_equality_program_from_the_rows_is_the_problems(seed: int, internal:
     compiled_programs = []
     for compiled in [False, True] if HAVE_NUMBA else [False]:
         solved = solved_rows(request, compiled)
-        program = solve_codec.equality_program(solved, 0, 0, n_arms)
+        program = solve_codec.equality_program(solved, 0, 0, n_arms).program()
         assert program.A is not None and program.b is not None and reference.A is not None
         np.testing.assert_array_equal(program.P, reference.P)
         np.testing.assert_array_equal(program.A, reference.A)
@@ -268,3 +268,55 @@ def test_a_large_program_waits_for_the_compiled_kernels() -> None:
     large = programs.kernel("certificate_measures", variables=programs.COMPILE_MIN_VARIABLES)
     assert large is not programs.kernel("certificate_measures", compiled=False)
     assert hasattr(large, "signatures")  # a numba dispatcher
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_fused_build_and_scale_is_building_then_scaling(seed: int) -> None:
+    """`scaled_equality_program_of_rows` writes the same bits as `equality_program_of_rows`
+    followed by `scale_program_arrays`, compiled and interpreted alike; and `solve_program` on
+    the rows gives the same bits as on the program built from them."""
+    rng = np.random.default_rng(40 + seed)
+    n_arms = 1 + seed
+    request = random_request(rng, n_arms, ("diagonal", "matrix")[seed % 2], "load")
+    if seed % 2:
+        request["internal_wrench"] = rng.normal(size=6 * n_arms).tolist()
+    n = 6 * n_arms
+    s = program_rows.power_of_two(float(rng.uniform(0.1, 1e3)))
+    outputs = []
+    for compiled in [False, True] if HAVE_NUMBA else [False]:
+        equality = solve_codec.equality_program(solved_rows(request, compiled), 0, 0, n_arms)
+        built = equality.program()
+        p, q, a = np.empty((n, n)), np.empty(n), np.empty((6, n))
+        fused = [np.empty((n, n)), np.empty(n), np.empty((6, n)), np.empty(6)]
+        programs.kernel("scaled_equality_program_of_rows", compiled=compiled)(
+            equality.arms, equality.arm_out, 0, n_arms, equality.has_internal,
+            equality.required_wrench, s, p, q, a, *fused,
+        )  # fmt: skip
+        none, empty = np.zeros((0, n)), np.zeros(0)
+        apart = [np.empty((n, n)), np.empty(n), np.empty((6, n)), np.empty(6)]
+        programs.kernel("scale_program_arrays", compiled=compiled)(
+            built.P, built.q, built.A, built.b, none, empty, empty, empty, s, *apart,
+            none, empty, empty, empty,
+        )  # fmt: skip
+        for one, other in zip(fused, apart, strict=True):
+            assert one.tobytes() == other.tobytes()
+        outputs.append(b"".join(part.tobytes() for part in fused))
+        unit = float(np.abs(equality.required_wrench).max())
+        from_rows = solve_program(equality, "daqp", variable_scale=unit)
+        from_program = solve_program(built, "daqp", variable_scale=unit)
+        assert from_rows.found and from_rows.x is not None and from_program.x is not None
+        assert from_rows.x.tobytes() == from_program.x.tobytes()
+    assert len(set(outputs)) == 1
+
+
+def test_the_cross_check_on_rows_refuses_an_answer_off_the_optimum(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The service's cross-check (the rows' route) with a DAQP whose answers are feasible but
+    off the optimum: not certified, so the reply is ``cross_check_failed``, never optimal."""
+    request = random_request(np.random.default_rng(8), 2, "matrix", "grapple")
+    context = OperationContext(single=True, cross_check_single=True)
+    monkeypatch.setitem(SOLVERS, "daqp", _OffDaqp())
+    reply = json.loads(handle_payload("solve", json.dumps(request).encode(), context).body)
+    assert reply["status"] == "cross_check_failed"
+    assert reply["cross_check"]["solver"] == "daqp" and reply["cross_check"]["agrees"] is False
