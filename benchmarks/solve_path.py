@@ -9,6 +9,7 @@ forms cross-checked (the service's default for a lone request), and 20 000
 JSON Lines (figure: µs per line).
 
     python benchmarks/solve_path.py [--baseline REV] [--repeat 300] [--rounds 5]
+    python benchmarks/solve_path.py --lone-rows   # only `allocsvc bench`'s lone-request rows
 """
 
 from __future__ import annotations
@@ -77,5 +78,16 @@ if __name__ == "__main__":
     parser.add_argument("--baseline", default="641e428", help="git revision to compare with")
     parser.add_argument("--repeat", type=int, default=300)
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument(
+        "--lone-rows",
+        action="store_true",
+        help="print only the lone-request rows of `allocsvc bench` (this checkout, no baseline)",
+    )
     arguments = parser.parse_args()
-    main(arguments.baseline, arguments.repeat, arguments.rounds)
+    if arguments.lone_rows:
+        from allocsvc_bench.io_rows import lone_request_rows
+        from allocsvc_bench.table import format_table
+
+        print(format_table(lone_request_rows(quick=False)))
+    else:
+        main(arguments.baseline, arguments.repeat, arguments.rounds)

@@ -6,10 +6,12 @@ deadline — and its numbers are packed into the rows of `allocsvc.kernels.reque
 the schema states them. One kernel call then checks and solves every request (unit
 quaternions, mass, SPD inertia and costs, h, costs in task axes, the closed form, residual,
 cost, condition bound) and says per request why it refuses one; `refusal` turns that code into
-the error and JSON pointer a caller sees. Items with limits or ``method: qp`` get their
+the error and JSON pointer a caller sees. An item with limits whose closed form keeps them
+(`allocsvc.allocation.limits.verification.fast_path`, on the kernel's φ) is answered from the
+arrays with its active limits; other items with limits, and ``method: qp``, get their
 `AllocationProblem` from the kernel's arrays and go to `allocsvc.allocation.allocate`; the
-others are answered from the arrays directly, cross-checked (the equality QP re-solved by a
-solver) when asked or by default.
+rest are answered from the arrays directly, cross-checked (the equality QP re-solved by a
+solver from the kernel's rows) when asked or by default.
 """
 
 from __future__ import annotations
