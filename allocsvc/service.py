@@ -295,11 +295,11 @@ class Service:
     max_queued_bytes
         Most payload bytes waiting for the pool (`DEFAULT_MAX_QUEUED_BYTES`).
     warm_up
-        Load the request kernel in the background at `start` (≈ 0.6 s; ≈ 17 s the first
-        time on a machine); until it is ready the same kernel runs interpreted. The batched
-        kernel of columnar payloads is loaded beside it (a columnar query meanwhile waits for
-        it). `stop` waits for both. Off for a service that answers one request and exits
-        (``allocsvc demo``).
+        Load the request kernel in the background at `start` (far longer the first time on a
+        machine, when numba compiles it; docs/performance.md); until it is ready the same
+        kernel runs interpreted. The batched kernel of columnar payloads is loaded beside it (a
+        columnar query meanwhile waits for it). `stop` waits for both. Off for a service that
+        answers one request and exits (``allocsvc demo``).
     """
 
     def __init__(

@@ -1,11 +1,11 @@
 """Large payloads through Zenoh's shared memory, for the service and the client alike.
 
 A columnar batch is megabytes (10⁵ problems with 2 arms: 22 MB in, 10 MB out). Sent as plain
-bytes, Zenoh cuts it into 64 KiB batches on the link and joins them again on the other side:
-measured on the 2-core target, a 22 MB echo took 80–120 ms. Written into a buffer of a Zenoh
-shared-memory provider instead, only a reference crosses the link when both sessions are on
-the same machine (20 ms for the same echo); to a session elsewhere Zenoh sends the buffer's
-bytes as usual, so nothing changes for it. Shared memory is on in Zenoh's default
+bytes, Zenoh cuts it into 64 KiB batches on the link and joins them again on the other side,
+which costs several times the copy (docs/performance.md has the echo's figures). Written into
+a buffer of a Zenoh shared-memory provider instead, only a reference crosses the link when
+both sessions are on the same machine; to a session elsewhere Zenoh sends the buffer's bytes
+as usual, so nothing changes for it. Shared memory is on in Zenoh's default
 configuration (``transport/shared_memory/enabled``).
 
 zenoh-python gives no buffer-protocol access to a shared-memory buffer, so filling one costs a

@@ -6,16 +6,15 @@ array. `load_arrays` reads a batch's input arrays (`INPUT_ARRAYS`, checked by `c
 and either side reads what the other writes. Only numpy and the standard library are imported
 (the CLI's ``.npz`` path starts with this module), and nothing here solves anything.
 
-Measured (K = 10⁶ problems, n = 2, diagonal costs: 216 MB in, 104 MB out; 2-core target with
-both cores free; before → after):
+Why they are faster (the figures are in docs/performance.md):
 
-- reading (0.14 s → 1 ms): `np.load` copies every member out of the zip and checks its
+- reading: `np.load` copies every member out of the zip and checks its
   CRC-32. `load_arrays` maps the file and returns views of the stored (uncompressed) ``.npy``
   members (`map_npz`), their headers parsed with `numpy.lib.format`; the data is paged in as it
   is used. The input's CRC is not checked on this path — as with `np.load` and ``mmap_mode`` on
   a ``.npy`` — but every header, size, dtype and shape is; anything unusual (compressed
   members, Fortran order, object dtypes, bytes from stdin) goes through `np.load`.
-- writing (0.15 s → 0.05 s): `np.savez` copies each array through `nditer` chunks and computes
+- writing: `np.savez` copies each array through `nditer` chunks and computes
   the CRC-32 on one core. `write_npz` writes the same standard zip straight from the arrays,
   the CRC-32 of a large member computed in one thread per core (`parallel_crc32`; `zlib`
   releases the GIL) while the member is written.
@@ -38,7 +37,7 @@ from typing import Any, BinaryIO
 import numpy as np
 from numpy.lib import format as npy_format
 
-try:  # ISA-L's CRC-32 (SIMD): ≈ 10× zlib's on the target; the same checksum
+try:  # ISA-L's CRC-32 (SIMD): several times zlib's speed; the same checksum
     from isal.isal_zlib import crc32 as _crc32
 except ImportError:  # pragma: no cover - isal is a dependency; zlib is the fallback
     _crc32 = zlib.crc32
@@ -268,7 +267,7 @@ def crc32_combine(crc1: int, crc2: int, length2: int) -> int:
     """CRC-32 of A + B from crc1 = CRC-32 of A and crc2 = CRC-32 of B, `length2` = len(B) [bytes].
 
     zlib's ``crc32_combine`` (which Python's `zlib` does not expose): crc1 · x^(8 len2) + crc2
-    modulo the polynomial, the power by repeated squaring (≈ 70 multiplications, ≈ 0.5 ms).
+    modulo the polynomial, the power by repeated squaring (≈ 70 multiplications).
     """
     power, square, exponent = 1 << 31, 1 << 30, 8 * length2  # x⁰, x¹ (reflected)
     while exponent:
@@ -320,8 +319,8 @@ def _write_patched(
     """Write a member (local header, ``.npy`` header, data) while threads compute its CRC-32,
     then rewrite the local header with it; returns the CRC. `stream` must be seekable.
 
-    ``write`` and ``zlib.crc32`` both release the GIL: on 2 cores the output of K = 10⁶
-    problems (104 MB) takes ≈ 47 ms instead of ≈ 54 ms (CRC on both cores, then the write).
+    ``write`` and ``zlib.crc32`` both release the GIL, so on several cores the CRC runs beside
+    the write instead of before it.
     """
     crc = [0]
 
