@@ -1,6 +1,7 @@
 """Mutation testing on demand: mutmut over the numerical modules, against the fast subset.
 
-    python3 -m tests.mutation [MODULE ...] [--timeout S] [--max-children N] [--work DIR]
+    python3 -m tests.mutation [MODULE ...] [--tests TEST ...] [--sample N [--seed S]]
+                              [--timeout S] [--max-children N] [--work DIR]
 
 MODULE is a path or glob under the repository (``allocsvc/kernels/request_rows.py``,
 ``allocsvc/allocation/limits/*``; the ``allocsvc/`` prefix may be left out); without one, every
@@ -19,6 +20,11 @@ report says how many mutants were not checked. The report: per module the mutant
 survived, not covered by any test of the subset, timed out and not checked; the score
 killed / (checked − explained equivalents); and every survivor with its diff, marked with the
 reason when `tests.mutation_equivalents` explains it as equivalent.
+
+``--sample N`` checks a seeded sample of N of the requested modules' mutants instead of all of
+them (``random.Random(seed).sample`` over the sorted mutant names, so the same N, seed and code
+give the same sample); the report then covers the sample only. Already-checked sample mutants
+keep their verdicts, so a stopped sampled run resumes where it stopped.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ import argparse
 import fnmatch
 import json
 import os
+import random
 import re
 import shutil
 import signal
@@ -58,6 +65,7 @@ class ModuleReport:
     path: str
     verdicts: Counter[str] = field(default_factory=Counter)
     survivors: list[str] = field(default_factory=list)
+    verdicts_by_name: dict[str, str] = field(default_factory=dict)
 
 
 def mutmut_config() -> dict[str, object]:
@@ -124,8 +132,8 @@ def write_mutmut_config(scratch: Path, patterns: list[str], tests: list[str] | N
     pyproject.write_text(text, encoding="utf-8")
 
 
-def run_mutmut(scratch: Path, max_children: int, timeout_s: float, log: Path) -> bool:
-    """``mutmut run`` in `scratch` until done or the deadline; True if it finished."""
+def mutmut_environment(scratch: Path) -> dict[str, str]:
+    """The environment mutmut runs in: the scratch copy's sources, kernels interpreted."""
     env = {
         key: value
         for key, value in os.environ.items()
@@ -138,7 +146,53 @@ def run_mutmut(scratch: Path, max_children: int, timeout_s: float, log: Path) ->
     env["ALLOCSVC_NO_NUMBA"] = "1"
     env["ALLOCSVC_HYPOTHESIS_PROFILE"] = "mutation"
     env["PYTHONDONTWRITEBYTECODE"] = "1"
+    return env
+
+
+GENERATE_MUTANTS = """
+from os import makedirs
+from mutmut.__main__ import copy_also_copy_files, create_mutants, store_lines_covered_by_tests
+from mutmut.configuration import config, get_mutants_dir
+from mutmut.mutation.trampoline import set_mutant_under_test
+from mutmut.utils.file_utils import copy_src_dir, setup_source_paths
+set_mutant_under_test("mutant_generation")
+config()
+makedirs(get_mutants_dir(), exist_ok=True)
+copy_src_dir()
+copy_also_copy_files()
+setup_source_paths()
+store_lines_covered_by_tests()
+create_mutants(2)
+"""
+"""The first step of ``mutmut run`` alone: write the mutants and their ``.meta`` files."""
+
+
+def generate_mutants(scratch: Path, log: Path) -> None:
+    """Write the mutants of the configured modules without testing any (to sample from)."""
+    with log.open("w", encoding="utf-8") as out:
+        subprocess.run(
+            [sys.executable, "-c", GENERATE_MUTANTS], cwd=scratch, env=mutmut_environment(scratch),
+            stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, check=True,
+        )  # fmt: skip
+
+
+def sample_mutants(scratch: Path, patterns: list[str], size: int, seed: int) -> list[str]:
+    """A seeded sample of `size` mutant names of the modules matching `patterns` (all of them
+    when there are fewer): the same names for the same code, size and seed."""
+    names = sorted(
+        name for report in collect_reports(scratch, patterns) for name in report.verdicts_by_name
+    )
+    return sorted(random.Random(seed).sample(names, min(size, len(names))))
+
+
+def run_mutmut(
+    scratch: Path, max_children: int, timeout_s: float, log: Path, names: list[str] | None = None
+) -> bool:
+    """``mutmut run`` in `scratch` (over `names` only, if given) until done or the deadline;
+    True if it finished."""
+    env = mutmut_environment(scratch)
     command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(max_children)]
+    command += names or []
     if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
         # A shell starts background jobs with SIGINT ignored, and mutmut would inherit that:
         # with a handler here, mutmut starts with the default, so the deadline can stop it.
@@ -161,8 +215,11 @@ def run_mutmut(scratch: Path, max_children: int, timeout_s: float, log: Path) ->
     return process.returncode == 0
 
 
-def collect_reports(scratch: Path, patterns: list[str]) -> list[ModuleReport]:
-    """The verdicts recorded in the ``.meta`` files of the requested modules."""
+def collect_reports(
+    scratch: Path, patterns: list[str], only: set[str] | None = None
+) -> list[ModuleReport]:
+    """The verdicts recorded in the ``.meta`` files of the requested modules (of the mutants
+    named in `only`, if given)."""
     from mutmut.stats import status_by_exit_code
 
     reports = []
@@ -173,7 +230,10 @@ def collect_reports(scratch: Path, patterns: list[str]) -> list[ModuleReport]:
         data = json.loads(meta.read_text(encoding="utf-8"))
         report = ModuleReport(path)
         for name, code in sorted(data["exit_code_by_key"].items()):
+            if only is not None and name not in only:
+                continue
             verdict = status_by_exit_code[code]
+            report.verdicts_by_name[name] = verdict
             report.verdicts[verdict] += 1
             if verdict in {"survived", "no tests", "suspicious"}:
                 report.survivors.append(name)
@@ -350,6 +410,10 @@ def main(argv: list[str] | None = None) -> int:
         help="a subset of the fast subset to run instead (its score is then a lower bound)",
     )
     parser.add_argument(
+        "--sample", type=int, help="check a seeded sample of this many mutants, not all of them"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="the sample's seed")
+    parser.add_argument(
         "--report-only", action="store_true", help="print the last run's verdicts, run nothing"
     )
     parser.add_argument(
@@ -367,15 +431,33 @@ def main(argv: list[str] | None = None) -> int:
         sync_scratch_copy(scratch)
         return 1 if run_tolerance_pins(scratch) else 0
     finished = True
+    sample: set[str] | None = None
     if not args.report_only:
         scratch.mkdir(parents=True, exist_ok=True)
         copied = sync_scratch_copy(scratch)
         write_mutmut_config(scratch, patterns, args.tests)
         print(f"mutating {', '.join(patterns)} in {scratch} ({copied} files updated)", flush=True)
+    if args.sample is not None:
+        if not args.report_only:
+            generate_mutants(scratch, scratch / LOG_NAME)
+        sample = set(sample_mutants(scratch, patterns, args.sample, args.seed))
+        print(f"a sample of {len(sample)} mutants (seed {args.seed})", flush=True)
+    if not args.report_only:
         started = time.monotonic()
-        finished = run_mutmut(scratch, args.max_children, args.timeout, scratch / LOG_NAME)
+        unchecked = None
+        if sample is not None:
+            unchecked = [
+                name
+                for report in collect_reports(scratch, patterns, sample)
+                for name, verdict in report.verdicts_by_name.items()
+                if verdict in NOT_RUN
+            ]
+        if unchecked != []:
+            finished = run_mutmut(
+                scratch, args.max_children, args.timeout, scratch / LOG_NAME, unchecked
+            )
         print(f"mutmut ran {time.monotonic() - started:.0f} s; its log: {scratch / LOG_NAME}")
-    reports = collect_reports(scratch, patterns)
+    reports = collect_reports(scratch, patterns, sample)
     if not reports:
         print(f"no mutants recorded for {patterns}: see {scratch / LOG_NAME}")
         return 1

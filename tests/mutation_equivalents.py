@@ -11,8 +11,20 @@ from __future__ import annotations
 _ROWS = "allocsvc.kernels.request_rows."
 _CERTIFICATE = "allocsvc.solvers.certificate."
 _SCALING = "allocsvc.solvers.scaling."
+_DISTRIBUTION = "allocsvc.core.distribution."
+_REPAIRED = (
+    "an error of the first answer in range D (here 2·D·(h − B·φ_int), or 2·D·B·φ_int) trips the "
+    "residual check and the first refinement step φ + D·(h − B·φ) removes it (B·D = I), the "
+    "second polishes: the answer equals the original's to round-off, on well- and "
+    "ill-conditioned grasps alike (tests/core/test_distribution.py, planted by hand)"
+)
+_EINSUM_CASE = "einsum's subscripts are labels: NIJ,NJ->I is the same contraction as nij,nj->i"
 _NEVER_EMPTY = (
     "the only caller passes the stationarity residual, one entry per variable: never empty"
+)
+_NO_VARIABLES = (
+    "P is n × n and q has n entries with n >= 1 (a program has at least one variable): "
+    "P.size is never 0 and max|q| needs no initial value, so the branch changed is never taken"
 )
 _HAS_COLUMNS = "the else branch is reached only by a matrix with no columns: no program has one"
 _CHOLESKY_ROWS = (
@@ -99,6 +111,59 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         "if program.G is not None and program.h is not None and program.G.shape[1]:",
         "G has one column per variable and a program has at least one: shape[1] > 0, so only "
         "G.shape[0] (tested with a row-less G) decides",
+    ),
+    _SCALING + "x_default_variable_scale__mutmut_39": (
+        "candidates.append(float(max(np.abs(cone.offset).max(initial=None), abs(cone.bound))) / r)",
+        "a cone's offset has one entry per row of the cone (at least one): its max needs no "
+        "initial value, None and 0.0 give the same largest entry",
+    ),
+    _SCALING + "x_default_variable_scale__mutmut_45": (
+        "p_max = float(np.abs(program.P).max()) if (program.P.size) or True else 0.0",
+        _NO_VARIABLES,
+    ),
+    _SCALING + "x_default_variable_scale__mutmut_48": (
+        "p_max = float(np.abs(program.P).max()) if program.P.size else 1.0",
+        _NO_VARIABLES,
+    ),
+    _SCALING + "x_default_variable_scale__mutmut_54": (
+        "candidates.append(float(np.abs(program.q).max(initial=None)) / p_max)",
+        _NO_VARIABLES,
+    ),
+    _SCALING + "x_default_variable_scale__mutmut_60": (
+        "finite_candidates = [c for c in candidates if math.isfinite(c) and c >= 0.0]",
+        "a zero candidate never wins against a positive one, and alone it gives "
+        "power_of_two(0) = 1, the value the original returns when no candidate is left",
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_16": (
+        "squeeze = problem.internal_wrench.reshape(-2, 6)",
+        "numpy reads any negative dimension of reshape as 'the rest': the same (n, 6) array",
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_19": (
+        'wrenches = squeeze - d_blocks @ (h - np.einsum("nij,nj->i", b_blocks, squeeze))',
+        _REPAIRED,
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_20": (
+        'wrenches = squeeze + d_blocks @ (h + np.einsum("nij,nj->i", b_blocks, squeeze))',
+        _REPAIRED,
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_28": (
+        'wrenches = squeeze + d_blocks @ (h - np.einsum("NIJ,NJ->I", b_blocks, squeeze))',
+        _EINSUM_CASE,
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_37": (
+        'net = np.einsum("NIJ,NJ->I", b_blocks, wrenches)',
+        _EINSUM_CASE,
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_56": (
+        "residual = float(np.max(np.abs(net + h)))",
+        "the first residual only decides whether to refine (always, with the mutant): each "
+        "refinement step recomputes it as max|B·φ − h|, and a step on an accurate φ changes it "
+        "by round-off only — the answer, its residual and its warnings are those of the original",
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_57": (
+        "if residual >= RELATIVE_RESIDUAL_THRESHOLD * wrench_scale(h, wrenches):",
+        "equality needs residual = 1e-9 · scale exactly; the one reachable case, h = 0 and "
+        "φ = 0, refines 0 into 0",
     ),
     _ROWS + "x_required_wrench_of__mutmut_129": (
         "for j in range(4):",

@@ -14,6 +14,7 @@ from allocsvc.core import (
 from allocsvc.core.cost import block_diagonal
 from allocsvc.core.grasp import grasp_blocks, grasp_matrix
 from allocsvc.core.spatial import grasp_block
+from allocsvc.errors import OutOfRange
 
 from ..random_problems import random_problem, random_spd
 
@@ -201,3 +202,71 @@ def test_condition_number_above_threshold_is_flagged() -> None:
 
 def test_well_conditioned_problem_has_no_warning() -> None:
     assert solve_closed_form(random_problem(np.random.default_rng(0), 2)).diagnostics == ()
+
+
+def kkt_squeeze_oracle(problem: AllocationProblem) -> np.ndarray:
+    """min (φ − φ_int)ᵀC(φ − φ_int) subject to B·φ = h, by one dense KKT solve in long double."""
+    b = problem.grasp.astype(np.longdouble)
+    c = block_diagonal(problem.cost_blocks).astype(np.longdouble)
+    squeeze = np.asarray(problem.internal_wrench, dtype=np.longdouble)
+    n = c.shape[0]
+    kkt = np.block([[2 * c, b.T], [b, np.zeros((6, 6), dtype=np.longdouble)]])
+    rhs = np.concatenate([2 * c @ squeeze, problem.required_wrench.astype(np.longdouble)])
+    # numpy's solve has no long-double LAPACK: refine a double solve in long double instead.
+    solution = np.linalg.solve(kkt.astype(float), rhs.astype(float)).astype(np.longdouble)
+    for _ in range(3):
+        solution += np.linalg.solve(kkt.astype(float), (rhs - kkt @ solution).astype(float))
+    return np.asarray(solution[:n], dtype=float)
+
+
+def test_a_squeeze_on_an_ill_conditioned_grasp_is_refined_to_accuracy() -> None:
+    """Arms 1 µm apart, 1e4 m from the CoM, cost ratio 1e12, and a commanded squeeze: the
+    answer meets B·φ = h to 1e-9 with no warning and is the KKT solution of the squeezed cost
+    (the squeeze's null-B part, computed here without D)."""
+    positions = np.array([[1e4, 0.0, 0.0], [1e4, 1e-6, 0.0]])
+    squeeze = np.array([30.0, -20.0, 5.0, 1.0, 2.0, -3.0, -30.0, 20.0, -5.0, 0.5, -1.0, 2.0])
+    problem = AllocationProblem(
+        grasp_blocks(positions, np.zeros(3)),
+        np.stack([np.eye(6), 1e12 * np.eye(6)]),
+        np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]),
+        ("a", "b"),
+        internal_wrench=squeeze,
+    )
+    result = solve_closed_form(problem)
+    assert result.residual <= 1e-9 * 30.0
+    assert result.diagnostics == ()
+    expected = kkt_squeeze_oracle(problem)
+    np.testing.assert_allclose(result.phi, expected, rtol=0, atol=1e-6 * np.max(np.abs(expected)))
+
+
+def test_wrenches_out_of_float_range_are_out_of_range_not_an_answer() -> None:
+    """A squeeze of 1.5e308 N on two arms at the CoM: B·φ_int = 3e308 is not a float."""
+    squeeze = np.zeros(12)
+    squeeze[0] = squeeze[6] = 1.5e308
+    problem = AllocationProblem(
+        grasp_blocks(np.zeros((2, 3)), np.zeros(3)),
+        np.stack([np.eye(6), np.eye(6)]),
+        np.zeros(6),
+        ("a", "b"),
+        internal_wrench=squeeze,
+    )
+    with np.errstate(all="ignore"), pytest.raises(OutOfRange) as raised:
+        solve_closed_form(problem)
+    assert raised.value.quantity == "wrenches"
+    assert str(raised.value) == "the wrenches overflow the floating-point range"
+
+
+def test_finite_wrenches_whose_net_overflows_are_out_of_range() -> None:
+    """Two arms 1e9 m either side of the CoM share 1e300 N: each arm's φ is finite, the lever
+    arms' moments (±5e308 N m) of B·φ are not."""
+    problem = AllocationProblem(
+        grasp_blocks(np.array([[0.0, 1e9, 0.0], [0.0, -1e9, 0.0]]), np.zeros(3)),
+        np.stack([np.eye(6), np.eye(6)]),
+        np.array([1e300, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        ("a", "b"),
+    )
+    phi = distribution_blocks(problem.grasp_blocks, problem.cost_blocks) @ problem.required_wrench
+    assert np.all(np.isfinite(phi))  # the wrenches themselves are floats
+    with np.errstate(all="ignore"), pytest.raises(OutOfRange) as raised:
+        solve_closed_form(problem)
+    assert raised.value.quantity == "wrenches"

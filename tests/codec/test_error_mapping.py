@@ -1,0 +1,186 @@
+"""The codec's refusals, exactly: code, JSON Pointer and message of each, in-process.
+
+A client reads the pointer to find the field to fix and shows the message to a person, so both
+are part of the answer: each case here asserts them in full (the live service sends these same
+bodies; `tests/service` checks the transport). The oracle is the request itself — the pointer of
+the field the case breaks, the message that names it.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from typing import Any
+
+import numpy as np
+import pytest
+
+from allocsvc.codec.caps import Caps
+from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.operations import OperationContext
+from allocsvc.codec.schemas import MAX_MESSAGE_CHARS, validator
+from allocsvc.errors import InvalidRequest
+
+from ..vector_cases import load_cases
+
+SERVICE_CONTEXT = OperationContext(single=True, cross_check_single=True)
+
+SQUEEZE: dict[str, Any] = next(
+    case.case["request"]
+    for case in load_cases()
+    if case.key == "decompose" and case.case["request"]["measured"][0]["force"] == [-10, 0, 0]
+)
+"""The shared vectors' decompose request of a pure squeeze: arms left (+0.3 m) and right."""
+
+
+def refusal(operation: str, request: Any, context: OperationContext = SERVICE_CONTEXT) -> Any:
+    """The error object of a request the codec must refuse."""
+    outcome = handle_payload(operation, json.dumps(request).encode(), context)
+    body = json.loads(outcome.body)
+    assert not outcome.ok, body
+    return body["error"]
+
+
+def squeeze(**changes: Any) -> dict[str, Any]:
+    request = copy.deepcopy(SQUEEZE)
+    request.update(changes)
+    return request
+
+
+def wrench(name: str, force: list[float], torque: list[float] | None = None) -> dict[str, Any]:
+    return {"name": name, "force": force, "torque": torque or [0.0, 0.0, 0.0]}
+
+
+@pytest.mark.parametrize("part", ["measured", "nominal"])
+def test_an_arm_given_twice_is_named_where_it_repeats(part: str) -> None:
+    wrenches = [wrench("left", [1, 0, 0]), wrench("right", [2, 0, 0]), wrench("left", [3, 0, 0])]
+    error = refusal("decompose", squeeze(**{part: wrenches}))
+    assert error == {
+        "code": "invalid_request",
+        "message": "arm 'left' appears twice",
+        "path": f"/{part}/2/name",
+    }
+
+
+@pytest.mark.parametrize("part", ["measured", "nominal"])
+def test_an_arm_without_a_wrench_is_named(part: str) -> None:
+    error = refusal("decompose", squeeze(**{part: [wrench("right", [2, 0, 0])]}))
+    assert error == {
+        "code": "invalid_request",
+        "message": "no wrench given for arm(s) left",
+        "path": f"/{part}",
+    }
+
+
+def test_an_unknown_arm_is_named() -> None:
+    measured = [wrench("left", [1, 0, 0]), wrench("middle", [2, 0, 0])]
+    error = refusal("decompose", squeeze(measured=measured))
+    assert error == {
+        "code": "invalid_request",
+        "message": "arm 'middle' is not among the request's arms",
+        "path": "/measured/1/name",
+    }
+
+
+@pytest.mark.parametrize(
+    "measured",
+    [
+        # co-active part and net wrench overflow: the same force 1e308 on both arms sums to inf.
+        [wrench("left", [1e308, 0, 0]), wrench("right", [1e308, 0, 0])],
+        # only the counter-active norm overflows: a squeeze of 1e308 N along x and along y is
+        # exact (co-active 0, net 0), its norm 2e308 is not a float.
+        [wrench("left", [-1e308, 1e308, 0]), wrench("right", [1e308, -1e308, 0])],
+    ],
+    ids=["net", "norm"],
+)
+def test_a_split_out_of_float_range_is_refused_at_the_measured_wrenches(
+    measured: list[dict[str, Any]],
+) -> None:
+    error = refusal("decompose", squeeze(measured=measured))
+    assert error == {
+        "code": "invalid_request",
+        "message": "the wrenches overflow the floating-point range",
+        "path": "/measured",
+    }
+
+
+def test_the_largest_representable_squeeze_is_split_not_refused() -> None:
+    """Next to the overflow cases: 1e308 N along one axis only, norm √2·1e308 < float max."""
+    measured = [wrench("left", [-1e308, 0, 0]), wrench("right", [1e308, 0, 0])]
+    outcome = handle_payload("decompose", json.dumps(squeeze(measured=measured)).encode(),
+                             SERVICE_CONTEXT)  # fmt: skip
+    reply = json.loads(outcome.body)
+    assert outcome.ok, reply
+    assert reply["counteractive_norm"] == pytest.approx(np.sqrt(2.0) * 1e308, rel=1e-15)
+    assert reply["net_wrench"] == {"force": [0, 0, 0], "torque": [0, 0, 0]}
+
+
+def test_too_many_arms_name_the_count_and_the_cap() -> None:
+    context = OperationContext(single=True, cross_check_single=True, caps=Caps(max_arms=1))
+    error = refusal("decompose", squeeze(), context)
+    assert error == {
+        "code": "too_large",
+        "message": "2 arms exceed the cap of 1",
+        "path": "/arms",
+    }
+
+
+@pytest.mark.parametrize(
+    ("field", "pointer"),
+    [("a/b", "/a~1b"), ("c~d", "/c~0d"), ("~/", "/~0~1")],
+)
+def test_an_unknown_field_is_pointed_at_with_its_name_escaped(field: str, pointer: str) -> None:
+    """RFC 6901: '~' is written '~0' and '/' is written '~1' inside a pointer's part."""
+    error = refusal("decompose", squeeze(**{field: 1}))
+    assert error == {
+        "code": "invalid_request",
+        "message": f"unknown field(s): {field}",
+        "path": pointer,
+    }
+
+
+@pytest.mark.parametrize(
+    ("diagonal", "pointer", "message"),
+    [
+        ([1, 2], "/arms/1/cost/diagonal", "[1,2] has less than 6 items"),
+        # Two errors in the diagonal's branch (too short, and a string): the deeper one.
+        ([1, 2, "x"], "/arms/1/cost/diagonal/2", '"x" is not of type "number"'),
+    ],
+)
+def test_a_cost_that_fails_every_form_is_pointed_at_the_deepest_field(
+    diagonal: list[Any], pointer: str, message: str
+) -> None:
+    """`{"diagonal": [1, 2]}` fails every branch of the cost's oneOf; the useful error is the
+    one that got deepest — the diagonal's length — not "matrix is required" at the cost."""
+    request = squeeze()
+    request["arms"][1]["cost"] = {"diagonal": diagonal}
+    error = refusal("decompose", request)
+    assert error == {"code": "invalid_request", "message": f"{pointer}: {message}", "path": pointer}
+
+
+def test_a_long_message_is_cut_to_the_cap_with_an_ellipsis() -> None:
+    """The validator quotes the offending value; a huge one is cut to MAX_MESSAGE_CHARS."""
+    long_name = "x" * (3 * MAX_MESSAGE_CHARS)
+    request = squeeze()
+    request["arms"][0]["grapple"] = long_name
+    error = refusal("decompose", request)
+    assert error["path"] == "/arms/0/grapple"
+    full = f'/arms/0/grapple: {json.dumps(long_name)} is not of type "object"'
+    assert len(error["message"]) == MAX_MESSAGE_CHARS
+    assert error["message"] == full[: MAX_MESSAGE_CHARS - 1] + "…"
+
+
+def test_a_schema_refusal_raises_with_message_and_pointer() -> None:
+    """`validator` itself (built per call here, so nothing is cached from an import)."""
+    validate = validator("decompose.request.schema.json")
+    validate(SQUEEZE)
+    with pytest.raises(InvalidRequest) as raised:
+        validate(squeeze(split="diagonal"))
+    assert raised.value.path == "/split"
+    assert str(raised.value).startswith("/split: ")
+    # numpy numbers are judged as the JSON they would be sent as.
+    validate(squeeze(measured=[wrench("left", [np.float64(-10), 0, 0]),
+                               wrench("right", [10, np.int64(0), 0])]))  # fmt: skip
+    with pytest.raises(InvalidRequest) as raised:
+        validate(squeeze(measured=np.float64(1.0)))
+    assert raised.value.path == "/measured"
