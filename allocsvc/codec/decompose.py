@@ -8,7 +8,7 @@ import numpy as np
 
 from ..core.distribution import distribution_blocks
 from ..core.split import euclidean_split, physical_split
-from ..errors import InvalidRequest
+from ..errors import InvalidRequest, OutOfRange
 from .envelope import check_envelope, envelope
 from .geometry import decode_geometry, decode_wrench, encode_wrench
 from .schemas import validator
@@ -45,7 +45,11 @@ def handle_decompose(request: Any) -> dict[str, Any]:
     if request.get("nominal") is not None:
         nominal = _stack_by_name(request["nominal"], names, "/nominal")
     grasp = np.concatenate(list(geometry.grasp_blocks), axis=1)
-    distribution = distribution_blocks(geometry.grasp_blocks, geometry.cost_blocks).reshape(-1, 6)
+    try:
+        blocks = distribution_blocks(geometry.grasp_blocks, geometry.cost_blocks)
+    except OutOfRange as error:  # D depends on the arms only: their lever arms and costs
+        raise error.at("/arms") from None
+    distribution = blocks.reshape(-1, 6)
     split_name = request.get("split", "physical")
     splitter = physical_split if split_name == "physical" else euclidean_split
     with np.errstate(all="ignore"):

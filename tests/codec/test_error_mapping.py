@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from typing import Any
 
 import numpy as np
@@ -184,3 +185,63 @@ def test_a_schema_refusal_raises_with_message_and_pointer() -> None:
     with pytest.raises(InvalidRequest) as raised:
         validate(squeeze(measured=np.float64(1.0)))
     assert raised.value.path == "/measured"
+
+
+def arm_changed(index: int, **changes: Any) -> dict[str, Any]:
+    request = squeeze()
+    request["arms"][index].update(changes)
+    return request
+
+
+NOT_SPD = [[1.0 if i == j else 0.0 for j in range(6)] for i in range(6)]
+NOT_SPD[5][5] = -1.0
+ASYMMETRIC = [[1.0 if i == j else 0.0 for j in range(6)] for i in range(6)]
+ASYMMETRIC[0][1] = 0.5
+
+
+@pytest.mark.parametrize(
+    ("request_", "message", "pointer"),
+    [
+        (arm_changed(1, cost={"matrix": NOT_SPD}), "cost matrix must be symmetric positive "
+         "definite", "/arms/1/cost/matrix"),
+        (arm_changed(1, cost={"matrix": ASYMMETRIC}), "cost matrix must be symmetric positive "
+         "definite", "/arms/1/cost/matrix"),
+        (arm_changed(1, name="left"), "arm name 'left' is used twice", "/arms/1/name"),
+        (dict(squeeze(), load={"inertia": [[1, 0, 0], [0, -1, 0], [0, 0, 1]]}),
+         "inertia about the CoM must be symmetric positive definite", "/load/inertia"),
+        (arm_changed(0, grapple={"orientation": [0, 0, 0, 0]}), "quaternion [x, y, z, w] must "
+         "have unit norm (|q| = 0, tolerance 1e-06)", "/arms/0/grapple/orientation"),
+        (arm_changed(0, grapple={"orientation": [0, 0, 0, 2]}), "quaternion [x, y, z, w] must "
+         "have unit norm (|q| = 2, tolerance 1e-06)", "/arms/0/grapple/orientation"),
+        # D out of float range: a cost weight of 1e-320 makes C⁻¹ overflow; the arms to blame.
+        (arm_changed(1, cost={"weight": 1e-320}), "the distribution D is not finite: the lever "
+         "arms or the costs are out of floating-point range", "/arms"),
+    ],
+    ids=["matrix", "asymmetric", "name", "inertia", "quaternion-0", "quaternion-2", "D"],
+)  # fmt: skip
+def test_a_decoded_field_that_breaks_the_model_is_named(
+    request_: dict[str, Any], message: str, pointer: str
+) -> None:
+    """Refusals past the schema, by the decoders and the model: the field, in full."""
+    error = refusal("decompose", request_)
+    assert error == {"code": "invalid_request", "message": message, "path": pointer}
+
+
+@pytest.mark.parametrize("where", ["force", "torque"])
+def test_a_non_finite_number_from_a_library_caller_is_named(where: str) -> None:
+    """JSON has no inf, but a Python caller of the codec can pass one: the entry is named."""
+    from allocsvc.codec.decompose import handle_decompose
+
+    request = squeeze()
+    request["measured"][0][where] = [0.0, math.inf, 0.0]
+    with pytest.raises(InvalidRequest) as raised:
+        handle_decompose(request)
+    assert raised.value.path == f"/measured/0/{where}/1"
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered in reduce:RuntimeWarning")
+def test_huge_finite_numbers_are_not_mistaken_for_non_finite_ones() -> None:
+    """1e308 + 1e308 overflows the sum the finiteness check starts with; each entry is finite."""
+    measured = [wrench("left", [-1e308, -1e308, 0]), wrench("right", [1e308, 1e308, 0])]
+    error = refusal("decompose", squeeze(measured=measured))
+    assert error["message"] == "the wrenches overflow the floating-point range"  # not "finite"
