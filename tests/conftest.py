@@ -1,4 +1,4 @@
-"""The fast subset's marker and the property tests' hypothesis profile.
+"""The fast subset's marker, the property tests' hypothesis profile, the slow tests first.
 
 The fast subset is the list ``[tool.mutmut] pytest_add_cli_args_test_selection`` of
 pyproject.toml — the tests mutation testing runs (`tests.mutation`) — and every test collected
@@ -38,7 +38,27 @@ def fast_subset() -> tuple[Path, ...]:
 FAST_SUBSET = fast_subset()
 
 
+SLOW_FIRST = tuple(
+    ROOT / "tests" / name
+    for name in (
+        "reliability/test_live_fuzz.py",
+        "perf/test_bench_quick.py",
+        "test_readme_commands.py",
+        "reliability/test_fuzz_codec.py",
+        "clients/test_clients.py",
+        "test_cli_motion.py",
+        "reliability/test_live_load.py",
+        "reliability/test_live_restart.py",
+    )
+)
+"""Files whose tests take tens of seconds each, run first: two xdist workers (``-n 2``, work
+stealing) then end on short tests instead of one of them finishing a long one alone. Only the
+order changes (each file's tests keep theirs); a file missing here merely runs in its place."""
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if any(item.path == path or item.path.is_relative_to(path) for path in FAST_SUBSET):
             item.add_marker(pytest.mark.fast)
+    rank = {path: index for index, path in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path, len(SLOW_FIRST)))  # stable

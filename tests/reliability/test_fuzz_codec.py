@@ -11,9 +11,8 @@ from __future__ import annotations
 import json
 from typing import Any
 
-import jsonschema
+import jsonschema_rs
 import pytest
-import referencing
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -36,27 +35,26 @@ CONTEXT = OperationContext(
 )
 
 
-def _registry() -> referencing.Registry:
-    resources = []
-    for path in schema_directory().glob("*.schema.json"):
-        resources.append(
-            (
-                SCHEMA_BASE_URI + path.name,
-                referencing.Resource.from_contents(load_schema(path.name)),
-            )
-        )
-    return referencing.Registry().with_resources(resources)
+def _registry() -> jsonschema_rs.Registry:
+    """Every schema file by its URI, for the reply schemas' cross-file references."""
+    return jsonschema_rs.Registry(
+        [
+            (SCHEMA_BASE_URI + path.name, load_schema(path.name))
+            for path in sorted(schema_directory().glob("*.schema.json"))
+        ]
+    )
 
 
+# jsonschema-rs (compiled) rather than the pure-Python jsonschema: the fuzz runs check every one
+# of their replies, and the pure-Python validator was a large share of their time. Built here,
+# not with the codec's own `compiled`, so a fault there cannot hide one in a reply.
 REGISTRY = _registry()
 REPLY_VALIDATORS = {
-    key: jsonschema.Draft202012Validator(load_schema(f"{key}.reply.schema.json"), registry=REGISTRY)
+    key: jsonschema_rs.validator_for(load_schema(f"{key}.reply.schema.json"), registry=REGISTRY)
     for key in OPERATIONS
     if (schema_directory() / f"{key}.reply.schema.json").exists()
 }
-ERROR_VALIDATOR = jsonschema.Draft202012Validator(
-    load_schema("error.schema.json"), registry=REGISTRY
-)
+ERROR_VALIDATOR = jsonschema_rs.validator_for(load_schema("error.schema.json"), registry=REGISTRY)
 
 
 def check_answer(operation: str, payload: bytes) -> str:
