@@ -58,6 +58,8 @@ class ArmRobot:
         The task frame in the root frame, base_in_task⁻¹ (derived once per arm).
     joint_id
         Pinocchio's index of the joint that carries F (derived).
+    has_effort_limit
+        True if any joint has a finite effort limit (derived).
     """
 
     robot: RobotModel
@@ -72,15 +74,12 @@ class ArmRobot:
     enforce_effort_limit: bool = True
     task_in_base: pin.SE3 = field(init=False, repr=False, compare=False)
     joint_id: int = field(init=False, repr=False, compare=False)
+    has_effort_limit: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "task_in_base", self.base_in_task.inverse())
         object.__setattr__(self, "joint_id", self.robot.joint_of_frame(self.frame_id))
-
-    @property
-    def has_effort_limit(self) -> bool:
-        """True if any joint has a finite effort limit."""
-        return bool(np.isfinite(self.effort_limit).any())
+        object.__setattr__(self, "has_effort_limit", bool(np.isfinite(self.effort_limit).any()))
 
 
 @dataclass(frozen=True)
