@@ -19,9 +19,9 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import ArmLimits
-from ..allocation.limits.constraints import limit_constraints, violation_of
+from ..allocation.limits.constraints import limit_constraints
 from ..allocation.limits.effort import EffortLimits
-from ..allocation.limits.verification import scale_of
+from ..allocation.limits.verification import fast_path
 from ..errors import AllocError, InvalidRequest
 from ..robots import (
     ArmRobot,
@@ -33,8 +33,6 @@ from ..robots import (
     urdf_model,
 )
 from ..tolerances import (
-    ACTIVE_TOLERANCE,
-    FAST_PATH_TOLERANCE,
     GRASP_MISMATCH_ANGLE_THRESHOLD,
     GRASP_MISMATCH_POSITION_THRESHOLD,
     QUATERNION_NORM_TOLERANCE,
@@ -245,17 +243,13 @@ def closed_form_active(
 ) -> tuple[tuple[str, ...], ...] | None:
     """Per arm the limits active at the closed form φ, or None when φ breaks one.
 
-    The limits' fast path (`allocsvc.allocation.limits.allocate_with_limits`, step 1) with the
-    same rows, tolerances and scale, taken before the allocation problem is built: a closed
-    form that satisfies every limit is the constrained optimum.
+    The limits' fast path itself (`allocsvc.allocation.limits.verification.fast_path`, step 1
+    of `allocate_with_limits`), taken before the allocation problem is built: a closed form
+    that satisfies every limit is the constrained optimum.
     """
-    constraints = limit_constraints(list(limits))
     phi = np.asarray(wrenches_in_task, dtype=float).reshape(-1)
-    slacks = constraints.all_slacks(phi)
-    unit = scale_of(np.asarray(required_wrench, dtype=float), phi)
-    if violation_of(slacks) > FAST_PATH_TOLERANCE * unit:
-        return None
-    return constraints.active_of(slacks, ACTIVE_TOLERANCE * unit)
+    standing = fast_path(limit_constraints(list(limits)), phi, required_wrench)
+    return None if standing is None else standing.active
 
 
 def with_effort_limit(

@@ -175,3 +175,24 @@ def test_bad_values_are_refused_with_a_relative_pointer(make: object, path: str)
     with pytest.raises(InvalidRequest) as error:
         make()  # type: ignore[operator]
     assert error.value.path == path
+
+
+def test_a_nan_slack_does_not_hide_a_violation_elsewhere() -> None:
+    """Arm 0 breaks its force bound by 5 N; arm 1's φ is NaN. The minimum of slacks holding a
+    NaN is NaN: read as max(0, NaN) it would say "no violation" and the fast path and the
+    answer check would call φ within every limit."""
+    from allocsvc.allocation.limits.verification import check_answer, fast_path
+    from allocsvc.codec.robot import closed_form_active
+
+    limits = [ArmLimits(force_max=np.array([10.0, 10.0, 10.0])) for _ in range(2)]
+    constraints = limit_constraints(limits)
+    phi = np.zeros(12)
+    phi[0] = 15.0  # f_x of arm 0: 5 N beyond its bound of 10 N
+    h = np.array([15.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert constraints.max_violation(phi) == 5.0  # the violation, read on finite slacks
+    phi[6] = math.nan
+    assert constraints.max_violation(phi) == math.inf
+    assert fast_path(constraints, phi, h) is None
+    assert closed_form_active(limits, phi.reshape(2, 6), h) is None
+    grasp = np.hstack(list(grasp_blocks(np.zeros((2, 3)), np.zeros(3))))
+    assert not check_answer(constraints, grasp, h, phi).limits_ok

@@ -208,8 +208,12 @@ class LimitConstraints:
 
 
 def violation_of(slacks: Array) -> float:
-    """max(0, −min slack) [N or N m]."""
-    return max(0.0, -float(slacks.min())) if slacks.size else 0.0
+    """max(0, −min slack) [N or N m]; inf when a slack is NaN (a NaN's min is NaN, and
+    max(0, NaN) would be 0: "no violation", whatever the other slacks say)."""
+    if not slacks.size:
+        return 0.0
+    smallest = float(slacks.min())
+    return math.inf if math.isnan(smallest) else max(0.0, -smallest)
 
 
 class _Builder:
