@@ -33,7 +33,10 @@ enters solve as ``task_wrench`` (feed-forward).
 
 Every hand command is eq. 2 with the modelled frames, H_i = Base_i⁻¹ · L · G_i, moved by the
 feed-forward W⁻¹ φ_nom,i (so the grasp springs carry the nominal wrench) plus the compliance
-correction, in motion mode in all six directions.
+correction, in motion mode in all six directions. With ``nominal_source`` ``plan`` (the MuJoCo
+world) the service computes eq. 2 and φ_nom once for the whole run (``plan``), and the wall's
+force loop and the compliance correction add on top of the interpolated plan; φ_nom is then the
+hands' commanded wrench (``wrench`` feed-forward) around that pose.
 """
 
 from __future__ import annotations
