@@ -5,7 +5,7 @@ without robots, measured in the same run (rounds interleaved)."""
 from __future__ import annotations
 
 import copy
-import importlib.util
+import runpy
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -24,16 +24,8 @@ from .timing import interleaved
 
 US = 1e6
 REPO = Path(__file__).resolve().parents[2]
-
-
-def _two_ur5_example() -> Any:
-    """examples/two_ur5_carry.py as a module: the one definition of the two-UR5 scene."""
-    path = REPO / "examples" / "two_ur5_carry.py"
-    spec = importlib.util.spec_from_file_location("two_ur5_carry", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+TWO_UR5_EXAMPLE = REPO / "examples" / "two_ur5_carry.py"
+"""The worked example: the one definition of the two-UR5 scene (its `arms_holding`)."""
 
 
 def two_ur5_request(mass: float, com: tuple[float, float, float]) -> dict[str, Any]:
@@ -47,7 +39,7 @@ def two_ur5_request(mass: float, com: tuple[float, float, float]) -> dict[str, A
             "com": list(com),
             "pose": {"position": load.translation.tolist()},
         },
-        "arms": _two_ur5_example().arms_holding(load),
+        "arms": runpy.run_path(str(TWO_UR5_EXAMPLE))["arms_holding"](load),
     }
 
 

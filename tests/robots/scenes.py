@@ -9,7 +9,7 @@ of the joint that carries the held frame.
 
 from __future__ import annotations
 
-import importlib.util
+import runpy
 from pathlib import Path
 from typing import Any
 
@@ -62,17 +62,10 @@ def base_holding(
     return held * frame_in_base(name, q).inverse()
 
 
-def _two_ur5_example() -> Any:
-    """examples/two_ur5_carry.py as a module: the one definition of the two-UR5 scene."""
-    path = Path(__file__).resolve().parents[2] / "examples" / "two_ur5_carry.py"
-    spec = importlib.util.spec_from_file_location("two_ur5_carry", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-TWO_UR5_EXAMPLE = _two_ur5_example()
+arms_holding = runpy.run_path(
+    str(Path(__file__).resolve().parents[2] / "examples" / "two_ur5_carry.py")
+)["arms_holding"]
+"""The worked example's two-UR5 arms (examples/two_ur5_carry.py): the one definition of them."""
 
 
 def two_ur5_box(
@@ -85,7 +78,7 @@ def two_ur5_box(
     down, bases where the carrying posture holds tool0 at the grapples) around a box at 0.8 m.
     """
     load = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.8]))
-    arms = TWO_UR5_EXAMPLE.arms_holding(load)
+    arms = arms_holding(load)
     if effort_limit is not None:
         for arm in arms:
             arm["robot"]["effort_limit"] = effort_limit
