@@ -245,3 +245,42 @@ def test_huge_finite_numbers_are_not_mistaken_for_non_finite_ones() -> None:
     measured = [wrench("left", [-1e308, -1e308, 0]), wrench("right", [1e308, 1e308, 0])]
     error = refusal("decompose", squeeze(measured=measured))
     assert error["message"] == "the wrenches overflow the floating-point range"  # not "finite"
+
+
+SMALL_CAPS = Caps(
+    max_payload_bytes=12345, max_arms=3, max_batch=7, max_depth=9, max_columnar_problems=11
+)
+
+
+def test_info_reports_the_caps_it_runs_with() -> None:
+    """The caps a client must respect, as this context has them (not the defaults)."""
+    from allocsvc.robots.models import MAX_ROBOT_JOINTS, MAX_URDF_BYTES
+    from allocsvc.solvers import available_solvers, default_cross_check_solver
+
+    context = OperationContext(single=True, cross_check_single=True, caps=SMALL_CAPS)
+    outcome = handle_payload("info", b"{}", context)
+    reply = json.loads(outcome.body)
+    assert outcome.ok, reply
+    assert reply["limits"] == {
+        "max_payload_bytes": 12345,
+        "max_arms": 3,
+        "max_batch": 7,
+        "max_depth": 9,
+        "max_urdf_bytes": MAX_URDF_BYTES,
+        "max_robot_joints": MAX_ROBOT_JOINTS,
+        "max_columnar_problems": 11,
+    }
+    assert reply["solvers"] == available_solvers()
+    assert reply["default_solver"] == reply["cross_check_solver"] == default_cross_check_solver()
+
+
+def test_only_a_lone_request_is_cross_checked_by_default() -> None:
+    """The service's default (cross-check on) is for a lone request; a batch's items are not
+    cross-checked unless they ask."""
+    request = squeeze(load={"mass": 2.0, "inertia": [[0.1, 0, 0], [0, 0.2, 0], [0, 0, 0.3]]})
+    request.pop("measured")
+    outcome = handle_payload("solve", json.dumps(request).encode(), SERVICE_CONTEXT)
+    assert "cross_check" in json.loads(outcome.body)
+    asking = dict(request, options={"cross_check": True})
+    outcome = handle_payload("solve", json.dumps([request, asking]).encode(), SERVICE_CONTEXT)
+    assert ["cross_check" in item for item in json.loads(outcome.body)] == [False, True]
