@@ -9,11 +9,12 @@ never ``internal`` (that would be a bug), never an exception out of `handle_payl
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from typing import Any
 
 import jsonschema_rs
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
 from allocsvc.codec.dispatch import handle_payload
@@ -76,13 +77,27 @@ def check_answer(operation: str, payload: bytes) -> str:
     return "ok"
 
 
-@settings(
-    max_examples=6000, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True
-)
-@given(mutated_requests())
-def test_mutated_vectors_never_crash(mutated: tuple[str, Any]) -> None:
-    operation, request = mutated
-    check_answer(operation, json.dumps(request).encode())
+def mutated_vectors_never_crash(seed_value: int) -> Callable[..., None]:
+    """A test of 3000 mutated vectors drawn from its own seed.
+
+    The 6000 mutated vectors run as two such tests: -n 2 can run them side by side, and neither
+    alone comes near pytest-timeout on a machine whose other jobs starve it of CPU.
+    """
+
+    @seed(seed_value)
+    @settings(
+        max_examples=3000, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True
+    )
+    @given(mutated_requests())
+    def test(mutated: tuple[str, Any]) -> None:
+        operation, request = mutated
+        check_answer(operation, json.dumps(request).encode())
+
+    return test
+
+
+test_mutated_vectors_never_crash = mutated_vectors_never_crash(1)
+test_more_mutated_vectors_never_crash = mutated_vectors_never_crash(2)
 
 
 @settings(
