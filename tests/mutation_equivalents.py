@@ -165,6 +165,24 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         "equality needs residual = 1e-9 · scale exactly; the one reachable case, h = 0 and "
         "φ = 0, refines 0 into 0",
     ),
+    _DISTRIBUTION + "x_scaled_condition_number__mutmut_23": (
+        "s = 2.0 / np.sqrt(diagonal)",
+        "scaling M by 2·S on both sides multiplies every eigenvalue by 4: their ratio, the "
+        "condition number, is the same to the last bit (4 = 2², exact in floating point)",
+    ),
+    _DISTRIBUTION + "x_scaled_condition_number__mutmut_31": (
+        "eig = np.zeros(2)",
+        "a stand-in of zeros for a failed eigen-decomposition: of length 1 or 2 it fails "
+        "eig[0] > eig[-1]·eps alike and raises the same OutOfRange",
+    ),
+    _DISTRIBUTION + "x_wrench_scale__mutmut_6": (
+        "scale = float(np.max(np.abs(h), ))",
+        "h has six entries: its max needs no initial value",
+    ),
+    _DISTRIBUTION + "x_wrench_scale__mutmut_17": (
+        "scale = max(scale, float(np.max(np.abs(phi), initial=None)))",
+        "φ has 6n >= 6 entries: its max needs no initial value",
+    ),
     _ROWS + "x_required_wrench_of__mutmut_129": (
         "for j in range(4):",
         "the force loop also sets h[3] = m * row[LOAD_ACCELERATION + 3], which the next line "

@@ -284,3 +284,12 @@ def test_only_a_lone_request_is_cross_checked_by_default() -> None:
     asking = dict(request, options={"cross_check": True})
     outcome = handle_payload("solve", json.dumps([request, asking]).encode(), SERVICE_CONTEXT)
     assert ["cross_check" in item for item in json.loads(outcome.body)] == [False, True]
+
+
+@pytest.mark.parametrize("operation", ["decompose", "motion", "plan"])
+def test_a_request_that_is_not_an_object_is_invalid_not_internal(operation: str) -> None:
+    """The arm cap is checked before the schema: a number, a string or null must pass it."""
+    for payload in (b"5", b'"arms"', b"null"):
+        outcome = handle_payload(operation, payload, SERVICE_CONTEXT)
+        body = json.loads(outcome.body)
+        assert not outcome.ok and body["error"]["code"] == "invalid_request", (payload, body)
