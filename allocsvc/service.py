@@ -482,14 +482,14 @@ class Service:
         key_expr = zenoh.KeyExpr(key)
         serve = self._serve
         refuse = self._refuse
+        unhandled = self._unhandled
         received = self._received
         answered = self._answered
         max_queued = self.max_queued
         limit = INLINE_MAX_BYTES if operation in INLINE_OPERATIONS else -1
         gatherer = self._gatherer if operation in GATHERED_OPERATIONS else None
 
-        def on_query(query: zenoh.Query) -> None:
-            next(received)
+        def take(query: zenoh.Query) -> None:
             if _count_value(received) - _count_value(answered) > max_queued:
                 refuse(key, query, "queries")
                 return
@@ -509,6 +509,13 @@ class Service:
                 serve(
                     operation, key, key_expr, query, b"" if payload is None else payload.to_bytes()
                 )
+
+        def on_query(query: zenoh.Query) -> None:
+            next(received)
+            try:
+                take(query)
+            except Exception:  # noqa: BLE001 - not handed on: answer it, or it and its slot leak
+                unhandled(key, query)
 
         handler = zenoh.handlers.Callback(on_query, drained.set)
         self._queryables.append(self.session.declare_queryable(key, handler, complete=True))
@@ -535,8 +542,22 @@ class Service:
         try:
             with query:
                 query.reply_err(json.dumps(error.to_wire()).encode(), encoding=JSON_ENCODING)
-        except (zenoh.ZError, RuntimeError) as exc:  # the query is gone
+        except Exception as exc:  # noqa: BLE001 - the query is gone; never raise once counted
             LOG.warning("cannot send the overloaded reply: %s", exc)
+        finally:
+            next(self._answered)
+
+    def _unhandled(self, key: str, query: zenoh.Query) -> None:
+        """Answer `query` with ``internal`` and finalise it: taking it on the callback thread
+        raised before it was handed on, and without an answer its client would wait for its
+        timeout and its slot of `max_queued` would stay taken for good."""
+        LOG.exception("taking a query on %s failed", key)
+        error = InternalError("the service failed to take the query").to_wire()
+        try:
+            with query:
+                query.reply_err(json.dumps(error).encode(), encoding=JSON_ENCODING)
+        except Exception as exc:  # noqa: BLE001 - the query is gone
+            LOG.warning("cannot send an error reply either: %s", exc)
         finally:
             next(self._answered)
 

@@ -17,8 +17,8 @@ import pytest
 import zenoh
 
 from allocsvc.client import Client
-from allocsvc.errors import ERROR_CODES, Overloaded
-from allocsvc.service import Service, build_config
+from allocsvc.errors import ERROR_CODES, InternalError, Overloaded
+from allocsvc.service import Service, _Gatherer, build_config
 from allocsvc_bench.problems import solve_request
 
 from .conftest import RunningService, free_port
@@ -107,3 +107,37 @@ def test_payload_bytes_waiting_for_the_pool_are_bounded(
     finally:
         for client in clients:
             client.close()
+
+
+def test_a_query_that_cannot_be_taken_is_answered_and_frees_its_slot(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Fault injection: queueing one lone solve raises on the callback thread (as a failed
+    payload copy would). That query gets ``internal`` at once instead of no reply, and its slot
+    is released: with ``max_queued`` 1 the next query is served, not refused as overloaded."""
+    failures = [MemoryError("injected: the payload copy failed")]
+    put = _Gatherer.put
+
+    def put_failing_once(self: _Gatherer, *arguments: Any) -> None:
+        if failures:
+            raise failures.pop()
+        put(self, *arguments)
+
+    monkeypatch.setattr(_Gatherer, "put", put_failing_once)
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    session = zenoh.open(build_config(listen=[endpoint]))
+    service = Service(session, workers=1, max_queued=1, warm_up=False)
+    service.start()
+    try:
+        with Client([endpoint], timeout=3.0) as client:
+            with pytest.raises(InternalError):
+                client.solve(solve_request())
+            assert not failures  # the injected fault was met
+            deadline = time.monotonic() + 10  # counted just after the reply is sent
+            while service.in_flight and time.monotonic() < deadline:
+                time.sleep(0.005)
+            assert service.in_flight == 0
+            assert client.solve(solve_request())["status"] == "optimal"
+    finally:
+        service.stop()
+        session.close()
