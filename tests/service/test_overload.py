@@ -87,7 +87,11 @@ def test_payload_bytes_waiting_for_the_pool_are_bounded(
         batch = _batch_taking(clients[0], 1.5)
         first, first_result = _send_in_background(clients[0], batch)  # served by the one worker
         deadline = time.monotonic() + 60
-        while service.in_flight < 1 and time.monotonic() < deadline:
+        # Taken by the worker, not only received: while it still waits in the queue its bytes
+        # count, and the second payload would be refused instead of waiting.
+        pool = service._pool
+        assert pool is not None
+        while pool.long_busy < 1 and time.monotonic() < deadline:
             time.sleep(0.005)
         second, second_result = _send_in_background(clients[1], batch[:2000])  # waits
         while service.in_flight < 2 and time.monotonic() < deadline:
