@@ -296,7 +296,12 @@ fn parse_npy(member: &[u8]) -> Result<Array<'_>, String> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     let data = &member[text_start + text_len..];
-    if data.len() != shape.iter().product::<usize>() * dtype.size() {
+    // A hostile or broken header may name a shape whose size does not fit in usize: refuse it
+    // rather than overflow (a panic in debug builds, a wrapped size in release ones).
+    let expected_bytes = shape
+        .iter()
+        .try_fold(dtype.size(), |bytes, &dim| bytes.checked_mul(dim));
+    if expected_bytes != Some(data.len()) {
         return Err(format!("{} data bytes for shape {shape:?}", data.len()));
     }
     Ok(Array { dtype, shape, data })
@@ -357,5 +362,22 @@ mod tests {
         bytes[last_data] ^= 1;
         assert!(read(&bytes).unwrap_err().contains("CRC-32"));
         assert!(read(b"not a zip at all, not at all").is_err());
+    }
+
+    #[test]
+    fn a_shape_too_large_for_memory_is_refused_not_overflowed() {
+        let mut member = npy_header(Dtype::F64, &[2]);
+        let text_len = member.len() - 10;
+        let text = std::str::from_utf8(&member[10..]).unwrap().to_owned();
+        // 8 · (2⁶¹ + 2) wraps to 16 bytes, exactly the data that follows: an unchecked product
+        // would accept a shape of 2⁶¹ + 2 values over two.
+        let huge = text.replace("(2,)", "(2305843009213693954,)");
+        let huge = format!("{:<width$}", huge.trim_end(), width = text_len - 1) + "\n";
+        assert_eq!(huge.len(), text_len);
+        member.truncate(10);
+        member.extend_from_slice(huge.as_bytes());
+        member.extend_from_slice(&[0u8; 16]);
+        let error = parse_npy(&member).unwrap_err();
+        assert!(error.contains("data bytes for shape"), "{error}");
     }
 }
