@@ -1,6 +1,12 @@
 """ROS 2 rows: ``serve --ros``'s service round trip against the JSON service's, and the topic
 pair at 1 kHz.
 
+The rows measure the service warm, as a control loop runs for hours after start: numba's cache
+is filled in a throwaway process first (`WARM_CACHE`), so the service's background warm-up
+is a load from the cache, and before any row a batch of ``COMPILE_MIN_REQUESTS`` problems —
+answered only once the compiled request kernel is in — tells the bench that load is done.
+While kernels compile, the compiling thread holds the GIL and a 1 kHz stream cannot keep up.
+
 One service process (``allocsvc serve --ros --ros-router none``) answers both faces; one client
 Zenoh session connected to it sends both: a query with the JSON payload on ``allocsvc/solve``
 and one with the CDR payload and an rmw_zenoh attachment on the ROS key, the same 2-arm problem,
@@ -19,7 +25,9 @@ machine's, the baseline the topic pair's tail is read against.
 
 from __future__ import annotations
 
+import gc
 import statistics
+import subprocess
 import sys
 import threading
 import time
@@ -40,6 +48,11 @@ ROS_ARGS = ("--ros", "--ros-router", "none")
 introduced them."""
 RATE_HZ = 1000.0
 TICK_TARGET_MS = 2.0
+WARM_CACHE = (
+    "from allocsvc.kernels import requests; from allocsvc.codec import columnar; "
+    "requests.warm_up(); columnar.warm_up()"
+)
+"""Compiles (or loads) every kernel a service warms up, so numba's cache holds them."""
 
 
 def _ros_values(request: dict[str, Any]) -> dict[str, Any]:
@@ -103,6 +116,8 @@ def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     echo_endpoint = f"tcp/127.0.0.1:{free_port()}"
     out: list[Row] = []
+    say("ros: filling numba's cache")
+    subprocess.run([sys.executable, "-c", WARM_CACHE], check=True)
     say("ros: starting")
     with ExitStack() as stack:
         stack.enter_context(
@@ -130,11 +145,23 @@ def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS
         config.insert_json5("connect/endpoints", orjson.dumps([endpoint, echo_endpoint]).decode())
         config.insert_json5("scouting/multicast/enabled", "false")
         session = stack.enter_context(zenoh.open(config))
+        _wait_warm(session)
         if "service" in parts:
             out += _service_rows(session, interfaces, message_from, 300 if quick else 3_000, say)
         if "topic" in parts:
             out += _topic_rows(session, interfaces, message_from, 1_000 if quick else 5_000, say)
     return out
+
+
+def _wait_warm(session: Any) -> None:
+    """Return once the service answers with its compiled request kernel: a batch this large
+    waits for it (`allocsvc.kernels.requests.COMPILE_MIN_REQUESTS`)."""
+    from allocsvc.kernels.requests import COMPILE_MIN_REQUESTS
+
+    batch = orjson.dumps(
+        [problems.solve_request(2, seed=7, index=i) for i in range(COMPILE_MIN_REQUESTS)]
+    )
+    orjson.loads(_get(session, "allocsvc/solve", batch, None))
 
 
 def _service_rows(
@@ -295,6 +322,8 @@ def _stream(session: Any, task_key: str, commands_key: str, payloads: list[bytes
         if index == len(payloads) - 1:
             done.set()
 
+    gc.collect()
+    gc.freeze()  # the client's own heap (payloads, interfaces) is never scanned while it times
     subscriber = session.declare_subscriber(commands_key, on_answer)
     publisher = session.declare_publisher(task_key)
     gid = bytes(range(16, 32))
