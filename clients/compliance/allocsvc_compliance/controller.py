@@ -188,6 +188,18 @@ class QueryRecord:
     projector_difference_stale: float
 
 
+@dataclass(frozen=True)
+class _TickInFlight:
+    """A tick between `Coordinator.begin_update` and `Coordinator.finish_update`."""
+
+    time_s: float
+    measured: FloatArray
+    nominal: FloatArray
+    pending: PendingQuery | None
+    with_truth: bool
+    cached_projector: FloatArray | None
+
+
 @dataclass
 class Coordinator:
     """The control law of the module docstring for one scenario (see `update`)."""
@@ -206,6 +218,7 @@ class Coordinator:
         self.wall_rate_m_per_s = 0.0
         self.knots: list[tuple[float, FloatArray]] = []
         self._pending_nominal: tuple[int, list[float], PendingQuery] | None = None
+        self._in_flight: _TickInFlight | None = None
         self.projector: FloatArray | None = None
         self.records: list[QueryRecord] = []
         self.contact_force_estimate_n = 0.0
@@ -324,15 +337,14 @@ class Coordinator:
         self._pending_nominal = None
         self._absorb_nominal(knot_times, pending.result())
 
-    def _query_split(
+    def _send_split(
         self,
         tick: int,
         time_s: float,
         measured: FloatArray,
         nominal: FloatArray,
         truth: dict[str, Any] | None,
-        cached_projector: FloatArray | None,
-    ) -> FloatArray:
+    ) -> PendingQuery:
         s = self.scenario
         requests = [
             decompose_request(
@@ -348,9 +360,21 @@ class Coordinator:
         ]
         if truth is not None:
             requests.append(truth)
-        replies = self.client.query("decompose", requests)
+        return self.client.query_async("decompose", requests)
+
+    def _absorb_split(
+        self,
+        time_s: float,
+        measured: FloatArray,
+        nominal: FloatArray,
+        pending: PendingQuery,
+        with_truth: bool,
+        cached_projector: FloatArray | None,
+    ) -> FloatArray:
+        s = self.scenario
+        replies = pending.result()
         counteractive = arm_wrenches(replies[0], s.arm_names, "counteractive")
-        true_part = arm_wrenches(replies[1], s.arm_names, "counteractive") if truth else None
+        true_part = arm_wrenches(replies[1], s.arm_names, "counteractive") if with_truth else None
         fresh = self._local_split(measured, nominal, self.projector)
         stale = self._local_split(measured, nominal, cached_projector)
         self.records.append(
@@ -395,25 +419,60 @@ class Coordinator:
             On query ticks, an optional ground-truth decompose item (built by the simulation)
             to be sent in the same batch; its split is recorded, never used for control.
         """
-        dt = self.options.dt_s
-        time_s = tick * dt
+        self.begin_update(tick, states, truth_request)
+        return self.finish_update()
+
+    def begin_update(
+        self,
+        tick: int,
+        states: list[EffectorState],
+        truth_request: dict[str, Any] | None = None,
+    ) -> None:
+        """The first half of `update`: read the states and, on a query tick, send the queries.
+
+        `finish_update` then waits for the split and returns the commands. A loop whose
+        commands take effect later (a command path with delay) does its own work in between,
+        while the service computes; the result is the same as `update`'s, bit for bit.
+        """
+        if self._in_flight is not None:
+            raise RuntimeError("begin_update() twice without finish_update()")
+        time_s = tick * self.options.dt_s
         measured = self.measured_wrenches(states)
-        query_tick = self.is_query_tick(tick)
-        if query_tick:
-            cached = self.projector
+        pending = None
+        cached = self.projector
+        if self.is_query_tick(tick):
             self._collect_nominal(tick)
             self._issue_nominal(tick)
             nominal, _ = self.nominal(time_s)
-            counteractive = self._query_split(
-                tick, time_s, measured, nominal, truth_request, cached
-            )
+            pending = self._send_split(tick, time_s, measured, nominal, truth_request)
         else:
             nominal, _ = self.nominal(time_s)
-            counteractive = self._local_split(measured, nominal, self.projector)
+        self._in_flight = _TickInFlight(
+            time_s, measured, nominal, pending, truth_request is not None, cached
+        )
+
+    def finish_update(self) -> list[EffectorCommand]:
+        """The second half of `update` (see `begin_update`): the commands for the next tick."""
+        tick = self._in_flight
+        if tick is None:
+            raise RuntimeError("finish_update() without begin_update()")
+        self._in_flight = None
+        dt = self.options.dt_s
+        if tick.pending is not None:
+            counteractive = self._absorb_split(
+                tick.time_s,
+                tick.measured,
+                tick.nominal,
+                tick.pending,
+                tick.with_truth,
+                tick.cached_projector,
+            )
+        else:
+            counteractive = self._local_split(tick.measured, tick.nominal, self.projector)
         self.counteractive_local = counteractive
         self._internal_compliance(counteractive, dt)
-        self._external_compliance(measured, time_s, dt)
-        return self.commands(time_s + dt)
+        self._external_compliance(tick.measured, tick.time_s, dt)
+        return self.commands(tick.time_s + dt)
 
     def _internal_compliance(self, counteractive: FloatArray, dt: float) -> None:
         if not self.options.internal_compliance:

@@ -445,23 +445,16 @@ def simulate_mujoco(
                 if now > usage:
                     usage, extra.friction_usage_time_s = now, tick * dt
             extra.stiffness_samples.extend(world.weld_stiffness_samples())
-        pipeline.append(coordinator.update(tick, states, truth))
-        if len(pipeline) > delay:
+        # The query tick's split is in flight while the arms compute their torques and MuJoCo
+        # steps: those use the command of tick − delay, already made (with delay 0 the command
+        # is made first). The loop's result is the same as with a blocking update.
+        coordinator.begin_update(tick, states, truth)
+        if delay == 0:
+            pipeline.append(coordinator.finish_update())
+        if len(pipeline) >= max(delay, 1):
             for arm, command in zip(arms, pipeline.popleft(), strict=True):
                 arm.apply(command)
-        log.time_s.append(tick * dt)
-        log.counteractive_local_force_n.append(
-            float(np.linalg.norm(coordinator.counteractive_local[:, :3]))
-        )
-        commanded = coordinator.commanded_sample(tick * dt).load_in_task
         pose = world.load_pose()
-        log.position_error_m.append(float(np.linalg.norm(pose.position - commanded.position)))
-        log.orientation_error_rad.append(
-            float(rotation_angle_rad(pose.rotation @ commanded.rotation.T))
-        )
-        if scenario.wall is not None:
-            log.contact_force_n.append(wall_n)
-            log.contact_force_estimate_n.append(coordinator.contact_force_estimate_n)
         torques = []
         tick_ratios = []
         for i, (arm, vs, qs) in enumerate(
@@ -477,12 +470,26 @@ def simulate_mujoco(
             if ratios[j] > 1.0:
                 extra.saturated_ticks[i] += 1
             torques.append(arm.limited(demand))
-        if coordinator.is_query_tick(tick):
+        if query_tick:
             extra.effort_series.append(tick_ratios)
         world.step(torques)
         if recorder is not None:
             recorder.capture(world.data, (tick + 1) * dt)
         sensed = sensors.read(world.sensor_readings())
+        if delay > 0:
+            pipeline.append(coordinator.finish_update())
+        log.time_s.append(tick * dt)
+        log.counteractive_local_force_n.append(
+            float(np.linalg.norm(coordinator.counteractive_local[:, :3]))
+        )
+        commanded = coordinator.commanded_sample(tick * dt).load_in_task
+        log.position_error_m.append(float(np.linalg.norm(pose.position - commanded.position)))
+        log.orientation_error_rad.append(
+            float(rotation_angle_rad(pose.rotation @ commanded.rotation.T))
+        )
+        if scenario.wall is not None:
+            log.contact_force_n.append(wall_n)
+            log.contact_force_estimate_n.append(coordinator.contact_force_estimate_n)
         if world.geom_owner:
             moved = world.hands_in_load() - world.hand_on_box_initial
             for i, grapple in enumerate(scenario.grapples_true_in_load):
