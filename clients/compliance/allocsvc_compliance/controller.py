@@ -219,6 +219,7 @@ class Coordinator:
         self.knots: list[tuple[float, FloatArray]] = []
         self._pending_nominal: tuple[int, list[float], PendingQuery] | None = None
         self._in_flight: _TickInFlight | None = None
+        self._pending_plan: PendingQuery | None = None
         self.projector: FloatArray | None = None
         self.records: list[QueryRecord] = []
         self.contact_force_estimate_n = 0.0
@@ -591,11 +592,26 @@ class Coordinator:
             commands.append(command)
         return commands
 
+    def send_plan(self, until_s: float) -> None:
+        """Send the run's ``plan`` query (to `until_s` [s], with `arm_robots`) without waiting.
+
+        `initial_commands` collects it: a world that knows its arms' initial joint states
+        before it has built the rest of its scene sends it first, and the service plans while
+        the scene is built.
+        """
+        horizon = max(until_s, 0.0) + 2 * self.options.query_every * self.options.dt_s
+        self._pending_plan = self.client.query_async(
+            "plan",
+            plan_request(self.scenario, PLAN_RATE_HZ, horizon, "plan", self.arm_robots),
+            PLAN_TIMEOUT_S,
+        )
+
     def initial_commands(
         self, states: list[EffectorState] | None = None, until_s: float = 0.0
     ) -> list[EffectorCommand]:
         """Commands for t = 0, after one blocking solve for the first two knots and D at t = 0
-        (``nominal_source`` ``plan``: after the run's plan, to `until_s` [s], and D).
+        (``nominal_source`` ``plan``: after the run's plan, to `until_s` [s], and D; the plan
+        `send_plan` sent earlier, if it did).
 
         With the measured `states` and `ControlOptions.start_blend_s` > 0 the start is bumpless:
         every hand's first reference is where its encoders say it is (a real arm does not jump
@@ -603,12 +619,11 @@ class Coordinator:
         """
         knot_times = [0.0, self.options.query_every * self.options.dt_s]
         if self.options.nominal_source == "plan":
-            horizon = max(until_s, 0.0) + 2 * knot_times[1]
-            reply = self.client.query(
-                "plan",
-                plan_request(self.scenario, PLAN_RATE_HZ, horizon, "plan", self.arm_robots),
-                PLAN_TIMEOUT_S,
-            )
+            if self._pending_plan is None:
+                self.send_plan(until_s)
+            assert self._pending_plan is not None
+            reply = self._pending_plan.result()
+            self._pending_plan = None
             self.plan = NominalPlan(reply, self.scenario.arm_names)
             self.planned_effort_ratio = [float(r) for r in self.plan.effort_ratio]
             knot_times = []

@@ -30,7 +30,7 @@ from .controller import ControlOptions, Coordinator
 from .effector import EffectorCommand
 from .mujoco_scenarios import HAND_DAMPING, HAND_STIFFNESS, MujocoScenario, gravity_in_model_base
 from .mujoco_scene import build_model
-from .robot_models import ArmModel, prepared_urdf
+from .robot_models import ArmModel, prepared_urdf, robot_spec
 from .service_client import ServiceClient
 from .simulation import RunLog
 from .spatial import FloatArray, Pose, cross_rows, rotation_angle_rad
@@ -365,6 +365,22 @@ def simulate_mujoco(
     figures only in that rendering takes its share of the wall time).
     """
     scenario = world_spec.scenario
+    urdfs = [prepared_urdf(r) for r in world_spec.scene.robots]
+    coordinator = Coordinator(scenario, client, options)
+    if options.nominal_source == "plan":
+        # the arms stand still at their initial joint states: the service plans the run while
+        # MuJoCo and the controllers' models are built
+        coordinator.arm_robots = [
+            robot_object(urdf, robot_spec(name).tool_frame, base, q, np.zeros_like(q))
+            for urdf, name, base, q in zip(
+                urdfs,
+                world_spec.scene.robots,
+                scenario.bases_model_in_task,
+                world_spec.scene.q_initial,
+                strict=True,
+            )
+        ]
+        coordinator.send_plan(duration_s)
     world = MujocoWorld(world_spec)
     recorder = None
     if video_path is not None:
@@ -378,8 +394,6 @@ def simulate_mujoco(
             zip(scenario.arm_names, world.arm_models, world_spec.scene.q_initial, strict=True)
         )
     ]
-    coordinator = Coordinator(scenario, client, options)
-    urdfs = [prepared_urdf(r) for r in world_spec.scene.robots]
 
     def arm_robots() -> list[dict[str, Any]]:
         """Each arm's model, frame, modelled base and current joint state, for solve."""
