@@ -196,7 +196,7 @@ class _TickInFlight:
     measured: FloatArray
     nominal: FloatArray
     pending: PendingQuery | None
-    with_truth: bool
+    truth: dict[str, Any] | None
     cached_projector: FloatArray | None
 
 
@@ -220,6 +220,7 @@ class Coordinator:
         self._pending_nominal: tuple[int, list[float], PendingQuery] | None = None
         self._in_flight: _TickInFlight | None = None
         self._pending_plan: PendingQuery | None = None
+        self._pending_truth: tuple[QueryRecord, PendingQuery] | None = None
         self.projector: FloatArray | None = None
         self.records: list[QueryRecord] = []
         self.contact_force_estimate_n = 0.0
@@ -339,29 +340,20 @@ class Coordinator:
         self._absorb_nominal(knot_times, pending.result())
 
     def _send_split(
-        self,
-        tick: int,
-        time_s: float,
-        measured: FloatArray,
-        nominal: FloatArray,
-        truth: dict[str, Any] | None,
+        self, tick: int, time_s: float, measured: FloatArray, nominal: FloatArray
     ) -> PendingQuery:
         s = self.scenario
-        requests = [
-            decompose_request(
-                s.arm_names,
-                s.grapples_model_in_load,
-                s.cost_diagonal,
-                s.load_assumed.com_in_load,
-                self.commanded_sample(time_s).load_in_task,
-                measured,
-                nominal,
-                f"split-{tick}",
-            )
-        ]
-        if truth is not None:
-            requests.append(truth)
-        return self.client.query_async("decompose", requests)
+        request = decompose_request(
+            s.arm_names,
+            s.grapples_model_in_load,
+            s.cost_diagonal,
+            s.load_assumed.com_in_load,
+            self.commanded_sample(time_s).load_in_task,
+            measured,
+            nominal,
+            f"split-{tick}",
+        )
+        return self.client.query_async("decompose", [request])
 
     def _absorb_split(
         self,
@@ -369,25 +361,37 @@ class Coordinator:
         measured: FloatArray,
         nominal: FloatArray,
         pending: PendingQuery,
-        with_truth: bool,
+        truth: dict[str, Any] | None,
         cached_projector: FloatArray | None,
     ) -> FloatArray:
+        """The service's split of this query tick, recorded; the ground truth's split is asked
+        for now and collected at the next query tick (`collect_truth`): the report's, never the
+        control's, so the loop does not wait for it."""
         s = self.scenario
-        replies = pending.result()
-        counteractive = arm_wrenches(replies[0], s.arm_names, "counteractive")
-        true_part = arm_wrenches(replies[1], s.arm_names, "counteractive") if with_truth else None
+        counteractive = arm_wrenches(pending.result()[0], s.arm_names, "counteractive")
         fresh = self._local_split(measured, nominal, self.projector)
         stale = self._local_split(measured, nominal, cached_projector)
-        self.records.append(
-            QueryRecord(
-                time_s,
-                counteractive,
-                true_part,
-                float(np.max(np.abs(fresh - counteractive))),
-                float(np.max(np.abs(stale - counteractive))),
-            )
+        record = QueryRecord(
+            time_s,
+            counteractive,
+            None,
+            float(np.max(np.abs(fresh - counteractive))),
+            float(np.max(np.abs(stale - counteractive))),
         )
+        self.records.append(record)
+        if truth is not None:
+            self._pending_truth = (record, self.client.query_async("decompose", [truth]))
         return counteractive
+
+    def collect_truth(self) -> None:
+        """Wait for the last ground-truth split asked for and put it in its `QueryRecord` (the
+        loops call it at the end of a run; the next query tick calls it otherwise)."""
+        if self._pending_truth is None:
+            return
+        record, pending = self._pending_truth
+        self._pending_truth = None
+        reply = pending.result()[0]
+        record.counteractive_true = arm_wrenches(reply, self.scenario.arm_names, "counteractive")
 
     def _local_split(
         self, measured: FloatArray, nominal: FloatArray, projector: FloatArray | None
@@ -417,8 +421,9 @@ class Coordinator:
         states
             The robots' states, in arm order.
         truth_request
-            On query ticks, an optional ground-truth decompose item (built by the simulation)
-            to be sent in the same batch; its split is recorded, never used for control.
+            On query ticks, an optional ground-truth decompose item (built by the simulation),
+            sent once the controller's split is back and collected at the next query tick
+            (`collect_truth`); its split is recorded, never used for control.
         """
         self.begin_update(tick, states, truth_request)
         return self.finish_update()
@@ -442,15 +447,14 @@ class Coordinator:
         pending = None
         cached = self.projector
         if self.is_query_tick(tick):
+            self.collect_truth()
             self._collect_nominal(tick)
             self._issue_nominal(tick)
             nominal, _ = self.nominal(time_s)
-            pending = self._send_split(tick, time_s, measured, nominal, truth_request)
+            pending = self._send_split(tick, time_s, measured, nominal)
         else:
             nominal, _ = self.nominal(time_s)
-        self._in_flight = _TickInFlight(
-            time_s, measured, nominal, pending, truth_request is not None, cached
-        )
+        self._in_flight = _TickInFlight(time_s, measured, nominal, pending, truth_request, cached)
 
     def finish_update(self) -> list[EffectorCommand]:
         """The second half of `update` (see `begin_update`): the commands for the next tick."""
@@ -465,7 +469,7 @@ class Coordinator:
                 tick.measured,
                 tick.nominal,
                 tick.pending,
-                tick.with_truth,
+                tick.truth,
                 tick.cached_projector,
             )
         else:

@@ -6,8 +6,9 @@ One tick k (t = k·dt, dt = 1 ms, one MuJoCo step):
    and its wrist sensor (MuJoCo's force/torque site, plus seeded noise and bias);
 2. the coordinator (`controller.Coordinator`, the same as in the fast world, ``wrench``
    feed-forward) returns the commands for t + dt, querying the service on query ticks;
-   on those ticks the simulation also sends the ground truth (true wrenches at the true
-   grapples, true geometry and CoM) in the same decompose batch, for the report only;
+   on those ticks the simulation also hands it the ground truth (true wrenches at the true
+   grapples, true geometry and CoM), which it sends to decompose once the controller's own
+   split is back and collects at the next query tick, for the report only;
 3. the commands enter each arm's command path, which delivers them `command_delay_ticks` later;
 4. every arm computes τ = g + Jᵀ(w + impedance) (`torque_arm`), limited to its effort limits,
    and MuJoCo steps.
@@ -512,6 +513,7 @@ def simulate_mujoco(
                 extra.slip_m[i] = max(extra.slip_m[i], float(np.linalg.norm(tangential)))
                 if extra.slip_m[i] > SLIP_THRESHOLD_M and extra.slip_time_s[i] is None:
                     extra.slip_time_s[i] = (tick + 1) * dt
+    coordinator.collect_truth()
     log.loop_wall_s = time.perf_counter() - started
     extra.cpu_s = time.process_time() - cpu_started
     if recorder is not None:

@@ -6,7 +6,7 @@ deviation φ⁻ = (I − D B)(φ − φ_nom) — [N]; its torque analogue in [N 
 
 - ``counteractive_force_*`` (the headline) and ``ground_truth`` (the same figures): the
   service's ``decompose`` of the simulator's true grasp wrenches at the true grapples with the
-  true geometry, sent in the same batch as the controller's item, never used for control;
+  true geometry, sent once the controller's own split is back, never used for control;
 - ``sensed``: the service's ``decompose`` of what the controller senses (wrist sensors, turned
   into task axes with the modelled frames; modelled geometry) on every query tick — what the
   law drives to zero, so it says how well the law works, not how much the load is squeezed;

@@ -190,6 +190,7 @@ def simulate(
             robot.step(dt, sensor, cmd)
             for robot, sensor, cmd in zip(robots, wrenches.sensor_in_hand, commands, strict=True)
         ]
+    coordinator.collect_truth()
     log.loop_wall_s = time.perf_counter() - started
     log.query_wall_s = client.total_wait_s() - wait_before
     return coordinator, log
