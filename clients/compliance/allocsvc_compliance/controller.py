@@ -221,6 +221,11 @@ class Coordinator:
         self._in_flight: _TickInFlight | None = None
         self._pending_plan: PendingQuery | None = None
         self._pending_truth: tuple[QueryRecord, PendingQuery] | None = None
+        self._bases_inverse = [base.inverse() for base in self.scenario.bases_model_in_task]
+        self._hand_stiffness = np.array(self.options.hand_stiffness, dtype=float)
+        self._hand_damping = np.array(self.options.hand_damping, dtype=float)
+        self._hand_stiffness.flags.writeable = False  # shared by every command
+        self._hand_damping.flags.writeable = False
         self.projector: FloatArray | None = None
         self.records: list[QueryRecord] = []
         self.contact_force_estimate_n = 0.0
@@ -525,10 +530,17 @@ class Coordinator:
             self.wall_offset_m * s.wall.normal_in_task if s.wall is not None else np.zeros(3)
         )
         planned = self.plan.hands(time_s) if self.plan is not None else None
+        weight, weight_rate, weight_acceleration = start_blend(time_s, self.options.start_blend_s)
         commands = []
         self._seq += 1
-        for i, (name, base, grapple) in enumerate(
-            zip(s.arm_names, s.bases_model_in_task, s.grapples_model_in_load, strict=True)
+        for i, (name, base, base_inverse, grapple) in enumerate(
+            zip(
+                s.arm_names,
+                s.bases_model_in_task,
+                self._bases_inverse,
+                s.grapples_model_in_load,
+                strict=True,
+            )
         ):
             rt = base.rotation.T
             if planned is not None:  # the service's eq. 2, + the wall loop's shift
@@ -564,10 +576,7 @@ class Coordinator:
                 grapple_in_task.position + offset[i, :3],
                 rotation_from_rotvec(offset[i, 3:]) @ grapple_in_task.rotation,
             )
-            hand_in_base = base.inverse() @ hand_in_task
-            weight, weight_rate, weight_acceleration = start_blend(
-                time_s, self.options.start_blend_s
-            )
+            hand_in_base = base_inverse @ hand_in_task
             if weight > 0.0:  # bumpless start: from the measured pose to the plan's
                 start = self.start_offset[i]
                 hand_in_base = Pose(
@@ -580,8 +589,8 @@ class Coordinator:
             if by_wrench:  # φ_nom as the hand's wrench, around the pose by the impedance
                 executed = {
                     "wrench_in_base": np.concatenate([rt @ nominal[i, :3], rt @ nominal[i, 3:]]),
-                    "stiffness": np.array(self.options.hand_stiffness, dtype=float),
-                    "damping": np.array(self.options.hand_damping, dtype=float),
+                    "stiffness": self._hand_stiffness,
+                    "damping": self._hand_damping,
                 }
             command = EffectorCommand(
                 robot=name,

@@ -46,6 +46,11 @@ _HERMITE_BASIS = np.array(
 )
 """Quintic Hermite basis: the interpolant is Σ_rows end-value × Σ_k basis[row, k] s^k."""
 
+_POWERS = np.arange(6)
+_FIRST_FACTORS = np.arange(6)
+_SECOND_FACTORS = np.arange(6) * np.arange(-1, 5)
+"""d/ds s^k = k s^(k−1), d²/ds² s^k = k (k − 1) s^(k−2): the factors of the powers."""
+
 
 class NominalPlan:
     """Per arm: the plan's hand samples (base frame) and nominal wrenches, read per tick.
@@ -90,6 +95,7 @@ class NominalPlan:
                 self.wrenches[k, i] = sample["wrench"]["force"] + sample["wrench"]["torque"]
                 self.effort_ratio[i] = max(self.effort_ratio[i], sample.get("effort_ratio", 0.0))
         self._segment = -1
+        self._last_segment = 0
         self._coefficients = np.zeros((n, 6, 6))
 
     @property
@@ -98,10 +104,15 @@ class NominalPlan:
         return float(self.times_s[-1])
 
     def _segment_of(self, time_s: float) -> int:
-        if not self.times_s[0] - 1e-12 <= time_s <= self.times_s[-1] + 1e-12:
+        times = self.times_s
+        last = self._last_segment  # the loop asks for t, t + dt, …: mostly the same segment
+        if times[last] <= time_s < times[last + 1]:
+            return last
+        if not times[0] - 1e-12 <= time_s <= times[-1] + 1e-12:
             raise RuntimeError(f"the plan does not cover t = {time_s:g} s")
-        index = int(np.searchsorted(self.times_s, time_s, side="right")) - 1
-        return min(max(index, 0), len(self.times_s) - 2)
+        index = int(np.searchsorted(times, time_s, side="right")) - 1
+        self._last_segment = min(max(index, 0), len(times) - 2)
+        return self._last_segment
 
     def _prepare(self, segment: int) -> None:
         """The Hermite coefficients of `segment` for every arm (position | relative rotvec)."""
@@ -132,9 +143,9 @@ class NominalPlan:
         t_a = self.times_s[segment]
         h = self.times_s[segment + 1] - t_a
         s = (time_s - t_a) / h
-        powers = s ** np.arange(6)
-        first = np.arange(6) * np.concatenate([[0.0], powers[:-1]]) / h
-        second = np.arange(6) * np.arange(-1, 5) * np.concatenate([[0.0, 0.0], powers[:-2]])
+        powers = s**_POWERS
+        first = _FIRST_FACTORS * np.concatenate([[0.0], powers[:-1]]) / h
+        second = _SECOND_FACTORS * np.concatenate([[0.0, 0.0], powers[:-2]])
         second = second / (h * h)
         hands = []
         for i in range(self.positions.shape[0]):

@@ -180,6 +180,7 @@ class ArmModel:
         self.upper = np.asarray(self.model.upperPositionLimit, dtype=float).copy()
         self.joint_names = tuple(str(n) for n in list(self.model.names)[1:])
         self._world_aligned = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self._zero_acceleration = np.zeros(self.nq)
 
     def tool_in_flange(self) -> Pose:
         """The tool frame in the flange link's frame (constant)."""
@@ -208,7 +209,7 @@ class ArmModel:
     def hand_bias_acceleration(self, q: FloatArray, dq: FloatArray) -> FloatArray:
         """J̇ q̇: the hand's classical acceleration at q̈ = 0, base axes [m/s², rad/s²]."""
         pin = self._pin
-        pin.forwardKinematics(self.model, self.data, q, dq, np.zeros(self.nq))
+        pin.forwardKinematics(self.model, self.data, q, dq, self._zero_acceleration)
         acceleration = pin.getFrameClassicalAcceleration(
             self.model, self.data, self.frame_id, self._world_aligned
         )
