@@ -477,7 +477,7 @@ def simulate_mujoco(
         ):
             demand = arm.torque(d.qpos[qs], d.qvel[vs])
             ratios = np.abs(demand) / arm.model.effort_limit
-            j = int(np.argmax(ratios))
+            j = int(ratios.argmax())
             tick_ratios.append(float(ratios[j]))
             if ratios[j] > extra.effort_ratio_max[i]:
                 extra.effort_ratio_max[i] = float(ratios[j])

@@ -83,6 +83,7 @@ class TorqueArm:
         self.redundant = model.nq > 6
         self._pose = Pose.identity()
         self._jacobian = np.zeros((6, model.nq))
+        self._effort_floor = -model.effort_limit
 
     def state(
         self, time_s: float, q: FloatArray, dq: FloatArray, sensor: FloatArray
@@ -139,5 +140,4 @@ class TorqueArm:
 
     def limited(self, tau: FloatArray) -> FloatArray:
         """`tau` clipped to the effort limits (the drives saturate)."""
-        limit = self.model.effort_limit
-        return np.asarray(np.clip(tau, -limit, limit))
+        return np.minimum(np.maximum(tau, self._effort_floor), self.model.effort_limit)
