@@ -189,6 +189,11 @@ def test_the_loop_runs_1_khz_and_queries_at_least_100_hz(mujoco_reports: Any) ->
     # the nominal hand motion and wrenches: one plan for the whole run, before the loop
     assert report["queries_by_operation"]["plan"] == 1
     assert report["gains"]["nominal_source"] == "plan"
+    # every query tick: the controller's split, then the ground truth's on its own (collected
+    # at the next query tick, the last one at the end of the run)
+    query_ticks = round(duration * 100)
+    assert report["queries_by_operation"]["decompose"] == 2 * query_ticks
+    assert report["query_items_by_operation"]["decompose"] == 2 * query_ticks
     assert report["real_time_factor"] > 0.0
     assert len(report["series"]["time_s"]) == round(duration * 100)
 
