@@ -544,13 +544,17 @@ class Coordinator:
         ):
             rt = base.rotation.T
             if planned is not None:  # the service's eq. 2, + the wall loop's shift
+                # in the base frame at once: p = p_plan + Rᵀ(shift + δp), R = Rᵀ exp(δθ) R R_plan
                 hand_planned, twist_planned, acceleration_in_base = planned[i]
-                nominal_in_task = base @ hand_planned
-                grapple_in_task = Pose(
-                    nominal_in_task.position + wall_shift, nominal_in_task.rotation
-                )
                 twist_in_base = twist_planned + np.concatenate(
                     [rt @ (wall_velocity + offset_rate[i, :3]), rt @ offset_rate[i, 3:]]
+                )
+                hand_in_base = Pose(
+                    hand_planned.position + rt @ (wall_shift + offset[i, :3]),
+                    rt
+                    @ rotation_from_rotvec(offset[i, 3:])
+                    @ base.rotation
+                    @ hand_planned.rotation,
                 )
             else:
                 grapple_in_task = load @ grapple
@@ -572,11 +576,11 @@ class Coordinator:
                 acceleration_in_base = np.concatenate(
                     [rt @ linear_acceleration, rt @ sample.angular_acceleration_in_task]
                 )
-            hand_in_task = Pose(
-                grapple_in_task.position + offset[i, :3],
-                rotation_from_rotvec(offset[i, 3:]) @ grapple_in_task.rotation,
-            )
-            hand_in_base = base_inverse @ hand_in_task
+                hand_in_task = Pose(
+                    grapple_in_task.position + offset[i, :3],
+                    rotation_from_rotvec(offset[i, 3:]) @ grapple_in_task.rotation,
+                )
+                hand_in_base = base_inverse @ hand_in_task
             if weight > 0.0:  # bumpless start: from the measured pose to the plan's
                 start = self.start_offset[i]
                 hand_in_base = Pose(
