@@ -13,6 +13,14 @@ One tick k (t = k·dt, dt = 1 ms, one MuJoCo step):
 4. every arm computes τ = g + Jᵀ(w + impedance) (`torque_arm`), limited to its effort limits,
    and MuJoCo steps.
 
+Steps 2 and 4 overlap on query ticks: the torques of tick k use the command made at
+k − `command_delay_ticks`, so with a delay of at least one tick the loop sends the tick's queries
+(`Coordinator.begin_update`), computes the torques and steps while the service answers, and
+only then takes the split and makes the tick's command (`Coordinator.finish_update`); the
+result is that of the order above. The run's ``plan`` is sent before MuJoCo and the arms'
+models are built (the arms' initial joint states come from the scene), so the service plans
+meanwhile.
+
 Ground truth is read from the simulator's constraint forces: for every constraint row (weld,
 pad contact, wall contact) the generalised force it puts on the box's free joint, summed per
 owner and turned into the wrench at the true grapple origin, task axes (solve's convention).
