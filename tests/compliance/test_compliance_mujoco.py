@@ -81,6 +81,28 @@ def test_mujoco_and_pinocchio_agree_on_the_arm(robot: str) -> None:
         )
 
 
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_one_pass_motion_is_the_kinematics_and_the_derivative_of_j_qdot(robot: str) -> None:
+    """`ArmModel.motion`: the pose and J of `kinematics` bit for bit, and J̇ q̇ against the
+    central difference of J(q + t q̇) q̇ in t (the hand's classical acceleration at q̈ = 0)."""
+    from allocsvc_compliance.robot_models import ArmModel
+
+    model = ArmModel(robot)
+    rng = np.random.default_rng(5)
+    step = 1e-6
+    for _ in range(5):
+        q = rng.uniform(model.lower, model.upper)
+        dq = rng.normal(size=model.nq)
+        pose, jacobian, bias = model.motion(q, dq)
+        expected_pose, expected_jacobian = model.kinematics(q)
+        assert np.array_equal(pose.position, expected_pose.position)
+        assert np.array_equal(pose.rotation, expected_pose.rotation)
+        assert np.array_equal(jacobian, expected_jacobian)
+        ahead = model.kinematics(q + step * dq)[1] @ dq
+        behind = model.kinematics(q - step * dq)[1] @ dq
+        np.testing.assert_allclose(bias, (ahead - behind) / (2 * step), atol=1e-6)
+
+
 def test_the_wrist_sensor_reads_the_wrench_the_constraints_put_on_the_load() -> None:
     """Held still (gravity + half the weight through Jᵀ), the negated sensor reading in task
     axes is the ground truth from the constraint forces, and the true forces carry the box."""

@@ -197,8 +197,12 @@ class ArmModel:
 
         The linear rows are those of the tool-frame origin (``LOCAL_WORLD_ALIGNED``).
         """
+        self._pin.computeJointJacobians(self.model, self.data, q)
+        return self._tool_pose_and_jacobian()
+
+    def _tool_pose_and_jacobian(self) -> tuple[Pose, FloatArray]:
+        """The tool frame and its Jacobian from the joint placements and Jacobians in `data`."""
         pin = self._pin
-        pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
         placement = self.data.oMf[self.frame_id]
         jacobian = pin.getFrameJacobian(self.model, self.data, self.frame_id, self._world_aligned)
@@ -206,14 +210,19 @@ class ArmModel:
             jacobian
         )
 
-    def hand_bias_acceleration(self, q: FloatArray, dq: FloatArray) -> FloatArray:
-        """J̇ q̇: the hand's classical acceleration at q̈ = 0, base axes [m/s², rad/s²]."""
+    def motion(self, q: FloatArray, dq: FloatArray) -> tuple[Pose, FloatArray, FloatArray]:
+        """`kinematics` and the hand's bias acceleration J̇ q̇ at (q, q̇), from one forward pass.
+
+        J̇ q̇ is the hand's classical acceleration at q̈ = 0, base axes [m/s², rad/s²].
+        """
         pin = self._pin
         pin.forwardKinematics(self.model, self.data, q, dq, self._zero_acceleration)
+        pin.computeJointJacobians(self.model, self.data)  # at the pass's joint placements
+        pose, jacobian = self._tool_pose_and_jacobian()
         acceleration = pin.getFrameClassicalAcceleration(
             self.model, self.data, self.frame_id, self._world_aligned
         )
-        return np.asarray(acceleration.vector, dtype=float)
+        return pose, jacobian, np.asarray(acceleration.vector, dtype=float)
 
     def inverse_dynamics(
         self, q: FloatArray, dq: FloatArray, ddq: FloatArray, gravity_in_base: FloatArray

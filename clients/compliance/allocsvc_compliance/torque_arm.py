@@ -83,13 +83,14 @@ class TorqueArm:
         self.redundant = model.nq > 6
         self._pose = Pose.identity()
         self._jacobian = np.zeros((6, model.nq))
+        self._bias_acceleration = np.zeros(6)
         self._effort_floor = -model.effort_limit
 
     def state(
         self, time_s: float, q: FloatArray, dq: FloatArray, sensor: FloatArray
     ) -> EffectorState:
         """The robot state from the encoders and the wrist sensor (load on hand, hand axes)."""
-        self._pose, self._jacobian = self.model.kinematics(q)
+        self._pose, self._jacobian, self._bias_acceleration = self.model.motion(q, dq)
         command = self.command
         return EffectorState(
             robot=self.name,
@@ -103,7 +104,8 @@ class TorqueArm:
         )
 
     def torque(self, q: FloatArray, dq: FloatArray) -> FloatArray:
-        """The unlimited torque demand [N m] for the last command (uses `state`'s kinematics)."""
+        """The unlimited torque demand [N m] for the last command (uses `state`'s kinematics and
+        J̇ q̇: call it with the q, q̇ `state` had)."""
         command = self.command
         if command is None:
             return self.model.gravity_torque(q, self.gravity_in_base)
@@ -111,7 +113,7 @@ class TorqueArm:
         # J⁺ = Jᵀ (J Jᵀ)⁻¹ (J has full row rank away from singularities)
         pseudo_inverse = np.linalg.solve(jacobian @ jacobian.T, jacobian).T
         ddq_ref = pseudo_inverse @ (
-            command.acceleration_in_base - self.model.hand_bias_acceleration(q, dq)
+            command.acceleration_in_base - self._bias_acceleration
         )
         if self.redundant:
             gains = self.posture
