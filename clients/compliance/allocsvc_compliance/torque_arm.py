@@ -112,9 +112,7 @@ class TorqueArm:
         pose, jacobian = self._pose, self._jacobian
         # J⁺ = Jᵀ (J Jᵀ)⁻¹ (J has full row rank away from singularities)
         pseudo_inverse = np.linalg.solve(jacobian @ jacobian.T, jacobian).T
-        ddq_ref = pseudo_inverse @ (
-            command.acceleration_in_base - self._bias_acceleration
-        )
+        ddq_ref = pseudo_inverse @ (command.acceleration_in_base - self._bias_acceleration)
         if self.redundant:
             gains = self.posture
             omega = gains.natural_frequency_rad_s
