@@ -284,6 +284,10 @@ class _Stream:
     lost: int
     failed: int
     rate_hz: float
+    sent: list[float]
+    """`time.perf_counter` at each message's put (warm-up ticks included) [s]."""
+    arrived: list[float]
+    """`time.perf_counter` at each answer's arrival, 0 if none came [s]."""
 
     @property
     def met(self) -> bool:
@@ -350,7 +354,7 @@ def _stream(session: Any, task_key: str, commands_key: str, payloads: list[bytes
         else (0.0, 0.0)
     )
     rate = (len(answered) - 1) / (last - first) if last > first else 0.0
-    return _Stream(latencies, len(measured) - len(answered), len(failed), rate)
+    return _Stream(latencies, len(measured) - len(answered), len(failed), rate, sent, arrived)
 
 
 def _topic_rows(
