@@ -318,7 +318,10 @@ def print_report(reports: list[ModuleReport], diffs: dict[str, str], finished: b
     return score
 
 
-TOLERANCE_PINS = ("tests/properties/test_tolerances.py",)
+TOLERANCE_PINS = (
+    "tests/properties/test_tolerances.py",
+    "tests/robots/test_robot_tolerance_pins.py",
+)
 """The tests that pin the tolerances (`--tolerances` runs them with each value moved)."""
 UNPINNED = frozenset({"CLOSED_FORM_SCALE_TOLERANCE", "REFINEMENT_STEPS"})
 """A bound the tests themselves assert with (a looser one cannot fail a test), and a count."""
