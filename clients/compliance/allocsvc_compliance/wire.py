@@ -100,7 +100,11 @@ def plan_request(
     acceleration in the arm's base frame) and the nominal wrench of the same allocation as
     ``solve``; with `robots`, also IK joint states and joint torques within the effort limits.
     The commanded contact force enters as the constant ``task_wrench`` (the plan's load does
-    not turn in the wall scenario).
+    not turn in the wall scenario). The plan is asked without the service's cross-check
+    (``options.cross_check`` false, as for a batch): it is hundreds of solves, each answer
+    solver-certified all the same, and re-solving every sample with a second solver would
+    multiply the plan's time several times over (friction cones especially) before the loop
+    can start.
     """
     count = int(np.ceil(until_s * rate_hz - 1e-9)) + 1
     samples = []
@@ -131,6 +135,7 @@ def plan_request(
         "gravity": _vec(GRAVITY_IN_TASK),
         "task_wrench": task_wrench(scenario, start),
         "arms": arms,
+        "options": {"cross_check": False},
     }
 
 
