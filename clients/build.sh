@@ -54,8 +54,12 @@ build_rust() {
   CARGO_TARGET_DIR="$TARGET" "$HERE/cargo-workspace.sh" build --release --locked --all-targets \
     -p allocsvc-client -p allocsvc-conformance -p allocsvc-c >&2
   # The loader looks for the SONAME; pkg-config finds the build tree through PKG_CONFIG_DIR.
+  # The header is copied beside the library it was built with, so the cache's allocsvc.pc
+  # names no clone (a clone that built it may be gone, or another clone may use the cache).
   ln -sfn liballocsvc.so "$TARGET/release/liballocsvc.so.$(c_version major)"
-  write_pc "$TARGET/release" "$HERE/c/include" "$TARGET/release/pkgconfig/allocsvc.pc"
+  install -d "$TARGET/release/include"
+  install -m 644 "$HERE/c/include/allocsvc.h" "$TARGET/release/include/allocsvc.h"
+  write_pc "$TARGET/release" "$TARGET/release/include" "$TARGET/release/pkgconfig/allocsvc.pc"
 }
 
 c_version() {  # [major]: the version include/allocsvc.h states (build.rs checks Cargo's agrees)
