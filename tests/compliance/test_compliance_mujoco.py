@@ -242,15 +242,12 @@ def test_unknown_robots_and_arm_counts_are_clear_errors(service: Service) -> Non
         assert len(lines) == 1 and needle in lines[0], done.stderr
 
 
-def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_path: Path) -> None:
-    """Where an offscreen GL context exists a PNG strip is written; elsewhere one error line.
+def _carry_with_video(service: Service, path: Path) -> bool:
+    """Run a 0.6 s MuJoCo carry with ``--video path``; True when it rendered and wrote `path`.
 
-    Whether this machine renders is the client process's to find out (it chooses EGL before
-    MuJoCo loads; this test process may have loaded MuJoCo already).
+    Where no offscreen GL context exists the client must say so in one error line (exit 1)
+    and write nothing; that is asserted here and False returned.
     """
-    import struct
-
-    path = tmp_path / "strip.png"
     done = run_client(
         "--connect",
         service.endpoint,
@@ -267,8 +264,22 @@ def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_pa
         lines = done.stderr.strip().splitlines()
         assert len(lines) == 1 and "no offscreen OpenGL context" in lines[0], done.stderr
         assert not path.exists()
-        return
+        return False
     assert done.returncode == 0, done.stderr
+    return True
+
+
+def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_path: Path) -> None:
+    """Where an offscreen GL context exists a PNG strip is written; elsewhere one error line.
+
+    Whether this machine renders is the client process's to find out (it chooses EGL before
+    MuJoCo loads; this test process may have loaded MuJoCo already).
+    """
+    import struct
+
+    path = tmp_path / "strip.png"
+    if not _carry_with_video(service, path):
+        return
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     width, height = struct.unpack(">II", data[16:24])
@@ -281,23 +292,8 @@ def test_video_writes_an_mp4_whose_frames_decode_back(service: Service, tmp_path
     import imageio.v2 as imageio
 
     path = tmp_path / "run.mp4"
-    done = run_client(
-        "--connect",
-        service.endpoint,
-        "--engine",
-        "mujoco",
-        "--scenario",
-        "carry",
-        "--duration",
-        "0.6",
-        "--video",
-        str(path),
-    )
-    if done.returncode == 1:
-        lines = done.stderr.strip().splitlines()
-        assert len(lines) == 1 and "no offscreen OpenGL context" in lines[0], done.stderr
+    if not _carry_with_video(service, path):
         return
-    assert done.returncode == 0, done.stderr
     reader = imageio.get_reader(str(path))
     frames = list(reader.iter_data())  # (its len() is inf: ffmpeg does not count ahead)
     assert reader.get_meta_data()["fps"] == pytest.approx(25.0)
