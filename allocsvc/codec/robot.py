@@ -181,12 +181,6 @@ class RobotArms:
             for index, effort in enumerate(self._efforts)
         )
 
-    def closed_form_active(
-        self, wrenches_in_task: Array, required_wrench: Array
-    ) -> tuple[tuple[str, ...], ...] | None:
-        """`closed_form_active` of these robots' effort limits."""
-        return closed_form_active(self.with_effort_limits(None), wrenches_in_task, required_wrench)
-
     def annotate(self, reply: dict[str, Any], names: Sequence[str]) -> None:
         """Add ``joint_torques`` and ``effort_ratio`` to the reply's arms (when it has
         wrenches) and ``grasp_mismatch`` / ``effort_limit_unreachable`` warnings."""

@@ -414,32 +414,25 @@ def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -
         robots = None
         if entry.robots is not None:
             robots = _robot_arms(entry, solved.arm_out[first:last], solved.summary[position])
-        active = None
-        if (
-            robots is not None
-            and entry.has_limits
-            and entry.options.method == "auto"
-            and not _has_arm_limits(entry)
-        ):
-            # Only effort limits: the closed form answers when it keeps every joint within.
-            wrenches = solved.arm_out[first:last, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
-            h_row = solved.summary[
-                position, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6
-            ]
-            active = robots.closed_form_active(wrenches, h_row)
-        if active is not None:
-            reply = _closed_form_reply(entry, solved, position, first, last, active)
-        elif entry.needs_solver:
+        if entry.needs_solver:
             summary_row = solved.summary[position]
             h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
             arm_out = solved.arm_out[first:last]
             limits = _limits(entry, arm_out, summary_row, robots)
+            # Only robots' effort limits: the closed form answers whenever it keeps every joint
+            # within them, cross-checked or not (its cross-check is then the equality QP's).
+            effort_only = robots is not None and not _has_arm_limits(entry)
             standing = None
             if (
                 limits is not None
                 and entry.options.method == "auto"
-                and not entry.options.cross_check
-                and any(arm_limits is not None for arm_limits in limits)
+                and (
+                    effort_only
+                    or (
+                        not entry.options.cross_check
+                        and any(arm_limits is not None for arm_limits in limits)
+                    )
+                )
             ):
                 # The limits' fast path on the kernel's φ, before any AllocationProblem: a
                 # closed form within every limit is the constrained optimum. A solver the
