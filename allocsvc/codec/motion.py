@@ -368,7 +368,6 @@ def decode_plan(request: Any, default_cross_check: bool) -> PlanRequest:
     if robots is not None or any(arm.get("limits") for arm in request["arms"]):
         robot_limits = PlanLimits(request["arms"], mounts, robots, None, trajectory.states, gravity)
         robot_limits(0)  # bad limits fail here, before any work, with their pointer
-        robot_limits.maps.clear()
     return PlanRequest(
         body=body,
         arms=arms,

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -19,9 +20,8 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import ArmLimits
-from ..allocation.limits.constraints import limit_constraints
+from ..allocation.limits.constraints import LimitConstraints, limit_constraints
 from ..allocation.limits.effort import EffortLimits
-from ..allocation.limits.verification import fast_path
 from ..errors import AllocError, InvalidRequest
 from ..robots import (
     ArmRobot,
@@ -175,7 +175,7 @@ class RobotArms:
                 for robot, torque in zip(self.robots, self.maps, strict=True)
             )
         return tuple(
-            _join_effort(
+            join_effort(
                 None if limits is None else limits[index], effort, self.grapples[index].rotation
             )
             for index, effort in enumerate(self._efforts)
@@ -232,31 +232,6 @@ class RobotArms:
                 arms[index]["effort_ratio"] = effort_ratio(tau, robot.effort_limit)
 
 
-def closed_form_active(
-    limits: Sequence[ArmLimits | None], wrenches_in_task: Array, required_wrench: Array
-) -> tuple[tuple[str, ...], ...] | None:
-    """Per arm the limits active at the closed form φ, or None when φ breaks one.
-
-    The limits' fast path itself (`allocsvc.allocation.limits.verification.fast_path`, step 1
-    of `allocate_with_limits`), taken before the allocation problem is built: a closed form
-    that satisfies every limit is the constrained optimum.
-    """
-    phi = np.asarray(wrenches_in_task, dtype=float).reshape(-1)
-    standing = fast_path(limit_constraints(list(limits)), phi, required_wrench)
-    return None if standing is None else standing.active
-
-
-def with_effort_limit(
-    arm_limits: ArmLimits | None,
-    robot: ArmRobot | None,
-    torque: TorqueMap | None,
-    rotation_grapple_to_task: Array,
-) -> ArmLimits | None:
-    """An arm's limits with its robot's effort rows (τ = τ₀ + A φ at this state) when the robot
-    enforces finite effort limits; the limits unchanged otherwise."""
-    return _join_effort(arm_limits, effort_limits_of(robot, torque), rotation_grapple_to_task)
-
-
 def effort_limits_of(robot: ArmRobot | None, torque: TorqueMap | None) -> EffortLimits | None:
     """The `EffortLimits` of an arm's robot at this state, None when it enforces none."""
     if robot is None or torque is None or not robot.enforce_effort_limit:
@@ -266,11 +241,47 @@ def effort_limits_of(robot: ArmRobot | None, torque: TorqueMap | None) -> Effort
     return EffortLimits(torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names)
 
 
-def _join_effort(
+def join_effort(
     arm_limits: ArmLimits | None, effort: EffortLimits | None, rotation_grapple_to_task: Array
 ) -> ArmLimits | None:
+    """An arm's limits with `effort` as their effort member (unchanged when it is None)."""
     if effort is None:
         return arm_limits
     if arm_limits is None:
         return ArmLimits(rotation_grapple_to_task=rotation_grapple_to_task, effort=effort)
     return replace(arm_limits, effort=effort)
+
+
+def effort_constraints(efforts: Sequence[EffortLimits | None]) -> LimitConstraints:
+    """`limit_constraints` of arms whose only limits are these effort limits (one entry per
+    arm, None for an arm without), stacked straight from their packed rows.
+
+    The same rows, right-hand sides, arms and labels in the same order as `limit_constraints`
+    gives for ``ArmLimits(effort=...)`` per arm (a test checks), without building the
+    `ArmLimits` and the row-by-row builder: the closed form's fast path
+    (`allocsvc.allocation.limits.verification.fast_path`) then runs on them, in a solve and at
+    every sample of a plan.
+    """
+    blocks = [(arm, effort.rows()) for arm, effort in enumerate(efforts) if effort is not None]
+    if not blocks:
+        return limit_constraints([None] * len(efforts))
+    names = tuple((arm, rows[2]) for arm, rows in blocks)
+    return LimitConstraints(
+        n_arms=len(efforts),
+        arm_rows=np.concatenate([rows[0] for _, rows in blocks]),
+        row_arm=_row_arms(tuple((arm, len(rows[2])) for arm, rows in blocks)).copy(),
+        g=np.concatenate([rows[1] for _, rows in blocks]),
+        linear_labels=_labels(names),
+    )
+
+
+@lru_cache(maxsize=256)
+def _row_arms(counts: tuple[tuple[int, int], ...]) -> NDArray[np.int64]:
+    """The arm of every row: each (arm, number of rows) block in turn."""
+    return np.concatenate([np.full(count, arm, dtype=np.int64) for arm, count in counts])
+
+
+@lru_cache(maxsize=256)
+def _labels(names: tuple[tuple[int, tuple[str, ...]], ...]) -> tuple[tuple[int, str], ...]:
+    """(arm, name) of every row (a robot's row names rarely change between requests)."""
+    return tuple((arm, name) for arm, arm_names in names for name in arm_names)

@@ -18,6 +18,8 @@ from numpy.typing import NDArray
 
 from ..allocation import Allocation, SolveOptions, allocate
 from ..allocation.limits.arm_limits import ArmLimits
+from ..allocation.limits.effort import EffortLimits, effort_limits_along
+from ..allocation.limits.verification import fast_path
 from ..core.problem import AllocationProblem
 from ..motion.hands import ArmMount, hand_states
 from ..motion.robot_plan import (
@@ -27,12 +29,11 @@ from ..motion.robot_plan import (
     arm_following,
     joint_path,
     sample_effort_ratios,
-    torque_map_at,
 )
 from ..motion.trajectory import LoadFrameStates
-from ..robots import ArmRobot, TorqueMap
+from ..robots import ArmRobot, TorqueMaps, torque_maps
 from .limits import decode_arm_limits
-from .robot import closed_form_active, decode_robot, with_effort_limit
+from .robot import decode_robot, effort_constraints, join_effort
 
 Array = NDArray[np.float64]
 
@@ -79,11 +80,13 @@ def joint_paths(
 
 
 class PlanLimits:
-    """The arms' limits at each sample of a plan, and the robots' torque maps found on the way.
+    """The arms' limits at each sample of a plan, and the robots' torque maps along it.
 
     Called by `allocsvc.motion.plan.plan_trajectory` once per sample, in order: the bounds and
     friction of ``limits`` (their grapple axes turn with the load) and each enforcing robot's
-    effort rows at that sample's joint state.
+    effort rows at that sample's joint state. Once the joint paths are known, every sample's
+    torque maps and effort rows are made in one pass per arm (`torque_maps`,
+    `effort_limits_along`); a sample then only looks its rows up.
     """
 
     def __init__(
@@ -101,25 +104,59 @@ class PlanLimits:
         self.paths = paths or (None,) * len(mounts)
         self.states = states
         self.gravity_in_task = gravity_in_task
-        self.maps: list[list[TorqueMap | None]] = []
+        self.only_effort = all(arm.get("limits") is None for arm in raw_arms)
+        self._maps: tuple[TorqueMaps | None, ...] | None = None
+        self._efforts: tuple[list[EffortLimits] | None, ...] = (None,) * len(mounts)
+
+    def _along_paths(self) -> tuple[TorqueMaps | None, ...]:
+        """Every robot's torque maps at every sample, and the effort limits they make (once
+        the joint paths are known)."""
+        if self._maps is None:
+            maps: list[TorqueMaps | None] = []
+            efforts: list[list[EffortLimits] | None] = []
+            for robot, path, mount in zip(self.robots, self.paths, self.mounts, strict=True):
+                if robot is None or path is None:
+                    maps.append(None)
+                    efforts.append(None)
+                    continue
+                grapple_in_load = mount.transform_grapple_to_load.translation
+                grapples = self.states.positions_in_task + (
+                    self.states.rotations_load_to_task @ grapple_in_load
+                )
+                torque = torque_maps(
+                    robot,
+                    (path.q, path.dq, path.ddq),
+                    grapples,
+                    self.gravity_in_task,
+                    path.joint_jacobians_in_base,
+                )
+                maps.append(torque)
+                efforts.append(
+                    effort_limits_along(
+                        torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names
+                    )
+                    if robot.enforce_effort_limit and robot.has_effort_limit
+                    else None
+                )
+            self._maps, self._efforts = tuple(maps), tuple(efforts)
+        return self._maps
+
+    def _efforts_at(self, index: int) -> list[EffortLimits | None]:
+        if any(path is not None for path in self.paths):
+            self._along_paths()
+        return [None if along is None else along[index] for along in self._efforts]
 
     def __call__(self, index: int) -> tuple[ArmLimits | None, ...]:
         rotation_load = self.states.rotations_load_to_task[index]
         limits: list[ArmLimits | None] = []
-        maps: list[TorqueMap | None] = []
-        for i, (arm, mount, robot, path) in enumerate(
-            zip(self.raw_arms, self.mounts, self.robots, self.paths, strict=True)
+        for i, (arm, mount, effort) in enumerate(
+            zip(self.raw_arms, self.mounts, self._efforts_at(index), strict=True)
         ):
             rotation_grapple = rotation_load @ mount.transform_grapple_to_load.rotation
             arm_limits = decode_arm_limits(
                 arm.get("limits"), rotation_grapple, rotation_load, f"/arms/{i}/limits"
             )
-            torque = None
-            if robot is not None and path is not None:
-                torque = torque_map_at(robot, path, mount, self.states, index, self.gravity_in_task)
-            limits.append(with_effort_limit(arm_limits, robot, torque, rotation_grapple))
-            maps.append(torque)
-        self.maps.append(maps)
+            limits.append(join_effort(arm_limits, effort, rotation_grapple))
         return tuple(limits)
 
     def allocate(
@@ -128,28 +165,25 @@ class PlanLimits:
         """Sample `index`'s allocation with the limits there: when they are only robots'
         effort limits and the closed form keeps every joint within them, the closed form
         (the limits' fast path, taken before their problem is built), else `allocate`."""
+        if self.only_effort and (options is None or options.method == "auto"):
+            efforts = self._efforts_at(index)
+            if all(effort is None for effort in efforts):
+                return allocate(problem, options)
+            closed = allocate(problem, options)
+            if closed.wrenches is not None:
+                phi = np.asarray(closed.wrenches, dtype=float).reshape(-1)
+                standing = fast_path(effort_constraints(efforts), phi, problem.required_wrench)
+                if standing is not None:
+                    return replace(closed, active_limits=standing.active)
         limits = self(index)
         if all(arm_limits is None for arm_limits in limits):
             return allocate(problem, options)
-        only_effort = all(arm.get("limits") is None for arm in self.raw_arms)
-        if only_effort and (options is None or options.method == "auto"):
-            closed = allocate(problem, options)
-            if closed.wrenches is not None:
-                active = closed_form_active(limits, closed.wrenches, problem.required_wrench)
-                if active is not None:
-                    return replace(closed, active_limits=active)
         return allocate(replace(problem, limits=limits), options)
 
     def torques(self, wrenches_in_task: Array, arm: int) -> Array | None:
         """τ per sample (K, nv) of arm `arm` for the plan's φ (K, n, 6); None without robot."""
-        if self.robots[arm] is None:
-            return None
-        return np.array(
-            [
-                sample_maps[arm].torques(wrenches_in_task[k, arm])  # type: ignore[union-attr]
-                for k, sample_maps in enumerate(self.maps)
-            ]
-        )
+        maps = self._along_paths()[arm]
+        return None if maps is None else maps.torques(wrenches_in_task[:, arm])
 
 
 def add_joint_samples(

@@ -14,15 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..robots import ArmRobot, TorqueMap, effort_ratios, torque_map
+from ..robots import ArmRobot, effort_ratios
 from ..robots.ik import JointPath, follow_frame
 from ..tolerances import (
     EFFORT_RATIO_TOLERANCE,
     GRASP_MISMATCH_ANGLE_THRESHOLD,
     GRASP_MISMATCH_POSITION_THRESHOLD,
 )
-from .hands import ArmMount, HandStates
-from .trajectory import LoadFrameStates
+from .hands import HandStates
 
 Array = NDArray[np.float64]
 
@@ -31,20 +30,6 @@ def joint_path(robot: ArmRobot, hands: HandStates) -> JointPath:
     """The robot's joint path along its hand's nominal motion (seeded by ``robot.q``)."""
     targets = [hands.transform_hand_to_base(k) for k in range(len(hands))]
     return follow_frame(robot, targets, hands.twists_in_base, hands.times_s)
-
-
-def torque_map_at(
-    robot: ArmRobot,
-    path: JointPath,
-    mount: ArmMount,
-    states: LoadFrameStates,
-    index: int,
-    gravity_in_task: Array,
-) -> TorqueMap:
-    """τ = τ₀ + A φ at sample `index` of the path (its q, dq, ddq; the grapple there)."""
-    grapple = states.transform_load_to_task(index) * mount.transform_grapple_to_load
-    state = (path.q[index], path.dq[index], path.ddq[index])
-    return torque_map(robot, grapple, gravity_in_task, state)
 
 
 @dataclass(frozen=True)
@@ -197,5 +182,4 @@ __all__ = [
     "arm_following",
     "joint_path",
     "sample_effort_ratios",
-    "torque_map_at",
 ]

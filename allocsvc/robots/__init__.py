@@ -12,11 +12,13 @@ from .arm_robot import (
     ArmRobot,
     PoseError,
     TorqueMap,
+    TorqueMaps,
     base_holding,
     effort_ratio,
     effort_ratios,
     pose_error,
     torque_map,
+    torque_maps,
 )
 from .models import REGISTRY, RobotModel, named_model, registry_models, urdf_model
 
@@ -26,6 +28,7 @@ __all__ = [
     "PoseError",
     "RobotModel",
     "TorqueMap",
+    "TorqueMaps",
     "base_holding",
     "effort_ratio",
     "effort_ratios",
@@ -33,5 +36,6 @@ __all__ = [
     "pose_error",
     "registry_models",
     "torque_map",
+    "torque_maps",
     "urdf_model",
 ]

@@ -12,8 +12,13 @@ Joint torques (RNEA with the external wrench on the joint that carries F):
 
 with J_i the Jacobian of the point r_i moving with that joint, [linear; angular] rows in base
 axes: J_i = [J_v − X(r_i − o_F)·J_ω; J_ω] from F's world-aligned Jacobian at its origin o_F.
-The arm's own weight is in τ₀ through g_base = R_baseᵀ g. A_iᵀ = diag(R_b, R_b) J_i is one
-Pinocchio call: the Jacobian, in its own axes, of a frame at r_i with the task's axes.
+The arm's own weight is in τ₀ through g_base = R_baseᵀ g. From the joint's Jacobian J_O in the
+base frame (at the base origin, `pin.WORLD`) and d_i = r_i − p_base (task axes),
+
+    A_iᵀ = diag(R_b, R_b) J_i = [R_b J_O,v − [d_i]× R_b J_O,ω;  R_b J_O,ω],
+
+a few array operations that run over K states at once (`torque_maps`): a plan's samples get
+their maps in one pass after one RNEA per sample, the Jacobians left by the IK reused.
 """
 
 from __future__ import annotations
@@ -60,6 +65,8 @@ class ArmRobot:
         Pinocchio's index of the joint that carries F (derived).
     has_effort_limit
         True if any joint has a finite effort limit (derived).
+    rotation_base_to_task, base_position_in_task
+        R_b (3 × 3) and p_base (3) of `base_in_task` as arrays (derived).
     """
 
     robot: RobotModel
@@ -75,11 +82,20 @@ class ArmRobot:
     task_in_base: pin.SE3 = field(init=False, repr=False, compare=False)
     joint_id: int = field(init=False, repr=False, compare=False)
     has_effort_limit: bool = field(init=False, repr=False, compare=False)
+    rotation_base_to_task: Array = field(init=False, repr=False, compare=False)
+    base_position_in_task: Array = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "task_in_base", self.base_in_task.inverse())
         object.__setattr__(self, "joint_id", self.robot.joint_of_frame(self.frame_id))
-        object.__setattr__(self, "has_effort_limit", bool(np.isfinite(self.effort_limit).any()))
+        has_limit = (
+            self.robot.has_effort_limit
+            if self.effort_limit is self.robot.effort_limit
+            else bool(np.isfinite(self.effort_limit).any())
+        )
+        object.__setattr__(self, "has_effort_limit", has_limit)
+        object.__setattr__(self, "rotation_base_to_task", self.base_in_task.rotation)
+        object.__setattr__(self, "base_position_in_task", self.base_in_task.translation)
 
 
 @dataclass(frozen=True)
@@ -103,6 +119,27 @@ class TorqueMap:
     def torques(self, wrench_on_load: Array) -> Array:
         """τ for the arm wrench φ_i = [f; t] (task axes, at the grapple origin)."""
         return np.asarray(self.bias + self.matrix @ wrench_on_load, dtype=float)
+
+
+@dataclass(frozen=True)
+class TorqueMaps:
+    """τ_k = bias[k] + matrix[k] · φ_k for K states of one arm (a plan's samples).
+
+    Attributes
+    ----------
+    bias
+        τ₀ per state, (K, nv) [N m or N].
+    matrix
+        A per state, (K, nv, 6) [m or 1].
+    """
+
+    bias: Array
+    matrix: Array
+
+    def torques(self, wrenches_on_load: Array) -> Array:
+        """τ per state (K, nv) for the arm's wrenches φ_k (K, 6), task axes, at the grapple."""
+        product = self.matrix @ np.asarray(wrenches_on_load, dtype=float)[:, :, None]
+        return np.asarray(self.bias + product[:, :, 0], dtype=float)
 
 
 class _Workspace(threading.local):
@@ -152,6 +189,35 @@ def frame_jacobian(jacobian: Array) -> Array:
     return np.asarray(jacobian, dtype=float).reshape(6, -1)
 
 
+_SKEW_BASIS = np.zeros((3, 9))
+"""[d]× row-major = d @ _SKEW_BASIS (exact: one ±1 per entry)."""
+for _component, _entry, _sign in ((2, 1, -1.0), (1, 2, 1.0), (2, 3, 1.0), (0, 5, -1.0),
+                                  (1, 6, -1.0), (0, 7, 1.0)):  # fmt: skip
+    _SKEW_BASIS[_component, _entry] = _sign
+
+
+def task_point_jacobians(
+    joint_jacobians_in_base: Array, rotation_base_to_task: Array, levers_in_task: Array
+) -> Array:
+    """A = J_iᵀ per state (K, nv, 6), the module docstring's formula over K states at once.
+
+    Parameters
+    ----------
+    joint_jacobians_in_base
+        J_O of the joint that carries the held frame, (K, 6, nv): [linear; angular] rows in
+        base axes, linear at the base origin (Pinocchio's ``WORLD``) [m or 1].
+    rotation_base_to_task
+        R_b (3 × 3).
+    levers_in_task
+        d = r_i − p_base per state, (K, 3) [m].
+    """
+    count, _, nv = joint_jacobians_in_base.shape
+    rotated = rotation_base_to_task @ joint_jacobians_in_base.reshape(count, 2, 3, nv)
+    skew = (levers_in_task @ _SKEW_BASIS).reshape(count, 3, 3)
+    linear = rotated[:, 0] - skew @ rotated[:, 1]
+    return np.concatenate((linear, rotated[:, 1]), axis=1).transpose(0, 2, 1)
+
+
 def torque_map(
     arm: ArmRobot,
     grapple_in_task: pin.SE3,
@@ -167,23 +233,62 @@ def torque_map(
     gravity_in_task
         g, task axes [m/s²].
     state
-        (q, dq, ddq) in place of the arm's own (a plan's sample).
+        (q, dq, ddq) in place of the arm's own.
     """
     q, dq, ddq = (arm.q, arm.dq, arm.ddq) if state is None else state
     model, data = workspace(arm.robot)
-    task_in_base = arm.task_in_base
-    _set_gravity(arm.robot, model, task_in_base.rotation @ np.asarray(gravity_in_task, dtype=float))
+    _set_gravity(arm.robot, model, gravity_in_task @ arm.rotation_base_to_task)  # R_bᵀ g
     bias = pin.rnea(model, data, q, dq, ddq).copy()
     # rnea works in joint-local frames and leaves data.oMi alone: one pass of forward
     # kinematics with the joint Jacobians serves both F's placement and A_i.
     pin.computeJointJacobians(model, data, q)
-    # A_i is the transpose of the Jacobian of the frame at r_i with task axes, moving with F's
-    # joint, in its own axes: J_i of the module docstring, with diag(R_bᵀ, R_bᵀ) folded in.
-    point_in_base = pin.SE3(task_in_base.rotation, task_in_base.act(grapple_in_task.translation))
-    point_in_joint = data.oMi[arm.joint_id].actInv(point_in_base)
-    jacobian = pin.getFrameJacobian(model, data, arm.joint_id, point_in_joint, pin.LOCAL)
+    jacobian = frame_jacobian(pin.getJointJacobian(model, data, arm.joint_id, pin.WORLD))
+    lever = grapple_in_task.translation - arm.base_position_in_task
+    matrix = task_point_jacobians(jacobian[None], arm.rotation_base_to_task, lever[None])[0]
     hand_in_task = arm.base_in_task * pin.updateFramePlacement(model, data, arm.frame_id)
-    return TorqueMap(bias, frame_jacobian(jacobian).T, hand_in_task)
+    return TorqueMap(bias, matrix, hand_in_task)
+
+
+def torque_maps(
+    arm: ArmRobot,
+    path: tuple[Array, Array, Array],
+    grapple_positions_in_task: Array,
+    gravity_in_task: Array,
+    joint_jacobians_in_base: Array | None = None,
+) -> TorqueMaps:
+    """`torque_map` at K states of `arm` at once: one RNEA per state (one workspace), then the
+    maps of every state as a few array operations.
+
+    Parameters
+    ----------
+    path
+        (q (K, nq), dq (K, nv), ddq (K, nv)).
+    grapple_positions_in_task
+        r_i per state, (K, 3) [m].
+    gravity_in_task
+        g, task axes [m/s²].
+    joint_jacobians_in_base
+        J_O per state (K, 6, nv) when already known (the IK leaves them at its q); else
+        computed here.
+    """
+    q, dq, ddq = path
+    model, data = workspace(arm.robot)
+    _set_gravity(arm.robot, model, gravity_in_task @ arm.rotation_base_to_task)  # R_bᵀ g
+    count, nv = dq.shape
+    bias = np.empty((count, nv))
+    for k in range(count):
+        bias[k] = pin.rnea(model, data, q[k], dq[k], ddq[k])
+    jacobians = joint_jacobians_in_base
+    if jacobians is None:
+        jacobians = np.empty((count, 6, nv))
+        for k in range(count):
+            pin.computeJointJacobians(model, data, q[k])
+            jacobians[k] = frame_jacobian(
+                pin.getJointJacobian(model, data, arm.joint_id, pin.WORLD)
+            )
+    levers = np.asarray(grapple_positions_in_task, dtype=float) - arm.base_position_in_task
+    matrix = task_point_jacobians(jacobians, arm.rotation_base_to_task, levers)
+    return TorqueMaps(bias, matrix)
 
 
 def effort_ratio(torques: Array, effort_limit: Array) -> float | None:

@@ -7,7 +7,10 @@ Gauss–Newton steps on the frame's pose error,
     e = log6(FK(q)⁻¹ · T_k)  (F's local frame),   q ← q ⊕ Jᵀ (J Jᵀ + λ² I)⁻¹ e,
 
 run until ‖e‖ ≤ `IK_CONVERGENCE_TOLERANCE` or `IK_MAX_ITERATIONS` (damped least squares: near
-a singularity the step stays bounded and the remaining error is reported, not hidden). The
+a singularity the step stays bounded and the remaining error is reported, not hidden). From the
+second sample on, the start is the previous configuration moved along its joint velocity for
+the time step, q_{k−1} ⊕ dq_{k−1} Δt: first order in Δt closer to the target, so one
+Gauss–Newton step usually reaches the tolerance where two were needed from q_{k−1}. The
 joint velocities follow the frame's twist, dq_k = J⁺ V_k (V_k the frame origin's velocity and
 angular velocity, base axes, world-aligned Jacobian), and the accelerations are the
 second-order finite differences of dq over time.
@@ -18,6 +21,7 @@ constraints handling that a single frame task does not need.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +56,10 @@ class JointPath:
         ‖p_FK(q_k) − p_target‖ per sample [m], (K,).
     angle_error
         Angle between FK(q_k)'s and the target's rotation per sample [rad], (K,).
+    joint_jacobians_in_base
+        Jacobian of the joint that carries the held frame at q_k, (K, 6, nv), base axes at the
+        base origin (Pinocchio's ``WORLD``): left by the IK's last kinematics pass, so the
+        plan's torque maps need no second one (`allocsvc.robots.torque_maps`).
     """
 
     q: Array
@@ -59,6 +67,7 @@ class JointPath:
     ddq: Array
     position_error: Array
     angle_error: Array
+    joint_jacobians_in_base: Array | None = None
 
 
 def _damped_solve(jacobian: Array, rhs: Array) -> Array:
@@ -86,34 +95,43 @@ def follow_frame(
         Sample times (K,), strictly increasing [s].
     """
     model, data = workspace(arm.robot)
-    frame_id = arm.frame_id
+    frame_id, joint_id = arm.frame_id, arm.joint_id
     k_count = len(targets_in_base)
+    nv = arm.robot.nv
     qs = np.empty((k_count, arm.robot.nq))
-    dqs = np.empty((k_count, arm.robot.nv))
+    dqs = np.empty((k_count, nv))
+    jacobians = np.empty((k_count, 6, nv))
     position_error = np.empty(k_count)
     angle_error = np.empty(k_count)
+    times = np.asarray(times_s, dtype=float)
     q = np.array(arm.q, dtype=float)
     for k, target in enumerate(targets_in_base):
+        if k > 0:  # the predictor: q_{k-1} moved along dq_{k-1} for the step
+            q = pin.integrate(model, q, dqs[k - 1] * (times[k] - times[k - 1]))
         for iteration in range(IK_MAX_ITERATIONS + 1):
             # One kinematics pass: joint placements and Jacobians, then the frame's.
             pin.computeJointJacobians(model, data, q)
             reached = pin.updateFramePlacement(model, data, frame_id)
             error = pin.log6(reached.actInv(target)).vector
+            # ‖e‖ as sqrt(e·e), what np.linalg.norm computes for a vector, without its dispatch.
             if (
-                float(np.linalg.norm(error)) <= IK_CONVERGENCE_TOLERANCE
+                math.sqrt(error.dot(error)) <= IK_CONVERGENCE_TOLERANCE
                 or iteration == IK_MAX_ITERATIONS
             ):
                 break
             jacobian = frame_jacobian(pin.getFrameJacobian(model, data, frame_id, pin.LOCAL))
             q = pin.integrate(model, q, _damped_solve(jacobian, error))
-        position_error[k] = float(np.linalg.norm(reached.translation - target.translation))
-        angle_error[k] = float(np.linalg.norm(pin.log3(reached.rotation.T @ target.rotation)))
+        offset = reached.translation - target.translation
+        rotation_vector = pin.log3(reached.rotation.T @ target.rotation)
+        position_error[k] = math.sqrt(offset.dot(offset))
+        angle_error[k] = math.sqrt(rotation_vector.dot(rotation_vector))
         world_aligned = frame_jacobian(
             pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
         )
+        jacobians[k] = frame_jacobian(pin.getJointJacobian(model, data, joint_id, pin.WORLD))
         qs[k] = q
         dqs[k] = _damped_solve(world_aligned, twists_in_base[k])
     ddqs: Array = np.zeros_like(dqs)
     if k_count > 1:
-        ddqs = np.asarray(np.gradient(dqs, np.asarray(times_s, dtype=float), axis=0), float)
-    return JointPath(qs, dqs, ddqs, position_error, angle_error)
+        ddqs = np.asarray(np.gradient(dqs, times, axis=0), float)
+    return JointPath(qs, dqs, ddqs, position_error, angle_error, jacobians)

@@ -105,10 +105,13 @@ class RobotModel:
     """Size of a configuration q (read once from the model: every request asks)."""
     nv: int = field(init=False)
     """Size of a velocity dq (and of τ)."""
+    has_effort_limit: bool = field(init=False)
+    """True if some joint has a finite effort limit (read once: every arm asks)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "nq", int(self.model.nq))
         object.__setattr__(self, "nv", int(self.model.nv))
+        object.__setattr__(self, "has_effort_limit", bool(np.isfinite(self.effort_limit).any()))
 
     def frame_id(self, frame: str) -> int:
         """Pinocchio's index of `frame`.

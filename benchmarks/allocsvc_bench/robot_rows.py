@@ -194,9 +194,24 @@ def median_us(fn):
     return times[len(times) // 2] * 1e6
 
 
+def median_plan_us(request, runs=3):
+    from allocsvc.codec.operations import plan_operation
+
+    plan_operation(request, context)
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        plan_operation(request, context)
+        times.append(time.perf_counter() - start)
+    times.sort()
+    return times[len(times) // 2] * 1e6
+
+
 for line in sys.stdin:
     name = line.strip()
-    if name == "torques":
+    if name.startswith("plan"):
+        figure = median_plan_us(cases[name])
+    elif name == "torques":
         figure = median_us(lambda: torque_map(arm_robot, grapple, gravity).torques(phi))
     elif name == "decode_robot":
         robot = cases[name]["arms"][0]["robot"]
@@ -206,12 +221,14 @@ for line in sys.stdin:
     print(figure, flush=True)
 """
 """The side-by-side worker: the solve cases through `handle_payload`, the torque map and the
-robot decoding of the slack request's first arm."""
+robot decoding of the slack request's first arm, the plans through `plan_operation` (median of
+three runs each)."""
 
 
-def side_by_side(baseline: str, repeat: int, rounds: int) -> None:
+def side_by_side(baseline: str, repeat: int, rounds: int, plan_samples: int) -> None:
     """Print the robot path of this checkout against `baseline` (a git revision), same cases,
-    two processes fed in turns (`allocsvc_bench.side_by_side`)."""
+    two processes fed in turns (`allocsvc_bench.side_by_side`); `plan_samples` > 0 adds the
+    2-robot plan with IK of that many samples and the same plan without robots."""
     from .side_by_side import compare, print_table
 
     slack = two_ur5_request(12.0, (0.0, 0.0, 0.0))
@@ -222,6 +239,11 @@ def side_by_side(baseline: str, repeat: int, rounds: int) -> None:
         "torques": slack,
         "decode_robot": slack,
     }
+    if plan_samples > 0:
+        cases[f"plan {plan_samples} samples (2 UR5, IK)"] = _plan(slack, plan_samples)
+        cases[f"plan {plan_samples} samples without robots"] = _plan(
+            _without_robots(slack), plan_samples
+        )
     figures = compare(SIDE_BY_SIDE_WORKER, cases, baseline, repeat, rounds)
     print_table(figures, "µs", list(cases))
 
@@ -233,5 +255,6 @@ if __name__ == "__main__":
     parser.add_argument("baseline", help="git revision to compare with, e.g. main")
     parser.add_argument("--repeat", type=int, default=400)
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--plan-samples", type=int, default=1000, help="0: no plan cases")
     arguments = parser.parse_args()
-    side_by_side(arguments.baseline, arguments.repeat, arguments.rounds)
+    side_by_side(arguments.baseline, arguments.repeat, arguments.rounds, arguments.plan_samples)

@@ -182,7 +182,6 @@ def test_a_nan_slack_does_not_hide_a_violation_elsewhere() -> None:
     NaN is NaN: read as max(0, NaN) it would say "no violation" and the fast path and the
     answer check would call φ within every limit."""
     from allocsvc.allocation.limits.verification import check_answer, fast_path
-    from allocsvc.codec.robot import closed_form_active
 
     limits = [ArmLimits(force_max=np.array([10.0, 10.0, 10.0])) for _ in range(2)]
     constraints = limit_constraints(limits)
@@ -193,6 +192,5 @@ def test_a_nan_slack_does_not_hide_a_violation_elsewhere() -> None:
     phi[6] = math.nan
     assert constraints.max_violation(phi) == math.inf
     assert fast_path(constraints, phi, h) is None
-    assert closed_form_active(limits, phi.reshape(2, 6), h) is None
     grasp = np.hstack(list(grasp_blocks(np.zeros((2, 3)), np.zeros(3))))
     assert not check_answer(constraints, grasp, h, phi).limits_ok

@@ -60,31 +60,80 @@ class EffortLimits:
         return self._rows
 
     def _compute_rows(self) -> tuple[Array, Array, tuple[str, ...]]:
-        norms = np.sqrt((self.matrix * self.matrix).sum(axis=1))
-        kept = (self.limit < np.inf) & (norms > 0.0)
-        if kept.all():  # the usual arm: every joint bounded and moved by the hand's wrench
-            keep: Sequence[int] = range(len(norms))
-            matrix, limit, bias, scale = self.matrix, self.limit, self.bias, norms
-        else:
-            keep = np.flatnonzero(kept).tolist()
-            matrix, limit, bias, scale = (
-                self.matrix[keep],
-                self.limit[keep],
-                self.bias[keep],
-                norms[keep],
-            )
-        # Both halves over one stacked scale: (−a)/s is −(a/s) exactly, so the rows are the
-        # same bits as dividing each half on its own.
-        scale_twice = np.concatenate((scale, scale))
-        rows = np.concatenate((matrix, -matrix)) / scale_twice[:, None]
-        rhs = np.concatenate((limit - bias, limit + bias)) / scale_twice
+        stacked = stacked_effort_rows(
+            self.bias[None], self.matrix[None], self.limit, self.joint_names, uniform=False
+        )
+        assert stacked is not None  # one state: always uniform
+        rows, rhs, names = stacked
+        rows, rhs = rows[0], rhs[0]
         rows.setflags(write=False)
         rhs.setflags(write=False)
-        return rows, rhs, _row_names(self.joint_names, tuple(keep))
+        return rows, rhs, names
 
     def fingerprint(self) -> bytes:
         """Bytes that identify these limits exactly (a cache key component)."""
         return b"|".join((self.bias.tobytes(), self.matrix.tobytes(), self.limit.tobytes()))
+
+
+def stacked_effort_rows(
+    bias: Array, matrix: Array, limit: Array, joint_names: tuple[str, ...], uniform: bool = True
+) -> tuple[Array, Array, tuple[str, ...]] | None:
+    """The normalised rows of the module docstring at K states of one arm at once.
+
+    Parameters
+    ----------
+    bias, matrix
+        τ₀ (K, nv) and A (K, nv, 6) per state.
+    limit
+        Bounds (nv), +inf for an unbounded joint.
+    joint_names
+        One per velocity coordinate.
+    uniform
+        Check that every state keeps the same joints (a joint the hand's wrench moves at one
+        state and not at another, through a singularity, makes the blocks differ in size).
+
+    Returns
+    -------
+    rows (K, 2m, 6), rhs (K, 2m) and the m kept joints' row names; None when the kept joints
+    differ between states (then each state's `EffortLimits` builds its own).
+    """
+    norms = np.sqrt((matrix * matrix).sum(axis=2))
+    kept = (limit < np.inf) & (norms > 0.0)
+    if uniform and not (kept == kept[0]).all():
+        return None
+    if kept[0].all():  # the usual arm: every joint bounded and moved by the hand's wrench
+        keep: Sequence[int] = range(norms.shape[1])
+        scale = norms
+    else:
+        keep = np.flatnonzero(kept[0]).tolist()
+        matrix, limit, bias, scale = (
+            matrix[:, keep],
+            limit[keep],
+            bias[:, keep],
+            norms[:, keep],
+        )
+    # Both halves over one stacked scale: (−a)/s is −(a/s) exactly, so the rows are the
+    # same bits as dividing each half on its own.
+    scale_twice = np.concatenate((scale, scale), axis=1)
+    rows = np.concatenate((matrix, -matrix), axis=1) / scale_twice[:, :, None]
+    rhs = np.concatenate((limit - bias, limit + bias), axis=1) / scale_twice
+    return rows, rhs, _row_names(joint_names, tuple(keep))
+
+
+def effort_limits_along(
+    bias: Array, matrix: Array, limit: Array, joint_names: tuple[str, ...]
+) -> list[EffortLimits]:
+    """`EffortLimits` at each of K states of one arm (a plan's samples), their rows made in one
+    `stacked_effort_rows` pass when every state keeps the same joints."""
+    efforts = [EffortLimits(bias[k], matrix[k], limit, joint_names) for k in range(len(bias))]
+    stacked = stacked_effort_rows(bias, matrix, limit, joint_names)
+    if stacked is not None:
+        rows, rhs, names = stacked
+        rows.setflags(write=False)
+        rhs.setflags(write=False)
+        for k, effort in enumerate(efforts):
+            object.__setattr__(effort, "_rows", (rows[k], rhs[k], names))
+    return efforts
 
 
 @lru_cache(maxsize=256)
