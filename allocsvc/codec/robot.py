@@ -21,15 +21,17 @@ from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import ArmLimits
 from ..allocation.limits.constraints import LimitConstraints, limit_constraints
-from ..allocation.limits.effort import EffortLimits
+from ..allocation.limits.effort import EffortLimits, effort_limits_along
+from ..core.spatial import rotation_from_quaternion
 from ..errors import AllocError, InvalidRequest
 from ..robots import (
     ArmRobot,
     TorqueMap,
+    arm_kinematics,
     effort_ratio,
     named_model,
     pose_error,
-    torque_map,
+    task_point_jacobians,
     urdf_model,
 )
 from ..tolerances import (
@@ -37,13 +39,16 @@ from ..tolerances import (
     GRASP_MISMATCH_POSITION_THRESHOLD,
     QUATERNION_NORM_TOLERANCE,
 )
-from .geometry import decode_pose, vector
+from .geometry import IDENTITY_QUATERNION, decode_pose, vector
 
 Array = NDArray[np.float64]
 
 
 def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
     """The `ArmRobot` of one arm's (schema-valid) ``robot`` object at JSON pointer `path`.
+
+    The numbers (q, dq, ddq and the base pose) are converted and checked finite in one pass;
+    only when that check fails are the fields looked at one by one, to name the one to blame.
 
     Raises
     ------
@@ -62,35 +67,65 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
         frame_id = robot.frame_id(frame)
     except AllocError as error:
         raise error.at(path) from None
-    q = vector(obj["q"], path + "/q", robot.nq)
-    if robot.nq != robot.nv and not pin.isNormalized(robot.model, q, QUATERNION_NORM_TOLERANCE):
+    nq, nv = robot.nq, robot.nv
+    fields: list[tuple[str, Any, int]] = [("/q", obj["q"], nq)]
+    for name in ("dq", "ddq"):
+        if name in obj:
+            fields.append(("/" + name, obj[name], nv))
+    base = obj.get("base")
+    if base is not None:
+        fields.append(("/base/position", base.get("position", _ORIGIN), 3))
+        fields.append(("/base/orientation", base.get("orientation", IDENTITY_QUATERNION), 4))
+    for where, values, size in fields:
+        if len(values) != size:
+            raise InvalidRequest(f"must be an array of {size} numbers", path + where)
+    numbers = np.array([value for _, values, _ in fields for value in values], dtype=float)
+    if not math.isfinite(float(np.add.reduce(numbers))):
+        for where, values, size in fields:  # find the field (a finite sum can overflow too)
+            vector(values, path + where, size)
+    q = numbers[:nq]
+    if nq != nv and not pin.isNormalized(robot.model, q, QUATERNION_NORM_TOLERANCE):
         raise InvalidRequest(
             "the (cos, sin) pairs of continuous joints must have unit norm", path + "/q"
         )
-    zero = np.zeros(robot.nv)
-    dq = vector(obj["dq"], path + "/dq", robot.nv) if "dq" in obj else zero
-    ddq = vector(obj["ddq"], path + "/ddq", robot.nv) if "ddq" in obj else zero
+    start = nq
+    vectors: dict[str, Array] = {}
+    for name in ("dq", "ddq"):
+        if name in obj:
+            vectors[name] = numbers[start : start + nv]
+            start += nv
+        else:
+            vectors[name] = np.zeros(nv)
+    base_in_task = _IDENTITY_POSE
+    if base is not None:
+        try:
+            rotation = rotation_from_quaternion(numbers[start + 3 : start + 7])
+        except InvalidRequest as error:
+            raise error.at(path + "/base/orientation") from None
+        base_in_task = pin.SE3(rotation, numbers[start : start + 3])
     limit = robot.effort_limit
     if obj.get("effort_limit") is not None:
-        limit = _effort_override(obj["effort_limit"], robot.nv, path + "/effort_limit")
+        limit = _effort_override(obj["effort_limit"], nv, path + "/effort_limit")
+    grapple = obj.get("frame_in_grapple")
     return ArmRobot(
         robot=robot,
         frame=frame,
         frame_id=frame_id,
-        frame_in_grapple=_pose_or_identity(obj.get("frame_in_grapple"), path + "/frame_in_grapple"),
-        base_in_task=_pose_or_identity(obj.get("base"), path + "/base"),
+        frame_in_grapple=(
+            _IDENTITY_POSE if grapple is None else decode_pose(grapple, path + "/frame_in_grapple")
+        ),
+        base_in_task=base_in_task,
         q=q,
-        dq=dq,
-        ddq=ddq,
+        dq=vectors["dq"],
+        ddq=vectors["ddq"],
         effort_limit=limit,
         enforce_effort_limit=bool(obj.get("enforce_effort_limit", True)),
     )
 
 
-def _pose_or_identity(pose: dict[str, Any] | None, path: str) -> pin.SE3:
-    """`decode_pose`, without its vector checks when the pose is omitted (the usual
-    ``frame_in_grapple``)."""
-    return pin.SE3.Identity() if pose is None else decode_pose(pose, path)
+_ORIGIN = (0.0, 0.0, 0.0)
+_IDENTITY_POSE = pin.SE3.Identity()
+"""An omitted pose (shared: nothing mutates a decoded robot's poses)."""
 
 
 def _effort_override(values: Sequence[Any], nv: int, path: str) -> Array:
@@ -145,9 +180,14 @@ def request_gravity(raw: dict[str, Any]) -> Array:
 
 
 class RobotArms:
-    """The robots of one request with their torque maps (task-frame grapples known)."""
+    """The robots of one request with their torque maps (task-frame grapples known).
 
-    __slots__ = ("_efforts", "grapples", "maps", "robots")
+    One Pinocchio pass per arm (`arm_kinematics`); then the arms of one model together: their
+    maps A_i in one `task_point_jacobians` call and their effort rows in one
+    `stacked_effort_rows` pass (`effort_limits_along`).
+    """
+
+    __slots__ = ("efforts", "grapples", "maps", "robots")
 
     def __init__(
         self,
@@ -157,11 +197,50 @@ class RobotArms:
     ) -> None:
         self.robots = tuple(robots)
         self.grapples = tuple(grapples)
-        self.maps: tuple[TorqueMap | None, ...] = tuple(
-            None if robot is None else torque_map(robot, grapple, gravity_in_task)
-            for robot, grapple in zip(robots, grapples, strict=True)
-        )
-        self._efforts: tuple[EffortLimits | None, ...] | None = None
+        maps: list[TorqueMap | None] = [None] * len(self.robots)
+        efforts: list[EffortLimits | None] = [None] * len(self.robots)
+        models: dict[tuple[str, ...], list[tuple[int, ArmRobot]]] = {}
+        for index, robot in enumerate(self.robots):
+            if robot is not None:
+                models.setdefault(robot.robot.joint_names, []).append((index, robot))
+        for joint_names, members in models.items():
+            kinematics = [arm_kinematics(arm, gravity_in_task) for _, arm in members]
+            matrices = task_point_jacobians(
+                np.stack([jacobian for _, jacobian, _ in kinematics]),
+                np.stack([arm.rotation_base_to_task for _, arm in members]),
+                np.stack(
+                    [
+                        self.grapples[index].translation - arm.base_position_in_task
+                        for index, arm in members
+                    ]
+                ),
+            )
+            for row, ((index, _), (bias, _, hand_in_task)) in enumerate(
+                zip(members, kinematics, strict=True)
+            ):
+                maps[index] = TorqueMap(bias, matrices[row], hand_in_task)
+            enforcing = [
+                row
+                for row, (_, arm) in enumerate(members)
+                if arm.enforce_effort_limit and arm.has_effort_limit
+            ]
+            if enforcing:
+                along = effort_limits_along(
+                    np.stack([kinematics[row][0] for row in enforcing]),
+                    matrices[enforcing],
+                    np.stack([members[row][1].effort_limit for row in enforcing]),
+                    joint_names,
+                )
+                for row, effort in zip(enforcing, along, strict=True):
+                    efforts[members[row][0]] = effort
+        self.maps: tuple[TorqueMap | None, ...] = tuple(maps)
+        self.efforts: tuple[EffortLimits | None, ...] = tuple(efforts)
+        """Each arm's effort limits at this state (None where its robot enforces none)."""
+
+    def effort_constraints(self) -> LimitConstraints:
+        """The constraints of the effort limits alone (`effort_constraints`): a request whose
+        only limits they are takes the closed form's fast path on them."""
+        return effort_constraints(self.efforts)
 
     def with_effort_limits(
         self, limits: Sequence[ArmLimits | None] | None
@@ -169,16 +248,11 @@ class RobotArms:
         """`limits` (per arm, or None) with each enforcing robot's effort rows added (the
         effort limits are built once per request, so their rows are normalised once whether
         the closed form's check, the solver or both use them)."""
-        if self._efforts is None:
-            self._efforts = tuple(
-                effort_limits_of(robot, torque)
-                for robot, torque in zip(self.robots, self.maps, strict=True)
-            )
         return tuple(
             join_effort(
                 None if limits is None else limits[index], effort, self.grapples[index].rotation
             )
-            for index, effort in enumerate(self._efforts)
+            for index, effort in enumerate(self.efforts)
         )
 
     def annotate(self, reply: dict[str, Any], names: Sequence[str]) -> None:
@@ -230,15 +304,6 @@ class RobotArms:
                 tau = torque.torques(phi)
                 arms[index]["joint_torques"] = tau.tolist()
                 arms[index]["effort_ratio"] = effort_ratio(tau, robot.effort_limit)
-
-
-def effort_limits_of(robot: ArmRobot | None, torque: TorqueMap | None) -> EffortLimits | None:
-    """The `EffortLimits` of an arm's robot at this state, None when it enforces none."""
-    if robot is None or torque is None or not robot.enforce_effort_limit:
-        return None
-    if not robot.has_effort_limit:
-        return None
-    return EffortLimits(torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names)
 
 
 def join_effort(

@@ -418,32 +418,37 @@ def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -
             summary_row = solved.summary[position]
             h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
             arm_out = solved.arm_out[first:last]
-            limits = _limits(entry, arm_out, summary_row, robots)
             # Only robots' effort limits: the closed form answers whenever it keeps every joint
-            # within them, cross-checked or not (its cross-check is then the equality QP's).
+            # within them, cross-checked or not (its cross-check is then the equality QP's);
+            # their constraints come straight from the packed effort rows, and the limits
+            # problem is built only when the closed form breaks one.
             effort_only = robots is not None and not _has_arm_limits(entry)
+            limits = None if effort_only else _limits(entry, arm_out, summary_row, robots)
             standing = None
-            if (
-                limits is not None
-                and entry.options.method == "auto"
-                and (
-                    effort_only
-                    or (
-                        not entry.options.cross_check
-                        and any(arm_limits is not None for arm_limits in limits)
-                    )
+            if entry.options.method == "auto" and (
+                (effort_only and entry.has_limits)
+                or (
+                    limits is not None
+                    and not entry.options.cross_check
+                    and any(arm_limits is not None for arm_limits in limits)
                 )
             ):
                 # The limits' fast path on the kernel's φ, before any AllocationProblem: a
                 # closed form within every limit is the constrained optimum. A solver the
                 # request names is refused as `allocate_with_limits` refuses it.
-                constraints = limit_constraints(limits)
+                if effort_only and robots is not None:
+                    constraints = robots.effort_constraints()
+                else:
+                    assert limits is not None
+                    constraints = limit_constraints(limits)
                 solver_chain(constraints.has_cones, entry.options.solver)
                 wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
                 standing = fast_path(constraints, wrenches.reshape(-1), h)
             if standing is not None:
                 reply = _closed_form_reply(entry, solved, position, first, last, standing.active)
             else:
+                if effort_only:
+                    limits = _limits(entry, arm_out, summary_row, robots)
                 problem = _problem(entry, solved.arms[first:last], arm_out, h, limits)
                 allocation = allocate(problem, entry.options)
                 if allocation.status == "infeasible" and entry.options.strict:

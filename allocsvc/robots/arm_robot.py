@@ -207,15 +207,42 @@ def task_point_jacobians(
         J_O of the joint that carries the held frame, (K, 6, nv): [linear; angular] rows in
         base axes, linear at the base origin (Pinocchio's ``WORLD``) [m or 1].
     rotation_base_to_task
-        R_b (3 × 3).
+        R_b (3 × 3), or one per state (K, 3, 3): the states may be different arms' (with the
+        same nv), as a solve's robots are.
     levers_in_task
         d = r_i − p_base per state, (K, 3) [m].
     """
     count, _, nv = joint_jacobians_in_base.shape
-    rotated = rotation_base_to_task @ joint_jacobians_in_base.reshape(count, 2, 3, nv)
+    rotations = rotation_base_to_task.reshape(-1, 1, 3, 3)
+    rotated = rotations @ joint_jacobians_in_base.reshape(count, 2, 3, nv)
     skew = (levers_in_task @ _SKEW_BASIS).reshape(count, 3, 3)
     linear = rotated[:, 0] - skew @ rotated[:, 1]
     return np.concatenate((linear, rotated[:, 1]), axis=1).transpose(0, 2, 1)
+
+
+def arm_kinematics(
+    arm: ArmRobot, gravity_in_task: Array, state: tuple[Array, Array, Array] | None = None
+) -> tuple[Array, Array, pin.SE3]:
+    """One state's Pinocchio pass for `arm`: (τ₀ (nv), J_O (6 × nv), F's pose in the task
+    frame), the inputs of `task_point_jacobians` (module docstring).
+
+    Parameters
+    ----------
+    gravity_in_task
+        g, task axes [m/s²].
+    state
+        (q, dq, ddq) in place of the arm's own.
+    """
+    q, dq, ddq = (arm.q, arm.dq, arm.ddq) if state is None else state
+    model, data = workspace(arm.robot)
+    _set_gravity(arm.robot, model, gravity_in_task @ arm.rotation_base_to_task)  # R_bᵀ g
+    bias = pin.rnea(model, data, q, dq, ddq).copy()
+    # rnea works in joint-local frames and leaves data.oMi alone: one pass of forward
+    # kinematics with the joint Jacobians serves both F's placement and A_i.
+    pin.computeJointJacobians(model, data, q)
+    jacobian = frame_jacobian(pin.getJointJacobian(model, data, arm.joint_id, pin.WORLD))
+    hand_in_task = arm.base_in_task * pin.updateFramePlacement(model, data, arm.frame_id)
+    return bias, jacobian, hand_in_task
 
 
 def torque_map(
@@ -235,17 +262,9 @@ def torque_map(
     state
         (q, dq, ddq) in place of the arm's own.
     """
-    q, dq, ddq = (arm.q, arm.dq, arm.ddq) if state is None else state
-    model, data = workspace(arm.robot)
-    _set_gravity(arm.robot, model, gravity_in_task @ arm.rotation_base_to_task)  # R_bᵀ g
-    bias = pin.rnea(model, data, q, dq, ddq).copy()
-    # rnea works in joint-local frames and leaves data.oMi alone: one pass of forward
-    # kinematics with the joint Jacobians serves both F's placement and A_i.
-    pin.computeJointJacobians(model, data, q)
-    jacobian = frame_jacobian(pin.getJointJacobian(model, data, arm.joint_id, pin.WORLD))
+    bias, jacobian, hand_in_task = arm_kinematics(arm, gravity_in_task, state)
     lever = grapple_in_task.translation - arm.base_position_in_task
     matrix = task_point_jacobians(jacobian[None], arm.rotation_base_to_task, lever[None])[0]
-    hand_in_task = arm.base_in_task * pin.updateFramePlacement(model, data, arm.frame_id)
     return TorqueMap(bias, matrix, hand_in_task)
 
 

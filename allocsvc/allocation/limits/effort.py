@@ -85,9 +85,9 @@ def stacked_effort_rows(
     bias, matrix
         τ₀ (K, nv) and A (K, nv, 6) per state.
     limit
-        Bounds (nv), +inf for an unbounded joint.
+        Bounds (nv), or per state (K, nv); +inf for an unbounded joint.
     joint_names
-        One per velocity coordinate.
+        One per velocity coordinate (the same for every state: one robot, or arms of one model).
     uniform
         Check that every state keeps the same joints (a joint the hand's wrench moves at one
         state and not at another, through a singularity, makes the blocks differ in size).
@@ -108,7 +108,7 @@ def stacked_effort_rows(
         keep = np.flatnonzero(kept[0]).tolist()
         matrix, limit, bias, scale = (
             matrix[:, keep],
-            limit[keep],
+            limit[..., keep],
             bias[:, keep],
             norms[:, keep],
         )
@@ -123,9 +123,11 @@ def stacked_effort_rows(
 def effort_limits_along(
     bias: Array, matrix: Array, limit: Array, joint_names: tuple[str, ...]
 ) -> list[EffortLimits]:
-    """`EffortLimits` at each of K states of one arm (a plan's samples), their rows made in one
-    `stacked_effort_rows` pass when every state keeps the same joints."""
-    efforts = [EffortLimits(bias[k], matrix[k], limit, joint_names) for k in range(len(bias))]
+    """`EffortLimits` at each of K states (a plan's samples of one arm, or a solve's arms of one
+    model; `limit` (nv) or (K, nv)), their rows made in one `stacked_effort_rows` pass when
+    every state keeps the same joints."""
+    limits = [limit] * len(bias) if limit.ndim == 1 else list(limit)
+    efforts = [EffortLimits(bias[k], matrix[k], limits[k], joint_names) for k in range(len(bias))]
     stacked = stacked_effort_rows(bias, matrix, limit, joint_names)
     if stacked is not None:
         rows, rhs, names = stacked
