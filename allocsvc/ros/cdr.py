@@ -12,8 +12,9 @@ sequence's elements aligned only when there is one.
 
 from __future__ import annotations
 
+import itertools
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,7 @@ _FORMATS = {
     "float32": ("f", 4),
     "float64": ("d", 8),
 }
+_SIZES = {fmt: size for fmt, size in _FORMATS.values()}
 _DTYPES = {"float64": "<f8", "float32": "<f4", "int32": "<i4", "uint32": "<u4", "uint8": "u1"}
 
 
@@ -68,35 +70,71 @@ class _Compiler:
         self._decoder(type_name, fields)
         self._encoder(type_name, fields)
 
-    @staticmethod
-    def _runs(fields: list[tuple[str, Any]]) -> list[tuple[str, Any, list[str]]]:
-        """Fields grouped: consecutive numbers of one type share a ("run", format, names)."""
-        groups: list[tuple[str, Any, list[str]]] = []
+    def _numbers(self, kind: int, detail: Any) -> list[str] | None:
+        """The `struct` formats of a field's numbers in CDR order when the field is numbers
+        only (a number, or a message of numbers such as a ``Pose``), else None."""
+        if kind == _BASE:
+            return [_FORMATS[detail[0]][0]] if detail[0] in _FORMATS else None
+        if kind != _NAME:
+            return None
+        formats: list[str] = []
+        for _, (inner_kind, inner) in self.store.fielddefs[detail][1]:
+            nested = self._numbers(inner_kind, inner)
+            if nested is None:
+                return None
+            formats += nested
+        return formats or None
+
+    def _runs(self, fields: list[tuple[str, Any]]) -> list[tuple[str, Any, list[Any]]]:
+        """Fields grouped: consecutive fields of numbers of one size — numbers, or messages of
+        numbers — share a ("run", (formats, size), fields), read or written by one `struct`
+        call (with one alignment: numbers of one size follow each other with no padding)."""
+        groups: list[tuple[str, Any, list[Any]]] = []
         for name, (kind, detail) in fields:
-            if kind == _BASE and detail[0] in _FORMATS:
-                if groups and groups[-1][0] == "run" and groups[-1][1] == detail[0]:
-                    groups[-1][2].append(name)
-                    continue
-                groups.append(("run", detail[0], [name]))
-            else:
+            formats = self._numbers(kind, detail)
+            sizes = {_SIZES[f] for f in formats or ()}
+            if formats is None or len(sizes) != 1:
                 groups.append(("field", (kind, detail), [name]))
+                continue
+            (size,) = sizes
+            if groups and groups[-1][0] == "run" and groups[-1][1][1] == size:
+                groups[-1][1][0].extend(formats)
+                groups[-1][2].append((name, kind, detail))
+                continue
+            groups.append(("run", (list(formats), size), [(name, kind, detail)]))
         return groups
+
+    def _built(self, kind: int, detail: Any, numbers: Iterator[int]) -> str:
+        """The expression that builds a field of numbers from the unpacked tuple ``t``."""
+        if kind == _BASE:
+            return f"t[{next(numbers)}]"
+        parts = [self._built(k, d, numbers) for _, (k, d) in self.store.fielddefs[detail][1]]
+        return f"C_{_ident(detail)}({', '.join(parts)})"
+
+    def _leaves(self, kind: int, detail: Any, path: str) -> list[str]:
+        """The attribute paths of a field of numbers' numbers, in CDR order."""
+        if kind == _BASE:
+            return [path]
+        fields = self.store.fielddefs[detail][1]
+        return [leaf for n, (k, d) in fields for leaf in self._leaves(k, d, f"{path}.{n}")]
 
     def _decoder(self, type_name: str, fields: list[tuple[str, Any]]) -> None:
         out = [f"def d_{_ident(type_name)}(buf, pos):"]
         names = []
         for group, detail, members in self._runs(fields):
-            variables = [f"v_{m}" for m in members]
-            names += variables
             if group == "run":
-                fmt, size = _FORMATS[detail]
+                formats, size = detail
                 if size > 1:
                     out.append(f"    pos = (pos + {size - 1}) & -{size}")
-                out.append(
-                    f"    {', '.join(variables)}, = unpack_from('<{len(members)}{fmt}', buf, pos)"
-                )
-                out.append(f"    pos += {size * len(members)}")
+                out.append(f"    t = unpack_from('<{_format(formats)}', buf, pos)")
+                out.append(f"    pos += {size * len(formats)}")
+                numbers = iter(range(len(formats)))
+                for name, kind, inner in members:
+                    out.append(f"    v_{name} = {self._built(kind, inner, numbers)}")
+                    names.append(f"v_{name}")
                 continue
+            variables = [f"v_{m}" for m in members]
+            names += variables
             kind, inner = detail
             (target,) = variables
             if kind == _BASE:  # a string
@@ -135,11 +173,15 @@ class _Compiler:
         out = [f"def e_{_ident(type_name)}(out, msg):"]
         for group, detail, members in self._runs(fields):
             if group == "run":
-                fmt, size = _FORMATS[detail]
+                formats, size = detail
                 if size > 1:
                     out.append(f"    out += bytes((4 - len(out)) & {size - 1})")
-                values = ", ".join(f"msg.{m}" for m in members)
-                out.append(f"    out += struct.pack('<{len(members)}{fmt}', {values})")
+                values = [
+                    leaf
+                    for name, kind, inner in members
+                    for leaf in self._leaves(kind, inner, f"msg.{name}")
+                ]
+                out.append(f"    out += struct.pack('<{_format(formats)}', {', '.join(values)})")
                 continue
             kind, inner = detail
             (member,) = members
@@ -170,6 +212,15 @@ class _Compiler:
                     out.append(f"    out += np.asarray(msg.{member}, '{dtype}').tobytes()")
         out.append("    return out")
         self.lines += out
+
+
+def _format(formats: list[str]) -> str:
+    """A `struct` format of `formats` in turn, repeats counted: ``d d d i`` → ``3di``."""
+    out = []
+    for fmt, repeats in itertools.groupby(formats):
+        count = len(list(repeats))
+        out.append(f"{count}{fmt}" if count > 1 else fmt)
+    return "".join(out)
 
 
 def _read_string(target: str) -> list[str]:

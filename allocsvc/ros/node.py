@@ -2,11 +2,13 @@
 ``LoadTask`` → ``WrenchCommands`` topic pair, declared on an open Zenoh session.
 
 Every request or state message is translated to the JSON contract's request
-(`allocsvc.ros.translate`) and answered by `allocsvc.codec.dispatch.handle_payload`, the one
-function every JSON query of the service goes through, with the service's own
-`OperationContext`: a ROS reply is the JSON reply in ROS types. Anything that goes wrong — a
-payload that is not CDR of the type, a request the contract refuses, a failed solve — fills
-``error_code`` and ``error_message``; no request goes unanswered.
+(`allocsvc.ros.translate`) and answered by `allocsvc.codec.dispatch.run_item`, the operation a
+JSON query's request goes to once its text is parsed, with the service's own
+`OperationContext`: a ROS reply is the JSON reply in ROS types. (The JSON nesting cap
+``--max-depth`` guards a parser against text; a ROS message's nesting is fixed by its type, at
+most 6 levels once translated, and the byte cap holds for its CDR payload.) Anything that goes
+wrong — a payload that is not CDR of the type, a request the contract refuses, a failed solve —
+fills ``error_code`` and ``error_message``; no request goes unanswered.
 
 Queries and samples are served on the callback thread zenoh-python gives each queryable and
 subscriber: a lone request is short, and an answer per state message keeps the order of a
@@ -18,15 +20,18 @@ service request is, as a lone JSON request is.
 
 from __future__ import annotations
 
+import gc
 import logging
 import os
+import threading
+import time
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
 import zenoh
 
-from ..codec.dispatch import handle_payload
+from ..codec.dispatch import run_item
 from ..codec.json_io import dump_json, parse_json
 from ..codec.operations import OperationContext
 from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
@@ -66,6 +71,9 @@ class RosNode:
         The node; its services and topics are private names: with the defaults
         ``/allocsvc/solve``, ``/allocsvc/decompose``, ``/allocsvc/load_task`` (subscribed) and
         ``/allocsvc/wrench_commands`` (published).
+    settle_heap
+        Once the service's kernels are in, collect and freeze the process's heap
+        (`settle_heap_after_warm_up`): for a process that is the service (``serve --ros``).
     """
 
     def __init__(
@@ -77,6 +85,7 @@ class RosNode:
         namespace: str = DEFAULT_NAMESPACE,
         node_name: str = DEFAULT_NODE_NAME,
         interfaces: Interfaces | None = None,
+        settle_heap: bool = False,
     ) -> None:
         if domain < 0:
             raise InvalidRequest(f"ROS domain id must be >= 0, not {domain}")
@@ -92,6 +101,8 @@ class RosNode:
             domain, str(session.zid()), 0, graph.check_namespace(namespace), node_name
         )
         self.replies = ReplyBuilder(self.interfaces.message_class)
+        self._settle_heap = settle_heap
+        self._settling: threading.Thread | None = None
         self._entity_ids = iter(range(1, 1 << 30))
         self._declared: list[Any] = []  # queryables, subscriber, publisher, tokens
         self._publisher: zenoh.Publisher | None = None
@@ -125,10 +136,18 @@ class RosNode:
             self.session.declare_subscriber(key, zenoh.handlers.Callback(self._on_state))
         )
         LOG.info("ROS 2 node declared: %s", ", ".join(self.keys.values()))
+        if self._settle_heap:
+            self._settling = threading.Thread(
+                target=settle_heap_after_warm_up, name="allocsvc-ros-settle", daemon=True
+            )
+            self._settling.start()
 
     def stop(self, timeout: float = 30.0) -> bool:
-        """Undeclare everything, last declared first (`timeout` unused: answers are inline)."""
-        del timeout
+        """Undeclare everything, last declared first (answers are inline; `timeout` bounds
+        the wait for the heap's settling, which must not be cut by interpreter shutdown)."""
+        if self._settling is not None:
+            self._settling.join(timeout)
+            self._settling = None
         for entity in reversed(self._declared):
             try:
                 entity.undeclare()
@@ -212,7 +231,11 @@ class RosNode:
     ) -> tuple[Any, dict[str, Any] | None, dict[str, Any] | None]:
         """Decode, translate and answer one request: (message, JSON reply, wire error).
 
-        The JSON payload's byte cap holds for the CDR payload too, before it is decoded.
+        The JSON payload's byte cap holds for the CDR payload too, before it is decoded. The
+        translated request goes to the operation a JSON payload's request goes to
+        (`allocsvc.codec.dispatch.run_item`) as a JSON client would send it — written and read
+        back, so an infinity (the translation's "unbounded") is JSON's null — without the rest
+        of the payload path: the reply stays an object, never written and parsed again.
         """
         cap = self.context.caps.max_payload_bytes
         if len(payload) > cap:
@@ -230,9 +253,14 @@ class RosNode:
         except Exception:  # a message the translation trips on is still answered
             LOG.exception("translating a ROS %s failed", store_name)
             return message, None, _internal()
-        outcome = handle_payload(operation, dump_json(request), context or self.context)
-        body = parse_json(outcome.body)
-        return (message, body, None) if outcome.ok else (message, None, body["error"])
+        try:
+            as_sent = parse_json(dump_json(request))  # JSON has no infinity: it is null there
+            reply = run_item(
+                operation, as_sent, (context or self.context).received(time.monotonic())
+            )
+        except AllocError as exc:
+            return message, None, exc.to_wire()["error"]
+        return message, reply, None
 
     def answer_solve(self, payload: bytes) -> bytes:
         """The CDR ``Solve`` response to a CDR ``Solve`` request (never raises)."""
@@ -320,6 +348,31 @@ class RosNode:
         time_class = self.interfaces.message_class("builtin_interfaces/msg/Time")
         header_class = self.interfaces.message_class("std_msgs/msg/Header")
         return header_class(stamp=time_class(sec=0, nanosec=0), frame_id="")
+
+
+def settle_heap_after_warm_up() -> None:
+    """Wait for the kernels a service warms up, then freeze the heap (`gc.freeze`).
+
+    Every object the process holds by then (modules, compiled kernels, interfaces: about
+    150 000) is long-lived, yet the cyclic collector walks them again and again: a full
+    collection took 0.18–0.24 s on this machine under load, a stall that puts a 1 kHz stream
+    hundreds of messages behind, and young collections walk what the warm-up left in the younger
+    generations. Frozen, a collection walks only what came after, in microseconds. No
+    collection first: it would be that very stall, to free the few hundred objects that are
+    garbage by then (measured); they stay. `requests.warm_up` and `columnar.warm_up` block
+    until the service's own warm-up of each is done (or do it, if nobody has): the same calls,
+    so the kernels are in before the heap is frozen.
+    """
+    from ..codec import columnar
+    from ..kernels import requests
+
+    try:
+        requests.warm_up()
+        columnar.warm_up()
+    except Exception:  # a warm-up failure is the service's to report
+        LOG.warning("the kernels' warm-up failed; freezing the heap anyway", exc_info=True)
+    gc.freeze()
+    LOG.debug("heap settled: %d objects frozen", gc.get_freeze_count())
 
 
 _INFO_KINDS = {"SS": "services", "MS": "subscriptions", "MP": "publishers"}

@@ -3,7 +3,7 @@
 ``python -m allocsvc_bench.ros_stages [--ticks N] [--cold]`` starts ``allocsvc serve --ros``
 in a process of its own with timers wrapped around the stream path's own functions (the
 zenoh callback `RosNode._on_state`, `RosNode.answer_state`, `Interfaces.decode`/`encode`,
-and the node's `solve_request` and `handle_payload`; nothing is re-implemented), warms it as
+and the node's `solve_request` and `run_item`; nothing is re-implemented), warms it as
 the topic rows do (`ros_rows`), streams ``LoadTask`` messages at 1 kHz and prints
 p50/p90/p99/max of each stage. With ``--cold`` the service starts on an empty numba cache and
 the stream begins right after its readiness line, while its kernels still compile.
@@ -39,9 +39,9 @@ STAGES = (
     ("client put → service callback", "put", "enter"),
     ("CDR decode", "decode", None),
     ("translation to the JSON request", "translate", None),
-    ("handle_payload (solve, JSON reply)", "handle", None),
+    ("run_item (the solve operation)", "handle", None),
     ("CDR encode", "encode", None),
-    ("rest of answer_state (JSON in/out, reply fields)", "rest", None),
+    ("rest of answer_state (reply fields)", "rest", None),
     ("publisher.put, inside the callback", "answered", "left"),
     ("service put → client arrival", "left", "arrival"),
     ("put to arrival", "put", "arrival"),
@@ -100,7 +100,7 @@ def serve_timed(stamps_path: str, serve_args: list[str]) -> int:
     node.RosNode._on_state = timed_on_state  # type: ignore[method-assign]
     node.RosNode.answer_state = timed_answer_state  # type: ignore[method-assign]
     node.solve_request = _timed(node.solve_request, "translate", record)
-    node.handle_payload = _timed(node.handle_payload, "handle", record)
+    node.run_item = _timed(node.run_item, "handle", record)
     Interfaces.decode = _timed(Interfaces.decode, "decode", record)  # type: ignore[method-assign]
     Interfaces.encode = _timed(Interfaces.encode, "encode", record)  # type: ignore[method-assign]
     atexit.register(lambda: Path(stamps_path).write_text(json.dumps(ticks)))

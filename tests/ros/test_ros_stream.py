@@ -142,3 +142,56 @@ def test_commands_carry_rmw_zenoh_attachments(stream: Stream) -> None:
     assert {p[2] for p in parsed} == {16} and len({p[3] for p in parsed}) == 1
     now = time.time_ns()
     assert all(now - 60e9 < p[1] <= now for p in parsed)
+
+
+_SETTLE_PROBE = """
+import gc, json, zenoh
+from argparse import Namespace
+from allocsvc.cli.serve import _ros_node_factory
+from allocsvc.codec.operations import OperationContext
+from allocsvc.ros.node import RosNode
+
+def collected(thing):  # in a generation the collector walks (the frozen one is not listed)
+    return any(o is thing for o in gc.get_objects())
+
+config = zenoh.Config()
+config.insert_json5("scouting/multicast/enabled", "false")
+config.insert_json5("listen/endpoints", "[]")
+seen = {}
+with zenoh.open(config) as session:
+    for settle in (False, True):
+        before = [[settle]]
+        if settle:  # the node `serve --ros` makes
+            arguments = Namespace(ros_domain=None, ros_namespace="/", ros_node="allocsvc")
+            node = _ros_node_factory(arguments)(session, OperationContext())
+        else:
+            node = RosNode(session, OperationContext())
+        node.start()
+        node.stop()  # joins the settling
+        later = [[settle]]
+        seen[str(settle)] = [collected(before), collected(later), gc.get_freeze_count()]
+print(json.dumps(seen))
+"""
+
+
+def test_the_service_node_freezes_the_heap_once_its_kernels_are_in() -> None:
+    """``serve --ros``'s node (``settle_heap``) freezes what the process holds once the
+    warm-up is done; a plain node leaves the collector alone, and what comes after the freeze is
+    still the collector's. (No numba in the probe: its warm-ups return at once.)"""
+    import os
+    import subprocess
+    import sys
+
+    probe = subprocess.run(
+        [sys.executable, "-c", _SETTLE_PROBE],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "ALLOCSVC_NO_NUMBA": "1"},
+        check=True,
+    )
+    seen = json.loads(probe.stdout.strip().splitlines()[-1])
+    assert seen["False"] == [True, True, 0]
+    before, later, frozen = seen["True"]
+    assert not before and later
+    assert frozen > 10_000  # modules, interfaces, the session's objects
