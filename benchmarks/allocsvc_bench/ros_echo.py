@@ -6,12 +6,14 @@ the service's session configuration (`allocsvc.service.build_config`), and print
 ``allocsvc-ros-echo: serving`` on stderr when ready. A callback subscriber and a declared
 publisher, as `allocsvc.ros.node.RosNode` answers its state topic, but with no work in between:
 its latency is what the client, the transport and one Python callback cost, so the topic row's
-tail can be told apart from the machine's.
+tail can be told apart from the machine's. Its heap is frozen once it is ready, as the service's
+is once warm (`allocsvc.ros.node.settle_heap_after_warm_up`).
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 import sys
 import threading
@@ -40,6 +42,7 @@ def main(listen: list[str], subscribe: str, publish: str) -> int:
         )
 
     subscriber = session.declare_subscriber(subscribe, on_sample)
+    gc.freeze()  # as `serve --ros` freezes its heap once warm: no full collection of it later
     sys.stderr.write(f"{READY} {subscribe} -> {publish} on {', '.join(listen)}\n")
     sys.stderr.flush()
     stop.wait()
