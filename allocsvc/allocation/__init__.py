@@ -5,7 +5,12 @@
 - `limits`: bounds, friction cones and the constrained allocation that honours them.
 """
 
-from .allocator import allocate, cross_check_closed_form, cross_check_equality_program
+from .allocator import (
+    allocate,
+    cross_check_closed_form,
+    cross_check_closed_forms,
+    cross_check_equality_program,
+)
 from .types import Allocation, SolveOptions
 
 __all__ = [
@@ -13,5 +18,6 @@ __all__ = [
     "SolveOptions",
     "allocate",
     "cross_check_closed_form",
+    "cross_check_closed_forms",
     "cross_check_equality_program",
 ]

@@ -28,8 +28,8 @@ from ..solvers import (
     equality_qp,
     get_solver,
 )
-from ..solvers.cross_check import CrossCheck, cross_check
-from ..solvers.quadratic_program import EqualityRows, QuadraticProgram
+from ..solvers.cross_check import CrossCheck, cross_check, cross_check_batch
+from ..solvers.quadratic_program import EqualityBatch, EqualityRows, QuadraticProgram
 from ..solvers.solve import solve_program
 from ..tolerances import FEASIBILITY_TOLERANCE
 from .limits import allocate_with_limits
@@ -90,6 +90,17 @@ def cross_check_equality_program(
     P = 2C; the codec builds it from the request kernel's arrays)."""
     check = cross_check(program, phi, _cross_check_solver(solver))
     return check, "optimal" if check.agrees else "cross_check_failed"
+
+
+def cross_check_closed_forms(
+    batch: EqualityBatch, solver: str | None = None
+) -> list[tuple[CrossCheck, str]]:
+    """`cross_check_equality_program` for many solved requests at once (their equality QPs as
+    the request kernel's rows, φ their closed forms): per request its check and status."""
+    return [
+        (check, "optimal" if check.agrees else "cross_check_failed")
+        for check in cross_check_batch(batch, _cross_check_solver(solver))
+    ]
 
 
 def _cross_check_solver(name: str | None) -> str:

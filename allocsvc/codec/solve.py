@@ -28,6 +28,7 @@ from ..allocation import (
     Allocation,
     SolveOptions,
     allocate,
+    cross_check_closed_forms,
     cross_check_equality_program,
 )
 from ..allocation.limits import ArmLimits, limit_constraints
@@ -50,7 +51,7 @@ from ..kernels import request_rows as kernel
 from ..kernels.requests import solve_packed
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
-from ..solvers.quadratic_program import EqualityRows
+from ..solvers.quadratic_program import EqualityBatch, EqualityRows
 from ..tolerances import (
     ILL_CONDITIONED_THRESHOLD,
     QUATERNION_NORM_TOLERANCE,
@@ -173,7 +174,8 @@ def solve_items(
     if decoded:
         values += arm_values
         try:
-            numbers = np.array(values, dtype=float)
+            # fromiter: the same conversions and errors as np.array, without its shape search.
+            numbers = np.fromiter(values, dtype=float, count=len(values))
         except (OverflowError, TypeError, ValueError):
             # A number float64 cannot hold (a 400-digit JSON integer, say): find its request.
             return solve_items_one_by_one(items, default_cross_check, max_arms, received_at)
@@ -185,11 +187,12 @@ def solve_items(
             starts = np.array(arm_start, dtype=np.int64)
         arm_out, summary = solve_packed(loads, arms, starts)
         solved = _Solved(loads, arms, arm_out, summary)
+        checks = _cross_checks(decoded, solved, starts, late)
         for position, entry in enumerate(decoded):
             try:
                 if entry.item_index in late and _refused(solved, position) is None:
                     raise late[entry.item_index]
-                reply = _answer(entry, solved, position, arm_start[position])
+                reply = _answer(entry, solved, position, arm_start[position], checks)
                 check_deadline(entry.raw, received_at, "while solving")
                 results[entry.item_index] = reply
             except Exception as error:  # noqa: BLE001 - every item gets an answer
@@ -243,6 +246,9 @@ def decode_request(
 ) -> tuple[DecodedRequest, list[Any], list[Any]]:
     """Validate one request and pack its load row and arm rows (`allocsvc.kernels.request_rows`).
 
+    One pass over the parsed JSON: each number is touched once, on its way into a row (the hot
+    path of every solve; written for few Python operations per value).
+
     Raises
     ------
     AllocError
@@ -253,40 +259,57 @@ def decode_request(
     if isinstance(arms, (list, tuple)) and len(arms) > max_arms:
         raise TooLarge(f"{len(arms)} arms exceed the cap of {max_arms}", "/arms")
     _validate_solve(item)
-    options = _decode_options(item.get("options") or _EMPTY, default_cross_check)
-    names: list[str] = []
-    kinds: list[str] = []
+    raw_options = item.get("options")
+    options = (
+        _decode_options(raw_options, default_cross_check)
+        if raw_options
+        else _DEFAULT_OPTIONS[default_cross_check]
+    )
     internal = item.get("internal_wrench")
     n = len(arms)
     if internal is not None and len(internal) != 6 * n:
         raise InvalidRequest(f"must be an array of {6 * n} numbers", "/internal_wrench")
+    names: list[str] = []
+    kinds: list[str] = []
     arm_rows: list[Any] = []
     has_limits = False
+    has_robot = False
     for arm_index, arm in enumerate(arms):
         name = arm["name"]
         if name in names:
             raise InvalidRequest(f"arm name {name!r} is used twice", f"/arms/{arm_index}/name")
         names.append(name)
-        cost = arm.get("cost")
-        matrix: Sequence[Any]
-        if cost is None:
-            kind, matrix = "identity", _IDENTITY6
-        elif "weight" in cost:
-            kind, matrix = "weight", _scaled_identity(cost["weight"])
-        elif "diagonal" in cost:
-            kind, matrix = "diagonal", _diagonal(cost["diagonal"])
-        else:
-            kind, matrix = "matrix", [value for row in cost["matrix"] for value in row]
-        kinds.append(kind)
         grapple = arm["grapple"]
-        arm_rows.extend(grapple.get("position", _ZERO3))
-        arm_rows.extend(grapple.get("orientation", _IDENTITY_QUATERNION))
-        arm_rows.extend(matrix)
+        arm_rows += grapple.get("position", _ZERO3)
+        arm_rows += grapple.get("orientation", _IDENTITY_QUATERNION)
+        cost = arm.get("cost")
+        if cost is None:
+            kinds.append("identity")
+            arm_rows += _IDENTITY6
+        elif "diagonal" in cost:
+            kinds.append("diagonal")
+            d = cost["diagonal"]
+            z = 0.0
+            arm_rows += (d[0], z, z, z, z, z, z, d[1], z, z, z, z, z, z, d[2], z, z, z,
+                         z, z, z, d[3], z, z, z, z, z, z, d[4], z, z, z, z, z, z, d[5])  # fmt: skip
+        elif "weight" in cost:
+            kinds.append("weight")
+            w = cost["weight"]
+            z = 0.0
+            arm_rows += (w, z, z, z, z, z, z, w, z, z, z, z, z, z, w, z, z, z,
+                         z, z, z, w, z, z, z, z, z, z, w, z, z, z, z, z, z, w)  # fmt: skip
+        else:
+            kinds.append("matrix")
+            for matrix_row in cost["matrix"]:
+                arm_rows += matrix_row
         arm_rows.append(_FRAME_CODES[arm.get("cost_frame", "task")])
-        arm_rows.extend(_ZERO6 if internal is None else internal[6 * arm_index : 6 * arm_index + 6])
-        has_limits = has_limits or bool(arm.get("limits"))
+        arm_rows += _ZERO6 if internal is None else internal[6 * arm_index : 6 * arm_index + 6]
+        if not has_limits and arm.get("limits"):
+            has_limits = True
+        if not has_robot and "robot" in arm:
+            has_robot = True
     robots = None
-    if any("robot" in arm for arm in arms):
+    if has_robot:
         from .robot import decode_arm_robots, enforces_effort
 
         robots = decode_arm_robots(arms)
@@ -294,30 +317,9 @@ def decode_request(
     given_h = "required_wrench" in item
     load_row = _load_row(item, given_h, internal is not None, options.return_distribution)
     entry = DecodedRequest(
-        item_index=index,
-        raw=item,
-        names=tuple(names),
-        cost_kinds=tuple(kinds),
-        options=options,
-        given_h=given_h,
-        has_limits=has_limits,
-        robots=robots,
+        index, item, tuple(names), tuple(kinds), options, given_h, has_limits, robots
     )
     return entry, load_row, arm_rows
-
-
-def _scaled_identity(w: Any) -> tuple[Any, ...]:
-    """w·I₆ row-major."""
-    z = 0.0
-    return (w, z, z, z, z, z, z, w, z, z, z, z, z, z, w, z, z, z,
-            z, z, z, w, z, z, z, z, z, z, w, z, z, z, z, z, z, w)  # fmt: skip
-
-
-def _diagonal(d: list[Any]) -> tuple[Any, ...]:
-    """diag(d) row-major."""
-    z = 0.0
-    return (d[0], z, z, z, z, z, z, d[1], z, z, z, z, z, z, d[2], z, z, z,
-            z, z, z, d[3], z, z, z, z, z, z, d[4], z, z, z, z, z, z, d[5])  # fmt: skip
 
 
 def _load_row(
@@ -403,9 +405,53 @@ def _refused(solved: _Solved, position: int) -> int | None:
     return None if status == kernel.SOLVED else status
 
 
-def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -> dict[str, Any]:
+_LONE_POSITION = np.zeros(1, dtype=np.int64)
+"""The positions of a lone request's cross-check batch (read only by the kernels)."""
+
+
+def _cross_checks(
+    decoded: Sequence[DecodedRequest],
+    solved: _Solved,
+    arm_start: NDArray[np.int64],
+    late: dict[int, AllocError],
+) -> dict[int, tuple[CrossCheck, str]]:
+    """The cross-checks of every request the closed form answers, by position: one
+    `cross_check_closed_forms` call per cross-check solver named (the default's for most).
+
+    A request whose solver name is refused is left out: its own reply raises that error.
+    """
+    groups: dict[str | None, list[int]] = {}
+    for position, entry in enumerate(decoded):
+        if (
+            entry.options.cross_check
+            and not entry.needs_solver
+            and entry.item_index not in late
+            and solved.summary_rows[position][kernel.OUT_STATUS] == kernel.SOLVED
+        ):
+            groups.setdefault(entry.options.cross_check_solver, []).append(position)
+    checks: dict[int, tuple[CrossCheck, str]] = {}
+    for solver, positions in groups.items():
+        chosen = _LONE_POSITION if positions == [0] else np.array(positions, dtype=np.int64)
+        batch = EqualityBatch(
+            solved.loads, solved.arms, solved.arm_out, solved.summary, arm_start, chosen
+        )
+        try:
+            answers = cross_check_closed_forms(batch, solver)
+        except AllocError:
+            continue  # each request's reply raises it (a solver named but not installed)
+        checks.update(zip(positions, answers, strict=True))
+    return checks
+
+
+def _answer(
+    entry: DecodedRequest,
+    solved: _Solved,
+    position: int,
+    first: int,
+    checks: dict[int, tuple[CrossCheck, str]] | None = None,
+) -> dict[str, Any]:
     """The reply to request `position` of the kernel's run (or the error it must get); its arms
-    are rows first:first + n."""
+    are rows first:first + n; `checks` holds cross-checks already run (`_cross_checks`)."""
     last = first + len(entry.names)
     summary = solved.summary_rows[position]
     if summary[kernel.OUT_STATUS] != kernel.SOLVED:
@@ -455,7 +501,8 @@ def _answer(entry: DecodedRequest, solved: _Solved, position: int, first: int) -
                     raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
                 reply = encode_solve(entry.raw, entry.names, allocation)
         else:
-            reply = _closed_form_reply(entry, solved, position, first, last)
+            check = None if checks is None else checks.get(position)
+            reply = _closed_form_reply(entry, solved, position, first, last, None, check)
         if robots is not None:
             robots.annotate(reply, entry.names)
         return reply
@@ -536,39 +583,50 @@ def _closed_form_reply(
     first: int,
     last: int,
     active: Sequence[Sequence[str]] | None = None,
+    checked: tuple[CrossCheck, str] | None = None,
 ) -> dict[str, Any]:
     """The reply of a request answered by the closed form (eq. 24b): without limits, or with
-    limits it satisfies (`active`: per arm the limits it touches)."""
+    limits it satisfies (`active`: per arm the limits it touches); `checked`: its cross-check
+    and status when already run for the payload (`_cross_checks`).
+
+    Built from the kernel's lists in one pass (the hot path's reply); the fields and their
+    order are `solve_reply`'s.
+    """
     options = entry.options
     summary = solved.summary_rows[position]
     h_row = summary[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
     residual = summary[kernel.OUT_RESIDUAL]
-    diagnostics: tuple[Diagnostic, ...] = ()
+    cost = summary[kernel.OUT_COST]
+    warnings: list[dict[str, Any]] = []
     # A cheap filter first (most answers owe no warning); `accuracy_diagnostics` decides.
     if summary[kernel.OUT_CONDITION_BOUND] > ILL_CONDITIONED_THRESHOLD or (
         residual > RELATIVE_RESIDUAL_THRESHOLD * max(map(abs, h_row))
     ):
         m = solved.summary[position, kernel.OUT_M : kernel.OUT_M + 36].reshape(6, 6)
-        diagnostics = accuracy_diagnostics(residual, np.array(h_row), scaled_condition_number(m))
-    check: CrossCheck | None = None
+        warnings = encode_warnings(
+            accuracy_diagnostics(residual, np.array(h_row), scaled_condition_number(m))
+        )
     status = "optimal"
-    if options.cross_check:
+    check: CrossCheck | None = None
+    if checked is not None:
+        check, status = checked
+    elif options.cross_check:
         wrenches = solved.arm_out[first:last, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
         check, status = cross_check_equality_program(
             equality_program(solved, position, first, last),
             wrenches.reshape(-1),
             options.cross_check_solver,
         )
-    reply = solve_reply(
-        entry.raw,
-        status,
-        "closed_form",
-        entry.names,
-        solved.wrench_rows[first:last],
-        h_row,
-        summary[kernel.OUT_COST],
-        residual,
-    )
+    reply = envelope(entry.raw)
+    reply["status"] = status
+    reply["method"] = "closed_form"
+    reply["arms"] = [
+        {"name": name, "force": row[:3], "torque": row[3:]}
+        for name, row in zip(entry.names, solved.wrench_rows[first:last], strict=True)
+    ]
+    reply["required_wrench"] = {"force": h_row[:3], "torque": h_row[3:]}
+    reply["cost"] = cost if math.isfinite(cost) else None
+    reply["residual"] = residual if math.isfinite(residual) else None
     if check is not None:
         reply["cross_check"] = encode_cross_check(check)
     if active is not None:
@@ -576,7 +634,7 @@ def _closed_form_reply(
             {"name": name, "limits": list(limits)}
             for name, limits in zip(entry.names, active, strict=True)
         ]
-    reply["warnings"] = encode_warnings(diagnostics)
+    reply["warnings"] = warnings
     if options.return_distribution:
         distribution = solved.arm_out[
             first:last, kernel.ARM_OUT_DISTRIBUTION : kernel.ARM_OUT_DISTRIBUTION + 36

@@ -18,9 +18,19 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .request_rows import ARM_INTERNAL, ARM_OUT_COST, ARM_OUT_LEVER, apply_grasp, cholesky
+from .request_rows import (
+    ARM_INTERNAL,
+    ARM_OUT_COST,
+    ARM_OUT_LEVER,
+    ARM_OUT_WRENCH,
+    LOAD_HAS_INTERNAL,
+    OUT_REQUIRED_WRENCH,
+    apply_grasp,
+    cholesky,
+)
 
 Array = NDArray[np.float64]
+IndexArray = NDArray[np.int64]
 
 # The measures `certificate_measures` writes into its `out` vector.
 MEASURE_PRIMAL = 0  # largest violation / max(1, max|x|)
@@ -313,6 +323,126 @@ def positive_definite(p: Array, lower: Array) -> bool:
     return cholesky(p, p.shape[0], lower)
 
 
+# The cross-check batch's workspace: one flat float64 buffer, its sections at the offsets
+# layout[SECTION_*] (int64; per request its vector and matrix starts follow from
+# layout[SECTIONS] on, two entries a request). n_r = 6 · (arms of request r).
+SECTION_P = 0  # P̃ of each request, n_r × n_r row-major, from its matrix start
+SECTION_P_SCRATCH = 1  # P before scaling, then the Cholesky factor of P̃ (same layout)
+SECTION_A = 2  # Ã, 6 × n_r row-major, from 6 · its vector start
+SECTION_A_SCRATCH = 3  # A before scaling
+SECTION_Q = 4  # q̃ (n_r), from its vector start
+SECTION_Q_SCRATCH = 5  # q before scaling
+SECTION_B = 6  # b̃ (6 a request)
+SECTION_UNIT = 7  # max|φ| over its closed-form wrenches, 1 for φ = 0 (1 a request)
+SECTION_SCALE = 8  # s = power_of_two(unit) (1 a request)
+SECTION_DEFINITE = 9  # 1 when P̃ has a Cholesky factor (1 a request)
+SECTION_X = 10  # the backend's x̃ (n_r), written by the caller
+SECTION_Y = 11  # its multipliers of Ã (6 a request), written by the caller
+SECTION_HAS_Y = 12  # 1 when the caller wrote y (1 a request)
+SECTION_ANSWERED = 13  # 1 when the caller wrote x (1 a request)
+SECTION_GRADIENT = 14  # scratch of `certificate_measures` (n_r)
+SECTION_MEASURES = 15  # the certificate's measures (MEASURES a request)
+SECTION_DIFFERENCE = 16  # max|s·x̃ − φ| (1 a request; NaN when not answered)
+SECTIONS = 17
+
+
+def equality_batch_programs(
+    arms: Array,
+    arm_out: Array,
+    loads: Array,
+    summary: Array,
+    arm_start: IndexArray,
+    positions: IndexArray,
+    layout: IndexArray,
+    work: Array,
+) -> None:
+    """The cross-check's equality QPs of the requests `positions` of one request-kernel run,
+    built and scaled in one call, into the sections of `work` (layout above).
+
+    Request k = positions[r] owns arm rows arm_start[k]:arm_start[k + 1]; its program is
+    `scaled_equality_program_of_rows` of those rows with h from its summary row and the
+    variable scale s = power_of_two(unit), unit = max|φ| over its closed-form wrenches (1 when
+    φ = 0): the same operations as the call for one request. P̃'s Cholesky verdict is kept
+    for the backend (DAQP's settings).
+    """
+    for r in range(positions.shape[0]):
+        k = positions[r]
+        first, last = arm_start[k], arm_start[k + 1]
+        n = 6 * (last - first)
+        v0 = layout[SECTIONS + 2 * r]
+        m0 = layout[SECTIONS + 2 * r + 1]
+        size = 0.0
+        for arm in range(first, last):
+            for j in range(6):
+                size = max(size, abs(arm_out[arm, ARM_OUT_WRENCH + j]))
+        unit = size if size > 0.0 else 1.0
+        s = power_of_two(unit)
+        work[layout[SECTION_UNIT] + r] = unit
+        work[layout[SECTION_SCALE] + r] = s
+        work[layout[SECTION_ANSWERED] + r] = 0.0  # until the caller writes an answer
+        work[layout[SECTION_HAS_Y] + r] = 0.0
+        p = work[layout[SECTION_P] + m0 : layout[SECTION_P] + m0 + n * n].reshape((n, n))
+        scratch = work[layout[SECTION_P_SCRATCH] + m0 : layout[SECTION_P_SCRATCH] + m0 + n * n]
+        scratch_p = scratch.reshape((n, n))
+        a = work[layout[SECTION_A] + 6 * v0 : layout[SECTION_A] + 6 * v0 + 6 * n]
+        scratch_a = work[
+            layout[SECTION_A_SCRATCH] + 6 * v0 : layout[SECTION_A_SCRATCH] + 6 * v0 + 6 * n
+        ]
+        scaled_equality_program_of_rows(
+            arms, arm_out, first, last, loads[k, LOAD_HAS_INTERNAL] != 0.0,
+            summary[k, OUT_REQUIRED_WRENCH : OUT_REQUIRED_WRENCH + 6], s, scratch_p,
+            work[layout[SECTION_Q_SCRATCH] + v0 : layout[SECTION_Q_SCRATCH] + v0 + n],
+            scratch_a.reshape((6, n)), p, work[layout[SECTION_Q] + v0 : layout[SECTION_Q] + v0 + n],
+            a.reshape((6, n)), work[layout[SECTION_B] + 6 * r : layout[SECTION_B] + 6 * r + 6],
+        )  # fmt: skip
+        work[layout[SECTION_DEFINITE] + r] = 1.0 if cholesky(p, n, scratch_p) else 0.0
+
+
+def equality_batch_verdicts(
+    arm_out: Array,
+    arm_start: IndexArray,
+    positions: IndexArray,
+    layout: IndexArray,
+    work: Array,
+    tolerance: float,
+) -> None:
+    """For each request the caller answered (its x̃, and y when it has one, in `work`): the
+    certificate measures of its scaled equality QP at x̃ (`certificate_measures`) and
+    max|s·x̃ − φ| against its closed form φ in `arm_out` (the cross-check's comparison).
+    Layout as `equality_batch_programs`; a request not answered gets a NaN difference."""
+    empty = np.zeros(0)
+    for r in range(positions.shape[0]):
+        if work[layout[SECTION_ANSWERED] + r] == 0.0:
+            work[layout[SECTION_DIFFERENCE] + r] = math.nan
+            continue
+        k = positions[r]
+        first, last = arm_start[k], arm_start[k + 1]
+        n = 6 * (last - first)
+        v0 = layout[SECTIONS + 2 * r]
+        m0 = layout[SECTIONS + 2 * r + 1]
+        x = work[layout[SECTION_X] + v0 : layout[SECTION_X] + v0 + n]
+        y_length = 6 if work[layout[SECTION_HAS_Y] + r] != 0.0 else 0  # 0: no multipliers
+        y = work[layout[SECTION_Y] + 6 * r : layout[SECTION_Y] + 6 * r + y_length]
+        measures = layout[SECTION_MEASURES] + MEASURES * r
+        certificate_measures(
+            work[layout[SECTION_P] + m0 : layout[SECTION_P] + m0 + n * n].reshape((n, n)),
+            work[layout[SECTION_Q] + v0 : layout[SECTION_Q] + v0 + n],
+            work[layout[SECTION_A] + 6 * v0 : layout[SECTION_A] + 6 * v0 + 6 * n].reshape((6, n)),
+            work[layout[SECTION_B] + 6 * r : layout[SECTION_B] + 6 * r + 6],
+            np.zeros((0, n)), empty, empty, empty, x, y, empty, empty, np.zeros(n + 2),
+            tolerance, work[layout[SECTION_GRADIENT] + v0 : layout[SECTION_GRADIENT] + v0 + n],
+            work[measures : measures + MEASURES],
+        )  # fmt: skip
+        worst = 0.0
+        s = work[layout[SECTION_SCALE] + r]
+        for arm in range(first, last):
+            for j in range(6):
+                gap = abs(x[6 * (arm - first) + j] * s - arm_out[arm, ARM_OUT_WRENCH + j])
+                if gap > worst or math.isnan(gap):
+                    worst = gap
+        work[layout[SECTION_DIFFERENCE] + r] = worst
+
+
 def limit_slacks(
     rows: Array,
     rhs: Array,
@@ -371,10 +501,14 @@ ENTRIES = (
     "positive_definite",
     "limit_slacks",
     "scaled_equality_program_of_rows",
+    "equality_batch_programs",
+    "equality_batch_verdicts",
 )
 """The functions `allocsvc.kernels.programs` compiles, each with `HELPERS` inline."""
 
 HELPERS = (
+    "scaled_equality_program_of_rows",
+    "certificate_measures",
     "equality_program_of_rows",
     "scale_program_arrays",
     "power_of_two",

@@ -168,6 +168,65 @@ def _trivial_scaled_equality_program(function: Kernel) -> None:
     )  # fmt: skip
 
 
+def _trivial_equality_batch(function: Kernel) -> None:
+    from .request_rows import ARM_FIELDS, ARM_OUT_FIELDS, LOAD_FIELDS, OUT_FIELDS
+
+    layout, work = equality_batch_layout([6])
+    index = np.zeros(2, dtype=np.int64)
+    index[1] = 1
+    function(
+        np.zeros((1, ARM_FIELDS)), np.zeros((1, ARM_OUT_FIELDS)), np.zeros((1, LOAD_FIELDS)),
+        np.zeros((1, OUT_FIELDS)), index, index[:1], layout, work,
+    )  # fmt: skip
+
+
+def _trivial_equality_verdicts(function: Kernel) -> None:
+    from .request_rows import ARM_OUT_FIELDS
+
+    layout, work = equality_batch_layout([6])
+    work[:] = 0.0
+    index = np.zeros(2, dtype=np.int64)
+    index[1] = 1
+    function(np.zeros((1, ARM_OUT_FIELDS)), index, index[:1], layout, work, 1.0)
+
+
+def equality_batch_layout(sizes: list[int]) -> tuple[NDArray[np.int64], Array]:
+    """The layout vector and a workspace of `program_rows.equality_batch_programs` for
+    requests of `sizes` variables (6 per arm), in order."""
+    count = len(sizes)
+    layout = np.empty(program_rows.SECTIONS + 2 * count, dtype=np.int64)
+    vectors = matrices = 0
+    for r, n in enumerate(sizes):
+        layout[program_rows.SECTIONS + 2 * r] = vectors
+        layout[program_rows.SECTIONS + 2 * r + 1] = matrices
+        vectors += n
+        matrices += n * n
+    lengths = {
+        program_rows.SECTION_P: matrices,
+        program_rows.SECTION_P_SCRATCH: matrices,
+        program_rows.SECTION_A: 6 * vectors,
+        program_rows.SECTION_A_SCRATCH: 6 * vectors,
+        program_rows.SECTION_Q: vectors,
+        program_rows.SECTION_Q_SCRATCH: vectors,
+        program_rows.SECTION_B: 6 * count,
+        program_rows.SECTION_UNIT: count,
+        program_rows.SECTION_SCALE: count,
+        program_rows.SECTION_DEFINITE: count,
+        program_rows.SECTION_X: vectors,
+        program_rows.SECTION_Y: 6 * count,
+        program_rows.SECTION_HAS_Y: count,
+        program_rows.SECTION_ANSWERED: count,
+        program_rows.SECTION_GRADIENT: vectors,
+        program_rows.SECTION_MEASURES: program_rows.MEASURES * count,
+        program_rows.SECTION_DIFFERENCE: count,
+    }
+    offset = 0
+    for section in range(program_rows.SECTIONS):
+        layout[section] = offset
+        offset += lengths[section]
+    return layout, np.empty(offset)
+
+
 def _trivial_limit_slacks(function: Kernel) -> None:
     none = np.zeros(0, dtype=np.int64)
     function(
@@ -188,4 +247,6 @@ _TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {
     "positive_definite": lambda function: function(np.eye(1), np.empty((1, 1))),
     "limit_slacks": _trivial_limit_slacks,
     "scaled_equality_program_of_rows": _trivial_scaled_equality_program,
+    "equality_batch_programs": _trivial_equality_batch,
+    "equality_batch_verdicts": _trivial_equality_verdicts,
 }

@@ -8,8 +8,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..tolerances import cross_check_tolerance
-from .quadratic_program import EqualityRows, QuadraticProgram
-from .solve import solve_program
+from .quadratic_program import EqualityBatch, EqualityRows, QuadraticProgram
+from .solve import solve_equality_batch, solve_program
 
 Array = NDArray[np.float64]
 
@@ -50,3 +50,20 @@ def cross_check(program: QuadraticProgram | EqualityRows, phi: Array, solver: st
         return CrossCheck(solver, float("nan"), tolerance, False)
     diff = float(np.abs(solution.x - phi).max()) if phi.size else 0.0
     return CrossCheck(solver, diff, tolerance, diff <= tolerance)
+
+
+def cross_check_batch(batch: EqualityBatch, solver: str) -> list[CrossCheck]:
+    """Cross-check the closed forms of many solved requests in one pass: each request's
+    equality QP re-solved by `solver` (scaled and certified, `solve_equality_batch`) and
+    compared with its closed-form wrenches φ (the batch's ``arm_out``).
+
+    The same verdict as `cross_check` on each request's program and φ, for a gathered group of
+    requests (a payload's batch, JSON Lines, lone requests answered together): two compiled
+    calls around the backend's solves instead of two per request.
+    """
+    answers = solve_equality_batch(batch, solver)
+    relative = cross_check_tolerance(solver)
+    return [
+        CrossCheck(solver, diff, relative * unit, found and diff <= relative * unit)
+        for found, unit, diff in zip(answers.found, answers.units, answers.differences, strict=True)
+    ]

@@ -156,17 +156,25 @@ class DaqpBackend:
     supports_cones = False
 
     def solve_equalities(
-        self, p: Array, q: Array, a: Array, b: Array
+        self, p: Array, q: Array, a: Array, b: Array, definite: bool | None = None
     ) -> tuple[Array | None, Array | None, str]:
         """min ½xᵀPx + qᵀx s.t. Ax = b from C-contiguous arrays, no objects built (the route
         `solvers.solve_program` takes for programs with equalities only).
+
+        Parameters
+        ----------
+        definite
+            Whether P has a Cholesky factor, when the caller has factored it already (the
+            batch kernel of the cross-check does); None: checked here.
 
         Returns
         -------
         x, y, status
             x and the multipliers of A (DAQP's λ), both None when DAQP found nothing.
         """
-        settings = SETTINGS if positive_definite(p) else SINGULAR_SETTINGS
+        if definite is None:
+            definite = positive_definite(p)
+        settings = SETTINGS if definite else SINGULAR_SETTINGS
         sense = _EQUALITY_SENSES.get(a.shape[0])
         if sense is None:
             sense = np.full(a.shape[0], EQUALITY_SENSE, dtype=np.int32)

@@ -101,3 +101,24 @@ class EqualityRows(NamedTuple):
             self.arms, self.arm_out, self.first, self.last, self.has_internal, p, q, a
         )
         return QuadraticProgram(P=p, q=q, A=a, b=self.required_wrench.copy())
+
+
+class EqualityBatch(NamedTuple):
+    """The equality QPs of several requests of one request-kernel run, as its rows: the
+    requests `positions` (the cross-check of a gathered group,
+    `allocsvc.solvers.cross_check.cross_check_batch`). Request k owns arm rows
+    arm_start[k]:arm_start[k + 1]; P = 2C, q = −2C·φ_int, A = B, b = h as for `EqualityRows`,
+    and its closed form φ (the kernel's wrenches) is what a solver's answer is compared with."""
+
+    loads: Array
+    """The request kernel's load rows (`allocsvc.kernels.request_rows`)."""
+    arms: Array
+    """Its arm rows."""
+    arm_out: Array
+    """Its per-arm outputs (costs and levers in task axes, φ)."""
+    summary: Array
+    """Its summary rows (h)."""
+    arm_start: NDArray[np.int64]
+    """Its request offsets into the arm rows (K + 1)."""
+    positions: NDArray[np.int64]
+    """The requests of the batch (R)."""

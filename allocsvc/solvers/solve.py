@@ -7,21 +7,25 @@ on a program in its own units, and no answer leaves without its optimality certi
 
 from __future__ import annotations
 
+import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..kernels import program_rows, request_rows
 from ..kernels.program_rows import power_of_two
-from ..kernels.programs import kernel
+from ..kernels.programs import equality_batch_layout, kernel
 from ..tolerances import certificate_tolerance
 from . import get_solver
 from .certificate import absent_parts, certify_arrays, certify_with_refit
-from .quadratic_program import EqualityRows, QuadraticProgram
+from .quadratic_program import EqualityBatch, EqualityRows, QuadraticProgram
 from .scaling import default_variable_scale, scale_program
-from .solution import QPSolution
+from .solution import Certificate, QPSolution
 
 Array = NDArray[np.float64]
 _EMPTY = np.zeros(0)  # zero-size: nothing writes it (not read-only: numba types those apart)
@@ -211,3 +215,200 @@ def _equalities_scaled(
 
 def _since(start: float) -> float:
     return time.perf_counter() - start
+
+
+class EqualityBatchAnswers(NamedTuple):
+    """What `solve_equality_batch` found, per request of the batch (lists of R)."""
+
+    found: list[bool]
+    """True where the backend's answer is certified."""
+    statuses: list[str]
+    """The backend's status, and why an answer was not taken."""
+    units: list[float]
+    """max|φ| over the request's closed-form wrenches (1 when φ = 0): the variable scale, and
+    the unit of the cross-check's tolerance."""
+    differences: list[float]
+    """max|x − φ| [N or N m] against the closed form; NaN where nothing was found."""
+
+
+def solve_equality_batch(batch: EqualityBatch, solver: str) -> EqualityBatchAnswers:
+    """Solve the equality QPs of many solved requests, certify each answer and measure how far
+    it is from the request's closed form: the cross-check of a gathered group in two compiled
+    calls around the backend's solves.
+
+    The batch form of `solve_program` on `EqualityRows`, with the same scaling (variable scale
+    power_of_two(max|φ|)) and the same certificate: one compiled call builds and scales every
+    request's program (`program_rows.equality_batch_programs`), the backend solves each from
+    the scaled arrays (``solve_equalities``), one compiled call measures every certificate
+    and max|s·x̃ − φ| (`program_rows.equality_batch_verdicts`). A backend without
+    ``solve_equalities`` gets each request's program through `solve_program`.
+    """
+    positions = batch.positions.tolist()
+    arm_start = batch.arm_start.tolist()
+    solve_equalities = getattr(get_solver(solver), "solve_equalities", None)
+    if solve_equalities is None:
+        return _equality_batch_one_by_one(batch, solver, positions, arm_start)
+    sizes = [6 * (arm_start[k + 1] - arm_start[k]) for k in positions]
+    count = len(sizes)
+    if not count:
+        return EqualityBatchAnswers([], [], [], [])
+    workspace = _workspace(sizes)
+    layout, work = workspace.layout, workspace.work
+    variables = max(sizes)
+    kernel("equality_batch_programs", variables=variables)(
+        batch.arms, batch.arm_out, batch.loads, batch.summary, batch.arm_start, batch.positions,
+        layout, work,
+    )  # fmt: skip
+    offsets = workspace.offsets
+    answered, has_y = offsets[program_rows.SECTION_ANSWERED], offsets[program_rows.SECTION_HAS_Y]
+    definite = offsets[program_rows.SECTION_DEFINITE]
+    verdicts = work[definite : definite + count].tolist()
+    statuses = [""] * count
+    for r, (p, q, a, b) in enumerate(workspace.programs):
+        n = sizes[r]
+        try:
+            x, y, statuses[r] = solve_equalities(p, q, a, b, definite=verdicts[r] == 1.0)
+        except Exception as exc:  # noqa: BLE001 — a backend's failure is a failed solve
+            statuses[r] = f"raised {type(exc).__name__}"
+            continue
+        if x is None:
+            continue
+        x = np.asarray(x, dtype=float)
+        if x.shape != (n,):
+            statuses[r] = "malformed answer"
+            continue
+        start = offsets[program_rows.SECTION_X] + workspace.vector_starts[r]
+        work[start : start + n] = x
+        if y is not None and y.shape[0] >= 6:
+            start = offsets[program_rows.SECTION_Y] + 6 * r
+            work[start : start + 6] = y[:6]
+            work[has_y + r] = 1.0
+        work[answered + r] = 1.0
+    tolerance = certificate_tolerance(solver)
+    kernel("equality_batch_verdicts", variables=variables)(
+        batch.arm_out, batch.arm_start, batch.positions, layout, work, tolerance
+    )
+    measures_at = offsets[program_rows.SECTION_MEASURES]
+    measures = work[measures_at : measures_at + program_rows.MEASURES * count].tolist()
+    was_answered = work[answered : answered + count].tolist()
+    found = [False] * count
+    for r in range(count):
+        if was_answered[r] != 1.0:
+            continue
+        certificate = _batch_certificate(workspace, r, measures, tolerance)
+        if certificate.ok:
+            found[r] = True
+        else:
+            statuses[r] = f"{statuses[r]}, but {certificate.describe()}"
+    unit = offsets[program_rows.SECTION_UNIT]
+    difference = offsets[program_rows.SECTION_DIFFERENCE]
+    differences = [
+        d if f else math.nan
+        for d, f in zip(work[difference : difference + count].tolist(), found, strict=True)
+    ]
+    return EqualityBatchAnswers(found, statuses, work[unit : unit + count].tolist(), differences)
+
+
+class _Workspace(NamedTuple):
+    """`program_rows.equality_batch_programs`' layout and buffer for requests of given sizes,
+    with the views a backend is handed (P̃, q̃, Ã, b̃ per request)."""
+
+    layout: NDArray[np.int64]
+    work: Array
+    offsets: list[int]
+    vector_starts: list[int]
+    programs: list[tuple[Array, Array, Array, Array]]
+
+
+_workspaces = threading.local()
+"""Per thread, the workspace of a lone request of each size (reused: no allocation per
+cross-check; per thread, since service threads cross-check concurrently)."""
+
+
+def _workspace(sizes: list[int]) -> _Workspace:
+    """A workspace for requests of `sizes` variables; a lone request's is kept per thread."""
+    if len(sizes) == 1:
+        cache = getattr(_workspaces, "by_size", None)
+        if cache is None:
+            cache = _workspaces.by_size = {}
+        found: _Workspace | None = cache.get(sizes[0])
+        if found is None:
+            found = cache[sizes[0]] = _new_workspace(sizes)
+        return found
+    return _new_workspace(sizes)
+
+
+def _new_workspace(sizes: list[int]) -> _Workspace:
+    layout, work = equality_batch_layout(sizes)
+    offsets = layout.tolist()
+    sections = program_rows.SECTIONS
+    programs = []
+    vector_starts = []
+    for r, n in enumerate(sizes):
+        v0, m0 = offsets[sections + 2 * r], offsets[sections + 2 * r + 1]
+        vector_starts.append(v0)
+        p = offsets[program_rows.SECTION_P] + m0
+        a = offsets[program_rows.SECTION_A] + 6 * v0
+        q = offsets[program_rows.SECTION_Q] + v0
+        b = offsets[program_rows.SECTION_B] + 6 * r
+        programs.append(
+            (
+                work[p : p + n * n].reshape(n, n),
+                work[q : q + n],
+                work[a : a + 6 * n].reshape(6, n),
+                work[b : b + 6],
+            )
+        )
+    return _Workspace(layout, work, offsets, vector_starts, programs)
+
+
+def _batch_certificate(
+    workspace: _Workspace, r: int, measures: list[float], tolerance: float
+) -> Certificate:
+    """Request r's certificate from the batch kernel's measures; when the backend's y does not
+    fit (or a measure is not finite) the one-program route (`certify_arrays`) decides."""
+    row = measures[program_rows.MEASURES * r : program_rows.MEASURES * (r + 1)]
+    if row[program_rows.MEASURE_FINITE] == 1.0 and row[program_rows.MEASURE_NEEDS_FIT] == 0.0:
+        return Certificate(
+            row[program_rows.MEASURE_PRIMAL],
+            row[program_rows.MEASURE_STATIONARITY],
+            row[program_rows.MEASURE_GAP],
+            tolerance,
+        )
+    p, q, a, b = workspace.programs[r]
+    n = p.shape[0]
+    work, offsets = workspace.work, workspace.offsets
+    x = offsets[program_rows.SECTION_X] + workspace.vector_starts[r]
+    y = offsets[program_rows.SECTION_Y] + 6 * r
+    has_y = work[offsets[program_rows.SECTION_HAS_Y] + r] == 1.0
+    return certify_arrays(
+        p, q, a, b, work[x : x + n].copy(), work[y : y + 6].copy() if has_y else _EMPTY, tolerance
+    )
+
+
+def _equality_batch_one_by_one(
+    batch: EqualityBatch, solver: str, positions: list[int], arm_start: list[int]
+) -> EqualityBatchAnswers:
+    """`solve_equality_batch` for a backend without ``solve_equalities``: each program built
+    and solved through `solve_program`."""
+    found, statuses, units, differences = [], [], [], []
+    h_at = request_rows.OUT_REQUIRED_WRENCH
+    for k in positions:
+        first, last = arm_start[k], arm_start[k + 1]
+        phi = batch.arm_out[first:last, :6].reshape(-1)
+        size = float(np.abs(phi).max()) if phi.size else 0.0
+        unit = size if size > 0.0 else 1.0
+        rows = EqualityRows(
+            batch.arms, batch.arm_out, first, last,
+            bool(batch.loads[k, request_rows.LOAD_HAS_INTERNAL] != 0.0),
+            batch.summary[k, h_at : h_at + 6],
+        )  # fmt: skip
+        solution = solve_program(rows, solver, variable_scale=unit)
+        ok = solution.found and solution.x is not None
+        found.append(ok)
+        statuses.append(solution.status)
+        units.append(unit)
+        differences.append(
+            float(np.abs(solution.x - phi).max()) if ok and solution.x is not None else math.nan
+        )
+    return EqualityBatchAnswers(found, statuses, units, differences)

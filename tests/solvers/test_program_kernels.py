@@ -225,8 +225,8 @@ class _OffDaqp(DaqpBackend):
     """DAQP whose equality answers are moved off the optimum along the constraints' null space
     (still feasible: only the certificate's stationarity can tell)."""
 
-    def solve_equalities(self, p: Any, q: Any, a: Any, b: Any) -> Any:
-        x, y, status = super().solve_equalities(p, q, a, b)
+    def solve_equalities(self, p: Any, q: Any, a: Any, b: Any, **keywords: Any) -> Any:
+        x, y, status = super().solve_equalities(p, q, a, b, **keywords)
         assert x is not None
         null = np.linalg.svd(a)[2][-1]
         return x + 1e-4 * null, y, status
