@@ -340,6 +340,41 @@ def effort_constraints(efforts: Sequence[EffortLimits | None]) -> LimitConstrain
     )
 
 
+def effort_constraints_along(
+    efforts_per_arm: Sequence[Sequence[EffortLimits] | None], count: int
+) -> list[LimitConstraints]:
+    """`effort_constraints` at each of `count` samples of a plan (per arm its effort limits at
+    every sample, or None), the rows of all samples stacked in one pass when every sample keeps
+    the same rows (else sample by sample): the same arrays and labels either way."""
+    present = [(arm, along) for arm, along in enumerate(efforts_per_arm) if along is not None]
+    if not present:
+        return [effort_constraints([None] * len(efforts_per_arm))] * count
+    first = tuple((arm, along[0].rows()[2]) for arm, along in present)
+    if any(
+        effort.rows()[2] is not names and effort.rows()[2] != names
+        for (_, along), (_, names) in zip(present, first, strict=True)
+        for effort in along
+    ):
+        return [
+            effort_constraints([None if along is None else along[k] for along in efforts_per_arm])
+            for k in range(count)
+        ]
+    rows = np.concatenate([np.stack([e.rows()[0] for e in along]) for _, along in present], 1)
+    rhs = np.concatenate([np.stack([e.rows()[1] for e in along]) for _, along in present], 1)
+    row_arm = _row_arms(tuple((arm, len(names)) for arm, names in first)).copy()
+    labels = _labels(first)
+    return [
+        LimitConstraints(
+            n_arms=len(efforts_per_arm),
+            arm_rows=rows[k],
+            row_arm=row_arm,
+            g=rhs[k],
+            linear_labels=labels,
+        )
+        for k in range(count)
+    ]
+
+
 @lru_cache(maxsize=256)
 def _row_arms(counts: tuple[tuple[int, int], ...]) -> NDArray[np.int64]:
     """The arm of every row: each (arm, number of rows) block in turn."""

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from ..allocation import Allocation, SolveOptions, allocate
 from ..allocation.limits.arm_limits import ArmLimits
+from ..allocation.limits.constraints import LimitConstraints
 from ..allocation.limits.effort import EffortLimits, effort_limits_along
 from ..allocation.limits.verification import fast_path
 from ..core.problem import AllocationProblem
@@ -33,7 +34,7 @@ from ..motion.robot_plan import (
 from ..motion.trajectory import LoadFrameStates
 from ..robots import ArmRobot, TorqueMaps, torque_maps
 from .limits import decode_arm_limits
-from .robot import decode_robot, effort_constraints, join_effort
+from .robot import decode_robot, effort_constraints_along, join_effort
 
 Array = NDArray[np.float64]
 
@@ -107,6 +108,7 @@ class PlanLimits:
         self.only_effort = all(arm.get("limits") is None for arm in raw_arms)
         self._maps: tuple[TorqueMaps | None, ...] | None = None
         self._efforts: tuple[list[EffortLimits] | None, ...] = (None,) * len(mounts)
+        self._constraints: list[LimitConstraints] = []
 
     def _along_paths(self) -> tuple[TorqueMaps | None, ...]:
         """Every robot's torque maps at every sample, and the effort limits they make (once
@@ -139,6 +141,7 @@ class PlanLimits:
                     else None
                 )
             self._maps, self._efforts = tuple(maps), tuple(efforts)
+            self._constraints = effort_constraints_along(efforts, len(self.states))
         return self._maps
 
     def _efforts_at(self, index: int) -> list[EffortLimits | None]:
@@ -166,13 +169,13 @@ class PlanLimits:
         effort limits and the closed form keeps every joint within them, the closed form
         (the limits' fast path, taken before their problem is built), else `allocate`."""
         if self.only_effort and (options is None or options.method == "auto"):
-            efforts = self._efforts_at(index)
-            if all(effort is None for effort in efforts):
+            if all(effort is None for effort in self._efforts_at(index)):
                 return allocate(problem, options)
             closed = allocate(problem, options)
             if closed.wrenches is not None:
                 phi = np.asarray(closed.wrenches, dtype=float).reshape(-1)
-                standing = fast_path(effort_constraints(efforts), phi, problem.required_wrench)
+                constraints = self._constraints[index]
+                standing = fast_path(constraints, phi, problem.required_wrench)
                 if standing is not None:
                     return replace(closed, active_limits=standing.active)
         limits = self(index)

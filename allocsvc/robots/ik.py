@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 from ..tolerances import IK_CONVERGENCE_TOLERANCE
 from .arm_robot import ArmRobot, frame_jacobian, workspace
@@ -71,10 +72,19 @@ class JointPath:
 
 
 def _damped_solve(jacobian: Array, rhs: Array) -> Array:
-    """Jᵀ (J Jᵀ + λ² I)⁻¹ rhs."""
+    """Jᵀ (J Jᵀ + λ² I)⁻¹ rhs.
+
+    J Jᵀ + λ² I is symmetric positive definite, so LAPACK's Cholesky solve (``dposv``, called
+    directly: a few µs against np.linalg.solve's ≈ 20 µs of wrapper on a 6 × 6) does it; a
+    Gram matrix that is not numerically positive definite (λ² lost against its scale) falls
+    back to the LU solve.
+    """
     gram = jacobian @ jacobian.T
     gram.flat[:: gram.shape[0] + 1] += IK_DAMPING * IK_DAMPING
-    return np.asarray(jacobian.T @ np.linalg.solve(gram, rhs), dtype=float)
+    _, solution, info = lapack.dposv(gram, rhs)
+    if info != 0:
+        solution = np.linalg.solve(gram, rhs)
+    return np.asarray(jacobian.T @ solution, dtype=float)
 
 
 def follow_frame(

@@ -133,3 +133,29 @@ def test_effort_constraints_are_limit_constraints_of_the_effort_limits() -> None
     np.testing.assert_array_equal(direct.all_slacks(phi), built.all_slacks(phi))
     empty = effort_constraints([None, None])
     assert empty.arm_rows.shape == (0, 6) and empty.n_arms == 2
+
+
+def test_a_plans_constraints_at_every_sample_are_each_samples_effort_constraints() -> None:
+    from allocsvc.codec.robot import effort_constraints_along
+
+    rng = np.random.default_rng(13)
+    limit = np.array([3.0, 2.0, 5.0, 4.0, 1.5])
+    along = [
+        effort_limits_along(rng.normal(size=(4, 5)), rng.normal(size=(4, 5, 6)), limit, NAMES)
+        for _ in range(2)
+    ]
+    shifted = rng.normal(size=(4, 5, 6))
+    shifted[1, 3] = 0.0  # sample 1 of the third arm keeps one joint less: per sample then
+    for per_arm in (
+        [along[0], None, along[1]],
+        [along[0], effort_limits_along(rng.normal(size=(4, 5)), shifted, limit, NAMES)],
+    ):
+        stacked = effort_constraints_along(per_arm, 4)
+        for k in range(4):
+            alone = effort_constraints([None if a is None else a[k] for a in per_arm])
+            np.testing.assert_array_equal(stacked[k].arm_rows, alone.arm_rows)
+            np.testing.assert_array_equal(stacked[k].g, alone.g)
+            np.testing.assert_array_equal(stacked[k].row_arm, alone.row_arm)
+            assert stacked[k].linear_labels == alone.linear_labels
+            assert stacked[k].arm_rows.flags.c_contiguous
+    assert len(effort_constraints_along([None, None], 3)) == 3
