@@ -31,7 +31,7 @@ from ..robots import (
     effort_ratio,
     named_model,
     pose_error,
-    task_point_jacobians,
+    task_point_jacobian,
     urdf_model,
 )
 from ..tolerances import (
@@ -182,9 +182,9 @@ def request_gravity(raw: dict[str, Any]) -> Array:
 class RobotArms:
     """The robots of one request with their torque maps (task-frame grapples known).
 
-    One Pinocchio pass per arm (`arm_kinematics`); then the arms of one model together: their
-    maps A_i in one `task_point_jacobians` call and their effort rows in one
-    `stacked_effort_rows` pass (`effort_limits_along`).
+    One Pinocchio pass per arm (`arm_kinematics`, `task_point_jacobian`); then the arms of one
+    model together: their effort rows in one `stacked_effort_rows` pass
+    (`effort_limits_along`).
     """
 
     __slots__ = ("efforts", "grapples", "maps", "robots")
@@ -205,15 +205,15 @@ class RobotArms:
                 models.setdefault(robot.robot.joint_names, []).append((index, robot))
         for joint_names, members in models.items():
             kinematics = [arm_kinematics(arm, gravity_in_task) for _, arm in members]
-            matrices = task_point_jacobians(
-                np.stack([jacobian for _, jacobian, _ in kinematics]),
-                np.stack([arm.rotation_base_to_task for _, arm in members]),
-                np.stack(
-                    [
-                        self.grapples[index].translation - arm.base_position_in_task
-                        for index, arm in members
-                    ]
-                ),
+            matrices = np.stack(
+                [
+                    task_point_jacobian(
+                        jacobian,
+                        arm.rotation_base_to_task,
+                        self.grapples[index].translation - arm.base_position_in_task,
+                    )
+                    for (index, arm), (_, jacobian, _) in zip(members, kinematics, strict=True)
+                ]
             )
             for row, ((index, _), (bias, _, hand_in_task)) in enumerate(
                 zip(members, kinematics, strict=True)

@@ -18,7 +18,7 @@ from .arm_robot import (
     effort_ratio,
     effort_ratios,
     pose_error,
-    task_point_jacobians,
+    task_point_jacobian,
     torque_map,
     torque_maps,
 )
@@ -38,7 +38,7 @@ __all__ = [
     "named_model",
     "pose_error",
     "registry_models",
-    "task_point_jacobians",
+    "task_point_jacobian",
     "torque_map",
     "torque_maps",
     "urdf_model",

@@ -17,8 +17,8 @@ base frame (at the base origin, `pin.WORLD`) and d_i = r_i − p_base (task axes
 
     A_iᵀ = diag(R_b, R_b) J_i = [R_b J_O,v − [d_i]× R_b J_O,ω;  R_b J_O,ω],
 
-a few array operations that run over K states at once (`torque_maps`): a plan's samples get
-their maps in one pass after one RNEA per sample, the Jacobians left by the IK reused.
+one motion action matrix applied to J_O (`task_point_jacobian`); a plan's samples get their
+maps in one pass per arm (`torque_maps`), the Jacobians left by the IK reused.
 """
 
 from __future__ import annotations
@@ -189,42 +189,34 @@ def frame_jacobian(jacobian: Array) -> Array:
     return np.asarray(jacobian, dtype=float).reshape(6, -1)
 
 
-_SKEW_BASIS = np.zeros((3, 9))
-"""[d]× row-major = d @ _SKEW_BASIS (exact: one ±1 per entry)."""
-for _component, _entry, _sign in ((2, 1, -1.0), (1, 2, 1.0), (2, 3, 1.0), (0, 5, -1.0),
-                                  (1, 6, -1.0), (0, 7, 1.0)):  # fmt: skip
-    _SKEW_BASIS[_component, _entry] = _sign
-
-
-def task_point_jacobians(
-    joint_jacobians_in_base: Array, rotation_base_to_task: Array, levers_in_task: Array
+def task_point_jacobian(
+    joint_jacobian_in_base: Array, rotation_base_to_task: Array, lever_in_task: Array
 ) -> Array:
-    """A = J_iᵀ per state (K, nv, 6), the module docstring's formula over K states at once.
+    """A_i = J_iᵀ (nv × 6), the module docstring's formula.
+
+    [R_b J_O,v − [d]× R_b J_O,ω; R_b J_O,ω] is the motion action matrix of the pose (R_b, −d)
+    applied to J_O: one Pinocchio product (``toActionMatrix``) and one matrix product, a few µs
+    where the same as separate array operations costs several times that.
 
     Parameters
     ----------
-    joint_jacobians_in_base
-        J_O of the joint that carries the held frame, (K, 6, nv): [linear; angular] rows in
-        base axes, linear at the base origin (Pinocchio's ``WORLD``) [m or 1].
+    joint_jacobian_in_base
+        J_O of the joint that carries the held frame, 6 × nv: [linear; angular] rows in base
+        axes, linear at the base origin (Pinocchio's ``WORLD``) [m or 1].
     rotation_base_to_task
-        R_b (3 × 3), or one per state (K, 3, 3): the states may be different arms' (with the
-        same nv), as a solve's robots are.
-    levers_in_task
-        d = r_i − p_base per state, (K, 3) [m].
+        R_b (3 × 3).
+    lever_in_task
+        d = r_i − p_base (3) [m].
     """
-    count, _, nv = joint_jacobians_in_base.shape
-    rotations = rotation_base_to_task.reshape(-1, 1, 3, 3)
-    rotated = rotations @ joint_jacobians_in_base.reshape(count, 2, 3, nv)
-    skew = (levers_in_task @ _SKEW_BASIS).reshape(count, 3, 3)
-    linear = rotated[:, 0] - skew @ rotated[:, 1]
-    return np.concatenate((linear, rotated[:, 1]), axis=1).transpose(0, 2, 1)
+    action = pin.SE3(rotation_base_to_task, -lever_in_task).toActionMatrix()
+    return np.asarray((action @ joint_jacobian_in_base).T, dtype=float)
 
 
 def arm_kinematics(
     arm: ArmRobot, gravity_in_task: Array, state: tuple[Array, Array, Array] | None = None
 ) -> tuple[Array, Array, pin.SE3]:
     """One state's Pinocchio pass for `arm`: (τ₀ (nv), J_O (6 × nv), F's pose in the task
-    frame), the inputs of `task_point_jacobians` (module docstring).
+    frame), the inputs of `task_point_jacobian` (module docstring).
 
     Parameters
     ----------
@@ -264,7 +256,7 @@ def torque_map(
     """
     bias, jacobian, hand_in_task = arm_kinematics(arm, gravity_in_task, state)
     lever = grapple_in_task.translation - arm.base_position_in_task
-    matrix = task_point_jacobians(jacobian[None], arm.rotation_base_to_task, lever[None])[0]
+    matrix = task_point_jacobian(jacobian, arm.rotation_base_to_task, lever)
     return TorqueMap(bias, matrix, hand_in_task)
 
 
@@ -275,8 +267,8 @@ def torque_maps(
     gravity_in_task: Array,
     joint_jacobians_in_base: Array | None = None,
 ) -> TorqueMaps:
-    """`torque_map` at K states of `arm` at once: one RNEA per state (one workspace), then the
-    maps of every state as a few array operations.
+    """`torque_map` at K states of `arm` in one pass: one RNEA and one `task_point_jacobian`
+    per state in one workspace, into preallocated arrays.
 
     Parameters
     ----------
@@ -295,18 +287,17 @@ def torque_maps(
     _set_gravity(arm.robot, model, gravity_in_task @ arm.rotation_base_to_task)  # R_bᵀ g
     count, nv = dq.shape
     bias = np.empty((count, nv))
+    matrix = np.empty((count, nv, 6))
+    levers = np.asarray(grapple_positions_in_task, dtype=float) - arm.base_position_in_task
+    rotation = arm.rotation_base_to_task
     for k in range(count):
         bias[k] = pin.rnea(model, data, q[k], dq[k], ddq[k])
-    jacobians = joint_jacobians_in_base
-    if jacobians is None:
-        jacobians = np.empty((count, 6, nv))
-        for k in range(count):
+        if joint_jacobians_in_base is None:
             pin.computeJointJacobians(model, data, q[k])
-            jacobians[k] = frame_jacobian(
-                pin.getJointJacobian(model, data, arm.joint_id, pin.WORLD)
-            )
-    levers = np.asarray(grapple_positions_in_task, dtype=float) - arm.base_position_in_task
-    matrix = task_point_jacobians(jacobians, arm.rotation_base_to_task, levers)
+            jacobian = frame_jacobian(pin.getJointJacobian(model, data, arm.joint_id, pin.WORLD))
+        else:
+            jacobian = joint_jacobians_in_base[k]
+        matrix[k] = task_point_jacobian(jacobian, rotation, levers[k])
     return TorqueMaps(bias, matrix)
 
 
