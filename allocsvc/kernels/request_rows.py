@@ -174,7 +174,22 @@ def symmetric_is_spd(a: Array, size: int, symmetry: float, lower: Array) -> bool
 
 def rotate_blocks(r: Array, source: Array, out: Array, start: int) -> None:
     """out[start:start + 36] = Q S Qᵀ row-major, Q = blkdiag(R, R): a 6 × 6 [force; torque]
-    matrix stated in a frame with rotation R, in task axes."""
+    matrix stated in a frame with rotation R, in task axes.
+
+    For R = I exactly (a cost stated in the task frame, or a frame aligned with it) every term
+    but S_ij is a signed zero, so the sum is S_ij + 0.0: written so, the same bits for
+    16 operations instead of 324 per block.
+    """
+    identity = True
+    for i in range(3):
+        for j in range(3):
+            if r[i, j] != (1.0 if i == j else 0.0):
+                identity = False
+    if identity:
+        for i in range(6):
+            for j in range(6):
+                out[start + 6 * i + j] = source[i, j] + 0.0
+        return
     for bi in range(2):
         for bj in range(2):
             for i in range(3):
