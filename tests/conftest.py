@@ -1,4 +1,5 @@
-"""The fast subset's marker, the property tests' hypothesis profile, the slow tests first.
+"""The fast subset's marker, the property tests' hypothesis profile, the slow tests first, the
+compiled kernels compiled once before xdist's workers start.
 
 The fast subset is the list ``[tool.mutmut] pytest_add_cli_args_test_selection`` of
 pyproject.toml — the tests mutation testing runs (`tests.mutation`) — and every test collected
@@ -8,6 +9,9 @@ from it carries the ``fast`` marker, so that ``python3 -m pytest -q -m fast`` ru
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import time
 import tomllib
 from pathlib import Path
 
@@ -62,3 +66,62 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.fast)
     rank = {path: index for index, path in enumerate(SLOW_FIRST)}
     items.sort(key=lambda item: rank.get(item.path, len(SLOW_FIRST)))  # stable
+
+
+KERNEL_CACHE_WARM_UPS = (
+    "from allocsvc.kernels import batched, fast, programs\n"
+    "programs.install(); batched.warm_up(); fast.warm_up()",
+    "from allocsvc.kernels import programs, request_rows, requests\n"
+    "kernel = programs.compile_entry(request_rows, 'solve_requests')\n"
+    "requests._run(kernel, *requests._trivial_request())",
+)
+"""Two halves of the kernels' compilation, one per core: the program kernels and the batch
+kernels; the request kernel alone (the same dispatcher, source and signature as
+`allocsvc.kernels.requests.warm_up`'s, so numba's cache key is the same)."""
+
+
+def warm_kernel_cache() -> str:
+    """Compile every numba kernel into its on-disk cache (``__pycache__`` beside the source),
+    in two subprocesses side by side; a one-line account of what it took.
+
+    numba keys its cache by the source file's path and mtime, so a fresh clone has none: without
+    this, each xdist worker and every service or CLI process a test starts before some process
+    has written the cache compiles the kernels itself (≈ 35 s of CPU each). numba writes each
+    cache file to a temporary name and renames it, so processes sharing the cache read whole
+    files; after this they only load.
+    """
+    start = time.perf_counter()
+    children = [
+        subprocess.Popen(
+            [sys.executable, "-c", script],
+            cwd=ROOT,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for script in KERNEL_CACHE_WARM_UPS
+    ]
+    errors = [child.communicate()[1].strip() for child in children]
+    elapsed = time.perf_counter() - start
+    failed = [
+        (error.splitlines() or ["no message"])[-1]
+        for child, error in zip(children, errors, strict=True)
+        if child.returncode
+    ]
+    if failed:
+        return f"numba kernel cache: warm-up failed after {elapsed:.1f} s ({'; '.join(failed)})"
+    return f"numba kernel cache: ready in {elapsed:.1f} s"
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Under xdist (``-n``), compile the kernels once in the controller before the workers
+    start (xdist starts them in its own, later, ``pytest_sessionstart``)."""
+    config = session.config
+    distributed = bool(config.getoption("numprocesses", default=None))
+    if hasattr(config, "workerinput") or not distributed or os.environ.get("ALLOCSVC_NO_NUMBA"):
+        return
+    from allocsvc.kernels.batched import HAVE_NUMBA
+
+    if HAVE_NUMBA:
+        config.get_terminal_writer().line(warm_kernel_cache())
