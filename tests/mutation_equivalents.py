@@ -12,6 +12,14 @@ _ROWS = "allocsvc.kernels.request_rows."
 _CERTIFICATE = "allocsvc.solvers.certificate."
 _SCALING = "allocsvc.solvers.scaling."
 _DISTRIBUTION = "allocsvc.core.distribution."
+_LOAD = "allocsvc.core.load."
+_SPLIT = "allocsvc.core.split."
+_GEOMETRY = "allocsvc.codec.geometry."
+_PROMOTED = (
+    "np.asarray without dtype=float on an operand of arithmetic with a float (the mass, φ, a "
+    "float array) or of np.linalg.solve (which computes in float64): integers are promoted "
+    "before any result is formed, nothing is written into the array, so the values are the same"
+)
 _REPAIRED = (
     "an error of the first answer in range D (here 2·D·(h − B·φ_int), or 2·D·B·φ_int) trips the "
     "residual check and the first refinement step φ + D·(h − B·φ) removes it (B·D = I), the "
@@ -187,5 +195,36 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         "for j in range(4):",
         "the force loop also sets h[3] = m * row[LOAD_ACCELERATION + 3], which the next line "
         "overwrites with the torque",
+    ),
+    _DISTRIBUTION + "x_distribution_blocks__mutmut_9": (
+        "blocks, _ = _blocks_and_m(np.asarray(grasp_blocks, ), np.asarray(cost_blocks, float))",
+        _PROMOTED,
+    ),
+    _DISTRIBUTION + "x_distribution_blocks__mutmut_11": (
+        "blocks, _ = _blocks_and_m(np.asarray(grasp_blocks, float), np.asarray(cost_blocks, None))",
+        _PROMOTED,
+    ),
+    _LOAD + "x_momentum_rate__mutmut_26": (
+        "out[:3] = load.mass * np.asarray(load.com_acceleration_in_task, )",
+        _PROMOTED + "; the product is stored into a float64 array",
+    ),
+    _LOAD + "x_required_wrench__mutmut_10": (
+        "h[:3] -= load.mass * np.asarray(gravity_in_task, )",
+        _PROMOTED + "; the product is subtracted in place from a float64 h",
+    ),
+    _SPLIT + "x_euclidean_split__mutmut_19": (
+        "deviation = phi if nominal is None else phi - np.asarray(nominal, )",
+        _PROMOTED + " (φ is float64 one line above)",
+    ),
+    _GEOMETRY + "x_decode_load__mutmut_71": (
+        "mass = 2.0",
+        "the placeholder mass of a load decoded without its dynamics (need_dynamics False and "
+        "no mass given): the only such caller, decompose, never reads the load's mass, inertia "
+        "or twist — only the pose and the CoM, for B",
+    ),
+    _GEOMETRY + "x_decode_geometry__mutmut_64": (
+        'frame = arm.get("cost_frame", "TASK")',
+        "a default that is neither 'load' nor 'grapple' is the task frame: 'task' and 'TASK' "
+        "take the same (last) branch, and the schema allows only the three lower-case names",
     ),
 }

@@ -12,9 +12,11 @@ from allocsvc.core import (
     solve_closed_form,
 )
 from allocsvc.core.cost import block_diagonal
+from allocsvc.core.distribution import accuracy_diagnostics
 from allocsvc.core.grasp import grasp_blocks, grasp_matrix
 from allocsvc.core.spatial import grasp_block
 from allocsvc.errors import OutOfRange
+from allocsvc.tolerances import ILL_CONDITIONED_THRESHOLD, RELATIVE_RESIDUAL_THRESHOLD
 
 from ..random_problems import random_problem, random_spd
 
@@ -270,3 +272,36 @@ def test_finite_wrenches_whose_net_overflows_are_out_of_range() -> None:
     with np.errstate(all="ignore"), pytest.raises(OutOfRange) as raised:
         solve_closed_form(problem)
     assert raised.value.quantity == "wrenches"
+
+
+def test_a_cost_that_overflows_is_out_of_range_with_its_reason() -> None:
+    """Two arms share 1e10 N at weight 1e300: φ (5e9 N each) and D are floats, φᵀCφ ≈ 5e319
+    is not."""
+    problem = AllocationProblem(
+        grasp_blocks(np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]), np.zeros(3)),
+        np.stack([1e300 * np.eye(6), 1e300 * np.eye(6)]),
+        np.array([1e10, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        ("a", "b"),
+    )
+    phi = distribution_blocks(problem.grasp_blocks, problem.cost_blocks) @ problem.required_wrench
+    np.testing.assert_allclose(phi.reshape(2, 6)[:, 0], [5e9, 5e9], rtol=1e-12)
+    with np.errstate(all="ignore"), pytest.raises(OutOfRange) as raised:
+        solve_closed_form(problem)
+    assert raised.value.quantity == "cost"
+    assert str(raised.value) == (
+        "the cost phi^T C phi overflows the floating-point range: the required wrench and "
+        "the costs are too large together; state them in other units"
+    )
+
+
+def test_the_accuracy_warning_starts_strictly_beyond_its_thresholds() -> None:
+    """At exactly the conditioning threshold, or a relative residual of exactly its threshold,
+    the answer is not flagged; the next float above either is."""
+    h = np.array([0.0, 2.0, 0.0, 0.0, -4.0, 0.0])  # wrench scale 4 (a power of two: exact)
+    at_residual = RELATIVE_RESIDUAL_THRESHOLD * 4.0
+    assert accuracy_diagnostics(at_residual, h, ILL_CONDITIONED_THRESHOLD) == ()
+    beyond_condition = np.nextafter(ILL_CONDITIONED_THRESHOLD, np.inf)
+    beyond_residual = np.nextafter(at_residual, np.inf)
+    for residual, condition in ((at_residual, beyond_condition), (beyond_residual, 1.0)):
+        (warning,) = accuracy_diagnostics(residual, h, condition)
+        assert warning.code == "ill_conditioned" and warning.condition_number == condition
