@@ -1,14 +1,20 @@
-"""Hypothesis strategies for malformed and mutated requests, shared by the fuzz tests.
+"""Malformed and mutated requests, shared by the fuzz tests: seeded, plain `random`.
 
 Structure-aware mutations start from the shared vectors (`schemas/vectors/`) and replace,
-delete, wrap, repeat or add fields; `JSON_VALUES` draws arbitrary JSON with extreme numbers.
+delete, wrap, repeat or add fields; `json_value` draws arbitrary JSON with extreme numbers.
+Each function takes a `random.Random`, so a seed gives the same payloads on every run.
+
+Plain `random` rather than hypothesis strategies: the fuzz tests want many payloads, not
+shrinking (a failing payload is reported whole), and hypothesis' engine cost 4–8 ms a drawn
+request on the development machine — most of each fuzz test's time — where these functions take
+microseconds.
 """
 
 from __future__ import annotations
 
+import random
+import struct
 from typing import Any
-
-from hypothesis import strategies as st
 
 from allocsvc.codec.operations import OPERATIONS
 
@@ -24,21 +30,72 @@ SEEDS = [
 ]
 """Vector cases whose request is a valid object: the starting points of mutations."""
 
-SCALARS = st.one_of(
-    st.none(),
-    st.booleans(),
-    st.integers(-(2**70), 2**70),
-    st.floats(allow_nan=False, allow_infinity=False),
-    st.sampled_from([0.0, -0.0, 1e-308, 5e-324, 1e308, -1e308, 1e-12, 1e12]),
-    st.text(max_size=8),
+SPECIAL_FLOATS = (0.0, -0.0, 1e-308, 5e-324, 1e308, -1e308, 1e-12, 1e12)
+"""Numbers at the edges of float64: zero of both signs, the smallest normal and subnormal, the
+largest magnitudes, and scales far from the vectors' own."""
+
+TEXT_ALPHABET = (
+    "abcxyzAZ019 _-./~:{}[]\"'\\\t\n\r\x00\x1f\x7féπ€\u200b\u2028\U0001f600"
+    "forcetorquearmsloadnamemass"
 )
-JSON_VALUES = st.recursive(
-    SCALARS,
-    lambda children: st.one_of(
-        st.lists(children, max_size=6), st.dictionaries(st.text(max_size=6), children, max_size=6)
-    ),
-    max_leaves=20,
-)
+"""Characters of drawn strings: letters and digits, JSON's and JSON Pointer's special
+characters, control characters, non-ASCII (two-, three- and four-byte UTF-8), and the letters
+of field names, so drawn keys sometimes resemble real ones."""
+
+MAX_WIDTH = 6
+"""Entries of a drawn list or object, at most."""
+
+
+def finite_float(rng: random.Random) -> float:
+    """A finite float: an edge value, a random bit pattern (any exponent, subnormals too), a
+    magnitude 10^±308, or a small number."""
+    kind = rng.randrange(4)
+    if kind == 0:
+        return rng.choice(SPECIAL_FLOATS)
+    if kind == 1:
+        while True:
+            value: float = struct.unpack("<d", rng.randbytes(8))[0]
+            if value - value == 0.0:  # finite: inf - inf and nan - nan are nan
+                return value
+    if kind == 2:
+        return rng.choice((-1.0, 1.0)) * 10.0 ** rng.uniform(-308.0, 308.0)
+    return rng.uniform(-1000.0, 1000.0)
+
+
+def text(rng: random.Random, max_size: int) -> str:
+    return "".join(rng.choice(TEXT_ALPHABET) for _ in range(rng.randint(0, max_size)))
+
+
+def scalar(rng: random.Random) -> Any:
+    """null, a boolean, an integer up to ±2⁷⁰ (beyond int64), a finite float, or a short string."""
+    kind = rng.randrange(6)
+    if kind == 0:
+        return None
+    if kind == 1:
+        return rng.random() < 0.5
+    if kind == 2:
+        return rng.randint(-(2**70), 2**70) if rng.random() < 0.5 else rng.randint(-10, 10)
+    if kind in (3, 4):
+        return finite_float(rng)
+    return text(rng, 8)
+
+
+def json_value(rng: random.Random, max_leaves: int = 20) -> Any:
+    """Arbitrary JSON: scalars nested in lists and objects of up to `MAX_WIDTH` entries, with
+    at most `max_leaves` scalars in all."""
+    budget = rng.randint(1, max_leaves)
+
+    def node() -> Any:
+        nonlocal budget
+        if budget <= 1 or rng.random() < 0.4:
+            budget -= 1
+            return scalar(rng)
+        width = rng.randint(0, MAX_WIDTH)
+        if rng.random() < 0.5:
+            return [node() for _ in range(width) if budget > 0]
+        return {text(rng, 6): node() for _ in range(width) if budget > 0}
+
+    return node()
 
 
 def _paths(value: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
@@ -70,35 +127,35 @@ def _delete(value: Any, path: tuple[Any, ...]) -> Any:
     return copy
 
 
-@st.composite
-def mutated_requests(draw: st.DrawFn) -> tuple[str, Any]:
-    case = draw(st.sampled_from(SEEDS))
+def _node(value: Any, path: tuple[Any, ...]) -> Any:
+    for part in path:
+        value = value[part]
+    return value
+
+
+def mutated_request(rng: random.Random) -> tuple[str, Any]:
+    """(operation, request): a shared vector's request after 1–3 mutations, each at a random
+    node — replaced by arbitrary JSON, deleted, given an extra field, wrapped in a list, or (a
+    list) repeated 2–40 times."""
+    case = rng.choice(SEEDS)
     request: Any = case.case["request"]
-    for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(request)
-        path = draw(st.sampled_from(paths))
-        action = draw(st.sampled_from(["replace", "delete", "add_field", "wrap", "grow"]))
+    for _ in range(rng.randint(1, 3)):
+        path = rng.choice(_paths(request))
+        action = rng.choice(("replace", "delete", "add_field", "wrap", "grow"))
         if action == "replace":
-            request = _replace(request, path, draw(JSON_VALUES))
+            request = _replace(request, path, json_value(rng))
         elif action == "delete" and path:
             request = _delete(request, path)
         elif action == "add_field":
-            target = request
-            for part in path:
-                target = target[part]
+            target = _node(request, path)
             if isinstance(target, dict):
-                request = _replace(request, path, {**target, draw(st.text(max_size=5)): 1})
+                request = _replace(request, path, {**target, text(rng, 5): 1})
         elif action == "wrap":
-            node = request
-            for part in path:
-                node = node[part]
-            request = _replace(request, path, [node])
+            request = _replace(request, path, [_node(request, path)])
         elif action == "grow":
-            node = request
-            for part in path:
-                node = node[part]
+            node = _node(request, path)
             if isinstance(node, list) and node:
-                request = _replace(request, path, node * draw(st.integers(2, 40)))
+                request = _replace(request, path, node * rng.randint(2, 40))
     return case.key, request
 
 
@@ -123,11 +180,10 @@ def scaled(value: Any, keys: frozenset[str], factor: float, inside: bool = False
     return value
 
 
-@st.composite
-def scaled_requests(draw: st.DrawFn) -> tuple[str, Any, str, float]:
+def scaled_request(rng: random.Random) -> tuple[str, Any, str, float]:
     """A valid vector request with masses, costs, lengths or wrenches ×1e±k (k ≤ 12)."""
-    case = draw(st.sampled_from(SEEDS))
-    quantity = draw(st.sampled_from(sorted(SCALED_QUANTITIES)))
-    factor = 10.0 ** draw(st.integers(-12, 12))
+    case = rng.choice(SEEDS)
+    quantity = rng.choice(sorted(SCALED_QUANTITIES))
+    factor = 10.0 ** rng.randint(-12, 12)
     request = scaled(case.case["request"], SCALED_QUANTITIES[quantity], factor)
     return case.key, request, quantity, factor

@@ -1,7 +1,7 @@
 """Fuzzing the codec + dispatcher in-process: ≥ 10 000 malformed or mutated requests.
 
-Structure-aware mutations of the shared vectors (hypothesis), random bytes, huge and tiny
-numbers, deep nesting, huge arrays, wrong types, unknown fields. Every answer must be a reply
+Structure-aware mutations of the shared vectors (seeded, `mutations.py`), random bytes, huge and
+tiny numbers, deep nesting, huge arrays, wrong types, unknown fields. Every answer must be a reply
 that validates against its reply schema, or an error whose code is on the closed list — and
 never ``internal`` (that would be a bug), never an exception out of `handle_payload`.
 """
@@ -9,20 +9,18 @@ never ``internal`` (that would be a bug), never an exception out of `handle_payl
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
-from typing import Any
+import random
+from collections.abc import Iterator
 
 import jsonschema_rs
 import pytest
-from hypothesis import HealthCheck, given, seed, settings
-from hypothesis import strategies as st
 
 from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.operations import OPERATIONS, OperationContext
 from allocsvc.codec.schemas import SCHEMA_BASE_URI, load_schema, schema_directory
 from allocsvc.errors import ERROR_CODES
 
-from .mutations import JSON_VALUES, SEEDS, mutated_requests, scaled_requests
+from .mutations import SEEDS, json_value, mutated_request, scaled_request
 
 # What the service adds to info replies (instance id, prefix, keys), so they validate too.
 CONTEXT = OperationContext(
@@ -77,54 +75,50 @@ def check_answer(operation: str, payload: bytes) -> str:
     return "ok"
 
 
-def mutated_vectors_never_crash(seed_value: int) -> Callable[..., None]:
-    """A test of 3000 mutated vectors drawn from its own seed.
-
-    The 6000 mutated vectors run as two such tests: -n 2 can run them side by side, and neither
-    alone comes near pytest-timeout on a machine whose other jobs starve it of CPU.
-    """
-
-    @seed(seed_value)
-    @settings(
-        max_examples=3000, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True
-    )
-    @given(mutated_requests())
-    def test(mutated: tuple[str, Any]) -> None:
-        operation, request = mutated
-        check_answer(operation, json.dumps(request).encode())
-
-    return test
+def check_every_answer(payloads: Iterator[tuple[str, bytes]]) -> int:
+    """`check_answer` on each (operation, payload); a failure names the payload. Returns how
+    many were checked."""
+    count = 0
+    for count, (operation, payload) in enumerate(payloads, 1):
+        try:
+            check_answer(operation, payload)
+        except Exception as error:
+            raise AssertionError(f"payload {count} to {operation}: {payload[:2000]!r}") from error
+    return count
 
 
-test_mutated_vectors_never_crash = mutated_vectors_never_crash(1)
-test_more_mutated_vectors_never_crash = mutated_vectors_never_crash(2)
+def mutated_payloads(seed: int, count: int) -> Iterator[tuple[str, bytes]]:
+    rng = random.Random(seed)
+    for _ in range(count):
+        operation, request = mutated_request(rng)
+        yield operation, json.dumps(request).encode()
 
 
-@settings(
-    max_examples=1500, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True
-)
-@given(scaled_requests())
-def test_valid_requests_in_other_units_never_crash(scaled: tuple[str, Any, str, float]) -> None:
+def test_mutated_vectors_never_crash() -> None:
+    assert check_every_answer(mutated_payloads(1, 6000)) == 6000
+
+
+def test_valid_requests_in_other_units_never_crash() -> None:
     """Valid vectors with masses, costs, lengths or wrenches ×1e±k: a reply that validates
     (a number wherever the schema wants one) or a listed error, never internal or null."""
-    operation, request, _, _ = scaled
-    check_answer(operation, json.dumps(request).encode())
+    rng = random.Random(3)
+    scaled = (scaled_request(rng) for _ in range(1500))
+    payloads = ((operation, json.dumps(request).encode()) for operation, request, _, _ in scaled)
+    assert check_every_answer(payloads) == 1500
 
 
-@settings(
-    max_examples=2500, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True
-)
-@given(st.sampled_from(sorted(OPERATIONS)), JSON_VALUES)
-def test_arbitrary_json_never_crashes(operation: str, value: Any) -> None:
-    check_answer(operation, json.dumps(value).encode())
+def test_arbitrary_json_never_crashes() -> None:
+    rng = random.Random(4)
+    operations = sorted(OPERATIONS)
+    payloads = ((rng.choice(operations), json.dumps(json_value(rng)).encode()) for _ in range(2500))
+    assert check_every_answer(payloads) == 2500
 
 
-@settings(
-    max_examples=1500, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True
-)
-@given(st.sampled_from(sorted(OPERATIONS)), st.binary(max_size=64))
-def test_random_bytes_never_crash(operation: str, payload: bytes) -> None:
-    check_answer(operation, payload)
+def test_random_bytes_never_crash() -> None:
+    rng = random.Random(5)
+    operations = sorted(OPERATIONS)
+    payloads = ((rng.choice(operations), rng.randbytes(rng.randint(0, 64))) for _ in range(1500))
+    assert check_every_answer(payloads) == 1500
 
 
 @pytest.mark.parametrize(

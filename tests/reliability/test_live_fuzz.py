@@ -20,14 +20,12 @@ from collections.abc import Callable
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, Phase, given, settings
-from hypothesis import strategies as st
 
 from allocsvc.codec.operations import OPERATIONS
 from allocsvc.errors import ERROR_CODES
 
 from ..service.conftest import RunningService
-from .mutations import JSON_VALUES, SEEDS, mutated_requests
+from .mutations import SEEDS, json_value, mutated_request
 from .test_fuzz_codec import ERROR_VALIDATOR, REPLY_VALIDATORS
 from .wire import Answer, client_session, percentile, pipelined_gets, soak
 
@@ -46,26 +44,6 @@ GOOD_SOLVE: dict[str, Any] = next(seed.case["request"] for seed in SEEDS if seed
 """A valid solve request of the shared vectors."""
 
 Query = tuple[str, bytes]
-
-
-def _collect(strategy: st.SearchStrategy[Any], count: int, seed: int) -> list[Any]:
-    """`count` draws of `strategy`, deterministic (the hypothesis engine, generation only)."""
-    drawn: list[Any] = []
-
-    @settings(
-        max_examples=count,
-        database=None,
-        deadline=None,
-        derandomize=True,
-        phases=[Phase.generate],
-        suppress_health_check=list(HealthCheck),
-    )
-    @given(st.integers(seed, seed), strategy)
-    def draw(_seed: int, value: Any) -> None:
-        drawn.append(value)
-
-    draw()
-    return drawn
 
 
 def _key(operation: str) -> str:
@@ -128,19 +106,22 @@ def _byte_mutation(rng: random.Random, payload: bytes) -> bytes:
 def hostile_queries(scale: int = 1) -> list[Query]:
     """The fuzz corpus: `CORPUS_SIZE` x `scale` queries over every operation, deterministic.
 
-    Drawing with hypothesis costs 4-8 ms an example on this machine, so each drawn request is
-    used three times: as it is, on another operation than its own (a well-formed request of the
-    wrong kind), and with one byte-level mutation of its JSON text (malformed next to valid).
+    Each mutated request is used three times: as it is, on another operation than its own (a
+    well-formed request of the wrong kind), and with one byte-level mutation of its JSON text
+    (malformed next to valid).
     """
     rng = random.Random(9 + scale)
+    drawing = random.Random(1)
     queries: list[Query] = []
-    for operation, request in _collect(mutated_requests(), 2500 * scale, seed=1):
+    for _ in range(2500 * scale):
+        operation, request = mutated_request(drawing)
         payload = json.dumps(request).encode()
         queries.append((_key(operation), payload))
         queries.append((_key(rng.choice(OPERATION_NAMES)), payload))
         queries.append((_key(operation), _byte_mutation(rng, payload)))
-    for index, value in enumerate(_collect(JSON_VALUES, 500 * scale, seed=2)):
-        payload = json.dumps(value).encode()
+    drawing = random.Random(2)
+    for index in range(500 * scale):
+        payload = json.dumps(json_value(drawing)).encode()
         for shift in (0, 2):
             operation = OPERATION_NAMES[(index + shift) % len(OPERATION_NAMES)]
             queries.append((_key(operation), payload))
