@@ -72,7 +72,7 @@ class RosNode:
         ``/allocsvc/solve``, ``/allocsvc/decompose``, ``/allocsvc/load_task`` (subscribed) and
         ``/allocsvc/wrench_commands`` (published).
     settle_heap
-        Once the service's kernels are in, collect and freeze the process's heap
+        Once the service's request kernel is in, freeze the process's heap
         (`settle_heap_after_warm_up`): for a process that is the service (``serve --ros``).
     """
 
@@ -351,7 +351,7 @@ class RosNode:
 
 
 def settle_heap_after_warm_up() -> None:
-    """Wait for the kernels a service warms up, then freeze the heap (`gc.freeze`).
+    """Wait for the service's request kernel, then freeze the heap (`gc.freeze`).
 
     Every object the process holds by then (modules, compiled kernels, interfaces: about
     150 000) is long-lived, yet the cyclic collector walks them again and again: a full
@@ -359,18 +359,18 @@ def settle_heap_after_warm_up() -> None:
     hundreds of messages behind, and young collections walk what the warm-up left in the younger
     generations. Frozen, a collection walks only what came after, in microseconds. No
     collection first: it would be that very stall, to free the few hundred objects that are
-    garbage by then (measured); they stay. `requests.warm_up` and `columnar.warm_up` block
-    until the service's own warm-up of each is done (or do it, if nobody has): the same calls,
-    so the kernels are in before the heap is frozen.
+    garbage by then (measured); they stay. `requests.warm_up` blocks until the service's own
+    warm-up of the request kernel, the one every answer runs, is done (or does it, if nobody
+    has). The columnar kernels are not waited for: warming them a second time here ran their
+    parallel kernels beside a stream, which fell 0.6 s behind in a probe; what their warm-up
+    leaves stays young.
     """
-    from ..codec import columnar
     from ..kernels import requests
 
     try:
         requests.warm_up()
-        columnar.warm_up()
     except Exception:  # a warm-up failure is the service's to report
-        LOG.warning("the kernels' warm-up failed; freezing the heap anyway", exc_info=True)
+        LOG.warning("the request kernel's warm-up failed; freezing the heap anyway", exc_info=True)
     gc.freeze()
     LOG.debug("heap settled: %d objects frozen", gc.get_freeze_count())
 

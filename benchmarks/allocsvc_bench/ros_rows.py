@@ -18,7 +18,9 @@ schedule (sleeping between puts; each with its index in the header stamp), every
 ``WrenchCommands`` answer timed from its put to its arrival in the same process. Just before
 each topic run the same payloads go through a bare topic echo (`ros_echo`, a process of its
 own that republishes each sample): its tail is the client's, the transport's and the
-machine's, the baseline the topic pair's tail is read against.
+machine's, the baseline the topic pair's tail is read against. Each topic row's note also gives
+the CPU time the service and the echo spent per message (from ``/proc``): on a loaded machine a
+latency tail says more about the neighbours than about the service, this figure hardly does.
 
 ``python -m allocsvc_bench.ros_rows [--quick] [--only=service|--only=topic]``.
 """
@@ -26,6 +28,7 @@ machine's, the baseline the topic pair's tail is read against.
 from __future__ import annotations
 
 import gc
+import os
 import statistics
 import subprocess
 import sys
@@ -120,14 +123,14 @@ def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS
     subprocess.run([sys.executable, "-c", WARM_CACHE], check=True)
     say("ros: starting")
     with ExitStack() as stack:
-        stack.enter_context(
+        served = stack.enter_context(
             spawned(
                 [sys.executable, "-m", "allocsvc.cli", "serve", "--listen", endpoint, *ROS_ARGS],
                 "serving",
             )
         )
         echo_args = ["--listen", echo_endpoint, "--subscribe", ECHO_KEYS[0]]
-        stack.enter_context(
+        echoed = stack.enter_context(
             spawned(
                 [
                     sys.executable,
@@ -149,7 +152,9 @@ def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS
         if "service" in parts:
             out += _service_rows(session, interfaces, message_from, 300 if quick else 3_000, say)
         if "topic" in parts:
-            out += _topic_rows(session, interfaces, message_from, 1_000 if quick else 5_000, say)
+            ticks = 1_000 if quick else 5_000
+            pids = (served.pid, echoed.pid)
+            out += _topic_rows(session, interfaces, message_from, ticks, say, pids)
     return out
 
 
@@ -357,11 +362,40 @@ def _stream(session: Any, task_key: str, commands_key: str, payloads: list[bytes
     return _Stream(latencies, len(measured) - len(answered), len(failed), rate, sent, arrived)
 
 
+def _cpu_seconds(pid: int) -> float | None:
+    """CPU time a process has used so far, user and system, all threads [s]; None where
+    ``/proc`` has no such figure (not Linux)."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _streamed(
+    session: Any, keys: tuple[str, str], payloads: list[bytes], pid: int
+) -> tuple[_Stream, float | None]:
+    """`_stream`, and the CPU time process `pid` spent per message meanwhile [s] (None if
+    unknown): what answering costs it, a figure the machine's load barely moves."""
+    before = _cpu_seconds(pid)
+    stream = _stream(session, *keys, payloads)
+    after = _cpu_seconds(pid)
+    per_message = None if before is None or after is None else (after - before) / len(payloads)
+    return stream, per_message
+
+
 def _topic_rows(
-    session: Any, interfaces: Any, message_from: Any, ticks: int, say: Callable[[str], None]
+    session: Any,
+    interfaces: Any,
+    message_from: Any,
+    ticks: int,
+    say: Callable[[str], None],
+    pids: tuple[int, int],
 ) -> list[Row]:
     """The topic pair at 1 kHz, the stream's default and with cross-checks asked, each run
-    right after the bare echo with the same payloads (its p99 is the row's baseline)."""
+    right after the bare echo with the same payloads (its p99 is the row's baseline); `pids`:
+    the service's and the echo's processes, whose CPU time per message the notes give."""
     from allocsvc.ros.graph import data_key
 
     task, commands = interfaces.messages["LoadTask"], interfaces.messages["WrenchCommands"]
@@ -376,8 +410,13 @@ def _topic_rows(
         )
         payloads = _task_payloads(interfaces, message_from, checked, ticks)
         say(f"ros: topic echo at 1 kHz, then the topic pair, {label}")
-        echo = _stream(session, *ECHO_KEYS, payloads)
-        pair = _stream(session, task_key, commands_key, payloads)
+        echo, echo_cpu = _streamed(session, ECHO_KEYS, payloads, pids[1])
+        pair, pair_cpu = _streamed(session, (task_key, commands_key), payloads, pids[0])
+        cpu = (
+            ""
+            if pair_cpu is None or echo_cpu is None
+            else f"; CPU per message: service {pair_cpu * 1e6:.0f} µs, echo {echo_cpu * 1e6:.0f} µs"
+        )
         p99 = percentile(pair.latencies, 99) * MS
         echo_p99 = percentile(echo.latencies, 99) * MS
         out.append(
@@ -394,7 +433,7 @@ def _topic_rows(
                 pair.met,
                 f"{pair.summary()}; {len(pair.latencies)} of {ticks} answered ({pair.lost} lost, "
                 f"{pair.failed} errors) at {pair.rate_hz:.0f} Hz; echo {echo.summary()}, "
-                f"{echo.lost} lost; put to arrival in one client session",
+                f"{echo.lost} lost; put to arrival in one client session{cpu}",
             )
         )
     return out
