@@ -418,7 +418,9 @@ def _cross_checks(
     """The cross-checks of every request the closed form answers, by position: one
     `cross_check_closed_forms` call per cross-check solver named (the default's for most).
 
-    A request whose solver name is refused is left out: its own reply raises that error.
+    A request whose solver name is refused is left out: its own reply raises that error. A
+    group whose batch fails otherwise is left out too: each of its requests is then
+    cross-checked alone (`_closed_form_reply`), so each gets its own reply or its own error.
     """
     groups: dict[str | None, list[int]] = {}
     for position, entry in enumerate(decoded):
@@ -439,6 +441,9 @@ def _cross_checks(
             answers = cross_check_closed_forms(batch, solver)
         except AllocError:
             continue  # each request's reply raises it (a solver named but not installed)
+        except Exception:  # a failed group must not take its replies with it
+            LOG.exception("the cross-check of a group of %d requests failed", len(positions))
+            continue  # each request is cross-checked alone, and gets its own answer or error
         checks.update(zip(positions, answers, strict=True))
     return checks
 
@@ -589,14 +594,13 @@ def _closed_form_reply(
     limits it satisfies (`active`: per arm the limits it touches); `checked`: its cross-check
     and status when already run for the payload (`_cross_checks`).
 
-    Built from the kernel's lists in one pass (the hot path's reply); the fields and their
-    order are `solve_reply`'s.
+    Built from the kernel's lists in one pass (the hot path's reply), its fields by
+    `solve_reply` as every solve reply's.
     """
     options = entry.options
     summary = solved.summary_rows[position]
     h_row = summary[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
     residual = summary[kernel.OUT_RESIDUAL]
-    cost = summary[kernel.OUT_COST]
     warnings: list[dict[str, Any]] = []
     # A cheap filter first (most answers owe no warning); `accuracy_diagnostics` decides.
     if summary[kernel.OUT_CONDITION_BOUND] > ILL_CONDITIONED_THRESHOLD or (
@@ -617,16 +621,10 @@ def _closed_form_reply(
             wrenches.reshape(-1),
             options.cross_check_solver,
         )
-    reply = envelope(entry.raw)
-    reply["status"] = status
-    reply["method"] = "closed_form"
-    reply["arms"] = [
-        {"name": name, "force": row[:3], "torque": row[3:]}
-        for name, row in zip(entry.names, solved.wrench_rows[first:last], strict=True)
-    ]
-    reply["required_wrench"] = {"force": h_row[:3], "torque": h_row[3:]}
-    reply["cost"] = cost if math.isfinite(cost) else None
-    reply["residual"] = residual if math.isfinite(residual) else None
+    reply = solve_reply(
+        entry.raw, status, "closed_form", entry.names, solved.wrench_rows[first:last], h_row,
+        summary[kernel.OUT_COST], residual,
+    )  # fmt: skip
     if check is not None:
         reply["cross_check"] = encode_cross_check(check)
     if active is not None:
