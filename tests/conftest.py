@@ -86,9 +86,9 @@ def warm_kernel_cache() -> str:
 
     numba keys its cache by the source file's path and mtime, so a fresh clone has none: without
     this, each xdist worker and every service or CLI process a test starts before some process
-    has written the cache compiles the kernels itself (≈ 35 s of CPU each). numba writes each
-    cache file to a temporary name and renames it, so processes sharing the cache read whole
-    files; after this they only load.
+    has written the cache compiles the kernels itself (tens of seconds of CPU each). numba
+    writes each cache file to a temporary name and renames it, so processes sharing the cache
+    read whole files; after this they only load.
     """
     start = time.perf_counter()
     children = [

@@ -195,8 +195,8 @@ def task_point_jacobian(
     """A_i = J_iᵀ (nv × 6), the module docstring's formula.
 
     [R_b J_O,v − [d]× R_b J_O,ω; R_b J_O,ω] is the motion action matrix of the pose (R_b, −d)
-    applied to J_O: one Pinocchio product (``toActionMatrix``) and one matrix product, a few µs
-    where the same as separate array operations costs several times that.
+    applied to J_O: one Pinocchio product (``toActionMatrix``) and one matrix product, far
+    cheaper than the same as a dozen separate small array operations (docs/performance.md).
 
     Parameters
     ----------

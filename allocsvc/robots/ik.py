@@ -75,7 +75,7 @@ def _damped_solve(jacobian: Array, rhs: Array) -> Array:
     """Jᵀ (J Jᵀ + λ² I)⁻¹ rhs.
 
     J Jᵀ + λ² I is symmetric positive definite, so LAPACK's Cholesky solve (``dposv``, called
-    directly: a few µs against np.linalg.solve's ≈ 20 µs of wrapper on a 6 × 6) does it; a
+    directly: on a 6 × 6, np.linalg.solve's wrapper costs far more than the solve) does it; a
     Gram matrix that is not numerically positive definite (λ² lost against its scale) falls
     back to the LU solve.
     """

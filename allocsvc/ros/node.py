@@ -353,17 +353,16 @@ class RosNode:
 def settle_heap_after_warm_up() -> None:
     """Wait for the service's request kernel, then freeze the heap (`gc.freeze`).
 
-    Every object the process holds by then (modules, compiled kernels, interfaces: about
-    150 000) is long-lived, yet the cyclic collector walks them again and again: a full
-    collection took 0.18–0.24 s on this machine under load, a stall that puts a 1 kHz stream
-    hundreds of messages behind, and young collections walk what the warm-up left in the younger
-    generations. Frozen, a collection walks only what came after, in microseconds. No
-    collection first: it would be that very stall, to free the few hundred objects that are
-    garbage by then (measured); they stay. `requests.warm_up` blocks until the service's own
-    warm-up of the request kernel, the one every answer runs, is done (or does it, if nobody
-    has). The columnar kernels are not waited for: warming them a second time here ran their
-    parallel kernels beside a stream, which fell 0.6 s behind in a probe; what their warm-up
-    leaves stays young.
+    Every object the process holds by then (modules, compiled kernels, interfaces) is
+    long-lived, yet the cyclic collector walks them again and again: a full collection over
+    them is a stall that puts a 1 kHz stream many messages behind, and young collections walk
+    what the warm-up left in the younger generations. Frozen, a collection walks only what
+    came after. No collection first: it would be that very stall, to free the few objects that
+    are garbage by then; they stay (figures: docs/performance.md). `requests.warm_up` blocks
+    until the service's own warm-up of the request kernel, the one every answer runs, is done
+    (or does it, if nobody has). The columnar kernels are not waited for: warming them a
+    second time here ran their parallel kernels beside a stream, which then fell behind; what
+    their warm-up leaves stays young.
     """
     from ..kernels import requests
 
