@@ -247,7 +247,21 @@ class RobotArms:
     ) -> tuple[ArmLimits | None, ...]:
         """`limits` (per arm, or None) with each enforcing robot's effort rows added (the
         effort limits are built once per request, so their rows are normalised once whether
-        the closed form's check, the solver or both use them)."""
+        the closed form's check, the solver or both use them).
+
+        Raises
+        ------
+        InvalidRequest
+            When an enforcing robot's torque map is not finite at its state (a q, dq or ddq
+            so large that RNEA overflows): no effort limit can be checked on it, and a solver
+            handed its rows would only fail (the closed form's check already refuses them).
+        """
+        for index, effort in enumerate(self.efforts):
+            if effort is not None and not _finite_map(effort.bias, effort.matrix):
+                raise InvalidRequest(
+                    "the robot's joint torques are not finite at this state (q, dq, ddq)",
+                    f"/arms/{index}/robot",
+                )
         return tuple(
             join_effort(
                 None if limits is None else limits[index], effort, self.grapples[index].rotation
@@ -304,6 +318,14 @@ class RobotArms:
                 tau = torque.torques(phi)
                 arms[index]["joint_torques"] = tau.tolist()
                 arms[index]["effort_ratio"] = effort_ratio(tau, robot.effort_limit)
+
+
+def _finite_map(bias: Array, matrix: Array) -> bool:
+    """Every entry of τ₀ and A finite: a finite sum says so at once; only a sum that is not
+    (an entry inf or NaN, or finite entries whose sum overflows) gets the per-entry test."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = float(np.add.reduce(bias)) + float(np.add.reduce(matrix, axis=None))
+    return math.isfinite(total) or bool(np.isfinite(bias).all() and np.isfinite(matrix).all())
 
 
 def join_effort(
