@@ -5,9 +5,9 @@ delete, wrap, repeat or add fields; `json_value` draws arbitrary JSON with extre
 Each function takes a `random.Random`, so a seed gives the same payloads on every run.
 
 Plain `random` rather than hypothesis strategies: the fuzz tests want many payloads, not
-shrinking (a failing payload is reported whole), and hypothesis' engine cost 4–8 ms a drawn
-request on the development machine — most of each fuzz test's time — where these functions take
-microseconds.
+shrinking (a failing payload is reported whole), and hypothesis' engine cost far more a drawn
+request than the codec's answer to it — most of each fuzz test's time — where these functions
+cost next to nothing.
 """
 
 from __future__ import annotations
