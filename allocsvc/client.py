@@ -42,7 +42,7 @@ from .codec.columnar import NPZ_ENCODING, OUTPUT_ARRAYS, encode_arrays
 from .codec.columnar_decompose import DECOMPOSE_OUTPUTS
 from .codec.npz import ColumnarError, read_npz
 from .errors import AllocError, error_from_wire
-from .transport import SharedPayloads
+from .transport import SharedPayloads, keep_large_blocks
 
 DEFAULT_CONNECT: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
 """Where the embedded-default service listens."""
@@ -586,6 +586,7 @@ class Client:
         return {name: np.concatenate([part[name] for part in parts]) for name in outputs}
 
     def _send_columnar(self, key: str, columns: Mapping[str, np.ndarray], wait: float) -> Any:
+        keep_large_blocks()  # the payload and the reply: reused blocks, no page faults
         payload = self._shared.payload(encode_arrays(dict(columns)))
         return self._send(key, payload, wait, COLUMNAR_ENCODING)
 

@@ -69,7 +69,7 @@ from .codec.lone import handle_lone_payloads
 from .codec.operations import OPERATIONS, Caps, OperationContext
 from .errors import AllocError, InternalError, Overloaded
 from .kernels import requests as request_kernel
-from .transport import SharedPayloads
+from .transport import SharedPayloads, keep_large_blocks
 
 LOG = logging.getLogger("allocsvc.service")
 
@@ -371,6 +371,7 @@ class Service:
         if self._started:
             return
         self._started = True
+        keep_large_blocks()  # columnar payloads and replies: reused blocks, no page faults
         if self._warm_up:
             self._warming = request_kernel.start_warm_up()
             self._warming_columnar = threading.Thread(

@@ -11,11 +11,22 @@ configuration (``transport/shared_memory/enabled``).
 zenoh-python gives no buffer-protocol access to a shared-memory buffer, so filling one costs a
 copy (`SharedPayloads.payload`); small payloads, and any that do not fit the pool, are sent as
 bytes.
+
+Every large buffer of a columnar call is fresh (the received payload, the answer, the reply
+zenoh-python hands over as bytes), and glibc's malloc gives blocks of tens of megabytes their
+own mapping and unmaps them when freed, so each one costs a page fault per 4 KiB page on first
+touch, several times the copy that fills it. `keep_large_blocks` makes the process keep such
+blocks in its heap and reuse them (the service at start, the client at its first columnar
+batch).
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import functools
 import logging
+import sys
 import threading
 from typing import Any
 
@@ -29,6 +40,49 @@ DEFAULT_POOL_BYTES = 256 << 20
 """Size of the shared-memory pool of one process [bytes]: a 10⁵-problem request several times
 over. Its pages are mapped as they are first written; a payload that does not fit is sent as
 bytes."""
+
+
+HEAP_BLOCK_MAX_BYTES = 32 << 20
+"""Largest block `keep_large_blocks` has malloc take from its heap [bytes]: glibc's own cap
+for the threshold on 64-bit, and room for a 10⁵-problem request (22 MB); larger blocks are
+still mapped on their own."""
+
+KEEP_FREED_BYTES = 256 << 20
+"""Free memory an arena of malloc keeps at its top before it gives memory back to the system
+[bytes] (after `keep_large_blocks`): a few columnar calls' buffers."""
+
+_MALLOPT_KEEP_TOP = -1  # mallopt parameters, <malloc.h>: M_TRIM_THRESHOLD
+_MALLOPT_HEAP_BLOCK_MAX = -3  # M_MMAP_THRESHOLD
+
+
+@functools.cache
+def keep_large_blocks() -> bool:
+    """Have glibc's malloc serve blocks up to `HEAP_BLOCK_MAX_BYTES` from its heap and keep up
+    to `KEEP_FREED_BYTES` of freed memory for reuse, for the whole process; once per process.
+
+    A freed payload buffer is then reused by the next one without page faults, at the price of
+    a resident set that does not shrink below what recent calls used. Elsewhere than glibc
+    (macOS, musl) nothing changes.
+
+    Returns
+    -------
+    bool
+        True if malloc took both settings.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        mallopt = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallopt
+    except (OSError, AttributeError):  # not glibc
+        return False
+    mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
+    mallopt.restype = ctypes.c_int
+    kept = bool(
+        mallopt(_MALLOPT_HEAP_BLOCK_MAX, HEAP_BLOCK_MAX_BYTES)
+        and mallopt(_MALLOPT_KEEP_TOP, KEEP_FREED_BYTES)
+    )
+    LOG.debug("malloc keeps large blocks: %s", kept)
+    return kept
 
 
 class SharedPayloads:

@@ -32,7 +32,7 @@ from .columnar_decompose import (
     check_decompose_names,
     decompose_columnar,
 )
-from .npz import ColumnarError, array_named, check_names, npz_bytes, read_npz
+from .npz import ColumnarError, PreparedNpz, array_named, check_names, npz_bytes, read_npz
 
 LOG = logging.getLogger("allocsvc")
 
@@ -234,11 +234,22 @@ def blame_non_finite(
     raise ColumnarError(f"problem {index}: {culprit or 'the input'} {what}", culprit)
 
 
-def problem_status(h: np.ndarray, residual: np.ndarray) -> np.ndarray:
-    """`STATUS_OPTIMAL` or `STATUS_INACCURATE` per problem (K,), from h (K, 6) and the residual."""
-    scale = np.abs(h).max(axis=1) if h.shape[0] else np.ones(0)
+def problem_status(
+    h: np.ndarray, residual: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
+    """`STATUS_OPTIMAL` or `STATUS_INACCURATE` per problem (K,), from h (K, 6) and the residual,
+    into `out` (K,) of `STATUS_DTYPE` when given.
+
+    max|h| per problem is taken column by column: a reduction along numpy's short last axis
+    costs several times the six passes over one column each.
+    """
+    scale = np.abs(h[:, 0]) if h.ndim == 2 and h.shape[1] else np.zeros(h.shape[0])
+    for column in range(1, h.shape[1] if h.ndim == 2 else 0):
+        np.maximum(scale, np.abs(h[:, column]), out=scale)
     scale[scale == 0.0] = 1.0
-    return (residual > RELATIVE_RESIDUAL_THRESHOLD * scale).astype(STATUS_DTYPE)
+    status = np.empty(residual.shape, STATUS_DTYPE) if out is None else out
+    np.greater(residual, RELATIVE_RESIDUAL_THRESHOLD * scale, out=status, casting="unsafe")
+    return status
 
 
 def check_caps(arrays: dict[str, np.ndarray], max_problems: int, max_arms: int) -> None:
@@ -263,10 +274,30 @@ def check_caps(arrays: dict[str, np.ndarray], max_problems: int, max_arms: int) 
             )
 
 
+def answer_layout(k: int, n: int) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    """Shape and dtype of each answer array (`OUTPUT_ARRAYS`) of K problems with n arms."""
+    return {
+        "wrenches": ((k, n, 6), np.dtype(np.float64)),
+        "residual": ((k,), np.dtype(np.float64)),
+        "status": ((k,), np.dtype(STATUS_DTYPE)),
+    }
+
+
+Allocate = Callable[[dict[str, tuple[tuple[int, ...], np.dtype]]], dict[str, np.ndarray]]
+"""Where an answer's arrays go: given their shapes and dtypes by name, writable C-contiguous
+arrays of them."""
+
+
+def _fresh(specs: dict[str, tuple[tuple[int, ...], np.dtype]]) -> dict[str, np.ndarray]:
+    return {name: np.empty(shape, dtype) for name, (shape, dtype) in specs.items()}
+
+
 def solve_columnar(
-    arrays: dict[str, np.ndarray], max_problems: int, max_arms: int
+    arrays: dict[str, np.ndarray], max_problems: int, max_arms: int, allocate: Allocate = _fresh
 ) -> dict[str, np.ndarray]:
-    """The answer arrays (`OUTPUT_ARRAYS`) of a columnar batch, solved by the batched kernel.
+    """The answer arrays (`OUTPUT_ARRAYS`) of a columnar batch, solved by the batched kernel
+    straight into the arrays `allocate` gives (default: new ones); the service's are views of
+    its reply (`allocsvc.codec.npz.PreparedNpz`).
 
     Raises
     ------
@@ -279,9 +310,23 @@ def solve_columnar(
 
     check_caps(arrays, max_problems, max_arms)
     pos, com, h, cost = checked_arrays(arrays)
-    wrenches, residual = solve_batch(pos, com, h, cost)
+    answer = allocate(answer_layout(*pos.shape[:2]))
+    residual = answer["residual"]
+    solve_batch(pos, com, h, cost, out=answer["wrenches"], residual=residual)
     blame_non_finite(pos, com, h, cost, residual)
-    return {"wrenches": wrenches, "residual": residual, "status": problem_status(h, residual)}
+    problem_status(h, residual, out=answer["status"])
+    return answer
+
+
+class _InReply:
+    """`Allocate` for the service: the answer's arrays laid out in the reply's ``.npz``."""
+
+    def __init__(self) -> None:
+        self.npz: PreparedNpz | None = None
+
+    def __call__(self, specs: dict[str, tuple[tuple[int, ...], np.dtype]]) -> dict[str, np.ndarray]:
+        self.npz = PreparedNpz(specs)
+        return self.npz.arrays
 
 
 def check_expansion(
@@ -384,8 +429,11 @@ def handle_columnar(
                 f"{operation}"
             )
         check_expansion(payload, max_problems, max_arms)
-        answer = solve_columnar(read_npz(payload), max_problems, max_arms)
-        return ColumnarOutcome(True, encode_arrays(answer))
+        reply = _InReply()
+        solve_columnar(read_npz(payload), max_problems, max_arms, reply)
+        if reply.npz is None:  # solve_columnar allocates its answer or raises
+            raise InternalError("the columnar answer was not laid out")
+        return ColumnarOutcome(True, reply.npz.seal())
     except (ColumnarError, AllocError) as error:
         return ColumnarOutcome(False, dump_json(error.to_wire()))
     except Exception as exc:  # no traceback leaves the process

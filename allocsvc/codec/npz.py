@@ -32,7 +32,7 @@ import time
 import zipfile
 import zlib
 from collections.abc import Callable
-from typing import Any, BinaryIO
+from typing import Any, BinaryIO, NamedTuple
 
 import numpy as np
 from numpy.lib import format as npy_format
@@ -301,16 +301,73 @@ def parallel_crc32(data: memoryview, value: int) -> int:
     return value
 
 
-def _npy_header(array: np.ndarray) -> bytes:
+def _npy_header(shape: tuple[int, ...], dtype: np.dtype) -> bytes:
+    """The version 1.0 ``.npy`` header of a C-ordered array of `shape` and `dtype`."""
     header = io.BytesIO()
-    npy_format.write_array_header_1_0(header, npy_format.header_data_from_array_1_0(array))
+    fields = {"descr": npy_format.dtype_to_descr(dtype), "fortran_order": False, "shape": shape}
+    npy_format.write_array_header_1_0(header, fields)
     return header.getvalue()
 
 
-def _local_header(name: bytes, extra: bytes, size: int, stamp: tuple[int, int], crc: int) -> bytes:
-    """The zip local file header of a stored member of `size` bytes."""
-    fields = (0, 0, *stamp, crc, size, size, len(name), len(extra))
-    return _LOCAL.pack(NPZ_MAGIC, 20, *fields) + name + extra
+class _Member(NamedTuple):
+    """Where one stored ``NAME.npy`` member lies in a written ``.npz`` (`_layout`)."""
+
+    filename: bytes
+    extra: bytes  # the local header's extra field: padding that aligns the data
+    header: bytes  # the .npy header
+    offset: int  # of the local header
+    data_offset: int  # of the array's first byte, a multiple of ALIGN
+    size: int  # .npy header and data [bytes]: the member's size in the zip
+
+    def local(self, stamp: tuple[int, int], crc: int) -> bytes:
+        """The zip local file header of this stored member."""
+        fields = (0, 0, *stamp, crc, self.size, self.size, len(self.filename), len(self.extra))
+        return _LOCAL.pack(NPZ_MAGIC, 20, *fields) + self.filename + self.extra
+
+
+def _layout(specs: dict[str, tuple[tuple[int, ...], np.dtype]]) -> tuple[list[_Member], int]:
+    """The members of a ``.npz`` of arrays of these shapes and dtypes (by name, in order), and
+    the offset of its central directory: what `write_npz` writes and `PreparedNpz` fills."""
+    members = []
+    offset = 0
+    for name, (shape, dtype) in specs.items():
+        filename = f"{name}.npy".encode()
+        header = _npy_header(shape, dtype)
+        nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+        pad = -(offset + _LOCAL.size + len(filename) + len(header)) % ALIGN
+        if 0 < pad < 4:  # an extra field takes 4 bytes at least
+            pad += ALIGN
+        extra = struct.pack("<2H", _PADDING_ID, pad - 4) + bytes(pad - 4) if pad else b""
+        data_offset = offset + _LOCAL.size + len(filename) + len(extra) + len(header)
+        members.append(_Member(filename, extra, header, offset, data_offset, len(header) + nbytes))
+        offset = data_offset + nbytes
+    return members, offset
+
+
+def _directory(members: list[_Member], crcs: list[int], stamp: tuple[int, int], at: int) -> bytes:
+    """The central directory and its end record, at offset `at` of the archive."""
+    central = []
+    external = 0o100644 << 16  # a regular file, rw-r--r--
+    for member, crc in zip(members, crcs, strict=True):
+        common = (0, 0, *stamp, crc, member.size, member.size, len(member.filename))
+        central.append(
+            _CENTRAL.pack(
+                b"PK\x01\x02", 3 << 8 | 20, 20, *common, 0, 0, 0, 0, external, member.offset
+            )
+            + member.filename
+        )
+    directory = b"".join(central)
+    count = len(central)
+    return directory + _END.pack(b"PK\x05\x06", 0, 0, count, count, len(directory), at, 0)
+
+
+def _dos_stamp() -> tuple[int, int]:
+    """Now as MS-DOS time and date (the zip headers' modification stamp)."""
+    now = time.localtime()
+    return (
+        now.tm_hour << 11 | now.tm_min << 5 | now.tm_sec // 2,
+        (now.tm_year - 1980) << 9 | now.tm_mon << 5 | now.tm_mday,
+    )
 
 
 def _write_patched(
@@ -361,41 +418,67 @@ def write_npz(stream: BinaryIO, arrays: dict[str, np.ndarray]) -> None:
     if sum(a.nbytes + 1024 for a in arrays.values()) >= zipfile.ZIP64_LIMIT:
         np.savez(stream, **arrays)  # type: ignore[arg-type]
         return
-    now = time.localtime()
-    stamp = (  # MS-DOS time and date
-        now.tm_hour << 11 | now.tm_min << 5 | now.tm_sec // 2,
-        (now.tm_year - 1980) << 9 | now.tm_mon << 5 | now.tm_mday,
-    )
-    central = []
-    offset = 0
-    for name, array in arrays.items():
-        filename = f"{name}.npy".encode()
-        header = _npy_header(array)
-        data = memoryview(array.data).cast("B")
-        size = len(header) + len(data)
-        pad = -(offset + _LOCAL.size + len(filename) + len(header)) % ALIGN
-        if 0 < pad < 4:  # an extra field takes 4 bytes at least
-            pad += ALIGN
-        extra = struct.pack("<2H", _PADDING_ID, pad - 4) + bytes(pad - 4) if pad else b""
-        local = functools.partial(_local_header, filename, extra, size, stamp)
+    stamp = _dos_stamp()
+    members, end = _layout({name: (a.shape, a.dtype) for name, a in arrays.items()})
+    crcs = []
+    for member, array in zip(members, arrays.values(), strict=True):
+        data = array.reshape(-1).view(np.uint8).data  # its bytes, also of an empty array
+        local = functools.partial(member.local, stamp)
         if stream.seekable() and len(data) >= CRC_PART_MIN_BYTES:
-            crc = _write_patched(stream, local, header, data)
+            crc = _write_patched(stream, local, member.header, data)
         else:
-            crc = parallel_crc32(data, int(_crc32(header)))
-            stream.write(local(crc) + header)
+            crc = parallel_crc32(data, int(_crc32(member.header)))
+            stream.write(local(crc) + member.header)
             stream.write(data)
-        common = (0, 0, *stamp, crc, size, size, len(filename))
-        external = 0o100644 << 16  # a regular file, rw-r--r--
-        central.append(
-            _CENTRAL.pack(b"PK\x01\x02", 3 << 8 | 20, 20, *common, 0, 0, 0, 0, external, offset)
-            + filename
+        crcs.append(crc)
+    stream.write(_directory(members, crcs, stamp, end))
+
+
+class PreparedNpz:
+    """A ``.npz`` laid out in one buffer before its arrays are computed: a kernel writes its
+    outputs straight into `arrays` (views of `buffer`), `seal` then adds the CRC-32s and the
+    zip headers. The answer's data is written once, where it is sent from, with no copy into an
+    encoder; the bytes are those `write_npz` writes for the same arrays.
+
+    Parameters
+    ----------
+    specs
+        Shape and dtype of each array, by member name (without ``.npy``), in order.
+    """
+
+    def __init__(self, specs: dict[str, tuple[tuple[int, ...], np.dtype]]) -> None:
+        self._members, self._end = _layout(specs)
+        self._directory_bytes = (
+            _CENTRAL.size * len(specs)
+            + _END.size
+            + sum(len(member.filename) for member in self._members)
         )
-        offset += _LOCAL.size + len(filename) + len(extra) + size
-    directory = b"".join(central)
-    count = len(central)
-    stream.write(
-        directory + _END.pack(b"PK\x05\x06", 0, 0, count, count, len(directory), offset, 0)
-    )
+        self.buffer = bytearray(self._end + self._directory_bytes)
+        self.arrays = {
+            name: np.frombuffer(
+                self.buffer, dtype, int(np.prod(shape, dtype=np.int64)), member.data_offset
+            ).reshape(shape)
+            for (name, (shape, dtype)), member in zip(specs.items(), self._members, strict=True)
+        }
+
+    def seal(self) -> bytearray:
+        """Write the headers and the CRC-32s of what `arrays` now hold; return the archive.
+
+        The views in `arrays` stay valid; write nothing to them after this.
+        """
+        stamp = _dos_stamp()
+        view = memoryview(self.buffer)
+        crcs = []
+        for member in self._members:
+            start = member.offset + _LOCAL.size + len(member.filename) + len(member.extra)
+            view[start : start + len(member.header)] = member.header
+            crc = parallel_crc32(view[start : start + member.size], 0)
+            local = member.local(stamp, crc)
+            view[member.offset : member.offset + len(local)] = local
+            crcs.append(crc)
+        view[self._end :] = _directory(self._members, crcs, stamp, self._end)
+        view.release()
+        return self.buffer
 
 
 class _BufferWriter:
