@@ -18,29 +18,30 @@ Key expressions, under a configurable prefix (default ``allocsvc``):
   `allocsvc.client.Client.spread_batch` splits a batch over the live instances;
 - ``<prefix>/alive/<instance-id>``: a liveliness token held while the instance serves.
 
-How queries are handled: every queryable is a callback queryable, so zenoh-python runs its
-queries on one Python thread of its own, in order, and no Python runs on Zenoh's network
-threads. A lone ``solve`` request (a small JSON payload) is queued for one gathering worker
-(`_Gatherer`), which answers every lone request that has arrived by then in one pass of the
-codec and one kernel call (`allocsvc.codec.lone`): under concurrent clients the per-request
-overhead is shared out, each reply still the bytes it would be alone. Another small payload
-(≤ `INLINE_MAX_BYTES`) of an `INLINE_OPERATIONS` operation is answered on the callback
-thread, handed to no other thread. Larger payloads (batches) and the
-trajectory operations go to one pool of `workers` threads shared by every queryable, so they
-never hold up a lone request; while such long work runs and a worker is left after the queued
-long work, lone requests go to the pool too, since the GIL is shared out per thread. The hot
-path is short: no lock (counts are `itertools.count`), the reply key a `zenoh.KeyExpr` made
-once, the encoding a constant, the payload copied once.
+How queries are handled: every queryable delivers its queries into a FIFO channel, and one
+thread per queryable receives from it (`Service._receive`; it waits with the GIL released), so
+no Python runs on Zenoh's network threads. That thread serves what is small: a lone ``solve``
+request that finds nothing else waiting is answered there and then, with no hand-off to another
+thread; the lone requests that arrived while it was busy (up to `GATHER_MAX`) are taken from the
+channel together and answered in one pass of the codec and one kernel call
+(`allocsvc.codec.lone`): under concurrent clients the per-request overhead is shared out, each
+reply still the bytes it would be alone. Another small payload (≤ `INLINE_MAX_BYTES`) of an
+`INLINE_OPERATIONS` operation is answered there too. Larger payloads (batches, columnar ones)
+and the trajectory operations go to one pool of `workers` threads shared by every queryable, so
+they never hold up a lone request; while such long work runs and a worker is left after the
+queued long work, lone requests of the other operations go to the pool too, since the GIL is
+shared out per thread. The hot path is short: no lock (counts are `itertools.count`), the reply
+key a `zenoh.KeyExpr` made once, the encoding a constant, the payload copied once.
 
 Bounded: a query that arrives while the service holds `max_queued` queries (received, not
 answered), or a long payload that would take the bytes waiting for the pool beyond
-`max_queued_bytes`, is answered at once on the callback thread with ``overloaded``
+`max_queued_bytes`, is answered at once on the receiving thread with ``overloaded``
 (`allocsvc.errors.Overloaded`) instead of queued, so neither queue grows without bound.
 
-Why this design: measured against a FIFO channel per queryable drained by worker threads, and
-against serving every query on its callback thread, it had the lowest overhead over a bare echo
-queryable and served the most lone requests beside batches (docs/performance.md, "The
-service's handler design").
+Why this design: measured against a callback queryable handing lone requests to a gathering
+thread, against a FIFO channel per queryable drained by worker threads, and against serving every
+query on its callback thread (docs/performance.md, "The service's handler design" and the later
+sections on the receiving threads).
 """
 
 from __future__ import annotations
@@ -91,7 +92,7 @@ DEFAULT_WORKERS = 4
 a large batch (docs/service.md)."""
 
 INLINE_MAX_BYTES = 4096
-"""Largest payload answered on its queryable's callback thread [bytes]: a lone request (≈ 600
+"""Largest payload answered on its queryable's receiving thread [bytes]: a lone request (≈ 600
 bytes with 2 arms, ≈ 4 KiB with ≈ 15) or a batch of a few items; a larger one goes to the pool."""
 
 INLINE_OPERATIONS = frozenset({"solve", "decompose", "info"})
@@ -99,8 +100,8 @@ INLINE_OPERATIONS = frozenset({"solve", "decompose", "info"})
 (``motion``, ``plan``: work that grows with the trajectory, not the payload) goes to the pool."""
 
 GATHERED_OPERATIONS = frozenset({"solve"})
-"""Operations whose lone requests are handed to the gatherer (`_Gatherer`): the requests that
-arrive while it is busy are answered together, in one pass of the codec and one kernel call."""
+"""Operations whose lone requests are gathered (`Service._receive`): those that arrive while the
+receiving thread is busy are answered together, in one pass of the codec and one kernel call."""
 
 GATHER_MAX = 64
 """Most lone requests answered in one pass: bounds the wait of the first of them."""
@@ -109,6 +110,11 @@ DEFAULT_MAX_QUEUED = 1024
 """Most queries a service holds at once (received, not answered yet: queued or being served).
 One more is refused at once with ``overloaded`` instead of queued: a client that sends faster
 than the service answers gets told so, and the service's memory stays bounded."""
+
+CHANNEL_MAX = 1 << 16
+"""Most queries a queryable's channel holds before Zenoh waits for its receiving thread: that
+thread takes every query at once (refusing those beyond `max_queued`), so it bounds only a
+burst that arrives faster than queries are taken."""
 
 DEFAULT_MAX_QUEUED_BYTES = 512 << 20
 """Most payload bytes waiting for a pool worker [bytes] (batches, columnar payloads): a payload
@@ -380,12 +386,12 @@ class Service:
             self._warming_columnar.start()
         declared = [*self.keys.items(), *self.instance_keys.items()]
         pool = self._pool = _Pool(self.workers, self.max_queued_bytes)
-        self._gatherer = _Gatherer()
-        self._start_thread(self._gather_work, (self._gatherer,), "allocsvc-gatherer")
+        gatherer = self._gatherer = _Gatherer()
+        self._start_thread(self._gather_work, (gatherer,), "allocsvc-gatherer")
         for number in range(self.workers):
             self._start_thread(self._pool_work, (pool,), f"allocsvc-pool-{number}")
         for operation, key in declared:
-            self._declare(operation, key, pool)
+            self._declare(operation, key, pool, gatherer)
         self._token = self.session.liveliness().declare_token(self.alive_key)
         LOG.info("declared %s and token %s", ", ".join(k for _, k in declared), self.alive_key)
 
@@ -412,8 +418,9 @@ class Service:
                 LOG.warning("undeclaring a queryable failed: %s", zenoh_message(exc))
         deadline = time.monotonic() + timeout
         finished = True
-        # Callback threads run the queries they hold, then their drop hook: after the last hook
-        # nothing more reaches the pool, whose workers then drain it up to one sentinel each.
+        # Receiving threads take what their channels still hold, then set their events: after
+        # the last one nothing more reaches the pool, whose workers drain it up to one sentinel
+        # each.
         for event in self._drained:
             finished = event.wait(max(0.0, deadline - time.monotonic())) and finished
         if self._pool is not None:
@@ -472,14 +479,43 @@ class Service:
         thread.start()
         self._threads.append(thread)
 
-    def _declare(self, operation: str, key: str, pool: _Pool) -> None:
-        """A callback queryable: zenoh-python runs `on_query` on one Python thread of its own.
-
-        Small payloads of `INLINE_OPERATIONS` are served on that thread; the rest is queued for
-        `pool`, and so are lone requests while long work runs and a worker is left for them.
-        """
+    def _declare(self, operation: str, key: str, pool: _Pool, gatherer: _Gatherer) -> None:
+        """A queryable on a FIFO channel, and the thread that receives from it (`_receive`)."""
         drained = threading.Event()
         self._drained.append(drained)
+        handler: zenoh.handlers.FifoChannel[zenoh.Query] = zenoh.handlers.FifoChannel(
+            min(self.max_queued + 1, CHANNEL_MAX)
+        )
+        queryable = self.session.declare_queryable(key, handler, complete=True)
+        self._queryables.append(queryable)
+        self._start_thread(
+            self._receive,
+            (operation, key, queryable.handler, pool, gatherer, drained),
+            f"allocsvc-receive-{key}",
+        )
+
+    def _receive(
+        self,
+        operation: str,
+        key: str,
+        channel: Any,
+        pool: _Pool,
+        gatherer: _Gatherer,
+        drained: threading.Event,
+    ) -> None:
+        """Take the queries of one queryable as they arrive, until it is undeclared and its
+        channel is empty; then set `drained`.
+
+        This thread waits in the channel (GIL released). A lone ``solve`` request that finds
+        nothing else waiting, and the gatherer idle, is answered here, with no hand-off to
+        another thread; lone requests that come together (several in the channel at once, or
+        while the gatherer works) go to the gatherer (`_Gatherer`), which answers what has
+        arrived (up to `GATHER_MAX`) in one pass of the codec and one kernel call
+        (`_serve_gathered`) while this thread takes the next ones.
+        Small payloads of `INLINE_OPERATIONS` are answered here too; large payloads, columnar
+        ones and the trajectory operations go to `pool`, and so do lone requests of the other
+        operations while long work runs and a worker is left for them.
+        """
         key_expr = zenoh.KeyExpr(key)
         serve = self._serve
         refuse = self._refuse
@@ -488,12 +524,14 @@ class Service:
         answered = self._answered
         max_queued = self.max_queued
         limit = INLINE_MAX_BYTES if operation in INLINE_OPERATIONS else -1
-        gatherer = self._gatherer if operation in GATHERED_OPERATIONS else None
+        gathered = operation in GATHERED_OPERATIONS
+        monotonic = time.monotonic
 
-        def take(query: zenoh.Query) -> None:
+        def take(query: zenoh.Query) -> _Lone | None:
+            """Hand `query` on or answer it; a lone request to gather is returned instead."""
             if _count_value(received) - _count_value(answered) > max_queued:
                 refuse(key, query, "queries")
-                return
+                return None
             payload = query.payload
             if query.encoding == COLUMNAR_ENCODING or (
                 payload is not None and len(payload) > limit
@@ -502,27 +540,47 @@ class Service:
                 job = (operation, key, key_expr, query, query.encoding == COLUMNAR_ENCODING)
                 if not pool.put(job, long=True, size=size):
                     refuse(key, query, "payload bytes")
-            elif gatherer is not None:
-                gatherer.put(key, key_expr, query, b"" if payload is None else payload.to_bytes())
+            elif gathered:
+                return _lone(key, key_expr, query, monotonic())
             elif pool.long_busy and pool.lone_welcome():
                 pool.put((operation, key, key_expr, query, False), long=False)  # beside long work
             else:
                 serve(
                     operation, key, key_expr, query, b"" if payload is None else payload.to_bytes()
                 )
+            return None
 
-        def on_query(query: zenoh.Query) -> None:
-            next(received)
-            try:
-                take(query)
-            except Exception:  # noqa: BLE001 - not handed on: answer it, or it and its slot leak
-                unhandled(key, query)
-
-        handler = zenoh.handlers.Callback(on_query, drained.set)
-        self._queryables.append(self.session.declare_queryable(key, handler, complete=True))
+        try:
+            while True:
+                try:
+                    query = channel.recv()
+                except zenoh.ZError:  # undeclared, and every query taken
+                    return
+                lone: list[_Lone] = []
+                while query is not None:
+                    next(received)
+                    try:
+                        job = take(query)
+                    except Exception:  # noqa: BLE001 - not handed on: answer it, or it leaks
+                        unhandled(key, query)
+                    else:
+                        if job is not None:
+                            lone.append(job)
+                    if len(lone) >= GATHER_MAX:
+                        break
+                    try:
+                        query = channel.try_recv()
+                    except zenoh.ZError:
+                        query = None
+                if len(lone) == 1 and gatherer.idle:
+                    self._serve_gathered(lone)  # alone: answered here, no hand-off
+                elif lone:
+                    gatherer.put(lone)
+        finally:
+            drained.set()
 
     def _refuse(self, key: str, query: zenoh.Query, what: str) -> None:
-        """Answer `query` with ``overloaded`` now, on the callback thread, and finalise it: the
+        """Answer `query` with ``overloaded`` now, on the receiving thread, and finalise it: the
         service holds as many `what` as it may (`max_queued`, `max_queued_bytes`)."""
         refused = next(self._refused)
         if refused % 1000 == 0:  # the first and every 1000th: a flood of them is one line a while
@@ -549,7 +607,7 @@ class Service:
             next(self._answered)
 
     def _unhandled(self, key: str, query: zenoh.Query) -> None:
-        """Answer `query` with ``internal`` and finalise it: taking it on the callback thread
+        """Answer `query` with ``internal`` and finalise it: taking it on the receiving thread
         raised before it was handed on, and without an answer its client would wait for its
         timeout and its slot of `max_queued` would stay taken for good."""
         LOG.exception("taking a query on %s failed", key)
@@ -670,31 +728,44 @@ class Service:
 
 
 _Lone = tuple[str, zenoh.KeyExpr, zenoh.Query, bytes, float]
-"""A lone request for the gatherer: key, its `zenoh.KeyExpr`, the query, its payload, and
+"""A lone request to gather: key, its `zenoh.KeyExpr`, the query, its payload, and
 `time.monotonic()` at receipt [s]."""
 
 
-class _Gatherer:
-    """The queue of lone ``solve`` requests and its one worker: it takes whatever has arrived
-    (up to `GATHER_MAX`) and answers it in one pass.
+def _lone(key: str, key_expr: zenoh.KeyExpr, query: zenoh.Query, received: float) -> _Lone:
+    """A lone request to gather: its payload copied out of Zenoh, stamped with its receipt."""
+    payload = query.payload
+    return (key, key_expr, query, b"" if payload is None else payload.to_bytes(), received)
 
-    The callback threads only copy the payload and queue the query, so they are back in Zenoh
-    at once for the next one; while the worker answers a group, the next group gathers. A
-    request alone is answered alone, one thread hop after its arrival.
+
+class _Gatherer:
+    """The queue of lone ``solve`` requests and its one worker, for when they come together:
+    the worker takes whatever has arrived (up to `GATHER_MAX`) and answers it in one pass, while
+    the receiving threads go on taking the next ones.
     """
 
     def __init__(self) -> None:
         self._jobs: queue.SimpleQueue[_Lone | None] = queue.SimpleQueue()
+        self.busy = False
+        """The worker is answering a group (written by it; read without a lock: a hint)."""
 
-    def put(self, key: str, key_expr: zenoh.KeyExpr, query: zenoh.Query, payload: bytes) -> None:
-        """Queue one lone request, stamped with its time of receipt."""
-        self._jobs.put((key, key_expr, query, payload, time.monotonic()))
+    @property
+    def idle(self) -> bool:
+        """Nothing queued and nothing being answered (a hint, read without a lock)."""
+        return not self.busy and self._jobs.empty()
+
+    def put(self, jobs: list[_Lone]) -> None:
+        """Queue lone requests, oldest first."""
+        for job in jobs:
+            self._jobs.put(job)
 
     def get(self) -> list[_Lone] | None:
         """The requests that have arrived (waiting for the first), oldest first; None: stop."""
+        self.busy = False
         first = self._jobs.get()
         if first is None:
             return None
+        self.busy = True
         jobs = [first]
         while len(jobs) < GATHER_MAX:
             try:

@@ -175,6 +175,7 @@ class Server:
     process: subprocess.Popen[str] | None = None
     latencies: list[float] = field(default_factory=list)
     block_p50: list[float] = field(default_factory=list)  # one per interleaved pass
+    block_p99: list[float] = field(default_factory=list)
     rates: list[float] = field(default_factory=list)  # one per round
     cpu_per_request: list[float] = field(default_factory=list)
 
@@ -254,12 +255,21 @@ def concurrent(server: Server, payload: bytes, clients: int, seconds: float) -> 
     server.cpu_per_request.append(cpu / sum(counts))
 
 
-def measure(servers: list[Server], count: int, rounds: int, seconds: float, clients: int) -> None:
+def measure(
+    servers: list[Server],
+    count: int,
+    rounds: int,
+    seconds: float,
+    clients: int,
+    unchecked: bool = True,
+) -> None:
     """Interleaved sequential blocks, then interleaved concurrent rounds, on every server (in a
-    new random order each pass)."""
+    new random order each pass). `unchecked`: the request says ``options.cross_check`` false;
+    else it says nothing and each server's default (``check:on``) decides."""
     from allocsvc.client import Client
 
-    payload = orjson.dumps(problems.solve_request(2, seed=7, cross_check=False))
+    cross_check = False if unchecked else None
+    payload = orjson.dumps(problems.solve_request(2, seed=7, cross_check=cross_check))
     sessions = [Client(connect=s.endpoint, timeout=60.0) for s in servers]
     try:
         for session in sessions:  # warm every path
@@ -272,6 +282,7 @@ def measure(servers: list[Server], count: int, rounds: int, seconds: float, clie
                 block = sequential(session, payload, BLOCK)
                 server.latencies += block
                 server.block_p50.append(statistics.median(block))
+                server.block_p99.append(percentile(block, 99))
     finally:
         for session in sessions:
             session.close()
@@ -289,14 +300,14 @@ def _paired(values: list[float], base: list[float]) -> float:
 
 def report(servers: list[Server], clients: int) -> None:
     """A Markdown table; ratios against the first server (the echo by default) are medians of
-    the ratios of back-to-back measurements (a 50-query block, a concurrent round)."""
+    the ratios of back-to-back measurements (a 50-query block's p50 or p99, a concurrent round)."""
     base = servers[0]
     print()
     print(
-        f"| server | p50 [ms] | vs {base.name} | p99 [ms] | {clients}-client [req/s] "
-        f"| vs {base.name} | server CPU [µs/req] |"
+        f"| server | p50 [ms] | vs {base.name} | p99 [ms] | vs {base.name} "
+        f"| {clients}-client [req/s] | vs {base.name} | server CPU [µs/req] |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for server in servers:
         p50 = statistics.median(server.latencies)
         p99 = percentile(server.latencies, 99)
@@ -305,7 +316,8 @@ def report(servers: list[Server], clients: int) -> None:
         cpu = statistics.median(server.cpu_per_request) if server.cpu_per_request else 0.0
         print(
             f"| {server.name} | {p50 * 1e3:.3f} | {_paired(server.block_p50, base.block_p50):.2f} "
-            f"| {p99 * 1e3:.3f} | {rate:.0f} | {rate_ratio:.2f} | {cpu * 1e6:.0f} |"
+            f"| {p99 * 1e3:.3f} | {_paired(server.block_p99, base.block_p99):.2f} "
+            f"| {rate:.0f} | {rate_ratio:.2f} | {cpu * 1e6:.0f} |"
         )
 
 
@@ -316,6 +328,12 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=5, help="concurrent rounds per server")
     parser.add_argument("--seconds", type=float, default=1.5, help="length of one round [s]")
     parser.add_argument("--clients", type=int, default=8)
+    parser.add_argument(
+        "--default-request",
+        action="store_true",
+        help="send the request without options.cross_check, so that check:on cross-checks it "
+        "(the bench's cross-check ON rows); by default it says false",
+    )
     parser.add_argument("--serve", help=argparse.SUPPRESS)
     parser.add_argument("--listen", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -331,7 +349,9 @@ def main() -> int:
     try:
         for server in servers:
             server.start()
-        measure(servers, args.count, args.rounds, args.seconds, args.clients)
+        measure(
+            servers, args.count, args.rounds, args.seconds, args.clients, not args.default_request
+        )
     finally:
         for server in servers:
             server.stop()

@@ -16,9 +16,10 @@ from typing import Any
 import pytest
 import zenoh
 
+from allocsvc import service as service_module
 from allocsvc.client import Client
 from allocsvc.errors import ERROR_CODES, InternalError, Overloaded
-from allocsvc.service import Service, _Gatherer, build_config
+from allocsvc.service import Service, build_config
 from allocsvc_bench.problems import solve_request
 
 from .conftest import RunningService, free_port
@@ -116,18 +117,18 @@ def test_payload_bytes_waiting_for_the_pool_are_bounded(
 def test_a_query_that_cannot_be_taken_is_answered_and_frees_its_slot(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """Fault injection: queueing one lone solve raises on the callback thread (as a failed
+    """Fault injection: taking one lone solve raises on the receiving thread (as a failed
     payload copy would). That query gets ``internal`` at once instead of no reply, and its slot
     is released: with ``max_queued`` 1 the next query is served, not refused as overloaded."""
     failures = [MemoryError("injected: the payload copy failed")]
-    put = _Gatherer.put
+    lone = service_module._lone
 
-    def put_failing_once(self: _Gatherer, *arguments: Any) -> None:
+    def lone_failing_once(*arguments: Any) -> Any:
         if failures:
             raise failures.pop()
-        put(self, *arguments)
+        return lone(*arguments)
 
-    monkeypatch.setattr(_Gatherer, "put", put_failing_once)
+    monkeypatch.setattr(service_module, "_lone", lone_failing_once)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     session = zenoh.open(build_config(listen=[endpoint]))
     service = Service(session, workers=1, max_queued=1, warm_up=False)
