@@ -87,6 +87,7 @@ def test_problem_status_against_the_max_abs_h_oracle() -> None:
 
 FAULTS_PER_ROUND = """
 import resource, sys
+from allocsvc import transport
 size = 22 << 20  # a 10⁵-problem request
 if sys.argv[1] == "keep" and not transport.keep_large_blocks():
     print("untaken"); sys.exit()
