@@ -2,9 +2,10 @@
 
 Cross-file references (``common.schema.json#/$defs/...``) resolve through a registry of every
 schema file in the same directory, by their ``$id``. jsonschema-rs (a Rust validator over the
-parsed Python objects) checks a typical solve request in ≈ 1.5 µs where fastjsonschema's
-generated Python took ≈ 40 µs (the cost ``oneOf`` tried each branch with exceptions): the
-schema stays the one definition of a valid request, at a price the hot path can pay.
+parsed Python objects) checks a typical solve request many times faster than fastjsonschema's
+generated Python did (whose ``oneOf`` tried each branch with exceptions; figures in
+docs/performance.md): the schema stays the one definition of a valid request, at a price the
+hot path can pay.
 """
 
 from __future__ import annotations

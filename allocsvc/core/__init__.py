@@ -34,7 +34,7 @@ _EXPORTS = {
     "physical_split": "split",
 }
 """Re-exports, loaded on first use (PEP 562): the columnar CLI imports `batched` alone and so
-does not pay for Pinocchio (≈ 80 ms of process start) — `allocsvc.cli.columnar`."""
+does not pay for Pinocchio's import at process start — `allocsvc.cli.columnar`."""
 
 
 def __getattr__(name: str) -> Any:

@@ -51,7 +51,8 @@ from numpy.typing import ArrayLike, NDArray
 Array = NDArray[np.float64]
 
 PARALLEL_MIN_PROBLEMS = 2048
-"""Below this many problems the serial kernel wins: starting the worker threads costs ≈ 10 µs."""
+"""Below this many problems the serial kernel wins: starting the worker threads costs more than
+they save (docs/performance.md)."""
 
 DEFAULT_CHUNK = 1 << 18
 """Problems per chunk when a caller streams a batch (progress bars, bounded peak memory)."""
@@ -68,11 +69,11 @@ HAVE_NUMBA = not os.environ.get("ALLOCSVC_NO_NUMBA") and (
 NUMBA_MIN_PROBLEMS_PER_PROCESS = 5_000_000
 """Below this many problems a *fresh process* is done sooner with the numpy fallback.
 
-Importing numba and loading the cached kernels costs ≈ 0.5 s (more on a loaded machine); the
-CLI's numpy fallback, forked over both cores (`allocsvc.cli.columnar`), ≈ 0.15 µs per problem.
-End to end (`allocsvc solve IN.npz`, n = 2, 2 cores) numpy was faster at 4·10⁶ problems
-(1.5 s against 1.8 s) and numba at 8·10⁶ (3.0 s against 4.0 s): `engine="auto-process"` (the
-CLI's) picks numpy below this crossover.
+Importing numba and loading the cached kernels costs a fraction of a second per process (more
+on a loaded machine), against a small cost per problem of the CLI's numpy fallback, forked
+over both cores (`allocsvc.cli.columnar`); figures in docs/performance.md.
+End to end (`allocsvc solve IN.npz`, n = 2, 2 cores) numpy was faster at 4·10⁶ problems and
+numba at 8·10⁶: `engine="auto-process"` (the CLI's) picks numpy below this crossover.
 """
 
 
@@ -176,8 +177,8 @@ def check_batch(
     """The four arrays as C-contiguous float64 with consistent shapes.
 
     Copies only what is not already float64 and C-contiguous, so a conforming input costs no
-    extra memory. With ``check_costs=False`` the cost entries are not checked (one pass over
-    the costs, ≈ 10 ms per 10⁶ problems with n = 2): for a caller that solves the batch in
+    extra memory. With ``check_costs=False`` the cost entries are not checked (one pass over the
+    costs spared): for a caller that solves the batch in
     slices through `solve_batch`, which checks each slice.
 
     Raises

@@ -1,13 +1,13 @@
-"""In-process fast paths for one problem: arrays in, φ out, in about a microsecond.
+"""In-process fast paths for one problem: arrays in, φ out, at the cost of a compiled call.
 
 - `solve_one`: one problem with diagonal costs (eq. 24b through the 3×3 Schur complement), the
   same compiled per-problem routine as `allocsvc.kernels.batched` (its docstring says why numba),
   from `allocsvc.kernels._kernels` (this module imports numba when it is installed).
-  No 6n × 6n matrix is formed; a call costs the numba dispatch (≈ 0.3 µs) plus ≈ 0.1 µs of math.
+  No 6n × 6n matrix is formed; a call costs the numba dispatch and little math besides.
 - `CachedDistribution`: same geometry and costs, new h (control loops): D (eq. 19b / 24b) is
   computed once by the reference numpy code, then every φ = D·h is one compiled 6n × 6 product.
 
-Both take float64 arrays; other inputs are converted (which costs ≈ 0.2 µs per array). Without
+Both take float64 arrays; other inputs are converted (a cost per array, on top). Without
 numba they fall back to numpy (`solve_batch_numpy` for K = 1, `np.dot` for D·h) and agree with
 the compiled paths to 1e-12 relative.
 """

@@ -29,11 +29,11 @@ Kernel = Callable[..., Any]
 COMPILE_MIN_VARIABLES = 36
 """A program this large (6 arms) waits for the compiled kernels when they are not loaded yet.
 
-Interpreted, the kernels' loops cost ≈ n² Python steps per call: measured on a box-limited
-problem (`method: qp`, several solves and certificates), 2 arms 3.4 ms against 1.6 ms
-compiled, 8 arms 24 ms against 1.8 ms, 16 arms 117 ms against 3.8 ms; loading the compiled
-kernels from numba's cache costs ≈ 0.6 s once per process. Smaller programs do not wait,
-as the request kernel's small batches do not."""
+Interpreted, the kernels' loops cost ≈ n² Python steps per call: on a box-limited problem
+(`method: qp`, several solves and certificates) the interpreted kernels cost about twice the
+compiled ones at 2 arms and tens of times more from 8 arms on, while loading the compiled
+kernels from numba's cache is paid once per process (figures in docs/performance.md). Smaller
+programs do not wait, as the request kernel's small batches do not."""
 
 _compiled: dict[str, Kernel] = {}
 _installing = threading.Lock()

@@ -46,8 +46,9 @@ Array = NDArray[np.float64]
 Kernel = Callable[..., Any]
 
 COMPILE_MIN_REQUESTS = 64
-"""A batch this large waits for the compiled kernel (loading it costs ≈ 0.6 s; the interpreted
-one takes ≈ 1 ms a request). Smaller ones use the interpreted kernel until it is ready."""
+"""A batch this large waits for the compiled kernel (loading it costs a fraction of a second,
+and the interpreted one is slow per request: figures in docs/performance.md). Smaller ones use
+the interpreted kernel until it is ready."""
 
 PARAMETERS: Array = np.zeros(arithmetic.PARAMETERS)
 PARAMETERS[arithmetic.PARAMETER_QUATERNION_NORM] = QUATERNION_NORM_TOLERANCE

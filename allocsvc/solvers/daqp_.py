@@ -1,7 +1,7 @@
 """DAQP called directly: the registry's ``daqp`` backend and the stream cache's QP session.
 
-Through qpsolvers one solve cost ≈ 40 µs at n = 2 of which DAQP itself spent ≈ 4 µs; the rest
-was conversion and checks. `DaqpBackend` (the registry entry, hence the default cross-check
+Through qpsolvers most of a small solve's time was conversion and checks, not DAQP itself
+(figures in docs/performance.md). `DaqpBackend` (the registry entry, hence the default cross-check
 solver) builds the constraint stack per call; `DaqpSession` (the stream cache) builds it once
 per structure and reuses it (see benchmarks/limits.py).
 """

@@ -1,9 +1,9 @@
 """Which solver answers a limited problem: the fastest exact one, or the one the request names.
 
-Measured per solve on the random problems of benchmarks/limits.py (2 cores, n = 2 … 8; see the
-docs/limits.md): for boxes and pyramids daqp 25–45 µs, quadprog 30–105 µs, piqp 50–300 µs,
-proxqp 140–550 µs, clarabel 300–650 µs, osqp 0.6–1.4 ms, highs 1.2–2 ms, cvxpy 4–6 ms; for exact
-cones and norm bounds only conic solvers apply: clarabel_socp 0.2–0.6 ms, cvxpy 4–6 ms.
+Ranked per solve on the random problems of benchmarks/limits.py (2 cores, n = 2 … 8; figures
+in docs/performance.md): for boxes and pyramids daqp, then quadprog, piqp, proxqp, clarabel,
+osqp, highs and cvxpy; for exact cones and norm bounds only conic solvers apply: clarabel_socp,
+then cvxpy.
 """
 
 from __future__ import annotations
