@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     import argparse
 
 # argparse and logging are imported where used: `solve IN.npz --out OUT` is served before
-# either is needed (their import is ≈ 8 ms of that path's process start).
+# either is needed (their import would be a noticeable part of that path's process start).
 
 SUBCOMMAND_MODULES: tuple[str, ...] = ("batch", "motion", "serve", "query", "bench")
 """Modules under `allocsvc.cli` that add subcommands, in the order ``--help`` lists them."""

@@ -9,17 +9,16 @@ Like the JSON CLI, no cross-check runs: the residual is reported instead.
 Only numpy and the kernel are imported on this path (no solvers, no JSON codec, no orjson or
 tqdm unless an error or a terminal needs them), and ``allocsvc solve IN.npz --out OUT`` comes
 here before the full parser (`run_npz_argv`). Where the time goes (K = 10⁶, n = 2, diagonal
-costs: 216 MB in, 104 MB out; measured on the 2-core target with both cores free,
-`allocsvc bench` rows 15–18; before → after):
+costs: 216 MB in, 104 MB out; `allocsvc bench` rows 15–18, figures in docs/performance.md):
 
-- reading (0.14 s → 1 ms): the members are mapped, not copied (`allocsvc.codec.npz`);
-- solving (0.30 s → 0.17–0.21 s): the numpy fallback forked over every core
-  (`allocsvc.cli.fork_pool`), numba for the largest batches;
-- writing (0.15 s → 0.05 s): an own zip writer, CRC-32 on every core (`allocsvc.codec.npz`).
-  An existing output file is overwritten in place, then cut to length: truncating it to zero
-  first makes ext4 flush the new data on close (``auto_da_alloc``), ≈ 40–70 ms more here;
+- reading: the members are mapped, not copied (`allocsvc.codec.npz`);
+- solving: the numpy fallback forked over every core (`allocsvc.cli.fork_pool`), numba for
+  the largest batches;
+- writing: an own zip writer, CRC-32 on every core (`allocsvc.codec.npz`). An existing output
+  file is overwritten in place, then cut to length: truncating it to zero first makes ext4
+  flush the new data on close (``auto_da_alloc``), a cost of its own;
 - exiting: the lean entry (``python -m allocsvc.cli.columnar``) leaves through ``os._exit``;
-  ``gc.freeze()`` before the fork spares the others the final collection (≈ 20 ms).
+  ``gc.freeze()`` before the fork spares the others the final collection.
 """
 
 from __future__ import annotations
@@ -37,7 +36,7 @@ from .fork_pool import shared_empty, solve_numpy_forked
 
 ENGINE = "auto-process"
 """One batch per process: the numpy fallback below `NUMBA_MIN_PROBLEMS_PER_PROCESS` problems,
-where numba's start-up (import and cache load, ≈ 0.5 s) would cost more than it saves
+where numba's start-up (import and cache load) would cost more than it saves
 (`allocsvc.kernels.batched`)."""
 
 ENGINES: tuple[str, ...] = ("auto", "numba", "numpy")
@@ -140,7 +139,7 @@ def _open_output(path: str) -> BinaryIO:
     """`path` for writing, created if missing but not truncated (`run_npz` cuts it to length).
 
     Truncating a file to zero and rewriting it makes ext4 flush it on close (``auto_da_alloc``,
-    which guards against the replace-by-truncate pattern); here that is ≈ 40–70 ms for 104 MB.
+    which guards against the replace-by-truncate pattern), a wait this path does not need.
     """
     flags = os.O_WRONLY | os.O_CREAT | getattr(os, "O_BINARY", 0)
     return open(os.open(path, flags, 0o666), "wb")
@@ -190,7 +189,7 @@ def _fail(message: dict[str, Any]) -> int:
 def run_npz_argv(argv: Sequence[str]) -> int | None:
     """Serve ``solve IN.npz [--out OUT] [--engine E]`` without building the full parser.
 
-    ``allocsvc``'s parser imports every subcommand's module (≈ 0.1 s, more with the solvers);
+    ``allocsvc``'s parser imports every subcommand's module (slow, more so with the solvers);
     these arguments need none of them. Returns the exit code, or None for any other command
     line (options abbreviated or repeated, other options, stdin, ``--help``): then the full
     parser handles it, with the same result for these arguments.
@@ -234,5 +233,5 @@ if __name__ == "__main__":
     sys.stdout.flush()
     sys.stderr.flush()
     # Nothing is left to clean up: the interpreter's teardown (numpy's and OpenBLAS's
-    # finalisation, ≈ 25 ms) would be a twentieth of this entry point's run time.
+    # finalisation) would be a noticeable part of this entry point's run time.
     os._exit(exit_code)

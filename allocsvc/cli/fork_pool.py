@@ -21,8 +21,8 @@ import numpy as np
 from ..codec.npz import usable_cores
 
 FORK_MIN_PROBLEMS = 100_000
-"""Problems per worker process at least (≈ 25 ms of work): a fork costs ≈ 2 ms, and the
-worker's first touches of the inputs and outputs a few more."""
+"""Problems per worker process at least: enough work that the fork and the worker's first
+touches of the inputs and outputs are a small part of it (figures in docs/performance.md)."""
 
 
 def numpy_workers(k: int) -> int:
@@ -109,7 +109,7 @@ def fork_process() -> int:
 
     Freezing before a fork is what the `gc` docs advise (collections in the child do not write
     to the parent's objects, so their pages stay shared); here it also spares this process's
-    exit a full collection over every object of numpy and the core (≈ 20 ms of a 0.5 s run).
+    exit a full collection over every object of numpy and the core.
     The only other threads are idle (OpenBLAS's pool, tqdm's monitor); the child runs numpy
     ufuncs on its own slice and leaves through ``os._exit``, taking no lock they may hold.
     """

@@ -26,16 +26,16 @@ memory- and latency-bound, not BLAS-shaped. Measured on the 2-core target (docs/
 - a compiled per-problem loop keeps everything in registers and makes one pass: numba with
   ``parallel=True`` (``prange`` over the 2 cores) and ``cache=True`` gives tens of M/s.
 
-numba is a PyPI wheel (no compiler, no build step in CI), where a Rust/C extension would need
-one for every platform for at best the same loop. Its cost is JIT compile time on the first call
-of a fresh cache (seconds) and, in every new process, ≈ 0.6 s to import numba and load the
+numba is a PyPI wheel (no compiler, no build step in CI), where a Rust/C extension would need one
+for every platform for at best the same loop. Its cost is JIT compile time on the first call of a
+fresh cache (seconds) and, in every new process, a fraction of a second to import numba and load the
 cached machine code (``cache=True`` keeps it beside `allocsvc.kernels._kernels`, or in numba's user
 cache dir when that is read-only); `allocsvc bench` reports both figures. So numba is imported
 lazily (this module needs only numpy), and a process that solves one batch and exits (the CLI:
-``engine="auto-process"``) uses the numpy fallback below `NUMBA_MIN_PROBLEMS_PER_PROCESS`
-problems, where it finishes first. When numba is missing, or ``ALLOCSVC_NO_NUMBA=1`` is set,
-everything falls back to `solve_batch_numpy`, which agrees with the kernel to 1e-12 relative
-(tests/perf; in practice bit for bit: the same formulas in the same order).
+``engine="auto-process"``) uses the numpy fallback below `NUMBA_MIN_PROBLEMS_PER_PROCESS` problems,
+where it finishes first. When numba is missing, or ``ALLOCSVC_NO_NUMBA=1`` is set, everything falls
+back to `solve_batch_numpy`, which agrees with the kernel to 1e-12 relative (tests/perf; in practice
+bit for bit: the same formulas in the same order).
 """
 
 from __future__ import annotations

@@ -13,7 +13,8 @@ into errors with JSON pointers, so nothing is decoded twice.
 
 Kernel technology: numba (the reasons are in `allocsvc.kernels.batched`), compiled from the
 same source that runs interpreted without it. Compiling takes seconds once per machine (the
-machine code is cached on disk), loading it ≈ 0.6 s per process; until the compiled kernel is
+machine code is cached on disk), loading it a fraction of a second per process (`allocsvc bench`
+reports both); until the compiled kernel is
 ready in a process the interpreted one answers small requests (the same operations in the same
 order), so a one-shot CLI call or a service that has just started never waits for numba.
 """

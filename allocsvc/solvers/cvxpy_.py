@@ -1,7 +1,7 @@
 """An independent formulation in cvxpy: the same program stated as a modelling problem.
 
-cvxpy is imported on first use: it takes ≈ 0.8 s to import, which every CLI call and service
-start would otherwise pay even when no cross-check ever names cvxpy.
+cvxpy is imported on first use: its import is slow, and every CLI call and service start would
+otherwise pay it even when no cross-check ever names cvxpy.
 """
 
 from __future__ import annotations
