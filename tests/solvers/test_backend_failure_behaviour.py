@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from allocsvc.solvers import available_solvers, get_solver
-from allocsvc.solvers.clarabel_ import ClarabelSession
+from allocsvc.solvers.clarabel_ import ClarabelSession, conic_layout
 from allocsvc.solvers.cross_check import cross_check
-from allocsvc.solvers.quadratic_program import QuadraticProgram
+from allocsvc.solvers.quadratic_program import QuadraticProgram, SecondOrderCone
 from allocsvc.solvers.solution import QPSolution
 from allocsvc.tolerances import cross_check_tolerance
 
@@ -26,6 +26,7 @@ P = np.diag(WEIGHTS)
 CENTRE = np.array([1.0, -2.0, 3.0])
 Q = -P @ CENTRE
 TOP_ROW = np.array([[0.0, 0.0, 1.0]])
+INF = np.inf
 
 COLUMN_Q = QuadraticProgram(P, Q.reshape(3, 1), G=TOP_ROW, h=np.array([1.0]))
 """q as a 3 × 1 column: the libraries that check their arguments' shapes raise."""
@@ -184,3 +185,57 @@ def test_a_zero_answer_is_cross_checked_on_the_unit_scale() -> None:
     check = cross_check(program, np.zeros(3), "daqp")
     assert check.agrees
     assert check.max_abs_diff <= check.tolerance == cross_check_tolerance("daqp")
+
+
+def test_clarabels_layout_stacks_each_row_block_in_its_cone() -> None:
+    """A x + s = b, s ∈ K, written out by hand for one row of each kind: the equality in the
+    zero cone first, then G, the finite lower bound (−e₂) and upper bound (e₁) in one
+    nonnegative cone, then the cone's rows −[aᵀ; M] with rhs [d; c]."""
+    cone = SecondOrderCone(np.eye(3)[:2], np.array([0.5, -0.5]), np.array([0.0, 0.0, 1.0]), 2.0)
+    program = QuadraticProgram(
+        P, Q, A=np.array([[1.0, 1.0, 1.0]]), b=np.array([0.5]), G=TOP_ROW, h=np.array([1.0]),
+        lb=np.array([-INF, -1.0, -INF]), ub=np.array([0.5, INF, INF]), cones=(cone,),
+    )  # fmt: skip
+    layout = conic_layout(program)
+    expected_a = [
+        [1.0, 1.0, 1.0],
+        [0.0, 0.0, 1.0],
+        [0.0, -1.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 0.0, -1.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, -1.0, 0.0],
+    ]
+    np.testing.assert_array_equal(layout.A.toarray(), expected_a)
+    np.testing.assert_array_equal(layout.b, [0.5, 1.0, 1.0, 0.5, 2.0, 0.5, -0.5])
+    assert [repr(c) for c in layout.cones] == [
+        "ZeroConeT(1)", "NonnegativeConeT(3)", "SecondOrderConeT(3)",
+    ]  # fmt: skip
+    assert layout.n_equalities == 1
+    np.testing.assert_array_equal(layout.P.toarray(), np.diag(WEIGHTS))  # upper triangle
+    np.testing.assert_array_equal(layout.q, Q)
+
+
+@pytest.mark.parametrize(
+    "program",
+    [QuadraticProgram(P, Q), QuadraticProgram(P, Q, A=np.zeros((0, 3)), b=np.zeros(0))],
+    ids=["no rows", "an equality block of no rows"],
+)
+def test_clarabels_layout_of_a_program_without_rows_is_empty(program: QuadraticProgram) -> None:
+    layout = conic_layout(program)
+    assert layout.A.shape == (0, 3) and layout.b.shape == (0,)
+    assert (layout.cones, layout.n_equalities) == ([], 0)
+
+
+@pytest.mark.parametrize("name", ["clarabel_socp", "daqp", "proxqp", "cvxpy"])
+def test_integer_data_is_solved_as_the_same_numbers_in_float(name: str) -> None:
+    """A caller's integer arrays (P = diag(1, 2, 4), h, bounds) give the float program's
+    answer: x₃ ≤ 1 binds, x₂ ≥ −1 binds, x₁ ≤ 2 does not: x = (1, −1, 1)."""
+    integer = QuadraticProgram(
+        np.diag([1, 2, 4]), np.array([-1, 4, -12]), G=np.array([[0, 0, 1]]), h=np.array([1]),
+        lb=np.array([-5, -1, -5]), ub=np.array([2, 5, 5]),
+    )  # fmt: skip
+    solution = get_solver(name).solve(integer)
+    assert solution.found
+    np.testing.assert_allclose(solution.x, [1.0, -1.0, 1.0], rtol=0, atol=1e-6)
+
