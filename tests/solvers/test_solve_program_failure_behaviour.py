@@ -18,9 +18,9 @@ import pytest
 
 from allocsvc import solvers
 from allocsvc.solvers import get_solver
-from allocsvc.solvers.solve import solve_program
 from allocsvc.solvers.quadratic_program import QuadraticProgram
 from allocsvc.solvers.solution import QPSolution
+from allocsvc.solvers.solve import solve_program
 
 WEIGHTS = np.array([1.0, 2.0, 4.0])
 P = np.diag(WEIGHTS)
