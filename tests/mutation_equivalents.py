@@ -228,3 +228,110 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         "take the same (last) branch, and the schema allows only the three lower-case names",
     ),
 }
+
+# The solver backends and the solve path: survivors that no test can tell from the original.
+_CLARABEL = "allocsvc.solvers.clarabel_."
+_DAQP = "allocsvc.solvers.daqp_."
+_PROXQP = "allocsvc.solvers.proxqp_."
+_CVXPY = "allocsvc.solvers.cvxpy_."
+_CROSS_CHECK = "allocsvc.solvers.cross_check."
+_QUADRATIC_PROGRAM = "allocsvc.solvers.quadratic_program."
+_CLARABEL_RESULT = (
+    "_solution is only given the value of clarabel's DefaultSolver.solve(), a DefaultSolution, "
+    "which always has the attributes status, x and z: getattr's default is never used"
+)
+_LAST_DOT = (
+    "rsplit's last piece is the text after the last '.', whatever the number of splits (≥ 1, "
+    "or all): the status word is the same"
+)
+_CLARABEL_CONVERTS = (
+    "clarabel's binding converts the array to float64 itself: a program of integer arrays "
+    "gives the float program's answer with the mutant (test_integer_data_is_solved_as_the_"
+    "same_numbers_in_float, planted by hand), and every other caller passes float64 already"
+)
+_SAME_KERNEL_BITS = (
+    "variables only decides whether a program this large waits for the compiled kernel; the "
+    "compiled and interpreted kernels give the same bits (tests/solvers/test_program_kernels"
+    ".py), so only the time differs"
+)
+EQUIVALENT.update(
+    {
+        _CLARABEL + "x__settings__mutmut_9": (
+            "for key, value in SOLVER_SETTINGS.get(NAME, None).items():",
+            "NAME ('clarabel_socp') is a key of the constant table SOLVER_SETTINGS: the "
+            "default of get is never used",
+        ),
+        _CLARABEL + "x__solution__mutmut_5": (
+            'status = str(getattr(result, "status", None))', _CLARABEL_RESULT,
+        ),
+        _CLARABEL + "x__solution__mutmut_11": (
+            'status = str(getattr(result, "status", "XXUnsolvedXX"))', _CLARABEL_RESULT,
+        ),
+        _CLARABEL + "x__solution__mutmut_12": (
+            'status = str(getattr(result, "status", "unsolved"))', _CLARABEL_RESULT,
+        ),
+        _CLARABEL + "x__solution__mutmut_43": (
+            'z = np.asarray(getattr(result, "z", None), dtype=float)', _CLARABEL_RESULT,
+        ),
+        _CLARABEL + "x_conic_layout__mutmut_2": (
+            "n = program.P.shape[1]",
+            "P is the n × n Hessian: shape[1] = shape[0] for every program a solver can take "
+            "(clarabel refuses a non-square P either way, as a raised solve)",
+        ),
+        _CLARABEL + "x_conic_layout__mutmut_71": (
+            "P=_csc(np.asarray(program.P, None), upper=True),", _CLARABEL_CONVERTS,
+        ),
+        _CLARABEL + "x_conic_rhs__mutmut_21": (
+            "parts.append(np.asarray(program.h, ))", _CLARABEL_CONVERTS,
+        ),
+        _CLARABEL + "xǁClarabelSessionǁ__init____mutmut_18": (
+            "self._q = None",
+            "the session's remembered q only spares an update: with None the first solve "
+            "updates q with the q clarabel already holds, and the answer is the same",
+        ),
+        _DAQP + "xǁDaqpSessionǁ__init____mutmut_31": (
+            "self._lb = None if program.lb is None else np.asarray(program.lb, )",
+            "the bounds are only read into the float64 array _fixed_bounds (np.maximum with "
+            "−DAQP_INFINITY): integers become the same float values there",
+        ),
+        _DAQP + "xǁDaqpSessionǁ__init____mutmut_39": (
+            "self._ub = None if program.ub is None else np.asarray(program.ub, )",
+            "the bounds are only read into the float64 array _fixed_bounds (np.minimum with "
+            "DAQP_INFINITY): integers become the same float values there",
+        ),
+        _DAQP + "xǁDaqpSessionǁsolve__mutmut_71": (
+            "found = exitflag in (1, 3) and bool(np.isfinite(x).all())",
+            "DAQP's exit flags are 1 (optimal), 2 (soft optimal) and negative failures: 3 "
+            "never occurs, and 2 only with soft constraints, which this backend never "
+            "declares (its senses are 0 and EQUALITY_SENSE): only 1 is ever found",
+        ),
+        _PROXQP + "xǁProxqpBackendǁsolve__mutmut_205": (
+            'str(status).rsplit(".", )[-1],', _LAST_DOT,
+        ),
+        _PROXQP + "xǁProxqpBackendǁsolve__mutmut_209": (
+            'str(status).rsplit(".", maxsplit=2)[-1],', _LAST_DOT,
+        ),
+        _CVXPY + "x__flat__mutmut_3": (
+            "return np.asarray(value, dtype=None).reshape(-1)",
+            "cvxpy's dual values are float64 arrays or floats already",
+        ),
+        _CVXPY + "x__flat__mutmut_5": (
+            "return np.asarray(value, ).reshape(-1)",
+            "cvxpy's dual values are float64 arrays or floats already",
+        ),
+        _CROSS_CHECK + "x_cross_check__mutmut_3": (
+            "size = float(np.abs(phi).max()) if (phi.size) or True else 0.0  # the method: "
+            "np.max costs more",
+            "φ has one entry per variable of the program and every program has at least one "
+            "(an allocation at least one arm): phi.size is never 0",
+        ),
+        _QUADRATIC_PROGRAM + "xǁEqualityRowsǁprogram__mutmut_26": (
+            'kernel("equality_program_of_rows", )(', _SAME_KERNEL_BITS,
+        ),
+    }
+)
+EQUIVALENT_PATTERNS += ((r'^kernel\("\w+", \)\($', _SAME_KERNEL_BITS),)
+EQUIVALENT["allocsvc.solvers.solve.x_solve_program__mutmut_90"] = (
+    "if x_scaled.shape != (program.P.shape[1],):",
+    "P is the n × n Hessian: shape[1] = shape[0] for every program a backend solves",
+)
