@@ -92,3 +92,15 @@ def random_request(
         },
         "arms": arms,
     }
+
+
+def random_columnar_batch(k: int, n: int = 2, seed: int = 5) -> dict[str, Any]:
+    """A columnar batch of K problems with n arms and diagonal costs (the `.npz` input arrays),
+    seeded: grapples of unit spread, a CoM near the origin, h of tens of N."""
+    rng = np.random.default_rng(seed)
+    return {
+        "grapple_positions": rng.normal(size=(k, n, 3)),
+        "com": rng.normal(size=(k, 3)) * 0.1,
+        "required_wrench": rng.normal(size=(k, 6)) * 20,
+        "cost_diagonal": rng.uniform(0.5, 3.0, size=(k, n, 6)),
+    }

@@ -18,16 +18,11 @@ from allocsvc.codec import npz
 from allocsvc.kernels import batched
 
 from ..cli_runner import run_cli
+from ..random_problems import random_columnar_batch
 
 
 def _arrays(k: int, n: int = 2, seed: int = 5) -> dict[str, Any]:  # Any: np.savez(**arrays)
-    rng = np.random.default_rng(seed)
-    return {
-        "grapple_positions": rng.normal(size=(k, n, 3)),
-        "com": rng.normal(size=(k, 3)) * 0.1,
-        "required_wrench": rng.normal(size=(k, 6)) * 20,
-        "cost_diagonal": rng.uniform(0.5, 3.0, size=(k, n, 6)),
-    }
+    return random_columnar_batch(k, n, seed)
 
 
 @pytest.mark.parametrize("split", [1, 7, 4096, 99_999])

@@ -16,15 +16,11 @@ from allocsvc.codec import columnar, npz
 from allocsvc.kernels import batched
 from allocsvc.tolerances import RELATIVE_RESIDUAL_THRESHOLD
 
+from ..random_problems import random_columnar_batch
+
 
 def _batch(k: int, n: int = 2, seed: int = 3) -> dict[str, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    return {
-        "grapple_positions": rng.normal(size=(k, n, 3)),
-        "com": rng.normal(size=(k, 3)) * 0.1,
-        "required_wrench": rng.normal(size=(k, 6)) * 20,
-        "cost_diagonal": rng.uniform(0.5, 3.0, size=(k, n, 6)),
-    }
+    return random_columnar_batch(k, n, seed)
 
 
 @pytest.mark.parametrize("k", [0, 1, 5, 3000])
