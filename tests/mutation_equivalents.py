@@ -227,6 +227,57 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         "a default that is neither 'load' nor 'grapple' is the task frame: 'task' and 'TASK' "
         "take the same (last) branch, and the schema allows only the three lower-case names",
     ),
+    _DISTRIBUTION + "x__blocks_and_m__mutmut_25": (
+        'm = np.einsum("NIJ,NJK->IK", grasp_blocks, cinv_bt)',
+        _EINSUM_CASE,
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_93": (
+        "cost = finite_cost(float(np.einsum("
+        '"NI,NIJ,NJ->", wrenches, problem.cost_blocks, wrenches)))',
+        _EINSUM_CASE,
+    ),
+    _DISTRIBUTION + "x_solve_closed_form__mutmut_62": (
+        "if residual > RELATIVE_RESIDUAL_THRESHOLD * wrench_scale(h, ):",
+        "a smaller scale (|h| without |φ|) only makes the refinement run more often: a step on an "
+        "accurate φ changes it by round-off, and the reported residual is recomputed after it",
+    ),
+    _LOAD + "x_momentum_rate__mutmut_14": (
+        "t0, t1, t2 = (inertia @ "
+        "np.asarray(load.angular_acceleration_in_task, dtype=None)).tolist()",
+        _PROMOTED + " (the inertia matrix is float64)",
+    ),
+    _LOAD + "x_required_wrench__mutmut_17": (
+        "h += np.asarray(task_wrench_in_task, )",
+        _PROMOTED + "; added in place to a float64 h",
+    ),
+    "allocsvc.core.spatial.x_skew__mutmut_5": (
+        "x, y, z = np.asarray(vector, )",
+        _PROMOTED + "; the three entries are placed in a float array with 0.0 beside them",
+    ),
+    _SPLIT + "x_euclidean_split__mutmut_17": (
+        "deviation = phi if nominal is None else phi - np.asarray(nominal, dtype=None)",
+        _PROMOTED + " (φ is float64 one line above)",
+    ),
+    "allocsvc.core.spatial.x_quaternion_from_rotation__mutmut_18": (
+        "return -coeffs if coeffs[3] <= 0 else coeffs",
+        "at w = 0 exactly (a half turn) q and −q are the same rotation and both keep the "
+        "documented convention w >= 0 (−0.0 == 0.0): no reply or rotation differs",
+    ),
+    _GEOMETRY + "x_decode_load__mutmut_70": (
+        "mass = None",
+        "the placeholder mass of a load decoded without its dynamics (need_dynamics False and "
+        "no mass given): the only such caller, decompose, never reads the load's mass, inertia "
+        "or twist — only the pose and the CoM, for B",
+    ),
+    "allocsvc.codec.envelope.x_check_envelope__mutmut_12": (
+        'version = request.get("schema_version", None)',
+        "an absent version read as None is not an int, so it passes, as the default "
+        "SCHEMA_VERSION passes (it is not newer than itself)",
+    ),
+    "allocsvc.codec.envelope.x_check_envelope__mutmut_14": (
+        'version = request.get("schema_version", )',
+        "get without a default is get(..., None): an absent version passes, as SCHEMA_VERSION does",
+    ),
 }
 
 # The solver backends and the solve path: survivors that no test can tell from the original.

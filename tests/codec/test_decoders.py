@@ -195,3 +195,42 @@ def test_a_message_of_exactly_the_cap_is_kept_whole() -> None:
     assert len(exact) == MAX_MESSAGE_CHARS and not exact.endswith("…")
     longer = message_for(MAX_MESSAGE_CHARS - overhead + 1)
     assert len(longer) == MAX_MESSAGE_CHARS and longer.endswith("…")
+
+
+def test_a_mass_given_without_dynamics_is_still_checked() -> None:
+    """decompose needs no dynamics, but a mass it is given must still be a mass."""
+    assert refused(decode_load, {"mass": -2.0}, "/load", False) == (
+        "mass must be a finite number > 0 [kg]",
+        "/load/mass",
+    )
+
+
+@pytest.mark.parametrize(
+    ("inertia", "message"),
+    [
+        ([], "inertia about the CoM must be symmetric positive definite"),
+        ([[1.0, 0.0, 0.0], [0.0, float("inf"), 0.0], [0.0, 0.0, 1.0]],
+         "inertia about the CoM must be finite"),
+    ],
+    ids=["empty", "inf"],
+)  # fmt: skip
+def test_an_inertia_that_is_no_matrix_is_refused_where_it_is(
+    inertia: list[Any], message: str
+) -> None:
+    load = {"mass": 1.0, "inertia": inertia}
+    assert refused(decode_load, load, "/load", True) == (message, "/load/inertia")
+
+
+def test_the_envelope_refuses_a_non_object_and_a_newer_version_exactly() -> None:
+    from allocsvc.codec.envelope import SCHEMA_VERSION, check_envelope
+    from allocsvc.errors import UnsupportedVersion
+
+    assert refused(check_envelope, [1, 2]) == ("a request must be a JSON object", "")
+    with pytest.raises(UnsupportedVersion) as raised:
+        check_envelope({"schema_version": SCHEMA_VERSION + 1})
+    assert raised.value.path == "/schema_version"
+    assert raised.value.message == (
+        f"schema_version {SCHEMA_VERSION + 1} is newer than this service knows ({SCHEMA_VERSION})"
+    )
+    check_envelope({"schema_version": SCHEMA_VERSION})
+    check_envelope({})

@@ -12,7 +12,11 @@ from allocsvc.core import (
     solve_closed_form,
 )
 from allocsvc.core.cost import block_diagonal
-from allocsvc.core.distribution import accuracy_diagnostics
+from allocsvc.core.distribution import (
+    accuracy_diagnostics,
+    scaled_condition_number,
+    wrench_scale,
+)
 from allocsvc.core.grasp import grasp_blocks, grasp_matrix
 from allocsvc.core.spatial import grasp_block
 from allocsvc.errors import OutOfRange
@@ -305,3 +309,55 @@ def test_the_accuracy_warning_starts_strictly_beyond_its_thresholds() -> None:
     for residual, condition in ((at_residual, beyond_condition), (beyond_residual, 1.0)):
         (warning,) = accuracy_diagnostics(residual, h, condition)
         assert warning.code == "ill_conditioned" and warning.condition_number == condition
+
+
+def test_the_accuracy_warning_says_what_it_measured() -> None:
+    h = np.array([0.0, 0.0, 8.0, 0.0, 0.0, 0.0])
+    (warning,) = accuracy_diagnostics(8e-6, h, 2.5e11)
+    assert warning.message == (
+        "M = B C^-1 B^T is ill-conditioned (scaled condition number 2.5e+11); "
+        "relative residual 1e-06"
+    )
+
+
+@pytest.mark.parametrize(
+    ("m", "message"),
+    [
+        (np.array([[1.0, 0.0], [0.0, np.inf]]), "M = B C^-1 B^T is not finite: the lever arms or "
+         "the costs are out of floating-point range"),
+        (np.diag([1.0, 0.0]), "M = B C^-1 B^T is not finite: the lever arms or the costs are "
+         "out of floating-point range"),
+        (np.ones((2, 2)), "M = B C^-1 B^T is numerically singular: the lever arms or the costs "
+         "span more than floating-point precision"),
+    ],
+    ids=["inf", "zero-diagonal", "singular"],
+)  # fmt: skip
+def test_an_unusable_m_is_out_of_range_with_its_reason(m: np.ndarray, message: str) -> None:
+    with np.errstate(all="ignore"), pytest.raises(OutOfRange) as raised:
+        scaled_condition_number(m)
+    assert (str(raised.value), raised.value.quantity) == (message, "distribution")
+
+
+def test_a_singular_cost_block_is_out_of_range_not_a_crash() -> None:
+    """A zero cost block (C_i not invertible) from a library caller: a refusal naming D."""
+    blocks = grasp_blocks(np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]), np.zeros(3))
+    with pytest.raises(OutOfRange) as raised:
+        distribution_blocks(blocks, np.stack([np.eye(6), np.zeros((6, 6))]))
+    assert raised.value.quantity == "distribution"
+    assert str(raised.value) == (
+        "M = B C^-1 B^T is numerically singular: the lever arms or the costs are out of "
+        "floating-point range"
+    )
+
+
+def test_the_wrench_scale_has_no_absolute_floor() -> None:
+    """Relative residuals are relative to the task's own size, however small (1 only when
+    everything is zero)."""
+    tiny = np.full(6, 1e-6)
+    assert wrench_scale(tiny) == 1e-6
+    assert wrench_scale(tiny, np.array([0.0, -3e-6])) == 3e-6
+    assert wrench_scale(np.zeros(6), np.zeros(12)) == 1.0
+
+
+def test_no_arms_give_an_empty_grasp_matrix() -> None:
+    assert grasp_matrix(np.zeros((0, 3)), np.zeros(3)).shape == (6, 0)
