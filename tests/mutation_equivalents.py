@@ -278,6 +278,17 @@ EQUIVALENT: dict[str, tuple[str, str]] = {
         'version = request.get("schema_version", )',
         "get without a default is get(..., None): an absent version passes, as SCHEMA_VERSION does",
     ),
+    _DISTRIBUTION + "x_scaled_condition_number__mutmut_37": (
+        "if not (np.all(np.isfinite(eig)) and eig[0] >= eig[-1] * np.finfo(float).eps):",
+        "> and >= differ only when the smallest eigenvalue of S·M·S equals the largest times "
+        "2^-52 to the last bit; eigvalsh's round-off (a few ulps of the largest) makes that "
+        "equality unreachable by construction, and on either side of it both refuse or accept",
+    ),
+    "allocsvc.codec.decompose.x_handle_decompose__mutmut_92": (
+        "scale = float(np.max(np.abs(split.counteractive), ))",
+        "the counter-active part has 6n >= 6 entries (decompose needs an arm): its max needs no "
+        "initial value",
+    ),
 }
 
 # The solver backends and the solve path: survivors that no test can tell from the original.
