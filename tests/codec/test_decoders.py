@@ -234,3 +234,16 @@ def test_the_envelope_refuses_a_non_object_and_a_newer_version_exactly() -> None
     )
     check_envelope({"schema_version": SCHEMA_VERSION})
     check_envelope({})
+
+
+@pytest.mark.parametrize(
+    ("value", "echoed"),
+    [(2**64 - 1, True), (2**64, False), (-(2**63), True), (-(2**63) - 1, False), (True, False)],
+    ids=["u64-max", "beyond-u64", "i64-min", "beyond-i64", "bool"],
+)
+def test_an_integer_id_is_echoed_only_within_64_bits(value: int, echoed: bool) -> None:
+    """Every integer a 64-bit client can send back (int64 min to uint64 max) is echoed; one
+    beyond, or a boolean, is never guessed at."""
+    from allocsvc.codec.envelope import request_id
+
+    assert request_id({"id": value}) == (value if echoed else None)
