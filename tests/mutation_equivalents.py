@@ -397,3 +397,8 @@ EQUIVALENT["allocsvc.solvers.solve.x_solve_program__mutmut_90"] = (
     "if x_scaled.shape != (program.P.shape[1],):",
     "P is the n × n Hessian: shape[1] = shape[0] for every program a backend solves",
 )
+EQUIVALENT["allocsvc.solvers.solve.x__equality_batch_one_by_one__mutmut_10"] = (
+    "phi = batch.arm_out[first:last, :6].reshape(-2)",
+    "numpy takes any negative size in reshape as the one unknown dimension: reshape(-2) is "
+    "reshape(-1), the same flat view",
+)

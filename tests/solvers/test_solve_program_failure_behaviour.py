@@ -104,3 +104,30 @@ def test_an_answer_of_the_wrong_length_is_malformed(
     solution, wall_s = timed(program, short_answer, variable_scale=1.0)
     assert_failed(solution, short_answer, "malformed answer", wall_s)
     assert solution.certificate is None
+
+
+@dataclass
+class WrongAnswerBackend:
+    """Claims success, in a given time, with an answer off the equality (x = 0, 1ᵀx ≠ ½)."""
+
+    name: str = "wrong_answer"
+    supports_cones: bool = False
+
+    def solve(self, program: QuadraticProgram) -> QPSolution:
+        return QPSolution(self.name, np.zeros(program.P.shape[0]), True, "solved", 0.25)
+
+
+def test_an_answer_that_fails_its_certificate_is_not_found(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The general route (an inequality beside the equality): the backend's claim is not
+    taken; its status, the certificate's reason and its reported time are."""
+    monkeypatch.setitem(solvers.SOLVERS, "wrong_answer", WrongAnswerBackend())
+    program = QuadraticProgram(
+        P, Q, A=np.ones((1, 3)), b=np.array([0.5]), G=np.ones((1, 3)), h=np.array([10.0])
+    )
+    solution = solve_program(program, "wrong_answer", variable_scale=1.0)
+    assert (solution.solver, solution.x, solution.found) == ("wrong_answer", None, False)
+    assert solution.status.startswith("solved, but ")
+    assert solution.solve_time_s == 0.25
+    assert solution.certificate is not None and not solution.certificate.ok
