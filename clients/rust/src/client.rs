@@ -90,11 +90,20 @@ impl ClientConfig {
         let mut config = zenoh::Config::default();
         let endpoints = serde_json::to_string(&self.connect)
             .map_err(|e| Error::InvalidArgument(format!("endpoints: {e}")))?;
-        for (key, value) in [
+        let mut settings = vec![
             ("mode", "\"client\""),
             ("connect/endpoints", endpoints.as_str()),
             ("scouting/multicast/enabled", "false"),
-        ] {
+        ];
+        if cfg!(feature = "shared-memory") {
+            // Zenoh copies a large payload into this pool and sends a reference when the peer
+            // is on this host; its default (16 MiB) holds no 10^5-problem columnar batch.
+            settings.push((
+                "transport/shared_memory/transport_optimization/pool_size",
+                SHM_POOL_BYTES,
+            ));
+        }
+        for (key, value) in settings {
             config
                 .insert_json5(key, value)
                 .map_err(|e| Error::InvalidArgument(format!("{key}: {}", zenoh_text(e))))?;
@@ -114,6 +123,10 @@ impl ClientConfig {
         }
     }
 }
+
+/// Size of the shared-memory pool Zenoh copies large payloads into (with the `shared-memory`
+/// feature) [bytes]: two 10^5-problem columnar batches (21.6 MB each), as JSON5 text.
+const SHM_POOL_BYTES: &str = "67108864";
 
 /// The outcome of one query that reached the service: the reply's bytes, or its error reply.
 pub type Answer = std::result::Result<Vec<u8>, ErrorBody>;
