@@ -2,6 +2,13 @@
 and the same payload through Zenoh as plain bytes and through shared memory.
 
     python benchmarks/service_columnar.py [K]        # default K = 100_000 problems, n = 2
+    python benchmarks/service_columnar.py --against REV [K] [ROUNDS]
+
+``--against REV``: this checkout and git revision REV side by side, each side its own
+``allocsvc serve`` and its own `Client` in a process of its own (REV exported with ``git
+archive`` to a temporary directory), calls alternating round after round; per side the median
+end-to-end time of one columnar solve, the median of the per-round ratios, and the minor page
+faults per call in the client and in the service (``/proc/<pid>/stat``).
 
 In-process stages (median of interleaved rounds, the arrays of `allocsvc_bench.problems`):
 encoding the request (`allocsvc.codec.columnar.encode_arrays`), reading the received bytes as
@@ -14,9 +21,13 @@ answers with a small reply: once sent as bytes, once from a Zenoh shared-memory 
 
 from __future__ import annotations
 
+import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 from allocsvc.client import Client
 from allocsvc.codec import columnar
@@ -78,5 +89,92 @@ def main(k: int = 100_000) -> None:
         print(f"| sent as {name} | {statistics.median(values) * MS:.1f} |")
 
 
+SIDE = r"""
+import resource, sys, time
+from allocsvc_bench import problems
+from allocsvc_bench.service_rows import free_port, spawned
+from allocsvc.client import Client
+
+def faults(pid):
+    return int(open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[7])
+
+endpoint = f"tcp/127.0.0.1:{free_port()}"
+arrays = problems.columnar_arrays(int(sys.argv[1]), 2, seed=12)
+serve = [sys.executable, "-m", "allocsvc.cli", "serve", "--listen", endpoint]
+with spawned(serve, "serving") as service, Client(endpoint) as client:
+    for _ in range(3):  # the kernel's warm-up, and the buffers' first use
+        client.solve_columnar(arrays, timeout=120.0)
+    time.sleep(5.0)  # the request kernel's warm-up in the background
+    print("ready", flush=True)
+    for _ in sys.stdin:
+        mine, theirs = resource.getrusage(resource.RUSAGE_SELF).ru_minflt, faults(service.pid)
+        start = time.perf_counter()
+        answer = client.solve_columnar(arrays, timeout=120.0)
+        seconds = time.perf_counter() - start
+        assert (answer["status"] == 0).all()
+        mine = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - mine
+        print(seconds, mine, faults(service.pid) - theirs, flush=True)
+"""
+
+
+def against(revision: str, k: int, rounds: int) -> None:
+    """This checkout and `revision` side by side (module docstring)."""
+    repo = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as directory:
+        archive = subprocess.run(
+            ["git", "-C", str(repo), "archive", revision], capture_output=True, check=True
+        ).stdout
+        subprocess.run(["tar", "-x", "-C", directory], input=archive, check=True)
+        sides = {"this checkout": str(repo), revision: directory}
+        workers = {}
+        for name, root in sides.items():
+            path = os.pathsep.join([root, os.path.join(root, "benchmarks")])
+            workers[name] = subprocess.Popen(
+                [sys.executable, "-c", SIDE, str(k)],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+                env=dict(os.environ, PYTHONPATH=path),
+                cwd=directory,
+            )
+        for worker in workers.values():
+            assert worker.stdout is not None and worker.stdout.readline().strip() == "ready"
+        figures: dict[str, list[tuple[float, int, int]]] = {name: [] for name in sides}
+        for turn in range(rounds):
+            for name in list(sides) if turn % 2 == 0 else list(sides)[::-1]:
+                worker = workers[name]
+                assert worker.stdin is not None and worker.stdout is not None
+                worker.stdin.write("go\n")
+                worker.stdin.flush()
+                seconds, mine, theirs = worker.stdout.readline().split()
+                figures[name].append((float(seconds), int(mine), int(theirs)))
+        for worker in workers.values():
+            assert worker.stdin is not None
+            worker.stdin.close()
+            worker.wait()
+    print(f"K = {k:,} problems, n = 2, diagonal costs; {rounds} alternating rounds\n")
+    print("| side | median [ms] | range [ms] | M problems/s | faults/call client, service |")
+    print("|---|---:|---:|---:|---:|")
+    for name, rows in figures.items():
+        times = [row[0] for row in rows]
+        median = statistics.median(times)
+        client_faults = statistics.median(row[1] for row in rows)
+        service_faults = statistics.median(row[2] for row in rows)
+        print(
+            f"| {name} | {median * MS:.1f} | {min(times) * MS:.0f}–{max(times) * MS:.0f} "
+            f"| {k / median / 1e6:.2f} | {client_faults:.0f}, {service_faults:.0f} |"
+        )
+    here, there = figures.values()
+    ratios = [b[0] / a[0] for a, b in zip(here, there, strict=True)]
+    print(
+        f"\n{revision} / this checkout, per round: median {statistics.median(ratios):.2f} "
+        f"({min(ratios):.2f}–{max(ratios):.2f}); load average {os.getloadavg()[0]:.1f}"
+    )
+
+
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 100_000)
+    if len(sys.argv) > 2 and sys.argv[1] == "--against":
+        numbers = [int(a) for a in sys.argv[3:]]
+        against(sys.argv[2], *(numbers + [100_000, 15][len(numbers) :])[:2])
+    else:
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 100_000)
