@@ -4,11 +4,12 @@ and the same payload through Zenoh as plain bytes and through shared memory.
     python benchmarks/service_columnar.py [K]        # default K = 100_000 problems, n = 2
     python benchmarks/service_columnar.py --against REV [K] [ROUNDS]
 
-``--against REV``: this checkout and git revision REV side by side, each side its own
-``allocsvc serve`` and its own `Client` in a process of its own (REV exported with ``git
-archive`` to a temporary directory), calls alternating round after round; per side the median
-end-to-end time of one columnar solve, the median of the per-round ratios, and the minor page
-faults per call in the client and in the service (``/proc/<pid>/stat``).
+``--against REV``: this checkout and git revision REV in turns, each side its own ``allocsvc
+serve`` and its own `Client` in a process of its own (REV exported with ``git archive`` to a
+temporary directory), one side alive at a time, `BLOCKS` blocks of ROUNDS calls per side
+(default 11); per side the median end-to-end time of one columnar solve and the minor page faults
+per call in the client and in the service (``/proc/<pid>/stat``), and the ratio of each block
+pair.
 
 In-process stages (median of interleaved rounds, the arrays of `allocsvc_bench.problems`):
 encoding the request (`allocsvc.codec.columnar.encode_arrays`), reading the received bytes as
@@ -91,6 +92,7 @@ def main(k: int = 100_000) -> None:
 
 SIDE = r"""
 import resource, sys, time
+import orjson
 from allocsvc_bench import problems
 from allocsvc_bench.service_rows import free_port, spawned
 from allocsvc.client import Client
@@ -104,7 +106,14 @@ serve = [sys.executable, "-m", "allocsvc.cli", "serve", "--listen", endpoint]
 with spawned(serve, "serving") as service, Client(endpoint) as client:
     for _ in range(3):  # the kernel's warm-up, and the buffers' first use
         client.solve_columnar(arrays, timeout=120.0)
-    time.sleep(5.0)  # the request kernel's warm-up in the background
+    lone = orjson.dumps(problems.solve_request(2, seed=7))
+    deadline = time.monotonic() + 300.0  # a fresh export compiles the request kernel (numba)
+    while time.monotonic() < deadline:  # in the background: wait until a lone request is fast
+        start = time.perf_counter()
+        client.query_raw("solve", lone)
+        if time.perf_counter() - start < 0.02:
+            break
+        time.sleep(0.5)
     print("ready", flush=True)
     for _ in sys.stdin:
         mine, theirs = resource.getrusage(resource.RUSAGE_SELF).ru_minflt, faults(service.pid)
@@ -117,6 +126,11 @@ with spawned(serve, "serving") as service, Client(endpoint) as client:
 """
 
 
+BLOCKS = 4
+"""Blocks per side of `against`: one side's service and client alive at a time (the other's
+idle processes, their kernel threads and pools, would share the machine with it)."""
+
+
 def against(revision: str, k: int, rounds: int) -> None:
     """This checkout and `revision` side by side (module docstring)."""
     repo = Path(__file__).resolve().parents[1]
@@ -126,33 +140,28 @@ def against(revision: str, k: int, rounds: int) -> None:
         ).stdout
         subprocess.run(["tar", "-x", "-C", directory], input=archive, check=True)
         sides = {"this checkout": str(repo), revision: directory}
-        workers = {}
-        for name, root in sides.items():
-            path = os.pathsep.join([root, os.path.join(root, "benchmarks")])
-            workers[name] = subprocess.Popen(
-                [sys.executable, "-c", SIDE, str(k)],
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                text=True,
-                env=dict(os.environ, PYTHONPATH=path),
-                cwd=directory,
-            )
-        for worker in workers.values():
-            assert worker.stdout is not None and worker.stdout.readline().strip() == "ready"
         figures: dict[str, list[tuple[float, int, int]]] = {name: [] for name in sides}
-        for turn in range(rounds):
-            for name in list(sides) if turn % 2 == 0 else list(sides)[::-1]:
-                worker = workers[name]
+        for block in range(BLOCKS):  # one side alive at a time, in turns
+            for name in list(sides) if block % 2 == 0 else list(sides)[::-1]:
+                path = os.pathsep.join([sides[name], os.path.join(sides[name], "benchmarks")])
+                worker = subprocess.Popen(
+                    [sys.executable, "-c", SIDE, str(k)],
+                    stdin=subprocess.PIPE,
+                    stdout=subprocess.PIPE,
+                    text=True,
+                    env=dict(os.environ, PYTHONPATH=path),
+                    cwd=directory,
+                )
                 assert worker.stdin is not None and worker.stdout is not None
-                worker.stdin.write("go\n")
-                worker.stdin.flush()
-                seconds, mine, theirs = worker.stdout.readline().split()
-                figures[name].append((float(seconds), int(mine), int(theirs)))
-        for worker in workers.values():
-            assert worker.stdin is not None
-            worker.stdin.close()
-            worker.wait()
-    print(f"K = {k:,} problems, n = 2, diagonal costs; {rounds} alternating rounds\n")
+                assert worker.stdout.readline().strip() == "ready"
+                for _ in range(rounds):
+                    worker.stdin.write("go\n")
+                    worker.stdin.flush()
+                    seconds, mine, theirs = worker.stdout.readline().split()
+                    figures[name].append((float(seconds), int(mine), int(theirs)))
+                worker.stdin.close()
+                worker.wait()
+    print(f"K = {k:,} problems, n = 2, diagonal costs; {BLOCKS} blocks of {rounds} per side\n")
     print("| side | median [ms] | range [ms] | M problems/s | faults/call client, service |")
     print("|---|---:|---:|---:|---:|")
     for name, rows in figures.items():
@@ -165,16 +174,20 @@ def against(revision: str, k: int, rounds: int) -> None:
             f"| {k / median / 1e6:.2f} | {client_faults:.0f}, {service_faults:.0f} |"
         )
     here, there = figures.values()
-    ratios = [b[0] / a[0] for a, b in zip(here, there, strict=True)]
+    blocks = [
+        statistics.median(t[0] for t in there[i * rounds : (i + 1) * rounds])
+        / statistics.median(t[0] for t in here[i * rounds : (i + 1) * rounds])
+        for i in range(BLOCKS)
+    ]
     print(
-        f"\n{revision} / this checkout, per round: median {statistics.median(ratios):.2f} "
-        f"({min(ratios):.2f}–{max(ratios):.2f}); load average {os.getloadavg()[0]:.1f}"
+        f"\n{revision} / this checkout, per block (medians): "
+        f"{', '.join(f'{r:.2f}' for r in blocks)}; load average {os.getloadavg()[0]:.1f}"
     )
 
 
 if __name__ == "__main__":
     if len(sys.argv) > 2 and sys.argv[1] == "--against":
         numbers = [int(a) for a in sys.argv[3:]]
-        against(sys.argv[2], *(numbers + [100_000, 15][len(numbers) :])[:2])
+        against(sys.argv[2], *(numbers + [100_000, 11][len(numbers) :])[:2])
     else:
         main(int(sys.argv[1]) if len(sys.argv) > 1 else 100_000)

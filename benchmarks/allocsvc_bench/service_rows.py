@@ -359,8 +359,8 @@ def _rust_columnar_row(
         rate / 1e6 / python_row.value if python_row.value else 0.0,
         "≥ 2 M/s",
         rate >= 2e6 if not quick else None,
-        f"n=2, diag costs; {result['payload_bytes'] / 1e6:.1f} MB in, as bytes over TCP (the "
-        f"Rust client has no shared memory); median of {len(times)} "
+        f"n=2, diag costs; {result['payload_bytes'] / 1e6:.1f} MB in, through shared memory "
+        f"with the client's default shared-memory feature (TCP without it); median of {len(times)} "
         f"({min(times) * 1e3:.0f}–{max(times) * 1e3:.0f} ms)",
     )
 
