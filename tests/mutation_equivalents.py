@@ -402,3 +402,80 @@ EQUIVALENT["allocsvc.solvers.solve.x__equality_batch_one_by_one__mutmut_10"] = (
     "numpy takes any negative size in reshape as the one unknown dimension: reshape(-2) is "
     "reshape(-1), the same flat view",
 )
+_FLOAT_FROM_LIBRARY = (
+    "the array comes from the solver library's result (cvxpy's dual values, DAQP's λ, "
+    "ProxQP's y, DAQP's x), which is float64 already: np.asarray without a dtype returns the "
+    "same values"
+)
+_SQUARE_P = "P is the n × n Hessian: shape[1] = shape[0] for every program a backend solves"
+_CLARABEL_UPPER = (
+    "clarabel reads only the upper triangle of P: the full symmetric P gives the same answer "
+    "to the bit (checked: a P whose lower triangle is junk solves identically)"
+)
+EQUIVALENT.update(
+    {
+        _CLARABEL + "x__csc__mutmut_17": (
+            "indptr = np.zeros(dense.shape[1] + 1, )",
+            "scipy's csc_matrix casts the index pointer to its integer index dtype; the "
+            "counts it holds are exact small integers, so the matrix is the same",
+        ),
+        _CLARABEL + "x_conic_layout__mutmut_69": (
+            "P=_csc(np.asarray(program.P, float), ),", _CLARABEL_UPPER,
+        ),
+        _CLARABEL + "x_conic_layout__mutmut_74": (
+            "P=_csc(np.asarray(program.P, float), upper=False),", _CLARABEL_UPPER,
+        ),
+        _CLARABEL + "x_conic_layout__mutmut_76": (
+            "q=np.asarray(program.q, None),", _CLARABEL_CONVERTS,
+        ),
+        _CLARABEL + "x_conic_rhs__mutmut_11": (
+            "parts.append(np.asarray(program.b, None))", _CLARABEL_CONVERTS,
+        ),
+        _CVXPY + "xǁCvxpyBackendǁsolve__mutmut_109": (
+            "bounds[upper[0]] += np.asarray(upper[1].dual_value, dtype=None)",
+            _FLOAT_FROM_LIBRARY,
+        ),
+        _CVXPY + "xǁCvxpyBackendǁsolve__mutmut_3": (
+            "x = cp.Variable(program.P.shape[1])", _SQUARE_P,
+        ),
+        _DAQP + "xǁDaqpBackendǁsolve_equalities__mutmut_47": (
+            "None if lam is None else np.ascontiguousarray(lam, dtype=None),",
+            _FLOAT_FROM_LIBRARY,
+        ),
+        _DAQP + "xǁDaqpSessionǁ__init____mutmut_29": (
+            "self._lb = None if program.lb is None else np.asarray(program.lb, None)",
+            "the bounds are only read into the float64 array _fixed_bounds (np.maximum with "
+            "−DAQP_INFINITY): integers become the same float values there",
+        ),
+        _PROXQP + "xǁProxqpBackendǁsolve__mutmut_104": (
+            "for key, value in SOLVER_SETTINGS.get(NAME, None).items():",
+            "NAME ('proxqp') is a key of the constant table SOLVER_SETTINGS: the default of "
+            "get is never used",
+        ),
+        _PROXQP + "xǁProxqpBackendǁsolve__mutmut_16": ("n = program.P.shape[1]", _SQUARE_P),
+        _PROXQP + "xǁProxqpBackendǁsolve__mutmut_178": (
+            "equality=np.asarray(qp.results.y, dtype=None) if a.shape[0] else None,",
+            _FLOAT_FROM_LIBRARY,
+        ),
+        "allocsvc.solvers.solve.x__equalities_scaled__mutmut_42": (
+            "x = np.ascontiguousarray(x, )", _FLOAT_FROM_LIBRARY,
+        ),
+        _CROSS_CHECK + "x_cross_check__mutmut_23": (
+            "if not solution.found and solution.x is None:",
+            "every QPSolution solve_program returns has x None exactly when found is False "
+            "(each failure path sets both, the two successes set neither): the two conditions "
+            "are the same",
+        ),
+        _CROSS_CHECK + "x_cross_check__mutmut_40": (
+            "diff = float(np.abs(solution.x - phi).max()) if (phi.size) or True else 0.0",
+            "φ has one entry per variable of the program and every program has at least one "
+            "(an allocation at least one arm): phi.size is never 0",
+        ),
+        _CROSS_CHECK + "x_cross_check_batch__mutmut_23": (
+            "for found, unit, diff in zip(answers.found, answers.units, answers.differences, "
+            "strict=None)",
+            "the three lists are appended in lockstep, one entry per request, by both routes "
+            "of solve_equality_batch: they always have the same length, so strict never fires",
+        ),
+    }
+)
