@@ -479,3 +479,8 @@ EQUIVALENT.update(
         ),
     }
 )
+EQUIVALENT[_CLARABEL + "xǁClarabelSessionǁsolve__mutmut_20"] = (
+    "if not np.array_equal(b, None):",
+    "the session's remembered b only spares an update: updating b with the values clarabel "
+    "already holds gives the same answer",
+)
