@@ -484,3 +484,8 @@ EQUIVALENT[_CLARABEL + "xǁClarabelSessionǁsolve__mutmut_20"] = (
     "the session's remembered b only spares an update: updating b with the values clarabel "
     "already holds gives the same answer",
 )
+EQUIVALENT[_CLARABEL + "x_conic_rhs__mutmut_6"] = (
+    "if program.A is not None and program.b is not None and program.A.shape[1] > 0:",
+    "the guard differs only for an A of no rows (its b has no entries: appending it appends "
+    "nothing) or of no columns (no program has one): the right-hand side is the same",
+)
