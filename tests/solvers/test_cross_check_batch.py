@@ -20,7 +20,7 @@ from allocsvc.kernels import request_rows as rows
 from allocsvc.kernels import requests as request_kernel
 from allocsvc.kernels.batched import HAVE_NUMBA
 from allocsvc.solvers import SOLVERS
-from allocsvc.solvers.cross_check import cross_check, cross_check_batch
+from allocsvc.solvers.cross_check import CrossCheck, cross_check, cross_check_batch
 from allocsvc.solvers.daqp_ import DaqpBackend
 from allocsvc.solvers.quadratic_program import EqualityBatch
 
@@ -72,6 +72,15 @@ def _batch(solved: Any, arm_start: np.ndarray, positions: list[int]) -> Equality
     )
 
 
+def _alone(solved: Any, arm_start: np.ndarray, position: int, solver: str = "daqp") -> CrossCheck:
+    """`cross_check` of one request of `solved` by itself: its equality QP from the kernel's
+    rows and its φ (the one-request route the batch must agree with)."""
+    first, last = int(arm_start[position]), int(arm_start[position + 1])
+    phi = solved.arm_out[first:last, rows.ARM_OUT_WRENCH : rows.ARM_OUT_WRENCH + 6]
+    program = solve_codec.equality_program(solved, position, first, last)
+    return cross_check(program, np.ascontiguousarray(phi).reshape(-1), solver)
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_the_batch_gives_each_request_its_own_cross_check(seed: int) -> None:
     """Every field of each request's check equals `cross_check` on that request's equality QP
@@ -81,13 +90,7 @@ def test_the_batch_gives_each_request_its_own_cross_check(seed: int) -> None:
     checks = cross_check_batch(_batch(solved, arm_start, positions), "daqp")
     assert len(checks) == len(positions)
     for position, check in zip(positions, checks, strict=True):
-        first, last = int(arm_start[position]), int(arm_start[position + 1])
-        phi = solved.arm_out[first:last, rows.ARM_OUT_WRENCH : rows.ARM_OUT_WRENCH + 6]
-        alone = cross_check(
-            solve_codec.equality_program(solved, position, first, last),
-            np.ascontiguousarray(phi).reshape(-1),
-            "daqp",
-        )
+        alone = _alone(solved, arm_start, position)
         assert check.agrees and alone.agrees
         assert check == alone
 

@@ -6,15 +6,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
-from allocsvc.codec import solve as solve_codec
-from allocsvc.kernels import request_rows as rows
 from allocsvc.solvers import get_solver
-from allocsvc.solvers.cross_check import cross_check, cross_check_batch
+from allocsvc.solvers.cross_check import cross_check_batch
 
-from .test_cross_check_batch import _batch, _requests, _run
+from .test_cross_check_batch import _alone, _batch, _requests, _run
 
 SOLVER = "proxqp"
 
@@ -31,13 +28,7 @@ def test_each_request_of_the_group_gets_its_own_cross_check(seed: int) -> None:
     checks = cross_check_batch(_batch(solved, arm_start, positions), SOLVER)
     assert len(checks) == len(positions)
     for position, check in zip(positions, checks, strict=True):
-        first, last = int(arm_start[position]), int(arm_start[position + 1])
-        phi = solved.arm_out[first:last, rows.ARM_OUT_WRENCH : rows.ARM_OUT_WRENCH + 6]
-        alone = cross_check(
-            solve_codec.equality_program(solved, position, first, last),
-            np.ascontiguousarray(phi).reshape(-1),
-            SOLVER,
-        )
+        alone = _alone(solved, arm_start, position, SOLVER)
         assert check.agrees and alone.agrees
         assert check.solver == alone.solver == SOLVER
         assert not math.isnan(check.max_abs_diff)

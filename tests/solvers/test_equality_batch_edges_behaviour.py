@@ -11,21 +11,13 @@ import numpy as np
 import pytest
 
 from allocsvc import solvers
-from allocsvc.codec import solve as solve_codec
-from allocsvc.kernels import request_rows as rows
-from allocsvc.solvers.cross_check import cross_check, cross_check_batch
+from allocsvc.solvers.cross_check import cross_check_batch
 from allocsvc.solvers.quadratic_program import QuadraticProgram
 from allocsvc.solvers.solution import QPSolution
 from allocsvc.solvers.solve import solve_program
 
-from .test_cross_check_batch import _batch, _requests, _run
-
-
-def _alone(solved: object, arm_start: np.ndarray, position: int) -> object:
-    first, last = int(arm_start[position]), int(arm_start[position + 1])
-    phi = solved.arm_out[first:last, rows.ARM_OUT_WRENCH : rows.ARM_OUT_WRENCH + 6]  # type: ignore[attr-defined]
-    program = solve_codec.equality_program(solved, position, first, last)  # type: ignore[arg-type]
-    return cross_check(program, np.ascontiguousarray(phi).reshape(-1), "daqp")
+from ..reliability.test_solver_faults import RaisingBackend
+from .test_cross_check_batch import _alone, _batch, _requests, _run
 
 
 def test_an_empty_group_has_no_checks() -> None:
@@ -49,17 +41,6 @@ def test_groups_of_two_of_different_sizes_each_get_their_own_checks() -> None:
         checks = cross_check_batch(_batch(solved, arm_start, pair), "daqp")
         assert checks == [_alone(solved, arm_start, position) for position in pair]
         assert all(check.agrees for check in checks)
-
-
-@dataclass
-class RaisingBackend:
-    """Raises from its solve, as a native binding's crash would (no guard of its own)."""
-
-    name: str = "raising"
-    supports_cones: bool = False
-
-    def solve(self, program: QuadraticProgram) -> QPSolution:
-        raise RuntimeError("inside the solver")
 
 
 @dataclass
