@@ -70,12 +70,14 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 KERNEL_CACHE_WARM_UPS = (
     "from allocsvc.kernels import batched, fast, programs\n"
+    "from allocsvc.solvers import daqp_native\n"
     "programs.install(); batched.warm_up(); fast.warm_up()",
     "from allocsvc.kernels import programs, request_rows, requests\n"
     "kernel = programs.compile_entry(request_rows, 'solve_requests')\n"
     "requests._run(kernel, *requests._trivial_request())",
 )
-"""Two halves of the kernels' compilation, one per core: the program kernels and the batch
+"""Two halves of the kernels' compilation, one per core: the program kernels (with DAQP's
+compiled entries, `allocsvc.solvers.daqp_native`, which `programs.install` installs) and the batch
 kernels; the request kernel alone (the same dispatcher, source and signature as
 `allocsvc.kernels.requests.warm_up`'s, so numba's cache key is the same)."""
 

@@ -325,7 +325,8 @@ def positive_definite(p: Array, lower: Array) -> bool:
 
 # The cross-check batch's workspace: one flat float64 buffer, its sections at the offsets
 # layout[SECTION_*] (int64; per request its vector and matrix starts follow from
-# layout[SECTIONS] on, two entries a request). n_r = 6 · (arms of request r).
+# layout[SECTIONS] on, two entries a request). n_r = 6 · (arms of request r). The sections from
+# SECTION_UNIT on hold a few numbers a request and come last, so one read gets every verdict.
 SECTION_P = 0  # P̃ of each request, n_r × n_r row-major, from its matrix start
 SECTION_P_SCRATCH = 1  # P before scaling, then the Cholesky factor of P̃ (same layout)
 SECTION_A = 2  # Ã, 6 × n_r row-major, from 6 · its vector start
@@ -333,17 +334,18 @@ SECTION_A_SCRATCH = 3  # A before scaling
 SECTION_Q = 4  # q̃ (n_r), from its vector start
 SECTION_Q_SCRATCH = 5  # q before scaling
 SECTION_B = 6  # b̃ (6 a request)
-SECTION_UNIT = 7  # max|φ| over its closed-form wrenches, 1 for φ = 0 (1 a request)
-SECTION_SCALE = 8  # s = power_of_two(unit) (1 a request)
-SECTION_DEFINITE = 9  # 1 when P̃ has a Cholesky factor (1 a request)
-SECTION_X = 10  # the backend's x̃ (n_r), written by the caller
-SECTION_Y = 11  # its multipliers of Ã (6 a request), written by the caller
-SECTION_HAS_Y = 12  # 1 when the caller wrote y (1 a request)
-SECTION_ANSWERED = 13  # 1 when the caller wrote x (1 a request)
-SECTION_GRADIENT = 14  # scratch of `certificate_measures` (n_r)
+SECTION_X = 7  # the backend's x̃ (n_r), written by the caller
+SECTION_Y = 8  # its multipliers of Ã (6 a request), written by the caller
+SECTION_GRADIENT = 9  # scratch of `certificate_measures` (n_r)
+SECTION_UNIT = 10  # max|φ| over its closed-form wrenches, 1 for φ = 0 (1 a request)
+SECTION_SCALE = 11  # s = power_of_two(unit) (1 a request)
+SECTION_DEFINITE = 12  # 1 when P̃ has a Cholesky factor (1 a request)
+SECTION_HAS_Y = 13  # 1 when the caller wrote y (1 a request)
+SECTION_ANSWERED = 14  # 1 when the caller wrote x (1 a request)
 SECTION_MEASURES = 15  # the certificate's measures (MEASURES a request)
 SECTION_DIFFERENCE = 16  # max|s·x̃ − φ| (1 a request; NaN when not answered)
-SECTIONS = 17
+SECTION_EXITFLAG = 17  # the backend's exit flag, when it has one (1 a request)
+SECTIONS = 18
 
 
 def equality_batch_programs(

@@ -9,10 +9,12 @@ Callers pass C-contiguous float64 arrays only: each kernel is compiled for that 
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import threading
 import types
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -62,40 +64,96 @@ def kernel(name: str, *, compiled: bool | None = None, variables: int = 0) -> Ke
     return _interpreted[name]
 
 
-def compile_entry(module: types.ModuleType, entry: str) -> Kernel:
+def compile_entry(
+    module: types.ModuleType,
+    entry: str,
+    *,
+    base: types.ModuleType | None = None,
+    extra: dict[str, Any] | None = None,
+) -> Kernel:
     """numba's compiled `module.entry`, the module's ``HELPERS`` compiled inline beside it.
 
     The helpers are compiled in a copy of the source module's namespace, so the module itself
     stays plain Python (the interpreted kernel) and nothing is patched.
+
+    Parameters
+    ----------
+    base
+        A module whose namespace comes first (its helpers and constants), for an entry written
+        in another layer on top of its kernels (`allocsvc.solvers.daqp_native`).
+    extra
+        Names bound only in the compiled namespace (an external C function, say).
     """
     import numba
 
-    namespace = dict(vars(module))
+    namespace = dict(vars(base)) if base is not None else {}
+    namespace.update(vars(module))
+    namespace.update(extra or {})
+    sources = {module.__file__}
     for name in module.HELPERS:
-        function = types.FunctionType(getattr(module, name).__code__, namespace, name)
+        code = namespace[name].__code__
+        sources.add(code.co_filename)
+        function = types.FunctionType(code, namespace, name)
         namespace[name] = numba.njit(cache=True, inline="always", nogil=True)(function)
     compiled = types.FunctionType(getattr(module, entry).__code__, namespace, entry)
+    if base is not None:
+        sources.add(base.__file__)
+    compiled.__qualname__ = f"{entry}_{_sources_digest(sources - {module.__file__})}"
     return numba.njit(cache=True, nogil=True)(compiled)  # type: ignore[no-any-return]
+
+
+def _sources_digest(paths: set[str | None]) -> str:
+    """A short digest of the source files an entry inlines besides its own.
+
+    numba's on-disk cache is keyed by the entry's own source file (its hash) and qualified
+    name: a helper or a constant inlined from another file would not invalidate it, and a
+    stale kernel with an old layout writes out of bounds. The digest in the qualified name
+    makes a change in any of those files a cache miss (a recompile).
+    """
+    digest = hashlib.sha256()
+    for path in sorted(path for path in paths if path):
+        digest.update(Path(path).read_bytes())
+    return digest.hexdigest()[:16]
 
 
 def install() -> None:
     """Compile (or load from numba's cache) every entry, run each once on a trivial program
     (numba compiles or loads on the first call), then install them; once per process. A
-    failure is logged and leaves the interpreted kernels serving."""
+    failure is logged and leaves the interpreted kernels serving. Then the kernels built on
+    these in higher layers (`also_install`) install theirs."""
     if not HAVE_NUMBA:
         return
     with _installing:
-        if _compiled or _install_failed.is_set():
-            return
-        try:
-            compiled = {name: compile_entry(program_rows, name) for name in program_rows.ENTRIES}
-            for name, function in compiled.items():
-                _TRIVIAL_CALLS[name](function)
-        except Exception:  # a broken numba install: the interpreted kernels answer
-            LOG.exception("compiling the program kernels failed; the interpreted ones serve")
-            _install_failed.set()
-            return
-        _compiled.update(compiled)
+        if not _compiled and not _install_failed.is_set():
+            try:
+                compiled = {
+                    name: compile_entry(program_rows, name) for name in program_rows.ENTRIES
+                }
+                for name, function in compiled.items():
+                    _TRIVIAL_CALLS[name](function)
+            except Exception:  # a broken numba install: the interpreted kernels answer
+                LOG.exception("compiling the program kernels failed; the interpreted ones serve")
+                _install_failed.set()
+                return
+            _compiled.update(compiled)
+    for callback in list(_also_installed):
+        callback()
+
+
+_also_installed: list[Callable[[], None]] = []
+
+
+def also_install(callback: Callable[[], None]) -> None:
+    """Have `install` call `callback` (which must be idempotent and never raise) after it:
+    kernels written in a higher layer on top of these (`compile_entry`'s ``base``) are then
+    compiled by the same warm-up."""
+    if callback not in _also_installed:
+        _also_installed.append(callback)
+
+
+def installed() -> bool:
+    """True once the compiled program kernels serve (`install`)."""
+    return bool(_compiled)
 
 
 def rows_of(matrix: Array | None, rhs: Array | None, n: int) -> tuple[Array, Array]:
@@ -219,6 +277,7 @@ def equality_batch_layout(sizes: list[int]) -> tuple[NDArray[np.int64], Array]:
         program_rows.SECTION_GRADIENT: vectors,
         program_rows.SECTION_MEASURES: program_rows.MEASURES * count,
         program_rows.SECTION_DIFFERENCE: count,
+        program_rows.SECTION_EXITFLAG: count,
     }
     offset = 0
     for section in range(program_rows.SECTIONS):

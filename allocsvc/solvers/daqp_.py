@@ -8,6 +8,7 @@ per structure and reuses it (see benchmarks/limits.py).
 
 from __future__ import annotations
 
+import threading
 import time
 
 import daqp
@@ -15,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..kernels.programs import positive_definite
-from .quadratic_program import QuadraticProgram
+from . import daqp_native
+from .quadratic_program import EqualityBatch, QuadraticProgram
 from .solution import Duals, QPSolution
 
 Array = NDArray[np.float64]
@@ -40,6 +42,21 @@ SINGULAR_SETTINGS = {**SETTINGS, "eps_prox": SINGULAR_EPS_PROX}
 
 EQUALITY_SENSE = 5
 """DAQP's sense flag for an equality row."""
+
+
+_equality_settings: list[NDArray[np.int64]] = []
+_native_scratch = threading.local()
+
+
+def _native_buffers() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """`SETTINGS` and `SINGULAR_SETTINGS` as DAQPSettings (built once) and this thread's
+    scratch of `daqp_native.equality_batch_cross_check`."""
+    if not _equality_settings:
+        _equality_settings.append(daqp_native.equality_settings(SETTINGS, SINGULAR_SETTINGS))
+    native = getattr(_native_scratch, "words", None)
+    if native is None:
+        native = _native_scratch.words = np.zeros(daqp_native.NATIVE_WORDS, dtype=np.int64)
+    return _equality_settings[0], native
 
 
 _EQUALITY_SENSES = {m: np.full(m, EQUALITY_SENSE, dtype=np.int32) for m in range(1, 13)}
@@ -154,6 +171,8 @@ class DaqpBackend:
 
     name = NAME
     supports_cones = False
+    _native_route: bool | None = None
+    """Whether `solve_equality_batch` calls DAQP's C library (decided on first use)."""
 
     def solve_equalities(
         self, p: Array, q: Array, a: Array, b: Array, definite: bool | None = None
@@ -190,6 +209,40 @@ class DaqpBackend:
             None if lam is None else np.ascontiguousarray(lam, dtype=float),
             f"exitflag {exitflag}",
         )
+
+    def solve_equality_batch(
+        self,
+        batch: EqualityBatch,
+        layout: NDArray[np.int64],
+        work: Array,
+        tolerance: float,
+        variables: int,
+    ) -> bool:
+        """The cross-check of a gathered group in one compiled call, DAQP's C library called
+        from it (`daqp_native.equality_batch_cross_check`): the same programs, settings and
+        answers as `solve_equalities` on each, into `work` (`program_rows`' batch layout).
+
+        Returns
+        -------
+        bool
+            False when it did not run: DAQP's C API is not usable here (the layout guard), or
+            a subclass changes `solve_equalities` (its answers must go through it); the
+            caller then solves each program with `solve_equalities`.
+        """
+        native_route = self._native_route
+        if native_route is None:
+            native_route = self._native_route = (
+                type(self).solve_equalities is DaqpBackend.solve_equalities
+                and daqp_native.available()
+            )
+        if not native_route:
+            return False
+        settings, native = _native_buffers()
+        daqp_native.kernel("equality_batch_cross_check", variables=variables)(
+            batch.arms, batch.arm_out, batch.loads, batch.summary, batch.arm_start,
+            batch.positions, layout, work, settings, native, tolerance,
+        )  # fmt: skip
+        return True
 
     def solve(self, program: QuadraticProgram) -> QPSolution:
         """Solve the QP; a raised solver error becomes ``found=False``."""

@@ -233,37 +233,86 @@ class EqualityBatchAnswers(NamedTuple):
 
 def solve_equality_batch(batch: EqualityBatch, solver: str) -> EqualityBatchAnswers:
     """Solve the equality QPs of many solved requests, certify each answer and measure how far
-    it is from the request's closed form: the cross-check of a gathered group in two compiled
-    calls around the backend's solves.
+    it is from the request's closed form: the cross-check of a gathered group.
 
     The batch form of `solve_program` on `EqualityRows`, with the same scaling (variable scale
-    power_of_two(max|φ|)) and the same certificate: one compiled call builds and scales every
-    request's program (`program_rows.equality_batch_programs`), the backend solves each from
-    the scaled arrays (``solve_equalities``), one compiled call measures every certificate
-    and max|s·x̃ − φ| (`program_rows.equality_batch_verdicts`). A backend without
-    ``solve_equalities`` gets each request's program through `solve_program`.
+    power_of_two(max|φ|)) and the same certificate. A backend that solves a whole batch in
+    compiled code (DAQP's ``solve_equality_batch``: its C library called from the kernel) does
+    it all in one call. Otherwise one compiled call builds and scales every request's program
+    (`program_rows.equality_batch_programs`), the backend solves each from the scaled arrays
+    (``solve_equalities``), and one compiled call measures every certificate and max|s·x̃ − φ|
+    (`program_rows.equality_batch_verdicts`). A backend with neither gets each request's
+    program through `solve_program`.
     """
-    positions = batch.positions.tolist()
-    arm_start = batch.arm_start.tolist()
-    solve_equalities = getattr(get_solver(solver), "solve_equalities", None)
+    backend = get_solver(solver)
+    solve_equalities = getattr(backend, "solve_equalities", None)
     if solve_equalities is None:
-        return _equality_batch_one_by_one(batch, solver, positions, arm_start)
-    sizes = [6 * (arm_start[k + 1] - arm_start[k]) for k in positions]
-    count = len(sizes)
+        return _equality_batch_one_by_one(batch, solver)
+    arm_start, positions = batch.arm_start, batch.positions
+    count = positions.shape[0]
     if not count:
         return EqualityBatchAnswers([], [], [], [])
+    if count == 1:
+        k = int(positions[0])
+        sizes = [6 * int(arm_start[k + 1] - arm_start[k])]
+    else:
+        starts = arm_start.tolist()
+        sizes = [6 * (starts[k + 1] - starts[k]) for k in positions.tolist()]
     workspace = _workspace(sizes)
-    layout, work = workspace.layout, workspace.work
+    tolerance = certificate_tolerance(solver)
+    whole = getattr(backend, "solve_equality_batch", None)
+    solved_whole = whole is not None and whole(
+        batch, workspace.layout, workspace.work, tolerance, max(sizes)
+    )
+    statuses = (
+        None if solved_whole else _solve_each(batch, workspace, sizes, solve_equalities, tolerance)
+    )
+    # Every verdict in one read: the sections from SECTION_UNIT on (program_rows' layout).
+    verdicts = workspace.work[workspace.offsets[program_rows.SECTION_UNIT] :].tolist()
+    at = workspace.verdict_at
+    if statuses is None:
+        flag = at[program_rows.SECTION_EXITFLAG]
+        statuses = [f"exitflag {int(f)}" for f in verdicts[flag : flag + count]]
+    answered, measures = at[program_rows.SECTION_ANSWERED], at[program_rows.SECTION_MEASURES]
+    difference = at[program_rows.SECTION_DIFFERENCE]
+    found = [False] * count
+    differences = [math.nan] * count
+    for r in range(count):
+        if verdicts[answered + r] != 1.0:
+            continue
+        row = measures + program_rows.MEASURES * r
+        certificate = _batch_certificate(
+            workspace, r, verdicts[row : row + program_rows.MEASURES], tolerance
+        )
+        if certificate.ok:
+            found[r] = True
+            differences[r] = verdicts[difference + r]
+        else:
+            statuses[r] = f"{statuses[r]}, but {certificate.describe()}"
+    unit = at[program_rows.SECTION_UNIT]
+    return EqualityBatchAnswers(found, statuses, verdicts[unit : unit + count], differences)
+
+
+def _solve_each(
+    batch: EqualityBatch,
+    workspace: _Workspace,
+    sizes: list[int],
+    solve_equalities: Callable[..., tuple[Array | None, Array | None, str]],
+    tolerance: float,
+) -> list[str]:
+    """`solve_equality_batch`'s route around the backend's ``solve_equalities``: the programs
+    built in one compiled call, solved one by one, measured in one compiled call; the
+    backend's statuses."""
+    layout, work, offsets = workspace.layout, workspace.work, workspace.offsets
     variables = max(sizes)
     kernel("equality_batch_programs", variables=variables)(
         batch.arms, batch.arm_out, batch.loads, batch.summary, batch.arm_start, batch.positions,
         layout, work,
     )  # fmt: skip
-    offsets = workspace.offsets
     answered, has_y = offsets[program_rows.SECTION_ANSWERED], offsets[program_rows.SECTION_HAS_Y]
     definite = offsets[program_rows.SECTION_DEFINITE]
-    verdicts = work[definite : definite + count].tolist()
-    statuses = [""] * count
+    verdicts = work[definite : definite + len(sizes)].tolist()
+    statuses = [""] * len(sizes)
     for r, (p, q, a, b) in enumerate(workspace.programs):
         n = sizes[r]
         try:
@@ -284,29 +333,10 @@ def solve_equality_batch(batch: EqualityBatch, solver: str) -> EqualityBatchAnsw
             work[start : start + 6] = y[:6]
             work[has_y + r] = 1.0
         work[answered + r] = 1.0
-    tolerance = certificate_tolerance(solver)
     kernel("equality_batch_verdicts", variables=variables)(
         batch.arm_out, batch.arm_start, batch.positions, layout, work, tolerance
     )
-    measures_at = offsets[program_rows.SECTION_MEASURES]
-    measures = work[measures_at : measures_at + program_rows.MEASURES * count].tolist()
-    was_answered = work[answered : answered + count].tolist()
-    found = [False] * count
-    for r in range(count):
-        if was_answered[r] != 1.0:
-            continue
-        certificate = _batch_certificate(workspace, r, measures, tolerance)
-        if certificate.ok:
-            found[r] = True
-        else:
-            statuses[r] = f"{statuses[r]}, but {certificate.describe()}"
-    unit = offsets[program_rows.SECTION_UNIT]
-    difference = offsets[program_rows.SECTION_DIFFERENCE]
-    differences = [
-        d if f else math.nan
-        for d, f in zip(work[difference : difference + count].tolist(), found, strict=True)
-    ]
-    return EqualityBatchAnswers(found, statuses, work[unit : unit + count].tolist(), differences)
+    return statuses
 
 
 class _Workspace(NamedTuple):
@@ -318,6 +348,8 @@ class _Workspace(NamedTuple):
     offsets: list[int]
     vector_starts: list[int]
     programs: list[tuple[Array, Array, Array, Array]]
+    verdict_at: list[int]
+    """Per section from SECTION_UNIT on, its offset from SECTION_UNIT's (0 before it)."""
 
 
 _workspaces = threading.local()
@@ -359,15 +391,17 @@ def _new_workspace(sizes: list[int]) -> _Workspace:
                 work[b : b + 6],
             )
         )
-    return _Workspace(layout, work, offsets, vector_starts, programs)
+    tail = offsets[program_rows.SECTION_UNIT]
+    verdict_at = [max(offset - tail, 0) for offset in offsets[: program_rows.SECTIONS]]
+    return _Workspace(layout, work, offsets, vector_starts, programs, verdict_at)
 
 
 def _batch_certificate(
-    workspace: _Workspace, r: int, measures: list[float], tolerance: float
+    workspace: _Workspace, r: int, row: list[float], tolerance: float
 ) -> Certificate:
-    """Request r's certificate from the batch kernel's measures; when the backend's y does not
-    fit (or a measure is not finite) the one-program route (`certify_arrays`) decides."""
-    row = measures[program_rows.MEASURES * r : program_rows.MEASURES * (r + 1)]
+    """Request r's certificate from the batch kernel's measures (`row`: its MEASURES); when the
+    backend's y does not fit (or a measure is not finite) the one-program route
+    (`certify_arrays`) decides."""
     if row[program_rows.MEASURE_FINITE] == 1.0 and row[program_rows.MEASURE_NEEDS_FIT] == 0.0:
         return Certificate(
             row[program_rows.MEASURE_PRIMAL],
@@ -386,14 +420,13 @@ def _batch_certificate(
     )
 
 
-def _equality_batch_one_by_one(
-    batch: EqualityBatch, solver: str, positions: list[int], arm_start: list[int]
-) -> EqualityBatchAnswers:
+def _equality_batch_one_by_one(batch: EqualityBatch, solver: str) -> EqualityBatchAnswers:
     """`solve_equality_batch` for a backend without ``solve_equalities``: each program built
     and solved through `solve_program`."""
     found, statuses, units, differences = [], [], [], []
     h_at = request_rows.OUT_REQUIRED_WRENCH
-    for k in positions:
+    arm_start = batch.arm_start.tolist()
+    for k in batch.positions.tolist():
         first, last = arm_start[k], arm_start[k + 1]
         phi = batch.arm_out[first:last, :6].reshape(-1)
         size = float(np.abs(phi).max()) if phi.size else 0.0

@@ -1,0 +1,528 @@
+"""DAQP's C library called from compiled code: the DAQP backend's compiled entry.
+
+The extension module of the ``daqp`` package exports DAQP's C API. Called through its Cython
+wrapper (`daqp.solve`), a 2-arm equality QP costs several times DAQP's own work: a settings
+struct built from keywords, a result dict, array conversions. Here the same C function,
+``daqp_quadprog(DAQPResult*, DAQPProblem*, DAQPSettings*)``, is called with the structs laid
+out in int64 buffers (`STRUCT_WORDS`, `SETTINGS_WORDS`):
+
+- from numba's compiled kernels as an external symbol (`quadprog` compiled inline, so a kernel
+  that builds a program solves it in the same call, with no Python in between);
+- interpreted, through ctypes, from the same source (`quadprog` as plain Python): the same C
+  call on the same bytes, so the same bits.
+
+The struct layouts are written from the field lists of DAQP 0.11's ``types.h`` and ``api.h``
+(`ctypes.Structure` gives C's alignment). A wrong layout would corrupt memory rather than
+give a wrong number, so `available` first checks that ``daqp_default_settings`` written into
+this layout reads back as the defaults `daqp.solve` states, and that a small QP with bounds,
+inequalities and equalities gives `daqp.solve`'s x, λ, exit flag and iteration count bit for
+bit; if either fails the backend keeps `daqp.solve` (said once in the log).
+
+`equality_batch_cross_check` is the cross-check of a gathered group in one compiled call:
+every request's equality QP built and scaled, solved by DAQP, its certificate measured and its
+answer compared with the closed form (`allocsvc.kernels.program_rows`' layout and kernels).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib.metadata
+import inspect
+import logging
+import threading
+from collections.abc import Callable
+from typing import Any
+
+import daqp
+import numpy as np
+from numpy.typing import NDArray
+
+from ..kernels import program_rows, programs
+from ..kernels.batched import HAVE_NUMBA
+from ..kernels.program_rows import (
+    SECTION_A,
+    SECTION_ANSWERED,
+    SECTION_B,
+    SECTION_DEFINITE,
+    SECTION_EXITFLAG,
+    SECTION_HAS_Y,
+    SECTION_P,
+    SECTION_Q,
+    SECTION_X,
+    SECTION_Y,
+    SECTIONS,
+    equality_batch_programs,
+    equality_batch_verdicts,
+)
+from ..kernels.programs import compile_entry
+
+LOG = logging.getLogger("allocsvc")
+
+Array = NDArray[np.float64]
+Words = NDArray[np.int64]
+Kernel = Callable[..., Any]
+
+SUPPORTED_VERSIONS = ("0.11.",)
+"""The daqp releases whose struct layout this module writes (pinned in pyproject.toml)."""
+
+
+class _Problem(ctypes.Structure):
+    """DAQPProblem (types.h): min ½xᵀHx + fᵀx s.t. blower ≤ [x_bounds; A x] ≤ bupper."""
+
+    _fields_ = (
+        ("n", ctypes.c_int),
+        ("m", ctypes.c_int),
+        ("ms", ctypes.c_int),
+        ("H", ctypes.c_void_p),
+        ("f", ctypes.c_void_p),
+        ("A", ctypes.c_void_p),
+        ("bupper", ctypes.c_void_p),
+        ("blower", ctypes.c_void_p),
+        ("sense", ctypes.c_void_p),
+        ("break_points", ctypes.c_void_p),
+        ("nh", ctypes.c_int),
+        ("problem_type", ctypes.c_int),
+    )
+
+
+class _Settings(ctypes.Structure):
+    """DAQPSettings (types.h; c_float is double)."""
+
+    _fields_ = (
+        ("primal_tol", ctypes.c_double),
+        ("dual_tol", ctypes.c_double),
+        ("zero_tol", ctypes.c_double),
+        ("pivot_tol", ctypes.c_double),
+        ("progress_tol", ctypes.c_double),
+        ("cycle_tol", ctypes.c_int),
+        ("iter_limit", ctypes.c_int),
+        ("fval_bound", ctypes.c_double),
+        ("eps_prox", ctypes.c_double),
+        ("eta_prox", ctypes.c_double),
+        ("rho_soft", ctypes.c_double),
+        ("rel_subopt", ctypes.c_double),
+        ("abs_subopt", ctypes.c_double),
+        ("sing_tol", ctypes.c_double),
+        ("refactor_tol", ctypes.c_double),
+        ("time_limit", ctypes.c_double),
+        ("w_soft", ctypes.c_double),
+        ("eq_reduction", ctypes.c_int),
+        ("presolve", ctypes.c_int),
+    )
+
+
+class _Result(ctypes.Structure):
+    """DAQPResult (api.h): x and λ point into the caller's arrays."""
+
+    _fields_ = (
+        ("x", ctypes.c_void_p),
+        ("lam", ctypes.c_void_p),
+        ("fval", ctypes.c_double),
+        ("soft_slack", ctypes.c_double),
+        ("exitflag", ctypes.c_int),
+        ("iter", ctypes.c_int),
+        ("nodes", ctypes.c_int),
+        ("solve_time", ctypes.c_double),
+        ("setup_time", ctypes.c_double),
+    )
+
+
+def _words(structure: type[ctypes.Structure]) -> int:
+    return (ctypes.sizeof(structure) + 7) // 8
+
+
+def _word(structure: type[ctypes.Structure], name: str) -> int:
+    """The int64 word of an 8-byte field (pointer or double)."""
+    offset: int = getattr(structure, name).offset
+    assert offset % 8 == 0
+    return offset // 8
+
+
+def _half(structure: type[ctypes.Structure], name: str) -> int:
+    """The int32 index of an int field."""
+    offset: int = getattr(structure, name).offset
+    assert offset % 4 == 0
+    return offset // 4
+
+
+PROBLEM_WORDS = _words(_Problem)
+RESULT_WORDS = _words(_Result)
+SETTINGS_WORDS = _words(_Settings)
+STRUCT_WORDS = PROBLEM_WORDS + RESULT_WORDS
+"""A `quadprog` struct buffer: the DAQPProblem, then the DAQPResult (int64 words)."""
+RESULT_AT = PROBLEM_WORDS
+
+# Field positions: PROBLEM_* / RESULT_* as int32 indices (ints) or int64 words (pointers,
+# doubles) into a struct buffer; SETTING_* into a settings buffer.
+PROBLEM_N = _half(_Problem, "n")
+PROBLEM_M = _half(_Problem, "m")
+PROBLEM_MS = _half(_Problem, "ms")
+PROBLEM_H = _word(_Problem, "H")
+PROBLEM_F = _word(_Problem, "f")
+PROBLEM_A = _word(_Problem, "A")
+PROBLEM_BUPPER = _word(_Problem, "bupper")
+PROBLEM_BLOWER = _word(_Problem, "blower")
+PROBLEM_SENSE = _word(_Problem, "sense")
+PROBLEM_BREAK_POINTS = _word(_Problem, "break_points")
+PROBLEM_NH = _half(_Problem, "nh")
+PROBLEM_TYPE = _half(_Problem, "problem_type")
+RESULT_X = RESULT_AT + _word(_Result, "x")
+RESULT_LAM = RESULT_AT + _word(_Result, "lam")
+RESULT_FVAL = RESULT_AT + _word(_Result, "fval")
+RESULT_SOFT_SLACK = RESULT_AT + _word(_Result, "soft_slack")
+RESULT_EXITFLAG = 2 * RESULT_AT + _half(_Result, "exitflag")
+RESULT_ITERATIONS = 2 * RESULT_AT + _half(_Result, "iter")
+RESULT_NODES = 2 * RESULT_AT + _half(_Result, "nodes")
+RESULT_SOLVE_TIME = RESULT_AT + _word(_Result, "solve_time")
+RESULT_SETUP_TIME = RESULT_AT + _word(_Result, "setup_time")
+
+DEFINITE_SETTINGS = 0
+"""Row of an `equality_settings` buffer: DAQP's settings for a positive definite P."""
+SINGULAR_SETTINGS = 1
+"""Its row for a P that is positive semidefinite only (proximal iterations)."""
+
+EQUALITY_SENSE = 5
+"""DAQP's sense flag for an equality row."""
+EQUALITY_ROWS = 6
+"""Rows of the cross-check's program (Σ B_i φ_i = h)."""
+
+# The cross-check's native buffer (int64 words): a struct buffer, then the sense flags and the
+# lower bounds of its 6 equality rows (DAQP gets its own copies each call).
+NATIVE_SENSE = STRUCT_WORDS
+NATIVE_LOWER = NATIVE_SENSE + EQUALITY_ROWS // 2
+NATIVE_WORDS = NATIVE_LOWER + EQUALITY_ROWS
+
+_library = ctypes.CDLL(daqp.__file__)
+daqp_quadprog = _library.daqp_quadprog
+"""``daqp_quadprog`` through ctypes; in the compiled kernels the same symbol, linked by name."""
+daqp_quadprog.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
+daqp_quadprog.restype = None
+_default_settings = _library.daqp_default_settings
+_default_settings.argtypes = (ctypes.c_void_p,)
+_default_settings.restype = None
+
+
+def quadprog(
+    h: Array,
+    f: Array,
+    a: Array,
+    bupper: Array,
+    blower: Array,
+    sense: NDArray[np.int32],
+    settings: Words,
+    x: Array,
+    lam: Array,
+    structs: Words,
+) -> int:
+    """min ½xᵀHx + fᵀx s.t. blower ≤ [x[:ms]; A x] ≤ bupper by ``daqp_quadprog``; its exit flag.
+
+    Parameters
+    ----------
+    h, f
+        n × n and n, C-contiguous float64.
+    a
+        (m − ms) × n, C-contiguous (zero rows: no general constraints).
+    bupper, blower, sense
+        m each (ms simple bounds first, then A's rows); sense int32 (0 inequality, 5
+        equality, ...). DAQP may write sense: pass a copy you can refill.
+    settings
+        `SETTINGS_WORDS` int64 words holding a DAQPSettings (`settings_buffer`).
+    x, lam
+        Out: x (n) and DAQP's λ (m; > 0 on an upper side, < 0 on a lower one).
+    structs
+        `STRUCT_WORDS` int64 words of scratch; DAQP's iteration count is left at
+        `RESULT_ITERATIONS` of its int32 view.
+
+    Returns
+    -------
+    int
+        DAQP's exit flag (1 optimal, 2 soft optimal, −1 infeasible, ...).
+    """
+    halves = structs.view(np.int32)
+    reals = structs.view(np.float64)
+    m = bupper.shape[0]
+    null = np.int64(0)  # NULL where `daqp.solve` passes it: no rows of A, no constraints
+    halves[PROBLEM_N] = x.shape[0]
+    halves[PROBLEM_M] = m
+    halves[PROBLEM_MS] = m - a.shape[0]
+    structs[PROBLEM_H] = np.int64(h.ctypes.data)
+    structs[PROBLEM_F] = np.int64(f.ctypes.data)
+    structs[PROBLEM_A] = np.int64(a.ctypes.data) if a.shape[0] > 0 else null
+    structs[PROBLEM_BUPPER] = np.int64(bupper.ctypes.data) if m > 0 else null
+    structs[PROBLEM_BLOWER] = np.int64(blower.ctypes.data) if m > 0 else null
+    structs[PROBLEM_SENSE] = np.int64(sense.ctypes.data) if m > 0 else null
+    structs[PROBLEM_BREAK_POINTS] = null
+    halves[PROBLEM_NH] = 0
+    halves[PROBLEM_TYPE] = 0
+    structs[RESULT_X] = np.int64(x.ctypes.data)
+    structs[RESULT_LAM] = np.int64(lam.ctypes.data) if m > 0 else null
+    reals[RESULT_FVAL] = 0.0
+    reals[RESULT_SOFT_SLACK] = 0.0
+    halves[RESULT_EXITFLAG] = 0
+    halves[RESULT_ITERATIONS] = 0
+    halves[RESULT_NODES] = 0
+    reals[RESULT_SOLVE_TIME] = 0.0
+    reals[RESULT_SETUP_TIME] = 0.0
+    address = structs.ctypes.data
+    daqp_quadprog(address + 8 * RESULT_AT, address, settings.ctypes.data)
+    return int(halves[RESULT_EXITFLAG])
+
+
+def equality_batch_cross_check(
+    arms: Array,
+    arm_out: Array,
+    loads: Array,
+    summary: Array,
+    arm_start: NDArray[np.int64],
+    positions: NDArray[np.int64],
+    layout: NDArray[np.int64],
+    work: Array,
+    settings: Words,
+    native: Words,
+    tolerance: float,
+) -> None:
+    """The cross-check of the requests `positions` of one request-kernel run in one call.
+
+    `program_rows.equality_batch_programs` (each request's equality QP built, scaled and
+    Cholesky-checked into `work`), then DAQP on each (`quadprog`, with ``settings`` row
+    `DEFINITE_SETTINGS` or `SINGULAR_SETTINGS` by the Cholesky verdict, as `daqp_.DaqpBackend`
+    chooses), its x̃ and λ written where the caller of the two kernels writes them and its exit
+    flag at SECTION_EXITFLAG, then `program_rows.equality_batch_verdicts` (the certificate
+    measures and max|s·x̃ − φ|). An answer counts when DAQP's flag is 1 or 2.
+
+    Parameters
+    ----------
+    settings
+        (2, `SETTINGS_WORDS`) int64: the two DAQPSettings (`equality_settings`).
+    native
+        `NATIVE_WORDS` int64 words of scratch.
+    """
+    equality_batch_programs(arms, arm_out, loads, summary, arm_start, positions, layout, work)
+    structs = native[:STRUCT_WORDS]
+    sense = native[NATIVE_SENSE:NATIVE_LOWER].view(np.int32)
+    lower = native[NATIVE_LOWER:NATIVE_WORDS].view(np.float64)
+    for r in range(positions.shape[0]):
+        k = positions[r]
+        n = 6 * (arm_start[k + 1] - arm_start[k])
+        v0 = layout[SECTIONS + 2 * r]
+        m0 = layout[SECTIONS + 2 * r + 1]
+        b = work[layout[SECTION_B] + 6 * r : layout[SECTION_B] + 6 * r + 6]
+        for i in range(EQUALITY_ROWS):
+            sense[i] = EQUALITY_SENSE
+            lower[i] = b[i]
+        row = DEFINITE_SETTINGS if work[layout[SECTION_DEFINITE] + r] == 1.0 else SINGULAR_SETTINGS
+        flag = quadprog(
+            work[layout[SECTION_P] + m0 : layout[SECTION_P] + m0 + n * n].reshape((n, n)),
+            work[layout[SECTION_Q] + v0 : layout[SECTION_Q] + v0 + n],
+            work[layout[SECTION_A] + 6 * v0 : layout[SECTION_A] + 6 * v0 + 6 * n].reshape((6, n)),
+            b, lower, sense, settings[row],
+            work[layout[SECTION_X] + v0 : layout[SECTION_X] + v0 + n],
+            work[layout[SECTION_Y] + 6 * r : layout[SECTION_Y] + 6 * r + 6],
+            structs,
+        )  # fmt: skip
+        work[layout[SECTION_EXITFLAG] + r] = flag
+        if 1 <= flag <= 2:  # optimal, or soft optimal
+            work[layout[SECTION_ANSWERED] + r] = 1.0
+            work[layout[SECTION_HAS_Y] + r] = 1.0
+    equality_batch_verdicts(arm_out, arm_start, positions, layout, work, tolerance)
+
+
+ENTRIES = ("quadprog", "equality_batch_cross_check")
+"""The functions compiled here, each with `HELPERS` (and the program kernels' helpers) inline."""
+
+HELPERS = ("quadprog", "equality_batch_programs", "equality_batch_verdicts", *program_rows.HELPERS)
+"""The functions the entries call."""
+
+
+def settings_buffer(**overrides: float) -> Words:
+    """DAQPSettings in `SETTINGS_WORDS` int64 words: DAQP's defaults, then `overrides`."""
+    words = np.zeros(SETTINGS_WORDS, dtype=np.int64)
+    _default_settings(words.ctypes.data)
+    settings = _Settings.from_address(words.ctypes.data)  # `words` outlives it
+    for name, value in overrides.items():
+        if name not in _SETTING_NAMES:
+            raise KeyError(f"DAQP has no setting {name!r}")
+        setattr(settings, name, value)
+    return words
+
+
+def equality_settings(definite: dict[str, float], singular: dict[str, float]) -> Words:
+    """The (2, `SETTINGS_WORDS`) settings of `equality_batch_cross_check`: rows
+    `DEFINITE_SETTINGS` and `SINGULAR_SETTINGS`."""
+    return np.stack([settings_buffer(**definite), settings_buffer(**singular)])
+
+
+def result_iterations(structs: Words) -> int:
+    """DAQP's iteration count of the last `quadprog` on `structs`."""
+    return int(structs.view(np.int32)[RESULT_ITERATIONS])
+
+
+_SETTING_NAMES = tuple(name for name, _ in _Settings._fields_)
+
+_guard = threading.Lock()
+_verdict: list[bool] = []
+_compiled: dict[str, Kernel] = {}
+_compile_failed = threading.Event()
+
+
+def available() -> bool:
+    """True when the layout guard passed (checked once per process): DAQP's defaults read back
+    through this layout, and a canary QP gives `daqp.solve`'s answer bit for bit. Without it
+    the DAQP backend calls `daqp.solve`."""
+    if not _verdict:
+        with _guard:
+            if not _verdict:
+                try:
+                    problem = layout_problem()
+                except Exception as error:  # noqa: BLE001 — a guard that fails refuses
+                    problem = f"the layout guard raised {type(error).__name__}"
+                if problem is not None:
+                    LOG.warning("DAQP's C API is not used (%s); daqp.solve serves", problem)
+                _verdict.append(problem is None)
+    return _verdict[0]
+
+
+def layout_problem() -> str | None:
+    """Why this module's struct layout cannot be trusted for the daqp installed; None if it can.
+
+    Checks the version, then that the defaults ``daqp_default_settings`` writes read back as
+    `daqp.solve`'s keyword defaults, then the canary QP (run interpreted: no compile needed).
+    """
+    version = importlib.metadata.version("daqp")
+    if not version.startswith(SUPPORTED_VERSIONS):
+        return f"daqp {version} is not a release whose layout is written here"
+    defaults = _python_defaults()
+    words = settings_buffer()
+    settings = _Settings.from_address(words.ctypes.data)  # `words` outlives it
+    for name in _SETTING_NAMES:
+        expected = defaults.get(name)
+        if expected is None or float(getattr(settings, name)) != float(expected):
+            return f"DAQPSettings.{name} reads {getattr(settings, name)!r}, not {expected!r}"
+    return _canary_problem()
+
+
+def _python_defaults() -> dict[str, Any]:
+    """`daqp.solve`'s keyword defaults (the settings it passes when given none)."""
+    try:
+        parameters = inspect.signature(daqp.solve).parameters
+    except (TypeError, ValueError):
+        return {}
+    return {name: parameters[name].default for name in _SETTING_NAMES if name in parameters}
+
+
+def _canary_problem() -> str | None:
+    """The canary: 3 variables, one bound, one inequality and one equality row."""
+    h = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.25], [0.5, 0.25, 2.0]])
+    f = np.array([1.0, -2.0, 0.5])
+    a = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, 0.0]])
+    upper = np.array([0.1, 1.0, 0.3])
+    lower = np.array([-1e30, 1.0, -1e30])
+    sense = np.array([0, 5, 0], dtype=np.int32)
+    expected_x, _, expected_flag, info = daqp.solve(h, f, a, upper, lower, sense.copy())
+    x, lam = np.full(3, np.nan), np.full(3, np.nan)
+    structs = np.zeros(STRUCT_WORDS, dtype=np.int64)
+    flag = quadprog(h, f, a, upper, lower, sense.copy(), settings_buffer(), x, lam, structs)
+    same = (
+        flag == expected_flag
+        and x.tobytes() == np.asarray(expected_x).tobytes()
+        and lam.tobytes() == np.asarray(info["lam"]).tobytes()
+        and result_iterations(structs) == info["iterations"]
+    )
+    return None if same else "a canary QP's answer differs from daqp.solve's"
+
+
+def kernel(name: str, *, compiled: bool | None = None, variables: int = 0) -> Kernel:
+    """The entry `name` (one of `ENTRIES`): compiled when installed and `compiled` is not
+    False, else the interpreted source (the same ctypes call, the same bits).
+
+    The entries are installed with the program kernels (`allocsvc.kernels.programs.install`,
+    which the request kernel's warm-up runs), and, as those, waited for by a program of
+    `programs.COMPILE_MIN_VARIABLES` or more.
+    """
+    if compiled is not False:
+        found = _compiled.get(name)
+        if found is None and HAVE_NUMBA and not _compile_failed.is_set():
+            if variables >= programs.COMPILE_MIN_VARIABLES:
+                programs.install()
+            if programs.installed():
+                install()
+            found = _compiled.get(name)
+        if found is not None:
+            return found
+    return _interpreted[name]
+
+
+def install() -> None:
+    """Compile (or load from numba's cache) the entries and run each once on the canary; once
+    per process, after the layout guard. A failure is logged and leaves the interpreted
+    entries serving."""
+    if not HAVE_NUMBA or _compiled or _compile_failed.is_set() or not available():
+        return
+    with _guard:
+        if _compiled or _compile_failed.is_set():
+            return
+        try:
+            import llvmlite.binding
+            from numba import types
+
+            llvmlite.binding.load_library_permanently(daqp.__file__)
+            external = types.ExternalFunction(
+                "daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr)
+            )
+            compiled = {
+                name: compile_entry(
+                    _this_module(), name, base=program_rows, extra={"daqp_quadprog": external}
+                )
+                for name in ENTRIES
+            }
+            _trivial_calls(compiled)
+        except Exception:  # a broken numba install: the interpreted entries answer
+            LOG.exception("compiling DAQP's compiled entries failed; the interpreted ones serve")
+            _compile_failed.set()
+            return
+        _compiled.update(compiled)
+
+
+def _this_module() -> Any:
+    import sys
+
+    return sys.modules[__name__]
+
+
+def _trivial_calls(compiled: dict[str, Kernel]) -> None:
+    """Each entry once on a trivial program (numba compiles or loads on the first call)."""
+    structs = np.zeros(STRUCT_WORDS, dtype=np.int64)
+    one, sense = np.ones(1), np.array([5], dtype=np.int32)
+    compiled["quadprog"](
+        np.eye(1), one.copy(), np.ones((1, 1)), one.copy(), one.copy(), sense,
+        settings_buffer(), np.empty(1), np.empty(1), structs,
+    )  # fmt: skip
+    from ..kernels.programs import equality_batch_layout
+    from ..kernels.request_rows import ARM_FIELDS, ARM_OUT_FIELDS, LOAD_FIELDS, OUT_FIELDS
+
+    layout, work = equality_batch_layout([6])
+    index = np.zeros(2, dtype=np.int64)
+    index[1] = 1
+    compiled["equality_batch_cross_check"](
+        np.zeros((1, ARM_FIELDS)), np.zeros((1, ARM_OUT_FIELDS)), np.zeros((1, LOAD_FIELDS)),
+        np.zeros((1, OUT_FIELDS)), index, index[:1], layout, work,
+        equality_settings({}, {}), np.zeros(NATIVE_WORDS, dtype=np.int64), 1.0,
+    )  # fmt: skip
+
+
+def _quiet(function: Kernel) -> Kernel:
+    """`function` with numpy's floating-point warnings off, as the compiled entry runs."""
+
+    def run(*arguments: object) -> Any:
+        with np.errstate(all="ignore"):
+            return function(*arguments)
+
+    return run
+
+
+_interpreted: dict[str, Kernel] = {
+    "quadprog": _quiet(quadprog),
+    "equality_batch_cross_check": _quiet(equality_batch_cross_check),
+}
+
+programs.also_install(install)
