@@ -237,10 +237,32 @@ def quadprog(
     -------
     int
         DAQP's exit flag (1 optimal, 2 soft optimal, −1 infeasible, ...).
+
+    Raises
+    ------
+    ValueError
+        When a size, an item size or the contiguity does not fit n = len(x), m = len(bupper):
+        C would read or write past an array's end (memory corruption, not a wrong number).
     """
+    n = x.shape[0]
+    m = bupper.shape[0]
+    rows = a.shape[0]
+    if (
+        h.shape[0] != n or h.shape[1] != n or f.shape[0] != n
+        or (rows > 0 and a.shape[1] != n) or rows > m or m - rows > n
+        or blower.shape[0] != m or sense.shape[0] != m or lam.shape[0] < m
+        or settings.shape[0] < SETTINGS_WORDS or structs.shape[0] < STRUCT_WORDS
+        or h.itemsize != 8 or f.itemsize != 8 or a.itemsize != 8 or bupper.itemsize != 8
+        or blower.itemsize != 8 or x.itemsize != 8 or lam.itemsize != 8
+        or sense.itemsize != 4 or settings.itemsize != 8 or structs.itemsize != 8
+        or not (h.flags.c_contiguous and f.flags.c_contiguous and a.flags.c_contiguous)
+        or not (bupper.flags.c_contiguous and blower.flags.c_contiguous)
+        or not (sense.flags.c_contiguous and x.flags.c_contiguous and lam.flags.c_contiguous)
+        or not (settings.flags.c_contiguous and structs.flags.c_contiguous)
+    ):  # fmt: skip
+        raise ValueError("daqp_native.quadprog: the arrays do not fit n = len(x), m = len(bupper)")
     halves = structs.view(np.int32)
     reals = structs.view(np.float64)
-    m = bupper.shape[0]
     null = np.int64(0)  # NULL where `daqp.solve` passes it: no rows of A, no constraints
     halves[PROBLEM_N] = x.shape[0]
     halves[PROBLEM_M] = m

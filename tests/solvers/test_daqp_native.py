@@ -64,11 +64,20 @@ def _program(rng: np.random.Generator, kind: str) -> dict[str, Any]:
     }  # fmt: skip
 
 
+def _quadprog(compiled: bool) -> Any:
+    """The compiled entry itself (installed here: `kernel` would hand out the interpreted one
+    until something installs the compiled ones), or the interpreted one."""
+    if not compiled:
+        return daqp_native.kernel("quadprog", compiled=False)
+    daqp_native.install()
+    return daqp_native._compiled["quadprog"]
+
+
 def _native(program: dict[str, Any], compiled: bool) -> tuple[Any, ...]:
     n, m = program["h"].shape[0], program["upper"].shape[0]
     x, lam = np.full(n, np.nan), np.full(m, np.nan)
     structs = np.zeros(daqp_native.STRUCT_WORDS, dtype=np.int64)
-    flag = daqp_native.kernel("quadprog", compiled=compiled)(
+    flag = _quadprog(compiled)(
         program["h"], program["f"], program["a"], program["upper"], program["lower"],
         program["sense"].copy(), daqp_native.settings_buffer(**program["settings"]), x, lam,
         structs,
@@ -105,6 +114,55 @@ def test_the_native_call_gives_daqp_solves_bits(kind: str) -> None:
         assert flags == {-1}
     else:
         assert 1 in flags
+
+
+_MISFITS = {
+    "λ shorter than m": lambda p: {**p, "lam": p["lam"][:-1]},
+    "H of another size": lambda p: {**p, "h": np.eye(p["h"].shape[0] + 1)},
+    "A of other columns": lambda p: {**p, "a": np.ones((p["a"].shape[0], p["h"].shape[0] + 1))},
+    "more rows of A than m": lambda p: {
+        **p,
+        "a": np.ones((p["upper"].shape[0] + 1, p["x"].shape[0])),
+    },
+    "more simple bounds than n": lambda p: {  # the program has n bounds: one more
+        **p,
+        "upper": np.append(p["upper"], 1.0),
+        "lower": np.append(p["lower"], 0.0),
+        "sense": np.append(p["sense"], np.int32(0)),
+        "lam": np.append(p["lam"], np.nan),
+    },
+    "senses shorter than m": lambda p: {**p, "sense": p["sense"][:-1]},
+    "a short struct buffer": lambda p: {**p, "structs": p["structs"][:-1]},
+}
+_INTERPRETED_MISFITS = {  # another dtype or order: a separate numba specialisation
+    "H in float32": lambda p: {**p, "h": p["h"].astype(np.float32)},
+    "H in Fortran order": lambda p: {**p, "h": np.asfortranarray(p["h"])},
+    "senses in int64": lambda p: {**p, "sense": p["sense"].astype(np.int64)},
+    "a strided x": lambda p: {**p, "x": np.zeros(2 * p["x"].shape[0])[::2]},
+}
+
+
+@pytest.mark.parametrize("misfit", [*_MISFITS, *_INTERPRETED_MISFITS])
+def test_arrays_that_do_not_fit_are_refused_before_c_touches_them(misfit: str) -> None:
+    """A size, item size or order C would read or write past: ValueError, compiled and
+    interpreted, and the caller's arrays are left as they were."""
+    program = _program(np.random.default_rng(5), "bounds")
+    n, m = program["h"].shape[0], program["upper"].shape[0]
+    assert n >= 2  # so that a Fortran-ordered H or a strided x is not contiguous
+    arguments = {
+        "h": program["h"], "f": program["f"], "a": program["a"], "upper": program["upper"],
+        "lower": program["lower"], "sense": program["sense"].copy(),
+        "settings": daqp_native.settings_buffer(), "x": np.full(n, np.nan),
+        "lam": np.full(m, np.nan), "structs": np.zeros(daqp_native.STRUCT_WORDS, np.int64),
+    }  # fmt: skip
+    broken = {**_MISFITS, **_INTERPRETED_MISFITS}[misfit](arguments)
+    before = (broken["x"].copy(), broken["lam"].copy())
+    routes = (True, False) if HAVE_NUMBA and misfit in _MISFITS else (False,)
+    for compiled in routes:
+        with pytest.raises(ValueError, match="do not fit"):
+            _quadprog(compiled)(*broken.values())
+        assert broken["x"].tobytes() == before[0].tobytes()
+        assert broken["lam"].tobytes() == before[1].tobytes()
 
 
 def test_the_layout_guard_passes_for_the_installed_daqp() -> None:
