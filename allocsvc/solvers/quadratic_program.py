@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..core.problem import AllocationProblem
+from ..errors import InvalidRequest
 from ..kernels.programs import kernel
 
 Array = NDArray[np.float64]
@@ -33,7 +34,16 @@ class SecondOrderCone:
 
 @dataclass(frozen=True)
 class QuadraticProgram:
-    """Dense QP/SOCP data; optional parts are None when absent."""
+    """Dense QP/SOCP data; optional parts are None when absent.
+
+    Raises
+    ------
+    InvalidRequest
+        At construction, when a part's shape does not fit the others (P n × n; q, lb, ub of n;
+        A m × n with b of m; G k × n with h of k; each cone's matrix r × n, offset r, direction
+        n), or one half of a pair (A, b) or (G, h) is given without the other: a solver would
+        cut or pad the mismatched part silently and answer another program.
+    """
 
     P: Array
     q: Array
@@ -45,6 +55,34 @@ class QuadraticProgram:
     ub: Array | None = None
     cones: tuple[SecondOrderCone, ...] = field(default=())
 
+    def __post_init__(self) -> None:
+        """Refuse parts whose shapes do not fit (see the class docstring)."""
+        shape = _shape(self.P)
+        if len(shape) != 2 or shape[0] != shape[1]:
+            raise InvalidRequest(f"QuadraticProgram: P must be square, not of shape {shape}")
+        n = shape[0]
+        for name in ("q", "lb", "ub"):
+            part = getattr(self, name)
+            if part is not None and _shape(part) != (n,):
+                raise InvalidRequest(
+                    f"QuadraticProgram: {name} must have shape ({n},) for P of shape {shape}, "
+                    f"not {_shape(part)}"
+                )
+        _check_rows("A", self.A, "b", self.b, n)
+        _check_rows("G", self.G, "h", self.h, n)
+        for k, cone in enumerate(self.cones):
+            rows = _shape(cone.matrix)
+            if len(rows) != 2 or rows[1] != n or _shape(cone.offset) != rows[:1]:
+                raise InvalidRequest(
+                    f"QuadraticProgram: cone {k} needs a matrix of r × {n} and an offset of r, "
+                    f"not {rows} and {_shape(cone.offset)}"
+                )
+            if _shape(cone.direction) != (n,):
+                raise InvalidRequest(
+                    f"QuadraticProgram: cone {k}'s direction must have shape ({n},), "
+                    f"not {_shape(cone.direction)}"
+                )
+
     @property
     def has_cones(self) -> bool:
         """True if the program has second-order cone constraints (a QP solver cannot take it)."""
@@ -54,6 +92,29 @@ class QuadraticProgram:
     def has_inequalities(self) -> bool:
         """True if the program has linear inequalities or bounds."""
         return self.G is not None or self.lb is not None or self.ub is not None
+
+
+def _shape(part: ArrayLike) -> tuple[int, ...]:
+    """An array's shape (its attribute: this runs for every program built), or a list's."""
+    return part.shape if isinstance(part, np.ndarray) else np.shape(part)
+
+
+def _check_rows(
+    matrix_name: str, matrix: Array | None, rhs_name: str, rhs: Array | None, n: int
+) -> None:
+    """Refuse a row block `matrix` (m × n) whose right-hand side `rhs` is not of m, or one of
+    the two without the other."""
+    if matrix is None and rhs is None:
+        return
+    if matrix is None or rhs is None:
+        given, missing = (rhs_name, matrix_name) if matrix is None else (matrix_name, rhs_name)
+        raise InvalidRequest(f"QuadraticProgram: {given} is given without {missing}")
+    rows = _shape(matrix)
+    if len(rows) != 2 or rows[1] != n or _shape(rhs) != rows[:1]:
+        raise InvalidRequest(
+            f"QuadraticProgram: {matrix_name} of shape {rows} and {rhs_name} of shape "
+            f"{_shape(rhs)} do not fit {n} variables (m × {n} and m)"
+        )
 
 
 def equality_qp(problem: AllocationProblem) -> QuadraticProgram:

@@ -3,8 +3,9 @@
 The programs are the small hand-solved ones of `test_backends`: min ½ (x − c)ᵀ P (x − c) with
 P = diag(1, 2, 4), c = (1, −2, 3). A failure is a `QPSolution` that says so, never an exception:
 no x, ``found=False``, no multipliers, the status ``raised <the library's exception class>`` and
-the wall time of the call. Each library is made to raise by a program it cannot take (a q
-given as a column, a non-convex P), found by running the library itself, not by a stand-in.
+the wall time of the call. Each library is made to raise by a well-shaped program it cannot
+take (a q entry that is not a number, a non-convex P), found by running the library itself,
+not by a stand-in. A program whose parts do not fit is refused before any library sees it.
 """
 
 from __future__ import annotations
@@ -28,14 +29,12 @@ Q = -P @ CENTRE
 TOP_ROW = np.array([[0.0, 0.0, 1.0]])
 INF = np.inf
 
-COLUMN_Q = QuadraticProgram(P, Q.reshape(3, 1), G=TOP_ROW, h=np.array([1.0]))
-"""q as a 3 × 1 column: the libraries that check their arguments' shapes raise."""
-
-SHORT_Q = QuadraticProgram(P, Q[:2], G=TOP_ROW, h=np.array([1.0]))
-"""q with two entries for three variables."""
+TEXT_Q = QuadraticProgram(P, np.array([Q[0], "x", Q[2]], dtype=object), G=TOP_ROW,
+                          h=np.array([1.0]))  # fmt: skip
+"""q of the right shape with an entry that is not a number: each library's conversion raises."""
 
 NON_CONVEX = QuadraticProgram(-P, Q, G=TOP_ROW, h=np.array([1.0]))
-"""A negative definite P: cvxpy's solver cannot factor the KKT system and raises."""
+"""A negative definite P: cvxpy's and OSQP's solvers cannot factor the KKT system and raise."""
 
 INFEASIBLE = QuadraticProgram(P, Q, G=np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]),
                               h=np.array([-1.0, -1.0]))  # fmt: skip
@@ -43,12 +42,12 @@ INFEASIBLE = QuadraticProgram(P, Q, G=np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0
 
 # backend: (a program it raises on, the class name its library raises)
 RAISING = {
-    "clarabel": (SHORT_Q, "ProblemError"),  # qpsolvers' own shape check
-    "clarabel_socp": (COLUMN_Q, "TypeError"),
+    "clarabel": (TEXT_Q, "ProblemError"),  # qpsolvers' own check of its arguments
+    "clarabel_socp": (TEXT_Q, "ValueError"),
     "cvxpy": (NON_CONVEX, "SolverError"),
-    "daqp": (COLUMN_Q, "ValueError"),
-    "osqp": (SHORT_Q, "AssertionError"),
-    "proxqp": (COLUMN_Q, "TypeError"),
+    "daqp": (TEXT_Q, "ValueError"),
+    "osqp": (NON_CONVEX, "OSQPException"),
+    "proxqp": (TEXT_Q, "TypeError"),
 }
 
 # The backends whose library certifies infeasibility (the others only report no answer).
