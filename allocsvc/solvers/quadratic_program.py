@@ -63,7 +63,7 @@ class QuadraticProgram:
         n = shape[0]
         for name in ("q", "lb", "ub"):
             part = getattr(self, name)
-            if part is not None and _shape(part) != (n,):
+            if (part is not None or name == "q") and _shape(part) != (n,):
                 raise InvalidRequest(
                     f"QuadraticProgram: {name} must have shape ({n},) for P of shape {shape}, "
                     f"not {_shape(part)}"

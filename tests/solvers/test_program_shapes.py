@@ -50,6 +50,10 @@ def test_a_b_longer_than_a_s_rows_is_refused_not_cut() -> None:
             "QuadraticProgram: q must have shape (3,) for P of shape (3, 3), not (3, 1)",
         ),
         (
+            {"q": None},
+            "QuadraticProgram: q must have shape (3,) for P of shape (3, 3), not ()",
+        ),
+        (
             {"lb": np.zeros(4)},
             "QuadraticProgram: lb must have shape (3,) for P of shape (3, 3), not (4,)",
         ),
