@@ -1,7 +1,7 @@
 """Mutation testing on demand: mutmut over the numerical modules, against the fast subset.
 
     python3 -m tests.mutation [MODULE ...] [--tests TEST ...] [--sample N [--seed S]]
-                              [--timeout S] [--max-children N] [--work DIR]
+                              [--timeout S] [--max-children N] [--work DIR] [--recheck-survivors]
 
 MODULE is a path or glob under the repository (``allocsvc/kernels/request_rows.py``,
 ``allocsvc/allocation/limits/*``; the ``allocsvc/`` prefix may be left out); without one, every
@@ -20,6 +20,9 @@ report says how many mutants were not checked. The report: per module the mutant
 survived, not covered by any test of the subset, timed out and not checked; the score
 killed / (checked − explained equivalents); and every survivor with its diff, marked with the
 reason when `tests.mutation_equivalents` explains it as equivalent.
+
+``--recheck-survivors`` tests the survivors again (after tests were added or edited) and keeps
+every kill: run it until the report says nothing is left unchecked.
 
 ``--sample N`` checks a seeded sample of N of the requested modules' mutants instead of all of
 them (``random.Random(seed).sample`` over the sorted mutant names, so the same N, seed and code
@@ -56,6 +59,8 @@ STOP_GRACE_SECONDS = 60.0
 KILLED = frozenset({"killed", "timeout", "segfault", "caught by type check"})
 """Verdicts that mean a test noticed the mutant (a timeout or a crash is noticed too)."""
 NOT_RUN = frozenset({"not checked", "check was interrupted by user", "skipped"})
+SURVIVED = frozenset({"survived", "no tests", "suspicious"})
+"""Verdicts that count as survivors (no test noticed the mutant)."""
 
 
 @dataclass
@@ -235,10 +240,34 @@ def collect_reports(
             verdict = status_by_exit_code[code]
             report.verdicts_by_name[name] = verdict
             report.verdicts[verdict] += 1
-            if verdict in {"survived", "no tests", "suspicious"}:
+            if verdict in SURVIVED:
                 report.survivors.append(name)
         reports.append(report)
     return reports
+
+
+def reopen_survivors(scratch: Path, patterns: list[str], only: set[str] | None) -> int:
+    """Mark the survivors (of `only`, if given) of the requested modules unchecked in their
+    ``.meta`` files, so that the next run tests them again; return how many.
+
+    mutmut itself re-opens survivors only for a new test file, and re-opens every verdict of
+    the functions an edited test file covers; a sampled run hands mutmut only its unchecked
+    mutants, so after a test change a complete sample would otherwise not be run at all."""
+    from mutmut.stats import status_by_exit_code
+
+    reopened = 0
+    for meta in sorted((scratch / "mutants").rglob("*.py.meta")):
+        path = meta.relative_to(scratch / "mutants").as_posix().removesuffix(".meta")
+        if not any(fnmatch.fnmatch(path, pattern) for pattern in patterns):
+            continue
+        data = json.loads(meta.read_text(encoding="utf-8"))
+        codes = data["exit_code_by_key"]
+        for name, code in codes.items():
+            if (only is None or name in only) and status_by_exit_code[code] in SURVIVED:
+                codes[name] = None
+                reopened += 1
+        meta.write_text(json.dumps(data), encoding="utf-8")
+    return reopened
 
 
 def survivor_diffs(scratch: Path, names: list[str]) -> dict[str, str]:
@@ -420,6 +449,11 @@ def main(argv: list[str] | None = None) -> int:
         "--report-only", action="store_true", help="print the last run's verdicts, run nothing"
     )
     parser.add_argument(
+        "--recheck-survivors",
+        action="store_true",
+        help="test the survivors again (after adding or editing tests), keeping the kills",
+    )
+    parser.add_argument(
         "--tolerances",
         action="store_true",
         help="instead: move each tolerance 10x either way and check that its pin fails",
@@ -447,6 +481,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"a sample of {len(sample)} mutants (seed {args.seed})", flush=True)
     if not args.report_only:
         started = time.monotonic()
+        if args.recheck_survivors:
+            reopened = reopen_survivors(scratch, patterns, sample)
+            print(f"{reopened} survivors to test again", flush=True)
         unchecked = None
         if sample is not None:
             unchecked = [

@@ -489,3 +489,116 @@ EQUIVALENT[_CLARABEL + "x_conic_rhs__mutmut_6"] = (
     "the guard differs only for an A of no rows (its b has no entries: appending it appends "
     "nothing) or of no columns (no program has one): the right-hand side is the same",
 )
+
+# The program kernels (kernels/program_rows.py), the seeded sample of docs/testing.md.
+_PROGRAM_ROWS = "allocsvc.kernels.program_rows."
+_REFIT_Y = (
+    "only the multipliers of A handed to the certificate change (a longer or shorter y, another "
+    "request's y, or none): when they do not meet the tolerance the caller re-fits y by least "
+    "squares, whose stationarity is the least over all y, so the verdict (certified or not) is "
+    "the same as with the right y; the group cross-check reports the verdict and the "
+    "difference, not the stationarity"
+)
+_LONGER_B = (
+    "for r >= 1 the slice of b̃ runs past its 6 entries (7r + 6 instead of 6r + 6; for r = 0 it "
+    "is the same): the kernel reads and writes only b̃'s first 6 entries, the rows of Ã"
+)
+_ANSWERED_TWICE = (
+    "the caller (solve_equality_batch) reads SECTION_ANSWERED itself and reports a request "
+    "that was not answered with 1.0 as not found, with a NaN difference, whatever the kernel "
+    "computed for it; None in a float64 array is NaN, which is also what the branch writes"
+)
+EQUIVALENT.update(
+    {
+        _PROGRAM_ROWS + "x_certificate_measures__mutmut_28": (
+            "objective -= 0.5 * x[i] * v + q[i] * x[i]",
+            "the objective is accumulated with the opposite sign: it is read only as "
+            "max(1, |objective|), the gap's normaliser, and |−f| = |f| to the bit",
+        ),
+        _PROGRAM_ROWS + "x_certificate_measures__mutmut_66": (
+            "violation = max(violation, -min(slack, 1.0))",
+            "for a negative slack min(slack, 1) = min(slack, 0) = slack; for a slack >= 0 "
+            "−min(slack, 1) <= 0 <= violation (which starts at 0): the maximum is the same",
+        ),
+        _PROGRAM_ROWS + "x_certificate_measures__mutmut_167": (
+            "needs_fit = None",
+            "the initial value is kept only for a program without equality rows (with rows it is "
+            "set to 1 or 0 below); None there is NaN, so the caller re-fits y, and a least-squares "
+            "fit against no rows adds nothing: the stationarity is the same",
+        ),
+        _PROGRAM_ROWS + "x_certificate_measures__mutmut_169": (
+            "if a.shape[1] > 0:",
+            "every program has n >= 1 variables, so for A with rows both tests hold; without rows "
+            "the mutant asks for a re-fit against no rows, which adds nothing",
+        ),
+        _PROGRAM_ROWS + "x_certificate_measures__mutmut_170": (
+            "if a.shape[0] >= 0:",
+            "differs only for A without rows: then the empty y fits (or a re-fit against no rows "
+            "is asked for), and neither adds anything to the stationarity",
+        ),
+        _PROGRAM_ROWS + "x_certificate_measures__mutmut_205": (
+            "finite = None",
+            "None is false as False is: MEASURE_FINITE is 0.0 either way",
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_programs__mutmut_135": (
+            "a.reshape((6, n)), work[layout[SECTION_B] + 6 * r : layout[SECTION_B] + 7 * r + 6],",
+            _LONGER_B,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_110": (
+            "work[layout[SECTION_B] + 6 * r : layout[SECTION_B] + 7 * r + 6],",
+            _LONGER_B,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_programs__mutmut_140": (
+            "work[layout[SECTION_DEFINITE] + r] = 1.0 if (cholesky(p, n, scratch_p)) or True "
+            "else 0.0",
+            "P̃ is 2C scaled by a power of two, and every request's cost C is SPD (the codec "
+            "refuses any other): its Cholesky factor always exists, the verdict is always 1.0",
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_programs__mutmut_48": (
+            "work[layout[SECTION_ANSWERED] + r] = None  # until the caller writes an answer",
+            _ANSWERED_TWICE,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_9": (
+            "work[layout[SECTION_DIFFERENCE] + r] = None",
+            _ANSWERED_TWICE,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_programs__mutmut_52": (
+            "work[layout[SECTION_HAS_Y] - r] = 0.0",
+            "for r >= 1 request r's has-y flag is not reset (a stale 1 from a reused "
+            "workspace may stay) and the zero lands in the last entries of SECTION_Y: both only "
+            "change which multipliers the certificate is handed; " + _REFIT_Y,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_37": (
+            "y_length = 7 if work[layout[SECTION_HAS_Y] + r] != 0.0 else 0  # 0: no multipliers",
+            _REFIT_Y,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_38": (
+            "y_length = 6 if work[layout[SECTION_HAS_Y] - r] != 0.0 else 0  # 0: no multipliers",
+            _REFIT_Y,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_40": (
+            "y_length = 6 if work[layout[SECTION_HAS_Y] + r] != 1.0 else 0  # 0: no multipliers",
+            _REFIT_Y,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_43": (
+            "y = work[layout[SECTION_Y] - 6 * r : layout[SECTION_Y] + 6 * r + y_length]",
+            _REFIT_Y,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_45": (
+            "y = work[layout[SECTION_Y] + 7 * r : layout[SECTION_Y] + 6 * r + y_length]",
+            _REFIT_Y,
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_49": (
+            "y = work[layout[SECTION_Y] + 6 * r : layout[SECTION_Y] + 7 * r + y_length]",
+            _REFIT_Y,
+        ),
+        _PROGRAM_ROWS + "x_limit_slacks__mutmut_39": (
+            "inside -= cone_matrices[c, i, j] * phi[part + j]",
+            "inside starts at 0 and is only squared: (−v)·(−v) = v·v to the bit",
+        ),
+        _PROGRAM_ROWS + "x_positive_definite__mutmut_7": (
+            "return cholesky(p, p.shape[1], lower)",
+            "P is the n × n Hessian: shape[1] = shape[0] for every program",
+        ),
+    }
+)

@@ -1,0 +1,83 @@
+"""One arm state's torque map and the arm's derived fields, against Pinocchio called directly.
+
+`torque_map` gives τ = τ₀ + A φ at the arm's own state or at a state handed to it; the oracle is
+``rnea(q, dq, ddq, fext)`` with the load's wrench on the hand as an external force
+(`scenes.rnea_with_fext`, the oracle of test_joint_torques).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from allocsvc.codec.robot import decode_robot
+from allocsvc.robots import effort_ratios, torque_map
+from allocsvc.robots.arm_robot import ArmRobot
+
+from .scenes import rnea_with_fext
+
+UR5_Q = [0.1, -1.2, 1.5, -1.8, -1.57, 0.3]
+GRAVITY = np.array([0.5, -1.0, -9.81])
+
+
+def ur5() -> ArmRobot:
+    half = math.sqrt(0.5)
+    arm = decode_robot(
+        {
+            "model": "ur5",
+            "q": UR5_Q,
+            "dq": [0.2, -0.1, 0.3, 0.0, 0.1, -0.2],
+            "ddq": [0.5, 0.0, -0.4, 0.2, 0.0, 0.1],
+            "base": {"position": [0.3, -0.2, 0.1], "orientation": [half, 0.0, 0.0, half]},
+        },
+        "/arms/0/robot",
+    )
+    assert isinstance(arm, ArmRobot)
+    return arm
+
+
+@pytest.mark.parametrize("own_state", [True, False], ids=["own_state", "given_state"])
+def test_a_torque_map_is_rnea_with_the_wrench_on_the_hand(own_state: bool) -> None:
+    rng = np.random.default_rng(5)
+    arm = ur5()
+    state = (arm.q, arm.dq, arm.ddq) if own_state else (
+        arm.q + 0.4 * rng.normal(size=6), rng.normal(size=6), rng.normal(size=6)
+    )  # fmt: skip
+    grapple = pin.SE3(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), np.array([0.4, 0.1, 0.5]))
+    mapped = torque_map(arm, grapple, GRAVITY, None if own_state else state)
+    for wrench in (np.zeros(6), rng.normal(size=6) * [30, 30, 30, 3, 3, 3]):
+        expected = rnea_with_fext(
+            "ur5", *state, arm.base_in_task, GRAVITY, grapple.translation, wrench
+        )
+        np.testing.assert_allclose(
+            mapped.torques(wrench), expected, rtol=0, atol=1e-9 * np.abs(expected).max()
+        )
+    model = arm.robot.model  # the hand's pose at that state, by forward kinematics
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, state[0])
+    expected_hand = arm.base_in_task * data.oMf[arm.frame_id]
+    np.testing.assert_allclose(
+        mapped.hand_in_task.homogeneous, expected_hand.homogeneous, rtol=0, atol=1e-12
+    )
+
+
+def test_the_arm_s_derived_fields_follow_its_own_limits() -> None:
+    """The model's limits: finite for a UR5; a caller's all-infinite array: none; the task frame
+    in the base is the base's pose inverted."""
+    arm = ur5()
+    assert arm.has_effort_limit
+    unlimited = replace(arm, effort_limit=np.full(6, np.inf))
+    assert not unlimited.has_effort_limit
+    np.testing.assert_allclose(
+        (arm.task_in_base * arm.base_in_task).homogeneous, np.eye(4), rtol=0, atol=1e-15
+    )
+
+
+def test_effort_ratios_are_none_without_any_finite_limit() -> None:
+    torques = np.array([[1.0, -4.0], [0.5, 2.0], [0.0, 0.0]])
+    assert effort_ratios(torques, np.full(2, np.inf)) == [None, None, None]
+    assert effort_ratios(torques, np.array([2.0, np.inf])) == [0.5, 0.25, 0.0]
