@@ -602,3 +602,188 @@ EQUIVALENT.update(
         ),
     }
 )
+
+# The robots' effort code (allocation/limits/effort.py, robots/arm_robot.py), the seeded sample
+# of docs/testing.md.
+_EFFORT = "allocsvc.allocation.limits.effort."
+_ARM_ROBOT = "allocsvc.robots.arm_robot."
+_ROWS_PER_STATE = (
+    "speed only: each state's EffortLimits then builds its rows itself (`_compute_rows`, the "
+    "same elementwise operations on that state's slice, read-only as well) instead of taking "
+    "its slice of one stacked pass: the same rows, to the bit"
+)
+_PROMOTED_MATMUL = (
+    "np.asarray without dtype=float on an operand of arithmetic with a float64 array (the "
+    "base position, the torque maps' matrices): integers are promoted before any result is "
+    "formed, and lists of floats are float64 already; the values are the same"
+)
+EQUIVALENT.update(
+    {
+        _EFFORT + "x_effort_limits_along__mutmut_40": (
+            'object.__setattr__(effort, "XX_rowsXX", (rows[k], rhs[k], names))',
+            _ROWS_PER_STATE,
+        ),
+        _EFFORT + "x_stacked_effort_rows__mutmut_14": (
+            "if uniform and not (kept != kept[0]).all():",
+            "(kept != kept[0]).all() is False for every input (state 0 never differs from "
+            "itself), so the uniform call always returns None: " + _ROWS_PER_STATE,
+        ),
+        _EFFORT + "xǁEffortLimitsǁfingerprint__mutmut_2": (
+            'return b"XX|XX".join((self.bias.tobytes(), self.matrix.tobytes(), '
+            "self.limit.tobytes()))",
+            "the fingerprint is only compared for equality, and its three parts have lengths "
+            "fixed by nv (8nv, 48nv and 8nv bytes): two fingerprints are equal exactly when "
+            "their parts are, whatever the separator",
+        ),
+        _ARM_ROBOT + "x_frame_jacobian__mutmut_11": (
+            "return np.asarray(jacobian, dtype=float).reshape(6, -2)",
+            "numpy takes any negative size in reshape as the one unknown dimension: "
+            "reshape(6, -2) is reshape(6, -1)",
+        ),
+        _ARM_ROBOT + "x_frame_jacobian__mutmut_8": (
+            "return np.asarray(jacobian, ).reshape(6, -1)",
+            "Pinocchio's getJointJacobian returns a float64 matrix: the dtype changes nothing",
+        ),
+        _ARM_ROBOT + "x_torque_maps__mutmut_21": (
+            "levers = np.asarray(grapple_positions_in_task, ) - arm.base_position_in_task",
+            _PROMOTED_MATMUL,
+        ),
+        _ARM_ROBOT + "xǁTorqueMapsǁtorques__mutmut_3": (
+            "product = self.matrix @ np.asarray(wrenches_on_load, dtype=None)[:, :, None]",
+            _PROMOTED_MATMUL,
+        ),
+        _ARM_ROBOT + "xǁTorqueMapsǁtorques__mutmut_5": (
+            "product = self.matrix @ np.asarray(wrenches_on_load, )[:, :, None]",
+            _PROMOTED_MATMUL,
+        ),
+        _ARM_ROBOT + "x_workspace__mutmut_9": (
+            "while len(by_key) >= WORKSPACE_CAPACITY:",
+            "speed only: each thread keeps one model copy fewer; an evicted copy is made again "
+            "from the shared model on its next use, and every use sets its gravity first, so "
+            "the answers are the same",
+        ),
+        _ARM_ROBOT + "xǁArmRobotǁ__post_init____mutmut_19": (
+            "if (self.effort_limit is self.robot.effort_limit) and False",
+            "the shortcut reads the model's has_effort_limit, which RobotModel computes as "
+            "bool(np.isfinite(effort_limit).any()) of the same array: the same value",
+        ),
+    }
+)
+
+# The limits (allocation/limits/*), the seeded sample of docs/testing.md.
+_LIMITS = "allocsvc.allocation.limits."
+_SLOT_NAME = (
+    "the kind only names the stream cache's session slot (kind, solver) of one prepared "
+    "problem: any value distinct from the other kinds (closest_qp, closest_socp, cheapest, "
+    "allocation) gives each program its own slot, as before"
+)
+_LIMITS_EMPTY_UNREAD = (
+    "limits_empty is read only when the remainder is None (`_infeasible`); here the remainder "
+    "is h − Bφ, never None, so the flag is never read"
+)
+_SPEED_ONLY_SESSION = (
+    "speed only: the program goes to the registry's backend instead of the stream cache's "
+    "warm session of the same library; its answer passes the same scaling, certificate and "
+    "limit checks, and agrees with the session's within the solver's accuracy (the limits "
+    "tests compare against cvxpy at those tolerances)"
+)
+EQUIVALENT.update(
+    {
+        _LIMITS + "allocate.x__infeasible__mutmut_66": (
+            '+ (f"; binding there: {binding}" if (binding) or True else ""),',
+            "at the closest achievable wrench of an infeasible problem some limit binds: were "
+            "none within ACTIVE_TOLERANCE·s of its bound, φ could move along Bᵀu (B has full "
+            "row rank) and bring Bφ closer to h; so `binding` is never empty here",
+        ),
+        _LIMITS + "allocate.x__infeasible__mutmut_67": (
+            '+ (f"; binding there: {binding}" if binding else "XXXX"),',
+            "the else branch needs an empty `binding`, which an infeasible problem's closest "
+            "wrench never has (see mutmut_66)",
+        ),
+        _LIMITS + "constraints.xǁ_Builderǁbounds__mutmut_24": (
+            "lows = [+math.inf] * 3 if low is None else low.tolist()",
+            "an absent lower bound gives no row either way: rows are made only for finite "
+            "bounds, and +inf is not finite",
+        ),
+        _LIMITS + "constraints.xǁ_Builderǁcone__mutmut_18": (
+            "np.zeros(3) if direction_on_force is None else np.asarray(direction_on_force, None)",
+            "every direction handed to cone() is a float64 array (μ times a column of the "
+            "grapple rotation, or the grapple's z axis): the dtype changes nothing",
+        ),
+        _LIMITS + "constraints.xǁ_Builderǁfriction__mutmut_49": (
+            "for row, name in zip(rows, SURFACE_ROW_NAMES, ):",
+            "surface_rows returns exactly one row per entry of SURFACE_ROW_NAMES (16): strict "
+            "never fires",
+        ),
+        _LIMITS + "constraints.xǁ_Builderǁfriction__mutmut_50": (
+            "for row, name in zip(rows, SURFACE_ROW_NAMES, strict=False):",
+            "surface_rows returns exactly one row per entry of SURFACE_ROW_NAMES (16): strict "
+            "never fires",
+        ),
+        _LIMITS + "least_squares.x_closest_wrench__mutmut_113": (
+            "solution = solve_safely(prepared, None, name, program2, unit)",
+            _SLOT_NAME,
+        ),
+        _LIMITS + "least_squares.x_closest_wrench__mutmut_20": (
+            "solution = solve_safely(prepared, None, name, program, unit)",
+            _SLOT_NAME,
+        ),
+        _LIMITS + "least_squares.x_closest_wrench__mutmut_29": (
+            'solution = solve_safely(prepared, "XXclosest_qpXX", name, program, unit)',
+            _SLOT_NAME,
+        ),
+        _LIMITS + "least_squares.x_closest_wrench__mutmut_30": (
+            'solution = solve_safely(prepared, "CLOSEST_QP", name, program, unit)',
+            _SLOT_NAME,
+        ),
+        _LIMITS + "least_squares.x_closest_wrench__mutmut_40": (
+            "solution = solve_safely(prepared, None, name, program, unit)",
+            _SLOT_NAME,
+        ),
+        _LIMITS + "least_squares.x_closest_wrench__mutmut_152": (
+            "h - grasp @ solution.x, solution.x, used, name, True, True, tuple(attempts)",
+            _LIMITS_EMPTY_UNREAD,
+        ),
+        _LIMITS + "least_squares.x_closest_wrench__mutmut_171": (
+            "return ClosestWrench(h - target, phi1, used, used, False, True, tuple(attempts))",
+            _LIMITS_EMPTY_UNREAD,
+        ),
+        _LIMITS + "solver_choice.x_solve_safely__mutmut_16": (
+            "return solve_program(program, solver, variable_scale=variable_scale, run=None)",
+            _SPEED_ONLY_SESSION,
+        ),
+        _LIMITS + "solver_choice.x_solve_safely__mutmut_9": (
+            "return get_solver(solver).solve(scaled) if (solution is None) or True else solution",
+            _SPEED_ONLY_SESSION,
+        ),
+        _LIMITS + "stream_cache.x__session_factory__mutmut_6": (
+            'if solver == "DAQP":',
+            "DAQP then gets no session: " + _SPEED_ONLY_SESSION,
+        ),
+        _LIMITS + "stream_cache.xǁPreparedProblemǁsolve__mutmut_3": (
+            "slot = self._slots.get(None)",
+            "no slot is ever found, so each solve sets up a fresh session (and stores it): "
+            + _SPEED_ONLY_SESSION,
+        ),
+        _LIMITS + "stream_cache.x_cache_key__mutmut_10": (
+            "np.ascontiguousarray(problem.cost_blocks, ).tobytes(),",
+            "the costs' bytes as given: float64 costs (every decoded request's) give the same "
+            "key; integer costs from a library caller get a key of their own instead of sharing "
+            "the equal float costs' prepared problem, which holds the same answers",
+        ),
+        _LIMITS + "verification.x_check_answer__mutmut_7": (
+            'return Check(float("inf"), float("inf"), False, None)',
+            "residual_ok is read only through Check.ok = limits_ok and residual_ok, and "
+            "limits_ok is False: ok is False either way",
+        ),
+        _LIMITS + "verification.x_fast_path__mutmut_12": (
+            "smallest = constraints.slacks_into(np.ascontiguousarray(phi, dtype=None), slacks)",
+            "the fast path is handed the closed form, a C-contiguous float64 array: "
+            "ascontiguousarray returns it as it is, with or without the dtype",
+        ),
+        _LIMITS + "verification.x_scale_of__mutmut_3": (
+            "s = float(np.abs(h).max()) if (h.size) or True else 0.0",
+            "h is the required wrench, 6 entries, never empty",
+        ),
+    }
+)

@@ -470,3 +470,38 @@ def test_the_fast_path_measures_a_violation_against_the_squeezed_answer() -> Non
     assert (allocation.status, allocation.method) == ("optimal", "closed_form")
     np.testing.assert_array_equal(allocation.wrenches, closed.wrenches)
     assert allocation.active_limits == ((), ("force_max.y",))
+
+
+# --- polishing ---------------------------------------------------------------------------------
+
+
+@dataclass
+class Nudged:
+    """DAQP's answer moved off A x = b by 1e-9 (relative) along Aᵀ: within every tolerance
+    of the checks, but above the polishing threshold."""
+
+    name: str = "nudged"
+    supports_cones: bool = False
+
+    def solve(self, program: QuadraticProgram) -> QPSolution:
+        solution = SOLVERS["daqp"].solve(program)
+        assert solution.x is not None and program.A is not None and program.b is not None
+        lift = np.zeros(program.A.shape[0])
+        lift[2] = 1e-9 * float(np.abs(program.b).max())
+        step = program.A.T @ np.linalg.solve(program.A @ program.A.T, lift)
+        return QPSolution(
+            self.name, solution.x + step, True, "solved", 0.0, duals=solution.duals
+        )
+
+
+def test_an_answer_off_b_phi_h_by_more_than_round_off_is_returned_polished(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """C = I, so the polish φ + D(h − Bφ) removes a step along Bᵀ exactly: the reply is the
+    optimum with a residual at round-off, not the solver's nudged answer."""
+    monkeypatch.setitem(SOLVERS, "nudged", Nudged())
+    problem = two_arm_pyramid()
+    allocation = allocate_with_limits(problem, SolveOptions(solver="nudged"), cache=StreamCache())
+    assert (allocation.status, allocation.method) == ("optimal", "nudged")
+    assert allocation.residual is not None and allocation.residual <= 1e-13 * WEIGHT
+    assert_optimum(problem, allocation.wrenches)
