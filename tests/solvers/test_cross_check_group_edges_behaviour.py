@@ -32,6 +32,7 @@ class DaqpGivingUpOnTwoArms(DaqpBackend):
     """DAQP, except that its equality route finds nothing for a two-arm request."""
 
     name = "daqp_giving_up"
+    solve_equality_batch = None  # type: ignore[assignment]  # each request to solve_equalities
 
     def solve_equalities(
         self, p: Array, q: Array, a: Array, b: Array, definite: bool | None = None
@@ -60,9 +61,21 @@ def test_an_unanswered_request_is_not_judged_on_a_previous_answer(
         assert unanswered.tolerance == alone.tolerance
 
 
-def test_a_request_with_nothing_to_carry_is_checked_on_the_unit_scale_in_a_group() -> None:
+class DaqpOneByOne(DaqpBackend):
+    """DAQP without its whole-group route: each request of a group through solve_equalities."""
+
+    name = "daqp_one_by_one"
+    solve_equality_batch = None  # type: ignore[assignment]
+
+
+@pytest.mark.parametrize("route", ["daqp", "daqp_one_by_one"])
+def test_a_request_with_nothing_to_carry_is_checked_on_the_unit_scale_in_a_group(
+    route: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """h = 0 and no squeeze: φ = 0, whose size sets no unit, so the tolerance is the solver's
-    own (unit 1), as for the request alone, between two ordinary requests."""
+    own (unit 1), as for the request alone, between two ordinary requests; by the whole-group
+    route and request by request."""
+    monkeypatch.setitem(solvers.SOLVERS, "daqp_one_by_one", DaqpOneByOne())
     ordinary = _requests(5, 2)
     idle = {
         "load": {},
@@ -70,7 +83,7 @@ def test_a_request_with_nothing_to_carry_is_checked_on_the_unit_scale_in_a_group
         "arms": ordinary[0]["arms"],
     }
     solved, arm_start = _run([ordinary[0], idle, ordinary[1]])
-    checks = cross_check_batch(_batch(solved, arm_start, [0, 1, 2]), "daqp")
-    assert checks == [_alone(solved, arm_start, position) for position in range(3)]
+    checks = cross_check_batch(_batch(solved, arm_start, [0, 1, 2]), route)
+    assert checks == [_alone(solved, arm_start, position, route) for position in range(3)]
     assert checks[1].max_abs_diff == 0.0 and checks[1].agrees
-    assert checks[1].tolerance == cross_check_tolerance("daqp")
+    assert checks[1].tolerance == cross_check_tolerance(route)
