@@ -16,7 +16,14 @@ from pathlib import Path
 from typing import Any
 
 from .cdr import ENCAPSULATION_LE, compile_codec
-from .type_hash import FieldTable, message_hash, service_hash
+from .type_hash import (
+    FieldTable,
+    message_hash,
+    rihs01,
+    service_fields,
+    service_hash,
+    type_description,
+)
 
 PACKAGE = "allocsvc_interfaces"
 
@@ -79,9 +86,10 @@ class Interfaces:
             parsed.update(get_types_from_msg(response, self.store_name(name, "Response")))
         self.store.register(parsed)
         table: dict[str, Any] = dict(self.store.fielddefs)
-        for name in SERVICES:  # the hashed names of the request and response
+        for name in SERVICES:  # the hashed names of the request and response, the event's
             for part in ("Request", "Response"):
                 table[f"{PACKAGE}/srv/{name}_{part}"] = table[self.store_name(name, part)]
+            table.update(service_fields(f"{PACKAGE}/srv/{name}"))
         self._table: FieldTable = table
         self.messages = {
             path.stem: self._message(f"{PACKAGE}/msg/{path.stem}")
@@ -124,9 +132,15 @@ class Interfaces:
             return codec[1](message)
         return bytes(self.store.serialize_cdr(message, name))
 
+    def description_of(self, name: str) -> dict[str, Any]:
+        """The hashed description (`type_description`) of any type the store holds, standard
+        ones included (``std_msgs/msg/String``), and of the package's services and their parts
+        under rosidl's names (``allocsvc_interfaces/srv/Solve``, ``.../srv/Solve_Event``)."""
+        return type_description(name, self._table)
+
     def hash_of(self, name: str) -> str:
-        """RIHS01 of any type the store holds, standard ones included (``std_msgs/msg/String``)."""
-        return message_hash(name, self._table)
+        """RIHS01 of a type `description_of` describes."""
+        return rihs01(self.description_of(name))
 
 
 @lru_cache(maxsize=1)
