@@ -8,7 +8,8 @@
 #
 # The wheels (ros/requirements.txt) go into a venv of their own, so ROS's pins never touch the
 # project's environment. Both live under ALLOCSVC_CACHE (default $HOME/.cache/allocsvc)/ros:
-#   venv-<key>/  the venv; key: requirements.txt, the interpreter's version, this script
+#   venv-<key>/  the venv; key: requirements.txt and this script (their lines that are not
+#                comments), the interpreter's version
 #   ws-<key>/    the workspace (src/, build/, install/, log/); key: the venv's key, the versions
 #                pip resolved (its `pip freeze`) and every file of the package
 # A directory is used only once its `done` stamp is written, so a build cut short is redone;
@@ -23,8 +24,10 @@ PYTHON="${ALLOCSVC_ROS_PYTHON:-python3}"
 
 digest() { sha256sum | cut -c1-16; }
 
+code() { grep -v '^[[:space:]]*#' "$@"; }  # a file without its comment lines
+
 venv_key() {
-  { cat "$HERE/requirements.txt" "${BASH_SOURCE[0]}"; "$PYTHON" -c 'import sys; print(sys.version)'; } | digest
+  { code "$HERE/requirements.txt" "${BASH_SOURCE[0]}"; "$PYTHON" -c 'import sys; print(sys.version)'; } | digest
 }
 
 VENV="$CACHE/venv-$(venv_key)"
