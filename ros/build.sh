@@ -24,10 +24,13 @@ PYTHON="${ALLOCSVC_ROS_PYTHON:-python3}"
 
 digest() { sha256sum | cut -c1-16; }
 
-code() { grep -v '^[[:space:]]*#' "$@"; }  # a file without its comment lines
+code() { grep -hv '^[[:space:]]*#' "$@"; }  # files without their comment lines (nor names)
 
 venv_key() {
-  { code "$HERE/requirements.txt" "${BASH_SOURCE[0]}"; "$PYTHON" -c 'import sys; print(sys.version)'; } | digest
+  {
+    code "$HERE/requirements.txt" "${BASH_SOURCE[0]}"
+    "$PYTHON" -c 'import sys; print(sys.version)'
+  } | digest
 }
 
 VENV="$CACHE/venv-$(venv_key)"

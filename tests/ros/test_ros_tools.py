@@ -23,6 +23,7 @@ import math
 import os
 import re
 import shlex
+import shutil
 import subprocess
 from functools import lru_cache
 from pathlib import Path
@@ -329,3 +330,54 @@ def test_the_documented_call_and_node_build_the_box_request_with_the_generated_t
         2,
         "world",
     )
+
+
+def test_a_changed_definition_wheel_or_pin_is_a_new_build_never_a_stale_one(
+    tmp_path: Path,
+) -> None:
+    """ros/build.sh's keys, on a copy of ros/ with a cache of empty stand-ins: a build counts
+    only once finished, for the very files of the package, the wheels pip resolved and the
+    pins (comments aside)."""
+    shutil.copytree(ROOT / "ros", tmp_path / "ros")
+    script = tmp_path / "ros" / "build.sh"
+    env = {**os.environ, "ALLOCSVC_CACHE": str(tmp_path / "cache")}
+
+    def paths() -> dict[str, str]:
+        out = subprocess.run(
+            ["bash", str(script), "paths"], capture_output=True, text=True, check=True, env=env
+        )
+        return dict(line.split("=", 1) for line in out.stdout.splitlines())
+
+    def finish(found: dict[str, str]) -> None:
+        venv = Path(found["ROS_PYTHON"]).parents[1]
+        if not (venv / "done").exists():
+            venv.mkdir(parents=True)
+            (venv / "freeze.txt").write_text("ros-rclpy==9.1.2\n")
+            (venv / "done").touch()
+            found = paths()
+        workspace = Path(found["ROS_WORKSPACE"])
+        workspace.mkdir(parents=True)
+        assert paths()["ROS_BUILT"] == "no"  # started, not finished
+        (workspace / "done").touch()
+        assert paths()["ROS_BUILT"] == "yes"
+
+    assert paths()["ROS_BUILT"] == "no"
+    finish(paths())
+    built = paths()
+    arm = tmp_path / "ros" / "allocsvc_interfaces" / "msg" / "Arm.msg"
+    original = arm.read_text()
+    arm.write_text(original + "float64 extra\n")
+    assert paths()["ROS_BUILT"] == "no"
+    arm.write_text(original)
+    assert paths() == built
+    freeze = Path(built["ROS_PYTHON"]).parents[1] / "freeze.txt"
+    freeze.write_text("ros-rclpy==9.1.3\n")
+    assert paths()["ROS_BUILT"] == "no"
+    freeze.write_text("ros-rclpy==9.1.2\n")
+    requirements = tmp_path / "ros" / "requirements.txt"
+    pins = requirements.read_text()
+    requirements.write_text("# a comment changes nothing\n" + pins)
+    assert paths() == built
+    requirements.write_text(pins.replace("ros-rclpy==9.1.2", "ros-rclpy==9.1.1"))
+    changed = paths()
+    assert changed["ROS_BUILT"] == "no" and changed["ROS_PYTHON"] != built["ROS_PYTHON"]
