@@ -67,8 +67,8 @@ def test_library_layers_do_not_import_zenoh_or_cli(module: str) -> None:
 LAYERS = (
     ("allocsvc.errors", "allocsvc.tolerances", "allocsvc.version"),
     ("allocsvc.core",),
-    ("allocsvc.robots",),
     ("allocsvc.kernels",),
+    ("allocsvc.robots",),
     ("allocsvc.solvers",),
     ("allocsvc.allocation",),
     ("allocsvc.motion",),

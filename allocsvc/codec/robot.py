@@ -13,7 +13,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import replace
 from functools import lru_cache
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -26,12 +26,12 @@ from ..core.spatial import rotation_from_quaternion
 from ..errors import AllocError, InvalidRequest
 from ..robots import (
     ArmRobot,
-    TorqueMap,
-    arm_kinematics,
+    TorqueMaps,
     effort_ratio,
+    effort_ratios,
     named_model,
-    pose_error,
-    task_point_jacobian,
+    placement_rows,
+    robot_maps,
     urdf_model,
 )
 from ..tolerances import (
@@ -157,20 +157,21 @@ def enforces_effort(robots: Sequence[ArmRobot | None] | None) -> bool:
     )
 
 
-def grapple_poses_in_task(
+def grapple_rows_in_task(
     raw: dict[str, Any], grapple_rotations_in_task: Array, rotation_load_to_task: Array
-) -> list[pin.SE3]:
-    """G_i in the task frame: origin p_L + R_L p_G, axes from the request kernel (n × 3 × 3)."""
+) -> Array:
+    """G_i in the task frame as the robot kernel's pose rows (n, 12): axes from the request
+    kernel (n × 3 × 3), origin p_L + R_L p_G."""
     pose = raw["load"].get("pose") or {}
-    load_position = np.asarray(pose.get("position", (0.0, 0.0, 0.0)), dtype=float)
-    return [
-        pin.SE3(
-            np.asarray(rotation, dtype=float),
-            load_position
-            + rotation_load_to_task @ np.asarray(arm["grapple"].get("position", (0, 0, 0)), float),
-        )
-        for arm, rotation in zip(raw["arms"], grapple_rotations_in_task, strict=True)
-    ]
+    load_position = np.asarray(pose.get("position", _ORIGIN), dtype=float)
+    grapples_in_load = np.array(
+        [arm["grapple"].get("position", _ORIGIN) for arm in raw["arms"]], dtype=float
+    )
+    count = len(grapples_in_load)
+    grapple_rows = np.empty((count, 12))
+    grapple_rows[:, :9] = grapple_rotations_in_task.reshape(count, 9)
+    grapple_rows[:, 9:] = load_position + grapples_in_load @ rotation_load_to_task.T
+    return grapple_rows
 
 
 def request_gravity(raw: dict[str, Any]) -> Array:
@@ -179,61 +180,72 @@ def request_gravity(raw: dict[str, Any]) -> Array:
     return np.asarray(raw.get("gravity", (0.0, 0.0, -9.81)), dtype=float)
 
 
+class RobotGroup(NamedTuple):
+    """The arms of one request whose robots are one model holding one frame, and their torque
+    maps from one robot-kernel call."""
+
+    arms: tuple[int, ...]
+    """The arms' indices in the request."""
+    maps: TorqueMaps
+    """τ₀, A and the pose error per arm, in the order of `arms`."""
+    effort_limit: Array
+    """The arms' effort limits, (K, nv) [N m or N]."""
+
+
 class RobotArms:
     """The robots of one request with their torque maps (task-frame grapples known).
 
-    One Pinocchio pass per arm (`arm_kinematics`, `task_point_jacobian`); then the arms of one
-    model together: their effort rows in one `stacked_effort_rows` pass
-    (`effort_limits_along`).
+    The arms whose robots are one model holding one frame (two UR5s at their tool flange)
+    are computed together: one robot-kernel call for their τ₀, A_i and pose errors
+    (`allocsvc.robots.robot_maps`), their effort rows in one `stacked_effort_rows` pass
+    (`effort_limits_along`), and in the reply their torques from one matrix product.
     """
 
-    __slots__ = ("efforts", "grapples", "maps", "robots")
+    __slots__ = ("efforts", "grapple_rows", "groups", "robots")
 
     def __init__(
         self,
         robots: Sequence[ArmRobot | None],
-        grapples: Sequence[pin.SE3],
+        grapple_rows: Array,
         gravity_in_task: Array,
     ) -> None:
         self.robots = tuple(robots)
-        self.grapples = tuple(grapples)
-        maps: list[TorqueMap | None] = [None] * len(self.robots)
+        self.grapple_rows = grapple_rows
         efforts: list[EffortLimits | None] = [None] * len(self.robots)
-        models: dict[tuple[str, ...], list[tuple[int, ArmRobot]]] = {}
+        members: dict[tuple[str, int], list[int]] = {}
         for index, robot in enumerate(self.robots):
             if robot is not None:
-                models.setdefault(robot.robot.joint_names, []).append((index, robot))
-        for joint_names, members in models.items():
-            kinematics = [arm_kinematics(arm, gravity_in_task) for _, arm in members]
-            matrices = np.stack(
-                [
-                    task_point_jacobian(
-                        jacobian,
-                        arm.rotation_base_to_task,
-                        self.grapples[index].translation - arm.base_position_in_task,
-                    )
-                    for (index, arm), (_, jacobian, _) in zip(members, kinematics, strict=True)
-                ]
+                members.setdefault((robot.robot.key, robot.frame_id), []).append(index)
+        groups = []
+        for indices in members.values():
+            arms = [self.robots[index] for index in indices]
+            assert all(arm is not None for arm in arms)
+            first = arms[0]
+            assert first is not None
+            maps = robot_maps(
+                first,
+                np.array([arm.q for arm in arms]),  # type: ignore[union-attr]
+                np.array([arm.dq for arm in arms]),  # type: ignore[union-attr]
+                np.array([arm.ddq for arm in arms]),  # type: ignore[union-attr]
+                placement_rows(arms, grapple_rows[indices], gravity_in_task),  # type: ignore[arg-type]
             )
-            for row, ((index, _), (bias, _, hand_in_task)) in enumerate(
-                zip(members, kinematics, strict=True)
-            ):
-                maps[index] = TorqueMap(bias, matrices[row], hand_in_task)
+            limit = np.array([arm.effort_limit for arm in arms])  # type: ignore[union-attr]
+            groups.append(RobotGroup(tuple(indices), maps, limit))
             enforcing = [
                 row
-                for row, (_, arm) in enumerate(members)
-                if arm.enforce_effort_limit and arm.has_effort_limit
+                for row, arm in enumerate(arms)
+                if arm.enforce_effort_limit and arm.has_effort_limit  # type: ignore[union-attr]
             ]
             if enforcing:
                 along = effort_limits_along(
-                    np.stack([kinematics[row][0] for row in enforcing]),
-                    matrices[enforcing],
-                    np.stack([members[row][1].effort_limit for row in enforcing]),
-                    joint_names,
+                    maps.bias[enforcing],
+                    maps.matrix[enforcing],
+                    limit[enforcing],
+                    first.robot.joint_names,
                 )
                 for row, effort in zip(enforcing, along, strict=True):
-                    efforts[members[row][0]] = effort
-        self.maps: tuple[TorqueMap | None, ...] = tuple(maps)
+                    efforts[indices[row]] = effort
+        self.groups: tuple[RobotGroup, ...] = tuple(groups)
         self.efforts: tuple[EffortLimits | None, ...] = tuple(efforts)
         """Each arm's effort limits at this state (None where its robot enforces none)."""
 
@@ -264,7 +276,9 @@ class RobotArms:
                 )
         return tuple(
             join_effort(
-                None if limits is None else limits[index], effort, self.grapples[index].rotation
+                None if limits is None else limits[index],
+                effort,
+                self.grapple_rows[index, :9].reshape(3, 3),
             )
             for index, effort in enumerate(self.efforts)
         )
@@ -274,50 +288,65 @@ class RobotArms:
         wrenches) and ``grasp_mismatch`` / ``effort_limit_unreachable`` warnings."""
         arms = reply.get("arms") or []
         warnings = reply.setdefault("warnings", [])
-        for index, (robot, torque) in enumerate(zip(self.robots, self.maps, strict=True)):
-            if robot is None or torque is None:
-                continue
-            name = names[index]
-            expected = self.grapples[index] * robot.frame_in_grapple
-            error = pose_error(torque.hand_in_task, expected)
-            if (
-                error.position > GRASP_MISMATCH_POSITION_THRESHOLD
-                or error.angle > GRASP_MISMATCH_ANGLE_THRESHOLD
-            ):
-                warnings.append(
-                    {
-                        "code": "grasp_mismatch",
-                        "message": f"arm {name!r}: the robot's frame {robot.frame!r} is "
-                        f"{error.position:.6g} m and {error.angle:.6g} rad from where the grasp "
-                        "puts it",
-                        "arm": name,
-                        "position_error": error.position,
-                        "angle_error": error.angle,
-                    }
-                )
-            beyond = np.abs(torque.bias) > robot.effort_limit
-            unreachable = (
-                [
-                    robot.robot.joint_names[j]
-                    for j in np.flatnonzero(beyond & ~np.any(torque.matrix, axis=1))
-                ]
-                if beyond.any()  # the usual case has none: skip the rest
-                else []
+        for group in self.groups:
+            errors = group.maps.pose_errors.tolist()
+            beyond = np.abs(group.maps.bias) > group.effort_limit
+            any_beyond = bool(beyond.any())  # the usual case has none: skip the rest
+            for row, index in enumerate(group.arms):
+                robot = self.robots[index]
+                assert robot is not None
+                position, angle = errors[row]
+                if (
+                    position > GRASP_MISMATCH_POSITION_THRESHOLD
+                    or angle > GRASP_MISMATCH_ANGLE_THRESHOLD
+                ):
+                    warnings.append(_mismatch(names[index], robot.frame, position, angle))
+                if any_beyond:
+                    moved = np.any(group.maps.matrix[row], axis=1)
+                    unreachable = [
+                        robot.robot.joint_names[j] for j in np.flatnonzero(beyond[row] & ~moved)
+                    ]
+                    if unreachable:
+                        warnings.append(
+                            {
+                                "code": "effort_limit_unreachable",
+                                "message": f"arm {names[index]!r}: joints "
+                                f"{', '.join(unreachable)} exceed their effort limit whatever "
+                                "the load's wrench (their own dynamics)",
+                                "arm": names[index],
+                            }
+                        )
+            if len(arms) < len(self.robots):
+                continue  # a reply without wrenches (no allocation): no torques to report
+            wrenches = np.array(
+                [[*arms[index]["force"], *arms[index]["torque"]] for index in group.arms],
+                dtype=float,
             )
-            if unreachable:
-                warnings.append(
-                    {
-                        "code": "effort_limit_unreachable",
-                        "message": f"arm {name!r}: joints {', '.join(unreachable)} exceed "
-                        "their effort limit whatever the load's wrench (their own dynamics)",
-                        "arm": name,
-                    }
-                )
-            if index < len(arms):
-                phi = np.array([*arms[index]["force"], *arms[index]["torque"]], dtype=float)
-                tau = torque.torques(phi)
-                arms[index]["joint_torques"] = tau.tolist()
-                arms[index]["effort_ratio"] = effort_ratio(tau, robot.effort_limit)
+            torques = group.maps.torques(wrenches)
+            ratios = _ratios(torques, group.effort_limit)
+            for index, tau, ratio in zip(group.arms, torques.tolist(), ratios, strict=True):
+                arms[index]["joint_torques"] = tau
+                arms[index]["effort_ratio"] = ratio
+
+
+def _mismatch(name: str, frame: str, position: float, angle: float) -> dict[str, Any]:
+    """The ``grasp_mismatch`` warning of arm `name` (errors in m and rad)."""
+    return {
+        "code": "grasp_mismatch",
+        "message": f"arm {name!r}: the robot's frame {frame!r} is {position:.6g} m and "
+        f"{angle:.6g} rad from where the grasp puts it",
+        "arm": name,
+        "position_error": position,
+        "angle_error": angle,
+    }
+
+
+def _ratios(torques: Array, effort_limit: Array) -> list[float | None]:
+    """Each arm's `effort_ratio` (rows of `torques` against rows of `effort_limit`): in one
+    vectorised pass when every arm has the same limits (the model's, usually)."""
+    if (effort_limit == effort_limit[0]).all():
+        return effort_ratios(torques, effort_limit[0])
+    return [effort_ratio(tau, limit) for tau, limit in zip(torques, effort_limit, strict=True)]
 
 
 def _finite_map(bias: Array, matrix: Array) -> bool:

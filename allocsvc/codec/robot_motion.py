@@ -126,11 +126,7 @@ class PlanLimits:
                     self.states.rotations_load_to_task @ grapple_in_load
                 )
                 torque = torque_maps(
-                    robot,
-                    (path.q, path.dq, path.ddq),
-                    grapples,
-                    self.gravity_in_task,
-                    path.joint_jacobians_in_base,
+                    robot, (path.q, path.dq, path.ddq), grapples, self.gravity_in_task
                 )
                 maps.append(torque)
                 efforts.append(

@@ -522,11 +522,11 @@ def _has_arm_limits(entry: DecodedRequest) -> bool:
 
 def _robot_arms(entry: DecodedRequest, arm_out: Array, summary_row: Array) -> Any:
     """The request's `allocsvc.codec.robot.RobotArms` (its robots' torque maps)."""
-    from .robot import RobotArms, grapple_poses_in_task, request_gravity
+    from .robot import RobotArms, grapple_rows_in_task, request_gravity
 
-    rotations = arm_out[:, _GRAPPLE_ROTATION].reshape(-1, 3, 3)
+    rotations = arm_out[:, _GRAPPLE_ROTATION]
     rotation_load = summary_row[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9]
-    grapples = grapple_poses_in_task(entry.raw, rotations, rotation_load.reshape(3, 3))
+    grapples = grapple_rows_in_task(entry.raw, rotations, rotation_load.reshape(3, 3))
     return RobotArms(entry.robots or (), grapples, request_gravity(entry.raw))
 
 

@@ -1,24 +1,22 @@
 """Robot models of the arms (Pinocchio): the registry, URDF text, joint torques, kinematics.
 
-A layer of its own between the model (`allocsvc.core`) and the kernels: it knows rigid bodies
-and joints, never JSON. Modules:
+A layer of its own above the kernels (its joint torques are the robot kernel's): it knows rigid
+bodies and joints, never JSON. Modules:
 
 - `models`: `RobotModel`, the named registry (example-robot-data) and URDF text, cached.
-- `arm_robot`: an arm's robot in a request and the affine map φ_i ↦ τ_i (RNEA, Jacobian).
+- `arm_robot`: an arm's robot in a request and the affine map φ_i ↦ τ_i (the robot kernel).
+- `tree`: a model's kinematic tree packed for the robot kernel.
 - `ik`: differential inverse kinematics along a hand trajectory.
 """
 
 from .arm_robot import (
     ArmRobot,
-    PoseError,
-    TorqueMap,
     TorqueMaps,
-    arm_kinematics,
     base_holding,
     effort_ratio,
     effort_ratios,
-    pose_error,
-    task_point_jacobian,
+    placement_rows,
+    robot_maps,
     torque_map,
     torque_maps,
 )
@@ -27,18 +25,15 @@ from .models import REGISTRY, RobotModel, named_model, registry_models, urdf_mod
 __all__ = [
     "REGISTRY",
     "ArmRobot",
-    "PoseError",
     "RobotModel",
-    "TorqueMap",
     "TorqueMaps",
-    "arm_kinematics",
     "base_holding",
     "effort_ratio",
     "effort_ratios",
     "named_model",
-    "pose_error",
+    "placement_rows",
     "registry_models",
-    "task_point_jacobian",
+    "robot_maps",
     "torque_map",
     "torque_maps",
     "urdf_model",

@@ -5,25 +5,19 @@ Frames: the task frame R; the robot's root (Pinocchio's universe) frame ``base``
 ``frame_in_grapple`` in the grapple frame G_i. φ_i = [f_i; t_i] is the wrench the arm applies
 TO THE LOAD at the grapple origin r_i, task axes; the load applies −φ_i to the robot there.
 
-Joint torques (RNEA with the external wrench on the joint that carries F):
+Joint torques (RNEA with the external wrench on the joint that carries F) are affine in φ_i,
 
     τ_i = RNEA(q, dq, ddq; g_base, f_ext = −φ_i at r_i) = τ₀ + A_i φ_i,
-    τ₀ = RNEA(q, dq, ddq; g_base),   A_i = J_iᵀ · diag(R_baseᵀ, R_baseᵀ),
 
-with J_i the Jacobian of the point r_i moving with that joint, [linear; angular] rows in base
-axes: J_i = [J_v − X(r_i − o_F)·J_ω; J_ω] from F's world-aligned Jacobian at its origin o_F.
-The arm's own weight is in τ₀ through g_base = R_baseᵀ g. From the joint's Jacobian J_O in the
-base frame (at the base origin, `pin.WORLD`) and d_i = r_i − p_base (task axes),
-
-    A_iᵀ = diag(R_b, R_b) J_i = [R_b J_O,v − [d_i]× R_b J_O,ω;  R_b J_O,ω],
-
-one motion action matrix applied to J_O (`task_point_jacobian`); a plan's samples get their
-maps in one pass per arm (`torque_maps`), the Jacobians left by the IK reused.
+with τ₀ the robot's own dynamics and weight (g_base = R_bᵀ g) and A_i the transposed Jacobian
+of the point r_i in task axes. The robot kernel (`allocsvc.kernels.robot_rows`, whose
+docstring derives A_i) computes τ₀, A_i and the held frame's pose error for many states of one
+model in one compiled call: the arms of one model in a request, or a plan's samples of one arm
+(`torque_maps`).
 """
 
 from __future__ import annotations
 
-import math
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -32,6 +26,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ..kernels import robot_kernels
+from ..kernels import robot_rows as rows
 from .models import REGISTRY, URDF_CACHE_CAPACITY, RobotModel
 
 Array = NDArray[np.float64]
@@ -59,14 +55,13 @@ class ArmRobot:
         |τ_j| bounds (nv) [N m or N], +inf for unbounded joints.
     enforce_effort_limit
         True: |τ_j| ≤ limit_j constrains the allocation.
-    task_in_base
-        The task frame in the root frame, base_in_task⁻¹ (derived once per arm).
     joint_id
         Pinocchio's index of the joint that carries F (derived).
     has_effort_limit
         True if any joint has a finite effort limit (derived).
-    rotation_base_to_task, base_position_in_task
-        R_b (3 × 3) and p_base (3) of `base_in_task` as arrays (derived).
+    pose_rows
+        `base_in_task` and `frame_in_grapple` as the robot kernel's pose rows, 24 numbers
+        (derived once per arm: the kernel's placement row takes them as they are).
     """
 
     robot: RobotModel
@@ -79,14 +74,11 @@ class ArmRobot:
     ddq: Array
     effort_limit: Array
     enforce_effort_limit: bool = True
-    task_in_base: pin.SE3 = field(init=False, repr=False, compare=False)
     joint_id: int = field(init=False, repr=False, compare=False)
     has_effort_limit: bool = field(init=False, repr=False, compare=False)
-    rotation_base_to_task: Array = field(init=False, repr=False, compare=False)
-    base_position_in_task: Array = field(init=False, repr=False, compare=False)
+    pose_rows: Array = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "task_in_base", self.base_in_task.inverse())
         object.__setattr__(self, "joint_id", self.robot.joint_of_frame(self.frame_id))
         has_limit = (
             self.robot.has_effort_limit
@@ -94,62 +86,57 @@ class ArmRobot:
             else bool(np.isfinite(self.effort_limit).any())
         )
         object.__setattr__(self, "has_effort_limit", has_limit)
-        object.__setattr__(self, "rotation_base_to_task", self.base_in_task.rotation)
-        object.__setattr__(self, "base_position_in_task", self.base_in_task.translation)
-
-
-@dataclass(frozen=True)
-class TorqueMap:
-    """τ = bias + matrix · φ for one arm: φ the arm's wrench on the load, task axes.
-
-    Attributes
-    ----------
-    bias
-        τ₀ (nv): the torques with no load — the robot's own dynamics and weight [N m or N].
-    matrix
-        A (nv × 6): the torques per unit of φ = [f [N]; t about the grapple origin [N m]].
-    hand_in_task
-        base · FK(q) · F: where the robot's held frame is [m, rotation].
-    """
-
-    bias: Array
-    matrix: Array
-    hand_in_task: pin.SE3
-
-    def torques(self, wrench_on_load: Array) -> Array:
-        """τ for the arm wrench φ_i = [f; t] (task axes, at the grapple origin)."""
-        return np.asarray(self.bias + self.matrix @ wrench_on_load, dtype=float)
+        base, held = self.base_in_task, self.frame_in_grapple
+        object.__setattr__(
+            self,
+            "pose_rows",
+            np.concatenate(
+                (
+                    base.rotation.reshape(-1),
+                    base.translation,
+                    held.rotation.reshape(-1),
+                    held.translation,
+                )
+            ),
+        )
 
 
 @dataclass(frozen=True)
 class TorqueMaps:
-    """τ_k = bias[k] + matrix[k] · φ_k for K states of one arm (a plan's samples).
+    """τ_k = bias[k] + matrix[k] · φ_k for K states of one model (arms of one request, or a
+    plan's samples of one arm): φ_k the arm's wrench on the load, task axes, at the grapple
+    origin [N; N m].
 
     Attributes
     ----------
     bias
-        τ₀ per state, (K, nv) [N m or N].
+        τ₀ per state, (K, nv): the torques with no load — the robot's own dynamics and
+        weight [N m or N].
     matrix
         A per state, (K, nv, 6) [m or 1].
+    pose_errors
+        Per state how far the held frame is from where the grasp puts it, (K, 2): position
+        [m] and angle [rad] (`allocsvc.kernels.robot_rows.POSE_ERROR_*`).
     """
 
     bias: Array
     matrix: Array
+    pose_errors: Array
 
     def torques(self, wrenches_on_load: Array) -> Array:
-        """τ per state (K, nv) for the arm's wrenches φ_k (K, 6), task axes, at the grapple."""
+        """τ per state (K, nv) for the wrenches φ_k (K, 6), task axes, at the grapple: one
+        matrix product over every state."""
         product = self.matrix @ np.asarray(wrenches_on_load, dtype=float)[:, :, None]
         return np.asarray(self.bias + product[:, :, 0], dtype=float)
 
 
 class _Workspace(threading.local):
-    """Per thread, model copies (their gravity is set per request) and their data, the most
-    recently used `WORKSPACE_CAPACITY` of them: requests may carry ever new URDF texts, and a
-    copy of a model that left the text cache must not stay behind in every thread."""
+    """Per thread, model copies and their data (the IK's kinematics), the most recently used
+    `WORKSPACE_CAPACITY` of them: requests may carry ever new URDF texts, and a copy of a
+    model that left the text cache must not stay behind in every thread."""
 
     def __init__(self) -> None:
         self.by_key: OrderedDict[str, tuple[pin.Model, pin.Data]] = OrderedDict()
-        self.gravity: dict[str, bytes] = {}
 
 
 WORKSPACE_CAPACITY = URDF_CACHE_CAPACITY + len(REGISTRY)
@@ -160,7 +147,7 @@ _WORKSPACE = _Workspace()
 
 def workspace(robot: RobotModel) -> tuple[pin.Model, pin.Data]:
     """This thread's copy of `robot`'s model and a data for it (the shared model stays as
-    loaded: Pinocchio reads gravity from the model, and requests differ in gravity)."""
+    loaded, and Pinocchio's data is not shared between threads)."""
     by_key = _WORKSPACE.by_key
     entry = by_key.get(robot.key)
     if entry is None:
@@ -168,19 +155,10 @@ def workspace(robot: RobotModel) -> tuple[pin.Model, pin.Data]:
         entry = (model, model.createData())
         by_key[robot.key] = entry
         while len(by_key) > WORKSPACE_CAPACITY:
-            evicted, _ = by_key.popitem(last=False)
-            _WORKSPACE.gravity.pop(evicted, None)  # the next copy starts from the URDF's gravity
+            by_key.popitem(last=False)
     else:
         by_key.move_to_end(robot.key)
     return entry
-
-
-def _set_gravity(robot: RobotModel, model: pin.Model, gravity_in_base: Array) -> None:
-    """model.gravity = g in base axes, skipped when it already is (setting it is the costlier)."""
-    key = gravity_in_base.tobytes()
-    if _WORKSPACE.gravity.get(robot.key) != key:
-        model.gravity.linear = gravity_in_base
-        _WORKSPACE.gravity[robot.key] = key
 
 
 def frame_jacobian(jacobian: Array) -> Array:
@@ -189,75 +167,67 @@ def frame_jacobian(jacobian: Array) -> Array:
     return np.asarray(jacobian, dtype=float).reshape(6, -1)
 
 
-def task_point_jacobian(
-    joint_jacobian_in_base: Array, rotation_base_to_task: Array, lever_in_task: Array
-) -> Array:
-    """A_i = J_iᵀ (nv × 6), the module docstring's formula.
-
-    [R_b J_O,v − [d]× R_b J_O,ω; R_b J_O,ω] is the motion action matrix of the pose (R_b, −d)
-    applied to J_O: one Pinocchio product (``toActionMatrix``) and one matrix product, far
-    cheaper than the same as a dozen separate small array operations (docs/performance.md).
+def placement_rows(arms: list[ArmRobot], grapple_rows: Array, gravity_in_task: Array) -> Array:
+    """The robot kernel's placement rows (K, PLACEMENT_FIELDS) of one state per arm.
 
     Parameters
     ----------
-    joint_jacobian_in_base
-        J_O of the joint that carries the held frame, 6 × nv: [linear; angular] rows in base
-        axes, linear at the base origin (Pinocchio's ``WORLD``) [m or 1].
-    rotation_base_to_task
-        R_b (3 × 3).
-    lever_in_task
-        d = r_i − p_base (3) [m].
-    """
-    action = pin.SE3(rotation_base_to_task, -lever_in_task).toActionMatrix()
-    return np.asarray((action @ joint_jacobian_in_base).T, dtype=float)
-
-
-def arm_kinematics(
-    arm: ArmRobot, gravity_in_task: Array, state: tuple[Array, Array, Array] | None = None
-) -> tuple[Array, Array, pin.SE3]:
-    """One state's Pinocchio pass for `arm`: (τ₀ (nv), J_O (6 × nv), F's pose in the task
-    frame), the inputs of `task_point_jacobian` (module docstring).
-
-    Parameters
-    ----------
+    grapple_rows
+        Each arm's grapple frame G_i in the task frame as a pose row (K, 12): R row-major,
+        then the origin r_i [m].
     gravity_in_task
         g, task axes [m/s²].
-    state
-        (q, dq, ddq) in place of the arm's own.
     """
-    q, dq, ddq = (arm.q, arm.dq, arm.ddq) if state is None else state
-    model, data = workspace(arm.robot)
-    _set_gravity(arm.robot, model, gravity_in_task @ arm.rotation_base_to_task)  # R_bᵀ g
-    bias = pin.rnea(model, data, q, dq, ddq).copy()
-    # rnea works in joint-local frames and leaves data.oMi alone: one pass of forward
-    # kinematics with the joint Jacobians serves both F's placement and A_i.
-    pin.computeJointJacobians(model, data, q)
-    jacobian = frame_jacobian(pin.getJointJacobian(model, data, arm.joint_id, pin.WORLD))
-    hand_in_task = arm.base_in_task * pin.updateFramePlacement(model, data, arm.frame_id)
-    return bias, jacobian, hand_in_task
+    placements = np.empty((len(arms), rows.PLACEMENT_FIELDS))
+    for k, arm in enumerate(arms):
+        placements[k, rows.PLACEMENT_BASE : rows.PLACEMENT_GRAPPLE] = arm.pose_rows[:12]
+        placements[k, rows.PLACEMENT_HELD : rows.PLACEMENT_GRAVITY] = arm.pose_rows[12:]
+    placements[:, rows.PLACEMENT_GRAPPLE : rows.PLACEMENT_HELD] = grapple_rows
+    placements[:, rows.PLACEMENT_GRAVITY :] = gravity_in_task
+    return placements
+
+
+def robot_maps(arm: ArmRobot, q: Array, dq: Array, ddq: Array, placements: Array) -> TorqueMaps:
+    """τ₀, A and the pose error at K states of `arm`'s model holding `arm`'s frame, in one
+    call of the robot kernel (`allocsvc.kernels.robot_rows.robot_maps`).
+
+    Parameters
+    ----------
+    q, dq, ddq
+        (K, nq), (K, nv), (K, nv), C-contiguous.
+    placements
+        (K, PLACEMENT_FIELDS): per state the base, grapple and held-frame poses and gravity
+        (`placement_rows`).
+    """
+    count, nv = dq.shape
+    bias = np.empty((count, nv))
+    matrix = np.empty((count, nv, 6))
+    pose_errors = np.empty((count, rows.POSE_ERRORS))
+    joint, held = arm.robot.held_frame(arm.frame_id)
+    tree = arm.robot.tree
+    robot_kernels.kernel("robot_maps", states=count)(
+        tree.joints, tree.bodies, joint, held, q, dq, ddq, placements, bias, matrix, pose_errors
+    )
+    return TorqueMaps(bias, matrix, pose_errors)
 
 
 def torque_map(
     arm: ArmRobot,
     grapple_in_task: pin.SE3,
     gravity_in_task: Array,
-    state: tuple[Array, Array, Array] | None = None,
-) -> TorqueMap:
-    """τ₀ and A_i of `arm` (module docstring), with the grapple frame G_i in the task frame.
-
-    Parameters
-    ----------
-    grapple_in_task
-        Pose of G_i in the task frame: its origin r_i is where φ_i acts.
-    gravity_in_task
-        g, task axes [m/s²].
-    state
-        (q, dq, ddq) in place of the arm's own.
-    """
-    bias, jacobian, hand_in_task = arm_kinematics(arm, gravity_in_task, state)
-    lever = grapple_in_task.translation - arm.base_position_in_task
-    matrix = task_point_jacobian(jacobian, arm.rotation_base_to_task, lever)
-    return TorqueMap(bias, matrix, hand_in_task)
+) -> TorqueMaps:
+    """τ₀ and A_i of `arm` at its own state (one state: K = 1), the grapple frame G_i given
+    in the task frame (its origin r_i is where φ_i acts) and g in task axes [m/s²]."""
+    grapple_row = np.concatenate(
+        (grapple_in_task.rotation.reshape(-1), grapple_in_task.translation)
+    )
+    return robot_maps(
+        arm,
+        arm.q[None],
+        arm.dq[None],
+        arm.ddq[None],
+        placement_rows([arm], grapple_row[None], gravity_in_task),
+    )
 
 
 def torque_maps(
@@ -265,40 +235,33 @@ def torque_maps(
     path: tuple[Array, Array, Array],
     grapple_positions_in_task: Array,
     gravity_in_task: Array,
-    joint_jacobians_in_base: Array | None = None,
 ) -> TorqueMaps:
-    """`torque_map` at K states of `arm` in one pass: one RNEA and one `task_point_jacobian`
-    per state in one workspace, into preallocated arrays.
+    """τ₀ and A_i of `arm` at K states (a plan's samples) in one kernel call.
 
     Parameters
     ----------
     path
         (q (K, nq), dq (K, nv), ddq (K, nv)).
     grapple_positions_in_task
-        r_i per state, (K, 3) [m].
+        r_i per state, (K, 3) [m]. Only the origins are given (the torques need no more), so
+        the pose errors are measured against task-aligned grapples: the IK reports the
+        tracking along a plan.
     gravity_in_task
         g, task axes [m/s²].
-    joint_jacobians_in_base
-        J_O per state (K, 6, nv) when already known (the IK leaves them at its q); else
-        computed here.
     """
     q, dq, ddq = path
-    model, data = workspace(arm.robot)
-    _set_gravity(arm.robot, model, gravity_in_task @ arm.rotation_base_to_task)  # R_bᵀ g
-    count, nv = dq.shape
-    bias = np.empty((count, nv))
-    matrix = np.empty((count, nv, 6))
-    levers = np.asarray(grapple_positions_in_task, dtype=float) - arm.base_position_in_task
-    rotation = arm.rotation_base_to_task
-    for k in range(count):
-        bias[k] = pin.rnea(model, data, q[k], dq[k], ddq[k])
-        if joint_jacobians_in_base is None:
-            pin.computeJointJacobians(model, data, q[k])
-            jacobian = frame_jacobian(pin.getJointJacobian(model, data, arm.joint_id, pin.WORLD))
-        else:
-            jacobian = joint_jacobians_in_base[k]
-        matrix[k] = task_point_jacobian(jacobian, rotation, levers[k])
-    return TorqueMaps(bias, matrix)
+    count = len(dq)
+    grapple_rows = np.zeros((count, rows.POSE_FIELDS))
+    grapple_rows[:, 0:9:4] = 1.0
+    grapple_rows[:, rows.POSE_TRANSLATION :] = grapple_positions_in_task
+    placements = placement_rows([arm] * count, grapple_rows, gravity_in_task)
+    return robot_maps(
+        arm,
+        np.ascontiguousarray(q, dtype=float),
+        np.ascontiguousarray(dq, dtype=float),
+        np.ascontiguousarray(ddq, dtype=float),
+        placements,
+    )
 
 
 def effort_ratio(torques: Array, effort_limit: Array) -> float | None:
@@ -320,24 +283,6 @@ def _effort_ratio_over_last_axis(torques: Array, effort_limit: Array) -> Array |
     if not finite.any():
         return None
     return np.asarray((np.abs(torques[..., finite]) / effort_limit[finite]).max(axis=-1))
-
-
-@dataclass(frozen=True)
-class PoseError:
-    """How far the robot's held frame is from where the grasp puts it."""
-
-    position: float
-    """‖p_FK − p_grasp‖ [m]."""
-    angle: float
-    """Angle of R_FKᵀ R_grasp [rad]."""
-
-
-def pose_error(hand_in_task: pin.SE3, expected_in_task: pin.SE3) -> PoseError:
-    """The distance between two poses (translation [m], rotation angle [rad])."""
-    # ‖v‖ as sqrt(v·v), what np.linalg.norm computes for a vector, without its dispatch.
-    offset = hand_in_task.translation - expected_in_task.translation
-    rotation_vector = pin.log3(hand_in_task.rotation.T @ expected_in_task.rotation)
-    return PoseError(math.sqrt(offset.dot(offset)), math.sqrt(rotation_vector.dot(rotation_vector)))
 
 
 def base_holding(robot: RobotModel, q: Array, frame: str, frame_in_task: pin.SE3) -> pin.SE3:

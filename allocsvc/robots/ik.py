@@ -57,10 +57,6 @@ class JointPath:
         ‖p_FK(q_k) − p_target‖ per sample [m], (K,).
     angle_error
         Angle between FK(q_k)'s and the target's rotation per sample [rad], (K,).
-    joint_jacobians_in_base
-        Jacobian of the joint that carries the held frame at q_k, (K, 6, nv), base axes at the
-        base origin (Pinocchio's ``WORLD``): left by the IK's last kinematics pass, so the
-        plan's torque maps need no second one (`allocsvc.robots.torque_maps`).
     """
 
     q: Array
@@ -68,7 +64,6 @@ class JointPath:
     ddq: Array
     position_error: Array
     angle_error: Array
-    joint_jacobians_in_base: Array | None = None
 
 
 def _damped_solve(jacobian: Array, rhs: Array) -> Array:
@@ -105,12 +100,11 @@ def follow_frame(
         Sample times (K,), strictly increasing [s].
     """
     model, data = workspace(arm.robot)
-    frame_id, joint_id = arm.frame_id, arm.joint_id
+    frame_id = arm.frame_id
     k_count = len(targets_in_base)
     nv = arm.robot.nv
     qs = np.empty((k_count, arm.robot.nq))
     dqs = np.empty((k_count, nv))
-    jacobians = np.empty((k_count, 6, nv))
     position_error = np.empty(k_count)
     angle_error = np.empty(k_count)
     times = np.asarray(times_s, dtype=float)
@@ -138,10 +132,9 @@ def follow_frame(
         world_aligned = frame_jacobian(
             pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
         )
-        jacobians[k] = frame_jacobian(pin.getJointJacobian(model, data, joint_id, pin.WORLD))
         qs[k] = q
         dqs[k] = _damped_solve(world_aligned, twists_in_base[k])
     ddqs: Array = np.zeros_like(dqs)
     if k_count > 1:
         ddqs = np.asarray(np.gradient(dqs, times, axis=0), float)
-    return JointPath(qs, dqs, ddqs, position_error, angle_error, jacobians)
+    return JointPath(qs, dqs, ddqs, position_error, angle_error)

@@ -24,6 +24,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..errors import InvalidRequest, TooLarge
+from .tree import KinematicTree, kinematic_tree, unsupported_joint
 
 Array = NDArray[np.float64]
 
@@ -100,18 +101,21 @@ class RobotModel:
     position_upper: Array
     key: str
     _frame_ids: dict[str, int] = field(default_factory=dict, repr=False)
-    _frame_joints: dict[int, int] = field(default_factory=dict, repr=False)
+    _frame_joints: dict[int, tuple[int, Array]] = field(default_factory=dict, repr=False)
     nq: int = field(init=False)
     """Size of a configuration q (read once from the model: every request asks)."""
     nv: int = field(init=False)
     """Size of a velocity dq (and of τ)."""
     has_effort_limit: bool = field(init=False)
     """True if some joint has a finite effort limit (read once: every arm asks)."""
+    tree: KinematicTree = field(init=False, repr=False)
+    """The model packed for the robot kernel (`allocsvc.robots.tree`)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "nq", int(self.model.nq))
         object.__setattr__(self, "nv", int(self.model.nv))
         object.__setattr__(self, "has_effort_limit", bool(np.isfinite(self.effort_limit).any()))
+        object.__setattr__(self, "tree", kinematic_tree(self.model))
 
     def frame_id(self, frame: str) -> int:
         """Pinocchio's index of `frame`.
@@ -131,11 +135,21 @@ class RobotModel:
 
     def joint_of_frame(self, frame_id: int) -> int:
         """Pinocchio's index of the joint that carries frame `frame_id` (kept per frame)."""
-        joint = self._frame_joints.get(frame_id)
-        if joint is None:
-            joint = int(self.model.frames[frame_id].parentJoint)
-            self._frame_joints[frame_id] = joint
-        return joint
+        return self.held_frame(frame_id)[0]
+
+    def held_frame(self, frame_id: int) -> tuple[int, Array]:
+        """(the joint that carries frame `frame_id`, the frame's placement in that joint as
+        the robot kernel's pose row: R row-major, then p), kept per frame."""
+        held = self._frame_joints.get(frame_id)
+        if held is None:
+            frame = self.model.frames[frame_id]
+            placement = np.concatenate(
+                (frame.placement.rotation.reshape(-1), frame.placement.translation)
+            )
+            placement.setflags(write=False)
+            held = (int(frame.parentJoint), placement)
+            self._frame_joints[frame_id] = held
+        return held
 
     def describe(self) -> dict[str, object]:
         """What ``info`` lists of this model (limits ±inf as null)."""
@@ -293,6 +307,13 @@ def _parse(text: str, path: str) -> pin.Model:
         raise InvalidRequest(f"urdf does not parse: {first_line}", path) from None
     if model.nv == 0:
         raise InvalidRequest("urdf has no movable joint", path)
+    unsupported = unsupported_joint(model)
+    if unsupported is not None:
+        raise InvalidRequest(
+            f"urdf joint {quoted(unsupported[0])} ({unsupported[1]}) is not supported: an "
+            "arm's joints must be revolute, continuous or prismatic",
+            path,
+        )
     _check_inertials(text, path)
     for joint_id, inertia in enumerate(model.inertias):
         if not (inertia.mass >= 0.0 and np.isfinite(inertia.inertia).all()):

@@ -2,7 +2,6 @@
 
 - `torque_maps` over K states (a plan's samples) against τ = RNEA with the external wrench
   called directly (the oracle of test_joint_torques), one state at a time.
-- `task_point_jacobian` against the velocity of the grapple point by its definition.
 - `stacked_effort_rows` / `effort_limits_along` against `EffortLimits` built state by state,
   including states whose kept joints differ (a joint the hand's wrench stops moving).
 - `effort_constraints` against `limit_constraints` of the same effort limits as `ArmLimits`:
@@ -12,7 +11,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from allocsvc.allocation.limits import ArmLimits, limit_constraints
 from allocsvc.allocation.limits.effort import (
@@ -21,7 +19,7 @@ from allocsvc.allocation.limits.effort import (
     stacked_effort_rows,
 )
 from allocsvc.codec.robot import decode_robot, effort_constraints
-from allocsvc.robots import task_point_jacobian, torque_maps
+from allocsvc.robots import torque_maps
 
 from .scenes import rnea_with_fext
 
@@ -61,23 +59,6 @@ def test_torque_maps_over_samples_equal_rnea_with_the_external_wrench() -> None:
         )
         scale = np.abs(expected).max()
         np.testing.assert_allclose(torques[k], expected, rtol=0, atol=1e-9 * scale)
-
-
-def test_the_map_is_the_jacobian_of_the_grapple_point_in_task_axes() -> None:
-    """A_iᵀ against its definition: the velocity of the grapple point r_i (task axes) and the
-    angular velocity, from J_O by v_r = R_b (v_O + ω × R_bᵀ d), ω_task = R_b ω."""
-    rng = np.random.default_rng(3)
-    jacobian = rng.normal(size=(6, 6))
-    rotation = pin.exp3(rng.normal(size=3))
-    lever = rng.normal(size=3)
-    rates = rng.normal(size=6)
-    twist = jacobian @ rates
-    point = rotation.T @ lever
-    linear = rotation @ (twist[:3] + np.cross(twist[3:], point))
-    expected = np.concatenate((linear, rotation @ twist[3:]))
-    np.testing.assert_allclose(
-        task_point_jacobian(jacobian, rotation, lever).T @ rates, expected, rtol=0, atol=1e-12
-    )
 
 
 def test_stacked_effort_rows_are_each_states_effort_rows() -> None:

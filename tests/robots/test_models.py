@@ -232,9 +232,9 @@ def test_a_chain_at_the_joint_cap_is_served() -> None:
     assert len(reply["arms"][1]["joint_torques"]) == joints
 
 
-def test_each_thread_keeps_a_bounded_number_of_model_copies_with_their_own_gravity() -> None:
-    """Ever new URDF texts (here the UR5's with a comment) must not pile up model copies in a
-    thread; a copy made again after eviction gets the request's gravity, not a stale mark."""
+def test_each_thread_keeps_a_bounded_number_of_model_copies_and_gravity_is_the_requests() -> None:
+    """Ever new URDF texts (here the UR5's with a comment) must not pile up the IK's model
+    copies in a thread; a request's gravity is its own whatever other requests came before."""
     gravity = [1.0, -2.0, -9.0]
     first = _with_robot(model=None, urdf=_ur5_text() + "<!-- 0 -->", frame="tool0")
     first["gravity"] = gravity
@@ -242,8 +242,8 @@ def test_each_thread_keeps_a_bounded_number_of_model_copies_with_their_own_gravi
     for k in range(1, WORKSPACE_CAPACITY + 2):
         other = _with_robot(model=None, urdf=_ur5_text() + f"<!-- {k} -->", frame="tool0")
         solve_operation(other, OperationContext())
+        arm_robot.workspace(urdf_model(other["arms"][1]["robot"]["urdf"]))
     assert len(arm_robot._WORKSPACE.by_key) <= WORKSPACE_CAPACITY
-    assert set(arm_robot._WORKSPACE.gravity) <= set(arm_robot._WORKSPACE.by_key)
     after = solve_operation(copy.deepcopy(first), OperationContext())
     assert after["arms"][1]["joint_torques"] == before["arms"][1]["joint_torques"]
     expected = rnea_with_fext(

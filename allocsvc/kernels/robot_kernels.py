@@ -1,0 +1,117 @@
+"""The robot kernel (`allocsvc.kernels.robot_rows`): compiled beside the request kernel.
+
+`allocsvc.kernels.requests.warm_up` compiles it (numba, cached on disk) with the request
+kernel, and a batch of `COMPILE_MIN_STATES` states or more (a plan's samples) compiles it on
+first use; until then, and without numba, the same source runs interpreted — the same
+operations in the same order, so the same bits (a test checks).
+Callers pass C-contiguous float64 arrays (int64 for the tree's joints) only.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import robot_rows
+from .batched import HAVE_NUMBA
+from .programs import compile_entry
+
+LOG = logging.getLogger("allocsvc")
+
+Array = NDArray[np.float64]
+Kernel = Callable[..., Any]
+
+COMPILE_MIN_STATES = 16
+"""A batch of this many states (a plan's samples) waits for the compiled kernel when it is not
+loaded yet: interpreted, one state of a 6-joint arm costs about a hundred times the compiled
+one, while loading the compiled kernel from numba's cache is paid once per process. A lone
+request's one or two arms do not wait (a one-shot CLI call never waits for numba)."""
+
+_compiled: dict[str, Kernel] = {}
+_installing = threading.Lock()
+_install_failed = threading.Event()
+
+
+def kernel(name: str, *, compiled: bool | None = None, states: int = 0) -> Kernel:
+    """The robot kernel `name` (one of `robot_rows.ENTRIES`).
+
+    Parameters
+    ----------
+    compiled
+        True or None: the compiled kernel once installed (the interpreted one before); False:
+        the interpreted one.
+    states
+        How many states the call computes: from `COMPILE_MIN_STATES` on, a None `compiled`
+        waits for the compiled kernel (`install`); True always waits.
+    """
+    if compiled is not False:
+        found = _compiled.get(name)
+        if found is None and HAVE_NUMBA and (compiled or states >= COMPILE_MIN_STATES):
+            install()
+            found = _compiled.get(name)
+        if found is not None:
+            return found
+    return _interpreted[name]
+
+
+def install() -> None:
+    """Compile (or load from numba's cache) every entry, run each once on a one-joint robot
+    (numba compiles or loads on the first call), then install them; once per process. A
+    failure is logged and leaves the interpreted kernel serving."""
+    if not HAVE_NUMBA:
+        return
+    with _installing:
+        if _compiled or _install_failed.is_set():
+            return
+        try:
+            compiled = {name: compile_entry(robot_rows, name) for name in robot_rows.ENTRIES}
+            _trivial_maps(compiled["robot_maps"])
+        except Exception:  # a broken numba install: the interpreted kernel answers
+            LOG.exception("compiling the robot kernel failed; the interpreted one serves")
+            _install_failed.set()
+            return
+        _compiled.update(compiled)
+
+
+def _quiet(function: Kernel) -> Kernel:
+    """`function` with numpy's floating-point warnings off: an overflowing state gives inf or
+    NaN, as in the compiled kernel, and its caller refuses it."""
+
+    def run(*arguments: object) -> Any:
+        with np.errstate(all="ignore"):
+            return function(*arguments)
+
+    return run
+
+
+_interpreted: dict[str, Kernel] = {
+    name: _quiet(getattr(robot_rows, name)) for name in robot_rows.ENTRIES
+}
+
+
+def _trivial_maps(function: Kernel) -> None:
+    """One revolute joint about z with a unit mass, at one state (the kernel's one signature)."""
+    joints = np.zeros((2, robot_rows.JOINT_FIELDS), dtype=np.int64)
+    bodies = np.zeros((2, robot_rows.BODY_FIELDS))
+    bodies[1, robot_rows.BODY_ROTATION : robot_rows.BODY_ROTATION + 9 : 4] = 1.0
+    bodies[1, robot_rows.BODY_SUBSPACE + 5] = 1.0
+    bodies[1, robot_rows.BODY_MASS] = 1.0
+    held = np.zeros(robot_rows.POSE_FIELDS)
+    held[0:9:4] = 1.0
+    placements = np.zeros((1, robot_rows.PLACEMENT_FIELDS))
+    for pose in (
+        robot_rows.PLACEMENT_BASE,
+        robot_rows.PLACEMENT_GRAPPLE,
+        robot_rows.PLACEMENT_HELD,
+    ):
+        placements[0, pose : pose + 9 : 4] = 1.0
+    one, none = np.zeros((1, 1)), np.zeros((1, 1))
+    function(
+        joints, bodies, 1, held, one, none, none, placements, np.empty((1, 1)),
+        np.empty((1, 1, 6)), np.empty((1, robot_rows.POSE_ERRORS)),
+    )  # fmt: skip

@@ -1,0 +1,373 @@
+"""A robot's joint torques as an affine map of its hand's wrench, for many states in one pass.
+
+For the arm's robot at a state (q, dq, ddq), with φ_i = [f_i; t_i] the wrench the arm applies
+TO THE LOAD at the grapple origin r_i (task axes; the load applies −φ_i to the robot there):
+
+    τ_i = RNEA(q, dq, ddq; g_base, f_ext = −φ_i at r_i) = τ₀ + A_i φ_i,
+    τ₀ = RNEA(q, dq, ddq; g_base),        g_base = R_bᵀ g,
+    A_i = J_iᵀ diag(R_bᵀ, R_bᵀ),  A_iᵀ = [R_b J_O,v − [d_i]× R_b J_O,ω;  R_b J_O,ω],
+
+J_O the WORLD Jacobian (base axes, linear part at the base origin) of the joint that carries
+the held frame F, d_i = r_i − p_base (task axes), (R_b, p_base) the base's pose in the task.
+RNEA is Featherstone's recursive Newton–Euler algorithm, written as Pinocchio's ``rnea``
+writes it (forward: joint placements, spatial velocities and accelerations with the base
+accelerating at −g, body forces I a + v ×* I v; backward: τ_j = S_jᵀ f_j, each body's force
+carried to its parent); its forward pass also places every joint in the base (oMi), which
+gives J_O column by column (oMi acting on the joint's motion subspace S) and the pose of F,
+base · oMi · placement_F, compared with where the grasp puts it (`POSE_ERROR_*`).
+
+The tree is the model's packed arrays (`allocsvc.robots.tree`): per joint its parent, type,
+index in q and in dq, placement in its parent, motion subspace and body inertia. The joints
+are revolute (one angle), revolute unbounded (a (cos, sin) pair) and prismatic, about or
+along any axis — what a URDF's revolute, continuous and prismatic joints become.
+
+Like `allocsvc.kernels.request_rows`, plain Python written as scalar loops, compiled by
+numba unchanged (`allocsvc.kernels.robot_kernels`) and run interpreted without it: one source,
+the same operations in the same order, the same bits. Both arms of a two-robot request cost
+one call of a few microseconds, against tens of microseconds per arm as Pinocchio calls from
+Python (figures in docs/performance.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+IndexArray = NDArray[np.int64]
+
+# Joint types (column JOINT_TYPE of the tree's integer rows).
+REVOLUTE = 0  # q: the angle [rad]
+REVOLUTE_UNBOUNDED = 1  # q: (cos, sin) of the angle
+PRISMATIC = 2  # q: the displacement [m]
+
+# The tree's integer rows, one per joint (row 0 the universe, unused).
+JOINT_PARENT = 0
+JOINT_TYPE = 1
+JOINT_INDEX_Q = 2
+JOINT_INDEX_V = 3
+JOINT_FIELDS = 4
+
+# The tree's real rows, one per joint.
+BODY_ROTATION = 0  # the joint's placement in its parent: R (3 × 3, row-major) …
+BODY_TRANSLATION = 9  # … and p [m]
+BODY_SUBSPACE = 12  # S = [linear; angular] (6), in the joint's frame
+BODY_MASS = 18  # m [kg]
+BODY_LEVER = 19  # the body's centre of mass c in the joint's frame [m]
+BODY_INERTIA = 22  # the rotational inertia about c, joint axes (3 × 3, row-major) [kg m²]
+BODY_FIELDS = 31
+
+# A pose: R (3 × 3, row-major) then p [m].
+POSE_ROTATION = 0
+POSE_TRANSLATION = 9
+POSE_FIELDS = 12
+
+# One state's placement row (`robot_maps`'s `placements`).
+PLACEMENT_BASE = 0  # the robot's root frame in the task frame (a pose)
+PLACEMENT_GRAPPLE = 12  # the grapple frame G_i in the task frame (a pose): φ acts at its origin
+PLACEMENT_HELD = 24  # the held frame F in the grapple frame (a pose)
+PLACEMENT_GRAVITY = 36  # g, task axes [m/s²]
+PLACEMENT_FIELDS = 39
+
+# One state's pose errors (`robot_maps`'s `pose_errors`).
+POSE_ERROR_POSITION = 0  # ‖p_FK − p_grasp‖ [m]
+POSE_ERROR_ANGLE = 1  # angle of R_FKᵀ R_grasp [rad]
+POSE_ERRORS = 2
+
+
+def compose(
+    first: Array, a: int, second: Array, b: int, out: Array, o: int
+) -> None:  # pragma: no cover - inlined
+    """out[o:o+12] = first[a:a+12] · second[b:b+12] (poses: R₁R₂, p₁ + R₁p₂)."""
+    for r in range(3):
+        for c in range(3):
+            out[o + 3 * r + c] = (
+                first[a + 3 * r] * second[b + c]
+                + first[a + 3 * r + 1] * second[b + 3 + c]
+                + first[a + 3 * r + 2] * second[b + 6 + c]
+            )
+        out[o + 9 + r] = first[a + 9 + r] + (
+            first[a + 3 * r] * second[b + 9]
+            + first[a + 3 * r + 1] * second[b + 10]
+            + first[a + 3 * r + 2] * second[b + 11]
+        )
+
+
+def joint_transform(
+    kind: int, subspace: Array, q: Array, index_q: int, out: Array
+) -> None:  # pragma: no cover - inlined
+    """out[:12] = the joint's own motion M_j(q) as a pose: a rotation about S's angular part
+    (Rodrigues' formula; the angle or its (cos, sin)), or a translation along S's linear part."""
+    if kind == PRISMATIC:
+        for k in range(9):
+            out[k] = 0.0
+        out[0] = out[4] = out[8] = 1.0
+        displacement = q[index_q]
+        out[9] = subspace[0] * displacement
+        out[10] = subspace[1] * displacement
+        out[11] = subspace[2] * displacement
+        return
+    if kind == REVOLUTE:
+        cosine = math.cos(q[index_q])
+        sine = math.sin(q[index_q])
+    else:
+        cosine = q[index_q]
+        sine = q[index_q + 1]
+    x, y, z = subspace[3], subspace[4], subspace[5]
+    versine = 1.0 - cosine
+    out[0] = cosine + versine * x * x
+    out[1] = versine * x * y - sine * z
+    out[2] = versine * x * z + sine * y
+    out[3] = versine * y * x + sine * z
+    out[4] = cosine + versine * y * y
+    out[5] = versine * y * z - sine * x
+    out[6] = versine * z * x - sine * y
+    out[7] = versine * z * y + sine * x
+    out[8] = cosine + versine * z * z
+    out[9] = out[10] = out[11] = 0.0
+
+
+def motion_act_inverse(
+    pose: Array, p: int, motion: Array, m: int, out: Array, o: int
+) -> None:  # pragma: no cover - inlined
+    """out[o:o+6] = pose⁻¹ acting on the motion motion[m:m+6] ([v; ω] in the parent frame →
+    the child's): ω' = Rᵀω, v' = Rᵀ(v − p × ω)."""
+    wx, wy, wz = motion[m + 3], motion[m + 4], motion[m + 5]
+    px, py, pz = pose[p + 9], pose[p + 10], pose[p + 11]
+    vx = motion[m] - (py * wz - pz * wy)
+    vy = motion[m + 1] - (pz * wx - px * wz)
+    vz = motion[m + 2] - (px * wy - py * wx)
+    for r in range(3):
+        out[o + r] = pose[p + r] * vx + pose[p + 3 + r] * vy + pose[p + 6 + r] * vz
+        out[o + 3 + r] = pose[p + r] * wx + pose[p + 3 + r] * wy + pose[p + 6 + r] * wz
+
+
+def force_act_add(
+    pose: Array, p: int, force: Array, f: int, out: Array, o: int
+) -> None:  # pragma: no cover - inlined
+    """out[o:o+6] += pose acting on the force force[f:f+6] ([f; n] in the child frame → the
+    parent's): f' = R f, n' = R n + p × f'."""
+    fx = pose[p] * force[f] + pose[p + 1] * force[f + 1] + pose[p + 2] * force[f + 2]
+    fy = pose[p + 3] * force[f] + pose[p + 4] * force[f + 1] + pose[p + 5] * force[f + 2]
+    fz = pose[p + 6] * force[f] + pose[p + 7] * force[f + 1] + pose[p + 8] * force[f + 2]
+    nx = pose[p] * force[f + 3] + pose[p + 1] * force[f + 4] + pose[p + 2] * force[f + 5]
+    ny = pose[p + 3] * force[f + 3] + pose[p + 4] * force[f + 4] + pose[p + 5] * force[f + 5]
+    nz = pose[p + 6] * force[f + 3] + pose[p + 7] * force[f + 4] + pose[p + 8] * force[f + 5]
+    px, py, pz = pose[p + 9], pose[p + 10], pose[p + 11]
+    out[o] += fx
+    out[o + 1] += fy
+    out[o + 2] += fz
+    out[o + 3] += nx + (py * fz - pz * fy)
+    out[o + 4] += ny + (pz * fx - px * fz)
+    out[o + 5] += nz + (px * fy - py * fx)
+
+
+def inertia_times(
+    body: Array, motion: Array, m: int, out: Array
+) -> None:  # pragma: no cover - inlined
+    """out[:6] = the body's spatial inertia times the motion motion[m:m+6] (as Pinocchio's
+    ``Inertia * Motion``): f = m(v − c × ω), n = I_c ω + c × f."""
+    mass = body[BODY_MASS]
+    cx, cy, cz = body[BODY_LEVER], body[BODY_LEVER + 1], body[BODY_LEVER + 2]
+    wx, wy, wz = motion[m + 3], motion[m + 4], motion[m + 5]
+    fx = mass * (motion[m] - (cy * wz - cz * wy))
+    fy = mass * (motion[m + 1] - (cz * wx - cx * wz))
+    fz = mass * (motion[m + 2] - (cx * wy - cy * wx))
+    i = BODY_INERTIA
+    out[0] = fx
+    out[1] = fy
+    out[2] = fz
+    out[3] = body[i] * wx + body[i + 1] * wy + body[i + 2] * wz + (cy * fz - cz * fy)
+    out[4] = body[i + 3] * wx + body[i + 4] * wy + body[i + 5] * wz + (cz * fx - cx * fz)
+    out[5] = body[i + 6] * wx + body[i + 7] * wy + body[i + 8] * wz + (cx * fy - cy * fx)
+
+
+def robot_maps(
+    joints: IndexArray,
+    bodies: Array,
+    held_joint: int,
+    held_placement: Array,
+    q: Array,
+    dq: Array,
+    ddq: Array,
+    placements: Array,
+    bias: Array,
+    matrix: Array,
+    pose_errors: Array,
+) -> None:
+    """τ₀, A and the held frame's pose error (module docstring) at K states of one robot.
+
+    Parameters
+    ----------
+    joints, bodies
+        The tree (`JOINT_*` and `BODY_*` columns), one row per joint, row 0 the universe.
+    held_joint
+        The joint that carries the held frame F.
+    held_placement
+        F in that joint's frame (a pose, 12).
+    q, dq, ddq
+        (K, nq), (K, nv), (K, nv) [rad, m; per s; per s²].
+    placements
+        (K, `PLACEMENT_FIELDS`): base, grapple and held frame poses and gravity per state.
+    bias, matrix, pose_errors
+        Outputs: τ₀ (K, nv) [N m or N], A (K, nv, 6) [m or 1], (K, `POSE_ERRORS`).
+    """
+    count = joints.shape[0]
+    placed = np.empty((count, POSE_FIELDS))  # liMi: joint i in its parent
+    world = np.empty((count, POSE_FIELDS))  # oMi: joint i in the base
+    velocity = np.empty((count, 6))
+    acceleration = np.empty((count, 6))
+    force = np.empty((count, 6))
+    motion = np.empty(POSE_FIELDS)
+    scratch = np.empty(6)
+    inertial = np.empty(6)
+    hand = np.empty(POSE_FIELDS)
+    hand_in_task = np.empty(POSE_FIELDS)
+    expected = np.empty(POSE_FIELDS)
+    supports = np.zeros(count, dtype=np.bool_)
+    j = held_joint
+    while j > 0:
+        supports[j] = True
+        j = joints[j, JOINT_PARENT]
+    for k in range(q.shape[0]):
+        row = placements[k]
+        b = PLACEMENT_BASE
+        gx, gy, gz = row[PLACEMENT_GRAVITY], row[PLACEMENT_GRAVITY + 1], row[PLACEMENT_GRAVITY + 2]
+        # The base accelerates at −g (base axes, R_bᵀ g): the bodies' weight in the forces.
+        for c in range(3):
+            acceleration[0, c] = -(row[b + c] * gx + row[b + 3 + c] * gy + row[b + 6 + c] * gz)
+            acceleration[0, 3 + c] = 0.0
+            velocity[0, c] = velocity[0, 3 + c] = 0.0
+        for c in range(POSE_FIELDS):
+            world[0, c] = 0.0
+        world[0, 0] = world[0, 4] = world[0, 8] = 1.0
+        for i in range(1, count):
+            parent = joints[i, JOINT_PARENT]
+            body = bodies[i]
+            subspace = body[BODY_SUBSPACE : BODY_SUBSPACE + 6]
+            joint_transform(joints[i, JOINT_TYPE], subspace, q[k], joints[i, JOINT_INDEX_Q], motion)
+            compose(body, BODY_ROTATION, motion, 0, placed[i], 0)
+            compose(world[parent], 0, placed[i], 0, world[i], 0)
+            rate = dq[k, joints[i, JOINT_INDEX_V]]
+            second = ddq[k, joints[i, JOINT_INDEX_V]]
+            motion_act_inverse(placed[i], 0, velocity[parent], 0, velocity[i], 0)
+            motion_act_inverse(placed[i], 0, acceleration[parent], 0, acceleration[i], 0)
+            for c in range(6):
+                velocity[i, c] += subspace[c] * rate
+                acceleration[i, c] += subspace[c] * second
+            # + v × (S dq): the joint's rate seen from the moving body.
+            sx, sy, sz = subspace[0] * rate, subspace[1] * rate, subspace[2] * rate
+            tx, ty, tz = subspace[3] * rate, subspace[4] * rate, subspace[5] * rate
+            vx, vy, vz = velocity[i, 0], velocity[i, 1], velocity[i, 2]
+            wx, wy, wz = velocity[i, 3], velocity[i, 4], velocity[i, 5]
+            acceleration[i, 0] += (wy * sz - wz * sy) + (vy * tz - vz * ty)
+            acceleration[i, 1] += (wz * sx - wx * sz) + (vz * tx - vx * tz)
+            acceleration[i, 2] += (wx * sy - wy * sx) + (vx * ty - vy * tx)
+            acceleration[i, 3] += wy * tz - wz * ty
+            acceleration[i, 4] += wz * tx - wx * tz
+            acceleration[i, 5] += wx * ty - wy * tx
+            # f = I a + v ×* (I v)
+            inertia_times(body, acceleration[i], 0, force[i])
+            inertia_times(body, velocity[i], 0, inertial)
+            lx, ly, lz = inertial[0], inertial[1], inertial[2]
+            ax, ay, az = inertial[3], inertial[4], inertial[5]
+            force[i, 0] += wy * lz - wz * ly
+            force[i, 1] += wz * lx - wx * lz
+            force[i, 2] += wx * ly - wy * lx
+            force[i, 3] += (wy * az - wz * ay) + (vy * lz - vz * ly)
+            force[i, 4] += (wz * ax - wx * az) + (vz * lx - vx * lz)
+            force[i, 5] += (wx * ay - wy * ax) + (vx * ly - vy * lx)
+        for i in range(count - 1, 0, -1):
+            subspace = bodies[i, BODY_SUBSPACE : BODY_SUBSPACE + 6]
+            torque = 0.0
+            for c in range(6):
+                torque += subspace[c] * force[i, c]
+            bias[k, joints[i, JOINT_INDEX_V]] = torque
+            parent = joints[i, JOINT_PARENT]
+            if parent > 0:
+                force_act_add(placed[i], 0, force[i], 0, force[parent], 0)
+        # A: row j is J_O's column j (oMj acting on S_j) turned to task axes and moved to r_i.
+        dx = row[PLACEMENT_GRAPPLE + 9] - row[b + 9]
+        dy = row[PLACEMENT_GRAPPLE + 10] - row[b + 10]
+        dz = row[PLACEMENT_GRAPPLE + 11] - row[b + 11]
+        for i in range(1, count):
+            v = joints[i, JOINT_INDEX_V]
+            if not supports[i]:
+                for c in range(6):
+                    matrix[k, v, c] = 0.0
+                continue
+            pose = world[i]
+            subspace = bodies[i, BODY_SUBSPACE : BODY_SUBSPACE + 6]
+            for r in range(3):
+                scratch[3 + r] = (
+                    pose[3 * r] * subspace[3]
+                    + pose[3 * r + 1] * subspace[4]
+                    + pose[3 * r + 2] * subspace[5]
+                )
+            px, py, pz = pose[9], pose[10], pose[11]
+            ox, oy, oz = scratch[3], scratch[4], scratch[5]
+            scratch[0] = pose[0] * subspace[0] + pose[1] * subspace[1] + pose[2] * subspace[2]
+            scratch[0] += py * oz - pz * oy
+            scratch[1] = pose[3] * subspace[0] + pose[4] * subspace[1] + pose[5] * subspace[2]
+            scratch[1] += pz * ox - px * oz
+            scratch[2] = pose[6] * subspace[0] + pose[7] * subspace[1] + pose[8] * subspace[2]
+            scratch[2] += px * oy - py * ox
+            for r in range(3):  # R_b · (J_v, J_ω)
+                inertial[r] = (
+                    row[b + 3 * r] * scratch[0]
+                    + row[b + 3 * r + 1] * scratch[1]
+                    + row[b + 3 * r + 2] * scratch[2]
+                )
+                inertial[3 + r] = (
+                    row[b + 3 * r] * scratch[3]
+                    + row[b + 3 * r + 1] * scratch[4]
+                    + row[b + 3 * r + 2] * scratch[5]
+                )
+            ox, oy, oz = inertial[3], inertial[4], inertial[5]
+            matrix[k, v, 0] = inertial[0] - (dy * oz - dz * oy)
+            matrix[k, v, 1] = inertial[1] - (dz * ox - dx * oz)
+            matrix[k, v, 2] = inertial[2] - (dx * oy - dy * ox)
+            matrix[k, v, 3] = ox
+            matrix[k, v, 4] = oy
+            matrix[k, v, 5] = oz
+        # The held frame: base · oMi · placement_F against grapple · frame_in_grapple.
+        compose(world[held_joint], 0, held_placement, 0, hand, 0)
+        compose(row, PLACEMENT_BASE, hand, 0, hand_in_task, 0)
+        compose(row, PLACEMENT_GRAPPLE, row, PLACEMENT_HELD, expected, 0)
+        ex = hand_in_task[9] - expected[9]
+        ey = hand_in_task[10] - expected[10]
+        ez = hand_in_task[11] - expected[11]
+        pose_errors[k, POSE_ERROR_POSITION] = math.sqrt(ex * ex + ey * ey + ez * ez)
+        pose_errors[k, POSE_ERROR_ANGLE] = rotation_angle(hand_in_task, expected)
+
+
+def rotation_angle(first: Array, second: Array) -> float:  # pragma: no cover - inlined
+    """The angle of R₁ᵀR₂ [rad] as atan2(sin, cos) (accurate near 0 and π, where acos and
+    asin lose digits): sin from its skew part, cos from its trace."""
+    e = np.empty(9)
+    for r in range(3):
+        for c in range(3):
+            e[3 * r + c] = (
+                first[r] * second[c] + first[3 + r] * second[3 + c] + first[6 + r] * second[6 + c]
+            )
+    sx = e[7] - e[5]
+    sy = e[2] - e[6]
+    sz = e[3] - e[1]
+    sine = 0.5 * math.sqrt(sx * sx + sy * sy + sz * sz)
+    cosine = 0.5 * (e[0] + e[4] + e[8] - 1.0)
+    return math.atan2(sine, cosine)
+
+
+ENTRIES = ("robot_maps",)
+"""The functions `allocsvc.kernels.robot_kernels` compiles, each with `HELPERS` inline."""
+
+HELPERS = (
+    "compose",
+    "joint_transform",
+    "motion_act_inverse",
+    "force_act_add",
+    "inertia_times",
+    "rotation_angle",
+)

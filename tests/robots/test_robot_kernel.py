@@ -1,0 +1,228 @@
+"""The robot kernel (`allocsvc.kernels.robot_rows.robot_maps`) against Pinocchio.
+
+- τ₀ + A φ against ``pin.rnea`` called with the external force directly (the oracle of
+  `scenes.rnea_with_fext`'s kind, built here for any model: registry arms and URDFs with
+  continuous, prismatic and unaligned joints), at random states, bases and gravity;
+- A's rows against the definition: Aᵀ dq is the velocity of the grapple point and the angular
+  velocity, task axes, from Pinocchio's frame Jacobian of a frame placed at that point;
+- the pose errors against Pinocchio's forward kinematics and ``log3``;
+- the compiled kernel against the interpreted one, bit for bit;
+- URDF joints the kernel does not compute are refused, naming the joint.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from numpy.typing import NDArray
+
+from allocsvc.errors import AllocError
+from allocsvc.kernels import robot_kernels
+from allocsvc.kernels import robot_rows as rows
+from allocsvc.robots import RobotModel, named_model, registry_models, urdf_model
+
+Array = NDArray[np.float64]
+
+_LINK = (
+    '<link name="{name}"><inertial><origin xyz="{com}" rpy="0.1 -0.2 0.3"/><mass value="{m}"/>'
+    '<inertia ixx="0.03" iyy="0.02" izz="0.01" ixy="0.001" ixz="-0.002" iyz="0.003"/>'
+    "</inertial></link>"
+)
+_JOINT = (
+    '<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+    '<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>'
+    '<limit effort="50" velocity="2" lower="-2" upper="2"/></joint>'
+)
+MIXED_URDF = (
+    '<robot name="mixed"><link name="l0"/>'
+    + _LINK.format(name="l1", com="0.1 0 0.05", m=3)
+    + _LINK.format(name="l2", com="0 0.2 0", m=2)
+    + _LINK.format(name="l3", com="0.05 0.05 0.1", m=1.5)
+    + _LINK.format(name="l4", com="0 0 0.02", m=0.5)
+    + '<link name="tool"/>'
+    + _JOINT.format(name="j1", kind="continuous", parent="l0", child="l1", xyz="0 0 0.3",
+                    rpy="0 0 0", axis="0 0 1")
+    + _JOINT.format(name="j2", kind="revolute", parent="l1", child="l2", xyz="0.1 0 0.2",
+                    rpy="0.3 0 0", axis="0.6 0 -0.8")
+    + _JOINT.format(name="j3", kind="prismatic", parent="l2", child="l3", xyz="0 0.4 0",
+                    rpy="0 0.2 0.1", axis="0 1 0")
+    + _JOINT.format(name="j4", kind="prismatic", parent="l3", child="l4", xyz="0 0 0.1",
+                    rpy="0 0 0", axis="0.36 0.48 0.8")
+    + '<joint name="flange" type="fixed"><parent link="l4"/><child link="tool"/>'
+    '<origin xyz="0 0 0.08" rpy="0 1.0 0"/></joint></robot>'
+)  # fmt: skip
+"""A continuous joint, a revolute one about an unaligned axis, prismatic ones along an
+aligned and an unaligned axis, and a fixed flange frame."""
+
+
+def _models() -> list[tuple[RobotModel, str]]:
+    return [(robot, str(robot.default_frame)) for robot in registry_models()] + [
+        (urdf_model(MIXED_URDF), "tool")
+    ]
+
+
+def _states(robot: RobotModel, rng: np.random.Generator, count: int) -> tuple[Array, Array, Array]:
+    model = robot.model
+    q = np.array(
+        [
+            pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+            for _ in range(count)
+        ]
+    )
+    return q, rng.normal(size=(count, model.nv)), rng.normal(size=(count, model.nv))
+
+
+def _placements(rng: np.random.Generator, count: int) -> tuple[Array, list[pin.SE3], ...]:
+    poses = [[pin.SE3.Random() for _ in range(3)] for _ in range(count)]
+    placements = np.empty((count, rows.PLACEMENT_FIELDS))
+    for k, (base, grapple, held) in enumerate(poses):
+        for start, pose in zip((0, 12, 24), (base, grapple, held), strict=True):
+            placements[k, start : start + 9] = pose.rotation.reshape(-1)
+            placements[k, start + 9 : start + 12] = pose.translation
+        placements[k, rows.PLACEMENT_GRAVITY :] = rng.normal(size=3) * [1, 1, 9.81]
+    return placements, poses
+
+
+def _run(
+    robot: RobotModel, frame: str, q: Array, dq: Array, ddq: Array, placements: Array,
+    compiled: bool,
+) -> tuple[Array, Array, Array]:  # fmt: skip
+    count, nv = dq.shape
+    out = (np.empty((count, nv)), np.empty((count, nv, 6)), np.empty((count, rows.POSE_ERRORS)))
+    joint, held = robot.held_frame(robot.frame_id(frame))
+    robot_kernels.kernel("robot_maps", compiled=compiled)(
+        robot.tree.joints, robot.tree.bodies, joint, held, q, dq, ddq, placements, *out
+    )
+    return out
+
+
+def _oracle_torques(
+    model: pin.Model, frame_id: int, q: Array, dq: Array, ddq: Array, base: pin.SE3,
+    gravity: Array, point: Array, wrench_on_load: Array,
+) -> Array:  # fmt: skip
+    """pin.rnea with the load's wrench −φ at `point` (task axes) on the held frame's joint."""
+    model = pin.Model(model)
+    data = model.createData()
+    model.gravity = pin.Motion(base.rotation.T @ gravity, np.zeros(3))
+    pin.forwardKinematics(model, data, q)
+    joint = model.frames[frame_id].parentJoint
+    force, torque = -wrench_on_load[:3], -wrench_on_load[3:]
+    in_base = base.actInv(pin.Force(force, torque + np.cross(point, force)))
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext[joint] = data.oMi[joint].actInv(in_base)
+    return np.asarray(pin.rnea(model, data, q, dq, ddq, fext), dtype=float).copy()
+
+
+@pytest.mark.parametrize("index", range(6))
+def test_the_kernels_torques_equal_rnea_with_the_external_force(index: int) -> None:
+    robot, frame = _models()[index]
+    rng = np.random.default_rng(100 + index)
+    count = 4
+    q, dq, ddq = _states(robot, rng, count)
+    placements, poses = _placements(rng, count)
+    bias, matrix, _ = _run(robot, frame, q, dq, ddq, placements, compiled=False)
+    frame_id = robot.frame_id(frame)
+    for k, (base, grapple, _) in enumerate(poses):
+        gravity = placements[k, rows.PLACEMENT_GRAVITY :]
+        wrench = rng.normal(size=6) * [40, 40, 40, 4, 4, 4]
+        expected = _oracle_torques(
+            robot.model, frame_id, q[k], dq[k], ddq[k], base, gravity, grapple.translation, wrench
+        )
+        unloaded = _oracle_torques(
+            robot.model, frame_id, q[k], dq[k], ddq[k], base, gravity, grapple.translation,
+            np.zeros(6),
+        )  # fmt: skip
+        scale = max(1.0, np.abs(expected).max())
+        np.testing.assert_allclose(bias[k], unloaded, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(
+            bias[k] + matrix[k] @ wrench, expected, rtol=0, atol=1e-12 * scale
+        )
+
+
+@pytest.mark.parametrize("index", range(6))
+def test_the_map_is_the_grapple_points_jacobian_and_the_pose_error_is_fk(index: int) -> None:
+    """Aᵀ dq = [ṙ_i; ω] in task axes (Pinocchio's LOCAL_WORLD_ALIGNED Jacobian of a frame
+    added at the grapple point), and the pose errors are base · FK(q) · F against
+    grapple · frame_in_grapple."""
+    robot, frame = _models()[index]
+    rng = np.random.default_rng(200 + index)
+    count = 3
+    q, dq, ddq = _states(robot, rng, count)
+    placements, poses = _placements(rng, count)
+    _, matrix, errors = _run(robot, frame, q, dq, ddq, placements, compiled=False)
+    frame_id = robot.frame_id(frame)
+    joint = robot.model.frames[frame_id].parentJoint
+    for k, (base, grapple, held) in enumerate(poses):
+        model = pin.Model(robot.model)
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, q[k])
+        hand = base * data.oMf[frame_id]
+        point_in_joint = data.oMi[joint].actInv(base.actInv(grapple.translation))
+        point = model.addFrame(
+            pin.Frame("grapple_point", joint, pin.SE3(np.eye(3), point_in_joint), pin.OP_FRAME)
+        )
+        data = model.createData()
+        jacobian = pin.computeFrameJacobian(model, data, q[k], point, pin.LOCAL_WORLD_ALIGNED)
+        twist_in_base = np.asarray(jacobian).reshape(6, -1) @ dq[k]
+        expected = np.concatenate(
+            (base.rotation @ twist_in_base[:3], base.rotation @ twist_in_base[3:])
+        )
+        np.testing.assert_allclose(
+            matrix[k].T @ dq[k], expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max())
+        )
+        wanted = grapple * held
+        np.testing.assert_allclose(
+            errors[k, rows.POSE_ERROR_POSITION],
+            np.linalg.norm(hand.translation - wanted.translation),
+            rtol=1e-12,
+        )
+        angle = np.linalg.norm(pin.log3(hand.rotation.T @ wanted.rotation))
+        np.testing.assert_allclose(errors[k, rows.POSE_ERROR_ANGLE], angle, rtol=1e-9, atol=1e-15)
+
+
+def test_a_held_frame_at_its_grasp_has_no_pose_error() -> None:
+    robot = named_model("ur5")
+    frame_id = robot.frame_id("tool0")
+    q = np.array([[0.1, -1.2, 1.5, -1.8, -1.57, 0.3]])
+    model = pin.Model(robot.model)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q[0])
+    base = pin.SE3.Random()
+    held = pin.SE3.Random()
+    grapple = base * data.oMf[frame_id] * held.inverse()
+    placements = np.zeros((1, rows.PLACEMENT_FIELDS))
+    for start, pose in zip((0, 12, 24), (base, grapple, held), strict=True):
+        placements[0, start : start + 9] = pose.rotation.reshape(-1)
+        placements[0, start + 9 : start + 12] = pose.translation
+    zero = np.zeros((1, 6))
+    _, _, errors = _run(robot, "tool0", q, zero, zero, placements, compiled=False)
+    assert errors[0, rows.POSE_ERROR_POSITION] < 1e-14
+    assert errors[0, rows.POSE_ERROR_ANGLE] < 1e-14
+
+
+@pytest.mark.parametrize("index", range(6))
+def test_the_compiled_kernel_gives_the_interpreted_kernels_bits(index: int) -> None:
+    pytest.importorskip("numba")
+    robot, frame = _models()[index]
+    rng = np.random.default_rng(300 + index)
+    q, dq, ddq = _states(robot, rng, 5)
+    placements, _ = _placements(rng, 5)
+    interpreted = _run(robot, frame, q, dq, ddq, placements, compiled=False)
+    compiled = _run(robot, frame, q, dq, ddq, placements, compiled=True)
+    for mine, theirs in zip(interpreted, compiled, strict=True):
+        np.testing.assert_array_equal(mine, theirs)
+
+
+@pytest.mark.parametrize(("joint", "kind"), [("float", "floating"), ("slide", "planar")])
+def test_joints_the_kernel_does_not_compute_are_refused_by_name(joint: str, kind: str) -> None:
+    urdf = MIXED_URDF.replace(
+        '<joint name="j3" type="prismatic"', f'<joint name="{joint}" type="{kind}"'
+    )
+    with pytest.raises(AllocError) as caught:
+        urdf_model(urdf)
+    assert caught.value.code == "invalid_request"
+    assert caught.value.path == "/urdf"
+    assert repr(joint) in str(caught.value) and "revolute, continuous or prismatic" in str(
+        caught.value
+    )
