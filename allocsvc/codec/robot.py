@@ -10,6 +10,7 @@ quaternions, unit (cos, sin) pairs of continuous joints. Errors point into
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import replace
 from functools import lru_cache
@@ -26,6 +27,7 @@ from ..core.spatial import rotation_from_quaternion
 from ..errors import AllocError, InvalidRequest
 from ..robots import (
     ArmRobot,
+    RobotModel,
     TorqueMaps,
     effort_ratio,
     effort_ratios,
@@ -47,8 +49,10 @@ Array = NDArray[np.float64]
 def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
     """The `ArmRobot` of one arm's (schema-valid) ``robot`` object at JSON pointer `path`.
 
-    The numbers (q, dq, ddq and the base pose) are converted and checked finite in one pass;
-    only when that check fails are the fields looked at one by one, to name the one to blame.
+    The state (q, dq, ddq) is converted and checked finite in one pass; only when that check
+    fails are the fields looked at one by one, to name the one to blame. The rest (model,
+    frame, base, frame_in_grapple, effort limits) is what a control loop sends unchanged
+    every tick: it is decoded once and kept (`_mounted`), keyed by its numbers.
 
     Raises
     ------
@@ -63,19 +67,11 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
     frame = obj.get("frame", robot.default_frame)
     if frame is None:
         raise InvalidRequest("a robot given as urdf needs a frame", path + "/frame")
-    try:
-        frame_id = robot.frame_id(frame)
-    except AllocError as error:
-        raise error.at(path) from None
     nq, nv = robot.nq, robot.nv
     fields: list[tuple[str, Any, int]] = [("/q", obj["q"], nq)]
     for name in ("dq", "ddq"):
         if name in obj:
             fields.append(("/" + name, obj[name], nv))
-    base = obj.get("base")
-    if base is not None:
-        fields.append(("/base/position", base.get("position", _ORIGIN), 3))
-        fields.append(("/base/orientation", base.get("orientation", IDENTITY_QUATERNION), 4))
     for where, values, size in fields:
         if len(values) != size:
             raise InvalidRequest(f"must be an array of {size} numbers", path + where)
@@ -96,30 +92,82 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
             start += nv
         else:
             vectors[name] = np.zeros(nv)
+    base, held, limit = obj.get("base"), obj.get("frame_in_grapple"), obj.get("effort_limit")
+    enforce = bool(obj.get("enforce_effort_limit", True))
+    key = (robot.key, frame, _pose_key(base), _pose_key(held), _numbers_key(limit), enforce)
+    mounted = _MOUNTED.get(key)
+    if mounted is None or mounted.robot is not robot:
+        mounted = _mounted(robot, frame, base, held, limit, enforce, path)
+        with _MOUNTED_LOCK:
+            _MOUNTED[key] = mounted
+            while len(_MOUNTED) > MOUNTED_CAPACITY:
+                del _MOUNTED[next(iter(_MOUNTED))]  # the oldest first
+    return mounted.at_state(q, vectors["dq"], vectors["ddq"])
+
+
+MOUNTED_CAPACITY = 256
+"""Decoded robot mounts kept (model, frame, base, held frame, effort limits): a service's arms
+rarely change them, and a request with ever new ones only churns this bounded cache."""
+
+_MOUNTED: dict[tuple[Any, ...], ArmRobot] = {}
+_MOUNTED_LOCK = threading.Lock()
+
+
+def _pose_key(pose: dict[str, Any] | None) -> tuple[Any, ...] | None:
+    """A pose object's numbers as a hashable key (None when omitted)."""
+    if pose is None:
+        return None
+    return (tuple(pose.get("position", _ORIGIN)), tuple(pose.get("orientation", ())))
+
+
+def _numbers_key(values: Sequence[Any] | None) -> tuple[Any, ...] | None:
+    return None if values is None else tuple(values)
+
+
+def _mounted(
+    robot: RobotModel,
+    frame: str,
+    base: dict[str, Any] | None,
+    held: dict[str, Any] | None,
+    limit: Sequence[Any] | None,
+    enforce: bool,
+    path: str,
+) -> ArmRobot:
+    """An `ArmRobot` at the zero state with the request's frame, poses and effort limits
+    checked and decoded (the part `decode_robot` keeps)."""
+    try:
+        frame_id = robot.frame_id(frame)
+    except AllocError as error:
+        raise error.at(path) from None
+    nv = robot.nv
     base_in_task = _IDENTITY_POSE
     if base is not None:
+        position = vector(base.get("position", _ORIGIN), path + "/base/position", 3)
+        quaternion = vector(
+            base.get("orientation", IDENTITY_QUATERNION), path + "/base/orientation", 4
+        )
         try:
-            rotation = rotation_from_quaternion(numbers[start + 3 : start + 7])
+            rotation = rotation_from_quaternion(quaternion)
         except InvalidRequest as error:
             raise error.at(path + "/base/orientation") from None
-        base_in_task = pin.SE3(rotation, numbers[start : start + 3])
-    limit = robot.effort_limit
-    if obj.get("effort_limit") is not None:
-        limit = _effort_override(obj["effort_limit"], nv, path + "/effort_limit")
-    grapple = obj.get("frame_in_grapple")
+        base_in_task = pin.SE3(rotation, position)
+    effort_limit = robot.effort_limit
+    if limit is not None:
+        effort_limit = _effort_override(limit, nv, path + "/effort_limit")
+    zero = np.zeros(nv)
     return ArmRobot(
         robot=robot,
         frame=frame,
         frame_id=frame_id,
         frame_in_grapple=(
-            _IDENTITY_POSE if grapple is None else decode_pose(grapple, path + "/frame_in_grapple")
+            _IDENTITY_POSE if held is None else decode_pose(held, path + "/frame_in_grapple")
         ),
         base_in_task=base_in_task,
-        q=q,
-        dq=vectors["dq"],
-        ddq=vectors["ddq"],
-        effort_limit=limit,
-        enforce_effort_limit=bool(obj.get("enforce_effort_limit", True)),
+        q=np.zeros(robot.nq),
+        dq=zero,
+        ddq=zero,
+        effort_limit=effort_limit,
+        enforce_effort_limit=enforce,
     )
 
 

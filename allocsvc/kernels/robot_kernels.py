@@ -71,6 +71,7 @@ def install() -> None:
         try:
             compiled = {name: compile_entry(robot_rows, name) for name in robot_rows.ENTRIES}
             _trivial_maps(compiled["robot_maps"])
+            _trivial_rows(compiled["effort_rows"])
         except Exception:  # a broken numba install: the interpreted kernel answers
             LOG.exception("compiling the robot kernel failed; the interpreted one serves")
             _install_failed.set()
@@ -114,4 +115,13 @@ def _trivial_maps(function: Kernel) -> None:
     function(
         joints, bodies, 1, held, one, none, none, placements, np.empty((1, 1)),
         np.empty((1, 1, 6)), np.empty((1, robot_rows.POSE_ERRORS)),
+    )  # fmt: skip
+
+
+def _trivial_rows(function: Kernel) -> None:
+    """One joint at one state (the kernel's one signature)."""
+    one = np.ones((1, 1))
+    function(
+        one, np.ones((1, 1, 6)), one, np.empty((1, 2, 6)), np.empty((1, 2)),
+        np.empty((1, 1), dtype=np.bool_),
     )  # fmt: skip

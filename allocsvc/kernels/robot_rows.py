@@ -360,7 +360,55 @@ def rotation_angle(first: Array, second: Array) -> float:  # pragma: no cover - 
     return math.atan2(sine, cosine)
 
 
-ENTRIES = ("robot_maps",)
+def effort_rows(
+    bias: Array, matrix: Array, limit: Array, rows: Array, rhs: Array, kept: Array
+) -> bool:
+    """The normalised effort rows (`allocsvc.allocation.limits.effort`) at K states of one
+    robot: for each joint j the hand's wrench moves (A_j ≠ 0) and that has a finite limit,
+    the rows ±A_j / ‖A_j‖ with right-hand sides (limit_j ∓ τ₀_j) / ‖A_j‖.
+
+    Parameters
+    ----------
+    bias, matrix, limit
+        τ₀ (K, nv), A (K, nv, 6) and the limits (K, nv), +inf for an unbounded joint.
+    rows, rhs, kept
+        Outputs: (K, 2 nv, 6) and (K, 2 nv), the m kept joints' ``max`` rows first, then their
+        ``min`` rows, in rows 0 … 2m − 1; and (K, nv) whether each joint is kept.
+
+    Returns
+    -------
+    True when every state keeps the same joints (then every block has the same m rows).
+    """
+    count, nv = bias.shape
+    norms = np.empty(nv)
+    uniform = True
+    for k in range(count):
+        kept_count = 0
+        for j in range(nv):
+            total = 0.0
+            for c in range(6):
+                total += matrix[k, j, c] * matrix[k, j, c]
+            norms[j] = math.sqrt(total)
+            kept[k, j] = limit[k, j] < math.inf and norms[j] > 0.0
+            if kept[k, j]:
+                kept_count += 1
+            if kept[k, j] != kept[0, j]:
+                uniform = False
+        t = 0
+        for j in range(nv):
+            if not kept[k, j]:
+                continue
+            scale = norms[j]
+            for c in range(6):
+                rows[k, t, c] = matrix[k, j, c] / scale
+                rows[k, kept_count + t, c] = -matrix[k, j, c] / scale
+            rhs[k, t] = (limit[k, j] - bias[k, j]) / scale
+            rhs[k, kept_count + t] = (limit[k, j] + bias[k, j]) / scale
+            t += 1
+    return uniform
+
+
+ENTRIES = ("robot_maps", "effort_rows")
 """The functions `allocsvc.kernels.robot_kernels` compiles, each with `HELPERS` inline."""
 
 HELPERS = (

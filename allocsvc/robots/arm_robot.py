@@ -100,6 +100,15 @@ class ArmRobot:
             ),
         )
 
+    def at_state(self, q: Array, dq: Array, ddq: Array) -> ArmRobot:
+        """This arm's robot at state (q, dq, ddq), everything else (and what is derived from
+        it) carried over as it is: the fields are copied, not checked and derived again."""
+        other = object.__new__(ArmRobot)
+        fields = other.__dict__
+        fields.update(self.__dict__)
+        fields["q"], fields["dq"], fields["ddq"] = q, dq, ddq
+        return other
+
 
 @dataclass(frozen=True)
 class TorqueMaps:

@@ -6,11 +6,14 @@
 - A's rows against the definition: Aᵀ dq is the velocity of the grapple point and the angular
   velocity, task axes, from Pinocchio's frame Jacobian of a frame placed at that point;
 - the pose errors against Pinocchio's forward kinematics and ``log3``;
-- the compiled kernel against the interpreted one, bit for bit;
+- the effort rows against their formula in numpy;
+- the compiled kernels against the interpreted ones, bit for bit;
 - URDF joints the kernel does not compute are refused, naming the joint.
 """
 
 from __future__ import annotations
+
+import importlib.util
 
 import numpy as np
 import pinocchio as pin
@@ -226,3 +229,48 @@ def test_joints_the_kernel_does_not_compute_are_refused_by_name(joint: str, kind
     assert repr(joint) in str(caught.value) and "revolute, continuous or prismatic" in str(
         caught.value
     )
+
+
+def _effort_rows(
+    bias: Array, matrix: Array, limit: Array, compiled: bool
+) -> tuple[bool, Array, Array, Array]:
+    count, nv = bias.shape
+    rows_out, rhs_out = np.zeros((count, 2 * nv, 6)), np.zeros((count, 2 * nv))
+    kept = np.zeros((count, nv), dtype=np.bool_)
+    same = robot_kernels.kernel("effort_rows", compiled=compiled)(
+        bias, matrix, limit, rows_out, rhs_out, kept
+    )
+    return bool(same), rows_out, rhs_out, kept
+
+
+def test_the_effort_rows_are_the_normalised_bounds_and_compile_to_the_same_bits() -> None:
+    """±A_j/‖A_j‖ φ ≤ (limit_j ∓ τ₀_j)/‖A_j‖ for the joints with a finite limit that the
+    wrench moves, written here with numpy as the oracle."""
+    rng = np.random.default_rng(17)
+    count, nv = 4, 5
+    bias = rng.normal(size=(count, nv)) * 10
+    matrix = rng.normal(size=(count, nv, 6))
+    matrix[:, 1] = 0.0  # a joint the hand's wrench does not move
+    limit = np.tile([30.0, 20.0, np.inf, 12.0, 8.0], (count, 1))
+    same, rows_out, rhs_out, kept = _effort_rows(bias, matrix, limit, compiled=False)
+    assert same
+    np.testing.assert_array_equal(kept, np.tile([True, False, False, True, True], (count, 1)))
+    keep = [0, 3, 4]
+    norms = np.linalg.norm(matrix[:, keep], axis=2)
+    expected_rows = (
+        np.concatenate((matrix[:, keep], -matrix[:, keep]), axis=1)
+        / np.concatenate((norms, norms), axis=1)[:, :, None]
+    )
+    expected_rhs = np.concatenate(
+        (limit[:, keep] - bias[:, keep], limit[:, keep] + bias[:, keep]), axis=1
+    ) / np.concatenate((norms, norms), axis=1)
+    np.testing.assert_allclose(rows_out[:, :6], expected_rows, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(rhs_out[:, :6], expected_rhs, rtol=1e-15, atol=0)
+    matrix[2, 3] = 0.0  # state 2 keeps one joint less: the blocks differ
+    assert not _effort_rows(bias, matrix, limit, compiled=False)[0]
+    if importlib.util.find_spec("numba") is not None:
+        interpreted = _effort_rows(bias, matrix, limit, compiled=False)
+        compiled = _effort_rows(bias, matrix, limit, compiled=True)
+        assert interpreted[0] == compiled[0]
+        for mine, theirs in zip(interpreted[1:], compiled[1:], strict=True):
+            np.testing.assert_array_equal(mine, theirs)

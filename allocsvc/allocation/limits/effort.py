@@ -1,7 +1,7 @@
 """Joint effort limits as linear rows on an arm's wrench.
 
 A robot's joint torques are affine in the wrench φ_i its hand applies to the load:
-τ = τ₀ + A φ_i (`allocsvc.robots.torque_map`). The bound −limit ≤ τ ≤ limit is then two rows
+τ = τ₀ + A φ_i (`allocsvc.robots.robot_maps`). The bound −limit ≤ τ ≤ limit is then two rows
 per joint with a finite limit,
 
     A_j φ_i ≤ limit_j − τ₀_j       (``effort:<joint>:max``)
@@ -9,17 +9,19 @@ per joint with a finite limit,
 
 each divided by ‖A_j‖, so that a row's slack is in newtons like the other limits' and the
 tolerances mean the same. A joint the hand's wrench cannot move (A_j = 0, a gripper finger,
-say) gives no row: nothing the allocation chooses changes its torque.
+say) gives no row: nothing the allocation chooses changes its torque. The rows of K states
+come from one call of the robot kernel (`allocsvc.kernels.robot_rows.effort_rows`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ...kernels import robot_kernels
 
 Array = NDArray[np.float64]
 
@@ -97,27 +99,25 @@ def stacked_effort_rows(
     rows (K, 2m, 6), rhs (K, 2m) and the m kept joints' row names; None when the kept joints
     differ between states (then each state's `EffortLimits` builds its own).
     """
-    norms = np.sqrt((matrix * matrix).sum(axis=2))
-    kept = (limit < np.inf) & (norms > 0.0)
-    if uniform and not (kept == kept[0]).all():
+    count, nv = bias.shape
+    limits = np.broadcast_to(limit, (count, nv)) if limit.ndim == 1 else limit
+    rows = np.empty((count, 2 * nv, 6))
+    rhs = np.empty((count, 2 * nv))
+    kept = np.empty((count, nv), dtype=np.bool_)
+    same = robot_kernels.kernel("effort_rows", states=count)(
+        np.ascontiguousarray(bias, dtype=float),
+        np.ascontiguousarray(matrix, dtype=float),
+        np.ascontiguousarray(limits, dtype=float),
+        rows,
+        rhs,
+        kept,
+    )
+    if uniform and not same:
         return None
     if kept[0].all():  # the usual arm: every joint bounded and moved by the hand's wrench
-        keep: Sequence[int] = range(norms.shape[1])
-        scale = norms
-    else:
-        keep = np.flatnonzero(kept[0]).tolist()
-        matrix, limit, bias, scale = (
-            matrix[:, keep],
-            limit[..., keep],
-            bias[:, keep],
-            norms[:, keep],
-        )
-    # Both halves over one stacked scale: (−a)/s is −(a/s) exactly, so the rows are the
-    # same bits as dividing each half on its own.
-    scale_twice = np.concatenate((scale, scale), axis=1)
-    rows = np.concatenate((matrix, -matrix), axis=1) / scale_twice[:, :, None]
-    rhs = np.concatenate((limit - bias, limit + bias), axis=1) / scale_twice
-    return rows, rhs, _row_names(joint_names, tuple(keep))
+        return rows, rhs, _row_names(joint_names, tuple(range(nv)))
+    keep = tuple(np.flatnonzero(kept[0]).tolist())
+    return rows[:, : 2 * len(keep)], rhs[:, : 2 * len(keep)], _row_names(joint_names, keep)
 
 
 def effort_limits_along(
