@@ -11,6 +11,7 @@ bodies and joints, never JSON. Modules:
 
 from .arm_robot import (
     ArmRobot,
+    TorqueMap,
     TorqueMaps,
     base_holding,
     effort_ratio,
@@ -26,6 +27,7 @@ __all__ = [
     "REGISTRY",
     "ArmRobot",
     "RobotModel",
+    "TorqueMap",
     "TorqueMaps",
     "base_holding",
     "effort_ratio",

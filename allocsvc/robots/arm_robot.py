@@ -139,6 +139,39 @@ class TorqueMaps:
         return np.asarray(self.bias + product[:, :, 0], dtype=float)
 
 
+@dataclass(frozen=True)
+class TorqueMap:
+    """τ = bias + matrix · φ for one arm at one state (`TorqueMaps` with K = 1).
+
+    Attributes
+    ----------
+    maps
+        The one state's `TorqueMaps`.
+    """
+
+    maps: TorqueMaps
+
+    @property
+    def bias(self) -> Array:
+        """τ₀ (nv) [N m or N]."""
+        return self.maps.bias[0]
+
+    @property
+    def matrix(self) -> Array:
+        """A (nv × 6) [m or 1]."""
+        return self.maps.matrix[0]
+
+    @property
+    def pose_error(self) -> tuple[float, float]:
+        """(position [m], angle [rad]) of the held frame from where the grasp puts it."""
+        position, angle = self.maps.pose_errors[0].tolist()
+        return position, angle
+
+    def torques(self, wrench_on_load: Array) -> Array:
+        """τ (nv) for the arm wrench φ_i = [f; t] (task axes, at the grapple origin)."""
+        return self.maps.torques(np.asarray(wrench_on_load, dtype=float)[None])[0]
+
+
 class _Workspace(threading.local):
     """Per thread, model copies and their data (the IK's kinematics), the most recently used
     `WORKSPACE_CAPACITY` of them: requests may carry ever new URDF texts, and a copy of a
@@ -224,19 +257,20 @@ def torque_map(
     arm: ArmRobot,
     grapple_in_task: pin.SE3,
     gravity_in_task: Array,
-) -> TorqueMaps:
-    """τ₀ and A_i of `arm` at its own state (one state: K = 1), the grapple frame G_i given
-    in the task frame (its origin r_i is where φ_i acts) and g in task axes [m/s²]."""
+) -> TorqueMap:
+    """τ₀ and A_i of `arm` at its own state, the grapple frame G_i given in the task frame
+    (its origin r_i is where φ_i acts) and g in task axes [m/s²]."""
     grapple_row = np.concatenate(
         (grapple_in_task.rotation.reshape(-1), grapple_in_task.translation)
     )
-    return robot_maps(
+    maps = robot_maps(
         arm,
         arm.q[None],
         arm.dq[None],
         arm.ddq[None],
         placement_rows([arm], grapple_row[None], gravity_in_task),
     )
+    return TorqueMap(maps)
 
 
 def torque_maps(
