@@ -22,13 +22,14 @@ from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import ArmLimits
 from ..allocation.limits.constraints import LimitConstraints, limit_constraints
-from ..allocation.limits.effort import EffortLimits, effort_limits_along
+from ..allocation.limits.effort import EffortLimits, effort_limits_along, packed_effort_rows
 from ..core.spatial import rotation_from_quaternion
 from ..errors import AllocError, InvalidRequest
 from ..robots import (
     ArmRobot,
     RobotModel,
     TorqueMaps,
+    arm_states,
     effort_ratio,
     effort_ratios,
     named_model,
@@ -79,19 +80,20 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
     if not math.isfinite(float(np.add.reduce(numbers))):
         for where, values, size in fields:  # find the field (a finite sum can overflow too)
             vector(values, path + where, size)
-    q = numbers[:nq]
-    if nq != nv and not pin.isNormalized(robot.model, q, QUATERNION_NORM_TOLERANCE):
+    if len(numbers) == nq + 2 * nv:
+        state = numbers  # q, dq, ddq all given: the state row as it is
+    else:
+        state = np.zeros(nq + 2 * nv)
+        state[:nq] = numbers[:nq]
+        start = nq
+        for offset, name in ((nq, "dq"), (nq + nv, "ddq")):
+            if name in obj:
+                state[offset : offset + nv] = numbers[start : start + nv]
+                start += nv
+    if nq != nv and not pin.isNormalized(robot.model, state[:nq], QUATERNION_NORM_TOLERANCE):
         raise InvalidRequest(
             "the (cos, sin) pairs of continuous joints must have unit norm", path + "/q"
         )
-    start = nq
-    vectors: dict[str, Array] = {}
-    for name in ("dq", "ddq"):
-        if name in obj:
-            vectors[name] = numbers[start : start + nv]
-            start += nv
-        else:
-            vectors[name] = np.zeros(nv)
     base, held, limit = obj.get("base"), obj.get("frame_in_grapple"), obj.get("effort_limit")
     enforce = bool(obj.get("enforce_effort_limit", True))
     key = (robot.key, frame, _pose_key(base), _pose_key(held), _numbers_key(limit), enforce)
@@ -102,7 +104,7 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
             _MOUNTED[key] = mounted
             while len(_MOUNTED) > MOUNTED_CAPACITY:
                 del _MOUNTED[next(iter(_MOUNTED))]  # the oldest first
-    return mounted.at_state(q, vectors["dq"], vectors["ddq"])
+    return mounted.at_state(state)
 
 
 MOUNTED_CAPACITY = 256
@@ -266,33 +268,42 @@ class RobotArms:
                 members.setdefault((robot.robot.key, robot.frame_id), []).append(index)
         groups = []
         for indices in members.values():
-            arms = [self.robots[index] for index in indices]
-            assert all(arm is not None for arm in arms)
+            arms: list[ArmRobot] = [self.robots[index] for index in indices]  # type: ignore[misc]
             first = arms[0]
-            assert first is not None
+            limit = np.array([arm.effort_limit for arm in arms])
             maps = robot_maps(
                 first,
-                np.array([arm.q for arm in arms]),  # type: ignore[union-attr]
-                np.array([arm.dq for arm in arms]),  # type: ignore[union-attr]
-                np.array([arm.ddq for arm in arms]),  # type: ignore[union-attr]
-                placement_rows(arms, grapple_rows[indices], gravity_in_task),  # type: ignore[arg-type]
+                arm_states(arms),
+                placement_rows(arms, grapple_rows[indices], gravity_in_task),
+                limit,
             )
-            limit = np.array([arm.effort_limit for arm in arms])  # type: ignore[union-attr]
             groups.append(RobotGroup(tuple(indices), maps, limit))
             enforcing = [
                 row
                 for row, arm in enumerate(arms)
-                if arm.enforce_effort_limit and arm.has_effort_limit  # type: ignore[union-attr]
+                if arm.enforce_effort_limit and arm.has_effort_limit
             ]
-            if enforcing:
-                along = effort_limits_along(
-                    maps.bias[enforcing],
-                    maps.matrix[enforcing],
-                    limit[enforcing],
+            if not enforcing:
+                continue
+            every = len(enforcing) == len(arms)
+            kept = maps.kept if every else maps.kept[enforcing]
+            stacked = None
+            if maps.uniform if every else bool((kept == kept[0]).all()):
+                stacked = packed_effort_rows(
+                    maps.effort_rows if every else maps.effort_rows[enforcing],
+                    maps.effort_rhs if every else maps.effort_rhs[enforcing],
+                    kept[0],
                     first.robot.joint_names,
                 )
-                for row, effort in zip(enforcing, along, strict=True):
-                    efforts[indices[row]] = effort
+            along = effort_limits_along(
+                maps.bias if every else maps.bias[enforcing],
+                maps.matrix if every else maps.matrix[enforcing],
+                limit if every else limit[enforcing],
+                first.robot.joint_names,
+                stacked,
+            )
+            for row, effort in zip(enforcing, along, strict=True):
+                efforts[indices[row]] = effort
         self.groups: tuple[RobotGroup, ...] = tuple(groups)
         self.efforts: tuple[EffortLimits | None, ...] = tuple(efforts)
         """Each arm's effort limits at this state (None where its robot enforces none)."""

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from ..allocation import Allocation, SolveOptions, allocate
 from ..allocation.limits.arm_limits import ArmLimits
 from ..allocation.limits.constraints import LimitConstraints
-from ..allocation.limits.effort import EffortLimits, effort_limits_along
+from ..allocation.limits.effort import EffortLimits, effort_limits_along, packed_effort_rows
 from ..allocation.limits.verification import fast_path
 from ..core.problem import AllocationProblem
 from ..motion.hands import ArmMount, hand_states
@@ -86,7 +86,7 @@ class PlanLimits:
     Called by `allocsvc.motion.plan.plan_trajectory` once per sample, in order: the bounds and
     friction of ``limits`` (their grapple axes turn with the load) and each enforcing robot's
     effort rows at that sample's joint state. Once the joint paths are known, every sample's
-    torque maps and effort rows are made in one pass per arm (`torque_maps`,
+    torque maps and effort rows are made in one robot-kernel call per arm (`torque_maps`,
     `effort_limits_along`); a sample then only looks its rows up.
     """
 
@@ -131,7 +131,18 @@ class PlanLimits:
                 maps.append(torque)
                 efforts.append(
                     effort_limits_along(
-                        torque.bias, torque.matrix, robot.effort_limit, robot.robot.joint_names
+                        torque.bias,
+                        torque.matrix,
+                        robot.effort_limit,
+                        robot.robot.joint_names,
+                        packed_effort_rows(
+                            torque.effort_rows,
+                            torque.effort_rhs,
+                            torque.kept[0],
+                            robot.robot.joint_names,
+                        )
+                        if torque.uniform
+                        else None,
                     )
                     if robot.enforce_effort_limit and robot.has_effort_limit
                     else None

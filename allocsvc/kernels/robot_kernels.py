@@ -70,8 +70,8 @@ def install() -> None:
             return
         try:
             compiled = {name: compile_entry(robot_rows, name) for name in robot_rows.ENTRIES}
-            _trivial_maps(compiled["robot_maps"])
-            _trivial_rows(compiled["effort_rows"])
+            for name, function in compiled.items():
+                _TRIVIAL_CALLS[name](function)
         except Exception:  # a broken numba install: the interpreted kernel answers
             LOG.exception("compiling the robot kernel failed; the interpreted one serves")
             _install_failed.set()
@@ -95,7 +95,7 @@ _interpreted: dict[str, Kernel] = {
 }
 
 
-def _trivial_maps(function: Kernel) -> None:
+def _trivial_terms(function: Kernel) -> None:
     """One revolute joint about z with a unit mass, at one state (the kernel's one signature)."""
     joints = np.zeros((2, robot_rows.JOINT_FIELDS), dtype=np.int64)
     bodies = np.zeros((2, robot_rows.BODY_FIELDS))
@@ -111,17 +111,22 @@ def _trivial_maps(function: Kernel) -> None:
         robot_rows.PLACEMENT_HELD,
     ):
         placements[0, pose : pose + 9 : 4] = 1.0
-    one, none = np.zeros((1, 1)), np.zeros((1, 1))
-    function(
-        joints, bodies, 1, held, one, none, none, placements, np.empty((1, 1)),
-        np.empty((1, 1, 6)), np.empty((1, robot_rows.POSE_ERRORS)),
-    )  # fmt: skip
+    out = np.empty((1, robot_rows.out_layout(1)[robot_rows.OUT_FIELDS]))
+    function(joints, bodies, 1, held, np.zeros((1, 3)), placements, np.ones((1, 1)), out)
+
+
+def _trivial_torques(function: Kernel) -> None:
+    one = np.ones((1, 1))
+    function(one, np.ones((1, 6)), np.ones((1, 6)), np.empty((1, 1)))
 
 
 def _trivial_rows(function: Kernel) -> None:
-    """One joint at one state (the kernel's one signature)."""
     one = np.ones((1, 1))
-    function(
-        one, np.ones((1, 1, 6)), one, np.empty((1, 2, 6)), np.empty((1, 2)),
-        np.empty((1, 1), dtype=np.bool_),
-    )  # fmt: skip
+    function(one, np.ones((1, 6)), one, np.empty((1, 12)), np.empty((1, 2)), np.empty((1, 1)))
+
+
+_TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {
+    "robot_terms": _trivial_terms,
+    "torques_at": _trivial_torques,
+    "effort_rows": _trivial_rows,
+}

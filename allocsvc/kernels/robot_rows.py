@@ -14,7 +14,8 @@ writes it (forward: joint placements, spatial velocities and accelerations with 
 accelerating at −g, body forces I a + v ×* I v; backward: τ_j = S_jᵀ f_j, each body's force
 carried to its parent); its forward pass also places every joint in the base (oMi), which
 gives J_O column by column (oMi acting on the joint's motion subspace S) and the pose of F,
-base · oMi · placement_F, compared with where the grasp puts it (`POSE_ERROR_*`).
+base · oMi · placement_F, compared with where the grasp puts it (`OUT_POSE_ERROR`). The same
+pass gives τ at the state's wrench and the effort rows on φ_i (`effort_rows_into`).
 
 The tree is the model's packed arrays (`allocsvc.robots.tree`): per joint its parent, type,
 index in q and in dq, placement in its parent, motion subspace and body inertia. The joints
@@ -69,12 +70,25 @@ PLACEMENT_BASE = 0  # the robot's root frame in the task frame (a pose)
 PLACEMENT_GRAPPLE = 12  # the grapple frame G_i in the task frame (a pose): φ acts at its origin
 PLACEMENT_HELD = 24  # the held frame F in the grapple frame (a pose)
 PLACEMENT_GRAVITY = 36  # g, task axes [m/s²]
-PLACEMENT_FIELDS = 39
+PLACEMENT_WRENCH = 39  # φ_i, the arm's wrench on the load (task axes, at r_i) [N; N m]
+PLACEMENT_FIELDS = 45
 
-# One state's pose errors (`robot_maps`'s `pose_errors`).
-POSE_ERROR_POSITION = 0  # ‖p_FK − p_grasp‖ [m]
-POSE_ERROR_ANGLE = 1  # angle of R_FKᵀ R_grasp [rad]
-POSE_ERRORS = 2
+# One state's output row (`robot_terms`'s `out`), for nv velocity coordinates: offsets
+# `out_layout(nv)` gives in this order.
+OUT_BIAS = 0  # τ₀ (nv) [N m or N]
+OUT_MATRIX = 1  # A (nv × 6, row-major) [m or 1]
+OUT_TORQUES = 2  # τ₀ + A φ_i at the row's wrench (nv)
+OUT_ROWS = 3  # the effort rows (2 nv × 6): the m kept joints' max rows, then their min rows
+OUT_RHS = 4  # their right-hand sides (2 nv)
+OUT_KEPT = 5  # 1.0 for each joint that has effort rows, else 0.0 (nv)
+OUT_POSE_ERROR = 6  # ‖p_FK − p_grasp‖ [m], then the angle of R_FKᵀ R_grasp [rad] (2)
+OUT_FIELDS = 7  # the row's length
+
+
+def out_layout(nv: int) -> tuple[int, ...]:
+    """The offsets of the `OUT_*` sections in a state's output row, then its length."""
+    # Sizes in section order: nv, 6 nv, nv, 12 nv, 2 nv, nv, 2.
+    return (0, nv, 7 * nv, 8 * nv, 20 * nv, 22 * nv, 23 * nv, 23 * nv + 2)
 
 
 def compose(
@@ -184,20 +198,19 @@ def inertia_times(
     out[5] = body[i + 6] * wx + body[i + 7] * wy + body[i + 8] * wz + (cx * fy - cy * fx)
 
 
-def robot_maps(
+def robot_terms(
     joints: IndexArray,
     bodies: Array,
     held_joint: int,
     held_placement: Array,
-    q: Array,
-    dq: Array,
-    ddq: Array,
+    state: Array,
     placements: Array,
-    bias: Array,
-    matrix: Array,
-    pose_errors: Array,
-) -> None:
-    """τ₀, A and the held frame's pose error (module docstring) at K states of one robot.
+    limit: Array,
+    out: Array,
+) -> bool:
+    """Everything a request needs of K states of one robot, in one pass: τ₀, A and the held
+    frame's pose error (module docstring), τ at each state's wrench (`loaded_torques`) and the
+    effort rows (`effort_rows_into`).
 
     Parameters
     ----------
@@ -207,13 +220,26 @@ def robot_maps(
         The joint that carries the held frame F.
     held_placement
         F in that joint's frame (a pose, 12).
-    q, dq, ddq
-        (K, nq), (K, nv), (K, nv) [rad, m; per s; per s²].
+    state
+        (K, nq + 2 nv): q, dq, ddq per state [rad, m; per s; per s²].
     placements
-        (K, `PLACEMENT_FIELDS`): base, grapple and held frame poses and gravity per state.
-    bias, matrix, pose_errors
-        Outputs: τ₀ (K, nv) [N m or N], A (K, nv, 6) [m or 1], (K, `POSE_ERRORS`).
+        (K, `PLACEMENT_FIELDS`): base, grapple and held frame poses, gravity and the arm's
+        wrench per state.
+    limit
+        (K, nv) effort limits, +inf for an unbounded joint [N m or N].
+    out
+        (K, `out_layout(nv)[OUT_FIELDS]`): the `OUT_*` sections per state.
+
+    Returns
+    -------
+    True when every state keeps the same joints in its effort rows.
     """
+    nv = limit.shape[1]
+    nq = state.shape[1] - 2 * nv
+    layout = out_layout(nv)
+    at_bias, at_matrix, at_torques = layout[OUT_BIAS], layout[OUT_MATRIX], layout[OUT_TORQUES]
+    at_rows, at_rhs, at_kept = layout[OUT_ROWS], layout[OUT_RHS], layout[OUT_KEPT]
+    at_pose = layout[OUT_POSE_ERROR]
     count = joints.shape[0]
     placed = np.empty((count, POSE_FIELDS))  # liMi: joint i in its parent
     world = np.empty((count, POSE_FIELDS))  # oMi: joint i in the base
@@ -231,8 +257,11 @@ def robot_maps(
     while j > 0:
         supports[j] = True
         j = joints[j, JOINT_PARENT]
-    for k in range(q.shape[0]):
+    uniform = True
+    for k in range(state.shape[0]):
         row = placements[k]
+        o = out[k]
+        q = state[k]
         b = PLACEMENT_BASE
         gx, gy, gz = row[PLACEMENT_GRAVITY], row[PLACEMENT_GRAVITY + 1], row[PLACEMENT_GRAVITY + 2]
         # The base accelerates at −g (base axes, R_bᵀ g): the bodies' weight in the forces.
@@ -247,11 +276,11 @@ def robot_maps(
             parent = joints[i, JOINT_PARENT]
             body = bodies[i]
             subspace = body[BODY_SUBSPACE : BODY_SUBSPACE + 6]
-            joint_transform(joints[i, JOINT_TYPE], subspace, q[k], joints[i, JOINT_INDEX_Q], motion)
+            joint_transform(joints[i, JOINT_TYPE], subspace, q, joints[i, JOINT_INDEX_Q], motion)
             compose(body, BODY_ROTATION, motion, 0, placed[i], 0)
             compose(world[parent], 0, placed[i], 0, world[i], 0)
-            rate = dq[k, joints[i, JOINT_INDEX_V]]
-            second = ddq[k, joints[i, JOINT_INDEX_V]]
+            rate = q[nq + joints[i, JOINT_INDEX_V]]
+            second = q[nq + nv + joints[i, JOINT_INDEX_V]]
             motion_act_inverse(placed[i], 0, velocity[parent], 0, velocity[i], 0)
             motion_act_inverse(placed[i], 0, acceleration[parent], 0, acceleration[i], 0)
             for c in range(6):
@@ -284,7 +313,7 @@ def robot_maps(
             torque = 0.0
             for c in range(6):
                 torque += subspace[c] * force[i, c]
-            bias[k, joints[i, JOINT_INDEX_V]] = torque
+            o[at_bias + joints[i, JOINT_INDEX_V]] = torque
             parent = joints[i, JOINT_PARENT]
             if parent > 0:
                 force_act_add(placed[i], 0, force[i], 0, force[parent], 0)
@@ -293,10 +322,10 @@ def robot_maps(
         dy = row[PLACEMENT_GRAPPLE + 10] - row[b + 10]
         dz = row[PLACEMENT_GRAPPLE + 11] - row[b + 11]
         for i in range(1, count):
-            v = joints[i, JOINT_INDEX_V]
+            v = at_matrix + 6 * joints[i, JOINT_INDEX_V]
             if not supports[i]:
                 for c in range(6):
-                    matrix[k, v, c] = 0.0
+                    o[v + c] = 0.0
                 continue
             pose = world[i]
             subspace = bodies[i, BODY_SUBSPACE : BODY_SUBSPACE + 6]
@@ -326,12 +355,12 @@ def robot_maps(
                     + row[b + 3 * r + 2] * scratch[5]
                 )
             ox, oy, oz = inertial[3], inertial[4], inertial[5]
-            matrix[k, v, 0] = inertial[0] - (dy * oz - dz * oy)
-            matrix[k, v, 1] = inertial[1] - (dz * ox - dx * oz)
-            matrix[k, v, 2] = inertial[2] - (dx * oy - dy * ox)
-            matrix[k, v, 3] = ox
-            matrix[k, v, 4] = oy
-            matrix[k, v, 5] = oz
+            o[v + 0] = inertial[0] - (dy * oz - dz * oy)
+            o[v + 1] = inertial[1] - (dz * ox - dx * oz)
+            o[v + 2] = inertial[2] - (dx * oy - dy * ox)
+            o[v + 3] = ox
+            o[v + 4] = oy
+            o[v + 5] = oz
         # The held frame: base · oMi · placement_F against grapple · frame_in_grapple.
         compose(world[held_joint], 0, held_placement, 0, hand, 0)
         compose(row, PLACEMENT_BASE, hand, 0, hand_in_task, 0)
@@ -339,8 +368,104 @@ def robot_maps(
         ex = hand_in_task[9] - expected[9]
         ey = hand_in_task[10] - expected[10]
         ez = hand_in_task[11] - expected[11]
-        pose_errors[k, POSE_ERROR_POSITION] = math.sqrt(ex * ex + ey * ey + ez * ez)
-        pose_errors[k, POSE_ERROR_ANGLE] = rotation_angle(hand_in_task, expected)
+        o[at_pose] = math.sqrt(ex * ex + ey * ey + ez * ez)
+        o[at_pose + 1] = rotation_angle(hand_in_task, expected)
+        loaded_torques(o, at_bias, o, at_matrix, row, PLACEMENT_WRENCH, nv, o, at_torques)
+        effort_rows_into(o, at_bias, o, at_matrix, limit[k], nv, o, at_rows, o, at_rhs, o, at_kept)
+        for j in range(nv):
+            if o[at_kept + j] != out[0, at_kept + j]:
+                uniform = False
+    return uniform
+
+
+def loaded_torques(
+    bias: Array,
+    b: int,
+    matrix: Array,
+    m: int,
+    wrench: Array,
+    w: int,
+    nv: int,
+    torques: Array,
+    t: int,
+) -> None:  # pragma: no cover - inlined
+    """torques[t:t+nv] = τ₀ + A φ: bias[b:b+nv], matrix[m:] (nv × 6, row-major), wrench
+    φ = wrench[w:w+6]."""
+    for j in range(nv):
+        torque = bias[b + j]
+        for c in range(6):
+            torque += matrix[m + 6 * j + c] * wrench[w + c]
+        torques[t + j] = torque
+
+
+def effort_rows_into(
+    bias: Array,
+    b: int,
+    matrix: Array,
+    m: int,
+    limit: Array,
+    nv: int,
+    rows: Array,
+    r: int,
+    rhs: Array,
+    h: int,
+    kept: Array,
+    k: int,
+) -> int:  # pragma: no cover - inlined
+    """The normalised effort rows (`allocsvc.allocation.limits.effort`) of one state: for
+    each joint j the hand's wrench moves (A_j ≠ 0) and that has a finite limit, the rows
+    ±A_j / ‖A_j‖ (rows[r:], 2 nv × 6 row-major: the m kept joints' max rows, then their min
+    rows) with right-hand sides (limit_j ∓ τ₀_j) / ‖A_j‖ (rhs[h:]); kept[k + j] 1.0 for a
+    kept joint, else 0.0. Returns m."""
+    kept_count = 0
+    for j in range(nv):
+        total = 0.0
+        for c in range(6):
+            total += matrix[m + 6 * j + c] * matrix[m + 6 * j + c]
+        norm = math.sqrt(total)
+        keep = limit[j] < math.inf and norm > 0.0
+        kept[k + j] = 1.0 if keep else 0.0
+        if keep:
+            kept_count += 1
+    t = 0
+    for j in range(nv):
+        if kept[k + j] == 0.0:
+            continue
+        total = 0.0
+        for c in range(6):
+            total += matrix[m + 6 * j + c] * matrix[m + 6 * j + c]
+        scale = math.sqrt(total)
+        for c in range(6):
+            rows[r + 6 * t + c] = matrix[m + 6 * j + c] / scale
+            rows[r + 6 * (kept_count + t) + c] = -matrix[m + 6 * j + c] / scale
+        rhs[h + t] = (limit[j] - bias[b + j]) / scale
+        rhs[h + kept_count + t] = (limit[j] + bias[b + j]) / scale
+        t += 1
+    return kept_count
+
+
+def torques_at(bias: Array, matrix: Array, wrenches: Array, torques: Array) -> None:
+    """τ = τ₀ + A φ (`loaded_torques`) at K states: bias (K, nv), matrix (K, 6 nv), wrenches
+    (K, 6) in; torques (K, nv) out."""
+    nv = bias.shape[1]
+    for k in range(bias.shape[0]):
+        loaded_torques(bias[k], 0, matrix[k], 0, wrenches[k], 0, nv, torques[k], 0)
+
+
+def effort_rows(
+    bias: Array, matrix: Array, limit: Array, rows: Array, rhs: Array, kept: Array
+) -> bool:
+    """`effort_rows_into` at K states: bias (K, nv), matrix (K, 6 nv), limit (K, nv) in;
+    rows (K, 12 nv), rhs (K, 2 nv), kept (K, nv) out. True when every state keeps the same
+    joints."""
+    nv = bias.shape[1]
+    uniform = True
+    for k in range(bias.shape[0]):
+        effort_rows_into(bias[k], 0, matrix[k], 0, limit[k], nv, rows[k], 0, rhs[k], 0, kept[k], 0)
+        for j in range(nv):
+            if kept[k, j] != kept[0, j]:
+                uniform = False
+    return uniform
 
 
 def rotation_angle(first: Array, second: Array) -> float:  # pragma: no cover - inlined
@@ -360,58 +485,13 @@ def rotation_angle(first: Array, second: Array) -> float:  # pragma: no cover - 
     return math.atan2(sine, cosine)
 
 
-def effort_rows(
-    bias: Array, matrix: Array, limit: Array, rows: Array, rhs: Array, kept: Array
-) -> bool:
-    """The normalised effort rows (`allocsvc.allocation.limits.effort`) at K states of one
-    robot: for each joint j the hand's wrench moves (A_j ≠ 0) and that has a finite limit,
-    the rows ±A_j / ‖A_j‖ with right-hand sides (limit_j ∓ τ₀_j) / ‖A_j‖.
-
-    Parameters
-    ----------
-    bias, matrix, limit
-        τ₀ (K, nv), A (K, nv, 6) and the limits (K, nv), +inf for an unbounded joint.
-    rows, rhs, kept
-        Outputs: (K, 2 nv, 6) and (K, 2 nv), the m kept joints' ``max`` rows first, then their
-        ``min`` rows, in rows 0 … 2m − 1; and (K, nv) whether each joint is kept.
-
-    Returns
-    -------
-    True when every state keeps the same joints (then every block has the same m rows).
-    """
-    count, nv = bias.shape
-    norms = np.empty(nv)
-    uniform = True
-    for k in range(count):
-        kept_count = 0
-        for j in range(nv):
-            total = 0.0
-            for c in range(6):
-                total += matrix[k, j, c] * matrix[k, j, c]
-            norms[j] = math.sqrt(total)
-            kept[k, j] = limit[k, j] < math.inf and norms[j] > 0.0
-            if kept[k, j]:
-                kept_count += 1
-            if kept[k, j] != kept[0, j]:
-                uniform = False
-        t = 0
-        for j in range(nv):
-            if not kept[k, j]:
-                continue
-            scale = norms[j]
-            for c in range(6):
-                rows[k, t, c] = matrix[k, j, c] / scale
-                rows[k, kept_count + t, c] = -matrix[k, j, c] / scale
-            rhs[k, t] = (limit[k, j] - bias[k, j]) / scale
-            rhs[k, kept_count + t] = (limit[k, j] + bias[k, j]) / scale
-            t += 1
-    return uniform
-
-
-ENTRIES = ("robot_maps", "effort_rows")
+ENTRIES = ("robot_terms", "torques_at", "effort_rows")
 """The functions `allocsvc.kernels.robot_kernels` compiles, each with `HELPERS` inline."""
 
 HELPERS = (
+    "out_layout",
+    "loaded_torques",
+    "effort_rows_into",
     "compose",
     "joint_transform",
     "motion_act_inverse",

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -59,9 +60,12 @@ class ArmRobot:
         Pinocchio's index of the joint that carries F (derived).
     has_effort_limit
         True if any joint has a finite effort limit (derived).
-    pose_rows
-        `base_in_task` and `frame_in_grapple` as the robot kernel's pose rows, 24 numbers
-        (derived once per arm: the kernel's placement row takes them as they are).
+    placement
+        The robot kernel's placement row with `base_in_task` and `frame_in_grapple` filled
+        in, the rest zero (derived once per arm; read-only).
+    state
+        The robot kernel's state row: q, dq, ddq (derived; q, dq and ddq are views of it
+        when made by `at_state`).
     """
 
     robot: RobotModel
@@ -76,7 +80,8 @@ class ArmRobot:
     enforce_effort_limit: bool = True
     joint_id: int = field(init=False, repr=False, compare=False)
     has_effort_limit: bool = field(init=False, repr=False, compare=False)
-    pose_rows: Array = field(init=False, repr=False, compare=False)
+    placement: Array = field(init=False, repr=False, compare=False)
+    state: Array = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joint_id", self.robot.joint_of_frame(self.frame_id))
@@ -87,34 +92,32 @@ class ArmRobot:
         )
         object.__setattr__(self, "has_effort_limit", has_limit)
         base, held = self.base_in_task, self.frame_in_grapple
-        object.__setattr__(
-            self,
-            "pose_rows",
-            np.concatenate(
-                (
-                    base.rotation.reshape(-1),
-                    base.translation,
-                    held.rotation.reshape(-1),
-                    held.translation,
-                )
-            ),
-        )
+        placement = np.zeros(rows.PLACEMENT_FIELDS)
+        placement[rows.PLACEMENT_BASE : rows.PLACEMENT_BASE + 9] = base.rotation.reshape(-1)
+        placement[rows.PLACEMENT_BASE + 9 : rows.PLACEMENT_GRAPPLE] = base.translation
+        placement[rows.PLACEMENT_HELD : rows.PLACEMENT_HELD + 9] = held.rotation.reshape(-1)
+        placement[rows.PLACEMENT_HELD + 9 : rows.PLACEMENT_GRAVITY] = held.translation
+        placement.setflags(write=False)
+        object.__setattr__(self, "placement", placement)
+        object.__setattr__(self, "state", np.concatenate((self.q, self.dq, self.ddq)))
 
-    def at_state(self, q: Array, dq: Array, ddq: Array) -> ArmRobot:
-        """This arm's robot at state (q, dq, ddq), everything else (and what is derived from
-        it) carried over as it is: the fields are copied, not checked and derived again."""
+    def at_state(self, state: Array) -> ArmRobot:
+        """This arm's robot at the kernel's state row `state` (q, dq, ddq: nq + 2 nv),
+        everything else (and what is derived from it) carried over as it is: the fields are
+        copied, not checked and derived again."""
         other = object.__new__(ArmRobot)
         fields = other.__dict__
         fields.update(self.__dict__)
-        fields["q"], fields["dq"], fields["ddq"] = q, dq, ddq
+        nq, nv = self.robot.nq, self.robot.nv
+        fields["state"] = state
+        fields["q"], fields["dq"], fields["ddq"] = state[:nq], state[nq : nq + nv], state[nq + nv :]
         return other
 
 
-@dataclass(frozen=True)
 class TorqueMaps:
     """τ_k = bias[k] + matrix[k] · φ_k for K states of one model (arms of one request, or a
     plan's samples of one arm): φ_k the arm's wrench on the load, task axes, at the grapple
-    origin [N; N m].
+    origin [N; N m]. Views of the robot kernel's output rows (`robot_terms`).
 
     Attributes
     ----------
@@ -123,20 +126,71 @@ class TorqueMaps:
         weight [N m or N].
     matrix
         A per state, (K, nv, 6) [m or 1].
+    loaded
+        τ per state at the wrenches the kernel was given, (K, nv) [N m or N].
     pose_errors
         Per state how far the held frame is from where the grasp puts it, (K, 2): position
-        [m] and angle [rad] (`allocsvc.kernels.robot_rows.POSE_ERROR_*`).
+        [m] and angle [rad].
+    effort_rows, effort_rhs, kept
+        The effort rows per state (K, 2 nv, 6), their right-hand sides (K, 2 nv) and the
+        kept joints (K, nv) (`allocsvc.kernels.robot_rows.effort_rows_into`: the first 2m
+        rows of a state are its m kept joints').
+    uniform
+        True when every state keeps the same joints.
     """
 
-    bias: Array
-    matrix: Array
-    pose_errors: Array
+    __slots__ = ("_layout", "_nv", "out", "uniform")
+
+    def __init__(self, out: Array, nv: int, uniform: bool) -> None:
+        self.out = out
+        """The kernel's output rows (K, OUT_FIELDS): every attribute is a view of them."""
+        self.uniform = uniform
+        self._nv = nv
+        self._layout = rows.out_layout(nv)
+
+    def _section(self, name: int) -> Array:
+        return self.out[:, self._layout[name] : self._layout[name + 1]]
+
+    @property
+    def bias(self) -> Array:
+        return self._section(rows.OUT_BIAS)
+
+    @property
+    def matrix(self) -> Array:
+        return self._section(rows.OUT_MATRIX).reshape(-1, self._nv, 6)
+
+    @property
+    def loaded(self) -> Array:
+        return self._section(rows.OUT_TORQUES)
+
+    @property
+    def effort_rows(self) -> Array:
+        return self._section(rows.OUT_ROWS).reshape(-1, 2 * self._nv, 6)
+
+    @property
+    def effort_rhs(self) -> Array:
+        return self._section(rows.OUT_RHS)
+
+    @property
+    def kept(self) -> NDArray[np.bool_]:
+        return self._section(rows.OUT_KEPT) != 0.0
+
+    @property
+    def pose_errors(self) -> Array:
+        return self._section(rows.OUT_POSE_ERROR)
 
     def torques(self, wrenches_on_load: Array) -> Array:
-        """τ per state (K, nv) for the wrenches φ_k (K, 6), task axes, at the grapple: one
-        matrix product over every state."""
-        product = self.matrix @ np.asarray(wrenches_on_load, dtype=float)[:, :, None]
-        return np.asarray(self.bias + product[:, :, 0], dtype=float)
+        """τ per state (K, nv) for the wrenches φ_k (K, 6), task axes, at the grapple, in one
+        kernel call (`allocsvc.kernels.robot_rows.torques_at`)."""
+        count, nv = self.bias.shape
+        torques = np.empty((count, nv))
+        robot_kernels.kernel("torques_at", states=count)(
+            np.ascontiguousarray(self.bias),
+            np.ascontiguousarray(self.matrix).reshape(count, 6 * nv),
+            np.ascontiguousarray(wrenches_on_load, dtype=float),
+            torques,
+        )
+        return torques
 
 
 @dataclass(frozen=True)
@@ -209,7 +263,12 @@ def frame_jacobian(jacobian: Array) -> Array:
     return np.asarray(jacobian, dtype=float).reshape(6, -1)
 
 
-def placement_rows(arms: list[ArmRobot], grapple_rows: Array, gravity_in_task: Array) -> Array:
+def placement_rows(
+    arms: Sequence[ArmRobot],
+    grapple_rows: Array,
+    gravity_in_task: Array,
+    wrenches_on_load: Array | None = None,
+) -> Array:
     """The robot kernel's placement rows (K, PLACEMENT_FIELDS) of one state per arm.
 
     Parameters
@@ -219,58 +278,75 @@ def placement_rows(arms: list[ArmRobot], grapple_rows: Array, gravity_in_task: A
         then the origin r_i [m].
     gravity_in_task
         g, task axes [m/s²].
+    wrenches_on_load
+        φ_i per arm (K, 6) [N; N m], for the torques the kernel computes beside the map;
+        zero when not given.
     """
-    placements = np.empty((len(arms), rows.PLACEMENT_FIELDS))
-    for k, arm in enumerate(arms):
-        placements[k, rows.PLACEMENT_BASE : rows.PLACEMENT_GRAPPLE] = arm.pose_rows[:12]
-        placements[k, rows.PLACEMENT_HELD : rows.PLACEMENT_GRAVITY] = arm.pose_rows[12:]
+    placements = np.array([arm.placement for arm in arms])
     placements[:, rows.PLACEMENT_GRAPPLE : rows.PLACEMENT_HELD] = grapple_rows
-    placements[:, rows.PLACEMENT_GRAVITY :] = gravity_in_task
+    placements[:, rows.PLACEMENT_GRAVITY : rows.PLACEMENT_WRENCH] = gravity_in_task
+    if wrenches_on_load is not None:
+        placements[:, rows.PLACEMENT_WRENCH :] = wrenches_on_load
     return placements
 
 
-def robot_maps(arm: ArmRobot, q: Array, dq: Array, ddq: Array, placements: Array) -> TorqueMaps:
-    """τ₀, A and the pose error at K states of `arm`'s model holding `arm`'s frame, in one
-    call of the robot kernel (`allocsvc.kernels.robot_rows.robot_maps`).
+def robot_maps(arm: ArmRobot, state: Array, placements: Array, effort_limit: Array) -> TorqueMaps:
+    """τ₀, A, τ at the placements' wrenches, the pose error and the effort rows at K states of
+    `arm`'s model holding `arm`'s frame: one call of the robot kernel
+    (`allocsvc.kernels.robot_rows.robot_terms`).
 
     Parameters
     ----------
-    q, dq, ddq
-        (K, nq), (K, nv), (K, nv), C-contiguous.
+    state
+        (K, nq + 2 nv): q, dq, ddq per state, C-contiguous.
     placements
-        (K, PLACEMENT_FIELDS): per state the base, grapple and held-frame poses and gravity
-        (`placement_rows`).
+        (K, PLACEMENT_FIELDS): per state the base, grapple and held-frame poses, gravity and
+        the arm's wrench (`placement_rows`).
+    effort_limit
+        (K, nv) [N m or N], +inf for an unbounded joint.
     """
-    count, nv = dq.shape
-    bias = np.empty((count, nv))
-    matrix = np.empty((count, nv, 6))
-    pose_errors = np.empty((count, rows.POSE_ERRORS))
+    count, nv = effort_limit.shape
+    out = np.empty((count, rows.out_layout(nv)[rows.OUT_FIELDS]))
     joint, held = arm.robot.held_frame(arm.frame_id)
     tree = arm.robot.tree
-    robot_kernels.kernel("robot_maps", states=count)(
-        tree.joints, tree.bodies, joint, held, q, dq, ddq, placements, bias, matrix, pose_errors
+    uniform = robot_kernels.kernel("robot_terms", states=count)(
+        tree.joints, tree.bodies, joint, held, state, placements, effort_limit, out
     )
-    return TorqueMaps(bias, matrix, pose_errors)
+    return TorqueMaps(out, nv, bool(uniform))
 
 
-def torque_map(
-    arm: ArmRobot,
-    grapple_in_task: pin.SE3,
-    gravity_in_task: Array,
-) -> TorqueMap:
+def arm_states(arms: Sequence[ArmRobot]) -> Array:
+    """The kernel's state rows (K, nq + 2 nv) of the arms' own states."""
+    return np.array([arm.state for arm in arms])
+
+
+def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) -> TorqueMap:
     """τ₀ and A_i of `arm` at its own state, the grapple frame G_i given in the task frame
     (its origin r_i is where φ_i acts) and g in task axes [m/s²]."""
+    return TorqueMap(_one_state(arm, grapple_in_task, gravity_in_task, None))
+
+
+def joint_torques(
+    arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array, wrench_on_load: Array
+) -> Array:
+    """τ (nv) of `arm` at its own state for the wrench φ_i [N; N m] its hand applies to the
+    load at G_i's origin (task axes): one kernel call."""
+    return _one_state(arm, grapple_in_task, gravity_in_task, wrench_on_load).loaded[0]
+
+
+def _one_state(
+    arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array, wrench: Array | None
+) -> TorqueMaps:
+    """The kernel's terms of `arm` at its own state (one state: its own rows as they are)."""
     grapple_row = np.concatenate(
         (grapple_in_task.rotation.reshape(-1), grapple_in_task.translation)
     )
-    maps = robot_maps(
-        arm,
-        arm.q[None],
-        arm.dq[None],
-        arm.ddq[None],
-        placement_rows([arm], grapple_row[None], gravity_in_task),
-    )
-    return TorqueMap(maps)
+    placement = arm.placement.copy()
+    placement[rows.PLACEMENT_GRAPPLE : rows.PLACEMENT_HELD] = grapple_row
+    placement[rows.PLACEMENT_GRAVITY : rows.PLACEMENT_WRENCH] = gravity_in_task
+    if wrench is not None:
+        placement[rows.PLACEMENT_WRENCH :] = wrench
+    return robot_maps(arm, arm.state[None], placement[None], arm.effort_limit[None])
 
 
 def torque_maps(
@@ -279,7 +355,7 @@ def torque_maps(
     grapple_positions_in_task: Array,
     gravity_in_task: Array,
 ) -> TorqueMaps:
-    """τ₀ and A_i of `arm` at K states (a plan's samples) in one kernel call.
+    """τ₀, A_i and the effort rows of `arm` at K states (a plan's samples) in one kernel call.
 
     Parameters
     ----------
@@ -298,13 +374,8 @@ def torque_maps(
     grapple_rows[:, 0:9:4] = 1.0
     grapple_rows[:, rows.POSE_TRANSLATION :] = grapple_positions_in_task
     placements = placement_rows([arm] * count, grapple_rows, gravity_in_task)
-    return robot_maps(
-        arm,
-        np.ascontiguousarray(q, dtype=float),
-        np.ascontiguousarray(dq, dtype=float),
-        np.ascontiguousarray(ddq, dtype=float),
-        placements,
-    )
+    state = np.concatenate((q, dq, ddq), axis=1)
+    return robot_maps(arm, state, placements, np.broadcast_to(arm.effort_limit, dq.shape).copy())
 
 
 def effort_ratio(torques: Array, effort_limit: Array) -> float | None:

@@ -17,7 +17,7 @@ import pinocchio as pin
 from allocsvc.codec.operations import OperationContext, plan_operation, solve_operation
 from allocsvc.codec.robot import decode_robot
 from allocsvc.kernels import requests as request_kernel
-from allocsvc.robots import torque_map
+from allocsvc.robots import joint_torques
 
 from .table import Row
 from .timing import interleaved
@@ -125,7 +125,7 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
     data = model.createData()
     t = interleaved(
         {
-            "torques": lambda: torque_map(arm, grapple, gravity).torques(phi),
+            "torques": lambda: joint_torques(arm, grapple, gravity, phi),
             "rnea": lambda: pin.rnea(model, data, arm.q, arm.dq, arm.ddq),
         },
         number * 10,
@@ -141,7 +141,7 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             t["torques"] / t["rnea"],
             "≤ 10 µs per arm",
             t["torques"] * US <= 10.0,
-            "torque_map (rnea + frame Jacobian + the map to task axes) and τ for one φ",
+            "joint_torques: one robot-kernel call (RNEA, the map to task axes, τ at φ)",
         )
     )
     samples = 200 if quick else 1000
@@ -173,7 +173,7 @@ SIDE_BY_SIDE_WORKER = r"""
 import numpy as np
 import pinocchio as pin
 from allocsvc.codec.robot import decode_robot
-from allocsvc.robots import torque_map
+import allocsvc.robots as robots
 
 context = OperationContext()
 arm_robot = decode_robot(cases["torques"]["arms"][0]["robot"], "/arms/0/robot")
@@ -211,8 +211,11 @@ for line in sys.stdin:
     name = line.strip()
     if name.startswith("plan"):
         figure = median_plan_us(cases[name])
-    elif name == "torques":
-        figure = median_us(lambda: torque_map(arm_robot, grapple, gravity).torques(phi))
+    elif name == "torques":  # one arm's τ for one φ, by each side's own route
+        if hasattr(robots, "joint_torques"):
+            figure = median_us(lambda: robots.joint_torques(arm_robot, grapple, gravity, phi))
+        else:
+            figure = median_us(lambda: robots.torque_map(arm_robot, grapple, gravity).torques(phi))
     elif name == "decode_robot":
         robot = cases[name]["arms"][0]["robot"]
         figure = median_us(lambda: decode_robot(robot, "/arms/0/robot"))

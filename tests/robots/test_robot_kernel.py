@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from allocsvc.errors import AllocError
 from allocsvc.kernels import robot_kernels
 from allocsvc.kernels import robot_rows as rows
-from allocsvc.robots import RobotModel, named_model, registry_models, urdf_model
+from allocsvc.robots import RobotModel, TorqueMaps, named_model, registry_models, urdf_model
 
 Array = NDArray[np.float64]
 
@@ -83,21 +83,31 @@ def _placements(rng: np.random.Generator, count: int) -> tuple[Array, list[pin.S
         for start, pose in zip((0, 12, 24), (base, grapple, held), strict=True):
             placements[k, start : start + 9] = pose.rotation.reshape(-1)
             placements[k, start + 9 : start + 12] = pose.translation
-        placements[k, rows.PLACEMENT_GRAVITY :] = rng.normal(size=3) * [1, 1, 9.81]
+        placements[k, rows.PLACEMENT_GRAVITY : rows.PLACEMENT_WRENCH] = rng.normal(size=3) * [
+            1,
+            1,
+            9.81,
+        ]
+        placements[k, rows.PLACEMENT_WRENCH :] = rng.normal(size=6) * [40, 40, 40, 4, 4, 4]
     return placements, poses
 
 
 def _run(
     robot: RobotModel, frame: str, q: Array, dq: Array, ddq: Array, placements: Array,
     compiled: bool,
-) -> tuple[Array, Array, Array]:  # fmt: skip
+) -> tuple[Array, Array, Array, Array]:  # fmt: skip
+    """(τ₀, A, τ at the placements' wrenches, pose errors) from `robot_terms`, and its whole
+    output row."""
     count, nv = dq.shape
-    out = (np.empty((count, nv)), np.empty((count, nv, 6)), np.empty((count, rows.POSE_ERRORS)))
+    out = np.zeros((count, rows.out_layout(nv)[rows.OUT_FIELDS]))
     joint, held = robot.held_frame(robot.frame_id(frame))
-    robot_kernels.kernel("robot_maps", compiled=compiled)(
-        robot.tree.joints, robot.tree.bodies, joint, held, q, dq, ddq, placements, *out
-    )
-    return out
+    limit = np.broadcast_to(robot.effort_limit, (count, nv)).copy()
+    uniform = robot_kernels.kernel("robot_terms", compiled=compiled)(
+        robot.tree.joints, robot.tree.bodies, joint, held, np.concatenate((q, dq, ddq), axis=1),
+        placements, limit, out,
+    )  # fmt: skip
+    maps = TorqueMaps(out, nv, bool(uniform))
+    return maps.bias, maps.matrix, maps.loaded, maps.pose_errors, out
 
 
 def _oracle_torques(
@@ -124,11 +134,11 @@ def test_the_kernels_torques_equal_rnea_with_the_external_force(index: int) -> N
     count = 4
     q, dq, ddq = _states(robot, rng, count)
     placements, poses = _placements(rng, count)
-    bias, matrix, _ = _run(robot, frame, q, dq, ddq, placements, compiled=False)
+    bias, matrix, loaded, _, _ = _run(robot, frame, q, dq, ddq, placements, compiled=False)
     frame_id = robot.frame_id(frame)
     for k, (base, grapple, _) in enumerate(poses):
-        gravity = placements[k, rows.PLACEMENT_GRAVITY :]
-        wrench = rng.normal(size=6) * [40, 40, 40, 4, 4, 4]
+        gravity = placements[k, rows.PLACEMENT_GRAVITY : rows.PLACEMENT_WRENCH]
+        wrench = placements[k, rows.PLACEMENT_WRENCH :]
         expected = _oracle_torques(
             robot.model, frame_id, q[k], dq[k], ddq[k], base, gravity, grapple.translation, wrench
         )
@@ -141,6 +151,9 @@ def test_the_kernels_torques_equal_rnea_with_the_external_force(index: int) -> N
         np.testing.assert_allclose(
             bias[k] + matrix[k] @ wrench, expected, rtol=0, atol=1e-12 * scale
         )
+        np.testing.assert_allclose(loaded[k], expected, rtol=0, atol=1e-12 * scale)
+        again = _torques_at(bias[k : k + 1], matrix[k : k + 1], wrench[None], compiled=False)
+        np.testing.assert_allclose(again[0], expected, rtol=0, atol=1e-12 * scale)
 
 
 @pytest.mark.parametrize("index", range(6))
@@ -153,7 +166,7 @@ def test_the_map_is_the_grapple_points_jacobian_and_the_pose_error_is_fk(index: 
     count = 3
     q, dq, ddq = _states(robot, rng, count)
     placements, poses = _placements(rng, count)
-    _, matrix, errors = _run(robot, frame, q, dq, ddq, placements, compiled=False)
+    _, matrix, _, errors, _ = _run(robot, frame, q, dq, ddq, placements, compiled=False)
     frame_id = robot.frame_id(frame)
     joint = robot.model.frames[frame_id].parentJoint
     for k, (base, grapple, held) in enumerate(poses):
@@ -176,12 +189,12 @@ def test_the_map_is_the_grapple_points_jacobian_and_the_pose_error_is_fk(index: 
         )
         wanted = grapple * held
         np.testing.assert_allclose(
-            errors[k, rows.POSE_ERROR_POSITION],
+            errors[k, 0],
             np.linalg.norm(hand.translation - wanted.translation),
             rtol=1e-12,
         )
         angle = np.linalg.norm(pin.log3(hand.rotation.T @ wanted.rotation))
-        np.testing.assert_allclose(errors[k, rows.POSE_ERROR_ANGLE], angle, rtol=1e-9, atol=1e-15)
+        np.testing.assert_allclose(errors[k, 1], angle, rtol=1e-9, atol=1e-15)
 
 
 def test_a_held_frame_at_its_grasp_has_no_pose_error() -> None:
@@ -199,9 +212,9 @@ def test_a_held_frame_at_its_grasp_has_no_pose_error() -> None:
         placements[0, start : start + 9] = pose.rotation.reshape(-1)
         placements[0, start + 9 : start + 12] = pose.translation
     zero = np.zeros((1, 6))
-    _, _, errors = _run(robot, "tool0", q, zero, zero, placements, compiled=False)
-    assert errors[0, rows.POSE_ERROR_POSITION] < 1e-14
-    assert errors[0, rows.POSE_ERROR_ANGLE] < 1e-14
+    _, _, _, errors, _ = _run(robot, "tool0", q, zero, zero, placements, compiled=False)
+    assert errors[0, 0] < 1e-14
+    assert errors[0, 1] < 1e-14
 
 
 @pytest.mark.parametrize("index", range(6))
@@ -211,10 +224,25 @@ def test_the_compiled_kernel_gives_the_interpreted_kernels_bits(index: int) -> N
     rng = np.random.default_rng(300 + index)
     q, dq, ddq = _states(robot, rng, 5)
     placements, _ = _placements(rng, 5)
-    interpreted = _run(robot, frame, q, dq, ddq, placements, compiled=False)
-    compiled = _run(robot, frame, q, dq, ddq, placements, compiled=True)
-    for mine, theirs in zip(interpreted, compiled, strict=True):
-        np.testing.assert_array_equal(mine, theirs)
+    interpreted = _run(robot, frame, q, dq, ddq, placements, compiled=False)[-1]
+    compiled = _run(robot, frame, q, dq, ddq, placements, compiled=True)[-1]
+    np.testing.assert_array_equal(interpreted, compiled)
+    maps = TorqueMaps(interpreted, dq.shape[1], True)
+    wrenches = rng.normal(size=(5, 6))
+    torques = [
+        _torques_at(maps.bias, maps.matrix, wrenches, compiled) for compiled in (False, True)
+    ]
+    np.testing.assert_array_equal(torques[0], torques[1])
+
+
+def _torques_at(bias: Array, matrix: Array, wrenches: Array, compiled: bool) -> Array:
+    count, nv = bias.shape
+    torques = np.empty((count, nv))
+    robot_kernels.kernel("torques_at", compiled=compiled)(
+        np.ascontiguousarray(bias), np.ascontiguousarray(matrix).reshape(count, -1), wrenches,
+        torques,
+    )  # fmt: skip
+    return torques
 
 
 @pytest.mark.parametrize(("joint", "kind"), [("float", "floating"), ("slide", "planar")])
@@ -235,12 +263,12 @@ def _effort_rows(
     bias: Array, matrix: Array, limit: Array, compiled: bool
 ) -> tuple[bool, Array, Array, Array]:
     count, nv = bias.shape
-    rows_out, rhs_out = np.zeros((count, 2 * nv, 6)), np.zeros((count, 2 * nv))
-    kept = np.zeros((count, nv), dtype=np.bool_)
+    rows_out, rhs_out = np.zeros((count, 12 * nv)), np.zeros((count, 2 * nv))
+    kept = np.zeros((count, nv))
     same = robot_kernels.kernel("effort_rows", compiled=compiled)(
-        bias, matrix, limit, rows_out, rhs_out, kept
+        bias, matrix.reshape(count, 6 * nv), limit, rows_out, rhs_out, kept
     )
-    return bool(same), rows_out, rhs_out, kept
+    return bool(same), rows_out.reshape(count, 2 * nv, 6), rhs_out, kept != 0.0
 
 
 def test_the_effort_rows_are_the_normalised_bounds_and_compile_to_the_same_bits() -> None:

@@ -101,12 +101,12 @@ def stacked_effort_rows(
     """
     count, nv = bias.shape
     limits = np.broadcast_to(limit, (count, nv)) if limit.ndim == 1 else limit
-    rows = np.empty((count, 2 * nv, 6))
+    rows = np.empty((count, 12 * nv))
     rhs = np.empty((count, 2 * nv))
-    kept = np.empty((count, nv), dtype=np.bool_)
+    kept = np.empty((count, nv))
     same = robot_kernels.kernel("effort_rows", states=count)(
         np.ascontiguousarray(bias, dtype=float),
-        np.ascontiguousarray(matrix, dtype=float),
+        np.ascontiguousarray(matrix, dtype=float).reshape(count, 6 * nv),
         np.ascontiguousarray(limits, dtype=float),
         rows,
         rhs,
@@ -114,21 +114,36 @@ def stacked_effort_rows(
     )
     if uniform and not same:
         return None
-    if kept[0].all():  # the usual arm: every joint bounded and moved by the hand's wrench
+    return packed_effort_rows(rows.reshape(count, 2 * nv, 6), rhs, kept[0] != 0.0, joint_names)
+
+
+def packed_effort_rows(
+    rows: Array, rhs: Array, kept: NDArray[np.bool_], joint_names: tuple[str, ...]
+) -> tuple[Array, Array, tuple[str, ...]]:
+    """The robot kernel's effort rows of K states that keep the same joints `kept` (nv) as
+    (rows (K, 2m, 6), rhs (K, 2m), the m kept joints' row names)."""
+    nv = kept.shape[0]
+    if kept.all():  # the usual arm: every joint bounded and moved by the hand's wrench
         return rows, rhs, _row_names(joint_names, tuple(range(nv)))
-    keep = tuple(np.flatnonzero(kept[0]).tolist())
+    keep = tuple(np.flatnonzero(kept).tolist())
     return rows[:, : 2 * len(keep)], rhs[:, : 2 * len(keep)], _row_names(joint_names, keep)
 
 
 def effort_limits_along(
-    bias: Array, matrix: Array, limit: Array, joint_names: tuple[str, ...]
+    bias: Array,
+    matrix: Array,
+    limit: Array,
+    joint_names: tuple[str, ...],
+    stacked: tuple[Array, Array, tuple[str, ...]] | None = None,
 ) -> list[EffortLimits]:
     """`EffortLimits` at each of K states (a plan's samples of one arm, or a solve's arms of one
     model; `limit` (nv) or (K, nv)), their rows made in one `stacked_effort_rows` pass when
-    every state keeps the same joints."""
+    every state keeps the same joints, or given as `stacked` (`packed_effort_rows` of the robot
+    kernel's output, which made them beside the torque maps)."""
     limits = [limit] * len(bias) if limit.ndim == 1 else list(limit)
     efforts = [EffortLimits(bias[k], matrix[k], limits[k], joint_names) for k in range(len(bias))]
-    stacked = stacked_effort_rows(bias, matrix, limit, joint_names)
+    if stacked is None:
+        stacked = stacked_effort_rows(bias, matrix, limit, joint_names)
     if stacked is not None:
         rows, rhs, names = stacked
         rows.setflags(write=False)
