@@ -320,9 +320,17 @@ def arm_states(arms: Sequence[ArmRobot]) -> Array:
     return np.array([arm.state for arm in arms])
 
 
-def torque_map(arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array) -> TorqueMap:
-    """τ₀ and A_i of `arm` at its own state, the grapple frame G_i given in the task frame
-    (its origin r_i is where φ_i acts) and g in task axes [m/s²]."""
+def torque_map(
+    arm: ArmRobot,
+    grapple_in_task: pin.SE3,
+    gravity_in_task: Array,
+    state: tuple[Array, Array, Array] | None = None,
+) -> TorqueMap:
+    """τ₀ and A_i of `arm`, the grapple frame G_i given in the task frame (its origin r_i is
+    where φ_i acts) and g in task axes [m/s²]; at `state` (q, dq, ddq) in place of the arm's
+    own when given."""
+    if state is not None:
+        arm = arm.at_state(np.concatenate([np.asarray(part, dtype=float) for part in state]))
     return TorqueMap(_one_state(arm, grapple_in_task, gravity_in_task, None))
 
 

@@ -59,22 +59,26 @@ def test_a_torque_map_is_rnea_with_the_wrench_on_the_hand(own_state: bool) -> No
     model = arm.robot.model  # the hand's pose at that state, by forward kinematics
     data = model.createData()
     pin.framesForwardKinematics(model, data, state[0])
-    expected_hand = arm.base_in_task * data.oMf[arm.frame_id]
-    np.testing.assert_allclose(
-        mapped.hand_in_task.homogeneous, expected_hand.homogeneous, rtol=0, atol=1e-12
-    )
+    hand = arm.base_in_task * data.oMf[arm.frame_id]
+    wanted = grapple * arm.frame_in_grapple
+    position, angle = mapped.pose_error
+    assert position == pytest.approx(np.linalg.norm(hand.translation - wanted.translation), 1e-12)
+    assert angle == pytest.approx(np.linalg.norm(pin.log3(hand.rotation.T @ wanted.rotation)), 1e-9)
 
 
-def test_the_arm_s_derived_fields_follow_its_own_limits() -> None:
-    """The model's limits: finite for a UR5; a caller's all-infinite array: none; the task frame
-    in the base is the base's pose inverted."""
+def test_the_arm_s_derived_fields_follow_its_own_limits_and_state() -> None:
+    """The model's limits: finite for a UR5; a caller's all-infinite array: none; the state row
+    is q, dq, ddq, and `at_state` moves only the state."""
     arm = ur5()
     assert arm.has_effort_limit
     unlimited = replace(arm, effort_limit=np.full(6, np.inf))
     assert not unlimited.has_effort_limit
-    np.testing.assert_allclose(
-        (arm.task_in_base * arm.base_in_task).homogeneous, np.eye(4), rtol=0, atol=1e-15
-    )
+    np.testing.assert_array_equal(arm.state, np.concatenate((arm.q, arm.dq, arm.ddq)))
+    moved = arm.at_state(np.arange(18.0))
+    np.testing.assert_array_equal(moved.q, np.arange(6.0))
+    np.testing.assert_array_equal(moved.ddq, np.arange(12.0, 18.0))
+    assert moved.placement is arm.placement and moved.joint_id == arm.joint_id
+    np.testing.assert_array_equal(arm.q, UR5_Q)
 
 
 def test_effort_ratios_are_none_without_any_finite_limit() -> None:
