@@ -28,9 +28,10 @@ Kernel = Callable[..., Any]
 
 COMPILE_MIN_STATES = 16
 """A batch of this many states (a plan's samples) waits for the compiled kernel when it is not
-loaded yet: interpreted, one state of a 6-joint arm costs about a hundred times the compiled
-one, while loading the compiled kernel from numba's cache is paid once per process. A lone
-request's one or two arms do not wait (a one-shot CLI call never waits for numba)."""
+loaded yet: interpreted, every scalar step of a state is a Python step (far slower than the
+compiled kernel; docs/performance.md has the figures), while loading the compiled kernel from
+numba's cache is paid once per process. A lone request's one or two arms do not wait (a
+one-shot CLI call never waits for numba)."""
 
 _compiled: dict[str, Kernel] = {}
 _installing = threading.Lock()

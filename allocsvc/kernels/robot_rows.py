@@ -25,8 +25,8 @@ along any axis — what a URDF's revolute, continuous and prismatic joints becom
 Like `allocsvc.kernels.request_rows`, plain Python written as scalar loops, compiled by
 numba unchanged (`allocsvc.kernels.robot_kernels`) and run interpreted without it: one source,
 the same operations in the same order, the same bits. Both arms of a two-robot request cost
-one call of a few microseconds, against tens of microseconds per arm as Pinocchio calls from
-Python (figures in docs/performance.md).
+one call, where Pinocchio called from Python costs several calls per arm, each with Python's
+overhead (measured figures belong in docs/performance.md).
 """
 
 from __future__ import annotations
