@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,9 +14,9 @@ from .solve import solve_equality_batch, solve_program
 Array = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class CrossCheck:
-    """Outcome of a cross-check (wire: ``cross_check``).
+class CrossCheck(NamedTuple):
+    """Outcome of a cross-check (wire: ``cross_check``). Immutable; a named tuple, since a
+    gathered group makes one per request (a frozen dataclass costs several times more).
 
     Attributes
     ----------

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 
 import daqp
 import numpy as np
@@ -46,6 +47,8 @@ EQUALITY_SENSE = 5
 
 _equality_settings: list[NDArray[np.int64]] = []
 _native_scratch = threading.local()
+_native_kernel: list[Callable[..., None]] = []
+"""`daqp_native`'s compiled cross-check, once installed (looked up once)."""
 
 
 def _native_buffers() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -238,7 +241,12 @@ class DaqpBackend:
         if not native_route:
             return False
         settings, native = _native_buffers()
-        daqp_native.kernel("equality_batch_cross_check", variables=variables)(
+        kernel = _native_kernel[0] if _native_kernel else None
+        if kernel is None:
+            kernel = daqp_native.kernel("equality_batch_cross_check", variables=variables)
+            if daqp_native.installed():
+                _native_kernel.append(kernel)
+        kernel(
             batch.arms, batch.arm_out, batch.loads, batch.summary, batch.arm_start,
             batch.positions, layout, work, settings, native, tolerance,
         )  # fmt: skip

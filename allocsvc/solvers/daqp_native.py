@@ -474,6 +474,11 @@ def kernel(name: str, *, compiled: bool | None = None, variables: int = 0) -> Ke
     return _interpreted[name]
 
 
+def installed() -> bool:
+    """True once the compiled entries serve."""
+    return bool(_compiled)
+
+
 def install() -> None:
     """Compile (or load from numba's cache) the entries and run each once on the canary; once
     per process, after the layout guard. A failure is logged and leaves the interpreted

@@ -34,10 +34,18 @@ class Certificate:
     @property
     def ok(self) -> bool:
         """True if all three measures are within the tolerance (NaN fails)."""
+        return Certificate.holds(
+            self.primal_infeasibility, self.stationarity, self.gap, self.tolerance
+        )
+
+    @staticmethod
+    def holds(
+        primal_infeasibility: float, stationarity: float, gap: float, tolerance: float
+    ) -> bool:
+        """`ok` of the certificate these measures would make, without making it (the batch
+        cross-check decides many before it builds one for a message)."""
         return bool(
-            self.primal_infeasibility <= self.tolerance
-            and self.stationarity <= self.tolerance
-            and self.gap <= self.tolerance
+            primal_infeasibility <= tolerance and stationarity <= tolerance and gap <= tolerance
         )
 
     def describe(self) -> str:

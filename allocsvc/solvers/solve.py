@@ -244,35 +244,31 @@ def solve_equality_batch(batch: EqualityBatch, solver: str) -> EqualityBatchAnsw
     (`program_rows.equality_batch_verdicts`). A backend with neither gets each request's
     program through `solve_program`.
     """
-    backend = get_solver(solver)
-    solve_equalities = getattr(backend, "solve_equalities", None)
-    if solve_equalities is None:
+    route = _route(get_solver(solver))
+    if route.solve_equalities is None:
         return _equality_batch_one_by_one(batch, solver)
-    arm_start, positions = batch.arm_start, batch.positions
-    count = positions.shape[0]
+    positions = batch.positions.tolist()
+    count = len(positions)
     if not count:
         return EqualityBatchAnswers([], [], [], [])
-    if count == 1:
-        k = int(positions[0])
-        sizes = [6 * int(arm_start[k + 1] - arm_start[k])]
-    else:
-        starts = arm_start.tolist()
-        sizes = [6 * (starts[k + 1] - starts[k]) for k in positions.tolist()]
+    starts = batch.arm_start.tolist()
+    sizes = [6 * (starts[k + 1] - starts[k]) for k in positions]
     workspace = _workspace(sizes)
     tolerance = certificate_tolerance(solver)
-    whole = getattr(backend, "solve_equality_batch", None)
-    solved_whole = whole is not None and whole(
+    solved_whole = route.whole is not None and route.whole(
         batch, workspace.layout, workspace.work, tolerance, max(sizes)
     )
     statuses = (
-        None if solved_whole else _solve_each(batch, workspace, sizes, solve_equalities, tolerance)
+        None
+        if solved_whole
+        else _solve_each(batch, workspace, sizes, route.solve_equalities, tolerance)
     )
     # Every verdict in one read: the sections from SECTION_UNIT on (program_rows' layout).
     verdicts = workspace.work[workspace.offsets[program_rows.SECTION_UNIT] :].tolist()
     at = workspace.verdict_at
     if statuses is None:
         flag = at[program_rows.SECTION_EXITFLAG]
-        statuses = [f"exitflag {int(f)}" for f in verdicts[flag : flag + count]]
+        statuses = [_exitflag_status(f) for f in verdicts[flag : flag + count]]
     answered, measures = at[program_rows.SECTION_ANSWERED], at[program_rows.SECTION_MEASURES]
     difference = at[program_rows.SECTION_DIFFERENCE]
     found = [False] * count
@@ -281,16 +277,59 @@ def solve_equality_batch(batch: EqualityBatch, solver: str) -> EqualityBatchAnsw
         if verdicts[answered + r] != 1.0:
             continue
         row = measures + program_rows.MEASURES * r
-        certificate = _batch_certificate(
-            workspace, r, verdicts[row : row + program_rows.MEASURES], tolerance
-        )
-        if certificate.ok:
-            found[r] = True
-            differences[r] = verdicts[difference + r]
-        else:
-            statuses[r] = f"{statuses[r]}, but {certificate.describe()}"
+        primal = verdicts[row + program_rows.MEASURE_PRIMAL]
+        stationarity = verdicts[row + program_rows.MEASURE_STATIONARITY]
+        gap = verdicts[row + program_rows.MEASURE_GAP]
+        if (
+            verdicts[row + program_rows.MEASURE_FINITE] == 1.0
+            and verdicts[row + program_rows.MEASURE_NEEDS_FIT] == 0.0
+        ):
+            if Certificate.holds(primal, stationarity, gap, tolerance):
+                found[r] = True
+                differences[r] = verdicts[difference + r]
+                continue
+            certificate = Certificate(primal, stationarity, gap, tolerance)
+        else:  # the backend's y does not fit, or a measure is not finite
+            certificate = _refitted_certificate(workspace, r, tolerance)
+            if certificate.ok:
+                found[r] = True
+                differences[r] = verdicts[difference + r]
+                continue
+        statuses[r] = f"{statuses[r]}, but {certificate.describe()}"
     unit = at[program_rows.SECTION_UNIT]
     return EqualityBatchAnswers(found, statuses, verdicts[unit : unit + count], differences)
+
+
+class _Route(NamedTuple):
+    """How a backend takes the cross-check's equality QPs (`solve_equality_batch`)."""
+
+    solve_equalities: Callable[..., tuple[Array | None, Array | None, str]] | None
+    """From the scaled arrays, one program a call; None: through `solve_program`."""
+    whole: Callable[..., bool] | None
+    """The whole batch in one compiled call (DAQP), or None."""
+
+
+_routes: dict[int, tuple[object, _Route]] = {}
+
+
+def _route(backend: object) -> _Route:
+    """`backend`'s route, looked up once per backend object."""
+    found = _routes.get(id(backend))
+    if found is None or found[0] is not backend:
+        route = _Route(
+            getattr(backend, "solve_equalities", None),
+            getattr(backend, "solve_equality_batch", None),
+        )
+        found = _routes[id(backend)] = (backend, route)
+    return found[1]
+
+
+_EXITFLAG_STATUSES = {float(flag): f"exitflag {flag}" for flag in range(-12, 13)}
+
+
+def _exitflag_status(flag: float) -> str:
+    """A backend's status for DAQP's exit flag `flag` (kept as a float in the workspace)."""
+    return _EXITFLAG_STATUSES.get(flag) or f"exitflag {int(flag)}"
 
 
 def _solve_each(
@@ -396,19 +435,9 @@ def _new_workspace(sizes: list[int]) -> _Workspace:
     return _Workspace(layout, work, offsets, vector_starts, programs, verdict_at)
 
 
-def _batch_certificate(
-    workspace: _Workspace, r: int, row: list[float], tolerance: float
-) -> Certificate:
-    """Request r's certificate from the batch kernel's measures (`row`: its MEASURES); when the
-    backend's y does not fit (or a measure is not finite) the one-program route
-    (`certify_arrays`) decides."""
-    if row[program_rows.MEASURE_FINITE] == 1.0 and row[program_rows.MEASURE_NEEDS_FIT] == 0.0:
-        return Certificate(
-            row[program_rows.MEASURE_PRIMAL],
-            row[program_rows.MEASURE_STATIONARITY],
-            row[program_rows.MEASURE_GAP],
-            tolerance,
-        )
+def _refitted_certificate(workspace: _Workspace, r: int, tolerance: float) -> Certificate:
+    """Request r's certificate by the one-program route (`certify_arrays`: y re-fitted), for
+    an answer whose y does not fit or whose batch measures are not finite."""
     p, q, a, b = workspace.programs[r]
     n = p.shape[0]
     work, offsets = workspace.work, workspace.offsets
