@@ -82,7 +82,10 @@ def get_solver(name: str) -> Backend:
 
 def default_cross_check_solver() -> str | None:
     """The fastest exact solver installed, used for cross-checks by default."""
-    return next((name for name in CROSS_CHECK_PREFERENCE if name in SOLVERS), None)
+    for name in CROSS_CHECK_PREFERENCE:  # a loop, not next(generator): asked per request
+        if name in SOLVERS:
+            return name
+    return None
 
 
 __all__ = [

@@ -264,40 +264,34 @@ def solve_equality_batch(batch: EqualityBatch, solver: str) -> EqualityBatchAnsw
         else _solve_each(batch, workspace, sizes, route.solve_equalities, tolerance)
     )
     # Every verdict in one read: the sections from SECTION_UNIT on (program_rows' layout).
-    verdicts = workspace.work[workspace.offsets[program_rows.SECTION_UNIT] :].tolist()
-    at = workspace.verdict_at
-    if statuses is None:
-        flag = at[program_rows.SECTION_EXITFLAG]
-        statuses = [_exitflag_status(f) for f in verdicts[flag : flag + count]]
-    answered, measures = at[program_rows.SECTION_ANSWERED], at[program_rows.SECTION_MEASURES]
-    difference = at[program_rows.SECTION_DIFFERENCE]
+    verdicts = workspace.work[workspace.verdicts_from :].tolist()
+    first = workspace.verdict_indices[0]  # the sections hold one entry a request, in order
+    units = verdicts[first.unit : first.unit + count]
+    flags = verdicts[first.exitflag : first.exitflag + count]
     found = [False] * count
     differences = [math.nan] * count
-    for r in range(count):
-        if verdicts[answered + r] != 1.0:
+    for r, at in enumerate(workspace.verdict_indices):
+        if verdicts[at.answered] != 1.0:
             continue
-        row = measures + program_rows.MEASURES * r
-        primal = verdicts[row + program_rows.MEASURE_PRIMAL]
-        stationarity = verdicts[row + program_rows.MEASURE_STATIONARITY]
-        gap = verdicts[row + program_rows.MEASURE_GAP]
-        if (
-            verdicts[row + program_rows.MEASURE_FINITE] == 1.0
-            and verdicts[row + program_rows.MEASURE_NEEDS_FIT] == 0.0
-        ):
+        primal, stationarity, gap = verdicts[at.primal], verdicts[at.stationarity], verdicts[at.gap]
+        if verdicts[at.finite] == 1.0 and verdicts[at.needs_fit] == 0.0:
             if Certificate.holds(primal, stationarity, gap, tolerance):
                 found[r] = True
-                differences[r] = verdicts[difference + r]
+                differences[r] = verdicts[at.difference]
                 continue
             certificate = Certificate(primal, stationarity, gap, tolerance)
         else:  # the backend's y does not fit, or a measure is not finite
             certificate = _refitted_certificate(workspace, r, tolerance)
             if certificate.ok:
                 found[r] = True
-                differences[r] = verdicts[difference + r]
+                differences[r] = verdicts[at.difference]
                 continue
+        if statuses is None:
+            statuses = [_exitflag_status(flag) for flag in flags]
         statuses[r] = f"{statuses[r]}, but {certificate.describe()}"
-    unit = at[program_rows.SECTION_UNIT]
-    return EqualityBatchAnswers(found, statuses, verdicts[unit : unit + count], differences)
+    if statuses is None:  # every status is DAQP's exit flag
+        statuses = [_exitflag_status(flag) for flag in flags]
+    return EqualityBatchAnswers(found, statuses, units, differences)
 
 
 class _Route(NamedTuple):
@@ -387,8 +381,24 @@ class _Workspace(NamedTuple):
     offsets: list[int]
     vector_starts: list[int]
     programs: list[tuple[Array, Array, Array, Array]]
-    verdict_at: list[int]
-    """Per section from SECTION_UNIT on, its offset from SECTION_UNIT's (0 before it)."""
+    verdicts_from: int
+    """Where the verdict sections start (SECTION_UNIT's offset): one read gets them all."""
+    verdict_indices: list[_VerdictIndices]
+    """Per request, where its verdicts are in that read."""
+
+
+class _VerdictIndices(NamedTuple):
+    """Where one request's verdicts are in the read of the verdict sections."""
+
+    unit: int
+    exitflag: int
+    answered: int
+    primal: int
+    stationarity: int
+    gap: int
+    finite: int
+    needs_fit: int
+    difference: int
 
 
 _workspaces = threading.local()
@@ -431,8 +441,23 @@ def _new_workspace(sizes: list[int]) -> _Workspace:
             )
         )
     tail = offsets[program_rows.SECTION_UNIT]
-    verdict_at = [max(offset - tail, 0) for offset in offsets[: program_rows.SECTIONS]]
-    return _Workspace(layout, work, offsets, vector_starts, programs, verdict_at)
+    indices = []
+    for r in range(len(sizes)):
+        measures = offsets[program_rows.SECTION_MEASURES] - tail + program_rows.MEASURES * r
+        indices.append(
+            _VerdictIndices(
+                offsets[program_rows.SECTION_UNIT] - tail + r,
+                offsets[program_rows.SECTION_EXITFLAG] - tail + r,
+                offsets[program_rows.SECTION_ANSWERED] - tail + r,
+                measures + program_rows.MEASURE_PRIMAL,
+                measures + program_rows.MEASURE_STATIONARITY,
+                measures + program_rows.MEASURE_GAP,
+                measures + program_rows.MEASURE_FINITE,
+                measures + program_rows.MEASURE_NEEDS_FIT,
+                offsets[program_rows.SECTION_DIFFERENCE] - tail + r,
+            )
+        )
+    return _Workspace(layout, work, offsets, vector_starts, programs, tail, indices)
 
 
 def _refitted_certificate(workspace: _Workspace, r: int, tolerance: float) -> Certificate:
