@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from allocsvc.kernels.batched import HAVE_NUMBA
-from allocsvc.solvers import SOLVERS, daqp_native
+from allocsvc.solvers import SOLVERS, daqp_, daqp_native
 from allocsvc.solvers.cross_check import cross_check_batch
 from allocsvc.solvers.daqp_ import SETTINGS, SINGULAR_SETTINGS, DaqpBackend
 from allocsvc.solvers.solve import solve_equality_batch
@@ -224,6 +224,11 @@ def test_the_interpreted_one_call_cross_check_gives_the_same_bits(
     compiled = solve_equality_batch(batch, "daqp")
     monkeypatch.setattr(daqp_native, "_compiled", {})
     monkeypatch.setattr(daqp_native, "install", lambda: None)
+    monkeypatch.setattr(daqp_, "_native_kernel", [])
+    assert (
+        daqp_native.kernel("equality_batch_cross_check")
+        is daqp_native._interpreted["equality_batch_cross_check"]
+    )
     interpreted = solve_equality_batch(batch, "daqp")
     assert compiled == interpreted
 
