@@ -226,7 +226,9 @@ def quadprog(
         m each (ms simple bounds first, then A's rows); sense int32 (0 inequality, 5
         equality, ...). DAQP may write sense: pass a copy you can refill.
     settings
-        `SETTINGS_WORDS` int64 words holding a DAQPSettings (`settings_buffer`).
+        `SETTINGS_WORDS` int64 words holding a DAQPSettings (`settings_buffer`). DAQP only
+        reads them for continuous QPs (it copies sense, and writes settings only while it
+        branches on binary constraints or solves an AVI), so threads may share one for those.
     x, lam
         Out: x (n) and DAQP's λ (m; > 0 on an upper side, < 0 on a lower one).
     structs
