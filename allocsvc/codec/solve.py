@@ -426,7 +426,7 @@ def _cross_checks(
     for position, entry in enumerate(decoded):
         if (
             entry.options.cross_check
-            and not entry.needs_solver
+            and (not entry.needs_solver or _effort_only(entry))
             and entry.item_index not in late
             and solved.summary_rows[position][kernel.OUT_STATUS] == kernel.SOLVED
         ):
@@ -496,7 +496,10 @@ def _answer(
                 wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
                 standing = fast_path(constraints, wrenches.reshape(-1), h)
             if standing is not None:
-                reply = _closed_form_reply(entry, solved, position, first, last, standing.active)
+                check = None if checks is None or not effort_only else checks.get(position)
+                reply = _closed_form_reply(
+                    entry, solved, position, first, last, standing.active, check
+                )
             else:
                 if effort_only:
                     limits = _limits(entry, arm_out, summary_row, robots)
@@ -513,6 +516,16 @@ def _answer(
         return reply
     except OutOfRange as error:
         raise locate_out_of_range(error, entry.given_h) from None
+
+
+def _effort_only(entry: DecodedRequest) -> bool:
+    """True if a request's only limits are its robots' effort limits and the closed form may
+    answer it (method auto): its cross-check, should the closed form keep every joint within
+    them, is the equality QP's, so it joins the payload's batched cross-checks
+    (`_cross_checks`; unused when the closed form breaks a limit)."""
+    return (
+        entry.robots is not None and entry.options.method == "auto" and not _has_arm_limits(entry)
+    )
 
 
 def _has_arm_limits(entry: DecodedRequest) -> bool:

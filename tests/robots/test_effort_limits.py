@@ -18,7 +18,7 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from allocsvc.codec.operations import OperationContext, solve_operation
+from allocsvc.codec.operations import OperationContext, solve_batch, solve_operation
 from tests.oracle import oracle_problem
 
 from .scenes import arm_pose, grapple_in_task, oracle_model, rnea_with_fext, two_ur5_box
@@ -206,3 +206,27 @@ def test_effort_rows_are_the_normalised_torque_bounds_built_once() -> None:
     again = effort.rows()
     assert again[0] is rows and again[1] is rhs
     assert not rows.flags.writeable and not rhs.flags.writeable
+
+
+def test_an_effort_limited_closed_form_is_cross_checked_in_the_payloads_batch() -> None:
+    """With a cross-check asked for, a request whose closed form keeps every joint within its
+    effort limits gets the equality QP's cross-check (the same as with the limits off), in a
+    batch as alone; a binding one gets its solver's answer cross-checked."""
+    slack, binding = two_ur5_box(), two_ur5_box(mass=40.0, com=(0.0, 0.15, 0.0))
+    unenforced = two_ur5_box()
+    for request in (slack, binding, unenforced):
+        request["options"] = {"cross_check": True}
+    for arm in unenforced["arms"]:
+        arm["robot"]["enforce_effort_limit"] = False
+    context = OperationContext()
+    alone = [solve_operation(request, context) for request in (slack, binding, unenforced)]
+    together = [
+        result if isinstance(result, dict) else {}
+        for result in solve_batch([slack, binding, unenforced], context)
+    ]
+    assert together == alone
+    assert alone[0]["method"] == "closed_form" and alone[1]["method"] != "closed_form"
+    for reply in alone:
+        assert reply["status"] == "optimal" and reply["cross_check"]["agrees"] is True
+    assert alone[0]["cross_check"] == alone[2]["cross_check"]
+    assert alone[0]["arms"] == alone[2]["arms"]
