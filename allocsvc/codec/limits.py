@@ -1,25 +1,41 @@
-"""An arm's ``limits`` object → `ArmLimits`, with JSON Pointers to bad values.
+"""A request's ``limits`` objects → packed limit rows (or `ArmLimits`), with JSON Pointers.
 
-The schema checks shapes and signs; this checks what a schema cannot (min ≤ max per component,
-normal_max ≥ normal_min, finiteness) and attaches the frames: bounds in ``frame`` (grapple by
-default, or task, or load) and friction always in the grapple frame, whose rotations the caller
-passes in.
+The schema checks shapes and signs; `parse_limits` checks what a schema cannot (min ≤ max per
+component, normal_max ≥ normal_min, finiteness — the same checks `ArmLimits` and
+`FrictionLimits` make, `allocsvc.allocation.limits.arm_limits`) and the frames are attached:
+bounds in ``frame`` (grapple by default, or task, or load) and friction always in the grapple
+frame, whose rotations the caller passes in. `decode_limit_constraints` takes every arm of a
+request in one pass straight into the packed rows and cones of `LimitConstraints` (the solve
+path); `decode_arm_limits` gives the library's `ArmLimits` of one arm (a limited problem's
+`AllocationProblem`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..allocation.limits.arm_limits import ArmLimits, FrictionLimits
+from ..allocation.limits.arm_limits import (
+    BOUND_FIELDS,
+    ArmLimits,
+    Bound,
+    FrictionLimits,
+    check_friction,
+    check_norm_bound,
+    checked_bounds,
+)
+from ..allocation.limits.constraints import LimitConstraints, LimitRowBuilder
 from ..errors import AllocError, InvalidRequest
+from ..kernels import limit_rows
+
+if TYPE_CHECKING:
+    from .robot import RobotArms
 
 Array = NDArray[np.float64]
-
-BOUND_FIELDS = ("force_min", "force_max", "torque_min", "torque_max")
 
 
 def _number(value: Any, path: str, what: str) -> float:
@@ -46,7 +62,13 @@ def _bound(values: Any, path: str, name: str) -> list[float | None]:
     ]
 
 
-def _friction(obj: dict[str, Any], path: str) -> FrictionLimits:
+FrictionFields = tuple[
+    float, float, float | None, str, int, float | None, float | None, float | None
+]
+"""mu, normal_min, normal_max, model, facets, torsion_mu, half_length, half_width."""
+
+
+def _friction(obj: dict[str, Any], path: str) -> FrictionFields:
     if not isinstance(obj, dict):
         raise InvalidRequest("friction must be an object", path)
     if "mu" not in obj:
@@ -55,33 +77,79 @@ def _friction(obj: dict[str, Any], path: str) -> FrictionLimits:
     torsion_mu = obj.get("torsion_mu")
     facets = obj.get("facets", 4)
     patch = obj.get("patch") or {}
-    if obj.get("model") == "surface" and not patch:
+    model = obj.get("model", "cone")
+    if model == "surface" and not patch:
         raise InvalidRequest("a surface contact needs a patch", path + "/patch")
     if isinstance(facets, bool) or not isinstance(facets, int):
         if not (isinstance(facets, float) and facets.is_integer()):
             raise InvalidRequest("facets must be an integer >= 3", path + "/facets")
     try:
-        return FrictionLimits(
-            mu=_number(obj["mu"], path + "/mu", "mu"),
-            normal_min=_number(obj.get("normal_min", 0.0), path + "/normal_min", "normal_min"),
-            normal_max=None
-            if normal_max is None
-            else _number(normal_max, path + "/normal_max", "normal_max"),
-            model=obj.get("model", "cone"),
-            facets=int(facets),
-            torsion_mu=None
-            if torsion_mu is None
-            else _number(torsion_mu, path + "/torsion_mu", "torsion_mu"),
-            **{
-                name: _number(patch[name], f"{path}/patch/{name}", name)
-                for name in ("half_length", "half_width")
-                if name in patch
-            },
+        half = {
+            name: _number(patch[name], f"{path}/patch/{name}", name)
+            for name in ("half_length", "half_width")
+            if name in patch
+        }
+        fields: FrictionFields = (
+            _number(obj["mu"], path + "/mu", "mu"),
+            _number(obj.get("normal_min", 0.0), path + "/normal_min", "normal_min"),
+            None if normal_max is None else _number(normal_max, path + "/normal_max", "normal_max"),
+            model,
+            int(facets),
+            None if torsion_mu is None else _number(torsion_mu, path + "/torsion_mu", "torsion_mu"),
+            half.get("half_length"),
+            half.get("half_width"),
         )
+        check_friction(*fields)
     except AllocError as error:
         if error.path is not None and error.path.startswith(path):
             raise
         raise error.at(path) from None
+    return fields
+
+
+class ParsedLimits(NamedTuple):
+    """One arm's ``limits`` object, checked: what the row builder and `ArmLimits` take."""
+
+    frame: str
+    bounds: tuple[Bound, Bound, Bound, Bound]
+    """force_min, force_max, torque_min, torque_max: 3 components (±inf where null) or None."""
+    force_norm_max: float | None
+    torque_norm_max: float | None
+    friction: FrictionFields | None
+
+
+def parse_limits(limits: Any, path: str) -> ParsedLimits:
+    """Check one arm's (schema-valid) ``limits`` object: what a schema cannot check (min ≤ max
+    per component, normal_max ≥ normal_min, finiteness, …), with JSON Pointers under `path`.
+
+    Raises
+    ------
+    InvalidRequest
+        With a JSON Pointer to the offending value, e.g. ``/arms/0/limits/force_max/2`` when
+        force_max[2] < force_min[2], ``/arms/0/limits/friction/mu`` when μ < 0.
+    """
+    if not isinstance(limits, dict):
+        raise InvalidRequest("limits must be an object", path)
+    frame = limits.get("frame", "grapple")
+    if frame not in ("grapple", "load", "task"):
+        raise InvalidRequest("frame must be grapple, task or load", path + "/frame")
+    given = [
+        None if limits.get(name) is None else _bound(limits[name], f"{path}/{name}", name)
+        for name in BOUND_FIELDS
+    ]
+    norms = [
+        None if limits.get(name) is None else _number(limits[name], f"{path}/{name}", name)
+        for name in ("force_norm_max", "torque_norm_max")
+    ]
+    friction_object = limits.get("friction")
+    friction = None if friction_object is None else _friction(friction_object, path + "/friction")
+    try:
+        bounds = checked_bounds(*given)  # type: ignore[arg-type]
+        check_norm_bound("force_norm_max", norms[0])
+        check_norm_bound("torque_norm_max", norms[1])
+    except AllocError as error:
+        raise error.at(path) from None
+    return ParsedLimits(frame, bounds, norms[0], norms[1], friction)
 
 
 def decode_arm_limits(
@@ -90,7 +158,7 @@ def decode_arm_limits(
     rotation_load_to_task: Array,
     path: str,
 ) -> ArmLimits | None:
-    """The limits of arm `index`, or None when absent.
+    """The limits of one arm as the library's `ArmLimits`, or None when absent.
 
     Parameters
     ----------
@@ -106,47 +174,138 @@ def decode_arm_limits(
     Raises
     ------
     InvalidRequest
-        With a JSON Pointer to the offending value, e.g. ``/arms/0/limits/force_max/2`` when
-        force_max[2] < force_min[2], ``/arms/0/limits/friction/mu`` when μ < 0.
+        As `parse_limits`.
     """
     if limits is None:
         return None
-    if not isinstance(limits, dict):
-        raise InvalidRequest("limits must be an object", path)
+    parsed = parse_limits(limits, path)
     rotation_grapple = np.asarray(rotation_grapple_to_task, dtype=float)
-    frame = limits.get("frame", "grapple")
-    if frame == "grapple":
+    if parsed.frame == "grapple":
         rotation_frame = rotation_grapple
-    elif frame == "load":
+    elif parsed.frame == "load":
         rotation_frame = np.asarray(rotation_load_to_task, dtype=float)
-    elif frame == "task":
-        rotation_frame = np.eye(3)
     else:
-        raise InvalidRequest("frame must be grapple, task or load", path + "/frame")
-    bounds = {
-        name: _bound(limits[name], f"{path}/{name}", name)
-        for name in BOUND_FIELDS
-        if limits.get(name) is not None
-    }
-    norms = {
-        name: _number(limits[name], f"{path}/{name}", name)
-        for name in ("force_norm_max", "torque_norm_max")
-        if limits.get(name) is not None
-    }
-    friction = (
-        None
-        if limits.get("friction") is None
-        else _friction(limits["friction"], path + "/friction")
-    )
+        rotation_frame = np.eye(3)
     try:
-        arm_limits = ArmLimits(
+        return ArmLimits(
             rotation_frame_to_task=rotation_frame,
             rotation_grapple_to_task=rotation_grapple,
-            frame=frame,
-            friction=friction,
-            **bounds,  # type: ignore[arg-type]
-            **norms,  # type: ignore[arg-type]
+            frame=parsed.frame,  # type: ignore[arg-type]
+            friction=None if parsed.friction is None else FrictionLimits(*parsed.friction),  # type: ignore[arg-type]
+            **{  # type: ignore[arg-type]
+                name: None if bound is None else np.array(bound)
+                for name, bound in zip(BOUND_FIELDS, parsed.bounds, strict=True)
+            },
+            force_norm_max=parsed.force_norm_max,
+            torque_norm_max=parsed.torque_norm_max,
         )
     except AllocError as error:
         raise error.at(path) from None
-    return arm_limits
+
+
+def decode_limit_constraints(
+    arms: Sequence[dict[str, Any]],
+    arm_out: Array,
+    summary_row: Array,
+    robots: RobotArms | None = None,
+) -> LimitConstraints:
+    """`decode_limit_rows(...).build()`: the request's limits as `LimitConstraints`."""
+    return decode_limit_rows(arms, arm_out, summary_row, robots).build()
+
+
+def decode_limit_rows(
+    arms: Sequence[dict[str, Any]],
+    arm_out: Array,
+    summary_row: Array,
+    robots: RobotArms | None = None,
+) -> LimitRowBuilder:
+    """Every arm's ``limits`` (and its robot's effort rows) packed for the compiled row builder,
+    in one pass: `LimitRowBuilder.build` gives the packed rows and cones, `.standing` the
+    closed form's standing against them in the same call.
+
+    The same rows, labels and order as `limit_constraints` of the `decode_arm_limits` of each
+    arm (joined with its effort limits), built by the same `LimitRowBuilder` from the checked
+    JSON values, with no `ArmLimits` in between: the request's limits path.
+
+    Parameters
+    ----------
+    arms
+        The request's (schema-valid) arm objects.
+    arm_out, summary_row
+        The request kernel's outputs of this request (`allocsvc.kernels.request_rows`: its
+        arms' rows, C-contiguous, and its summary row): the rotations R_G and R_L, and the
+        closed form φ and h that `LimitRowBuilder.standing` measures.
+    robots
+        The request's robots (`allocsvc.codec.robot.RobotArms`): each enforcing robot's effort
+        rows join its arm's, after them.
+
+    Raises
+    ------
+    InvalidRequest
+        As `parse_limits`, at ``/arms/i/limits``; an enforced effort limit whose torque map is
+        not finite at ``/arms/i/robot``.
+    """
+    builder = LimitRowBuilder(len(arms), (arm_out, summary_row))
+    efforts = None if robots is None else robots.efforts
+    for index, arm in enumerate(arms):
+        limits = arm.get("limits")
+        arm_effort = None if efforts is None else efforts[index]
+        effort = None if arm_effort is None else arm_effort.rows()
+        if limits is None:
+            builder.add_arm(None, None, None, effort=effort)
+            continue
+        box = _plain_box(limits)
+        if box is not None:  # the usual bounds: valid as they are (`_plain_box`)
+            builder.add_arm(box[0], None, box[1], effort=effort)
+            continue
+        parsed = parse_limits(limits, f"/arms/{index}/limits")
+        builder.add_arm(
+            _FRAME_CODES[parsed.frame], None, parsed.bounds, parsed.force_norm_max,
+            parsed.torque_norm_max, parsed.friction, effort,
+        )  # fmt: skip
+    if robots is not None:
+        robots.check_effort_maps()  # after every arm's limits, as `RobotArms.with_effort_limits`
+    return builder
+
+
+_FRAME_CODES = {
+    "grapple": limit_rows.FRAME_GRAPPLE,
+    "load": limit_rows.FRAME_LOAD,
+    "task": limit_rows.FRAME_TASK,
+}
+_BOX_MEMBERS = frozenset(("frame", *BOUND_FIELDS))
+_INFINITY = math.inf
+
+
+def _plain_box(limits: Any) -> tuple[float, tuple[Bound, Bound, Bound, Bound]] | None:
+    """(frame code, bounds ±inf-filled) of a limits object `parse_limits` certainly accepts as it
+    is: bounds only, each 3 finite floats or nulls, no quantity bounded both below and above
+    (whose order needs checking); None for any other, which `parse_limits` then checks."""
+    if type(limits) is not dict or not limits.keys() <= _BOX_MEMBERS:
+        return None
+    frame = _FRAME_CODES.get(limits.get("frame", "grapple"))
+    if frame is None:
+        return None
+    bounds: list[Bound] = []
+    for fill, name in ((-_INFINITY, "force_min"), (_INFINITY, "force_max"),
+                       (-_INFINITY, "torque_min"), (_INFINITY, "torque_max")):  # fmt: skip
+        values = limits.get(name)
+        if values is None:
+            bounds.append(None)
+            continue
+        if type(values) is not list or len(values) != 3:
+            return None
+        filled = []
+        for value in values:
+            if value is None:
+                filled.append(fill)
+            elif type(value) is float and value - value == 0.0:  # finite
+                filled.append(value)
+            else:
+                return None
+        bounds.append(filled)
+    if (bounds[0] is not None and bounds[1] is not None) or (
+        bounds[2] is not None and bounds[3] is not None
+    ):
+        return None
+    return frame, (bounds[0], bounds[1], bounds[2], bounds[3])

@@ -327,12 +327,7 @@ class RobotArms:
             so large that RNEA overflows): no effort limit can be checked on it, and a solver
             handed its rows would only fail (the closed form's check already refuses them).
         """
-        for index, effort in enumerate(self.efforts):
-            if effort is not None and not _finite_map(effort.bias, effort.matrix):
-                raise InvalidRequest(
-                    "the robot's joint torques are not finite at this state (q, dq, ddq)",
-                    f"/arms/{index}/robot",
-                )
+        self.check_effort_maps()
         return tuple(
             join_effort(
                 None if limits is None else limits[index],
@@ -341,6 +336,16 @@ class RobotArms:
             )
             for index, effort in enumerate(self.efforts)
         )
+
+    def check_effort_maps(self) -> None:
+        """Raise `InvalidRequest` at ``/arms/i/robot`` for the first enforcing robot whose torque
+        map is not finite at its state: no effort limit can be checked on it."""
+        for index, effort in enumerate(self.efforts):
+            if effort is not None and not _finite_map(effort.bias, effort.matrix):
+                raise InvalidRequest(
+                    "the robot's joint torques are not finite at this state (q, dq, ddq)",
+                    f"/arms/{index}/robot",
+                )
 
     def annotate(self, reply: dict[str, Any], names: Sequence[str]) -> None:
         """Add ``joint_torques`` and ``effort_ratio`` to the reply's arms (when it has

@@ -31,7 +31,8 @@ from ..allocation import (
     cross_check_closed_forms,
     cross_check_equality_program,
 )
-from ..allocation.limits import ArmLimits, limit_constraints
+from ..allocation.limits import ArmLimits
+from ..allocation.limits.constraints import LimitRowBuilder
 from ..allocation.limits.solver_choice import solver_chain
 from ..allocation.limits.verification import fast_path
 from ..core.distribution import Diagnostic, accuracy_diagnostics, scaled_condition_number
@@ -60,6 +61,7 @@ from ..tolerances import (
 from .deadline import check_deadline
 from .envelope import check_envelope, envelope
 from .geometry import encode_wrench
+from .limits import decode_limit_rows
 from .schemas import validator
 
 LOG = logging.getLogger("allocsvc")
@@ -474,35 +476,30 @@ def _answer(
             # their constraints come straight from the packed effort rows, and the limits
             # problem is built only when the closed form breaks one.
             effort_only = robots is not None and not _has_arm_limits(entry)
-            limits = None if effort_only else _limits(entry, arm_out, summary_row, robots)
             standing = None
             if entry.options.method == "auto" and (
                 (effort_only and entry.has_limits)
-                or (
-                    limits is not None
-                    and not entry.options.cross_check
-                    and any(arm_limits is not None for arm_limits in limits)
-                )
+                or (not entry.options.cross_check and _has_arm_limits(entry))
             ):
                 # The limits' fast path on the kernel's φ, before any AllocationProblem: a
-                # closed form within every limit is the constrained optimum. A solver the
-                # request names is refused as `allocate_with_limits` refuses it.
+                # closed form within every limit is the constrained optimum. The limits are
+                # decoded in one pass into packed rows; a solver the request names is refused
+                # as `allocate_with_limits` refuses it.
+                wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
                 if effort_only and robots is not None:
                     constraints = robots.effort_constraints()
+                    solver_chain(constraints.has_cones, entry.options.solver)
+                    fast = fast_path(constraints, wrenches.reshape(-1), h)
+                    standing = None if fast is None else fast.active
                 else:
-                    assert limits is not None
-                    constraints = limit_constraints(limits)
-                solver_chain(constraints.has_cones, entry.options.solver)
-                wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
-                standing = fast_path(constraints, wrenches.reshape(-1), h)
+                    rows = _limit_rows(entry, arm_out, summary_row, robots)
+                    solver_chain(rows.has_cones, entry.options.solver)
+                    standing, _ = rows.standing()
             if standing is not None:
                 check = None if checks is None or not effort_only else checks.get(position)
-                reply = _closed_form_reply(
-                    entry, solved, position, first, last, standing.active, check
-                )
+                reply = _closed_form_reply(entry, solved, position, first, last, standing, check)
             else:
-                if effort_only:
-                    limits = _limits(entry, arm_out, summary_row, robots)
+                limits = _limits(entry, arm_out, summary_row, robots)
                 problem = _problem(entry, solved.arms[first:last], arm_out, h, limits)
                 allocation = allocate(problem, entry.options)
                 if allocation.status == "infeasible" and entry.options.strict:
@@ -568,6 +565,15 @@ def _limits(
     if robots is not None:
         limits = robots.with_effort_limits(limits)
     return limits  # type: ignore[no-any-return]
+
+
+def _limit_rows(
+    entry: DecodedRequest, arm_out: Array, summary_row: Array, robots: Any = None
+) -> LimitRowBuilder:
+    """Every arm's limits (with `robots`' effort rows) packed for the compiled row builder in
+    one pass (`allocsvc.codec.limits.decode_limit_rows`), task axes from the kernel's
+    rotations."""
+    return decode_limit_rows(entry.raw["arms"], arm_out, summary_row, robots)
 
 
 def _problem(

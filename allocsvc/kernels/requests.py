@@ -36,7 +36,7 @@ from ..tolerances import (
     RELATIVE_RESIDUAL_THRESHOLD,
     SYMMETRY_TOLERANCE,
 )
-from . import programs, robot_kernels
+from . import limit_rows, programs, robot_kernels
 from . import request_rows as arithmetic
 from .batched import HAVE_NUMBA
 from .programs import compile_entry
@@ -65,11 +65,12 @@ _compiling = threading.Lock()
 
 
 def _compile() -> Kernel:
-    """The compiled `solve_requests`; the program kernels (`programs`) and the robot kernel
-    (`robot_kernels`) are compiled with it."""
+    """The compiled `solve_requests`; the program kernels (`programs`), the robot kernel
+    (`robot_kernels`) and the limit kernels (`limit_rows`) are compiled with it."""
     kernel = compile_entry(arithmetic, "solve_requests")
     programs.install()  # a failure there leaves the interpreted program kernels serving
     robot_kernels.install()  # and there the interpreted robot kernel
+    limit_rows.install()  # and there the interpreted limit kernels
     return kernel
 
 

@@ -22,7 +22,7 @@ from allocsvc.allocation.limits.verification import fast_path
 from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.operations import OperationContext
 from allocsvc.codec.solve import problem_of
-from allocsvc.kernels import programs
+from allocsvc.kernels import limit_rows, programs
 from allocsvc.kernels.batched import HAVE_NUMBA
 from allocsvc.tolerances import ACTIVE_TOLERANCE
 
@@ -229,4 +229,5 @@ def test_interpreted_kernels_serve_the_fast_path_alike(monkeypatch: pytest.Monke
         "allocsvc.allocation.limits.constraints.program_kernel",
         functools.partial(programs.kernel, compiled=False),
     )
+    monkeypatch.setattr(limit_rows, "_compiled", {})  # the row builder and standing check
     assert handle_payload("solve", payload, context).body == compiled

@@ -27,6 +27,9 @@ Array = NDArray[np.float64]
 BoundFrame = Literal["grapple", "task", "load"]
 FrictionModel = Literal["cone", "pyramid", "pyramid_outer", "surface"]
 
+BOUND_FIELDS = ("force_min", "force_max", "torque_min", "torque_max")
+"""The component bounds of a limits object, in the order of the rows they give."""
+
 AXES = ("x", "y", "z")
 """Component suffixes of the bound names (``force_max.x`` …), along the bound frame's axes."""
 
@@ -70,39 +73,60 @@ class FrictionLimits:
 
     def __post_init__(self) -> None:
         """Reject values no contact can have (paths relative to the friction object)."""
-        if not (math.isfinite(self.mu) and self.mu >= 0.0):
-            raise InvalidRequest("mu must be a finite number >= 0 [-]", "/mu")
-        if not (math.isfinite(self.normal_min) and self.normal_min >= 0.0):
-            raise InvalidRequest("normal_min must be a finite number >= 0 [N]", "/normal_min")
-        if self.normal_max is not None:
-            if not math.isfinite(self.normal_max):
-                raise InvalidRequest("normal_max must be finite [N]", "/normal_max")
-            if self.normal_max < self.normal_min:
+        check_friction(
+            self.mu, self.normal_min, self.normal_max, self.model, self.facets, self.torsion_mu,
+            self.half_length, self.half_width,
+        )  # fmt: skip
+
+
+def check_friction(
+    mu: float,
+    normal_min: float,
+    normal_max: float | None,
+    model: str,
+    facets: float,
+    torsion_mu: float | None,
+    half_length: float | None,
+    half_width: float | None,
+) -> None:
+    """Reject friction values no contact can have (`FrictionLimits`' fields), with paths
+    relative to the friction object: the one check of the library's `FrictionLimits` and of the
+    codec's limits decoder.
+
+    Raises
+    ------
+    InvalidRequest
+        The first value that breaks its rule, e.g. ``/normal_max`` below ``normal_min``.
+    """
+    if not (math.isfinite(mu) and mu >= 0.0):
+        raise InvalidRequest("mu must be a finite number >= 0 [-]", "/mu")
+    if not (math.isfinite(normal_min) and normal_min >= 0.0):
+        raise InvalidRequest("normal_min must be a finite number >= 0 [N]", "/normal_min")
+    if normal_max is not None:
+        if not math.isfinite(normal_max):
+            raise InvalidRequest("normal_max must be finite [N]", "/normal_max")
+        if normal_max < normal_min:
+            raise InvalidRequest(
+                f"normal_max ({normal_max:g} N) is below normal_min ({normal_min:g} N)",
+                "/normal_max",
+            )
+    if model not in ("cone", "pyramid", "pyramid_outer", "surface"):
+        raise InvalidRequest("model must be cone, pyramid, pyramid_outer or surface", "/model")
+    if model == "surface":
+        for name, value in (("half_length", half_length), ("half_width", half_width)):
+            if value is None or not (math.isfinite(value) and value >= 0.0):
                 raise InvalidRequest(
-                    f"normal_max ({self.normal_max:g} N) is below normal_min "
-                    f"({self.normal_min:g} N)",
-                    "/normal_max",
+                    f"a surface contact needs patch.{name}, a finite number >= 0 [m]",
+                    f"/patch/{name}",
                 )
-        if self.model not in ("cone", "pyramid", "pyramid_outer", "surface"):
-            raise InvalidRequest("model must be cone, pyramid, pyramid_outer or surface", "/model")
-        if self.model == "surface":
-            for name in ("half_length", "half_width"):
-                value = getattr(self, name)
-                if value is None or not (math.isfinite(value) and value >= 0.0):
-                    raise InvalidRequest(
-                        f"a surface contact needs patch.{name}, a finite number >= 0 [m]",
-                        f"/patch/{name}",
-                    )
-        if int(self.facets) != self.facets or self.facets < 3:
-            raise InvalidRequest("facets must be an integer >= 3", "/facets")
-        if self.torsion_mu is not None and not (
-            math.isfinite(self.torsion_mu) and self.torsion_mu >= 0.0
-        ):
-            raise InvalidRequest("torsion_mu must be a finite number >= 0 [m]", "/torsion_mu")
+    if int(facets) != facets or facets < 3:
+        raise InvalidRequest("facets must be an integer >= 3", "/facets")
+    if torsion_mu is not None and not (math.isfinite(torsion_mu) and torsion_mu >= 0.0):
+        raise InvalidRequest("torsion_mu must be a finite number >= 0 [m]", "/torsion_mu")
 
 
-def _bound(values: ArrayLike | None, fill: float, name: str) -> Array | None:
-    """A 3-vector bound with ±inf for unbounded components, or None when absent."""
+def _bound(values: ArrayLike | None, fill: float, name: str) -> list[float] | None:
+    """A 3-component bound with ±inf for unbounded (null) components, or None when absent."""
     if values is None:
         return None
     items = values if isinstance(values, list) else np.asarray(values, dtype=object).reshape(-1)
@@ -114,7 +138,52 @@ def _bound(values: ArrayLike | None, fill: float, name: str) -> Array | None:
             raise InvalidRequest(
                 f"{name} components must be finite numbers or null", f"/{name}/{k}"
             )
-    return np.array(components, dtype=float)
+    return components
+
+
+Bound = list[float] | None
+"""A 3-component bound, ±inf where unbounded, or None when absent."""
+
+
+def checked_bounds(
+    force_min: ArrayLike | None,
+    force_max: ArrayLike | None,
+    torque_min: ArrayLike | None,
+    torque_max: ArrayLike | None,
+) -> tuple[Bound, Bound, Bound, Bound]:
+    """The four component bounds with ±inf for null components, checked (no NaN, no bound on
+    the wrong infinity, min ≤ max per component), paths relative to the limits object: the one
+    check of the library's `ArmLimits` and of the codec's limits decoder.
+
+    Raises
+    ------
+    InvalidRequest
+        e.g. ``/force_max/2`` when force_max[2] < force_min[2].
+    """
+    bounds = (
+        _bound(force_min, -math.inf, "force_min"),
+        _bound(force_max, math.inf, "force_max"),
+        _bound(torque_min, -math.inf, "torque_min"),
+        _bound(torque_max, math.inf, "torque_max"),
+    )
+    for low, high, lower, upper in (
+        (bounds[0], bounds[1], "force_min", "force_max"),
+        (bounds[2], bounds[3], "torque_min", "torque_max"),
+    ):
+        if low is not None and high is not None:
+            for k in range(3):
+                if low[k] > high[k]:
+                    raise InvalidRequest(
+                        f"{upper}[{k}] ({high[k]:g}) is below {lower}[{k}] ({low[k]:g})",
+                        f"/{upper}/{k}",
+                    )
+    return bounds
+
+
+def check_norm_bound(name: str, value: float | None) -> None:
+    """A norm bound (``force_norm_max``, ``torque_norm_max``) is None or finite and > 0."""
+    if value is not None and not (math.isfinite(value) and value > 0.0):
+        raise InvalidRequest(f"{name} must be a finite number > 0", f"/{name}")
 
 
 @dataclass(frozen=True)
@@ -177,26 +246,11 @@ class ArmLimits:
             set_(self, "rotation_frame_to_task", grapple if self.frame == "grapple" else np.eye(3))
         else:
             set_(self, "rotation_frame_to_task", np.asarray(self.rotation_frame_to_task, float))
-        for name, fill in (
-            ("force_min", -math.inf),
-            ("force_max", math.inf),
-            ("torque_min", -math.inf),
-            ("torque_max", math.inf),
-        ):
-            set_(self, name, _bound(getattr(self, name), fill, name))
-        for lower, upper in (("force_min", "force_max"), ("torque_min", "torque_max")):
-            low, high = getattr(self, lower), getattr(self, upper)
-            if low is not None and high is not None:
-                for k in range(3):
-                    if low[k] > high[k]:
-                        raise InvalidRequest(
-                            f"{upper}[{k}] ({high[k]:g}) is below {lower}[{k}] ({low[k]:g})",
-                            f"/{upper}/{k}",
-                        )
-        for name in ("force_norm_max", "torque_norm_max"):
-            value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and value > 0.0):
-                raise InvalidRequest(f"{name} must be a finite number > 0", f"/{name}")
+        bounds = checked_bounds(self.force_min, self.force_max, self.torque_min, self.torque_max)
+        for name, bound in zip(BOUND_FIELDS, bounds, strict=True):
+            set_(self, name, None if bound is None else np.array(bound, dtype=float))
+        check_norm_bound("force_norm_max", self.force_norm_max)
+        check_norm_bound("torque_norm_max", self.torque_norm_max)
 
     @property
     def is_empty(self) -> bool:

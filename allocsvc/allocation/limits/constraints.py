@@ -33,17 +33,20 @@ it is inside the cone), c = 1 for the circumscribed one (its faces touch the con
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ...kernels import limit_rows
+from ...kernels.limit_rows import kernel as limit_kernel
 from ...kernels.programs import kernel as program_kernel
 from ...solvers.quadratic_program import SecondOrderCone
-from .arm_limits import AXES, ArmLimits, FrictionLimits
-from .effort import EffortLimits
+from ...tolerances import ACTIVE_TOLERANCE, FAST_PATH_TOLERANCE
+from .arm_limits import ArmLimits, FrictionLimits
 from .surface import SURFACE_ROW_NAMES, surface_rows
 
 Array = NDArray[np.float64]
@@ -73,7 +76,7 @@ class LimitConstraints:
     from it on first use.
 
     Any block of rows G·φ ≤ g on one arm joins the same way: a member of `ArmLimits` that
-    `limit_constraints` hands to `_Builder.packed_rows` as (m × 6) coefficients on that arm's
+    `limit_constraints` hands to `LimitRowBuilder.packed_rows` as (m × 6) coefficients on that arm's
     φ_a (task axes), m right-hand sides and m names — as the robot's effort rows
     (`EffortLimits.rows`) do. The slacks (`slacks_into`, one compiled pass), the closed form's
     fast path (`allocsvc.allocation.limits.verification.fast_path(constraints, φ, h)`, on the
@@ -198,9 +201,14 @@ class LimitConstraints:
 
     def active_of(self, slacks: Array, tolerance: float) -> tuple[tuple[str, ...], ...]:
         """`active` for slacks already computed by `all_slacks`."""
+        return self.names_at(np.flatnonzero(slacks <= tolerance).tolist())
+
+    def names_at(self, positions: Sequence[int]) -> tuple[tuple[str, ...], ...]:
+        """Per arm, the names of the limits at `positions` (ascending, rows then cones), each
+        name once per arm."""
         names: list[list[str]] = [[] for _ in range(self.n_arms)]
         labels = self._labels
-        for index in np.flatnonzero(slacks <= tolerance).tolist():
+        for index in positions:
             arm, name = labels[index]
             if name not in names[arm]:
                 names[arm].append(name)
@@ -216,151 +224,252 @@ def violation_of(slacks: Array) -> float:
     return math.inf if math.isnan(smallest) else max(0.0, -smallest)
 
 
-class _Builder:
-    """Accumulates packed rows and cones for one problem."""
+_NO_BLOCKS = np.zeros((0, limit_rows.BLOCK_FIELDS))
+_IDENTITY9 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+_FRICTION_MODELS = {
+    "cone": limit_rows.MODEL_CONE,
+    "pyramid": limit_rows.MODEL_PYRAMID,
+    "pyramid_outer": limit_rows.MODEL_PYRAMID_OUTER,
+    "surface": limit_rows.MODEL_SURFACE,
+}
+_ABSENT = (math.inf, math.inf, math.inf)
+_ABSENT_BELOW = (-math.inf, -math.inf, -math.inf)
+_NO_LIMITS = (0.0,) * limit_rows.SPEC_FIELDS
+_NO_FRICTION = (0.0,) * (limit_rows.SPEC_FRAME - limit_rows.SPEC_HAS_FRICTION)
 
-    def __init__(self, n_arms: int) -> None:
+
+def _no_blocks(n_arms: int) -> NDArray[np.int64]:
+    """The block starts of n arms without row blocks (zeros; shared, read only by the kernel)."""
+    starts = _NO_BLOCK_STARTS.get(n_arms)
+    if starts is None:
+        starts = _NO_BLOCK_STARTS.setdefault(n_arms, np.zeros(n_arms + 1, dtype=np.int64))
+    return starts
+
+
+_NO_BLOCK_STARTS: dict[int, NDArray[np.int64]] = {}
+
+
+class LimitRowBuilder:
+    """Packs every arm's limits for the compiled row builder (`allocsvc.kernels.limit_rows`
+    `build_limit_rows`): the one place a limit becomes rows and cones — `limit_constraints`
+    from `ArmLimits`, the codec's decoder straight from a request's ``limits``.
+
+    Arms are added in φ's order (`add_arm`), each with the rotations of its bound frame and its
+    grapple (row-major, task axes) and its checked members; `build` makes the rows, `standing`
+    the rows and the closed form's standing against them in one compiled call.
+    """
+
+    def __init__(self, n_arms: int, request: tuple[Array, Array] | None = None) -> None:
+        """`request`: the request kernel's arm rows of this request and its summary row, when
+        arms are added with a `limit_rows.FRAME_*` code for their rotations (`add_arm`)."""
         self.n_arms = n_arms
-        self.rows: list[Array] = []
-        self.row_arm: list[int] = []
-        self.rhs: list[float] = []
-        self.labels: list[Label] = []
-        self.cone_matrices: list[Array] = []
-        self.cone_parts: list[int] = []
-        self.cone_sizes: list[int] = []
-        self.cone_directions: list[Array] = []
-        self.cone_bounds: list[float] = []
-        self.cone_arm: list[int] = []
-        self.cone_labels: list[Label] = []
+        self.request = request
+        self.spec: list[float] = []
+        self.rotations: list[float] = []
+        self.capacity = n_arms * limit_rows.ROWS_PER_ARM
+        self.blocks: list[Array] = []
+        self.block_start = [0]
+        self.block_names: list[str] = []
+        self.has_cones = False
+        """True once an arm added needs a second-order cone (an exact friction cone, a norm)."""
 
-    def row(
-        self, arm: int, force: Array | None, torque: Array | None, rhs: float, name: str
-    ) -> None:
-        """Add (force, torque)·φ_arm ≤ rhs."""
-        row = np.zeros(6)
-        if force is not None:
-            row[:3] = force
-        if torque is not None:
-            row[3:] = torque
-        self.rows.append(row)
-        self.row_arm.append(arm)
-        self.rhs.append(rhs)
-        self.labels.append((arm, name))
-
-    def packed_rows(self, arm: int, rows: Array, rhs: Array, names: Sequence[str]) -> None:
-        """Add the block rows·φ_arm ≤ rhs: rows (m × 6) on the arm's φ_a = [f; t] in task axes,
-        rhs (m) [N or N m], one name per row."""
-        self.rows.extend(np.asarray(rows, dtype=float))
-        self.row_arm.extend([arm] * len(names))
-        self.rhs.extend(np.asarray(rhs, dtype=float).tolist())
-        self.labels.extend((arm, name) for name in names)
-
-    def cone(
+    def add_arm(
         self,
-        arm: int,
-        matrix_on_part: Array,
-        part: int,
-        direction_on_force: Array | None,
-        bound: float,
-        name: str,
+        frame_rotation: Sequence[float] | float | None,
+        grapple_rotation: Sequence[float] | None,
+        bounds: tuple[Sequence[float] | None, ...] | None,
+        force_norm_max: float | None = None,
+        torque_norm_max: float | None = None,
+        friction: tuple[Any, ...] | None = None,
+        effort: tuple[Array, Array, tuple[str, ...]] | None = None,
     ) -> None:
-        """Add ‖matrix·φ_arm[part] ‖ ≤ direction·f_arm + bound (part 0: force, 3: torque)."""
-        matrix = np.zeros((3, 3))
-        matrix[: matrix_on_part.shape[0]] = matrix_on_part
-        self.cone_matrices.append(matrix)
-        self.cone_parts.append(part)
-        self.cone_sizes.append(matrix_on_part.shape[0])
-        self.cone_directions.append(
-            np.zeros(3) if direction_on_force is None else np.asarray(direction_on_force, float)
-        )
-        self.cone_bounds.append(float(bound))
-        self.cone_arm.append(arm)
-        self.cone_labels.append((arm, name))
+        """Add the next arm.
 
-    def coefficients(self, arm: int, row: list[float], rhs: float, name: str) -> None:
-        """Add row·φ_arm ≤ rhs, the row's 6 coefficients as a list."""
-        self.rows.append(row)  # type: ignore[arg-type]  # np.array in `build` stacks it
-        self.row_arm.append(arm)
-        self.rhs.append(rhs)
-        self.labels.append((arm, name))
-
-    def bounds(self, arm: int, limits: ArmLimits) -> None:
-        axes = limits.rotation_frame_to_task.T.tolist()  # axes[k]: the bound frame's axis k
-        zero = [0.0, 0.0, 0.0]
-        for quantity, low, high in (
-            ("force", limits.force_min, limits.force_max),
-            ("torque", limits.torque_min, limits.torque_max),
-        ):
-            if low is None and high is None:
-                continue
-            highs = [math.inf] * 3 if high is None else high.tolist()
-            lows = [-math.inf] * 3 if low is None else low.tolist()
-            for k in range(3):
-                e = axes[k]
-                if math.isfinite(highs[k]):
-                    row = e + zero if quantity == "force" else zero + e
-                    self.coefficients(arm, row, highs[k], f"{quantity}_max.{AXES[k]}")
-                if math.isfinite(lows[k]):
-                    minus = [-v for v in e]
-                    row = minus + zero if quantity == "force" else zero + minus
-                    self.coefficients(arm, row, -lows[k], f"{quantity}_min.{AXES[k]}")
-
-    def friction(self, arm: int, friction: FrictionLimits, grapple_axes: Array) -> None:
-        x, y, z = grapple_axes[:, 0], grapple_axes[:, 1], grapple_axes[:, 2]
-        self.row(arm, -z, None, -friction.normal_min, "normal_min")
-        if friction.normal_max is not None:
-            self.row(arm, z, None, friction.normal_max, "normal_max")
-        mu = friction.mu
-        if friction.model == "surface":
-            assert friction.half_length is not None and friction.half_width is not None
-            rows = surface_rows(mu, friction.half_length, friction.half_width)
-            for row, name in zip(rows, SURFACE_ROW_NAMES, strict=True):
-                self.row(arm, grapple_axes @ row[:3], grapple_axes @ row[3:], 0.0, name)
-        elif friction.model == "cone":
-            self.cone(arm, np.stack([x, y]), 0, mu * z, 0.0, "friction_cone")
+        Parameters
+        ----------
+        frame_rotation, grapple_rotation
+            R_F and R_G, 9 numbers row-major (task axes); None for identity. Or R_F as a
+            `limit_rows.FRAME_*` code (grapple, load or task): both are then taken from the
+            request kernel's outputs (the builder's `request`), and `grapple_rotation` is unused.
+        bounds
+            force_min, force_max, torque_min, torque_max: 3 components each (±inf where
+            unbounded) or None; None for an arm without limits (then only `effort` counts).
+        force_norm_max, torque_norm_max
+            [N], [N m] or None.
+        friction
+            `FrictionLimits`' fields in their order (`friction_fields`), or None.
+        effort
+            A row block on this arm in task axes (`EffortLimits.rows`: rows m × 6, rhs m, names).
+        """
+        spec = self.spec
+        if bounds is None:
+            spec += _NO_LIMITS
         else:
-            k = int(friction.facets)
-            # Inscribed: the facet's apothem is μ f_n cos(π/k), so its vertices lie on the cone.
-            apothem = math.cos(math.pi / k) if friction.model == "pyramid" else 1.0
-            for j in range(k):
-                theta = 2.0 * math.pi * j / k
-                u = math.cos(theta) * x + math.sin(theta) * y
-                self.row(arm, u - mu * apothem * z, None, 0.0, "friction_pyramid")
-        if friction.torsion_mu is not None:
-            gamma = friction.torsion_mu
-            self.row(arm, -gamma * z, z, 0.0, "torsion")
-            self.row(arm, -gamma * z, -z, 0.0, "torsion")
+            force_min, force_max, torque_min, torque_max = bounds
+            spec.append(1.0)
+            spec += _ABSENT_BELOW if force_min is None else force_min
+            spec += _ABSENT if force_max is None else force_max
+            spec += _ABSENT_BELOW if torque_min is None else torque_min
+            spec += _ABSENT if torque_max is None else torque_max
+            if force_norm_max is not None or torque_norm_max is not None:
+                self.has_cones = True
+            spec.append(math.inf if force_norm_max is None else force_norm_max)
+            spec.append(math.inf if torque_norm_max is None else torque_norm_max)
+            if friction is None:
+                spec += _NO_FRICTION
+            else:
+                mu, normal_min, normal_max, model, facets, torsion_mu, length, width = friction
+                code = _FRICTION_MODELS[model]
+                spec += (
+                    1.0, mu, normal_min, math.inf if normal_max is None else normal_max,
+                    float(code), float(facets), math.inf if torsion_mu is None else torsion_mu,
+                )  # fmt: skip
+                if code == limit_rows.MODEL_SURFACE:
+                    pad = surface_rows(mu, length, width)
+                    block = np.zeros((pad.shape[0], limit_rows.BLOCK_FIELDS))
+                    block[:, :6] = pad
+                    block[:, limit_rows.BLOCK_AXES] = limit_rows.BLOCK_GRAPPLE
+                    self._block(block, SURFACE_ROW_NAMES)
+                elif code == limit_rows.MODEL_CONE:
+                    self.has_cones = True
+                else:
+                    self.capacity += int(facets)
+            spec.append(
+                frame_rotation if isinstance(frame_rotation, float) else limit_rows.FRAME_GIVEN
+            )
+        if self.request is None:
+            assert not isinstance(frame_rotation, float)
+            self.rotations += _IDENTITY9 if frame_rotation is None else frame_rotation
+            self.rotations += _IDENTITY9 if grapple_rotation is None else grapple_rotation
+        self._effort(effort)
+        self.block_start.append(len(self.block_names))
 
-    def norms(self, arm: int, limits: ArmLimits) -> None:
-        if limits.force_norm_max is not None:
-            self.cone(arm, np.eye(3), 0, None, limits.force_norm_max, "force_norm_max")
-        if limits.torque_norm_max is not None:
-            self.cone(arm, np.eye(3), 3, None, limits.torque_norm_max, "torque_norm_max")
+    def _effort(self, effort: tuple[Array, Array, tuple[str, ...]] | None) -> None:
+        """Add the current arm's effort rows (see `add_arm`) as a task-axes block."""
+        if effort is None:
+            return
+        rows, rhs, names = effort
+        block = np.zeros((len(names), limit_rows.BLOCK_FIELDS))
+        block[:, :6] = rows
+        block[:, limit_rows.BLOCK_RHS] = rhs
+        self._block(block, names)
 
-    def effort(self, arm: int, effort: EffortLimits) -> None:
-        rows, rhs, names = effort.rows()
-        self.packed_rows(arm, rows, rhs, names)
+    def _block(self, block: Array, names: Sequence[str]) -> None:
+        self.blocks.append(block)
+        self.block_names += names
+        self.capacity += len(names)
+
+    def _arrays(self) -> tuple[Any, ...]:
+        """The kernel's inputs (spec, rotations unless of a request, blocks, block starts) and
+        its outputs (rows, float and int buffers)."""
+        n = self.n_arms
+        spec = np.fromiter(self.spec, float, len(self.spec)).reshape(n, limit_rows.SPEC_FIELDS)
+        blocks = np.concatenate(self.blocks) if self.blocks else _NO_BLOCKS
+        starts = np.array(self.block_start, dtype=np.int64) if self.blocks else _no_blocks(n)
+        floats, ints = limit_rows.buffer_sizes(self.capacity, self._cones)
+        inputs: tuple[Any, ...] = (spec, blocks, starts)
+        if self.request is None:
+            rotations = np.fromiter(self.rotations, float, len(self.rotations))
+            inputs = (spec, rotations.reshape(n, limit_rows.ROTATION_FIELDS), blocks, starts)
+        return (
+            *inputs,
+            np.empty((self.capacity, 6)),
+            np.empty(floats),
+            np.empty(ints, dtype=np.int64),
+        )
+
+    @property
+    def _cones(self) -> int:
+        return self.n_arms * limit_rows.CONES_PER_ARM
 
     def build(self) -> LimitConstraints:
-        rows = np.array(self.rows, dtype=float) if self.rows else _NO_ROWS
+        """The rows and cones of every arm added (`build_limit_rows`, compiled)."""
+        arrays = self._arrays()
+        if self.request is None:
+            m, k = limit_kernel("pack_limit_rows")(*arrays)
+        else:
+            m, k = limit_kernel("request_limit_rows")(*arrays[:-3], *self.request, *arrays[-3:])
+        return self._constraints(arrays, m, k)
+
+    def standing(
+        self, phi: Array | None = None, h: Array | None = None
+    ) -> tuple[tuple[tuple[str, ...], ...] | None, Callable[[], LimitConstraints]]:
+        """The closed form φ's standing against the rows (`verification.fast_path`'s test, in
+        the same compiled call that builds them): per arm its active limits when φ keeps
+        every limit, else None; and what builds the `LimitConstraints` when they are needed.
+
+        φ (6n) and h (6): float64, C-contiguous, task axes [N, N m]; for a builder of a
+        `request`, the request kernel's φ and h (`phi` and `h` unused).
+        """
+        arrays = self._arrays()
+        inputs, outputs = arrays[:-3], arrays[-3:]
+        if self.request is None:
+            m, k, _, count = limit_kernel("pack_limit_standing")(
+                *inputs, phi, h, FAST_PATH_TOLERANCE, ACTIVE_TOLERANCE, *outputs
+            )
+        else:
+            m, k, _, count = limit_kernel("request_limit_standing")(
+                *inputs, *self.request, FAST_PATH_TOLERANCE, ACTIVE_TOLERANCE, *outputs
+            )
+        if count < 0:
+            return None, lambda: self._constraints(arrays, m, k)
+        build = lambda: self._constraints(arrays, m, k)  # noqa: E731
+        if not count:
+            return ((),) * self.n_arms, build
+        ints = arrays[-1].tolist()
+        _, _, _, _, cone_ints, active = limit_rows.buffer_sections(self.capacity, self._cones)
+        names = self._names
+        per_arm: list[list[str]] = [[] for _ in range(self.n_arms)]
+        for position in ints[active : active + count]:
+            if position < m:
+                arm, code = ints[position], ints[self.capacity + position]
+            else:
+                cone = cone_ints + position - m
+                arm = ints[cone + 2 * self._cones]
+                code = ints[cone + 3 * self._cones]
+            name = names[code]
+            if name not in per_arm[arm]:
+                per_arm[arm].append(name)
+        return tuple(tuple(arm_names) for arm_names in per_arm), build
+
+    @property
+    def _names(self) -> tuple[str, ...]:
+        return limit_rows.NAMES + tuple(self.block_names)
+
+    def _constraints(self, arrays: tuple[Any, ...], m: int, k: int) -> LimitConstraints:
+        rows, floats, ints = arrays[-3:]
+        capacity, cones = self.capacity, self._cones
+        bounds, directions, matrices, _, cone_ints, _ = limit_rows.buffer_sections(capacity, cones)
+        names = self._names
+        row_arm = ints[:m]
         linear = dict(
             n_arms=self.n_arms,
-            arm_rows=rows,
-            row_arm=np.array(self.row_arm, dtype=np.int64),
-            g=np.array(self.rhs, dtype=float),
-            linear_labels=tuple(self.labels),
+            arm_rows=rows[:m] if m else _NO_ROWS,
+            row_arm=row_arm,
+            g=floats[:m],
+            linear_labels=tuple(
+                zip(
+                    row_arm.tolist(),
+                    [names[c] for c in ints[capacity : capacity + m].tolist()],
+                    strict=True,
+                )
+            ),
         )
-        if not self.cone_bounds:  # the usual box or pyramid: the empty cone fields' defaults
+        if not k:  # the usual box or pyramid: the empty cone fields' defaults
             return LimitConstraints(**linear)  # type: ignore[arg-type]
+        cone_arm = ints[cone_ints + 2 * cones : cone_ints + 2 * cones + k]
+        codes = ints[cone_ints + 3 * cones : cone_ints + 3 * cones + k]
         return LimitConstraints(
             **linear,  # type: ignore[arg-type]
-            cone_matrices=np.array(self.cone_matrices),
-            cone_parts=np.array(self.cone_parts, dtype=np.int64),
-            cone_sizes=np.array(self.cone_sizes, dtype=np.int64),
-            cone_directions=np.array(self.cone_directions),
-            cone_bounds=np.array(self.cone_bounds, dtype=float),
-            cone_arm=np.array(self.cone_arm, dtype=np.int64),
-            cone_labels=tuple(self.cone_labels),
+            cone_matrices=floats[matrices : matrices + 9 * k].reshape(k, 3, 3),
+            cone_parts=ints[cone_ints : cone_ints + k],
+            cone_sizes=ints[cone_ints + cones : cone_ints + cones + k],
+            cone_directions=floats[directions : directions + 3 * k].reshape(k, 3),
+            cone_bounds=floats[bounds : bounds + k],
+            cone_arm=cone_arm,
+            cone_labels=tuple(
+                zip(cone_arm.tolist(), [names[c] for c in codes.tolist()], strict=True)
+            ),
         )
 
 
@@ -372,14 +481,38 @@ def limit_constraints(limits: Sequence[ArmLimits | None]) -> LimitConstraints:
     limits
         One entry per arm, in φ's order; None for an arm without limits.
     """
-    builder = _Builder(len(limits))
-    for arm, arm_limits in enumerate(limits):
+    builder = LimitRowBuilder(len(limits))
+    for arm_limits in limits:
         if arm_limits is None:
+            builder.add_arm(None, None, None)
             continue
-        builder.bounds(arm, arm_limits)
-        if arm_limits.friction is not None:
-            builder.friction(arm, arm_limits.friction, arm_limits.rotation_grapple_to_task)
-        builder.norms(arm, arm_limits)
-        if arm_limits.effort is not None:
-            builder.effort(arm, arm_limits.effort)
+        friction = arm_limits.friction
+        builder.add_arm(
+            arm_limits.rotation_frame_to_task.reshape(-1).tolist(),
+            arm_limits.rotation_grapple_to_task.reshape(-1).tolist(),
+            (
+                _listed(arm_limits.force_min),
+                _listed(arm_limits.force_max),
+                _listed(arm_limits.torque_min),
+                _listed(arm_limits.torque_max),
+            ),
+            arm_limits.force_norm_max,
+            arm_limits.torque_norm_max,
+            None if friction is None else friction_fields(friction),
+            None if arm_limits.effort is None else arm_limits.effort.rows(),
+        )
     return builder.build()
+
+
+def friction_fields(
+    friction: FrictionLimits,
+) -> tuple[float, float, float | None, str, int, float | None, float | None, float | None]:
+    """`FrictionLimits`' fields in the order `LimitRowBuilder.add_arm` takes them."""
+    return (
+        friction.mu, friction.normal_min, friction.normal_max, friction.model,
+        int(friction.facets), friction.torsion_mu, friction.half_length, friction.half_width,
+    )  # fmt: skip
+
+
+def _listed(bound: Array | None) -> list[float] | None:
+    return None if bound is None else bound.tolist()  # type: ignore[no-any-return]

@@ -8,13 +8,13 @@ and a 1 MN task: there is no absolute floor that would make them loose for small
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ...kernels.limit_rows import kernel as limit_kernel
 from ...tolerances import (
     ACTIVE_TOLERANCE,
     FAST_PATH_TOLERANCE,
@@ -112,14 +112,31 @@ def fast_path(constraints: LimitConstraints, phi: Array, h: Array) -> FastPath |
     constrained optimum: it minimises the cost over the larger set B φ = h), None when it
     breaks one. s = `scale_of(h, φ)`.
 
-    One compiled pass over the packed rows and cones (`LimitConstraints.slacks_into`), with no
+    One compiled call over the packed rows and cones (`allocsvc.kernels.limit_rows`
+    `limit_standing`: the slacks, s, the verdict and the active limits), with no
     `AllocationProblem`: the codec calls it on the request kernel's φ before building one, and
     any row block that enters `LimitConstraints` (bounds, friction, surface, effort rows) is
     checked by it. φ: float64, size 6n, task axes; h: the required wrench [N, N m].
     """
-    slacks = np.empty(constraints.arm_rows.shape[0] + constraints.cone_bounds.shape[0])
-    smallest = constraints.slacks_into(np.ascontiguousarray(phi, dtype=float), slacks)
-    unit = scale_of(h, phi)
-    if max(0.0, -smallest) > FAST_PATH_TOLERANCE * unit or math.isnan(smallest):
+    size = constraints.arm_rows.shape[0] + constraints.cone_bounds.shape[0]
+    slacks = np.empty(size)
+    active = np.empty(size, dtype=np.int64)
+    _, count = limit_kernel("limit_standing")(
+        constraints.arm_rows,
+        constraints.g,
+        constraints.row_arm,
+        constraints.cone_matrices,
+        constraints.cone_parts,
+        constraints.cone_directions,
+        constraints.cone_bounds,
+        constraints.cone_arm,
+        np.ascontiguousarray(phi, dtype=float),
+        np.ascontiguousarray(h, dtype=float),
+        FAST_PATH_TOLERANCE,
+        ACTIVE_TOLERANCE,
+        slacks,
+        active,
+    )
+    if count < 0:
         return None
-    return FastPath(slacks, constraints.active_of(slacks, ACTIVE_TOLERANCE * unit))
+    return FastPath(slacks, constraints.names_at(active[:count].tolist()))
