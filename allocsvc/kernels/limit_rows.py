@@ -541,8 +541,11 @@ def install() -> None:
         if _compiled or _install_failed.is_set():
             return
         try:
+            from . import request_rows
+
             module = sys.modules[__name__]
-            compiled = {name: compile_entry(module, name) for name in ENTRIES}
+            # base: the request kernel's layout constants are inlined too (the cache's digest).
+            compiled = {name: compile_entry(module, name, base=request_rows) for name in ENTRIES}
             for name, function in compiled.items():
                 _TRIVIAL_CALLS[name](function)
         except Exception:  # a broken numba install: the interpreted kernels answer
