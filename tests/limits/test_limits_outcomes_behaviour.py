@@ -505,3 +505,28 @@ def test_an_answer_off_b_phi_h_by_more_than_round_off_is_returned_polished(
     assert (allocation.status, allocation.method) == ("optimal", "nudged")
     assert allocation.residual is not None and allocation.residual <= 1e-13 * WEIGHT
     assert_optimum(problem, allocation.wrenches)
+
+
+@pytest.mark.parametrize("weight", [1e-3, 100.0])
+@pytest.mark.parametrize(("factor", "active"), [(0.3, True), (3.0, False)])
+def test_on_the_wire_a_standing_closed_form_reports_its_active_limits_at_every_size(
+    weight: float, factor: float, active: bool
+) -> None:
+    """The codec's own fast path (the kernel's closed form, checked against the limits): the
+    same rule as `allocate_with_limits`, slack ≤ ACTIVE_TOLERANCE · max(max|h|, max|φ|)."""
+    margin = factor * ACTIVE_TOLERANCE * weight
+    request = {
+        "load": {},
+        "required_wrench": {"force": [0.0, 0.0, weight], "torque": [0.0, 0.0, 0.0]},
+        "arms": [
+            {
+                "name": "a",
+                "grapple": {},
+                "limits": {"frame": "task", "force_max": [None, None, weight + margin]},
+            }
+        ],
+    }
+    outcome = handle_payload("solve", json.dumps(request).encode(), OperationContext())
+    reply = json.loads(outcome.body)
+    assert (reply["status"], reply["method"]) == ("optimal", "closed_form")
+    assert reply["active_limits"] == [{"name": "a", "limits": ["force_max.z"] if active else []}]
