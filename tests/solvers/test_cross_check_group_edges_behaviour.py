@@ -1,10 +1,10 @@
 """Two edges of the group cross-check: a request its backend does not answer, and one with
 nothing to carry.
 
-The group's programs are solved one after the other into one kept workspace; a request whose
-solve finds nothing must come out as "found nothing" (NaN, not agreeing) even when the same
-workspace held an answer for it from the previous group, while the requests around it keep the
-check they get alone. A request whose φ is 0 sets no unit: its tolerance is the solver's own.
+The group's programs are solved one after the other into one workspace; a request whose solve
+finds nothing must come out as "found nothing" (NaN, not agreeing) whatever that workspace holds
+where its answer would go, while the requests around it keep the check they get alone. A
+request whose φ is 0 sets no unit: its tolerance is the solver's own.
 """
 
 from __future__ import annotations
