@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import (
     BOUND_FIELDS,
+    MAX_FRICTION_FACETS,
     ArmLimits,
     Bound,
     FrictionLimits,
@@ -82,7 +83,9 @@ def _friction(obj: dict[str, Any], path: str) -> FrictionFields:
         raise InvalidRequest("a surface contact needs a patch", path + "/patch")
     if isinstance(facets, bool) or not isinstance(facets, int):
         if not (isinstance(facets, float) and facets.is_integer()):
-            raise InvalidRequest("facets must be an integer >= 3", path + "/facets")
+            raise InvalidRequest(
+                f"facets must be an integer from 3 to {MAX_FRICTION_FACETS}", path + "/facets"
+            )
     try:
         half = {
             name: _number(patch[name], f"{path}/patch/{name}", name)

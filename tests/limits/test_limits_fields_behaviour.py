@@ -28,6 +28,9 @@ def refusal(build: object, **fields: object) -> tuple[str, str | None]:
     return info.value.message, info.value.path
 
 
+FACETS_MESSAGE = "facets must be an integer from 3 to 256"
+
+
 @pytest.mark.parametrize(
     ("fields", "expected"),
     [
@@ -37,8 +40,9 @@ def refusal(build: object, **fields: object) -> tuple[str, str | None]:
             {"model": "wedge"},
             ("model must be cone, pyramid, pyramid_outer or surface", "/model"),
         ),
-        ({"model": "pyramid", "facets": 2}, ("facets must be an integer >= 3", "/facets")),
-        ({"model": "pyramid", "facets": 3.5}, ("facets must be an integer >= 3", "/facets")),
+        ({"model": "pyramid", "facets": 2}, (FACETS_MESSAGE, "/facets")),
+        ({"model": "pyramid", "facets": 3.5}, (FACETS_MESSAGE, "/facets")),
+        ({"model": "pyramid", "facets": 257}, (FACETS_MESSAGE, "/facets")),
     ],
 )
 def test_a_friction_value_no_contact_can_have_is_refused_exactly(

@@ -79,6 +79,13 @@ class FrictionLimits:
         )  # fmt: skip
 
 
+MAX_FRICTION_FACETS = 256
+"""Most faces a friction pyramid may have. Each face is a row of the arm's limits (built,
+checked and handed to the solver per request), so an unbounded count lets one small request
+occupy a worker for minutes and gigabytes; beyond this the pyramid differs from the cone by
+less than 1 − cos(π/256) ≈ 8e-5 of the friction, and ``model: cone`` is the exact cone."""
+
+
 def check_friction(
     mu: float,
     normal_min: float,
@@ -119,8 +126,10 @@ def check_friction(
                     f"a surface contact needs patch.{name}, a finite number >= 0 [m]",
                     f"/patch/{name}",
                 )
-    if int(facets) != facets or facets < 3:
-        raise InvalidRequest("facets must be an integer >= 3", "/facets")
+    if int(facets) != facets or not 3 <= facets <= MAX_FRICTION_FACETS:
+        raise InvalidRequest(
+            f"facets must be an integer from 3 to {MAX_FRICTION_FACETS}", "/facets"
+        )
     if torsion_mu is not None and not (math.isfinite(torsion_mu) and torsion_mu >= 0.0):
         raise InvalidRequest("torsion_mu must be a finite number >= 0 [m]", "/torsion_mu")
 
