@@ -192,14 +192,22 @@ NATIVE_SENSE = STRUCT_WORDS
 NATIVE_LOWER = NATIVE_SENSE + EQUALITY_ROWS // 2
 NATIVE_WORDS = NATIVE_LOWER + EQUALITY_ROWS
 
-_library = ctypes.CDLL(daqp.__file__)
-daqp_quadprog = _library.daqp_quadprog
-"""``daqp_quadprog`` through ctypes; in the compiled kernels the same symbol, linked by name."""
-daqp_quadprog.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
-daqp_quadprog.restype = None
-_default_settings = _library.daqp_default_settings
-_default_settings.argtypes = (ctypes.c_void_p,)
-_default_settings.restype = None
+_library_problem: str | None = None
+"""Why DAQP's C API cannot be reached through ``daqp``'s extension module (another build of
+daqp: the layout guard then refuses and `daqp.solve` serves); None when it can."""
+try:
+    _library = ctypes.CDLL(daqp.__file__)
+    daqp_quadprog: Any = _library.daqp_quadprog
+    _default_settings: Any = _library.daqp_default_settings
+except (OSError, AttributeError, TypeError) as _error:  # another build: daqp.solve serves
+    _library_problem = f"daqp's C API is not reachable ({type(_error).__name__}: {_error})"
+    daqp_quadprog = _default_settings = None
+else:
+    daqp_quadprog.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
+    daqp_quadprog.restype = None
+    _default_settings.argtypes = (ctypes.c_void_p,)
+    _default_settings.restype = None
+# `daqp_quadprog`: through ctypes here; in the compiled kernels the same symbol, linked by name.
 
 
 def quadprog(
@@ -415,6 +423,8 @@ def layout_problem() -> str | None:
     version = importlib.metadata.version("daqp")
     if not version.startswith(SUPPORTED_VERSIONS):
         return f"daqp {version} is not a release whose layout is written here"
+    if _library_problem is not None:
+        return _library_problem
     defaults = _python_defaults()
     words = settings_buffer()
     settings = _Settings.from_address(words.ctypes.data)  # `words` outlives it

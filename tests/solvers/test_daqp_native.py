@@ -271,3 +271,41 @@ def test_without_numba_the_one_call_cross_check_runs_interpreted() -> None:
         text=True, timeout=120, check=True,
     )  # fmt: skip
     assert json.loads(done.stdout.strip().splitlines()[-1]) == ["optimal", True, True, False]
+
+
+def test_a_daqp_without_its_c_api_leaves_daqp_solve_serving(tmp_path: Path) -> None:
+    """A ``daqp`` whose module is no shared library (another build): allocsvc still imports,
+    the guard names the reason once, and the cross-check goes through ``daqp.solve``."""
+    (tmp_path / "daqp.py").write_text(
+        "import importlib.machinery, importlib.util, sys\n"
+        f"path = [p for p in sys.path if p != {str(tmp_path)!r}]\n"
+        "spec = importlib.machinery.PathFinder.find_spec('daqp', path)\n"
+        "real = importlib.util.module_from_spec(spec)\n"
+        "spec.loader.exec_module(real)\n"
+        "solve = real.solve  # the real solver, from a module that is no shared library\n"
+    )
+    script = (
+        "import json, logging\n"
+        "logging.basicConfig(level=logging.WARNING)\n"
+        "from allocsvc.codec.dispatch import handle_payload\n"
+        "from allocsvc.codec.operations import OperationContext\n"
+        "from allocsvc.solvers import daqp_native\n"
+        "request = json.load(open('examples/box.json'))\n"
+        "request.setdefault('options', {})['cross_check'] = True\n"
+        "reply = json.loads(handle_payload('solve', json.dumps(request).encode(),\n"
+        "                                  OperationContext()).body)\n"
+        "print(json.dumps([reply['status'], reply['cross_check']['agrees'],\n"
+        "                  daqp_native.available(), daqp_native.layout_problem()]))\n"
+    )
+    environment = {**os.environ, "ALLOCSVC_NO_NUMBA": "1"}
+    environment["PYTHONPATH"] = os.pathsep.join(
+        [str(tmp_path), str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, env=environment, capture_output=True,
+        text=True, timeout=120, check=True,
+    )  # fmt: skip
+    status, agrees, available, problem = json.loads(done.stdout.strip().splitlines()[-1])
+    assert (status, agrees, available) == ("optimal", True, False)
+    assert problem.startswith("daqp's C API is not reachable (OSError")
+    assert done.stderr.count("daqp.solve serves") == 1
