@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -32,10 +32,16 @@ from ..allocation import (
     cross_check_equality_program,
 )
 from ..allocation.limits import ArmLimits
-from ..allocation.limits.constraints import LimitRowBuilder
+from ..allocation.limits.constraints import LimitConstraints, LimitRowBuilder
+from ..allocation.limits.row_program import RowAnswer, answer_from_rows
 from ..allocation.limits.solver_choice import solver_chain
 from ..allocation.limits.verification import fast_path
-from ..core.distribution import Diagnostic, accuracy_diagnostics, scaled_condition_number
+from ..core.distribution import (
+    Diagnostic,
+    accuracy_diagnostics,
+    finite_cost,
+    scaled_condition_number,
+)
 from ..core.grasp import grasp_blocks
 from ..core.load import STANDARD_GRAVITY_IN_TASK
 from ..core.problem import AllocationProblem
@@ -477,6 +483,7 @@ def _answer(
             # problem is built only when the closed form breaks one.
             effort_only = robots is not None and not _has_arm_limits(entry)
             standing = None
+            constraints: Callable[[], LimitConstraints] | None = None
             if entry.options.method == "auto" and (
                 (effort_only and entry.has_limits)
                 or (not entry.options.cross_check and _has_arm_limits(entry))
@@ -487,17 +494,30 @@ def _answer(
                 # as `allocate_with_limits` refuses it.
                 wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
                 if effort_only and robots is not None:
-                    constraints = robots.effort_constraints()
-                    solver_chain(constraints.has_cones, entry.options.solver)
-                    fast = fast_path(constraints, wrenches.reshape(-1), h)
+                    efforts = robots.effort_constraints()
+                    solver_chain(efforts.has_cones, entry.options.solver)
+                    fast = fast_path(efforts, wrenches.reshape(-1), h)
                     standing = None if fast is None else fast.active
+                    constraints = lambda: efforts  # noqa: E731
                 else:
                     rows = _limit_rows(entry, arm_out, summary_row, robots)
                     solver_chain(rows.has_cones, entry.options.solver)
-                    standing, _ = rows.standing()
+                    standing, constraints = rows.standing()
+            answer = None
+            if standing is None and constraints is not None and _rows_route(entry.options):
+                # A linear QP: solved, certified and checked from the rows in one call; what
+                # that does not settle goes to `allocate` below, as it always did.
+                limited = constraints()
+                if not limited.has_cones:
+                    answer = answer_from_rows(
+                        limited, solved.arms[first:last], arm_out, summary_row,
+                        bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0),
+                    )  # fmt: skip
             if standing is not None:
                 check = None if checks is None or not effort_only else checks.get(position)
                 reply = _closed_form_reply(entry, solved, position, first, last, standing, check)
+            elif answer is not None:
+                reply = _row_answer_reply(entry, solved, position, answer)
             else:
                 limits = _limits(entry, arm_out, summary_row, robots)
                 problem = _problem(entry, solved.arms[first:last], arm_out, h, limits)
@@ -523,6 +543,46 @@ def _effort_only(entry: DecodedRequest) -> bool:
     return (
         entry.robots is not None and entry.options.method == "auto" and not _has_arm_limits(entry)
     )
+
+
+def _rows_route(options: SolveOptions) -> bool:
+    """True if a request whose closed form breaks its limits may be solved from its rows
+    (`allocsvc.allocation.limits.row_program`): the automatic method with DAQP first (no other
+    solver named), no cross-check and no D asked for."""
+    return (
+        options.method == "auto"
+        and not options.cross_check
+        and options.solver in (None, "daqp")
+        and not options.return_distribution
+    )
+
+
+def _row_answer_reply(
+    entry: DecodedRequest, solved: _Solved, position: int, answer: RowAnswer
+) -> dict[str, Any]:
+    """The reply of a request solved from its rows: the fields of `encode_solve` for the
+    `Allocation` that `allocate_with_limits` makes of the same certified DAQP answer."""
+    summary = solved.summary_rows[position]
+    h_row = summary[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
+    residual = answer.residual
+    warnings: list[dict[str, Any]] = []
+    # A cheap filter first, as for the closed form; `accuracy_diagnostics` decides.
+    if summary[kernel.OUT_CONDITION_BOUND] > ILL_CONDITIONED_THRESHOLD or (
+        residual > RELATIVE_RESIDUAL_THRESHOLD * max(map(abs, h_row))
+    ):
+        m = solved.summary[position, kernel.OUT_M : kernel.OUT_M + 36].reshape(6, 6)
+        h = np.array(h_row)
+        warnings = encode_warnings(accuracy_diagnostics(residual, h, scaled_condition_number(m)))
+    reply = solve_reply(
+        entry.raw, "optimal", "daqp", entry.names, answer.phi.reshape(-1, 6).tolist(), h_row,
+        finite_cost(answer.cost), residual,
+    )  # fmt: skip
+    reply["active_limits"] = [
+        {"name": name, "limits": list(limits)}
+        for name, limits in zip(entry.names, answer.active, strict=True)
+    ]
+    reply["warnings"] = warnings
+    return reply
 
 
 def _has_arm_limits(entry: DecodedRequest) -> bool:

@@ -1,0 +1,454 @@
+"""A limited request whose closed form breaks a linear limit, solved from its packed rows in one
+compiled call: the QP built, scaled, solved by DAQP's C library, certified and checked.
+
+The program is the allocation QP of `formulation` (P = 2C, q = −2Cφ_int, B φ = h, the limits'
+rows G φ ≤ g), built from the request kernel's rows (`program_rows.equality_program_of_rows`)
+and the packed limit rows (`LimitConstraints`), restated with the power-of-two scales of
+`allocsvc.solvers.scaling` (`scale_program_arrays`, the variable scale of
+`scaling.variable_scale_at` at the closed form), solved by ``daqp_quadprog``
+(`allocsvc.solvers.daqp_native`, the same call as the ``daqp`` backend's), certified by the
+KKT measures every answer passes (`certificate_measures`, DAQP's multipliers) and checked as
+`verification.check_answer` checks: the limits within LIMIT_TOLERANCE · s and B φ = h within
+RESIDUAL_TOLERANCE · max|h|. Its slacks and active limits come with it. That is the first
+step of `allocate_with_limits` for a linear problem (its first solver, DAQP, on the same
+program and the same certificate), without an `AllocationProblem`, a stream-cache entry, a
+session or a Python call per step.
+
+Anything this route does not settle — no certificate (or one that needs re-fitted
+multipliers), a residual to polish, a failed check, DAQP finding nothing (an infeasible
+request: its closest wrench is `allocate_with_limits`' to certify), a P without a Cholesky
+factor, no scale to solve in — returns a status that sends the request to
+`allocate_with_limits`, which answers as it always did.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import threading
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...kernels.batched import HAVE_NUMBA
+from ...kernels.limit_rows import scale_of_arrays
+from ...kernels.program_rows import (  # noqa: F401 - the compiled entry's helpers, by name
+    MEASURE_FINITE,
+    MEASURE_GAP,
+    MEASURE_NEEDS_FIT,
+    MEASURE_PRIMAL,
+    MEASURE_STATIONARITY,
+    MEASURES,
+    apply_grasp,
+    certificate_measures,
+    cholesky,
+    equality_program_of_rows,
+    largest_entry,
+    largest_of,
+    power_of_two,
+    scale_program_arrays,
+    scale_rows,
+)
+from ...kernels.request_rows import ARM_OUT_WRENCH, OUT_REQUIRED_WRENCH
+from ...solvers import daqp_native
+from ...solvers.daqp_ import DAQP_INFINITY, EQUALITY_SENSE, SETTINGS
+from ...solvers.daqp_native import daqp_quadprog, quadprog  # noqa: F401 - compiled helpers
+from ...tolerances import (
+    ACTIVE_TOLERANCE,
+    LIMIT_TOLERANCE,
+    POLISH_THRESHOLD,
+    RESIDUAL_TOLERANCE,
+    certificate_tolerance,
+)
+
+LOG = logging.getLogger("allocsvc")
+
+Array = NDArray[np.float64]
+IndexArray = NDArray[np.int64]
+Kernel = Callable[..., Any]
+
+# What `solve_limited_rows` settles (`SOLVED`) or why it leaves a request to
+# `allocate_with_limits`.
+SOLVED = 0
+NO_SCALE = 1  # the closed form and P set no variable scale (h = 0 and no squeeze)
+NOT_DEFINITE = 2  # P̃ has no Cholesky factor (the backend would switch settings)
+NOT_FOUND = 3  # DAQP's exit flag is not optimal (infeasible, iteration limit, …)
+NOT_CERTIFIED = 4  # the KKT measures fail, or DAQP's y needs re-fitting
+NEEDS_POLISH = 5  # B x misses h by more than round-off
+CHECK_FAILED = 6  # the limits or B φ = h fail their tolerance
+
+# The `parameters` vector.
+PARAMETER_CERTIFICATE = 0  # the DAQP backend's certificate tolerance
+PARAMETER_LIMIT = 1  # LIMIT_TOLERANCE
+PARAMETER_RESIDUAL = 2  # RESIDUAL_TOLERANCE
+PARAMETER_POLISH = 3  # POLISH_THRESHOLD
+PARAMETER_ACTIVE = 4  # ACTIVE_TOLERANCE
+PARAMETERS = 5
+
+# The `results` vector.
+RESULT_STATUS = 0
+RESULT_COST = 1  # φᵀCφ [N² or as C]
+RESULT_RESIDUAL = 2  # max|Bφ − h| [N or N m]
+RESULT_ACTIVE = 3  # the number of active rows (their positions in `active`)
+RESULT_FLAG = 4  # DAQP's exit flag
+RESULTS = 5
+
+
+def solve_limited_rows(
+    arms: Array,
+    arm_out: Array,
+    summary_row: Array,
+    has_internal: bool,
+    rows: Array,
+    rhs: Array,
+    row_arm: IndexArray,
+    parameters: Array,
+    settings: NDArray[np.int64],
+    structs: NDArray[np.int64],
+) -> tuple[Array, IndexArray, Array]:
+    """The limited QP of one request from its rows, solved, certified and checked (module
+    docstring): φ (6n), the active rows' positions (the first ``results[RESULT_ACTIVE]`` of
+    m) and the `RESULT_*` vector.
+
+    Parameters
+    ----------
+    arms, arm_out, summary_row
+        The request kernel's rows of this request (`allocsvc.kernels.request_rows`).
+    has_internal
+        Whether the request commands an internal wrench (q = −2Cφ_int).
+    rows, rhs, row_arm
+        The packed limit rows (`LimitConstraints.arm_rows`, ``g``, ``row_arm``), m of them.
+    parameters
+        The tolerances (`PARAMETER_*`).
+    settings, structs
+        DAQP's settings words (`daqp_native.settings_buffer` of the backend's) and scratch.
+    """
+    n = 6 * arm_out.shape[0]
+    m = rows.shape[0]
+    phi = np.zeros(n)
+    slacks = np.empty(m)
+    active = np.zeros(m, dtype=np.int64)
+    results = np.zeros(RESULTS)
+    results[RESULT_FLAG] = 0.0
+    results[RESULT_ACTIVE] = 0.0
+    p = np.empty((n, n))
+    q = np.empty(n)
+    a = np.empty((6, n))
+    equality_program_of_rows(arms, arm_out, 0, arm_out.shape[0], has_internal, p, q, a)
+    h = summary_row[OUT_REQUIRED_WRENCH : OUT_REQUIRED_WRENCH + 6]
+    g = np.zeros((m, n))
+    for r in range(m):
+        for j in range(6):
+            g[r, 6 * row_arm[r] + j] = rows[r, j]
+    closed = np.empty(n)
+    for k in range(arm_out.shape[0]):
+        for j in range(6):
+            closed[6 * k + j] = arm_out[k, ARM_OUT_WRENCH + j]
+    # The variable scale of `scaling.variable_scale_at` at the closed form (½ x̃ᵀP̃x̃ = 1 there).
+    p_max = largest_entry(p)
+    size = largest_of(closed)
+    if not (p_max > 0.0 and math.isfinite(p_max) and 0.0 < size < math.inf):
+        results[RESULT_STATUS] = NO_SCALE
+        return phi, active, results
+    quadratic = 0.0
+    for i in range(n):
+        v = 0.0
+        for j in range(n):
+            v += p[i, j] * (closed[j] / size)
+        quadratic += (closed[i] / size) * v
+    quadratic *= 0.5
+    if not (quadratic > 0.0 and math.isfinite(quadratic)):
+        results[RESULT_STATUS] = NO_SCALE
+        return phi, active, results
+    s = power_of_two(size * math.sqrt(quadratic / power_of_two(p_max)))
+    p_scaled = np.empty((n, n))
+    q_scaled = np.empty(n)
+    a_scaled = np.empty((6, n))
+    b_scaled = np.empty(6)
+    g_scaled = np.empty((m, n))
+    g_rhs = np.empty(m)
+    none = np.zeros(0)
+    scale_program_arrays(
+        p, q, a, h, g, rhs, none, none, s, p_scaled, q_scaled, a_scaled, b_scaled, g_scaled,
+        g_rhs, none, none,
+    )  # fmt: skip
+    lower = np.empty((n, n))
+    if not cholesky(p_scaled, n, lower):
+        results[RESULT_STATUS] = NOT_DEFINITE
+        return phi, active, results
+    stacked = np.empty((6 + m, n))
+    upper_bound = np.empty(6 + m)
+    lower_bound = np.empty(6 + m)
+    sense = np.zeros(6 + m, dtype=np.int32)
+    for i in range(6):
+        for j in range(n):
+            stacked[i, j] = a_scaled[i, j]
+        upper_bound[i] = b_scaled[i]
+        lower_bound[i] = b_scaled[i]
+        sense[i] = EQUALITY_SENSE
+    for r in range(m):
+        for j in range(n):
+            stacked[6 + r, j] = g_scaled[r, j]
+        upper_bound[6 + r] = g_rhs[r]
+        lower_bound[6 + r] = -DAQP_INFINITY
+    x = np.empty(n)
+    lam = np.empty(6 + m)
+    flag = quadprog(
+        p_scaled, q_scaled, stacked, upper_bound, lower_bound, sense, settings, x, lam, structs
+    )
+    results[RESULT_FLAG] = flag
+    if flag not in (1, 2):
+        results[RESULT_STATUS] = NOT_FOUND
+        return phi, active, results
+    for i in range(n):
+        if not math.isfinite(x[i]):
+            results[RESULT_STATUS] = NOT_FOUND
+            return phi, active, results
+    gradient = np.empty(n)
+    measures = np.empty(MEASURES)
+    certificate_measures(
+        p_scaled, q_scaled, a_scaled, b_scaled, g_scaled, g_rhs, none, none, x, lam[:6],
+        lam[6:], none, np.zeros(n + 2), parameters[PARAMETER_CERTIFICATE], gradient, measures,
+    )  # fmt: skip
+    tolerance = parameters[PARAMETER_CERTIFICATE]
+    if not (
+        measures[MEASURE_FINITE] == 1.0
+        and measures[MEASURE_NEEDS_FIT] == 0.0
+        and measures[MEASURE_PRIMAL] <= tolerance
+        and measures[MEASURE_STATIONARITY] <= tolerance
+        and measures[MEASURE_GAP] <= tolerance
+    ):
+        results[RESULT_STATUS] = NOT_CERTIFIED
+        return phi, active, results
+    for i in range(n):
+        phi[i] = x[i] * s
+    # B φ − h, as `allocate._polished` and `check_answer` measure it.
+    net = np.zeros(6)
+    for k in range(arm_out.shape[0]):
+        for i in range(6):
+            v = 0.0
+            for j in range(6):
+                v += a[i, 6 * k + j] * phi[6 * k + j]
+            net[i] += v
+    residual = 0.0
+    for i in range(6):
+        gap = abs(net[i] - h[i])
+        if not gap <= residual:
+            residual = gap
+    unit = scale_of_arrays(h, phi)
+    if residual > parameters[PARAMETER_POLISH] * unit:
+        results[RESULT_STATUS] = NEEDS_POLISH
+        return phi, active, results
+    smallest = math.inf
+    for r in range(m):
+        start = 6 * row_arm[r]
+        total = 0.0
+        for j in range(6):
+            total += rows[r, j] * phi[start + j]
+        slack = rhs[r] - total
+        slacks[r] = slack
+        if slack < smallest or math.isnan(slack):
+            smallest = slack
+    violation = math.inf if math.isnan(smallest) else max(0.0, -smallest)
+    h_scale = scale_of_arrays(h, h[:0])
+    if not (
+        violation <= parameters[PARAMETER_LIMIT] * unit
+        and residual <= parameters[PARAMETER_RESIDUAL] * h_scale
+    ):
+        results[RESULT_STATUS] = CHECK_FAILED
+        return phi, active, results
+    count = 0
+    for r in range(m):
+        if slacks[r] <= parameters[PARAMETER_ACTIVE] * unit:
+            active[count] = r
+            count += 1
+    cost = 0.0
+    for i in range(n):
+        v = 0.0
+        for j in range(n):
+            v += p[i, j] * phi[j]
+        cost += phi[i] * (0.5 * v)
+    results[RESULT_COST] = cost
+    results[RESULT_RESIDUAL] = residual
+    results[RESULT_ACTIVE] = count
+    results[RESULT_STATUS] = SOLVED
+    return phi, active, results
+
+
+ENTRIES = ("solve_limited_rows",)
+"""The function compiled here, with `HELPERS` inline."""
+
+HELPERS = (
+    "quadprog",
+    "equality_program_of_rows",
+    "apply_grasp",
+    "scale_program_arrays",
+    "scale_rows",
+    "certificate_measures",
+    "cholesky",
+    "power_of_two",
+    "largest_entry",
+    "largest_of",
+    "scale_of_arrays",
+)
+"""The functions the entry calls."""
+
+
+class RowAnswer(NamedTuple):
+    """A request settled from its rows (`answer_from_rows`)."""
+
+    phi: Array
+    """φ (6n), task axes [N, N m]."""
+    cost: float
+    residual: float
+    """max|Bφ − h| [N or N m]."""
+    active: tuple[tuple[str, ...], ...]
+    """Per arm the limits whose slack is within ACTIVE_TOLERANCE · s."""
+
+
+_PARAMETERS = np.array(
+    [
+        certificate_tolerance("daqp"),
+        LIMIT_TOLERANCE,
+        RESIDUAL_TOLERANCE,
+        POLISH_THRESHOLD,
+        ACTIVE_TOLERANCE,
+    ]
+)
+_PARAMETERS.flags.writeable = False
+_local = threading.local()
+_compiled: dict[str, Kernel] = {}
+_guard = threading.Lock()
+_failed = threading.Event()
+
+
+def answer_from_rows(
+    constraints: Any, arms: Array, arm_out: Array, summary_row: Array, has_internal: bool
+) -> RowAnswer | None:
+    """The allocation QP of one request with linear limits (`constraints`, no cones) solved,
+    certified and checked from its rows in one compiled call; None when this route does not
+    settle it (the module docstring says when), and `allocate_with_limits` answers.
+
+    Parameters
+    ----------
+    constraints
+        The request's `LimitConstraints` (linear rows only).
+    arms, arm_out, summary_row
+        The request kernel's rows of this request.
+    has_internal
+        Whether the request commands an internal wrench.
+    """
+    if not daqp_native.available():
+        return None
+    settings, structs = _daqp_words()
+    phi, active, results = _kernel()(
+        arms, arm_out, summary_row, has_internal, constraints.arm_rows, constraints.g,
+        constraints.row_arm, _PARAMETERS, settings, structs,
+    )  # fmt: skip
+    if results[RESULT_STATUS] != SOLVED:
+        return None
+    count = int(results[RESULT_ACTIVE])
+    names = constraints.names_at(active[:count].tolist())
+    return RowAnswer(phi, float(results[RESULT_COST]), float(results[RESULT_RESIDUAL]), names)
+
+
+def _daqp_words() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """DAQP's settings (the backend's, for a P with a Cholesky factor) and a scratch block, one
+    per thread (DAQP writes its scratch)."""
+    words = getattr(_local, "words", None)
+    if words is None:
+        words = (
+            daqp_native.settings_buffer(**SETTINGS),
+            np.zeros(daqp_native.STRUCT_WORDS, dtype=np.int64),
+        )
+        _local.words = words
+    return words  # type: ignore[no-any-return]
+
+
+def _kernel() -> Kernel:
+    found = _compiled.get("solve_limited_rows")
+    if found is not None:
+        return found
+    from ...kernels import programs
+
+    if programs.installed():
+        install()
+        found = _compiled.get("solve_limited_rows")
+        if found is not None:
+            return found
+    return _interpreted
+
+
+def install() -> None:
+    """Compile (or load from numba's cache) the entry with ``daqp_quadprog`` linked by name
+    (as `daqp_native.install`) and run it once; once per process. A failure is logged and
+    leaves the interpreted entry serving (the same ctypes call, the same bits)."""
+    if not HAVE_NUMBA or _compiled or _failed.is_set() or not daqp_native.available():
+        return
+    with _guard:
+        if _compiled or _failed.is_set():
+            return
+        try:
+            import daqp
+            import llvmlite.binding
+            from numba import types
+
+            from ...kernels.programs import compile_entry
+
+            llvmlite.binding.load_library_permanently(daqp.__file__)
+            external = types.ExternalFunction(
+                "daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr)
+            )
+            from ...kernels import program_rows
+
+            # base: `quadprog`'s layout constants; the program kernels' constants (their
+            # helpers read the request kernel's layout) join the compiled namespace.
+            constants = {
+                name: value for name, value in vars(program_rows).items() if name.isupper()
+            }
+            entry = compile_entry(
+                sys.modules[__name__],
+                "solve_limited_rows",
+                base=daqp_native,
+                extra={**constants, "daqp_quadprog": external},
+            )
+            _trivial_call(entry)
+        except Exception:  # a broken numba install: the interpreted entry answers
+            LOG.exception("compiling the limited-rows solve failed; the interpreted one serves")
+            _failed.set()
+            return
+        _compiled["solve_limited_rows"] = entry
+
+
+def _quiet(function: Kernel) -> Kernel:
+    def run(*arguments: object) -> Any:
+        with np.errstate(all="ignore"):
+            return function(*arguments)
+
+    return run
+
+
+_interpreted = _quiet(solve_limited_rows)
+
+
+def _trivial_call(function: Kernel) -> None:
+    from ...kernels.request_rows import (
+        ARM_FIELDS,
+        ARM_OUT_COST,
+        ARM_OUT_FIELDS,
+        OUT_FIELDS,
+    )
+
+    arm_out = np.zeros((1, ARM_OUT_FIELDS))
+    arm_out[0, ARM_OUT_COST : ARM_OUT_COST + 36 : 7] = 1.0
+    arm_out[0, ARM_OUT_WRENCH + 2] = 1.0
+    summary = np.zeros(OUT_FIELDS)
+    summary[OUT_REQUIRED_WRENCH + 2] = 1.0
+    settings, structs = _daqp_words()
+    function(
+        np.zeros((1, ARM_FIELDS)), arm_out, summary, False, np.zeros((1, 6)), np.ones(1),
+        np.zeros(1, dtype=np.int64), _PARAMETERS, settings, structs,
+    )  # fmt: skip
