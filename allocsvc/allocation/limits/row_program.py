@@ -33,6 +33,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from ...kernels import programs
 from ...kernels.batched import HAVE_NUMBA
 from ...kernels.limit_rows import scale_of_arrays
 from ...kernels.program_rows import (  # noqa: F401 - the compiled entry's helpers, by name
@@ -372,8 +373,6 @@ def _kernel() -> Kernel:
     found = _compiled.get("solve_limited_rows")
     if found is not None:
         return found
-    from ...kernels import programs
-
     if programs.installed():
         install()
         found = _compiled.get("solve_limited_rows")
@@ -432,6 +431,7 @@ def _quiet(function: Kernel) -> Kernel:
 
 
 _interpreted = _quiet(solve_limited_rows)
+programs.also_install(install)  # compiled by the request kernel's warm-up, as DAQP's entries
 
 
 def _trivial_call(function: Kernel) -> None:
