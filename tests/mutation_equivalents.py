@@ -787,3 +787,74 @@ EQUIVALENT.update(
         ),
     }
 )
+_FLOAT64_INPUT = (
+    "np.asarray / np.ascontiguousarray without dtype=float: the arrays handed in are float64 "
+    "already (decoded requests' q and wrenches, the kernels' own outputs, the model's limits): "
+    "the same array comes back"
+)
+_RESHAPE_MINUS_TWO = (
+    "numpy takes any negative size in reshape as the one unknown dimension: reshape(-2) is "
+    "reshape(-1), the same flat view"
+)
+EQUIVALENT.update(
+    {
+        _EFFORT + "x_effort_limits_along__mutmut_42": (
+            'object.__setattr__(effort, "_ROWS", (rows[k], rhs[k], names))',
+            _ROWS_PER_STATE,
+        ),
+        _EFFORT + "x_stacked_effort_rows__mutmut_50": (
+            "np.ascontiguousarray(matrix, dtype=None).reshape(count, 6 * nv),",
+            _FLOAT64_INPUT,
+        ),
+        _EFFORT + "x_stacked_effort_rows__mutmut_58": (
+            "np.ascontiguousarray(limits, ),",
+            _FLOAT64_INPUT,
+        ),
+        _EFFORT + "xǁEffortLimitsǁ_compute_rows__mutmut_11": (
+            "self.bias[None], self.matrix[None], self.limit, self.joint_names, )",
+            "one state asks whether every state keeps the same joints as the first: it always "
+            "does, so checking (uniform=True) returns the same rows as not checking",
+        ),
+        _ARM_ROBOT + "x__one_state__mutmut_5": (
+            "(grapple_in_task.rotation.reshape(-2), grapple_in_task.translation)",
+            _RESHAPE_MINUS_TWO,
+        ),
+        _ARM_ROBOT + "xǁArmRobotǁ__post_init____mutmut_32": (
+            "placement[rows.PLACEMENT_BASE : rows.PLACEMENT_BASE + 9] = base.rotation.reshape(-2)",
+            _RESHAPE_MINUS_TWO,
+        ),
+        _ARM_ROBOT + "xǁArmRobotǁ__post_init____mutmut_41": (
+            "placement[rows.PLACEMENT_HELD : rows.PLACEMENT_HELD + 9] = held.rotation.reshape(-2)",
+            _RESHAPE_MINUS_TWO,
+        ),
+        _ARM_ROBOT + "x_base_holding__mutmut_13": (
+            "pin.forwardKinematics(model, data, np.asarray(q, dtype=None))",
+            _FLOAT64_INPUT,
+        ),
+        _ARM_ROBOT + "x_base_holding__mutmut_15": (
+            "pin.forwardKinematics(model, data, np.asarray(q, ))",
+            _FLOAT64_INPUT,
+        ),
+        _ARM_ROBOT + "x_torque_map__mutmut_8": (
+            "arm = arm.at_state(np.concatenate([np.asarray(part, ) for part in state]))",
+            _FLOAT64_INPUT,
+        ),
+        _ARM_ROBOT + "xǁTorqueMapsǁtorques__mutmut_27": (
+            "np.ascontiguousarray(wrenches_on_load, dtype=None),",
+            _FLOAT64_INPUT,
+        ),
+        _ARM_ROBOT + "xǁTorqueMapsǁtorques__mutmut_29": (
+            "np.ascontiguousarray(wrenches_on_load, ),",
+            _FLOAT64_INPUT,
+        ),
+        _ARM_ROBOT + "xǁTorqueMapǁtorques__mutmut_3": (
+            "return self.maps.torques(np.asarray(wrench_on_load, dtype=None)[None])[0]",
+            _FLOAT64_INPUT,
+        ),
+        _ARM_ROBOT + "xǁArmRobotǁ__post_init____mutmut_11": (
+            "if (self.effort_limit is self.robot.effort_limit) and False",
+            "the shortcut reads the model's has_effort_limit, which RobotModel computes as "
+            "bool(np.isfinite(effort_limit).any()) of the same array: the same value",
+        ),
+    }
+)

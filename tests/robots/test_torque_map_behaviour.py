@@ -16,7 +16,7 @@ import pytest
 
 from allocsvc.codec.robot import decode_robot
 from allocsvc.robots import effort_ratios, torque_map
-from allocsvc.robots.arm_robot import ArmRobot
+from allocsvc.robots.arm_robot import ArmRobot, effort_ratio, joint_torques
 
 from .scenes import rnea_with_fext
 
@@ -73,6 +73,7 @@ def test_the_arm_s_derived_fields_follow_its_own_limits_and_state() -> None:
     assert arm.has_effort_limit
     unlimited = replace(arm, effort_limit=np.full(6, np.inf))
     assert not unlimited.has_effort_limit
+    assert replace(arm, effort_limit=np.full(6, 50.0)).has_effort_limit
     np.testing.assert_array_equal(arm.state, np.concatenate((arm.q, arm.dq, arm.ddq)))
     moved = arm.at_state(np.arange(18.0))
     np.testing.assert_array_equal(moved.q, np.arange(6.0))
@@ -85,3 +86,20 @@ def test_effort_ratios_are_none_without_any_finite_limit() -> None:
     torques = np.array([[1.0, -4.0], [0.5, 2.0], [0.0, 0.0]])
     assert effort_ratios(torques, np.full(2, np.inf)) == [None, None, None]
     assert effort_ratios(torques, np.array([2.0, np.inf])) == [0.5, 0.25, 0.0]
+
+
+def test_joint_torques_at_the_arm_s_own_state_are_rnea_with_the_wrench_on_the_hand() -> None:
+    arm = ur5()
+    grapple = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.1, 0.2), np.array([0.2, 0.4, 0.3]))
+    wrench = np.array([10.0, -20.0, 35.0, 1.0, 2.0, -3.0])
+    expected = rnea_with_fext(
+        "ur5", arm.q, arm.dq, arm.ddq, arm.base_in_task, GRAVITY, grapple.translation, wrench
+    )
+    torques = joint_torques(arm, grapple, GRAVITY, wrench)
+    np.testing.assert_allclose(torques, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+
+
+def test_the_effort_ratio_of_one_state_is_its_largest_share_of_a_finite_limit() -> None:
+    torques = np.array([1.0, -4.0, 9.0])
+    assert effort_ratio(torques, np.array([2.0, 8.0, np.inf])) == 0.5
+    assert effort_ratio(torques, np.full(3, np.inf)) is None
