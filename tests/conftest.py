@@ -71,15 +71,21 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 KERNEL_CACHE_WARM_UPS = (
     "from allocsvc.kernels import batched, fast, programs\n"
     "from allocsvc.solvers import daqp_native\n"
+    "from allocsvc.allocation.limits import row_program\n"
     "programs.install(); batched.warm_up(); fast.warm_up()",
-    "from allocsvc.kernels import programs, request_rows, requests\n"
+    "from allocsvc.kernels import limit_rows, programs, request_rows, requests, robot_kernels\n"
     "kernel = programs.compile_entry(request_rows, 'solve_requests')\n"
-    "requests._run(kernel, *requests._trivial_request())",
+    "requests._run(kernel, *requests._trivial_request())\n"
+    "robot_kernels.install(); limit_rows.install()",
 )
-"""Two halves of the kernels' compilation, one per core: the program kernels (with DAQP's
-compiled entries, `allocsvc.solvers.daqp_native`, which `programs.install` installs) and the batch
-kernels; the request kernel alone (the same dispatcher, source and signature as
-`allocsvc.kernels.requests.warm_up`'s, so numba's cache key is the same)."""
+"""Two halves of the kernels' compilation, one per core: the program kernels (with the entries
+built on them in higher layers, which `programs.install` installs once their modules are
+imported: DAQP's, `allocsvc.solvers.daqp_native`, and the binding-limits QP's,
+`allocsvc.allocation.limits.row_program`) and the batch kernels; the request kernel (the same
+dispatcher, source and signature as `allocsvc.kernels.requests.warm_up`'s, so numba's cache key
+is the same) with the robot and limit kernels its warm-up compiles beside it. Every kernel a
+service's warm-up compiles must be here: a kernel left out is compiled by each service process a
+test starts, in the background, while its queries wait for the CPU."""
 
 
 def warm_kernel_cache() -> str:
