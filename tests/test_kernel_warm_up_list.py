@@ -1,0 +1,63 @@
+"""The controller's compile-once warm-up (`tests/conftest.py`) names every kernel a service's
+warm-up compiles.
+
+A kernel left out is compiled by each service process a test starts, in the background, while
+its queries wait for the CPU: in a fresh clone that made the suite slower and the live fuzz time
+out. These checks read the sources, so they fail as soon as a kernel is added to the service's
+warm-up and not to the list.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import re
+from pathlib import Path
+
+from allocsvc.kernels import requests
+
+from .conftest import KERNEL_CACHE_WARM_UPS
+
+PACKAGE = Path(requests.__file__).resolve().parents[1]
+WARM_UPS = "\n".join(KERNEL_CACHE_WARM_UPS)
+
+
+def _installed_by_request_warm_up() -> set[str]:
+    """The modules whose ``install()`` the request kernel's `_compile` calls."""
+    tree = ast.parse(inspect.getsource(requests._compile))
+    return {
+        node.func.value.id
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Attribute)
+        and node.func.attr == "install"
+        and isinstance(node.func.value, ast.Name)
+    }
+
+
+def _registered_with_program_install() -> set[str]:
+    """Dotted names of the modules that hand `programs.install` an entry (`also_install`)."""
+    found = set()
+    for path in PACKAGE.rglob("*.py"):
+        if re.search(r"^programs\.also_install\(", path.read_text(), re.MULTILINE):
+            relative = path.relative_to(PACKAGE.parent).with_suffix("")
+            found.add(".".join(relative.parts))
+    return found
+
+
+def test_the_request_warm_up_installs_the_kernels_this_list_knows() -> None:
+    installed = _installed_by_request_warm_up()
+    assert {"programs", "robot_kernels", "limit_rows"} <= installed  # the check reads them
+    missing = {name for name in installed if not re.search(rf"\b{name}\.install\(\)", WARM_UPS)}
+    assert not missing, f"the request warm-up installs {sorted(missing)}; the list does not"
+
+
+def test_every_entry_built_on_the_program_kernels_is_imported_before_their_install() -> None:
+    registered = _registered_with_program_install()
+    assert "allocsvc.solvers.daqp_native" in registered  # the search finds what it looks for
+    missing = set()
+    for dotted in registered:
+        package, _, module = dotted.rpartition(".")
+        if not re.search(rf"from {re.escape(package)} import [\w, ]*\b{module}\b", WARM_UPS):
+            missing.add(dotted)
+    assert not missing, f"{sorted(missing)} register with programs.install but are not imported"
