@@ -27,33 +27,34 @@ class CvxpyBackend:
         import cvxpy as cp
 
         x = cp.Variable(program.P.shape[0])
-        # ½xᵀPx with P = 2C: psd_wrap skips cvxpy's own eigenvalue test, P is SPD by construction.
-        objective = 0.5 * cp.quad_form(x, cp.psd_wrap(program.P)) + program.q @ x
-        constraints = []
-        equality = inequality = lower = upper = None
-        if program.A is not None and program.b is not None:
-            equality = program.A @ x == program.b
-            constraints.append(equality)
-        if program.G is not None and program.h is not None:
-            inequality = program.G @ x <= program.h
-            constraints.append(inequality)
-        # Infinite bounds are left out: cvxpy would carry them as rows of ±inf.
-        if program.lb is not None and np.any(np.isfinite(program.lb)):
-            finite = np.isfinite(program.lb)
-            lower = (finite, x[finite] >= program.lb[finite])
-            constraints.append(lower[1])
-        if program.ub is not None and np.any(np.isfinite(program.ub)):
-            finite = np.isfinite(program.ub)
-            upper = (finite, x[finite] <= program.ub[finite])
-            constraints.append(upper[1])
-        cones = [
-            cp.SOC(cone.direction @ x + cone.bound, cone.matrix @ x + cone.offset)
-            for cone in program.cones
-        ]
-        constraints.extend(cones)
-        problem = cp.Problem(cp.Minimize(objective), constraints)
         start = time.perf_counter()
-        try:
+        try:  # building the model converts the program's numbers: a bad one raises here too
+            # ½xᵀPx with P = 2C: psd_wrap skips cvxpy's own eigenvalue test (P is SPD by
+            # construction).
+            objective = 0.5 * cp.quad_form(x, cp.psd_wrap(program.P)) + program.q @ x
+            constraints = []
+            equality = inequality = lower = upper = None
+            if program.A is not None and program.b is not None:
+                equality = program.A @ x == program.b
+                constraints.append(equality)
+            if program.G is not None and program.h is not None:
+                inequality = program.G @ x <= program.h
+                constraints.append(inequality)
+            # Infinite bounds are left out: cvxpy would carry them as rows of ±inf.
+            if program.lb is not None and np.any(np.isfinite(program.lb)):
+                finite = np.isfinite(program.lb)
+                lower = (finite, x[finite] >= program.lb[finite])
+                constraints.append(lower[1])
+            if program.ub is not None and np.any(np.isfinite(program.ub)):
+                finite = np.isfinite(program.ub)
+                upper = (finite, x[finite] <= program.ub[finite])
+                constraints.append(upper[1])
+            cones = [
+                cp.SOC(cone.direction @ x + cone.bound, cone.matrix @ x + cone.offset)
+                for cone in program.cones
+            ]
+            constraints.extend(cones)
+            problem = cp.Problem(cp.Minimize(objective), constraints)
             problem.solve()
         except Exception as exc:  # noqa: BLE001 — report, never raise
             return QPSolution(

@@ -76,6 +76,14 @@ def test_a_raising_library_becomes_a_failed_solution_naming_its_error(name: str)
     assert 0.0 <= solution.solve_time_s <= wall_s
 
 
+def test_cvxpy_building_its_model_from_a_number_that_is_not_one_is_a_failed_solution() -> None:
+    """cvxpy converts the program's numbers while its model is built, before it solves: that
+    conversion's error is reported like the solve's, never raised."""
+    solution, wall_s = timed("cvxpy", TEXT_Q)
+    assert (solution.x, solution.found, solution.status) == (None, False, "raised ValueError")
+    assert 0.0 <= solution.solve_time_s <= wall_s
+
+
 @pytest.mark.parametrize("name", available_solvers())
 def test_the_reported_time_of_a_solve_is_the_wall_time_of_the_call(name: str) -> None:
     solution, wall_s = timed(name, QuadraticProgram(P, Q, G=TOP_ROW, h=np.array([1.0])))
@@ -237,4 +245,3 @@ def test_integer_data_is_solved_as_the_same_numbers_in_float(name: str) -> None:
     solution = get_solver(name).solve(integer)
     assert solution.found
     np.testing.assert_allclose(solution.x, [1.0, -1.0, 1.0], rtol=0, atol=1e-6)
-
