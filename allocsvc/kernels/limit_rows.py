@@ -15,16 +15,15 @@ the same bits (a test checks).
 
 from __future__ import annotations
 
-import logging
 import math
-import threading
+import sys
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .batched import HAVE_NUMBA
+from .compiled_set import CompiledSet, quiet
 from .program_rows import limit_slacks
 from .request_rows import (
     ARM_OUT_FIELDS,
@@ -34,8 +33,6 @@ from .request_rows import (
     OUT_LOAD_ROTATION,
     OUT_REQUIRED_WRENCH,
 )
-
-LOG = logging.getLogger("allocsvc")
 
 Array = NDArray[np.float64]
 IndexArray = NDArray[np.int64]
@@ -422,8 +419,8 @@ def pack_limit_standing(
 
 
 def scale_of_arrays(h: Array, phi: Array) -> float:
-    """s = max(max|h|, max|φ|) [N or N m]; 1 when both are zero — the rule of
-    `allocsvc.allocation.limits.verification.scale_of` (a NaN in h gives 1, as there)."""
+    """s = max(max|h|, max|φ|) [N or N m]; 1 when both are zero, and when h holds a NaN
+    (`allocsvc.allocation.limits.verification.scale_of` is this rule on any arrays)."""
     s = 0.0
     for i in range(h.shape[0]):
         v = abs(h[i])
@@ -507,65 +504,45 @@ HELPERS = (
 )
 """The functions the entries call."""
 
-_compiled: dict[str, Kernel] = {}
-_installing = threading.Lock()
-_install_failed = threading.Event()
-
 
 def kernel(name: str, *, compiled: bool | None = None) -> Kernel:
     """The limit kernel `name` (one of `ENTRIES`): compiled once `install` has run (the
     request kernel's warm-up runs it), interpreted before that, without numba, or when
     `compiled` is False."""
     if compiled is not False:
-        found = _compiled.get(name)
+        found = _kernels.find(name)
         if found is not None:
             return found
         if compiled is True:
             install()
-            found = _compiled.get(name)
+            found = _kernels.find(name)
             if found is not None:
                 return found
-    return _interpreted[name]
+    return _kernels.interpreted[name]
 
 
 def install() -> None:
     """Compile (or load from numba's cache) every entry and run each once; once per process.
     A failure is logged and leaves the interpreted kernels serving."""
-    if not HAVE_NUMBA:
-        return
-    import sys
+    _kernels.install()
 
+
+def _compile() -> dict[str, Kernel]:
+    """Every entry compiled, the request kernel's module as base (its layout constants are
+    inlined too, so they key numba's cache), and run once."""
+    from . import request_rows
     from .programs import compile_entry
 
-    with _installing:
-        if _compiled or _install_failed.is_set():
-            return
-        try:
-            from . import request_rows
-
-            module = sys.modules[__name__]
-            # base: the request kernel's layout constants are inlined too (the cache's digest).
-            compiled = {name: compile_entry(module, name, base=request_rows) for name in ENTRIES}
-            for name, function in compiled.items():
-                _TRIVIAL_CALLS[name](function)
-        except Exception:  # a broken numba install: the interpreted kernels answer
-            LOG.exception("compiling the limit kernels failed; the interpreted ones serve")
-            _install_failed.set()
-            return
-        _compiled.update(compiled)
+    module = sys.modules[__name__]
+    compiled = {name: compile_entry(module, name, base=request_rows) for name in ENTRIES}
+    for name, function in compiled.items():
+        _TRIVIAL_CALLS[name](function)
+    return compiled
 
 
-def _quiet(function: Kernel) -> Kernel:
-    """`function` with numpy's floating-point warnings off, as in the compiled kernel."""
-
-    def run(*arguments: object) -> Any:
-        with np.errstate(all="ignore"):
-            return function(*arguments)
-
-    return run
-
-
-_interpreted: dict[str, Kernel] = {name: _quiet(globals()[name]) for name in ENTRIES}
+_kernels = CompiledSet(
+    "the limit kernels", {name: quiet(globals()[name]) for name in ENTRIES}, _compile
+)
 
 
 def _trivial_standing(function: Kernel) -> None:

@@ -10,8 +10,6 @@ Callers pass C-contiguous float64 arrays only: each kernel is compiled for that 
 from __future__ import annotations
 
 import hashlib
-import logging
-import threading
 import types
 from collections.abc import Callable
 from pathlib import Path
@@ -22,8 +20,7 @@ from numpy.typing import NDArray
 
 from . import program_rows
 from .batched import HAVE_NUMBA
-
-LOG = logging.getLogger("allocsvc")
+from .compiled_set import CompiledSet, quiet
 
 Array = NDArray[np.float64]
 Kernel = Callable[..., Any]
@@ -36,10 +33,6 @@ Interpreted, the kernels' loops cost ≈ n² Python steps per call: on a box-lim
 compiled ones at 2 arms and tens of times more from 8 arms on, while loading the compiled
 kernels from numba's cache is paid once per process (figures in docs/performance.md). Smaller
 programs do not wait, as the request kernel's small batches do not."""
-
-_compiled: dict[str, Kernel] = {}
-_installing = threading.Lock()
-_install_failed = threading.Event()
 
 
 def kernel(name: str, *, compiled: bool | None = None, variables: int = 0) -> Kernel:
@@ -55,13 +48,13 @@ def kernel(name: str, *, compiled: bool | None = None, variables: int = 0) -> Ke
         waits for the compiled kernels (`install`).
     """
     if compiled is not False:
-        found = _compiled.get(name)
+        found = _kernels.find(name)
         if found is None and variables >= COMPILE_MIN_VARIABLES and HAVE_NUMBA:
             install()
-            found = _compiled.get(name)
+            found = _kernels.find(name)
         if found is not None:
             return found
-    return _interpreted[name]
+    return _kernels.interpreted[name]
 
 
 def compile_entry(
@@ -121,23 +114,10 @@ def install() -> None:
     (numba compiles or loads on the first call), then install them; once per process. A
     failure is logged and leaves the interpreted kernels serving. Then the kernels built on
     these in higher layers (`also_install`) install theirs."""
-    if not HAVE_NUMBA:
-        return
-    with _installing:
-        if not _compiled and not _install_failed.is_set():
-            try:
-                compiled = {
-                    name: compile_entry(program_rows, name) for name in program_rows.ENTRIES
-                }
-                for name, function in compiled.items():
-                    _TRIVIAL_CALLS[name](function)
-            except Exception:  # a broken numba install: the interpreted kernels answer
-                LOG.exception("compiling the program kernels failed; the interpreted ones serve")
-                _install_failed.set()
-                return
-            _compiled.update(compiled)
-    for callback in list(_also_installed):
-        callback()
+    _kernels.install()
+    if _kernels.installed():
+        for callback in list(_also_installed):
+            callback()
 
 
 _also_installed: list[Callable[[], None]] = []
@@ -153,7 +133,7 @@ def also_install(callback: Callable[[], None]) -> None:
 
 def installed() -> bool:
     """True once the compiled program kernels serve (`install`)."""
-    return bool(_compiled)
+    return _kernels.installed()
 
 
 def rows_of(matrix: Array | None, rhs: Array | None, n: int) -> tuple[Array, Array]:
@@ -173,20 +153,19 @@ def bounds_of(lb: Array | None, ub: Array | None, n: int) -> tuple[Array, Array]
     return lower, upper
 
 
-def _quiet(function: Kernel) -> Kernel:
-    """`function` with numpy's floating-point warnings off: overflow is a measured value, as in
-    the compiled kernel, not a warning."""
-
-    def run(*arguments: object) -> Any:
-        with np.errstate(all="ignore"):
-            return function(*arguments)
-
-    return run
+def _compile() -> dict[str, Kernel]:
+    """Every entry compiled and run once on a trivial program."""
+    compiled = {name: compile_entry(program_rows, name) for name in program_rows.ENTRIES}
+    for name, function in compiled.items():
+        _TRIVIAL_CALLS[name](function)
+    return compiled
 
 
-_interpreted: dict[str, Kernel] = {
-    name: _quiet(getattr(program_rows, name)) for name in program_rows.ENTRIES
-}
+_kernels = CompiledSet(
+    "the program kernels",
+    {name: quiet(getattr(program_rows, name)) for name in program_rows.ENTRIES},
+    _compile,
+)
 
 
 def _trivial_scale(function: Kernel) -> None:

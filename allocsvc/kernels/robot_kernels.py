@@ -9,8 +9,6 @@ Callers pass C-contiguous float64 arrays (int64 for the tree's joints) only.
 
 from __future__ import annotations
 
-import logging
-import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -19,9 +17,8 @@ from numpy.typing import NDArray
 
 from . import robot_rows
 from .batched import HAVE_NUMBA
+from .compiled_set import CompiledSet, quiet
 from .programs import compile_entry
-
-LOG = logging.getLogger("allocsvc")
 
 Array = NDArray[np.float64]
 Kernel = Callable[..., Any]
@@ -32,10 +29,6 @@ loaded yet: interpreted, every scalar step of a state is a Python step (far slow
 compiled kernel; docs/performance.md has the figures), while loading the compiled kernel from
 numba's cache is paid once per process. A lone request's one or two arms do not wait (a
 one-shot CLI call never waits for numba)."""
-
-_compiled: dict[str, Kernel] = {}
-_installing = threading.Lock()
-_install_failed = threading.Event()
 
 
 def kernel(name: str, *, compiled: bool | None = None, states: int = 0) -> Kernel:
@@ -51,49 +44,35 @@ def kernel(name: str, *, compiled: bool | None = None, states: int = 0) -> Kerne
         waits for the compiled kernel (`install`); True always waits.
     """
     if compiled is not False:
-        found = _compiled.get(name)
+        found = _kernels.find(name)
         if found is None and HAVE_NUMBA and (compiled or states >= COMPILE_MIN_STATES):
             install()
-            found = _compiled.get(name)
+            found = _kernels.find(name)
         if found is not None:
             return found
-    return _interpreted[name]
+    return _kernels.interpreted[name]
 
 
 def install() -> None:
     """Compile (or load from numba's cache) every entry, run each once on a one-joint robot
     (numba compiles or loads on the first call), then install them; once per process. A
     failure is logged and leaves the interpreted kernel serving."""
-    if not HAVE_NUMBA:
-        return
-    with _installing:
-        if _compiled or _install_failed.is_set():
-            return
-        try:
-            compiled = {name: compile_entry(robot_rows, name) for name in robot_rows.ENTRIES}
-            for name, function in compiled.items():
-                _TRIVIAL_CALLS[name](function)
-        except Exception:  # a broken numba install: the interpreted kernel answers
-            LOG.exception("compiling the robot kernel failed; the interpreted one serves")
-            _install_failed.set()
-            return
-        _compiled.update(compiled)
+    _kernels.install()
 
 
-def _quiet(function: Kernel) -> Kernel:
-    """`function` with numpy's floating-point warnings off: an overflowing state gives inf or
-    NaN, as in the compiled kernel, and its caller refuses it."""
-
-    def run(*arguments: object) -> Any:
-        with np.errstate(all="ignore"):
-            return function(*arguments)
-
-    return run
+def _compile() -> dict[str, Kernel]:
+    """Every entry compiled and run once on a one-joint robot."""
+    compiled = {name: compile_entry(robot_rows, name) for name in robot_rows.ENTRIES}
+    for name, function in compiled.items():
+        _TRIVIAL_CALLS[name](function)
+    return compiled
 
 
-_interpreted: dict[str, Kernel] = {
-    name: _quiet(getattr(robot_rows, name)) for name in robot_rows.ENTRIES
-}
+_kernels = CompiledSet(
+    "the robot kernel",
+    {name: quiet(getattr(robot_rows, name)) for name in robot_rows.ENTRIES},
+    _compile,
+)
 
 
 def _trivial_terms(function: Kernel) -> None:

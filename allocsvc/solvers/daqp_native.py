@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 
 from ..kernels import program_rows, programs
 from ..kernels.batched import HAVE_NUMBA
+from ..kernels.compiled_set import CompiledSet, quiet
 from ..kernels.program_rows import (
     SECTION_A,
     SECTION_ANSWERED,
@@ -393,8 +394,6 @@ _SETTING_NAMES = tuple(name for name, _ in _Settings._fields_)
 
 _guard = threading.Lock()
 _verdict: list[bool] = []
-_compiled: dict[str, Kernel] = {}
-_compile_failed = threading.Event()
 
 
 def available() -> bool:
@@ -474,52 +473,53 @@ def kernel(name: str, *, compiled: bool | None = None, variables: int = 0) -> Ke
     `programs.COMPILE_MIN_VARIABLES` or more.
     """
     if compiled is not False:
-        found = _compiled.get(name)
-        if found is None and HAVE_NUMBA and not _compile_failed.is_set():
+        found = _kernels.find(name)
+        if found is None and HAVE_NUMBA and not _kernels.failed():
             if variables >= programs.COMPILE_MIN_VARIABLES:
                 programs.install()
             if programs.installed():
                 install()
-            found = _compiled.get(name)
+            found = _kernels.find(name)
         if found is not None:
             return found
-    return _interpreted[name]
+    return _kernels.interpreted[name]
 
 
 def installed() -> bool:
     """True once the compiled entries serve."""
-    return bool(_compiled)
+    return _kernels.installed()
 
 
 def install() -> None:
     """Compile (or load from numba's cache) the entries and run each once on the canary; once
     per process, after the layout guard. A failure is logged and leaves the interpreted
     entries serving."""
-    if not HAVE_NUMBA or _compiled or _compile_failed.is_set() or not available():
-        return
-    with _guard:
-        if _compiled or _compile_failed.is_set():
-            return
-        try:
-            import llvmlite.binding
-            from numba import types
+    _kernels.install()
 
-            llvmlite.binding.load_library_permanently(daqp.__file__)
-            external = types.ExternalFunction(
-                "daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr)
-            )
-            compiled = {
-                name: compile_entry(
-                    _this_module(), name, base=program_rows, extra={"daqp_quadprog": external}
-                )
-                for name in ENTRIES
-            }
-            _trivial_calls(compiled)
-        except Exception:  # a broken numba install: the interpreted entries answer
-            LOG.exception("compiling DAQP's compiled entries failed; the interpreted ones serve")
-            _compile_failed.set()
-            return
-        _compiled.update(compiled)
+
+def daqp_quadprog_external() -> Any:
+    """``daqp_quadprog`` as numba's external function, linked by name (cacheable, unlike a
+    ctypes function object): DAQP's shared object loaded for the compiled code first."""
+    import llvmlite.binding
+    from numba import types
+
+    llvmlite.binding.load_library_permanently(daqp.__file__)
+    return types.ExternalFunction(
+        "daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr)
+    )
+
+
+def _compile() -> dict[str, Kernel]:
+    """The entries compiled with ``daqp_quadprog`` linked by name, and run once."""
+    external = daqp_quadprog_external()
+    compiled = {
+        name: compile_entry(
+            _this_module(), name, base=program_rows, extra={"daqp_quadprog": external}
+        )
+        for name in ENTRIES
+    }
+    _trivial_calls(compiled)
+    return compiled
 
 
 def _this_module() -> Any:
@@ -549,19 +549,14 @@ def _trivial_calls(compiled: dict[str, Kernel]) -> None:
     )  # fmt: skip
 
 
-def _quiet(function: Kernel) -> Kernel:
-    """`function` with numpy's floating-point warnings off, as the compiled entry runs."""
-
-    def run(*arguments: object) -> Any:
-        with np.errstate(all="ignore"):
-            return function(*arguments)
-
-    return run
-
-
-_interpreted: dict[str, Kernel] = {
-    "quadprog": _quiet(quadprog),
-    "equality_batch_cross_check": _quiet(equality_batch_cross_check),
-}
+_kernels = CompiledSet(
+    "DAQP's compiled entries",
+    {
+        "quadprog": quiet(quadprog),
+        "equality_batch_cross_check": quiet(equality_batch_cross_check),
+    },
+    _compile,
+    ready=available,
+)
 
 programs.also_install(install)

@@ -133,7 +133,7 @@ def test_compiled_and_interpreted_limit_kernels_give_the_same_bits(
     rng = np.random.default_rng(3)
     limits = _every_kind(rng)
     compiled = limit_constraints(limits)
-    monkeypatch.setattr(limit_rows, "_compiled", {})
+    monkeypatch.setattr(limit_rows._kernels, "compiled", {})
     interpreted = limit_constraints(limits)
     monkeypatch.undo()
     for field in ("arm_rows", "row_arm", "g", "cone_matrices", "cone_directions", "cone_bounds"):

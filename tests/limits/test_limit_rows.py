@@ -229,5 +229,5 @@ def test_interpreted_kernels_serve_the_fast_path_alike(monkeypatch: pytest.Monke
         "allocsvc.allocation.limits.constraints.program_kernel",
         functools.partial(programs.kernel, compiled=False),
     )
-    monkeypatch.setattr(limit_rows, "_compiled", {})  # the row builder and standing check
+    monkeypatch.setattr(limit_rows._kernels, "compiled", {})  # the row builder and standing check
     assert handle_payload("solve", payload, context).body == compiled

@@ -147,7 +147,7 @@ def test_compiled_and_interpreted_row_solves_give_the_same_bits() -> None:
     warm_up()
     row_program.install()
     compiled = row_program._kernel()
-    assert compiled is not row_program._interpreted
+    assert compiled is not row_program._kernels.interpreted["solve_limited_rows"]
     for seed in range(6):
         request = _binding(seed, "task", squeeze=seed % 2 == 0)
         _, load_row, arm_rows = decode_request(0, request, False, 16)
@@ -156,7 +156,7 @@ def test_compiled_and_interpreted_row_solves_give_the_same_bits() -> None:
         arm_out, summary = solve_packed(loads, arms, np.array([0, arms.shape[0]]))
         constraints = decode_limit_rows(request["arms"], arm_out, summary[0]).build()
         outs = []
-        for function in (compiled, row_program._interpreted):
+        for function in (compiled, row_program._kernels.interpreted["solve_limited_rows"]):
             settings, structs = row_program._daqp_words()
             phi, active, results = function(
                 arms, arm_out, summary[0], bool(loads[0, request_rows.LOAD_HAS_INTERNAL]),

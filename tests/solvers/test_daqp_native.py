@@ -70,7 +70,7 @@ def _quadprog(compiled: bool) -> Any:
     if not compiled:
         return daqp_native.kernel("quadprog", compiled=False)
     daqp_native.install()
-    return daqp_native._compiled["quadprog"]
+    return daqp_native._kernels.compiled["quadprog"]
 
 
 def _native(program: dict[str, Any], compiled: bool) -> tuple[Any, ...]:
@@ -220,14 +220,14 @@ def test_the_interpreted_one_call_cross_check_gives_the_same_bits(
     solved, arm_start = _run(_requests(31, 5))
     batch = _batch(solved, arm_start, list(range(5)))
     daqp_native.install()
-    assert daqp_native._compiled
+    assert daqp_native._kernels.compiled
     compiled = solve_equality_batch(batch, "daqp")
-    monkeypatch.setattr(daqp_native, "_compiled", {})
+    monkeypatch.setattr(daqp_native._kernels, "compiled", {})
     monkeypatch.setattr(daqp_native, "install", lambda: None)
     monkeypatch.setattr(daqp_, "_native_kernel", [])
     assert (
         daqp_native.kernel("equality_batch_cross_check")
-        is daqp_native._interpreted["equality_batch_cross_check"]
+        is daqp_native._kernels.interpreted["equality_batch_cross_check"]
     )
     interpreted = solve_equality_batch(batch, "daqp")
     assert compiled == interpreted
@@ -260,7 +260,7 @@ def test_without_numba_the_one_call_cross_check_runs_interpreted() -> None:
         "context = OperationContext(single=True, cross_check_single=True)\n"
         "reply = json.loads(handle_payload('solve', json.dumps(request).encode(), context).body)\n"
         "print(json.dumps([reply['status'], reply['cross_check']['agrees'],\n"
-        "                  daqp_native.available(), bool(daqp_native._compiled)]))\n"
+        "                  daqp_native.available(), daqp_native.installed()]))\n"
     )
     environment = {**os.environ, "ALLOCSVC_NO_NUMBA": "1"}
     environment["PYTHONPATH"] = os.pathsep.join(

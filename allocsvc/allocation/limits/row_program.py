@@ -23,7 +23,6 @@ factor, no scale to solve in — returns a status that sends the request to
 
 from __future__ import annotations
 
-import logging
 import math
 import sys
 import threading
@@ -34,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...kernels import programs
-from ...kernels.batched import HAVE_NUMBA
+from ...kernels.compiled_set import CompiledSet, quiet
 from ...kernels.limit_rows import scale_of_arrays
 from ...kernels.program_rows import (  # noqa: F401 - the compiled entry's helpers, by name
     MEASURE_FINITE,
@@ -49,6 +48,7 @@ from ...kernels.program_rows import (  # noqa: F401 - the compiled entry's helpe
     equality_program_of_rows,
     largest_entry,
     largest_of,
+    limit_slacks,
     power_of_two,
     scale_program_arrays,
     scale_rows,
@@ -64,8 +64,6 @@ from ...tolerances import (
     RESIDUAL_TOLERANCE,
     certificate_tolerance,
 )
-
-LOG = logging.getLogger("allocsvc")
 
 Array = NDArray[np.float64]
 IndexArray = NDArray[np.int64]
@@ -243,16 +241,11 @@ def solve_limited_rows(
     if residual > parameters[PARAMETER_POLISH] * unit:
         results[RESULT_STATUS] = NEEDS_POLISH
         return phi, active, results
-    smallest = math.inf
-    for r in range(m):
-        start = 6 * row_arm[r]
-        total = 0.0
-        for j in range(6):
-            total += rows[r, j] * phi[start + j]
-        slack = rhs[r] - total
-        slacks[r] = slack
-        if slack < smallest or math.isnan(slack):
-            smallest = slack
+    no_cones = np.zeros(0, dtype=np.int64)
+    smallest = limit_slacks(
+        rows, rhs, row_arm, np.zeros((0, 3, 3)), no_cones, np.zeros((0, 3)), np.zeros(0),
+        no_cones, phi, slacks,
+    )  # fmt: skip
     violation = math.inf if math.isnan(smallest) else max(0.0, -smallest)
     h_scale = scale_of_arrays(h, h[:0])
     if not (
@@ -293,6 +286,7 @@ HELPERS = (
     "power_of_two",
     "largest_entry",
     "largest_of",
+    "limit_slacks",
     "scale_of_arrays",
 )
 """The functions the entry calls."""
@@ -321,9 +315,6 @@ _PARAMETERS = np.array(
 )
 _PARAMETERS.flags.writeable = False
 _local = threading.local()
-_compiled: dict[str, Kernel] = {}
-_guard = threading.Lock()
-_failed = threading.Event()
 
 
 def answer_from_rows(
@@ -370,67 +361,48 @@ def _daqp_words() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
 
 
 def _kernel() -> Kernel:
-    found = _compiled.get("solve_limited_rows")
+    found = _kernels.find("solve_limited_rows")
     if found is not None:
         return found
     if programs.installed():
         install()
-        found = _compiled.get("solve_limited_rows")
+        found = _kernels.find("solve_limited_rows")
         if found is not None:
             return found
-    return _interpreted
+    return _kernels.interpreted["solve_limited_rows"]
 
 
 def install() -> None:
     """Compile (or load from numba's cache) the entry with ``daqp_quadprog`` linked by name
     (as `daqp_native.install`) and run it once; once per process. A failure is logged and
     leaves the interpreted entry serving (the same ctypes call, the same bits)."""
-    if not HAVE_NUMBA or _compiled or _failed.is_set() or not daqp_native.available():
-        return
-    with _guard:
-        if _compiled or _failed.is_set():
-            return
-        try:
-            import daqp
-            import llvmlite.binding
-            from numba import types
-
-            from ...kernels.programs import compile_entry
-
-            llvmlite.binding.load_library_permanently(daqp.__file__)
-            external = types.ExternalFunction(
-                "daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr)
-            )
-            from ...kernels import program_rows
-
-            # base: `quadprog`'s layout constants; the program kernels' constants (their
-            # helpers read the request kernel's layout) join the compiled namespace.
-            constants = {
-                name: value for name, value in vars(program_rows).items() if name.isupper()
-            }
-            entry = compile_entry(
-                sys.modules[__name__],
-                "solve_limited_rows",
-                base=daqp_native,
-                extra={**constants, "daqp_quadprog": external},
-            )
-            _trivial_call(entry)
-        except Exception:  # a broken numba install: the interpreted entry answers
-            LOG.exception("compiling the limited-rows solve failed; the interpreted one serves")
-            _failed.set()
-            return
-        _compiled["solve_limited_rows"] = entry
+    _kernels.install()
 
 
-def _quiet(function: Kernel) -> Kernel:
-    def run(*arguments: object) -> Any:
-        with np.errstate(all="ignore"):
-            return function(*arguments)
+def _compile() -> dict[str, Kernel]:
+    """The entry compiled with ``daqp_quadprog`` linked by name, and run once."""
+    from ...kernels import program_rows
+    from ...kernels.programs import compile_entry
 
-    return run
+    # base: `quadprog`'s layout constants; the program kernels' constants (their helpers read
+    # the request kernel's layout) join the compiled namespace.
+    constants = {name: value for name, value in vars(program_rows).items() if name.isupper()}
+    entry = compile_entry(
+        sys.modules[__name__],
+        "solve_limited_rows",
+        base=daqp_native,
+        extra={**constants, "daqp_quadprog": daqp_native.daqp_quadprog_external()},
+    )
+    _trivial_call(entry)
+    return {"solve_limited_rows": entry}
 
 
-_interpreted = _quiet(solve_limited_rows)
+_kernels = CompiledSet(
+    "the limited-rows solve",
+    {"solve_limited_rows": quiet(solve_limited_rows)},
+    _compile,
+    ready=daqp_native.available,
+)
 programs.also_install(install)  # compiled by the request kernel's warm-up, as DAQP's entries
 
 

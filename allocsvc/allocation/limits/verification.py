@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...kernels.limit_rows import kernel as limit_kernel
+from ...kernels.limit_rows import scale_of_arrays
 from ...tolerances import (
     ACTIVE_TOLERANCE,
     FAST_PATH_TOLERANCE,
@@ -27,12 +28,14 @@ Array = NDArray[np.float64]
 
 
 def scale_of(h: Array, phi: Array | None = None) -> float:
-    """s = max(max|h|, max|φ|) [N or N m]; 1 when both are zero (nothing sets a unit then)."""
-    # ndarray.max() rather than np.max(): this runs several times per request.
-    s = float(np.abs(h).max()) if h.size else 0.0
-    if phi is not None and phi.size:
-        s = max(s, float(np.abs(phi).max()))
-    return s if s > 0.0 else 1.0
+    """s = max(max|h|, max|φ|) [N or N m]; 1 when both are zero (nothing sets a unit then).
+
+    The one rule, `allocsvc.kernels.limit_rows.scale_of_arrays` (which the compiled checks
+    inline), on the flattened arrays.
+    """
+    flat_h = np.ravel(np.asarray(h, dtype=float))
+    flat_phi = flat_h[:0] if phi is None else np.ravel(np.asarray(phi, dtype=float))
+    return float(scale_of_arrays(flat_h, flat_phi))
 
 
 @dataclass(frozen=True)
