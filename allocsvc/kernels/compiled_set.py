@@ -74,6 +74,19 @@ class CompiledSet:
         """The compiled entry `name` once installed, else None."""
         return self.compiled.get(name)
 
+    def get(self, name: str, *, compiled: bool | None = None, wait: bool = False) -> Kernel:
+        """The entry `name`: interpreted when `compiled` is False; else the compiled entry once
+        installed, installing it first when `compiled` is True or `wait` (the interpreted
+        entry until then, and for good if compiling fails)."""
+        if compiled is not False:
+            found = self.compiled.get(name)
+            if found is None and (compiled or wait):
+                self.install()
+                found = self.compiled.get(name)
+            if found is not None:
+                return found
+        return self.interpreted[name]
+
     def installed(self) -> bool:
         """True once the compiled entries serve."""
         return bool(self.compiled)

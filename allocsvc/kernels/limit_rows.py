@@ -509,16 +509,7 @@ def kernel(name: str, *, compiled: bool | None = None) -> Kernel:
     """The limit kernel `name` (one of `ENTRIES`): compiled once `install` has run (the
     request kernel's warm-up runs it), interpreted before that, without numba, or when
     `compiled` is False."""
-    if compiled is not False:
-        found = _kernels.find(name)
-        if found is not None:
-            return found
-        if compiled is True:
-            install()
-            found = _kernels.find(name)
-            if found is not None:
-                return found
-    return _kernels.interpreted[name]
+    return _kernels.get(name, compiled=compiled)
 
 
 def install() -> None:

@@ -16,7 +16,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import robot_rows
-from .batched import HAVE_NUMBA
 from .compiled_set import CompiledSet, quiet
 from .programs import compile_entry
 
@@ -43,14 +42,7 @@ def kernel(name: str, *, compiled: bool | None = None, states: int = 0) -> Kerne
         How many states the call computes: from `COMPILE_MIN_STATES` on, a None `compiled`
         waits for the compiled kernel (`install`); True always waits.
     """
-    if compiled is not False:
-        found = _kernels.find(name)
-        if found is None and HAVE_NUMBA and (compiled or states >= COMPILE_MIN_STATES):
-            install()
-            found = _kernels.find(name)
-        if found is not None:
-            return found
-    return _kernels.interpreted[name]
+    return _kernels.get(name, compiled=compiled, wait=states >= COMPILE_MIN_STATES)
 
 
 def install() -> None:
