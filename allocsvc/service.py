@@ -643,8 +643,11 @@ class Service:
                     PAYLOAD_LOG.info("payload on %s: %r", key, payload[:PAYLOAD_LOG_BYTES])
             if len(jobs) > 1:
                 LOG.debug("answering %d lone requests together", len(jobs))
-            context = self.context.received(jobs[0][4])  # the earliest receipt
-            outcomes = handle_lone_payloads("solve", [job[3] for job in jobs], context)
+            received_at = [job[4] for job in jobs]  # each budget counts from its own receipt
+            context = self.context.received(received_at[0])
+            outcomes = handle_lone_payloads(
+                "solve", [job[3] for job in jobs], context, received_at
+            )
             for (key, key_expr, query, _, _), outcome in zip(jobs, outcomes, strict=True):
                 with query:
                     try:

@@ -127,6 +127,12 @@ def serve(listen: str, spec: dict[str, str]) -> int:
     body = spec.get("body", "real")
     if body == "const":
         setattr(module, "handle_payload", lambda *_: Outcome(True, reply))  # noqa: B010
+        # gathered lone requests: the same constant reply for each
+        setattr(  # noqa: B010
+            module,
+            "handle_lone_payloads",
+            lambda _op, payloads, _ctx: [Outcome(True, reply)] * len(payloads),
+        )
     elif body.startswith("work:"):
         per_byte = _iterations_for(float(body.split(":", 1)[1])) / len(request)
 
@@ -178,6 +184,7 @@ class Server:
     block_p99: list[float] = field(default_factory=list)
     rates: list[float] = field(default_factory=list)  # one per round
     cpu_per_request: list[float] = field(default_factory=list)
+    client_cpu_per_request: list[float] = field(default_factory=list)
 
     def start(self) -> None:
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
@@ -244,11 +251,13 @@ def concurrent(server: Server, payload: bytes, clients: int, seconds: float) -> 
         thread.start()
     barrier.wait()
     cpu_before, start = server.cpu_seconds(), time.perf_counter()
+    own_before = sum(os.times()[:2])
     time.sleep(seconds)
     stop.set()
     for thread in threads:
         thread.join()
     elapsed, cpu = time.perf_counter() - start, server.cpu_seconds() - cpu_before
+    server.client_cpu_per_request.append((sum(os.times()[:2]) - own_before) / sum(counts))
     for session in sessions:
         session.close()
     server.rates.append(sum(counts) / elapsed)
@@ -305,19 +314,21 @@ def report(servers: list[Server], clients: int) -> None:
     print()
     print(
         f"| server | p50 [ms] | vs {base.name} | p99 [ms] | vs {base.name} "
-        f"| {clients}-client [req/s] | vs {base.name} | server CPU [µs/req] |"
+        f"| {clients}-client [req/s] | vs {base.name} | server CPU [µs/req] "
+        "| client CPU [µs/req] |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for server in servers:
         p50 = statistics.median(server.latencies)
         p99 = percentile(server.latencies, 99)
         rate = statistics.median(server.rates) if server.rates else float("nan")
         rate_ratio = _paired(server.rates, base.rates) if server.rates else float("nan")
         cpu = statistics.median(server.cpu_per_request) if server.cpu_per_request else 0.0
+        own = statistics.median(server.client_cpu_per_request or [0.0])
         print(
             f"| {server.name} | {p50 * 1e3:.3f} | {_paired(server.block_p50, base.block_p50):.2f} "
             f"| {p99 * 1e3:.3f} | {_paired(server.block_p99, base.block_p99):.2f} "
-            f"| {rate:.0f} | {rate_ratio:.2f} | {cpu * 1e6:.0f} |"
+            f"| {rate:.0f} | {rate_ratio:.2f} | {cpu * 1e6:.0f} | {own * 1e6:.0f} |"
         )
 
 

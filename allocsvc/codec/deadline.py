@@ -15,13 +15,22 @@ from typing import Any
 from ..errors import SolverFailed
 
 
-def check_deadline(item: Any, received_at: float | None, stage: str) -> None:
-    """Refuse (before) or cut (after) work past the request's ``options.deadline_ms``."""
-    if received_at is None or not isinstance(item, dict):
-        return
-    options = item.get("options")
+def deadline_budget_ms(item: Any) -> float | None:
+    """The request's ``options.deadline_ms`` when it sets a budget (a positive number), else
+    None: a request without one is never refused or cut for time."""
+    options = item.get("options") if isinstance(item, dict) else None
     budget = options.get("deadline_ms") if isinstance(options, dict) else None
     if not isinstance(budget, (int, float)) or isinstance(budget, bool) or budget <= 0:
+        return None
+    return budget
+
+
+def check_deadline(item: Any, received_at: float | None, stage: str) -> None:
+    """Refuse (before) or cut (after) work past the request's ``options.deadline_ms``."""
+    if received_at is None:
+        return
+    budget = deadline_budget_ms(item)
+    if budget is None:
         return
     elapsed_ms = (time.monotonic() - received_at) * 1e3
     if elapsed_ms > budget:

@@ -13,18 +13,24 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from ..errors import AllocError
+from .deadline import deadline_budget_ms
 from .dispatch import Outcome, handle_lone, handle_payload
 from .json_io import parse_json
 from .operations import OperationContext
 
 
 def handle_lone_payloads(
-    operation: str, payloads: Sequence[bytes], context: OperationContext
+    operation: str,
+    payloads: Sequence[bytes],
+    context: OperationContext,
+    received_at: Sequence[float] | None = None,
 ) -> list[Outcome]:
     """The outcome of each of `payloads` on `operation`, in order, as `handle_payload` gives it.
 
-    ``context.received_at`` should be the earliest receipt among them: ``options.deadline_ms``
-    then counts from no later than each request's own arrival.
+    `received_at`: each payload's `time.monotonic()` at receipt [s]. A request with an
+    ``options.deadline_ms`` budget is answered in a pass of its own, its budget counted from
+    its own receipt; the others are answered together (their receipt is not read). Without
+    `received_at` every budget counts from ``context.received_at``.
     """
     outcomes: list[Outcome | None] = [None] * len(payloads)
     together: list[int] = []
@@ -36,11 +42,15 @@ def handle_lone_payloads(
                 item = parse_json(payload)
             except AllocError:
                 item = None
-        if isinstance(item, dict):
+        if isinstance(item, dict) and (received_at is None or deadline_budget_ms(item) is None):
             together.append(index)
             items.append(item)
+            continue
+        own = context if received_at is None else context.received(received_at[index])
+        if isinstance(item, dict):  # a budget of its own
+            outcomes[index] = handle_lone(operation, [item], own)[0]
         else:  # its own error (or a batch): the one-payload path says which
-            outcomes[index] = handle_payload(operation, payload, context)
+            outcomes[index] = handle_payload(operation, payload, own)
     for index, outcome in zip(together, handle_lone(operation, items, context), strict=True):
         outcomes[index] = outcome
     return outcomes  # type: ignore[return-value]
