@@ -645,9 +645,7 @@ class Service:
                 LOG.debug("answering %d lone requests together", len(jobs))
             received_at = [job[4] for job in jobs]  # each budget counts from its own receipt
             context = self.context.received(received_at[0])
-            outcomes = handle_lone_payloads(
-                "solve", [job[3] for job in jobs], context, received_at
-            )
+            outcomes = handle_lone_payloads("solve", [job[3] for job in jobs], context, received_at)
             for (key, key_expr, query, _, _), outcome in zip(jobs, outcomes, strict=True):
                 with query:
                     try:
