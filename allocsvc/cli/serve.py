@@ -277,7 +277,7 @@ def _ros_node_factory(args: argparse.Namespace) -> Callable[..., Any]:
                 domain=domain,
                 namespace=args.ros_namespace,
                 node_name=args.ros_node,
-                settle_heap=True,
+                warm_up=True,
             )
         except ImportError as exc:
             raise service.StartupError(

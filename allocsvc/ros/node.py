@@ -23,10 +23,13 @@ from __future__ import annotations
 import gc
 import logging
 import os
+import signal
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
+from types import FrameType
 from typing import Any
 
 import zenoh
@@ -71,9 +74,13 @@ class RosNode:
         The node; its services and topics are private names: with the defaults
         ``/allocsvc/solve``, ``/allocsvc/decompose``, ``/allocsvc/load_task`` (subscribed) and
         ``/allocsvc/wrench_commands`` (published).
-    settle_heap
-        Once the service's request kernel is in, freeze the process's heap
-        (`settle_heap_after_warm_up`): for a process that is the service (``serve --ros``).
+    warm_up
+        Declare nothing until the node answers at its steady pace (`warm_stream`): the
+        kernels loaded, every answer path run once, the heap collected and frozen. For a
+        process that is the service (``serve --ros``): its readiness line then means a
+        controller's first message meets no compile, no kernel load and no full collection.
+        `start` blocks meanwhile; `stop` (or SIGINT/SIGTERM, when started on the main thread)
+        ends the wait at once, and then nothing is declared.
     """
 
     def __init__(
@@ -85,7 +92,7 @@ class RosNode:
         namespace: str = DEFAULT_NAMESPACE,
         node_name: str = DEFAULT_NODE_NAME,
         interfaces: Interfaces | None = None,
-        settle_heap: bool = False,
+        warm_up: bool = False,
     ) -> None:
         if domain < 0:
             raise InvalidRequest(f"ROS domain id must be >= 0, not {domain}")
@@ -101,8 +108,8 @@ class RosNode:
             domain, str(session.zid()), 0, graph.check_namespace(namespace), node_name
         )
         self.replies = ReplyBuilder(self.interfaces.message_class)
-        self._settle_heap = settle_heap
-        self._settling: threading.Thread | None = None
+        self._warm_up = warm_up
+        self._stopped = threading.Event()
         self._entity_ids = iter(range(1, 1 << 30))
         self._declared: list[Any] = []  # queryables, subscriber, publisher, tokens
         self._publisher: zenoh.Publisher | None = None
@@ -120,7 +127,11 @@ class RosNode:
     # -- lifecycle ---------------------------------------------------------------------------
 
     def start(self) -> None:
-        """Declare the node, both services, the subscription and the publisher, with tokens."""
+        """Declare the node, both services, the subscription and the publisher, with tokens
+        (with `warm_up`: once warm; nothing if stopped meanwhile)."""
+        if self._warm_up and not self._warmed():
+            LOG.info("ROS 2 node stopped while warming up: nothing declared")
+            return
         liveliness = self.session.liveliness()
         self._declared.append(liveliness.declare_token(self.identity.node_token()))
         solve, decompose = self.interfaces.services["Solve"], self.interfaces.services["Decompose"]
@@ -136,18 +147,32 @@ class RosNode:
             self.session.declare_subscriber(key, zenoh.handlers.Callback(self._on_state))
         )
         LOG.info("ROS 2 node declared: %s", ", ".join(self.keys.values()))
-        if self._settle_heap:
-            self._settling = threading.Thread(
-                target=settle_heap_after_warm_up, name="allocsvc-ros-settle", daemon=True
-            )
-            self._settling.start()
+
+    def _warmed(self) -> bool:
+        """`warm_stream` on a thread of its own, waited for until done or stopped; whether it
+        finished. On the main thread, SIGINT and SIGTERM stop the wait too (their handlers
+        still run): a compile can take minutes, a shutdown must not."""
+        done = threading.Event()
+
+        def warm() -> None:
+            try:
+                warm_stream(self, self._stopped)
+            except Exception:  # a warm-up failure leaves the answers to report what fails
+                LOG.warning("warming the ROS 2 node failed; serving anyway", exc_info=True)
+            finally:
+                done.set()
+
+        with _stopping_on_signals(self._stopped):
+            threading.Thread(target=warm, name="allocsvc-ros-warm-up", daemon=True).start()
+            while not done.wait(0.05):
+                if self._stopped.is_set():
+                    return False
+        return not self._stopped.is_set()
 
     def stop(self, timeout: float = 30.0) -> bool:
-        """Undeclare everything, last declared first (answers are inline; `timeout` bounds
-        the wait for the heap's settling, which must not be cut by interpreter shutdown)."""
-        if self._settling is not None:
-            self._settling.join(timeout)
-            self._settling = None
+        """Undeclare everything, last declared first (answers are inline, so nothing is waited
+        for: a warm-up still running is told to stop and left; `timeout` is unused)."""
+        self._stopped.set()
         for entity in reversed(self._declared):
             try:
                 entity.undeclare()
@@ -350,28 +375,108 @@ class RosNode:
         return header_class(stamp=time_class(sec=0, nanosec=0), frame_id="")
 
 
-def settle_heap_after_warm_up() -> None:
-    """Wait for the service's request kernel, then freeze the heap (`gc.freeze`).
+WARM_UP_ANSWERS = 20
+"""Answers of each kind `warm_stream` gives before the node is declared (the first few of a
+path import and cache what later ones reuse)."""
 
-    Every object the process holds by then (modules, compiled kernels, interfaces) is
-    long-lived, yet the cyclic collector walks them again and again: a full collection over
-    them is a stall that puts a 1 kHz stream many messages behind, and young collections walk
-    what the warm-up left in the younger generations. Frozen, a collection walks only what
-    came after. No collection first: it would be that very stall, to free the few objects that
-    are garbage by then; they stay (figures: docs/performance.md). `requests.warm_up` blocks
-    until the service's own warm-up of the request kernel, the one every answer runs, is done
-    (or does it, if nobody has). The columnar kernels are not waited for: warming them a
-    second time here ran their parallel kernels beside a stream, which then fell behind; what
-    their warm-up leaves stays young.
+
+def warm_stream(node: RosNode, stopped: threading.Event) -> None:
+    """Bring `node`'s process to the pace it keeps for hours: then freeze its heap.
+
+    In order, each step skipped once `stopped` is set: the request kernel and the columnar
+    kernels the service loads at start (`allocsvc.kernels.requests.warm_up` and
+    `allocsvc.codec.columnar.warm_up` wait for a load already under way; while one runs it
+    holds the GIL most of the time, and a 1 kHz stream beside it falls behind); then
+    `WARM_UP_ANSWERS` answers each of a ``LoadTask`` (cross-check off and on) and of a
+    ``Solve`` request, the paths a first message would otherwise run cold; then one full
+    collection and `gc.freeze`. Every object held by then (modules, compiled kernels,
+    interfaces) is long-lived, yet the cyclic collector would walk them again and again — a
+    full collection over them stalls a stream for a fifth of a second; frozen, a collection
+    walks only what came after. The collection runs here, before anything is declared, where
+    its stall meets no message (figures: docs/performance.md).
     """
+    from ..codec import columnar
     from ..kernels import requests
 
-    try:
-        requests.warm_up()
-    except Exception:  # a warm-up failure is the service's to report
-        LOG.warning("the request kernel's warm-up failed; freezing the heap anyway", exc_info=True)
+    steps: list[Callable[[], object]] = [requests.warm_up, columnar.warm_up]
+    task, solve = _warm_up_payloads(node.interfaces)
+    for _ in range(WARM_UP_ANSWERS):
+        steps += [
+            lambda: node.answer_state(task[0]),
+            lambda: node.answer_state(task[1]),
+            lambda: node.answer_solve(solve),
+        ]
+    for step in steps:
+        if stopped.is_set():
+            return
+        step()
+    gc.collect()
     gc.freeze()
-    LOG.debug("heap settled: %d objects frozen", gc.get_freeze_count())
+    LOG.debug("ROS 2 node warm: %d objects frozen", gc.get_freeze_count())
+
+
+def _warm_up_payloads(interfaces: Interfaces) -> tuple[tuple[bytes, bytes], bytes]:
+    """CDR ``LoadTask`` messages (the stream's default, cross-check asked) and a ``Solve``
+    request: a 12 kg box held by two arms, the second twice as costly."""
+    from .messages import message_from
+
+    values: dict[str, Any] = {
+        "load": {
+            "inertia": {"m": 12.0, "ixx": 0.2, "iyy": 0.3, "izz": 0.4, "com": {"z": 0.05}},
+            "pose": {"position": {"x": 0.5, "z": 0.8}},
+            "acceleration": {"linear": {"z": 0.5}},
+        },
+        "gravity": {"z": -9.81},
+        "arms": [
+            {"name": "left", "grapple": {"position": {"y": 0.3}}, "cost": [1.0]},
+            {"name": "right", "grapple": {"position": {"y": -0.3}}, "cost": [2.0]},
+        ],
+    }
+    task_type = "allocsvc_interfaces/msg/LoadTask"
+    request_type = Interfaces.store_name("Solve", "Request")
+    asked = interfaces.message_class("allocsvc_interfaces/msg/SolveOptions").CROSS_CHECK_ON
+    tasks = tuple(
+        interfaces.encode(
+            message_from(interfaces.store, task_type, {**values, "options": options}), task_type
+        )
+        for options in ({}, {"cross_check": asked})
+    )
+    request = message_from(interfaces.store, request_type, {**values, "id": "warm-up"})
+    return (tasks[0], tasks[1]), interfaces.encode(request, request_type)
+
+
+@contextmanager
+def _stopping_on_signals(stopped: threading.Event) -> Iterator[None]:
+    """While inside, SIGINT and SIGTERM also set `stopped`, then do what they did before (call
+    the handler, or the default action; an ignored signal stays ignored); the handlers are
+    back on exit. A no-op off the main thread, where handlers cannot be set."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = {number: signal.getsignal(number) for number in _STOP_SIGNALS}
+    before = {number: handler for number, handler in before.items() if handler is not None}
+
+    def on_signal(number: int, frame: FrameType | None) -> None:
+        handler = before[signal.Signals(number)]
+        if handler == signal.SIG_IGN:
+            return
+        stopped.set()
+        if callable(handler):
+            handler(number, frame)
+        else:  # the default action (termination), as if never caught
+            signal.signal(number, signal.SIG_DFL)
+            os.kill(os.getpid(), number)
+
+    for number in before:  # (None: a handler not set from Python, left alone)
+        signal.signal(number, on_signal)
+    try:
+        yield
+    finally:
+        for number, handler in before.items():
+            signal.signal(number, handler)
+
+
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 _INFO_KINDS = {"SS": "services", "MS": "subscriptions", "MP": "publishers"}

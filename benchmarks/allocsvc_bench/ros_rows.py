@@ -1,11 +1,12 @@
 """ROS 2 rows: ``serve --ros``'s service round trip against the JSON service's, and the topic
 pair at 1 kHz.
 
-The rows measure the service warm, as a control loop runs for hours after start: numba's cache
-is filled in a throwaway process first (`WARM_CACHE`), so the service's background warm-up
-is a load from the cache, and before any row a batch of ``COMPILE_MIN_REQUESTS`` problems —
-answered only once the compiled request kernel is in — tells the bench that load is done.
-While kernels compile, the compiling thread holds the GIL and a 1 kHz stream cannot keep up.
+The rows measure what a user sees once ``serve --ros`` says it is serving, on a machine that
+has run allocsvc before: numba's cache is filled in a throwaway process first (`WARM_CACHE`),
+then the service starts and the rows begin as soon as its readiness line is out. (The ROS node
+declares nothing until it is warm — kernels loaded, each answer path run, its heap collected and
+frozen: `allocsvc.ros.node.warm_stream` — so that line is the signal; nothing else is waited
+for.)
 
 One service process (``allocsvc serve --ros --ros-router none``) answers both faces; one client
 Zenoh session connected to it sends both: a query with the JSON payload on ``allocsvc/solve``
@@ -15,12 +16,14 @@ the ratio is what the ROS face costs the service (CDR in and out, the translatio
 the JSON path it goes through. Blocks of 50 alternate, and the ratio is the median of the
 blocks' p50 ratios. The topic pair: ``LoadTask`` messages put at 1 kHz on an absolute
 schedule (sleeping between puts; each with its index in the header stamp), every
-``WrenchCommands`` answer timed from its put to its arrival in the same process. Just before
+``WrenchCommands`` answer timed from its put to its arrival in the same process. Right after
 each topic run the same payloads go through a bare topic echo (`ros_echo`, a process of its
 own that republishes each sample): its tail is the client's, the transport's and the
-machine's, the baseline the topic pair's tail is read against. Each topic row's note also gives
-the CPU time the service and the echo spent per message (from ``/proc``): on a loaded machine a
-latency tail says more about the neighbours than about the service, this figure hardly does.
+machine's, the baseline the topic pair's tail is read against. (With ``--only=topic`` the first
+stream starts half a second after the readiness line: the first messages a controller sends.)
+Each topic row's note also gives the CPU time the service and the echo spent per message (from
+``/proc``): on a loaded machine a latency tail says more about the neighbours than about the
+service, this figure hardly does.
 
 ``python -m allocsvc_bench.ros_rows [--quick] [--only=service|--only=topic]``.
 """
@@ -148,7 +151,6 @@ def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS
         config.insert_json5("connect/endpoints", orjson.dumps([endpoint, echo_endpoint]).decode())
         config.insert_json5("scouting/multicast/enabled", "false")
         session = stack.enter_context(zenoh.open(config))
-        _wait_warm(session)
         if "service" in parts:
             out += _service_rows(session, interfaces, message_from, 300 if quick else 3_000, say)
         if "topic" in parts:
@@ -156,17 +158,6 @@ def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS
             pids = (served.pid, echoed.pid)
             out += _topic_rows(session, interfaces, message_from, ticks, say, pids)
     return out
-
-
-def _wait_warm(session: Any) -> None:
-    """Return once the service answers with its compiled request kernel: a batch this large
-    waits for it (`allocsvc.kernels.requests.COMPILE_MIN_REQUESTS`)."""
-    from allocsvc.kernels.requests import COMPILE_MIN_REQUESTS
-
-    batch = orjson.dumps(
-        [problems.solve_request(2, seed=7, index=i) for i in range(COMPILE_MIN_REQUESTS)]
-    )
-    orjson.loads(_get(session, "allocsvc/solve", batch, None))
 
 
 def _service_rows(
@@ -394,7 +385,7 @@ def _topic_rows(
     pids: tuple[int, int],
 ) -> list[Row]:
     """The topic pair at 1 kHz, the stream's default and with cross-checks asked, each run
-    right after the bare echo with the same payloads (its p99 is the row's baseline); `pids`:
+    right before the bare echo with the same payloads (its p99 is the row's baseline); `pids`:
     the service's and the echo's processes, whose CPU time per message the notes give."""
     from allocsvc.ros.graph import data_key
 
@@ -409,9 +400,9 @@ def _topic_rows(
             else "the stream's default, no cross-check"
         )
         payloads = _task_payloads(interfaces, message_from, checked, ticks)
-        say(f"ros: topic echo at 1 kHz, then the topic pair, {label}")
-        echo, echo_cpu = _streamed(session, ECHO_KEYS, payloads, pids[1])
+        say(f"ros: the topic pair at 1 kHz, then the topic echo, {label}")
         pair, pair_cpu = _streamed(session, (task_key, commands_key), payloads, pids[0])
+        echo, echo_cpu = _streamed(session, ECHO_KEYS, payloads, pids[1])
         cpu = (
             ""
             if pair_cpu is None or echo_cpu is None
@@ -425,7 +416,7 @@ def _topic_rows(
                 f"{label}",
                 p99,
                 "ms",
-                "bare topic echo p99 (no work, same payloads, just before)",
+                "bare topic echo p99 (no work, same payloads, right after)",
                 echo_p99,
                 p99 / TICK_TARGET_MS,
                 f"p99 ≤ {TICK_TARGET_MS:g} ms (ratio: p99 / {TICK_TARGET_MS:g} ms), every "

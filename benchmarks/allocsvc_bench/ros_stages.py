@@ -3,10 +3,11 @@
 ``python -m allocsvc_bench.ros_stages [--ticks N] [--cold]`` starts ``allocsvc serve --ros``
 in a process of its own with timers wrapped around the stream path's own functions (the
 zenoh callback `RosNode._on_state`, `RosNode.answer_state`, `Interfaces.decode`/`encode`,
-and the node's `solve_request` and `run_item`; nothing is re-implemented), warms it as
-the topic rows do (`ros_rows`), streams ``LoadTask`` messages at 1 kHz and prints
-p50/p90/p99/max of each stage. With ``--cold`` the service starts on an empty numba cache and
-the stream begins right after its readiness line, while its kernels still compile.
+and the node's `solve_request` and `run_item`; nothing is re-implemented), on numba's cache
+filled as the topic rows fill it (`ros_rows`), streams ``LoadTask`` messages at 1 kHz from its
+readiness line on and prints p50/p90/p99/max of each stage, the service's GC passes within the
+stream, and where the slowest ticks spent their time. With ``--cold`` the service starts on an
+empty numba cache (its readiness line then comes once the kernels are compiled).
 `time.perf_counter` reads one monotonic clock in both processes, so the client's put and
 arrival stamps line up with the service's. The service writes its stamps to a JSON file when
 it stops.
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import atexit
 import functools
+import gc
 import json
 import os
 import statistics
@@ -31,7 +33,7 @@ from typing import Any
 
 import orjson
 
-from .ros_rows import ROS_ARGS, WARM_CACHE, WARM_UP_TICKS, _stream, _task_payloads, _wait_warm
+from .ros_rows import ROS_ARGS, WARM_CACHE, WARM_UP_TICKS, _stream, _task_payloads
 from .service_rows import MS, free_port, spawned
 from .timing import percentile
 
@@ -68,7 +70,17 @@ def serve_timed(stamps_path: str, serve_args: list[str]) -> int:
     from allocsvc.ros.interfaces import Interfaces
 
     ticks: dict[int, dict[str, float]] = {}
+    collections: list[list[float]] = []  # [start, end, generation] of each GC pass
     current = threading.local()
+
+    def on_collection(phase: str, info: dict[str, int]) -> None:
+        now = time.perf_counter()
+        if phase == "start":
+            collections.append([now, now, float(info["generation"])])
+        elif collections:
+            collections[-1][1] = now
+
+    gc.callbacks.append(on_collection)
 
     def record(name: str, seconds: float) -> None:
         tick = getattr(current, "tick", None)
@@ -81,11 +93,12 @@ def serve_timed(stamps_path: str, serve_args: list[str]) -> int:
         enter = time.perf_counter()
         data = sample.payload.to_bytes()
         index = int.from_bytes(data[4:8], "little")  # the header's stamp.sec
-        current.tick = {"enter": enter}
+        current.tick = {"enter": enter, "cpu_enter": time.thread_time()}
         try:
             on_state(self, sample)
         finally:
             current.tick["left"] = time.perf_counter()
+            current.tick["cpu"] = time.thread_time() - current.tick.pop("cpu_enter")
             ticks[index] = current.tick
             current.tick = None
 
@@ -103,13 +116,15 @@ def serve_timed(stamps_path: str, serve_args: list[str]) -> int:
     node.run_item = _timed(node.run_item, "handle", record)
     Interfaces.decode = _timed(Interfaces.decode, "decode", record)  # type: ignore[method-assign]
     Interfaces.encode = _timed(Interfaces.encode, "encode", record)  # type: ignore[method-assign]
-    atexit.register(lambda: Path(stamps_path).write_text(json.dumps(ticks)))
+    atexit.register(
+        lambda: Path(stamps_path).write_text(json.dumps({"ticks": ticks, "gc": collections}))
+    )
     return cli_main(["serve", *serve_args])
 
 
 def main(ticks: int, cold: bool = False) -> None:
-    """Stream `ticks` messages (after the warm-up ticks) and print each stage's figures; `cold`:
-    on an empty numba cache, from the service's readiness line on."""
+    """Stream `ticks` messages (after the warm-up ticks) from the service's readiness line on
+    and print each stage's figures; `cold`: on an empty numba cache."""
     import zenoh
 
     from allocsvc.ros.graph import data_key
@@ -132,8 +147,6 @@ def main(ticks: int, cold: bool = False) -> None:
             config.insert_json5("connect/endpoints", orjson.dumps([endpoint]).decode())
             config.insert_json5("scouting/multicast/enabled", "false")
             session = stack.enter_context(zenoh.open(config))
-            if not cold:
-                _wait_warm(session)
             task, commands = interfaces.messages["LoadTask"], interfaces.messages["WrenchCommands"]
             stream = _stream(
                 session,
@@ -141,8 +154,11 @@ def main(ticks: int, cold: bool = False) -> None:
                 data_key(0, "/allocsvc/wrench_commands", commands.dds_name, commands.type_hash),
                 _task_payloads(interfaces, message_from, None, ticks),
             )
-        service = {int(k): v for k, v in json.loads(Path(stamps_path).read_text()).items()}
+        stamps = json.loads(Path(stamps_path).read_text())
+    service = {int(k): v for k, v in stamps["ticks"].items()}
     print(_table(stream.sent, stream.arrived, service))
+    print(_collections(stream.sent, stamps["gc"]))
+    print(_worst(stream.sent, stream.arrived, service, stamps["gc"]))
     print(f"{len(stream.latencies)} of {ticks} answered at {stream.rate_hz:.0f} Hz")
 
 
@@ -162,6 +178,62 @@ def _table(sent: list[float], arrived: list[float], service: dict[int, dict[str,
     for label, series in values.items():
         figures = (statistics.median(series), *(percentile(series, q) for q in (90, 99)))
         lines.append(f"{label:50s} " + " ".join(f"{v:8.3f}" for v in (*figures, max(series))))
+    return "\n".join(lines)
+
+
+def _collections(sent: list[float], collections: list[list[float]]) -> str:
+    """Count and pauses of the service's GC passes by generation, within the measured ticks."""
+    first, last = sent[WARM_UP_TICKS], sent[-1] + 1.0
+    lines = []
+    for generation in (0, 1, 2):
+        pauses = [
+            (end - start) * MS
+            for start, end, g in collections
+            if g == generation and first <= start <= last
+        ]
+        longest = f"{max(pauses):.3f}" if pauses else "-"
+        lines.append(
+            f"GC generation {generation}: {len(pauses)} passes in the stream, "
+            f"total {sum(pauses):.3f} ms, longest {longest} ms"
+        )
+    return "\n".join(lines)
+
+
+def _worst(
+    sent: list[float],
+    arrived: list[float],
+    service: dict[int, dict[str, float]],
+    collections: list[list[float]],
+    count: int = 12,
+) -> str:
+    """The `count` slowest ticks, where their time went: waiting for the service's callback,
+    inside it (wall and the answering thread's CPU), after its put; the GC passes that
+    overlapped the tick, and whether the previous answer left the service after this put
+    (a queue)."""
+    measured = [i for i in range(WARM_UP_TICKS, len(sent)) if arrived[i] and i in service]
+    measured.sort(key=lambda i: arrived[i] - sent[i], reverse=True)
+    lines = [
+        f"{'tick':>6s} {'total':>8s} {'wait':>8s} {'inside':>8s} {'cpu':>8s} {'after':>8s} "
+        f"{'gc':>8s} queued  [ms]"
+    ]
+    for i in sorted(measured[:count]):
+        tick = service[i]
+        overlap = sum(
+            min(end, arrived[i]) - max(start, sent[i])
+            for start, end, _ in collections
+            if start < arrived[i] and end > sent[i]
+        )
+        before = service.get(i - 1)
+        queued = "yes" if before is not None and before["left"] > sent[i] else "no"
+        figures = (
+            arrived[i] - sent[i],
+            tick["enter"] - sent[i],
+            tick["left"] - tick["enter"],
+            tick["cpu"],
+            arrived[i] - tick["left"],
+            overlap,
+        )
+        lines.append(f"{i:6d} " + " ".join(f"{v * MS:8.3f}" for v in figures) + f" {queued}")
     return "\n".join(lines)
 
 
