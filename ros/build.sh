@@ -13,31 +13,36 @@
 #   ws-<key>/    the workspace (src/, build/, install/, log/); key: the venv's key, the versions
 #                pip resolved (its `pip freeze`) and every file of the package
 # A directory is used only once its `done` stamp is written, so a build cut short is redone;
-# a changed file, wheel or script gives a new key, so a stale build is never used. Others are
-# removed after a build. Each step prints its wall time on stderr.
+# a changed file, wheel or build step gives a new key, so a stale build is never used. Builds
+# take turns (an exclusive lock on build.lock). `run` holds a shared lock on use.lock while its
+# command runs; after a build, the other keys' directories are removed only when no `run`
+# holds it (else they stay for a later build), and the newest KEEP_OTHERS of each kind that
+# are done stay anyway (two clones with different package files do not rebuild each other's
+# away). Each step prints its wall time on stderr.
 set -euo pipefail
 
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 PACKAGE="$HERE/allocsvc_interfaces"
 CACHE="${ALLOCSVC_CACHE:-$HOME/.cache/allocsvc}/ros"
 PYTHON="${ALLOCSVC_ROS_PYTHON:-python3}"
+KEEP_OTHERS=2
 
 digest() { sha256sum | cut -c1-16; }
 
 code() { grep -hv '^[[:space:]]*#' "$@"; }  # files without their comment lines (nor names)
 
-venv_key() {
+venv_key() {  # the pins, the step that makes the venv (as bash prints it: no comments)
   {
-    code "$HERE/requirements.txt" "${BASH_SOURCE[0]}"
+    code "$HERE/requirements.txt"
+    declare -f make_venv
     "$PYTHON" -c 'import sys; print(sys.version)'
   } | digest
 }
 
-VENV="$CACHE/venv-$(venv_key)"
-
 workspace_key() {  # needs the venv's freeze.txt
   {
     basename "$VENV"
+    declare -f colcon_build
     cat "$VENV/freeze.txt"
     (cd "$PACKAGE" && find . -type f -print0 | LC_ALL=C sort -z | xargs -0 sha256sum)
   } | digest
@@ -91,17 +96,30 @@ colcon_build() {
   touch "$ws/done"
 }
 
-prune() {  # every venv and workspace but the current ones
-  local keep_venv="$1" keep_ws="$2" dir
-  for dir in "$CACHE"/venv-* "$CACHE"/ws-*; do
-    [[ -d "$dir" && "$dir" != "$keep_venv" && "$dir" != "$keep_ws" ]] && rm -rf "$dir"
+prune() {  # other keys' venvs and workspaces, unless a `run` uses the cache or they are recent
+  local keep_venv="$1" keep_ws="$2" kind dir kept
+  exec 8>"$CACHE/use.lock"
+  if ! flock -n 8; then
+    echo "ros/build.sh: the cache is in use; other builds are left for a later build" >&2
+    return 0
+  fi
+  for kind in venv ws; do
+    kept=0
+    while IFS= read -r dir; do
+      [[ -z "$dir" || "$dir" == "$keep_venv" || "$dir" == "$keep_ws" ]] && continue
+      if [[ -f "$dir/done" && $kept -lt $KEEP_OTHERS ]]; then
+        kept=$((kept + 1))
+      else
+        rm -rf "$dir"
+      fi
+    done < <(ls -1dt "$CACHE/$kind"-* 2>/dev/null)  # newest first
   done
-  return 0
+  flock -u 8
 }
 
 build() {
   mkdir -p "$CACHE"
-  exec 9>"$CACHE/lock"
+  exec 9>"$CACHE/build.lock"
   flock 9  # one build at a time (two test workers, two clones sharing the cache)
   [[ -f "$VENV/done" ]] || timed venv make_venv
   local ws
@@ -112,6 +130,9 @@ build() {
 
 run() {
   local ws
+  mkdir -p "$CACHE"
+  exec 9>"$CACHE/use.lock"
+  flock -s 9  # held by CMD (exec keeps the descriptor): no prune removes what it uses
   ws="$(workspace)"
   [[ -n "$ws" && -f "$ws/done" ]] || { echo "ros/build.sh: not built: run ros/build.sh" >&2; return 1; }
   export PATH="$VENV/bin:$PATH" AMENT_PREFIX_PATH="$VENV" RMW_IMPLEMENTATION=rmw_fastrtps_cpp
@@ -121,6 +142,8 @@ run() {
   source "$ws/install/local_setup.bash"
   exec "$@"
 }
+
+VENV="$CACHE/venv-$(venv_key)"
 
 case "${1:-build}" in
   build) build ;;

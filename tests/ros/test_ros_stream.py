@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import queue
 import struct
+import subprocess
+import sys
 import time
 from typing import Any
 
@@ -144,7 +147,7 @@ def test_commands_carry_rmw_zenoh_attachments(stream: Stream) -> None:
     assert all(now - 60e9 < p[1] <= now for p in parsed)
 
 
-_SETTLE_PROBE = """
+_WARM_PROBE = """
 import gc, json, zenoh
 from argparse import Namespace
 from allocsvc.cli.serve import _ros_node_factory
@@ -159,31 +162,30 @@ config.insert_json5("scouting/multicast/enabled", "false")
 config.insert_json5("listen/endpoints", "[]")
 seen = {}
 with zenoh.open(config) as session:
-    for settle in (False, True):
-        before = [[settle]]
-        if settle:  # the node `serve --ros` makes
+    for warm in (False, True):
+        before = [[warm]]
+        if warm:  # the node `serve --ros` makes
             arguments = Namespace(ros_domain=None, ros_namespace="/", ros_node="allocsvc")
             node = _ros_node_factory(arguments)(session, OperationContext())
         else:
             node = RosNode(session, OperationContext())
-        node.start()
-        node.stop()  # joins the settling
-        later = [[settle]]
-        seen[str(settle)] = [collected(before), collected(later), gc.get_freeze_count()]
+        node.start()  # with warm_up: returns once warm, then declares
+        later = [[warm]]
+        seen[str(warm)] = [
+            collected(before), collected(later), gc.get_freeze_count(), sorted(node.keys)
+        ]
+        node.stop()
 print(json.dumps(seen))
 """
 
 
-def test_the_service_node_freezes_the_heap_once_its_kernels_are_in() -> None:
-    """``serve --ros``'s node (``settle_heap``) freezes what the process holds once the
-    warm-up is done; a plain node leaves the collector alone, and what comes after the freeze is
-    still the collector's. (No numba in the probe: its warm-ups return at once.)"""
-    import os
-    import subprocess
-    import sys
-
+def test_the_service_node_is_warm_and_frozen_before_it_declares_anything() -> None:
+    """``serve --ros``'s node (``warm_up``) declares its services and topics only once its
+    warm-up has frozen what the process holds; a plain node declares at once and leaves the
+    collector alone, and what comes after the freeze is still the collector's. (No numba in
+    the probe: its kernel warm-ups return at once; the answers still run.)"""
     probe = subprocess.run(
-        [sys.executable, "-c", _SETTLE_PROBE],
+        [sys.executable, "-c", _WARM_PROBE],
         capture_output=True,
         text=True,
         timeout=120,
@@ -191,7 +193,68 @@ def test_the_service_node_freezes_the_heap_once_its_kernels_are_in() -> None:
         check=True,
     )
     seen = json.loads(probe.stdout.strip().splitlines()[-1])
-    assert seen["False"] == [True, True, 0]
-    before, later, frozen = seen["True"]
+    keys = ["decompose", "load_task", "solve", "wrench_commands"]
+    assert seen["False"] == [True, True, 0, keys]
+    before, later, frozen, declared = seen["True"]
     assert not before and later
     assert frozen > 10_000  # modules, interfaces, the session's objects
+    assert declared == keys
+
+
+_STOP_PROBE = """
+import json, os, signal, sys, threading, time, zenoh
+from allocsvc.codec.operations import OperationContext
+from allocsvc.kernels import requests
+from allocsvc.ros.node import RosNode
+
+config = zenoh.Config()
+config.insert_json5("scouting/multicast/enabled", "false")
+config.insert_json5("listen/endpoints", "[]")
+from allocsvc.kernels.batched import HAVE_NUMBA
+seen = {"handled": [], "numba": HAVE_NUMBA}
+signal.signal(signal.SIGTERM, lambda number, _frame: seen["handled"].append(number))
+requests._compiling.acquire()  # what a compile of the request kernel holds, for minutes
+with zenoh.open(config) as session:
+    by_stop = RosNode(session, OperationContext(), warm_up=True)
+    starting = threading.Thread(target=by_stop.start)
+    starting.start()
+    time.sleep(0.5)
+    began = time.monotonic()
+    by_stop.stop()
+    starting.join(5.0)
+    seen["stop"] = [time.monotonic() - began, starting.is_alive(), by_stop.keys]
+
+    by_signal = RosNode(session, OperationContext(), warm_up=True)
+    threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGTERM)).start()
+    began = time.monotonic()
+    by_signal.start()  # on the main thread, as serve --ros starts it
+    seen["signal"] = [time.monotonic() - began, by_signal.keys]
+    seen["handler_back"] = signal.getsignal(signal.SIGTERM) is not None and (
+        signal.getsignal(signal.SIGTERM).__name__ == "<lambda>"
+    )
+print(json.dumps(seen))
+sys.stdout.flush()
+os._exit(0)  # the warm-up threads still wait for the lock held above
+"""
+
+
+def test_stopping_the_node_while_a_kernel_compiles_is_prompt() -> None:
+    """While the request kernel compiles (its lock held), a warming node's `stop` — or a
+    SIGTERM to the process, on whose main thread it starts — ends its wait at once: nothing is
+    declared, and the handler that was there still runs and is back afterwards."""
+    probe = subprocess.run(
+        [sys.executable, "-c", _STOP_PROBE],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={k: v for k, v in os.environ.items() if k != "ALLOCSVC_NO_NUMBA"},
+        check=True,
+    )
+    seen = json.loads(probe.stdout.strip().splitlines()[-1])
+    if not seen["numba"]:
+        pytest.skip("numba is not installed: no compile to wait for")
+    took, alive, keys = seen["stop"]
+    assert took < 1.0 and not alive and keys == {}
+    took, keys = seen["signal"]
+    assert 0.4 < took < 1.5 and keys == {}
+    assert seen["handled"] == [15] and seen["handler_back"]
