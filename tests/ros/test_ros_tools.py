@@ -25,6 +25,7 @@ import re
 import shlex
 import shutil
 import subprocess
+import time
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -381,3 +382,61 @@ def test_a_changed_definition_wheel_or_pin_is_a_new_build_never_a_stale_one(
     requirements.write_text(pins.replace("ros-rclpy==9.1.2", "ros-rclpy==9.1.1"))
     changed = paths()
     assert changed["ROS_BUILT"] == "no" and changed["ROS_PYTHON"] != built["ROS_PYTHON"]
+
+
+def test_a_build_prunes_old_keys_but_never_under_a_running_command(tmp_path: Path) -> None:
+    """After a build, ros/build.sh removes other keys' directories — all but the newest two
+    finished ones of each kind, and every unfinished one — and removes nothing while a ``run``
+    command holds the cache (on a copy of ros/ with a cache of empty stand-ins)."""
+    shutil.copytree(ROOT / "ros", tmp_path / "ros")
+    script = tmp_path / "ros" / "build.sh"
+    cache = tmp_path / "cache" / "ros"
+    env = {**os.environ, "ALLOCSVC_CACHE": str(tmp_path / "cache")}
+
+    def call(*arguments: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            ["bash", str(script), *arguments], capture_output=True, text=True, env=env, check=True
+        )
+
+    found = dict(line.split("=", 1) for line in call("paths").stdout.splitlines())
+    venv = Path(found["ROS_PYTHON"]).parents[1]
+    venv.mkdir(parents=True)
+    (venv / "freeze.txt").write_text("ros-rclpy==9.1.2\n")
+    (venv / "done").touch()
+    found = dict(line.split("=", 1) for line in call("paths").stdout.splitlines())
+    workspace = Path(found["ROS_WORKSPACE"])
+    (workspace / "install").mkdir(parents=True)
+    (workspace / "install" / "local_setup.bash").touch()
+    (workspace / "done").touch()
+    others = []
+    for age, name in enumerate(("venv-new", "venv-mid", "venv-old", "ws-new", "ws-mid", "ws-old")):
+        other = cache / name
+        other.mkdir()
+        (other / "done").touch()
+        os.utime(other, (1e9 - age % 3 * 1e6, 1e9 - age % 3 * 1e6))
+        others.append(other)
+    (cache / "ws-unfinished").mkdir()
+    os.utime(cache / "ws-unfinished", (2e9, 2e9))  # newest, yet not done
+
+    holding = subprocess.Popen(
+        ["bash", str(script), "run", "sleep", "30"], env=env, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        deadline = time.monotonic() + 20
+        held = False
+        while not held and time.monotonic() < deadline:  # until `run` holds use.lock
+            probe = subprocess.run(
+                ["flock", "-n", "-x", str(cache / "use.lock"), "true"], check=False
+            )
+            held = probe.returncode != 0
+            time.sleep(0.05)
+        assert held, "ros/build.sh run did not take the cache's use lock"
+        in_use = call("build")
+        assert "in use" in in_use.stderr
+        assert all(other.exists() for other in others) and (cache / "ws-unfinished").exists()
+    finally:
+        holding.terminate()
+        holding.wait(30)
+    call("build")
+    left = sorted(p.name for p in cache.iterdir() if p.is_dir())
+    assert left == sorted([venv.name, workspace.name, "venv-new", "venv-mid", "ws-new", "ws-mid"])
