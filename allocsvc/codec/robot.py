@@ -22,22 +22,27 @@ from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import ArmLimits
 from ..allocation.limits.constraints import LimitConstraints, limit_constraints
-from ..allocation.limits.effort import EffortLimits, effort_limits_along, packed_effort_rows
+from ..allocation.limits.effort import (
+    EffortLimits,
+    effort_limits_along,
+    effort_row_names,
+    packed_effort_rows,
+)
 from ..core.spatial import rotation_from_quaternion
 from ..errors import AllocError, InvalidRequest
+from ..kernels import robot_kernels
+from ..kernels import robot_rows as rows
 from ..robots import (
     ArmRobot,
     RobotModel,
     TorqueMaps,
     arm_states,
-    effort_ratio,
-    effort_ratios,
     named_model,
-    placement_rows,
-    robot_maps,
     urdf_model,
 )
 from ..tolerances import (
+    ACTIVE_TOLERANCE,
+    FAST_PATH_TOLERANCE,
     GRASP_MISMATCH_ANGLE_THRESHOLD,
     GRASP_MISMATCH_POSITION_THRESHOLD,
     QUATERNION_NORM_TOLERANCE,
@@ -50,8 +55,9 @@ Array = NDArray[np.float64]
 def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
     """The `ArmRobot` of one arm's (schema-valid) ``robot`` object at JSON pointer `path`.
 
-    The state (q, dq, ddq) is converted and checked finite in one pass; only when that check
-    fails are the fields looked at one by one, to name the one to blame. The rest (model,
+    The state (q, dq, ddq; zero where omitted) is converted into the robot kernel's state row
+    and checked finite in one pass; only when that check fails are the fields looked at one by
+    one, to name the one to blame. The rest (model,
     frame, base, frame_in_grapple, effort limits) is what a control loop sends unchanged
     every tick: it is decoded once and kept (`_mounted`), keyed by its numbers.
 
@@ -69,27 +75,17 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
     if frame is None:
         raise InvalidRequest("a robot given as urdf needs a frame", path + "/frame")
     nq, nv = robot.nq, robot.nv
-    fields: list[tuple[str, Any, int]] = [("/q", obj["q"], nq)]
-    for name in ("dq", "ddq"):
-        if name in obj:
-            fields.append(("/" + name, obj[name], nv))
-    for where, values, size in fields:
-        if len(values) != size:
+    q, dq, ddq = obj["q"], obj.get("dq"), obj.get("ddq")
+    zeros = _zeros(nv)
+    for where, values, size in (("/q", q, nq), ("/dq", dq, nv), ("/ddq", ddq, nv)):
+        if values is not None and len(values) != size:
             raise InvalidRequest(f"must be an array of {size} numbers", path + where)
-    numbers = np.array([value for _, values, _ in fields for value in values], dtype=float)
-    if not math.isfinite(float(np.add.reduce(numbers))):
-        for where, values, size in fields:  # find the field (a finite sum can overflow too)
-            vector(values, path + where, size)
-    if len(numbers) == nq + 2 * nv:
-        state = numbers  # q, dq, ddq all given: the state row as it is
-    else:
-        state = np.zeros(nq + 2 * nv)
-        state[:nq] = numbers[:nq]
-        start = nq
-        for offset, name in ((nq, "dq"), (nq + nv, "ddq")):
-            if name in obj:
-                state[offset : offset + nv] = numbers[start : start + nv]
-                start += nv
+    values = [*q, *(zeros if dq is None else dq), *(zeros if ddq is None else ddq)]
+    state = np.array(values, dtype=float)  # q, dq, ddq: the kernel's state row
+    if not math.isfinite(sum(values)):  # find the field (a finite sum can overflow too)
+        for where, values, size in (("/q", q, nq), ("/dq", dq, nv), ("/ddq", ddq, nv)):
+            if values is not None:
+                vector(values, path + where, size)
     if nq != nv and not pin.isNormalized(robot.model, state[:nq], QUATERNION_NORM_TOLERANCE):
         raise InvalidRequest(
             "the (cos, sin) pairs of continuous joints must have unit norm", path + "/q"
@@ -107,11 +103,18 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
     return mounted.at_state(state)
 
 
+@lru_cache(maxsize=64)
+def _zeros(nv: int) -> tuple[float, ...]:
+    """An omitted dq or ddq of nv coordinates."""
+    return (0.0,) * nv
+
+
 MOUNTED_CAPACITY = 256
 """Decoded robot mounts kept (model, frame, base, held frame, effort limits): a service's arms
 rarely change them, and a request with ever new ones only churns this bounded cache."""
 
 _MOUNTED: dict[tuple[Any, ...], ArmRobot] = {}
+_MOUNTS: dict[tuple[Any, ...], Mount] = {}
 _MOUNTED_LOCK = threading.Lock()
 
 
@@ -202,26 +205,7 @@ def decode_arm_robots(arms: Sequence[dict[str, Any]]) -> tuple[ArmRobot | None, 
 
 def enforces_effort(robots: Sequence[ArmRobot | None] | None) -> bool:
     """True if some arm's effort limits constrain the allocation."""
-    return robots is not None and any(
-        r is not None and r.enforce_effort_limit and r.has_effort_limit for r in robots
-    )
-
-
-def grapple_rows_in_task(
-    raw: dict[str, Any], grapple_rotations_in_task: Array, rotation_load_to_task: Array
-) -> Array:
-    """G_i in the task frame as the robot kernel's pose rows (n, 12): axes from the request
-    kernel (n × 3 × 3), origin p_L + R_L p_G."""
-    pose = raw["load"].get("pose") or {}
-    load_position = np.asarray(pose.get("position", _ORIGIN), dtype=float)
-    grapples_in_load = np.array(
-        [arm["grapple"].get("position", _ORIGIN) for arm in raw["arms"]], dtype=float
-    )
-    count = len(grapples_in_load)
-    grapple_rows = np.empty((count, 12))
-    grapple_rows[:, :9] = grapple_rotations_in_task.reshape(count, 9)
-    grapple_rows[:, 9:] = load_position + grapples_in_load @ rotation_load_to_task.T
-    return grapple_rows
+    return robots is not None and any(_enforces(robot) for robot in robots)
 
 
 def request_gravity(raw: dict[str, Any]) -> Array:
@@ -230,62 +214,167 @@ def request_gravity(raw: dict[str, Any]) -> Array:
     return np.asarray(raw.get("gravity", (0.0, 0.0, -9.81)), dtype=float)
 
 
-class RobotGroup(NamedTuple):
-    """The arms of one request whose robots are one model holding one frame, and their torque
-    maps from one robot-kernel call."""
+class RobotGroup:
+    """The arms of one request whose robots are one model holding one frame, and what one
+    robot-kernel call gives of them (`allocsvc.kernels.robot_rows.request_terms`).
 
-    arms: tuple[int, ...]
-    """The arms' indices in the request."""
-    maps: TorqueMaps
-    """τ₀, A and the pose error per arm, in the order of `arms`."""
-    effort_limit: Array
-    """The arms' effort limits, (K, nv) [N m or N]."""
+    Attributes
+    ----------
+    arms
+        The arms' indices in the request.
+    robot
+        The first arm's robot (the model and frame every arm of the group shares).
+    maps
+        τ₀, A, τ and the effort ratio at the closed form φ, the pose error and the effort rows
+        per arm, in the order of `arms`.
+    mount
+        The arms' mount rows, effort limits and kernel arm codes (`Mount`).
+    placements
+        The kernel's placement rows (K, PLACEMENT_FIELDS): the grapples in the task frame.
+    rows, rhs, row_arm
+        The enforcing arms' effort rows stacked (m × 6), their right-hand sides (m) and arms
+        (m), as `LimitConstraints` holds them.
+    active
+        The rows active at the closed form φ (positions in `rows`), None when φ breaks one.
+    """
+
+    __slots__ = ("_labels", "active", "arms", "maps", "mount", "placements", "rhs", "robot",
+                 "row_arm", "rows")  # fmt: skip
+
+    def __init__(
+        self,
+        arms: tuple[int, ...],
+        robot: ArmRobot,
+        maps: TorqueMaps,
+        mount: Mount,
+        placements: Array,
+        rows: Array,
+        rhs: Array,
+        row_arm: NDArray[np.int64],
+        active: tuple[int, ...] | None,
+    ) -> None:
+        self.arms, self.robot, self.maps, self.mount = arms, robot, maps, mount
+        self.placements, self.rows, self.rhs, self.row_arm = placements, rows, rhs, row_arm
+        self.active = active
+        self._labels: tuple[tuple[int, str], ...] | None = None
+
+    @property
+    def effort_limit(self) -> Array:
+        """The arms' effort limits, (K, nv) [N m or N]."""
+        return self.mount.limit
+
+    @property
+    def labels(self) -> tuple[tuple[int, str], ...]:
+        """(arm, name) of each of `rows`: per enforcing arm its kept joints' row names
+        (`packed_effort_rows`' order); made on first use."""
+        if self._labels is None:
+            kept = self.maps.kept
+            names = self.robot.robot.joint_names
+            labels: list[tuple[int, str]] = []
+            for row, arm in enumerate(self.mount.arm_of.tolist()):
+                if arm >= 0:
+                    keep = tuple(np.flatnonzero(kept[row]).tolist())
+                    labels += ((arm, name) for name in effort_row_names(names, keep))
+            self._labels = tuple(labels)
+        return self._labels
+
+
+class Mount(NamedTuple):
+    """What the robot kernel reads of a group's mounts (the same every tick of a control loop,
+    so kept: `_mount`)."""
+
+    placements: Array
+    """Each arm's placement row with its base and held frame (`ArmRobot.placement`)."""
+    limit: Array
+    """Each arm's effort limits, (K, nv)."""
+    arm_of: NDArray[np.int64]
+    """Each arm's index in the request, or −1 − index when it enforces no effort limit."""
+    keep: tuple[ArmRobot, ...]
+    """The arms whose mount rows these are (kept alive: their rows' ids key the cache)."""
 
 
 class RobotArms:
-    """The robots of one request with their torque maps (task-frame grapples known).
+    """The robots of one request at the closed form φ: one robot-kernel call per group of arms
+    whose robots are one model holding one frame (two UR5s at their tool flange).
 
-    The arms whose robots are one model holding one frame (two UR5s at their tool flange)
-    are computed together: one robot-kernel call for their τ₀, A_i and pose errors
-    (`allocsvc.robots.robot_maps`), their effort rows in one `stacked_effort_rows` pass
-    (`effort_limits_along`), and in the reply their torques from one matrix product.
+    The call (`allocsvc.kernels.robot_rows.request_terms`) reads the grapples and φ straight
+    from the request kernel's outputs and gives τ₀, A_i, τ and the effort ratio at φ, the pose
+    errors, the effort rows and the closed form's standing against them (the limit kernel's
+    `limit_standing`): a request whose closed form keeps every joint within its limits is
+    answered from these arrays (`standing`, `annotate`). The `EffortLimits` objects, the
+    limits' `LimitConstraints` and the torques at another φ are made only when asked for (a
+    binding limit, a request with other limits, ``method: qp``).
     """
 
-    __slots__ = ("efforts", "grapple_rows", "groups", "robots")
+    __slots__ = ("_efforts", "groups", "robots", "standing")
 
     def __init__(
         self,
         robots: Sequence[ArmRobot | None],
-        grapple_rows: Array,
+        arms: Array,
+        arm_out: Array,
+        load_row: Array,
+        summary_row: Array,
         gravity_in_task: Array,
     ) -> None:
         self.robots = tuple(robots)
-        self.grapple_rows = grapple_rows
-        efforts: list[EffortLimits | None] = [None] * len(self.robots)
+        self._efforts: tuple[EffortLimits | None, ...] | None = None
         members: dict[tuple[str, int], list[int]] = {}
         for index, robot in enumerate(self.robots):
             if robot is not None:
                 members.setdefault((robot.robot.key, robot.frame_id), []).append(index)
         groups = []
+        standing: list[list[str]] | None = [[] for _ in self.robots]
         for indices in members.values():
-            arms: list[ArmRobot] = [self.robots[index] for index in indices]  # type: ignore[misc]
-            first = arms[0]
-            limit = np.array([arm.effort_limit for arm in arms])
-            maps = robot_maps(
-                first,
-                arm_states(arms),
-                placement_rows(arms, grapple_rows[indices], gravity_in_task),
-                limit,
-            )
-            groups.append(RobotGroup(tuple(indices), maps, limit))
+            group = _group(
+                [self.robots[index] for index in indices],  # type: ignore[misc]
+                tuple(indices), arms, arm_out, load_row, summary_row, gravity_in_task,
+            )  # fmt: skip
+            groups.append(group)
+            if group.active is None:
+                standing = None
+            elif group.active and standing is not None:
+                for position in group.active:
+                    arm, name = group.labels[position]
+                    if name not in standing[arm]:
+                        standing[arm].append(name)
+        self.groups: tuple[RobotGroup, ...] = tuple(groups)
+        self.standing: tuple[tuple[str, ...], ...] | None = (
+            None if standing is None else tuple(tuple(names) for names in standing)
+        )
+        """Per arm the effort limits active at the closed form φ when φ keeps every joint
+        within its limits (within FAST_PATH_TOLERANCE · s, as `fast_path` decides), None when
+        it breaks one."""
+
+    @property
+    def grapple_rows(self) -> Array:
+        """Each arm's grapple frame in the task frame as a pose row (n, 12); zeros for an arm
+        without a robot."""
+        grapples = np.zeros((len(self.robots), rows.POSE_FIELDS))
+        for group in self.groups:
+            grapples[list(group.arms)] = group.placements[
+                :, rows.PLACEMENT_GRAPPLE : rows.PLACEMENT_HELD
+            ]
+        return grapples
+
+    @property
+    def efforts(self) -> tuple[EffortLimits | None, ...]:
+        """Each arm's effort limits at this state (None where its robot enforces none), with
+        the kernel's rows: built on first use."""
+        if self._efforts is None:
+            self._efforts = self._effort_limits()
+        return self._efforts
+
+    def _effort_limits(self) -> tuple[EffortLimits | None, ...]:
+        efforts: list[EffortLimits | None] = [None] * len(self.robots)
+        for group in self.groups:
+            maps, limit, first = group.maps, group.effort_limit, group.robot
             enforcing = [
-                row
-                for row, arm in enumerate(arms)
-                if arm.enforce_effort_limit and arm.has_effort_limit
+                row for row, index in enumerate(group.arms) if _enforces(self.robots[index])
             ]
             if not enforcing:
                 continue
-            every = len(enforcing) == len(arms)
+            every = len(enforcing) == len(group.arms)
             kept = maps.kept if every else maps.kept[enforcing]
             stacked = None
             if maps.uniform if every else bool((kept == kept[0]).all()):
@@ -303,14 +392,22 @@ class RobotArms:
                 stacked,
             )
             for row, effort in zip(enforcing, along, strict=True):
-                efforts[indices[row]] = effort
-        self.groups: tuple[RobotGroup, ...] = tuple(groups)
-        self.efforts: tuple[EffortLimits | None, ...] = tuple(efforts)
-        """Each arm's effort limits at this state (None where its robot enforces none)."""
+                efforts[group.arms[row]] = effort
+        return tuple(efforts)
 
     def effort_constraints(self) -> LimitConstraints:
-        """The constraints of the effort limits alone (`effort_constraints`): a request whose
-        only limits they are takes the closed form's fast path on them."""
+        """The constraints of the effort limits alone (`effort_constraints`), for a request whose
+        only limits they are: the kernel's stacked rows as they are when one group holds every
+        robot (its arms in order), else arm by arm."""
+        if len(self.groups) == 1:
+            group = self.groups[0]
+            return LimitConstraints(
+                n_arms=len(self.robots),
+                arm_rows=group.rows,
+                row_arm=group.row_arm,
+                g=group.rhs,
+                linear_labels=group.labels,
+            )
         return effort_constraints(self.efforts)
 
     def with_effort_limits(
@@ -328,11 +425,12 @@ class RobotArms:
             handed its rows would only fail (the closed form's check already refuses them).
         """
         self.check_effort_maps()
+        grapples = self.grapple_rows
         return tuple(
             join_effort(
                 None if limits is None else limits[index],
                 effort,
-                self.grapple_rows[index, :9].reshape(3, 3),
+                grapples[index, :9].reshape(3, 3),
             )
             for index, effort in enumerate(self.efforts)
         )
@@ -347,50 +445,129 @@ class RobotArms:
                     f"/arms/{index}/robot",
                 )
 
-    def annotate(self, reply: dict[str, Any], names: Sequence[str]) -> None:
+    def annotate(
+        self, reply: dict[str, Any], names: Sequence[str], at_closed_form: bool = False
+    ) -> None:
         """Add ``joint_torques`` and ``effort_ratio`` to the reply's arms (when it has
-        wrenches) and ``grasp_mismatch`` / ``effort_limit_unreachable`` warnings."""
+        wrenches) and ``grasp_mismatch`` / ``effort_limit_unreachable`` warnings.
+
+        `at_closed_form`: the reply's wrenches are the closed form φ the kernel was given, so
+        its τ and ratios are those the kernel computed; else they are computed at the reply's
+        wrenches (one `torques_at` call per group)."""
         arms = reply.get("arms") or []
         warnings = reply.setdefault("warnings", [])
+        with_torques = len(arms) >= len(self.robots)  # no wrenches (no allocation): no torques
         for group in self.groups:
-            errors = group.maps.pose_errors.tolist()
-            beyond = np.abs(group.maps.bias) > group.effort_limit
-            any_beyond = bool(beyond.any())  # the usual case has none: skip the rest
+            maps = group.maps
+            checks = maps.checks.tolist()  # per arm: position error, angle error, ratio, count
             for row, index in enumerate(group.arms):
-                robot = self.robots[index]
-                assert robot is not None
-                position, angle = errors[row]
+                position, angle, _, unreachable = checks[row]
                 if (
                     position > GRASP_MISMATCH_POSITION_THRESHOLD
                     or angle > GRASP_MISMATCH_ANGLE_THRESHOLD
                 ):
-                    warnings.append(_mismatch(names[index], robot.frame, position, angle))
-                if any_beyond:
-                    moved = np.any(group.maps.matrix[row], axis=1)
-                    unreachable = [
-                        robot.robot.joint_names[j] for j in np.flatnonzero(beyond[row] & ~moved)
-                    ]
-                    if unreachable:
-                        warnings.append(
-                            {
-                                "code": "effort_limit_unreachable",
-                                "message": f"arm {names[index]!r}: joints "
-                                f"{', '.join(unreachable)} exceed their effort limit whatever "
-                                "the load's wrench (their own dynamics)",
-                                "arm": names[index],
-                            }
-                        )
-            if len(arms) < len(self.robots):
-                continue  # a reply without wrenches (no allocation): no torques to report
-            wrenches = np.array(
-                [[*arms[index]["force"], *arms[index]["torque"]] for index in group.arms],
-                dtype=float,
-            )
-            torques = group.maps.torques(wrenches)
-            ratios = _ratios(torques, group.effort_limit)
-            for index, tau, ratio in zip(group.arms, torques.tolist(), ratios, strict=True):
+                    warnings.append(_mismatch(names[index], group.robot.frame, position, angle))
+                if unreachable:
+                    warnings.append(_unreachable(names[index], group, row))
+            if not with_torques:
+                continue
+            if at_closed_form:
+                torques = maps.loaded.tolist()
+                ratios = [ratio for _, _, ratio, _ in checks]
+            else:
+                wrenches = np.array(
+                    [[*arms[index]["force"], *arms[index]["torque"]] for index in group.arms],
+                    dtype=float,
+                )
+                at_wrenches, at_ratios = maps.torques_and_ratios(wrenches)
+                torques, ratios = at_wrenches.tolist(), at_ratios.tolist()
+            for index, tau, ratio in zip(group.arms, torques, ratios, strict=True):
                 arms[index]["joint_torques"] = tau
-                arms[index]["effort_ratio"] = ratio
+                arms[index]["effort_ratio"] = None if ratio == rows.NO_RATIO else ratio
+
+
+def _enforces(robot: ArmRobot | None) -> bool:
+    """True if `robot`'s effort limits constrain the allocation."""
+    return robot is not None and robot.enforce_effort_limit and robot.has_effort_limit
+
+
+_STANDING_BOUNDS = np.array([FAST_PATH_TOLERANCE, ACTIVE_TOLERANCE])
+"""The closed form's standing tolerances (`fast_path`'s), as the robot kernel reads them."""
+
+
+def _group(
+    members: Sequence[ArmRobot],
+    indices: tuple[int, ...],
+    arms: Array,
+    arm_out: Array,
+    load_row: Array,
+    summary_row: Array,
+    gravity_in_task: Array,
+) -> RobotGroup:
+    """One group's `RobotGroup`: one `request_terms` call for arms `indices` (robots
+    `members`, one model holding one frame) of the request."""
+    first = members[0]
+    mount = _mount(members, indices)
+    count, nv = len(indices), first.robot.nv
+    out = np.empty((count, rows.out_layout(nv)[rows.OUT_FIELDS]))
+    placements = np.empty((count, rows.PLACEMENT_FIELDS))
+    size = 2 * nv * count
+    stacked = np.empty((size, 6))
+    floats = np.empty(2 * size)
+    ints = np.empty(2 * size, dtype=np.int64)
+    joint, held = first.robot.held_frame(first.frame_id)
+    tree = first.robot.tree
+    uniform, m, _, active = robot_kernels.kernel("request_terms")(
+        tree.joints, tree.bodies, joint, held, arm_states(members), mount.placements,
+        mount.limit, mount.arm_of, arms, arm_out, load_row, summary_row, gravity_in_task,
+        _STANDING_BOUNDS, placements, out, stacked, floats, ints,
+    )  # fmt: skip
+    return RobotGroup(
+        indices, first, TorqueMaps(out, nv, bool(uniform), mount.limit), mount, placements,
+        stacked[:m], floats[:m], ints[:m],
+        None if active < 0 else (() if active == 0 else tuple(ints[size : size + active].tolist())),
+    )  # fmt: skip
+
+
+def _mount(members: Sequence[ArmRobot], indices: tuple[int, ...]) -> Mount:
+    """The `Mount` of a group's arms, kept by the identity of their mounts' rows: a decoded
+    robot shares its mount's `placement` row (`decode_robot`, `ArmRobot.at_state`), and a
+    placement row belongs to one mount; the `Mount` keeps those rows alive, so no other row
+    can take their ids while it is kept."""
+    key = (indices, *[id(arm.placement) for arm in members])
+    mount = _MOUNTS.get(key)
+    if mount is None:
+        mount = Mount(
+            np.array([arm.placement for arm in members]),
+            np.array([arm.effort_limit for arm in members]),
+            np.array(
+                [
+                    index if _enforces(arm) else -1 - index
+                    for index, arm in zip(indices, members, strict=True)
+                ],
+                dtype=np.int64,
+            ),
+            tuple(members),
+        )
+        with _MOUNTED_LOCK:
+            _MOUNTS[key] = mount
+            while len(_MOUNTS) > MOUNTED_CAPACITY:
+                del _MOUNTS[next(iter(_MOUNTS))]
+    return mount
+
+
+def _unreachable(name: str, group: RobotGroup, row: int) -> dict[str, Any]:
+    """The ``effort_limit_unreachable`` warning of arm `name` (row `row` of `group`)."""
+    maps = group.maps
+    beyond = np.abs(maps.bias[row]) > group.effort_limit[row]
+    moved = np.any(maps.matrix[row], axis=1)
+    joints = [group.robot.robot.joint_names[j] for j in np.flatnonzero(beyond & ~moved)]
+    return {
+        "code": "effort_limit_unreachable",
+        "message": f"arm {name!r}: joints {', '.join(joints)} exceed their effort limit "
+        "whatever the load's wrench (their own dynamics)",
+        "arm": name,
+    }
 
 
 def _mismatch(name: str, frame: str, position: float, angle: float) -> dict[str, Any]:
@@ -403,14 +580,6 @@ def _mismatch(name: str, frame: str, position: float, angle: float) -> dict[str,
         "position_error": position,
         "angle_error": angle,
     }
-
-
-def _ratios(torques: Array, effort_limit: Array) -> list[float | None]:
-    """Each arm's `effort_ratio` (rows of `torques` against rows of `effort_limit`): in one
-    vectorised pass when every arm has the same limits (the model's, usually)."""
-    if (effort_limit == effort_limit[0]).all():
-        return effort_ratios(torques, effort_limit[0])
-    return [effort_ratio(tau, limit) for tau, limit in zip(torques, effort_limit, strict=True)]
 
 
 def _finite_map(bias: Array, matrix: Array) -> bool:

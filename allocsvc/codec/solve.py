@@ -35,7 +35,6 @@ from ..allocation.limits import ArmLimits
 from ..allocation.limits.constraints import LimitConstraints, LimitRowBuilder
 from ..allocation.limits.row_program import RowAnswer, answer_from_rows
 from ..allocation.limits.solver_choice import solver_chain
-from ..allocation.limits.verification import fast_path
 from ..core.distribution import (
     Diagnostic,
     accuracy_diagnostics,
@@ -95,7 +94,6 @@ _FRAME_CODES = {
     "load": kernel.COST_FRAME_LOAD,
     "grapple": kernel.COST_FRAME_GRAPPLE,
 }
-_GRAPPLE_ROTATION = slice(kernel.ARM_OUT_GRAPPLE_ROTATION, kernel.ARM_OUT_GRAPPLE_ROTATION + 9)
 _LOAD_FIELD_PATHS = (
     (kernel.LOAD_POSITION, "/load/pose/position"),
     (kernel.LOAD_QUATERNION, "/load/pose/orientation"),
@@ -472,7 +470,10 @@ def _answer(
     try:
         robots = None
         if entry.robots is not None:
-            robots = _robot_arms(entry, solved.arm_out[first:last], solved.summary[position])
+            robots = _robot_arms(
+                entry, solved.arms[first:last], solved.arm_out[first:last],
+                solved.loads[position], solved.summary[position],
+            )  # fmt: skip
         if entry.needs_solver:
             summary_row = solved.summary[position]
             h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
@@ -492,13 +493,11 @@ def _answer(
                 # closed form within every limit is the constrained optimum. The limits are
                 # decoded in one pass into packed rows; a solver the request names is refused
                 # as `allocate_with_limits` refuses it.
-                wrenches = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6]
                 if effort_only and robots is not None:
-                    efforts = robots.effort_constraints()
-                    solver_chain(efforts.has_cones, entry.options.solver)
-                    fast = fast_path(efforts, wrenches.reshape(-1), h)
-                    standing = None if fast is None else fast.active
-                    constraints = lambda: efforts  # noqa: E731
+                    # The robot kernel measured φ against the effort rows (`fast_path`'s test).
+                    solver_chain(False, entry.options.solver)
+                    standing = robots.standing
+                    constraints = robots.effort_constraints
                 else:
                     rows = _limit_rows(entry, arm_out, summary_row, robots)
                     solver_chain(rows.has_cones, entry.options.solver)
@@ -513,6 +512,7 @@ def _answer(
                         limited, solved.arms[first:last], arm_out, summary_row,
                         bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0),
                     )  # fmt: skip
+            at_closed_form = standing is not None
             if standing is not None:
                 check = None if checks is None or not effort_only else checks.get(position)
                 reply = _closed_form_reply(entry, solved, position, first, last, standing, check)
@@ -526,10 +526,11 @@ def _answer(
                     raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
                 reply = encode_solve(entry.raw, entry.names, allocation)
         else:
+            at_closed_form = True
             check = None if checks is None else checks.get(position)
             reply = _closed_form_reply(entry, solved, position, first, last, None, check)
         if robots is not None:
-            robots.annotate(reply, entry.names)
+            robots.annotate(reply, entry.names, at_closed_form)
         return reply
     except OutOfRange as error:
         raise locate_out_of_range(error, entry.given_h) from None
@@ -590,14 +591,16 @@ def _has_arm_limits(entry: DecodedRequest) -> bool:
     return any(arm.get("limits") for arm in entry.raw["arms"])
 
 
-def _robot_arms(entry: DecodedRequest, arm_out: Array, summary_row: Array) -> Any:
-    """The request's `allocsvc.codec.robot.RobotArms` (its robots' torque maps)."""
-    from .robot import RobotArms, grapple_rows_in_task, request_gravity
+def _robot_arms(
+    entry: DecodedRequest, arms: Array, arm_out: Array, load_row: Array, summary_row: Array
+) -> Any:
+    """The request's `allocsvc.codec.robot.RobotArms` (its robots at the closed form φ), from
+    the request kernel's rows of this request."""
+    from .robot import RobotArms, request_gravity
 
-    rotations = arm_out[:, _GRAPPLE_ROTATION]
-    rotation_load = summary_row[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9]
-    grapples = grapple_rows_in_task(entry.raw, rotations, rotation_load.reshape(3, 3))
-    return RobotArms(entry.robots or (), grapples, request_gravity(entry.raw))
+    return RobotArms(
+        entry.robots or (), arms, arm_out, load_row, summary_row, request_gravity(entry.raw)
+    )
 
 
 def _limits(
@@ -946,6 +949,8 @@ def problem_of(request: dict[str, Any]) -> tuple[AllocationProblem, SolveOptions
     if int(summary[0, kernel.OUT_STATUS]) != kernel.SOLVED:
         raise refusal(entry, arms, summary[0])
     h = summary[0, kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
-    robots = None if entry.robots is None else _robot_arms(entry, arm_out, summary[0])
+    robots = None
+    if entry.robots is not None:
+        robots = _robot_arms(entry, arms, arm_out, loads[0], summary[0])
     limits = _limits(entry, arm_out, summary[0], robots)
     return _problem(entry, arms, arm_out, h, limits), entry.options

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import robot_rows
+from . import request_rows, robot_rows
 from .compiled_set import CompiledSet, quiet
 from .programs import compile_entry
 
@@ -54,7 +54,9 @@ def install() -> None:
 
 def _compile() -> dict[str, Kernel]:
     """Every entry compiled and run once on a one-joint robot."""
-    compiled = {name: compile_entry(robot_rows, name) for name in robot_rows.ENTRIES}
+    compiled = {
+        name: compile_entry(robot_rows, name, base=request_rows) for name in robot_rows.ENTRIES
+    }
     for name, function in compiled.items():
         _TRIVIAL_CALLS[name](function)
     return compiled
@@ -67,8 +69,8 @@ _kernels = CompiledSet(
 )
 
 
-def _trivial_terms(function: Kernel) -> None:
-    """One revolute joint about z with a unit mass, at one state (the kernel's one signature)."""
+def _one_joint() -> tuple[NDArray[np.int64], Array, Array]:
+    """One revolute joint about z with a unit mass: the tree and the held frame's placement."""
     joints = np.zeros((2, robot_rows.JOINT_FIELDS), dtype=np.int64)
     bodies = np.zeros((2, robot_rows.BODY_FIELDS))
     bodies[1, robot_rows.BODY_ROTATION : robot_rows.BODY_ROTATION + 9 : 4] = 1.0
@@ -76,6 +78,12 @@ def _trivial_terms(function: Kernel) -> None:
     bodies[1, robot_rows.BODY_MASS] = 1.0
     held = np.zeros(robot_rows.POSE_FIELDS)
     held[0:9:4] = 1.0
+    return joints, bodies, held
+
+
+def _trivial_terms(function: Kernel) -> None:
+    """The one-joint robot at one state (the kernel's one signature)."""
+    joints, bodies, held = _one_joint()
     placements = np.zeros((1, robot_rows.PLACEMENT_FIELDS))
     for pose in (
         robot_rows.PLACEMENT_BASE,
@@ -87,9 +95,29 @@ def _trivial_terms(function: Kernel) -> None:
     function(joints, bodies, 1, held, np.zeros((1, 3)), placements, np.ones((1, 1)), out)
 
 
+def _trivial_request(function: Kernel) -> None:
+    """The one-joint robot as the one arm of a request at rest."""
+    joints, bodies, held = _one_joint()
+    mounts = np.zeros((1, robot_rows.PLACEMENT_FIELDS))
+    size = 2
+    function(
+        joints, bodies, 1, held, np.zeros((1, 3)), mounts, np.ones((1, 1)),
+        np.zeros(1, dtype=np.int64), np.zeros((1, request_rows.ARM_FIELDS)),
+        np.zeros((1, request_rows.ARM_OUT_FIELDS)), np.zeros(request_rows.LOAD_FIELDS),
+        np.zeros(request_rows.OUT_FIELDS), np.zeros(3), np.array([1e-10, 1e-6]),
+        np.empty_like(mounts), np.empty((1, robot_rows.out_layout(1)[robot_rows.OUT_FIELDS])),
+        np.empty((size, 6)), np.empty(2 * size), np.empty(2 * size, dtype=np.int64),
+    )  # fmt: skip
+
+
 def _trivial_torques(function: Kernel) -> None:
     one = np.ones((1, 1))
-    function(one, np.ones((1, 6)), np.ones((1, 6)), np.empty((1, 1)))
+    function(one, np.ones((1, 6)), np.ones((1, 6)), one, np.empty((1, 1)), np.empty(1))
+
+
+def _trivial_ratios(function: Kernel) -> None:
+    one = np.ones((1, 1))
+    function(one, one, np.empty(1))
 
 
 def _trivial_rows(function: Kernel) -> None:
@@ -99,6 +127,8 @@ def _trivial_rows(function: Kernel) -> None:
 
 _TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {
     "robot_terms": _trivial_terms,
+    "request_terms": _trivial_request,
     "torques_at": _trivial_torques,
+    "effort_ratios_of": _trivial_ratios,
     "effort_rows": _trivial_rows,
 }

@@ -36,6 +36,16 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from .limit_rows import limit_slacks, limit_standing, scale_of_arrays  # noqa: F401 - HELPERS
+from .request_rows import (
+    ARM_OUT_GRAPPLE_ROTATION,
+    ARM_OUT_WRENCH,
+    ARM_POSITION,
+    LOAD_POSITION,
+    OUT_LOAD_ROTATION,
+    OUT_REQUIRED_WRENCH,
+)
+
 Array = NDArray[np.float64]
 IndexArray = NDArray[np.int64]
 
@@ -82,13 +92,18 @@ OUT_ROWS = 3  # the effort rows (2 nv × 6): the m kept joints' max rows, then t
 OUT_RHS = 4  # their right-hand sides (2 nv)
 OUT_KEPT = 5  # 1.0 for each joint that has effort rows, else 0.0 (nv)
 OUT_POSE_ERROR = 6  # ‖p_FK − p_grasp‖ [m], then the angle of R_FKᵀ R_grasp [rad] (2)
-OUT_FIELDS = 7  # the row's length
+OUT_RATIO = 7  # the effort ratio at the row's wrench (`effort_ratio_of`; NO_RATIO if none) (1)
+OUT_UNREACHABLE = 8  # how many joints exceed their limit whatever the wrench (`unreachable`) (1)
+OUT_FIELDS = 9  # the row's length
+
+NO_RATIO = -1.0
+"""`effort_ratio_of` of a robot with no finite effort limit (a ratio is never negative)."""
 
 
 def out_layout(nv: int) -> tuple[int, ...]:
     """The offsets of the `OUT_*` sections in a state's output row, then its length."""
-    # Sizes in section order: nv, 6 nv, nv, 12 nv, 2 nv, nv, 2.
-    return (0, nv, 7 * nv, 8 * nv, 20 * nv, 22 * nv, 23 * nv, 23 * nv + 2)
+    # Sizes in section order: nv, 6 nv, nv, 12 nv, 2 nv, nv, 2, 1, 1.
+    return (0, nv, 7 * nv, 8 * nv, 20 * nv, 22 * nv, 23 * nv, 23 * nv + 2, 23 * nv + 3, 23 * nv + 4)
 
 
 def compose(
@@ -372,6 +387,8 @@ def robot_terms(
         o[at_pose + 1] = rotation_angle(hand_in_task, expected)
         loaded_torques(o, at_bias, o, at_matrix, row, PLACEMENT_WRENCH, nv, o, at_torques)
         effort_rows_into(o, at_bias, o, at_matrix, limit[k], nv, o, at_rows, o, at_rhs, o, at_kept)
+        o[layout[OUT_RATIO]] = effort_ratio_of(o, at_torques, limit[k], nv)
+        o[layout[OUT_UNREACHABLE]] = unreachable(o, at_bias, o, at_matrix, limit[k], nv)
         for j in range(nv):
             if o[at_kept + j] != out[0, at_kept + j]:
                 uniform = False
@@ -444,12 +461,148 @@ def effort_rows_into(
     return kept_count
 
 
-def torques_at(bias: Array, matrix: Array, wrenches: Array, torques: Array) -> None:
-    """τ = τ₀ + A φ (`loaded_torques`) at K states: bias (K, nv), matrix (K, 6 nv), wrenches
-    (K, 6) in; torques (K, nv) out."""
+def effort_ratio_of(torques: Array, t: int, limit: Array, nv: int) -> float:  # pragma: no cover
+    """max_j |τ_j| / limit_j over the joints with a finite limit (torques[t:t+nv]); NO_RATIO
+    when no joint has one. A NaN torque makes the ratio NaN (as numpy's max)."""
+    ratio = NO_RATIO
+    for j in range(nv):
+        if limit[j] < math.inf:
+            value = abs(torques[t + j]) / limit[j]
+            if ratio == NO_RATIO or value > ratio or math.isnan(value):
+                ratio = value
+            if math.isnan(ratio):
+                return ratio
+    return ratio
+
+
+def unreachable(
+    bias: Array, b: int, matrix: Array, m: int, limit: Array, nv: int
+) -> int:  # pragma: no cover - inlined
+    """How many joints exceed their limit at τ₀ (|τ₀_j| > limit_j) and cannot be moved by the
+    hand's wrench (A_j = 0): no allocation brings them within it."""
+    count = 0
+    for j in range(nv):
+        if abs(bias[b + j]) > limit[j]:
+            moved = False
+            for c in range(6):
+                if matrix[m + 6 * j + c] != 0.0:
+                    moved = True
+            if not moved:
+                count += 1
+    return count
+
+
+def torques_at(
+    bias: Array, matrix: Array, wrenches: Array, limit: Array, torques: Array, ratios: Array
+) -> None:
+    """τ = τ₀ + A φ (`loaded_torques`) and the effort ratio (`effort_ratio_of`) at K states:
+    bias (K, nv), matrix (K, 6 nv), wrenches (K, 6), limit (K, nv) in; torques (K, nv) and
+    ratios (K) out."""
     nv = bias.shape[1]
     for k in range(bias.shape[0]):
         loaded_torques(bias[k], 0, matrix[k], 0, wrenches[k], 0, nv, torques[k], 0)
+        ratios[k] = effort_ratio_of(torques[k], 0, limit[k], nv)
+
+
+def effort_ratios_of(torques: Array, limit: Array, ratios: Array) -> None:
+    """`effort_ratio_of` of each row of torques (K, nv) against limit (K, nv): ratios (K) out."""
+    for k in range(torques.shape[0]):
+        ratios[k] = effort_ratio_of(torques[k], 0, limit[k], torques.shape[1])
+
+
+def request_terms(
+    joints: IndexArray,
+    bodies: Array,
+    held_joint: int,
+    held_placement: Array,
+    state: Array,
+    mounts: Array,
+    limit: Array,
+    arm_of: IndexArray,
+    arms: Array,
+    arm_out: Array,
+    load_row: Array,
+    summary_row: Array,
+    gravity: Array,
+    tolerances: Array,
+    placements: Array,
+    out: Array,
+    rows: Array,
+    floats: Array,
+    ints: IndexArray,
+) -> tuple[bool, int, float, int]:
+    """`robot_terms` of one request's arms whose robots are one model holding one frame, at
+    the closed form φ, and the closed form's standing against their effort rows — the robot
+    part of a solve in one call.
+
+    State k is arm a = arm_of[k] of the request (a ≥ 0 enforces its effort limits, −1 − a
+    does not). Its placement row is its mount's (`mounts`: base and held frame) with the
+    grapple G_a in the task frame (R_G from the request kernel's ``ARM_OUT_GRAPPLE_ROTATION``,
+    origin p_L + R_L p_G), `gravity` and φ_a (``ARM_OUT_WRENCH``) filled in (`placements`,
+    out). The enforcing states' effort rows are stacked, state by state, into `rows` (m × 6),
+    their right-hand sides and arms into floats[:size] and ints[:size] (size = K · 2 nv), and
+    measured against φ by the limit kernel's `limit_standing` (tolerances = (fast path,
+    active); slacks into floats[size:], active positions into ints[size:]).
+
+    Parameters
+    ----------
+    arms, arm_out, load_row, summary_row
+        The request's arm rows, their kernel outputs, its load row and its summary row
+        (`allocsvc.kernels.request_rows`).
+
+    Returns
+    -------
+    (True when every state keeps the same joints, m, s, active count or −1 when the closed
+    form breaks an effort limit).
+    """
+    count = state.shape[0]
+    size = rows.shape[0]
+    for k in range(count):
+        arm = arm_of[k] if arm_of[k] >= 0 else -1 - arm_of[k]
+        for c in range(PLACEMENT_FIELDS):
+            placements[k, c] = mounts[k, c]
+        for c in range(9):
+            placements[k, PLACEMENT_GRAPPLE + c] = arm_out[arm, ARM_OUT_GRAPPLE_ROTATION + c]
+        for r in range(3):
+            placements[k, PLACEMENT_GRAPPLE + 9 + r] = load_row[LOAD_POSITION + r] + (
+                summary_row[OUT_LOAD_ROTATION + 3 * r] * arms[arm, ARM_POSITION]
+                + summary_row[OUT_LOAD_ROTATION + 3 * r + 1] * arms[arm, ARM_POSITION + 1]
+                + summary_row[OUT_LOAD_ROTATION + 3 * r + 2] * arms[arm, ARM_POSITION + 2]
+            )
+            placements[k, PLACEMENT_GRAVITY + r] = gravity[r]
+        for c in range(6):
+            placements[k, PLACEMENT_WRENCH + c] = arm_out[arm, ARM_OUT_WRENCH + c]
+    uniform = robot_terms(
+        joints, bodies, held_joint, held_placement, state, placements, limit, out
+    )
+    nv = limit.shape[1]
+    layout = out_layout(nv)
+    m = 0
+    for k in range(count):
+        if arm_of[k] < 0:
+            continue
+        kept = 0
+        for j in range(nv):
+            if out[k, layout[OUT_KEPT] + j] != 0.0:
+                kept += 1
+        for t in range(2 * kept):
+            for c in range(6):
+                rows[m, c] = out[k, layout[OUT_ROWS] + 6 * t + c]
+            floats[m] = out[k, layout[OUT_RHS] + t]
+            ints[m] = arm_of[k]
+            m += 1
+    n = arm_out.shape[0]
+    phi = np.empty(6 * n)
+    for arm in range(n):
+        for c in range(6):
+            phi[6 * arm + c] = arm_out[arm, ARM_OUT_WRENCH + c]
+    unit, active = limit_standing(
+        rows[:m], floats[:m], ints[:m], np.zeros((0, 3, 3)), np.zeros(0, dtype=np.int64),
+        np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64), phi,
+        summary_row[OUT_REQUIRED_WRENCH : OUT_REQUIRED_WRENCH + 6], tolerances[0],
+        tolerances[1], floats[size : size + m], ints[size : size + m],
+    )  # fmt: skip
+    return uniform, m, unit, active
 
 
 def effort_rows(
@@ -485,11 +638,17 @@ def rotation_angle(first: Array, second: Array) -> float:  # pragma: no cover - 
     return math.atan2(sine, cosine)
 
 
-ENTRIES = ("robot_terms", "torques_at", "effort_rows")
+ENTRIES = ("robot_terms", "request_terms", "torques_at", "effort_ratios_of", "effort_rows")
 """The functions `allocsvc.kernels.robot_kernels` compiles, each with `HELPERS` inline."""
 
 HELPERS = (
     "out_layout",
+    "robot_terms",
+    "limit_standing",
+    "limit_slacks",
+    "scale_of_arrays",
+    "effort_ratio_of",
+    "unreachable",
     "loaded_torques",
     "effort_rows_into",
     "compose",

@@ -137,14 +137,17 @@ class TorqueMaps:
         rows of a state are its m kept joints').
     uniform
         True when every state keeps the same joints.
+    limit
+        The effort limits per state (K, nv) [N m or N], +inf for an unbounded joint.
     """
 
-    __slots__ = ("_layout", "_nv", "out", "uniform")
+    __slots__ = ("_layout", "_nv", "limit", "out", "uniform")
 
-    def __init__(self, out: Array, nv: int, uniform: bool) -> None:
+    def __init__(self, out: Array, nv: int, uniform: bool, limit: Array) -> None:
         self.out = out
         """The kernel's output rows (K, OUT_FIELDS): every attribute is a view of them."""
         self.uniform = uniform
+        self.limit = limit
         self._nv = nv
         self._layout = rows.out_layout(nv)
 
@@ -179,18 +182,40 @@ class TorqueMaps:
     def pose_errors(self) -> Array:
         return self._section(rows.OUT_POSE_ERROR)
 
+    @property
+    def ratios(self) -> Array:
+        """The effort ratio at the wrenches the kernel was given, (K,): NO_RATIO for a robot
+        with no finite effort limit."""
+        return self.out[:, self._layout[rows.OUT_RATIO]]
+
+    @property
+    def checks(self) -> Array:
+        """Per state (K, 4): the pose errors (position, angle), the effort ratio at the
+        kernel's wrench and how many joints exceed their limit whatever the wrench."""
+        at = self._layout[rows.OUT_POSE_ERROR]
+        return self.out[:, at : at + 4]
+
     def torques(self, wrenches_on_load: Array) -> Array:
         """τ per state (K, nv) for the wrenches φ_k (K, 6), task axes, at the grapple, in one
         kernel call (`allocsvc.kernels.robot_rows.torques_at`)."""
+        return self.torques_and_ratios(wrenches_on_load)[0]
+
+    def torques_and_ratios(self, wrenches_on_load: Array) -> tuple[Array, Array]:
+        """τ per state (K, nv) and the effort ratio per state (K; NO_RATIO without a finite
+        limit) for the wrenches φ_k (K, 6), task axes, at the grapple: one kernel call
+        (`allocsvc.kernels.robot_rows.torques_at`)."""
         count, nv = self.bias.shape
         torques = np.empty((count, nv))
+        ratios = np.empty(count)
         robot_kernels.kernel("torques_at", states=count)(
             np.ascontiguousarray(self.bias),
             np.ascontiguousarray(self.matrix).reshape(count, 6 * nv),
             np.ascontiguousarray(wrenches_on_load, dtype=float),
+            np.ascontiguousarray(self.limit),
             torques,
+            ratios,
         )
-        return torques
+        return torques, ratios
 
 
 @dataclass(frozen=True)
@@ -312,7 +337,7 @@ def robot_maps(arm: ArmRobot, state: Array, placements: Array, effort_limit: Arr
     uniform = robot_kernels.kernel("robot_terms", states=count)(
         tree.joints, tree.bodies, joint, held, state, placements, effort_limit, out
     )
-    return TorqueMaps(out, nv, bool(uniform))
+    return TorqueMaps(out, nv, bool(uniform), effort_limit)
 
 
 def arm_states(arms: Sequence[ArmRobot]) -> Array:
@@ -388,23 +413,20 @@ def torque_maps(
 
 def effort_ratio(torques: Array, effort_limit: Array) -> float | None:
     """max_j |τ_j| / limit_j over the joints with a finite limit; None if there is none."""
-    ratio = _effort_ratio_over_last_axis(torques, effort_limit)
-    return None if ratio is None else float(ratio)
+    return effort_ratios(np.asarray(torques, dtype=float)[None], effort_limit)[0]
 
 
 def effort_ratios(torques: Array, effort_limit: Array) -> list[float | None]:
-    """`effort_ratio` of each row of a (K, nv) torque array, in one vectorised pass."""
-    ratios = _effort_ratio_over_last_axis(torques, effort_limit)
-    return [None] * len(torques) if ratios is None else list(ratios.tolist())
-
-
-def _effort_ratio_over_last_axis(torques: Array, effort_limit: Array) -> Array | None:
-    """max over the last axis of |τ| / limit on the finitely limited joints (ndarray methods,
-    not the slower `np.max` wrapper); None when no joint has a finite limit."""
-    finite = np.isfinite(effort_limit)
-    if not finite.any():
-        return None
-    return np.asarray((np.abs(torques[..., finite]) / effort_limit[finite]).max(axis=-1))
+    """`effort_ratio` of each row of a (K, nv) torque array against the limits (nv), in one
+    kernel call (`allocsvc.kernels.robot_rows.effort_ratio_of`, the one formula)."""
+    count = len(torques)
+    ratios = np.empty(count)
+    robot_kernels.kernel("effort_ratios_of", states=count)(
+        np.ascontiguousarray(torques, dtype=float),
+        np.ascontiguousarray(np.broadcast_to(effort_limit, torques.shape), dtype=float),
+        ratios,
+    )
+    return [None if ratio == rows.NO_RATIO else ratio for ratio in ratios.tolist()]
 
 
 def base_holding(robot: RobotModel, q: Array, frame: str, frame_in_task: pin.SE3) -> pin.SE3:

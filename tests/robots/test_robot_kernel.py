@@ -106,7 +106,7 @@ def _run(
         robot.tree.joints, robot.tree.bodies, joint, held, np.concatenate((q, dq, ddq), axis=1),
         placements, limit, out,
     )  # fmt: skip
-    maps = TorqueMaps(out, nv, bool(uniform))
+    maps = TorqueMaps(out, nv, bool(uniform), limit)
     return maps.bias, maps.matrix, maps.loaded, maps.pose_errors, out
 
 
@@ -152,7 +152,7 @@ def test_the_kernels_torques_equal_rnea_with_the_external_force(index: int) -> N
             bias[k] + matrix[k] @ wrench, expected, rtol=0, atol=1e-12 * scale
         )
         np.testing.assert_allclose(loaded[k], expected, rtol=0, atol=1e-12 * scale)
-        again = _torques_at(bias[k : k + 1], matrix[k : k + 1], wrench[None], compiled=False)
+        again, _ = _torques_at(bias[k : k + 1], matrix[k : k + 1], wrench[None], compiled=False)
         np.testing.assert_allclose(again[0], expected, rtol=0, atol=1e-12 * scale)
 
 
@@ -227,22 +227,30 @@ def test_the_compiled_kernel_gives_the_interpreted_kernels_bits(index: int) -> N
     interpreted = _run(robot, frame, q, dq, ddq, placements, compiled=False)[-1]
     compiled = _run(robot, frame, q, dq, ddq, placements, compiled=True)[-1]
     np.testing.assert_array_equal(interpreted, compiled)
-    maps = TorqueMaps(interpreted, dq.shape[1], True)
+    limit = np.broadcast_to(robot.effort_limit, dq.shape).copy()
+    maps = TorqueMaps(interpreted, dq.shape[1], True, limit)
     wrenches = rng.normal(size=(5, 6))
     torques = [
-        _torques_at(maps.bias, maps.matrix, wrenches, compiled) for compiled in (False, True)
+        _torques_at(maps.bias, maps.matrix, wrenches, compiled, limit)
+        for compiled in (False, True)
     ]
-    np.testing.assert_array_equal(torques[0], torques[1])
+    np.testing.assert_array_equal(torques[0][0], torques[1][0])
+    np.testing.assert_array_equal(torques[0][1], torques[1][1])
 
 
-def _torques_at(bias: Array, matrix: Array, wrenches: Array, compiled: bool) -> Array:
+def _torques_at(
+    bias: Array, matrix: Array, wrenches: Array, compiled: bool, limit: Array | None = None
+) -> tuple[Array, Array]:
+    """(τ, effort ratios) from `torques_at` (limits +inf when not given)."""
     count, nv = bias.shape
     torques = np.empty((count, nv))
+    ratios = np.empty(count)
+    limits = np.full((count, nv), np.inf) if limit is None else limit
     robot_kernels.kernel("torques_at", compiled=compiled)(
         np.ascontiguousarray(bias), np.ascontiguousarray(matrix).reshape(count, -1), wrenches,
-        torques,
+        limits, torques, ratios,
     )  # fmt: skip
-    return torques
+    return torques, ratios
 
 
 @pytest.mark.parametrize(("joint", "kind"), [("float", "floating"), ("slide", "planar")])

@@ -124,9 +124,9 @@ def packed_effort_rows(
     (rows (K, 2m, 6), rhs (K, 2m), the m kept joints' row names)."""
     nv = kept.shape[0]
     if kept.all():  # the usual arm: every joint bounded and moved by the hand's wrench
-        return rows, rhs, _row_names(joint_names, tuple(range(nv)))
+        return rows, rhs, effort_row_names(joint_names, tuple(range(nv)))
     keep = tuple(np.flatnonzero(kept).tolist())
-    return rows[:, : 2 * len(keep)], rhs[:, : 2 * len(keep)], _row_names(joint_names, keep)
+    return rows[:, : 2 * len(keep)], rhs[:, : 2 * len(keep)], effort_row_names(joint_names, keep)
 
 
 def effort_limits_along(
@@ -154,7 +154,7 @@ def effort_limits_along(
 
 
 @lru_cache(maxsize=256)
-def _row_names(joint_names: tuple[str, ...], keep: tuple[int, ...]) -> tuple[str, ...]:
+def effort_row_names(joint_names: tuple[str, ...], keep: tuple[int, ...]) -> tuple[str, ...]:
     """The rows' labels: every kept joint's ``:max`` row, then its ``:min`` row (a robot's
     kept joints rarely change between requests, so the strings are built once)."""
     return tuple(f"effort:{joint_names[j]}:max" for j in keep) + tuple(
