@@ -77,6 +77,68 @@ def test_a_bound_component_that_is_not_a_number_or_null_is_refused_exactly(
     assert refusal(ArmLimits, **fields) == expected
 
 
+@pytest.mark.parametrize(
+    ("fields", "expected"),
+    [
+        ({"mu": -0.1}, ("mu must be a finite number >= 0 [-]", "/mu")),
+        ({"torsion_mu": -0.01}, ("torsion_mu must be a finite number >= 0 [m]", "/torsion_mu")),
+        (
+            {"model": "surface", "half_width": 0.02},
+            ("a surface contact needs patch.half_length, a finite number >= 0 [m]",
+             "/patch/half_length"),
+        ),
+        (
+            {"model": "surface", "half_length": 0.05},
+            ("a surface contact needs patch.half_width, a finite number >= 0 [m]",
+             "/patch/half_width"),
+        ),
+        (
+            {"model": "surface", "half_length": 0.05, "half_width": -0.02},
+            ("a surface contact needs patch.half_width, a finite number >= 0 [m]",
+             "/patch/half_width"),
+        ),
+    ],
+)  # fmt: skip
+def test_a_friction_coefficient_or_patch_no_contact_can_have_is_refused_exactly(
+    fields: dict[str, object], expected: tuple[str, str]
+) -> None:
+    assert refusal(FrictionLimits, **{"mu": 0.5, **fields}) == expected
+
+
+def test_a_frictionless_contact_and_a_point_patch_are_accepted() -> None:
+    """μ = 0 (a slippery contact: the arm may only push along the normal) and a pad of zero
+    extent are limits a caller can state; the rules are ≥ 0, not > 0."""
+    assert FrictionLimits(mu=0.0).mu == 0.0
+    surface = FrictionLimits(mu=0.3, model="surface", half_length=0.0, half_width=0.0)
+    assert (surface.half_length, surface.half_width) == (0.0, 0.0)
+    assert FrictionLimits(mu=0.3, torsion_mu=0.0).torsion_mu == 0.0
+
+
+def test_bounds_in_the_load_frame_without_its_rotation_are_refused_exactly() -> None:
+    assert refusal(ArmLimits, frame="load", force_max=[1.0, 1.0, 1.0]) == (
+        "bounds in the load frame need its rotation",
+        "/frame",
+    )
+
+
+def test_rotations_given_as_nested_lists_are_held_as_float_arrays() -> None:
+    """A caller's rotations in any array form (here lists of integers) are stored as float64
+    3 × 3 arrays: the bound frame defaults to the grapple's, and both key the stream cache."""
+    quarter_turn = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]
+    limits = ArmLimits(rotation_grapple_to_task=quarter_turn, force_max=[1.0, 2.0, 3.0])  # type: ignore[arg-type]
+    for rotation in (limits.rotation_grapple_to_task, limits.rotation_frame_to_task):
+        assert isinstance(rotation, np.ndarray) and rotation.dtype == np.float64
+        np.testing.assert_array_equal(rotation, np.array(quarter_turn, dtype=float))
+    stated = ArmLimits(
+        rotation_grapple_to_task=np.eye(3),
+        frame="task",
+        rotation_frame_to_task=quarter_turn,  # type: ignore[arg-type]
+    )
+    assert stated.rotation_frame_to_task.dtype == np.float64
+    np.testing.assert_array_equal(stated.rotation_frame_to_task, np.array(quarter_turn, float))
+    assert limits.fingerprint() != stated.fingerprint()
+
+
 def test_bounds_are_taken_from_any_array_of_three_and_null_is_unbounded() -> None:
     limits = ArmLimits(
         force_max=np.array([[1.0, 2.0, 3.0]]),  # a row, as a caller may hold it

@@ -384,6 +384,55 @@ def test_a_cone_problem_with_no_cone_solver_installed_says_none(
     )
 
 
+def test_a_cross_check_solver_without_cones_is_refused_naming_every_cone_solver() -> None:
+    """The cone problem's named cross-check solver cannot take cones: the refusal points at
+    /options/cross_check_solver and lists the installed cone solvers, fastest first."""
+    assert {"clarabel_socp", "cvxpy"} <= set(SOLVERS)
+    options = SolveOptions(cross_check=True, cross_check_solver="daqp")
+    with pytest.raises(InvalidRequest) as info:
+        allocate_with_limits(squeeze_grasp(0.5, 200.0), options, cache=StreamCache())
+    assert (info.value.message, info.value.path) == (
+        "solver 'daqp' cannot take second-order cones, which these limits need (friction model "
+        "cone, force_norm_max, torque_norm_max); use a cone solver (clarabel_socp, cvxpy) or a "
+        "friction pyramid",
+        "/options/cross_check_solver",
+    )
+
+
+@pytest.mark.parametrize(
+    ("needs_cones", "kept", "expected"),
+    [
+        (True, "clarabel_socp", "no installed solver can take this problem (second-order cones)"),
+        (False, "daqp", "no second solver besides 'daqp' is installed for the cross-check"),
+    ],
+)
+def test_a_cross_check_with_no_second_able_solver_is_refused_exactly(
+    monkeypatch: pytest.MonkeyPatch, needs_cones: bool, kept: str, expected: str
+) -> None:
+    """A QP whose only installed solver answered it has no second one to check it; a cone
+    problem with no cone solver installed has none at all."""
+    from allocsvc.allocation.limits.solver_choice import cross_check_solver
+
+    only(monkeypatch, {kept: SOLVERS[kept]})
+    if needs_cones:
+        monkeypatch.delitem(SOLVERS, kept)
+    with pytest.raises(InvalidRequest) as info:
+        cross_check_solver(needs_cones, kept, None)
+    assert (info.value.message, info.value.path) == (expected, "/options/cross_check")
+
+
+def test_a_qp_with_no_installed_solver_is_refused_naming_what_it_needs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    only(monkeypatch, {})
+    with pytest.raises(InvalidRequest) as info:
+        allocate_with_limits(two_arm_pyramid(), SolveOptions(method="qp"), cache=StreamCache())
+    assert (info.value.message, info.value.path) == (
+        "no installed solver can take this problem (a QP)",
+        "/options/solver",
+    )
+
+
 def test_with_no_load_to_carry_the_normal_minimum_sets_the_answer() -> None:
     """h = 0 and no squeeze: the closed form is 0, below normal_min = 10 N; the optimum presses
     with exactly 10 N from each side (f_y = ∓10 N), nothing else."""
