@@ -18,9 +18,11 @@ from typing import Any
 import numpy as np
 import pytest
 
+from allocsvc.allocation.limits import allocate_with_limits
 from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.geometry import decode_geometry
 from allocsvc.codec.operations import OperationContext
+from allocsvc.codec.solve import problem_of
 
 from .test_limits_codec import REQUEST
 
@@ -115,3 +117,21 @@ def test_a_binding_box_solved_in_a_fresh_thread_gets_the_same_reply() -> None:
     thread.join()
     assert there["reply"] == here
     assert_held_at_forty(there["reply"])
+
+
+@pytest.mark.parametrize("weight", [0.2, 1.0, 3.0])
+def test_the_rows_route_gives_the_library_s_answer_to_the_bit(weight: float) -> None:
+    """The codec solves a binding box from its packed rows; `allocate_with_limits` solves the
+    same problem as an `AllocationProblem`: the same program, solver and certificate, so the
+    same wrenches to the last bit, at costs below and above 1 (P = 2C sets the variable scale)."""
+    request, _ = squeezed()
+    limited = held_at_forty(request)
+    for arm in limited["arms"]:
+        arm["cost"] = {"weight": weight}
+    reply = solve(limited)
+    problem, _ = problem_of(limited)
+    allocation = allocate_with_limits(problem)
+    assert (allocation.status, allocation.method) == ("optimal", reply["method"])
+    wire = np.array([[*arm["force"], *arm["torque"]] for arm in reply["arms"]])
+    assert allocation.wrenches is not None
+    assert wire.tobytes() == np.asarray(allocation.wrenches, dtype=float).tobytes()
