@@ -324,16 +324,20 @@ EQUIVALENT.update(
             "default of get is never used",
         ),
         _CLARABEL + "x__solution__mutmut_5": (
-            'status = str(getattr(result, "status", None))', _CLARABEL_RESULT,
+            'status = str(getattr(result, "status", None))',
+            _CLARABEL_RESULT,
         ),
         _CLARABEL + "x__solution__mutmut_11": (
-            'status = str(getattr(result, "status", "XXUnsolvedXX"))', _CLARABEL_RESULT,
+            'status = str(getattr(result, "status", "XXUnsolvedXX"))',
+            _CLARABEL_RESULT,
         ),
         _CLARABEL + "x__solution__mutmut_12": (
-            'status = str(getattr(result, "status", "unsolved"))', _CLARABEL_RESULT,
+            'status = str(getattr(result, "status", "unsolved"))',
+            _CLARABEL_RESULT,
         ),
         _CLARABEL + "x__solution__mutmut_43": (
-            'z = np.asarray(getattr(result, "z", None), dtype=float)', _CLARABEL_RESULT,
+            'z = np.asarray(getattr(result, "z", None), dtype=float)',
+            _CLARABEL_RESULT,
         ),
         _CLARABEL + "x_conic_layout__mutmut_2": (
             "n = program.P.shape[1]",
@@ -341,10 +345,12 @@ EQUIVALENT.update(
             "(clarabel refuses a non-square P either way, as a raised solve)",
         ),
         _CLARABEL + "x_conic_layout__mutmut_71": (
-            "P=_csc(np.asarray(program.P, None), upper=True),", _CLARABEL_CONVERTS,
+            "P=_csc(np.asarray(program.P, None), upper=True),",
+            _CLARABEL_CONVERTS,
         ),
         _CLARABEL + "x_conic_rhs__mutmut_21": (
-            "parts.append(np.asarray(program.h, ))", _CLARABEL_CONVERTS,
+            "parts.append(np.asarray(program.h, ))",
+            _CLARABEL_CONVERTS,
         ),
         _CLARABEL + "xǁClarabelSessionǁ__init____mutmut_18": (
             "self._q = None",
@@ -368,10 +374,12 @@ EQUIVALENT.update(
             "declares (its senses are 0 and EQUALITY_SENSE): only 1 is ever found",
         ),
         _PROXQP + "xǁProxqpBackendǁsolve__mutmut_205": (
-            'str(status).rsplit(".", )[-1],', _LAST_DOT,
+            'str(status).rsplit(".", )[-1],',
+            _LAST_DOT,
         ),
         _PROXQP + "xǁProxqpBackendǁsolve__mutmut_209": (
-            'str(status).rsplit(".", maxsplit=2)[-1],', _LAST_DOT,
+            'str(status).rsplit(".", maxsplit=2)[-1],',
+            _LAST_DOT,
         ),
         _CVXPY + "x__flat__mutmut_3": (
             "return np.asarray(value, dtype=None).reshape(-1)",
@@ -388,7 +396,8 @@ EQUIVALENT.update(
             "(an allocation at least one arm): phi.size is never 0",
         ),
         _QUADRATIC_PROGRAM + "xǁEqualityRowsǁprogram__mutmut_26": (
-            'kernel("equality_program_of_rows", )(', _SAME_KERNEL_BITS,
+            'kernel("equality_program_of_rows", )(',
+            _SAME_KERNEL_BITS,
         ),
     }
 )
@@ -420,23 +429,28 @@ EQUIVALENT.update(
             "counts it holds are exact small integers, so the matrix is the same",
         ),
         _CLARABEL + "x_conic_layout__mutmut_69": (
-            "P=_csc(np.asarray(program.P, float), ),", _CLARABEL_UPPER,
+            "P=_csc(np.asarray(program.P, float), ),",
+            _CLARABEL_UPPER,
         ),
         _CLARABEL + "x_conic_layout__mutmut_74": (
-            "P=_csc(np.asarray(program.P, float), upper=False),", _CLARABEL_UPPER,
+            "P=_csc(np.asarray(program.P, float), upper=False),",
+            _CLARABEL_UPPER,
         ),
         _CLARABEL + "x_conic_layout__mutmut_76": (
-            "q=np.asarray(program.q, None),", _CLARABEL_CONVERTS,
+            "q=np.asarray(program.q, None),",
+            _CLARABEL_CONVERTS,
         ),
         _CLARABEL + "x_conic_rhs__mutmut_11": (
-            "parts.append(np.asarray(program.b, None))", _CLARABEL_CONVERTS,
+            "parts.append(np.asarray(program.b, None))",
+            _CLARABEL_CONVERTS,
         ),
         _CVXPY + "xǁCvxpyBackendǁsolve__mutmut_109": (
             "bounds[upper[0]] += np.asarray(upper[1].dual_value, dtype=None)",
             _FLOAT_FROM_LIBRARY,
         ),
         _CVXPY + "xǁCvxpyBackendǁsolve__mutmut_3": (
-            "x = cp.Variable(program.P.shape[1])", _SQUARE_P,
+            "x = cp.Variable(program.P.shape[1])",
+            _SQUARE_P,
         ),
         _DAQP + "xǁDaqpBackendǁsolve_equalities__mutmut_47": (
             "None if lam is None else np.ascontiguousarray(lam, dtype=None),",
@@ -458,7 +472,8 @@ EQUIVALENT.update(
             _FLOAT_FROM_LIBRARY,
         ),
         "allocsvc.solvers.solve.x__equalities_scaled__mutmut_42": (
-            "x = np.ascontiguousarray(x, )", _FLOAT_FROM_LIBRARY,
+            "x = np.ascontiguousarray(x, )",
+            _FLOAT_FROM_LIBRARY,
         ),
         _CROSS_CHECK + "x_cross_check__mutmut_23": (
             "if not solution.found and solution.x is None:",
@@ -855,6 +870,159 @@ EQUIVALENT.update(
             "if (self.effort_limit is self.robot.effort_limit) and False",
             "the shortcut reads the model's has_effort_limit, which RobotModel computes as "
             "bool(np.isfinite(effort_limit).any()) of the same array: the same value",
+        ),
+    }
+)
+
+# The limits after the packed-row rewrite (LimitRowBuilder, row_program), the seeded sample of
+# docs/testing.md, at 311da5f.
+_ROW_PROGRAM = "allocsvc.allocation.limits.row_program."
+_NUMBA_WARM_UP = (
+    "compile-time only: numba's warm-up of the rows kernel, run by `install` when numba "
+    "compiles (never with numba off, as mutation runs are); a fault there fails the compile "
+    "(logged once; the interpreted kernel serves, the same bits, slower) or warms up on other "
+    "values, whose result is thrown away: the answers are the same (speed only)"
+)
+_ROWS_ROUTE_DECLINES = (
+    "speed only: the rows route declines more requests (its status is not SOLVED), which then "
+    "go to allocate_with_limits, whose answer is the rows route's to the bit "
+    "(tests/limits/test_limits_standing_behaviour.py)"
+)
+_BUILD_UNREAD = (
+    "the builder returned beside a closed form that keeps every limit is never called: the "
+    "codec builds the constraints only when the standing is None (codec/solve.py)"
+)
+_EQUAL_ZIP = (
+    "zip of row_arm = ints[:m] and the names of ints[capacity : capacity + m]: both have m "
+    "entries, so strict never fires"
+)
+EQUIVALENT.update(
+    {
+        _LIMITS + "constraints.x_limit_constraints__mutmut_25": (
+            "arm_limits.rotation_frame_to_task.reshape(-2).tolist(),",
+            _RESHAPE_MINUS_TWO,
+        ),
+        _LIMITS + "constraints.x_limit_constraints__mutmut_28": (
+            "arm_limits.rotation_grapple_to_task.reshape(-2).tolist(),",
+            _RESHAPE_MINUS_TWO,
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁ_arrays__mutmut_12": (
+            "spec = np.fromiter(self.spec, float, ).reshape(n, limit_rows.SPEC_FIELDS)",
+            "fromiter's count only pre-sizes the array: without it numpy reads the whole list, "
+            "the same values in the same order",
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁ_constraints__mutmut_29": (
+            "arm_rows=rows[:m] if (m) or True else _NO_ROWS,",
+            "with m = 0, rows[:0] is an empty (0, 6) float64 array, as _NO_ROWS is: no row to "
+            "read either way",
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁ_constraints__mutmut_33": (
+            "strict=None,",
+            _EQUAL_ZIP,
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁ_constraints__mutmut_38": (
+            "strict=False,",
+            _EQUAL_ZIP,
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁstanding__mutmut_46": (
+            "build = lambda: self._constraints(arrays, m, None)  # noqa: E731",
+            _BUILD_UNREAD,
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁstanding__mutmut_48": (
+            "build = lambda: self._constraints(arrays, k)  # noqa: E731",
+            _BUILD_UNREAD,
+        ),
+        _EFFORT + "x_effort_limits_along__mutmut_37": (
+            'object.__setattr__(effort, "_rows", None)',
+            _ROWS_PER_STATE,
+        ),
+        _EFFORT + "x_stacked_effort_rows__mutmut_44": (
+            "np.ascontiguousarray(bias, ),",
+            _FLOAT64_INPUT,
+        ),
+        _EFFORT + "x_stacked_effort_rows__mutmut_52": (
+            "np.ascontiguousarray(matrix, ).reshape(count, 6 * nv),",
+            _FLOAT64_INPUT,
+        ),
+        _EFFORT + "xǁEffortLimitsǁ_compute_rows__mutmut_12": (
+            "self.bias[None], self.matrix[None], self.limit, self.joint_names, uniform=True",
+            "one state asks whether every state keeps the same joints as the first: it always "
+            "does, so checking (uniform=True) returns the same rows as not checking",
+        ),
+        _LIMITS + "formulation.x_closest_wrench_program__mutmut_42": (
+            "cones.append(SecondOrderCone(pad(grasp), -np.asarray(h, None), e_s, 0.0))",
+            "h is allocate_with_limits' float64 copy of the required wrench "
+            "(np.asarray(..., dtype=float) in allocate.py): " + _FLOAT64_INPUT,
+        ),
+        _LIMITS + "formulation.x_closest_wrench_qp__mutmut_15": (
+            "q=-2.0 * grasp.T @ np.asarray(h, None),",
+            "h is allocate_with_limits' float64 copy of the required wrench: " + _FLOAT64_INPUT,
+        ),
+        _LIMITS + "formulation.x_with_request__mutmut_8": (
+            "return replace(template, b=np.asarray(h, None), q=q)",
+            "h is allocate_with_limits' float64 copy of the required wrench: " + _FLOAT64_INPUT,
+        ),
+        _LIMITS + "surface.x_surface_rows__mutmut_81": (
+            "return np.array(rows, dtype=None)",
+            "every row holds the float 1.0 (its last entry) and products with the float μ: "
+            "numpy makes the same float64 array without being told",
+        ),
+        _LIMITS + "surface.x_surface_rows__mutmut_83": (
+            "return np.array(rows, )",
+            "every row holds the float 1.0 (its last entry) and products with the float μ: "
+            "numpy makes the same float64 array without being told",
+        ),
+        _LIMITS + "verification.x_check_answer__mutmut_17": (
+            'return Check(float("inf"), float("INF"), False, False)',
+            'float() reads "inf" in any case: float("INF") is the same infinity',
+        ),
+        _ROW_PROGRAM + "x__compile__mutmut_15": (
+            'extra={**constants, "DAQP_QUADPROG": daqp_native.daqp_quadprog_external()},',
+            _NUMBA_WARM_UP,
+        ),
+        _ROW_PROGRAM + "x__compile__mutmut_8": ("", _NUMBA_WARM_UP),
+        _ROW_PROGRAM + "x__trivial_call__mutmut_13": (
+            "arm_out[0, ARM_OUT_WRENCH + 3] = 1.0",
+            _NUMBA_WARM_UP,
+        ),
+        _ROW_PROGRAM + "x__trivial_call__mutmut_14": (
+            "arm_out[0, ARM_OUT_WRENCH + 2] = 2.0",
+            _NUMBA_WARM_UP,
+        ),
+        _ROW_PROGRAM + "x__trivial_call__mutmut_15": ("summary = None", _NUMBA_WARM_UP),
+        _ROW_PROGRAM + "x__trivial_call__mutmut_27": (
+            "np.zeros((1, ARM_FIELDS)), arm_out, summary, False, np.zeros((1, 6)), None,",
+            _NUMBA_WARM_UP,
+        ),
+        _ROW_PROGRAM + "x__trivial_call__mutmut_33": (
+            "np.zeros((1, ARM_FIELDS)), summary, False, np.zeros((1, 6)), np.ones(1),",
+            _NUMBA_WARM_UP,
+        ),
+        _ROW_PROGRAM + "x__trivial_call__mutmut_45": (
+            "np.zeros((1, ARM_FIELDS)), arm_out, summary, False, np.zeros(None), np.ones(1),",
+            _NUMBA_WARM_UP,
+        ),
+        _ROW_PROGRAM + "x__trivial_call__mutmut_46": (
+            "np.zeros((1, ARM_FIELDS)), arm_out, summary, False, np.zeros((2, 6)), np.ones(1),",
+            _NUMBA_WARM_UP,
+        ),
+        _ROW_PROGRAM + "x__trivial_call__mutmut_47": (
+            "np.zeros((1, ARM_FIELDS)), arm_out, summary, False, np.zeros((1, 7)), np.ones(1),",
+            _NUMBA_WARM_UP,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_379": (
+            "rows, rhs, row_arm, np.zeros((0, 3, 3)), no_cones, np.zeros((0, 4)), np.zeros(0),",
+            "the cone directions of a program with no cones: an empty array, never read "
+            "(compiled, (0, 4) has the same type as (0, 3))",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_78": (
+            "if not (p_max > 1.0 and math.isfinite(p_max) and 0.0 < size < math.inf):",
+            "costs with max|2C| ≤ 1 get NO_SCALE: " + _ROWS_ROUTE_DECLINES,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_301": (
+            "and measures[MEASURE_GAP] < tolerance",
+            "a gap of exactly the tolerance is declined instead of accepted: "
+            + _ROWS_ROUTE_DECLINES,
         ),
     }
 )
