@@ -195,3 +195,20 @@ def test_quiet_passes_the_arguments_and_result_and_silences_floating_point_warni
     with warnings.catch_warnings(), pytest.raises(RuntimeWarning):
         warnings.simplefilter("error")
         overflowing(np.array([1e308]), 1e10)
+
+
+@pytest.mark.skipif(not compiled_set.HAVE_NUMBA, reason="numba is off: nothing compiles")
+def test_every_kernel_module_s_compiled_entries_install() -> None:
+    """With numba on, each module's entries compile and serve: a broken warm-up call or
+    compile (which would leave the interpreted entries serving, the same bits much slower) is
+    a failure here, not a silent slowdown."""
+    from allocsvc.allocation.limits import row_program
+    from allocsvc.kernels import limit_rows, programs, robot_kernels
+    from allocsvc.solvers import daqp_native
+
+    for module in (programs, robot_kernels, limit_rows, daqp_native, row_program):
+        module.install()
+        kernels = module._kernels  # type: ignore[attr-defined]
+        assert kernels.installed() and not kernels.failed(), module.__name__
+        for name, interpreted in kernels.interpreted.items():
+            assert kernels.get(name) is not interpreted, (module.__name__, name)
