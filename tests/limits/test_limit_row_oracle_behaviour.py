@@ -49,10 +49,14 @@ def _arms(rng: np.random.Generator) -> list[ArmLimits]:
             force_max=np.array([60.0, 70.0, np.inf]),
             torque_min=np.array([-5.0, -np.inf, -6.0]),
             friction=FrictionLimits(
-                mu=0.6, normal_min=2.0, normal_max=150.0, model="pyramid", facets=5,
+                mu=0.6,
+                normal_min=2.0,
+                normal_max=150.0,
+                model="pyramid",
+                facets=5,
                 torsion_mu=0.03,
             ),
-        ),  # fmt: skip
+        ),
         ArmLimits(
             rotation_grapple_to_task=grapple[1],
             frame="load",
@@ -108,7 +112,8 @@ def test_every_named_limit_s_slack_is_its_definition_at_general_rotations(seed: 
         phi = _pushing(rng, arms)
         packed = constraints.all_slacks(phi)
         smallest: dict[tuple[int, str], float] = defaultdict(lambda: math.inf)
-        for (arm, name), slack in zip(constraints.linear_labels + constraints.cone_labels, packed, strict=True):
+        labels = constraints.linear_labels + constraints.cone_labels
+        for (arm, name), slack in zip(labels, packed, strict=True):
             smallest[arm, name] = min(smallest[arm, name], float(slack))
         expected: dict[tuple[int, str], float] = {}
         for i, limits in enumerate(arms):
