@@ -212,3 +212,5 @@ def test_every_kernel_module_s_compiled_entries_install() -> None:
         assert kernels.installed() and not kernels.failed(), module.__name__
         for name, interpreted in kernels.interpreted.items():
             assert kernels.get(name) is not interpreted, (module.__name__, name)
+            if hasattr(module, "kernel"):  # the module's own accessor serves it too
+                assert module.kernel(name) is kernels.get(name), (module.__name__, name)
