@@ -1026,3 +1026,227 @@ EQUIVALENT.update(
         ),
     }
 )
+
+
+# DAQP's native call (solvers/daqp_native.py), the seeded sample of docs/testing.md, at 311da5f.
+_DAQP_NATIVE = "allocsvc.solvers.daqp_native."
+_CANARY_DATA = (
+    "the canary's data changed: daqp.solve and the native call both solve the changed QP "
+    "(still a bound, an inequality and an equality row read through every struct field), so "
+    "they agree exactly when the layout is right and not otherwise, as before"
+)
+_CANARY_SENSES = (
+    "daqp.solve's senses left out make every row an inequality, but the canary's equality "
+    "row has lower = upper = 1, so it binds as one: the same x, λ, exit flag and iterations "
+    "(the guard still passes; a tampered answer is still refused, "
+    "tests/solvers/test_daqp_native_guard_behaviour.py)"
+)
+_DAQP_WARM_UP = (
+    "compile-time only: numba's build and warm-up of DAQP's compiled entries, run by `install` "
+    "when numba compiles (never with numba off, as mutation runs are); a fault there fails the "
+    "compile (logged once; the interpreted entries serve, the same bits, slower) or warms up on "
+    "values whose answer is thrown away. With numba on, "
+    "tests/kernels/test_compiled_set.py fails when the entries do not install"
+)
+_NUMBA_DISPATCH = (
+    "which entry serves when numba is on: with numba off (mutation runs) every path returns "
+    "the interpreted entry, the same bits; with numba on, an entry not found or not waited for "
+    "is the interpreted one, slower (tests/kernels/test_compiled_set.py checks the accessor "
+    "serves the compiled entry once installed)"
+)
+_LONGER_LAMBDA = (
+    "a longer view of the work array for λ, from the same start: DAQP writes its m = 6 "
+    "multipliers into the first six entries, the same place"
+)
+_Y_REFITTED = (
+    "has_y NaN instead of 1 for an answered request: the verdict kernel then re-fits y, and "
+    "the least-squares y minimises the stationarity residual over all y, so it is no worse "
+    "than DAQP's; the verdict is the same"
+)
+_EQUALITY_LOWER_UNREAD = (
+    "DAQP reads only the upper bound of an equality row (sense 5): the same x, λ, exit flag "
+    "and iterations whatever the lower bounds hold (checked with daqp.solve)"
+)
+_EMPTY_NOT_NULL = (
+    "the data pointer of an empty array instead of NULL where DAQP reads no entry (no rows of "
+    "A, or m = 0): C never dereferences it, so the call is the same"
+)
+_RESULT_UNREAD = (
+    "a field of DAQPResult that DAQP fills and allocsvc never reads (fval, soft_slack, the "
+    "times): its starting value changes nothing"
+)
+_ZERO_BITS = (
+    "every double the view writes is 0.0, whose bits are those of the int64 0: written "
+    "through the struct buffer's own int64 view, the same bytes"
+)
+EQUIVALENT.update(
+    {
+        _DAQP_NATIVE + "x__canary_problem__mutmut_15": (
+            "f = np.array([1.0, +2.0, 0.5])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_17": (
+            "f = np.array([1.0, -2.0, 1.5])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_30": (
+            "upper = np.array([0.1, 2.0, 0.3])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_36": (
+            "lower = np.array([-1e30, 2.0, -1e30])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_6": (
+            "h = np.array([[4.0, 1.0, 0.5], [2.0, 3.0, 0.25], [0.5, 0.25, 2.0]])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_53": (
+            "expected_x, _, expected_flag, info = daqp.solve(h, f, a, upper, lower, None)",
+            _CANARY_SENSES,
+        ),
+        _DAQP_NATIVE + "x__compile__mutmut_1": ("external = None", _DAQP_WARM_UP),
+        _DAQP_NATIVE + "x__compile__mutmut_3": (
+            'None, name, base=program_rows, extra={"daqp_quadprog": external}',
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__compile__mutmut_4": (
+            '_this_module(), None, base=program_rows, extra={"daqp_quadprog": external}',
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_17": (
+            "np.eye(1), one.copy(), np.ones((1, 1)), None, one.copy(), sense,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_21": (
+            "settings_buffer(), None, np.empty(1), structs,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_27": (
+            "np.eye(1), one.copy(), np.ones((1, 1)), one.copy(), sense,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_3": (
+            "structs = np.zeros(STRUCT_WORDS, dtype=None)",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_39": (
+            "np.eye(1), one.copy(), np.ones((2, 1)), one.copy(), one.copy(), sense,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_42": (
+            "settings_buffer(), np.empty(2), np.empty(1), structs,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_5": (
+            "structs = np.zeros(STRUCT_WORDS, )",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_58": (
+            "np.zeros((1, ARM_FIELDS)), None, np.zeros((1, LOAD_FIELDS)),",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_62": (
+            "np.zeros((1, OUT_FIELDS)), index, None, layout, work,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_65": (
+            "None, np.zeros(NATIVE_WORDS, dtype=np.int64), 1.0,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_67": (
+            "equality_settings({}, {}), np.zeros(NATIVE_WORDS, dtype=np.int64), None,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_68": (
+            "np.zeros((1, ARM_OUT_FIELDS)), np.zeros((1, LOAD_FIELDS)),",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_72": (
+            "np.zeros((1, OUT_FIELDS)), index[:1], layout, work,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_74": (
+            "np.zeros((1, OUT_FIELDS)), index, index[:1], work,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_75": (
+            "np.zeros((1, OUT_FIELDS)), index, index[:1], layout, equality_settings({}, {}), "
+            "np.zeros(NATIVE_WORDS, dtype=np.int64), 1.0,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x__trivial_calls__mutmut_96": (
+            "equality_settings({}, {}), np.zeros(dtype=np.int64), 1.0,",
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x_daqp_quadprog_external__mutmut_10": (
+            '"daqp_quadprog", types.void(types.voidptr, types.voidptr, None)',
+            _DAQP_WARM_UP,
+        ),
+        _DAQP_NATIVE + "x_daqp_quadprog_external__mutmut_5": ('"daqp_quadprog", )', _DAQP_WARM_UP),
+        _DAQP_NATIVE + "x_kernel__mutmut_10": (
+            "if found is None and HAVE_NUMBA and _kernels.failed():",
+            _NUMBA_DISPATCH,
+        ),
+        _DAQP_NATIVE + "x_kernel__mutmut_13": ("found = _kernels.find(None)", _NUMBA_DISPATCH),
+        _DAQP_NATIVE + "x_kernel__mutmut_5": ("found = _kernels.find(None)", _NUMBA_DISPATCH),
+        _DAQP_NATIVE + "x_kernel__mutmut_8": (
+            "if found is None or HAVE_NUMBA and not _kernels.failed():",
+            _NUMBA_DISPATCH,
+        ),
+        _DAQP_NATIVE + "x_equality_batch_cross_check__mutmut_108": (
+            "work[layout[SECTION_Y] + 6 * r : layout[SECTION_Y] + 7 * r + 6],",
+            _LONGER_LAMBDA,
+        ),
+        _DAQP_NATIVE + "x_equality_batch_cross_check__mutmut_119": (
+            "work[layout[SECTION_HAS_Y] + r] = None",
+            _Y_REFITTED,
+        ),
+        _DAQP_NATIVE + "x_equality_batch_cross_check__mutmut_21": (
+            "lower = native[NATIVE_LOWER:NATIVE_WORDS].view(None)",
+            _EQUALITY_LOWER_UNREAD,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_109": (
+            "structs[PROBLEM_A] = np.int64(a.ctypes.data) if a.shape[1] > 0 else null",
+            _EMPTY_NOT_NULL,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_110": (
+            "structs[PROBLEM_A] = np.int64(a.ctypes.data) if a.shape[0] >= 0 else null",
+            _EMPTY_NOT_NULL,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_114": (
+            "structs[PROBLEM_BUPPER] = np.int64(bupper.ctypes.data) if (m > 0) or True else null",
+            _EMPTY_NOT_NULL,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_116": (
+            "structs[PROBLEM_BUPPER] = np.int64(bupper.ctypes.data) if m >= 0 else null",
+            _EMPTY_NOT_NULL,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_122": (
+            "structs[PROBLEM_BLOWER] = np.int64(blower.ctypes.data) if m >= 0 else null",
+            _EMPTY_NOT_NULL,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_126": (
+            "structs[PROBLEM_SENSE] = np.int64(sense.ctypes.data) if (m > 0) or True else null",
+            _EMPTY_NOT_NULL,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_139": (
+            "structs[RESULT_LAM] = np.int64(lam.ctypes.data) if (m > 0) or True else null",
+            _EMPTY_NOT_NULL,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_141": (
+            "structs[RESULT_LAM] = np.int64(lam.ctypes.data) if m >= 0 else null",
+            _EMPTY_NOT_NULL,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_145": (
+            "reals[RESULT_SOFT_SLACK] = None",
+            _RESULT_UNREAD,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_154": ("reals[RESULT_SOLVE_TIME] = 1.0", _RESULT_UNREAD),
+        _DAQP_NATIVE + "x_quadprog__mutmut_155": (
+            "reals[RESULT_SETUP_TIME] = None",
+            _RESULT_UNREAD,
+        ),
+        _DAQP_NATIVE + "x_quadprog__mutmut_91": ("reals = structs.view(None)", _ZERO_BITS),
+    }
+)
