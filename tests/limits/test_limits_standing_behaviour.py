@@ -135,3 +135,42 @@ def test_the_rows_route_gives_the_library_s_answer_to_the_bit(weight: float) -> 
     wire = np.array([[*arm["force"], *arm["torque"]] for arm in reply["arms"]])
     assert allocation.wrenches is not None
     assert wire.tobytes() == np.asarray(allocation.wrenches, dtype=float).tobytes()
+
+
+EVERY_LIMIT = [
+    *(f"{kind}_{side}.{axis}" for kind in ("force", "torque") for axis in "xyz"
+      for side in ("max", "min")),
+    "normal_min", "normal_max", "torsion", "friction_cone", "force_norm_max", "torque_norm_max",
+]  # fmt: skip
+
+
+def test_every_limit_of_fully_packed_arms_is_named_active_on_the_fast_path() -> None:
+    """Each arm with every limit an arm can have (both component bounds of each axis, both
+    normal bounds, torsion, the exact cone and both norms), all touching the closed form: it
+    is the answer, and every row and cone of both arms is active — more active limits than the
+    arms have rows."""
+    request, rotations = squeezed()
+    request["internal_wrench"][5] = 5.0  # and a torque pair about task z: no net wrench
+    request["internal_wrench"][11] = -5.0
+    free = solve(request)
+    assert free["method"] == "closed_form"
+    for arm, (rotation, answer) in enumerate(zip(rotations, free["arms"], strict=True)):
+        force, torque = answer["force"], answer["torque"]
+        in_grapple = rotation.T @ np.array(force)
+        request["arms"][arm]["limits"] = {
+            "frame": "task",
+            "force_min": force, "force_max": force, "torque_min": torque, "torque_max": torque,
+            "force_norm_max": float(np.linalg.norm(force)),
+            "torque_norm_max": float(np.linalg.norm(torque)),
+            "friction": {
+                "mu": float(np.hypot(in_grapple[0], in_grapple[1]) / in_grapple[2]),
+                "normal_min": float(in_grapple[2]), "normal_max": float(in_grapple[2]),
+                "torsion_mu": 0.0,
+            },
+        }  # fmt: skip
+    reply = solve(request)
+    assert (reply["status"], reply["method"]) == ("optimal", "closed_form")
+    assert reply["active_limits"] == [
+        {"name": "left", "limits": EVERY_LIMIT},
+        {"name": "right", "limits": EVERY_LIMIT},
+    ]
