@@ -49,7 +49,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .mutation_equivalents import EQUIVALENT, EQUIVALENT_PATTERNS
+from .mutation_equivalents import EQUIVALENT, EQUIVALENT_FUNCTIONS, EQUIVALENT_PATTERNS
 
 ROOT = Path(__file__).resolve().parents[1]
 LOG_NAME = "mutmut.log"
@@ -321,9 +321,19 @@ def print_report(reports: list[ModuleReport], diffs: dict[str, str], finished: b
         )
         for name in report.survivors:
             plus = mutated_lines(diffs.get(name, ""))
-            explained = EQUIVALENT.get(name) or next(
-                ((plus, why) for pattern, why in EQUIVALENT_PATTERNS if re.match(pattern, plus)),
-                None,
+            function = EQUIVALENT_FUNCTIONS.get(name.rsplit("__mutmut_", 1)[0])
+            explained = (
+                (plus, function)
+                if function is not None
+                else EQUIVALENT.get(name)
+                or next(
+                    (
+                        (plus, why)
+                        for pattern, why in EQUIVALENT_PATTERNS
+                        if re.match(pattern, plus)
+                    ),
+                    None,
+                )
             )
             if explained is not None and explained[0] == plus:
                 equivalent += 1

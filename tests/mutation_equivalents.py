@@ -1250,3 +1250,87 @@ EQUIVALENT.update(
         _DAQP_NATIVE + "x_quadprog__mutmut_91": ("reals = structs.view(None)", _ZERO_BITS),
     }
 )
+
+
+# The limit-row kernels (kernels/limit_rows.py), the seeded sample of docs/testing.md, at 311da5f.
+_LIMIT_ROWS = "allocsvc.kernels.limit_rows."
+_LIMIT_WARM_UP = (
+    "compile-time only: numba's build and warm-up of the limit kernels, run by `install` when "
+    "numba compiles (never with numba off, as mutation runs are); a fault there fails the "
+    "compile (logged once; the interpreted kernels serve, the same bits, slower) or warms up on "
+    "values whose result is thrown away. With numba on, tests/kernels/test_compiled_set.py "
+    "fails when the entries do not install"
+)
+_LARGER_BUFFER = (
+    "a larger int buffer: every part of it is placed by buffer_sections, so the extra entries "
+    "at its end are never written or read"
+)
+_SIGN_READ_AS_POSITIVE = (
+    "the torsion rows' sign is only read as sign > 0.0: 2.0 is the upper row as 1.0 is, "
+    "−2.0 the lower as −1.0"
+)
+_BROKEN_IS_NEGATIVE = (
+    "a broken standing is any negative count: the one caller (LimitRowBuilder.standing) tests "
+    "count < 0"
+)
+_LONGER_SIZES_VIEW = (
+    "a longer view for the cones' sizes from the same start: the kernel writes cone_sizes[k] "
+    "for k < cones only, the same entries, and the readers place them by buffer_sections"
+)
+_SAME_MAXIMUM = "`>=` instead of `>` keeps a later entry of the same magnitude: the same maximum"
+_EMPTY_PHI_BIG_ZERO = (
+    "with no φ entry big stays 0.0, and 0.0 > s is False for s ≥ 0 and for a NaN s: the "
+    "guard changes nothing"
+)
+EQUIVALENT.update(
+    {
+        _LIMIT_ROWS + "x__compile__mutmut_9": ("_TRIVIAL_CALLS[name](None)", _LIMIT_WARM_UP),
+        _LIMIT_ROWS + "x__trivial_pack__mutmut_10": ("start = None", _LIMIT_WARM_UP),
+        _LIMIT_ROWS + "x__trivial_pack__mutmut_19": ("if request:", _LIMIT_WARM_UP),
+        _LIMIT_ROWS + "x__trivial_standing__mutmut_5": ("none = np.zeros(0, )", _LIMIT_WARM_UP),
+        _LIMIT_ROWS + "x_buffer_sizes__mutmut_10": (
+            "return 2 * capacity + 14 * cones, 3 * capacity + 6 * cones",
+            _LARGER_BUFFER,
+        ),
+        _LIMIT_ROWS + "x_buffer_sizes__mutmut_8": (
+            "return 2 * capacity + 14 * cones, 4 * capacity + 5 * cones",
+            _LARGER_BUFFER,
+        ),
+        _LIMIT_ROWS + "x_build_limit_rows__mutmut_312": (
+            "for sign in (2.0, -1.0):",
+            _SIGN_READ_AS_POSITIVE,
+        ),
+        _LIMIT_ROWS + "x_build_limit_rows__mutmut_314": (
+            "for sign in (1.0, -2.0):",
+            _SIGN_READ_AS_POSITIVE,
+        ),
+        _LIMIT_ROWS + "x_limit_standing__mutmut_38": ("return unit, -2", _BROKEN_IS_NEGATIVE),
+        _LIMIT_ROWS + "x_pack_limit_rows__mutmut_53": (
+            "ints[cone_ints : cone_ints + cones], ints[cone_ints + cones : cone_ints + 3 * cones],",
+            _LONGER_SIZES_VIEW,
+        ),
+        _LIMIT_ROWS + "x_scale_of_arrays__mutmut_18": (
+            "if v >= big or math.isnan(v):",
+            _SAME_MAXIMUM,
+        ),
+        _LIMIT_ROWS + "x_scale_of_arrays__mutmut_23": (
+            "if phi.shape[0] >= 0 and big > s:  # Python's max(s, big): s unless big is larger",
+            _EMPTY_PHI_BIG_ZERO,
+        ),
+    }
+)
+
+EQUIVALENT_FUNCTIONS: dict[str, str] = {
+    _LIMIT_ROWS + "x__compile": _LIMIT_WARM_UP,
+    _LIMIT_ROWS + "x__trivial_pack": _LIMIT_WARM_UP,
+    _LIMIT_ROWS + "x__trivial_standing": _LIMIT_WARM_UP,
+    _DAQP_NATIVE + "x__compile": _DAQP_WARM_UP,
+    _DAQP_NATIVE + "x__trivial_calls": _DAQP_WARM_UP,
+    _DAQP_NATIVE + "x_daqp_quadprog_external": _DAQP_WARM_UP,
+    _ROW_PROGRAM + "x__compile": _NUMBA_WARM_UP,
+    _ROW_PROGRAM + "x__trivial_call": _NUMBA_WARM_UP,
+}
+"""Functions every mutant of which is equivalent, by mutant name without ``__mutmut_N``: numba's
+build and warm-up calls, which run only when numba compiles (mutation runs turn it off). Unlike
+an entry of `EQUIVALENT`, it does not lapse when a line changes: keep here only functions whose
+whole job is compiling, and whose failure leaves the interpreted entries serving."""
