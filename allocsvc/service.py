@@ -46,6 +46,7 @@ sections on the receiving threads).
 
 from __future__ import annotations
 
+import gc
 import itertools
 import json
 import logging
@@ -304,8 +305,9 @@ class Service:
         Load the request kernel in the background at `start` (far longer the first time on a
         machine, when numba compiles it; docs/performance.md); until it is ready the same
         kernel runs interpreted. The batched kernel of columnar payloads is loaded beside it (a
-        columnar query meanwhile waits for it). `stop` waits for both. Off for a service that
-        answers one request and exits (``allocsvc demo``).
+        columnar query meanwhile waits for it). Once both are in, the heap is frozen
+        (`gc.freeze`: no later collection walks the start-up objects). `stop` waits for all
+        three. Off for a service that answers one request and exits (``allocsvc demo``).
     """
 
     def __init__(
@@ -329,6 +331,7 @@ class Service:
         self.max_queued_bytes = max_queued_bytes
         self._warming: threading.Thread | None = None
         self._warming_columnar: threading.Thread | None = None
+        self._settling: threading.Thread | None = None
         if workers < 1:
             raise ValueError(f"workers must be >= 1, not {workers}")
         self.session = session
@@ -384,6 +387,11 @@ class Service:
                 target=columnar.warm_up, name="allocsvc-warm-up-columnar", daemon=True
             )
             self._warming_columnar.start()
+            warm_ups = [t for t in (self._warming, self._warming_columnar) if t is not None]
+            self._settling = threading.Thread(
+                target=_freeze_heap_after, args=(warm_ups,), name="allocsvc-settle", daemon=True
+            )
+            self._settling.start()
         declared = [*self.keys.items(), *self.instance_keys.items()]
         pool = self._pool = _Pool(self.workers, self.max_queued_bytes)
         gatherer = self._gatherer = _Gatherer()
@@ -436,6 +444,9 @@ class Service:
         if self._warming_columnar is not None:
             self._warming_columnar.join(max(0.0, deadline - time.monotonic()))
             self._warming_columnar = None
+        if self._settling is not None:
+            self._settling.join(max(0.0, deadline - time.monotonic()))
+            self._settling = None
         if self._token is not None:
             try:
                 self._token.undeclare()
@@ -846,6 +857,23 @@ class _Pool:
         """Let every worker finish what is queued, then return."""
         for _ in range(self.size):
             self._jobs.put(None)
+
+
+def _freeze_heap_after(warm_ups: Sequence[threading.Thread]) -> None:
+    """Once the kernels are loaded, move every object the process holds into the collector's
+    permanent generation (`gc.freeze`).
+
+    After start a service holds ≈ 150 000 long-lived objects (modules, numba's kernels, scipy),
+    and a full collection walks them all: a pass of the oldest generation takes 150–250 ms,
+    one of the middle one tens of ms (docs/performance.md), a stall for every query waiting
+    meanwhile. Frozen, they are never walked again; what requests allocate later is collected
+    as before. No collection runs first: that would be the very pause this avoids, at a moment
+    when clients may already be waiting (the warm-up's own cyclic garbage, if any, stays).
+    """
+    for thread in warm_ups:
+        thread.join()
+    gc.freeze()
+    LOG.debug("kernels loaded: %d objects frozen", gc.get_freeze_count())
 
 
 def _payload(query: zenoh.Query) -> bytes:

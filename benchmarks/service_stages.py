@@ -20,7 +20,9 @@ or several at once. Each request carries its own ``id``; the server stamps it wi
 
 The stamps are taken by wrapping the service's functions from outside (the ids are read back
 with orjson, which costs a few µs per stamp in ``copy`` and ``queue``): a diagnostic, not a
-figure to compare with the bench rows. Usage::
+figure to compare with the bench rows. The requests start once the service's kernels are in
+and its heap is frozen; the service's collections (`gc.callbacks`, from its start) are listed
+after the table. Usage::
 
     python benchmarks/service_stages.py [--echo] [--clients 8] [--count 500] [--matrix]
 """
@@ -28,6 +30,7 @@ figure to compare with the bench rows. Usage::
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import signal
@@ -133,19 +136,34 @@ def serve_service(listen: str, out: str) -> None:
     lone.parse_json = stamped_parse  # type: ignore[assignment]
     dispatch.BATCH_OPERATIONS["solve"] = stamped_solve
     service.Service._serve_gathered = serve_gathered  # type: ignore[method-assign]
+    passes: list[tuple[float, int, float]] = []  # (start, generation, duration) of each collection
+    began = [0.0]
+
+    def collected(phase: str, info: dict[str, Any]) -> None:
+        if phase == "start":
+            began[0] = monotonic()
+        else:
+            passes.append((began[0], info["generation"], monotonic() - began[0]))
+
+    gc.callbacks.append(collected)
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     session = service.open_session(service.build_config(listen=[listen]))
     server = service.Service(session, context=OperationContext(cross_check_single=True))
+    started = monotonic()
     server.start()
-    if server._warming is not None:
-        server._warming.join()
+    frozen = float("nan")
+    if server._settling is not None:  # stamped from steady state: kernels in, heap frozen
+        server._settling.join()
+        frozen = monotonic()
     sys.stderr.write("serving\n")
     sys.stderr.flush()
     stop.wait()
     server.stop()
     session.close()
-    Path(out).write_text(json.dumps(stamps))
+    gc.callbacks.remove(collected)
+    record = {"started": started, "frozen": frozen, "passes": passes}
+    Path(out).write_text(json.dumps({"stamps": stamps, "service": record}))
 
 
 def serve_echo(listen: str, out: str) -> None:
@@ -185,7 +203,7 @@ def serve_echo(listen: str, out: str) -> None:
     stop.wait()
     queryable.undeclare()
     session.close()
-    Path(out).write_text(json.dumps(stamps))
+    Path(out).write_text(json.dumps({"stamps": stamps, "service": None}))
 
 
 def send(listen: str, request: dict[str, Any], count: int, clients: int) -> dict[str, Any]:
@@ -293,13 +311,41 @@ def main() -> int:
     finally:
         server.terminate()
         server.wait(60)
-    stamps = json.loads(Path(out).read_text())
+    written = json.loads(Path(out).read_text())
+    stamps = written["stamps"]
     print(
         f"{kind}, {args.clients} client session(s), {len(times)} requests, "
         f"load average {load:.1f} → {os.getloadavg()[0]:.1f}"
     )
     print(table(times, stamps))
+    if written["service"] is not None:
+        print(collections_report(written["service"], times))
     return 0
+
+
+def collections_report(record: dict[str, Any], times: dict[str, tuple[float, float]]) -> str:
+    """The service's collections (`gc.callbacks`) before and after its heap was frozen, and
+    those that ran while the stamped requests were sent."""
+    first = min(sent for sent, _ in times.values())
+    last = max(answered for _, answered in times.values())
+    started, frozen = record["started"], record["frozen"]
+    lines = [
+        f"heap frozen {frozen - started:.2f} s after start; stamped requests from "
+        f"{first - started:.2f} s to {last - started:.2f} s"
+    ]
+    for label, keep in (
+        ("before the freeze", lambda at: not at >= frozen),
+        ("after the freeze", lambda at: at >= frozen),
+        ("while the stamped requests ran", lambda at: first <= at <= last),
+    ):
+        for generation in range(3):
+            durations = [d for at, g, d in record["passes"] if g == generation and keep(at)]
+            if durations:
+                lines.append(
+                    f"  {label}: {len(durations)} gen-{generation} passes, longest "
+                    f"{max(durations) * 1e3:.2f} ms, in all {sum(durations) * 1e3:.1f} ms"
+                )
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
