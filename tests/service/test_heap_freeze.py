@@ -13,13 +13,16 @@ from .conftest import RunningService
 
 FROZEN_MIN = 10_000
 """Fewer objects than the modules the service imports alone hold: a freeze that ran."""
+WARM_UP_TIMEOUT = 300.0
+"""Longest wait for the freeze [s]: seconds when numba's cache is warm (the suite fills it
+first under xdist), minutes when the service has to compile its kernels on a loaded machine."""
 
 
 def test_the_heap_is_frozen_once_the_kernels_are_in_and_queries_still_answer(
     start_service: Callable[..., RunningService],
 ) -> None:
     service = start_service(log_level="DEBUG")
-    line = service.wait_for_line("objects frozen", timeout=120.0)
+    line = service.wait_for_line("objects frozen", timeout=WARM_UP_TIMEOUT)
     match = re.search(r"kernels loaded: (\d+) objects frozen", line)
     assert match is not None, line
     assert int(match.group(1)) >= FROZEN_MIN
