@@ -863,12 +863,12 @@ def _freeze_heap_after(warm_ups: Sequence[threading.Thread]) -> None:
     """Once the kernels are loaded, move every object the process holds into the collector's
     permanent generation (`gc.freeze`).
 
-    After start a service holds ≈ 150 000 long-lived objects (modules, numba's kernels, scipy),
-    and a full collection walks them all: a pass of the oldest generation takes 150–250 ms,
-    one of the middle one tens of ms (docs/performance.md), a stall for every query waiting
-    meanwhile. Frozen, they are never walked again; what requests allocate later is collected
-    as before. No collection runs first: that would be the very pause this avoids, at a moment
-    when clients may already be waiting (the warm-up's own cyclic garbage, if any, stays).
+    After start a service holds a great many long-lived objects (modules, numba's kernels,
+    scipy), and a full collection walks them all: a stall for every query waiting meanwhile
+    (figures: docs/performance.md). Frozen, they are never walked again; what requests
+    allocate later is collected as before. No collection runs first: that would be the very
+    pause this avoids, at a moment when clients may already be waiting (the warm-up's own
+    cyclic garbage, if any, stays).
     """
     for thread in warm_ups:
         thread.join()

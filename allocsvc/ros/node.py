@@ -391,7 +391,7 @@ def warm_stream(node: RosNode, stopped: threading.Event) -> None:
     ``Solve`` request, the paths a first message would otherwise run cold; then one full
     collection and `gc.freeze`. Every object held by then (modules, compiled kernels,
     interfaces) is long-lived, yet the cyclic collector would walk them again and again — a
-    full collection over them stalls a stream for a fifth of a second; frozen, a collection
+    full collection over them stalls a stream for many messages; frozen, a collection
     walks only what came after. The collection runs here, before anything is declared, where
     its stall meets no message (figures: docs/performance.md).
     """

@@ -1,6 +1,6 @@
-"""The service freezes its heap once its kernels are in: the ≈ 150 000 objects held after start
-(modules, compiled kernels) are never walked by a later collection, which would stall every
-query waiting meanwhile for tens to hundreds of milliseconds (docs/performance.md)."""
+"""The service freezes its heap once its kernels are in: the objects held after start (modules,
+compiled kernels) are never walked by a later collection, which would stall every query
+waiting meanwhile (figures: docs/performance.md)."""
 
 from __future__ import annotations
 
