@@ -36,7 +36,6 @@ from ..robots import (
     ArmRobot,
     RobotModel,
     TorqueMaps,
-    arm_states,
     named_model,
     urdf_model,
 )
@@ -114,7 +113,8 @@ MOUNTED_CAPACITY = 256
 rarely change them, and a request with ever new ones only churns this bounded cache."""
 
 _MOUNTED: dict[tuple[Any, ...], ArmRobot] = {}
-_MOUNTS: dict[tuple[Any, ...], Mount] = {}
+_MOUNTS: dict[tuple[int | None, ...], tuple[Mount, ...]] = {}
+_MOUNT_ROBOTS: dict[tuple[int | None, ...], tuple[ArmRobot | None, ...]] = {}
 _MOUNTED_LOCK = threading.Lock()
 
 
@@ -266,31 +266,52 @@ class RobotGroup:
     @property
     def labels(self) -> tuple[tuple[int, str], ...]:
         """(arm, name) of each of `rows`: per enforcing arm its kept joints' row names
-        (`packed_effort_rows`' order); made on first use."""
+        (`packed_effort_rows`' order); made on first use, from a cache when every joint of
+        every enforcing arm has rows (the usual arm)."""
         if self._labels is None:
-            kept = self.maps.kept
+            arm_of = tuple(self.mount.arm_of.tolist())
             names = self.robot.robot.joint_names
-            labels: list[tuple[int, str]] = []
-            for row, arm in enumerate(self.mount.arm_of.tolist()):
-                if arm >= 0:
-                    keep = tuple(np.flatnonzero(kept[row]).tolist())
-                    labels += ((arm, name) for name in effort_row_names(names, keep))
-            self._labels = tuple(labels)
+            enforcing = sum(1 for arm in arm_of if arm >= 0)
+            if self.rows.shape[0] == 2 * len(names) * enforcing:
+                self._labels = _every_joints_labels(names, arm_of)
+            else:
+                kept = self.maps.kept
+                labels: list[tuple[int, str]] = []
+                for row, arm in enumerate(arm_of):
+                    if arm >= 0:
+                        keep = tuple(np.flatnonzero(kept[row]).tolist())
+                        labels += ((arm, name) for name in effort_row_names(names, keep))
+                self._labels = tuple(labels)
         return self._labels
 
 
-class Mount(NamedTuple):
-    """What the robot kernel reads of a group's mounts (the same every tick of a control loop,
-    so kept: `_mount`)."""
+@lru_cache(maxsize=256)
+def _every_joints_labels(
+    joint_names: tuple[str, ...], arm_of: tuple[int, ...]
+) -> tuple[tuple[int, str], ...]:
+    """`RobotGroup.labels` when every joint of every enforcing arm has rows."""
+    every = effort_row_names(joint_names, tuple(range(len(joint_names))))
+    return tuple((arm, name) for arm in arm_of if arm >= 0 for name in every)
 
+
+class Mount(NamedTuple):
+    """What the robot kernel reads of one group's mounts, and the sizes of its outputs (the
+    same every tick of a control loop, so kept: `_request_mounts`)."""
+
+    arms: tuple[int, ...]
+    """The group's arms' indices in the request."""
+    robot: ArmRobot
+    """The first arm's robot (model and frame; its state is not read)."""
     placements: Array
     """Each arm's placement row with its base and held frame (`ArmRobot.placement`)."""
     limit: Array
     """Each arm's effort limits, (K, nv)."""
     arm_of: NDArray[np.int64]
     """Each arm's index in the request, or −1 − index when it enforces no effort limit."""
-    keep: tuple[ArmRobot, ...]
-    """The arms whose mount rows these are (kept alive: their rows' ids key the cache)."""
+    held: tuple[int, Array]
+    """The joint that carries the held frame, and the frame's placement in it."""
+    width: int
+    """The kernel's output row length for the model's nv."""
 
 
 class RobotArms:
@@ -319,17 +340,12 @@ class RobotArms:
     ) -> None:
         self.robots = tuple(robots)
         self._efforts: tuple[EffortLimits | None, ...] | None = None
-        members: dict[tuple[str, int], list[int]] = {}
-        for index, robot in enumerate(self.robots):
-            if robot is not None:
-                members.setdefault((robot.robot.key, robot.frame_id), []).append(index)
         groups = []
         standing: list[list[str]] | None = [[] for _ in self.robots]
-        for indices in members.values():
+        for mount in _request_mounts(self.robots):
             group = _group(
-                [self.robots[index] for index in indices],  # type: ignore[misc]
-                tuple(indices), arms, arm_out, load_row, summary_row, gravity_in_task,
-            )  # fmt: skip
+                mount, self.robots, arms, arm_out, load_row, summary_row, gravity_in_task
+            )
             groups.append(group)
             if group.active is None:
                 standing = None
@@ -446,14 +462,19 @@ class RobotArms:
                 )
 
     def annotate(
-        self, reply: dict[str, Any], names: Sequence[str], at_closed_form: bool = False
+        self,
+        reply: dict[str, Any],
+        names: Sequence[str],
+        at_closed_form: bool = False,
+        wrenches_on_load: Array | None = None,
     ) -> None:
         """Add ``joint_torques`` and ``effort_ratio`` to the reply's arms (when it has
         wrenches) and ``grasp_mismatch`` / ``effort_limit_unreachable`` warnings.
 
         `at_closed_form`: the reply's wrenches are the closed form φ the kernel was given, so
         its τ and ratios are those the kernel computed; else they are computed at the reply's
-        wrenches (one `torques_at` call per group)."""
+        wrenches (one `torques_at` call per group): `wrenches_on_load` (n, 6) when given (the
+        array the reply's were written from), else read from the reply."""
         arms = reply.get("arms") or []
         warnings = reply.setdefault("warnings", [])
         with_torques = len(arms) >= len(self.robots)  # no wrenches (no allocation): no torques
@@ -475,10 +496,13 @@ class RobotArms:
                 torques = maps.loaded.tolist()
                 ratios = [ratio for _, _, ratio, _ in checks]
             else:
-                wrenches = np.array(
-                    [[*arms[index]["force"], *arms[index]["torque"]] for index in group.arms],
-                    dtype=float,
-                )
+                if wrenches_on_load is not None:
+                    wrenches = wrenches_on_load[list(group.arms)]
+                else:
+                    wrenches = np.array(
+                        [[*arms[index]["force"], *arms[index]["torque"]] for index in group.arms],
+                        dtype=float,
+                    )
                 at_wrenches, at_ratios = maps.torques_and_ratios(wrenches)
                 torques, ratios = at_wrenches.tolist(), at_ratios.tolist()
             for index, tau, ratio in zip(group.arms, torques, ratios, strict=True):
@@ -496,64 +520,80 @@ _STANDING_BOUNDS = np.array([FAST_PATH_TOLERANCE, ACTIVE_TOLERANCE])
 
 
 def _group(
-    members: Sequence[ArmRobot],
-    indices: tuple[int, ...],
+    mount: Mount,
+    robots: Sequence[ArmRobot | None],
     arms: Array,
     arm_out: Array,
     load_row: Array,
     summary_row: Array,
     gravity_in_task: Array,
 ) -> RobotGroup:
-    """One group's `RobotGroup`: one `request_terms` call for arms `indices` (robots
-    `members`, one model holding one frame) of the request."""
-    first = members[0]
-    mount = _mount(members, indices)
-    count, nv = len(indices), first.robot.nv
-    out = np.empty((count, rows.out_layout(nv)[rows.OUT_FIELDS]))
+    """One group's `RobotGroup`: one `request_terms` call for the arms of `mount`."""
+    first = mount.robot
+    count = len(mount.arms)
+    size = 2 * first.robot.nv * count
+    out = np.empty((count, mount.width))
     placements = np.empty((count, rows.PLACEMENT_FIELDS))
-    size = 2 * nv * count
     stacked = np.empty((size, 6))
     floats = np.empty(2 * size)
     ints = np.empty(2 * size, dtype=np.int64)
-    joint, held = first.robot.held_frame(first.frame_id)
     tree = first.robot.tree
     uniform, m, _, active = robot_kernels.kernel("request_terms")(
-        tree.joints, tree.bodies, joint, held, arm_states(members), mount.placements,
-        mount.limit, mount.arm_of, arms, arm_out, load_row, summary_row, gravity_in_task,
-        _STANDING_BOUNDS, placements, out, stacked, floats, ints,
+        tree.joints, tree.bodies, *mount.held,
+        np.array([robots[index].state for index in mount.arms]),  # type: ignore[union-attr]
+        mount.placements, mount.limit, mount.arm_of, arms, arm_out, load_row, summary_row,
+        gravity_in_task, _STANDING_BOUNDS, placements, out, stacked, floats, ints,
     )  # fmt: skip
     return RobotGroup(
-        indices, first, TorqueMaps(out, nv, bool(uniform), mount.limit), mount, placements,
-        stacked[:m], floats[:m], ints[:m],
+        mount.arms, first, TorqueMaps(out, first.robot.nv, bool(uniform), mount.limit), mount,
+        placements, stacked[:m], floats[:m], ints[:m],
         None if active < 0 else (() if active == 0 else tuple(ints[size : size + active].tolist())),
     )  # fmt: skip
 
 
-def _mount(members: Sequence[ArmRobot], indices: tuple[int, ...]) -> Mount:
-    """The `Mount` of a group's arms, kept by the identity of their mounts' rows: a decoded
-    robot shares its mount's `placement` row (`decode_robot`, `ArmRobot.at_state`), and a
-    placement row belongs to one mount; the `Mount` keeps those rows alive, so no other row
-    can take their ids while it is kept."""
-    key = (indices, *[id(arm.placement) for arm in members])
-    mount = _MOUNTS.get(key)
-    if mount is None:
-        mount = Mount(
-            np.array([arm.placement for arm in members]),
-            np.array([arm.effort_limit for arm in members]),
-            np.array(
-                [
-                    index if _enforces(arm) else -1 - index
-                    for index, arm in zip(indices, members, strict=True)
-                ],
-                dtype=np.int64,
-            ),
-            tuple(members),
+def _request_mounts(robots: Sequence[ArmRobot | None]) -> tuple[Mount, ...]:
+    """The `Mount` of each group of a request's arms whose robots are one model holding one
+    frame, kept by the identity of the arms' mount rows: a decoded robot shares its mount's
+    `placement` row (`decode_robot`, `ArmRobot.at_state`), a placement row belongs to one
+    mount, and the kept `Mount` holds those rows, so no other row can take their ids while it
+    is kept."""
+    key = tuple(None if robot is None else id(robot.placement) for robot in robots)
+    mounts = _MOUNTS.get(key)
+    if mounts is not None:
+        return mounts
+    members: dict[tuple[str, int], list[int]] = {}
+    for index, robot in enumerate(robots):
+        if robot is not None:
+            members.setdefault((robot.robot.key, robot.frame_id), []).append(index)
+    built = []
+    for indices in members.values():
+        group: list[ArmRobot] = [robots[index] for index in indices]  # type: ignore[misc]
+        first = group[0]
+        built.append(
+            Mount(
+                tuple(indices),
+                first,
+                np.array([arm.placement for arm in group]),
+                np.array([arm.effort_limit for arm in group]),
+                np.array(
+                    [
+                        index if _enforces(arm) else -1 - index
+                        for index, arm in zip(indices, group, strict=True)
+                    ],
+                    dtype=np.int64,
+                ),
+                first.robot.held_frame(first.frame_id),
+                rows.out_layout(first.robot.nv)[rows.OUT_FIELDS],
+            )
         )
-        with _MOUNTED_LOCK:
-            _MOUNTS[key] = mount
-            while len(_MOUNTS) > MOUNTED_CAPACITY:
-                del _MOUNTS[next(iter(_MOUNTS))]
-    return mount
+    mounts = tuple(built)
+    with _MOUNTED_LOCK:
+        _MOUNTS[key] = mounts
+        _MOUNT_ROBOTS[key] = tuple(robots)  # their placement rows stay alive with the key
+        while len(_MOUNTS) > MOUNTED_CAPACITY:
+            oldest = next(iter(_MOUNTS))
+            del _MOUNTS[oldest], _MOUNT_ROBOTS[oldest]
+    return mounts
 
 
 def _unreachable(name: str, group: RobotGroup, row: int) -> dict[str, Any]:

@@ -513,6 +513,7 @@ def _answer(
                         bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0),
                     )  # fmt: skip
             at_closed_form = standing is not None
+            wrenches = None if answer is None else answer.phi.reshape(-1, 6)
             if standing is not None:
                 check = None if checks is None or not effort_only else checks.get(position)
                 reply = _closed_form_reply(entry, solved, position, first, last, standing, check)
@@ -526,11 +527,11 @@ def _answer(
                     raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
                 reply = encode_solve(entry.raw, entry.names, allocation)
         else:
-            at_closed_form = True
+            at_closed_form, wrenches = True, None
             check = None if checks is None else checks.get(position)
             reply = _closed_form_reply(entry, solved, position, first, last, None, check)
         if robots is not None:
-            robots.annotate(reply, entry.names, at_closed_form)
+            robots.annotate(reply, entry.names, at_closed_form, wrenches)
         return reply
     except OutOfRange as error:
         raise locate_out_of_range(error, entry.given_h) from None

@@ -95,6 +95,17 @@ def _trivial_terms(function: Kernel) -> None:
     function(joints, bodies, 1, held, np.zeros((1, 3)), placements, np.ones((1, 1)), out)
 
 
+def _trivial_arm(function: Kernel) -> None:
+    """The one-joint robot at rest, held at the identity."""
+    joints, bodies, held = _one_joint()
+    function(
+        joints, bodies, 1, held, np.zeros((1, 3)), np.zeros(robot_rows.PLACEMENT_FIELDS),
+        np.eye(4), np.zeros(3), np.zeros(6), np.ones((1, 1)),
+        np.empty((1, robot_rows.PLACEMENT_FIELDS)),
+        np.empty((1, robot_rows.out_layout(1)[robot_rows.OUT_FIELDS])),
+    )  # fmt: skip
+
+
 def _trivial_request(function: Kernel) -> None:
     """The one-joint robot as the one arm of a request at rest."""
     joints, bodies, held = _one_joint()
@@ -112,7 +123,8 @@ def _trivial_request(function: Kernel) -> None:
 
 def _trivial_torques(function: Kernel) -> None:
     one = np.ones((1, 1))
-    function(one, np.ones((1, 6)), np.ones((1, 6)), one, np.empty((1, 1)), np.empty(1))
+    out = np.ones((1, robot_rows.out_layout(1)[robot_rows.OUT_FIELDS]))
+    function(out, np.ones((1, 6)), one, np.empty((1, 1)), np.empty(1))
 
 
 def _trivial_ratios(function: Kernel) -> None:
@@ -127,6 +139,7 @@ def _trivial_rows(function: Kernel) -> None:
 
 _TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {
     "robot_terms": _trivial_terms,
+    "arm_terms": _trivial_arm,
     "request_terms": _trivial_request,
     "torques_at": _trivial_torques,
     "effort_ratios_of": _trivial_ratios,

@@ -492,15 +492,16 @@ def unreachable(
     return count
 
 
-def torques_at(
-    bias: Array, matrix: Array, wrenches: Array, limit: Array, torques: Array, ratios: Array
-) -> None:
-    """τ = τ₀ + A φ (`loaded_torques`) and the effort ratio (`effort_ratio_of`) at K states:
-    bias (K, nv), matrix (K, 6 nv), wrenches (K, 6), limit (K, nv) in; torques (K, nv) and
-    ratios (K) out."""
-    nv = bias.shape[1]
-    for k in range(bias.shape[0]):
-        loaded_torques(bias[k], 0, matrix[k], 0, wrenches[k], 0, nv, torques[k], 0)
+def torques_at(out: Array, wrenches: Array, limit: Array, torques: Array, ratios: Array) -> None:
+    """τ = τ₀ + A φ (`loaded_torques`) and the effort ratio (`effort_ratio_of`) at K states
+    from their output rows: out (K, `out_layout(nv)[OUT_FIELDS]`, τ₀ and A read there),
+    wrenches (K, 6), limit (K, nv) in; torques (K, nv) and ratios (K) out."""
+    nv = limit.shape[1]
+    layout = out_layout(nv)
+    for k in range(out.shape[0]):
+        loaded_torques(
+            out[k], layout[OUT_BIAS], out[k], layout[OUT_MATRIX], wrenches[k], 0, nv, torques[k], 0
+        )
         ratios[k] = effort_ratio_of(torques[k], 0, limit[k], nv)
 
 
@@ -508,6 +509,36 @@ def effort_ratios_of(torques: Array, limit: Array, ratios: Array) -> None:
     """`effort_ratio_of` of each row of torques (K, nv) against limit (K, nv): ratios (K) out."""
     for k in range(torques.shape[0]):
         ratios[k] = effort_ratio_of(torques[k], 0, limit[k], torques.shape[1])
+
+
+def arm_terms(
+    joints: IndexArray,
+    bodies: Array,
+    held_joint: int,
+    held_placement: Array,
+    state: Array,
+    mount: Array,
+    grapple: Array,
+    gravity: Array,
+    wrench: Array,
+    limit: Array,
+    placements: Array,
+    out: Array,
+) -> bool:
+    """`robot_terms` of one arm at one state (state (1, nq + 2 nv), limit (1, nv)): its
+    placement row is its mount's (`mount`: base and held frame) with the grapple G_i in the
+    task frame (`grapple`, 4 × 4 homogeneous), `gravity` and φ_i (`wrench`) filled in
+    (`placements` (1, PLACEMENT_FIELDS), out)."""
+    for c in range(PLACEMENT_FIELDS):
+        placements[0, c] = mount[c]
+    for r in range(3):
+        for c in range(3):
+            placements[0, PLACEMENT_GRAPPLE + 3 * r + c] = grapple[r, c]
+        placements[0, PLACEMENT_GRAPPLE + 9 + r] = grapple[r, 3]
+        placements[0, PLACEMENT_GRAVITY + r] = gravity[r]
+    for c in range(6):
+        placements[0, PLACEMENT_WRENCH + c] = wrench[c]
+    return robot_terms(joints, bodies, held_joint, held_placement, state, placements, limit, out)
 
 
 def request_terms(
@@ -638,7 +669,14 @@ def rotation_angle(first: Array, second: Array) -> float:  # pragma: no cover - 
     return math.atan2(sine, cosine)
 
 
-ENTRIES = ("robot_terms", "request_terms", "torques_at", "effort_ratios_of", "effort_rows")
+ENTRIES = (
+    "robot_terms",
+    "arm_terms",
+    "request_terms",
+    "torques_at",
+    "effort_ratios_of",
+    "effort_rows",
+)
 """The functions `allocsvc.kernels.robot_kernels` compiles, each with `HELPERS` inline."""
 
 HELPERS = (

@@ -22,6 +22,7 @@ import threading
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -204,12 +205,11 @@ class TorqueMaps:
         """τ per state (K, nv) and the effort ratio per state (K; NO_RATIO without a finite
         limit) for the wrenches φ_k (K, 6), task axes, at the grapple: one kernel call
         (`allocsvc.kernels.robot_rows.torques_at`)."""
-        count, nv = self.bias.shape
-        torques = np.empty((count, nv))
+        count = self.out.shape[0]
+        torques = np.empty((count, self._nv))
         ratios = np.empty(count)
         robot_kernels.kernel("torques_at", states=count)(
-            np.ascontiguousarray(self.bias),
-            np.ascontiguousarray(self.matrix).reshape(count, 6 * nv),
+            self.out,
             np.ascontiguousarray(wrenches_on_load, dtype=float),
             np.ascontiguousarray(self.limit),
             torques,
@@ -340,11 +340,6 @@ def robot_maps(arm: ArmRobot, state: Array, placements: Array, effort_limit: Arr
     return TorqueMaps(out, nv, bool(uniform), effort_limit)
 
 
-def arm_states(arms: Sequence[ArmRobot]) -> Array:
-    """The kernel's state rows (K, nq + 2 nv) of the arms' own states."""
-    return np.array([arm.state for arm in arms])
-
-
 def torque_map(
     arm: ArmRobot,
     grapple_in_task: pin.SE3,
@@ -364,22 +359,45 @@ def joint_torques(
 ) -> Array:
     """τ (nv) of `arm` at its own state for the wrench φ_i [N; N m] its hand applies to the
     load at G_i's origin (task axes): one kernel call."""
-    return _one_state(arm, grapple_in_task, gravity_in_task, wrench_on_load).loaded[0]
+    out, _ = _arm_terms(arm, grapple_in_task, gravity_in_task, wrench_on_load)
+    layout = _layout(arm.robot.nv)
+    return out[0, layout[rows.OUT_TORQUES] : layout[rows.OUT_TORQUES + 1]]
 
 
 def _one_state(
     arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array, wrench: Array | None
 ) -> TorqueMaps:
-    """The kernel's terms of `arm` at its own state (one state: its own rows as they are)."""
-    grapple_row = np.concatenate(
-        (grapple_in_task.rotation.reshape(-1), grapple_in_task.translation)
-    )
-    placement = arm.placement.copy()
-    placement[rows.PLACEMENT_GRAPPLE : rows.PLACEMENT_HELD] = grapple_row
-    placement[rows.PLACEMENT_GRAVITY : rows.PLACEMENT_WRENCH] = gravity_in_task
-    if wrench is not None:
-        placement[rows.PLACEMENT_WRENCH :] = wrench
-    return robot_maps(arm, arm.state[None], placement[None], arm.effort_limit[None])
+    """The kernel's terms of `arm` at its own state, as `TorqueMaps` of one state."""
+    out, uniform = _arm_terms(arm, grapple_in_task, gravity_in_task, wrench)
+    return TorqueMaps(out, arm.robot.nv, uniform, arm.effort_limit[None])
+
+
+def _arm_terms(
+    arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array, wrench: Array | None
+) -> tuple[Array, bool]:
+    """The kernel's output row (1, OUT_FIELDS) of `arm` at its own state: one `arm_terms` call
+    (its mount's placement row with the grapple, gravity and wrench filled in by the kernel)."""
+    robot = arm.robot
+    out = np.empty((1, _layout(robot.nv)[rows.OUT_FIELDS]))
+    joint, held = robot.held_frame(arm.frame_id)
+    tree = robot.tree
+    uniform = robot_kernels.kernel("arm_terms")(
+        tree.joints, tree.bodies, joint, held, arm.state[None], arm.placement,
+        np.ascontiguousarray(grapple_in_task.homogeneous), np.asarray(gravity_in_task, dtype=float),
+        _NO_WRENCH if wrench is None else np.asarray(wrench, dtype=float), arm.effort_limit[None],
+        np.empty((1, rows.PLACEMENT_FIELDS)), out,
+    )  # fmt: skip
+    return out, bool(uniform)
+
+
+@lru_cache(maxsize=64)
+def _layout(nv: int) -> tuple[int, ...]:
+    """`robot_rows.out_layout(nv)`, kept per nv."""
+    return rows.out_layout(nv)
+
+
+_NO_WRENCH = np.zeros(6)
+_NO_WRENCH.setflags(write=False)
 
 
 def torque_maps(

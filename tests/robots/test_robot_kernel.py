@@ -134,7 +134,7 @@ def test_the_kernels_torques_equal_rnea_with_the_external_force(index: int) -> N
     count = 4
     q, dq, ddq = _states(robot, rng, count)
     placements, poses = _placements(rng, count)
-    bias, matrix, loaded, _, _ = _run(robot, frame, q, dq, ddq, placements, compiled=False)
+    bias, matrix, loaded, _, out = _run(robot, frame, q, dq, ddq, placements, compiled=False)
     frame_id = robot.frame_id(frame)
     for k, (base, grapple, _) in enumerate(poses):
         gravity = placements[k, rows.PLACEMENT_GRAVITY : rows.PLACEMENT_WRENCH]
@@ -152,7 +152,7 @@ def test_the_kernels_torques_equal_rnea_with_the_external_force(index: int) -> N
             bias[k] + matrix[k] @ wrench, expected, rtol=0, atol=1e-12 * scale
         )
         np.testing.assert_allclose(loaded[k], expected, rtol=0, atol=1e-12 * scale)
-        again, _ = _torques_at(bias[k : k + 1], matrix[k : k + 1], wrench[None], compiled=False)
+        again, _ = _torques_at(out[k : k + 1], wrench[None], compiled=False)
         np.testing.assert_allclose(again[0], expected, rtol=0, atol=1e-12 * scale)
 
 
@@ -231,7 +231,7 @@ def test_the_compiled_kernel_gives_the_interpreted_kernels_bits(index: int) -> N
     maps = TorqueMaps(interpreted, dq.shape[1], True, limit)
     wrenches = rng.normal(size=(5, 6))
     torques = [
-        _torques_at(maps.bias, maps.matrix, wrenches, compiled, limit)
+        _torques_at(maps.out, wrenches, compiled, limit)
         for compiled in (False, True)
     ]
     np.testing.assert_array_equal(torques[0][0], torques[1][0])
@@ -239,17 +239,18 @@ def test_the_compiled_kernel_gives_the_interpreted_kernels_bits(index: int) -> N
 
 
 def _torques_at(
-    bias: Array, matrix: Array, wrenches: Array, compiled: bool, limit: Array | None = None
+    out: Array, wrenches: Array, compiled: bool, limit: Array | None = None
 ) -> tuple[Array, Array]:
-    """(τ, effort ratios) from `torques_at` (limits +inf when not given)."""
-    count, nv = bias.shape
+    """(τ, effort ratios) from `torques_at` on the kernel's output rows (limits +inf when not
+    given)."""
+    count = out.shape[0]
+    nv = next(n for n in range(1, 64) if rows.out_layout(n)[rows.OUT_FIELDS] == out.shape[1])
     torques = np.empty((count, nv))
     ratios = np.empty(count)
     limits = np.full((count, nv), np.inf) if limit is None else limit
     robot_kernels.kernel("torques_at", compiled=compiled)(
-        np.ascontiguousarray(bias), np.ascontiguousarray(matrix).reshape(count, -1), wrenches,
-        limits, torques, ratios,
-    )  # fmt: skip
+        np.ascontiguousarray(out), wrenches, limits, torques, ratios
+    )
     return torques, ratios
 
 
