@@ -6,8 +6,8 @@ the service's session configuration (`allocsvc.service.build_config`), and print
 ``allocsvc-ros-echo: serving`` on stderr when ready. A callback subscriber and a declared
 publisher, as `allocsvc.ros.node.RosNode` answers its state topic, but with no work in between:
 its latency is what the client, the transport and one Python callback cost, so the topic row's
-tail can be told apart from the machine's. Its heap is frozen once it is ready, as the service's
-is once warm (`allocsvc.ros.node.settle_heap_after_warm_up`).
+tail can be told apart from the machine's. Its heap is collected and frozen before it is ready,
+as the service's is once warm (`allocsvc.ros.node.warm_stream`).
 """
 
 from __future__ import annotations
@@ -42,7 +42,8 @@ def main(listen: list[str], subscribe: str, publish: str) -> int:
         )
 
     subscriber = session.declare_subscriber(subscribe, on_sample)
-    gc.freeze()  # as `serve --ros` freezes its heap once warm: no full collection of it later
+    gc.collect()  # as `serve --ros` does once warm: no full collection of this heap later
+    gc.freeze()
     sys.stderr.write(f"{READY} {subscribe} -> {publish} on {', '.join(listen)}\n")
     sys.stderr.flush()
     stop.wait()

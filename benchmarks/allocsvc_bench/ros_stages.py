@@ -1,13 +1,15 @@
 """Where a tick of the ROS topic pair spends its time, stage by stage, at 1 kHz.
 
-``python -m allocsvc_bench.ros_stages [--ticks N] [--cold]`` starts ``allocsvc serve --ros``
-in a process of its own with timers wrapped around the stream path's own functions (the
-zenoh callback `RosNode._on_state`, `RosNode.answer_state`, `Interfaces.decode`/`encode`,
-and the node's `solve_request` and `run_item`; nothing is re-implemented), on numba's cache
-filled as the topic rows fill it (`ros_rows`), streams ``LoadTask`` messages at 1 kHz from its
-readiness line on and prints p50/p90/p99/max of each stage, the service's GC passes within the
-stream, and where the slowest ticks spent their time. With ``--cold`` the service starts on an
-empty numba cache (its readiness line then comes once the kernels are compiled).
+``python -m allocsvc_bench.ros_stages [--ticks N] [--cold] [--cross-check]`` starts
+``allocsvc serve --ros`` in a process of its own with timers wrapped around the stream path's
+own functions (the zenoh callback `RosNode._on_state`, `RosNode.answer_state`,
+`Interfaces.decode`/`encode`, and the node's `solve_request` and `run_item`; nothing is
+re-implemented), on numba's cache filled as the topic rows fill it (`ros_rows`), streams
+``LoadTask`` messages at 1 kHz from its readiness line on and prints p50/p90/p99/max of each
+stage, the service's GC passes within the stream (a pass a few ms after the last put is the
+service's shutdown), and where the slowest ticks spent their time. With ``--cold`` the service
+starts on an empty numba cache (its readiness line then comes once the kernels are compiled);
+with ``--cross-check`` every message asks for a cross-check (the topic rows' second row).
 `time.perf_counter` reads one monotonic clock in both processes, so the client's put and
 arrival stamps line up with the service's. The service writes its stamps to a JSON file when
 it stops.
@@ -70,15 +72,16 @@ def serve_timed(stamps_path: str, serve_args: list[str]) -> int:
     from allocsvc.ros.interfaces import Interfaces
 
     ticks: dict[int, dict[str, float]] = {}
-    collections: list[list[float]] = []  # [start, end, generation] of each GC pass
+    collections: list[list[float]] = []  # [start, end, generation, CPU] of each GC pass
     current = threading.local()
 
     def on_collection(phase: str, info: dict[str, int]) -> None:
-        now = time.perf_counter()
+        now, cpu = time.perf_counter(), time.thread_time()
         if phase == "start":
-            collections.append([now, now, float(info["generation"])])
+            collections.append([now, now, float(info["generation"]), cpu])
         elif collections:
             collections[-1][1] = now
+            collections[-1][3] = cpu - collections[-1][3]
 
     gc.callbacks.append(on_collection)
 
@@ -122,9 +125,10 @@ def serve_timed(stamps_path: str, serve_args: list[str]) -> int:
     return cli_main(["serve", *serve_args])
 
 
-def main(ticks: int, cold: bool = False) -> None:
+def main(ticks: int, cold: bool = False, cross_check: bool = False) -> None:
     """Stream `ticks` messages (after the warm-up ticks) from the service's readiness line on
-    and print each stage's figures; `cold`: on an empty numba cache."""
+    and print each stage's figures; `cold`: on an empty numba cache; `cross_check`: each
+    message asks for one."""
     import zenoh
 
     from allocsvc.ros.graph import data_key
@@ -152,7 +156,7 @@ def main(ticks: int, cold: bool = False) -> None:
                 session,
                 data_key(0, "/allocsvc/load_task", task.dds_name, task.type_hash),
                 data_key(0, "/allocsvc/wrench_commands", commands.dds_name, commands.type_hash),
-                _task_payloads(interfaces, message_from, None, ticks),
+                _task_payloads(interfaces, message_from, True if cross_check else None, ticks),
             )
         stamps = json.loads(Path(stamps_path).read_text())
     service = {int(k): v for k, v in stamps["ticks"].items()}
@@ -182,19 +186,23 @@ def _table(sent: list[float], arrived: list[float], service: dict[int, dict[str,
 
 
 def _collections(sent: list[float], collections: list[list[float]]) -> str:
-    """Count and pauses of the service's GC passes by generation, within the measured ticks."""
+    """Count and pauses of the service's GC passes by generation, within the measured ticks
+    (wall time, and the collecting thread's CPU time: a pass preempted by other processes is
+    long in wall time only)."""
     first, last = sent[WARM_UP_TICKS], sent[-1] + 1.0
     lines = []
     for generation in (0, 1, 2):
-        pauses = [
-            (end - start) * MS
-            for start, end, g in collections
-            if g == generation and first <= start <= last
-        ]
-        longest = f"{max(pauses):.3f}" if pauses else "-"
+        passes = [c for c in collections if c[2] == generation and first <= c[0] <= last]
+        pauses = [(end - start) * MS for start, end, _, _ in passes]
+        cpu = [used * MS for _, _, _, used in passes]
+        longest = f"{max(pauses):.3f} ms (CPU {max(cpu):.3f} ms)" if pauses else "-"
+        at = ", ".join(
+            f"{(start - sent[-1]) * MS:+.0f}" for start, _, _, _ in passes if generation > 0
+        )
         lines.append(
             f"GC generation {generation}: {len(pauses)} passes in the stream, "
-            f"total {sum(pauses):.3f} ms, longest {longest} ms"
+            f"total {sum(pauses):.3f} ms (CPU {sum(cpu):.3f} ms), longest {longest}"
+            + (f"; starting at {at} ms from the last put" if at else "")
         )
     return "\n".join(lines)
 
@@ -220,7 +228,7 @@ def _worst(
         tick = service[i]
         overlap = sum(
             min(end, arrived[i]) - max(start, sent[i])
-            for start, end, _ in collections
+            for start, end, _, _ in collections
             if start < arrived[i] and end > sent[i]
         )
         before = service.get(i - 1)
@@ -242,4 +250,4 @@ if __name__ == "__main__":
         sys.exit(serve_timed(sys.argv[2], sys.argv[3:]))
     arguments = sys.argv[1:]
     count = int(arguments[arguments.index("--ticks") + 1]) if "--ticks" in arguments else 5_000
-    main(count, cold="--cold" in arguments)
+    main(count, cold="--cold" in arguments, cross_check="--cross-check" in arguments)
