@@ -19,9 +19,11 @@ all its threads, from ``/proc/<pid>/stat``, during the 8-client rounds).
 
 A variant is ``NAME=SPEC``, SPEC a comma-separated list of ``echo``, ``workers:N`` (the
 service's pool), ``body:B``, ``check:on`` (cross-check lone requests, the service's default; off
-here), ``switch:S`` (``sys.setswitchinterval`` [s]) and ``rev:R`` (the ``service.py`` of git
-revision R — or the file at path R — instead of the checkout's, for before/after figures; it
-must import what this checkout has)::
+here), ``gather:receiving`` (the receiving thread answers the groups of lone requests it takes
+itself instead of handing them to the gathering worker), ``switch:S``
+(``sys.setswitchinterval`` [s]) and ``rev:R`` (the ``service.py`` of git revision R — or the
+file at path R — instead of the checkout's, for before/after figures; it must import what this
+checkout has)::
 
     python benchmarks/service_overhead.py echo=echo before=rev:HEAD~1,body:const \\
         after=body:const
@@ -87,6 +89,30 @@ def _service_module(rev: str | None) -> ModuleType:
     return module
 
 
+GATHER_HAND_OFF = "if len(lone) == 1 and gatherer.idle:"
+"""The line of `Service._receive` that keeps a lone request on the receiving thread and hands
+requests that came together to the gathering worker."""
+
+
+def _answer_groups_on_the_receiving_thread(module: ModuleType) -> None:
+    """``gather:receiving``: the receiving thread answers every group it takes itself (no
+    hand-off to the gathering worker, so no GIL passed between the two while replies go out);
+    the rest of `Service._receive` as it is."""
+    import inspect
+    import textwrap
+
+    source = textwrap.dedent(inspect.getsource(module.Service._receive))
+    if GATHER_HAND_OFF not in source:
+        raise SystemExit("gather:receiving: Service._receive no longer has the hand-off line")
+    namespace: dict[str, Any] = {}
+    exec(  # the service's own source, one condition changed
+        compile(source.replace(GATHER_HAND_OFF, "if lone:"), "receive_groups", "exec"),
+        vars(module),
+        namespace,
+    )
+    module.Service._receive = namespace["_receive"]
+
+
 def _busy(iterations: int) -> int:
     """Pure-Python work: dict and list traffic, like decoding JSON into objects."""
     total = 0
@@ -143,6 +169,10 @@ def serve(listen: str, spec: dict[str, str]) -> int:
         setattr(module, "handle_payload", working)  # noqa: B010
     elif body != "real":
         raise SystemExit(f"unknown body {body!r}")
+    if spec.get("gather") == "receiving":
+        _answer_groups_on_the_receiving_thread(module)
+    elif "gather" in spec:
+        raise SystemExit(f"unknown gather {spec['gather']!r}")
     config = module.build_config([listen])
     options: dict[str, Any] = {}
     if "workers" in spec:
