@@ -103,3 +103,31 @@ def test_the_effort_ratio_of_one_state_is_its_largest_share_of_a_finite_limit() 
     torques = np.array([1.0, -4.0, 9.0])
     assert effort_ratio(torques, np.array([2.0, 8.0, np.inf])) == 0.5
     assert effort_ratio(torques, np.full(3, np.inf)) is None
+
+
+def test_the_pose_error_measures_the_held_frame_s_own_offset() -> None:
+    """An arm built here (not from a cache) holding a frame offset from its hand by a rotation
+    and 3 cm: at the grapple where that frame sits, no pose error; with the grapple moved by
+    d, a position error of |d| and the angle of the grapple's own turn."""
+    from allocsvc.robots.models import named_model
+
+    robot = named_model("ur5")
+    held = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.2, 0.5), np.array([0.01, -0.02, 0.03]))
+    base = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.4), np.array([0.3, -0.2, 0.1]))
+    q = np.array(UR5_Q)
+    arm = ArmRobot(
+        robot=robot, frame="tool0", frame_id=robot.frame_id("tool0"), frame_in_grapple=held,
+        base_in_task=base, q=q, dq=np.zeros(6), ddq=np.zeros(6),
+        effort_limit=robot.effort_limit,
+    )  # fmt: skip
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    grapple = base * data.oMf[arm.frame_id] * held.inverse()
+    position, angle = torque_map(arm, grapple, GRAVITY).pose_error
+    assert position < 1e-14 and angle < 1e-7
+    moved = pin.SE3(grapple.rotation, grapple.translation + np.array([0.003, -0.004, 0.0]))
+    position, angle = torque_map(arm, moved, GRAVITY).pose_error
+    wanted = moved * held
+    hand = base * data.oMf[arm.frame_id]
+    assert position == pytest.approx(np.linalg.norm(hand.translation - wanted.translation), 1e-12)
+    assert angle < 1e-7
