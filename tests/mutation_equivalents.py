@@ -1334,3 +1334,103 @@ EQUIVALENT_FUNCTIONS: dict[str, str] = {
 build and warm-up calls, which run only when numba compiles (mutation runs turn it off). Unlike
 an entry of `EQUIVALENT`, it does not lapse when a line changes: keep here only functions whose
 whole job is compiling, and whose failure leaves the interpreted entries serving."""
+
+
+# The robots' effort code with the robot kernels (kernels/robot_rows.py, robot_kernels.py,
+# allocation/limits/effort.py, robots/arm_robot.py) and kernels/compiled_set.py, the seeded
+# samples of docs/testing.md, at 311da5f.
+_ROBOT_ROWS = "allocsvc.kernels.robot_rows."
+_ROBOT_KERNELS = "allocsvc.kernels.robot_kernels."
+_COMPILED_SET = "allocsvc.kernels.compiled_set."
+_ROBOT_WARM_UP = (
+    "compile-time only: numba's build and warm-up of the robot kernels, run by `install` when "
+    "numba compiles (never with numba off, as mutation runs are); a fault there fails the "
+    "compile (logged once; the interpreted kernels serve, the same bits, slower) or warms up on "
+    "values whose result is thrown away. With numba on, tests/kernels/test_compiled_set.py "
+    "fails when the entries do not install"
+)
+_ROBOT_DISPATCH = (
+    "the number of states only decides whether a caller waits for the compiled kernel: with "
+    "numba off (mutation runs) the interpreted kernel serves either way, the same bits; with "
+    "numba on, not waiting serves the interpreted kernel until the compiled one is in (slower)"
+)
+_UNIFORM_NONE = "uniform is only read as a truth value: None is False"
+_FORCE_AT_ZERO = (
+    "the only call (the backward pass) passes f = 0 and a force row of 6: force[f − 3] is "
+    "force[−3], which is force[3]"
+)
+_LONGER_SUBSPACE = (
+    "a 7-entry view of the body row from the same start: joint_transform reads the motion "
+    "subspace's 6 entries only"
+)
+_UNIVERSE_ROW = (
+    "row 0 of the packed joints is the universe, all zeros (index 0, never a support): it "
+    "zeroes the map's first 6 columns, which joint 1 (index 0 too) then writes, in the same "
+    "order as before"
+)
+_SUPPORTS_FLOAT = (
+    "the support flags as float64 instead of bool: set to 1.0, read only as `not supports[i]`, "
+    "the same truth values"
+)
+_DIAGONAL_SLICE = (
+    "0:10:4 and 0:9:4 are the same entries of a 12-entry pose row (0, 4, 8): the identity's "
+    "diagonal"
+)
+_WORKSPACE_UNCACHED = (
+    "speed only: the thread's model copy is not kept, so each use copies the shared model "
+    "again; every use sets what it needs (gravity, the state) first, so the answers are the same"
+)
+_RECHECKED_UNDER_LOCK = (
+    "the fast check before the lock weakened: an installed set then asks `ready` again and "
+    "takes the lock, where the same check (compiled or failed) returns; the build never runs "
+    "twice (tests/kernels/test_compiled_set.py)"
+)
+EQUIVALENT.update(
+    {
+        _EFFORT + "x_stacked_effort_rows__mutmut_38": (
+            'same = robot_kernels.kernel("effort_rows", )(',
+            _ROBOT_DISPATCH,
+        ),
+        _EFFORT + "xǁEffortLimitsǁ_compute_rows__mutmut_6": (
+            "self.bias[None], self.matrix[None], self.limit, self.joint_names, uniform=None",
+            _UNIFORM_NONE,
+        ),
+        _ROBOT_KERNELS + "x_kernel__mutmut_8": (
+            "return _kernels.get(name, compiled=compiled, wait=states > COMPILE_MIN_STATES)",
+            _ROBOT_DISPATCH,
+        ),
+        _ROBOT_ROWS + "x_force_act_add__mutmut_51": (
+            "nx = pose[p] * force[f - 3] + pose[p + 1] * force[f + 4] + pose[p + 2] * force[f + 5]",
+            _FORCE_AT_ZERO,
+        ),
+        _ROBOT_ROWS + "x_force_act_add__mutmut_87": (
+            "nz = pose[p + 6] * force[f - 3] + pose[p + 7] * force[f + 4] "
+            "+ pose[p + 8] * force[f + 5]",
+            _FORCE_AT_ZERO,
+        ),
+        _ROBOT_ROWS + "x_robot_terms__mutmut_115": (
+            "subspace = body[BODY_SUBSPACE : BODY_SUBSPACE + 7]",
+            _LONGER_SUBSPACE,
+        ),
+        _ROBOT_ROWS + "x_robot_terms__mutmut_403": ("for i in range(count):", _UNIVERSE_ROW),
+        _ROBOT_ROWS + "x_robot_terms__mutmut_44": (
+            "supports = np.zeros(count, dtype=None)",
+            _SUPPORTS_FLOAT,
+        ),
+        _ARM_ROBOT + "x_torque_maps__mutmut_7": ("grapple_rows[:, 0:10:4] = 1.0", _DIAGONAL_SLICE),
+        _ARM_ROBOT + "x_workspace__mutmut_8": ("by_key[robot.key] = None", _WORKSPACE_UNCACHED),
+        _COMPILED_SET + "xǁCompiledSetǁinstall__mutmut_2": (
+            "if not HAVE_NUMBA or self.compiled and self._failed.is_set() or not self._ready():",
+            _RECHECKED_UNDER_LOCK,
+        ),
+    }
+)
+
+EQUIVALENT_FUNCTIONS.update(
+    {
+        _ROBOT_KERNELS + "x__compile": _ROBOT_WARM_UP,
+        _ROBOT_KERNELS + "x__trivial_terms": _ROBOT_WARM_UP,
+        _ROBOT_KERNELS + "x__trivial_torques": _ROBOT_WARM_UP,
+        _ROBOT_KERNELS + "x__trivial_rows": _ROBOT_WARM_UP,
+    }
+)
