@@ -115,7 +115,7 @@ def sync_scratch_copy(scratch: Path) -> int:
         copied += 1
     for target in scratch.rglob("*"):
         relative = target.relative_to(scratch).as_posix()
-        if relative.split("/")[0] in {"mutants", LOG_NAME} or not target.is_file():
+        if relative.split("/")[0] in {"mutants", LOG_NAME, MODULES_RECORD} or not target.is_file():
             continue
         if relative not in wanted and "__pycache__" not in relative:
             target.unlink()
@@ -135,6 +135,39 @@ def write_mutmut_config(scratch: Path, patterns: list[str], tests: list[str] | N
         )
         assert count == 1, f"pyproject.toml: [tool.mutmut] needs exactly one `{key} = [...]`"
     pyproject.write_text(text, encoding="utf-8")
+
+
+MODULES_RECORD = ".mutation-modules.json"
+"""In a scratch copy: the module globs its mutants/ tree was last generated for."""
+
+
+def forget_other_modules(scratch: Path, patterns: list[str]) -> list[str]:
+    """Make a scratch copy last used for other modules fit for `patterns`.
+
+    mutmut maps each test to the mutated functions it calls while it collects coverage
+    ("stats") and keeps that map; a module that was not mutated then has no entry, so its
+    mutants would be tried against none of the tests that reach it (false survivors). And it
+    regenerates a module's mutants only when the source is newer than its copy under mutants/,
+    which an unmutated copy usually is. So when the globs take in a module they did not: its
+    copy under mutants/ is removed (mutmut generates it) and the stats are dropped (mutmut
+    collects them afresh; verdicts of other modules are kept). Returns the removed copies."""
+    record = scratch / MODULES_RECORD
+    previous = json.loads(record.read_text(encoding="utf-8")) if record.is_file() else None
+    removed: list[str] = []
+    mutants = scratch / "mutants"
+    if previous != patterns and mutants.is_dir():
+        for path in sorted(mutants.rglob("*.py")):
+            relative = path.relative_to(mutants).as_posix()
+            new = any(fnmatch.fnmatch(relative, p) for p in patterns)
+            old = any(fnmatch.fnmatch(relative, p) for p in previous or [])
+            if new and not old:
+                for companion in (path, path.with_name(path.name + ".meta")):
+                    companion.unlink(missing_ok=True)
+                removed.append(relative)
+        if removed:
+            (mutants / "mutmut-stats.json").unlink(missing_ok=True)
+    record.write_text(json.dumps(patterns), encoding="utf-8")
+    return removed
 
 
 def mutmut_environment(scratch: Path) -> dict[str, str]:
@@ -483,6 +516,7 @@ def main(argv: list[str] | None = None) -> int:
         scratch.mkdir(parents=True, exist_ok=True)
         copied = sync_scratch_copy(scratch)
         write_mutmut_config(scratch, patterns, args.tests)
+        forget_other_modules(scratch, patterns)
         print(f"mutating {', '.join(patterns)} in {scratch} ({copied} files updated)", flush=True)
     if args.sample is not None:
         if not args.report_only:
