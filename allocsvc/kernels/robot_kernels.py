@@ -70,7 +70,10 @@ _kernels = CompiledSet(
 
 
 def _one_joint() -> tuple[NDArray[np.int64], Array, Array]:
-    """One revolute joint about z with a unit mass: the tree and the held frame's placement."""
+    """One revolute joint about z with a unit mass: the tree and the held frame's placement,
+    read-only as a model's are (`allocsvc.robots.tree`, `RobotModel.held_frame`): numba types
+    a read-only array apart, so a warm-up with writable ones would leave the signature every
+    real call has to be compiled (or loaded) at the first request."""
     joints = np.zeros((2, robot_rows.JOINT_FIELDS), dtype=np.int64)
     bodies = np.zeros((2, robot_rows.BODY_FIELDS))
     bodies[1, robot_rows.BODY_ROTATION : robot_rows.BODY_ROTATION + 9 : 4] = 1.0
@@ -78,7 +81,12 @@ def _one_joint() -> tuple[NDArray[np.int64], Array, Array]:
     bodies[1, robot_rows.BODY_MASS] = 1.0
     held = np.zeros(robot_rows.POSE_FIELDS)
     held[0:9:4] = 1.0
-    return joints, bodies, held
+    return _read_only(joints), _read_only(bodies), _read_only(held)
+
+
+def _read_only(array: NDArray[Any]) -> NDArray[Any]:
+    array.setflags(write=False)
+    return array
 
 
 def _trivial_terms(function: Kernel) -> None:
@@ -96,14 +104,17 @@ def _trivial_terms(function: Kernel) -> None:
 
 
 def _trivial_arm(function: Kernel) -> None:
-    """The one-joint robot at rest, held at the identity."""
+    """The one-joint robot at rest, held at the identity, with its mount's read-only placement
+    row (`ArmRobot.placement`); the wrench read-only (`torque_map`'s zero) and writable (a
+    caller's, `joint_torques`)."""
     joints, bodies, held = _one_joint()
-    function(
-        joints, bodies, 1, held, np.zeros((1, 3)), np.zeros(robot_rows.PLACEMENT_FIELDS),
-        np.eye(4), np.zeros(3), np.zeros(6), np.ones((1, 1)),
-        np.empty((1, robot_rows.PLACEMENT_FIELDS)),
-        np.empty((1, robot_rows.out_layout(1)[robot_rows.OUT_FIELDS])),
-    )  # fmt: skip
+    mount = _read_only(np.zeros(robot_rows.PLACEMENT_FIELDS))
+    for wrench in (_read_only(np.zeros(6)), np.zeros(6)):
+        function(
+            joints, bodies, 1, held, np.zeros((1, 3)), mount, np.eye(4), np.zeros(3), wrench,
+            np.ones((1, 1)), np.empty((1, robot_rows.PLACEMENT_FIELDS)),
+            np.empty((1, robot_rows.out_layout(1)[robot_rows.OUT_FIELDS])),
+        )  # fmt: skip
 
 
 def _trivial_request(function: Kernel) -> None:
