@@ -164,9 +164,16 @@ class RosNode:
 
         with _stopping_on_signals(self._stopped):
             threading.Thread(target=warm, name="allocsvc-ros-warm-up", daemon=True).start()
+            notice_at = time.monotonic() + WARM_UP_NOTICE_SECONDS
             while not done.wait(0.05):
                 if self._stopped.is_set():
                     return False
+                if time.monotonic() > notice_at:
+                    notice_at = float("inf")
+                    LOG.warning(
+                        "the ROS 2 node is declared once the kernels are in: numba is compiling "
+                        "them (minutes the first time after an install or upgrade, then cached)"
+                    )
         return not self._stopped.is_set()
 
     def stop(self, timeout: float = 30.0) -> bool:
@@ -374,6 +381,11 @@ class RosNode:
         header_class = self.interfaces.message_class("std_msgs/msg/Header")
         return header_class(stamp=time_class(sec=0, nanosec=0), frame_id="")
 
+
+WARM_UP_NOTICE_SECONDS = 10.0
+"""A warm-up still running after this long is compiling, not loading, the kernels (loading them
+from numba's cache takes seconds): `RosNode.start` logs a warning saying why nothing is
+declared yet."""
 
 WARM_UP_ANSWERS = 20
 """Answers of each kind `warm_stream` gives before the node is declared (the first few of a

@@ -57,6 +57,20 @@ class RosRouter:
         self.process.wait(30)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def kernel_cache(request: pytest.FixtureRequest) -> None:
+    """numba's cache filled before any ``serve --ros`` starts: the node declares itself (and
+    the service prints its readiness line) only once its kernels are in, so on a stale cache
+    each service would compile them first. Under xdist the controller has filled it
+    (`tests.conftest.pytest_sessionstart`); a run without ``-n`` fills it here, once."""
+    from allocsvc.kernels.batched import HAVE_NUMBA
+
+    from ..conftest import warm_kernel_cache
+
+    if HAVE_NUMBA and not hasattr(request.config, "workerinput"):
+        warm_kernel_cache()
+
+
 @pytest.fixture(scope="session")
 def ros_router() -> Iterator[RosRouter]:
     router = RosRouter()
