@@ -29,7 +29,14 @@ from ..allocation.limits.arm_limits import (
     check_norm_bound,
     checked_bounds,
 )
-from ..allocation.limits.constraints import LimitConstraints, LimitRowBuilder
+from ..allocation.limits.constraints import (
+    LimitConstraints,
+    LimitRowBuilder,
+    spec_has_cones,
+    spec_row,
+    surface_block,
+)
+from ..allocation.limits.surface import SURFACE_ROW_NAMES
 from ..errors import AllocError, InvalidRequest
 from ..kernels import limit_rows
 
@@ -251,24 +258,101 @@ def decode_limit_rows(
     builder = LimitRowBuilder(len(arms), (arm_out, summary_row))
     efforts = None if robots is None else robots.efforts
     for index, arm in enumerate(arms):
-        limits = arm.get("limits")
         arm_effort = None if efforts is None else efforts[index]
         effort = None if arm_effort is None else arm_effort.rows()
+        limits = arm.get("limits")
         if limits is None:
             builder.add_arm(None, None, None, effort=effort)
             continue
-        box = _plain_box(limits)
-        if box is not None:  # the usual bounds: valid as they are (`_plain_box`)
-            builder.add_arm(box[0], None, box[1], effort=effort)
-            continue
-        parsed = parse_limits(limits, f"/arms/{index}/limits")
-        builder.add_arm(
-            _FRAME_CODES[parsed.frame], None, parsed.bounds, parsed.force_norm_max,
-            parsed.torque_norm_max, parsed.friction, effort,
-        )  # fmt: skip
+        row, friction = arm_spec(limits, index)
+        builder.add_spec(row, friction, effort)
     if robots is not None:
         robots.check_effort_maps()  # after every arm's limits, as `RobotArms.with_effort_limits`
     return builder
+
+
+def arm_spec(limits: Any, index: int) -> tuple[list[float], FrictionFields | None]:
+    """One arm's (schema-valid) ``limits`` object checked and packed as its spec row
+    (`constraints.spec_row`, FRAME_* codes: R_F from the request kernel's outputs), with its
+    friction fields (a surface pad's rows are built from them).
+
+    Raises
+    ------
+    InvalidRequest
+        As `parse_limits`, at ``/arms/<index>/limits``.
+    """
+    box = _plain_box(limits)
+    if box is not None:  # the usual bounds: valid as they are (`_plain_box`)
+        return spec_row(box[0], box[1]), None
+    parsed = parse_limits(limits, f"/arms/{index}/limits")
+    row = spec_row(
+        _FRAME_CODES[parsed.frame], parsed.bounds, parsed.force_norm_max,
+        parsed.torque_norm_max, parsed.friction,
+    )  # fmt: skip
+    return row, parsed.friction
+
+
+class RequestLimitSpec(NamedTuple):
+    """A request's limits packed while the request is decoded (`request_limit_spec`), for the
+    one compiled call that builds their rows and settles the request
+    (`allocsvc.allocation.limits.row_program.solve_request_limits`)."""
+
+    values: list[float]
+    """n × SPEC_FIELDS numbers, arm by arm (`limit_rows.SPEC_*`): they join the request's
+    load and arm rows in one array."""
+    blocks: Array
+    """The surface pads' rows (`limit_rows.BLOCK_FIELDS` a row)."""
+    block_start: NDArray[np.int64]
+    """Arm a owns blocks[block_start[a] : block_start[a + 1]]."""
+    block_names: tuple[str, ...]
+    """The name of each block row (its code is `limit_rows.BLOCK_CODES` + its index)."""
+    has_cones: bool
+    """True if a limit needs a second-order cone."""
+    error: AllocError | None
+    """What the limits break (raised once the request kernel has not refused the request)."""
+
+
+def request_limit_spec(arm_limits: Sequence[Any]) -> RequestLimitSpec:
+    """Every arm's ``limits`` (None for an arm without) checked and packed as spec rows and
+    surface-pad blocks; an error is kept, not raised (a refusal of the request kernel comes
+    first, as before the limits were decoded in the request's pass)."""
+    values: list[float] = []
+    blocks: list[Array] = []
+    names: list[str] = []
+    starts = [0]
+    has_cones = False
+    try:
+        for index, limits in enumerate(arm_limits):
+            if limits is None:
+                values += _NO_SPEC
+            else:
+                row, friction = arm_spec(limits, index)
+                values += row
+                if friction is not None and friction[3] == "surface":
+                    blocks.append(surface_block(friction[0], friction[6], friction[7]))
+                    names += SURFACE_ROW_NAMES
+                if not has_cones and spec_has_cones(row):
+                    has_cones = True
+            starts.append(len(names))
+    except AllocError as error:
+        return RequestLimitSpec([], _NO_BLOCKS, _NO_STARTS, (), False, error)
+    if not blocks:
+        n = len(arm_limits)
+        start = _BLOCK_STARTS.get(n)
+        if start is None:
+            start = _BLOCK_STARTS.setdefault(n, np.zeros(n + 1, dtype=np.int64))
+        return RequestLimitSpec(values, _NO_BLOCKS, start, (), has_cones, None)
+    return RequestLimitSpec(
+        values, np.concatenate(blocks), np.array(starts, dtype=np.int64), tuple(names),
+        has_cones, None,
+    )  # fmt: skip
+
+
+_NO_SPEC = spec_row(None, None)
+_NO_BLOCKS = np.zeros((0, limit_rows.BLOCK_FIELDS))
+_NO_STARTS = np.zeros(1, dtype=np.int64)
+_BLOCK_STARTS: dict[int, NDArray[np.int64]] = {}
+"""The block starts of n arms without blocks (zeros; shared, read only by the kernel)."""
 
 
 _FRAME_CODES = {

@@ -33,7 +33,15 @@ from ..allocation import (
 )
 from ..allocation.limits import ArmLimits
 from ..allocation.limits.constraints import LimitConstraints, LimitRowBuilder
-from ..allocation.limits.row_program import RowAnswer, answer_from_rows
+from ..allocation.limits.row_program import (
+    RESULT_COST,
+    RESULT_RESIDUAL,
+    ROWS_SOLVED,
+    STANDS,
+    RowAnswer,
+    answer_from_rows,
+    settle_request_limits,
+)
 from ..allocation.limits.solver_choice import solver_chain
 from ..core.distribution import (
     Diagnostic,
@@ -54,6 +62,7 @@ from ..errors import (
     TooLarge,
 )
 from ..kernels import request_rows as kernel
+from ..kernels.limit_rows import BLOCK_CODES, NAMES, SPEC_FIELDS
 from ..kernels.requests import solve_packed
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
@@ -66,7 +75,7 @@ from ..tolerances import (
 from .deadline import check_deadline
 from .envelope import check_envelope, envelope
 from .geometry import encode_wrench
-from .limits import decode_limit_rows
+from .limits import RequestLimitSpec, decode_limit_rows, request_limit_spec
 from .schemas import validator
 
 LOG = logging.getLogger("allocsvc")
@@ -129,6 +138,9 @@ class DecodedRequest(NamedTuple):
     has_limits: bool
     robots: tuple[Any, ...] | None = None
     """Per arm its `allocsvc.robots.ArmRobot` or None; None when no arm has a robot."""
+    limit_spec: RequestLimitSpec | None = None
+    """The arms' limits packed in the request's pass (`request_limit_spec`); None without
+    limits, or with robots (their effort rows need the kernel's poses)."""
 
     @property
     def needs_solver(self) -> bool:
@@ -161,6 +173,8 @@ def solve_items(
     decoded: list[DecodedRequest] = []
     values: list[Any] = []  # every load row, then every arm row
     arm_values: list[Any] = []
+    spec_values: list[float] = []  # every limited request's spec rows (`RequestLimitSpec`)
+    spec_start: list[int] = []
     arm_start = [0]
     for index, item in enumerate(items):
         try:
@@ -177,8 +191,12 @@ def solve_items(
         values += load_row
         arm_values += arm_rows
         arm_start.append(arm_start[-1] + len(entry.names))
+        spec_start.append(len(spec_values) // SPEC_FIELDS)
+        if entry.limit_spec is not None:
+            spec_values += entry.limit_spec.values
     if decoded:
         values += arm_values
+        values += spec_values
         try:
             # fromiter: the same conversions and errors as np.array, without its shape search.
             numbers = np.fromiter(values, dtype=float, count=len(values))
@@ -187,12 +205,14 @@ def solve_items(
             return solve_items_one_by_one(items, default_cross_check, max_arms, received_at)
         k = len(decoded)
         loads = numbers[: k * kernel.LOAD_FIELDS].reshape(k, kernel.LOAD_FIELDS)
-        arms = numbers[k * kernel.LOAD_FIELDS :].reshape(-1, kernel.ARM_FIELDS)
+        spec_at = k * kernel.LOAD_FIELDS + arm_start[-1] * kernel.ARM_FIELDS
+        arms = numbers[k * kernel.LOAD_FIELDS : spec_at].reshape(-1, kernel.ARM_FIELDS)
+        specs = numbers[spec_at:].reshape(-1, SPEC_FIELDS)
         starts = _LONE_STARTS.get(arm_start[-1]) if k == 1 else None
         if starts is None:
             starts = np.array(arm_start, dtype=np.int64)
         arm_out, summary = solve_packed(loads, arms, starts)
-        solved = _Solved(loads, arms, arm_out, summary)
+        solved = _Solved(loads, arms, arm_out, summary, specs, spec_start)
         checks = _cross_checks(decoded, solved, starts, late)
         for position, entry in enumerate(decoded):
             try:
@@ -280,6 +300,7 @@ def decode_request(
     arm_rows: list[Any] = []
     has_limits = False
     has_robot = False
+    arm_limits: list[Any] | None = None
     for arm_index, arm in enumerate(arms):
         name = arm["name"]
         if name in names:
@@ -310,20 +331,27 @@ def decode_request(
                 arm_rows += matrix_row
         arm_rows.append(_FRAME_CODES[arm.get("cost_frame", "task")])
         arm_rows += _ZERO6 if internal is None else internal[6 * arm_index : 6 * arm_index + 6]
-        if not has_limits and arm.get("limits"):
+        limits = arm.get("limits")
+        if limits:
             has_limits = True
+            if arm_limits is None:
+                arm_limits = [None] * n
+            arm_limits[arm_index] = limits
         if not has_robot and "robot" in arm:
             has_robot = True
     robots = None
+    limit_spec = None
     if has_robot:
         from .robot import decode_arm_robots, enforces_effort
 
         robots = decode_arm_robots(arms)
         has_limits = has_limits or enforces_effort(robots)
+    elif arm_limits is not None:
+        limit_spec = request_limit_spec(arm_limits)
     given_h = "required_wrench" in item
     load_row = _load_row(item, given_h, internal is not None, options.return_distribution)
     entry = DecodedRequest(
-        index, item, tuple(names), tuple(kinds), options, given_h, has_limits, robots
+        index, item, tuple(names), tuple(kinds), options, given_h, has_limits, robots, limit_spec
     )
     return entry, load_row, arm_rows
 
@@ -394,13 +422,28 @@ class _Solved:
     """The kernel's outputs for a payload, with the lists every reply is built from (converted
     once for the whole payload, not per request)."""
 
-    __slots__ = ("arm_out", "arms", "loads", "summary", "summary_rows", "wrench_rows")
+    __slots__ = (
+        "arm_out", "arms", "loads", "spec_start", "specs", "summary", "summary_rows",
+        "wrench_rows",
+    )  # fmt: skip
 
-    def __init__(self, loads: Array, arms: Array, arm_out: Array, summary: Array) -> None:
+    def __init__(
+        self,
+        loads: Array,
+        arms: Array,
+        arm_out: Array,
+        summary: Array,
+        specs: Array,
+        spec_start: list[int],
+    ) -> None:
         self.loads = loads
         self.arms = arms
         self.arm_out = arm_out
         self.summary = summary
+        self.specs = specs
+        """The limited requests' spec rows (`RequestLimitSpec.values`), arm by arm."""
+        self.spec_start = spec_start
+        """Per request its first row of `specs`."""
         self.wrench_rows = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6].tolist()
         self.summary_rows = summary[:, : kernel.OUT_STATUS + 1].tolist()
 
@@ -475,6 +518,15 @@ def _answer(
                 solved.loads[position], solved.summary[position],
             )  # fmt: skip
         if entry.needs_solver:
+            limit_spec = entry.limit_spec
+            if (
+                limit_spec is not None
+                and entry.options.method == "auto"
+                and not entry.options.cross_check
+            ):
+                settled = _settled_by_rows(entry, solved, position, first, last, limit_spec)
+                if settled is not None:
+                    return settled
             summary_row = solved.summary[position]
             h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
             arm_out = solved.arm_out[first:last]
@@ -520,12 +572,7 @@ def _answer(
             elif answer is not None:
                 reply = _row_answer_reply(entry, solved, position, answer)
             else:
-                limits = _limits(entry, arm_out, summary_row, robots)
-                problem = _problem(entry, solved.arms[first:last], arm_out, h, limits)
-                allocation = allocate(problem, entry.options)
-                if allocation.status == "infeasible" and entry.options.strict:
-                    raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
-                reply = encode_solve(entry.raw, entry.names, allocation)
+                reply = _allocated_reply(entry, solved, position, first, last, robots)
         else:
             at_closed_form, wrenches = True, None
             check = None if checks is None else checks.get(position)
@@ -535,6 +582,81 @@ def _answer(
         return reply
     except OutOfRange as error:
         raise locate_out_of_range(error, entry.given_h) from None
+
+
+def _allocated_reply(
+    entry: DecodedRequest,
+    solved: _Solved,
+    position: int,
+    first: int,
+    last: int,
+    robots: Any = None,
+) -> dict[str, Any]:
+    """The reply of a request that `allocsvc.allocation.allocate` answers: its
+    `AllocationProblem` from the kernel's arrays and its limits decoded as `ArmLimits`."""
+    summary_row = solved.summary[position]
+    arm_out = solved.arm_out[first:last]
+    h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
+    limits = _limits(entry, arm_out, summary_row, robots)
+    problem = _problem(entry, solved.arms[first:last], arm_out, h, limits)
+    allocation = allocate(problem, entry.options)
+    if allocation.status == "infeasible" and entry.options.strict:
+        raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
+    return encode_solve(entry.raw, entry.names, allocation)
+
+
+def _settled_by_rows(
+    entry: DecodedRequest,
+    solved: _Solved,
+    position: int,
+    first: int,
+    last: int,
+    limit_spec: RequestLimitSpec,
+) -> dict[str, Any] | None:
+    """The reply of a limited request (method auto, no cross-check, no robots) from one
+    compiled call on its spec rows (`row_program.solve_request_limits`): the closed form
+    within every limit, or the QP solved from the rows when the request may take that route
+    (`_rows_route`), or else `allocate`'s answer. None without DAQP's C entry (the rows are
+    then built by `LimitRowBuilder`)."""
+    if limit_spec.error is not None:
+        raise limit_spec.error
+    options = entry.options
+    solver_chain(limit_spec.has_cones, options.solver)  # a solver that cannot take the limits
+    spec_row = solved.spec_start[position]
+    settled = settle_request_limits(
+        solved.arms[first:last], solved.arm_out[first:last], solved.summary[position],
+        bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0),
+        solved.specs[spec_row : spec_row + last - first], limit_spec.blocks,
+        limit_spec.block_start, _rows_route(options),
+    )  # fmt: skip
+    if settled is None:
+        return None
+    verdict, phi, labels, results = settled
+    if verdict == STANDS:
+        active = _label_names(labels, last - first, limit_spec.block_names)
+        return _closed_form_reply(entry, solved, position, first, last, active)
+    if verdict == ROWS_SOLVED:
+        answer = RowAnswer(
+            phi, float(results[RESULT_COST]), float(results[RESULT_RESIDUAL]),
+            _label_names(labels, last - first, limit_spec.block_names),
+        )  # fmt: skip
+        return _row_answer_reply(entry, solved, position, answer)
+    return _allocated_reply(entry, solved, position, first, last)
+
+
+def _label_names(
+    labels: NDArray[np.int64], n_arms: int, block_names: Sequence[str]
+) -> tuple[tuple[str, ...], ...]:
+    """Per arm the names of the limits of `labels` ((arm, name code) rows, in row order), each
+    name once per arm."""
+    if not labels.shape[0]:
+        return ((),) * n_arms
+    names: list[list[str]] = [[] for _ in range(n_arms)]
+    for arm, code in labels.tolist():
+        name = NAMES[code] if code < BLOCK_CODES else block_names[code - BLOCK_CODES]
+        if name not in names[arm]:
+            names[arm].append(name)
+    return tuple(tuple(arm_names) for arm_names in names)
 
 
 def _effort_only(entry: DecodedRequest) -> bool:

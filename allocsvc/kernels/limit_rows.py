@@ -279,6 +279,18 @@ def build_limit_rows(
     return m, k
 
 
+def row_capacity(spec: Array, block_rows: int) -> int:
+    """Room for the rows of the arms of `spec` and `block_rows` block rows: ROWS_PER_ARM per
+    arm, a pyramid's facets and every block row (`build_limit_rows` writes at most that)."""
+    capacity = ROWS_PER_ARM * spec.shape[0] + block_rows
+    for arm in range(spec.shape[0]):
+        if spec[arm, SPEC_HAS] != 0.0 and spec[arm, SPEC_HAS_FRICTION] != 0.0:
+            model = spec[arm, SPEC_MODEL]
+            if model == MODEL_PYRAMID or model == MODEL_PYRAMID_OUTER:
+                capacity += int(spec[arm, SPEC_FACETS])
+    return capacity
+
+
 def buffer_sections(capacity: int, cones: int) -> tuple[int, int, int, int, int, int]:
     """Where `pack_limit_rows` puts each part in its float and int buffers, for room for
     `capacity` rows and `cones` cones: the float buffer holds rhs, the cone bounds, directions

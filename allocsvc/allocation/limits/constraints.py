@@ -238,6 +238,66 @@ _NO_LIMITS = (0.0,) * limit_rows.SPEC_FIELDS
 _NO_FRICTION = (0.0,) * (limit_rows.SPEC_FRAME - limit_rows.SPEC_HAS_FRICTION)
 
 
+def spec_row(
+    frame: Sequence[float] | float | None,
+    bounds: tuple[Sequence[float] | None, ...] | None,
+    force_norm_max: float | None = None,
+    torque_norm_max: float | None = None,
+    friction: tuple[Any, ...] | None = None,
+) -> list[float]:
+    """One arm's spec row for the compiled row builder (`limit_rows.SPEC_*`, SPEC_FIELDS
+    numbers): the one place checked limit members become the kernel's numbers.
+
+    `frame`: a `limit_rows.FRAME_*` code (R_F from the request kernel's outputs), anything
+    else for rotations given beside the spec (`FRAME_GIVEN`). `bounds`, the norms and
+    `friction` as `LimitRowBuilder.add_arm` takes them; `bounds` None: an arm without limits.
+    """
+    if bounds is None:
+        return list(_NO_LIMITS)
+    force_min, force_max, torque_min, torque_max = bounds
+    spec = [1.0]
+    spec += _ABSENT_BELOW if force_min is None else force_min
+    spec += _ABSENT if force_max is None else force_max
+    spec += _ABSENT_BELOW if torque_min is None else torque_min
+    spec += _ABSENT if torque_max is None else torque_max
+    spec.append(math.inf if force_norm_max is None else force_norm_max)
+    spec.append(math.inf if torque_norm_max is None else torque_norm_max)
+    if friction is None:
+        spec += _NO_FRICTION
+    else:
+        mu, normal_min, normal_max, model, facets, torsion_mu, _, _ = friction
+        spec += (
+            1.0, mu, normal_min, math.inf if normal_max is None else normal_max,
+            float(_FRICTION_MODELS[model]), float(facets),
+            math.inf if torsion_mu is None else torsion_mu,
+        )  # fmt: skip
+    spec.append(frame if isinstance(frame, float) else limit_rows.FRAME_GIVEN)
+    return spec
+
+
+def spec_has_cones(spec: Sequence[float]) -> bool:
+    """True if the arm of spec row `spec` needs a second-order cone (an exact friction cone, a
+    force or torque norm bound)."""
+    return spec[limit_rows.SPEC_HAS] != 0.0 and (
+        spec[limit_rows.SPEC_FORCE_NORM_MAX] != math.inf
+        or spec[limit_rows.SPEC_TORQUE_NORM_MAX] != math.inf
+        or (
+            spec[limit_rows.SPEC_HAS_FRICTION] != 0.0
+            and spec[limit_rows.SPEC_MODEL] == limit_rows.MODEL_CONE
+        )
+    )
+
+
+def surface_block(mu: float, half_length: float, half_width: float) -> Array:
+    """A surface pad's rows (`surface.surface_rows`, grapple axes) as a row block of the
+    compiled row builder, named `SURFACE_ROW_NAMES`."""
+    pad = surface_rows(mu, half_length, half_width)
+    block = np.zeros((pad.shape[0], limit_rows.BLOCK_FIELDS))
+    block[:, :6] = pad
+    block[:, limit_rows.BLOCK_AXES] = limit_rows.BLOCK_GRAPPLE
+    return block
+
+
 def _no_blocks(n_arms: int) -> NDArray[np.int64]:
     """The block starts of n arms without row blocks (zeros; shared, read only by the kernel)."""
     starts = _NO_BLOCK_STARTS.get(n_arms)
@@ -266,7 +326,8 @@ class LimitRowBuilder:
         self.request = request
         self.spec: list[float] = []
         self.rotations: list[float] = []
-        self.capacity = n_arms * limit_rows.ROWS_PER_ARM
+        self.capacity = 0
+        """Room for the rows (`limit_rows.row_capacity`), set when the arrays are packed."""
         self.blocks: list[Array] = []
         self.block_start = [0]
         self.block_names: list[str] = []
@@ -301,46 +362,27 @@ class LimitRowBuilder:
         effort
             A row block on this arm in task axes (`EffortLimits.rows`: rows m × 6, rhs m, names).
         """
-        spec = self.spec
-        if bounds is None:
-            spec += _NO_LIMITS
-        else:
-            force_min, force_max, torque_min, torque_max = bounds
-            spec.append(1.0)
-            spec += _ABSENT_BELOW if force_min is None else force_min
-            spec += _ABSENT if force_max is None else force_max
-            spec += _ABSENT_BELOW if torque_min is None else torque_min
-            spec += _ABSENT if torque_max is None else torque_max
-            if force_norm_max is not None or torque_norm_max is not None:
-                self.has_cones = True
-            spec.append(math.inf if force_norm_max is None else force_norm_max)
-            spec.append(math.inf if torque_norm_max is None else torque_norm_max)
-            if friction is None:
-                spec += _NO_FRICTION
-            else:
-                mu, normal_min, normal_max, model, facets, torsion_mu, length, width = friction
-                code = _FRICTION_MODELS[model]
-                spec += (
-                    1.0, mu, normal_min, math.inf if normal_max is None else normal_max,
-                    float(code), float(facets), math.inf if torsion_mu is None else torsion_mu,
-                )  # fmt: skip
-                if code == limit_rows.MODEL_SURFACE:
-                    pad = surface_rows(mu, length, width)
-                    block = np.zeros((pad.shape[0], limit_rows.BLOCK_FIELDS))
-                    block[:, :6] = pad
-                    block[:, limit_rows.BLOCK_AXES] = limit_rows.BLOCK_GRAPPLE
-                    self._block(block, SURFACE_ROW_NAMES)
-                elif code == limit_rows.MODEL_CONE:
-                    self.has_cones = True
-                else:
-                    self.capacity += int(facets)
-            spec.append(
-                frame_rotation if isinstance(frame_rotation, float) else limit_rows.FRAME_GIVEN
-            )
         if self.request is None:
             assert not isinstance(frame_rotation, float)
             self.rotations += _IDENTITY9 if frame_rotation is None else frame_rotation
             self.rotations += _IDENTITY9 if grapple_rotation is None else grapple_rotation
+        row = spec_row(frame_rotation, bounds, force_norm_max, torque_norm_max, friction)
+        self.add_spec(row, friction, effort)
+
+    def add_spec(
+        self,
+        row: Sequence[float],
+        friction: tuple[Any, ...] | None,
+        effort: tuple[Array, Array, tuple[str, ...]] | None = None,
+    ) -> None:
+        """Add the next arm by its spec row (`spec_row`; for a builder without a `request`,
+        its rotations must be added as `add_arm` adds them), its friction fields (a surface
+        pad's rows come from them) and its effort rows (see `add_arm`)."""
+        self.spec += row
+        if spec_has_cones(row):
+            self.has_cones = True
+        if friction is not None and friction[3] == "surface":
+            self._block(surface_block(friction[0], friction[6], friction[7]), SURFACE_ROW_NAMES)
         self._effort(effort)
         self.block_start.append(len(self.block_names))
 
@@ -357,7 +399,6 @@ class LimitRowBuilder:
     def _block(self, block: Array, names: Sequence[str]) -> None:
         self.blocks.append(block)
         self.block_names += names
-        self.capacity += len(names)
 
     def _arrays(self) -> tuple[Any, ...]:
         """The kernel's inputs (spec, rotations unless of a request, blocks, block starts) and
@@ -366,6 +407,7 @@ class LimitRowBuilder:
         spec = np.fromiter(self.spec, float, len(self.spec)).reshape(n, limit_rows.SPEC_FIELDS)
         blocks = np.concatenate(self.blocks) if self.blocks else _NO_BLOCKS
         starts = np.array(self.block_start, dtype=np.int64) if self.blocks else _no_blocks(n)
+        self.capacity = limit_rows.row_capacity(spec, blocks.shape[0])
         floats, ints = limit_rows.buffer_sizes(self.capacity, self._cones)
         inputs: tuple[Any, ...] = (spec, blocks, starts)
         if self.request is None:

@@ -32,9 +32,22 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ...kernels import programs
+from ...kernels import limit_rows, programs
 from ...kernels.compiled_set import CompiledSet, quiet
-from ...kernels.limit_rows import scale_of_arrays
+from ...kernels.limit_rows import (  # noqa: F401 - the compiled entry's helpers, by name
+    CONES_PER_ARM,
+    _put_row,
+    buffer_sections,
+    buffer_sizes,
+    build_limit_rows,
+    limit_standing,
+    pack_limit_rows,
+    pack_limit_standing,
+    request_limit_standing,
+    request_rotations,
+    row_capacity,
+    scale_of_arrays,
+)
 from ...kernels.program_rows import (  # noqa: F401 - the compiled entry's helpers, by name
     MEASURE_FINITE,
     MEASURE_GAP,
@@ -59,6 +72,7 @@ from ...solvers.daqp_ import DAQP_INFINITY, EQUALITY_SENSE, SETTINGS
 from ...solvers.daqp_native import daqp_quadprog, quadprog  # noqa: F401 - compiled helpers
 from ...tolerances import (
     ACTIVE_TOLERANCE,
+    FAST_PATH_TOLERANCE,
     LIMIT_TOLERANCE,
     POLISH_THRESHOLD,
     RESIDUAL_TOLERANCE,
@@ -85,7 +99,8 @@ PARAMETER_LIMIT = 1  # LIMIT_TOLERANCE
 PARAMETER_RESIDUAL = 2  # RESIDUAL_TOLERANCE
 PARAMETER_POLISH = 3  # POLISH_THRESHOLD
 PARAMETER_ACTIVE = 4  # ACTIVE_TOLERANCE
-PARAMETERS = 5
+PARAMETER_FAST_PATH = 5  # FAST_PATH_TOLERANCE (`solve_request_limits`' standing test)
+PARAMETERS = 6
 
 # The `results` vector.
 RESULT_STATUS = 0
@@ -272,10 +287,106 @@ def solve_limited_rows(
     return phi, active, results
 
 
-ENTRIES = ("solve_limited_rows",)
-"""The function compiled here, with `HELPERS` inline."""
+# What `solve_request_limits` found.
+STANDS = 0  # the closed form keeps every limit: the constrained optimum, its active limits
+ROWS_SOLVED = 1  # the QP from the rows, solved, certified and checked (`solve_limited_rows`)
+NOT_SETTLED = 2  # `allocate_with_limits` answers: a cone broken, no solve asked, or not SOLVED
+
+
+def solve_request_limits(
+    arms: Array,
+    arm_out: Array,
+    summary_row: Array,
+    has_internal: bool,
+    spec: Array,
+    blocks: Array,
+    block_start: IndexArray,
+    solve: bool,
+    parameters: Array,
+    settings: NDArray[np.int64],
+    structs: NDArray[np.int64],
+) -> tuple[int, Array, IndexArray, Array]:
+    """A request's limits from their spec rows, in one call: the rows and cones built
+    (`limit_rows.request_limit_standing`), the closed form measured against them and, when it
+    breaks a linear limit and `solve` is set, the QP solved from the rows
+    (`solve_limited_rows`): (verdict, φ, labels, results).
+
+    verdict is `STANDS` (φ the closed form; labels its active limits), `ROWS_SOLVED` (φ the
+    certified, checked QP answer; results as `solve_limited_rows`') or `NOT_SETTLED`. labels:
+    (count, 2) rows of (arm, name code: `limit_rows.NAMES`, or a block row's
+    `BLOCK_CODES + r`), in the order of the rows, then the cones.
+
+    Parameters
+    ----------
+    arms, arm_out, summary_row, has_internal
+        The request kernel's rows of this request, as `solve_limited_rows`.
+    spec, blocks, block_start
+        The arms' limits (`limit_rows.SPEC_*` rows, FRAME_* codes) and row blocks
+        (`limit_rows.build_limit_rows`).
+    solve
+        Whether a broken linear limit is solved here (the rows route: method auto, DAQP).
+    parameters, settings, structs
+        As `solve_limited_rows` (`PARAMETERS`, with the fast path's tolerance).
+    """
+    n_arms = arm_out.shape[0]
+    capacity = row_capacity(spec, blocks.shape[0])
+    cones = CONES_PER_ARM * n_arms
+    float_size, int_size = buffer_sizes(capacity, cones)
+    rows = np.empty((capacity, 6))
+    floats = np.empty(float_size)
+    ints = np.empty(int_size, dtype=np.int64)
+    m, k, _, count = request_limit_standing(
+        spec, blocks, block_start, arm_out, summary_row, parameters[PARAMETER_FAST_PATH],
+        parameters[PARAMETER_ACTIVE], rows, floats, ints,
+    )  # fmt: skip
+    closed = np.empty(6 * n_arms)
+    for a in range(n_arms):
+        for j in range(6):
+            closed[6 * a + j] = arm_out[a, ARM_OUT_WRENCH + j]
+    if count >= 0:
+        _, _, _, _, cone_ints, active = buffer_sections(capacity, cones)
+        labels = np.empty((count, 2), dtype=np.int64)
+        for i in range(count):
+            position = ints[active + i]
+            if position < m:
+                labels[i, 0] = ints[position]
+                labels[i, 1] = ints[capacity + position]
+            else:
+                cone = cone_ints + position - m
+                labels[i, 0] = ints[cone + 2 * cones]
+                labels[i, 1] = ints[cone + 3 * cones]
+        return STANDS, closed, labels, np.zeros(RESULTS)
+    if k > 0 or not solve:
+        return NOT_SETTLED, closed, np.zeros((0, 2), dtype=np.int64), np.zeros(RESULTS)
+    phi, active_rows, results = solve_limited_rows(
+        arms, arm_out, summary_row, has_internal, rows[:m], floats[:m], ints[:m], parameters,
+        settings, structs,
+    )  # fmt: skip
+    if results[RESULT_STATUS] != SOLVED:
+        return NOT_SETTLED, closed, np.zeros((0, 2), dtype=np.int64), results
+    count = int(results[RESULT_ACTIVE])
+    labels = np.empty((count, 2), dtype=np.int64)
+    for i in range(count):
+        labels[i, 0] = ints[active_rows[i]]
+        labels[i, 1] = ints[capacity + active_rows[i]]
+    return ROWS_SOLVED, phi, labels, results
+
+
+ENTRIES = ("solve_limited_rows", "solve_request_limits")
+"""The functions compiled here, with `HELPERS` inline."""
 
 HELPERS = (
+    "solve_limited_rows",
+    "request_limit_standing",
+    "request_rotations",
+    "pack_limit_standing",
+    "pack_limit_rows",
+    "build_limit_rows",
+    "_put_row",
+    "limit_standing",
+    "buffer_sections",
+    "buffer_sizes",
+    "row_capacity",
     "quadprog",
     "equality_program_of_rows",
     "apply_grasp",
@@ -311,6 +422,7 @@ _PARAMETERS = np.array(
         RESIDUAL_TOLERANCE,
         POLISH_THRESHOLD,
         ACTIVE_TOLERANCE,
+        FAST_PATH_TOLERANCE,
     ]
 )
 _PARAMETERS.flags.writeable = False
@@ -360,46 +472,73 @@ def _daqp_words() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     return words  # type: ignore[no-any-return]
 
 
-def _kernel() -> Kernel:
-    found = _kernels.find("solve_limited_rows")
+def settle_request_limits(
+    arms: Array,
+    arm_out: Array,
+    summary_row: Array,
+    has_internal: bool,
+    spec: Array,
+    blocks: Array,
+    block_start: IndexArray,
+    solve: bool,
+) -> tuple[int, Array, IndexArray, Array] | None:
+    """`solve_request_limits` of one request (its verdict, φ, labels and results), compiled
+    once the warm-up has run; None without DAQP's C entry (the caller then builds the rows
+    with `LimitRowBuilder`)."""
+    if not daqp_native.available():
+        return None
+    settings, structs = _daqp_words()
+    return _kernel("solve_request_limits")(  # type: ignore[no-any-return]
+        arms, arm_out, summary_row, has_internal, spec, blocks, block_start, solve,
+        _PARAMETERS, settings, structs,
+    )  # fmt: skip
+
+
+def _kernel(name: str = "solve_limited_rows") -> Kernel:
+    found = _kernels.find(name)
     if found is not None:
         return found
     if programs.installed():
         install()
-        found = _kernels.find("solve_limited_rows")
+        found = _kernels.find(name)
         if found is not None:
             return found
-    return _kernels.interpreted["solve_limited_rows"]
+    return _kernels.interpreted[name]
 
 
 def install() -> None:
-    """Compile (or load from numba's cache) the entry with ``daqp_quadprog`` linked by name
-    (as `daqp_native.install`) and run it once; once per process. A failure is logged and
-    leaves the interpreted entry serving (the same ctypes call, the same bits)."""
+    """Compile (or load from numba's cache) the entries with ``daqp_quadprog`` linked by name
+    (as `daqp_native.install`) and run each once; once per process. A failure is logged and
+    leaves the interpreted entries serving (the same ctypes call, the same bits)."""
     _kernels.install()
 
 
 def _compile() -> dict[str, Kernel]:
-    """The entry compiled with ``daqp_quadprog`` linked by name, and run once."""
+    """The entries compiled with ``daqp_quadprog`` linked by name, and run once."""
     from ...kernels import program_rows
     from ...kernels.programs import compile_entry
 
-    # base: `quadprog`'s layout constants; the program kernels' constants (their helpers read
-    # the request kernel's layout) join the compiled namespace.
-    constants = {name: value for name, value in vars(program_rows).items() if name.isupper()}
-    entry = compile_entry(
-        sys.modules[__name__],
-        "solve_limited_rows",
-        base=daqp_native,
-        extra={**constants, "daqp_quadprog": daqp_native.daqp_quadprog_external()},
-    )
-    _trivial_call(entry)
-    return {"solve_limited_rows": entry}
+    # base: `quadprog`'s layout constants; the program and limit kernels' constants (their
+    # helpers read the request kernel's layout) join the compiled namespace.
+    constants = {
+        name: value
+        for module in (program_rows, limit_rows)
+        for name, value in vars(module).items()
+        if name.isupper() and name not in ("ENTRIES", "HELPERS")
+    }
+    extra = {**constants, "daqp_quadprog": daqp_native.daqp_quadprog_external()}
+    module = sys.modules[__name__]
+    entries = {
+        name: compile_entry(module, name, base=daqp_native, extra=extra) for name in ENTRIES
+    }
+    _trivial_call(entries["solve_limited_rows"])
+    _trivial_request_call(entries["solve_request_limits"])
+    return entries
 
 
 _kernels = CompiledSet(
     "the limited-rows solve",
-    {"solve_limited_rows": quiet(solve_limited_rows)},
+    {name: quiet(globals()[name]) for name in ENTRIES},
     _compile,
     ready=daqp_native.available,
 )
@@ -423,4 +562,15 @@ def _trivial_call(function: Kernel) -> None:
     function(
         np.zeros((1, ARM_FIELDS)), arm_out, summary, False, np.zeros((1, 6)), np.ones(1),
         np.zeros(1, dtype=np.int64), _PARAMETERS, settings, structs,
+    )  # fmt: skip
+
+
+def _trivial_request_call(function: Kernel) -> None:
+    from ...kernels.request_rows import ARM_FIELDS, ARM_OUT_FIELDS, OUT_FIELDS
+
+    settings, structs = _daqp_words()
+    function(
+        np.zeros((1, ARM_FIELDS)), np.zeros((1, ARM_OUT_FIELDS)), np.zeros(OUT_FIELDS), False,
+        np.zeros((1, limit_rows.SPEC_FIELDS)), np.zeros((0, limit_rows.BLOCK_FIELDS)),
+        np.zeros(2, dtype=np.int64), True, _PARAMETERS, settings, structs,
     )  # fmt: skip
