@@ -281,9 +281,9 @@ def arm_spec(limits: Any, index: int) -> tuple[list[float], FrictionFields | Non
     InvalidRequest
         As `parse_limits`, at ``/arms/<index>/limits``.
     """
-    box = _plain_box(limits)
-    if box is not None:  # the usual bounds: valid as they are (`_plain_box`)
-        return spec_row(box[0], box[1]), None
+    row = _box_spec(limits)
+    if row is not None:  # the usual bounds: valid as they are (`_box_spec`)
+        return row, None
     parsed = parse_limits(limits, f"/arms/{index}/limits")
     row = spec_row(
         _FRAME_CODES[parsed.frame], parsed.bounds, parsed.force_norm_max,
@@ -325,14 +325,20 @@ def request_limit_spec(arm_limits: Sequence[Any]) -> RequestLimitSpec:
         for index, limits in enumerate(arm_limits):
             if limits is None:
                 values += _NO_SPEC
-            else:
-                row, friction = arm_spec(limits, index)
+                starts.append(len(names))
+                continue
+            row = _box_spec(limits)
+            if row is not None:  # the usual bounds: no cones, no blocks
                 values += row
-                if friction is not None and friction[3] == "surface":
-                    blocks.append(surface_block(friction[0], friction[6], friction[7]))
-                    names += SURFACE_ROW_NAMES
-                if not has_cones and spec_has_cones(row):
-                    has_cones = True
+                starts.append(len(names))
+                continue
+            row, friction = arm_spec(limits, index)
+            values += row
+            if friction is not None and friction[3] == "surface":
+                blocks.append(surface_block(friction))
+                names += SURFACE_ROW_NAMES
+            if not has_cones and spec_has_cones(row):
+                has_cones = True
             starts.append(len(names))
     except AllocError as error:
         return RequestLimitSpec([], _NO_BLOCKS, _NO_STARTS, (), False, error)
@@ -360,39 +366,57 @@ _FRAME_CODES = {
     "load": limit_rows.FRAME_LOAD,
     "task": limit_rows.FRAME_TASK,
 }
-_BOX_MEMBERS = frozenset(("frame", *BOUND_FIELDS))
-_INFINITY = math.inf
+_BOX_TEMPLATES = {
+    frame: spec_row(code, (None, None, None, None)) for frame, code in _FRAME_CODES.items()
+}
+"""The spec row of a bounds-only limits object with no bound given, per frame."""
+_BOX_SLOTS = {
+    "force_min": (limit_rows.SPEC_FORCE_MIN, 1),
+    "force_max": (limit_rows.SPEC_FORCE_MAX, 2),
+    "torque_min": (limit_rows.SPEC_TORQUE_MIN, 4),
+    "torque_max": (limit_rows.SPEC_TORQUE_MAX, 8),
+}
+"""Per bound its first field in the spec row and its bit (a quantity bounded on both sides
+has bits 1 | 2 or 4 | 8)."""
 
 
-def _plain_box(limits: Any) -> tuple[float, tuple[Bound, Bound, Bound, Bound]] | None:
-    """(frame code, bounds ±inf-filled) of a limits object `parse_limits` certainly accepts as it
-    is: bounds only, each 3 finite floats or nulls, no quantity bounded both below and above
-    (whose order needs checking); None for any other, which `parse_limits` then checks."""
-    if type(limits) is not dict or not limits.keys() <= _BOX_MEMBERS:
+def _box_spec(limits: Any) -> list[float] | None:
+    """The spec row of a limits object `parse_limits` certainly accepts as it is: bounds only,
+    each 3 finite floats or nulls, no quantity bounded both below and above (whose order needs
+    checking); None for any other, which `parse_limits` then checks."""
+    if type(limits) is not dict:
         return None
-    frame = _FRAME_CODES.get(limits.get("frame", "grapple"))
-    if frame is None:
+    template = _BOX_TEMPLATES.get(limits.get("frame", "grapple"))
+    if template is None:
         return None
-    bounds: list[Bound] = []
-    for fill, name in ((-_INFINITY, "force_min"), (_INFINITY, "force_max"),
-                       (-_INFINITY, "torque_min"), (_INFINITY, "torque_max")):  # fmt: skip
-        values = limits.get(name)
+    row = template.copy()
+    given = 0
+    for name, values in limits.items():
+        slot = _BOX_SLOTS.get(name)
+        if slot is None:
+            if name == "frame":
+                continue
+            return None
         if values is None:
-            bounds.append(None)
             continue
         if type(values) is not list or len(values) != 3:
             return None
-        filled = []
-        for value in values:
-            if value is None:
-                filled.append(fill)
-            elif type(value) is float and value - value == 0.0:  # finite
-                filled.append(value)
-            else:
-                return None
-        bounds.append(filled)
-    if (bounds[0] is not None and bounds[1] is not None) or (
-        bounds[2] is not None and bounds[3] is not None
-    ):
+        start, bit = slot
+        x, y, z = values
+        # a finite float is written, a null leaves the template's unbounded ±inf
+        if type(x) is float and x - x == 0.0:
+            row[start] = x
+        elif x is not None:
+            return None
+        if type(y) is float and y - y == 0.0:
+            row[start + 1] = y
+        elif y is not None:
+            return None
+        if type(z) is float and z - z == 0.0:
+            row[start + 2] = z
+        elif z is not None:
+            return None
+        given |= bit
+    if given & 3 == 3 or given & 12 == 12:
         return None
-    return frame, (bounds[0], bounds[1], bounds[2], bounds[3])
+    return row

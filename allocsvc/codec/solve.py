@@ -31,12 +31,9 @@ from ..allocation import (
     cross_check_closed_forms,
     cross_check_equality_program,
 )
-from ..allocation.limits import ArmLimits
+from ..allocation.limits import ArmLimits, allocate_with_limits
 from ..allocation.limits.constraints import LimitConstraints, LimitRowBuilder
 from ..allocation.limits.row_program import (
-    RESULT_COST,
-    RESULT_RESIDUAL,
-    ROWS_SOLVED,
     STANDS,
     RowAnswer,
     answer_from_rows,
@@ -72,7 +69,7 @@ from ..tolerances import (
     QUATERNION_NORM_TOLERANCE,
     RELATIVE_RESIDUAL_THRESHOLD,
 )
-from .deadline import check_deadline
+from .deadline import check_deadline, deadline_checker
 from .envelope import check_envelope, envelope
 from .geometry import encode_wrench
 from .limits import RequestLimitSpec, decode_limit_rows, request_limit_spec
@@ -218,7 +215,7 @@ def solve_items(
             try:
                 if entry.item_index in late and _refused(solved, position) is None:
                     raise late[entry.item_index]
-                reply = _answer(entry, solved, position, arm_start[position], checks)
+                reply = _answer(entry, solved, position, arm_start[position], checks, received_at)
                 check_deadline(entry.raw, received_at, "while solving")
                 results[entry.item_index] = reply
             except Exception as error:  # noqa: BLE001 - every item gets an answer
@@ -503,9 +500,11 @@ def _answer(
     position: int,
     first: int,
     checks: dict[int, tuple[CrossCheck, str]] | None = None,
+    received_at: float | None = None,
 ) -> dict[str, Any]:
     """The reply to request `position` of the kernel's run (or the error it must get); its arms
-    are rows first:first + n; `checks` holds cross-checks already run (`_cross_checks`)."""
+    are rows first:first + n; `checks` holds cross-checks already run (`_cross_checks`);
+    `received_at` for ``options.deadline_ms`` (checked between the limits' solver stages)."""
     last = first + len(entry.names)
     summary = solved.summary_rows[position]
     if summary[kernel.OUT_STATUS] != kernel.SOLVED:
@@ -524,7 +523,9 @@ def _answer(
                 and entry.options.method == "auto"
                 and not entry.options.cross_check
             ):
-                settled = _settled_by_rows(entry, solved, position, first, last, limit_spec)
+                settled = _settled_by_rows(
+                    entry, solved, position, first, last, limit_spec, received_at
+                )
                 if settled is not None:
                     return settled
             summary_row = solved.summary[position]
@@ -572,7 +573,7 @@ def _answer(
             elif answer is not None:
                 reply = _row_answer_reply(entry, solved, position, answer)
             else:
-                reply = _allocated_reply(entry, solved, position, first, last, robots)
+                reply = _allocated_reply(entry, solved, position, first, last, robots, received_at)
         else:
             at_closed_form, wrenches = True, None
             check = None if checks is None else checks.get(position)
@@ -591,15 +592,25 @@ def _allocated_reply(
     first: int,
     last: int,
     robots: Any = None,
+    received_at: float | None = None,
+    rows_tried: bool = False,
 ) -> dict[str, Any]:
     """The reply of a request that `allocsvc.allocation.allocate` answers: its
-    `AllocationProblem` from the kernel's arrays and its limits decoded as `ArmLimits`."""
+    `AllocationProblem` from the kernel's arrays and its limits decoded as `ArmLimits`; a
+    limited one's solver stages each check the request's deadline first. `rows_tried`: the
+    rows route has not settled it already (`allocate_with_limits` does not try it again)."""
     summary_row = solved.summary[position]
     arm_out = solved.arm_out[first:last]
     h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
     limits = _limits(entry, arm_out, summary_row, robots)
     problem = _problem(entry, solved.arms[first:last], arm_out, h, limits)
-    allocation = allocate(problem, entry.options)
+    if problem.has_limits:
+        checkpoint = deadline_checker(entry.raw, received_at)
+        allocation = allocate_with_limits(
+            problem, entry.options, checkpoint=checkpoint, rows_first=not rows_tried
+        )
+    else:
+        allocation = allocate(problem, entry.options)
     if allocation.status == "infeasible" and entry.options.strict:
         raise Infeasible("no wrench distribution satisfies B·φ = h and the limits")
     return encode_solve(entry.raw, entry.names, allocation)
@@ -612,6 +623,7 @@ def _settled_by_rows(
     first: int,
     last: int,
     limit_spec: RequestLimitSpec,
+    received_at: float | None = None,
 ) -> dict[str, Any] | None:
     """The reply of a limited request (method auto, no cross-check, no robots) from one
     compiled call on its spec rows (`row_program.solve_request_limits`): the closed form
@@ -622,37 +634,38 @@ def _settled_by_rows(
         raise limit_spec.error
     options = entry.options
     solver_chain(limit_spec.has_cones, options.solver)  # a solver that cannot take the limits
-    spec_row = solved.spec_start[position]
+    arms, arm_out, specs = solved.arms, solved.arm_out, solved.specs
+    if last - first != arms.shape[0]:  # one request of several: its rows
+        spec_row = solved.spec_start[position]
+        arms, arm_out = arms[first:last], arm_out[first:last]
+        specs = specs[spec_row : spec_row + last - first]
     settled = settle_request_limits(
-        solved.arms[first:last], solved.arm_out[first:last], solved.summary[position],
-        bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0),
-        solved.specs[spec_row : spec_row + last - first], limit_spec.blocks,
-        limit_spec.block_start, _rows_route(options),
+        arms, arm_out, solved.summary[position], entry.raw.get("internal_wrench") is not None,
+        specs, limit_spec.blocks, limit_spec.block_start, _rows_route(options),
     )  # fmt: skip
     if settled is None:
         return None
-    verdict, phi, labels, results = settled
-    if verdict == STANDS:
-        active = _label_names(labels, last - first, limit_spec.block_names)
+    if settled.verdict == STANDS:
+        active = _label_names(settled.labels, last - first, limit_spec.block_names)
         return _closed_form_reply(entry, solved, position, first, last, active)
-    if verdict == ROWS_SOLVED:
+    if settled.phi is not None:
         answer = RowAnswer(
-            phi, float(results[RESULT_COST]), float(results[RESULT_RESIDUAL]),
-            _label_names(labels, last - first, limit_spec.block_names),
+            settled.phi, settled.cost, settled.residual,
+            _label_names(settled.labels, last - first, limit_spec.block_names),
         )  # fmt: skip
         return _row_answer_reply(entry, solved, position, answer)
-    return _allocated_reply(entry, solved, position, first, last)
+    return _allocated_reply(entry, solved, position, first, last, None, received_at, True)
 
 
 def _label_names(
-    labels: NDArray[np.int64], n_arms: int, block_names: Sequence[str]
+    labels: list[list[int]], n_arms: int, block_names: Sequence[str]
 ) -> tuple[tuple[str, ...], ...]:
-    """Per arm the names of the limits of `labels` ((arm, name code) rows, in row order), each
+    """Per arm the names of the limits of `labels` ((arm, name code) pairs, in row order), each
     name once per arm."""
-    if not labels.shape[0]:
+    if not labels:
         return ((),) * n_arms
     names: list[list[str]] = [[] for _ in range(n_arms)]
-    for arm, code in labels.tolist():
+    for arm, code in labels:
         name = NAMES[code] if code < BLOCK_CODES else block_names[code - BLOCK_CODES]
         if name not in names[arm]:
             names[arm].append(name)

@@ -285,8 +285,8 @@ def row_capacity(spec: Array, block_rows: int) -> int:
     capacity = ROWS_PER_ARM * spec.shape[0] + block_rows
     for arm in range(spec.shape[0]):
         if spec[arm, SPEC_HAS] != 0.0 and spec[arm, SPEC_HAS_FRICTION] != 0.0:
-            model = spec[arm, SPEC_MODEL]
-            if model == MODEL_PYRAMID or model == MODEL_PYRAMID_OUTER:
+            # a pyramid, inscribed or circumscribed (the two consecutive model codes)
+            if MODEL_PYRAMID <= spec[arm, SPEC_MODEL] <= MODEL_PYRAMID_OUTER:
                 capacity += int(spec[arm, SPEC_FACETS])
     return capacity
 

@@ -98,21 +98,21 @@ def test_the_row_route_answers_the_binding_requests() -> None:
     if not daqp_native.available():
         pytest.skip("DAQP's C API layout is not known for this daqp")
     calls = []
-    original = row_program.answer_from_rows
+    original = row_program.settle_request_limits
 
     def counting(*arguments):  # type: ignore[no-untyped-def]
-        answer = original(*arguments)
-        calls.append(answer is not None)
-        return answer
+        settled = original(*arguments)
+        calls.append(settled is not None and settled.verdict == row_program.ROWS_SOLVED)
+        return settled
 
     import allocsvc.codec.solve as codec_solve
 
-    codec_solve.answer_from_rows = counting  # type: ignore[assignment]
+    codec_solve.settle_request_limits = counting  # type: ignore[assignment]
     try:
         for seed in range(8):
             _reply(_binding(seed, "task"))
     finally:
-        codec_solve.answer_from_rows = original  # type: ignore[assignment]
+        codec_solve.settle_request_limits = original  # type: ignore[assignment]
     assert len(calls) >= 6 and sum(calls) >= 6
 
 

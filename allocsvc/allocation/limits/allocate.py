@@ -23,6 +23,7 @@ and ``unallocated_wrench`` = h − Bφ, and ``strict`` still turns it into an er
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,6 +44,7 @@ from ...tolerances import (
 from ..types import Allocation, SolveOptions
 from .formulation import linear_cost, with_request
 from .least_squares import ClosestWrench, closest_wrench, stage1_solvers
+from .row_program import RowAnswer, answer_from_problem
 from .solver_choice import conic_chain, cross_check_solver, solve_safely, solver_chain
 from .stream_cache import STREAM_CACHE, PreparedProblem, StreamCache
 from .verification import check_answer, fast_path, scale_of
@@ -54,6 +56,8 @@ def allocate_with_limits(
     problem: AllocationProblem,
     options: SolveOptions | None = None,
     cache: StreamCache | None = None,
+    checkpoint: Callable[[str], None] | None = None,
+    rows_first: bool = True,
 ) -> Allocation:
     """Solve one allocation problem whose arms carry limits.
 
@@ -66,6 +70,12 @@ def allocate_with_limits(
         refused), solver, cross_check, cross_check_solver, on_infeasible.
     cache
         The stream cache; default the process-wide `STREAM_CACHE`.
+    checkpoint
+        Called with a stage's name before each solver stage (the codec's deadline check,
+        which raises `SolverFailed` once the request's time is up).
+    rows_first
+        Try the rows route first (`row_program`) where it applies; False when the caller has
+        already run it on the same rows (the codec, for a request it did not settle).
 
     Returns
     -------
@@ -108,6 +118,16 @@ def allocate_with_limits(
             phi, slacks = closed, standing.slacks
             if not options.cross_check:  # the fast path: no program is needed
                 return _optimal(problem, prepared, h, phi, slacks, method, diagnostics, options)
+        elif rows_first and _rows_first(options, needs_cones):
+            # A linear QP: first solved, certified and checked from its rows in one compiled
+            # call, the stage the codec's requests take (`row_program`); what that does not
+            # settle goes on below.
+            answer = answer_from_problem(
+                constraints, problem.grasp_blocks, prepared.cost_blocks,
+                problem.internal_wrench, h, closed,
+            )  # fmt: skip
+            if answer is not None:
+                return _from_rows(problem, prepared, h, answer, options)
     q = linear_cost(prepared.cost, problem.internal_wrench)
     program = with_request(prepared.template, h, q)
     # With h = 0 and no squeeze the closed form is 0 and tells no size: then the limits do
@@ -118,9 +138,12 @@ def allocate_with_limits(
 
     closest: ClosestWrench | None = None
     failures: list[str] = []
+    check = checkpoint or _no_checkpoint
     if phi is None:
+        check("before the first solver of the limits")
         phi, method = _first_good(prepared, program, h, solver_unit, chain[:1], failures)
     if phi is None:
+        check("before certifying infeasibility")
         # A solver that claimed success with a bad answer does not certify anything either.
         stage1 = stage1_solvers(prepared, conic_chain())
         independent = [
@@ -133,6 +156,7 @@ def allocate_with_limits(
                     f"solver {options.solver!r} found no answer that satisfies the limits and "
                     f"B phi = h, although one exists ({'; '.join(failures)})"
                 )
+            check("before the fallback solvers")
             phi, method = _first_good(prepared, program, h, solver_unit, chain[1:], failures)
             # Stage 2's φ minimised the cost (within its band) and was certified: it may stand
             # in. Stage 1's alone only reaches h — feasible, not optimal — so it may not.
@@ -154,6 +178,7 @@ def allocate_with_limits(
     if phi is not None:
         allocation = _optimal(problem, prepared, h, phi, slacks, method, diagnostics, options)
         if options.cross_check:
+            check("before the cross-check")
             allocation = _cross_check_optimal(
                 allocation, program, h, solver_unit, needs_cones, options
             )
@@ -161,8 +186,48 @@ def allocate_with_limits(
     assert closest is not None
     allocation = _infeasible(problem, prepared, h, closest, chain, diagnostics, options)
     if options.cross_check and closest.remainder is not None:
+        check("before the cross-check")
         allocation = _cross_check_infeasible(allocation, prepared, h, q, closest)
     return allocation
+
+
+def _no_checkpoint(stage: str) -> None:
+    """No time budget: every stage may run."""
+
+
+def _rows_first(options: SolveOptions, needs_cones: bool) -> bool:
+    """True if a problem whose closed form breaks a limit is first solved from its rows: linear
+    limits, the automatic method with DAQP first (no other solver named) and no cross-check
+    (which compares two solvers' answers to the program every backend receives)."""
+    return (
+        not needs_cones
+        and options.method == "auto"
+        and not options.cross_check
+        and options.solver in (None, "daqp")
+    )
+
+
+def _from_rows(
+    problem: AllocationProblem,
+    prepared: PreparedProblem,
+    h: Array,
+    answer: RowAnswer,
+    options: SolveOptions,
+) -> Allocation:
+    """The `Allocation` of a problem settled from its rows (DAQP's certified answer)."""
+    return Allocation(
+        status="optimal",
+        method="daqp",
+        wrenches=answer.phi.reshape(-1, 6).copy(),
+        required_wrench=problem.required_wrench,
+        cost=finite_cost(answer.cost),
+        residual=answer.residual,
+        distribution=prepared.distribution_blocks.reshape(-1, 6)
+        if options.return_distribution
+        else None,
+        diagnostics=accuracy_diagnostics(answer.residual, h, prepared.condition_number),
+        active_limits=answer.active,
+    )
 
 
 def _first_good(

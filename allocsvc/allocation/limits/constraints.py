@@ -288,9 +288,11 @@ def spec_has_cones(spec: Sequence[float]) -> bool:
     )
 
 
-def surface_block(mu: float, half_length: float, half_width: float) -> Array:
+def surface_block(friction: tuple[Any, ...]) -> Array:
     """A surface pad's rows (`surface.surface_rows`, grapple axes) as a row block of the
-    compiled row builder, named `SURFACE_ROW_NAMES`."""
+    compiled row builder, named `SURFACE_ROW_NAMES`; `friction`: a surface contact's fields
+    (`friction_fields`)."""
+    mu, _, _, _, _, _, half_length, half_width = friction
     pad = surface_rows(mu, half_length, half_width)
     block = np.zeros((pad.shape[0], limit_rows.BLOCK_FIELDS))
     block[:, :6] = pad
@@ -382,7 +384,7 @@ class LimitRowBuilder:
         if spec_has_cones(row):
             self.has_cones = True
         if friction is not None and friction[3] == "surface":
-            self._block(surface_block(friction[0], friction[6], friction[7]), SURFACE_ROW_NAMES)
+            self._block(surface_block(friction), SURFACE_ROW_NAMES)
         self._effort(effort)
         self.block_start.append(len(self.block_names))
 

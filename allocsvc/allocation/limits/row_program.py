@@ -32,6 +32,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from ...core.grasp import grasp_blocks as grasp_blocks_of
 from ...kernels import limit_rows, programs
 from ...kernels.compiled_set import CompiledSet, quiet
 from ...kernels.limit_rows import (  # noqa: F401 - the compiled entry's helpers, by name
@@ -66,7 +67,16 @@ from ...kernels.program_rows import (  # noqa: F401 - the compiled entry's helpe
     scale_program_arrays,
     scale_rows,
 )
-from ...kernels.request_rows import ARM_OUT_WRENCH, OUT_REQUIRED_WRENCH
+from ...kernels.request_rows import (
+    ARM_FIELDS,
+    ARM_INTERNAL,
+    ARM_OUT_COST,
+    ARM_OUT_FIELDS,
+    ARM_OUT_LEVER,
+    ARM_OUT_WRENCH,
+    OUT_FIELDS,
+    OUT_REQUIRED_WRENCH,
+)
 from ...solvers import daqp_native
 from ...solvers.daqp_ import DAQP_INFINITY, EQUALITY_SENSE, SETTINGS
 from ...solvers.daqp_native import daqp_quadprog, quadprog  # noqa: F401 - compiled helpers
@@ -305,16 +315,19 @@ def solve_request_limits(
     parameters: Array,
     settings: NDArray[np.int64],
     structs: NDArray[np.int64],
-) -> tuple[int, Array, IndexArray, Array]:
+    out: Array,
+    labels: IndexArray,
+) -> tuple[int, int]:
     """A request's limits from their spec rows, in one call: the rows and cones built
     (`limit_rows.request_limit_standing`), the closed form measured against them and, when it
     breaks a linear limit and `solve` is set, the QP solved from the rows
-    (`solve_limited_rows`): (verdict, φ, labels, results).
+    (`solve_limited_rows`). Returns (verdict, number of labels).
 
-    verdict is `STANDS` (φ the closed form; labels its active limits), `ROWS_SOLVED` (φ the
-    certified, checked QP answer; results as `solve_limited_rows`') or `NOT_SETTLED`. labels:
-    (count, 2) rows of (arm, name code: `limit_rows.NAMES`, or a block row's
-    `BLOCK_CODES + r`), in the order of the rows, then the cones.
+    verdict is `STANDS` (the closed form keeps every limit; labels: its active limits),
+    `ROWS_SOLVED` (the QP's answer, certified and checked: ``out`` holds the `RESULT_*`
+    vector, then φ) or `NOT_SETTLED`. A label is a row of (arm, name code: `limit_rows.NAMES`,
+    or a block row's `BLOCK_CODES + r`), in the order of the rows, then the cones; only the
+    first len(labels) are written (the caller calls again with more room when there are more).
 
     Parameters
     ----------
@@ -327,6 +340,8 @@ def solve_request_limits(
         Whether a broken linear limit is solved here (the rows route: method auto, DAQP).
     parameters, settings, structs
         As `solve_limited_rows` (`PARAMETERS`, with the fast path's tolerance).
+    out, labels
+        Out: RESULTS + 6n numbers; (L, 2) labels.
     """
     n_arms = arm_out.shape[0]
     capacity = row_capacity(spec, blocks.shape[0])
@@ -339,14 +354,10 @@ def solve_request_limits(
         spec, blocks, block_start, arm_out, summary_row, parameters[PARAMETER_FAST_PATH],
         parameters[PARAMETER_ACTIVE], rows, floats, ints,
     )  # fmt: skip
-    closed = np.empty(6 * n_arms)
-    for a in range(n_arms):
-        for j in range(6):
-            closed[6 * a + j] = arm_out[a, ARM_OUT_WRENCH + j]
+    room = labels.shape[0]
     if count >= 0:
         _, _, _, _, cone_ints, active = buffer_sections(capacity, cones)
-        labels = np.empty((count, 2), dtype=np.int64)
-        for i in range(count):
+        for i in range(min(count, room)):
             position = ints[active + i]
             if position < m:
                 labels[i, 0] = ints[position]
@@ -355,21 +366,24 @@ def solve_request_limits(
                 cone = cone_ints + position - m
                 labels[i, 0] = ints[cone + 2 * cones]
                 labels[i, 1] = ints[cone + 3 * cones]
-        return STANDS, closed, labels, np.zeros(RESULTS)
+        return STANDS, count
     if k > 0 or not solve:
-        return NOT_SETTLED, closed, np.zeros((0, 2), dtype=np.int64), np.zeros(RESULTS)
+        return NOT_SETTLED, 0
     phi, active_rows, results = solve_limited_rows(
         arms, arm_out, summary_row, has_internal, rows[:m], floats[:m], ints[:m], parameters,
         settings, structs,
     )  # fmt: skip
     if results[RESULT_STATUS] != SOLVED:
-        return NOT_SETTLED, closed, np.zeros((0, 2), dtype=np.int64), results
+        return NOT_SETTLED, 0
+    for i in range(RESULTS):
+        out[i] = results[i]
+    for i in range(6 * n_arms):
+        out[RESULTS + i] = phi[i]
     count = int(results[RESULT_ACTIVE])
-    labels = np.empty((count, 2), dtype=np.int64)
-    for i in range(count):
+    for i in range(min(count, room)):
         labels[i, 0] = ints[active_rows[i]]
         labels[i, 1] = ints[capacity + active_rows[i]]
-    return ROWS_SOLVED, phi, labels, results
+    return ROWS_SOLVED, count
 
 
 ENTRIES = ("solve_limited_rows", "solve_request_limits")
@@ -459,6 +473,37 @@ def answer_from_rows(
     return RowAnswer(phi, float(results[RESULT_COST]), float(results[RESULT_RESIDUAL]), names)
 
 
+def answer_from_problem(
+    constraints: Any,
+    grasp_blocks: Array,
+    cost_blocks: Array,
+    internal_wrench: Array | None,
+    h: Array,
+    closed: Array,
+) -> RowAnswer | None:
+    """`answer_from_rows` of a library problem: its B_i, C_i (task axes), φ_int, h and closed
+    form laid out as the request kernel's rows, so the library's `allocate_with_limits` and the
+    codec settle a linear problem by the same compiled call. None when the rows do not settle
+    it, or when a B_i is not a grasp block [[I, 0], [X(r), I]] (the rows carry lever arms)."""
+    n = grasp_blocks.shape[0]
+    levers = np.empty((n, 3))
+    levers[:, 0] = grasp_blocks[:, 5, 1]
+    levers[:, 1] = grasp_blocks[:, 3, 2]
+    levers[:, 2] = grasp_blocks[:, 4, 0]
+    if not np.array_equal(grasp_blocks_of(levers, np.zeros(3)), grasp_blocks):
+        return None
+    arms = np.zeros((n, ARM_FIELDS))
+    arm_out = np.zeros((n, ARM_OUT_FIELDS))
+    summary = np.zeros(OUT_FIELDS)
+    if internal_wrench is not None:
+        arms[:, ARM_INTERNAL : ARM_INTERNAL + 6] = np.reshape(internal_wrench, (n, 6))
+    arm_out[:, ARM_OUT_COST : ARM_OUT_COST + 36] = np.reshape(cost_blocks, (n, 36))
+    arm_out[:, ARM_OUT_LEVER : ARM_OUT_LEVER + 3] = levers
+    arm_out[:, ARM_OUT_WRENCH : ARM_OUT_WRENCH + 6] = np.reshape(closed, (n, 6))
+    summary[OUT_REQUIRED_WRENCH : OUT_REQUIRED_WRENCH + 6] = h
+    return answer_from_rows(constraints, arms, arm_out, summary, internal_wrench is not None)
+
+
 def _daqp_words() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """DAQP's settings (the backend's, for a P with a Cholesky factor) and a scratch block, one
     per thread (DAQP writes its scratch)."""
@@ -472,6 +517,19 @@ def _daqp_words() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     return words  # type: ignore[no-any-return]
 
 
+class SettledLimits(NamedTuple):
+    """What `solve_request_limits` found for one request (`settle_request_limits`)."""
+
+    verdict: int
+    """`STANDS`, `ROWS_SOLVED` or `NOT_SETTLED`."""
+    labels: list[list[int]]
+    """(arm, name code) of each active limit, in the order of the rows, then the cones."""
+    phi: Array | None
+    """With `ROWS_SOLVED`: φ (6n), task axes [N, N m]."""
+    cost: float
+    residual: float
+
+
 def settle_request_limits(
     arms: Array,
     arm_out: Array,
@@ -481,17 +539,48 @@ def settle_request_limits(
     blocks: Array,
     block_start: IndexArray,
     solve: bool,
-) -> tuple[int, Array, IndexArray, Array] | None:
-    """`solve_request_limits` of one request (its verdict, φ, labels and results), compiled
-    once the warm-up has run; None without DAQP's C entry (the caller then builds the rows
-    with `LimitRowBuilder`)."""
+) -> SettledLimits | None:
+    """`solve_request_limits` of one request, compiled once the warm-up has run; None without
+    DAQP's C entry (the caller then builds the rows with `LimitRowBuilder`)."""
     if not daqp_native.available():
         return None
-    settings, structs = _daqp_words()
-    return _kernel("solve_request_limits")(  # type: ignore[no-any-return]
-        arms, arm_out, summary_row, has_internal, spec, blocks, block_start, solve,
-        _PARAMETERS, settings, structs,
+    n = 6 * arm_out.shape[0]
+    settings, structs, out, labels = _scratch(RESULTS + n)
+    entry = _kernel("solve_request_limits")
+    verdict, count = entry(
+        arms, arm_out, summary_row, has_internal, spec, blocks, block_start, solve, _PARAMETERS,
+        settings, structs, out, labels,
     )  # fmt: skip
+    if count > labels.shape[0]:  # more active limits than the scratch holds: again, with room
+        labels = np.empty((count, 2), dtype=np.int64)
+        verdict, count = entry(
+            arms, arm_out, summary_row, has_internal, spec, blocks, block_start, solve,
+            _PARAMETERS, settings, structs, out, labels,
+        )  # fmt: skip
+    found = labels[:count].tolist() if count else []
+    if verdict != ROWS_SOLVED:
+        return SettledLimits(verdict, found, None, 0.0, 0.0)
+    return SettledLimits(
+        verdict, found, out[RESULTS : RESULTS + n].copy(), float(out[RESULT_COST]),
+        float(out[RESULT_RESIDUAL]),
+    )  # fmt: skip
+
+
+_LABEL_ROOM = 32
+
+
+def _scratch(size: int) -> tuple[NDArray[np.int64], NDArray[np.int64], Array, IndexArray]:
+    """This thread's DAQP words (`_daqp_words`) and out buffers of `solve_request_limits`: ≥
+    `size` numbers and room for `_LABEL_ROOM` labels (read before the thread's next call)."""
+    scratch = getattr(_local, "scratch", None)
+    if scratch is None or scratch[2].shape[0] < size:
+        scratch = (
+            *_daqp_words(),
+            np.empty(max(size, RESULTS + 96)),
+            np.empty((_LABEL_ROOM, 2), dtype=np.int64),
+        )
+        _local.scratch = scratch
+    return scratch  # type: ignore[no-any-return]
 
 
 def _kernel(name: str = "solve_limited_rows") -> Kernel:
@@ -528,9 +617,7 @@ def _compile() -> dict[str, Kernel]:
     }
     extra = {**constants, "daqp_quadprog": daqp_native.daqp_quadprog_external()}
     module = sys.modules[__name__]
-    entries = {
-        name: compile_entry(module, name, base=daqp_native, extra=extra) for name in ENTRIES
-    }
+    entries = {name: compile_entry(module, name, base=daqp_native, extra=extra) for name in ENTRIES}
     _trivial_call(entries["solve_limited_rows"])
     _trivial_request_call(entries["solve_request_limits"])
     return entries
@@ -546,13 +633,6 @@ programs.also_install(install)  # compiled by the request kernel's warm-up, as D
 
 
 def _trivial_call(function: Kernel) -> None:
-    from ...kernels.request_rows import (
-        ARM_FIELDS,
-        ARM_OUT_COST,
-        ARM_OUT_FIELDS,
-        OUT_FIELDS,
-    )
-
     arm_out = np.zeros((1, ARM_OUT_FIELDS))
     arm_out[0, ARM_OUT_COST : ARM_OUT_COST + 36 : 7] = 1.0
     arm_out[0, ARM_OUT_WRENCH + 2] = 1.0
@@ -566,11 +646,10 @@ def _trivial_call(function: Kernel) -> None:
 
 
 def _trivial_request_call(function: Kernel) -> None:
-    from ...kernels.request_rows import ARM_FIELDS, ARM_OUT_FIELDS, OUT_FIELDS
-
     settings, structs = _daqp_words()
     function(
         np.zeros((1, ARM_FIELDS)), np.zeros((1, ARM_OUT_FIELDS)), np.zeros(OUT_FIELDS), False,
         np.zeros((1, limit_rows.SPEC_FIELDS)), np.zeros((0, limit_rows.BLOCK_FIELDS)),
-        np.zeros(2, dtype=np.int64), True, _PARAMETERS, settings, structs,
+        np.zeros(2, dtype=np.int64), True, _PARAMETERS, settings, structs, np.empty(RESULTS + 6),
+        np.empty((1, 2), dtype=np.int64),
     )  # fmt: skip
