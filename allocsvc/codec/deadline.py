@@ -2,8 +2,9 @@
 
 Work that cannot start within it is refused and work that ends after it is cut, both as
 ``solver_failed`` at ``/options/deadline_ms``: never a late answer. solve checks before and
-after its pass; motion and plan also after each robot's inverse kinematics, plan after every
-sample, and both once their reply is built.
+after its pass, and a limited request before each of its solver stages
+(`allocsvc.allocation.limits.allocate_with_limits`' checkpoint); motion and plan also after
+each robot's inverse kinematics, plan after every sample, and both once their reply is built.
 """
 
 from __future__ import annotations

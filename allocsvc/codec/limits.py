@@ -317,40 +317,37 @@ def request_limit_spec(arm_limits: Sequence[Any]) -> RequestLimitSpec:
     surface-pad blocks; an error is kept, not raised (a refusal of the request kernel comes
     first, as before the limits were decoded in the request's pass)."""
     values: list[float] = []
-    blocks: list[Array] = []
-    names: list[str] = []
-    starts = [0]
+    pads: dict[int, Array] | None = None
     has_cones = False
     try:
         for index, limits in enumerate(arm_limits):
             if limits is None:
                 values += _NO_SPEC
-                starts.append(len(names))
                 continue
             row = _box_spec(limits)
-            if row is not None:  # the usual bounds: no cones, no blocks
-                values += row
-                starts.append(len(names))
-                continue
-            row, friction = arm_spec(limits, index)
+            if row is None:  # not the usual bounds (which have no cones and no pad)
+                row, friction = arm_spec(limits, index)
+                if friction is not None and friction[3] == "surface":
+                    pads = pads or {}
+                    pads[index] = surface_block(friction)
+                if not has_cones and spec_has_cones(row):
+                    has_cones = True
             values += row
-            if friction is not None and friction[3] == "surface":
-                blocks.append(surface_block(friction))
-                names += SURFACE_ROW_NAMES
-            if not has_cones and spec_has_cones(row):
-                has_cones = True
-            starts.append(len(names))
     except AllocError as error:
         return RequestLimitSpec([], _NO_BLOCKS, _NO_STARTS, (), False, error)
-    if not blocks:
-        n = len(arm_limits)
+    n = len(arm_limits)
+    if pads is None:
         start = _BLOCK_STARTS.get(n)
         if start is None:
             start = _BLOCK_STARTS.setdefault(n, np.zeros(n + 1, dtype=np.int64))
         return RequestLimitSpec(values, _NO_BLOCKS, start, (), has_cones, None)
+    starts = np.zeros(n + 1, dtype=np.int64)
+    for index in range(n):
+        pad = pads.get(index)
+        starts[index + 1] = starts[index] + (0 if pad is None else pad.shape[0])
     return RequestLimitSpec(
-        values, np.concatenate(blocks), np.array(starts, dtype=np.int64), tuple(names),
-        has_cones, None,
+        values, np.concatenate(list(pads.values())), starts,
+        SURFACE_ROW_NAMES * len(pads), has_cones, None,
     )  # fmt: skip
 
 

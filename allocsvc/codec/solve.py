@@ -415,6 +415,9 @@ def _decode_options(options: dict[str, Any], default_cross_check: bool) -> Solve
     )
 
 
+_NO_SPECS = np.zeros((0, SPEC_FIELDS))
+
+
 class _Solved:
     """The kernel's outputs for a payload, with the lists every reply is built from (converted
     once for the whole payload, not per request)."""
@@ -430,8 +433,8 @@ class _Solved:
         arms: Array,
         arm_out: Array,
         summary: Array,
-        specs: Array,
-        spec_start: list[int],
+        specs: Array = _NO_SPECS,
+        spec_start: Sequence[int] = (),
     ) -> None:
         self.loads = loads
         self.arms = arms

@@ -77,8 +77,8 @@ from ...kernels.request_rows import (
     OUT_FIELDS,
     OUT_REQUIRED_WRENCH,
 )
-from ...solvers import daqp_native
-from ...solvers.daqp_ import DAQP_INFINITY, EQUALITY_SENSE, SETTINGS
+from ...solvers import SOLVERS, daqp_native
+from ...solvers.daqp_ import DAQP_INFINITY, EQUALITY_SENSE, SETTINGS, DaqpBackend
 from ...solvers.daqp_native import daqp_quadprog, quadprog  # noqa: F401 - compiled helpers
 from ...tolerances import (
     ACTIVE_TOLERANCE,
@@ -459,7 +459,7 @@ def answer_from_rows(
     has_internal
         Whether the request commands an internal wrench.
     """
-    if not daqp_native.available():
+    if not _daqp_serves():
         return None
     settings, structs = _daqp_words()
     phi, active, results = _kernel()(
@@ -504,6 +504,13 @@ def answer_from_problem(
     return answer_from_rows(constraints, arms, arm_out, summary, internal_wrench is not None)
 
 
+def _daqp_serves() -> bool:
+    """True if the rows route may answer for the ``daqp`` backend: DAQP's C entry is known and
+    the registry's ``daqp`` is the DAQP backend (one put in its place is what a caller wants
+    run, and gets the general route)."""
+    return type(SOLVERS.get("daqp")) is DaqpBackend and daqp_native.available()
+
+
 def _daqp_words() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """DAQP's settings (the backend's, for a P with a Cholesky factor) and a scratch block, one
     per thread (DAQP writes its scratch)."""
@@ -540,9 +547,10 @@ def settle_request_limits(
     block_start: IndexArray,
     solve: bool,
 ) -> SettledLimits | None:
-    """`solve_request_limits` of one request, compiled once the warm-up has run; None without
-    DAQP's C entry (the caller then builds the rows with `LimitRowBuilder`)."""
-    if not daqp_native.available():
+    """`solve_request_limits` of one request, compiled once the warm-up has run; None when the
+    rows route may not answer (`_daqp_serves`: the caller then builds the rows with
+    `LimitRowBuilder` and answers by the general route)."""
+    if not _daqp_serves():
         return None
     n = 6 * arm_out.shape[0]
     settings, structs, out, labels = _scratch(RESULTS + n)
