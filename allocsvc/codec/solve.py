@@ -532,7 +532,6 @@ def _answer(
                 if settled is not None:
                     return settled
             summary_row = solved.summary[position]
-            h = summary_row[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
             arm_out = solved.arm_out[first:last]
             # Only robots' effort limits: the closed form answers whenever it keeps every joint
             # within them, cross-checked or not (its cross-check is then the equality QP's);
