@@ -10,6 +10,7 @@ from .allocator import (
     cross_check_closed_form,
     cross_check_closed_forms,
     cross_check_equality_program,
+    solve_and_cross_check_closed_forms,
 )
 from .types import Allocation, SolveOptions
 
@@ -20,4 +21,5 @@ __all__ = [
     "cross_check_closed_form",
     "cross_check_closed_forms",
     "cross_check_equality_program",
+    "solve_and_cross_check_closed_forms",
 ]

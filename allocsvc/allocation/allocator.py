@@ -30,7 +30,7 @@ from ..solvers import (
 )
 from ..solvers.cross_check import CrossCheck, cross_check, cross_check_batch
 from ..solvers.quadratic_program import EqualityBatch, EqualityRows, QuadraticProgram
-from ..solvers.solve import solve_program
+from ..solvers.solve import solve_program, solve_requests_cross_checked
 from ..tolerances import FEASIBILITY_TOLERANCE
 from .limits import allocate_with_limits
 from .types import Allocation, SolveOptions
@@ -88,7 +88,11 @@ def cross_check_equality_program(
 ) -> tuple[CrossCheck, str]:
     """`cross_check_closed_form` with the equality QP already built (min ½φᵀPφ + qᵀφ, Aφ = h,
     P = 2C; the codec builds it from the request kernel's arrays)."""
-    check = cross_check(program, phi, _cross_check_solver(solver))
+    return _with_status(cross_check(program, phi, _cross_check_solver(solver)))
+
+
+def _with_status(check: CrossCheck) -> tuple[CrossCheck, str]:
+    """A closed form's cross-check and the status it gives the answer."""
     return check, "optimal" if check.agrees else "cross_check_failed"
 
 
@@ -97,10 +101,46 @@ def cross_check_closed_forms(
 ) -> list[tuple[CrossCheck, str]]:
     """`cross_check_equality_program` for many solved requests at once (their equality QPs as
     the request kernel's rows, φ their closed forms): per request its check and status."""
-    return [
-        (check, "optimal" if check.agrees else "cross_check_failed")
-        for check in cross_check_batch(batch, _cross_check_solver(solver))
-    ]
+    return [_with_status(check) for check in cross_check_batch(batch, _cross_check_solver(solver))]
+
+
+def solve_and_cross_check_closed_forms(
+    loads: Array,
+    arms: Array,
+    arm_start: NDArray[np.int64],
+    positions: list[int],
+    variables: list[int],
+    solver: str | None = None,
+) -> tuple[Array, Array, dict[int, tuple[CrossCheck, str]]] | None:
+    """The request kernel's run on packed requests with the cross-check of the closed forms of
+    its requests `positions`, in one compiled call where the solver offers one
+    (`allocsvc.solvers.solve.solve_requests_cross_checked`): the kernel's outputs and, by
+    position, each check and status that call decided — the same as `cross_check_closed_forms`
+    gives on the same outputs.
+
+    None when the solver has no such call: the caller runs the request kernel alone. A
+    position missing from the checks (refused by the kernel, or an answer the call could not
+    certify as it stood) goes through `cross_check_closed_forms`, which says why.
+
+    Parameters
+    ----------
+    variables
+        Per position, its request's number of variables (6 per arm).
+    """
+    name = _cross_check_solver(solver)
+    run = solve_requests_cross_checked(loads, arms, arm_start, positions, variables, name)
+    if run is None:
+        return None
+    checks = {}
+    if run.verdicts is not None:
+        for position, (decided, difference, tolerance, agrees) in zip(
+            positions, run.verdicts, strict=True
+        ):
+            if decided == 1.0:
+                checks[position] = _with_status(
+                    CrossCheck(name, difference, tolerance, agrees == 1.0)
+                )
+    return run.arm_out, run.summary, checks
 
 
 def _cross_check_solver(name: str | None) -> str:

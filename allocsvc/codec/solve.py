@@ -30,6 +30,7 @@ from ..allocation import (
     allocate,
     cross_check_closed_forms,
     cross_check_equality_program,
+    solve_and_cross_check_closed_forms,
 )
 from ..allocation.limits import ArmLimits, allocate_with_limits
 from ..allocation.limits.constraints import LimitConstraints, LimitRowBuilder
@@ -138,6 +139,8 @@ class DecodedRequest(NamedTuple):
     limit_spec: RequestLimitSpec | None = None
     """The arms' limits packed in the request's pass (`request_limit_spec`); None without
     limits, or with robots (their effort rows need the kernel's poses)."""
+    timed: bool = False
+    """True if the request states ``options.deadline_ms`` (only then is the clock read)."""
 
     @property
     def needs_solver(self) -> bool:
@@ -179,11 +182,12 @@ def solve_items(
         except Exception as error:  # noqa: BLE001 - every item gets an answer
             results[index] = _as_alloc_error(error)
             continue
-        try:
-            check_deadline(item, received_at, "before solving")
-        except SolverFailed as error:
-            # Late, but a request the kernel refuses gets its refusal: it was never answerable.
-            late[index] = _as_alloc_error(error)
+        if entry.timed:
+            try:
+                check_deadline(item, received_at, "before solving")
+            except SolverFailed as error:
+                # Late, but a request the kernel refuses gets its refusal: never answerable.
+                late[index] = _as_alloc_error(error)
         decoded.append(entry)
         values += load_row
         arm_values += arm_rows
@@ -208,15 +212,16 @@ def solve_items(
         starts = _LONE_STARTS.get(arm_start[-1]) if k == 1 else None
         if starts is None:
             starts = np.array(arm_start, dtype=np.int64)
-        arm_out, summary = solve_packed(loads, arms, starts)
+        arm_out, summary, checks = _solve_and_cross_check(decoded, loads, arms, starts, late)
         solved = _Solved(loads, arms, arm_out, summary, specs, spec_start)
-        checks = _cross_checks(decoded, solved, starts, late)
+        checks = _cross_checks(decoded, solved, starts, late, checks)
         for position, entry in enumerate(decoded):
             try:
                 if entry.item_index in late and _refused(solved, position) is None:
                     raise late[entry.item_index]
                 reply = _answer(entry, solved, position, arm_start[position], checks, received_at)
-                check_deadline(entry.raw, received_at, "while solving")
+                if entry.timed:
+                    check_deadline(entry.raw, received_at, "while solving")
                 results[entry.item_index] = reply
             except Exception as error:  # noqa: BLE001 - every item gets an answer
                 results[entry.item_index] = _as_alloc_error(error)
@@ -347,8 +352,18 @@ def decode_request(
         limit_spec = request_limit_spec(arm_limits)
     given_h = "required_wrench" in item
     load_row = _load_row(item, given_h, internal is not None, options.return_distribution)
+    timed = bool(raw_options) and raw_options.get("deadline_ms") is not None
     entry = DecodedRequest(
-        index, item, tuple(names), tuple(kinds), options, given_h, has_limits, robots, limit_spec
+        index,
+        item,
+        tuple(names),
+        tuple(kinds),
+        options,
+        given_h,
+        has_limits,
+        robots,
+        limit_spec,
+        timed,
     )
     return entry, load_row, arm_rows
 
@@ -458,14 +473,51 @@ _LONE_POSITION = np.zeros(1, dtype=np.int64)
 """The positions of a lone request's cross-check batch (read only by the kernels)."""
 
 
+def _solve_and_cross_check(
+    decoded: Sequence[DecodedRequest],
+    loads: Array,
+    arms: Array,
+    arm_start: NDArray[np.int64],
+    late: dict[int, AllocError],
+) -> tuple[Array, Array, dict[int, tuple[CrossCheck, str]]]:
+    """The request kernel's outputs for every request, with the cross-checks of the plain
+    closed forms that ask for the default cross-check solver run in the same compiled call
+    where that solver offers one (`allocation.solve_and_cross_check_closed_forms`); by
+    position the checks it decided (the others go through `_cross_checks`)."""
+    positions = [
+        position
+        for position, entry in enumerate(decoded)
+        if entry.options.cross_check
+        and entry.options.cross_check_solver is None
+        and not entry.needs_solver
+        and entry.robots is None
+        and entry.item_index not in late
+    ]
+    if positions:
+        variables = [6 * len(decoded[position].names) for position in positions]
+        try:
+            run = solve_and_cross_check_closed_forms(loads, arms, arm_start, positions, variables)
+        except AllocError:
+            run = None  # no solver for the cross-check: each reply raises it (`_cross_checks`)
+        except Exception:  # the requests are answered as without this call
+            LOG.exception("the one-call cross-check of %d requests failed", len(positions))
+            run = None
+        if run is not None:
+            return run
+    arm_out, summary = solve_packed(loads, arms, arm_start)
+    return arm_out, summary, {}
+
+
 def _cross_checks(
     decoded: Sequence[DecodedRequest],
     solved: _Solved,
     arm_start: NDArray[np.int64],
     late: dict[int, AllocError],
+    checks: dict[int, tuple[CrossCheck, str]],
 ) -> dict[int, tuple[CrossCheck, str]]:
-    """The cross-checks of every request the closed form answers, by position: one
-    `cross_check_closed_forms` call per cross-check solver named (the default's for most).
+    """`checks` with the cross-checks of every other request the closed form answers, by
+    position: one `cross_check_closed_forms` call per cross-check solver named (the default's
+    for most).
 
     A request whose solver name is refused is left out: its own reply raises that error. A
     group whose batch fails otherwise is left out too: each of its requests is then
@@ -475,12 +527,12 @@ def _cross_checks(
     for position, entry in enumerate(decoded):
         if (
             entry.options.cross_check
+            and position not in checks
             and (not entry.needs_solver or _effort_only(entry))
             and entry.item_index not in late
             and solved.summary_rows[position][kernel.OUT_STATUS] == kernel.SOLVED
         ):
             groups.setdefault(entry.options.cross_check_solver, []).append(position)
-    checks: dict[int, tuple[CrossCheck, str]] = {}
     for solver, positions in groups.items():
         chosen = _LONE_POSITION if positions == [0] else np.array(positions, dtype=np.int64)
         batch = EqualityBatch(

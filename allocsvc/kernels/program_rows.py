@@ -445,6 +445,62 @@ def equality_batch_verdicts(
         work[layout[SECTION_DIFFERENCE] + r] = worst
 
 
+def certificate_holds(primal: float, stationarity: float, gap: float, tolerance: float) -> bool:
+    """True if a certificate with these measures (each relative) is within `tolerance`: the one
+    rule of `allocsvc.solvers.solution.Certificate.holds` and of the compiled cross-check's
+    verdicts (`equality_batch_decisions`). NaN never holds."""
+    return primal <= tolerance and stationarity <= tolerance and gap <= tolerance
+
+
+def cross_check_bound(difference: float, unit: float, relative: float) -> tuple[float, bool]:
+    """The cross-check's absolute tolerance relative · unit (unit = max|φ|, 1 for φ = 0) and
+    whether the solver's distance `difference` to the closed form is within it (NaN is not):
+    the one rule of `allocsvc.solvers.cross_check` and of `equality_batch_decisions`."""
+    tolerance = relative * unit
+    return tolerance, difference <= tolerance
+
+
+VERDICT_DECIDED = 0  # 1: certified, so the three below stand; 0: left to the caller
+VERDICT_DIFFERENCE = 1  # max|s·x̃ − φ| [N or N m]
+VERDICT_BOUND = 2  # relative · unit [N or N m]
+VERDICT_AGREES = 3  # 1 if the difference is within the tolerance
+VERDICTS = 4
+
+
+def equality_batch_decisions(
+    layout: IndexArray,
+    work: Array,
+    count: int,
+    certificate_tolerance: float,
+    relative: float,
+    verdicts: Array,
+) -> None:
+    """Each request's cross-check verdict from `equality_batch_verdicts`' measures, into
+    `verdicts` (count, VERDICTS): decided when its answer is certified as it stands (answered,
+    finite, the backend's y fits, `certificate_holds`), with the tolerance and the comparison
+    of `cross_check_bound`. An undecided one (no answer, a y to re-fit, a failed certificate) is
+    left to the caller, whose general route says why."""
+    for r in range(count):
+        measures = layout[SECTION_MEASURES] + MEASURES * r
+        decided = (
+            work[layout[SECTION_ANSWERED] + r] == 1.0
+            and work[measures + MEASURE_FINITE] == 1.0
+            and work[measures + MEASURE_NEEDS_FIT] == 0.0
+            and certificate_holds(
+                work[measures + MEASURE_PRIMAL],
+                work[measures + MEASURE_STATIONARITY],
+                work[measures + MEASURE_GAP],
+                certificate_tolerance,
+            )
+        )
+        difference = work[layout[SECTION_DIFFERENCE] + r]
+        tolerance, agrees = cross_check_bound(difference, work[layout[SECTION_UNIT] + r], relative)
+        verdicts[r, VERDICT_DECIDED] = 1.0 if decided else 0.0
+        verdicts[r, VERDICT_DIFFERENCE] = difference
+        verdicts[r, VERDICT_BOUND] = tolerance
+        verdicts[r, VERDICT_AGREES] = 1.0 if agrees else 0.0
+
+
 def limit_slacks(
     rows: Array,
     rhs: Array,
@@ -509,6 +565,9 @@ ENTRIES = (
 """The functions `allocsvc.kernels.programs` compiles, each with `HELPERS` inline."""
 
 HELPERS = (
+    "certificate_holds",
+    "cross_check_bound",
+    "equality_batch_decisions",
     "scaled_equality_program_of_rows",
     "certificate_measures",
     "equality_program_of_rows",

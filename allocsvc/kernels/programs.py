@@ -61,7 +61,7 @@ def compile_entry(
     module: types.ModuleType,
     entry: str,
     *,
-    base: types.ModuleType | None = None,
+    base: types.ModuleType | tuple[types.ModuleType, ...] | None = None,
     extra: dict[str, Any] | None = None,
 ) -> Kernel:
     """numba's compiled `module.entry`, the module's ``HELPERS`` compiled inline beside it.
@@ -72,14 +72,18 @@ def compile_entry(
     Parameters
     ----------
     base
-        A module whose namespace comes first (its helpers and constants), for an entry written
-        in another layer on top of its kernels (`allocsvc.solvers.daqp_native`).
+        A module (or modules, in order) whose namespace comes first (its helpers and
+        constants), for an entry written in another layer on top of its kernels
+        (`allocsvc.solvers.daqp_native`).
     extra
         Names bound only in the compiled namespace (an external C function, say).
     """
     import numba
 
-    namespace = dict(vars(base)) if base is not None else {}
+    bases = () if base is None else base if isinstance(base, tuple) else (base,)
+    namespace: dict[str, Any] = {}
+    for below in bases:
+        namespace.update(vars(below))
     namespace.update(vars(module))
     namespace.update(extra or {})
     sources = {module.__file__}
@@ -89,8 +93,7 @@ def compile_entry(
         function = types.FunctionType(code, namespace, name)
         namespace[name] = numba.njit(cache=True, inline="always", nogil=True)(function)
     compiled = types.FunctionType(getattr(module, entry).__code__, namespace, entry)
-    if base is not None:
-        sources.add(base.__file__)
+    sources.update(below.__file__ for below in bases)
     compiled.__qualname__ = f"{entry}_{_sources_digest(sources - {module.__file__})}"
     return numba.njit(cache=True, nogil=True)(compiled)  # type: ignore[no-any-return]
 

@@ -95,6 +95,11 @@ def warm_up() -> float:
     return time.perf_counter() - start
 
 
+def ready() -> bool:
+    """True once the compiled kernel serves in this process."""
+    return _ready.is_set()
+
+
 def start_warm_up() -> threading.Thread | None:
     """`warm_up` in a background thread (a service calls this at start); None if not needed.
 

@@ -7,6 +7,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from ..kernels.program_rows import cross_check_bound
 from ..tolerances import cross_check_tolerance
 from .quadratic_program import EqualityBatch, EqualityRows, QuadraticProgram
 from .solve import solve_equality_batch, solve_program
@@ -45,11 +46,12 @@ def cross_check(program: QuadraticProgram | EqualityRows, phi: Array, solver: st
     size = float(np.abs(phi).max()) if phi.size else 0.0  # the method: np.max costs more
     unit = size if size > 0.0 else 1.0
     solution = solve_program(program, solver, variable_scale=unit)
-    tolerance = cross_check_tolerance(solver) * unit
     if not solution.found or solution.x is None:
-        return CrossCheck(solver, float("nan"), tolerance, False)
-    diff = float(np.abs(solution.x - phi).max()) if phi.size else 0.0
-    return CrossCheck(solver, diff, tolerance, diff <= tolerance)
+        diff = float("nan")
+    else:
+        diff = float(np.abs(solution.x - phi).max()) if phi.size else 0.0
+    tolerance, agrees = cross_check_bound(diff, unit, cross_check_tolerance(solver))
+    return CrossCheck(solver, diff, tolerance, agrees)
 
 
 def cross_check_batch(batch: EqualityBatch, solver: str) -> list[CrossCheck]:
@@ -63,7 +65,8 @@ def cross_check_batch(batch: EqualityBatch, solver: str) -> list[CrossCheck]:
     """
     answers = solve_equality_batch(batch, solver)
     relative = cross_check_tolerance(solver)
-    return [
-        CrossCheck(solver, diff, relative * unit, found and diff <= relative * unit)
-        for found, unit, diff in zip(answers.found, answers.units, answers.differences, strict=True)
-    ]
+    checks = []
+    for found, unit, diff in zip(answers.found, answers.units, answers.differences, strict=True):
+        tolerance, agrees = cross_check_bound(diff, unit, relative)
+        checks.append(CrossCheck(solver, diff, tolerance, found and agrees))
+    return checks

@@ -16,7 +16,9 @@ import daqp
 import numpy as np
 from numpy.typing import NDArray
 
+from ..kernels import requests
 from ..kernels.programs import positive_definite
+from ..kernels.request_rows import ARM_OUT_FIELDS, OUT_FIELDS
 from . import daqp_native
 from .quadratic_program import EqualityBatch, QuadraticProgram
 from .solution import Duals, QPSolution
@@ -48,6 +50,7 @@ EQUALITY_SENSE = 5
 _equality_settings: list[NDArray[np.int64]] = []
 _native_scratch = threading.local()
 _native_kernel: list[Callable[..., None]] = []
+_solve_and_cross_check: list[Callable[..., bool]] = []
 """`daqp_native`'s compiled cross-check, once installed (looked up once)."""
 
 
@@ -251,6 +254,43 @@ class DaqpBackend:
             batch.positions, layout, work, settings, native, tolerance,
         )  # fmt: skip
         return True
+
+    def solve_and_cross_check(
+        self,
+        loads: Array,
+        arms: Array,
+        arm_start: NDArray[np.int64],
+        positions: NDArray[np.int64],
+        layout: NDArray[np.int64],
+        work: Array,
+        tolerance: float,
+        relative: float,
+        verdicts: Array,
+    ) -> tuple[Array, Array, bool] | None:
+        """The request kernel's run and the cross-check of its requests `positions` in one
+        compiled call (`daqp_native.solve_and_cross_check`): (arm outputs, summary, whether
+        the cross-check ran, its verdicts then in `verdicts`).
+
+        None when that call is not available — the compiled kernels not loaded yet in this
+        process, DAQP's C API not usable, or a subclass that changes `solve_equalities` — and
+        the caller runs the request kernel and `solve_equality_batch` apart.
+        """
+        if type(self).solve_equalities is not DaqpBackend.solve_equalities:
+            return None
+        kernel = _solve_and_cross_check[0] if _solve_and_cross_check else None
+        if kernel is None:
+            if not (requests.ready() and daqp_native.installed() and daqp_native.available()):
+                return None
+            kernel = daqp_native.kernel("solve_and_cross_check", compiled=True)
+            _solve_and_cross_check.append(kernel)
+        settings, native = _native_buffers()
+        arm_out = np.empty((arms.shape[0], ARM_OUT_FIELDS))
+        summary = np.empty((loads.shape[0], OUT_FIELDS))
+        ran = kernel(
+            loads, arms, arm_start, requests.PARAMETERS, arm_out, summary, positions, layout,
+            work, settings, native, tolerance, relative, verdicts,
+        )  # fmt: skip
+        return arm_out, summary, ran
 
     def solve(self, program: QuadraticProgram) -> QPSolution:
         """Solve the QP; a raised solver error becomes ``found=False``."""

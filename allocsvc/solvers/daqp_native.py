@@ -37,7 +37,7 @@ import daqp
 import numpy as np
 from numpy.typing import NDArray
 
-from ..kernels import program_rows, programs
+from ..kernels import program_rows, programs, request_rows
 from ..kernels.batched import HAVE_NUMBA
 from ..kernels.compiled_set import CompiledSet, quiet
 from ..kernels.program_rows import (
@@ -52,10 +52,12 @@ from ..kernels.program_rows import (
     SECTION_X,
     SECTION_Y,
     SECTIONS,
+    equality_batch_decisions,
     equality_batch_programs,
     equality_batch_verdicts,
 )
 from ..kernels.programs import compile_entry
+from ..kernels.request_rows import OUT_STATUS, SOLVED, solve_requests
 
 LOG = logging.getLogger("allocsvc")
 
@@ -360,10 +362,58 @@ def equality_batch_cross_check(
     equality_batch_verdicts(arm_out, arm_start, positions, layout, work, tolerance)
 
 
-ENTRIES = ("quadprog", "equality_batch_cross_check")
+def solve_and_cross_check(
+    loads: Array,
+    arms: Array,
+    arm_start: NDArray[np.int64],
+    parameters: Array,
+    arm_out: Array,
+    summary: Array,
+    positions: NDArray[np.int64],
+    layout: NDArray[np.int64],
+    work: Array,
+    settings: Words,
+    native: Words,
+    certificate_tolerance: float,
+    relative_tolerance: float,
+    verdicts: Array,
+) -> bool:
+    """The request kernel's run and the cross-check of its requests `positions`, in one call.
+
+    `request_rows.solve_requests` fills `arm_out` and `summary`; when every request of
+    `positions` is solved, `equality_batch_cross_check` re-solves their equality QPs with DAQP
+    and `program_rows.equality_batch_decisions` writes each one's verdict into `verdicts`
+    (count, `program_rows.VERDICTS`). Returns False, the requests solved and nothing
+    cross-checked, when one of `positions` is refused: the caller cross-checks the solved ones
+    as it would after `solve_requests` alone. The same arithmetic as the three calls apart, so
+    the same bits.
+    """
+    solve_requests(loads, arms, arm_start, parameters, arm_out, summary)
+    for r in range(positions.shape[0]):
+        if summary[positions[r], OUT_STATUS] != SOLVED:
+            return False
+    equality_batch_cross_check(
+        arms, arm_out, loads, summary, arm_start, positions, layout, work, settings, native,
+        certificate_tolerance,
+    )  # fmt: skip
+    equality_batch_decisions(
+        layout, work, positions.shape[0], certificate_tolerance, relative_tolerance, verdicts
+    )
+    return True
+
+
+ENTRIES = ("quadprog", "equality_batch_cross_check", "solve_and_cross_check")
 """The functions compiled here, each with `HELPERS` (and the program kernels' helpers) inline."""
 
-HELPERS = ("quadprog", "equality_batch_programs", "equality_batch_verdicts", *program_rows.HELPERS)
+HELPERS = (
+    "quadprog",
+    "equality_batch_cross_check",
+    "equality_batch_programs",
+    "equality_batch_verdicts",
+    "solve_requests",
+    *program_rows.HELPERS,
+    *request_rows.HELPERS,
+)
 """The functions the entries call."""
 
 
@@ -514,7 +564,10 @@ def _compile() -> dict[str, Kernel]:
     external = daqp_quadprog_external()
     compiled = {
         name: compile_entry(
-            _this_module(), name, base=program_rows, extra={"daqp_quadprog": external}
+            _this_module(),
+            name,
+            base=(request_rows, program_rows),
+            extra={"daqp_quadprog": external},
         )
         for name in ENTRIES
     }
@@ -547,6 +600,18 @@ def _trivial_calls(compiled: dict[str, Kernel]) -> None:
         np.zeros((1, OUT_FIELDS)), index, index[:1], layout, work,
         equality_settings({}, {}), np.zeros(NATIVE_WORDS, dtype=np.int64), 1.0,
     )  # fmt: skip
+    from ..kernels.requests import PARAMETERS
+
+    loads, arms = np.zeros((1, LOAD_FIELDS)), np.zeros((1, ARM_FIELDS))
+    loads[0, request_rows.LOAD_QUATERNION + 3] = 1.0
+    loads[0, request_rows.LOAD_GIVEN_H] = 1.0
+    arms[0, request_rows.ARM_QUATERNION + 3] = 1.0
+    arms[0, request_rows.ARM_COST : request_rows.ARM_COST + 36 : 7] = 1.0
+    compiled["solve_and_cross_check"](
+        loads, arms, index, PARAMETERS, np.zeros((1, ARM_OUT_FIELDS)), np.zeros((1, OUT_FIELDS)),
+        index[:1], layout, work, equality_settings({}, {}),
+        np.zeros(NATIVE_WORDS, dtype=np.int64), 1.0, 1.0, np.zeros((1, program_rows.VERDICTS)),
+    )  # fmt: skip
 
 
 _kernels = CompiledSet(
@@ -554,6 +619,7 @@ _kernels = CompiledSet(
     {
         "quadprog": quiet(quadprog),
         "equality_batch_cross_check": quiet(equality_batch_cross_check),
+        "solve_and_cross_check": quiet(solve_and_cross_check),
     },
     _compile,
     ready=available,

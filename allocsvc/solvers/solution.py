@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..kernels.program_rows import certificate_holds
+
 Array = NDArray[np.float64]
 
 
@@ -44,9 +46,7 @@ class Certificate:
     ) -> bool:
         """`ok` of the certificate these measures would make, without making it (the batch
         cross-check decides many before it builds one for a message)."""
-        return bool(
-            primal_infeasibility <= tolerance and stationarity <= tolerance and gap <= tolerance
-        )
+        return bool(certificate_holds(primal_infeasibility, stationarity, gap, tolerance))
 
     def describe(self) -> str:
         """A short account for messages."""

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from ..kernels import program_rows, request_rows
 from ..kernels.program_rows import power_of_two
 from ..kernels.programs import equality_batch_layout, kernel
-from ..tolerances import certificate_tolerance
+from ..tolerances import certificate_tolerance, cross_check_tolerance
 from . import get_solver
 from .certificate import absent_parts, certify_arrays, certify_with_refit
 from .quadratic_program import EqualityBatch, EqualityRows, QuadraticProgram
@@ -294,6 +294,80 @@ def solve_equality_batch(batch: EqualityBatch, solver: str) -> EqualityBatchAnsw
     return EqualityBatchAnswers(found, statuses, units, differences)
 
 
+class CheckedRequests(NamedTuple):
+    """What `solve_requests_cross_checked` gives: the request kernel's outputs and the
+    compiled call's verdicts."""
+
+    arm_out: Array
+    """(A, ARM_OUT_FIELDS), as `allocsvc.kernels.requests.solve_packed` gives it."""
+    summary: Array
+    """(K, OUT_FIELDS), as `allocsvc.kernels.requests.solve_packed` gives it."""
+    verdicts: list[list[float]] | None
+    """Per position asked for, `program_rows`' VERDICT_* row: decided (1: certified, so the
+    difference max|x − φ|, the tolerance and agrees stand; 0: left to `solve_equality_batch`,
+    which says why); None when a request asked for was refused by the request kernel."""
+
+
+def solve_requests_cross_checked(
+    loads: Array,
+    arms: Array,
+    arm_start: NDArray[np.int64],
+    positions: list[int],
+    variables: list[int],
+    solver: str,
+) -> CheckedRequests | None:
+    """The request kernel's run on packed requests and the cross-check of the closed forms of
+    its requests `positions` by `solver`, in one compiled call when the backend offers one
+    (DAQP's C library called from the kernel: `daqp_native.solve_and_cross_check`).
+
+    The same programs, scaling, certificate and tolerances as `solve_equality_batch` on the
+    kernel's outputs, and the same bits. None when the backend has no such call (or it is not
+    available in this process): the caller runs `allocsvc.kernels.requests.solve_packed` and
+    `solve_equality_batch` apart.
+
+    Parameters
+    ----------
+    variables
+        Per position, its request's number of variables (6 per arm).
+    """
+    route = _route(get_solver(solver))
+    if route.with_requests is None:
+        return None
+    if len(positions) == 1:
+        layout, work, chosen, verdicts = _lone_buffers(positions[0], variables[0])
+    else:
+        layout, work = equality_batch_layout(variables)
+        chosen = np.array(positions, dtype=np.int64)
+        verdicts = np.empty((len(positions), program_rows.VERDICTS))
+    run = route.with_requests(
+        loads, arms, arm_start, chosen, layout, work, certificate_tolerance(solver),
+        cross_check_tolerance(solver), verdicts,
+    )  # fmt: skip
+    if run is None:
+        return None
+    return CheckedRequests(run[0], run[1], verdicts.tolist() if run[2] else None)
+
+
+def _lone_buffers(
+    position: int, size: int
+) -> tuple[NDArray[np.int64], Array, NDArray[np.int64], Array]:
+    """This thread's layout, workspace, positions and verdicts for one request of `size`
+    variables at `position` (kept: a lone request's cross-check allocates nothing)."""
+    cache = getattr(_workspaces, "lone", None)
+    if cache is None:
+        cache = _workspaces.lone = {}
+    found = cache.get((position, size))
+    if found is None:
+        workspace = _workspace([size])
+        found = cache[(position, size)] = (
+            workspace.layout,
+            workspace.work,
+            np.full(1, position, dtype=np.int64),
+            np.empty((1, program_rows.VERDICTS)),
+        )
+    return found  # type: ignore[no-any-return]
+
+
 class _Route(NamedTuple):
     """How a backend takes the cross-check's equality QPs (`solve_equality_batch`)."""
 
@@ -301,6 +375,9 @@ class _Route(NamedTuple):
     """From the scaled arrays, one program a call; None: through `solve_program`."""
     whole: Callable[..., bool] | None
     """The whole batch in one compiled call (DAQP), or None."""
+    with_requests: Callable[..., tuple[Array, Array, bool] | None] | None
+    """The request kernel's run and the batch's cross-check in one compiled call (DAQP), or
+    None (`solve_requests_cross_checked`)."""
 
 
 _routes: dict[int, tuple[object, _Route]] = {}
@@ -313,6 +390,7 @@ def _route(backend: object) -> _Route:
         route = _Route(
             getattr(backend, "solve_equalities", None),
             getattr(backend, "solve_equality_batch", None),
+            getattr(backend, "solve_and_cross_check", None),
         )
         found = _routes[id(backend)] = (backend, route)
     return found[1]

@@ -22,7 +22,7 @@ from allocsvc.kernels import program_rows, programs
 from allocsvc.kernels import request_rows as rows
 from allocsvc.kernels import requests as request_kernel
 from allocsvc.kernels.batched import HAVE_NUMBA
-from allocsvc.solvers import SOLVERS, equality_qp
+from allocsvc.solvers import SOLVERS, daqp_, daqp_native, equality_qp
 from allocsvc.solvers.certificate import certify
 from allocsvc.solvers.daqp_ import DaqpBackend
 from allocsvc.solvers.quadratic_program import QuadraticProgram
@@ -211,14 +211,29 @@ def test_a_wrong_closed_form_fails_the_cross_check_of_the_service(
         arm_out[:, rows.ARM_OUT_WRENCH + 1] += 1e-6 * (1.0 + np.abs(arm_out[:, 1]).max())
         return arm_out, summary
 
+    real_solve_requests = daqp_native.solve_requests
+
+    def off_in_the_one_call(*arguments: Any) -> None:
+        real_solve_requests(*arguments)
+        arm_out = arguments[4]
+        arm_out[:, rows.ARM_OUT_WRENCH + 1] += 1e-6 * (1.0 + np.abs(arm_out[:, 1]).max())
+
     context = OperationContext(single=True, cross_check_single=True)
-    right = json.loads(handle_payload("solve", json.dumps(request).encode(), context).body)
-    assert right["status"] == "optimal" and right["cross_check"]["agrees"]
+    named = {**request, "options": {"cross_check_solver": "daqp"}}  # the two steps apart
+    for sent in (request, named):
+        right = json.loads(handle_payload("solve", json.dumps(sent).encode(), context).body)
+        assert right["status"] == "optimal" and right["cross_check"]["agrees"]
+    # The request kernel's φ moved, in the one compiled call (its interpreted twin, the same
+    # source, reading the moved kernel) and in the kernel run alone before the cross-check.
+    monkeypatch.setattr(daqp_native, "solve_requests", off_in_the_one_call)
+    one_call = daqp_native.kernel("solve_and_cross_check", compiled=False)
+    monkeypatch.setattr(daqp_, "_solve_and_cross_check", [one_call])
     monkeypatch.setattr(solve_codec, "solve_packed", off_by_a_little)
-    wrong = json.loads(handle_payload("solve", json.dumps(request).encode(), context).body)
-    assert wrong["status"] == "cross_check_failed"
-    assert wrong["cross_check"]["agrees"] is False
-    assert wrong["cross_check"]["max_abs_diff"] > wrong["cross_check"]["tolerance"]
+    for sent in (request, named):
+        wrong = json.loads(handle_payload("solve", json.dumps(sent).encode(), context).body)
+        assert wrong["status"] == "cross_check_failed"
+        assert wrong["cross_check"]["agrees"] is False
+        assert wrong["cross_check"]["max_abs_diff"] > wrong["cross_check"]["tolerance"]
 
 
 class _OffDaqp(DaqpBackend):
