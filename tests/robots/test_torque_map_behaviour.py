@@ -120,6 +120,7 @@ def test_the_pose_error_measures_the_held_frame_s_own_offset() -> None:
         base_in_task=base, q=q, dq=np.zeros(6), ddq=np.zeros(6),
         effort_limit=robot.effort_limit,
     )  # fmt: skip
+    assert arm.joint_id == robot.model.frames[arm.frame_id].parentJoint  # the wrist's joint
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q)
     grapple = base * data.oMf[arm.frame_id] * held.inverse()
