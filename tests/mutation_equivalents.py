@@ -8,6 +8,8 @@ or whose line changed, is reported as unexplained.
 
 from __future__ import annotations
 
+import re
+
 _ROWS = "allocsvc.kernels.request_rows."
 _CERTIFICATE = "allocsvc.solvers.certificate."
 _SCALING = "allocsvc.solvers.scaling."
@@ -1433,4 +1435,29 @@ EQUIVALENT_FUNCTIONS.update(
         _ROBOT_KERNELS + "x__trivial_torques": _ROBOT_WARM_UP,
         _ROBOT_KERNELS + "x__trivial_rows": _ROBOT_WARM_UP,
     }
+)
+EQUIVALENT_FUNCTIONS.update(
+    {
+        _ROBOT_KERNELS + "x__one_joint": _ROBOT_WARM_UP,
+        _ROBOT_KERNELS + "x__trivial_request": _ROBOT_WARM_UP,
+    }
+)
+EQUIVALENT_PATTERNS += (
+    (r'^(\w+ = )?robot_kernels\.kernel\("\w+", \)\($', _ROBOT_DISPATCH),
+    (r"^return _kernels\.get\(name, compiled=compiled, (wait=None)?\)$", _ROBOT_DISPATCH),
+)
+EQUIVALENT_PATTERNS += (
+    (
+        re.escape("o[v - 0] = inertial[0] - (dy * oz - dz * oy)") + "$",
+        "v − 0 and v + 0 are the same index",
+    ),
+    (
+        re.escape("return self.maps.torques(np.asarray(wrench_on_load, )[None])[0]") + "$",
+        "TorqueMaps.torques converts the wrenches itself (np.ascontiguousarray(..., "
+        "dtype=float)): the same float64 values reach the kernel",
+    ),
+    (
+        re.escape('object.__setattr__(effort, "XX_rowsXX", (rows[k], rhs[k], names))') + "$",
+        _ROWS_PER_STATE,
+    ),
 )
