@@ -1461,3 +1461,4 @@ EQUIVALENT_PATTERNS += (
         _ROWS_PER_STATE,
     ),
 )
+EQUIVALENT_FUNCTIONS[_ROW_PROGRAM + "x__trivial_request_call"] = _NUMBA_WARM_UP
