@@ -330,6 +330,7 @@ def solve_requests_cross_checked(
     variables
         Per position, its request's number of variables (6 per arm).
     """
+    _check_positions(arm_start, positions, variables)
     route = _route(get_solver(solver))
     if route.with_requests is None:
         return None
@@ -346,6 +347,22 @@ def solve_requests_cross_checked(
     if run is None:
         return None
     return CheckedRequests(run[0], run[1], verdicts.tolist() if run[2] else None)
+
+
+def _check_positions(
+    arm_start: NDArray[np.int64], positions: list[int], variables: list[int]
+) -> None:
+    """Refuse `positions` and `variables` that do not fit `arm_start` before the compiled call
+    runs: it lays its workspace out by `variables` and reads each position's arms by
+    `arm_start`, with no bounds checks, so a misfit would write past the workspace."""
+    starts = arm_start.tolist()
+    if len(variables) != len(positions) or any(
+        not 0 <= position < len(starts) - 1 or size != 6 * (starts[position + 1] - starts[position])
+        for position, size in zip(positions, variables, strict=False)
+    ):
+        raise ValueError(
+            f"positions {positions} with {variables} variables do not fit arm_start {starts}"
+        )
 
 
 def _lone_buffers(
