@@ -148,6 +148,17 @@ def _trivial_rows(function: Kernel) -> None:
     function(one, np.ones((1, 6)), one, np.empty((1, 12)), np.empty((1, 2)), np.empty((1, 1)))
 
 
+def _trivial_path(function: Kernel) -> None:
+    """The one-joint robot's IK at one sample: its own pose as the target."""
+    joints, bodies, held = _one_joint()
+    target = np.zeros((1, robot_rows.POSE_FIELDS))
+    target[0, 0:9:4] = 1.0
+    function(
+        joints, bodies, 1, held, np.zeros(1), target, np.zeros((1, 6)), np.zeros(1),
+        np.array([1e-10, 1.0, 1e-6]), np.empty((1, 1)), np.empty((1, 1)), np.empty((1, 2)),
+    )  # fmt: skip
+
+
 _TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {
     "robot_terms": _trivial_terms,
     "arm_terms": _trivial_arm,
@@ -155,4 +166,5 @@ _TRIVIAL_CALLS: dict[str, Callable[[Kernel], None]] = {
     "torques_at": _trivial_torques,
     "effort_ratios_of": _trivial_ratios,
     "effort_rows": _trivial_rows,
+    "follow_frame_path": _trivial_path,
 }

@@ -652,6 +652,304 @@ def effort_rows(
     return uniform
 
 
+def forward_kinematics(
+    joints: IndexArray, bodies: Array, q: Array, motion: Array, placed: Array, world: Array
+) -> None:  # pragma: no cover - inlined
+    """world[i] = oMi, every joint's pose in the base (placed[i] = liMi; motion: scratch 12),
+    as `robot_terms`' forward pass places them."""
+    for c in range(POSE_FIELDS):
+        world[0, c] = 0.0
+    world[0, 0] = world[0, 4] = world[0, 8] = 1.0
+    for i in range(1, joints.shape[0]):
+        subspace = bodies[i, BODY_SUBSPACE : BODY_SUBSPACE + 6]
+        joint_transform(joints[i, JOINT_TYPE], subspace, q, joints[i, JOINT_INDEX_Q], motion)
+        compose(bodies[i], BODY_ROTATION, motion, 0, placed[i], 0)
+        compose(world[joints[i, JOINT_PARENT]], 0, placed[i], 0, world[i], 0)
+
+
+def log3_into(rotation: Array, r: int, out: Array, o: int) -> float:  # pragma: no cover
+    """out[o:o+3] = log3(R) of the rotation rotation[r:r+9] (row-major): the rotation vector
+    θ·axis; returns θ [rad]. θ = atan2(sin, cos) as `rotation_angle`; near π the axis comes
+    from R's diagonal (the skew part vanishes there)."""
+    sx = rotation[r + 7] - rotation[r + 5]
+    sy = rotation[r + 2] - rotation[r + 6]
+    sz = rotation[r + 3] - rotation[r + 1]
+    sine = 0.5 * math.sqrt(sx * sx + sy * sy + sz * sz)
+    cosine = 0.5 * (rotation[r] + rotation[r + 4] + rotation[r + 8] - 1.0)
+    theta = math.atan2(sine, cosine)
+    if cosine > -0.99:
+        # θ / (2 sin θ), → 1/2 + θ²/12 as θ → 0
+        factor = 0.5 + theta * theta / 12.0 if sine < 1e-8 else 0.5 * theta / sine
+        out[o] = factor * sx
+        out[o + 1] = factor * sy
+        out[o + 2] = factor * sz
+        return theta
+    # Near π: R ≈ 2 a aᵀ − I, the axis from the largest diagonal term, its sign from the skew.
+    best = 0
+    for c in range(1, 3):
+        if rotation[r + 4 * c] > rotation[r + 4 * best]:
+            best = c
+    a = np.empty(3)
+    a[best] = math.sqrt(max(0.0, (rotation[r + 4 * best] - cosine) / (1.0 - cosine)))
+    for c in range(3):
+        if c != best:
+            a[c] = (rotation[r + 3 * best + c] + rotation[r + 3 * c + best]) / (
+                2.0 * (1.0 - cosine) * a[best]
+            )
+    skew = sx if best == 0 else (sy if best == 1 else sz)
+    sign = -1.0 if skew < 0.0 else 1.0
+    norm = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    for c in range(3):
+        out[o + c] = sign * theta * a[c] / norm
+    return theta
+
+
+def log6_into(pose: Array, out: Array) -> None:  # pragma: no cover - inlined
+    """out[:6] = log6 of the pose pose[:12] ([v; ω], as ``pin.log6``): ω = log3(R),
+    v = V(ω)⁻¹ p with V⁻¹ = I − ½[ω]× + (1/θ²)(1 − θ sin θ / (2(1 − cos θ)))[ω]×²."""
+    theta = log3_into(pose, 0, out, 3)
+    wx, wy, wz = out[3], out[4], out[5]
+    px, py, pz = pose[9], pose[10], pose[11]
+    if theta < 1e-4:
+        beta = 1.0 / 12.0 + theta * theta / 720.0
+    else:
+        beta = (1.0 - theta * math.sin(theta) / (2.0 * (1.0 - math.cos(theta)))) / (theta * theta)
+    cx = wy * pz - wz * py  # ω × p
+    cy = wz * px - wx * pz
+    cz = wx * py - wy * px
+    ccx = wy * cz - wz * cy  # ω × (ω × p)
+    ccy = wz * cx - wx * cz
+    ccz = wx * cy - wy * cx
+    out[0] = px - 0.5 * cx + beta * ccx
+    out[1] = py - 0.5 * cy + beta * ccy
+    out[2] = pz - 0.5 * cz + beta * ccz
+
+
+def integrate_into(
+    joints: IndexArray, q: Array, step: Array, scale: float, out: Array
+) -> None:  # pragma: no cover - inlined
+    """out = q ⊕ scale·step (``pin.integrate``): angles and displacements add; a (cos, sin)
+    pair turns by its angle and is brought back to unit norm to first order."""
+    for i in range(1, joints.shape[0]):
+        a = joints[i, JOINT_INDEX_Q]
+        v = scale * step[joints[i, JOINT_INDEX_V]]
+        if joints[i, JOINT_TYPE] == REVOLUTE_UNBOUNDED:
+            cosine, sine = math.cos(v), math.sin(v)
+            c = cosine * q[a] - sine * q[a + 1]
+            s = sine * q[a] + cosine * q[a + 1]
+            shrink = (3.0 - (c * c + s * s)) * 0.5
+            out[a] = c * shrink
+            out[a + 1] = s * shrink
+        else:
+            out[a] = q[a] + v
+
+
+def frame_jacobian_into(
+    joints: IndexArray,
+    bodies: Array,
+    world: Array,
+    supports: NDArray[np.bool_],
+    frame: Array,
+    local: bool,
+    jacobian: Array,
+) -> None:  # pragma: no cover - inlined
+    """jacobian (6 × nv) of the frame `frame` (its pose in the base, 12): column j is joint j's
+    motion oMj·S_j seen in the frame (LOCAL: frame⁻¹ acting on it) or at the frame's origin
+    in base axes (LOCAL_WORLD_ALIGNED), zero for a joint that does not carry the frame."""
+    column = np.empty(6)
+    for i in range(1, joints.shape[0]):
+        j = joints[i, JOINT_INDEX_V]
+        if not supports[i]:
+            for r in range(6):
+                jacobian[r, j] = 0.0
+            continue
+        pose = world[i]
+        subspace = bodies[i, BODY_SUBSPACE : BODY_SUBSPACE + 6]
+        for r in range(3):
+            column[3 + r] = (
+                pose[3 * r] * subspace[3] + pose[3 * r + 1] * subspace[4]
+                + pose[3 * r + 2] * subspace[5]
+            )  # fmt: skip
+            column[r] = (
+                pose[3 * r] * subspace[0] + pose[3 * r + 1] * subspace[1]
+                + pose[3 * r + 2] * subspace[2]
+            )  # fmt: skip
+        px, py, pz = pose[9], pose[10], pose[11]
+        ox, oy, oz = column[3], column[4], column[5]
+        column[0] += py * oz - pz * oy  # the linear part at the base origin: v + p × ω
+        column[1] += pz * ox - px * oz
+        column[2] += px * oy - py * ox
+        if local:
+            motion_act_inverse(frame, 0, column, 0, jacobian[:, j], 0)
+        else:
+            fx, fy, fz = frame[9], frame[10], frame[11]
+            jacobian[0, j] = column[0] - (fy * oz - fz * oy)
+            jacobian[1, j] = column[1] - (fz * ox - fx * oz)
+            jacobian[2, j] = column[2] - (fx * oy - fy * ox)
+            jacobian[3, j] = ox
+            jacobian[4, j] = oy
+            jacobian[5, j] = oz
+
+
+def damped_step(
+    jacobian: Array, rhs: Array, damping: float, out: Array
+) -> None:  # pragma: no cover - inlined
+    """out = Jᵀ (J Jᵀ + λ² I)⁻¹ rhs (damped least squares; J 6 × nv): the Gram matrix's
+    Cholesky factor solves it; one that is not numerically positive definite falls back to
+    Gaussian elimination with partial pivoting."""
+    gram = np.empty((6, 6))
+    for r in range(6):
+        for c in range(6):
+            total = 0.0
+            for j in range(jacobian.shape[1]):
+                total += jacobian[r, j] * jacobian[c, j]
+            gram[r, c] = total
+        gram[r, r] += damping * damping
+    solution = np.empty(6)
+    factor = np.zeros((6, 6))
+    definite = True
+    for r in range(6):
+        for c in range(r + 1):
+            total = gram[r, c]
+            for k in range(c):
+                total -= factor[r, k] * factor[c, k]
+            if r == c:
+                if total <= 0.0 or math.isnan(total):
+                    definite = False
+                    break
+                factor[r, r] = math.sqrt(total)
+            else:
+                factor[r, c] = total / factor[c, c]
+        if not definite:
+            break
+    if definite:
+        for r in range(6):  # L y = rhs, then Lᵀ x = y
+            total = rhs[r]
+            for k in range(r):
+                total -= factor[r, k] * solution[k]
+            solution[r] = total / factor[r, r]
+        for r in range(5, -1, -1):
+            total = solution[r]
+            for k in range(r + 1, 6):
+                total -= factor[k, r] * solution[k]
+            solution[r] = total / factor[r, r]
+    else:
+        a = gram.copy()
+        b = rhs[:6].copy()
+        for c in range(6):
+            pivot = c
+            for r in range(c + 1, 6):
+                if abs(a[r, c]) > abs(a[pivot, c]):
+                    pivot = r
+            for k in range(6):
+                a[c, k], a[pivot, k] = a[pivot, k], a[c, k]
+            b[c], b[pivot] = b[pivot], b[c]
+            for r in range(c + 1, 6):
+                ratio = a[r, c] / a[c, c]
+                for k in range(c, 6):
+                    a[r, k] -= ratio * a[c, k]
+                b[r] -= ratio * b[c]
+        for r in range(5, -1, -1):
+            total = b[r]
+            for k in range(r + 1, 6):
+                total -= a[r, k] * solution[k]
+            solution[r] = total / a[r, r]
+    for j in range(jacobian.shape[1]):
+        total = 0.0
+        for r in range(6):
+            total += jacobian[r, j] * solution[r]
+        out[j] = total
+
+
+def follow_frame_path(
+    joints: IndexArray,
+    bodies: Array,
+    held_joint: int,
+    held_placement: Array,
+    start: Array,
+    targets: Array,
+    twists: Array,
+    times: Array,
+    settings: Array,
+    qs: Array,
+    dqs: Array,
+    errors: Array,
+) -> None:
+    """Differential IK along K target poses of the held frame (`allocsvc.robots.ik`'s
+    docstring): qs (K, nq), dqs (K, nv) and the pose errors (K, 2: position [m], angle [rad])
+    out.
+
+    Parameters
+    ----------
+    start
+        The seed configuration (nq).
+    targets
+        T_k, the held frame's pose in the robot's base per sample (K, 12 pose rows).
+    twists
+        V_k, the held frame origin's velocity and angular velocity, base axes (K, 6).
+    times
+        Sample times (K) [s].
+    settings
+        (convergence tolerance, iterations at most, damping λ).
+    """
+    tolerance, iterations, damping = settings[0], int(settings[1]), settings[2]
+    count = joints.shape[0]
+    nq, nv = qs.shape[1], dqs.shape[1]
+    placed = np.empty((count, POSE_FIELDS))
+    world = np.empty((count, POSE_FIELDS))
+    motion = np.empty(POSE_FIELDS)
+    frame = np.empty(POSE_FIELDS)
+    inverse = np.empty(POSE_FIELDS)
+    relative = np.empty(POSE_FIELDS)
+    error = np.empty(6)
+    step = np.empty(nv)
+    jacobian = np.empty((6, nv))
+    q = start.copy()
+    moved = np.empty(nq)
+    supports = np.zeros(count, dtype=np.bool_)
+    j = held_joint
+    while j > 0:
+        supports[j] = True
+        j = joints[j, JOINT_PARENT]
+    for k in range(targets.shape[0]):
+        if k > 0:  # the predictor: q_{k-1} moved along dq_{k-1} for the step
+            integrate_into(joints, q, dqs[k - 1], times[k] - times[k - 1], moved)
+            for c in range(nq):
+                q[c] = moved[c]
+        for iteration in range(iterations + 1):
+            forward_kinematics(joints, bodies, q, motion, placed, world)
+            compose(world[held_joint], 0, held_placement, 0, frame, 0)
+            for r in range(3):  # frame⁻¹ = (Rᵀ, −Rᵀ p)
+                for c in range(3):
+                    inverse[3 * r + c] = frame[3 * c + r]
+            for r in range(3):
+                inverse[9 + r] = -(
+                    inverse[3 * r] * frame[9] + inverse[3 * r + 1] * frame[10]
+                    + inverse[3 * r + 2] * frame[11]
+                )  # fmt: skip
+            compose(inverse, 0, targets[k], 0, relative, 0)
+            log6_into(relative, error)
+            size = 0.0
+            for c in range(6):
+                size += error[c] * error[c]
+            if math.sqrt(size) <= tolerance or iteration == iterations:
+                break
+            frame_jacobian_into(joints, bodies, world, supports, frame, True, jacobian)
+            damped_step(jacobian, error, damping, step)
+            integrate_into(joints, q, step, 1.0, moved)
+            for c in range(nq):
+                q[c] = moved[c]
+        ex = frame[9] - targets[k, 9]
+        ey = frame[10] - targets[k, 10]
+        ez = frame[11] - targets[k, 11]
+        errors[k, 0] = math.sqrt(ex * ex + ey * ey + ez * ez)
+        errors[k, 1] = rotation_angle(frame, targets[k])
+        for c in range(nq):
+            qs[k, c] = q[c]
+        frame_jacobian_into(joints, bodies, world, supports, frame, False, jacobian)
+        damped_step(jacobian, twists[k], damping, dqs[k])
+
+
 def rotation_angle(first: Array, second: Array) -> float:  # pragma: no cover - inlined
     """The angle of R₁ᵀR₂ [rad] as atan2(sin, cos) (accurate near 0 and π, where acos and
     asin lose digits): sin from its skew part, cos from its trace."""
@@ -676,6 +974,7 @@ ENTRIES = (
     "torques_at",
     "effort_ratios_of",
     "effort_rows",
+    "follow_frame_path",
 )
 """The functions `allocsvc.kernels.robot_kernels` compiles, each with `HELPERS` inline."""
 
@@ -695,4 +994,10 @@ HELPERS = (
     "force_act_add",
     "inertia_times",
     "rotation_angle",
+    "forward_kinematics",
+    "log3_into",
+    "log6_into",
+    "integrate_into",
+    "frame_jacobian_into",
+    "damped_step",
 )

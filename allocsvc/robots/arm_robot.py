@@ -18,8 +18,6 @@ model in one compiled call: the arms of one model in a request, or a plan's samp
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -30,7 +28,7 @@ from numpy.typing import NDArray
 
 from ..kernels import robot_kernels
 from ..kernels import robot_rows as rows
-from .models import REGISTRY, URDF_CACHE_CAPACITY, RobotModel
+from .models import RobotModel
 
 Array = NDArray[np.float64]
 
@@ -249,43 +247,6 @@ class TorqueMap:
     def torques(self, wrench_on_load: Array) -> Array:
         """τ (nv) for the arm wrench φ_i = [f; t] (task axes, at the grapple origin)."""
         return self.maps.torques(np.asarray(wrench_on_load, dtype=float)[None])[0]
-
-
-class _Workspace(threading.local):
-    """Per thread, model copies and their data (the IK's kinematics), the most recently used
-    `WORKSPACE_CAPACITY` of them: requests may carry ever new URDF texts, and a copy of a
-    model that left the text cache must not stay behind in every thread."""
-
-    def __init__(self) -> None:
-        self.by_key: OrderedDict[str, tuple[pin.Model, pin.Data]] = OrderedDict()
-
-
-WORKSPACE_CAPACITY = URDF_CACHE_CAPACITY + len(REGISTRY)
-"""Model copies kept per thread: as many as the parsed models the process keeps."""
-
-_WORKSPACE = _Workspace()
-
-
-def workspace(robot: RobotModel) -> tuple[pin.Model, pin.Data]:
-    """This thread's copy of `robot`'s model and a data for it (the shared model stays as
-    loaded, and Pinocchio's data is not shared between threads)."""
-    by_key = _WORKSPACE.by_key
-    entry = by_key.get(robot.key)
-    if entry is None:
-        model = pin.Model(robot.model)
-        entry = (model, model.createData())
-        by_key[robot.key] = entry
-        while len(by_key) > WORKSPACE_CAPACITY:
-            by_key.popitem(last=False)
-    else:
-        by_key.move_to_end(robot.key)
-    return entry
-
-
-def frame_jacobian(jacobian: Array) -> Array:
-    """A Jacobian from Pinocchio as 6 × nv (eigenpy hands a one-joint robot's 6 × 1 matrix
-    over as a vector of 6)."""
-    return np.asarray(jacobian, dtype=float).reshape(6, -1)
 
 
 def placement_rows(

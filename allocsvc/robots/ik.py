@@ -15,22 +15,25 @@ joint velocities follow the frame's twist, dq_k = J⁺ V_k (V_k the frame origin
 angular velocity, base axes, world-aligned Jacobian), and the accelerations are the
 second-order finite differences of dq over time.
 
-Plain Pinocchio does this in a few calls per sample; a task-based solver (pink) would add
-constraints handling that a single frame task does not need.
+The robot kernel runs the whole path in one compiled call (`allocsvc.kernels.robot_rows`
+`follow_frame_path`: the forward kinematics of the torque kernel, the frame's LOCAL and
+world-aligned Jacobians, log6, a 6 × 6 Cholesky solve and the joints' integration), where
+Pinocchio called from Python costs several calls per Gauss–Newton step; a task-based solver
+(pink) would add constraints handling that a single frame task does not need.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
-from scipy.linalg import lapack
 
+from ..kernels import robot_kernels
+from ..kernels import robot_rows as rows
 from ..tolerances import IK_CONVERGENCE_TOLERANCE
-from .arm_robot import ArmRobot, frame_jacobian, workspace
+from .arm_robot import ArmRobot
 
 Array = NDArray[np.float64]
 
@@ -66,20 +69,8 @@ class JointPath:
     angle_error: Array
 
 
-def _damped_solve(jacobian: Array, rhs: Array) -> Array:
-    """Jᵀ (J Jᵀ + λ² I)⁻¹ rhs.
-
-    J Jᵀ + λ² I is symmetric positive definite, so LAPACK's Cholesky solve (``dposv``, called
-    directly: on a 6 × 6, np.linalg.solve's wrapper costs far more than the solve) does it; a
-    Gram matrix that is not numerically positive definite (λ² lost against its scale) falls
-    back to the LU solve.
-    """
-    gram = jacobian @ jacobian.T
-    gram.flat[:: gram.shape[0] + 1] += IK_DAMPING * IK_DAMPING
-    _, solution, info = lapack.dposv(gram, rhs)
-    if info != 0:
-        solution = np.linalg.solve(gram, rhs)
-    return np.asarray(jacobian.T @ solution, dtype=float)
+_SETTINGS = np.array([IK_CONVERGENCE_TOLERANCE, IK_MAX_ITERATIONS, IK_DAMPING])
+_SETTINGS.setflags(write=False)
 
 
 def follow_frame(
@@ -88,7 +79,8 @@ def follow_frame(
     twists_in_base: Array,
     times_s: Array,
 ) -> JointPath:
-    """The joint path that holds `arm.frame` on `targets_in_base` (module docstring).
+    """The joint path that holds `arm.frame` on `targets_in_base` (module docstring): one call
+    of the robot kernel (`allocsvc.kernels.robot_rows.follow_frame_path`) for every sample.
 
     Parameters
     ----------
@@ -99,42 +91,23 @@ def follow_frame(
     times_s
         Sample times (K,), strictly increasing [s].
     """
-    model, data = workspace(arm.robot)
-    frame_id = arm.frame_id
+    robot = arm.robot
     k_count = len(targets_in_base)
-    nv = arm.robot.nv
-    qs = np.empty((k_count, arm.robot.nq))
-    dqs = np.empty((k_count, nv))
-    position_error = np.empty(k_count)
-    angle_error = np.empty(k_count)
-    times = np.asarray(times_s, dtype=float)
-    q = np.array(arm.q, dtype=float)
+    targets = np.empty((k_count, rows.POSE_FIELDS))
     for k, target in enumerate(targets_in_base):
-        if k > 0:  # the predictor: q_{k-1} moved along dq_{k-1} for the step
-            q = pin.integrate(model, q, dqs[k - 1] * (times[k] - times[k - 1]))
-        for iteration in range(IK_MAX_ITERATIONS + 1):
-            # One kinematics pass: joint placements and Jacobians, then the frame's.
-            pin.computeJointJacobians(model, data, q)
-            reached = pin.updateFramePlacement(model, data, frame_id)
-            error = pin.log6(reached.actInv(target)).vector
-            # ‖e‖ as sqrt(e·e), what np.linalg.norm computes for a vector, without its dispatch.
-            if (
-                math.sqrt(error.dot(error)) <= IK_CONVERGENCE_TOLERANCE
-                or iteration == IK_MAX_ITERATIONS
-            ):
-                break
-            jacobian = frame_jacobian(pin.getFrameJacobian(model, data, frame_id, pin.LOCAL))
-            q = pin.integrate(model, q, _damped_solve(jacobian, error))
-        offset = reached.translation - target.translation
-        rotation_vector = pin.log3(reached.rotation.T @ target.rotation)
-        position_error[k] = math.sqrt(offset.dot(offset))
-        angle_error[k] = math.sqrt(rotation_vector.dot(rotation_vector))
-        world_aligned = frame_jacobian(
-            pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)
-        )
-        qs[k] = q
-        dqs[k] = _damped_solve(world_aligned, twists_in_base[k])
+        targets[k, : rows.POSE_TRANSLATION] = target.rotation.reshape(-1)
+        targets[k, rows.POSE_TRANSLATION :] = target.translation
+    times = np.ascontiguousarray(times_s, dtype=float)
+    qs = np.empty((k_count, robot.nq))
+    dqs = np.empty((k_count, robot.nv))
+    errors = np.empty((k_count, 2))
+    joint, held = robot.held_frame(arm.frame_id)
+    robot_kernels.kernel("follow_frame_path", states=k_count)(
+        robot.tree.joints, robot.tree.bodies, joint, held, np.array(arm.q, dtype=float),
+        targets, np.ascontiguousarray(twists_in_base, dtype=float), times, _SETTINGS, qs, dqs,
+        errors,
+    )  # fmt: skip
     ddqs: Array = np.zeros_like(dqs)
     if k_count > 1:
         ddqs = np.asarray(np.gradient(dqs, times, axis=0), float)
-    return JointPath(qs, dqs, ddqs, position_error, angle_error)
+    return JointPath(qs, dqs, ddqs, errors[:, 0].copy(), errors[:, 1].copy())

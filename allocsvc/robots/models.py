@@ -72,8 +72,8 @@ class RobotModel:
     name
         The registry name, or ``urdf:<first 12 hex digits of the text's SHA-256>``.
     model
-        Pinocchio's model (shared: never mutate it; `allocsvc.robots.workspace` gives each
-        thread its own copy to compute with).
+        Pinocchio's model (shared: never mutate it; the robot kernel computes from its packed
+        `tree`, and a caller that needs Pinocchio's own algorithms copies it first).
     default_frame
         The frame a hand holds when a request names none (None for URDF text: then the request
         must name one).

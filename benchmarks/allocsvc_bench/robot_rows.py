@@ -141,7 +141,8 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             t["torques"] / t["rnea"],
             "≤ 10 µs per arm",
             t["torques"] * US <= 10.0,
-            "joint_torques: one robot-kernel call (RNEA, the map to task axes, τ at φ)",
+            "joint_torques: one robot-kernel call (RNEA, the map to task axes, τ at φ), the "
+            "kernel a reply's τ comes from (there all arms of one model share one call)",
         )
     )
     samples = 200 if quick else 1000
@@ -161,7 +162,8 @@ def rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
             robots_s / plain_s,
             "≤ 1 s for 1000 samples",
             scaled <= 1.0,
-            f"plan_operation in-process: IK, torque maps, effort-limited allocation per sample, "
+            f"plan_operation in-process: IK (one kernel call per robot), torque maps, "
+            f"effort-limited allocation per sample, "
             f"reply built; median of {runs}"
             + ("" if samples == 1000 else f"; ×{1000 / samples:g} → {scaled:.2f} s"),
         )

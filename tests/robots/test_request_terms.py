@@ -183,6 +183,9 @@ def test_the_compiled_request_terms_give_the_interpreted_bits(mass: float) -> No
     first = entry.robots[0]
     joint, held = first.robot.held_frame(first.frame_id)
     nv = first.robot.nv
+    assert robot_kernels.kernel("request_terms", compiled=True) is not (
+        robot_kernels.kernel("request_terms", compiled=False)
+    ), "the compiled kernel did not install"
     results = []
     for compiled in (False, True):
         out = np.empty((2, rows.out_layout(nv)[rows.OUT_FIELDS]))
