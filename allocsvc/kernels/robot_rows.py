@@ -267,11 +267,7 @@ def robot_terms(
     hand = np.empty(POSE_FIELDS)
     hand_in_task = np.empty(POSE_FIELDS)
     expected = np.empty(POSE_FIELDS)
-    supports = np.zeros(count, dtype=np.bool_)
-    j = held_joint
-    while j > 0:
-        supports[j] = True
-        j = joints[j, JOINT_PARENT]
+    supports = supporting_joints(joints, held_joint)
     uniform = True
     for k in range(state.shape[0]):
         row = placements[k]
@@ -652,6 +648,17 @@ def effort_rows(
     return uniform
 
 
+def supporting_joints(joints: IndexArray, held_joint: int) -> NDArray[np.bool_]:  # pragma: no cover
+    """True for each joint on the chain from the base to `held_joint` (the joints whose motion
+    moves the held frame)."""
+    supports = np.zeros(joints.shape[0], dtype=np.bool_)
+    j = held_joint
+    while j > 0:
+        supports[j] = True
+        j = joints[j, JOINT_PARENT]
+    return supports
+
+
 def forward_kinematics(
     joints: IndexArray, bodies: Array, q: Array, motion: Array, placed: Array, world: Array
 ) -> None:  # pragma: no cover - inlined
@@ -906,11 +913,7 @@ def follow_frame_path(
     jacobian = np.empty((6, nv))
     q = start.copy()
     moved = np.empty(nq)
-    supports = np.zeros(count, dtype=np.bool_)
-    j = held_joint
-    while j > 0:
-        supports[j] = True
-        j = joints[j, JOINT_PARENT]
+    supports = supporting_joints(joints, held_joint)
     for k in range(targets.shape[0]):
         if k > 0:  # the predictor: q_{k-1} moved along dq_{k-1} for the step
             integrate_into(joints, q, dqs[k - 1], times[k] - times[k - 1], moved)
@@ -994,6 +997,7 @@ HELPERS = (
     "force_act_add",
     "inertia_times",
     "rotation_angle",
+    "supporting_joints",
     "forward_kinematics",
     "log3_into",
     "log6_into",
