@@ -11,8 +11,7 @@ import pytest
 
 from allocsvc.codec.operations import OperationContext, info_operation, solve_operation
 from allocsvc.errors import AllocError
-from allocsvc.robots import arm_robot
-from allocsvc.robots.arm_robot import WORKSPACE_CAPACITY, ArmRobot
+from allocsvc.robots.arm_robot import ArmRobot
 from allocsvc.robots.ik import follow_frame
 from allocsvc.robots.models import (
     MAX_ROBOT_JOINTS,
@@ -232,18 +231,17 @@ def test_a_chain_at_the_joint_cap_is_served() -> None:
     assert len(reply["arms"][1]["joint_torques"]) == joints
 
 
-def test_each_thread_keeps_a_bounded_number_of_model_copies_and_gravity_is_the_requests() -> None:
-    """Ever new URDF texts (here the UR5's with a comment) must not pile up the IK's model
-    copies in a thread; a request's gravity is its own whatever other requests came before."""
+def test_a_requests_gravity_is_its_own_whatever_requests_came_before() -> None:
+    """Other URDF texts (here the UR5's with a comment) and gravities in between change
+    nothing: the robot kernel reads each request's gravity and model tree."""
     gravity = [1.0, -2.0, -9.0]
     first = _with_robot(model=None, urdf=_ur5_text() + "<!-- 0 -->", frame="tool0")
     first["gravity"] = gravity
     before = solve_operation(copy.deepcopy(first), OperationContext())
-    for k in range(1, WORKSPACE_CAPACITY + 2):
+    for k in range(1, 4):
         other = _with_robot(model=None, urdf=_ur5_text() + f"<!-- {k} -->", frame="tool0")
+        other["gravity"] = [0.0, 0.0, -9.81 * k]
         solve_operation(other, OperationContext())
-        arm_robot.workspace(urdf_model(other["arms"][1]["robot"]["urdf"]))
-    assert len(arm_robot._WORKSPACE.by_key) <= WORKSPACE_CAPACITY
     after = solve_operation(copy.deepcopy(first), OperationContext())
     assert after["arms"][1]["joint_torques"] == before["arms"][1]["joint_torques"]
     expected = rnea_with_fext(
