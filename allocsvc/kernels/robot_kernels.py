@@ -149,13 +149,15 @@ def _trivial_rows(function: Kernel) -> None:
 
 
 def _trivial_path(function: Kernel) -> None:
-    """The one-joint robot's IK at one sample: its own pose as the target."""
+    """The one-joint robot's IK at one sample: its own pose as the target (the settings
+    read-only, as `allocsvc.robots.ik` passes them)."""
     joints, bodies, held = _one_joint()
     target = np.zeros((1, robot_rows.POSE_FIELDS))
     target[0, 0:9:4] = 1.0
     function(
         joints, bodies, 1, held, np.zeros(1), target, np.zeros((1, 6)), np.zeros(1),
-        np.array([1e-10, 1.0, 1e-6]), np.empty((1, 1)), np.empty((1, 1)), np.empty((1, 2)),
+        _read_only(np.array([1e-10, 1.0, 1e-6])), np.empty((1, 1)), np.empty((1, 1)),
+        np.empty((1, 2)),
     )  # fmt: skip
 
 

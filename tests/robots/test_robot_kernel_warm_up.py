@@ -5,8 +5,8 @@ mount's placement row are read-only (shared between requests), so a warm-up run 
 arrays compiles a signature no real call uses, and the first real request of every process
 compiles (or loads from numba's cache) its own in the middle of being answered. These tests run
 the real paths — lone solve requests with robots, slack and binding, and the library's
-`joint_torques`, `torque_map`, `torque_maps` and `effort_ratios` — and check that none of them
-adds a signature to what `robot_kernels.install` left.
+`joint_torques`, `torque_map`, `torque_maps`, `effort_ratios` and the IK's `follow_frame` —
+and check that none of them adds a signature to what `robot_kernels.install` left.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from allocsvc.codec.operations import OperationContext
 from allocsvc.codec.robot import decode_robot
 from allocsvc.kernels import robot_kernels, robot_rows
 from allocsvc.robots import arm_robot
+from allocsvc.robots.ik import follow_frame
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "two_ur5_carry.json"
 
@@ -65,4 +66,9 @@ def test_real_robot_calls_add_no_signature_to_the_warm_up_s() -> None:
     path = (np.tile(arm.q, (count, 1)), np.zeros((count, 6)), np.zeros((count, 6)))
     maps = arm_robot.torque_maps(arm, path, np.zeros((count, 3)), gravity)
     arm_robot.effort_ratios(maps.loaded, arm.effort_limit)
+    model = arm.robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, arm.q)
+    held = pin.updateFramePlacement(model, data, arm.frame_id)  # the IK's start, held
+    follow_frame(arm, [held, held], np.zeros((2, 6)), np.array([0.0, 0.05]))
     assert _signatures() == warmed
