@@ -22,7 +22,7 @@ from allocsvc.allocation.limits import row_program
 from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.lone import handle_lone_payloads
 from allocsvc.codec.operations import OperationContext
-from allocsvc.kernels import limit_rows, programs, requests, robot_kernels
+from allocsvc.kernels import batched, limit_rows, programs, requests, robot_kernels
 from allocsvc.solvers import daqp_native
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -57,8 +57,8 @@ def _requests() -> list[dict[str, Any]]:
     return found
 
 
+@pytest.mark.skipif(not batched.HAVE_NUMBA, reason="numba is off or missing: nothing compiles")
 def test_solve_requests_add_no_signature_to_the_warm_up_s() -> None:
-    pytest.importorskip("numba")
     requests.warm_up()
     assert requests._compiled is not None, "the request kernel did not compile"
     warmed = _signatures()
