@@ -1462,3 +1462,34 @@ EQUIVALENT_PATTERNS += (
     ),
 )
 EQUIVALENT_FUNCTIONS[_ROW_PROGRAM + "x__trivial_request_call"] = _NUMBA_WARM_UP
+_SOLVE = "allocsvc.solvers.solve."
+EQUIVALENT.update(
+    {
+        _DAQP + "xǁDaqpSessionǁsolve__mutmut_20": (
+            "lower[k : k + self.n_eq] = None",
+            "NaN lower bounds on the equality rows: " + _EQUALITY_LOWER_UNREAD,
+        ),
+        _SOLVE + "x__solve_each__mutmut_80": ("work[has_y + r] = None", _Y_REFITTED),
+        _CROSS_CHECK + "x_cross_check__mutmut_33": (
+            "diff = float(np.abs(solution.x - phi).max()) if phi.size else 1.0",
+            "φ is never empty: a request has at least one arm (the schema and the problem "
+            "refuse none), so the else branch is never taken",
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_116": (
+            "np.zeros((0, n)), empty, empty, empty, x, y, empty, empty, np.zeros(n + 3),",
+            "a larger scratch vector for certificate_measures: it writes and reads its first "
+            "n + 2 entries only, the extra one is never touched",
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_141": (
+            "if gap >= worst or math.isnan(gap):",
+            "when gap equals worst, worst = gap writes the value it holds (both ≥ +0.0: abs "
+            "never gives −0.0), so the largest gap is the same",
+        ),
+        _DAQP + "xǁDaqpBackendǁsolve_equality_batch__mutmut_1": (
+            "native_route = None",
+            "speed only: whether DAQP's native route serves is worked out again on every call "
+            "instead of once; it depends only on the backend's class and on DAQP's C API "
+            "being usable, both fixed in a process, so the same route serves",
+        ),
+    }
+)

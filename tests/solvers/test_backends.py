@@ -112,3 +112,12 @@ def test_a_cone_program_is_refused_or_solved_by_each_backend(name: str) -> None:
     u = solution.duals.cones[0]
     np.testing.assert_allclose(u[1:], x - CENTRE, rtol=0, atol=1e-4)
     assert u[0] == pytest.approx(np.linalg.norm(x - CENTRE), abs=1e-4)
+
+
+def test_a_daqp_session_refuses_a_cone_program_by_name() -> None:
+    """The stream cache's warm DAQP session is built only for programs without cones; one with
+    a cone is refused with DAQP named, not solved without it."""
+    from allocsvc.solvers.daqp_ import DaqpSession
+
+    with pytest.raises(ValueError, match=r"^DAQP takes no second-order cones$"):
+        DaqpSession(CONE_PROGRAM)
