@@ -4,21 +4,25 @@ source numba compiles; it runs with numba off too): its verdicts against the two
 request, and against tolerances no answer meets.
 
 `tests/solvers/test_solve_and_cross_check.py` checks the compiled entry and its bits; this
-file keeps the verdict rule (`program_rows.equality_batch_decisions`) in the fast subset
+file keeps the verdict rule (`program_rows.equality_batch_decisions`) and the route around the
+one call (`solve_and_cross_check_closed_forms`, `solve_requests_cross_checked`,
+`DaqpBackend.solve_and_cross_check`, served here by the interpreted entry) in the fast subset
 wherever numba is off.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
-from allocsvc.allocation import cross_check_closed_forms
+from allocsvc.allocation import cross_check_closed_forms, solve_and_cross_check_closed_forms
 from allocsvc.kernels import program_rows
 from allocsvc.kernels import request_rows as rows
 from allocsvc.kernels import requests as request_kernel
 from allocsvc.kernels.programs import equality_batch_layout
-from allocsvc.solvers import daqp_native
+from allocsvc.solvers import daqp_, daqp_native
 from allocsvc.solvers.daqp_ import _native_buffers
 from allocsvc.solvers.quadratic_program import EqualityBatch
 from allocsvc.tolerances import certificate_tolerance, cross_check_tolerance
@@ -91,3 +95,84 @@ def test_no_answer_agrees_within_a_cross_check_tolerance_of_zero() -> None:
     assert (verdicts[:, program_rows.VERDICT_BOUND] == 0.0).all()
     assert (verdicts[:, program_rows.VERDICT_AGREES] == 0.0).all()
     assert (verdicts[:, program_rows.VERDICT_DIFFERENCE] > 0.0).all()
+
+
+@pytest.fixture
+def interpreted_one_call(monkeypatch: pytest.MonkeyPatch) -> None:
+    """DAQP's one call served by its interpreted entry (the same source and bits as the
+    compiled one, `test_solve_and_cross_check.py`), so the route around it runs with numba
+    off too."""
+    monkeypatch.setattr(
+        daqp_,
+        "_solve_and_cross_check",
+        [daqp_native.kernel("solve_and_cross_check", compiled=False)],
+    )
+
+
+def _apart(
+    loads: np.ndarray, arms: np.ndarray, starts: np.ndarray, positions: list[int]
+) -> tuple[np.ndarray, np.ndarray, list[Any]]:
+    arm_out, summary = request_kernel.solve_packed(loads, arms, starts, compiled=False)
+    batch = EqualityBatch(
+        loads, arms, arm_out, summary, starts, np.array(positions, dtype=np.int64)
+    )
+    return arm_out, summary, cross_check_closed_forms(batch)
+
+
+@pytest.mark.usefixtures("interpreted_one_call")
+def test_the_one_call_route_answers_as_the_two_steps_apart() -> None:
+    """Seven requests, four of them cross-checked in the one call: the kernel's outputs and
+    each cross-check (solver, difference, tolerance, agreement, status) those of the two steps
+    apart, to the bit."""
+    requests = _requests(23, 7)
+    loads, arms, starts = _packed(requests)
+    positions = [0, 2, 3, 6]
+    variables = [6 * len(requests[k]["arms"]) for k in positions]
+    run = solve_and_cross_check_closed_forms(loads, arms, starts, positions, variables)
+    assert run is not None
+    arm_out, summary, checks = run
+    expected_out, expected_summary, expected_checks = _apart(loads, arms, starts, positions)
+    assert arm_out.tobytes() == expected_out.tobytes()
+    assert summary.tobytes() == expected_summary.tobytes()
+    assert sorted(checks) == positions
+    for position, expected in zip(positions, expected_checks, strict=True):
+        assert checks[position] == expected
+        assert expected[0].solver == "daqp" and expected[1] == "optimal"
+
+
+@pytest.mark.usefixtures("interpreted_one_call")
+def test_a_lone_request_through_the_one_call_route_twice() -> None:
+    """One request, twice (the second run reuses this thread's buffers): the two steps'
+    answer each time."""
+    (request,) = _requests(5, 1)
+    loads, arms, starts = _packed([request])
+    expected_out, expected_summary, expected_checks = _apart(loads, arms, starts, [0])
+    for _ in range(2):
+        run = solve_and_cross_check_closed_forms(
+            loads, arms, starts, [0], [6 * len(request["arms"])]
+        )
+        assert run is not None
+        assert run[0].tobytes() == expected_out.tobytes()
+        assert run[1].tobytes() == expected_summary.tobytes()
+        assert run[2] == {0: expected_checks[0]}
+
+
+@pytest.mark.usefixtures("interpreted_one_call")
+def test_a_refused_request_in_the_one_call_route_leaves_the_cross_checks_to_the_caller() -> None:
+    requests = _requests(7, 3)
+    requests[1]["load"].setdefault("pose", {})["orientation"] = [0.0, 0.0, 0.0, 2.0]
+    loads, arms, starts = _packed(requests)
+    run = solve_and_cross_check_closed_forms(
+        loads, arms, starts, [0, 1, 2], [6 * len(r["arms"]) for r in requests]
+    )
+    assert run is not None
+    arm_out, summary, checks = run
+    assert checks == {}
+    assert summary[1, rows.OUT_STATUS] == rows.LOAD_QUATERNION_NOT_UNIT
+    expected_out, expected_summary = request_kernel.solve_packed(
+        loads, arms, starts, compiled=False
+    )
+    for k in (0, 2):
+        assert summary[k].tobytes() == expected_summary[k].tobytes()
+        first, last = starts[k], starts[k + 1]
+        assert arm_out[first:last].tobytes() == expected_out[first:last].tobytes()
