@@ -12,6 +12,7 @@ import pytest
 
 from allocsvc.codec.robot import decode_robot
 from allocsvc.kernels import robot_kernels
+from allocsvc.kernels.batched import HAVE_NUMBA
 from allocsvc.robots import registry_models, urdf_model
 from allocsvc.robots.ik import follow_frame
 
@@ -77,8 +78,8 @@ def test_a_target_half_a_turn_away_is_still_reached() -> None:
     assert path.angle_error[0] < 1e-6 and oracle.angle_error[0] < 1e-6
 
 
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba is off or missing: nothing compiles")
 def test_the_compiled_ik_gives_the_interpreted_bits() -> None:
-    pytest.importorskip("numba")
     arm = _arms()[1]
     targets, twists, times = _path(arm, 6)
     rows_of = np.array(
