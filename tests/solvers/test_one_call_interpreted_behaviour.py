@@ -12,11 +12,13 @@ wherever numba is off.
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import numpy as np
 import pytest
 
+from allocsvc import solvers
 from allocsvc.allocation import cross_check_closed_forms, solve_and_cross_check_closed_forms
 from allocsvc.kernels import program_rows
 from allocsvc.kernels import request_rows as rows
@@ -101,12 +103,14 @@ def test_no_answer_agrees_within_a_cross_check_tolerance_of_zero() -> None:
 def interpreted_one_call(monkeypatch: pytest.MonkeyPatch) -> None:
     """DAQP's one call served by its interpreted entry (the same source and bits as the
     compiled one, `test_solve_and_cross_check.py`), so the route around it runs with numba
-    off too."""
+    off too; and a DAQP backend object of its own, so its route is looked up afresh (the
+    route of the registry's object may have been looked up before)."""
     monkeypatch.setattr(
         daqp_,
         "_solve_and_cross_check",
         [daqp_native.kernel("solve_and_cross_check", compiled=False)],
     )
+    monkeypatch.setitem(solvers.SOLVERS, "daqp", daqp_.DaqpBackend())
 
 
 def _apart(
@@ -142,15 +146,27 @@ def test_the_one_call_route_answers_as_the_two_steps_apart() -> None:
 
 @pytest.mark.usefixtures("interpreted_one_call")
 def test_a_lone_request_through_the_one_call_route_twice() -> None:
-    """One request, twice (the second run reuses this thread's buffers): the two steps'
-    answer each time."""
+    """One request, twice (the second run reuses this thread's buffers), in a thread that has
+    never cross-checked (its buffers made there) and here: the two steps' answer each time."""
     (request,) = _requests(5, 1)
     loads, arms, starts = _packed([request])
     expected_out, expected_summary, expected_checks = _apart(loads, arms, starts, [0])
-    for _ in range(2):
-        run = solve_and_cross_check_closed_forms(
-            loads, arms, starts, [0], [6 * len(request["arms"])]
-        )
+    runs: list[Any] = []
+
+    def twice() -> None:
+        for _ in range(2):
+            runs.append(
+                solve_and_cross_check_closed_forms(
+                    loads, arms, starts, [0], [6 * len(request["arms"])]
+                )
+            )
+
+    thread = threading.Thread(target=twice)
+    thread.start()
+    thread.join()
+    twice()
+    assert len(runs) == 4
+    for run in runs:
         assert run is not None
         assert run[0].tobytes() == expected_out.tobytes()
         assert run[1].tobytes() == expected_summary.tobytes()
