@@ -1493,3 +1493,17 @@ EQUIVALENT.update(
         ),
     }
 )
+EQUIVALENT.update(
+    {
+        _SOLVE + "x__equality_batch_one_by_one__mutmut_50": (
+            "ok = solution.found or solution.x is not None",
+            "solve_program hands back x = None with every answer it does not certify (found "
+            "False: a raise, a malformed or uncertified answer, the backend's own failure) and "
+            "an x with every certified one, so found and `x is not None` are always equal",
+        ),
+        _SOLVE + "x_solve_requests_cross_checked__mutmut_24": (
+            "chosen = np.array(positions, dtype=None)",
+            "numpy (2.x) makes a list of Python ints int64 without a dtype: the same array",
+        ),
+    }
+)
