@@ -62,3 +62,22 @@ def test_each_request_of_a_group_gets_its_own_status(monkeypatch: pytest.MonkeyP
         expected = _alone(solved, arm_start, r)
         assert answers.differences[r] == pytest.approx(expected.max_abs_diff, abs=1e-9)
         assert answers.differences[r] <= expected.tolerance
+
+
+@pytest.mark.parametrize("solver", ["clarabel", "daqp"])
+def test_a_zero_answer_is_cross_checked_at_the_relative_tolerance_itself(solver: str) -> None:
+    """h = 0 and no internal wrench: the closed form is φ = 0, whose size is 0, so the
+    tolerance's unit is 1 (not the size) on the one-by-one route (Clarabel: no equality solve
+    of its own) and on the batch route (DAQP); the solvers find φ = 0 too."""
+    from allocsvc.solvers.cross_check import cross_check_batch
+    from allocsvc.tolerances import cross_check_tolerance
+
+    requests = _requests(2, 3)
+    for request in requests:
+        request["required_wrench"] = {"force": [0, 0, 0], "torque": [0, 0, 0]}
+        request.pop("internal_wrench", None)
+    solved, arm_start = _run(requests)
+    assert not solved.arm_out[:, :6].any()
+    checks = cross_check_batch(_batch(solved, arm_start, [0, 1, 2]), solver)
+    assert [(c.tolerance, c.agrees) for c in checks] == [(cross_check_tolerance(solver), True)] * 3
+    assert all(c.max_abs_diff <= cross_check_tolerance(solver) for c in checks)
