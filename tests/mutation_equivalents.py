@@ -1507,3 +1507,29 @@ EQUIVALENT.update(
         ),
     }
 )
+_ONE_BY_ONE_SAME = (
+    "speed only: the backend's equality solve is not found, so the group is cross-checked one "
+    "request at a time through solve_program instead of in one workspace; the checks are the "
+    "same to the bit (tests/solvers/test_cross_check_batch.py compares the group's checks with "
+    "each request's own `cross_check` exactly)"
+)
+EQUIVALENT.update(
+    {
+        _SOLVE + "x__route__mutmut_20": (
+            'getattr(backend, "XXsolve_equalitiesXX", None),',
+            _ONE_BY_ONE_SAME,
+        ),
+        _SOLVE + "x_solve_equality_batch__mutmut_2": (
+            "route = _route(None)",
+            "speed only: the route of None has no equality solve, so the group is cross-checked "
+            "one request at a time through solve_program; "
+            + _ONE_BY_ONE_SAME.split("; ", 1)[1],
+        ),
+        _DAQP + "xǁDaqpBackendǁsolve_equalities__mutmut_40": (
+            "lam = info.get(None) if isinstance(info, dict) else None",
+            "DAQP's multipliers dropped: the certificate then re-fits y by least squares (the "
+            "batch's verdict kernel and certify_with_refit alike), which minimises the "
+            "stationarity residual over all y, so it is no worse than DAQP's λ; the same verdict",
+        ),
+    }
+)
