@@ -38,6 +38,7 @@ from ..allocation.limits.row_program import (
     STANDS,
     RowAnswer,
     answer_from_rows,
+    rows_route_allowed,
     settle_request_limits,
 )
 from ..allocation.limits.solver_choice import solver_chain
@@ -610,7 +611,7 @@ def _answer(
                     solver_chain(rows.has_cones, entry.options.solver)
                     standing, constraints = rows.standing()
             answer = None
-            if standing is None and constraints is not None and _rows_route(entry.options):
+            if standing is None and constraints is not None and rows_route_allowed(entry.options):
                 # A linear QP: solved, certified and checked from the rows in one call; what
                 # that does not settle goes to `allocate` below, as it always did.
                 limited = constraints()
@@ -682,7 +683,7 @@ def _settled_by_rows(
     """The reply of a limited request (method auto, no cross-check, no robots) from one
     compiled call on its spec rows (`row_program.solve_request_limits`): the closed form
     within every limit, or the QP solved from the rows when the request may take that route
-    (`_rows_route`), or else `allocate`'s answer. None without DAQP's C entry (the rows are
+    (`rows_route_allowed`), or else `allocate`'s answer. None without DAQP's C entry (the rows are
     then built by `LimitRowBuilder`)."""
     if limit_spec.error is not None:
         raise limit_spec.error
@@ -695,7 +696,7 @@ def _settled_by_rows(
         specs = specs[spec_row : spec_row + last - first]
     settled = settle_request_limits(
         arms, arm_out, solved.summary[position], entry.raw.get("internal_wrench") is not None,
-        specs, limit_spec.blocks, limit_spec.block_start, _rows_route(options),
+        specs, limit_spec.blocks, limit_spec.block_start, rows_route_allowed(options),
     )  # fmt: skip
     if settled is None:
         return None
@@ -733,18 +734,6 @@ def _effort_only(entry: DecodedRequest) -> bool:
     (`_cross_checks`; unused when the closed form breaks a limit)."""
     return (
         entry.robots is not None and entry.options.method == "auto" and not _has_arm_limits(entry)
-    )
-
-
-def _rows_route(options: SolveOptions) -> bool:
-    """True if a request whose closed form breaks its limits may be solved from its rows
-    (`allocsvc.allocation.limits.row_program`): the automatic method with DAQP first (no other
-    solver named), no cross-check and no D asked for."""
-    return (
-        options.method == "auto"
-        and not options.cross_check
-        and options.solver in (None, "daqp")
-        and not options.return_distribution
     )
 
 

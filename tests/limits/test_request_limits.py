@@ -170,6 +170,21 @@ def test_the_library_and_the_codec_give_the_same_answer_to_the_bit(seed: int) ->
     assert np.abs(wrenches - oracle).max() <= limits_cross_check_tolerance("cvxpy") * scale
 
 
+@needs_daqp_entry
+@pytest.mark.parametrize("seed", range(3))
+def test_the_library_and_the_codec_agree_to_the_bit_when_d_is_asked_for(seed: int) -> None:
+    """One rule for the rows route: a binding request that asks for D takes the same route in
+    the codec and in `allocate_with_limits`, so the two replies are the same bits."""
+    request = _binding(seed, "task", squeeze=seed % 2 == 1)
+    request["options"] = {**request.get("options", {}), "return_distribution": True}
+    [reply] = solve_items([request], False, 16)
+    assert isinstance(reply, dict) and reply["status"] == "optimal"
+    assert len(reply["distribution"]) == 6 * len(request["arms"])
+    problem, options = problem_of(request)
+    allocation = allocate_with_limits(problem, options)
+    assert encode_solve(request, [a["name"] for a in request["arms"]], allocation) == reply
+
+
 def test_the_library_s_solver_stages_stop_at_the_checkpoint() -> None:
     request = _binding(0, "task")
     for arm in request["arms"]:  # h out of reach: every stage of the infeasible route runs

@@ -44,7 +44,7 @@ from ...tolerances import (
 from ..types import Allocation, SolveOptions
 from .formulation import linear_cost, with_request
 from .least_squares import ClosestWrench, closest_wrench, stage1_solvers
-from .row_program import RowAnswer, answer_from_problem
+from .row_program import RowAnswer, answer_from_problem, rows_route_allowed
 from .solver_choice import conic_chain, cross_check_solver, solve_safely, solver_chain
 from .stream_cache import STREAM_CACHE, PreparedProblem, StreamCache
 from .verification import check_answer, fast_path, scale_of
@@ -197,14 +197,8 @@ def _no_checkpoint(stage: str) -> None:
 
 def _rows_first(options: SolveOptions, needs_cones: bool) -> bool:
     """True if a problem whose closed form breaks a limit is first solved from its rows: linear
-    limits, the automatic method with DAQP first (no other solver named) and no cross-check
-    (which compares two solvers' answers to the program every backend receives)."""
-    return (
-        not needs_cones
-        and options.method == "auto"
-        and not options.cross_check
-        and options.solver in (None, "daqp")
-    )
+    limits, and the rows route's own rule (`rows_route_allowed`)."""
+    return not needs_cones and rows_route_allowed(options)
 
 
 def _from_rows(

@@ -88,6 +88,7 @@ from ...tolerances import (
     RESIDUAL_TOLERANCE,
     certificate_tolerance,
 )
+from ..types import SolveOptions
 
 Array = NDArray[np.float64]
 IndexArray = NDArray[np.int64]
@@ -661,3 +662,17 @@ def _trivial_request_call(function: Kernel) -> None:
         np.zeros(2, dtype=np.int64), True, _PARAMETERS, settings, structs, np.empty(RESULTS + 6),
         np.empty((1, 2), dtype=np.int64),
     )  # fmt: skip
+
+
+def rows_route_allowed(options: SolveOptions) -> bool:
+    """True if a request whose closed form breaks a linear limit may be solved from its rows:
+    the automatic method with DAQP first (no other solver named), no cross-check (which compares
+    two solvers' answers to the program every backend receives) and no D asked for (the rows'
+    reply carries none). The one rule the codec and `allocate_with_limits` both follow, so the
+    library and the service give a request the same bits."""
+    return (
+        options.method == "auto"
+        and not options.cross_check
+        and options.solver in (None, "daqp")
+        and not options.return_distribution
+    )
