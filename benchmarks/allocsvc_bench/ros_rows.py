@@ -55,10 +55,13 @@ introduced them."""
 RATE_HZ = 1000.0
 TICK_TARGET_MS = 2.0
 WARM_CACHE = (
-    "from allocsvc.kernels import requests; from allocsvc.codec import columnar; "
-    "requests.warm_up(); columnar.warm_up()"
+    "import allocsvc.codec.solve; from allocsvc.kernels import requests; "
+    "from allocsvc.codec import columnar; requests.warm_up(); columnar.warm_up()"
 )
-"""Compiles (or loads) every kernel a service warms up, so numba's cache holds them."""
+"""Compiles (or loads) every kernel a service warms up, so numba's cache holds them. The solve
+codec is imported first, as in a service: the program kernels' warm-up installs the entries
+built on them in higher layers (DAQP's native call, the limits' row program) only once their
+modules are imported; without them the service compiled those itself before it was ready."""
 
 
 def _ros_values(request: dict[str, Any]) -> dict[str, Any]:
