@@ -1533,3 +1533,29 @@ EQUIVALENT.update(
         ),
     }
 )
+_REFIT_SLOT = (
+    "reached only when request r's own y does not fit (or a measure is not finite, which no y "
+    "mends); a y read from another slot is used by certify_arrays only if it fits — the "
+    "stationarity with it within the tolerance — and the least-squares y the original re-fits "
+    "minimises that residual over all y, so it then fits too; primal and gap do not depend on "
+    "y: the certificate's verdict, which is all found and the differences read, is the same"
+)
+EQUIVALENT.update(
+    {
+        _DAQP + "xǁDaqpBackendǁsolve_equalities__mutmut_31": (
+            "x, _, exitflag, info = daqp.solve(p, q, a, b, b.copy(), **settings)",
+            "DAQP marks a row whose lower and upper bounds are equal as an equality itself "
+            "(daqp_check_bounds: DAQP_AUTO_EQUALITY), so the senses left out give the same x, "
+            "λ, exit flag and iteration count (checked with daqp.solve on programs of 6–24 "
+            "variables, to the bit)",
+        ),
+        _SOLVE + "x__refitted_certificate__mutmut_8": (
+            "y = offsets[program_rows.SECTION_Y] - 6 * r",
+            _REFIT_SLOT,
+        ),
+        _SOLVE + "x__refitted_certificate__mutmut_12": (
+            "has_y = work[offsets[program_rows.SECTION_HAS_Y] - r] == 1.0",
+            _REFIT_SLOT,
+        ),
+    }
+)

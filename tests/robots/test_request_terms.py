@@ -27,6 +27,7 @@ from allocsvc.codec.robot import RobotArms, effort_constraints, request_gravity
 from allocsvc.kernels import request_rows as kernel
 from allocsvc.kernels import robot_kernels
 from allocsvc.kernels import robot_rows as rows
+from allocsvc.kernels.batched import HAVE_NUMBA
 from allocsvc.kernels.requests import solve_packed
 
 from .scenes import rnea_with_fext
@@ -176,9 +177,9 @@ def test_two_groups_stand_as_one_fast_path() -> None:
     assert robots.standing == (None if fast is None else fast.active)
 
 
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba is off or missing: nothing compiles")
 @pytest.mark.parametrize("mass", [12.0, 40.0])
 def test_the_compiled_request_terms_give_the_interpreted_bits(mass: float) -> None:
-    pytest.importorskip("numba")
     entry, arms, arm_out, load_row, summary_row = _solved(_request(mass, 0.15))
     first = entry.robots[0]
     joint, held = first.robot.held_frame(first.frame_id)

@@ -24,6 +24,7 @@ from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.operations import OperationContext
 from allocsvc.codec.robot import decode_robot
 from allocsvc.kernels import robot_kernels, robot_rows
+from allocsvc.kernels.batched import HAVE_NUMBA
 from allocsvc.robots import arm_robot
 from allocsvc.robots.ik import follow_frame
 
@@ -48,8 +49,8 @@ def _signatures() -> dict[str, tuple[Any, ...]]:
     }
 
 
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba is off or missing: nothing compiles")
 def test_real_robot_calls_add_no_signature_to_the_warm_up_s() -> None:
-    pytest.importorskip("numba")
     robot_kernels.install()
     warmed = _signatures()
     assert all(warmed.values()), warmed  # the warm-up ran every entry

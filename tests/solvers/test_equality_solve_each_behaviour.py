@@ -51,7 +51,8 @@ class Spoiling:
 def test_each_request_of_a_group_gets_its_own_status(monkeypatch: pytest.MonkeyPatch) -> None:
     """Four requests: the first's solve raised, the second's answer has the wrong size, the
     third and fourth are answered without multipliers (re-fitted, certified) and measured
-    against their own closed forms as the request alone is."""
+    against their own closed forms as the request alone is, to the bit (the measures of a
+    request after an unanswered one are its own, not left unwritten)."""
     monkeypatch.setitem(solvers.SOLVERS, "spoiling", Spoiling())
     solved, arm_start = _run(_requests(1, 4))
     answers = solve_equality_batch(_batch(solved, arm_start, [0, 1, 2, 3]), "spoiling")
@@ -60,7 +61,7 @@ def test_each_request_of_a_group_gets_its_own_status(monkeypatch: pytest.MonkeyP
     assert np.isnan(answers.differences[:2]).all()
     for r in (2, 3):
         expected = _alone(solved, arm_start, r)
-        assert answers.differences[r] == pytest.approx(expected.max_abs_diff, abs=1e-9)
+        assert answers.differences[r] == expected.max_abs_diff > 0.0
         assert answers.differences[r] <= expected.tolerance
 
 
