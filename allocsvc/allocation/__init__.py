@@ -11,6 +11,7 @@ from .allocator import (
     cross_check_closed_forms,
     cross_check_equality_program,
     solve_and_cross_check_closed_forms,
+    solve_and_cross_check_lone,
 )
 from .types import Allocation, SolveOptions
 
@@ -22,4 +23,5 @@ __all__ = [
     "cross_check_closed_forms",
     "cross_check_equality_program",
     "solve_and_cross_check_closed_forms",
+    "solve_and_cross_check_lone",
 ]

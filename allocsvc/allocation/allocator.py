@@ -7,6 +7,7 @@ No I/O here. The codec turns requests into `AllocationProblem` + `SolveOptions`,
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import numpy as np
@@ -30,7 +31,12 @@ from ..solvers import (
 )
 from ..solvers.cross_check import CrossCheck, cross_check, cross_check_batch
 from ..solvers.quadratic_program import EqualityBatch, EqualityRows, QuadraticProgram
-from ..solvers.solve import solve_program, solve_requests_cross_checked
+from ..solvers.solve import (
+    LoneCrossCheck,
+    prepare_lone_cross_check,
+    solve_program,
+    solve_requests_cross_checked,
+)
 from ..tolerances import FEASIBILITY_TOLERANCE
 from .limits import allocate_with_limits
 from .types import Allocation, SolveOptions
@@ -141,6 +147,47 @@ def solve_and_cross_check_closed_forms(
                     CrossCheck(name, difference, tolerance, agrees == 1.0)
                 )
     return run.arm_out, run.summary, checks
+
+
+_lone_calls = threading.local()
+"""Per thread, the prepared lone cross-check of each (solver, arm count)."""
+
+
+def solve_and_cross_check_lone(
+    loads: Array, arms: Array
+) -> tuple[Array, Array, tuple[CrossCheck, str] | None] | None:
+    """`solve_and_cross_check_closed_forms` of ONE packed request by the default cross-check
+    solver, its call prepared once per thread and arm count (`LoneCrossCheck`): the request
+    kernel's outputs and the check and status that call decided, or None in their place when
+    it did not decide one (a refusal, an answer not certifiable as it stands: the caller
+    goes through `cross_check_closed_forms`, which says why).
+
+    The same compiled call, rules and bits as `solve_and_cross_check_closed_forms` with
+    positions [0]; None when that would be None (no such call, or no solver installed: the
+    caller runs the request kernel alone and `cross_check_closed_forms` raises the error).
+    """
+    name = default_cross_check_solver()
+    if name is None:
+        return None
+    key = (name, arms.shape[0])
+    calls: dict[tuple[str, int], LoneCrossCheck] | None = getattr(_lone_calls, "calls", None)
+    if calls is None:
+        calls = _lone_calls.calls = {}
+    prepared = calls.get(key)
+    if prepared is None or prepared.backend is not SOLVERS.get(name):
+        prepared = prepare_lone_cross_check(name, arms.shape[0])
+        if prepared is None:
+            return None
+        calls[key] = prepared
+    run = prepared(loads, arms)
+    if run is None:
+        return None
+    check = None
+    if run.verdicts is not None:
+        decided, difference, tolerance, agrees = run.verdicts[0]
+        if decided == 1.0:
+            check = _with_status(CrossCheck(name, difference, tolerance, agrees == 1.0))
+    return run.arm_out, run.summary, check
 
 
 def _cross_check_solver(name: str | None) -> str:

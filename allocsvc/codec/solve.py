@@ -31,6 +31,7 @@ from ..allocation import (
     cross_check_closed_forms,
     cross_check_equality_program,
     solve_and_cross_check_closed_forms,
+    solve_and_cross_check_lone,
 )
 from ..allocation.limits import ArmLimits, allocate_with_limits
 from ..allocation.limits.constraints import LimitConstraints, LimitRowBuilder
@@ -485,15 +486,19 @@ def _solve_and_cross_check(
     closed forms that ask for the default cross-check solver run in the same compiled call
     where that solver offers one (`allocation.solve_and_cross_check_closed_forms`); by
     position the checks it decided (the others go through `_cross_checks`)."""
-    positions = [
-        position
-        for position, entry in enumerate(decoded)
-        if entry.options.cross_check
-        and entry.options.cross_check_solver is None
-        and not entry.needs_solver
-        and entry.robots is None
-        and entry.item_index not in late
-    ]
+    if len(decoded) == 1:  # a lone request (the service's default is cross-checked)
+        if _in_one_call(decoded[0], late):
+            try:
+                lone = solve_and_cross_check_lone(loads, arms)
+            except Exception:  # the request is answered as without this call
+                LOG.exception("the one-call cross-check of a lone request failed")
+                lone = None
+            if lone is not None:
+                arm_out, summary, check = lone
+                return arm_out, summary, {} if check is None else {0: check}
+        arm_out, summary = solve_packed(loads, arms, arm_start)
+        return arm_out, summary, {}
+    positions = [position for position, entry in enumerate(decoded) if _in_one_call(entry, late)]
     if positions:
         variables = [6 * len(decoded[position].names) for position in positions]
         try:
@@ -507,6 +512,19 @@ def _solve_and_cross_check(
             return run
     arm_out, summary = solve_packed(loads, arms, arm_start)
     return arm_out, summary, {}
+
+
+def _in_one_call(entry: DecodedRequest, late: dict[int, AllocError]) -> bool:
+    """True if a request's cross-check runs in the request kernel's own call: cross-checked by
+    the default solver, answered by the closed form (no limits, no ``method: qp``, no robots)
+    and not late."""
+    return (
+        entry.options.cross_check
+        and entry.options.cross_check_solver is None
+        and not entry.needs_solver
+        and entry.robots is None
+        and entry.item_index not in late
+    )
 
 
 def _cross_checks(

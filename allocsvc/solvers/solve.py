@@ -12,7 +12,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -347,6 +347,68 @@ def solve_requests_cross_checked(
     if run is None:
         return None
     return CheckedRequests(run[0], run[1], verdicts.tolist() if run[2] else None)
+
+
+class LoneCrossCheck:
+    """`solve_requests_cross_checked` of one lone request of `arm_count` arms, prepared: the
+    backend's one-call route, the request's positions and arm offsets, this thread's workspace
+    and verdict buffer are looked up once, so a call costs the compiled call and little more
+    (the service's default for a lone request is cross-checked; `prepare_lone_cross_check`).
+
+    One per thread and arm count: the buffers are this thread's (`_lone_buffers`).
+    """
+
+    __slots__ = (
+        "arm_count", "arm_start", "backend", "layout", "positions", "route", "solver",
+        "verdicts", "work",
+    )  # fmt: skip
+
+    def __init__(
+        self, solver: str, backend: object, route: Callable[..., Any], arm_count: int
+    ) -> None:
+        self.solver = solver
+        self.backend = backend
+        """The registry's backend this call was prepared for (the caller checks it is still
+        the registry's)."""
+        self.route = route
+        self.arm_count = arm_count
+        self.arm_start = np.array([0, arm_count], dtype=np.int64)
+        self.layout, self.work, self.positions, self.verdicts = _lone_buffers(0, 6 * arm_count)
+
+    def __call__(self, loads: Array, arms: Array) -> CheckedRequests | None:
+        """The request kernel's run on the one request (`loads`: 1 row, `arms`: `arm_count`
+        rows) and its cross-check; None when the backend's call is not available now (the
+        caller runs the two steps apart), as `solve_requests_cross_checked`."""
+        if loads.shape[0] != 1 or arms.shape[0] != self.arm_count:
+            # The compiled call reads the arms by arm_start with no bounds checks.
+            raise ValueError(
+                f"{loads.shape[0]} requests of {arms.shape[0]} arms do not fit a lone "
+                f"request of {self.arm_count} arms"
+            )
+        run = self.route(
+            loads, arms, self.arm_start, self.positions, self.layout, self.work,
+            certificate_tolerance(self.solver), cross_check_tolerance(self.solver),
+            self.verdicts,
+        )  # fmt: skip
+        if run is None:
+            return None
+        return CheckedRequests(run[0], run[1], self.verdicts.tolist() if run[2] else None)
+
+
+def prepare_lone_cross_check(solver: str, arm_count: int) -> LoneCrossCheck | None:
+    """A lone request's `solve_requests_cross_checked` by `solver`, prepared for this thread
+    (`LoneCrossCheck`); None when the backend has no one-call route.
+
+    Raises
+    ------
+    SolverNotFound
+        If `solver` is not installed.
+    """
+    backend = get_solver(solver)
+    route = _route(backend).with_requests
+    if route is None or arm_count < 1:
+        return None
+    return LoneCrossCheck(solver, backend, route, arm_count)
 
 
 def _check_positions(

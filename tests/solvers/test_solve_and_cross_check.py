@@ -197,3 +197,73 @@ def test_the_one_call_compiled_and_interpreted_give_the_same_bits() -> None:
         outputs.append((arm_out.tobytes(), summary.tobytes(), verdicts.tobytes()))
     assert outputs[0] == outputs[1]
     assert (verdicts[:, program_rows.VERDICT_DECIDED] == 1.0).all()
+
+
+@pytest.mark.parametrize("seed", [5, 23])
+def test_the_prepared_lone_call_gives_the_bits_of_the_two_steps_apart(seed: int) -> None:
+    from allocsvc.allocation import solve_and_cross_check_lone
+
+    # 1–4 arms in turns, twice each: prepared calls of several sizes share this thread.
+    for _ in range(2):
+        for request in _requests(seed, 4):
+            loads, arms, starts = _packed([request])
+            run = solve_and_cross_check_lone(loads, arms)
+            assert run is not None
+            expected_out, expected_summary, expected_checks = _apart(loads, arms, starts, [0])
+            assert run[0].tobytes() == expected_out.tobytes()
+            assert run[1].tobytes() == expected_summary.tobytes()
+            assert run[2] == expected_checks[0]
+
+
+def test_the_prepared_lone_call_leaves_a_refused_request_to_the_caller() -> None:
+    from allocsvc.allocation import solve_and_cross_check_lone
+
+    (request,) = _requests(7, 1)
+    request["load"].setdefault("pose", {})["orientation"] = [0.0, 0.0, 0.0, 2.0]
+    loads, arms, _ = _packed([request])
+    run = solve_and_cross_check_lone(loads, arms)
+    assert run is not None
+    assert run[1][0, rows.OUT_STATUS] == rows.LOAD_QUATERNION_NOT_UNIT
+    assert run[2] is None
+
+
+def test_the_prepared_lone_call_refuses_rows_that_do_not_fit_it() -> None:
+    from allocsvc.solvers.solve import prepare_lone_cross_check
+
+    requests = _requests(3, 2)  # 1 and 2 arms
+    loads, arms, _ = _packed(requests)
+    prepared = prepare_lone_cross_check("daqp", 1)
+    assert prepared is not None
+    with pytest.raises(ValueError, match="do not fit"):
+        prepared(loads[:1], arms)  # 3 arm rows for a call prepared for 1
+    with pytest.raises(ValueError, match="do not fit"):
+        prepared(loads, arms[:1])  # two load rows
+    assert prepared(loads[:1], arms[:1]) is not None
+
+
+def test_the_prepared_lone_call_follows_the_registry(monkeypatch: pytest.MonkeyPatch) -> None:
+    from allocsvc.allocation import solve_and_cross_check_lone
+    from allocsvc.solvers import SOLVERS
+
+    class Changed(DaqpBackend):
+        def solve_equalities(self, *arguments: Any) -> Any:
+            return super().solve_equalities(*arguments)
+
+    loads, arms, _ = _packed(_requests(2, 1))
+    assert solve_and_cross_check_lone(loads, arms) is not None  # prepared for the DAQP backend
+    monkeypatch.setitem(SOLVERS, "daqp", Changed())
+    assert solve_and_cross_check_lone(loads, arms) is None  # the new backend's answers count
+    monkeypatch.undo()
+    assert solve_and_cross_check_lone(loads, arms) is not None
+
+
+def test_a_lone_request_replies_as_in_a_gathered_group() -> None:
+    """The codec's lone route (the prepared call) and its gathered route (positions) give the
+    same reply bytes."""
+    import orjson
+
+    for request in _requests(31, 4):
+        lone = solve_codec.solve_items([request], True, 64)
+        gathered = solve_codec.solve_items([request, request], True, 64)
+        assert isinstance(lone[0], dict) and "cross_check" in lone[0]
+        assert orjson.dumps(lone[0]) == orjson.dumps(gathered[0]) == orjson.dumps(gathered[1])
