@@ -1559,3 +1559,162 @@ EQUIVALENT.update(
         ),
     }
 )
+# The robot group on 3f9b849 (docs/testing.md): the warm-ups added since 311da5f and the IK's
+# pieces.
+EQUIVALENT_FUNCTIONS.update(
+    {
+        _ROBOT_KERNELS + "x__trivial_arm": _ROBOT_WARM_UP,
+        _ROBOT_KERNELS + "x__trivial_path": _ROBOT_WARM_UP,
+        _ROBOT_KERNELS + "x__trivial_ratios": _ROBOT_WARM_UP,
+    }
+)
+EQUIVALENT.update(
+    {
+        _ROBOT_ROWS + "x_damped_step__mutmut_118": (
+            "for k in range(6):",
+            "the elimination also updates row r left of column c, where row c holds only what "
+            "earlier columns' eliminations left: those entries (below the diagonal) are never "
+            "read again — the pivot search and the elimination read columns ≥ c + 1, the back "
+            "substitution the upper triangle — so the solution is the same to the bit",
+        ),
+        _ROBOT_ROWS + "x_follow_frame_path__mutmut_93": (
+            "for c in range(4):",
+            "the extra writes inverse[3], [6], [9] (c = 3) are overwritten before any read: "
+            "inverse[3] and [6] by rows 1 and 2 of the same loop (c = 0), inverse[9] by the "
+            "translation loop after it; frame[9 + r] is in range",
+        ),
+        _ROBOT_ROWS + "x_log3_into__mutmut_54": (
+            "factor = 0.5 + theta * theta / 13.0 if sine < 1e-8 else 0.5 * theta / sine",
+            "reached only for sin θ < 1e-8, so θ² < 1e-16 and θ²/12, θ²/13 are both below half "
+            "an ulp of 0.5 (5.5e-17): 0.5 + either is 0.5 exactly",
+        ),
+        _ARM_ROBOT + "x__arm_terms__mutmut_46": (
+            "_NO_WRENCH if wrench is None else np.asarray(wrench, dtype=None), "
+            "arm.effort_limit[None],",
+            "a caller's wrench of integers: the interpreted kernel promotes each entry in its "
+            "float arithmetic (the same values); a float wrench comes back as it is",
+        ),
+    }
+)
+# The limits group on 3f9b849 + the tests of test_limits_edges_behaviour.py (docs/testing.md).
+_ALLOCATE = _LIMITS + "allocate."
+_LEAST_SQUARES = _LIMITS + "least_squares."
+_TRUTH_ONLY = (
+    "the field is only read as a truth value (`if closest.limits_empty`, `closest.cheapest and "
+    "…`, `check.limits_ok and …`): None reads as the False it replaces"
+)
+_UNREAD_UNLESS_SOLVED = (
+    "read only when the rows' status is SOLVED (or the verdict ROWS_SOLVED), which sets it "
+    "first: every early return leaves it unread"
+)
+_FLOAT_ALREADY = (
+    "np.asarray / np.ascontiguousarray without dtype=float on h: every caller hands a float64 "
+    "array (the problem's required wrench, the request kernel's row), and a list of integers "
+    "gives the same maximum in scale_of_arrays: the same values"
+)
+EQUIVALENT.update(
+    {
+        _ALLOCATE + "x__infeasible__mutmut_2": (
+            "if closest.remainder is None and closest.phi is None:",
+            "closest_wrench builds ClosestWrench with remainder and phi both None or both set "
+            "(each of its five returns): `or` and `and` agree",
+        ),
+        _ALLOCATE + "x__from_rows__mutmut_16": (
+            "",
+            "the rows route is never taken when D is asked for (`rows_route_allowed`: not "
+            "options.return_distribution), so the distribution is None here either way",
+        ),
+        _ALLOCATE + "x_allocate_with_limits__mutmut_194": (
+            "f\"B phi = h, although one exists ({'XX; XX'.join(failures)})\"",
+            "with a solver named the chain is [that solver] and `failures` holds its one entry "
+            "(`_first_good` over chain[:1] appends one per solver): join has nothing to separate",
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁ_constraints__mutmut_98": (
+            "zip(cone_arm.tolist(), [names[c] for c in codes.tolist()], strict=None)",
+            "zip of the k cone arms and the names of their k codes: equal lengths, so strict "
+            "never fires",
+        ),
+        _LIMITS + "effort.x_effort_limits_along__mutmut_18": (
+            "if stacked is not None:",
+            "speed only: with no stacked rows handed in, each state's EffortLimits builds its "
+            "rows itself (`_compute_rows`, the same elementwise operations on its slice); with "
+            "rows handed in, they are worked out again from the same τ₀ and A: the same rows, "
+            "to the bit",
+        ),
+        _LEAST_SQUARES + "x_closest_wrench__mutmut_49": (
+            'solution = solve_safely(prepared, "XXclosest_socpXX", name, program, unit)',
+            _SLOT_NAME,
+        ),
+        _LEAST_SQUARES + "x_closest_wrench__mutmut_80": (
+            "return ClosestWrench(None, None, None, None, None, False, tuple(attempts))",
+            _TRUTH_ONLY,
+        ),
+        _LEAST_SQUARES + "x_closest_wrench__mutmut_81": (
+            "return ClosestWrench(None, None, None, None, False, None, tuple(attempts))",
+            _TRUTH_ONLY,
+        ),
+        _ROW_PROGRAM + "x_settle_request_limits__mutmut_88": (
+            "return SettledLimits(verdict, found, None, 1.0, 0.0)",
+            "the cost of a verdict other than ROWS_SOLVED is never read: the codec reads "
+            "settled.cost only beside settled.phi, which is None here",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_20": (
+            "results[RESULT_ACTIVE] = None",
+            _UNREAD_UNLESS_SOLVED,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_375": (
+            "rows, rhs, row_arm, np.zeros((0, 4, 3)), no_cones, np.zeros((0, 3)), np.zeros(0),",
+            "the cone rotations of no cone: a (0, 4, 3) array has no entry either, and "
+            "limit_slacks reads one per cone",
+        ),
+        _LIMITS + "verification.x_check_answer__mutmut_6": (
+            'return Check(float("inf"), float("inf"), None, False)',
+            _TRUTH_ONLY,
+        ),
+        _LIMITS + "verification.x_fast_path__mutmut_49": (
+            "np.ascontiguousarray(h, dtype=None),",
+            _FLOAT_ALREADY,
+        ),
+        _LIMITS + "verification.x_scale_of__mutmut_4": (
+            "flat_h = np.ravel(np.asarray(h, dtype=None))",
+            _FLOAT_ALREADY,
+        ),
+    }
+)
+_INTERPRETED_ONLY_NONE = (
+    "interpreted, the kernel never indexes the cone arrays of no cone, so None serves as an "
+    "empty array; compiled, numba refuses the type and the entry fails to install, which "
+    "tests/kernels/test_compiled_set.py reports with numba on (mutation runs turn it off)"
+)
+EQUIVALENT.update(
+    {
+        _LIMITS + "constraints.xǁLimitRowBuilderǁ__init____mutmut_6": (
+            "self.capacity = 1",
+            "the initial capacity is never read: `_arrays` sets it before anything packs or "
+            "reads the rows, and `standing` and `_constraints` read it only after `_arrays`",
+        ),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_24": (
+            "if not np.array_equal(grasp_blocks_of(levers, None), grasp_blocks):",
+            "the CoM read as None gives NaN blocks, never equal to B: the rows route declines "
+            "every library problem; " + _ROWS_ROUTE_DECLINES,
+        ),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_44": (
+            "arm_out[:, ARM_OUT_COST : ARM_OUT_COST + 36] = None",
+            "NaN costs give a NaN P̃, so the rows kernel has no scale (NO_SCALE) and the rows "
+            "route declines: " + _ROWS_ROUTE_DECLINES,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_356": (
+            "rows, rhs, row_arm, None, no_cones, np.zeros((0, 3)), np.zeros(0),",
+            _INTERPRETED_ONLY_NONE,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_75": (
+            "if not (p_max > 0.0 and math.isfinite(p_max) or 0.0 < size < math.inf):",
+            "it lets through a zero or infinite closed form (h = 0 with no squeeze) with a "
+            "usable P, or a P with no scale beside a usable closed form: the next check then "
+            "meets 0/0 or a product with 0, inf or NaN (numpy scalars: NaN), and `quadratic` is "
+            "not finite and positive, so NO_SCALE is returned as before (compiled, numba's "
+            "Python error model would raise ZeroDivisionError instead: the compiled tests of "
+            "h = 0 with a normal minimum reach it with numba on)",
+        ),
+    }
+)

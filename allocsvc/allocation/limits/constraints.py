@@ -436,25 +436,19 @@ class LimitRowBuilder:
         return self._constraints(arrays, m, k)
 
     def standing(
-        self, phi: Array | None = None, h: Array | None = None
+        self,
     ) -> tuple[tuple[tuple[str, ...], ...] | None, Callable[[], LimitConstraints]]:
-        """The closed form φ's standing against the rows (`verification.fast_path`'s test, in
-        the same compiled call that builds them): per arm its active limits when φ keeps
-        every limit, else None; and what builds the `LimitConstraints` when they are needed.
-
-        φ (6n) and h (6): float64, C-contiguous, task axes [N, N m]; for a builder of a
-        `request`, the request kernel's φ and h (`phi` and `h` unused).
-        """
+        """The request's closed form φ's standing against the rows (`verification.fast_path`'s
+        test, in the same compiled call that builds them): per arm its active limits when φ
+        keeps every limit, else None; and what builds the `LimitConstraints` when they are
+        needed. φ and h are the request kernel's, so only a builder of a `request` stands."""
+        request = self.request
+        assert request is not None, "standing needs the request kernel's rows"
         arrays = self._arrays()
         inputs, outputs = arrays[:-3], arrays[-3:]
-        if self.request is None:
-            m, k, _, count = limit_kernel("pack_limit_standing")(
-                *inputs, phi, h, FAST_PATH_TOLERANCE, ACTIVE_TOLERANCE, *outputs
-            )
-        else:
-            m, k, _, count = limit_kernel("request_limit_standing")(
-                *inputs, *self.request, FAST_PATH_TOLERANCE, ACTIVE_TOLERANCE, *outputs
-            )
+        m, k, _, count = limit_kernel("request_limit_standing")(
+            *inputs, *request, FAST_PATH_TOLERANCE, ACTIVE_TOLERANCE, *outputs
+        )
         if count < 0:
             return None, lambda: self._constraints(arrays, m, k)
         build = lambda: self._constraints(arrays, m, k)  # noqa: E731
