@@ -721,18 +721,17 @@ def _settled_by_rows(
     if settled.verdict == STANDS:
         active = _label_names(settled.labels, last - first, limit_spec.block_names)
         return _closed_form_reply(entry, solved, position, first, last, active)
-    if settled.phi is not None:
-        answer = RowAnswer(
-            settled.phi, settled.cost, settled.residual,
-            _label_names(settled.labels, last - first, limit_spec.block_names),
-        )  # fmt: skip
-        return _row_answer_reply(entry, solved, position, answer)
+    phi = settled.phi
+    if phi is not None:
+        rows = [phi[i : i + 6] for i in range(0, len(phi), 6)]
+        active = _label_names(settled.labels, last - first, limit_spec.block_names)
+        return _rows_reply(entry, solved, position, rows, settled.cost, settled.residual, active)
     return _allocated_reply(entry, solved, position, first, last, None, received_at, True)
 
 
 def _label_names(
     labels: list[list[int]], n_arms: int, block_names: Sequence[str]
-) -> tuple[tuple[str, ...], ...]:
+) -> Sequence[Sequence[str]]:
     """Per arm the names of the limits of `labels` ((arm, name code) pairs, in row order), each
     name once per arm."""
     if not labels:
@@ -740,9 +739,10 @@ def _label_names(
     names: list[list[str]] = [[] for _ in range(n_arms)]
     for arm, code in labels:
         name = NAMES[code] if code < BLOCK_CODES else block_names[code - BLOCK_CODES]
-        if name not in names[arm]:
-            names[arm].append(name)
-    return tuple(tuple(arm_names) for arm_names in names)
+        arm_names = names[arm]
+        if name not in arm_names:
+            arm_names.append(name)
+    return names
 
 
 def _effort_only(entry: DecodedRequest) -> bool:
@@ -758,11 +758,27 @@ def _effort_only(entry: DecodedRequest) -> bool:
 def _row_answer_reply(
     entry: DecodedRequest, solved: _Solved, position: int, answer: RowAnswer
 ) -> dict[str, Any]:
-    """The reply of a request solved from its rows: the fields of `encode_solve` for the
-    `Allocation` that `allocate_with_limits` makes of the same certified DAQP answer."""
+    """The reply of a request solved from its rows (`answer_from_rows`): `_rows_reply`."""
+    return _rows_reply(
+        entry, solved, position, answer.phi.reshape(-1, 6).tolist(), answer.cost,
+        answer.residual, answer.active,
+    )  # fmt: skip
+
+
+def _rows_reply(
+    entry: DecodedRequest,
+    solved: _Solved,
+    position: int,
+    wrench_rows: list[list[float]],
+    cost: float,
+    residual: float,
+    active: Sequence[Sequence[str]],
+) -> dict[str, Any]:
+    """The reply of a request solved from its rows (per arm [f; t], task axes; φᵀCφ; max|Bφ −
+    h|; per arm its active limits): the fields of `encode_solve` for the `Allocation` that
+    `allocate_with_limits` makes of the same certified DAQP answer."""
     summary = solved.summary_rows[position]
     h_row = summary[kernel.OUT_REQUIRED_WRENCH : kernel.OUT_REQUIRED_WRENCH + 6]
-    residual = answer.residual
     warnings: list[dict[str, Any]] = []
     # A cheap filter first, as for the closed form; `accuracy_diagnostics` decides.
     if summary[kernel.OUT_CONDITION_BOUND] > ILL_CONDITIONED_THRESHOLD or (
@@ -772,12 +788,12 @@ def _row_answer_reply(
         h = np.array(h_row)
         warnings = encode_warnings(accuracy_diagnostics(residual, h, scaled_condition_number(m)))
     reply = solve_reply(
-        entry.raw, "optimal", "daqp", entry.names, answer.phi.reshape(-1, 6).tolist(), h_row,
-        finite_cost(answer.cost), residual,
+        entry.raw, "optimal", "daqp", entry.names, wrench_rows, h_row, finite_cost(cost),
+        residual,
     )  # fmt: skip
     reply["active_limits"] = [
         {"name": name, "limits": list(limits)}
-        for name, limits in zip(entry.names, answer.active, strict=True)
+        for name, limits in zip(entry.names, active, strict=True)
     ]
     reply["warnings"] = warnings
     return reply

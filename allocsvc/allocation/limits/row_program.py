@@ -532,8 +532,8 @@ class SettledLimits(NamedTuple):
     """`STANDS`, `ROWS_SOLVED` or `NOT_SETTLED`."""
     labels: list[list[int]]
     """(arm, name code) of each active limit, in the order of the rows, then the cones."""
-    phi: Array | None
-    """With `ROWS_SOLVED`: φ (6n), task axes [N, N m]."""
+    phi: list[float] | None
+    """With `ROWS_SOLVED`: φ (6n), task axes [N, N m], as Python floats (the reply's)."""
     cost: float
     residual: float
 
@@ -569,10 +569,10 @@ def settle_request_limits(
     found = labels[:count].tolist() if count else []
     if verdict != ROWS_SOLVED:
         return SettledLimits(verdict, found, None, 0.0, 0.0)
+    values = out[: RESULTS + n].tolist()  # one conversion for φ, the cost and the residual
     return SettledLimits(
-        verdict, found, out[RESULTS : RESULTS + n].copy(), float(out[RESULT_COST]),
-        float(out[RESULT_RESIDUAL]),
-    )  # fmt: skip
+        verdict, found, values[RESULTS:], values[RESULT_COST], values[RESULT_RESIDUAL]
+    )
 
 
 _LABEL_ROOM = 32
