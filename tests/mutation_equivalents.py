@@ -1718,3 +1718,138 @@ EQUIVALENT.update(
         ),
     }
 )
+# The solver group (solvers/* with kernels/program_rows.py) on 4c01629 (docs/testing.md).
+_NUMBA_ON_ONLY = (
+    "reached only once the compiled kernels are installed (`requests.ready()`, "
+    "`daqp_native.installed()`), which never happens with numba off, as mutation runs are"
+)
+_SPEED_ONLY_CACHE = (
+    "speed only: the per-thread cache is never found, so each call makes its buffers anew; "
+    "they are laid out and filled the same way: the same bits"
+)
+_NONE_FOR_NOTHING = (
+    "interpreted, the kernel never touches the array of an absent part (no rows, no bounds), "
+    "so None serves as the empty array; compiled, numba refuses the type and the entry fails "
+    "to install, which tests/kernels/test_compiled_set.py reports with numba on"
+)
+EQUIVALENT.update(
+    {
+        _DAQP + "xǁDaqpBackendǁsolve_and_cross_check__mutmut_17": (
+            'kernel = daqp_native.kernel("SOLVE_AND_CROSS_CHECK", compiled=True)',
+            _NUMBA_ON_ONLY + " (with numba on, tests/solvers/test_solve_and_cross_check.py "
+            "runs it: no entry of that name)",
+        ),
+        _DAQP + "xǁDaqpBackendǁsolve_and_cross_check__mutmut_18": (
+            'kernel = daqp_native.kernel("solve_and_cross_check", compiled=False)',
+            _NUMBA_ON_ONLY + "; and then the interpreted entry serves, the same bits, slower",
+        ),
+        _DAQP + "xǁDaqpBackendǁsolve_equalities__mutmut_49": (
+            "None if lam is None else np.ascontiguousarray(lam, ),",
+            _FLOAT_FROM_LIBRARY,
+        ),
+        _DAQP + "xǁDaqpBackendǁsolve_equality_batch__mutmut_3": (
+            "native_route = self._native_route = None",
+            "speed only: the native batch call never serves, so the group goes through "
+            "`solve_equalities` one program at a time, the same programs, settings and DAQP "
+            "calls (tests/solvers/test_certificate_between_measures_behaviour.py: the same "
+            "verdicts on both routes)",
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_23": (
+            "a = np.array([[1.0, 1.0, 1.0], [2.0, -1.0, 0.0]])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_8": (
+            "h = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 1.25], [0.5, 0.25, 2.0]])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x_kernel__mutmut_9": (
+            "if found is not None and HAVE_NUMBA and not _kernels.failed():",
+            _NUMBA_DISPATCH,
+        ),
+        _PROXQP + "xǁProxqpBackendǁsolve__mutmut_210": (
+            'str(status).rsplit(".", maxsplit=1)[+1],',
+            "proxsuite's status prints as `QPSolverOutput.PROXQP_…`, one dot: the split has two "
+            "parts and [+1] is [-1]",
+        ),
+        _PROXQP + "xǁProxqpBackendǁsolve__mutmut_37": (
+            "upper.append(np.asarray(program.h, ))",
+            "the upper bounds are joined with float64 parts (np.concatenate promotes) before "
+            "proxsuite sees them: an h of integers gives the same values",
+        ),
+        _SCALING + "x_variable_scale_at__mutmut_16": (
+            "size = float(np.abs(guess).max(initial=1.0))",
+            "for max|guess| < 1 the size is 1: size · √(½ ûᵀPû) with û = guess/size is "
+            "√(½ guessᵀ P guess) for any size, so s is the same up to rounding, and the callers "
+            "use s only through power_of_two (a guess of 0 gives None either way)",
+        ),
+        _SCALING + "x_variable_scale_at__mutmut_6": (
+            "p_max = float(np.abs(program.P).max()) if program.P.size else 1.0",
+            _NO_VARIABLES,
+        ),
+        _SOLVE + "x__check_positions__mutmut_24": (
+            "for position, size in zip(positions, variables, strict=True)",
+            "the lengths are compared first (`len(variables) != len(positions) or …` stops "
+            "there), so the zip has equal lengths and strict never fires",
+        ),
+        _SOLVE + "x__lone_buffers__mutmut_8": (
+            'cache = getattr(_workspaces, "LONE", None)',
+            _SPEED_ONLY_CACHE,
+        ),
+        _SOLVE + "x__workspace__mutmut_14": (
+            "found: _Workspace | None = cache.get(None)",
+            _SPEED_ONLY_CACHE,
+        ),
+        _SOLVE + "x__solve_each__mutmut_32": (
+            'statuses = ["XXXX"] * len(sizes)',
+            "every entry is written before it is read: by the backend's own status "
+            "(`x, y, statuses[r] = …`) or by the raise it met",
+        ),
+        _SOLVE + "x__solve_equalities__mutmut_58": (
+            "p, q, a, b, none, empty, empty, empty, s, p_s, q_s, a_s, b_s, none, empty, None, "
+            "empty",
+            _NONE_FOR_NOTHING,
+        ),
+        _SOLVE + "xǁLoneCrossCheckǁ__init____mutmut_18": (
+            "self.layout, self.work, self.positions, self.verdicts = _lone_buffers(0, 7 * "
+            "arm_count)",
+            "a workspace laid out for 7n variables instead of 6n: the call reads the request's "
+            "size from arm_start and each section's start from the layout, so it writes and "
+            "reads the same values in larger sections (the lone route's test gives the same "
+            "bits as the two steps apart)",
+        ),
+        _PROGRAM_ROWS + "x_certificate_measures__mutmut_213": (
+            "finite = None",
+            "finite is only read as a truth value (`1.0 if finite else 0.0`): None is False",
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_decisions__mutmut_9": (
+            "work[layout[SECTION_ANSWERED] - r] == 1.0",
+            "for r ≥ 1 it reads the section before, HAS_Y, from its end: in the one call "
+            "every request is answered with DAQP's multipliers (an equality QP with a positive "
+            "definite P̃ and B of full row rank; a refused request stops the call before any "
+            "cross-check), so both read 1",
+        ),
+        _PROGRAM_ROWS + "x_equality_batch_verdicts__mutmut_36": (
+            "y_length = 6 if (work[layout[SECTION_HAS_Y] + r] != 0.0) or True else 0  # 0: no "
+            "multipliers",
+            "a request answered without multipliers is measured with what its y slot holds: "
+            "certificate_measures takes a y only if the stationarity with it is within the "
+            "tolerance, and then the least-squares y the caller re-fits otherwise fits too "
+            "(it minimises that residual); primal and gap do not depend on y: the same "
+            "found and differences",
+        ),
+        _PROGRAM_ROWS + "x_scale_rows__mutmut_14": (
+            "inverse = 1.0 / power_of_two(big) if (big > 0.0 and math.isfinite(big)) or True "
+            "else 1.0",
+            "power_of_two gives 1 for 0, inf and NaN, so the branch taken for them computes the "
+            "1.0 of the other",
+        ),
+        _CERTIFICATE + "x__cone_terms__mutmut_14": (
+            "for cone, multiplier in zip(program.cones, duals.cones, ):",
+            "the lengths are compared just before (a mismatch returns None): strict never fires",
+        ),
+        _CERTIFICATE + "x_certify_arrays__mutmut_14": (
+            "p, q, a, b, none, None, empty, empty, x, y, empty, empty, cone_terms, tolerance",
+            _NONE_FOR_NOTHING,
+        ),
+    }
+)

@@ -192,3 +192,49 @@ def test_a_refused_request_in_the_one_call_route_leaves_the_cross_checks_to_the_
         assert summary[k].tobytes() == expected_summary[k].tobytes()
         first, last = starts[k], starts[k + 1]
         assert arm_out[first:last].tobytes() == expected_out[first:last].tobytes()
+
+
+@pytest.mark.usefixtures("interpreted_one_call")
+@pytest.mark.parametrize("seed", [5, 6, 8])
+def test_a_lone_request_s_prepared_call_answers_as_the_two_steps_apart(seed: int) -> None:
+    """`solve_and_cross_check_lone` (the call prepared once per thread and arm count) on
+    requests of 1–4 arms, each twice (the second reuses the prepared call and its buffers):
+    the kernel's outputs and the check those of the two steps apart, to the bit."""
+    from allocsvc.allocation import solve_and_cross_check_lone
+
+    (request,) = _requests(seed, 1)
+    loads, arms, starts = _packed([request])
+    expected_out, expected_summary, expected_checks = _apart(loads, arms, starts, [0])
+    for _ in range(2):
+        run = solve_and_cross_check_lone(loads, arms)
+        assert run is not None
+        arm_out, summary, check = run
+        assert arm_out.tobytes() == expected_out.tobytes()
+        assert summary.tobytes() == expected_summary.tobytes()
+        assert check == expected_checks[0]
+
+
+@pytest.mark.usefixtures("interpreted_one_call")
+def test_an_answer_smaller_than_one_is_cross_checked_relative_to_its_own_size() -> None:
+    """Requests scaled down so that max|φ| < 1 N: the cross-check's tolerance is the relative
+    tolerance times max|φ| (no floor at 1), in the one call and in the two steps apart."""
+    requests = _requests(13, 3)
+    for request in requests:
+        request["load"]["mass"] *= 1e-4
+        request["load"]["inertia"] = (np.asarray(request["load"]["inertia"]) * 1e-4).tolist()
+        for part in ("force", "torque"):
+            request["task_wrench"][part] = [v * 1e-4 for v in request["task_wrench"][part]]
+        request.pop("internal_wrench", None)
+    loads, arms, starts = _packed(requests)
+    positions = [0, 1, 2]
+    run = solve_and_cross_check_closed_forms(
+        loads, arms, starts, positions, [6 * len(r["arms"]) for r in requests]
+    )
+    assert run is not None
+    arm_out, _, checks = run
+    _, _, apart = _apart(loads, arms, starts, positions)
+    relative = cross_check_tolerance("daqp")
+    for k in positions:
+        size = float(np.abs(arm_out[starts[k] : starts[k + 1], :6]).max())
+        assert 0.0 < size < 1.0
+        assert checks[k][0].tolerance == apart[k][0].tolerance == relative * size
