@@ -1853,3 +1853,70 @@ EQUIVALENT.update(
         ),
     }
 )
+# The limits sample redrawn on 4c01629 (constraints.py changed, so the sorted names moved).
+EQUIVALENT.update(
+    {
+        _LIMITS + "constraints.xǁLimitRowBuilderǁstanding__mutmut_33": (
+            "build = lambda: self._constraints(None, m, k)  # noqa: E731",
+            _BUILD_UNREAD,
+        ),
+        _LEAST_SQUARES + "x_closest_wrench__mutmut_90": (
+            "return ClosestWrench(None, None, None, None, True, False, tuple(attempts))",
+            "`cheapest` of a result with no φ is read only beside `closest.phi is not None` "
+            "(allocate_with_limits) or after `remainder is None` returned (_infeasible): never "
+            "on its own",
+        ),
+        _ROW_PROGRAM + "x__daqp_words__mutmut_2": (
+            'words = getattr(None, "words", None)',
+            _SPEED_ONLY_CACHE,
+        ),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_19": (
+            "if not np.array_equal(None, grasp_blocks):",
+            "never equal: the rows route declines every library problem; "
+            + _ROWS_ROUTE_DECLINES,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_18": (
+            "results[RESULT_FLAG] = None",
+            "DAQP's exit flag in the results is written after the solve and read by no caller",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_21": (
+            "results[RESULT_ACTIVE] = 1.0",
+            _UNREAD_UNLESS_SOLVED,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_391": (
+            "violation = math.inf if math.isnan(smallest) else max(0.0, +smallest)",
+            "a positive smallest slack (every limit kept with room) now reads as a violation, so "
+            "the rows route's check fails and it declines: " + _ROWS_ROUTE_DECLINES,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_81": (
+            "if not (p_max > 0.0 and math.isfinite(p_max) and 0.0 <= size < math.inf):",
+            "a zero closed form then meets 0/0 in the next check (numpy scalars: NaN), whose "
+            "`quadratic` is not finite and positive: NO_SCALE as before (compiled, numba's "
+            "Python error model would raise ZeroDivisionError: the compiled tests of h = 0 with "
+            "a normal minimum reach it with numba on)",
+        ),
+        _ROW_PROGRAM + "x_solve_request_limits__mutmut_18": (
+            "rows = np.empty((capacity, 7))",
+            "a wider scratch array for the packed rows: the kernels write and read their first "
+            "six columns only",
+        ),
+        _LIMITS + "stream_cache.xǁPreparedProblemǁsolve__mutmut_18": (
+            "if not slot.lock.acquire(blocking=True):",
+            "speed only: a thread finding the session busy waits for it instead of solving on "
+            "a private session of the same library, which answers the same; with the lock "
+            "taken the branch is never entered",
+        ),
+        _LIMITS + "stream_cache.xǁPreparedProblemǁsolve__mutmut_23": (
+            "return None if factory is not None else factory(program).solve(program)",
+            "only when another thread holds the session: " + _SPEED_ONLY_SESSION,
+        ),
+        _LIMITS + "verification.x_check_answer__mutmut_14": (
+            'return Check(float("INF"), float("inf"), False, False)',
+            'float("INF") is float("inf"): the same value',
+        ),
+        _LIMITS + "verification.x_scale_of__mutmut_10": (
+            "flat_phi = flat_h[:1] if phi is None else np.ravel(np.asarray(phi, dtype=float))",
+            "without φ the scale is max|h| whether h's first entry is added again or not",
+        ),
+    }
+)

@@ -259,3 +259,34 @@ def test_with_robots_a_standing_limit_is_active_relative_to_the_size_of_h() -> N
     reply = solve(limited)
     assert (reply["status"], reply["method"]) == ("optimal", "closed_form")
     assert [a["limits"] for a in reply["active_limits"]] == [["force_max.z"], []]
+
+
+@pytest.mark.parametrize("field", ["force_norm_max", "torque_norm_max"])
+@pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf])
+def test_a_norm_bound_that_is_not_finite_and_positive_is_refused_at_its_field(
+    field: str, value: float
+) -> None:
+    with pytest.raises(InvalidRequest) as refused:
+        ArmLimits(**{field: value})  # type: ignore[arg-type]
+    assert str(refused.value.args[0]) == f"{field} must be a finite number > 0"
+    assert refused.value.path == f"/{field}"
+
+
+@pytest.mark.parametrize("weight", [0.5, 4.0])
+def test_the_rows_route_reports_the_cost_of_its_answer(weight: float) -> None:
+    """Two arms of cost weight·I, the left arm's lift bounded below the closed form's: the rows
+    route (DAQP from the packed rows) answers with the cost φᵀCφ = weight·|φ|² of the wrenches
+    it returns."""
+    problem = _lever_pair(40.0, 100.0)
+    problem = AllocationProblem(
+        grasp_blocks=problem.grasp_blocks,
+        cost_blocks=np.stack([weight * np.eye(6)] * 2),
+        required_wrench=problem.required_wrench,
+        arm_names=problem.arm_names,
+        limits=problem.limits,
+    )
+    allocation = allocate_with_limits(problem, cache=StreamCache())
+    assert (allocation.status, allocation.method) == ("optimal", "daqp")
+    assert allocation.wrenches is not None and allocation.cost is not None
+    phi = allocation.wrenches.reshape(-1)
+    assert allocation.cost == pytest.approx(weight * float(phi @ phi), rel=1e-12)
