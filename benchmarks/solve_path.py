@@ -8,7 +8,7 @@ binding box and an exact friction cone (the bench's limit regimes), the diagonal
 forms cross-checked (the service's default for a lone request), and 20 000
 JSON Lines (figure: µs per line).
 
-    python benchmarks/solve_path.py [--baseline REV] [--repeat 300] [--rounds 5]
+    python benchmarks/solve_path.py [--baseline REV] [--repeat 300] [--rounds 5] [--clock cpu]
     python benchmarks/solve_path.py --lone-rows   # only `allocsvc bench`'s lone-request rows
 """
 
@@ -31,17 +31,37 @@ except ImportError:
 off = OperationContext(single=True, cross_check_single=False)
 on = OperationContext(single=True, cross_check_single=True)
 lines = [json.dumps(line).encode() for line in cases["JSON Lines, per line"]]
+clock = CLOCK
+
+
+def median_us(request, context):  # median of one solve request [µs] by `clock`, warmed up
+    payload = json.dumps(request).encode()
+    for _ in range(max(5, repeat // 10)):
+        handle_payload("solve", payload, context)
+    times = []
+    for _ in range(repeat):
+        start = clock()
+        outcome = handle_payload("solve", payload, context)
+        times.append(clock() - start)
+    assert outcome.ok and b'"optimal"' in outcome.body, outcome.body[:300]
+    times.sort()
+    return times[len(times) // 2] * 1e6
+
+
 for line in sys.stdin:
     name = line.strip()
     if name == "JSON Lines, per line":
         run_lines("solve", lines[:500], off, io.BytesIO())
-        start = time.perf_counter()
+        start = clock()
         run_lines("solve", lines, off, io.BytesIO())
-        print(json.dumps((time.perf_counter() - start) / len(lines) * 1e6), flush=True)
+        print(json.dumps((clock() - start) / len(lines) * 1e6), flush=True)
         continue
     context = on if cases[name]["cross_check"] else off
-    print(json.dumps(median_solve_us(cases[name]["request"], context)), flush=True)
+    print(json.dumps(median_us(cases[name]["request"], context)), flush=True)
 """
+CLOCKS = {"wall": "time.perf_counter", "cpu": "time.thread_time"}
+"""The worker's clock: wall time, or the thread's CPU time (on a loaded machine the time a
+worker waits for a core is not its own: the CPU clock leaves it out)."""
 
 
 def cases() -> dict[str, Any]:
@@ -67,10 +87,32 @@ def cases() -> dict[str, Any]:
     return out
 
 
-def main(baseline: str, repeat: int, rounds: int) -> None:
-    """Print one row per case: this checkout, the baseline, and the ratio [µs]."""
+def main(baseline: str, repeat: int, rounds: int, clock: str = "wall") -> None:
+    """Print one row per case: this checkout, the baseline, and the ratio [µs]; then the
+    cross-check's and the limits' extra time over the same request without them."""
     chosen = cases()
-    print_table(compare(WORKER, chosen, baseline, repeat, rounds), "µs", list(chosen))
+    worker = WORKER.replace("CLOCK", CLOCKS[clock], 1)
+    figures = compare(worker, chosen, baseline, repeat, rounds)
+    print_table(figures, "µs", list(chosen))
+    extras = {
+        f"{name}: extra over {plain}": (
+            figures[name][0] - figures[plain][0],
+            figures[name][1] - figures[plain][1],
+        )
+        for name, plain in EXTRAS
+    }
+    print_table(extras, "µs", list(extras))
+
+
+EXTRAS = (
+    ("diagonal, cross-check on", "diagonal"),
+    ("matrix, cross-check on", "matrix"),
+    ("slack box", "diagonal"),
+    ("binding box", "diagonal"),
+    ("exact friction cone", "diagonal"),
+)
+"""(case, the same request without its cross-check or limits): the extra time rows. The slack
+box is a seeded request of its own, and so is compared with the diagonal form only roughly."""
 
 
 if __name__ == "__main__":
@@ -78,6 +120,12 @@ if __name__ == "__main__":
     parser.add_argument("--baseline", default="641e428", help="git revision to compare with")
     parser.add_argument("--repeat", type=int, default=300)
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        default="wall",
+        help="time each call by the wall clock or by the worker thread's CPU time",
+    )
     parser.add_argument(
         "--lone-rows",
         action="store_true",
@@ -90,4 +138,4 @@ if __name__ == "__main__":
 
         print(format_table(lone_request_rows(quick=False)))
     else:
-        main(arguments.baseline, arguments.repeat, arguments.rounds)
+        main(arguments.baseline, arguments.repeat, arguments.rounds, arguments.clock)
