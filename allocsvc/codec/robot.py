@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import replace
 from functools import lru_cache
 from typing import Any, NamedTuple
@@ -36,7 +36,9 @@ from ..robots import (
     ArmRobot,
     RobotModel,
     TorqueMaps,
+    loaded_model,
     named_model,
+    parsed_urdf_model,
     urdf_model,
 )
 from ..tolerances import (
@@ -113,7 +115,8 @@ MOUNTED_CAPACITY = 256
 rarely change them, and a request with ever new ones only churns this bounded cache."""
 
 _MOUNTED: dict[tuple[Any, ...], ArmRobot] = {}
-_MOUNTS: dict[tuple[int | None, ...], tuple[Mount, ...]] = {}
+_MOUNTS: dict[tuple[int | None, ...], RequestMounts] = {}
+_REQUEST_MOUNTS: dict[tuple[Any, ...], RequestMounts] = {}
 _MOUNT_ROBOTS: dict[tuple[int | None, ...], tuple[ArmRobot | None, ...]] = {}
 _MOUNTED_LOCK = threading.Lock()
 
@@ -193,19 +196,164 @@ def _effort_override(values: Sequence[Any], nv: int, path: str) -> Array:
     return limit
 
 
-def decode_arm_robots(arms: Sequence[dict[str, Any]]) -> tuple[ArmRobot | None, ...] | None:
-    """Each arm's robot (None for an arm without), or None when no arm has one."""
-    if not any("robot" in arm for arm in arms):
-        return None
-    return tuple(
-        None if "robot" not in arm else decode_robot(arm["robot"], f"/arms/{index}/robot")
-        for index, arm in enumerate(arms)
+def decode_arm_robots(arms: Sequence[dict[str, Any]]) -> RequestRobots | None:
+    """The robots of a solve request's arms (`RequestRobots`), or None when no arm has one.
+
+    One pass over the arms: each robot's model is looked up, its joint state appended to one
+    list of numbers and its mount (model, frame, base, frame_in_grapple, effort limits,
+    enforcement) turned into a key; the request's mounts are then one lookup by those keys
+    and the states one array. Anything else (a request's first sight of these mounts, a
+    vector of the wrong length, a number that is not finite, an unknown model) goes arm by
+    arm through `decode_robot`, which raises the error it would raise alone, in arm order.
+
+    Raises
+    ------
+    AllocError
+        As `decode_robot`, with a pointer below ``/arms/<i>/robot``.
+    """
+    keys: list[tuple[Any, ...] | None] = []
+    values: list[Any] = []
+    unit_checks: list[tuple[RobotModel, int]] | None = None
+    for arm in arms:
+        obj = arm.get("robot")
+        if obj is None:
+            keys.append(None)
+            continue
+        name = obj.get("model")
+        robot = loaded_model(name) if name is not None else parsed_urdf_model(obj.get("urdf"))
+        if robot is None:
+            return _decoded_arm_by_arm(arms)  # a model to load or parse, or one to report
+        q, dq, ddq = obj["q"], obj.get("dq"), obj.get("ddq")
+        nv = robot.nv
+        if (
+            len(q) != robot.nq
+            or (dq is not None and len(dq) != nv)
+            or (ddq is not None and len(ddq) != nv)
+        ):
+            return _decoded_arm_by_arm(arms)
+        if robot.nq != nv:
+            if unit_checks is None:
+                unit_checks = []
+            unit_checks.append((robot, len(values)))
+        zeros = _zeros(nv)
+        values += q
+        values += zeros if dq is None else dq
+        values += zeros if ddq is None else ddq
+        keys.append(_mount_key(robot, obj))
+    mounts = _REQUEST_MOUNTS.get(tuple(keys))
+    if mounts is None or not math.isfinite(sum(values)):
+        return _decoded_arm_by_arm(arms)
+    states = np.array(values, dtype=float)
+    if unit_checks is not None:
+        for robot, start in unit_checks:
+            if not pin.isNormalized(
+                robot.model, states[start : start + robot.nq], QUATERNION_NORM_TOLERANCE
+            ):
+                return _decoded_arm_by_arm(arms)
+    return RequestRobots(mounts, states)
+
+
+def _mount_key(robot: RobotModel, obj: dict[str, Any]) -> tuple[Any, ...]:
+    """What identifies a robot object's mount (everything but its joint state): the model
+    itself (so a model parsed again is a new key), the frame as given and the numbers of its
+    poses and effort limits."""
+    base, held, limit = obj.get("base"), obj.get("frame_in_grapple"), obj.get("effort_limit")
+    return (
+        robot,
+        obj.get("frame"),
+        None if base is None else _pose_key(base),
+        None if held is None else _pose_key(held),
+        None if limit is None else tuple(limit),
+        obj.get("enforce_effort_limit", True),
     )
 
 
-def enforces_effort(robots: Sequence[ArmRobot | None] | None) -> bool:
+def _decoded_arm_by_arm(arms: Sequence[dict[str, Any]]) -> RequestRobots | None:
+    """`decode_arm_robots` through `decode_robot` arm by arm (which raises each arm's error in
+    order), its mounts kept for the next request with the same ones."""
+    robots = tuple(
+        None if "robot" not in arm else decode_robot(arm["robot"], f"/arms/{index}/robot")
+        for index, arm in enumerate(arms)
+    )
+    if all(robot is None for robot in robots):
+        return None
+    decoded = request_robots(robots)
+    key = tuple(
+        None if robot is None else _mount_key(robot.robot, arm["robot"])
+        for robot, arm in zip(robots, arms, strict=True)
+    )
+    with _MOUNTED_LOCK:
+        _REQUEST_MOUNTS[key] = decoded.mounts
+        while len(_REQUEST_MOUNTS) > MOUNTED_CAPACITY:
+            del _REQUEST_MOUNTS[next(iter(_REQUEST_MOUNTS))]  # the oldest first
+    return decoded
+
+
+def request_robots(robots: Sequence[ArmRobot | None]) -> RequestRobots:
+    """The `RequestRobots` of decoded arm robots (None for an arm without; at least one)."""
+    mounts = _request_mounts(robots)
+    states = [robot.state for robot in robots if robot is not None]
+    return RequestRobots(mounts, np.concatenate(states) if len(states) > 1 else states[0].copy())
+
+
+class RequestRobots:
+    """The robots of one solve request's arms as the robot kernel reads them: the request's
+    mounts (`RequestMounts`, kept between requests) and every robot's joint state in one array
+    (q, dq, ddq of each robot in arm order).
+
+    A sequence of each arm's `allocsvc.robots.ArmRobot` at its state (None for an arm
+    without), made on first use: the solve path reads the mounts and the states only.
+    """
+
+    __slots__ = ("_arms", "mounts", "states")
+
+    def __init__(self, mounts: RequestMounts, states: Array) -> None:
+        self.mounts = mounts
+        self.states = states
+        """Every robot's state row, in arm order (length: the sum of their nq + 2 nv)."""
+        self._arms: tuple[ArmRobot | None, ...] | None = None
+
+    @property
+    def arms(self) -> tuple[ArmRobot | None, ...]:
+        """Each arm's `ArmRobot` at its state (None for an arm without)."""
+        if self._arms is None:
+            self._arms = tuple(
+                None
+                if mount is None
+                else mount.at_state(self.states[start : start + len(mount.state)])
+                for mount, start in zip(
+                    self.mounts.prototypes, self.mounts.state_starts, strict=True
+                )
+            )
+        return self._arms
+
+    @property
+    def enforcing(self) -> bool:
+        """True if some arm's effort limits constrain the allocation."""
+        return self.mounts.enforcing
+
+    def group_states(self, mount: Mount) -> Array:
+        """The state rows (K, nq + 2 nv) of the arms of group `mount`, C-contiguous."""
+        selected = self.states[mount.states]
+        return selected.reshape(len(mount.arms), -1)
+
+    def __len__(self) -> int:
+        return len(self.mounts.prototypes)
+
+    def __getitem__(self, index: int) -> ArmRobot | None:
+        return self.arms[index]
+
+    def __iter__(self) -> Iterator[ArmRobot | None]:
+        return iter(self.arms)
+
+
+def enforces_effort(robots: RequestRobots | Sequence[ArmRobot | None] | None) -> bool:
     """True if some arm's effort limits constrain the allocation."""
-    return robots is not None and any(_enforces(robot) for robot in robots)
+    if robots is None:
+        return False
+    if isinstance(robots, RequestRobots):
+        return robots.enforcing
+    return any(_enforces(robot) for robot in robots)
 
 
 def request_gravity(raw: dict[str, Any]) -> Array:
@@ -238,25 +386,35 @@ class RobotGroup:
         The rows active at the closed form φ (positions in `rows`), None when φ breaks one.
     """
 
-    __slots__ = ("_labels", "active", "arms", "maps", "mount", "placements", "rhs", "robot",
-                 "row_arm", "rows")  # fmt: skip
+    __slots__ = ("_labels", "_maps", "active", "arms", "mount", "out", "placements", "rhs",
+                 "robot", "row_arm", "rows", "uniform")  # fmt: skip
 
     def __init__(
         self,
-        arms: tuple[int, ...],
-        robot: ArmRobot,
-        maps: TorqueMaps,
         mount: Mount,
+        out: Array,
+        uniform: bool,
         placements: Array,
         rows: Array,
         rhs: Array,
         row_arm: NDArray[np.int64],
         active: tuple[int, ...] | None,
     ) -> None:
-        self.arms, self.robot, self.maps, self.mount = arms, robot, maps, mount
-        self.placements, self.rows, self.rhs, self.row_arm = placements, rows, rhs, row_arm
-        self.active = active
+        self.arms, self.robot, self.mount = mount.arms, mount.robot, mount
+        self.out, self.uniform, self.placements = out, uniform, placements
+        """The kernel's output rows (K, `out_layout(nv)[OUT_FIELDS]`) and whether every arm
+        keeps the same joints in its effort rows."""
+        self.rows, self.rhs, self.row_arm, self.active = rows, rhs, row_arm, active
         self._labels: tuple[tuple[int, str], ...] | None = None
+        self._maps: TorqueMaps | None = None
+
+    @property
+    def maps(self) -> TorqueMaps:
+        """τ₀, A, τ and the effort ratio at the closed form φ, the pose error and the effort
+        rows per arm, as `TorqueMaps` over the kernel's output rows (made on first use)."""
+        if self._maps is None:
+            self._maps = TorqueMaps(self.out, self.robot.robot.nv, self.uniform, self.mount.limit)
+        return self._maps
 
     @property
     def effort_limit(self) -> Array:
@@ -312,6 +470,23 @@ class Mount(NamedTuple):
     """The joint that carries the held frame, and the frame's placement in it."""
     width: int
     """The kernel's output row length for the model's nv."""
+    states: slice | NDArray[np.int64]
+    """Where the group's state rows are in `RequestRobots.states` (a slice when they follow
+    each other there, as when one model holds every robot arm)."""
+
+
+class RequestMounts(NamedTuple):
+    """What a request's robots are besides their joint states, kept between requests
+    (`decode_arm_robots`)."""
+
+    groups: tuple[Mount, ...]
+    """One per model holding one frame (two UR5s at their tool flange: one group)."""
+    prototypes: tuple[ArmRobot | None, ...]
+    """Each arm's robot at the zero state (None for an arm without)."""
+    state_starts: tuple[int, ...]
+    """Where each arm's state row starts in `RequestRobots.states` (−1 without a robot)."""
+    enforcing: bool
+    """True if some arm's effort limits constrain the allocation."""
 
 
 class RobotArms:
@@ -331,33 +506,24 @@ class RobotArms:
 
     def __init__(
         self,
-        robots: Sequence[ArmRobot | None],
+        robots: RequestRobots | Sequence[ArmRobot | None],
         arms: Array,
         arm_out: Array,
         load_row: Array,
         summary_row: Array,
         gravity_in_task: Array,
     ) -> None:
-        self.robots = tuple(robots)
+        if not isinstance(robots, RequestRobots):
+            robots = request_robots(robots)
+        self.robots = robots
+        """Per arm its robot (a sequence of `ArmRobot` or None: `RequestRobots`)."""
         self._efforts: tuple[EffortLimits | None, ...] | None = None
-        groups = []
-        standing: list[list[str]] | None = [[] for _ in self.robots]
-        for mount in _request_mounts(self.robots):
-            group = _group(
-                mount, self.robots, arms, arm_out, load_row, summary_row, gravity_in_task
-            )
-            groups.append(group)
-            if group.active is None:
-                standing = None
-            elif group.active and standing is not None:
-                for position in group.active:
-                    arm, name = group.labels[position]
-                    if name not in standing[arm]:
-                        standing[arm].append(name)
-        self.groups: tuple[RobotGroup, ...] = tuple(groups)
-        self.standing: tuple[tuple[str, ...], ...] | None = (
-            None if standing is None else tuple(tuple(names) for names in standing)
-        )
+        self.groups: tuple[RobotGroup, ...] = tuple(
+            _group(mount, robots.group_states(mount), arms, arm_out, load_row, summary_row,
+                   gravity_in_task)
+            for mount in robots.mounts.groups
+        )  # fmt: skip
+        self.standing = _standing(self.groups, len(robots))
         """Per arm the effort limits active at the closed form φ when φ keeps every joint
         within its limits (within FAST_PATH_TOLERANCE · s, as `fast_path` decides), None when
         it breaks one."""
@@ -385,8 +551,9 @@ class RobotArms:
         efforts: list[EffortLimits | None] = [None] * len(self.robots)
         for group in self.groups:
             maps, limit, first = group.maps, group.effort_limit, group.robot
+            prototypes = self.robots.mounts.prototypes
             enforcing = [
-                row for row, index in enumerate(group.arms) if _enforces(self.robots[index])
+                row for row, index in enumerate(group.arms) if _enforces(prototypes[index])
             ]
             if not enforcing:
                 continue
@@ -479,8 +646,10 @@ class RobotArms:
         warnings = reply.setdefault("warnings", [])
         with_torques = len(arms) >= len(self.robots)  # no wrenches (no allocation): no torques
         for group in self.groups:
-            maps = group.maps
-            checks = maps.checks.tolist()  # per arm: position error, angle error, ratio, count
+            out = group.out
+            layout = _layout(group.robot.robot.nv)
+            at = layout[rows.OUT_POSE_ERROR]
+            checks = out[:, at : at + 4].tolist()  # per arm: position, angle, ratio, count
             for row, index in enumerate(group.arms):
                 position, angle, _, unreachable = checks[row]
                 if (
@@ -493,17 +662,19 @@ class RobotArms:
             if not with_torques:
                 continue
             if at_closed_form:
-                torques = maps.loaded.tolist()
+                torques = out[:, layout[rows.OUT_TORQUES] : layout[rows.OUT_TORQUES + 1]].tolist()
                 ratios = [ratio for _, _, ratio, _ in checks]
             else:
-                if wrenches_on_load is not None:
-                    wrenches = wrenches_on_load[list(group.arms)]
-                else:
+                if wrenches_on_load is None:
                     wrenches = np.array(
                         [[*arms[index]["force"], *arms[index]["torque"]] for index in group.arms],
                         dtype=float,
                     )
-                at_wrenches, at_ratios = maps.torques_and_ratios(wrenches)
+                elif len(group.arms) == len(wrenches_on_load):  # every arm, in order
+                    wrenches = wrenches_on_load
+                else:
+                    wrenches = wrenches_on_load[list(group.arms)]
+                at_wrenches, at_ratios = group.maps.torques_and_ratios(wrenches)
                 torques, ratios = at_wrenches.tolist(), at_ratios.tolist()
             for index, tau, ratio in zip(group.arms, torques, ratios, strict=True):
                 arms[index]["joint_torques"] = tau
@@ -515,60 +686,89 @@ def _enforces(robot: ArmRobot | None) -> bool:
     return robot is not None and robot.enforce_effort_limit and robot.has_effort_limit
 
 
+def _standing(groups: Sequence[RobotGroup], n_arms: int) -> tuple[tuple[str, ...], ...] | None:
+    """`RobotArms.standing` from its groups' active rows."""
+    names: list[list[str]] | None = None
+    for group in groups:
+        if group.active is None:
+            return None
+        if group.active:
+            if names is None:
+                names = [[] for _ in range(n_arms)]
+            for position in group.active:
+                arm, name = group.labels[position]
+                if name not in names[arm]:
+                    names[arm].append(name)
+    return _none_active(n_arms) if names is None else tuple(tuple(arm) for arm in names)
+
+
+@lru_cache(maxsize=64)
+def _none_active(n_arms: int) -> tuple[tuple[str, ...], ...]:
+    """`RobotArms.standing` of n arms none of whose effort limits is active."""
+    return ((),) * n_arms
+
+
 _STANDING_BOUNDS = np.array([FAST_PATH_TOLERANCE, ACTIVE_TOLERANCE])
 """The closed form's standing tolerances (`fast_path`'s), as the robot kernel reads them."""
 
 
 def _group(
     mount: Mount,
-    robots: Sequence[ArmRobot | None],
+    states: Array,
     arms: Array,
     arm_out: Array,
     load_row: Array,
     summary_row: Array,
     gravity_in_task: Array,
 ) -> RobotGroup:
-    """One group's `RobotGroup`: one `request_terms` call for the arms of `mount`."""
-    first = mount.robot
+    """One group's `RobotGroup`: one `request_terms` call for the arms of `mount` at their
+    state rows `states` (K, nq + 2 nv)."""
+    robot = mount.robot.robot
     count = len(mount.arms)
-    size = 2 * first.robot.nv * count
+    size = 2 * robot.nv * count
     out = np.empty((count, mount.width))
     placements = np.empty((count, rows.PLACEMENT_FIELDS))
     stacked = np.empty((size, 6))
     floats = np.empty(2 * size)
     ints = np.empty(2 * size, dtype=np.int64)
-    tree = first.robot.tree
+    tree = robot.tree
     uniform, m, _, active = robot_kernels.kernel("request_terms")(
-        tree.joints, tree.bodies, *mount.held,
-        np.array([robots[index].state for index in mount.arms]),  # type: ignore[union-attr]
-        mount.placements, mount.limit, mount.arm_of, arms, arm_out, load_row, summary_row,
-        gravity_in_task, _STANDING_BOUNDS, placements, out, stacked, floats, ints,
+        tree.joints, tree.bodies, *mount.held, states, mount.placements, mount.limit,
+        mount.arm_of, arms, arm_out, load_row, summary_row, gravity_in_task, _STANDING_BOUNDS,
+        placements, out, stacked, floats, ints,
     )  # fmt: skip
     return RobotGroup(
-        mount.arms, first, TorqueMaps(out, first.robot.nv, bool(uniform), mount.limit), mount,
-        placements, stacked[:m], floats[:m], ints[:m],
+        mount, out, bool(uniform), placements, stacked[:m], floats[:m], ints[:m],
         None if active < 0 else (() if active == 0 else tuple(ints[size : size + active].tolist())),
     )  # fmt: skip
 
 
-def _request_mounts(robots: Sequence[ArmRobot | None]) -> tuple[Mount, ...]:
-    """The `Mount` of each group of a request's arms whose robots are one model holding one
-    frame, kept by the identity of the arms' mount rows: a decoded robot shares its mount's
-    `placement` row (`decode_robot`, `ArmRobot.at_state`), a placement row belongs to one
-    mount, and the kept `Mount` holds those rows, so no other row can take their ids while it
-    is kept."""
+def _request_mounts(robots: Sequence[ArmRobot | None]) -> RequestMounts:
+    """The `RequestMounts` of a request's decoded arm robots, kept by the identity of the arms'
+    mount rows: a decoded robot shares its mount's `placement` row (`decode_robot`,
+    `ArmRobot.at_state`), a placement row belongs to one mount, and the kept entry holds those
+    rows, so no other row can take their ids while it is kept."""
     key = tuple(None if robot is None else id(robot.placement) for robot in robots)
     mounts = _MOUNTS.get(key)
     if mounts is not None:
         return mounts
     members: dict[tuple[str, int], list[int]] = {}
+    starts: list[int] = []
+    at = 0
     for index, robot in enumerate(robots):
-        if robot is not None:
-            members.setdefault((robot.robot.key, robot.frame_id), []).append(index)
+        if robot is None:
+            starts.append(-1)
+            continue
+        members.setdefault((robot.robot.key, robot.frame_id), []).append(index)
+        starts.append(at)
+        at += len(robot.state)
     built = []
     for indices in members.values():
         group: list[ArmRobot] = [robots[index] for index in indices]  # type: ignore[misc]
         first = group[0]
+        width = len(first.state)
+        positions = [starts[index] + c for index in indices for c in range(width)]
+        contiguous = positions == list(range(positions[0], positions[0] + len(positions)))
         built.append(
             Mount(
                 tuple(indices),
@@ -584,9 +784,17 @@ def _request_mounts(robots: Sequence[ArmRobot | None]) -> tuple[Mount, ...]:
                 ),
                 first.robot.held_frame(first.frame_id),
                 rows.out_layout(first.robot.nv)[rows.OUT_FIELDS],
+                slice(positions[0], positions[-1] + 1)
+                if contiguous
+                else np.array(positions, dtype=np.int64),
             )
         )
-    mounts = tuple(built)
+    mounts = RequestMounts(
+        tuple(built),
+        tuple(None if robot is None else _prototype(robot) for robot in robots),
+        tuple(starts),
+        any(_enforces(robot) for robot in robots),
+    )
     with _MOUNTED_LOCK:
         _MOUNTS[key] = mounts
         _MOUNT_ROBOTS[key] = tuple(robots)  # their placement rows stay alive with the key
@@ -594,6 +802,18 @@ def _request_mounts(robots: Sequence[ArmRobot | None]) -> tuple[Mount, ...]:
             oldest = next(iter(_MOUNTS))
             del _MOUNTS[oldest], _MOUNT_ROBOTS[oldest]
     return mounts
+
+
+def _prototype(robot: ArmRobot) -> ArmRobot:
+    """`robot` at the zero state: what a kept mount holds of an arm (its state is each
+    request's own)."""
+    return robot.at_state(np.zeros_like(robot.state))
+
+
+@lru_cache(maxsize=64)
+def _layout(nv: int) -> tuple[int, ...]:
+    """`robot_rows.out_layout(nv)`, kept per nv."""
+    return rows.out_layout(nv)
 
 
 def _unreachable(name: str, group: RobotGroup, row: int) -> dict[str, Any]:

@@ -136,8 +136,9 @@ class DecodedRequest(NamedTuple):
     options: SolveOptions
     given_h: bool
     has_limits: bool
-    robots: tuple[Any, ...] | None = None
-    """Per arm its `allocsvc.robots.ArmRobot` or None; None when no arm has a robot."""
+    robots: Any = None
+    """The arms' robots (`allocsvc.codec.robot.RequestRobots`: per arm its
+    `allocsvc.robots.ArmRobot` or None); None when no arm has a robot."""
     limit_spec: RequestLimitSpec | None = None
     """The arms' limits packed in the request's pass (`request_limit_spec`); None without
     limits, or with robots (their effort rows need the kernel's poses)."""
@@ -346,10 +347,8 @@ def decode_request(
     robots = None
     limit_spec = None
     if has_robot:
-        from .robot import decode_arm_robots, enforces_effort
-
-        robots = decode_arm_robots(arms)
-        has_limits = has_limits or enforces_effort(robots)
+        robots = _robot_codec().decode_arm_robots(arms)
+        has_limits = has_limits or (robots is not None and robots.enforcing)
     elif arm_limits is not None:
         limit_spec = request_limit_spec(arm_limits)
     given_h = "required_wrench" in item
@@ -808,12 +807,29 @@ def _robot_arms(
     entry: DecodedRequest, arms: Array, arm_out: Array, load_row: Array, summary_row: Array
 ) -> Any:
     """The request's `allocsvc.codec.robot.RobotArms` (its robots at the closed form φ), from
-    the request kernel's rows of this request."""
-    from .robot import RobotArms, request_gravity
-
-    return RobotArms(
-        entry.robots or (), arms, arm_out, load_row, summary_row, request_gravity(entry.raw)
+    the request kernel's rows of this request. The robots weigh under the request's gravity:
+    the load row's, unless ``required_wrench`` replaced the load's dynamics (the row then
+    holds the default)."""
+    codec = _robot_codec()
+    gravity = (
+        codec.request_gravity(entry.raw)
+        if entry.given_h
+        else load_row[kernel.LOAD_GRAVITY : kernel.LOAD_GRAVITY + 3]
     )
+    return codec.RobotArms(entry.robots, arms, arm_out, load_row, summary_row, gravity)
+
+
+_ROBOT_CODEC: list[Any] = []
+
+
+def _robot_codec() -> Any:
+    """`allocsvc.codec.robot`, imported at the first request with a robot (kept: an import
+    statement on every request costs more than the lookup)."""
+    if not _ROBOT_CODEC:
+        from . import robot
+
+        _ROBOT_CODEC.append(robot)
+    return _ROBOT_CODEC[0]
 
 
 def _limits(

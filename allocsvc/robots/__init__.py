@@ -22,7 +22,15 @@ from .arm_robot import (
     torque_map,
     torque_maps,
 )
-from .models import REGISTRY, RobotModel, named_model, registry_models, urdf_model
+from .models import (
+    REGISTRY,
+    RobotModel,
+    loaded_model,
+    named_model,
+    parsed_urdf_model,
+    registry_models,
+    urdf_model,
+)
 
 __all__ = [
     "REGISTRY",
@@ -34,7 +42,9 @@ __all__ = [
     "effort_ratio",
     "effort_ratios",
     "joint_torques",
+    "loaded_model",
     "named_model",
+    "parsed_urdf_model",
     "placement_rows",
     "registry_models",
     "robot_maps",

@@ -227,6 +227,8 @@ def robots_directory() -> Path:
 _LOCK = threading.Lock()
 _NAMED: dict[str, RobotModel] = {}
 _URDF_CACHE: OrderedDict[str, RobotModel] = OrderedDict()
+_URDF_BY_TEXT: dict[str, RobotModel] = {}
+"""The models of the texts `urdf_model` parsed or found lately, by the text itself."""
 
 
 def named_model(name: str) -> RobotModel:
@@ -258,6 +260,12 @@ def named_model(name: str) -> RobotModel:
         return _NAMED.setdefault(name, robot)
 
 
+def loaded_model(name: str) -> RobotModel | None:
+    """The registry's model `name` if this process has loaded it already, else None (a lookup
+    that reads no file and raises nothing: `named_model` loads and reports)."""
+    return _NAMED.get(name)
+
+
 def urdf_model(text: str) -> RobotModel:
     """The model of URDF `text` (kinematics and dynamics), cached by the text's SHA-256.
 
@@ -283,6 +291,7 @@ def urdf_model(text: str) -> RobotModel:
         cached = _URDF_CACHE.get(digest)
         if cached is not None:
             _URDF_CACHE.move_to_end(digest)
+            _keep_text(text, cached)
             return cached
     model = _parse(text, "/urdf")
     if model.nv > MAX_ROBOT_JOINTS:
@@ -295,7 +304,23 @@ def urdf_model(text: str) -> RobotModel:
         _URDF_CACHE[digest] = robot
         while len(_URDF_CACHE) > URDF_CACHE_CAPACITY:
             _URDF_CACHE.popitem(last=False)
+        _keep_text(text, robot)
     return robot
+
+
+def parsed_urdf_model(text: object) -> RobotModel | None:
+    """The model of URDF `text` if `urdf_model` has parsed that very text lately, else None (a
+    lookup by the text itself: no encoding, no SHA-256, nothing raised; `urdf_model` parses,
+    checks and reports)."""
+    return _URDF_BY_TEXT.get(text) if isinstance(text, str) else None
+
+
+def _keep_text(text: str, robot: RobotModel) -> None:
+    """Remember `robot` under its text for `parsed_urdf_model` (called holding `_LOCK`; bounded
+    as the digest cache, the oldest text out first)."""
+    _URDF_BY_TEXT[text] = robot
+    while len(_URDF_BY_TEXT) > URDF_CACHE_CAPACITY:
+        del _URDF_BY_TEXT[next(iter(_URDF_BY_TEXT))]
 
 
 def _parse(text: str, path: str) -> pin.Model:
