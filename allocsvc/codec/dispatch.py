@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
 from .json_io import dump_json, parse_json
 from .operations import BATCH_ITEM_MAX_DEPTH, BATCH_OPERATIONS, OPERATIONS, OperationContext
+from .solve import Reply
 
 LOG = logging.getLogger("allocsvc")
 
@@ -191,7 +192,7 @@ def _lone_requests(
 
 def _run_batch(
     operation: str, items: list[Any], context: OperationContext
-) -> list[dict[str, Any] | AllocError]:
+) -> list[Reply | AllocError]:
     """`BATCH_OPERATIONS[operation]` on `items`; an unexpected failure fails every item."""
     if not items:
         return []
@@ -209,7 +210,7 @@ def _run_batch(
 def _handle_batch(
     operation: str, data: list[Any], context: OperationContext, walk_refused: bool
 ) -> Outcome:
-    replies: list[dict[str, Any]] = []
+    replies: list[Reply] = []
     failed = 0
     if operation in BATCH_OPERATIONS:
         results = _run_batch(operation, data, context)
