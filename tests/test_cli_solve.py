@@ -113,8 +113,8 @@ def test_decompose_subcommand() -> None:
 
 
 def test_long_json_lines_are_solved_in_chunks_and_keep_every_line_in_place() -> None:
-    """5000 lines (two chunks of 4096 solved together): replies in order, bad lines as errors
-    at their own index, answers equal to the oracle's."""
+    """5000 lines (in chunks of `LINES_PER_CHUNK`, each solved together): replies in order,
+    bad lines as errors at their own index, answers equal to the oracle's."""
     from .oracle import oracle
 
     requests: list[Any] = [

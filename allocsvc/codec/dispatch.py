@@ -149,7 +149,20 @@ def handle_parsed(
             return Outcome(True, dump_json(run_item(operation, data, context)))
         except AllocError as error:
             return Outcome(False, dump_json(error.to_wire()))
-    return _lone_requests(operation, [data], context, walk_refused)[0]
+    return _lone_request(operation, data, context, walk_refused)
+
+
+def _lone_request(
+    operation: str, item: Any, context: OperationContext, walk_refused: bool
+) -> Outcome:
+    """One lone request of a batch operation (`_lone_requests` for a single item, without its
+    lists: the path of every lone request to the service)."""
+    (result,) = _run_batch(operation, [item], context)
+    if not isinstance(result, AllocError):
+        return Outcome(True, dump_json(result))
+    if walk_refused and _depth_exceeds(item, context.caps.max_depth):
+        return _too_deep(context)
+    return Outcome(False, dump_json(result.to_wire()))
 
 
 def handle_lone(operation: str, items: list[Any], context: OperationContext) -> list[Outcome]:
@@ -157,6 +170,8 @@ def handle_lone(operation: str, items: list[Any], context: OperationContext) -> 
     operation's items in one pass; an item that is a list is a batch of its own."""
     if not _walks_refused_only(operation, context):
         return [handle_parsed(operation, item, context) for item in items]
+    if len(items) == 1 and not isinstance(items[0], list):
+        return [_lone_request(operation, items[0], context, True)]
     outcomes: list[Outcome | None] = [None] * len(items)
     lone = [index for index, item in enumerate(items) if not isinstance(item, list)]
     answered = _lone_requests(operation, [items[index] for index in lone], context, True)
@@ -181,7 +196,9 @@ def _lone_requests(
     deeply is ``too_large`` (when `walk_refused`)."""
     outcomes = []
     for item, result in zip(items, _run_batch(operation, items, context), strict=True):
-        if not isinstance(result, AllocError):
+        if isinstance(result, bytes):
+            outcomes.append(Outcome(True, result))
+        elif not isinstance(result, AllocError):
             outcomes.append(Outcome(True, dump_json(result)))
         elif walk_refused and _depth_exceeds(item, context.caps.max_depth):
             outcomes.append(_too_deep(context))
