@@ -23,7 +23,6 @@ from typing import Any, NamedTuple
 from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
 from .json_io import dump_json, parse_json
 from .operations import BATCH_ITEM_MAX_DEPTH, BATCH_OPERATIONS, OPERATIONS, OperationContext
-from .solve import Reply
 
 LOG = logging.getLogger("allocsvc")
 
@@ -209,7 +208,7 @@ def _lone_requests(
 
 def _run_batch(
     operation: str, items: list[Any], context: OperationContext
-) -> list[Reply | AllocError]:
+) -> list[dict[str, Any] | AllocError]:
     """`BATCH_OPERATIONS[operation]` on `items`; an unexpected failure fails every item."""
     if not items:
         return []
@@ -227,7 +226,7 @@ def _run_batch(
 def _handle_batch(
     operation: str, data: list[Any], context: OperationContext, walk_refused: bool
 ) -> Outcome:
-    replies: list[Reply] = []
+    replies: list[dict[str, Any]] = []
     failed = 0
     if operation in BATCH_OPERATIONS:
         results = _run_batch(operation, data, context)

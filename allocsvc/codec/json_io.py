@@ -29,19 +29,5 @@ def parse_json(payload: bytes | str) -> Any:
 
 
 def dump_json(value: Any) -> bytes:
-    """Serialise a reply; numpy arrays and scalars are accepted, NaN becomes null.
-
-    A reply already written as JSON bytes (`allocsvc.codec.solve` writes its closed-form
-    replies so) is returned as it is, and one inside a batch array is embedded as it is.
-    """
-    if isinstance(value, bytes):
-        return value
-    if isinstance(value, list):
-        value = [orjson.Fragment(item) if isinstance(item, bytes) else item for item in value]
+    """Serialise a reply; numpy arrays and scalars are accepted, NaN becomes null."""
     return orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY)
-
-
-def dump_numbers(numbers: list[float]) -> list[bytes]:
-    """Each of `numbers` as the JSON text `dump_json` writes for it (``null`` for NaN and ±∞),
-    written in one call."""
-    return orjson.dumps(numbers, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")

@@ -20,7 +20,7 @@ from .decompose import handle_decompose
 from .envelope import SCHEMA_VERSION, check_envelope, envelope
 from .motion import decode_plan, encode_plan, handle_motion, run_plan
 from .schemas import validator
-from .solve import SOLVE_REQUEST_MAX_DEPTH, Reply, locate_out_of_range, solve_items
+from .solve import SOLVE_REQUEST_MAX_DEPTH, locate_out_of_range, solve_items
 
 
 @dataclass(frozen=True)
@@ -64,28 +64,20 @@ def _check_arm_count(item: Any, caps: Caps) -> None:
 
 
 def solve_operation(item: Any, context: OperationContext) -> dict[str, Any]:
-    """One ``solve`` request → its reply object (``infeasible`` raises only with
-    options.strict)."""
-    (result,) = solve_items(
-        [item],
-        default_cross_check=context.single and context.cross_check_single,
-        max_arms=context.caps.max_arms,
-        received_at=context.received_at,
-    )
+    """One ``solve`` request → its reply (``infeasible`` raises only with options.strict)."""
+    (result,) = solve_batch([item], context)
     if isinstance(result, AllocError):
         raise result
-    return result  # type: ignore[return-value]  # objects: `encoded` is off
+    return result
 
 
-def solve_batch(items: list[Any], context: OperationContext) -> list[Reply | AllocError]:
-    """Every ``solve`` request of `items` in one pass (`allocsvc.codec.solve.solve_items`);
-    closed-form replies as their JSON bytes."""
+def solve_batch(items: list[Any], context: OperationContext) -> list[dict[str, Any] | AllocError]:
+    """Every ``solve`` request of `items` in one pass (`allocsvc.codec.solve.solve_items`)."""
     return solve_items(
         items,
         default_cross_check=context.single and context.cross_check_single,
         max_arms=context.caps.max_arms,
         received_at=context.received_at,
-        encoded=True,
     )
 
 
@@ -148,7 +140,7 @@ def info_operation(item: Any, context: OperationContext) -> dict[str, Any]:
 
 
 Operation = Callable[[Any, OperationContext], dict[str, Any]]
-BatchOperation = Callable[[list[Any], OperationContext], list[Reply | AllocError]]
+BatchOperation = Callable[[list[Any], OperationContext], list[dict[str, Any] | AllocError]]
 
 OPERATIONS: dict[str, Operation] = {
     "solve": solve_operation,
@@ -159,8 +151,8 @@ OPERATIONS: dict[str, Operation] = {
 }
 
 BATCH_OPERATIONS: dict[str, BatchOperation] = {"solve": solve_batch}
-"""Operations that answer a whole batch in one pass (one reply or error per item, in order; a
-reply may come as its JSON bytes, `Reply`); the others run item by item."""
+"""Operations that answer a whole batch in one pass (one reply or error per item, in order);
+the others run item by item."""
 
 BATCH_ITEM_MAX_DEPTH = {"solve": SOLVE_REQUEST_MAX_DEPTH + 1}
 """Levels a batch of schema-valid items nests at most (the batch array, then the item): only

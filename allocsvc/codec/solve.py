@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, NamedTuple, cast
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -73,19 +73,14 @@ from ..tolerances import (
     RELATIVE_RESIDUAL_THRESHOLD,
 )
 from .deadline import check_deadline, deadline_checker
-from .envelope import SCHEMA_VERSION, check_envelope, envelope, request_id
+from .envelope import check_envelope, envelope
 from .geometry import encode_wrench
-from .json_io import dump_json, dump_numbers
 from .limits import RequestLimitSpec, decode_limit_rows, request_limit_spec
 from .schemas import validator
 
 LOG = logging.getLogger("allocsvc")
 
 Array = NDArray[np.float64]
-
-Reply = dict[str, Any] | bytes
-"""A solve reply: its object, or its JSON bytes as `allocsvc.codec.json_io.dump_json` writes
-the object (a closed-form reply written straight from the kernel's rows)."""
 
 SOLVE_REQUEST_MAX_DEPTH = 6
 """Levels a schema-valid solve request nests at most (the request object is level 1).
@@ -161,9 +156,8 @@ def solve_items(
     default_cross_check: bool,
     max_arms: int,
     received_at: float | None = None,
-    encoded: bool = False,
-) -> list[Reply | AllocError]:
-    """A reply or the error to send, for each solve request of `items`, in order.
+) -> list[dict[str, Any] | AllocError]:
+    """A reply object or the error to send, for each solve request of `items`, in order.
 
     Parameters
     ----------
@@ -176,11 +170,8 @@ def solve_items(
         The arm cap (`Caps.max_arms`): more arms are ``too_large``.
     received_at
         `time.monotonic()` at receipt [s], for ``options.deadline_ms``.
-    encoded
-        True: a closed-form reply comes as its JSON bytes, written straight from the kernel's
-        rows (`_closed_form_bytes`); the others, and every reply when False, as objects.
     """
-    results: list[Reply | AllocError | None] = [None] * len(items)
+    results: list[dict[str, Any] | AllocError | None] = [None] * len(items)
     late: dict[int, AllocError] = {}
     decoded: list[DecodedRequest] = []
     values: list[Any] = []  # every load row, then every arm row
@@ -215,9 +206,7 @@ def solve_items(
             numbers = np.fromiter(values, dtype=float, count=len(values))
         except (OverflowError, TypeError, ValueError):
             # A number float64 cannot hold (a 400-digit JSON integer, say): find its request.
-            return solve_items_one_by_one(
-                items, default_cross_check, max_arms, received_at, encoded
-            )
+            return solve_items_one_by_one(items, default_cross_check, max_arms, received_at)
         k = len(decoded)
         loads = numbers[: k * kernel.LOAD_FIELDS].reshape(k, kernel.LOAD_FIELDS)
         spec_at = k * kernel.LOAD_FIELDS + arm_start[-1] * kernel.ARM_FIELDS
@@ -227,7 +216,7 @@ def solve_items(
         if starts is None:
             starts = np.array(arm_start, dtype=np.int64)
         arm_out, summary, checks = _solve_and_cross_check(decoded, loads, arms, starts, late)
-        solved = _Solved(loads, arms, arm_out, summary, specs, spec_start, encoded)
+        solved = _Solved(loads, arms, arm_out, summary, specs, spec_start)
         checks = _cross_checks(decoded, solved, starts, late, checks)
         for position, entry in enumerate(decoded):
             try:
@@ -247,10 +236,9 @@ def solve_items_one_by_one(
     default_cross_check: bool,
     max_arms: int,
     received_at: float | None = None,
-    encoded: bool = False,
-) -> list[Reply | AllocError]:
+) -> list[dict[str, Any] | AllocError]:
     """`solve_items` item by item: a number out of float64's range fails its own item only."""
-    results: list[Reply | AllocError] = []
+    results: list[dict[str, Any] | AllocError] = []
     for item in items:
         try:
             _, load_row, arm_rows = decode_request(0, item, default_cross_check, max_arms)
@@ -261,7 +249,7 @@ def solve_items_one_by_one(
         except Exception as error:  # noqa: BLE001 - every item gets an answer
             results.append(_as_alloc_error(error))
             continue
-        results.extend(solve_items([item], default_cross_check, max_arms, received_at, encoded))
+        results.extend(solve_items([item], default_cross_check, max_arms, received_at))
     return results
 
 
@@ -451,8 +439,8 @@ class _Solved:
     once for the whole payload, not per request)."""
 
     __slots__ = (
-        "arm_out", "arms", "encoded", "loads", "spec_start", "specs", "summary",
-        "summary_rows", "wrench_rows",
+        "arm_out", "arms", "loads", "spec_start", "specs", "summary", "summary_rows",
+        "wrench_rows",
     )  # fmt: skip
 
     def __init__(
@@ -463,7 +451,6 @@ class _Solved:
         summary: Array,
         specs: Array = _NO_SPECS,
         spec_start: Sequence[int] = (),
-        encoded: bool = False,
     ) -> None:
         self.loads = loads
         self.arms = arms
@@ -473,8 +460,6 @@ class _Solved:
         """The limited requests' spec rows (`RequestLimitSpec.values`), arm by arm."""
         self.spec_start = spec_start
         """Per request its first row of `specs`."""
-        self.encoded = encoded
-        """Closed-form replies as JSON bytes (`_closed_form_bytes`), not objects."""
         self.wrench_rows = arm_out[:, kernel.ARM_OUT_WRENCH : kernel.ARM_OUT_WRENCH + 6].tolist()
         self.summary_rows = summary[:, : kernel.OUT_STATUS + 1].tolist()
 
@@ -589,7 +574,7 @@ def _answer(
     first: int,
     checks: dict[int, tuple[CrossCheck, str]] | None = None,
     received_at: float | None = None,
-) -> Reply:
+) -> dict[str, Any]:
     """The reply to request `position` of the kernel's run (or the error it must get); its arms
     are rows first:first + n; `checks` holds cross-checks already run (`_cross_checks`);
     `received_at` for ``options.deadline_ms`` (checked between the limits' solver stages)."""
@@ -665,8 +650,8 @@ def _answer(
             at_closed_form, wrenches = True, None
             check = None if checks is None else checks.get(position)
             reply = _closed_form_reply(entry, solved, position, first, last, None, check)
-        if robots is not None:  # an object: a reply with robots is never written as bytes
-            robots.annotate(cast(dict[str, Any], reply), entry.names, at_closed_form, wrenches)
+        if robots is not None:
+            robots.annotate(reply, entry.names, at_closed_form, wrenches)
         return reply
     except OutOfRange as error:
         raise locate_out_of_range(error, entry.given_h) from None
@@ -711,7 +696,7 @@ def _settled_by_rows(
     last: int,
     limit_spec: RequestLimitSpec,
     received_at: float | None = None,
-) -> Reply | None:
+) -> dict[str, Any] | None:
     """The reply of a limited request (method auto, no cross-check, no robots) from one
     compiled call on its spec rows (`row_program.solve_request_limits`): the closed form
     within every limit, or the QP solved from the rows when the request may take that route
@@ -915,15 +900,13 @@ def _closed_form_reply(
     last: int,
     active: Sequence[Sequence[str]] | None = None,
     checked: tuple[CrossCheck, str] | None = None,
-) -> Reply:
+) -> dict[str, Any]:
     """The reply of a request answered by the closed form (eq. 24b): without limits, or with
     limits it satisfies (`active`: per arm the limits it touches); `checked`: its cross-check
     and status when already run for the payload (`_cross_checks`).
 
-    Built from the kernel's lists in one pass (the hot path's reply): as JSON bytes when the
-    payload asks for them (`_Solved.encoded`; a request with robots excepted, whose reply its
-    robots annotate), else as the object whose fields `solve_reply` writes for every solve
-    reply; the bytes are those `dump_json` writes for that object.
+    Built from the kernel's lists in one pass (the hot path's reply), its fields by
+    `solve_reply` as every solve reply's.
     """
     options = entry.options
     summary = solved.summary_rows[position]
@@ -949,10 +932,6 @@ def _closed_form_reply(
             wrenches.reshape(-1),
             options.cross_check_solver,
         )
-    if solved.encoded and entry.robots is None:
-        return _closed_form_bytes(
-            entry, solved, position, first, last, status, check, active, warnings
-        )
     reply = solve_reply(
         entry.raw, status, "closed_form", entry.names, solved.wrench_rows[first:last], h_row,
         summary[kernel.OUT_COST], residual,
@@ -971,81 +950,6 @@ def _closed_form_reply(
         ]
         reply["distribution"] = distribution.reshape(-1, 6).tolist()
     return reply
-
-
-def _closed_form_bytes(
-    entry: DecodedRequest,
-    solved: _Solved,
-    position: int,
-    first: int,
-    last: int,
-    status: str,
-    check: CrossCheck | None,
-    active: Sequence[Sequence[str]] | None,
-    warnings: list[dict[str, Any]],
-) -> bytes:
-    """`_closed_form_reply`'s object as the JSON bytes `dump_json` writes for it, in one pass:
-    the request's fixed text from a template per arm-name tuple (`_reply_template`), every
-    number of the kernel's rows (wrenches, h, cost, residual) written by one encoder call
-    (`dump_numbers`), the rarer fields (cross-check, active limits, warnings, D) by the
-    encoder as they are."""
-    numbers = [value for row in solved.wrench_rows[first:last] for value in row]
-    numbers += solved.summary_rows[position][: kernel.OUT_RESIDUAL + 1]  # h, cost, residual
-    rid = request_id(entry.raw)
-    head = b"{" if rid is None else b'{"id":' + dump_json(rid) + b","
-    reply = _reply_template(entry.names) % (
-        head,
-        _STATUS_TEXT.get(status) or dump_json(status),
-        *dump_numbers(numbers),
-    )
-    if check is not None:
-        reply += b',"cross_check":' + dump_json(encode_cross_check(check))
-    if active is not None:
-        reply += b',"active_limits":' + dump_json(
-            [
-                {"name": name, "limits": list(limits)}
-                for name, limits in zip(entry.names, active, strict=True)
-            ]
-        )
-    reply += b',"warnings":' + dump_json(warnings) if warnings else b',"warnings":[]'
-    if entry.options.return_distribution:
-        distribution = solved.arm_out[
-            first:last, kernel.ARM_OUT_DISTRIBUTION : kernel.ARM_OUT_DISTRIBUTION + 36
-        ]
-        reply += b',"distribution":' + dump_json(distribution.reshape(-1, 6).tolist())
-    return reply + b"}"
-
-
-_STATUS_TEXT = {"optimal": b'"optimal"'}
-"""The JSON text of the usual statuses (any other is encoded as it comes)."""
-
-_REPLY_TEMPLATES: dict[tuple[str, ...], bytes] = {}
-_REPLY_TEMPLATES_MAX = 1024
-"""Templates kept (one per tuple of arm names seen; emptied when full)."""
-
-
-def _reply_template(names: tuple[str, ...]) -> bytes:
-    """The fixed text of a closed-form reply for arms `names`, as a ``bytes %`` template: the
-    head (``{`` and the ``id``), the status and then 6 numbers per arm, h (6), cost and
-    residual go in its ``%b`` slots; field order and text as `solve_reply` gives them."""
-    template = _REPLY_TEMPLATES.get(names)
-    if template is None:
-        numbers3 = b"[%b,%b,%b]"
-        arms = b",".join(
-            b'{"name":' + dump_json(name).replace(b"%", b"%%") + b',"force":' + numbers3
-            + b',"torque":' + numbers3 + b"}"
-            for name in names
-        )  # fmt: skip
-        template = (
-            b'%%b"schema_version":%d,"status":%%b,"method":"closed_form","arms":[' % SCHEMA_VERSION
-            + arms
-            + b'],"required_wrench":{"force":' + numbers3 + b',"torque":' + numbers3
-            + b'},"cost":%b,"residual":%b'
-        )  # fmt: skip
-        if len(_REPLY_TEMPLATES) >= _REPLY_TEMPLATES_MAX:
-            _REPLY_TEMPLATES.clear()
-        _REPLY_TEMPLATES[names] = template
-    return template
 
 
 def equality_program(solved: _Solved, position: int, first: int, last: int) -> EqualityRows:
