@@ -195,9 +195,7 @@ def _lone_requests(
     deeply is ``too_large`` (when `walk_refused`)."""
     outcomes = []
     for item, result in zip(items, _run_batch(operation, items, context), strict=True):
-        if isinstance(result, bytes):
-            outcomes.append(Outcome(True, result))
-        elif not isinstance(result, AllocError):
+        if not isinstance(result, AllocError):
             outcomes.append(Outcome(True, dump_json(result)))
         elif walk_refused and _depth_exceeds(item, context.caps.max_depth):
             outcomes.append(_too_deep(context))
