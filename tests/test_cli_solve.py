@@ -143,10 +143,10 @@ def test_long_json_lines_are_solved_in_chunks_and_keep_every_line_in_place() -> 
 
 
 def test_json_lines_chunks_meet_the_kernel_once(monkeypatch: pytest.MonkeyPatch) -> None:
-    """In-process, with a spy on the real kernel: a chunk's valid lines are one kernel call."""
+    """In-process, with a spy on the real kernel: each chunk's valid lines are one kernel call."""
     import io
 
-    from allocsvc.cli.batch import run_lines
+    from allocsvc.cli.batch import LINES_PER_CHUNK, run_lines
     from allocsvc.codec import solve as solve_codec
     from allocsvc.codec.operations import OperationContext
 
@@ -163,7 +163,9 @@ def test_json_lines_chunks_meet_the_kernel_once(monkeypatch: pytest.MonkeyPatch)
     sink = io.BytesIO()
     code = run_lines("solve", lines, OperationContext(single=True), sink)
     assert code == 2
-    assert kernel_calls == [1499]
+    chunks = [min(LINES_PER_CHUNK, 1500 - start) for start in range(0, 1500, LINES_PER_CHUNK)]
+    chunks[0] -= 1  # line 3 is not JSON
+    assert len(chunks) > 1 and kernel_calls == chunks
     assert len(sink.getvalue().splitlines()) == 1500
 
 
