@@ -629,11 +629,6 @@ _ROWS_PER_STATE = (
     "same elementwise operations on that state's slice, read-only as well) instead of taking "
     "its slice of one stacked pass: the same rows, to the bit"
 )
-_PROMOTED_MATMUL = (
-    "np.asarray without dtype=float on an operand of arithmetic with a float64 array (the "
-    "base position, the torque maps' matrices): integers are promoted before any result is "
-    "formed, and lists of floats are float64 already; the values are the same"
-)
 EQUIVALENT.update(
     {
         _EFFORT + "x_effort_limits_along__mutmut_40": (
@@ -651,33 +646,6 @@ EQUIVALENT.update(
             "the fingerprint is only compared for equality, and its three parts have lengths "
             "fixed by nv (8nv, 48nv and 8nv bytes): two fingerprints are equal exactly when "
             "their parts are, whatever the separator",
-        ),
-        _ARM_ROBOT + "x_frame_jacobian__mutmut_11": (
-            "return np.asarray(jacobian, dtype=float).reshape(6, -2)",
-            "numpy takes any negative size in reshape as the one unknown dimension: "
-            "reshape(6, -2) is reshape(6, -1)",
-        ),
-        _ARM_ROBOT + "x_frame_jacobian__mutmut_8": (
-            "return np.asarray(jacobian, ).reshape(6, -1)",
-            "Pinocchio's getJointJacobian returns a float64 matrix: the dtype changes nothing",
-        ),
-        _ARM_ROBOT + "x_torque_maps__mutmut_21": (
-            "levers = np.asarray(grapple_positions_in_task, ) - arm.base_position_in_task",
-            _PROMOTED_MATMUL,
-        ),
-        _ARM_ROBOT + "xǁTorqueMapsǁtorques__mutmut_3": (
-            "product = self.matrix @ np.asarray(wrenches_on_load, dtype=None)[:, :, None]",
-            _PROMOTED_MATMUL,
-        ),
-        _ARM_ROBOT + "xǁTorqueMapsǁtorques__mutmut_5": (
-            "product = self.matrix @ np.asarray(wrenches_on_load, )[:, :, None]",
-            _PROMOTED_MATMUL,
-        ),
-        _ARM_ROBOT + "x_workspace__mutmut_9": (
-            "while len(by_key) >= WORKSPACE_CAPACITY:",
-            "speed only: each thread keeps one model copy fewer; an evicted copy is made again "
-            "from the shared model on its next use, and every use sets its gravity first, so "
-            "the answers are the same",
         ),
         _ARM_ROBOT + "xǁArmRobotǁ__post_init____mutmut_19": (
             "if (self.effort_limit is self.robot.effort_limit) and False",
@@ -854,14 +822,6 @@ EQUIVALENT.update(
         ),
         _ARM_ROBOT + "x_torque_map__mutmut_8": (
             "arm = arm.at_state(np.concatenate([np.asarray(part, ) for part in state]))",
-            _FLOAT64_INPUT,
-        ),
-        _ARM_ROBOT + "xǁTorqueMapsǁtorques__mutmut_27": (
-            "np.ascontiguousarray(wrenches_on_load, dtype=None),",
-            _FLOAT64_INPUT,
-        ),
-        _ARM_ROBOT + "xǁTorqueMapsǁtorques__mutmut_29": (
-            "np.ascontiguousarray(wrenches_on_load, ),",
             _FLOAT64_INPUT,
         ),
         _ARM_ROBOT + "xǁTorqueMapǁtorques__mutmut_3": (
@@ -1378,10 +1338,6 @@ _DIAGONAL_SLICE = (
     "0:10:4 and 0:9:4 are the same entries of a 12-entry pose row (0, 4, 8): the identity's "
     "diagonal"
 )
-_WORKSPACE_UNCACHED = (
-    "speed only: the thread's model copy is not kept, so each use copies the shared model "
-    "again; every use sets what it needs (gravity, the state) first, so the answers are the same"
-)
 _RECHECKED_UNDER_LOCK = (
     "the fast check before the lock weakened: an installed set then asks `ready` again and "
     "takes the lock, where the same check (compiled or failed) returns; the build never runs "
@@ -1420,7 +1376,6 @@ EQUIVALENT.update(
             _SUPPORTS_FLOAT,
         ),
         _ARM_ROBOT + "x_torque_maps__mutmut_7": ("grapple_rows[:, 0:10:4] = 1.0", _DIAGONAL_SLICE),
-        _ARM_ROBOT + "x_workspace__mutmut_8": ("by_key[robot.key] = None", _WORKSPACE_UNCACHED),
         _COMPILED_SET + "xǁCompiledSetǁinstall__mutmut_2": (
             "if not HAVE_NUMBA or self.compiled and self._failed.is_set() or not self._ready():",
             _RECHECKED_UNDER_LOCK,
