@@ -10,10 +10,11 @@ Callers pass C-contiguous float64 arrays only: each kernel is compiled for that 
 from __future__ import annotations
 
 import hashlib
+import sys
 import types
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,10 +65,16 @@ def compile_entry(
     base: types.ModuleType | tuple[types.ModuleType, ...] | None = None,
     extra: dict[str, Any] | None = None,
 ) -> Kernel:
-    """numba's compiled `module.entry`, the module's ``HELPERS`` compiled inline beside it.
+    """numba's compiled `module.entry`, calling the module's ``HELPERS`` compiled beside it.
 
     The helpers are compiled in a copy of the source module's namespace, so the module itself
-    stays plain Python (the interpreted kernel) and nothing is patched.
+    stays plain Python (the interpreted kernel) and nothing is patched. A helper that is an
+    entry of its own module (a *stage*: the request kernel, DAQP's call, the limits' packing,
+    a robot's terms) is compiled once per process as a function of its own and called, shared
+    by every entry whose namespace binds the same values to the names it reads
+    (`_shared_helpers`); the other helpers are inlined into the stage or entry that calls them.
+    Inlining every stage into every entry in numba's own IR instead made each fused entry
+    compile its whole pipeline again.
 
     Parameters
     ----------
@@ -87,15 +94,98 @@ def compile_entry(
     namespace.update(vars(module))
     namespace.update(extra or {})
     sources = {module.__file__}
-    for name in module.HELPERS:
-        code = namespace[name].__code__
-        sources.add(code.co_filename)
-        function = types.FunctionType(code, namespace, name)
-        namespace[name] = numba.njit(cache=True, inline="always", nogil=True)(function)
+    sources.update(namespace[name].__code__.co_filename for name in module.HELPERS)
+    namespace.update(_shared_helpers(namespace, module.HELPERS))
     compiled = types.FunctionType(getattr(module, entry).__code__, namespace, entry)
     sources.update(below.__file__ for below in bases)
     compiled.__qualname__ = f"{entry}_{_sources_digest(sources - {module.__file__})}"
     return numba.njit(cache=True, nogil=True)(compiled)  # type: ignore[no-any-return]
+
+
+_SHARED_HELPERS: dict[tuple[Any, ...], Kernel] = {}
+"""Every helper compiled in this process, by what it compiles to (`_helper_key`)."""
+
+
+def _shared_helpers(namespace: dict[str, Any], helpers: tuple[str, ...]) -> dict[str, Kernel]:
+    """Each of `helpers` (plain functions in `namespace`) as a compiled function, the one
+    already made for the same code reading the same values when there is one.
+
+    numba freezes a compiled function's globals as constants, so two helpers with the same
+    code and the same values behind every name they read compile to the same machine code.
+    A stage (`_is_stage`) is called, so it is typed and lowered once per process however many
+    entries call it; the others are inlined (numba's ``inline="always"``) into each caller.
+    They are compiled lazily, in memory only: an entry loaded from numba's cache holds their
+    code linked in."""
+    import numba
+
+    keys: dict[str, tuple[Any, ...]] = {}
+    for name in helpers:
+        _helper_key(name, namespace, frozenset(helpers), keys, ())
+    bound = {}
+    for name in helpers:
+        key = keys[name]
+        if key not in _SHARED_HELPERS:
+            original = namespace[name]
+            function = types.FunctionType(original.__code__, namespace, name)
+            inline: Literal["never", "always"] = "never" if _is_stage(original) else "always"
+            _SHARED_HELPERS[key] = numba.njit(inline=inline, nogil=True)(function)
+        bound[name] = _SHARED_HELPERS[key]
+    return bound
+
+
+def _is_stage(function: Any) -> bool:
+    """True if `function` is a compiled entry of its own module (its ``ENTRIES``): a stage of
+    a pipeline that other entries call, compiled once, rather than a small helper inlined into
+    each caller (inlining keeps the hot loops' helpers free of call overhead)."""
+    module = sys.modules.get(getattr(function, "__module__", ""), None)
+    return getattr(function, "__name__", "") in getattr(module, "ENTRIES", ())
+
+
+def _helper_key(
+    name: str,
+    namespace: dict[str, Any],
+    helpers: frozenset[str],
+    keys: dict[str, tuple[Any, ...]],
+    calling: tuple[str, ...],
+) -> tuple[Any, ...]:
+    """What helper `name` compiles to: its code and, for every global name it reads, the
+    helper's own key or the value's (`_value_key`). A helper reached again while its own key
+    is being made (recursion) is keyed by this namespace alone, so never shared."""
+    if name in keys:
+        return keys[name]
+    if name in calling:
+        return ("recursive", id(namespace), name)
+    code = namespace[name].__code__
+    parts: list[Any] = [code]
+    for read in sorted(_names_read(code)):
+        if read in helpers:
+            parts.append((read, _helper_key(read, namespace, helpers, keys, (*calling, name))))
+        elif read in namespace:
+            parts.append((read, _value_key(namespace[read])))
+    keys[name] = tuple(parts)
+    return keys[name]
+
+
+def _names_read(code: types.CodeType) -> set[str]:
+    """The global (and attribute) names `code` and the code nested in it read."""
+    names = set(code.co_names)
+    for constant in code.co_consts:
+        if isinstance(constant, types.CodeType):
+            names |= _names_read(constant)
+    return names
+
+
+def _value_key(value: Any) -> Any:
+    """A value as a compiled function freezes it: numbers, strings and tuples of them by
+    value, arrays by their bytes, anything else (a module, a function, a type) by identity —
+    the namespaces keep those alive, so no other object takes the identity."""
+    if value is None or isinstance(value, (bool, int, float, complex, str, bytes)):
+        return (type(value).__name__, repr(value))
+    if isinstance(value, tuple):
+        return ("tuple", tuple(_value_key(item) for item in value))
+    if isinstance(value, np.ndarray):
+        return ("array", value.dtype.str, value.shape, value.tobytes())
+    return ("object", id(value))
 
 
 def _sources_digest(paths: set[str | None]) -> str:

@@ -565,6 +565,9 @@ def solve_requests(
                 summary[k, OUT_M + 6 * i + j] = m[i, j]
 
 
+ENTRIES = ("solve_requests",)
+"""The function `allocsvc.kernels.requests` compiles (and entries in higher layers call)."""
+
 HELPERS = (
     "rotation_of_quaternion",
     "rotate_blocks",
