@@ -146,7 +146,8 @@ def test_json_lines_chunks_meet_the_kernel_once(monkeypatch: pytest.MonkeyPatch)
     """In-process, with a spy on the real kernel: each chunk's valid lines are one kernel call."""
     import io
 
-    from allocsvc.cli.batch import LINES_PER_CHUNK, run_lines
+    from allocsvc.cli import batch
+    from allocsvc.cli.batch import run_lines
     from allocsvc.codec import solve as solve_codec
     from allocsvc.codec.operations import OperationContext
 
@@ -158,14 +159,13 @@ def test_json_lines_chunks_meet_the_kernel_once(monkeypatch: pytest.MonkeyPatch)
         return real(loads, arms, arm_start)
 
     monkeypatch.setattr(solve_codec, "solve_packed", spy)
+    monkeypatch.setattr(batch, "LINES_PER_CHUNK", 512)  # three chunks
     lines = [json.dumps({**BOX, "id": i}).encode() for i in range(1500)]
     lines[3] = b"[1, 2"
     sink = io.BytesIO()
     code = run_lines("solve", lines, OperationContext(single=True), sink)
     assert code == 2
-    chunks = [min(LINES_PER_CHUNK, 1500 - start) for start in range(0, 1500, LINES_PER_CHUNK)]
-    chunks[0] -= 1  # line 3 is not JSON
-    assert len(chunks) > 1 and kernel_calls == chunks
+    assert kernel_calls == [511, 512, 476]  # line 3 is not JSON
     assert len(sink.getvalue().splitlines()) == 1500
 
 

@@ -26,10 +26,9 @@ if TYPE_CHECKING:
 
 EXIT_OK, EXIT_FAILED, EXIT_PARTIAL = 0, 1, 2
 
-LINES_PER_CHUNK = 256
-"""JSON Lines are parsed and solved this many at a time (one kernel call per chunk): enough
-to share each call's fixed cost, few enough that a chunk's parsed requests, rows and replies
-stay in the CPU's caches (4096 measured slower per line; docs/performance.md)."""
+LINES_PER_CHUNK = 4096
+"""JSON Lines are parsed and solved this many at a time (one kernel call per chunk; 256 measured
+no faster per line, docs/performance.md)."""
 
 _BLANK = object()
 """Stands for a blank line (no output line)."""
