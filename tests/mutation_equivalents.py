@@ -1875,3 +1875,54 @@ EQUIVALENT.update(
         ),
     }
 )
+# The limits sample of row 27 (4a598bf's limits, with bc9144a).
+_ONLY_SOLVED_READ = (
+    "the rows' status is only compared with SOLVED (answer_from_rows, solve_request_limits): "
+    "any other value, NaN too, declines the same way"
+)
+EQUIVALENT.update(
+    {
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_198": (
+            "lower_bound[i] = None",
+            "NaN lower bounds on the equality rows: " + _EQUALITY_LOWER_UNREAD,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_247": (
+            "results[RESULT_STATUS] = None",
+            _ONLY_SOLVED_READ,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_404": (
+            "results[RESULT_STATUS] = None",
+            _ONLY_SOLVED_READ,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_350": (
+            "no_cones = np.zeros(0, )",
+            "the cone index arrays of no cone: an empty float array is never indexed either "
+            "(interpreted); compiled, numba types it apart and tests/kernels/test_compiled_set.py "
+            "reports a failed install with numba on",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_82": (
+            "if not (p_max > 0.0 and math.isfinite(p_max) and 0.0 < size <= math.inf):",
+            "an infinite closed form then meets inf/inf in the next check (NaN), whose "
+            "`quadratic` is not finite and positive: NO_SCALE as before",
+        ),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_63": (
+            "summary[OUT_REQUIRED_WRENCH : OUT_REQUIRED_WRENCH + 6] = None",
+            "a NaN h makes the rows' answer NaN, which fails its certificate and checks, so the "
+            "rows route declines: " + _ROWS_ROUTE_DECLINES,
+        ),
+        _LIMITS + "stream_cache.x_prepare__mutmut_26": (
+            '"NIJ,NJK->IK", grasp_blocks, np.linalg.solve(cost_blocks, np.swapaxes(grasp_blocks, '
+            "1, 2))",
+            _EINSUM_CASE,
+        ),
+        _LIMITS + "stream_cache.xǁPreparedProblemǁsolve__mutmut_19": (
+            "factory = None",
+            "only when another thread holds the session: " + _SPEED_ONLY_SESSION,
+        ),
+        _LIMITS + "stream_cache.xǁStreamCacheǁget__mutmut_2": (
+            "if self.capacity <= 1:",
+            "speed only: a cache of capacity 1 then keeps nothing and prepares each problem "
+            "again, the same preparation (the process-wide cache holds many)",
+        ),
+    }
+)

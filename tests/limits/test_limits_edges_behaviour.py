@@ -290,3 +290,21 @@ def test_the_rows_route_reports_the_cost_of_its_answer(weight: float) -> None:
     assert allocation.wrenches is not None and allocation.cost is not None
     phi = allocation.wrenches.reshape(-1)
     assert allocation.cost == pytest.approx(weight * float(phi @ phi), rel=1e-12)
+
+
+def test_a_violation_of_exactly_the_limit_tolerance_passes_and_a_non_finite_answer_fails() -> None:
+    """One arm with f_z ≤ 0 asked for h = (0, 0, 1): φ with f_z = LIMIT_TOLERANCE · s (s = 1)
+    breaks the bound by exactly the tolerance, which still passes; a φ with a NaN fails both
+    checks, measured as infinite."""
+    from allocsvc.allocation.limits.verification import check_answer
+
+    limits = (ArmLimits(frame="task", force_max=np.array([math.inf, math.inf, 0.0])),)
+    constraints = limit_constraints(limits)
+    grasp = np.eye(6)
+    h = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    phi = np.array([0.0, 0.0, LIMIT_TOLERANCE, 0.0, 0.0, 0.0])
+    assert constraints.max_violation(phi) == LIMIT_TOLERANCE
+    assert check_answer(constraints, grasp, h, phi).limits_ok
+    broken = check_answer(constraints, grasp, h, np.full(6, math.nan))
+    assert (broken.ok, broken.limits_ok, broken.residual_ok) == (False, False, False)
+    assert broken.describe() == "limit violation inf, residual inf"
