@@ -74,18 +74,22 @@ KERNEL_CACHE_WARM_UPS = (
     "from allocsvc.allocation.limits import row_program\n"
     "programs.install(); batched.warm_up(); fast.warm_up()",
     "from allocsvc.kernels import limit_rows, programs, request_rows, requests, robot_kernels\n"
+    "from allocsvc.codec import columnar\n"
     "kernel = programs.compile_entry(request_rows, 'solve_requests')\n"
     "requests._run(kernel, *requests._trivial_request())\n"
-    "robot_kernels.install(); limit_rows.install()",
+    "robot_kernels.install(); limit_rows.install(); columnar.warm_up()",
 )
 """Two halves of the kernels' compilation, one per core: the program kernels (with the entries
 built on them in higher layers, which `programs.install` installs once their modules are
 imported: DAQP's, `allocsvc.solvers.daqp_native`, and the binding-limits QP's,
 `allocsvc.allocation.limits.row_program`) and the batch kernels; the request kernel (the same
 dispatcher, source and signature as `allocsvc.kernels.requests.warm_up`'s, so numba's cache key
-is the same) with the robot and limit kernels its warm-up compiles beside it. Every kernel a
-service's warm-up compiles must be here: a kernel left out is compiled by each service process a
-test starts, in the background, while its queries wait for the CPU."""
+is the same) with the robot and limit kernels its warm-up compiles beside it, and the batch
+kernels' signatures for read-only arrays (a received columnar payload's, as a service's
+`allocsvc.codec.columnar.warm_up` compiles them). The halves take about the same CPU time
+(`benchmarks/kernel_compile.py --halves`). Every kernel a service's warm-up compiles must be
+here: a kernel left out is compiled by each service process a test starts, in the background,
+while its queries wait for the CPU."""
 
 
 def warm_kernel_cache() -> str:

@@ -14,6 +14,7 @@ import inspect
 import re
 from pathlib import Path
 
+from allocsvc import service
 from allocsvc.kernels import requests
 
 from .conftest import KERNEL_CACHE_WARM_UPS
@@ -61,3 +62,24 @@ def test_every_entry_built_on_the_program_kernels_is_imported_before_their_insta
         if not re.search(rf"from {re.escape(package)} import [\w, ]*\b{module}\b", WARM_UPS):
             missing.add(dotted)
     assert not missing, f"{sorted(missing)} register with programs.install but are not imported"
+
+
+def _warm_ups_a_service_starts() -> set[str]:
+    """``module.function`` of every thread target in `Service.start` named ``*warm_up*``."""
+    tree = ast.parse(inspect.getsource(service.Service.start).lstrip().replace("\n    ", "\n"))
+    return {
+        f"{node.value.value.id}.{node.value.attr}"
+        for node in ast.walk(tree)
+        if isinstance(node, ast.keyword)
+        and node.arg == "target"
+        and isinstance(node.value, ast.Attribute)
+        and isinstance(node.value.value, ast.Name)
+        and "warm_up" in node.value.attr
+    }
+
+
+def test_every_warm_up_a_service_starts_in_a_thread_is_in_the_list() -> None:
+    started = _warm_ups_a_service_starts()
+    assert "columnar.warm_up" in started  # the check reads them
+    missing = {name for name in started if not re.search(rf"\b{re.escape(name)}\(\)", WARM_UPS)}
+    assert not missing, f"a service starts {sorted(missing)}; the list does not run them"
