@@ -17,6 +17,7 @@ solver from the kernel's rows) when asked or by default.
 from __future__ import annotations
 
 import logging
+import marshal
 import math
 from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
@@ -61,9 +62,12 @@ from ..errors import (
     SolverFailed,
     TooLarge,
 )
+from ..kernels import request_bytes
 from ..kernels import request_rows as kernel
+from ..kernels import requests as requests_kernel
 from ..kernels.limit_rows import BLOCK_CODES, NAMES, SPEC_FIELDS
-from ..kernels.requests import solve_packed
+from ..kernels.request_bytes import PLAIN_YES
+from ..kernels.requests import PackedRequests, solve_packed
 from ..solvers import get_solver
 from ..solvers.cross_check import CrossCheck
 from ..solvers.quadratic_program import EqualityBatch, EqualityRows
@@ -179,9 +183,25 @@ def solve_items(
     spec_values: list[float] = []  # every limited request's spec rows (`RequestLimitSpec`)
     spec_start: list[int] = []
     arm_start = [0]
+    plain = plain_pass(items, max_arms)
+    plain_kinds: list[int] = [] if plain is None else plain.cost_kinds.tolist()
+    plain_arm_start: list[int] = [] if plain is None else plain.arm_start.tolist()
+    plain_taken: list[int] = [] if plain is None else plain.plain.tolist()
+    from_plain: list[int] = []  # per decoded request its index in `plain`, or −1
     for index, item in enumerate(items):
         try:
-            entry, load_row, arm_rows = decode_request(index, item, default_cross_check, max_arms)
+            entry = None
+            if plain is not None and plain_taken[index] == PLAIN_YES:
+                first, last = plain_arm_start[index], plain_arm_start[index + 1]
+                entry = _plain_entry(index, item, plain_kinds[first:last], default_cross_check)
+            if entry is not None:
+                load_row = arm_rows = _NO_ROWS
+                from_plain.append(index)
+            else:
+                entry, load_row, arm_rows = decode_request(
+                    index, item, default_cross_check, max_arms
+                )
+                from_plain.append(-1)
         except Exception as error:  # noqa: BLE001 - every item gets an answer
             results[index] = _as_alloc_error(error)
             continue
@@ -199,19 +219,29 @@ def solve_items(
         if entry.limit_spec is not None:
             spec_values += entry.limit_spec.values
     if decoded:
-        values += arm_values
-        values += spec_values
-        try:
-            # fromiter: the same conversions and errors as np.array, without its shape search.
-            numbers = np.fromiter(values, dtype=float, count=len(values))
-        except (OverflowError, TypeError, ValueError):
-            # A number float64 cannot hold (a 400-digit JSON integer, say): find its request.
-            return solve_items_one_by_one(items, default_cross_check, max_arms, received_at)
         k = len(decoded)
-        loads = numbers[: k * kernel.LOAD_FIELDS].reshape(k, kernel.LOAD_FIELDS)
-        spec_at = k * kernel.LOAD_FIELDS + arm_start[-1] * kernel.ARM_FIELDS
-        arms = numbers[k * kernel.LOAD_FIELDS : spec_at].reshape(-1, kernel.ARM_FIELDS)
-        specs = numbers[spec_at:].reshape(-1, SPEC_FIELDS)
+        if plain is not None and plain.taken == len(items) == k:
+            # Every request packed by the plain pass: its arrays are the kernel's input.
+            loads, arms, specs = plain.loads, plain.arms, _NO_SPECS
+        else:
+            if plain is not None and plain.taken:
+                values, arm_values = _with_plain_rows(
+                    decoded, from_plain, plain, values, arm_values
+                )
+            values += arm_values
+            values += spec_values
+            try:
+                # fromiter: the same conversions and errors as np.array, without its shape
+                # search.
+                numbers = np.fromiter(values, dtype=float, count=len(values))
+            except (OverflowError, TypeError, ValueError):
+                # A number float64 cannot hold (a 400-digit JSON integer, say): find its
+                # request.
+                return solve_items_one_by_one(items, default_cross_check, max_arms, received_at)
+            loads = numbers[: k * kernel.LOAD_FIELDS].reshape(k, kernel.LOAD_FIELDS)
+            spec_at = k * kernel.LOAD_FIELDS + arm_start[-1] * kernel.ARM_FIELDS
+            arms = numbers[k * kernel.LOAD_FIELDS : spec_at].reshape(-1, kernel.ARM_FIELDS)
+            specs = numbers[spec_at:].reshape(-1, SPEC_FIELDS)
         starts = _LONE_STARTS.get(arm_start[-1]) if k == 1 else None
         if starts is None:
             starts = np.array(arm_start, dtype=np.int64)
@@ -251,6 +281,100 @@ def solve_items_one_by_one(
             continue
         results.extend(solve_items([item], default_cross_check, max_arms, received_at))
     return results
+
+
+_NO_ROWS: list[Any] = []
+_COST_KIND_NAMES = {
+    request_bytes.COST_IDENTITY: "identity",
+    request_bytes.COST_DIAGONAL: "diagonal",
+    request_bytes.COST_MATRIX: "matrix",
+    request_bytes.COST_WEIGHT: "weight",
+}
+
+
+PLAIN_PASS_MIN_REQUESTS = 16
+"""Payloads of at least this many requests (a batch, a gathered group, a JSON Lines chunk) go
+the plain pass. Its fixed cost per call (the marshal bytes, the arrays, numba's dispatch) is
+not repaid by one request: side by side a lone request measured the same or slower with it,
+a 10⁴-request batch faster per item (docs/performance.md)."""
+
+
+def plain_pass(items: Sequence[Any], max_arms: int) -> PackedRequests | None:
+    """The plain pass over `items` (`allocsvc.kernels.request_bytes`): each request that has
+    no limits and no robots checked against the schema and packed into the request kernel's
+    rows in one compiled call, from its marshal bytes; None for fewer than
+    `PLAIN_PASS_MIN_REQUESTS` requests and until that call is compiled.
+
+    A request the pass does not take (marked `PLAIN_NO`) goes `decode_request`.
+    """
+    if len(items) < PLAIN_PASS_MIN_REQUESTS or not requests_kernel.ready():
+        return None
+    encoded: list[bytes] = []
+    arm_counts: list[int] = []
+    for item in items:
+        arms = item.get("arms") if type(item) is dict else None
+        if type(arms) is list and 0 < len(arms) <= max_arms:
+            try:
+                encoded.append(marshal.dumps(item, 2))
+                arm_counts.append(len(arms))
+                continue
+            except ValueError:  # not plain data (numpy numbers, say): the general decoder
+                pass
+        encoded.append(b"")
+        arm_counts.append(0)
+    return requests_kernel.pack_requests(encoded, arm_counts)
+
+
+def _plain_entry(
+    index: int, item: dict[str, Any], cost_kinds: list[int], default_cross_check: bool
+) -> DecodedRequest | None:
+    """The `DecodedRequest` of a request the plain pass packed; None if its arm names repeat
+    (`decode_request` then says where)."""
+    names = tuple([arm["name"] for arm in item["arms"]])
+    if len(names) > 1 and len(set(names)) < len(names):
+        return None
+    raw_options = item.get("options")
+    options = (
+        _decode_options(raw_options, default_cross_check)
+        if raw_options
+        else _DEFAULT_OPTIONS[default_cross_check]
+    )
+    return DecodedRequest(
+        index,
+        item,
+        names,
+        tuple([_COST_KIND_NAMES[kind] for kind in cost_kinds]),
+        options,
+        "required_wrench" in item,
+        False,
+        timed=raw_options is not None and raw_options.get("deadline_ms") is not None,
+    )
+
+
+def _with_plain_rows(
+    decoded: Sequence[DecodedRequest],
+    from_plain: Sequence[int],
+    plain: PackedRequests,
+    values: list[Any],
+    arm_values: list[Any],
+) -> tuple[list[Any], list[Any]]:
+    """The load and arm values of `decoded` in order, the plain pass's rows among the general
+    decoder's lists (a payload that mixes the two)."""
+    loads: list[Any] = []
+    arms: list[Any] = []
+    general_load = general_arm = 0
+    for entry, index in zip(decoded, from_plain, strict=True):
+        n = len(entry.names)
+        if index >= 0:
+            loads += plain.loads[index].tolist()
+            first = int(plain.arm_start[index])
+            arms += plain.arms[first : first + n].reshape(-1).tolist()
+        else:
+            loads += values[general_load : general_load + kernel.LOAD_FIELDS]
+            arms += arm_values[general_arm : general_arm + n * kernel.ARM_FIELDS]
+            general_load += kernel.LOAD_FIELDS
+            general_arm += n * kernel.ARM_FIELDS
+    return loads, arms
 
 
 _LONE_STARTS = {n: np.array([0, n], dtype=np.int64) for n in range(1, 17)}

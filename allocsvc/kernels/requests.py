@@ -22,10 +22,12 @@ order), so a one-shot CLI call or a service that has just started never waits fo
 from __future__ import annotations
 
 import logging
+import marshal
 import threading
 import time
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Sequence
+from itertools import accumulate
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,7 +38,7 @@ from ..tolerances import (
     RELATIVE_RESIDUAL_THRESHOLD,
     SYMMETRY_TOLERANCE,
 )
-from . import limit_rows, programs, robot_kernels
+from . import limit_rows, programs, request_bytes, robot_kernels
 from . import request_rows as arithmetic
 from .batched import HAVE_NUMBA
 from .programs import compile_entry
@@ -59,6 +61,7 @@ PARAMETERS[arithmetic.PARAMETER_REFINEMENT_STEPS] = REFINEMENT_STEPS
 PARAMETERS.flags.writeable = False
 
 _compiled: Kernel | None = None
+_compiled_pack: Kernel | None = None
 _ready = threading.Event()
 _failed = threading.Event()
 _compiling = threading.Lock()
@@ -76,7 +79,7 @@ def _compile() -> Kernel:
 
 def warm_up() -> float:
     """Compile (or load from numba's cache) the kernel, blocking; seconds (0 without numba)."""
-    global _compiled  # noqa: PLW0603 - one kernel per process
+    global _compiled, _compiled_pack  # noqa: PLW0603 - one kernel per process
     start = time.perf_counter()
     if not HAVE_NUMBA:
         return 0.0
@@ -86,11 +89,15 @@ def warm_up() -> float:
                 kernel = _compile()
                 loads, arms, arm_start = _trivial_request()
                 _run(kernel, loads, arms, arm_start)
+                # base: the row layouts it writes are request_rows' (in the cache key).
+                pack = compile_entry(request_bytes, "pack_requests", base=arithmetic)
+                _pack(pack, [_TRIVIAL_REQUEST_BYTES], [1])
             except Exception:  # a broken numba install: the interpreted kernel answers
                 LOG.exception("compiling the request kernel failed; the interpreted one serves")
                 _failed.set()
             else:
                 _compiled = kernel
+                _compiled_pack = pack
                 _ready.set()
     return time.perf_counter() - start
 
@@ -147,6 +154,76 @@ def solve_packed(
             return _run(_compiled, loads, arms, arm_start)
     with np.errstate(all="ignore"):  # overflow is a status code, as in the compiled kernel
         return _run(arithmetic.solve_requests, loads, arms, arm_start)
+
+
+class PackedRequests(NamedTuple):
+    """Requests packed from their marshal bytes (`pack_requests`): the request kernel's rows."""
+
+    loads: Array
+    """(K, LOAD_FIELDS) load rows; row k is garbage unless plain[k] is `PLAIN_YES`."""
+    arms: Array
+    """(A, ARM_FIELDS) arm rows, request k's at arm_start[k]:arm_start[k + 1]."""
+    arm_start: NDArray[np.int64]
+    cost_kinds: NDArray[np.int64]
+    """Per arm `request_bytes.COST_IDENTITY`, `_DIAGONAL`, `_MATRIX` or `_WEIGHT`."""
+    plain: NDArray[np.int64]
+    """Per request `request_bytes.PLAIN_YES` (packed) or `PLAIN_NO` (the general decoder's)."""
+    taken: int
+
+
+def pack_requests(
+    requests: Sequence[bytes], arm_counts: Sequence[int], *, compiled: bool | None = None
+) -> PackedRequests | None:
+    """Check plain solve requests against the schema and pack their rows, from their marshal
+    bytes (``marshal.dumps(request, 2)``; `allocsvc.kernels.request_bytes`), in one call.
+
+    Parameters
+    ----------
+    requests
+        Each request's marshal bytes (b"" for one not to pack).
+    arm_counts
+        Each request's number of arms, its ``arms`` list's length (0: not to pack).
+    compiled
+        True: the compiled pass (waits for it); False: the interpreted one (the same source;
+        tests); None: the compiled one if it is ready, else None is returned (the interpreted
+        pass is slower per request than the general decoder it would save).
+    """
+    if compiled is None:
+        if not _ready.is_set() or _compiled_pack is None:
+            return None
+        compiled = True
+    if compiled and HAVE_NUMBA and not _failed.is_set():
+        if not _ready.is_set():
+            warm_up()
+        if _compiled_pack is not None:
+            return _pack(_compiled_pack, requests, arm_counts)
+    return _pack(request_bytes.pack_requests, requests, arm_counts)
+
+
+def _pack(kernel: Kernel, requests: Sequence[bytes], arm_counts: Sequence[int]) -> PackedRequests:
+    count = len(requests)
+    if count == 1:  # a lone request: no join, no running sums
+        buffer = np.frombuffer(requests[0] or b"\0", dtype=np.uint8)
+        starts = np.array((0, len(requests[0])), dtype=np.int64)
+        arm_start = np.array((0, arm_counts[0]), dtype=np.int64)
+    else:
+        buffer = np.frombuffer(b"".join(requests) or b"\0", dtype=np.uint8)
+        starts = np.fromiter(
+            accumulate(map(len, requests), initial=0), dtype=np.int64, count=count + 1
+        )
+        arm_start = np.fromiter(accumulate(arm_counts, initial=0), dtype=np.int64, count=count + 1)
+    total_arms = int(arm_start[-1])
+    loads = np.empty((count, arithmetic.LOAD_FIELDS))
+    arms = np.empty((total_arms, arithmetic.ARM_FIELDS))
+    kinds = np.empty(total_arms, dtype=np.int64)
+    plain = np.empty(count, dtype=np.int64)
+    taken = kernel(buffer, starts, arm_start, loads, arms, kinds, plain)
+    return PackedRequests(loads, arms, arm_start, kinds, plain, int(taken))
+
+
+_TRIVIAL_REQUEST_BYTES = marshal.dumps(
+    {"load": {}, "required_wrench": {}, "arms": [{"name": "a", "grapple": {}}]}, 2
+)
 
 
 def _run(
