@@ -175,6 +175,7 @@ SIDE_BY_SIDE_WORKER = r"""
 import numpy as np
 import pinocchio as pin
 from allocsvc.codec.robot import decode_robot
+import allocsvc.codec.robot as robot_codec
 import allocsvc.robots as robots
 
 context = OperationContext()
@@ -221,12 +222,16 @@ for line in sys.stdin:
     elif name == "decode_robot":
         robot = cases[name]["arms"][0]["robot"]
         figure = median_us(lambda: decode_robot(robot, "/arms/0/robot"))
+    elif name == "decode robots (2 UR5)":  # a solve's robots, by each side's own route
+        arms = cases[name]["arms"]
+        figure = median_us(lambda: robot_codec.decode_arm_robots(arms))
     else:
         figure = median_solve_us(cases[name], context)
     print(figure, flush=True)
 """
-"""The side-by-side worker: the solve cases through `handle_payload`, the torque map and the
-robot decoding of the slack request's first arm, the plans through `plan_operation` (median of
+"""The side-by-side worker: the solve cases through `handle_payload`, the torque map, the
+robot decoding of the slack request's first arm and of both its arms as a solve decodes them
+(`decode_arm_robots`), the plans through `plan_operation` (median of
 three runs each)."""
 
 
@@ -243,6 +248,7 @@ def side_by_side(baseline: str, repeat: int, rounds: int, plan_samples: int) -> 
         "solve without robots": _without_robots(slack),
         "torques": slack,
         "decode_robot": slack,
+        "decode robots (2 UR5)": slack,
     }
     if plan_samples > 0:
         cases[f"plan {plan_samples} samples (2 UR5, IK)"] = _plan(slack, plan_samples)
