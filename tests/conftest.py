@@ -73,18 +73,22 @@ KERNEL_CACHE_WARM_UPS = (
     "from allocsvc.solvers import daqp_native\n"
     "from allocsvc.allocation.limits import row_program\n"
     "programs.install(); batched.warm_up(); fast.warm_up()",
-    "from allocsvc.kernels import limit_rows, programs, request_rows, requests, robot_kernels\n"
+    "from allocsvc.kernels import limit_rows, programs, request_bytes, request_rows, requests\n"
+    "from allocsvc.kernels import robot_kernels\n"
     "from allocsvc.codec import columnar\n"
     "kernel = programs.compile_entry(request_rows, 'solve_requests')\n"
     "requests._run(kernel, *requests._trivial_request())\n"
+    "pack = programs.compile_entry(request_bytes, 'pack_requests', base=request_rows)\n"
+    "requests._pack(pack, [requests._TRIVIAL_REQUEST_BYTES], [1])\n"
     "robot_kernels.install(); limit_rows.install(); columnar.warm_up()",
 )
 """Two halves of the kernels' compilation, one per core: the program kernels (with the entries
 built on them in higher layers, which `programs.install` installs once their modules are
 imported: DAQP's, `allocsvc.solvers.daqp_native`, and the binding-limits QP's,
-`allocsvc.allocation.limits.row_program`) and the batch kernels; the request kernel (the same
-dispatcher, source and signature as `allocsvc.kernels.requests.warm_up`'s, so numba's cache key
-is the same) with the robot and limit kernels its warm-up compiles beside it, and the batch
+`allocsvc.allocation.limits.row_program`) and the batch kernels; the request kernel and the
+plain pass (the same dispatchers, sources and signatures as `allocsvc.kernels.requests.warm_up`'s,
+so numba's cache keys are the same) with the robot and limit kernels its warm-up compiles beside
+them, and the batch
 kernels' signatures for read-only arrays (a received columnar payload's, as a service's
 `allocsvc.codec.columnar.warm_up` compiles them). The halves take about the same CPU time
 (`benchmarks/kernel_compile.py --halves`). Every kernel a service's warm-up compiles must be

@@ -83,3 +83,39 @@ def test_every_warm_up_a_service_starts_in_a_thread_is_in_the_list() -> None:
     assert "columnar.warm_up" in started  # the check reads them
     missing = {name for name in started if not re.search(rf"\b{re.escape(name)}\(\)", WARM_UPS)}
     assert not missing, f"a service starts {sorted(missing)}; the list does not run them"
+
+
+def _compile_entry_calls(source: str, names: dict[str, object]) -> set[tuple[str, str, str]]:
+    """(module, entry, base module or "") of every ``compile_entry(module, "entry", base=…)``
+    call in `source`, each module by its own name (`names` resolves the source's aliases)."""
+
+    def module_name(node: ast.expr) -> str:
+        assert isinstance(node, ast.Name), ast.dump(node)
+        module = names.get(node.id)
+        return str(getattr(module, "__name__", node.id)).rpartition(".")[2]
+
+    found = set()
+    for node in ast.walk(ast.parse(source)):
+        if not isinstance(node, ast.Call):
+            continue
+        called = node.func
+        name = called.attr if isinstance(called, ast.Attribute) else getattr(called, "id", "")
+        if name != "compile_entry":
+            continue
+        entry = node.args[1]
+        assert isinstance(entry, ast.Constant), ast.dump(entry)
+        base = next((keyword.value for keyword in node.keywords if keyword.arg == "base"), None)
+        base_name = "" if base is None else module_name(base)
+        found.add((module_name(node.args[0]), entry.value, base_name))
+    return found
+
+
+def test_every_entry_the_request_warm_up_compiles_is_compiled_by_the_list() -> None:
+    """The request kernel's warm-up compiles entries of its own (the request kernel, the plain
+    pass): the list must compile each with the same module, entry and base (numba's cache key)."""
+    source = inspect.getsource(requests.warm_up) + inspect.getsource(requests._compile)
+    compiled = _compile_entry_calls(source, vars(requests))
+    assert ("request_rows", "solve_requests", "") in compiled  # the check reads them
+    listed = _compile_entry_calls(WARM_UPS, {})
+    missing = compiled - listed
+    assert not missing, f"the request warm-up compiles {sorted(missing)}; the list does not"
