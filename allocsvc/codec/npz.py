@@ -10,10 +10,10 @@ Why they are faster (the figures are in docs/performance.md):
 
 - reading: `np.load` copies every member out of the zip and checks its
   CRC-32. `load_arrays` maps the file and returns views of the stored (uncompressed) ``.npy``
-  members (`map_npz`), their headers parsed with `numpy.lib.format`; the data is paged in as it
-  is used. The input's CRC is not checked on this path — as with `np.load` and ``mmap_mode`` on
-  a ``.npy`` — but every header, size, dtype and shape is; anything unusual (compressed
-  members, Fortran order, object dtypes, bytes from stdin) goes through `np.load`.
+  members (`map_npz`), their headers parsed by pattern (`_read_npy_header`); the data is paged in
+  as it is used. The input's CRC is not checked on this path — as with `np.load` and
+  ``mmap_mode`` on a ``.npy`` — but every header, size, dtype and shape is; anything unusual
+  (compressed members, Fortran order, object dtypes, bytes from stdin) goes through `np.load`.
 - writing: `np.savez` copies each array through `nditer` chunks and computes
   the CRC-32 on one core. `write_npz` writes the same standard zip straight from the arrays,
   the CRC-32 of a large member computed in one thread per core (`parallel_crc32`; `zlib`
@@ -26,6 +26,7 @@ import functools
 import io
 import mmap
 import os
+import re
 import struct
 import threading
 import time
@@ -100,6 +101,48 @@ def usable_cores() -> int:
 # --------------------------------------------------------------------------------------------
 
 
+_NPY_ENTRY = (
+    r"'(descr|fortran_order|shape)'\s*:\s*"  # a key, then its value:
+    r"('[^']*'|True|False|\((?:\s*\d+\s*,)*(?:\s*\d+)?\s*\))"  # a string, a bool, a tuple
+)
+_NPY_ENTRIES = re.compile(_NPY_ENTRY)
+_NPY_DICT = re.compile(rf"\{{\s*{_NPY_ENTRY}\s*,\s*{_NPY_ENTRY}\s*,\s*{_NPY_ENTRY}\s*,?\s*\}}\s*")
+_NP_LOAD_LOCK = threading.Lock()
+_NPY_LENGTH = {1: struct.Struct("<H"), 2: struct.Struct("<I"), 3: struct.Struct("<I")}
+
+
+def _read_npy_header(handle: BinaryIO) -> tuple[tuple[int, ...], bool, np.dtype[Any]] | None:
+    """The shape, Fortran order and dtype of the ``.npy`` header at `handle` (left after it),
+    or None if it is not the plain dictionary that ``numpy.lib.format`` writes.
+
+    Parsed by pattern, not with `numpy.lib.format` (which calls `ast.literal_eval`): CPython
+    3.11 before 3.11.8 can raise ``SystemError`` when two threads parse with `ast` at once, and
+    the service and the client read headers on several threads.
+    """
+    magic = handle.read(8)
+    if len(magic) != 8 or magic[:6] != b"\x93NUMPY" or magic[6] not in _NPY_LENGTH:
+        return None
+    length_format = _NPY_LENGTH[magic[6]]
+    length_bytes = handle.read(length_format.size)
+    if len(length_bytes) != length_format.size:
+        return None
+    (length,) = length_format.unpack(length_bytes)
+    text = handle.read(length).decode("utf-8" if magic[6] == 3 else "latin-1", "replace")
+    if _NPY_DICT.fullmatch(text) is None:
+        return None
+    entries = dict(_NPY_ENTRIES.findall(text))
+    descr, fortran, shape = entries.get("descr"), entries.get("fortran_order"), entries.get("shape")
+    if len(entries) != 3 or descr is None or fortran is None or shape is None:
+        return None  # a key twice
+    if not descr.startswith("'") or fortran not in ("True", "False") or shape[0] != "(":
+        return None
+    try:
+        dtype = np.dtype(descr[1:-1])
+    except TypeError:
+        return None
+    return tuple(int(size) for size in re.findall(r"\d+", shape)), fortran == "True", dtype
+
+
 def _stored_member(
     handle: BinaryIO, mapped: mmap.mmap | bytes, info: zipfile.ZipInfo
 ) -> np.ndarray | None:
@@ -114,16 +157,10 @@ def _stored_member(
     *_, name_length, extra_length = _LOCAL.unpack(local)
     start = info.header_offset + _LOCAL.size + name_length + extra_length
     handle.seek(start)
-    try:
-        version = npy_format.read_magic(handle)
-        if version == (1, 0):
-            shape, fortran_order, dtype = npy_format.read_array_header_1_0(handle)
-        elif version == (2, 0):
-            shape, fortran_order, dtype = npy_format.read_array_header_2_0(handle)
-        else:
-            return None
-    except ValueError:
+    header = _read_npy_header(handle)
+    if header is None:
         return None
+    shape, fortran_order, dtype = header
     if fortran_order or dtype.hasobject or dtype.names is not None or dtype.subdtype is not None:
         return None
     offset = handle.tell()
@@ -195,11 +232,12 @@ def read_npz(source: str | bytes) -> dict[str, np.ndarray]:
     if viewed is not None:
         return viewed
     try:
-        archive = np.load(io.BytesIO(source) if isinstance(source, bytes) else source)
-        if not hasattr(archive, "files"):
-            raise ColumnarError("the input is a single .npy array, not a .npz archive")
-        with archive:
-            return {name: archive[name] for name in archive.files}  # members read here
+        with _NP_LOAD_LOCK:  # np.load parses headers with `ast` (see `_read_npy_header`)
+            archive = np.load(io.BytesIO(source) if isinstance(source, bytes) else source)
+            if not hasattr(archive, "files"):
+                raise ColumnarError("the input is a single .npy array, not a .npz archive")
+            with archive:
+                return {name: archive[name] for name in archive.files}  # members read here
     except ColumnarError:
         raise
     except (OSError, ValueError, zipfile.BadZipFile) as exc:

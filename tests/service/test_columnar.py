@@ -24,7 +24,7 @@ from allocsvc.codec.columnar import STATUS_OPTIMAL, encode_arrays
 from allocsvc.core.distribution import solve_closed_form
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
-from allocsvc.errors import AllocError, InvalidRequest, TooLarge
+from allocsvc.errors import InvalidRequest, TooLarge
 from allocsvc_bench.problems import columnar_as_request
 
 from ..cli_runner import run_cli
@@ -244,7 +244,7 @@ def test_concurrent_clients_each_get_their_own_answers(service: RunningService) 
                     got = np.array([[*arm["force"], *arm["torque"]] for arm in reply["arms"]])
                     if reply.get("id") != request["id"] or np.abs(got - expected).max() > 1e-9:
                         failures.append(f"client {number}: JSON reply not its own: {reply}")
-        except (AllocError, AssertionError, threading.BrokenBarrierError) as exc:
+        except Exception as exc:  # noqa: BLE001 — any failure in a thread is reported below
             failures.append(f"client {number}: {exc!r}")
 
     threads = [threading.Thread(target=work, args=(number,)) for number in range(8)]
@@ -252,7 +252,7 @@ def test_concurrent_clients_each_get_their_own_answers(service: RunningService) 
         thread.start()
     for thread in threads:
         thread.join(240)
-    assert failures == []
+    assert failures == [] and not any(thread.is_alive() for thread in threads)
 
 
 def load_state_batch(k: int, seed: int = 6) -> dict[str, np.ndarray]:

@@ -611,8 +611,16 @@ def test_config_file(start_service: Callable[..., RunningService], tmp_path: Any
 
 
 def _batch_taking(client: Client, seconds: float) -> list[dict[str, Any]]:
-    """A batch that takes about `seconds` to serve on this machine (measured, not guessed)."""
-    probe = [solve_request()] * 1000
+    """A batch that takes about `seconds` to serve on this machine (measured, not guessed), within
+    the service's caps.
+
+    Its items carry slack force limits, so each is checked against its limits after the closed
+    form (slower per item than a plain request), and a batch of a few seconds stays well below
+    the payload cap.
+    """
+    arms = [{**arm, "limits": {"force_max": [1000.0, 1000.0, 1000.0]}} for arm in ARMS]
+    item = solve_request(arms=arms)
+    probe = [item] * 1000
     client.solve(probe)  # the first batches may meet the kernel's warm-up
     times = []
     for _ in range(3):  # the fastest of three: a hiccup must not shrink the batch
@@ -620,7 +628,10 @@ def _batch_taking(client: Client, seconds: float) -> list[dict[str, Any]]:
         client.solve(probe)
         times.append(time.monotonic() - started)
     per_item = min(times) / len(probe)
-    return [solve_request()] * min(100_000, max(2000, int(seconds / per_item)))
+    caps = client.info()["limits"]
+    item_bytes = len(json.dumps(item, separators=(",", ":")).encode()) + 1
+    fits = min(caps["max_batch"], (caps["max_payload_bytes"] - 2) // item_bytes)
+    return [item] * min(fits, max(2000, int(seconds / per_item)))
 
 
 def test_sigterm_finishes_the_query_in_flight(
