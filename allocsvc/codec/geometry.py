@@ -22,8 +22,14 @@ IDENTITY_QUATERNION = (0.0, 0.0, 0.0, 1.0)
 
 
 def vector(values: Any, path: str, size: int | None = None) -> Array:
-    """A finite float vector from a JSON array (shape already checked by the schema)."""
-    array = np.asarray(values, dtype=float)
+    """A finite float vector from a JSON array (shape already checked by the schema).
+
+    An integer beyond float64's range (a Python caller's, say ``10**400``) is refused as not
+    finite, as its float would be."""
+    try:
+        array = np.asarray(values, dtype=float)
+    except OverflowError:
+        raise InvalidRequest("numbers must be finite", path) from None
     if size is not None and array.shape != (size,):
         raise InvalidRequest(f"must be an array of {size} numbers", path)
     # A finite sum means every entry is finite (inf or NaN anywhere makes the sum non-finite);

@@ -69,6 +69,21 @@ def test_a_malformed_pair_names_its_half(part: str) -> None:
     assert got.tolist() == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
 
 
+@pytest.mark.parametrize("huge", [10**400, -(10**400)], ids=["plus", "minus"])
+def test_an_integer_beyond_float64_is_not_finite_at_its_field(huge: int) -> None:
+    """A Python caller's 400-digit integer is refused as a non-finite number where it stands,
+    not an internal error from the float conversion."""
+    obj = {"force": [0.0, huge, 0.0]}
+    assert refused(decode_pair, obj, "force", "torque", "/measured/0") == (
+        "numbers must be finite",
+        "/measured/0/force",
+    )
+    assert refused(decode_pose, {"position": [huge, 0, 0]}, "/arms/1/grapple") == (
+        "numbers must be finite",
+        "/arms/1/grapple/position",
+    )
+
+
 @pytest.mark.parametrize(
     ("load", "message", "pointer"),
     [
