@@ -72,25 +72,25 @@ KERNEL_CACHE_WARM_UPS = (
     "from allocsvc.kernels import batched, fast, programs\n"
     "from allocsvc.solvers import daqp_native\n"
     "from allocsvc.allocation.limits import row_program\n"
-    "programs.install(); batched.warm_up(); fast.warm_up()",
+    "from allocsvc.codec import columnar\n"
+    "programs.install(); batched.warm_up(); columnar.warm_up(); fast.warm_up()",
     "from allocsvc.kernels import limit_rows, programs, request_bytes, request_rows, requests\n"
     "from allocsvc.kernels import robot_kernels\n"
-    "from allocsvc.codec import columnar\n"
     "kernel = programs.compile_entry(request_rows, 'solve_requests')\n"
     "requests._run(kernel, *requests._trivial_request())\n"
     "pack = programs.compile_entry(request_bytes, 'pack_requests', base=request_rows)\n"
     "requests._pack(pack, [requests._TRIVIAL_REQUEST_BYTES], [1])\n"
-    "robot_kernels.install(); limit_rows.install(); columnar.warm_up()",
+    "robot_kernels.install(); limit_rows.install()",
 )
 """Two halves of the kernels' compilation, one per core: the program kernels (with the entries
 built on them in higher layers, which `programs.install` installs once their modules are
 imported: DAQP's, `allocsvc.solvers.daqp_native`, and the binding-limits QP's,
-`allocsvc.allocation.limits.row_program`) and the batch kernels; the request kernel and the
-plain pass (the same dispatchers, sources and signatures as `allocsvc.kernels.requests.warm_up`'s,
-so numba's cache keys are the same) with the robot and limit kernels its warm-up compiles beside
-them, and the batch
-kernels' signatures for read-only arrays (a received columnar payload's, as a service's
-`allocsvc.codec.columnar.warm_up` compiles them). The halves take about the same CPU time
+`allocsvc.allocation.limits.row_program`) and the batch kernels (the one signature each that
+every caller's batches call, a received columnar payload's too: `batched.solve_batch` passes
+read-only inputs, so `columnar.warm_up` after `batched.warm_up` only loads); the request kernel
+and the plain pass (the same dispatchers, sources and signatures as
+`allocsvc.kernels.requests.warm_up`'s, so numba's cache keys are the same) with the robot and
+limit kernels its warm-up compiles beside them. The halves take about the same CPU time
 (`benchmarks/kernel_compile.py --halves`). Every kernel a service's warm-up compiles must be
 here: a kernel left out is compiled by each service process a test starts, in the background,
 while its queries wait for the CPU."""

@@ -318,9 +318,12 @@ def solve_batch(
             if progress is not None:
                 progress(part.stop - part.start)
         return out, residual
+    if k == 0:
+        return out, residual  # an empty array is typed as contiguous: another signature
     has_cost = cost is not None
     # Without costs a zero-stride stand-in keeps the kernel's signature; it is never read.
-    cost_arg = cost if cost is not None else _dummy_cost(k)
+    cost_arg = _read_only(cost) if cost is not None else _dummy_cost(k)
+    pos, c, h = _read_only(pos), _read_only(c), _read_only(h)
     compiled = kernels()
     for start in range(0, max(k, 1), step):
         stop = min(k, start + step)
@@ -354,9 +357,31 @@ def uses_numba(engine: str, k: int) -> bool:
     )
 
 
+def _read_only(array: Array) -> Array:
+    """`array` as a read-only view (no copy).
+
+    numba compiles a read-only array as another signature than a writable one. The kernels
+    only read their inputs, so they always get read-only ones: the caller's own arrays and a
+    received payload's views (read-only) then call the one signature the warm-up compiled,
+    instead of a first call of a new mix compiling in the middle of a request."""
+    if not array.flags.writeable:
+        return array
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
+_DUMMY_COST_ROW = np.ones(6)
+
+
 def _dummy_cost(k: int) -> Array:
-    """A (K, 1, 6) zero-stride array standing in for an omitted cost (never read)."""
-    return np.lib.stride_tricks.as_strided(np.ones(6), shape=(k, 1, 6), strides=(0, 0, 8))
+    """A (K, 2, 6) zero-stride read-only array standing in for an omitted cost (never read).
+
+    Two rows of stride 0, so that numba types it as non-contiguous (layout ``A``) at every K —
+    one row made it contiguous at K = 1 and non-contiguous above, two signatures."""
+    return np.lib.stride_tricks.as_strided(
+        _DUMMY_COST_ROW, shape=(k, 2, 6), strides=(0, 0, 8), writeable=False
+    )
 
 
 def warm_up() -> float:

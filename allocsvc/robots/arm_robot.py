@@ -402,7 +402,7 @@ def effort_ratios(torques: Array, effort_limit: Array) -> list[float | None]:
     ratios = np.empty(count)
     robot_kernels.kernel("effort_ratios_of", states=count)(
         np.ascontiguousarray(torques, dtype=float),
-        np.ascontiguousarray(np.broadcast_to(effort_limit, torques.shape), dtype=float),
+        np.array(np.broadcast_to(effort_limit, torques.shape), dtype=float, order="C"),
         ratios,
     )
     return [None if ratio == rows.NO_RATIO else ratio for ratio in ratios.tolist()]

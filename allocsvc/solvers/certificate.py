@@ -131,6 +131,9 @@ def _measure(
     n = x.shape[0]
     gradient = np.empty(n)
     measures = np.empty(program_rows.MEASURES)
+    # numba compiles a read-only array as another signature: a backend's read-only answer is
+    # copied, so the one signature the warm-up compiles serves every backend.
+    x, y, z = (part if part.flags.writeable else part.copy() for part in (x, y, z))
     kernel("certificate_measures", variables=n)(
         p, q, a, b, g, h, lower, upper, x, y, z, z_bounds, cone_terms, tolerance, gradient, measures
     )

@@ -84,11 +84,14 @@ def test_serial_and_parallel_kernels_match_solve_closed_form(n: int, with_cost: 
     rng = np.random.default_rng(400 + n)
     pos, com, h, cost = _random(rng, 9, n)
     c = cost if with_cost else None
-    cost_arg = cost if with_cost else np.ones((9, n, 6))
+    # The arguments as `solve_batch` passes them (read-only inputs, the stand-in cost), so the
+    # signature checked is the one the warm-up compiles and requests call.
+    cost_arg = batched._read_only(cost) if with_cost else batched._dummy_cost(9)
+    inputs = [batched._read_only(array) for array in (pos, com, h)]
     compiled = batched.kernels()
     for kernel in (compiled.batch_serial, compiled.batch_parallel):
         wrenches, residual = np.full((9, n, 6), np.nan), np.full(9, np.nan)
-        kernel(pos, com, h, cost_arg, with_cost, wrenches, residual)
+        kernel(*inputs, cost_arg, with_cost, wrenches, residual)
         for k in range(len(pos)):
             expected = _reference(pos[k], com[k], h[k], None if c is None else c[k])
             assert _rel(wrenches[k], expected) <= RTOL

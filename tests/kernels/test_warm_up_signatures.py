@@ -23,7 +23,7 @@ from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.lone import handle_lone_payloads
 from allocsvc.codec.operations import OperationContext
 from allocsvc.kernels import batched, limit_rows, programs, requests, robot_kernels
-from allocsvc.solvers import daqp_native
+from allocsvc.solvers import available_solvers, daqp_native
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 KERNEL_SETS = {
@@ -71,6 +71,11 @@ def test_solve_requests_add_no_signature_to_the_warm_up_s() -> None:
                 assert handle_payload("solve", payload, context).ok
             for outcome in handle_lone_payloads("solve", [payload] * 3, OperationContext()):
                 assert outcome.ok, outcome.body
+    for solver in available_solvers():  # each backend's answer certified (read-only or not)
+        for request in _requests()[-2:]:
+            item = copy.deepcopy(request)
+            item["options"] = {"method": "qp", "solver": solver, "cross_check": False}
+            assert handle_payload("solve", json.dumps(item).encode(), OperationContext()).ok
     after = _signatures()
     added = {name: len(after[name]) - len(warmed.get(name, ())) for name in after}
     assert after == warmed, {name: count for name, count in added.items() if count}

@@ -90,12 +90,14 @@ def test_the_compiled_ik_gives_the_interpreted_bits() -> None:
     assert robot_kernels.kernel("follow_frame_path", compiled=True) is not (
         robot_kernels.kernel("follow_frame_path", compiled=False)
     ), "the compiled IK did not install"
+    settings = np.array([1e-10, 50.0, 1e-6])
+    settings.setflags(write=False)  # as `allocsvc.robots.ik` passes them: the warm-up's signature
     results = []
     for compiled in (False, True):
         qs, dqs, errors = np.empty((6, robot.nq)), np.empty((6, robot.nv)), np.empty((6, 2))
         robot_kernels.kernel("follow_frame_path", compiled=compiled)(
             robot.tree.joints, robot.tree.bodies, joint, held, np.array(arm.q), rows_of,  # type: ignore[attr-defined]
-            twists, times, np.array([1e-10, 50.0, 1e-6]), qs, dqs, errors,
+            twists, times, settings, qs, dqs, errors,
         )  # fmt: skip
         results.append((qs, dqs, errors))
     for interpreted, compiled_result in zip(results[0], results[1], strict=True):

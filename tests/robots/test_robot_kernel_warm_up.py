@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from allocsvc.allocation.limits.effort import stacked_effort_rows
 from allocsvc.codec.dispatch import handle_payload
 from allocsvc.codec.operations import OperationContext
 from allocsvc.codec.robot import decode_robot
@@ -67,6 +68,14 @@ def test_real_robot_calls_add_no_signature_to_the_warm_up_s() -> None:
     path = (np.tile(arm.q, (count, 1)), np.zeros((count, 6)), np.zeros((count, 6)))
     maps = arm_robot.torque_maps(arm, path, np.zeros((count, 3)), gravity)
     arm_robot.effort_ratios(maps.loaded, arm.effort_limit)
+    arm_robot.effort_ratios(maps.loaded[:1], arm.effort_limit)  # one state: a broadcast limit
+    for states in (1, count):  # one state's limit broadcast is a read-only view
+        stacked_effort_rows(
+            np.zeros((states, arm.robot.nv)),
+            np.ones((states, arm.robot.nv, 6)),
+            np.asarray(arm.effort_limit, dtype=float),
+            tuple(f"j{j}" for j in range(arm.robot.nv)),
+        )
     model = arm.robot.model
     data = model.createData()
     pin.forwardKinematics(model, data, arm.q)

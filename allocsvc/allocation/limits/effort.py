@@ -107,7 +107,7 @@ def stacked_effort_rows(
     same = robot_kernels.kernel("effort_rows", states=count)(
         np.ascontiguousarray(bias, dtype=float),
         np.ascontiguousarray(matrix, dtype=float).reshape(count, 6 * nv),
-        np.ascontiguousarray(limits, dtype=float),
+        np.array(limits, dtype=float, order="C"),  # a copy: a broadcast view is read-only
         rows,
         rhs,
         kept,
