@@ -21,12 +21,15 @@ A variant is ``NAME=SPEC``, SPEC a comma-separated list of ``echo``, ``workers:N
 service's pool), ``body:B``, ``check:on`` (cross-check lone requests, the service's default; off
 here), ``gather:receiving`` (the receiving thread answers the groups of lone requests it takes
 itself instead of handing them to the gathering worker), ``switch:S``
-(``sys.setswitchinterval`` [s]) and ``rev:R`` (the ``service.py`` of git revision R — or the
+(``sys.setswitchinterval`` [s]), ``rev:R`` (the ``service.py`` of git revision R — or the
 file at path R — instead of the checkout's, for before/after figures; it must import what this
-checkout has)::
+checkout has) and ``tree:DIR`` (the server runs the whole package of the checkout at DIR — the
+codec included — with its own numba cache: before/after figures of any change)::
 
     python benchmarks/service_overhead.py echo=echo before=rev:HEAD~1,body:const \\
         after=body:const
+    python benchmarks/service_overhead.py echo=echo main=tree:/path/to/main,check:on \\
+        this=check:on --default-request
 
 Without variants it measures the echo and the service, with ``body:const``. How the service's
 handler design was chosen with it: docs/performance.md, "The service's handler design".
@@ -218,8 +221,14 @@ class Server:
 
     def start(self) -> None:
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        script, env = __file__, None
+        tree = parse_spec(self.spec).get("tree")
+        if tree is not None:  # that checkout's package and this script, nothing of this one
+            script = str(Path(tree) / "benchmarks" / "service_overhead.py")
+            env = {**os.environ, "PYTHONPATH": f"{tree}{os.pathsep}{Path(tree) / 'benchmarks'}"}
         self.process = subprocess.Popen(
-            [sys.executable, __file__, "--serve", self.spec, "--listen", self.endpoint],
+            [sys.executable, script, "--serve", self.spec, "--listen", self.endpoint],
+            env=env,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
             text=True,

@@ -11,6 +11,7 @@ and seeded mutations of them (wrong types, lengths, nulls, extra and missing key
 from __future__ import annotations
 
 import copy
+import io
 import json
 import marshal
 import random
@@ -19,8 +20,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from allocsvc.cli.batch import run_lines
 from allocsvc.codec import solve as solve_codec
 from allocsvc.codec.dispatch import handle_payload
+from allocsvc.codec.lone import handle_lone_payloads
 from allocsvc.codec.operations import OperationContext
 from allocsvc.core.load import STANDARD_GRAVITY_IN_TASK
 from allocsvc.errors import AllocError
@@ -31,6 +34,8 @@ from ..vector_cases import load_cases
 
 MAX_ARMS = 16
 SERVICE = OperationContext(single=True, cross_check_single=True)
+LINES = OperationContext(single=True, cross_check_single=False)
+"""The CLI's context for JSON Lines (no cross-check unless asked)."""
 
 
 def _vector_requests() -> list[Any]:
@@ -202,20 +207,79 @@ def test_the_plain_pass_takes_every_plain_form_and_no_limits_or_robots() -> None
     assert _plain([limited, robot, tuple_vector, long_id]).taken == 0
 
 
-@pytest.mark.parametrize("index", range(0, 1200, 61))
-def test_replies_are_the_same_bytes_with_or_without_the_plain_pass(
-    index: int, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    payloads = [_as_json(REQUESTS[index]), _as_json(REQUESTS[index : index + 20 : 3])]
-    general = [handle_payload("solve", p, SERVICE) for p in payloads]
+def _general_decoder_only(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every payload goes the general decoder (the oracle)."""
+    monkeypatch.setattr(solve_codec, "PLAIN_PASS_MIN_REQUESTS", 1 << 60)
+
+
+def _plain_pass_forced(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every payload goes the plain pass (interpreted: no compile needed), even one request."""
     pack = requests.pack_requests
     monkeypatch.setattr(
         requests, "pack_requests", lambda encoded, counts: pack(encoded, counts, compiled=False)
     )
     monkeypatch.setattr(requests, "ready", lambda: True)
     monkeypatch.setattr(solve_codec, "PLAIN_PASS_MIN_REQUESTS", 1)
+
+
+@pytest.mark.parametrize("index", range(0, 1200, 61))
+def test_replies_are_the_same_bytes_with_or_without_the_plain_pass(
+    index: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    payloads = [_as_json(REQUESTS[index]), _as_json(REQUESTS[index : index + 20 : 3])]
+    with monkeypatch.context() as general_only:
+        _general_decoder_only(general_only)
+        general = [handle_payload("solve", p, SERVICE) for p in payloads]
+    _plain_pass_forced(monkeypatch)
     plain = [handle_payload("solve", p, SERVICE) for p in payloads]
     assert plain == general
+
+
+@pytest.mark.parametrize("size", [2, 3, 5, 8])
+def test_a_gathered_group_gets_through_the_plain_pass_what_each_request_gets_alone(
+    size: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Groups as the service gathers them: valid, refused, limited, budgeted and invalid-JSON
+    # payloads side by side; each must get the bytes it gets alone from the general decoder.
+    payloads = [_as_json(request) for request in REQUESTS[size : size + 40 * size : 5]]
+    payloads[1] = b"{not json"
+    forms = [_as_json(form) for form in _forms()]
+    groups = [
+        [*payloads[start : start + size - 1], forms[start % len(forms)]]  # one plain at least
+        for start in range(0, len(payloads), size - 1)
+    ]
+    with monkeypatch.context() as general_only:
+        _general_decoder_only(general_only)
+        alone = [[handle_payload("solve", p, SERVICE) for p in group] for group in groups]
+    _plain_pass_forced(monkeypatch)
+    monkeypatch.setattr(solve_codec, "PLAIN_PASS_MIN_REQUESTS", 2)  # the landed threshold
+    taken = []
+    pack = requests.pack_requests
+
+    def counted(encoded: list[bytes], counts: list[int]) -> requests.PackedRequests | None:
+        packed = pack(encoded, counts)
+        taken.append(0 if packed is None else packed.taken)
+        return packed
+
+    monkeypatch.setattr(requests, "pack_requests", counted)
+    gathered = [handle_lone_payloads("solve", group, SERVICE) for group in groups]
+    assert gathered == alone
+    assert sum(taken) >= len(groups) - 1  # the pass took requests (not where one was parsed)
+
+
+def test_json_lines_through_the_plain_pass_are_the_lines_of_the_general_decoder(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    lines = [_as_json(request) for request in REQUESTS[:400]] + [b"", b"[1,", b"{}"]
+    with monkeypatch.context() as general_only:
+        _general_decoder_only(general_only)
+        general = io.BytesIO()
+        general_code = run_lines("solve", lines, LINES, general)
+    _plain_pass_forced(monkeypatch)
+    plain = io.BytesIO()
+    assert run_lines("solve", lines, LINES, plain) == general_code
+    assert plain.getvalue() == general.getvalue()
+    assert plain.getvalue().count(b"\n") == len(lines) - 1  # one line per non-blank line
 
 
 def _as_json(requests_: Any) -> bytes:
