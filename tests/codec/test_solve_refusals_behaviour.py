@@ -119,6 +119,24 @@ def test_a_request_the_model_refuses_is_named_in_full(
     assert as_triple(raised.value) == expected
 
 
+@pytest.mark.parametrize(
+    ("item", "quantity"),
+    [
+        (request(load={"mass": 1e308, "inertia": INERTIA,
+                       "acceleration": {"linear": [0, 0, 1e10]}}), "required_wrench"),
+        (request(internal_wrench=[1e308, 0, 0, 0, 0, 0, 1e308, 0, 0, 0, 0, 0]), "wrenches"),
+        (request(required_wrench={"force": [0, 0, 0], "torque": [1e308, 0, 0]}), "cost"),
+        (with_arm(0, grapple={"position": [1e200, 0, 0]}), "distribution"),
+    ],
+)  # fmt: skip
+def test_an_out_of_range_refusal_names_the_quantity_that_overflowed(
+    item: dict[str, Any], quantity: str
+) -> None:
+    error = solved(item)
+    assert isinstance(error, OutOfRange)
+    assert error.quantity == quantity
+
+
 def test_the_arm_cap_is_a_too_large_error() -> None:
     error = solved(request(arms=[*BASE["arms"], {"name": "c", "grapple": {}}]), max_arms=2)
     assert isinstance(error, TooLarge)
