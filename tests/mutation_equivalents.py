@@ -1926,3 +1926,114 @@ EQUIVALENT.update(
         ),
     }
 )
+
+
+# The core + codec group on b4c7c9d (docs/testing.md, 2026-12-18, third part).
+_ALLOCATOR = "allocsvc.allocation.allocator."
+_CODEC = "allocsvc.codec."
+_SAME_BYTES_ALONE = (
+    "speed only: every payload is then answered by itself through handle_payload, which is "
+    "what answering them together must equal to the byte (the module's contract; "
+    "tests/codec/test_lone_payloads_behaviour.py compares the two), and a request that goes "
+    "alone keeps its own receipt, which only a request with a budget reads (those go alone "
+    "anyway)"
+)
+_CHECK_RECOMPUTED = (
+    "speed only: the check the payload's cross-check already decided is dropped and "
+    "_closed_form_reply re-solves the same equality QP with the same solver, scale and "
+    "tolerance (cross_check_equality_program): the same bits, which the gathered and the "
+    "one-by-one cross-checks are tested to give (tests/solvers/test_cross_check_batch.py)"
+)
+EQUIVALENT.update(
+    {
+        _ALLOCATOR + "x_solve_and_cross_check_closed_forms__mutmut_24": (
+            "positions, run.verdicts, ):",
+            "the compiled call writes one verdict row per position asked for: equal lengths, "
+            "so strict never fires",
+        ),
+        _ALLOCATOR + "x_solve_and_cross_check_lone__mutmut_12": (
+            "calls: dict[tuple[str, int], LoneCrossCheck] | None = getattr(_lone_calls, "
+            '"CALLS", None)',
+            "speed only: the per-thread cache of prepared calls is never found, so each lone "
+            "request prepares its call again (the same backend, route and buffers: the same "
+            "bits)",
+        ),
+        _CODEC + "decompose.x_handle_decompose__mutmut_90": (
+            "scale = float(np.max(np.abs(split.counteractive), initial=None))",
+            "initial=None is numpy's default, and the counter-active part has 6 entries per "
+            "arm (at least one arm): never empty",
+        ),
+        _CODEC + "dispatch.x__handle_payload__mutmut_33": (
+            "return handle_parsed(operation, data, context, check_depth=brackets >= "
+            "context.caps.max_depth)",
+            "speed only: a payload with exactly max_depth brackets nests at most max_depth "
+            "levels, so the nesting walk this now runs never finds it too deep",
+        ),
+        _CODEC + "dispatch.x_handle_payload__mutmut_4": (
+            "if len(payload) > GC_PAUSE_MIN_BYTES:",
+            "speed only: whether the cyclic collector is paused for a payload of exactly "
+            "GC_PAUSE_MIN_BYTES changes when garbage is collected, never a reply (nothing the "
+            "handling creates needs the collector: reference counting frees it)",
+        ),
+        _CODEC + "lone.x_handle_lone_payloads__mutmut_7": (
+            "if len(payload) < context.caps.max_payload_bytes:",
+            "a payload of exactly the cap goes alone: " + _SAME_BYTES_ALONE,
+        ),
+        _CODEC + "lone.x_handle_lone_payloads__mutmut_8": ("item = None", _SAME_BYTES_ALONE),
+        _CODEC + "solve.x__answer__mutmut_139": (
+            "reply = _closed_form_reply(entry, solved, position, first, last, standing, None)",
+            "a robot request whose closed form keeps every effort limit: " + _CHECK_RECOMPUTED,
+        ),
+        _CODEC + "solve.x__answer__mutmut_90": (
+            "if standing is None and constraints is not None or "
+            "rows_route_allowed(entry.options):",
+            "speed only: a closed form that keeps every limit (standing not None) is also "
+            "solved from the rows, and that answer is never read (the standing branch below "
+            "answers); without a standing the constraints are set whenever the branch can be "
+            "reached with rows_route_allowed true (robots' effort rows, or the arms' rows)",
+        ),
+        _CODEC + "solve.x__closed_form_reply__mutmut_23": (
+            "m = solved.summary[position, kernel.OUT_M : kernel.OUT_M + 37].reshape(6, 6)",
+            "M is the last field of the summary row (OUT_M + 36 = OUT_FIELDS): a slice past "
+            "the row's end stops at it, the same 36 numbers",
+        ),
+        _CODEC + "solve.x__cross_checks__mutmut_56": (
+            "checks.update(zip(positions, answers, strict=None))",
+            "cross_check_closed_forms returns one answer per position of its batch: equal "
+            "lengths, so strict never fires",
+        ),
+        _CODEC + "solve.x__effort_only__mutmut_1": (
+            'entry.robots is not None and entry.options.method == "auto" or not '
+            "_has_arm_limits(entry)",
+            "only _cross_checks asks, and it then also cross-checks requests that `allocate` "
+            "answers (method qp, or robots with arm limits): those checks are never read "
+            "(their replies take allocate's own check, or none), and a group that fails is "
+            "left out and logged without touching any reply: speed only",
+        ),
+        _CODEC + "solve.x__plain_entry__mutmut_8": (
+            "if len(names) >= 1 and len(set(names)) < len(names):",
+            "one name cannot repeat: len(set(names)) < 1 is false for it either way",
+        ),
+        _CODEC + "solve.x__rows_reply__mutmut_7": (
+            "if summary[kernel.OUT_CONDITION_BOUND] >= ILL_CONDITIONED_THRESHOLD or (",
+            "a cheap filter in front of accuracy_diagnostics, which decides with its own "
+            "strict comparison: at equality it runs and returns no warning, as before",
+        ),
+        _CODEC + "solve.x__settled_by_rows__mutmut_110": (
+            "return _allocated_reply(entry, solved, position, first, last, None, received_at, "
+            "False)",
+            "speed only: allocate_with_limits tries the rows route again (rows_first) before "
+            "its solvers; the rows just declined this request, and decline it again (the same "
+            "rule, rows_route_allowed, and the same rows)",
+        ),
+        _CODEC + "solve.x_solve_items__mutmut_164": (
+            "starts = np.array(arm_start, dtype=None)",
+            "a list of Python ints becomes numpy's default integer, int64 on the 64-bit "
+            "platforms numpy 2 supports: the same array",
+        ),
+        _SPLIT + "x_physical_split__mutmut_24": (
+            "deviation = phi if nominal is None else phi - np.asarray(nominal, )",
+            _PROMOTED,
+        ),
+    }
+)

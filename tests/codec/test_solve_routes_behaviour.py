@@ -249,3 +249,33 @@ def test_unknown_fields_are_all_named() -> None:
     [error] = solve_items([dict(copy.deepcopy(PLAIN), colour=1, flavour=2)], False, 16)
     assert isinstance(error, InvalidRequest)
     assert error.message == "unknown field(s): colour, flavour"
+
+
+SURFACE = {
+    "required_wrench": {"force": [6.0, 0.0, 20.0], "torque": [0.0, 0.0, 0.0]},
+    "load": {},
+    "arms": [
+        {"name": "a", "grapple": {"position": [0.3, 0.0, 0.0]},
+         "limits": {"friction": {"mu": 0.2, "model": "surface",
+                                 "patch": {"half_length": 0.05, "half_width": 0.03}}}},
+        {"name": "b", "grapple": {"position": [-0.3, 0.0, 0.0]}},
+    ],
+}  # fmt: skip
+"""Arm a on a surface contact with μ = 0.2: its closed-form share (3 N sideways on 10 N) slips,
+so its pad's friction rows bind at |f_x| = μ f_z and b takes the rest of the sideways force."""
+
+
+def test_a_binding_surface_pad_is_settled_by_the_rows_and_named(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    settled = _counting(monkeypatch, "settle_request_limits")
+    reply = answered(copy.deepcopy(SURFACE))
+    assert settled == [1]
+    assert (reply["status"], reply["method"]) == ("optimal", "daqp")
+    assert reply["active_limits"] == [
+        {"name": "a", "limits": ["surface_friction"]},
+        {"name": "b", "limits": []},
+    ]
+    a, b = (np.array(arm["force"]) for arm in reply["arms"])
+    assert a[0] == pytest.approx(0.2 * a[2], rel=1e-9)
+    np.testing.assert_allclose(a + b, [6.0, 0.0, 20.0], rtol=1e-12, atol=1e-12)
