@@ -24,7 +24,9 @@ itself instead of handing them to the gathering worker), ``switch:S``
 (``sys.setswitchinterval`` [s]), ``rev:R`` (the ``service.py`` of git revision R — or the
 file at path R — instead of the checkout's, for before/after figures; it must import what this
 checkout has) and ``tree:DIR`` (the server runs the whole package of the checkout at DIR — the
-codec included — with its own numba cache: before/after figures of any change)::
+codec included — with its own numba cache: before/after figures of any change) and
+``plain:N`` (`allocsvc.codec.solve.PLAIN_PASS_MIN_REQUESTS` set to N: which gathered groups
+take the plain pass)::
 
     python benchmarks/service_overhead.py echo=echo before=rev:HEAD~1,body:const \\
         after=body:const
@@ -172,6 +174,10 @@ def serve(listen: str, spec: dict[str, str]) -> int:
         setattr(module, "handle_payload", working)  # noqa: B010
     elif body != "real":
         raise SystemExit(f"unknown body {body!r}")
+    if "plain" in spec:
+        from allocsvc.codec import solve as solve_codec
+
+        solve_codec.PLAIN_PASS_MIN_REQUESTS = int(spec["plain"])
     if spec.get("gather") == "receiving":
         _answer_groups_on_the_receiving_thread(module)
     elif "gather" in spec:

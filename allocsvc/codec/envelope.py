@@ -44,11 +44,6 @@ _ID_MIN, _ID_MAX = -(2**63), 2**64 - 1
 
 def envelope(request: dict[str, Any]) -> dict[str, Any]:
     """The first fields of every reply: ``id`` (when given) and ``schema_version``."""
-    value = request.get("id") if isinstance(request, dict) else None
-    if value is None:  # the common cases first: no id, a string id (one call per reply)
-        return {"schema_version": SCHEMA_VERSION}
-    if type(value) is str:
-        return {"id": value, "schema_version": SCHEMA_VERSION}
     rid = request_id(request)
     if rid is None:
         return {"schema_version": SCHEMA_VERSION}
