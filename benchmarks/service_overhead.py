@@ -162,7 +162,7 @@ def serve(listen: str, spec: dict[str, str]) -> int:
         setattr(  # noqa: B010
             module,
             "handle_lone_payloads",
-            lambda _op, payloads, _ctx: [Outcome(True, reply)] * len(payloads),
+            lambda _op, payloads, _ctx, _received_at=None: [Outcome(True, reply)] * len(payloads),
         )
     elif body.startswith("work:"):
         per_byte = _iterations_for(float(body.split(":", 1)[1])) / len(request)
