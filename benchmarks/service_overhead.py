@@ -15,7 +15,8 @@ It then drives every server from this process with the same `allocsvc.client.Cli
 same 2-arm solve request: sequential round trips (p50, p99; interleaved blocks of 50, so load
 from elsewhere on the machine hits every series alike), 8 concurrent client sessions (median
 throughput over interleaved rounds) and the server's CPU time per request (user + system over
-all its threads, from ``/proc/<pid>/stat``, during the 8-client rounds).
+all its threads, from ``/proc/<pid>/stat``, during the 8-client rounds; and the part of it on
+the server's Python threads, the rest being Zenoh's runtime threads).
 
 A variant is ``NAME=SPEC``, SPEC a comma-separated list of ``echo``, ``workers:N`` (the
 service's pool), ``body:B``, ``check:on`` (cross-check lone requests, the service's default; off
@@ -26,7 +27,8 @@ file at path R — instead of the checkout's, for before/after figures; it must 
 checkout has) and ``tree:DIR`` (the server runs the whole package of the checkout at DIR — the
 codec included — with its own numba cache: before/after figures of any change) and
 ``plain:N`` (`allocsvc.codec.solve.PLAIN_PASS_MIN_REQUESTS` set to N: which gathered groups
-take the plain pass)::
+take the plain pass) and ``groups:FILE`` (the sizes of the groups of lone requests answered in
+one pass, written to FILE as JSON when the server stops)::
 
     python benchmarks/service_overhead.py echo=echo before=rev:HEAD~1,body:const \\
         after=body:const
@@ -187,7 +189,28 @@ def serve(listen: str, spec: dict[str, str]) -> int:
     if "workers" in spec:
         options["workers"] = int(spec["workers"])
     check = spec.get("check", "off") == "on"
+    if "groups" in spec:
+        _count_groups(module, Path(spec["groups"]))
     return int(module.main(config, cross_check=check, **options))
+
+
+def _count_groups(module: ModuleType, path: Path) -> None:
+    """``groups:FILE``: count the size of every group of lone requests the service answers in
+    one pass, and write the counts to FILE (JSON: size → passes) when the server stops."""
+    import atexit
+    from collections import Counter
+
+    sizes: Counter[int] = Counter()
+    answer = module.handle_lone_payloads
+
+    def counted(operation: str, payloads: Any, *args: Any, **kwargs: Any) -> Any:
+        sizes[len(payloads)] += 1
+        return answer(operation, payloads, *args, **kwargs)
+
+    module.handle_lone_payloads = counted
+    atexit.register(
+        lambda: path.write_bytes(orjson.dumps({str(k): n for k, n in sorted(sizes.items())}))
+    )
 
 
 # -- the client side --------------------------------------------------------------------------
@@ -223,6 +246,8 @@ class Server:
     block_p99: list[float] = field(default_factory=list)
     rates: list[float] = field(default_factory=list)  # one per round
     cpu_per_request: list[float] = field(default_factory=list)
+    python_cpu_per_request: list[float] = field(default_factory=list)
+    """The part of `cpu_per_request` spent on the server's Python threads (not Zenoh's)."""
     client_cpu_per_request: list[float] = field(default_factory=list)
 
     def start(self) -> None:
@@ -249,6 +274,23 @@ class Server:
             raise RuntimeError(f"{self.name} did not start: {''.join(seen)[-2000:]}")
         stream = self.process.stderr
         threading.Thread(target=lambda: [None for _ in stream], daemon=True).start()
+
+    def python_cpu_seconds(self) -> float:
+        """User + system CPU time of the server's Python threads so far [s] (the threads the
+        kernel names after the interpreter; Zenoh's runtime names its own: rx, tx, net, …)."""
+        assert self.process is not None
+        total = 0
+        directory = f"/proc/{self.process.pid}/task"
+        for task in os.listdir(directory):
+            try:
+                with open(f"{directory}/{task}/stat", encoding="ascii") as handle:
+                    name, fields = handle.read().split("(", 1)[1].rsplit(")", 1)
+            except OSError:  # the thread ended meanwhile
+                continue
+            if name.startswith("python"):
+                values = fields.split()
+                total += int(values[11]) + int(values[12])
+        return total / os.sysconf("SC_CLK_TCK")
 
     def cpu_seconds(self) -> float:
         """User + system CPU time of the server process so far [s]."""
@@ -296,17 +338,20 @@ def concurrent(server: Server, payload: bytes, clients: int, seconds: float) -> 
         thread.start()
     barrier.wait()
     cpu_before, start = server.cpu_seconds(), time.perf_counter()
+    python_before = server.python_cpu_seconds()
     own_before = sum(os.times()[:2])
     time.sleep(seconds)
     stop.set()
     for thread in threads:
         thread.join()
     elapsed, cpu = time.perf_counter() - start, server.cpu_seconds() - cpu_before
+    python_cpu = server.python_cpu_seconds() - python_before
     server.client_cpu_per_request.append((sum(os.times()[:2]) - own_before) / sum(counts))
     for session in sessions:
         session.close()
     server.rates.append(sum(counts) / elapsed)
     server.cpu_per_request.append(cpu / sum(counts))
+    server.python_cpu_per_request.append(python_cpu / sum(counts))
 
 
 def measure(
@@ -360,9 +405,9 @@ def report(servers: list[Server], clients: int) -> None:
     print(
         f"| server | p50 [ms] | vs {base.name} | p99 [ms] | vs {base.name} "
         f"| {clients}-client [req/s] | vs {base.name} | server CPU [µs/req] "
-        "| client CPU [µs/req] |"
+        "| of which Python threads | client CPU [µs/req] |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for server in servers:
         p50 = statistics.median(server.latencies)
         p99 = percentile(server.latencies, 99)
@@ -370,10 +415,12 @@ def report(servers: list[Server], clients: int) -> None:
         rate_ratio = _paired(server.rates, base.rates) if server.rates else float("nan")
         cpu = statistics.median(server.cpu_per_request) if server.cpu_per_request else 0.0
         own = statistics.median(server.client_cpu_per_request or [0.0])
+        python = statistics.median(server.python_cpu_per_request or [0.0])
         print(
             f"| {server.name} | {p50 * 1e3:.3f} | {_paired(server.block_p50, base.block_p50):.2f} "
             f"| {p99 * 1e3:.3f} | {_paired(server.block_p99, base.block_p99):.2f} "
-            f"| {rate:.0f} | {rate_ratio:.2f} | {cpu * 1e6:.0f} | {own * 1e6:.0f} |"
+            f"| {rate:.0f} | {rate_ratio:.2f} | {cpu * 1e6:.0f} | {python * 1e6:.0f} "
+            f"| {own * 1e6:.0f} |"
         )
 
 
