@@ -179,15 +179,14 @@ def solve_and_cross_check_lone(
         if prepared is None:
             return None
         calls[key] = prepared
-    run = prepared(loads, arms)
+    run = prepared.run(loads, arms)
     if run is None:
         return None
-    check = None
-    if run.verdicts is not None:
-        decided, difference, tolerance, agrees = run.verdicts[0]
-        if decided == 1.0:
-            check = _with_status(CrossCheck(name, difference, tolerance, agrees == 1.0))
-    return run.arm_out, run.summary, check
+    arm_out, summary, verdict = run
+    if verdict is None or verdict[0] != 1.0:  # refused, or not decided as it stands
+        return arm_out, summary, None
+    _, difference, tolerance, agrees = verdict
+    return arm_out, summary, _with_status(CrossCheck(name, difference, tolerance, agrees == 1.0))
 
 
 def _cross_check_solver(name: str | None) -> str:

@@ -56,12 +56,13 @@ _solve_and_cross_check: list[Callable[..., bool]] = []
 
 def _native_buffers() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """`SETTINGS` and `SINGULAR_SETTINGS` as DAQPSettings (built once) and this thread's
-    scratch of `daqp_native.equality_batch_cross_check`."""
+    scratch of `daqp_native.equality_batch_cross_check`, a kept DAQP workspace in it."""
     if not _equality_settings:
         _equality_settings.append(daqp_native.equality_settings(SETTINGS, SINGULAR_SETTINGS))
     native = getattr(_native_scratch, "words", None)
-    if native is None:
-        native = _native_scratch.words = np.zeros(daqp_native.NATIVE_WORDS, dtype=np.int64)
+    if native is None:  # with this thread's kept workspace (freed with its local storage)
+        _native_scratch.kept = daqp_native.KeptWorkspace(daqp_native.NATIVE_WORDS)
+        native = _native_scratch.words = _native_scratch.kept.words
     return _equality_settings[0], native
 
 
@@ -275,6 +276,26 @@ class DaqpBackend:
         process, DAQP's C API not usable, or a subclass that changes `solve_equalities` — and
         the caller runs the request kernel and `solve_equality_batch` apart.
         """
+        parts = self.one_call_parts()
+        if parts is None:
+            return None
+        kernel, settings, native = parts
+        arm_out = np.empty((arms.shape[0], ARM_OUT_FIELDS))
+        summary = np.empty((loads.shape[0], OUT_FIELDS))
+        ran = kernel(
+            loads, arms, arm_start, requests.PARAMETERS, arm_out, summary, positions, layout,
+            work, settings, native, tolerance, relative, verdicts,
+        )  # fmt: skip
+        return arm_out, summary, ran
+
+    def one_call_parts(
+        self,
+    ) -> tuple[Callable[..., bool], NDArray[np.int64], NDArray[np.int64]] | None:
+        """What `solve_and_cross_check` calls: the compiled `daqp_native.solve_and_cross_check`,
+        DAQP's settings and this thread's native scratch (a kept workspace in it), for a caller
+        that calls it again and again on this thread (`solvers.solve.LoneCrossCheck`) with
+        `solve_and_cross_check`'s arguments and ``requests.PARAMETERS``; None when
+        `solve_and_cross_check` would return None now."""
         if type(self).solve_equalities is not DaqpBackend.solve_equalities:
             return None
         kernel = _solve_and_cross_check[0] if _solve_and_cross_check else None
@@ -284,13 +305,7 @@ class DaqpBackend:
             kernel = daqp_native.kernel("solve_and_cross_check", compiled=True)
             _solve_and_cross_check.append(kernel)
         settings, native = _native_buffers()
-        arm_out = np.empty((arms.shape[0], ARM_OUT_FIELDS))
-        summary = np.empty((loads.shape[0], OUT_FIELDS))
-        ran = kernel(
-            loads, arms, arm_start, requests.PARAMETERS, arm_out, summary, positions, layout,
-            work, settings, native, tolerance, relative, verdicts,
-        )  # fmt: skip
-        return arm_out, summary, ran
+        return kernel, settings, native
 
     def solve(self, program: QuadraticProgram) -> QPSolution:
         """Solve the QP; a raised solver error becomes ``found=False``."""

@@ -18,6 +18,13 @@ this layout reads back as the defaults `daqp.solve` states, and that a small QP 
 inequalities and equalities gives `daqp.solve`'s x, λ, exit flag and iteration count bit for
 bit; if either fails the backend keeps `daqp.solve` (said once in the log).
 
+`quadprog_kept` solves the same QP in a workspace kept by the caller (one per thread,
+`KeptWorkspace`): ``daqp_quadprog`` sets up (allocates about twenty arrays and forms the LDP)
+and frees a workspace on every call; here it is set up once per size, and each later call
+puts back the state a set-up leaves and forms the LDP by DAQP's own ``daqp_update_ldp`` with
+the set-up's mask, so the bits are a fresh solve's (tested against `daqp.solve` on seeded
+sequences of programs). Its layout (`_Workspace`, DAQP 0.11's ``types.h``) joins the guard.
+
 `equality_batch_cross_check` is the cross-check of a gathered group in one compiled call:
 every request's equality QP built and scaled, solved by DAQP, its certificate measured and its
 answer compared with the closed form (`allocsvc.kernels.program_rows`' layout and kernels).
@@ -30,6 +37,7 @@ import importlib.metadata
 import inspect
 import logging
 import threading
+import weakref
 from collections.abc import Callable
 from typing import Any
 
@@ -130,6 +138,57 @@ class _Result(ctypes.Structure):
     )
 
 
+class _Workspace(ctypes.Structure):
+    """DAQPWorkspace (types.h), the fields up to `state`: the kept workspace's C struct lives
+    in an int64 buffer of ours (`KEPT_WORDS`), its arrays are DAQP's (set up once)."""
+
+    _fields_ = (
+        ("qp", ctypes.c_void_p),
+        ("n", ctypes.c_int),
+        ("m", ctypes.c_int),
+        ("ms", ctypes.c_int),
+        ("M", ctypes.c_void_p),
+        ("dupper", ctypes.c_void_p),
+        ("dlower", ctypes.c_void_p),
+        ("Rinv", ctypes.c_void_p),
+        ("v", ctypes.c_void_p),
+        ("sense", ctypes.c_void_p),
+        ("scaling", ctypes.c_void_p),
+        ("RinvD", ctypes.c_void_p),
+        ("x", ctypes.c_void_p),
+        ("xold", ctypes.c_void_p),
+        ("lam", ctypes.c_void_p),
+        ("lam_star", ctypes.c_void_p),
+        ("u", ctypes.c_void_p),
+        ("fval", ctypes.c_double),
+        ("L", ctypes.c_void_p),
+        ("D", ctypes.c_void_p),
+        ("xldl", ctypes.c_void_p),
+        ("zldl", ctypes.c_void_p),
+        ("reuse_ind", ctypes.c_int),
+        ("WS", ctypes.c_void_p),
+        ("n_active", ctypes.c_int),
+        ("iterations", ctypes.c_int),
+        ("sing_ind", ctypes.c_int),
+        ("prox_mask", ctypes.c_void_p),
+        ("n_prox", ctypes.c_int),
+        ("soft_slack", ctypes.c_double),
+        ("settings", ctypes.c_void_p),
+        ("bnb", ctypes.c_void_p),
+        ("nh", ctypes.c_int),
+        ("break_points", ctypes.c_void_p),
+        ("avi", ctypes.c_void_p),
+        ("eq", ctypes.c_void_p),
+        ("timer", ctypes.c_void_p),
+        ("Mu", ctypes.c_void_p),
+        ("rho_ls", ctypes.c_void_p),
+        ("rho_us", ctypes.c_void_p),
+        ("w_ls", ctypes.c_void_p),
+        ("w_us", ctypes.c_void_p),
+        ("state", ctypes.c_int),
+    )
+
+
 def _words(structure: type[ctypes.Structure]) -> int:
     return (ctypes.sizeof(structure) + 7) // 8
 
@@ -179,6 +238,41 @@ RESULT_NODES = 2 * RESULT_AT + _half(_Result, "nodes")
 RESULT_SOLVE_TIME = RESULT_AT + _word(_Result, "solve_time")
 RESULT_SETUP_TIME = RESULT_AT + _word(_Result, "setup_time")
 
+# A kept workspace (`quadprog_kept`), int64 words: a header (KEPT_READY: 1 once set up, for
+# KEPT_N variables, KEPT_M constraints), then the DAQPWorkspace (WORK_* index it: ints as
+# int32 indices, pointers and doubles as int64 words, both counted from the buffer's start).
+KEPT_READY = 0
+KEPT_N = 1
+KEPT_M = 2
+KEPT_AT = 4
+KEPT_WORDS = KEPT_AT + _words(_Workspace) + 2
+"""Words of a kept workspace (`kept_buffer`); a shorter buffer means "no workspace"."""
+WORK_N = 2 * KEPT_AT + _half(_Workspace, "n")
+WORK_M = 2 * KEPT_AT + _half(_Workspace, "m")
+WORK_MS = 2 * KEPT_AT + _half(_Workspace, "ms")
+WORK_RINV = KEPT_AT + _word(_Workspace, "Rinv")
+WORK_RINVD = KEPT_AT + _word(_Workspace, "RinvD")
+WORK_X = KEPT_AT + _word(_Workspace, "x")
+WORK_U = KEPT_AT + _word(_Workspace, "u")
+WORK_PROX_MASK = KEPT_AT + _word(_Workspace, "prox_mask")
+WORK_N_PROX = 2 * KEPT_AT + _half(_Workspace, "n_prox")
+WORK_SOFT_SLACK = KEPT_AT + _word(_Workspace, "soft_slack")
+WORK_SETTINGS = KEPT_AT + _word(_Workspace, "settings")
+WORK_BNB = KEPT_AT + _word(_Workspace, "bnb")
+WORK_NH = 2 * KEPT_AT + _half(_Workspace, "nh")
+WORK_BREAK_POINTS = KEPT_AT + _word(_Workspace, "break_points")
+WORK_AVI = KEPT_AT + _word(_Workspace, "avi")
+WORK_EQ = KEPT_AT + _word(_Workspace, "eq")
+WORK_TIMER = KEPT_AT + _word(_Workspace, "timer")
+WORK_STATE = 2 * KEPT_AT + _half(_Workspace, "state")
+
+SETUP_MASK = 64 | 128
+"""``daqp_quadprog``'s init mask of ``setup_daqp_main``: DAQP_UPDATE_unconstrained and
+DAQP_UPDATE_eliminate (a solve from scratch)."""
+UPDATE_MASK = SETUP_MASK | 1 | 2 | 4 | 8 | 16
+"""The mask ``setup_daqp_ldp`` hands ``daqp_update_ldp`` for a QP with H and f: the init mask
+and Rinv, M, v, d and sense (everything formed again)."""
+
 DEFINITE_SETTINGS = 0
 """Row of an `equality_settings` buffer: DAQP's settings for a positive definite P."""
 SINGULAR_SETTINGS = 1
@@ -198,19 +292,41 @@ NATIVE_WORDS = NATIVE_LOWER + EQUALITY_ROWS
 _library_problem: str | None = None
 """Why DAQP's C API cannot be reached through ``daqp``'s extension module (another build of
 daqp: the layout guard then refuses and `daqp.solve` serves); None when it can."""
+_VOID = ctypes.c_void_p
+_SIGNATURES: dict[str, tuple[Any, tuple[Any, ...]]] = {
+    "daqp_quadprog": (None, (_VOID, _VOID, _VOID)),
+    "setup_daqp_main": (ctypes.c_int, (_VOID, _VOID, _VOID, ctypes.c_int)),
+    "daqp_update_ldp": (ctypes.c_int, (ctypes.c_int, _VOID, _VOID)),
+    "daqp_solve": (None, (_VOID, _VOID)),
+    "reset_daqp_workspace": (None, (_VOID,)),
+    "free_daqp_workspace": (None, (_VOID,)),
+    "free_daqp_ldp": (None, (_VOID,)),
+    "free_daqp_eq": (None, (_VOID,)),
+}
+"""The C functions the kernels call, each by its own name (result type, argument types)."""
 try:
     _library = ctypes.CDLL(daqp.__file__)
-    daqp_quadprog: Any = _library.daqp_quadprog
+    _functions = {name: getattr(_library, name) for name in _SIGNATURES}
     _default_settings: Any = _library.daqp_default_settings
 except (OSError, AttributeError, TypeError) as _error:  # another build: daqp.solve serves
     _library_problem = f"daqp's C API is not reachable ({type(_error).__name__}: {_error})"
-    daqp_quadprog = _default_settings = None
+    _functions = {}
+    _default_settings = None
 else:
-    daqp_quadprog.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
-    daqp_quadprog.restype = None
+    for _name, (_result, _arguments) in _SIGNATURES.items():
+        _functions[_name].restype = _result
+        _functions[_name].argtypes = _arguments
     _default_settings.argtypes = (ctypes.c_void_p,)
     _default_settings.restype = None
-# `daqp_quadprog`: through ctypes here; in the compiled kernels the same symbol, linked by name.
+# Through ctypes here; in the compiled kernels the same symbols, linked by name.
+daqp_quadprog: Any = _functions.get("daqp_quadprog")
+setup_daqp_main: Any = _functions.get("setup_daqp_main")
+daqp_update_ldp: Any = _functions.get("daqp_update_ldp")
+daqp_solve: Any = _functions.get("daqp_solve")
+reset_daqp_workspace: Any = _functions.get("reset_daqp_workspace")
+free_daqp_workspace: Any = _functions.get("free_daqp_workspace")
+free_daqp_ldp: Any = _functions.get("free_daqp_ldp")
+free_daqp_eq: Any = _functions.get("free_daqp_eq")
 
 
 def quadprog(
@@ -274,6 +390,25 @@ def quadprog(
         or not (settings.flags.c_contiguous and structs.flags.c_contiguous)
     ):  # fmt: skip
         raise ValueError("daqp_native.quadprog: the arrays do not fit n = len(x), m = len(bupper)")
+    fill_structs(h, f, a, bupper, blower, sense, x, lam, structs)
+    address = structs.ctypes.data
+    daqp_quadprog(address + 8 * RESULT_AT, address, settings.ctypes.data)
+    return int(structs.view(np.int32)[RESULT_EXITFLAG])
+
+
+def fill_structs(
+    h: Array,
+    f: Array,
+    a: Array,
+    bupper: Array,
+    blower: Array,
+    sense: NDArray[np.int32],
+    x: Array,
+    lam: Array,
+    structs: Words,
+) -> None:
+    """The DAQPProblem and DAQPResult of `quadprog`'s arguments into `structs` (checked there)."""
+    m = bupper.shape[0]
     halves = structs.view(np.int32)
     reals = structs.view(np.float64)
     null = np.int64(0)  # NULL where `daqp.solve` passes it: no rows of A, no constraints
@@ -298,9 +433,118 @@ def quadprog(
     halves[RESULT_NODES] = 0
     reals[RESULT_SOLVE_TIME] = 0.0
     reals[RESULT_SETUP_TIME] = 0.0
+
+
+def quadprog_kept(
+    h: Array,
+    f: Array,
+    a: Array,
+    bupper: Array,
+    blower: Array,
+    sense: NDArray[np.int32],
+    settings: Words,
+    x: Array,
+    lam: Array,
+    structs: Words,
+    kept: Words,
+) -> int:
+    """`quadprog` in a kept workspace (`kept_buffer`): the same QP, the same bits, without
+    DAQP's set-up and freeing of its ~20 arrays on every call.
+
+    ``daqp_quadprog`` is ``setup_daqp_main`` (allocate the workspace, then form the LDP by
+    ``daqp_update_ldp``), ``daqp_solve``, free. Here the workspace is set up once for the
+    problem's size; each later call puts back the state ``allocate_daqp_workspace`` leaves (x
+    = u = 0, no proximal directions, state 0, Rinv where the set-up put it, the working set
+    reset, an earlier call's equality elimination freed) and forms the LDP by the same
+    ``daqp_update_ldp`` with the mask the set-up uses, so nothing of an earlier solve is read
+    (no warm start). A workspace of another size is freed and set up again, as is one left in
+    a state this restore does not cover.
+
+    Parameters
+    ----------
+    kept
+        `KEPT_WORDS` int64 words, this caller's alone (one per thread: DAQP writes its
+        arrays), or fewer: no workspace, `quadprog` itself. Programs with simple bounds
+        (``ms > 0``) take `quadprog` too.
+
+    Raises
+    ------
+    ValueError
+        As `quadprog`.
+    """
+    if kept.shape[0] < KEPT_WORDS or a.shape[0] != bupper.shape[0]:
+        return quadprog(h, f, a, bupper, blower, sense, settings, x, lam, structs)
+    n = x.shape[0]
+    m = bupper.shape[0]
+    if (
+        h.shape[0] != n or h.shape[1] != n or f.shape[0] != n
+        or (m > 0 and a.shape[1] != n) or blower.shape[0] != m or sense.shape[0] != m
+        or lam.shape[0] < m or settings.shape[0] < SETTINGS_WORDS
+        or structs.shape[0] < STRUCT_WORDS or n == 0
+        or h.itemsize != 8 or f.itemsize != 8 or a.itemsize != 8 or bupper.itemsize != 8
+        or blower.itemsize != 8 or x.itemsize != 8 or lam.itemsize != 8
+        or sense.itemsize != 4 or settings.itemsize != 8 or structs.itemsize != 8
+        or kept.itemsize != 8
+        or not (h.flags.c_contiguous and f.flags.c_contiguous and a.flags.c_contiguous)
+        or not (bupper.flags.c_contiguous and blower.flags.c_contiguous)
+        or not (sense.flags.c_contiguous and x.flags.c_contiguous and lam.flags.c_contiguous)
+        or not (settings.flags.c_contiguous and structs.flags.c_contiguous)
+        or not kept.flags.c_contiguous
+    ):  # fmt: skip
+        raise ValueError("daqp_native.quadprog_kept: the arrays do not fit n = len(x), m = len(b)")
+    fill_structs(h, f, a, bupper, blower, sense, x, lam, structs)
     address = structs.ctypes.data
-    daqp_quadprog(address + 8 * RESULT_AT, address, settings.ctypes.data)
-    return int(halves[RESULT_EXITFLAG])
+    result = address + 8 * RESULT_AT
+    work = kept.ctypes.data + 8 * KEPT_AT
+    halves = kept.view(np.int32)
+    if kept[KEPT_READY] == 1 and (kept[KEPT_N] != n or kept[KEPT_M] != m):
+        release_kept(kept)
+    if kept[KEPT_READY] == 1:
+        if kept[WORK_RINV] == 0:  # a diagonal H moved Rinv's array to RinvD
+            kept[WORK_RINV] = kept[WORK_RINVD]
+            kept[WORK_RINVD] = 0
+        if kept[WORK_RINVD] != 0 or kept[WORK_RINV] == 0:
+            release_kept(kept)  # not the state a set-up leaves: set up again
+    kept[WORK_SETTINGS] = settings.ctypes.data  # DAQP reads them; not its to free
+    if kept[KEPT_READY] == 1:
+        if kept[WORK_EQ] != 0:  # equalities eliminated last time: as a set-up leaves it
+            free_daqp_eq(work)
+        memset(kept[WORK_U], 0, 8 * n)
+        kept[WORK_X] = kept[WORK_U]
+        memset(kept[WORK_PROX_MASK], 0, 4 * n)
+        halves[WORK_N_PROX] = 0
+        halves[WORK_STATE] = 0
+        kept.view(np.float64)[WORK_SOFT_SLACK] = 0.0
+        reset_daqp_workspace(work)
+        flag = daqp_update_ldp(UPDATE_MASK, work, address)
+    else:
+        flag = setup_daqp_main(address, work, 0, SETUP_MASK)
+        if flag >= 0:
+            kept[KEPT_READY] = 1
+            kept[KEPT_N] = n
+            kept[KEPT_M] = m
+        else:  # the set-up freed what it allocated
+            kept[WORK_SETTINGS] = 0
+    if flag < 0:
+        release_kept(kept)
+        structs.view(np.int32)[RESULT_EXITFLAG] = flag
+        return int(flag)
+    daqp_solve(result, work)
+    if kept[WORK_AVI] != 0 or kept[WORK_BNB] != 0 or kept[WORK_TIMER] != 0:
+        release_kept(kept)  # never for a continuous QP; a state not restored above
+    return int(structs.view(np.int32)[RESULT_EXITFLAG])
+
+
+def release_kept(kept: Words) -> None:
+    """Free a kept workspace's DAQP arrays (as ``daqp_quadprog`` frees its own) and mark it
+    not set up; nothing when it is not set up."""
+    if kept.shape[0] < KEPT_WORDS or kept[KEPT_READY] != 1:
+        return
+    work = kept.ctypes.data + 8 * KEPT_AT
+    kept[WORK_SETTINGS] = 0  # the settings are the caller's
+    free_daqp_workspace(work)
+    free_daqp_ldp(work)
+    kept[KEPT_READY] = 0
 
 
 def equality_batch_cross_check(
@@ -330,10 +574,12 @@ def equality_batch_cross_check(
     settings
         (2, `SETTINGS_WORDS`) int64: the two DAQPSettings (`equality_settings`).
     native
-        `NATIVE_WORDS` int64 words of scratch.
+        `NATIVE_WORDS` int64 words of scratch, then optionally a kept workspace's
+        `KEPT_WORDS` (`quadprog_kept`; `KeptWorkspace`), this thread's alone.
     """
     equality_batch_programs(arms, arm_out, loads, summary, arm_start, positions, layout, work)
     structs = native[:STRUCT_WORDS]
+    kept = native[NATIVE_WORDS:]  # a kept workspace when `native` has room for one
     sense = native[NATIVE_SENSE:NATIVE_LOWER].view(np.int32)
     lower = native[NATIVE_LOWER:NATIVE_WORDS].view(np.float64)
     for r in range(positions.shape[0]):
@@ -346,14 +592,14 @@ def equality_batch_cross_check(
             sense[i] = EQUALITY_SENSE
             lower[i] = b[i]
         row = DEFINITE_SETTINGS if work[layout[SECTION_DEFINITE] + r] == 1.0 else SINGULAR_SETTINGS
-        flag = quadprog(
+        flag = quadprog_kept(
             work[layout[SECTION_P] + m0 : layout[SECTION_P] + m0 + n * n].reshape((n, n)),
             work[layout[SECTION_Q] + v0 : layout[SECTION_Q] + v0 + n],
             work[layout[SECTION_A] + 6 * v0 : layout[SECTION_A] + 6 * v0 + 6 * n].reshape((6, n)),
             b, lower, sense, settings[row],
             work[layout[SECTION_X] + v0 : layout[SECTION_X] + v0 + n],
             work[layout[SECTION_Y] + 6 * r : layout[SECTION_Y] + 6 * r + 6],
-            structs,
+            structs, kept,
         )  # fmt: skip
         work[layout[SECTION_EXITFLAG] + r] = flag
         if 1 <= flag <= 2:  # optimal, or soft optimal
@@ -402,11 +648,14 @@ def solve_and_cross_check(
     return True
 
 
-ENTRIES = ("quadprog", "equality_batch_cross_check", "solve_and_cross_check")
+ENTRIES = ("quadprog", "quadprog_kept", "equality_batch_cross_check", "solve_and_cross_check")
 """The functions compiled here, each with `HELPERS` (and the program kernels' helpers) inline."""
 
 HELPERS = (
     "quadprog",
+    "fill_structs",
+    "quadprog_kept",
+    "release_kept",
     "equality_batch_cross_check",
     "equality_batch_programs",
     "equality_batch_verdicts",
@@ -415,6 +664,18 @@ HELPERS = (
     *request_rows.HELPERS,
 )
 """The functions the entries call."""
+
+
+class KeptWorkspace:
+    """A kept DAQP workspace (`quadprog_kept`) in `words`, after `prefix` words of the
+    caller's: DAQP's arrays are freed when this object goes (its thread's local storage
+    cleared, or the interpreter's exit). One per thread, never shared: DAQP writes them."""
+
+    __slots__ = ("__weakref__", "words")
+
+    def __init__(self, prefix: int = 0) -> None:
+        self.words = np.zeros(prefix + KEPT_WORDS, dtype=np.int64)
+        weakref.finalize(self, release_kept, self.words[prefix:])
 
 
 def settings_buffer(**overrides: float) -> Words:
@@ -511,7 +772,47 @@ def _canary_problem() -> str | None:
         and lam.tobytes() == np.asarray(info["lam"]).tobytes()
         and result_iterations(structs) == info["iterations"]
     )
-    return None if same else "a canary QP's answer differs from daqp.solve's"
+    if not same:
+        return "a canary QP's answer differs from daqp.solve's"
+    return _kept_problem(h, f, a, upper, lower, sense)
+
+
+def _kept_problem(
+    h: Array, f: Array, a: Array, upper: Array, lower: Array, sense: NDArray[np.int32]
+) -> str | None:
+    """The kept workspace's check: set up by DAQP, its struct reads back where `_Workspace`
+    puts the fields (sizes, our settings, x = u, one level, no branch or AVI state); then the
+    canary without its bound, solved twice more in it (so once by the restore and update),
+    gives `daqp.solve`'s answer bit for bit each time; the workspace is freed after."""
+    a, upper, lower, sense = a[:, :], upper[1:].copy(), lower[1:].copy(), sense[1:].copy()
+    expected_x, _, expected_flag, info = daqp.solve(h, f, a, upper, lower, sense.copy())
+    settings = settings_buffer()
+    kept = KeptWorkspace().words
+    try:
+        for turn in range(3):
+            x, lam = np.full(3, np.nan), np.full(2, np.nan)
+            structs = np.zeros(STRUCT_WORDS, dtype=np.int64)
+            flag = quadprog_kept(
+                h, f, a, upper, lower, sense.copy(), settings, x, lam, structs, kept
+            )
+            halves = kept.view(np.int32)
+            if turn == 0 and not (
+                kept[KEPT_READY] == 1 and halves[WORK_N] == 3 and halves[WORK_M] == 2
+                and halves[WORK_MS] == 0 and kept[WORK_SETTINGS] == settings.ctypes.data
+                and kept[WORK_X] == kept[WORK_U] and kept[WORK_U] != 0 and halves[WORK_NH] == 1
+                and kept[WORK_BNB] == 0 and kept[WORK_AVI] == 0 and kept[WORK_TIMER] == 0
+            ):  # fmt: skip
+                return "a kept DAQP workspace does not read back as its layout states"
+            if not (
+                flag == expected_flag
+                and x.tobytes() == np.asarray(expected_x).tobytes()
+                and lam.tobytes() == np.asarray(info["lam"]).tobytes()
+                and result_iterations(structs) == info["iterations"]
+            ):
+                return "a canary QP solved in a kept workspace differs from daqp.solve's"
+    finally:
+        release_kept(kept)
+    return None
 
 
 def kernel(name: str, *, compiled: bool | None = None, variables: int = 0) -> Kernel:
@@ -548,26 +849,54 @@ def install() -> None:
 
 
 def daqp_quadprog_external() -> Any:
-    """``daqp_quadprog`` as numba's external function, linked by name (cacheable, unlike a
-    ctypes function object): DAQP's shared object loaded for the compiled code first."""
+    """``daqp_quadprog`` as numba's external function, linked by name (`native_externals`)."""
+    return native_externals()["daqp_quadprog"]
+
+
+def native_externals() -> dict[str, Any]:
+    """The C functions `quadprog` and `quadprog_kept` call, as numba's external functions
+    linked by name (cacheable, unlike ctypes function objects): DAQP's shared object loaded
+    for the compiled code first; ``memset`` is the C library's."""
     import llvmlite.binding
     from numba import types
 
     llvmlite.binding.load_library_permanently(daqp.__file__)
-    return types.ExternalFunction(
-        "daqp_quadprog", types.void(types.voidptr, types.voidptr, types.voidptr)
-    )
+    pointer, integer = types.voidptr, types.intc
+    return {
+        "daqp_quadprog": types.ExternalFunction(
+            "daqp_quadprog", types.void(pointer, pointer, pointer)
+        ),
+        "setup_daqp_main": types.ExternalFunction(
+            "setup_daqp_main", integer(pointer, pointer, pointer, integer)
+        ),
+        "daqp_update_ldp": types.ExternalFunction(
+            "daqp_update_ldp", integer(integer, pointer, pointer)
+        ),
+        "daqp_solve": types.ExternalFunction("daqp_solve", types.void(pointer, pointer)),
+        "reset_daqp_workspace": types.ExternalFunction(
+            "reset_daqp_workspace", types.void(pointer)
+        ),
+        "free_daqp_workspace": types.ExternalFunction("free_daqp_workspace", types.void(pointer)),
+        "free_daqp_ldp": types.ExternalFunction("free_daqp_ldp", types.void(pointer)),
+        "free_daqp_eq": types.ExternalFunction("free_daqp_eq", types.void(pointer)),
+        "memset": types.ExternalFunction("memset", pointer(pointer, integer, types.intp)),
+    }
+
+
+def memset(address: int, value: int, count: int) -> None:
+    """C's memset (interpreted: ctypes'; compiled: the C library's, `native_externals`)."""
+    ctypes.memset(int(address), int(value), int(count))
 
 
 def _compile() -> dict[str, Kernel]:
     """The entries compiled with ``daqp_quadprog`` linked by name, and run once."""
-    external = daqp_quadprog_external()
+    externals = native_externals()
     compiled = {
         name: compile_entry(
             _this_module(),
             name,
             base=(request_rows, program_rows),
-            extra={"daqp_quadprog": external},
+            extra=externals,
         )
         for name in ENTRIES
     }
@@ -589,6 +918,13 @@ def _trivial_calls(compiled: dict[str, Kernel]) -> None:
         np.eye(1), one.copy(), np.ones((1, 1)), one.copy(), one.copy(), sense,
         settings_buffer(), np.empty(1), np.empty(1), structs,
     )  # fmt: skip
+    kept = KeptWorkspace().words
+    for _ in range(2):  # set up, then restored and updated
+        compiled["quadprog_kept"](
+            np.eye(1), one.copy(), np.ones((1, 1)), one.copy(), one.copy(), sense.copy(),
+            settings_buffer(), np.empty(1), np.empty(1), structs, kept,
+        )  # fmt: skip
+    release_kept(kept)
     from ..kernels.programs import equality_batch_layout
     from ..kernels.request_rows import ARM_FIELDS, ARM_OUT_FIELDS, LOAD_FIELDS, OUT_FIELDS
 
@@ -618,6 +954,7 @@ _kernels = CompiledSet(
     "DAQP's compiled entries",
     {
         "quadprog": quiet(quadprog),
+        "quadprog_kept": quiet(quadprog_kept),
         "equality_batch_cross_check": quiet(equality_batch_cross_check),
         "solve_and_cross_check": quiet(solve_and_cross_check),
     },

@@ -17,7 +17,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ..kernels import program_rows, request_rows
+from ..kernels import program_rows, request_rows, requests
 from ..kernels.program_rows import power_of_two
 from ..kernels.programs import equality_batch_layout, kernel
 from ..tolerances import certificate_tolerance, cross_check_tolerance
@@ -352,15 +352,18 @@ def solve_requests_cross_checked(
 class LoneCrossCheck:
     """`solve_requests_cross_checked` of one lone request of `arm_count` arms, prepared: the
     backend's one-call route, the request's positions and arm offsets, this thread's workspace
-    and verdict buffer are looked up once, so a call costs the compiled call and little more
-    (the service's default for a lone request is cross-checked; `prepare_lone_cross_check`).
+    and verdict buffer are looked up once, and, where the backend hands them out
+    (`one_call_parts`: DAQP's compiled call, its settings and this thread's native scratch),
+    the compiled call itself, so a call costs that call and little more (the service's default
+    for a lone request is cross-checked; `prepare_lone_cross_check`).
 
-    One per thread and arm count: the buffers are this thread's (`_lone_buffers`).
+    One per thread and arm count: the buffers are this thread's (`_lone_buffers`); called on
+    another thread it goes through the backend's route, which takes that thread's scratch.
     """
 
     __slots__ = (
-        "arm_count", "arm_start", "backend", "layout", "positions", "route", "solver",
-        "verdicts", "work",
+        "arm_count", "arm_start", "backend", "layout", "one_call_parts", "parts", "positions",
+        "route", "solver", "thread", "verdicts", "work",
     )  # fmt: skip
 
     def __init__(
@@ -374,25 +377,60 @@ class LoneCrossCheck:
         self.arm_count = arm_count
         self.arm_start = np.array([0, arm_count], dtype=np.int64)
         self.layout, self.work, self.positions, self.verdicts = _lone_buffers(0, 6 * arm_count)
+        self.one_call_parts: Callable[[], Any] | None = getattr(backend, "one_call_parts", None)
+        self.parts: tuple[Callable[..., bool], Any, Any] | None = None
+        """The backend's compiled call and buffers, once it hands them out."""
+        self.thread = threading.get_ident()
+
+    def run(self, loads: Array, arms: Array) -> tuple[Array, Array, list[float] | None] | None:
+        """The request kernel's outputs and the request's verdict row (`program_rows`'
+        VERDICT_*), None in its place when the request kernel refused the request; None when
+        the backend's call is not available now (the caller runs the two steps apart).
+
+        Raises
+        ------
+        ValueError
+            When `loads` is not 1 row or `arms` not `arm_count` rows: the compiled call reads
+            the arms by arm_start with no bounds checks.
+        """
+        if loads.shape[0] != 1 or arms.shape[0] != self.arm_count:
+            raise ValueError(
+                f"{loads.shape[0]} requests of {arms.shape[0]} arms do not fit a lone "
+                f"request of {self.arm_count} arms"
+            )
+        parts = self.parts
+        if parts is None and self.one_call_parts is not None:
+            if threading.get_ident() == self.thread:
+                parts = self.parts = self.one_call_parts()
+        if parts is None or threading.get_ident() != self.thread:
+            run = self.route(
+                loads, arms, self.arm_start, self.positions, self.layout, self.work,
+                certificate_tolerance(self.solver), cross_check_tolerance(self.solver),
+                self.verdicts,
+            )  # fmt: skip
+            if run is None:
+                return None
+            arm_out, summary, ran = run
+        else:
+            kernel, settings, native = parts
+            arm_out = np.empty((self.arm_count, request_rows.ARM_OUT_FIELDS))
+            summary = np.empty((1, request_rows.OUT_FIELDS))
+            ran = kernel(
+                loads, arms, self.arm_start, requests.PARAMETERS, arm_out, summary,
+                self.positions, self.layout, self.work, settings, native,
+                certificate_tolerance(self.solver), cross_check_tolerance(self.solver),
+                self.verdicts,
+            )  # fmt: skip
+        return arm_out, summary, self.verdicts.tolist()[0] if ran else None
 
     def __call__(self, loads: Array, arms: Array) -> CheckedRequests | None:
         """The request kernel's run on the one request (`loads`: 1 row, `arms`: `arm_count`
         rows) and its cross-check; None when the backend's call is not available now (the
         caller runs the two steps apart), as `solve_requests_cross_checked`."""
-        if loads.shape[0] != 1 or arms.shape[0] != self.arm_count:
-            # The compiled call reads the arms by arm_start with no bounds checks.
-            raise ValueError(
-                f"{loads.shape[0]} requests of {arms.shape[0]} arms do not fit a lone "
-                f"request of {self.arm_count} arms"
-            )
-        run = self.route(
-            loads, arms, self.arm_start, self.positions, self.layout, self.work,
-            certificate_tolerance(self.solver), cross_check_tolerance(self.solver),
-            self.verdicts,
-        )  # fmt: skip
+        run = self.run(loads, arms)
         if run is None:
             return None
-        return CheckedRequests(run[0], run[1], self.verdicts.tolist() if run[2] else None)
+        return CheckedRequests(run[0], run[1], None if run[2] is None else [run[2]])
 
 
 def prepare_lone_cross_check(solver: str, arm_count: int) -> LoneCrossCheck | None:

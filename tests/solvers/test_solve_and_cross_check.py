@@ -241,6 +241,29 @@ def test_the_prepared_lone_call_refuses_rows_that_do_not_fit_it() -> None:
     assert prepared(loads[:1], arms[:1]) is not None
 
 
+def test_the_prepared_lone_call_on_another_thread_gives_the_same_bits() -> None:
+    """Prepared on this thread (its compiled call bound to this thread's DAQP scratch), called
+    on another: that call goes through the backend's route, with that thread's scratch, and
+    gives the same arm outputs, summary and verdicts."""
+    import threading
+
+    from allocsvc.solvers.solve import prepare_lone_cross_check
+
+    loads, arms, _ = _packed(_requests(4, 1))
+    prepared = prepare_lone_cross_check("daqp", arms.shape[0])
+    assert prepared is not None
+    here = prepared(loads, arms)
+    assert here is not None and here.verdicts is not None
+    found: list[Any] = []
+    thread = threading.Thread(target=lambda: found.append(prepared(loads, arms)))
+    thread.start()
+    thread.join()
+    there = found[0]
+    assert there is not None and there.verdicts == here.verdicts
+    assert there.arm_out.tobytes() == here.arm_out.tobytes()
+    assert there.summary.tobytes() == here.summary.tobytes()
+
+
 def test_the_prepared_lone_call_follows_the_registry(monkeypatch: pytest.MonkeyPatch) -> None:
     from allocsvc.allocation import solve_and_cross_check_lone
     from allocsvc.solvers import SOLVERS

@@ -79,7 +79,22 @@ from ...kernels.request_rows import (
 )
 from ...solvers import SOLVERS, daqp_native
 from ...solvers.daqp_ import DAQP_INFINITY, EQUALITY_SENSE, SETTINGS, DaqpBackend
-from ...solvers.daqp_native import daqp_quadprog, quadprog  # noqa: F401 - compiled helpers
+from ...solvers.daqp_native import (  # noqa: F401 - compiled helpers
+    STRUCT_WORDS,
+    daqp_quadprog,
+    daqp_solve,
+    daqp_update_ldp,
+    fill_structs,
+    free_daqp_eq,
+    free_daqp_ldp,
+    free_daqp_workspace,
+    memset,
+    quadprog,
+    quadprog_kept,
+    release_kept,
+    reset_daqp_workspace,
+    setup_daqp_main,
+)
 from ...tolerances import (
     ACTIVE_TOLERANCE,
     FAST_PATH_TOLERANCE,
@@ -149,7 +164,9 @@ def solve_limited_rows(
     parameters
         The tolerances (`PARAMETER_*`).
     settings, structs
-        DAQP's settings words (`daqp_native.settings_buffer` of the backend's) and scratch.
+        DAQP's settings words (`daqp_native.settings_buffer` of the backend's) and scratch:
+        `STRUCT_WORDS`, then optionally a kept workspace (`daqp_native.quadprog_kept`), this
+        thread's alone.
     """
     n = 6 * arm_out.shape[0]
     m = rows.shape[0]
@@ -221,9 +238,10 @@ def solve_limited_rows(
         lower_bound[6 + r] = -DAQP_INFINITY
     x = np.empty(n)
     lam = np.empty(6 + m)
-    flag = quadprog(
-        p_scaled, q_scaled, stacked, upper_bound, lower_bound, sense, settings, x, lam, structs
-    )
+    flag = quadprog_kept(
+        p_scaled, q_scaled, stacked, upper_bound, lower_bound, sense, settings, x, lam,
+        structs[:STRUCT_WORDS], structs[STRUCT_WORDS:],
+    )  # fmt: skip
     results[RESULT_FLAG] = flag
     if flag not in (1, 2):
         results[RESULT_STATUS] = NOT_FOUND
@@ -403,6 +421,9 @@ HELPERS = (
     "buffer_sizes",
     "row_capacity",
     "quadprog",
+    "fill_structs",
+    "quadprog_kept",
+    "release_kept",
     "equality_program_of_rows",
     "apply_grasp",
     "scale_program_arrays",
@@ -513,14 +534,12 @@ def _daqp_serves() -> bool:
 
 
 def _daqp_words() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """DAQP's settings (the backend's, for a P with a Cholesky factor) and a scratch block, one
-    per thread (DAQP writes its scratch)."""
+    """DAQP's settings (the backend's, for a P with a Cholesky factor) and a scratch block with
+    a kept DAQP workspace, one per thread (DAQP writes both)."""
     words = getattr(_local, "words", None)
-    if words is None:
-        words = (
-            daqp_native.settings_buffer(**SETTINGS),
-            np.zeros(daqp_native.STRUCT_WORDS, dtype=np.int64),
-        )
+    if words is None:  # the scratch, then this thread's kept workspace (`quadprog_kept`)
+        _local.kept = daqp_native.KeptWorkspace(STRUCT_WORDS)
+        words = (daqp_native.settings_buffer(**SETTINGS), _local.kept.words)
         _local.words = words
     return words  # type: ignore[no-any-return]
 
@@ -624,7 +643,7 @@ def _compile() -> dict[str, Kernel]:
         for name, value in vars(module).items()
         if name.isupper() and name not in ("ENTRIES", "HELPERS")
     }
-    extra = {**constants, "daqp_quadprog": daqp_native.daqp_quadprog_external()}
+    extra = {**constants, **daqp_native.native_externals()}
     module = sys.modules[__name__]
     entries = {name: compile_entry(module, name, base=daqp_native, extra=extra) for name in ENTRIES}
     _trivial_call(entries["solve_limited_rows"])
