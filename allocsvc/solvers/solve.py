@@ -352,18 +352,17 @@ def solve_requests_cross_checked(
 class LoneCrossCheck:
     """`solve_requests_cross_checked` of one lone request of `arm_count` arms, prepared: the
     backend's one-call route, the request's positions and arm offsets, this thread's workspace
-    and verdict buffer are looked up once, and, where the backend hands them out
-    (`one_call_parts`: DAQP's compiled call, its settings and this thread's native scratch),
-    the compiled call itself, so a call costs that call and little more (the service's default
-    for a lone request is cross-checked; `prepare_lone_cross_check`).
+    and verdict buffer are looked up once; where the backend hands out its compiled call
+    (`one_call_parts`: DAQP's, its settings and the calling thread's native scratch) this
+    calls it itself, so a call costs that call and little more (the service's default for a
+    lone request is cross-checked; `prepare_lone_cross_check`).
 
-    One per thread and arm count: the buffers are this thread's (`_lone_buffers`); called on
-    another thread it goes through the backend's route, which takes that thread's scratch.
+    One per thread and arm count: the buffers are this thread's (`_lone_buffers`).
     """
 
     __slots__ = (
-        "arm_count", "arm_start", "backend", "layout", "one_call_parts", "parts", "positions",
-        "route", "solver", "thread", "verdicts", "work",
+        "arm_count", "arm_start", "backend", "layout", "one_call_parts", "positions", "route",
+        "solver", "verdicts", "work",
     )  # fmt: skip
 
     def __init__(
@@ -378,9 +377,7 @@ class LoneCrossCheck:
         self.arm_start = np.array([0, arm_count], dtype=np.int64)
         self.layout, self.work, self.positions, self.verdicts = _lone_buffers(0, 6 * arm_count)
         self.one_call_parts: Callable[[], Any] | None = getattr(backend, "one_call_parts", None)
-        self.parts: tuple[Callable[..., bool], Any, Any] | None = None
-        """The backend's compiled call and buffers, once it hands them out."""
-        self.thread = threading.get_ident()
+        """The backend's compiled call and this thread's buffers, asked for on each call."""
 
     def run(self, loads: Array, arms: Array) -> tuple[Array, Array, list[float] | None] | None:
         """The request kernel's outputs and the request's verdict row (`program_rows`'
@@ -398,11 +395,8 @@ class LoneCrossCheck:
                 f"{loads.shape[0]} requests of {arms.shape[0]} arms do not fit a lone "
                 f"request of {self.arm_count} arms"
             )
-        parts = self.parts
-        if parts is None and self.one_call_parts is not None:
-            if threading.get_ident() == self.thread:
-                parts = self.parts = self.one_call_parts()
-        if parts is None or threading.get_ident() != self.thread:
+        parts = None if self.one_call_parts is None else self.one_call_parts()
+        if parts is None:
             run = self.route(
                 loads, arms, self.arm_start, self.positions, self.layout, self.work,
                 certificate_tolerance(self.solver), cross_check_tolerance(self.solver),
