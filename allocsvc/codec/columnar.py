@@ -23,7 +23,6 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
-from numpy.lib import format as npy_format
 
 from ..errors import AllocError, InternalError, InvalidRequest, TooLarge
 from ..tolerances import RELATIVE_RESIDUAL_THRESHOLD
@@ -32,7 +31,15 @@ from .columnar_decompose import (
     check_decompose_names,
     decompose_columnar,
 )
-from .npz import ColumnarError, PreparedNpz, array_named, check_names, npz_bytes, read_npz
+from .npz import (
+    ColumnarError,
+    PreparedNpz,
+    array_named,
+    check_names,
+    npz_bytes,
+    read_npy_header,
+    read_npz,
+)
 
 LOG = logging.getLogger("allocsvc")
 
@@ -365,13 +372,8 @@ def check_expansion(
     (names or check_input_names)(by_name)
     try:
         with archive.open(by_name["grapple_positions"]) as member:
-            version = npy_format.read_magic(member)
-            read_header = (
-                npy_format.read_array_header_1_0
-                if version == (1, 0)
-                else npy_format.read_array_header_2_0
-            )
-            shape = tuple(read_header(member)[0])
+            header = read_npy_header(member)  # by pattern: `ast` is not safe on threads
+        shape = () if header is None else header[0]
     except (zipfile.BadZipFile, OSError, ValueError, RuntimeError, EOFError):
         shape = ()  # numpy.load reports the member; the bound below still holds
     problems, arms = (int(shape[0]), int(shape[1])) if len(shape) == 3 else (0, 0)

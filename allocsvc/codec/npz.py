@@ -10,7 +10,7 @@ Why they are faster (the figures are in docs/performance.md):
 
 - reading: `np.load` copies every member out of the zip and checks its
   CRC-32. `load_arrays` maps the file and returns views of the stored (uncompressed) ``.npy``
-  members (`map_npz`), their headers parsed by pattern (`_read_npy_header`); the data is paged in
+  members (`map_npz`), their headers parsed by pattern (`read_npy_header`); the data is paged in
   as it is used. The input's CRC is not checked on this path — as with `np.load` and
   ``mmap_mode`` on a ``.npy`` — but every header, size, dtype and shape is; anything unusual
   (compressed members, Fortran order, object dtypes, bytes from stdin) goes through `np.load`.
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import functools
 import io
+import math
 import mmap
 import os
 import re
@@ -33,7 +34,7 @@ import time
 import zipfile
 import zlib
 from collections.abc import Callable
-from typing import Any, BinaryIO, NamedTuple
+from typing import IO, Any, BinaryIO, NamedTuple
 
 import numpy as np
 from numpy.lib import format as npy_format
@@ -101,17 +102,24 @@ def usable_cores() -> int:
 # --------------------------------------------------------------------------------------------
 
 
+_NPY_SPACE = r"[ \t\n\r\f]*"  # the white space Python's tokenizer skips (not \v, not non-ASCII)
+_NPY_SIZE = r"(?:0|[1-9][0-9]*)"  # a decimal int literal (no leading zero, ASCII digits)
 _NPY_ENTRY = (
-    r"'(descr|fortran_order|shape)'\s*:\s*"  # a key, then its value:
-    r"('[^']*'|True|False|\((?:\s*\d+\s*,)*(?:\s*\d+)?\s*\))"  # a string, a bool, a tuple
+    rf"'(descr|fortran_order|shape)'{_NPY_SPACE}:{_NPY_SPACE}"  # a key, then its value:
+    r"('[^'\\\n\r]*'|True|False"  # a string without escapes, a bool,
+    rf"|\({_NPY_SPACE}\)|\((?:{_NPY_SPACE}{_NPY_SIZE}{_NPY_SPACE},)+"  # a tuple: () or (3,)
+    rf"(?:{_NPY_SPACE}{_NPY_SIZE})?{_NPY_SPACE}\))"  # or (3, 4) ((3) is an int, not a shape)
 )
 _NPY_ENTRIES = re.compile(_NPY_ENTRY)
-_NPY_DICT = re.compile(rf"\{{\s*{_NPY_ENTRY}\s*,\s*{_NPY_ENTRY}\s*,\s*{_NPY_ENTRY}\s*,?\s*\}}\s*")
+_NPY_DICT = re.compile(
+    rf"\{{{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE},{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE},"
+    rf"{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE},?{_NPY_SPACE}\}}{_NPY_SPACE}"
+)
 _NP_LOAD_LOCK = threading.Lock()
 _NPY_LENGTH = {1: struct.Struct("<H"), 2: struct.Struct("<I"), 3: struct.Struct("<I")}
 
 
-def _read_npy_header(handle: BinaryIO) -> tuple[tuple[int, ...], bool, np.dtype[Any]] | None:
+def read_npy_header(handle: IO[bytes]) -> tuple[tuple[int, ...], bool, np.dtype[Any]] | None:
     """The shape, Fortran order and dtype of the ``.npy`` header at `handle` (left after it),
     or None if it is not the plain dictionary that ``numpy.lib.format`` writes.
 
@@ -120,8 +128,8 @@ def _read_npy_header(handle: BinaryIO) -> tuple[tuple[int, ...], bool, np.dtype[
     the service and the client read headers on several threads.
     """
     magic = handle.read(8)
-    if len(magic) != 8 or magic[:6] != b"\x93NUMPY" or magic[6] not in _NPY_LENGTH:
-        return None
+    if len(magic) != 8 or magic[:6] != b"\x93NUMPY" or magic[6] not in _NPY_LENGTH or magic[7]:
+        return None  # numpy reads versions 1.0, 2.0 and 3.0 only
     length_format = _NPY_LENGTH[magic[6]]
     length_bytes = handle.read(length_format.size)
     if len(length_bytes) != length_format.size:
@@ -157,14 +165,14 @@ def _stored_member(
     *_, name_length, extra_length = _LOCAL.unpack(local)
     start = info.header_offset + _LOCAL.size + name_length + extra_length
     handle.seek(start)
-    header = _read_npy_header(handle)
+    header = read_npy_header(handle)
     if header is None:
         return None
     shape, fortran_order, dtype = header
     if fortran_order or dtype.hasobject or dtype.names is not None or dtype.subdtype is not None:
         return None
     offset = handle.tell()
-    count = int(np.prod(shape, dtype=np.int64))
+    count = math.prod(shape)  # exact: a product beyond 64 bits must not wrap to a small size
     end = offset + count * dtype.itemsize
     if end - start != info.file_size or end > len(mapped):
         return None
@@ -232,7 +240,7 @@ def read_npz(source: str | bytes) -> dict[str, np.ndarray]:
     if viewed is not None:
         return viewed
     try:
-        with _NP_LOAD_LOCK:  # np.load parses headers with `ast` (see `_read_npy_header`)
+        with _NP_LOAD_LOCK:  # np.load parses headers with `ast` (see `read_npy_header`)
             archive = np.load(io.BytesIO(source) if isinstance(source, bytes) else source)
             if not hasattr(archive, "files"):
                 raise ColumnarError("the input is a single .npy array, not a .npz archive")
@@ -240,8 +248,8 @@ def read_npz(source: str | bytes) -> dict[str, np.ndarray]:
                 return {name: archive[name] for name in archive.files}  # members read here
     except ColumnarError:
         raise
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
-        raise ColumnarError(f"cannot read the .npz input: {exc}") from None
+    except (OSError, OverflowError, ValueError, zipfile.BadZipFile) as exc:  # overflow: a
+        raise ColumnarError(f"cannot read the .npz input: {exc}") from None  # size past 64 bits
 
 
 def load_arrays(source: str | bytes) -> dict[str, np.ndarray]:

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import io
+import json
 import threading
+import zipfile
 from typing import Any
 
 import numpy as np
@@ -11,6 +13,7 @@ import pytest
 from numpy.lib import format as npy_format
 
 from allocsvc.codec import npz
+from allocsvc.codec.columnar import handle_columnar
 
 SHAPES = [(), (0,), (3,), (3, 4), (2, 3, 6), (100_000, 2, 6)]
 DTYPES = ["<f8", "<f4", "|i1", "<i8", ">f8", "|b1"]
@@ -40,14 +43,14 @@ def test_headers_numpy_writes_read_as_numpy_reads_them(
     )
     expected = reader(oracle)
     handle = io.BytesIO(written + b"data")
-    assert npz._read_npy_header(handle) == expected
+    assert npz.read_npy_header(handle) == expected
     assert handle.tell() == len(written)  # left at the data
 
 
 def test_fortran_order_and_other_key_orders_are_read() -> None:
     text = "{'shape': (2, 3), 'fortran_order': True, 'descr': '<f8'}"
     header = b"\x93NUMPY\x01\x00" + len(text).to_bytes(2, "little") + text.encode()
-    assert npz._read_npy_header(io.BytesIO(header)) == ((2, 3), True, np.dtype("<f8"))
+    assert npz.read_npy_header(io.BytesIO(header)) == ((2, 3), True, np.dtype("<f8"))
 
 
 @pytest.mark.parametrize(
@@ -66,12 +69,12 @@ def test_fortran_order_and_other_key_orders_are_read() -> None:
 )
 def test_anything_else_is_refused_for_np_load_to_report(text: str) -> None:
     header = b"\x93NUMPY\x01\x00" + len(text).to_bytes(2, "little") + text.encode()
-    assert npz._read_npy_header(io.BytesIO(header)) is None
+    assert npz.read_npy_header(io.BytesIO(header)) is None
 
 
 @pytest.mark.parametrize("head", [b"", b"\x93NUMPY", b"\x93NUMPY\x04\x00\x10\x00", b"PK\x03\x04"])
 def test_cut_or_foreign_magic_is_refused(head: bytes) -> None:
-    assert npz._read_npy_header(io.BytesIO(head)) is None
+    assert npz.read_npy_header(io.BytesIO(head)) is None
 
 
 def test_many_threads_read_archives_at_once() -> None:
@@ -95,3 +98,76 @@ def test_many_threads_read_archives_at_once() -> None:
     for thread in threads:
         thread.join(60)
     assert failures == [] and not any(thread.is_alive() for thread in threads)
+
+
+def _header(text: str, version: tuple[int, int] = (1, 0)) -> bytes:
+    encoded = text.encode("utf-8" if version[0] == 3 else "latin-1")
+    length = len(encoded).to_bytes(2 if version[0] == 1 else 4, "little")
+    return b"\x93NUMPY" + bytes(version) + length + encoded
+
+
+def _numpy_refuses(header: bytes) -> bool:
+    try:
+        npy_format.read_array(io.BytesIO(header + bytes(24)))  # what np.load reads a member with
+    except ValueError:
+        return True
+    return False
+
+
+PLAIN = "{'descr': '<f8', 'fortran_order': False, 'shape': (3,), }"
+
+
+@pytest.mark.parametrize(
+    ("text", "version"),
+    [
+        (PLAIN, (1, 1)),  # a minor version numpy does not read
+        (PLAIN, (2, 7)),
+        (PLAIN.replace("(3,)", "(3)"), (1, 0)),  # an int, not a tuple
+        (PLAIN.replace("(3,)", "(03,)"), (1, 0)),  # not a Python int literal
+        (PLAIN.replace("(3,)", "(\u0663,)"), (3, 0)),  # ARABIC-INDIC DIGIT THREE
+        (PLAIN.replace(", 'shape'", ",\xa0'shape'"), (1, 0)),  # no-break space
+        (PLAIN.replace(", 'shape'", ",\x0b'shape'"), (1, 0)),  # vertical tab
+        (PLAIN.replace("(3,)", "(3,\u2003)"), (3, 0)),  # EM SPACE
+        (PLAIN.replace("'<f8'", "'<f8\n'"), (1, 0)),  # a line break inside a string
+    ],
+)
+def test_what_numpy_refuses_is_refused(text: str, version: tuple[int, int]) -> None:
+    """Nothing numpy would refuse is read as an array (a network payload's header)."""
+    header = _header(text, version)
+    assert _numpy_refuses(header)
+    assert npz.read_npy_header(io.BytesIO(header)) is None
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        PLAIN.replace(", 'shape'", ",\x0c'shape'"),  # form feed: Python skips it
+        PLAIN.replace(", 'shape'", ",\r\n\t'shape'"),
+        PLAIN.replace("(3,)", "( 3 , )"),
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (0, 3)}",
+    ],
+)
+def test_white_space_python_skips_is_read_as_numpy_reads_it(text: str) -> None:
+    array = npy_format.read_array(io.BytesIO(_header(text) + bytes(24)))
+    assert npz.read_npy_header(io.BytesIO(_header(text))) == (array.shape, False, array.dtype)
+
+
+def _archive_of(npy: bytes) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
+        archive.writestr("grapple_positions.npy", npy)
+    return buffer.getvalue()
+
+
+@pytest.mark.parametrize("shape", [(2**70,), (2**32, 2**32, 3), (0, 2**70)])
+def test_a_size_beyond_64_bits_is_a_columnar_error_not_an_overflow(shape: tuple[int, ...]) -> None:
+    """A product of sizes must neither raise OverflowError (an internal error on the wire) nor
+    wrap around to a small size."""
+    text = f"{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}"
+    payload = _archive_of(_header(text) + bytes(24))
+    assert npz.view_npz(payload) is None  # not a view: np.load reports it
+    with pytest.raises(npz.ColumnarError, match=r"cannot read the \.npz input"):
+        npz.read_npz(payload)
+    outcome = handle_columnar("solve", payload, 1000, 8)
+    assert not outcome.ok
+    assert json.loads(bytes(outcome.body))["error"]["code"] == "invalid_request"

@@ -8,10 +8,12 @@ directory, and still answer a compressed archive of honest size exactly as the s
 
 from __future__ import annotations
 
+import ast
 import io
 import json
 
 import numpy as np
+import pytest
 
 from allocsvc.codec.columnar import handle_columnar
 from allocsvc.codec.npz import read_npz
@@ -71,3 +73,16 @@ def test_caps_and_names_are_checked_from_the_directory_and_the_header() -> None:
     assert (error["code"], error["path"]) == ("invalid_request", "/extra")
     error = _error(_compressed({"com": np.zeros((5, 3)), "required_wrench": np.zeros((5, 6))}))
     assert (error["code"], error["path"]) == ("invalid_request", "/grapple_positions")
+
+
+def test_the_caps_check_reads_the_header_without_ast(monkeypatch: pytest.MonkeyPatch) -> None:
+    """`ast` is not safe on several threads (CPython 3.11 before 3.11.8), and the service checks
+    payloads on several: the header of a compressed member is parsed by pattern."""
+
+    def no_ast(text: str) -> None:
+        raise AssertionError(f"ast.literal_eval({text!r}) in the caps check")
+
+    payload = _compressed(columnar_batch(MAX_PROBLEMS + 1))
+    monkeypatch.setattr(ast, "literal_eval", no_ast)
+    error = _error(payload)
+    assert (error["code"], error["path"]) == ("too_large", "/grapple_positions")
