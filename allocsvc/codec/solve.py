@@ -296,8 +296,7 @@ PLAIN_PASS_MIN_REQUESTS = 2
 """Payloads of at least this many requests (a batch, a gathered group of the service, a JSON
 Lines chunk) go the plain pass. Its fixed cost per call (the marshal bytes, the arrays, numba's
 dispatch) is not repaid by one request: side by side a lone request measured the same or slower
-with it, a gathered group of 4–8 cross-checked requests ≈ 0.85× per request, a 10⁴-request
-batch faster per item (docs/performance.md)."""
+with it, gathered groups and batches faster per request (the figures: docs/performance.md)."""
 
 
 def plain_pass(items: Sequence[Any], max_arms: int) -> PackedRequests | None:
