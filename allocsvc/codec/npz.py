@@ -113,8 +113,11 @@ _NPY_ENTRY = (
 _NPY_ENTRIES = re.compile(_NPY_ENTRY)
 _NPY_DICT = re.compile(
     rf"\{{{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE},{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE},"
-    rf"{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE},?{_NPY_SPACE}\}}{_NPY_SPACE}"
-)
+    rf"{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE}(?:,{_NPY_SPACE})?\}}{_NPY_SPACE}"
+)  # no two runs of white space side by side: a long run that fails is read once, not n²/2 times
+NPY_MAX_HEADER_BYTES = 10_000
+"""The longest ``.npy`` header read (numpy's own ``max_header_size`` default): a longer one is
+left to `np.load`, which refuses it as unsafe."""
 _NP_LOAD_LOCK = threading.Lock()
 _NPY_LENGTH = {1: struct.Struct("<H"), 2: struct.Struct("<I"), 3: struct.Struct("<I")}
 
@@ -135,6 +138,8 @@ def read_npy_header(handle: IO[bytes]) -> tuple[tuple[int, ...], bool, np.dtype[
     if len(length_bytes) != length_format.size:
         return None
     (length,) = length_format.unpack(length_bytes)
+    if length > NPY_MAX_HEADER_BYTES:
+        return None
     text = handle.read(length).decode("utf-8" if magic[6] == 3 else "latin-1", "replace")
     if _NPY_DICT.fullmatch(text) is None:
         return None

@@ -171,3 +171,23 @@ def test_a_size_beyond_64_bits_is_a_columnar_error_not_an_overflow(shape: tuple[
     outcome = handle_columnar("solve", payload, 1000, 8)
     assert not outcome.ok
     assert json.loads(bytes(outcome.body))["error"]["code"] == "invalid_request"
+
+
+def test_a_header_longer_than_numpys_cap_is_refused_as_numpy_refuses_it() -> None:
+    """numpy reads at most 10 000 header bytes from untrusted input; so does the parser, and
+    a payload with a longer one is an invalid request, not a view."""
+    text = PLAIN + " " * (npz.NPY_MAX_HEADER_BYTES + 1 - len(PLAIN))
+    header = _header(text, (2, 0))
+    assert _numpy_refuses(header)
+    assert npz.read_npy_header(io.BytesIO(header)) is None
+    short = _header(text[: npz.NPY_MAX_HEADER_BYTES], (2, 0))
+    assert npz.read_npy_header(io.BytesIO(short)) == ((3,), False, np.dtype("<f8"))
+    outcome = handle_columnar("solve", _archive_of(header + bytes(24)), 1000, 8)
+    assert json.loads(bytes(outcome.body))["error"]["code"] == "invalid_request"
+
+
+def test_a_long_run_of_white_space_is_read_once() -> None:
+    """Two runs of white space side by side (around the optional last comma) made a failing
+    match try every split of a run: n²/2 steps, minutes for a megabyte of spaces."""
+    text = PLAIN.rstrip(", }") + " " * 1_000_000 + "x"
+    assert npz._NPY_DICT.fullmatch(text) is None
