@@ -350,9 +350,11 @@ def _parse(text: str, path: str) -> pin.Model:
     return model
 
 
-URDF_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+URDF_NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 """A decimal number as urdfdom reads one (no ``nan``, ``inf`` or digit separators, which
-Python's float would take)."""
+Python's float would take). No run of digits matches two ways (digits, an optional point and
+more digits could split one anywhere), so a long word that fails is refused in one pass, not
+after trying every split."""
 
 INERTIA_ATTRIBUTES = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 

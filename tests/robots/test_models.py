@@ -132,6 +132,7 @@ def test_bad_robots_get_structured_errors(fields: dict[str, Any], code: str, pat
         ('ixx="0.01"', 'ixx="abc"', "inertia/@ixx"),
         ('ixx="0.01"', 'ixx="nan"', "inertia/@ixx"),
         ('ixx="0.01"', 'ixx="1_0"', "inertia/@ixx"),
+        ('ixx="0.01"', f'ixx="{"1" * 200_000}x"', "inertia/@ixx"),  # read once, not n² times
         ('ixx="0.01"', "", "inertia/@ixx is missing"),
         ('mass value="2"', 'mass value="two"', "mass/@value"),
         ('<mass value="2"/>', "", "no <mass>"),
