@@ -132,7 +132,10 @@ def test_input_file_as_its_own_output(tmp_path: Path) -> None:
 
 
 def test_numba_engine_gets_aligned_writable_copies(tmp_path: Path) -> None:
-    pytest.importorskip("numba")
+    from allocsvc.kernels.batched import HAVE_NUMBA
+
+    if not HAVE_NUMBA:  # installed but turned off (ALLOCSVC_NO_NUMBA=1, as mutation runs do)
+        pytest.skip("numba is not in use")
     arrays = _arrays(300)
     source = tmp_path / "in.npz"
     np.savez(source, **arrays)
