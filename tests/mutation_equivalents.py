@@ -2037,3 +2037,22 @@ EQUIVALENT.update(
         ),
     }
 )
+_BOX_DECLINES = (
+    "speed only: the bounds-only shortcut declines more limits objects, which arm_spec then "
+    "packs through parse_limits and spec_row: the same row (tests/codec/"
+    "test_limit_specs_behaviour.py compares the two on every form the shortcut takes)"
+)
+EQUIVALENT.update(
+    {
+        _CODEC + "limits.x__box_spec__mutmut_21": ('if name == "XXframeXX":', _BOX_DECLINES),
+        _CODEC + "limits.x__box_spec__mutmut_6": (
+            'template = _BOX_TEMPLATES.get(limits.get("frame", None))',
+            "a limits object without a frame: " + _BOX_DECLINES,
+        ),
+        _CODEC + "limits.x__box_spec__mutmut_29": (
+            "if type(values) is not list or len(values) == 3:",
+            "every bound of 3 components: " + _BOX_DECLINES + "; a bound of another length "
+            "never reaches it (the schema's 3 items refuse it first)",
+        ),
+    }
+)

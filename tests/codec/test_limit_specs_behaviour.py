@@ -16,11 +16,20 @@ from typing import Any
 import numpy as np
 import pytest
 
-from allocsvc.allocation.limits.constraints import spec_row
+from allocsvc.allocation.limits.constraints import limit_constraints, spec_row
 from allocsvc.allocation.limits.surface import SURFACE_ROW_NAMES
-from allocsvc.codec.limits import _FRAME_CODES, arm_spec, parse_limits, request_limit_spec
+from allocsvc.codec import limits as codec_limits
+from allocsvc.codec.limits import (
+    _FRAME_CODES,
+    arm_spec,
+    decode_arm_limits,
+    decode_limit_constraints,
+    parse_limits,
+    request_limit_spec,
+)
 from allocsvc.codec.solve import solve_items
 from allocsvc.errors import InvalidRequest
+from allocsvc.kernels import request_rows as kernel
 
 PATH = "/arms/0/limits"
 
@@ -154,12 +163,52 @@ def test_a_cone_limit_is_refused_to_a_solver_without_cones() -> None:
     assert error.message.startswith("solver 'daqp' cannot take second-order cones")
 
 
-@pytest.mark.parametrize("n_arms", [5, 7, 6])
-def test_limited_requests_of_unusual_arm_counts_are_answered(n_arms: int) -> None:
-    """Each arm count has its own (shared) block starts: answered whatever came before."""
+def test_limited_requests_of_several_arm_counts_are_answered(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Each arm count has its own (shared) block starts, made at its first request: answered
+    whatever count came before (the cache starts empty here, as in a fresh process)."""
+    monkeypatch.setattr(codec_limits, "_BLOCK_STARTS", {})
+    for n_arms in (5, 7, 6, 7):
+        _answered_within_the_bound(n_arms)
+
+
+def _answered_within_the_bound(n_arms: int) -> None:
     [reply] = solve_items([_request(n_arms, {"frame": "task", "force_max": [None, None, 3.0]})],
                           False, 16)  # fmt: skip
     assert isinstance(reply, dict) and reply["status"] == "optimal", reply
     forces = np.array([arm["force"] for arm in reply["arms"]])
     assert forces[:, 2].sum() == pytest.approx(2.0 * n_arms, rel=1e-9)
     assert np.all(forces[:, 2] <= 3.0 + 1e-9)
+
+
+def test_the_one_pass_decoder_gives_the_rows_of_the_library_limits() -> None:
+    """`decode_limit_constraints` (JSON straight into rows) against `limit_constraints` of each
+    arm's `ArmLimits`, on turned grapple and load frames: the same rows, cones and names."""
+    turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    grapples = np.stack([turn.reshape(-1), (turn @ turn).reshape(-1), np.eye(3).reshape(-1)])
+    load = turn.T
+    limits = [
+        {"frame": "load", "force_max": [10.0, None, 30.0], "torque_min": [-1.0, -2.0, -3.0]},
+        None,
+        {"friction": {"mu": 0.3, "model": "pyramid", "facets": 5}, "force_norm_max": 50.0},
+    ]
+    arm_out = np.zeros((3, kernel.ARM_OUT_FIELDS))
+    arm_out[:, kernel.ARM_OUT_GRAPPLE_ROTATION : kernel.ARM_OUT_GRAPPLE_ROTATION + 9] = grapples
+    summary = np.zeros(kernel.OUT_FIELDS)
+    summary[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9] = load.reshape(-1)
+    arms = [{} if lim is None else {"limits": lim} for lim in limits]
+    decoded = decode_limit_constraints(arms, arm_out, summary)
+    library = limit_constraints(
+        [
+            decode_arm_limits(lim, grapples[i].reshape(3, 3), load, f"/arms/{i}/limits")
+            for i, lim in enumerate(limits)
+        ]
+    )
+    for field in ("arm_rows", "row_arm", "g", "cone_matrices", "cone_parts", "cone_sizes",
+                  "cone_directions", "cone_bounds", "cone_arm"):  # fmt: skip
+        np.testing.assert_array_equal(getattr(decoded, field), getattr(library, field), field)
+    assert decoded.linear_labels == library.linear_labels
+    assert decoded.cone_labels == library.cone_labels
+    assert decoded.arm_rows.shape[0] == (2 + 3) + (5 + 1)  # arm 0 bounds; arm 2 facets, normal_min
+    assert [label for _, label in decoded.cone_labels] == ["force_norm_max"]
