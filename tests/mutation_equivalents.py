@@ -2056,3 +2056,36 @@ EQUIVALENT.update(
         ),
     }
 )
+
+
+# The request kernel's group (kernels/request_rows, requests, request_bytes, programs, batched,
+# fast) on b4c7c9d (docs/testing.md, 2026-12-18, third part).
+_PROGRAMS = "allocsvc.kernels.programs."
+_REQUESTS = "allocsvc.kernels.requests."
+_BATCHED = "allocsvc.kernels.batched."
+_KERNEL_BUILD = (
+    "compile-time only: numba's build of the kernels (compile_entry and the helpers it shares, "
+    "the trivial calls that compile each entry's signature), run when numba compiles — never "
+    "with numba off, as mutation runs are; a fault there fails the compile (logged once; the "
+    "interpreted kernels serve, the same bits, slower: tests/kernels/test_compiled_set.py "
+    "fails on it with numba on) or warms up on other values, whose result is thrown away"
+)
+EQUIVALENT_FUNCTIONS.update(
+    {
+        _PROGRAMS + name: _KERNEL_BUILD
+        for name in (
+            "x_compile_entry", "x__shared_helpers", "x__is_stage", "x__helper_key",
+            "x__names_read", "x__value_key", "x__sources_digest", "x__compile",
+            "x__trivial_scale", "x__trivial_certificate", "x__trivial_equality_program",
+            "x__trivial_scaled_equality_program", "x__trivial_equality_batch",
+            "x__trivial_equality_verdicts", "x__trivial_limit_slacks",
+        )
+    }  # fmt: skip
+)
+EQUIVALENT_FUNCTIONS.update(
+    {
+        _REQUESTS + "x__compile": _KERNEL_BUILD,
+        _REQUESTS + "x__trivial_request": _KERNEL_BUILD,
+        _BATCHED + "x_warm_up": "its whole body runs only `if HAVE_NUMBA`: " + _KERNEL_BUILD,
+    }
+)
