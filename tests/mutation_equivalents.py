@@ -2070,18 +2070,14 @@ _KERNEL_BUILD = (
     "interpreted kernels serve, the same bits, slower: tests/kernels/test_compiled_set.py "
     "fails on it with numba on) or warms up on other values, whose result is thrown away"
 )
-EQUIVALENT_FUNCTIONS.update(
-    {
-        _PROGRAMS + name: _KERNEL_BUILD
-        for name in (
-            "x_compile_entry", "x__shared_helpers", "x__is_stage", "x__helper_key",
-            "x__names_read", "x__value_key", "x__sources_digest", "x__compile",
-            "x__trivial_scale", "x__trivial_certificate", "x__trivial_equality_program",
-            "x__trivial_scaled_equality_program", "x__trivial_equality_batch",
-            "x__trivial_equality_verdicts", "x__trivial_limit_slacks",
-        )
-    }  # fmt: skip
-)
+_PROGRAMS_BUILD = (
+    "x_compile_entry", "x__shared_helpers", "x__is_stage", "x__helper_key", "x__names_read",
+    "x__value_key", "x__sources_digest", "x__compile", "x__trivial_scale",
+    "x__trivial_certificate", "x__trivial_equality_program",
+    "x__trivial_scaled_equality_program", "x__trivial_equality_batch",
+    "x__trivial_equality_verdicts", "x__trivial_limit_slacks",
+)  # fmt: skip
+EQUIVALENT_FUNCTIONS.update({_PROGRAMS + name: _KERNEL_BUILD for name in _PROGRAMS_BUILD})
 EQUIVALENT_FUNCTIONS.update(
     {
         _REQUESTS + "x__compile": _KERNEL_BUILD,
