@@ -293,3 +293,25 @@ def test_a_number_beyond_float64_fails_its_own_item_only() -> None:
     with pytest.raises(InvalidRequest) as raised:
         problem_of(huge)
     assert as_triple(raised.value) == as_triple(results[0])
+
+
+def test_refusals_in_one_batch_leave_the_other_requests_answered() -> None:
+    """One kernel call for the whole batch: a refused request (of each kind the kernel
+    refuses) is refused alone, and every request after it is still solved."""
+    good = request(required_wrench=GIVEN_H)
+    refused = [
+        request(load={"mass": 2.0, "inertia": INERTIA, "pose": {"orientation": [0, 0, 0, 0.5]}}),
+        with_arm(1, grapple={"position": [0, 0, 0], "orientation": [0, 0, 0, 0.5]}),
+        request(load={"mass": 2.0, "inertia": [[1, 0, 0], [0, -1, 0], [0, 0, 1]]}),
+        with_arm(1, cost={"matrix": NOT_SPD}),
+        request(internal_wrench=[1e308, 0, 0, 0, 0, 0, 1e308, 0, 0, 0, 0, 0]),
+        with_arm(0, grapple={"position": [1e200, 0, 0]}),
+    ]
+    batch = [item for bad in refused for item in (bad, good)]
+    results = solve_items(batch, False, 16)
+    alone = solve_items([good], False, 16)[0]
+    for index, (item, result) in enumerate(zip(batch, results, strict=True)):
+        if index % 2:
+            assert result == alone, index
+        else:
+            assert as_triple(result) == as_triple(solved(item)), index
