@@ -306,6 +306,8 @@ def test_refusals_in_one_batch_leave_the_other_requests_answered() -> None:
         with_arm(1, cost={"matrix": NOT_SPD}),
         request(internal_wrench=[1e308, 0, 0, 0, 0, 0, 1e308, 0, 0, 0, 0, 0]),
         with_arm(0, grapple={"position": [1e200, 0, 0]}),
+        request(load={"mass": 1e308, "inertia": INERTIA, "acceleration": {"linear": [0, 0, 1e10]}}),
+        request(required_wrench={"force": [0, 0, 0], "torque": [1e308, 0, 0]}),
     ]
     batch = [item for bad in refused for item in (bad, good)]
     results = solve_items(batch, False, 16)
@@ -315,3 +317,21 @@ def test_refusals_in_one_batch_leave_the_other_requests_answered() -> None:
             assert result == alone, index
         else:
             assert as_triple(result) == as_triple(solved(item)), index
+
+
+def test_the_kernel_reads_the_internal_wrench_only_when_the_load_row_says_so() -> None:
+    """Arm rows whose internal-wrench fields hold numbers, with the load row's flag off: the
+    kernel answers as without them (the flag, not the fields, says whether a squeeze is given)."""
+    entry, load_row, arm_rows = decode_request(0, request(required_wrench=GIVEN_H), False, 16)
+    loads = np.array(load_row, dtype=float).reshape(1, kernel.LOAD_FIELDS)
+    arms = np.array(arm_rows, dtype=float).reshape(-1, kernel.ARM_FIELDS)
+    starts = np.array([0, 2], dtype=np.int64)
+    plain, _ = solve_packed(loads, arms, starts)
+    assert loads[0, kernel.LOAD_HAS_INTERNAL] == 0.0
+    arms[:, kernel.ARM_INTERNAL : kernel.ARM_INTERNAL + 6] = 5.0
+    filled, _ = solve_packed(loads, arms, starts)
+    wrench = slice(kernel.ARM_OUT_WRENCH, kernel.ARM_OUT_WRENCH + 6)
+    assert filled[:, wrench].tobytes() == plain[:, wrench].tobytes()
+    loads[0, kernel.LOAD_HAS_INTERNAL] = 1.0
+    squeezed, _ = solve_packed(loads, arms, starts)
+    assert not np.array_equal(squeezed[:, wrench], plain[:, wrench])
