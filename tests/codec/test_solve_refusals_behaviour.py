@@ -322,7 +322,7 @@ def test_refusals_in_one_batch_leave_the_other_requests_answered() -> None:
 def test_the_kernel_reads_the_internal_wrench_only_when_the_load_row_says_so() -> None:
     """Arm rows whose internal-wrench fields hold numbers, with the load row's flag off: the
     kernel answers as without them (the flag, not the fields, says whether a squeeze is given)."""
-    entry, load_row, arm_rows = decode_request(0, request(required_wrench=GIVEN_H), False, 16)
+    _, load_row, arm_rows = decode_request(0, request(required_wrench=GIVEN_H), False, 16)
     loads = np.array(load_row, dtype=float).reshape(1, kernel.LOAD_FIELDS)
     arms = np.array(arm_rows, dtype=float).reshape(-1, kernel.ARM_FIELDS)
     starts = np.array([0, 2], dtype=np.int64)
