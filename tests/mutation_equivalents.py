@@ -2085,3 +2085,42 @@ EQUIVALENT_FUNCTIONS.update(
         _BATCHED + "x_warm_up": "its whole body runs only `if HAVE_NUMBA`: " + _KERNEL_BUILD,
     }
 )
+_ROWS_TWO_POWERS = (
+    "S = 2·diag(M)^-½ instead of diag(M)^-½: every scaled entry is 4× its value, the Cholesky "
+    "factor 2×, the Gershgorin bound 4× and the inverse factor ½× — multiplications by powers "
+    "of two, exact in floating point — so the condition bound and every quantity derived from "
+    "the scaled matrix are the same bits"
+)
+EQUIVALENT.update(
+    {
+        _ROWS + "x_solve_requests__mutmut_537": (
+            "scale[i] = 2.0 / math.sqrt(m[i, i])",
+            _ROWS_TWO_POWERS,
+        ),
+        _ROWS + "x_solve_requests__mutmut_540": (
+            "gershgorin = 1.0",
+            "the Jacobi-scaled matrix has a unit diagonal, so every row's sum of |entries| is at "
+            "least 1: the running maximum starting at 1 instead of 0 ends at the same value",
+        ),
+        _BATCHED + "x__numpy_chunk__mutmut_47": (
+            "a0 = a1 = a2 = g01 = g02 = g10 = g12 = g20 = g21 = 0.0 / one",
+            "one is np.ones(k): 0/1 and 0·1 are the same zeros",
+        ),
+        _BATCHED + "x__numpy_chunk__mutmut_58": (
+            "for (x, y, z), (w0, w1, w2, u0, u1, u2) in zip(levers, weights, strict=False):",
+            "levers and weights are two views of the same n arms (3 and 6 rows a problem): equal "
+            "lengths, so strict never fires",
+        ),
+        "allocsvc.kernels.request_bytes.x_read_pose__mutmut_63": (
+            "if pos < 1:",
+            "read_numbers returns −1 on failure or a position past the numbers it read, never 0 "
+            "(the pose's key precedes them): < 1 and < 0 part only at 0",
+        ),
+        "allocsvc.kernels.request_bytes.x_skip_string__mutmut_2": (
+            "if pos - 5 > buf.shape[0] or (buf[pos] != 117 and buf[pos] != 116):",
+            "the buffers are marshal.dumps output of whole requests: a string's type byte is "
+            "always followed by its 4-byte length inside the buffer, so the bound never fires "
+            "for either form (the type byte test decides)",
+        ),
+    }
+)
