@@ -2124,3 +2124,7 @@ EQUIVALENT.update(
         ),
     }
 )
+EQUIVALENT[_ROWS + "x_solve_requests__mutmut_584"] = (
+    "for c in range(7):",
+    "the extra column c = 6 of L⁻¹ has rows range(6, 6): none, so nothing more is computed",
+)

@@ -25,6 +25,7 @@ from allocsvc.codec.solve import (
     refusal,
     solve_items,
 )
+from allocsvc.core.load import STANDARD_GRAVITY_IN_TASK
 from allocsvc.errors import AllocError, InternalError, InvalidRequest, OutOfRange, TooLarge
 from allocsvc.kernels import request_rows as kernel
 from allocsvc.kernels.requests import solve_packed
@@ -335,3 +336,19 @@ def test_the_kernel_reads_the_internal_wrench_only_when_the_load_row_says_so() -
     loads[0, kernel.LOAD_HAS_INTERNAL] = 1.0
     squeezed, _ = solve_packed(loads, arms, starts)
     assert not np.array_equal(squeezed[:, wrench], plain[:, wrench])
+
+
+def test_a_light_load_is_solved_and_a_singular_grasp_names_no_arm() -> None:
+    """A mass below 1 kg is a mass like any other; M singular is the whole grasp's fault, so
+    the kernel names no arm and no field for it."""
+    light = solved(request(load={"mass": 0.25, "inertia": INERTIA}))
+    assert isinstance(light, dict) and light["status"] == "optimal", light
+    lift = sum(arm["force"][2] for arm in light["arms"])
+    assert lift == pytest.approx(-0.25 * STANDARD_GRAVITY_IN_TASK[2], rel=1e-12)
+    _, load_row, arm_rows = decode_request(0, with_arm(0, grapple={"position": [1e200, 0, 0]}),
+                                           False, 16)  # fmt: skip
+    loads = np.array(load_row, dtype=float).reshape(1, kernel.LOAD_FIELDS)
+    arms = np.array(arm_rows, dtype=float).reshape(-1, kernel.ARM_FIELDS)
+    _, summary = solve_packed(loads, arms, np.array([0, 2], dtype=np.int64))
+    assert int(summary[0, kernel.OUT_STATUS]) == kernel.DISTRIBUTION_SINGULAR
+    assert (summary[0, kernel.OUT_STATUS_ARM], summary[0, kernel.OUT_STATUS_FIELD]) == (-1, -1)

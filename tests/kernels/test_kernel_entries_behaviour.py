@@ -86,3 +86,33 @@ def test_the_program_kernels_array_helpers() -> None:
     per_request = layout[program_rows.SECTIONS :].reshape(-1, 2).tolist()
     assert per_request == [[0, 0], [6, 36], [18, 180]]
     assert work.shape[0] == layout[program_rows.SECTIONS - 1] + 3  # the last section: 3 flags
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_kernels_condition_bound_is_gershgorin_times_the_trace_of_the_inverse(
+    seed: int,
+) -> None:
+    """OUT_CONDITION_BOUND = max row sum of |A| · ‖L⁻¹‖_F², A = S M S (S = diag(M)^-½),
+    L L^T = A; ‖L⁻¹‖_F² = trace(A⁻¹). Computed here with numpy from B and C: an upper bound of
+    cond(A), and the reply's cheap filter for the accuracy warning."""
+    from allocsvc.codec.solve import decode_request
+    from allocsvc.kernels import request_rows as rows
+    from allocsvc.kernels.requests import solve_packed
+
+    from ..oracle import oracle_problem
+    from ..random_problems import random_request
+
+    rng = np.random.default_rng(seed)
+    request = random_request(rng, 2 + seed % 3, ("matrix", "diagonal")[seed % 2], "load")
+    _, load_row, arm_rows = decode_request(0, request, False, 16)
+    loads = np.array(load_row, dtype=float).reshape(1, rows.LOAD_FIELDS)
+    arms = np.array(arm_rows, dtype=float).reshape(-1, rows.ARM_FIELDS)
+    _, summary = solve_packed(loads, arms, np.array([0, arms.shape[0]], dtype=np.int64))
+    assert summary[0, rows.OUT_STATUS] == rows.SOLVED
+    problem = oracle_problem(request)
+    m = problem.grasp @ np.linalg.solve(problem.cost, problem.grasp.T)
+    s = 1.0 / np.sqrt(np.diag(m))
+    a = m * s[:, None] * s[None, :]
+    bound = float(np.abs(a).sum(axis=1).max() * np.trace(np.linalg.inv(a)))
+    assert summary[0, rows.OUT_CONDITION_BOUND] == pytest.approx(bound, rel=1e-9)
+    assert np.linalg.cond(a) <= bound
