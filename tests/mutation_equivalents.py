@@ -2128,3 +2128,73 @@ EQUIVALENT[_ROWS + "x_solve_requests__mutmut_584"] = (
     "for c in range(7):",
     "the extra column c = 6 of L⁻¹ has rows range(6, 6): none, so nothing more is computed",
 )
+_EQUAL_LENGTHS = "equal lengths by construction, so strict never fires: "
+_SPEC_ERROR_UNREAD = (
+    "the spec of limits that break a rule carries its error, which _settled_by_rows raises "
+    "before any other field of the spec is read"
+)
+EQUIVALENT.update(
+    {
+        _CODEC + "limits.x_decode_arm_limits__mutmut_53": (
+            "for name, bound in zip(BOUND_FIELDS, parsed.bounds, strict=False)",
+            _EQUAL_LENGTHS + "the four bound fields and the four checked bounds",
+        ),
+        _CODEC + "solve.x__cross_checks__mutmut_60": (
+            "checks.update(zip(positions, answers, strict=False))",
+            _EQUAL_LENGTHS + "cross_check_closed_forms answers each position of its batch",
+        ),
+        _CODEC + "lone.x_handle_lone_payloads__mutmut_41": (
+            "for index, outcome in zip(together, handle_lone(operation, items, context), "
+            "strict=None):",
+            _EQUAL_LENGTHS + "handle_lone returns one outcome per item, and `together` holds "
+            "one index per item",
+        ),
+        _CODEC + "solve.x__rows_reply__mutmut_70": (
+            "for name, limits in zip(entry.names, active, )",
+            _EQUAL_LENGTHS + "_label_names gives one entry per arm of the request",
+        ),
+        _CODEC + "solve.x__with_plain_rows__mutmut_10": (
+            "for entry, index in zip(decoded, from_plain, ):",
+            _EQUAL_LENGTHS + "from_plain gets one entry per decoded request, in the same loop",
+        ),
+        _CODEC + "solve.x__with_plain_rows__mutmut_11": (
+            "for entry, index in zip(decoded, from_plain, strict=False):",
+            _EQUAL_LENGTHS + "from_plain gets one entry per decoded request, in the same loop",
+        ),
+        _CODEC + "solve.x__with_plain_rows__mutmut_24": (
+            "arms += plain.arms[first : first + n].reshape(-2).tolist()",
+            _RESHAPE_MINUS_TWO,
+        ),
+        _GEOMETRY + "x_decode_geometry__mutmut_4": (
+            'load = decode_load(request["load"], "/load", None)',
+            "the only caller (decompose) passes need_dynamics=False, and None is as false",
+        ),
+        _CODEC + "limits.x_request_limit_spec__mutmut_36": (
+            "return RequestLimitSpec([], None, _NO_STARTS, (), False, error)",
+            _SPEC_ERROR_UNREAD,
+        ),
+        _CODEC + "limits.x_request_limit_spec__mutmut_47": (
+            "return RequestLimitSpec([], _NO_BLOCKS, _NO_STARTS, (), True, error)",
+            _SPEC_ERROR_UNREAD,
+        ),
+        _CODEC + "lone.x_handle_lone_payloads__mutmut_6": (
+            'item = ""',
+            "the placeholder of a payload over the size cap is only tested for being a dict: "
+            "an empty string is not one either, so the payload goes alone as before",
+        ),
+        _CODEC + "solve.x__answer__mutmut_69": (
+            "solver_chain(False, None)",
+            "its result is not used, and without cones solver_chain raises only for a solver "
+            "that is not installed, which _decode_options has refused already",
+        ),
+        _CODEC + "solve.x_problem_of__mutmut_29": (
+            "loads = np.array(load_row, dtype=None).reshape(1, kernel.LOAD_FIELDS)",
+            "the load row always holds floats (its flags are 1.0 or 0.0, its defaults floats), "
+            "so numpy makes it float64 either way",
+        ),
+        "allocsvc.core.cost.x_cost_in_task__mutmut_10": (
+            "return np.asarray(q @ np.asarray(cost_in_frame, ) @ q.T, dtype=float)",
+            _PROMOTED,
+        ),
+    }
+)

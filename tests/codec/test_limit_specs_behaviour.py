@@ -54,6 +54,10 @@ PATH = "/arms/0/limits"
         ({"frame": "world"}, "frame must be grapple, task or load", "/frame"),
         ({"force_norm_max": "x"}, "force_norm_max must be a number", "/force_norm_max"),
         ({"torque_norm_max": math.inf}, "torque_norm_max must be finite", "/torque_norm_max"),
+        ({"force_norm_max": -1.0}, "force_norm_max must be a finite number > 0",
+         "/force_norm_max"),
+        ({"torque_norm_max": 0.0}, "torque_norm_max must be a finite number > 0",
+         "/torque_norm_max"),
         ({"force_min": [5.0, 0.0, 0.0], "force_max": [1.0, 1.0, 1.0]},
          "force_max[0] (1) is below force_min[0] (5)", "/force_max/0"),
         (7, "limits must be an object", ""),
@@ -186,14 +190,17 @@ def test_the_one_pass_decoder_gives_the_rows_of_the_library_limits() -> None:
     """`decode_limit_constraints` (JSON straight into rows) against `limit_constraints` of each
     arm's `ArmLimits`, on turned grapple and load frames: the same rows, cones and names."""
     turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    grapples = np.stack([turn.reshape(-1), (turn @ turn).reshape(-1), np.eye(3).reshape(-1)])
+    grapples = np.stack(
+        [turn.reshape(-1), (turn @ turn).reshape(-1), np.eye(3).reshape(-1), turn.T.reshape(-1)]
+    )
     load = turn.T
     limits = [
         {"frame": "load", "force_max": [10.0, None, 30.0], "torque_min": [-1.0, -2.0, -3.0]},
         None,
         {"friction": {"mu": 0.3, "model": "pyramid", "facets": 5}, "force_norm_max": 50.0},
+        copy.deepcopy(SURFACE),
     ]
-    arm_out = np.zeros((3, kernel.ARM_OUT_FIELDS))
+    arm_out = np.zeros((4, kernel.ARM_OUT_FIELDS))
     arm_out[:, kernel.ARM_OUT_GRAPPLE_ROTATION : kernel.ARM_OUT_GRAPPLE_ROTATION + 9] = grapples
     summary = np.zeros(kernel.OUT_FIELDS)
     summary[kernel.OUT_LOAD_ROTATION : kernel.OUT_LOAD_ROTATION + 9] = load.reshape(-1)
@@ -210,5 +217,31 @@ def test_the_one_pass_decoder_gives_the_rows_of_the_library_limits() -> None:
         np.testing.assert_array_equal(getattr(decoded, field), getattr(library, field), field)
     assert decoded.linear_labels == library.linear_labels
     assert decoded.cone_labels == library.cone_labels
-    assert decoded.arm_rows.shape[0] == (2 + 3) + (5 + 1)  # arm 0 bounds; arm 2 facets, normal_min
+    # arm 0: its bounds; arm 2: 5 facets and normal_min; arm 3: normal_min and its pad's 16
+    assert decoded.arm_rows.shape[0] == (2 + 3) + (5 + 1) + (1 + 16)
     assert [label for _, label in decoded.cone_labels] == ["force_norm_max"]
+
+
+def _binding(bound: float, lift: float) -> dict[str, Any]:
+    """Two arms, arm a's task-z force at most `bound`: the closed form's lift/2 breaks it, and
+    arm b can take the rest."""
+    return {
+        "required_wrench": {"force": [0.0, 0.0, lift], "torque": [0.0, 0.0, 0.0]},
+        "load": {},
+        "arms": [
+            {"name": "a", "grapple": {"position": [0.3, 0.1, 0.0]},
+             "limits": {"frame": "task", "force_max": [None, None, bound]}},
+            {"name": "b", "grapple": {"position": [-0.3, 0.0, 0.1]}},
+        ],
+    }  # fmt: skip
+
+
+def test_limited_requests_of_one_payload_are_each_settled_by_their_own_rows() -> None:
+    """Two requests whose closed forms break their bounds, in one batch: each settled from its
+    own arms' rows and spec rows, as it is alone."""
+    first, second = _binding(4.0, 20.0), _binding(6.0, 16.0)
+    together = solve_items([first, second], False, 16)
+    assert together == [solve_items([item], False, 16)[0] for item in (first, second)]
+    for reply, bound in zip(together, (4.0, 6.0), strict=True):
+        assert isinstance(reply, dict) and reply["status"] == "optimal", reply
+        assert reply["arms"][0]["force"][2] == pytest.approx(bound, rel=1e-9)

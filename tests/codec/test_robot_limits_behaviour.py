@@ -57,3 +57,26 @@ def test_the_problem_of_a_robot_request_carries_each_arms_effort_limits() -> Non
     np.testing.assert_array_equal(right.effort.limit, RIGHT_EFFORT_LIMIT)
     np.testing.assert_allclose(problem.required_wrench[:3], [0.0, 0.0, MASS_KG * 9.81],
                                rtol=1e-12, atol=1e-9)  # fmt: skip
+
+
+@pytest.mark.parametrize("solver", [None, "daqp"])
+def test_effort_limits_alone_bind_and_take_a_solver_without_cones(
+    solver: str | None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No arm states limits, the right robot's shoulder limit is 60 N m: the effort rows alone
+    bind (a linear program, which DAQP takes). The robot codec is imported at the first robot
+    request of a process: here from scratch."""
+    from allocsvc.codec import solve as codec_solve
+
+    monkeypatch.setattr(codec_solve, "_ROBOT_CODEC", [])
+    request = scene()
+    del request["arms"][0]["limits"]
+    if solver is not None:
+        request["options"] = {"solver": solver}
+    outcome = handle_payload("solve", json.dumps(request).encode(), OperationContext())
+    reply = json.loads(outcome.body)
+    assert outcome.ok and reply["status"] == "optimal", reply
+    assert reply["method"] == "daqp"
+    assert max(arm["effort_ratio"] for arm in reply["arms"]) == pytest.approx(1.0, abs=1e-7)
+    lift = sum(arm["force"][2] for arm in reply["arms"])
+    assert lift == pytest.approx(MASS_KG * 9.81, rel=1e-9)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,14 @@ from allocsvc.codec.solve import (
     solve_items,
 )
 from allocsvc.core.load import STANDARD_GRAVITY_IN_TASK
-from allocsvc.errors import AllocError, InternalError, InvalidRequest, OutOfRange, TooLarge
+from allocsvc.errors import (
+    AllocError,
+    InternalError,
+    InvalidRequest,
+    OutOfRange,
+    SolverFailed,
+    TooLarge,
+)
 from allocsvc.kernels import request_rows as kernel
 from allocsvc.kernels.requests import solve_packed
 
@@ -291,6 +299,10 @@ def test_a_number_beyond_float64_fails_its_own_item_only() -> None:
     assert isinstance(reply, dict) and reply["status"] == "optimal"
     assert [arm["force"] for arm in reply["arms"]] == [[0.0, 0.0, 10.0], [0.0, 0.0, 10.0]]
     assert as_triple(results[3]) == as_triple(results[0])
+    timed = request(required_wrench=GIVEN_H, options={"deadline_ms": 5})
+    late = solve_items([huge, timed], False, 16, time.monotonic() - 10.0)[1]
+    assert isinstance(late, SolverFailed) and late.path == "/options/deadline_ms"
+    assert late.message.startswith("deadline of 5 ms exceeded before solving (")
     with pytest.raises(InvalidRequest) as raised:
         problem_of(huge)
     assert as_triple(raised.value) == as_triple(results[0])

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from allocsvc.codec import solve as codec_solve
+from allocsvc.codec.envelope import SCHEMA_VERSION, envelope
 from allocsvc.codec.solve import problem_of, solve_items
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.errors import InvalidRequest, SolverFailed
@@ -279,3 +280,22 @@ def test_a_binding_surface_pad_is_settled_by_the_rows_and_named(
     a, b = (np.array(arm["force"]) for arm in reply["arms"])
     assert a[0] == pytest.approx(0.2 * a[2], rel=1e-9)
     np.testing.assert_allclose(a + b, [6.0, 0.0, 20.0], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("request_id", "expected"),
+    [("x-1", {"id": "x-1", "schema_version": SCHEMA_VERSION}),
+     (7, {"id": 7, "schema_version": SCHEMA_VERSION}),
+     (2.5, {"schema_version": SCHEMA_VERSION}), (None, {"schema_version": SCHEMA_VERSION})],
+)  # fmt: skip
+def test_every_reply_starts_with_its_envelope(request_id: Any, expected: dict[str, Any]) -> None:
+    """The id echoed when it is a string or an integer (else left out), and the schema's
+    version always."""
+    assert envelope({} if request_id is None else {"id": request_id}) == expected
+    if request_id != 2.5:
+        request = copy.deepcopy(PLAIN)
+        if request_id is not None:
+            request["id"] = request_id
+        reply = answered(request)
+        assert {key: reply[key] for key in expected} == expected
+        assert ("id" in reply) is (request_id is not None)
