@@ -357,10 +357,17 @@ def test_a_light_load_is_solved_and_a_singular_grasp_names_no_arm() -> None:
     assert isinstance(light, dict) and light["status"] == "optimal", light
     lift = sum(arm["force"][2] for arm in light["arms"])
     assert lift == pytest.approx(-0.25 * STANDARD_GRAVITY_IN_TASK[2], rel=1e-12)
-    _, load_row, arm_rows = decode_request(0, with_arm(0, grapple={"position": [1e200, 0, 0]}),
-                                           False, 16)  # fmt: skip
-    loads = np.array(load_row, dtype=float).reshape(1, kernel.LOAD_FIELDS)
-    arms = np.array(arm_rows, dtype=float).reshape(-1, kernel.ARM_FIELDS)
-    _, summary = solve_packed(loads, arms, np.array([0, 2], dtype=np.int64))
-    assert int(summary[0, kernel.OUT_STATUS]) == kernel.DISTRIBUTION_SINGULAR
-    assert (summary[0, kernel.OUT_STATUS_ARM], summary[0, kernel.OUT_STATUS_FIELD]) == (-1, -1)
+    far = request()
+    far["arms"][0]["grapple"]["position"] = [1e10, 0.0, 0.0]
+    far["arms"][1]["grapple"]["position"] = [1e10, 1.0, 0.0]  # M's diagonal > 0, no factor
+    for item in (with_arm(0, grapple={"position": [1e200, 0, 0]}), far):
+        _, load_row, arm_rows = decode_request(0, item, False, 16)
+        loads = np.array(load_row, dtype=float).reshape(1, kernel.LOAD_FIELDS)
+        arms = np.array(arm_rows, dtype=float).reshape(-1, kernel.ARM_FIELDS)
+        _, summary = solve_packed(loads, arms, np.array([0, 2], dtype=np.int64))
+        assert int(summary[0, kernel.OUT_STATUS]) == kernel.DISTRIBUTION_SINGULAR
+        status_arm_and_field = (
+            summary[0, kernel.OUT_STATUS_ARM],
+            summary[0, kernel.OUT_STATUS_FIELD],
+        )
+        assert status_arm_and_field == (-1, -1)
