@@ -115,6 +115,8 @@ _NPY_DICT = re.compile(
     rf"\{{{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE},{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE},"
     rf"{_NPY_SPACE}{_NPY_ENTRY}{_NPY_SPACE}(?:,{_NPY_SPACE})?\}}{_NPY_SPACE}"
 )  # no two runs of white space side by side: a long run that fails is read once, not n²/2 times
+_NPY_PLAIN_DESCR = re.compile(r"[<>|=]?[A-Za-z][A-Za-z0-9]*(?:\[[0-9]*[A-Za-z]+\])?")
+"""The descr of one plain dtype as `numpy.lib.format` writes it ('<f8', '|b1', '<M8[ns]')."""
 NPY_MAX_HEADER_BYTES = 10_000
 """The longest ``.npy`` header read (numpy's own ``max_header_size`` default): a longer one is
 left to `np.load`, which refuses it as unsafe."""
@@ -149,9 +151,11 @@ def read_npy_header(handle: IO[bytes]) -> tuple[tuple[int, ...], bool, np.dtype[
         return None  # a key twice
     if not descr.startswith("'") or fortran not in ("True", "False") or shape[0] != "(":
         return None
+    if _NPY_PLAIN_DESCR.fullmatch(descr[1:-1]) is None:
+        return None  # a comma string, a repeat or a sub-array: np.dtype would call `ast` too
     try:
         dtype = np.dtype(descr[1:-1])
-    except TypeError:
+    except (TypeError, ValueError):
         return None
     return tuple(int(size) for size in re.findall(r"\d+", shape)), fortran == "True", dtype
 
@@ -253,8 +257,9 @@ def read_npz(source: str | bytes) -> dict[str, np.ndarray]:
                 return {name: archive[name] for name in archive.files}  # members read here
     except ColumnarError:
         raise
-    except (OSError, OverflowError, ValueError, zipfile.BadZipFile) as exc:  # overflow: a
-        raise ColumnarError(f"cannot read the .npz input: {exc}") from None  # size past 64 bits
+    except (OSError, OverflowError, SyntaxError, ValueError, zipfile.BadZipFile) as exc:
+        # OverflowError: a size past 64 bits; SyntaxError: a descr np.dtype reads with `ast`
+        raise ColumnarError(f"cannot read the .npz input: {exc}") from None
 
 
 def load_arrays(source: str | bytes) -> dict[str, np.ndarray]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import io
 import json
 import threading
@@ -191,3 +192,25 @@ def test_a_long_run_of_white_space_is_read_once() -> None:
     match try every split of a run: n²/2 steps, minutes for a megabyte of spaces."""
     text = PLAIN.rstrip(", }") + " " * 1_000_000 + "x"
     assert npz._NPY_DICT.fullmatch(text) is None
+
+
+@pytest.mark.parametrize("descr", ["01<f8", "3f8", "(2,3)f8", "f8,i4", "<f8,", "2i4"])
+def test_a_descr_np_dtype_would_read_with_ast_is_left_to_np_load(
+    descr: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """np.dtype parses comma strings and repeats with `ast.literal_eval` (the race this parser
+    avoids) and raises SyntaxError for some ('01<f8'), which was an internal error on the wire:
+    such a descr is not read here; np.load reads or refuses it, under its lock."""
+    text = PLAIN.replace("'<f8'", repr(descr))
+
+    def no_ast(text: str) -> None:
+        raise AssertionError(f"ast.literal_eval({text!r}) outside np.load's lock")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(ast, "literal_eval", no_ast)
+        assert npz.read_npy_header(io.BytesIO(_header(text))) is None
+        for plain in ("<f8", "|b1", ">i4", "<U7", "|S3", "<M8[ns]", "<m8[10ms]", "<c16"):
+            header = _header(PLAIN.replace("'<f8'", repr(plain)))
+            assert npz.read_npy_header(io.BytesIO(header)) == ((3,), False, np.dtype(plain))
+    outcome = handle_columnar("solve", _archive_of(_header(text) + bytes(144)), 1000, 8)
+    assert json.loads(bytes(outcome.body))["error"]["code"] == "invalid_request"
