@@ -280,6 +280,10 @@ SINGULAR_SETTINGS = 1
 
 EQUALITY_SENSE = 5
 """DAQP's sense flag for an equality row."""
+FRESH_ONLY_SENSES = 8 | 16
+"""DAQP's soft (8) and binary (16) sense flags: a program with such a row is solved fresh
+(`quadprog`), never in a kept workspace — DAQP sizes its arrays by the soft rows and sets up
+its branch and bound at the set-up only, so the restore of `quadprog_kept` does not cover them."""
 EQUALITY_ROWS = 6
 """Rows of the cross-check's program (Σ B_i φ_i = h)."""
 
@@ -474,6 +478,9 @@ def quadprog_kept(
     """
     if kept.shape[0] < KEPT_WORDS or a.shape[0] != bupper.shape[0]:
         return quadprog(h, f, a, bupper, blower, sense, settings, x, lam, structs)
+    for row in range(sense.shape[0]):
+        if sense[row] & FRESH_ONLY_SENSES:  # DAQP sizes and sets up those at its set-up only
+            return quadprog(h, f, a, bupper, blower, sense, settings, x, lam, structs)
     n = x.shape[0]
     m = bupper.shape[0]
     if (
@@ -669,13 +676,16 @@ HELPERS = (
 class KeptWorkspace:
     """A kept DAQP workspace (`quadprog_kept`) in `words`, after `prefix` words of the
     caller's: DAQP's arrays are freed when this object goes (its thread's local storage
-    cleared, or the interpreter's exit). One per thread, never shared: DAQP writes them."""
+    cleared; at the interpreter's exit they are left to the process's end). One per thread,
+    never shared: DAQP writes them."""
 
     __slots__ = ("__weakref__", "words")
 
     def __init__(self, prefix: int = 0) -> None:
         self.words = np.zeros(prefix + KEPT_WORDS, dtype=np.int64)
-        weakref.finalize(self, release_kept, self.words[prefix:])
+        # Not at the interpreter's exit: a daemon thread may still be inside a solve (without
+        # the GIL) in this workspace; the process's end returns the memory anyway.
+        weakref.finalize(self, release_kept, self.words[prefix:]).atexit = False
 
 
 def settings_buffer(**overrides: float) -> Words:

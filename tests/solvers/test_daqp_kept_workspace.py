@@ -143,6 +143,37 @@ def test_a_buffer_without_room_is_a_fresh_solve_and_bounds_take_one_too() -> Non
     assert kept[daqp_native.KEPT_READY] == 0
 
 
+@pytest.mark.parametrize("compiled", ROUTES)
+def test_a_soft_row_is_solved_fresh_and_leaves_the_kept_workspace_as_it_was(
+    compiled: bool,
+) -> None:
+    """DAQP sizes its arrays by the soft rows at its set-up: a program of the kept size with a
+    soft row is a fresh solve (the bits of `daqp.solve`), the kept workspace untouched."""
+    rng = np.random.default_rng(8)
+    kept = daqp_native.KeptWorkspace().words
+    plain = _program(rng, 12, 6)
+    assert _same(_kept(plain, kept, compiled), _fresh(plain))
+    before = kept.copy()
+    soft = {**plain, "sense": plain["sense"].copy()}
+    soft["sense"][-3:] = 8  # three soft inequality rows
+    assert _same(_kept(soft, kept, compiled), _fresh(soft))
+    assert np.array_equal(kept, before)
+    assert _same(_kept(plain, kept, compiled), _fresh(plain))
+
+
+def test_a_kept_workspace_is_not_freed_under_a_thread_at_the_interpreters_exit() -> None:
+    """Its finalizer runs when the owner goes, not at exit (a daemon thread may be solving)."""
+    import weakref
+
+    owner = daqp_native.KeptWorkspace()
+    finalizers = [
+        finalize
+        for finalize in list(weakref.finalize._registry)  # type: ignore[attr-defined]
+        if (finalize.peek() or (None,))[0] is owner
+    ]
+    assert len(finalizers) == 1 and finalizers[0].atexit is False
+
+
 def test_misfit_arrays_are_refused_before_the_kept_workspace_is_touched() -> None:
     rng = np.random.default_rng(6)
     program = _program(rng, 12, 6)
