@@ -45,7 +45,8 @@ class Timer(event.Listener):
 
 event.register("numba:compile", Timer())
 from allocsvc.allocation.limits import row_program
-from allocsvc.kernels import batched, fast, limit_rows, programs, request_rows, requests
+from allocsvc.kernels import batched, fast, limit_rows, programs, request_bytes, request_rows
+from allocsvc.kernels import requests
 from allocsvc.kernels import robot_kernels
 from allocsvc.solvers import daqp_native
 
@@ -55,8 +56,14 @@ def request_kernel():
     requests._run(kernel, *requests._trivial_request())
 
 
+def plain_pass():
+    pack = programs.compile_entry(request_bytes, "pack_requests", base=request_rows)
+    requests._pack(pack, [requests._TRIVIAL_REQUEST_BYTES], [1])
+
+
 for stage, run in (
     ("request kernel", request_kernel),
+    ("plain pass", plain_pass),
     ("program kernels, DAQP's entries, the limits' row program", programs.install),
     ("robot kernels", robot_kernels.install),
     ("limit kernels", limit_rows.install),

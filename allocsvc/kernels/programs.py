@@ -70,9 +70,10 @@ def compile_entry(
     The helpers are compiled in a copy of the source module's namespace, so the module itself
     stays plain Python (the interpreted kernel) and nothing is patched. A helper that is an
     entry of its own module (a *stage*: the request kernel, DAQP's call, the limits' packing,
-    a robot's terms) is compiled once per process as a function of its own and called, shared
-    by every entry whose namespace binds the same values to the names it reads
-    (`_shared_helpers`); the other helpers are inlined into the stage or entry that calls them.
+    a robot's terms), or that its module lists in ``CALLED`` (`_is_stage`), is compiled once
+    per process as a function of its own and called, shared by every entry whose namespace
+    binds the same values to the names it reads (`_shared_helpers`); the other helpers are
+    inlined into the stage or entry that calls them.
     Inlining every stage into every entry in numba's own IR instead made each fused entry
     compile its whole pipeline again.
 
@@ -134,11 +135,14 @@ def _shared_helpers(namespace: dict[str, Any], helpers: tuple[str, ...]) -> dict
 
 
 def _is_stage(function: Any) -> bool:
-    """True if `function` is a compiled entry of its own module (its ``ENTRIES``): a stage of
-    a pipeline that other entries call, compiled once, rather than a small helper inlined into
-    each caller (inlining keeps the hot loops' helpers free of call overhead)."""
+    """True if `function` is compiled once and called rather than inlined into each caller: a
+    compiled entry of its own module (its ``ENTRIES``: a stage of a pipeline that other entries
+    call) or a helper its module lists in ``CALLED`` (branchy code used at many call sites,
+    where every inlined copy is typed, lowered and optimised again). Other helpers are inlined
+    (that keeps the hot loops' small helpers free of call overhead)."""
     module = sys.modules.get(getattr(function, "__module__", ""), None)
-    return getattr(function, "__name__", "") in getattr(module, "ENTRIES", ())
+    name = getattr(function, "__name__", "")
+    return name in getattr(module, "ENTRIES", ()) or name in getattr(module, "CALLED", ())
 
 
 def _helper_key(

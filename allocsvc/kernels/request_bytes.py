@@ -540,5 +540,10 @@ HELPERS = (
     "read_arm",
     "pack_request",
 )
-"""The functions `pack_requests` calls, compiled inline with it
-(`kernels.programs.compile_entry`)."""
+"""The functions `pack_requests` calls (`kernels.programs.compile_entry`)."""
+
+CALLED = HELPERS
+"""Each helper compiled once as a function of its own and called, none inlined: the readers are
+branchy and used at dozens of call sites (a number, a key, a vector in every field), so inlining
+them typed, lowered and optimised every copy again — most of the pass's compile time — while LLVM
+may still inline the small ones once numba links them in (docs/performance.md has both figures)."""
