@@ -542,8 +542,20 @@ HELPERS = (
 )
 """The functions `pack_requests` calls (`kernels.programs.compile_entry`)."""
 
-CALLED = HELPERS
-"""Each helper compiled once as a function of its own and called, none inlined: the readers are
-branchy and used at dozens of call sites (a number, a key, a vector in every field), so inlining
-them typed, lowered and optimised every copy again — most of the pass's compile time — while LLVM
-may still inline the small ones once numba links them in (docs/performance.md has both figures)."""
+CALLED = (
+    "skip_string",
+    "read_numbers_skip",
+    "read_pair",
+    "read_pose",
+    "read_matrix",
+    "skip_choice",
+    "skip_options",
+    "read_arm",
+    "pack_request",
+)
+"""The helpers compiled once as functions of their own and called, not inlined: the readers of
+whole fields and objects, used at many call sites, whose inlined copies (each with its own
+copies of the number and key readers) were typed, lowered and optimised again and again — most
+of the pass's compile time. The innermost readers (`read_int32`, `read_number`, `read_numbers`,
+`read_key`) stay inlined into them: calling those too cost run time (docs/performance.md has
+the figures)."""
