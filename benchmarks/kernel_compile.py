@@ -7,6 +7,9 @@ the figure to compare on a shared machine; wall seconds depend on what else runs
 
     python benchmarks/kernel_compile.py            # per entry, then the warm-up's two halves
     python benchmarks/kernel_compile.py --halves   # only the two halves, side by side
+    PYTHONPATH=benchmarks python benchmarks/kernel_compile.py --plain-pass
+        # the plain pass compiled with every helper inlined and as `request_bytes.CALLED` says:
+        # compile CPU of each, the same bits, run time in turns (CPU µs per request)
 """
 
 from __future__ import annotations
@@ -81,6 +84,61 @@ for stage, run in (
 """
 
 
+PLAIN_PASS = r"""
+import marshal, time
+import numpy as np
+from numba.core.caching import NullCache
+from allocsvc.kernels import programs, request_bytes, request_rows, requests
+from allocsvc_bench import problems
+from allocsvc_bench.io_rows import lone_request_forms
+
+listed, kernels = programs._is_stage, {}
+for name, called in (("every helper inlined", ()), ("CALLED called", request_bytes.CALLED)):
+    programs._is_stage = lambda function, called=called: (
+        function.__name__ in called if function.__module__ == request_bytes.__name__
+        else listed(function)
+    )
+    programs._SHARED_HELPERS.clear()
+    cpu = time.process_time()
+    kernel = programs.compile_entry(request_bytes, "pack_requests", base=request_rows)
+    kernel._cache = NullCache()  # both compiled here, neither loaded
+    requests._pack(kernel, [requests._TRIVIAL_REQUEST_BYTES], [1])
+    print(f"{name}: compile CPU {time.process_time() - cpu:.1f} s", flush=True)
+    kernels[name] = kernel
+programs._is_stage = listed
+items = [problems.solve_request(2 + i % 3, seed=4, index=i) for i in range(400)]
+items += list(lone_request_forms().values()) * 20
+payloads = [marshal.dumps(item, 2) for item in items]
+counts = [len(item["arms"]) for item in items]
+a, b = (requests._pack(kernel, payloads, counts) for kernel in kernels.values())
+taken = a.plain == request_bytes.PLAIN_YES
+arms_taken = np.repeat(taken, np.diff(a.arm_start))
+assert a.plain.tobytes() == b.plain.tobytes()
+assert a.loads[taken].tobytes() == b.loads[taken].tobytes()
+assert a.arms[arms_taken].tobytes() == b.arms[arms_taken].tobytes()
+assert a.cost_kinds[arms_taken].tobytes() == b.cost_kinds[arms_taken].tobytes()
+print(f"the same bits for {a.taken} of {len(payloads)} requests taken")
+times = {name: [] for name in kernels}
+for _ in range(15):
+    for name, kernel in kernels.items():
+        cpu = time.process_time()
+        for _ in range(20):
+            requests._pack(kernel, payloads, counts)
+        times[name].append((time.process_time() - cpu) / 20 / len(payloads) * 1e6)
+for name, each in times.items():
+    each.sort()
+    print(f"{name}: run CPU {each[7]:.3f} µs per request (median; {each[0]:.3f}–{each[-1]:.3f})")
+"""
+
+
+def plain_pass() -> None:
+    """The plain pass, every helper inlined against as landed, in one process."""
+    with tempfile.TemporaryDirectory() as cache:
+        subprocess.run(
+            [sys.executable, "-c", PLAIN_PASS], cwd=REPO, env=_environment(cache), check=True
+        )
+
+
 def _environment(cache: str) -> dict[str, str]:
     environment = dict(os.environ, NUMBA_CACHE_DIR=cache)
     environment["PYTHONPATH"] = os.pathsep.join(
@@ -132,6 +190,13 @@ def halves() -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--halves", action="store_true", help="only the warm-up's two halves")
-    if not parser.parse_args().halves:
-        per_entry()
-    halves()
+    parser.add_argument(
+        "--plain-pass", action="store_true", help="only the plain pass, inlined against called"
+    )
+    arguments = parser.parse_args()
+    if arguments.plain_pass:
+        plain_pass()
+    else:
+        if not arguments.halves:
+            per_entry()
+        halves()
