@@ -59,7 +59,8 @@ def test_a_budget_too_small_is_solver_failed_and_a_generous_one_changes_nothing(
     assert not outcome.ok
     error = json.loads(outcome.body)["error"]
     assert (error["code"], error["path"]) == ("solver_failed", "/options/deadline_ms")
-    assert "deadline of 0.001 ms exceeded" in error["message"]
+    # Checked from the receipt on, before any sample (not only once the work is done).
+    assert f"deadline of 0.001 ms exceeded before the {operation} (" in error["message"]
 
 
 def test_a_late_plan_fails_alone_in_its_batch() -> None:
