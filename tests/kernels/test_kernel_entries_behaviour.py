@@ -7,6 +7,8 @@ to the CoM; the helpers' outputs are checked against what their docstrings promi
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -49,9 +51,16 @@ def test_a_cached_distribution_solves_into_a_given_array(shape: tuple[int, ...])
 
 
 def test_the_fast_paths_warm_up_runs_and_says_how_long_it_took() -> None:
-    seconds = fast.warm_up()
-    assert isinstance(seconds, float) and seconds >= 0.0
-    assert isinstance(batched.warm_up(), float)
+    """Each warm-up returns the seconds it took (within the time the call took), and with
+    numba it leaves both batch kernels compiled."""
+    for warm_up in (fast.warm_up, batched.warm_up):
+        started = time.perf_counter()
+        seconds = warm_up()
+        elapsed = time.perf_counter() - started
+        assert isinstance(seconds, float) and 0.0 < seconds <= elapsed
+    if batched.HAVE_NUMBA:
+        compiled = batched.kernels()
+        assert compiled.batch_serial.signatures and compiled.batch_parallel.signatures
 
 
 def test_a_batch_solves_into_given_outputs_and_refuses_misfits() -> None:
