@@ -2198,3 +2198,60 @@ EQUIVALENT.update(
         ),
     }
 )
+
+_COLUMNAR = "allocsvc.codec.columnar."
+_NPZ = "allocsvc.codec.npz."
+_MOTION = "allocsvc.codec.motion."
+_INT64_DEFAULT = (
+    "numpy's default integer is int64 on the 64-bit Linux the service runs on: np.arange and "
+    "np.prod of Python ints give int64 without dtype=np.int64, the same values"
+)
+_SCHEMA_FIRST = (
+    "the plan schema refuses a non-finite or misshapen vector first (with its own path: JSON "
+    "carries no NaN/Infinity and the schema fixes the lengths), so the decoder's path argument "
+    "is never put into an error"
+)
+_COLUMNAR_WARM_UP = (
+    "reached only when numba compiles (warm_up returns before it with numba off, as mutation "
+    "runs are); a fault there makes the service's background warm-up fail or warm up other "
+    "shapes, whose result is thrown away: the answers are the same (speed only)"
+)
+EQUIVALENT.update(
+    {
+        _COLUMNAR + "x_required_wrench_of_load_state__mutmut_125": (
+            "_, summary = solve_packed(loads, arms, np.arange(k + 1, ))",
+            _INT64_DEFAULT,
+        ),
+        _NPZ + "xǁPreparedNpzǁ__init____mutmut_25": (
+            "self.buffer, dtype, int(np.prod(shape, )), member.data_offset",
+            _INT64_DEFAULT,
+        ),
+        _NPZ + "x__layout__mutmut_26": (
+            "if 0 < pad < 5:  # an extra field takes 4 bytes at least",
+            "a pad of exactly 4 bytes becomes 68: either is an extra field whose length the local "
+            "header records, and the data still starts on a 64-byte boundary; readers (zipfile, "
+            "np.load, view_npz) skip the extra field, so every array read back is the same",
+        ),
+        _NPZ + "x__stored_member__mutmut_6": (
+            "if info.compress_type != zipfile.ZIP_STORED or info.flag_bits & 1 "
+            "or info.file_size <= 10:",
+            "a member of exactly 10 bytes holds the .npy magic, version and header length but no "
+            "header text: read_npy_header refuses it (None) a few lines on, so the view is None "
+            "either way and np.load reads the member",
+        ),
+        _NPZ + "x_read_npy_header__mutmut_37": (
+            'text = handle.read(length).decode("utf-8" if magic[6] == 3 else "LATIN-1", "replace")',
+            "Python's codec names are case-insensitive: LATIN-1 is latin-1",
+        ),
+        _COLUMNAR + "x_warm_up__mutmut_19": ('"com": np.zeros((k, 4)),', _COLUMNAR_WARM_UP),
+        _COLUMNAR + "x_warm_up__mutmut_42": ("solve_columnar(received, size, )", _COLUMNAR_WARM_UP),
+        _MOTION + "x_decode_plan__mutmut_126": (
+            'gravity = vector(request.get("gravity", STANDARD_GRAVITY_IN_TASK), None, 3)',
+            _SCHEMA_FIRST,
+        ),
+        _MOTION + "x_decode_plan__mutmut_188": (
+            'task_wrench_in_task=decode_wrench(request.get("task_wrench"), "XX/task_wrenchXX"),',
+            _SCHEMA_FIRST,
+        ),
+    }
+)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import json
+import time
 import zipfile
 
 import numpy as np
@@ -222,9 +223,10 @@ def _compressed(arrays: dict[str, np.ndarray]) -> bytes:
 def test_a_compressed_archive_may_inflate_to_its_bound_and_no_further() -> None:
     positions = np.zeros((K, N, 3))
     members = 3
-    bound = members * columnar.MEMBER_OVERHEAD_BYTES + (
-        9 * N + 9 + columnar.LOAD_STATE_ENTRIES
-    ) * K * columnar.MAX_ITEM_BYTES
+    bound = (
+        members * columnar.MEMBER_OVERHEAD_BYTES
+        + (9 * N + 9 + columnar.LOAD_STATE_ENTRIES) * K * columnar.MAX_ITEM_BYTES
+    )
 
     def archive(extra: int) -> tuple[bytes, int]:
         payload = _compressed(
@@ -294,3 +296,15 @@ def test_other_operations_are_refused() -> None:
         "message": "application/x-npz payloads are served on solve and decompose only, "
         "not on allocate",
     }
+
+
+def test_the_warm_up_takes_no_time_without_numba_and_its_own_time_with_it() -> None:
+    from allocsvc.kernels.batched import HAVE_NUMBA
+
+    start = time.perf_counter()
+    seconds = columnar.warm_up()
+    elapsed = time.perf_counter() - start
+    if HAVE_NUMBA:
+        assert 0.0 < seconds <= elapsed
+    else:
+        assert seconds == 0.0
