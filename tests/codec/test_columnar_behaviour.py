@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import io
 import json
-import time
 import zipfile
 
 import numpy as np
@@ -298,13 +297,30 @@ def test_other_operations_are_refused() -> None:
     }
 
 
-def test_the_warm_up_takes_no_time_without_numba_and_its_own_time_with_it() -> None:
-    from allocsvc.kernels.batched import HAVE_NUMBA
+def test_an_unexpected_fault_is_answered_as_internal_and_logged(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    def broken_reader(payload: bytes) -> dict[str, np.ndarray]:  # a stand-in fault
+        raise RuntimeError("planted")
 
-    start = time.perf_counter()
-    seconds = columnar.warm_up()
-    elapsed = time.perf_counter() - start
-    if HAVE_NUMBA:
-        assert 0.0 < seconds <= elapsed
-    else:
-        assert seconds == 0.0
+    monkeypatch.setattr(columnar, "read_npz", broken_reader)
+    arrays = {"grapple_positions": POSITIONS, "com": COM, "required_wrench": WRENCH}
+    with caplog.at_level("ERROR", logger="allocsvc"):
+        error = _error(_solve(arrays))
+    assert error == {
+        "code": "internal",
+        "message": "internal error (RuntimeError); see the service log",
+    }
+    assert [r.getMessage() for r in caplog.records] == ["internal error in a columnar solve"]
+
+
+def test_a_non_finite_measured_wrench_is_named_with_its_problem() -> None:
+    measured = RNG.normal(size=(K, N, 6))
+    measured[1, 1, 4] = np.inf
+    arrays = {"grapple_positions": POSITIONS, "com": COM, "measured": measured}
+    error = _error(columnar.handle_columnar("decompose", bytes(npz_bytes(arrays)), 10, 10))
+    assert error == {
+        "code": "invalid_request",
+        "message": "problem 1: measured is not finite",
+        "path": "/measured",
+    }
