@@ -377,10 +377,32 @@ def quadprog(
         When a size, an item size or the contiguity does not fit n = len(x), m = len(bupper):
         C would read or write past an array's end (memory corruption, not a wrong number).
     """
+    if not arrays_fit(h, f, a, bupper, blower, sense, settings, x, lam, structs):
+        raise ValueError("daqp_native.quadprog: the arrays do not fit n = len(x), m = len(bupper)")
+    fill_structs(h, f, a, bupper, blower, sense, x, lam, structs)
+    address = structs.ctypes.data
+    daqp_quadprog(address + 8 * RESULT_AT, address, settings.ctypes.data)
+    return int(structs.view(np.int32)[RESULT_EXITFLAG])
+
+
+def arrays_fit(
+    h: Array,
+    f: Array,
+    a: Array,
+    bupper: Array,
+    blower: Array,
+    sense: NDArray[np.int32],
+    settings: Words,
+    x: Array,
+    lam: Array,
+    structs: Words,
+) -> bool:
+    """True if `quadprog`'s arguments fit n = len(x), m = len(bupper) in size, item size and
+    contiguity (`quadprog`'s parameters): C reads and writes them without bounds checks."""
     n = x.shape[0]
     m = bupper.shape[0]
     rows = a.shape[0]
-    if (
+    return not (
         h.shape[0] != n or h.shape[1] != n or f.shape[0] != n
         or (rows > 0 and a.shape[1] != n) or rows > m or m - rows > n
         or blower.shape[0] != m or sense.shape[0] != m or lam.shape[0] < m
@@ -392,12 +414,7 @@ def quadprog(
         or not (bupper.flags.c_contiguous and blower.flags.c_contiguous)
         or not (sense.flags.c_contiguous and x.flags.c_contiguous and lam.flags.c_contiguous)
         or not (settings.flags.c_contiguous and structs.flags.c_contiguous)
-    ):  # fmt: skip
-        raise ValueError("daqp_native.quadprog: the arrays do not fit n = len(x), m = len(bupper)")
-    fill_structs(h, f, a, bupper, blower, sense, x, lam, structs)
-    address = structs.ctypes.data
-    daqp_quadprog(address + 8 * RESULT_AT, address, settings.ctypes.data)
-    return int(structs.view(np.int32)[RESULT_EXITFLAG])
+    )  # fmt: skip
 
 
 def fill_structs(
@@ -483,21 +500,9 @@ def quadprog_kept(
             return quadprog(h, f, a, bupper, blower, sense, settings, x, lam, structs)
     n = x.shape[0]
     m = bupper.shape[0]
-    if (
-        h.shape[0] != n or h.shape[1] != n or f.shape[0] != n
-        or (m > 0 and a.shape[1] != n) or blower.shape[0] != m or sense.shape[0] != m
-        or lam.shape[0] < m or settings.shape[0] < SETTINGS_WORDS
-        or structs.shape[0] < STRUCT_WORDS or n == 0
-        or h.itemsize != 8 or f.itemsize != 8 or a.itemsize != 8 or bupper.itemsize != 8
-        or blower.itemsize != 8 or x.itemsize != 8 or lam.itemsize != 8
-        or sense.itemsize != 4 or settings.itemsize != 8 or structs.itemsize != 8
-        or kept.itemsize != 8
-        or not (h.flags.c_contiguous and f.flags.c_contiguous and a.flags.c_contiguous)
-        or not (bupper.flags.c_contiguous and blower.flags.c_contiguous)
-        or not (sense.flags.c_contiguous and x.flags.c_contiguous and lam.flags.c_contiguous)
-        or not (settings.flags.c_contiguous and structs.flags.c_contiguous)
-        or not kept.flags.c_contiguous
-    ):  # fmt: skip
+    # Here A holds every row (no simple bounds), so `arrays_fit`'s row counts hold already.
+    fits = arrays_fit(h, f, a, bupper, blower, sense, settings, x, lam, structs)
+    if not fits or n == 0 or kept.itemsize != 8 or not kept.flags.c_contiguous:
         raise ValueError("daqp_native.quadprog_kept: the arrays do not fit n = len(x), m = len(b)")
     fill_structs(h, f, a, bupper, blower, sense, x, lam, structs)
     address = structs.ctypes.data
@@ -658,11 +663,13 @@ def solve_and_cross_check(
 ENTRIES = ("quadprog", "quadprog_kept", "equality_batch_cross_check", "solve_and_cross_check")
 """The functions compiled here, each with `HELPERS` (and the program kernels' helpers) inline."""
 
+QUADPROG_HELPERS = ("quadprog", "arrays_fit", "fill_structs", "quadprog_kept", "release_kept")
+"""`quadprog` and `quadprog_kept` with every function they call: a module that compiles either
+(`allocsvc.allocation.limits.row_program`) lists these among its ``HELPERS``, since a call to a
+function left out does not compile and leaves that module's interpreted entries serving."""
+
 HELPERS = (
-    "quadprog",
-    "fill_structs",
-    "quadprog_kept",
-    "release_kept",
+    *QUADPROG_HELPERS,
     "equality_batch_cross_check",
     "equality_batch_programs",
     "equality_batch_verdicts",
