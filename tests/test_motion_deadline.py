@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,7 @@ from allocsvc.codec.operations import OperationContext
 from allocsvc.codec.robot_motion import joint_paths
 from allocsvc.errors import SolverFailed
 from allocsvc.motion.plan import plan_trajectory
+from allocsvc.solvers import SOLVERS, QPSolution, QuadraticProgram
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -124,3 +126,45 @@ def test_a_motion_that_overruns_while_its_reply_is_built_is_cut_not_answered_lat
     error = json.loads(outcome.body)["error"]
     assert (error["code"], error["path"]) == ("solver_failed", "/options/deadline_ms")
     assert "exceeded after the motion" in error["message"], error["message"]
+
+
+@dataclass
+class _FirstCallPauses:
+    """DAQP under a name of its own, pausing before its first answer only (a sample that takes
+    longer than the whole budget; every later sample is as fast as DAQP)."""
+
+    pause_s: float
+    name: str = "first_call_pauses"
+    supports_cones: bool = False
+    calls: int = 0
+
+    def solve(self, program: QuadraticProgram) -> QPSolution:
+        self.calls += 1
+        if self.calls == 1:
+            time.sleep(self.pause_s)
+        return SOLVERS["daqp"].solve(program)
+
+
+def test_a_plan_whose_budget_runs_out_at_its_first_sample_is_cut_there(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Through the plan operation: the budget is counted from the receipt, passes the check
+    before the plan, runs out while sample 0 is solved, and the check after sample 0 cuts the
+    plan (not only the check once the reply is built)."""
+    slow = _FirstCallPauses(pause_s=0.8)
+    monkeypatch.setitem(SOLVERS, slow.name, slow)
+    request = _motion()
+    for arm in request["arms"]:
+        del arm["robot"]  # no inverse kinematics: the first check after the plan's is sample 0's
+    request["load"] = _carry()["load"]
+    request["options"] = {"method": "qp", "solver": slow.name, "deadline_ms": 400}
+    samples = 31  # 3 s at 10 samples per second
+    context = OperationContext().received(time.monotonic())
+    outcome = handle_payload("plan", json.dumps(request).encode(), context)
+    assert not outcome.ok, "a reply after its deadline"
+    error = json.loads(outcome.body)["error"]
+    assert (error["code"], error["path"]) == ("solver_failed", "/options/deadline_ms")
+    assert error["message"].startswith(
+        f"deadline of 400 ms exceeded at sample 0 of {samples} ("
+    ), error["message"]
+    assert slow.calls == 1
