@@ -58,6 +58,15 @@ def request(**changes: Any) -> dict[str, Any]:
     return out
 
 
+HUGE_INVERSE = request(
+    required_wrench={"force": [1e120, 0.0, 0.0], "torque": [0.0, 0.0, 0.0]},
+    arms=[dict(arm, cost={"weight": 1e200}) for arm in BASE["arms"]],
+)
+"""h, C and M = Σ B_i C_i⁻¹ B_iᵀ (≈ 1e-200) all finite, M's Cholesky factor fine, but M⁻¹ h
+(≈ 1e320) beyond the float range: the answer overflows inside the first solve step, so the
+residual B·φ − h is infinite (the refinement stops there)."""
+
+
 def with_arm(index: int, **changes: Any) -> dict[str, Any]:
     out = request()
     out["arms"][index].update(copy.deepcopy(changes))
@@ -102,6 +111,9 @@ COST_OVERFLOW = (
                  required_wrench=GIVEN_H),
          ("invalid_request", "the wrenches overflow the floating-point range",
           "/required_wrench")),
+        (HUGE_INVERSE,
+         ("invalid_request", "the wrenches overflow the floating-point range",
+          "/required_wrench")),
         (request(internal_wrench=[1.5e308, 0, 0, 0, 0, 0, -1.5e308, 0, 0, 0, 0, 0]),
          ("invalid_request", COST_OVERFLOW, "/load")),
         (request(required_wrench={"force": [0, 0, 0], "torque": [1e308, 0, 0]}),
@@ -116,8 +128,8 @@ COST_OVERFLOW = (
         (with_arm(1, name="a"), ("invalid_request", "arm name 'a' is used twice", "/arms/1/name")),
     ],
     ids=["load-quaternion", "arm-quaternion", "inertia", "cost-matrix", "h-overflow",
-         "wrench-overflow", "wrench-overflow-given-h", "cost-overflow", "cost-overflow-given-h",
-         "singular", "arm-cap", "internal-length", "name-twice"],
+         "wrench-overflow", "wrench-overflow-given-h", "huge-inverse", "cost-overflow",
+         "cost-overflow-given-h", "singular", "arm-cap", "internal-length", "name-twice"],
 )  # fmt: skip
 def test_a_request_the_model_refuses_is_named_in_full(
     item: dict[str, Any], expected: tuple[str, str, str]
@@ -321,6 +333,7 @@ def test_refusals_in_one_batch_leave_the_other_requests_answered() -> None:
         with_arm(0, grapple={"position": [1e200, 0, 0]}),
         request(load={"mass": 1e308, "inertia": INERTIA, "acceleration": {"linear": [0, 0, 1e10]}}),
         request(required_wrench={"force": [0, 0, 0], "torque": [1e308, 0, 0]}),
+        HUGE_INVERSE,
     ]
     batch = [item for bad in refused for item in (bad, good)]
     results = solve_items(batch, False, 16)
