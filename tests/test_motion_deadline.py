@@ -164,7 +164,6 @@ def test_a_plan_whose_budget_runs_out_at_its_first_sample_is_cut_there(
     assert not outcome.ok, "a reply after its deadline"
     error = json.loads(outcome.body)["error"]
     assert (error["code"], error["path"]) == ("solver_failed", "/options/deadline_ms")
-    assert error["message"].startswith(
-        f"deadline of 400 ms exceeded at sample 0 of {samples} ("
-    ), error["message"]
+    message = error["message"]
+    assert message.startswith(f"deadline of 400 ms exceeded at sample 0 of {samples} ("), message
     assert slow.calls == 1
