@@ -83,6 +83,22 @@ def test_the_numba_engine_asked_for_without_numba_is_refused() -> None:
     assert str(raised.value) == "engine 'numba' asked for, but numba is not available"
 
 
+def test_each_engine_runs_the_kernel_its_docstring_names() -> None:
+    """`uses_numba`: ``numba`` and ``auto`` run the compiled kernel whenever numba serves,
+    ``auto-process`` only from NUMBA_MIN_PROBLEMS_PER_PROCESS problems on, ``numpy`` never; an
+    unknown engine is refused by name."""
+    least = batched.NUMBA_MIN_PROBLEMS_PER_PROCESS
+    for k in (1, least - 1, least):
+        assert batched.uses_numba("auto", k) is batched.HAVE_NUMBA
+        assert batched.uses_numba("numpy", k) is False
+        assert batched.uses_numba("auto-process", k) is (batched.HAVE_NUMBA and k >= least)
+        if batched.HAVE_NUMBA:
+            assert batched.uses_numba("numba", k) is True
+    with pytest.raises(ValueError) as raised:
+        batched.uses_numba("Numba", 1)
+    assert str(raised.value) == "unknown engine 'Numba'"
+
+
 def test_the_program_kernels_array_helpers() -> None:
     rows, rhs = programs.rows_of(None, None, 4)
     assert rows.shape == (0, 4) and rhs.shape == (0,)
