@@ -4,7 +4,9 @@
 a function they call that the list leaves out stays plain Python, so the entry does not
 compile and the module's interpreted entries serve (the same bits, far slower). This reads
 which global names each entry and helper loads, in the namespace `compile_entry` builds for
-it, without compiling anything (so it also holds with numba off).
+it, without compiling anything. The lists matter only when numba compiles, so the tests skip
+with numba off: mutation runs turn it off and replace each function by a trampoline, whose
+code loads none of the original's names.
 """
 
 from __future__ import annotations
@@ -17,7 +19,10 @@ import pytest
 
 from allocsvc.allocation.limits import row_program
 from allocsvc.kernels import limit_rows, program_rows, request_bytes, request_rows, robot_rows
+from allocsvc.kernels.compiled_set import HAVE_NUMBA
 from allocsvc.solvers import daqp_native
+
+pytestmark = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is off: nothing compiles")
 
 # (module, its compiled entries, the bases its `_compile` hands `compile_entry`, names bound
 # only in the compiled namespace: DAQP's C functions and memset, `daqp_native.native_externals`)
