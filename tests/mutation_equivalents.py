@@ -2255,3 +2255,67 @@ EQUIVALENT.update(
         ),
     }
 )
+
+# The codec's robot and motion modules (codec/robot.py, robot_motion.py, motion.py), the
+# seeded sample of docs/testing.md.
+_ROBOT_CODEC = "allocsvc.codec.robot."
+_ROBOT_MOTION = "allocsvc.codec.robot_motion."
+_ALL_ENFORCING = (
+    "reached only when every arm of the group enforces its limits: `enforcing` is then "
+    "[0, 1, …, K − 1], so indexing by it gives a copy with the same values as the array itself"
+)
+EQUIVALENT.update(
+    {
+        _ROBOT_CODEC + "x__request_mounts__mutmut_118": (
+            "_MOUNTS[key] = None",
+            "speed only: the kept RequestMounts is never found, so each call builds it anew from "
+            "the same arm robots (the same rows, starts and groups); requests find their mounts "
+            "through _REQUEST_MOUNTS, which still keeps what was built",
+        ),
+        _ROBOT_CODEC + "x_decode_arm_robots__mutmut_19": (
+            "robot = loaded_model(name) if name is not None else parsed_urdf_model(None)",
+            "speed only: parsed_urdf_model(None) is None, so a request with a URDF robot always "
+            "goes arm by arm through decode_robot, which finds the parsed model by its digest "
+            "and the mount in _MOUNTED: the same robots, states and mounts",
+        ),
+        _ROBOT_CODEC + "x_decode_robot__mutmut_84": (
+            "vector(values, path + where, )",
+            "the lengths of q, dq and ddq were checked a few lines before against the same nq, "
+            "nv, nv (each refused there with its own message), so the size check never fires",
+        ),
+        _ROBOT_CODEC + "x_effort_constraints_along__mutmut_20": (
+            "for (_, along), (_, names) in zip(present, first, strict=None)",
+            _EQUAL_LENGTHS + "first is built from present, one entry each",
+        ),
+        _ROBOT_CODEC + "xǁRobotArmsǁ_effort_limits__mutmut_32": (
+            "maps.effort_rhs if (every) and False else maps.effort_rhs[enforcing],",
+            _ALL_ENFORCING,
+        ),
+        _ROBOT_CODEC + "xǁRobotArmsǁ_effort_limits__mutmut_50": (
+            "limit if (every) and False else limit[enforcing],",
+            _ALL_ENFORCING,
+        ),
+        _ROBOT_CODEC + "xǁRobotArmsǁannotate__mutmut_55": (
+            ")",
+            "np.array without dtype=float of the reply's force and torque lists: they are Python "
+            "floats (written by tolist() from float64 arrays), so the array is float64 either way",
+        ),
+        _ROBOT_CODEC + "xǁRobotArmsǁannotate__mutmut_75": (
+            "for index, tau, ratio in zip(group.arms, torques, ratios, strict=False):",
+            _EQUAL_LENGTHS + "torques and ratios have one row per arm of the group",
+        ),
+        _ROBOT_MOTION + "xǁPlanLimitsǁ_along_paths__mutmut_43": (
+            "if (torque.uniform) and False",
+            "speed only: effort_limits_along then makes the rows itself with "
+            "stacked_effort_rows, which runs the same effort_rows kernel on the same τ₀ and A "
+            "as the robot kernel's pass: the same rows to the bit (compared on three plans, "
+            "numba on and off)",
+        ),
+        _MOTION + "x__add_robot_samples__mutmut_92": (
+            "0.0 if (missing is None) and False else float(np.linalg.norm(missing)),",
+            "an infeasible sample always carries unallocated_wrench: plan_trajectory refuses a "
+            "sample without wrenches (SolverFailed), and the only infeasible allocation with "
+            "wrenches is the least-squares one, which sets it (a plan with limits asks for it)",
+        ),
+    }
+)
