@@ -56,8 +56,11 @@ LOG_NAME = "mutmut.log"
 STOP_GRACE_SECONDS = 60.0
 """After the deadline, how long mutmut may take to stop its workers and save, before SIGKILL."""
 
-KILLED = frozenset({"killed", "timeout", "segfault", "caught by type check"})
+KILLED = frozenset({"killed", "timeout", "segfault", "crashed", "caught by type check"})
 """Verdicts that mean a test noticed the mutant (a timeout or a crash is noticed too)."""
+CRASHED = "crashed"
+"""The verdict of a test run killed by a signal mutmut does not name (SIGABRT from glibc's heap
+checks, SIGBUS): mutmut calls it "suspicious", but the mutant was noticed."""
 NOT_RUN = frozenset({"not checked", "check was interrupted by user", "skipped"})
 SURVIVED = frozenset({"survived", "no tests", "suspicious"})
 """Verdicts that count as survivors (no test noticed the mutant)."""
@@ -270,13 +273,21 @@ def collect_reports(
         for name, code in sorted(data["exit_code_by_key"].items()):
             if only is not None and name not in only:
                 continue
-            verdict = status_by_exit_code[code]
+            verdict = verdict_of(code, status_by_exit_code[code])
             report.verdicts_by_name[name] = verdict
             report.verdicts[verdict] += 1
             if verdict in SURVIVED:
                 report.survivors.append(name)
         reports.append(report)
     return reports
+
+
+def verdict_of(code: int | None, mutmut_verdict: str) -> str:
+    """The verdict of a mutant whose test run ended with `code`: mutmut's, except that a run
+    killed by any signal (a negative code) is `CRASHED`, a kill."""
+    if code is not None and code < 0 and mutmut_verdict not in KILLED:
+        return CRASHED
+    return mutmut_verdict
 
 
 def reopen_survivors(scratch: Path, patterns: list[str], only: set[str] | None) -> int:
@@ -296,7 +307,8 @@ def reopen_survivors(scratch: Path, patterns: list[str], only: set[str] | None) 
         data = json.loads(meta.read_text(encoding="utf-8"))
         codes = data["exit_code_by_key"]
         for name, code in codes.items():
-            if (only is None or name in only) and status_by_exit_code[code] in SURVIVED:
+            verdict = verdict_of(code, status_by_exit_code[code])
+            if (only is None or name in only) and verdict in SURVIVED:
                 codes[name] = None
                 reopened += 1
         meta.write_text(json.dumps(data), encoding="utf-8")
