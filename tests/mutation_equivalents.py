@@ -2319,3 +2319,105 @@ EQUIVALENT.update(
         ),
     }
 )
+
+# The solver group on the code that stays (docs/testing.md, 2026-12-18, fourth part): DAQP's
+# native call with `arrays_fit` and the kept workspace, the solve path at 9414494.
+_KEPT_CONTINUOUS = (
+    "the kept workspace only solves continuous QPs (soft and binary senses take `quadprog`, "
+    "fill_structs sets nh = 0), so DAQP leaves avi, bnb and timer NULL: the condition is "
+    "false either way and the branch under it never runs (the canary's check of the kept "
+    "workspace reads them as 0 after a set-up)"
+)
+_KEPT_CANARY_LOWER = (
+    "daqp.solve's missing lower bounds are −∞ (DAQP's default), and the kept canary's rows are "
+    "an equality (DAQP reads only its upper bound) and an inequality with lower −1e30: the "
+    "same x, λ, exit flag and iteration count, checked with daqp.solve, so the guard's verdict "
+    "is the same"
+)
+_LONE_ROUTE_ASKS_AGAIN = (
+    "the route branch is taken only when one_call_parts() gave None; the route (DAQP's "
+    "solve_and_cross_check, the only backend with one) asks one_call_parts() again and returns "
+    "None before reading any argument, so the layout handed is never read (only a compile "
+    "finishing between the two calls, on another thread, could reach it)"
+)
+EQUIVALENT.update(
+    {
+        _DAQP_NATIVE + "x__canary_problem__mutmut_10": (
+            "h = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.25], [0.5, 1.25, 2.0]])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_22": (
+            "a = np.array([[1.0, 1.0, 2.0], [1.0, -1.0, 0.0]])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__canary_problem__mutmut_7": (
+            "h = np.array([[4.0, 1.0, 0.5], [1.0, 4.0, 0.25], [0.5, 0.25, 2.0]])",
+            _CANARY_DATA,
+        ),
+        _DAQP_NATIVE + "x__kept_problem__mutmut_10": (
+            "expected_x, _, expected_flag, info = daqp.solve(h, f, a, upper, None, sense.copy())",
+            _KEPT_CANARY_LOWER,
+        ),
+        _DAQP_NATIVE + "x_quadprog_kept__mutmut_204": (
+            "if kept[WORK_AVI] != 0 or kept[WORK_BNB] != 0 and kept[WORK_TIMER] != 0:",
+            _KEPT_CONTINUOUS,
+        ),
+        _DAQP_NATIVE + "x_quadprog_kept__mutmut_212": (
+            "release_kept(None)  # never for a continuous QP; a state not restored above",
+            _KEPT_CONTINUOUS,
+        ),
+        _CLARABEL + "x__solution__mutmut_8": (
+            'status = str(getattr(result, "status", ))',
+            _CLARABEL_RESULT,
+        ),
+        _SOLVE + "x__route__mutmut_27": (
+            'getattr(backend, "XXsolve_equality_batchXX", None),',
+            "speed only: the backend's whole-batch call is not found, so the group goes through "
+            "`solve_equalities` one program at a time, the same programs, settings and DAQP "
+            "calls (tests/solvers/test_certificate_between_measures_behaviour.py: the same "
+            "verdicts on both routes)",
+        ),
+        _SOLVE + "x__solve_each__mutmut_79": (
+            "work[start : start + 6] = y[:7]",
+            "y holds one multiplier per row of A, the 6 rows of Σ B_i φ_i = h (DAQP's λ of its "
+            "6 equality rows): y[:7] is y[:6]",
+        ),
+        _SOLVE + "x__solve_each__mutmut_82": (
+            "work[has_y + r] = 2.0",
+            "SECTION_HAS_Y is read only as != 0.0 (program_rows.equality_batch_verdicts): 2.0 "
+            "says 'y written' as 1.0 does",
+        ),
+        _SOLVE + "xǁLoneCrossCheckǁrun__mutmut_12": (
+            "parts = None if (self.one_call_parts is None) or True else self.one_call_parts()",
+            "speed only: the route (DAQP's solve_and_cross_check) asks one_call_parts() itself "
+            "and calls the same compiled kernel on the same arguments, so the same bits; with "
+            "numba off both give None. Planted by hand with numba on: "
+            "tests/solvers/test_solve_and_cross_check.py, test_solve_and_cross_check_fit.py and "
+            "test_one_call_interpreted_behaviour.py pass (33 tests)",
+        ),
+        _SOLVE + "xǁLoneCrossCheckǁrun__mutmut_20": (
+            "loads, arms, self.arm_start, self.positions, None, self.work,",
+            _LONE_ROUTE_ASKS_AGAIN,
+        ),
+    }
+)
+_NUMBA_ONLY_PLANTED = (
+    "not equivalent, but out of the tool's reach: the line runs only with numba compiled "
+    "(`requests.ready()` and DAQP's compiled entries installed), which mutation runs turn off. "
+    "Planted by hand with numba on, it fails "
+)
+EQUIVALENT.update(
+    {
+        _DAQP + "xǁDaqpBackendǁone_call_parts__mutmut_14": (
+            "kernel = daqp_native.kernel(compiled=True)",
+            _NUMBA_ONLY_PLANTED + "13 tests of tests/solvers/test_solve_and_cross_check.py and "
+            "test_one_call_interpreted_behaviour.py (the entry is asked for without its name)",
+        ),
+        _SOLVE + "x_solve_requests_cross_checked__mutmut_60": (
+            "return CheckedRequests(run[0], run[1], verdicts.tolist() if (run[2]) or True else "
+            "None)",
+            _NUMBA_ONLY_PLANTED + "test_a_refused_request_leaves_every_cross_check_to_the_caller "
+            "(tests/solvers/test_solve_and_cross_check.py)",
+        ),
+    }
+)
