@@ -62,22 +62,20 @@ def _rows_route_program() -> list[Array]:
     request = two_ur5_request(40.0, (0.0, 0.15, 0.0))
     context = OperationContext(single=True)
     recorded: dict[str, Any] = {}
-    real = row_program.answer_from_rows
+    import allocsvc.codec.robot as robot_codec
+
+    real = robot_codec.solve_from_rows  # the robot path's call of the rows route
 
     def record(*arguments: Any) -> Any:
         recorded["arguments"] = arguments
         return real(*arguments)
 
-    row_program.answer_from_rows = record  # type: ignore[assignment]
-    import allocsvc.codec.solve as codec
-
-    codec.answer_from_rows = record  # type: ignore[attr-defined]
+    robot_codec.solve_from_rows = record  # type: ignore[assignment]
     try:
         solve_operation(request, context)
     finally:
-        row_program.answer_from_rows = real  # type: ignore[assignment]
-        codec.answer_from_rows = real  # type: ignore[attr-defined]
-    constraints, arms, arm_out, summary_row, has_internal = recorded["arguments"]
+        robot_codec.solve_from_rows = real  # type: ignore[assignment]
+    arm_rows, g, row_arm, arms, arm_out, summary_row, has_internal = recorded["arguments"]
     calls: list[list[Array]] = []
     solve = row_program.quadprog_kept
 
@@ -89,8 +87,8 @@ def _rows_route_program() -> list[Array]:
     try:
         settings, structs = row_program._daqp_words()
         row_program._kernels.interpreted["solve_limited_rows"](
-            arms, arm_out, summary_row, has_internal, constraints.arm_rows, constraints.g,
-            constraints.row_arm, row_program._PARAMETERS, settings, structs,
+            arms, arm_out, summary_row, has_internal, arm_rows, g, row_arm,
+            row_program._PARAMETERS, settings, structs,
         )  # fmt: skip
     finally:
         row_program.quadprog_kept = solve  # type: ignore[assignment]

@@ -21,13 +21,14 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..allocation.limits.arm_limits import ArmLimits
-from ..allocation.limits.constraints import LimitConstraints, limit_constraints
+from ..allocation.limits.constraints import LimitConstraints, label_names, limit_constraints
 from ..allocation.limits.effort import (
     EffortLimits,
     effort_limits_along,
     effort_row_names,
     packed_effort_rows,
 )
+from ..allocation.limits.row_program import RowAnswer, answer_from_rows, solve_from_rows
 from ..core.spatial import rotation_from_quaternion
 from ..errors import AllocError, InvalidRequest
 from ..kernels import robot_kernels
@@ -424,15 +425,15 @@ class RobotGroup:
     @property
     def labels(self) -> tuple[tuple[int, str], ...]:
         """(arm, name) of each of `rows`: per enforcing arm its kept joints' row names
-        (`packed_effort_rows`' order); made on first use, from a cache when every joint of
-        every enforcing arm has rows (the usual arm)."""
+        (`packed_effort_rows`' order); made on first use, the mount's `Mount.every_labels` when
+        every joint of every enforcing arm has rows (the usual arm)."""
         if self._labels is None:
-            arm_of = tuple(self.mount.arm_of.tolist())
-            names = self.robot.robot.joint_names
-            enforcing = sum(1 for arm in arm_of if arm >= 0)
-            if self.rows.shape[0] == 2 * len(names) * enforcing:
-                self._labels = _every_joints_labels(names, arm_of)
+            every = self.mount.every_labels
+            if self.rows.shape[0] == len(every):  # every enforcing arm keeps every joint
+                self._labels = every
             else:
+                arm_of = tuple(self.mount.arm_of.tolist())
+                names = self.robot.robot.joint_names
                 kept = self.maps.kept
                 labels: list[tuple[int, str]] = []
                 for row, arm in enumerate(arm_of):
@@ -473,6 +474,9 @@ class Mount(NamedTuple):
     states: slice | NDArray[np.int64]
     """Where the group's state rows are in `RequestRobots.states` (a slice when they follow
     each other there, as when one model holds every robot arm)."""
+    every_labels: tuple[tuple[int, str], ...]
+    """(arm, name) of the group's effort rows when every enforcing arm keeps every joint's
+    rows (the usual arm: `RobotGroup.labels`)."""
 
 
 class RequestMounts(NamedTuple):
@@ -592,6 +596,24 @@ class RobotArms:
                 linear_labels=group.labels,
             )
         return effort_constraints(self.efforts)
+
+    def answer_from_rows(
+        self, arms: Array, arm_out: Array, summary_row: Array, has_internal: bool
+    ) -> RowAnswer | None:
+        """`row_program.answer_from_rows` on the effort constraints alone (`effort_constraints`),
+        for a request whose only limits they are: the kernel's stacked rows and their labels
+        handed over as they are when one group holds every robot, no `LimitConstraints` made."""
+        if len(self.groups) != 1:
+            constraints = self.effort_constraints()
+            return answer_from_rows(constraints, arms, arm_out, summary_row, has_internal)
+        group = self.groups[0]
+        solved = solve_from_rows(
+            group.rows, group.rhs, group.row_arm, arms, arm_out, summary_row, has_internal
+        )
+        if solved is None:
+            return None
+        phi, active, cost, residual = solved
+        return RowAnswer(phi, cost, residual, label_names(group.labels, active, len(self.robots)))
 
     def with_effort_limits(
         self, limits: Sequence[ArmLimits | None] | None
@@ -769,24 +791,23 @@ def _request_mounts(robots: Sequence[ArmRobot | None]) -> RequestMounts:
         width = len(first.state)
         positions = [starts[index] + c for index in indices for c in range(width)]
         contiguous = positions == list(range(positions[0], positions[0] + len(positions)))
+        arm_of = [
+            index if _enforces(arm) else -1 - index
+            for index, arm in zip(indices, group, strict=True)
+        ]
         built.append(
             Mount(
                 tuple(indices),
                 first,
                 np.array([arm.placement for arm in group]),
                 np.array([arm.effort_limit for arm in group]),
-                np.array(
-                    [
-                        index if _enforces(arm) else -1 - index
-                        for index, arm in zip(indices, group, strict=True)
-                    ],
-                    dtype=np.int64,
-                ),
+                np.array(arm_of, dtype=np.int64),
                 first.robot.held_frame(first.frame_id),
                 rows.out_layout(first.robot.nv)[rows.OUT_FIELDS],
                 slice(positions[0], positions[-1] + 1)
                 if contiguous
                 else np.array(positions, dtype=np.int64),
+                _every_joints_labels(first.robot.joint_names, tuple(arm_of)),
             )
         )
     mounts = RequestMounts(

@@ -755,12 +755,17 @@ def _answer(
             if standing is None and constraints is not None and rows_route_allowed(entry.options):
                 # A linear QP: solved, certified and checked from the rows in one call; what
                 # that does not settle goes to `allocate` below, as it always did.
-                limited = constraints()
-                if not limited.has_cones:
-                    answer = answer_from_rows(
-                        limited, solved.arms[first:last], arm_out, summary_row,
-                        bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0),
-                    )  # fmt: skip
+                has_internal = bool(solved.loads[position, kernel.LOAD_HAS_INTERNAL] != 0.0)
+                if effort_only and robots is not None:  # the robot kernel's rows as they are
+                    answer = robots.answer_from_rows(
+                        solved.arms[first:last], arm_out, summary_row, has_internal
+                    )
+                else:
+                    limited = constraints()
+                    if not limited.has_cones:
+                        answer = answer_from_rows(
+                            limited, solved.arms[first:last], arm_out, summary_row, has_internal
+                        )
             at_closed_form = standing is not None
             wrenches = None if answer is None else answer.phi.reshape(-1, 6)
             if standing is not None:

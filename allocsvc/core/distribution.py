@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -153,7 +154,7 @@ def finite_cost(cost: float) -> float:
     OutOfRange
         If φᵀCφ overflows (the wrenches are finite but their cost is not representable).
     """
-    if not np.isfinite(cost):
+    if not math.isfinite(cost):  # math, not numpy: a ufunc on one float sets up an array call
         raise OutOfRange(
             "the cost phi^T C phi overflows the floating-point range: the required wrench and "
             "the costs are too large together; state them in other units",

@@ -148,7 +148,7 @@ class TorqueMaps:
         self.uniform = uniform
         self.limit = limit
         self._nv = nv
-        self._layout = rows.out_layout(nv)
+        self._layout = _layout(nv)
 
     def _section(self, name: int) -> Array:
         return self.out[:, self._layout[name] : self._layout[name + 1]]

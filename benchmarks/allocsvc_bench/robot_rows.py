@@ -183,6 +183,7 @@ arm_robot = decode_robot(cases["torques"]["arms"][0]["robot"], "/arms/0/robot")
 grapple = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0), np.array([0.0, 0.25, 0.8]))
 gravity = np.array([0.0, 0.0, -9.81])
 phi = np.array([0.0, 0.0, 58.86, 0.0, 0.0, 0.0])
+clock = CLOCK
 
 
 def median_us(fn):
@@ -190,9 +191,23 @@ def median_us(fn):
         fn()
     times = []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
+    times.sort()
+    return times[len(times) // 2] * 1e6
+
+
+def median_solve_us(request, context):  # the prelude's, by `clock`
+    payload = json.dumps(request).encode()
+    for _ in range(max(5, repeat // 10)):
+        handle_payload("solve", payload, context)
+    times = []
+    for _ in range(repeat):
+        start = clock()
+        outcome = handle_payload("solve", payload, context)
+        times.append(clock() - start)
+    assert outcome.ok and b'"optimal"' in outcome.body, outcome.body[:300]
     times.sort()
     return times[len(times) // 2] * 1e6
 
@@ -203,9 +218,9 @@ def median_plan_us(request, runs=3):
     plan_operation(request, context)
     times = []
     for _ in range(runs):
-        start = time.perf_counter()
+        start = clock()
         plan_operation(request, context)
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     times.sort()
     return times[len(times) // 2] * 1e6
 
@@ -232,13 +247,20 @@ for line in sys.stdin:
 """The side-by-side worker: the solve cases through `handle_payload`, the torque map, the
 robot decoding of the slack request's first arm and of both its arms as a solve decodes them
 (`decode_arm_robots`), the plans through `plan_operation` (median of
-three runs each)."""
+three runs each); every figure timed by ``CLOCK`` (`CLOCKS`)."""
+
+CLOCKS = {"wall": "time.perf_counter", "cpu": "time.thread_time"}
+"""The worker's clock: wall time, or the worker thread's CPU time (on a loaded machine the time
+a worker waits for a core is not its own: the CPU clock leaves it out)."""
 
 
-def side_by_side(baseline: str, repeat: int, rounds: int, plan_samples: int) -> None:
+def side_by_side(
+    baseline: str, repeat: int, rounds: int, plan_samples: int, clock: str = "wall"
+) -> None:
     """Print the robot path of this checkout against `baseline` (a git revision), same cases,
-    two processes fed in turns (`allocsvc_bench.side_by_side`); `plan_samples` > 0 adds the
-    2-robot plan with IK of that many samples and the same plan without robots."""
+    two processes fed in turns (`allocsvc_bench.side_by_side`), timed by `clock` (`CLOCKS`);
+    `plan_samples` > 0 adds the 2-robot plan with IK of that many samples and the same plan
+    without robots."""
     from .side_by_side import compare, print_table
 
     slack = two_ur5_request(12.0, (0.0, 0.0, 0.0))
@@ -255,7 +277,8 @@ def side_by_side(baseline: str, repeat: int, rounds: int, plan_samples: int) -> 
         cases[f"plan {plan_samples} samples without robots"] = _plan(
             _without_robots(slack), plan_samples
         )
-    figures = compare(SIDE_BY_SIDE_WORKER, cases, baseline, repeat, rounds)
+    worker = SIDE_BY_SIDE_WORKER.replace("CLOCK", CLOCKS[clock], 1)
+    figures = compare(worker, cases, baseline, repeat, rounds)
     print_table(figures, "µs", list(cases))
 
 
@@ -267,5 +290,17 @@ if __name__ == "__main__":
     parser.add_argument("--repeat", type=int, default=400)
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--plan-samples", type=int, default=1000, help="0: no plan cases")
+    parser.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        default="wall",
+        help="time each call by the wall clock or by the worker thread's CPU time",
+    )
     arguments = parser.parse_args()
-    side_by_side(arguments.baseline, arguments.repeat, arguments.rounds, arguments.plan_samples)
+    side_by_side(
+        arguments.baseline,
+        arguments.repeat,
+        arguments.rounds,
+        arguments.plan_samples,
+        arguments.clock,
+    )

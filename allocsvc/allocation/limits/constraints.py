@@ -206,13 +206,22 @@ class LimitConstraints:
     def names_at(self, positions: Sequence[int]) -> tuple[tuple[str, ...], ...]:
         """Per arm, the names of the limits at `positions` (ascending, rows then cones), each
         name once per arm."""
-        names: list[list[str]] = [[] for _ in range(self.n_arms)]
-        labels = self._labels
-        for index in positions:
-            arm, name = labels[index]
-            if name not in names[arm]:
-                names[arm].append(name)
-        return tuple(tuple(arm_names) for arm_names in names)
+        labels = self._labels if self.cone_labels else self.linear_labels  # no concatenation
+        return label_names(labels, positions, self.n_arms)
+
+
+def label_names(
+    labels: Sequence[Label], positions: Sequence[int], n_arms: int
+) -> tuple[tuple[str, ...], ...]:
+    """Per arm, the names of the (arm, name) `labels` at `positions` (ascending), each name
+    once per arm."""
+    names: list[list[str]] = [[] for _ in range(n_arms)]
+    for index in positions:
+        arm, name = labels[index]
+        arm_names = names[arm]
+        if name not in arm_names:
+            arm_names.append(name)
+    return tuple(tuple(arm_names) for arm_names in names)
 
 
 def violation_of(slacks: Array) -> float:

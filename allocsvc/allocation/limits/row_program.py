@@ -478,18 +478,41 @@ def answer_from_rows(
     has_internal
         Whether the request commands an internal wrench.
     """
+    solved = solve_from_rows(
+        constraints.arm_rows, constraints.g, constraints.row_arm, arms, arm_out, summary_row,
+        has_internal,
+    )  # fmt: skip
+    if solved is None:
+        return None
+    phi, active, cost, residual = solved
+    return RowAnswer(phi, cost, residual, constraints.names_at(active))
+
+
+def solve_from_rows(
+    arm_rows: Array,
+    g: Array,
+    row_arm: IndexArray,
+    arms: Array,
+    arm_out: Array,
+    summary_row: Array,
+    has_internal: bool,
+) -> tuple[Array, list[int], float, float] | None:
+    """`answer_from_rows` on the linear rows themselves (arm_rows (m, 6) on arm row_arm[r]'s
+    φ, ≤ g; `LimitConstraints`' arrays): φ (6n), the active rows' positions, φᵀCφ and
+    max|Bφ − h|; None when this route does not settle the request. For a caller that holds the
+    rows and their labels without a `LimitConstraints` (a robot request's effort rows)."""
     if not _daqp_serves():
         return None
     settings, structs = _daqp_words()
     phi, active, results = _kernel()(
-        arms, arm_out, summary_row, has_internal, constraints.arm_rows, constraints.g,
-        constraints.row_arm, _PARAMETERS, settings, structs,
+        arms, arm_out, summary_row, has_internal, arm_rows, g, row_arm, _PARAMETERS, settings,
+        structs,
     )  # fmt: skip
-    if results[RESULT_STATUS] != SOLVED:
+    values = results.tolist()  # one conversion to Python floats
+    if values[RESULT_STATUS] != SOLVED:
         return None
-    count = int(results[RESULT_ACTIVE])
-    names = constraints.names_at(active[:count].tolist())
-    return RowAnswer(phi, float(results[RESULT_COST]), float(results[RESULT_RESIDUAL]), names)
+    count = int(values[RESULT_ACTIVE])
+    return phi, active[:count].tolist(), values[RESULT_COST], values[RESULT_RESIDUAL]
 
 
 def answer_from_problem(
