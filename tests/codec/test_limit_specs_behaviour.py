@@ -197,9 +197,10 @@ def test_the_one_pass_decoder_gives_the_rows_of_the_library_limits() -> None:
     limits = [
         {"frame": "load", "force_max": [10.0, None, 30.0], "torque_min": [-1.0, -2.0, -3.0]},
         None,
-        {"friction": {"mu": 0.3, "model": "pyramid", "facets": 5}, "force_norm_max": 50.0},
+        {"friction": {"mu": 0.3, "model": "pyramid", "facets": 5}, "force_norm_max": 50.0,
+         "torque_norm_max": 4.0},
         copy.deepcopy(SURFACE),
-    ]
+    ]  # fmt: skip
     arm_out = np.zeros((4, kernel.ARM_OUT_FIELDS))
     arm_out[:, kernel.ARM_OUT_GRAPPLE_ROTATION : kernel.ARM_OUT_GRAPPLE_ROTATION + 9] = grapples
     summary = np.zeros(kernel.OUT_FIELDS)
@@ -219,7 +220,7 @@ def test_the_one_pass_decoder_gives_the_rows_of_the_library_limits() -> None:
     assert decoded.cone_labels == library.cone_labels
     # arm 0: its bounds; arm 2: 5 facets and normal_min; arm 3: normal_min and its pad's 16
     assert decoded.arm_rows.shape[0] == (2 + 3) + (5 + 1) + (1 + 16)
-    assert [label for _, label in decoded.cone_labels] == ["force_norm_max"]
+    assert [label for _, label in decoded.cone_labels] == ["force_norm_max", "torque_norm_max"]
 
 
 def _binding(bound: float, lift: float) -> dict[str, Any]:
@@ -245,3 +246,15 @@ def test_limited_requests_of_one_payload_are_each_settled_by_their_own_rows() ->
     for reply, bound in zip(together, (4.0, 6.0), strict=True):
         assert isinstance(reply, dict) and reply["status"] == "optimal", reply
         assert reply["arms"][0]["force"][2] == pytest.approx(bound, rel=1e-9)
+
+
+def test_a_limited_request_standing_at_its_closed_form_is_answered_alone_in_a_batch() -> None:
+    """A limited request whose closed form keeps its bound (so its rows settle it as standing),
+    before other requests in one batch: its reply has its own arms only, as alone."""
+    standing, after = _binding(30.0, 20.0), _binding(4.0, 20.0)
+    together = solve_items([standing, after, standing], False, 16)
+    assert together == [solve_items([item], False, 16)[0] for item in (standing, after, standing)]
+    reply = together[0]
+    assert isinstance(reply, dict) and reply["method"] == "closed_form", reply
+    assert [arm["name"] for arm in reply["arms"]] == ["a", "b"]
+    assert reply["active_limits"] == [{"name": "a", "limits": []}, {"name": "b", "limits": []}]

@@ -55,6 +55,9 @@ def test_the_problem_of_a_robot_request_carries_each_arms_effort_limits() -> Non
     right = problem.limits[1]
     assert right.effort is not None
     np.testing.assert_array_equal(right.effort.limit, RIGHT_EFFORT_LIMIT)
+    left = problem.limits[0]  # the arm's own bound, beside its robot's effort limits
+    assert left is not None and left.force_max is not None and left.effort is not None
+    assert float(left.force_max[2]) == 40.0
     np.testing.assert_allclose(problem.required_wrench[:3], [0.0, 0.0, MASS_KG * 9.81],
                                rtol=1e-12, atol=1e-9)  # fmt: skip
 
