@@ -48,6 +48,8 @@ PATH = "/arms/0/limits"
         ({"friction": {"mu": "high"}}, "mu must be a number", "/friction/mu"),
         ({"friction": {"mu": 0.5, "normal_min": math.nan}}, "normal_min must be finite",
          "/friction/normal_min"),
+        ({"friction": {"mu": 0.5, "normal_max": "x"}}, "normal_max must be a number",
+         "/friction/normal_max"),
         ({"friction": {"mu": 0.5, "model": "surface",
                        "patch": {"half_length": "x", "half_width": 0.1}}},
          "half_length must be a number", "/friction/patch/half_length"),
