@@ -2421,3 +2421,56 @@ EQUIVALENT.update(
         ),
     }
 )
+
+
+# The core + codec group re-run on e3b315a (docs/testing.md, 2026-12-18, fourth part).
+_SCHEMA_FINITE = (
+    "a non-finite z never reaches it: JSON numbers are finite, and a library caller's inf or "
+    "NaN is refused by the schema first (tested by hand: the item fails at its pointer)"
+)
+EQUIVALENT.update(
+    {
+        _CODEC + "limits.x__box_spec__mutmut_17": (
+            "slot = None",
+            "every field but frame declines: " + _BOX_DECLINES,
+        ),
+        _CODEC + "limits.x__box_spec__mutmut_55": (
+            "if type(z) is float and z - z != 0.0:",
+            "a finite z declines: " + _BOX_DECLINES + "; " + _SCHEMA_FINITE,
+        ),
+        _CODEC + "solve.x__cross_checks__mutmut_45": (
+            "break  # each request's reply raises it (a solver named but not installed)",
+            "the groups after one whose solver is not installed are left out of the gathered "
+            "call, so each of their requests is cross-checked alone in its reply "
+            "(_closed_form_reply): " + _CHECK_RECOMPUTED,
+        ),
+        _CODEC + "solve.x__problem__mutmut_34": (
+            "cost_blocks=arm_out[:, kernel.ARM_OUT_COST : kernel.ARM_OUT_COST + 36]"
+            ".reshape(-2, 6, 6),",
+            _RESHAPE_MINUS_TWO,
+        ),
+        _CODEC + "solve.x__row_answer_reply__mutmut_20": (
+            "entry, solved, position, answer.phi.reshape(-2, 6).tolist(), answer.cost,",
+            _RESHAPE_MINUS_TWO,
+        ),
+        _CODEC + "solve.x_refusal__mutmut_16": (
+            "path = None",
+            "the kernel names a non-finite load field j >= 0 = LOAD_POSITION, the first start of "
+            "_LOAD_FIELD_PATHS: the loop always sets the path, at its first entry already",
+        ),
+        _CODEC + "solve.x_solve_items__mutmut_156": (
+            "starts = _LONE_STARTS.get(None) if k == 1 else None",
+            "speed only: the kept starts [0, n] of a lone request are never found, so the same "
+            "array is built from arm_start, which is [0, n]",
+        ),
+        _CODEC + "solve.x_solve_items__mutmut_157": (
+            "starts = _LONE_STARTS.get(arm_start[+1]) if k == 1 else None",
+            "a lone request's arm_start is [0, n]: its entry 1 is its entry -1",
+        ),
+        _DISTRIBUTION + "x_wrench_scale__mutmut_19": (
+            "scale = max(scale, float(np.max(np.abs(phi), )))",
+            "φ has 6n >= 6 entries (an empty grasp is refused before any φ): its max needs no "
+            "initial value",
+        ),
+    }
+)
