@@ -148,6 +148,8 @@ class DecodedRequest(NamedTuple):
     limits, or with robots (their effort rows need the kernel's poses)."""
     timed: bool = False
     """True if the request states ``options.deadline_ms`` (only then is the clock read)."""
+    arm_limited: bool = False
+    """True if an arm carries a ``limits`` object (not only its robot's effort limits)."""
 
     @property
     def needs_solver(self) -> bool:
@@ -489,6 +491,7 @@ def decode_request(
         robots,
         limit_spec,
         timed,
+        arm_limits is not None,
     )
     return entry, load_row, arm_rows
 
@@ -731,12 +734,12 @@ def _answer(
             # within them, cross-checked or not (its cross-check is then the equality QP's);
             # their constraints come straight from the packed effort rows, and the limits
             # problem is built only when the closed form breaks one.
-            effort_only = robots is not None and not _has_arm_limits(entry)
+            effort_only = robots is not None and not entry.arm_limited
             standing = None
             constraints: Callable[[], LimitConstraints] | None = None
             if entry.options.method == "auto" and (
                 (effort_only and entry.has_limits)
-                or (not entry.options.cross_check and _has_arm_limits(entry))
+                or (not entry.options.cross_check and entry.arm_limited)
             ):
                 # The limits' fast path on the kernel's φ, before any AllocationProblem: a
                 # closed form within every limit is the constrained optimum. The limits are
@@ -878,9 +881,7 @@ def _effort_only(entry: DecodedRequest) -> bool:
     answer it (method auto): its cross-check, should the closed form keep every joint within
     them, is the equality QP's, so it joins the payload's batched cross-checks
     (`_cross_checks`; unused when the closed form breaks a limit)."""
-    return (
-        entry.robots is not None and entry.options.method == "auto" and not _has_arm_limits(entry)
-    )
+    return entry.robots is not None and entry.options.method == "auto" and not entry.arm_limited
 
 
 def _row_answer_reply(
@@ -925,11 +926,6 @@ def _rows_reply(
     ]
     reply["warnings"] = warnings
     return reply
-
-
-def _has_arm_limits(entry: DecodedRequest) -> bool:
-    """True if an arm carries a ``limits`` object (not only its robot's effort limits)."""
-    return any(arm.get("limits") for arm in entry.raw["arms"])
 
 
 def _robot_arms(

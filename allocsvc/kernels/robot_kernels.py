@@ -111,9 +111,8 @@ def _trivial_arm(function: Kernel) -> None:
     mount = _read_only(np.zeros(robot_rows.PLACEMENT_FIELDS))
     for wrench in (_read_only(np.zeros(6)), np.zeros(6)):
         function(
-            joints, bodies, 1, held, np.zeros((1, 3)), mount, np.eye(4), np.zeros(3), wrench,
-            np.ones((1, 1)), np.empty((1, robot_rows.PLACEMENT_FIELDS)),
-            np.empty((1, robot_rows.out_layout(1)[robot_rows.OUT_FIELDS])),
+            joints, bodies, 1, held, np.zeros(3), mount, np.eye(4), np.zeros(3), wrench,
+            np.ones(1), np.empty((1, robot_rows.out_layout(1)[robot_rows.OUT_FIELDS])),
         )  # fmt: skip
 
 

@@ -518,13 +518,13 @@ def arm_terms(
     gravity: Array,
     wrench: Array,
     limit: Array,
-    placements: Array,
     out: Array,
 ) -> bool:
-    """`robot_terms` of one arm at one state (state (1, nq + 2 nv), limit (1, nv)): its
-    placement row is its mount's (`mount`: base and held frame) with the grapple G_i in the
-    task frame (`grapple`, 4 × 4 homogeneous), `gravity` and φ_i (`wrench`) filled in
-    (`placements` (1, PLACEMENT_FIELDS), out)."""
+    """`robot_terms` of one arm at one state (`state` its row, nq + 2 nv; `limit` its nv
+    effort limits): its placement row is its mount's (`mount`: base and held frame) with the
+    grapple G_i in the task frame (`grapple`, 4 × 4 homogeneous), `gravity` and φ_i (`wrench`)
+    filled in; out (1, `out_layout(nv)[OUT_FIELDS]`)."""
+    placements = np.empty((1, PLACEMENT_FIELDS))
     for c in range(PLACEMENT_FIELDS):
         placements[0, c] = mount[c]
     for r in range(3):
@@ -534,7 +534,10 @@ def arm_terms(
         placements[0, PLACEMENT_GRAVITY + r] = gravity[r]
     for c in range(6):
         placements[0, PLACEMENT_WRENCH + c] = wrench[c]
-    return robot_terms(joints, bodies, held_joint, held_placement, state, placements, limit, out)
+    return robot_terms(
+        joints, bodies, held_joint, held_placement, state.reshape((1, state.shape[0])),
+        placements, limit.reshape((1, limit.shape[0])), out,
+    )  # fmt: skip
 
 
 def request_terms(

@@ -343,10 +343,9 @@ def _arm_terms(
     joint, held = robot.held_frame(arm.frame_id)
     tree = robot.tree
     uniform = robot_kernels.kernel("arm_terms")(
-        tree.joints, tree.bodies, joint, held, arm.state[None], arm.placement,
+        tree.joints, tree.bodies, joint, held, arm.state, arm.placement,
         np.ascontiguousarray(grapple_in_task.homogeneous), np.asarray(gravity_in_task, dtype=float),
-        _NO_WRENCH if wrench is None else np.asarray(wrench, dtype=float), arm.effort_limit[None],
-        np.empty((1, rows.PLACEMENT_FIELDS)), out,
+        _NO_WRENCH if wrench is None else np.asarray(wrench, dtype=float), arm.effort_limit, out,
     )  # fmt: skip
     return out, bool(uniform)
 
