@@ -42,6 +42,7 @@ from ..robots import (
     parsed_urdf_model,
     urdf_model,
 )
+from ..robots.arm_robot import torques_and_ratios
 from ..tolerances import (
     ACTIVE_TOLERANCE,
     FAST_PATH_TOLERANCE,
@@ -696,7 +697,9 @@ class RobotArms:
                     wrenches = wrenches_on_load
                 else:
                     wrenches = wrenches_on_load[list(group.arms)]
-                at_wrenches, at_ratios = group.maps.torques_and_ratios(wrenches)
+                at_wrenches, at_ratios = torques_and_ratios(  # the group's rows as they are
+                    group.out, group.robot.robot.nv, group.mount.limit, wrenches
+                )
                 torques, ratios = at_wrenches.tolist(), at_ratios.tolist()
             for index, tau, ratio in zip(group.arms, torques, ratios, strict=True):
                 arms[index]["joint_torques"] = tau

@@ -203,17 +203,26 @@ class TorqueMaps:
         """τ per state (K, nv) and the effort ratio per state (K; NO_RATIO without a finite
         limit) for the wrenches φ_k (K, 6), task axes, at the grapple: one kernel call
         (`allocsvc.kernels.robot_rows.torques_at`)."""
-        count = self.out.shape[0]
-        torques = np.empty((count, self._nv))
-        ratios = np.empty(count)
-        robot_kernels.kernel("torques_at", states=count)(
-            self.out,
-            np.ascontiguousarray(wrenches_on_load, dtype=float),
-            np.ascontiguousarray(self.limit),
-            torques,
-            ratios,
-        )
-        return torques, ratios
+        return torques_and_ratios(self.out, self._nv, self.limit, wrenches_on_load)
+
+
+def torques_and_ratios(
+    out: Array, nv: int, limit: Array, wrenches_on_load: Array
+) -> tuple[Array, Array]:
+    """`TorqueMaps.torques_and_ratios` of the robot kernel's output rows `out` (K states of a
+    model of nv velocities, effort limits (K, nv)), for a caller that holds the rows without a
+    `TorqueMaps`."""
+    count = out.shape[0]
+    torques = np.empty((count, nv))
+    ratios = np.empty(count)
+    robot_kernels.kernel("torques_at", states=count)(
+        out,
+        np.ascontiguousarray(wrenches_on_load, dtype=float),
+        np.ascontiguousarray(limit),
+        torques,
+        ratios,
+    )
+    return torques, ratios
 
 
 @dataclass(frozen=True)
