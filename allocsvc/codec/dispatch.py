@@ -148,15 +148,23 @@ def handle_parsed(
             return Outcome(True, dump_json(run_item(operation, data, context)))
         except AllocError as error:
             return Outcome(False, dump_json(error.to_wire()))
-    return _lone_request(operation, data, context, walk_refused)
+    return _lone_request(operation, data, context, walk_refused, context.received_at)
 
 
 def _lone_request(
-    operation: str, item: Any, context: OperationContext, walk_refused: bool
+    operation: str,
+    item: Any,
+    context: OperationContext,
+    walk_refused: bool,
+    received_at: float | None,
 ) -> Outcome:
     """One lone request of a batch operation (`_lone_requests` for a single item, without its
-    lists: the path of every lone request to the service)."""
-    (result,) = _run_batch(operation, [item], context)
+    lists or `_run_batch`'s: the path of every lone request to the service); `received_at` is
+    the payload's receipt, passed on beside `context` (no context copy per query)."""
+    try:
+        (result,) = BATCH_OPERATIONS[operation]([item], context, received_at)
+    except Exception as exc:  # noqa: BLE001 - the one item gets an answer
+        result = _failure(operation, exc)
     if not isinstance(result, AllocError):
         return Outcome(True, dump_json(result))
     if walk_refused and _depth_exceeds(item, context.caps.max_depth):
@@ -170,7 +178,7 @@ def handle_lone(operation: str, items: list[Any], context: OperationContext) -> 
     if not _walks_refused_only(operation, context):
         return [handle_parsed(operation, item, context) for item in items]
     if len(items) == 1 and not isinstance(items[0], list):
-        return [_lone_request(operation, items[0], context, True)]
+        return [_lone_request(operation, items[0], context, True, context.received_at)]
     outcomes: list[Outcome | None] = [None] * len(items)
     lone = [index for index, item in enumerate(items) if not isinstance(item, list)]
     answered = _lone_requests(operation, [items[index] for index in lone], context, True)
@@ -211,14 +219,19 @@ def _run_batch(
     if not items:
         return []
     try:
-        return BATCH_OPERATIONS[operation](items, context)
-    except AllocError as error:
-        error.__traceback__ = None  # no frame (and payload) kept alive through the error
-        return [error] * len(items)
-    except Exception as exc:
-        LOG.exception("internal error in %s", operation)
-        internal = InternalError(f"internal error ({type(exc).__name__}); see the service log")
-        return [internal] * len(items)
+        return BATCH_OPERATIONS[operation](items, context, context.received_at)
+    except Exception as exc:  # noqa: BLE001 - every item gets an answer
+        return [_failure(operation, exc)] * len(items)
+
+
+def _failure(operation: str, exc: Exception) -> AllocError:
+    """The error every item of a failed batch operation gets: its own `AllocError` (no frame,
+    and payload, kept alive through it), else ``internal`` (logged with its traceback)."""
+    if isinstance(exc, AllocError):
+        exc.__traceback__ = None
+        return exc
+    LOG.error("internal error in %s", operation, exc_info=exc)
+    return InternalError(f"internal error ({type(exc).__name__}); see the service log")
 
 
 def _handle_batch(
@@ -252,15 +265,18 @@ def _handle_batch(
 
 def handle_payload(operation: str, payload: bytes, context: OperationContext) -> Outcome:
     """Handle one raw payload for `operation` (``solve``, ``decompose``, ``info``, …)."""
-    if context.received_at is None:
-        context = context.received(time.monotonic())
+    received_at = context.received_at
+    if received_at is None:
+        received_at = time.monotonic()
     if len(payload) >= GC_PAUSE_MIN_BYTES:
         with paused_gc():
-            return _handle_payload(operation, payload, context)
-    return _handle_payload(operation, payload, context)
+            return _handle_payload(operation, payload, context, received_at)
+    return _handle_payload(operation, payload, context, received_at)
 
 
-def _handle_payload(operation: str, payload: bytes, context: OperationContext) -> Outcome:
+def _handle_payload(
+    operation: str, payload: bytes, context: OperationContext, received_at: float
+) -> Outcome:
     try:
         if operation not in OPERATIONS:
             raise InvalidRequest(f"unknown operation {operation!r}")
@@ -277,4 +293,15 @@ def _handle_payload(operation: str, payload: bytes, context: OperationContext) -
         return Outcome(False, dump_json(error.to_wire()))
     # Nesting depth ≤ number of opening brackets: bytes.count is C-fast, the walk is not.
     brackets = payload.count(b"[") + payload.count(b"{")
-    return handle_parsed(operation, data, context, check_depth=brackets > context.caps.max_depth)
+    check_depth = brackets > context.caps.max_depth
+    if (
+        type(data) is dict
+        and operation in BATCH_OPERATIONS
+        and (not check_depth or _walks_refused_only(operation, context))
+    ):
+        # A lone request of a batch operation (every lone solve): `handle_parsed`'s route for
+        # it, its receipt passed on instead of a context copy.
+        return _lone_request(operation, data, context, check_depth, received_at)
+    if context.received_at is None:
+        context = context.received(received_at)
+    return handle_parsed(operation, data, context, check_depth=check_depth)

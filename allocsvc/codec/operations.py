@@ -65,19 +65,23 @@ def _check_arm_count(item: Any, caps: Caps) -> None:
 
 def solve_operation(item: Any, context: OperationContext) -> dict[str, Any]:
     """One ``solve`` request → its reply (``infeasible`` raises only with options.strict)."""
-    (result,) = solve_batch([item], context)
+    (result,) = solve_batch([item], context, context.received_at)
     if isinstance(result, AllocError):
         raise result
     return result
 
 
-def solve_batch(items: list[Any], context: OperationContext) -> list[dict[str, Any] | AllocError]:
-    """Every ``solve`` request of `items` in one pass (`allocsvc.codec.solve.solve_items`)."""
+def solve_batch(
+    items: list[Any], context: OperationContext, received_at: float | None = None
+) -> list[dict[str, Any] | AllocError]:
+    """Every ``solve`` request of `items` in one pass (`allocsvc.codec.solve.solve_items`);
+    `received_at`: the payload's `time.monotonic()` at receipt [s] (for a lone payload the one
+    `allocsvc.codec.dispatch.handle_payload` read, no context copy); None: the context's."""
     return solve_items(
         items,
-        default_cross_check=context.single and context.cross_check_single,
-        max_arms=context.caps.max_arms,
-        received_at=context.received_at,
+        context.single and context.cross_check_single,
+        context.caps.max_arms,
+        context.received_at if received_at is None else received_at,
     )
 
 
@@ -140,7 +144,9 @@ def info_operation(item: Any, context: OperationContext) -> dict[str, Any]:
 
 
 Operation = Callable[[Any, OperationContext], dict[str, Any]]
-BatchOperation = Callable[[list[Any], OperationContext], list[dict[str, Any] | AllocError]]
+BatchOperation = Callable[
+    [list[Any], OperationContext, float | None], list[dict[str, Any] | AllocError]
+]
 
 OPERATIONS: dict[str, Operation] = {
     "solve": solve_operation,

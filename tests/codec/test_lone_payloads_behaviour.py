@@ -143,7 +143,7 @@ def test_a_batch_operation_that_fails_fails_each_item_and_logs_once(
     """An unexpected failure of the batch operation itself: every item gets ``internal``, the
     log names the operation; an `AllocError` it raises is every item's error."""
 
-    def broken(items: list[Any], context: OperationContext) -> list[Any]:
+    def broken(items: list[Any], context: OperationContext, received_at: float | None) -> list[Any]:
         raise RuntimeError("boom")
 
     monkeypatch.setitem(dispatch.BATCH_OPERATIONS, "solve", broken)
@@ -153,7 +153,9 @@ def test_a_batch_operation_that_fails_fails_each_item_and_logs_once(
     assert body(outcome) == [{"error": dict(internal, index=i)} for i in (0, 1)]
     assert [record.getMessage() for record in caplog.records] == ["internal error in solve"]
 
-    def refusing(items: list[Any], context: OperationContext) -> list[Any]:
+    def refusing(
+        items: list[Any], context: OperationContext, received_at: float | None
+    ) -> list[Any]:
         raise InvalidRequest("refused as a whole", "/x")
 
     monkeypatch.setitem(dispatch.BATCH_OPERATIONS, "solve", refusing)
@@ -171,4 +173,48 @@ def test_an_operation_that_recurses_too_deeply_is_too_large(
     monkeypatch.setitem(dispatch.OPERATIONS, "info", recursing)
     assert body(handle_payload("info", b"{}", SERVICE)) == {
         "error": {"code": "too_large", "message": "request nests too deeply"}
+    }
+
+
+def test_a_lone_payload_whose_batch_operation_fails_gets_its_error_reply(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    """A lone request takes its own route into the batch operation: an unexpected failure
+    there is ``internal`` (an error reply, logged once with its traceback), an `AllocError` it
+    raises is the reply's error; a refused lone request nested beyond the cap is
+    ``too_large``; the operation is handed the payload's receipt."""
+    seen: list[float | None] = []
+
+    def broken(items: list[Any], context: OperationContext, received_at: float | None) -> list[Any]:
+        seen.append(received_at)
+        raise RuntimeError("boom")
+
+    monkeypatch.setitem(dispatch.BATCH_OPERATIONS, "solve", broken)
+    before = time.monotonic()
+    with caplog.at_level(logging.ERROR, logger="allocsvc"):
+        outcome = alone(json.dumps(PLAIN).encode())
+    assert not outcome.ok
+    message = "internal error (RuntimeError); see the service log"
+    assert body(outcome) == {"error": {"code": "internal", "message": message}}
+    assert [record.getMessage() for record in caplog.records] == ["internal error in solve"]
+    assert caplog.records[0].exc_info is not None
+    assert seen[0] is not None and before <= seen[0] <= time.monotonic()
+    given = OperationContext(single=True, cross_check_single=True, caps=CAPS).received(12.5)
+    alone(json.dumps(PLAIN).encode(), given)
+    assert seen[1] == 12.5
+
+    def refusing(
+        items: list[Any], context: OperationContext, received_at: float | None
+    ) -> list[Any]:
+        raise InvalidRequest("refused as a whole", "/x")
+
+    monkeypatch.setitem(dispatch.BATCH_OPERATIONS, "solve", refusing)
+    outcome = alone(json.dumps(PLAIN).encode())
+    assert not outcome.ok
+    assert body(outcome) == {
+        "error": {"code": "invalid_request", "message": "refused as a whole", "path": "/x"}
+    }
+    outcome = alone(json.dumps(DEEP).encode())
+    assert body(outcome) == {
+        "error": {"code": "too_large", "message": "payload nests deeper than 12 levels"}
     }
