@@ -1890,16 +1890,6 @@ EQUIVALENT.update(
             "results[RESULT_STATUS] = None",
             _ONLY_SOLVED_READ,
         ),
-        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_404": (
-            "results[RESULT_STATUS] = None",
-            _ONLY_SOLVED_READ,
-        ),
-        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_350": (
-            "no_cones = np.zeros(0, )",
-            "the cone index arrays of no cone: an empty float array is never indexed either "
-            "(interpreted); compiled, numba types it apart and tests/kernels/test_compiled_set.py "
-            "reports a failed install with numba on",
-        ),
         _ROW_PROGRAM + "x_solve_limited_rows__mutmut_82": (
             "if not (p_max > 0.0 and math.isfinite(p_max) and 0.0 < size <= math.inf):",
             "an infinite closed form then meets inf/inf in the next check (NaN), whose "
@@ -1923,6 +1913,81 @@ EQUIVALENT.update(
             "if self.capacity <= 1:",
             "speed only: a cache of capacity 1 then keeps nothing and prepares each problem "
             "again, the same preparation (the process-wide cache holds many)",
+        ),
+    }
+)
+
+
+# The limits sample of 7769db6 (after 495ea91, c42b875: DAQP's kept workspace renumbered
+# solve_limited_rows' mutants; docs/testing.md, "the limits group on the code that stays").
+_NO_CONES = (
+    "the cone index arrays of no cone: an empty float array is never indexed either "
+    "(interpreted); compiled, numba types it apart and the entry fails to install, which "
+    "tests/kernels/test_compiled_set.py reports with numba on (planted by hand)"
+)
+EQUIVALENT.update(
+    {
+        _LEAST_SQUARES + "x_closest_wrench__mutmut_55": (
+            "return ClosestWrench(None, None, name, None, False, True, None)",
+            "the attempts of a result whose limits admit no φ (limits_empty) are never read: "
+            "_infeasible explains it without them, `feasible` is False so the fallback's "
+            "message is not built, and there is no remainder to cross-check",
+        ),
+        _ROW_PROGRAM + "x_settle_request_limits__mutmut_94": (
+            "verdict, found, None, values[RESULT_COST], values[RESULT_RESIDUAL]",
+            "the solved φ dropped: the codec then answers by allocate_with_limits (rows_first "
+            "False): " + _ROWS_ROUTE_DECLINES,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_80": (
+            "if not (p_max > 0.0 and math.isfinite(p_max) and 1.0 < size < math.inf):",
+            "a closed form whose largest entry is at most 1 then has no scale here (NO_SCALE): "
+            + _ROWS_ROUTE_DECLINES,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_241": (
+            "results[RESULT_FLAG] = None",
+            "DAQP's exit flag in the results is written after the solve and read by no caller "
+            "(compiled, numba refuses None in a float array: the entry fails to install, which "
+            "tests/kernels/test_compiled_set.py reports with numba on; planted by hand)",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_245": (
+            "results[RESULT_STATUS] = None",
+            _ONLY_SOLVED_READ + " (compiled, numba refuses None in a float array: "
+            "tests/kernels/test_compiled_set.py; planted by hand)",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_261": (
+            "p_scaled, q_scaled, a_scaled, b_scaled, g_scaled, g_rhs, none, None, x, lam[:6],",
+            "the bounds' upper array of a program without bounds: certificate_measures loops "
+            "over lower.shape[0] = 0 entries and never reads it; " + _NONE_FOR_NOTHING
+            + " (planted by hand)",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_310": (
+            "net = np.zeros(7)",
+            "B φ − h gathered into a longer zeroed array: only its first six entries are "
+            "written and read",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_350": (
+            "no_cones = np.zeros(0, dtype=None)",
+            _NO_CONES,
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_404": (
+            "and residual < parameters[PARAMETER_RESIDUAL] * h_scale",
+            "< and <= differ only when max|Bφ − h| equals RESIDUAL_TOLERANCE · max|h| to the "
+            "last bit; a residual above POLISH_THRESHOLD · max(|h|, |φ|) has already returned "
+            "NEEDS_POLISH, so that needs |φ| ≥ 1e5 max|h| and then a tie of two unrelated "
+            "floats (a rounded difference against a product): no request reaches it, and a "
+            "tie would only send the request to allocate_with_limits (" + _ROWS_ROUTE_DECLINES
+            + ")",
+        ),
+        _LIMITS + "stream_cache.xǁPreparedProblemǁsolve__mutmut_22": (
+            "return None if (factory is None) or True else factory(program).solve(program)",
+            "only when another thread holds the session, and then the caller (solve_safely's "
+            "run) solves on the registry's backend: " + _SPEED_ONLY_SESSION,
+        ),
+        _LIMITS + "stream_cache.xǁStreamCacheǁget__mutmut_1": (
+            "if self.capacity < 0:",
+            "speed only: a cache of capacity 0 then keys the problem, stores its preparation and "
+            "evicts it at once (len > 0): the same preparation, one miss counted as before, "
+            "nothing kept",
         ),
     }
 )
