@@ -1,7 +1,8 @@
 """Mutation testing on demand: mutmut over the numerical modules, against the fast subset.
 
     python3 -m tests.mutation [MODULE ...] [--tests TEST ...] [--sample N [--seed S]]
-                              [--timeout S] [--max-children N] [--work DIR] [--recheck-survivors]
+                              [--sampler hash|order] [--timeout S] [--max-children N]
+                              [--work DIR] [--recheck-survivors]
 
 MODULE is a path or glob under the repository (``allocsvc/kernels/request_rows.py``,
 ``allocsvc/allocation/limits/*``; the ``allocsvc/`` prefix may be left out); without one, every
@@ -25,15 +26,20 @@ reason when `tests.mutation_equivalents` explains it as equivalent.
 every kill: run it until the report says nothing is left unchecked.
 
 ``--sample N`` checks a seeded sample of N of the requested modules' mutants instead of all of
-them (``random.Random(seed).sample`` over the sorted mutant names, so the same N, seed and code
-give the same sample); the report then covers the sample only. Already-checked sample mutants
-keep their verdicts, so a stopped sampled run resumes where it stopped.
+them; the report then covers the sample only. Already-checked sample mutants keep their
+verdicts, so a stopped sampled run resumes where it stopped. The sample is the N mutants whose
+names hash smallest with the seed (`hash_sample`): each mutant's draw depends on its own name,
+so a change that adds or removes k mutants changes at most 2k members. Scratch copies sampled
+before that rule existed keep the old one (`order_sample`, ``random.Random(seed).sample`` over
+the sorted names, which any change redraws), so that their recorded runs go on with the same
+sample; ``--sampler`` chooses for a scratch copy, which then keeps the choice.
 """
 
 from __future__ import annotations
 
 import argparse
 import fnmatch
+import hashlib
 import json
 import os
 import random
@@ -46,6 +52,7 @@ import tempfile
 import time
 import tomllib
 from collections import Counter
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -217,13 +224,55 @@ def generate_mutants(scratch: Path, log: Path) -> None:
         )  # fmt: skip
 
 
-def sample_mutants(scratch: Path, patterns: list[str], size: int, seed: int) -> list[str]:
+def hash_sample(names: Iterable[str], size: int, seed: int) -> list[str]:
+    """The `size` names (all of them when there are fewer) whose SHA-256 of ``f"{seed}:{name}"``
+    is smallest, sorted. Whether a name is drawn depends on its own hash and the sample's
+    threshold only: adding one name changes at most two members (it enters, the last leaves),
+    and the order the names come in does not matter."""
+    ranked = sorted(set(names), key=lambda name: hashlib.sha256(f"{seed}:{name}".encode()).digest())
+    return sorted(ranked[:size])
+
+
+def order_sample(names: Iterable[str], size: int, seed: int) -> list[str]:
+    """``random.Random(seed).sample`` of `size` of the sorted names (all when there are fewer),
+    sorted: the draw of the runs recorded before `hash_sample`. Any name added or removed
+    shifts the positions after it, so a small change to the code redraws most of the sample."""
+    ordered = sorted(set(names))
+    return sorted(random.Random(seed).sample(ordered, min(size, len(ordered))))
+
+
+SAMPLERS = {"hash": hash_sample, "order": order_sample}
+SAMPLER_RECORD = ".mutation-sampler"
+"""In a scratch copy: the name of the `SAMPLERS` entry its samples are drawn with."""
+
+
+def sampler_of(scratch: Path, requested: str | None) -> str:
+    """The sampler of `scratch`: `requested` if given, else the one recorded there, else
+    ``order`` for a copy that holds mutants from before the record (its recorded runs drew so)
+    and ``hash`` for a new one. The choice is recorded."""
+    record = scratch / SAMPLER_RECORD
+    if requested is not None:
+        chosen = requested
+    elif record.is_file():
+        chosen = record.read_text(encoding="utf-8").strip()
+    else:
+        chosen = "order" if (scratch / "mutants").is_dir() else "hash"
+    assert chosen in SAMPLERS, f"{record}: unknown sampler {chosen!r}"
+    if scratch.is_dir():
+        record.write_text(chosen, encoding="utf-8")
+    return chosen
+
+
+def sample_mutants(
+    scratch: Path, patterns: list[str], size: int, seed: int, sampler: str = "hash"
+) -> list[str]:
     """A seeded sample of `size` mutant names of the modules matching `patterns` (all of them
-    when there are fewer): the same names for the same code, size and seed."""
-    names = sorted(
+    when there are fewer), drawn by `SAMPLERS[sampler]`: the same names for the same code,
+    size and seed."""
+    names = [
         name for report in collect_reports(scratch, patterns) for name in report.verdicts_by_name
-    )
-    return sorted(random.Random(seed).sample(names, min(size, len(names))))
+    ]
+    return SAMPLERS[sampler](names, size, seed)
 
 
 def run_mutmut(
@@ -501,6 +550,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--seed", type=int, default=0, help="the sample's seed")
     parser.add_argument(
+        "--sampler",
+        choices=sorted(SAMPLERS),
+        help="how the sample is drawn (default: the scratch copy's, hash for a new one)",
+    )
+    parser.add_argument(
         "--report-only", action="store_true", help="print the last run's verdicts, run nothing"
     )
     parser.add_argument(
@@ -533,8 +587,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.sample is not None:
         if not args.report_only:
             generate_mutants(scratch, scratch / LOG_NAME)
-        sample = set(sample_mutants(scratch, patterns, args.sample, args.seed))
-        print(f"a sample of {len(sample)} mutants (seed {args.seed})", flush=True)
+        sampler = sampler_of(scratch, args.sampler)
+        sample = set(sample_mutants(scratch, patterns, args.sample, args.seed, sampler))
+        print(f"a sample of {len(sample)} mutants (seed {args.seed}, by {sampler})", flush=True)
     if not args.report_only:
         started = time.monotonic()
         if args.recheck_survivors:
