@@ -2539,3 +2539,16 @@ EQUIVALENT.update(
         ),
     }
 )
+EQUIVALENT_FUNCTIONS[_DAQP_NATIVE + "x_native_externals"] = (
+    "compile-time only: the table of C functions numba links by name, read only by numba's "
+    "builds (`_compile` here and in allocation/limits/row_program.py, `daqp_quadprog_external`), "
+    "never with numba off, as mutation runs are. Planted by hand with numba on and a cold "
+    "cache (NUMBA_CACHE_DIR empty): a C symbol misnamed (`XXdaqp_solveXX`) compiles, and the "
+    "warm-up call of `install` segfaults the process (exit 139), so every numba-on test process "
+    "that installs DAQP's entries dies; a key misnamed (`DAQP_UPDATE_LDP`) leaves daqp_native's "
+    "ctypes function in the compiled namespace: numba compiles that call to the same C "
+    "function (the same bits) and warns it cannot cache the entry (speed only: each process "
+    "compiles it again; tests/kernels/test_compiled_set.py still sees it installed). A wrong "
+    "signature or a missing name fails the build (`install` logs it; test_compiled_set.py "
+    "fails): not planted"
+)

@@ -10,6 +10,7 @@ must hand each part its own slice.
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -52,7 +53,10 @@ def test_each_backend_hands_every_part_its_own_multipliers(name: str) -> None:
 @pytest.mark.parametrize("name", available_solvers())
 def test_each_backend_solves_without_printing(name: str, capfd: pytest.CaptureFixture[str]) -> None:
     """A service's solves write nothing to stdout or stderr (the libraries' C and C++ code
-    prints there when told to be verbose)."""
+    prints there when told to be verbose). Not under mutmut: its progress line writes to the
+    same stdout while the tests run."""
+    if os.environ.get("MUTANT_UNDER_TEST"):
+        pytest.skip("mutmut's progress line shares stdout")
     capfd.readouterr()
     assert get_solver(name).solve(EVERY_PART).found
     assert capfd.readouterr() == ("", "")
