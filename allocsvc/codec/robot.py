@@ -84,11 +84,12 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
         if values is not None and len(values) != size:
             raise InvalidRequest(f"must be an array of {size} numbers", path + where)
     values = [*q, *(zeros if dq is None else dq), *(zeros if ddq is None else ddq)]
-    state = np.array(values, dtype=float)  # q, dq, ddq: the kernel's state row
-    if not math.isfinite(sum(values)):  # find the field (a finite sum can overflow too)
+    state = _state_row(values)  # q, dq, ddq: the kernel's state row
+    if state is None:  # find the field to blame
         for where, values, size in (("/q", q, nq), ("/dq", dq, nv), ("/ddq", ddq, nv)):
             if values is not None:
                 vector(values, path + where, size)
+        raise InvalidRequest("numbers must be finite", path)  # not reached: a field fails
     if nq != nv and not pin.isNormalized(robot.model, state[:nq], QUATERNION_NORM_TOLERANCE):
         raise InvalidRequest(
             "the (cos, sin) pairs of continuous joints must have unit norm", path + "/q"
@@ -104,6 +105,20 @@ def decode_robot(obj: dict[str, Any], path: str) -> ArmRobot:
             while len(_MOUNTED) > MOUNTED_CAPACITY:
                 del _MOUNTED[next(iter(_MOUNTED))]  # the oldest first
     return mounted.at_state(state)
+
+
+def _state_row(values: list[Any]) -> Array | None:
+    """`values` as a float64 row, or None when an entry is not finite or has no float64 (a
+    library caller's integer beyond its range, ``10**400``: the schema passes it as a number).
+    A finite sum says at once that every entry is finite; only a sum that is not gets the
+    per-entry test (finite entries can overflow their sum)."""
+    try:
+        row = np.array(values, dtype=float)
+    except OverflowError:
+        return None
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = float(np.add.reduce(row))
+    return row if math.isfinite(total) or bool(np.isfinite(row).all()) else None
 
 
 @lru_cache(maxsize=64)
@@ -243,9 +258,9 @@ def decode_arm_robots(arms: Sequence[dict[str, Any]]) -> RequestRobots | None:
         values += zeros if ddq is None else ddq
         keys.append(_mount_key(robot, obj))
     mounts = _REQUEST_MOUNTS.get(tuple(keys))
-    if mounts is None or not math.isfinite(sum(values)):
+    states = None if mounts is None else _state_row(values)
+    if mounts is None or states is None:
         return _decoded_arm_by_arm(arms)
-    states = np.array(values, dtype=float)
     if unit_checks is not None:
         for robot, start in unit_checks:
             if not pin.isNormalized(

@@ -94,6 +94,25 @@ def _assert_torques(request: dict[str, Any], reply: dict[str, Any], index: int) 
     return expected
 
 
+@pytest.mark.parametrize("cancelled", [False, True])
+@pytest.mark.parametrize("field", ["q", "dq", "ddq"])
+def test_a_state_number_beyond_float_range_is_refused_at_its_field(
+    field: str, cancelled: bool
+) -> None:
+    """A library caller's integer beyond float64 (10**400 passes the schema as a number) in a
+    robot's state is refused as not finite at its field, not an internal error; also when a
+    second one cancels it in the sum of the state's numbers."""
+    request = two_ur5_box()
+    robot = request["arms"][0]["robot"]
+    values: list[Any] = [0.0, -1.2, 1.6, -1.9, -1.57, 0.0] if field == "q" else [0.0] * 6
+    values[2] = 10**400
+    if cancelled:
+        values[3] = -(10**400)
+    robot[field] = values
+    for refusal in _refusals_cold_and_kept(request):
+        assert refusal == ("invalid_request", "numbers must be finite", f"/arms/0/robot/{field}")
+
+
 @pytest.mark.parametrize(
     ("key", "pose", "path"),
     [
