@@ -125,7 +125,8 @@ def sync_scratch_copy(scratch: Path) -> int:
         copied += 1
     for target in scratch.rglob("*"):
         relative = target.relative_to(scratch).as_posix()
-        if relative.split("/")[0] in {"mutants", LOG_NAME, MODULES_RECORD} or not target.is_file():
+        kept = {"mutants", LOG_NAME, MODULES_RECORD, SAMPLER_RECORD}  # the copy's own state
+        if relative.split("/")[0] in kept or not target.is_file():
             continue
         if relative not in wanted and "__pycache__" not in relative:
             target.unlink()

@@ -10,7 +10,13 @@ from pathlib import Path
 
 import pytest
 
-from tests.mutation import SAMPLER_RECORD, hash_sample, order_sample, sampler_of
+from tests.mutation import (
+    SAMPLER_RECORD,
+    hash_sample,
+    order_sample,
+    sampler_of,
+    sync_scratch_copy,
+)
 
 
 def names_of(functions: dict[str, int]) -> list[str]:
@@ -100,3 +106,17 @@ def test_a_scratch_copy_keeps_the_sampler_it_started_with(tmp_path: Path) -> Non
     assert sampler_of(older, None) == "hash"
     assert sampler_of(tmp_path / "absent", None) == "hash"
     assert not (tmp_path / "absent").exists()
+
+
+def test_updating_a_scratch_copy_keeps_its_sampler(tmp_path: Path) -> None:
+    """The checkout copied in again (every run does so first): files the checkout lacks are
+    removed, the sampler's record is not."""
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    (scratch / "stale.txt").write_text("not in the checkout", encoding="utf-8")
+    assert sampler_of(scratch, None) == "hash"
+    (scratch / "mutants").mkdir()  # sampled since: without the record it would read as older
+    sync_scratch_copy(scratch)
+    assert not (scratch / "stale.txt").exists()
+    assert (scratch / "pyproject.toml").is_file()
+    assert sampler_of(scratch, None) == "hash"
