@@ -13,7 +13,7 @@ from allocsvc.solvers.certificate import project_onto_cone
 @pytest.mark.parametrize(
     "point",
     [(25.0, 7.0, 24.0), (5.0, 3.0, 4.0), (2.0, 0.5, -1.0), (0.0, 0.0, 0.0)],
-    ids=["on the boundary (t·(v/t) would round 7 up)", "on the boundary", "inside", "the apex"],
+    ids=["on the boundary, where t * (v / t) rounds 7 up", "on the boundary", "inside", "the apex"],
 )
 def test_a_point_of_the_cone_is_its_own_projection(point: tuple[float, ...]) -> None:
     u = np.array(point)
