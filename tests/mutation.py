@@ -110,19 +110,19 @@ def checkout_files() -> list[str]:
     return [name for name in listed.split("\0") if name and (ROOT / name).is_file()]
 
 
-def sync_scratch_copy(scratch: Path) -> int:
+def sync_scratch_copy(scratch: Path) -> list[str]:
     """Copy the checkout into `scratch`, only the files that differ (mtimes kept, so mutmut
     regenerates only changed modules); remove files the checkout no longer has. Returns the
-    number of files copied."""
+    files copied (paths relative to the checkout)."""
     wanted = set(checkout_files())
-    copied = 0
+    copied: list[str] = []
     for name in sorted(wanted):
         source, target = ROOT / name, scratch / name
         if target.is_file() and target.read_bytes() == source.read_bytes():
             continue
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(source, target)
-        copied += 1
+        copied.append(name)
     for target in scratch.rglob("*"):
         relative = target.relative_to(scratch).as_posix()
         kept = {"mutants", LOG_NAME, MODULES_RECORD, SAMPLER_RECORD}  # the copy's own state
@@ -179,6 +179,23 @@ def forget_other_modules(scratch: Path, patterns: list[str]) -> list[str]:
             (mutants / "mutmut-stats.json").unlink(missing_ok=True)
     record.write_text(json.dumps(patterns), encoding="utf-8")
     return removed
+
+
+def forget_stale_coverage(scratch: Path, copied: list[str], patterns: list[str]) -> bool:
+    """Drop mutmut's stats when a mutated module's source was copied in changed.
+
+    mutmut keeps which tests reach which function, and which function calls which, from the
+    run that collected its stats; later runs update the functions' hashes but not that map, so
+    a function added since (or called from a new place) is tried against none of the tests that
+    reach it: its mutants come out as false survivors. Dropped, the stats are collected afresh
+    by the next ``mutmut run`` (a few minutes); the verdicts of unchanged functions are kept.
+    Returns True if they were dropped."""
+    stats = scratch / "mutants" / "mutmut-stats.json"
+    changed = [name for name in copied if any(fnmatch.fnmatch(name, p) for p in patterns)]
+    if changed and stats.is_file():
+        stats.unlink()
+        return True
+    return False
 
 
 def mutmut_environment(scratch: Path) -> dict[str, str]:
@@ -584,7 +601,12 @@ def main(argv: list[str] | None = None) -> int:
         copied = sync_scratch_copy(scratch)
         write_mutmut_config(scratch, patterns, args.tests)
         forget_other_modules(scratch, patterns)
-        print(f"mutating {', '.join(patterns)} in {scratch} ({copied} files updated)", flush=True)
+        stale = forget_stale_coverage(scratch, copied, patterns)
+        again = "; a mutated module changed: its coverage is collected again" if stale else ""
+        print(
+            f"mutating {', '.join(patterns)} in {scratch} ({len(copied)} files updated{again})",
+            flush=True,
+        )
     if args.sample is not None:
         if not args.report_only:
             generate_mutants(scratch, scratch / LOG_NAME)

@@ -1,6 +1,7 @@
 """How `python3 -m tests.mutation --sample N` draws its sample: by each mutant name's hash, so
 that a small change to the code keeps most of the sample, and by the old seeded order for the
-scratch copies that were sampled so before (their recorded runs go on with the same sample)."""
+scratch copies that were sampled so before (their recorded runs go on with the same sample);
+and when a scratch copy's test coverage map is dropped so that mutmut collects it again."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import pytest
 
 from tests.mutation import (
     SAMPLER_RECORD,
+    forget_stale_coverage,
     hash_sample,
     order_sample,
     sampler_of,
@@ -120,3 +122,17 @@ def test_updating_a_scratch_copy_keeps_its_sampler(tmp_path: Path) -> None:
     assert not (scratch / "stale.txt").exists()
     assert (scratch / "pyproject.toml").is_file()
     assert sampler_of(scratch, None) == "hash"
+
+
+def test_a_changed_mutated_module_drops_the_coverage_map(tmp_path: Path) -> None:
+    """mutmut's map of tests to functions is dropped (collected again) when a module of the
+    group was copied in changed, and kept when only other files were."""
+    stats = tmp_path / "mutants" / "mutmut-stats.json"
+    stats.parent.mkdir()
+    stats.write_text("{}", encoding="utf-8")
+    patterns = ["allocsvc/allocation/limits/*"]
+    assert not forget_stale_coverage(tmp_path, ["tests/limits/test_x.py", "docs/a.md"], patterns)
+    assert stats.is_file()
+    assert forget_stale_coverage(tmp_path, ["allocsvc/allocation/limits/row_program.py"], patterns)
+    assert not stats.exists()
+    assert not forget_stale_coverage(tmp_path, ["allocsvc/allocation/limits/a.py"], patterns)
