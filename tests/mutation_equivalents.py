@@ -2552,3 +2552,112 @@ EQUIVALENT_FUNCTIONS[_DAQP_NATIVE + "x_native_externals"] = (
     "signature or a missing name fails the build (`install` logs it; test_compiled_set.py "
     "fails): not planted"
 )
+
+
+# The request kernel's group re-run on 47c7387 (docs/testing.md, 2026-12-18, fourth part).
+_BYTES = "allocsvc.kernels.request_bytes."
+_FAST = "allocsvc.kernels.fast."
+_NUMBA_IMPORTED_PLANTED = (
+    "not equivalent, but out of the tool's reach: the line runs only when numba is in use "
+    "(HAVE_NUMBA, or the compiled plain pass ready), which mutation runs turn off. Planted by "
+    "hand with numba on, it fails "
+)
+_MARSHAL_WHOLE = (
+    "reached only by bytes cut short: marshal.dumps of a dict ends every dict with its 0 and "
+    "every list and value with its bytes, so a list header, a key or an arm's end at the very "
+    "end of the buffer never comes from the codec; cut bytes fail the next read anyway, and a "
+    "request the pass does not take goes to the general decoder (the same rows)"
+)
+_WARM_UP_VALUES = (
+    "the warm-up's inputs only choose the signatures compiled (float64 arrays of these "
+    "shapes); nothing reads the answers, and the function returns its seconds (two arms at one "
+    "point are still a grasp: each arm alone spans the six directions)"
+)
+EQUIVALENT.update(
+    {
+        _BATCHED + "x__numpy_chunk__mutmut_57": (
+            "for (x, y, z), (w0, w1, w2, u0, u1, u2) in zip(levers, weights, ):",
+            _EQUAL_LENGTHS + "levers and weights are the n arms' columns of the same chunk",
+        ),
+        _BATCHED + "x_solve_batch__mutmut_90": (
+            "pos, c, h = _read_only(None), _read_only(c), _read_only(h)",
+            _NUMBA_IMPORTED_PLANTED + "test_a_batch_solves_into_given_outputs_and_refuses_misfits "
+            "(tests/kernels/test_kernel_entries_behaviour.py)",
+        ),
+        _BATCHED + "x_uses_numba__mutmut_27": (
+            'or (engine != "auto-process" and k >= NUMBA_MIN_PROBLEMS_PER_PROCESS)',
+            _NUMBA_IMPORTED_PLANTED + "test_each_engine_runs_the_kernel_its_docstring_names "
+            "(tests/kernels/test_kernel_entries_behaviour.py)",
+        ),
+        _FAST + "x_solve_one_with_residual__mutmut_45": (
+            "value = _one_into(pos, _f64(required_wrench), cost_arg, has_cost, out)",
+            _NUMBA_IMPORTED_PLANTED + "test_solve_one_is_the_closed_form_about_the_com "
+            "(tests/kernels/test_kernel_entries_behaviour.py)",
+        ),
+        _FAST + "x_solve_one_with_residual__mutmut_52": (
+            "return out, float(None)",
+            _NUMBA_IMPORTED_PLANTED + "test_solve_one_is_the_closed_form_about_the_com "
+            "(tests/kernels/test_kernel_entries_behaviour.py)",
+        ),
+        _FAST + "x_warm_up__mutmut_4": (
+            "pos = np.array([[2.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])",
+            _WARM_UP_VALUES,
+        ),
+        _FAST + "x_warm_up__mutmut_7": (
+            "pos = np.array([[1.0, 0.0, 0.0], [+1.0, 0.0, 0.0]])",
+            _WARM_UP_VALUES,
+        ),
+        _REQUESTS + "x_pack_requests__mutmut_3": (
+            "if _ready.is_set() or _compiled_pack is None:",
+            _NUMBA_IMPORTED_PLANTED
+            + "test_json_lines_through_the_plain_pass_are_the_lines_of_the_general_decoder "
+            "(tests/codec/test_plain_pass.py)",
+        ),
+        _BYTES + "x_pack_request__mutmut_176": (
+            "if kind != 91 or pos + 6 > end or read_int32(buf, pos + 1) != arm_count:",
+            "an arms list whose header ends the request's bytes: " + _MARSHAL_WHOLE,
+        ),
+        _BYTES + "x_pack_request__mutmut_209": (
+            "if pos < 1:",
+            "read_arm returns −1 or the position after the arm's dict, at least 1: pos < 1 is "
+            "pos < 0",
+        ),
+        _BYTES + "x_read_arm__mutmut_205": (
+            "if not (has_name and has_grapple) or pos > buf.shape[0]:",
+            "an arm's dict without its end: " + _MARSHAL_WHOLE,
+        ),
+        _BYTES + "x_read_key__mutmut_26": (
+            "if length < 0 or end >= buf.shape[0]:",
+            "a key ending the buffer has no value after it: " + _MARSHAL_WHOLE,
+        ),
+        _BYTES + "x_read_number__mutmut_29": (
+            "value = bits.view(None)[0]",
+            "np.dtype(None) is float64: the same view",
+        ),
+        _BYTES + "x_read_numbers__mutmut_5": (
+            "if pos + 5 >= buf.shape[0] or buf[pos] != 91 or read_int32(buf, pos + 1) != count:  "
+            "# '['",
+            "a list of 3 or more numbers whose header ends the buffer: " + _MARSHAL_WHOLE,
+        ),
+        _BYTES + "x_skip_options__mutmut_33": (
+            "if key <= 0 or pos >= buf.shape[0]:",
+            "read_key returns −1 or a key from K_METHOD = 30 to K_DEADLINE: key <= 0 is key < 0",
+        ),
+        _BYTES + "x_skip_options__mutmut_34": (
+            "if key < 1 or pos >= buf.shape[0]:",
+            "read_key returns −1 or a key from K_METHOD = 30 to K_DEADLINE: key < 1 is key < 0",
+        ),
+        _ROWS + "x_solve_requests__mutmut_90": (
+            "refuse(summary, k, SOLVED, -1, +1)",
+            "a solved request's status field is never read (only a refusal's arm and field "
+            "name its cause), and every refusal writes its own",
+        ),
+        _ROWS + "x_solve_requests__mutmut_647": (
+            "for step in range(refinement_steps + 2):",
+            "one more refinement step, only after the first residual was found large: each "
+            "step adds D·(h − B·φ) for a residual already at round-off, so the answer and its "
+            "residual are the original's to round-off (not to the bit: no test has an oracle "
+            "that fine, and the interpreted and compiled kernels run the same source)",
+        ),
+    }
+)
