@@ -2661,3 +2661,47 @@ EQUIVALENT.update(
         ),
     }
 )
+
+# The robot group on the code that stays (docs/testing.md, 2026-12-18, fourth part).
+EQUIVALENT.update(
+    {
+        _ROBOT_ROWS + "x_log3_into__mutmut_50": (
+            "factor = 0.5 - theta * theta / 12.0 if sine < 1e-8 else 0.5 * theta / sine",
+            "the branch is taken only for sin θ < 1e-8 with cos θ > −0.99, so θ < 1e-8 (R is a "
+            "rotation to round-off) and θ²/12 < 1e-17, below half an ulp of 0.5 on either side "
+            "(2.8e-17): 0.5 ± θ²/12 rounds to 0.5, the same bits",
+        ),
+        _ROBOT_ROWS + "x_motion_act_inverse__mutmut_48": (
+            "out[o + r] = pose[p + r] * vx + pose[p + 3 + r] * vy + pose[p - 6 + r] * vz",
+            "every caller passes p = 0 and a pose of exactly POSE_FIELDS = 12 entries (a row of "
+            "`placed`, the frame's pose): index −6 + r wraps to 6 + r, in numpy and in numba "
+            "alike, the same entry",
+        ),
+        _ROBOT_ROWS + "x_request_terms__mutmut_155": (
+            "rows[:m], floats[:m], ints[:m], np.zeros((0, 4, 3)), np.zeros(0, dtype=np.int64),",
+            "an empty stack of rotations (no cones) of another inner shape: limit_standing loops "
+            "over its zero entries and never reads it, and numba types it the same "
+            "(float64, 3 dimensions, C order)",
+        ),
+        _ARM_ROBOT + "x__arm_terms__mutmut_41": (
+            "np.ascontiguousarray(grapple_in_task.homogeneous), np.asarray(gravity_in_task, ),",
+            "the kernel only multiplies and adds g's entries with float64 values: an integer g "
+            "gives the same numbers (numba would compile another signature for it, speed only); "
+            "the decoders and the library's defaults hand float64 already",
+        ),
+        _ARM_ROBOT + "x_placement_rows__mutmut_6": (
+            "placements[:, rows.PLACEMENT_WRENCH :] = None",
+            "the branch runs only when wrenches_on_load is given, and the only caller "
+            "(torque_maps) never gives it: the rows keep the placement's zero wrenches",
+        ),
+        _ROBOT_KERNELS + "x_kernel__mutmut_3": (
+            "return _kernels.get(name, compiled=None, wait=states >= COMPILE_MIN_STATES)",
+            "not equivalent, but out of the tool's reach: with numba off (mutation runs) every "
+            "entry is the interpreted one whatever `compiled` says. Planted by hand with numba "
+            "on, it fails tests/robots/test_ik_kernel.py::"
+            "test_the_compiled_ik_gives_the_interpreted_bits and both cases of "
+            "test_request_terms.py::test_the_compiled_request_terms_give_the_interpreted_bits "
+            "(the interpreted entry asked for is the compiled one)",
+        ),
+    }
+)
