@@ -2705,3 +2705,10 @@ EQUIVALENT.update(
         ),
     }
 )
+EQUIVALENT[_PROXQP + "xǁProxqpBackendǁsolve__mutmut_102"] = (
+    "qp.settings.verbose = True",
+    "not equivalent, but out of the tool's reach: ProxQP then prints its log to stdout, which "
+    "tests/solvers/test_backend_every_part_behaviour.py::test_each_backend_solves_without_"
+    "printing catches (planted by hand: its proxqp case fails); that test skips under mutmut, "
+    "whose progress line writes to the same stdout",
+)
