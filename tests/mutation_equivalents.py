@@ -2712,3 +2712,46 @@ EQUIVALENT[_PROXQP + "xǁProxqpBackendǁsolve__mutmut_102"] = (
     "printing catches (planted by hand: its proxqp case fails); that test skips under mutmut, "
     "whose progress line writes to the same stdout",
 )
+
+# The same group's sample drawn on main's code after the state-overflow fix (docs/testing.md).
+_NEVER_KEPT = (
+    "speed only: the request's kept mounts are never found, so every request goes arm by arm "
+    "through decode_robot, which gives the same robots, states and mounts (and raises the same "
+    "errors, in arm order)"
+)
+EQUIVALENT.update(
+    {
+        _ROBOT_CODEC + "x_decode_arm_robots__mutmut_14": ("robot = None", _NEVER_KEPT),
+        _ROBOT_CODEC + "x_decode_arm_robots__mutmut_64": (
+            "keys.append(_mount_key(None, obj))",
+            "_REQUEST_MOUNTS is filled with keys holding each arm's RobotModel, never None: "
+            + _NEVER_KEPT,
+        ),
+        _ROBOT_CODEC + "x_decode_arm_robots__mutmut_74": (
+            "states = None if mounts is not None else _state_row(values)",
+            "found mounts get no state row, so the request goes arm by arm: " + _NEVER_KEPT,
+        ),
+        _ROBOT_CODEC + "x__request_mounts__mutmut_83": (
+            "np.array(arm_of, dtype=None),",
+            "numpy's default integer is int64 on the 64-bit Linux the service runs on: np.array "
+            "of Python ints gives int64 without dtype=np.int64, the same values",
+        ),
+        _ROBOT_CODEC + "xǁRobotArmsǁ_effort_limits__mutmut_46": (
+            "maps.bias if (every) and False else maps.bias[enforcing],",
+            _ALL_ENFORCING,
+        ),
+        _ROBOT_MOTION + "x_feasibility__mutmut_15": (
+            "if robot is None and path is None:",
+            "an arm has a joint path exactly when it has a robot (run_plan and handle_motion make "
+            "one per robot), so robot and path are None together and `and` skips the same arms",
+        ),
+        _ROBOT_MOTION + "x_joint_paths__mutmut_9": (
+            "for index, (robot, mount) in enumerate(zip(robots, mounts, strict=False)):",
+            _EQUAL_LENGTHS + "one robot entry and one mount per arm",
+        ),
+        _ROBOT_MOTION + "xǁPlanLimitsǁallocate__mutmut_27": (
+            "phi = np.asarray(closed.wrenches, dtype=float).reshape(-2)",
+            _RESHAPE_MINUS_TWO,
+        ),
+    }
+)
