@@ -1993,6 +1993,65 @@ EQUIVALENT.update(
 )
 
 
+# The limits sample by hash on 77bb01d (f47bab3's limits; docs/testing.md, "the limits group
+# on the code that stays").
+_LEVERS_MISREAD = (
+    "a lever arm read from another entry of B_i: the grasp blocks rebuilt from the levers then "
+    "differ from the problem's (unless the entry happens to hold the same number, and then the "
+    "levers are right), so the library's rows route declines: " + _ROWS_ROUTE_DECLINES
+)
+_ATTEMPTS_UNREAD = (
+    "the attempts of a result whose limits admit no φ (limits_empty) are never read: "
+    "_infeasible explains it without them, `feasible` is False so the fallback's message is "
+    "not built, and there is no remainder to cross-check"
+)
+EQUIVALENT.update(
+    {
+        _ALLOCATE + "x__from_rows__mutmut_31": (
+            "if (options.return_distribution) and False",
+            "the rows route is never taken when D is asked for (`rows_route_allowed`: not "
+            "options.return_distribution), so the distribution is None here either way",
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁstanding__mutmut_9": (
+            "inputs, outputs = arrays[:-3], arrays[+3:]",
+            "a builder of a request has three inputs (spec, blocks, block starts; no rotations), "
+            "so _arrays gives six arrays and arrays[3:] is arrays[-3:]",
+        ),
+        _LEAST_SQUARES + "x_closest_wrench__mutmut_159": (
+            "return ClosestWrench(h - target, phi1, used, used, None, False, tuple(attempts))",
+            "`cheapest`: " + _TRUTH_ONLY,
+        ),
+        _LEAST_SQUARES + "x_closest_wrench__mutmut_51": ("attempts.append(None)", _ATTEMPTS_UNREAD),
+        _ROW_PROGRAM + "x__scratch__mutmut_2": (
+            'scratch = getattr(None, "scratch", None)',
+            _SPEED_ONLY_CACHE,
+        ),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_6": ("levers[:, 0] = None", _LEVERS_MISREAD),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_7": (
+            "levers[:, 1] = grasp_blocks[:, 5, 1]",
+            "levers[:, 0] is left as np.empty made it: " + _LEVERS_MISREAD,
+        ),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_13": (
+            "levers[:, 1] = grasp_blocks[:, 3, 3]",
+            _LEVERS_MISREAD,
+        ),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_16": (
+            "levers[:, 2] = grasp_blocks[:, 5, 0]",
+            _LEVERS_MISREAD,
+        ),
+        _ROW_PROGRAM + "x_answer_from_problem__mutmut_55": (
+            "arm_out[:, ARM_OUT_WRENCH : ARM_OUT_WRENCH + 6] = None",
+            "a NaN closed form: its largest entry (largest_of) is NaN, which sets no scale "
+            "(NO_SCALE), so the library's rows route declines: " + _ROWS_ROUTE_DECLINES,
+        ),
+        _ROW_PROGRAM + "x_settle_request_limits__mutmut_77": (
+            "found = labels[:count].tolist() if (count) or True else []",
+            "with count 0, labels[:0].tolist() is the [] of the other branch",
+        ),
+    }
+)
+
+
 # The core + codec group on b4c7c9d (docs/testing.md, 2026-12-18, third part).
 _ALLOCATOR = "allocsvc.allocation.allocator."
 _CODEC = "allocsvc.codec."

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from typing import Any
 
 import numpy as np
@@ -26,8 +27,10 @@ from allocsvc.codec.operations import OperationContext
 from allocsvc.core.grasp import grasp_blocks
 from allocsvc.core.problem import AllocationProblem
 from allocsvc.solvers import SOLVERS
+from allocsvc.tolerances import ACTIVE_TOLERANCE
 
 from .test_limits_outcomes_behaviour import LEAST_SQUARES, one_arm_box, two_arm_pyramid
+from .test_limits_standing_behaviour import WEIGHT_N, held_at_forty, squeezed
 
 ITERATIVE = [name for name in ("proxqp", "piqp") if name in SOLVERS]
 
@@ -155,4 +158,52 @@ def test_a_rows_route_answer_with_36_active_limits_names_them_all() -> None:
         {"name": "b", "limits": BOX},
         {"name": "c", "limits": BOX},
         {"name": "d", "limits": []},
+    ]
+
+
+def test_at_an_infeasible_closest_wrench_limits_are_active_relative_to_the_answer_s_size() -> None:
+    """One arm at the CoM asked for 10 N along z, with f_z ≤ 1 N and f_x held in [1e4, 1e4 +
+    1e-3] N: the closest wrench is f = (1e4, 0, 1). The upper x bound's slack of 1e-3 N is
+    within ACTIVE_TOLERANCE · max(|h|, |φ|) = 1e-2 N (not within 1e-6 · max|h| = 1e-5 N), so
+    it is named with the two bounds that bind."""
+    slack = 1e-3
+    assert ACTIVE_TOLERANCE * 10.0 < slack < ACTIVE_TOLERANCE * 1e4
+    problem = AllocationProblem(
+        grasp_blocks=grasp_blocks(np.zeros((1, 3)), np.zeros(3)),
+        cost_blocks=np.eye(6)[None],
+        required_wrench=np.array([0.0, 0.0, 10.0, 0.0, 0.0, 0.0]),
+        arm_names=("a",),
+        limits=(
+            ArmLimits(
+                frame="task",
+                force_min=np.array([1e4, -math.inf, -math.inf]),
+                force_max=np.array([1e4 + slack, math.inf, 1.0]),
+            ),
+        ),
+    )
+    allocation = allocate_with_limits(problem, LEAST_SQUARES, cache=StreamCache())
+    assert allocation.status == "infeasible" and allocation.wrenches is not None
+    np.testing.assert_allclose(allocation.wrenches[0], [1e4, 0, 1, 0, 0, 0], rtol=0, atol=1e-7)
+    assert allocation.active_limits == (("force_max.x", "force_min.x", "force_max.z"),)
+
+
+@pytest.mark.parametrize("weight", [1.0, 1e-4])
+def test_a_rows_route_answer_names_limits_active_relative_to_its_own_size(weight: float) -> None:
+    """The squeezed two-arm grasp with the left arm's lift held at 40 N and the right arm's
+    lift bounded 1 mN above the 58.1 N it must then carry: that bound's slack of 1e-3 N is more
+    than ACTIVE_TOLERANCE · max(|h|, |φ|) ≈ 1e-4 N, so only the held bounds are active — at a
+    cost weight of 1 and of 1e-4 alike (the weight scales the cost, not φ, though it makes the
+    request kernel's M = Σ B C⁻¹ Bᵀ 1e4 times larger)."""
+    request, _ = squeezed()
+    limited = held_at_forty(request)
+    limited["arms"][1]["limits"]["force_max"] = [None, None, WEIGHT_N - 40.0 + 1e-3]
+    for arm in limited["arms"]:
+        arm["cost"] = {"weight": weight}
+    reply = _solve(limited)
+    assert (reply["status"], reply["method"]) == ("optimal", "daqp")
+    right = np.array(reply["arms"][1]["force"])
+    assert right[2] == pytest.approx(WEIGHT_N - 40.0, rel=1e-12)
+    assert reply["active_limits"] == [
+        {"name": "left", "limits": ["force_max.z", "force_min.z"]},
+        {"name": "right", "limits": []},
     ]
