@@ -2044,6 +2044,41 @@ EQUIVALENT.update(
             "a NaN closed form: its largest entry (largest_of) is NaN, which sets no scale "
             "(NO_SCALE), so the library's rows route declines: " + _ROWS_ROUTE_DECLINES,
         ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_265": (
+            "lam[6:], None, np.zeros(n + 2), parameters[PARAMETER_CERTIFICATE], gradient, "
+            "measures,",
+            "the bounds' multipliers of a program without bounds: certificate_measures reads them "
+            "only where a bound is finite, over lower.shape[0] = 0 entries; " + _NONE_FOR_NOTHING
+            + " (planted by hand)",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_303": (
+            "and measures[MEASURE_GAP] < tolerance",
+            "< and <= differ only for a complementarity gap equal to DAQP's certificate tolerance "
+            "to the last bit (an active-set answer's gap is round-off, far below it); such a tie "
+            "would only send the request to allocate_with_limits (" + _ROWS_ROUTE_DECLINES + ")",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_359": (
+            "rows, rhs, row_arm, np.zeros((0, 3, 3)), None, np.zeros((0, 3)), np.zeros(0),",
+            "the cone index array of no cone: " + _NONE_FOR_NOTHING + " (planted by hand)",
+        ),
+        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_393": (
+            "violation = math.inf if math.isnan(smallest) else max(0.0, +smallest)",
+            "the violation read as max(0, smallest slack) instead of max(0, −smallest): at a "
+            "solved constrained optimum some limit binds (the closed form broke one), so the "
+            "smallest slack is round-off either side of 0 and both pass LIMIT_TOLERANCE · s; "
+            "they differ only for an answer off a limit by more than that, which the "
+            "certificate just checked (its primal measure, ≤ 1e-9 in the scaled program, bounds "
+            "every row's violation) rules out for DAQP's answers, met to round-off",
+        ),
+        _LIMITS + "formulation.x_linear_cost__mutmut_3": (
+            "return np.zeros(cost.shape[1])",
+            "the cost matrix C is square (6n × 6n): shape[1] is shape[0]",
+        ),
+        _LIMITS + "formulation.x_with_request__mutmut_10": (
+            "return replace(template, b=np.asarray(h, ), q=q)",
+            "h is allocate_with_limits' float64 copy of the required wrench (its only caller): "
+            + _FLOAT64_INPUT,
+        ),
         _ROW_PROGRAM + "x_settle_request_limits__mutmut_77": (
             "found = labels[:count].tolist() if (count) or True else []",
             "with count 0, labels[:0].tolist() is the [] of the other branch",

@@ -188,15 +188,18 @@ def test_at_an_infeasible_closest_wrench_limits_are_active_relative_to_the_answe
 
 
 @pytest.mark.parametrize("weight", [1.0, 1e-4])
-def test_a_rows_route_answer_names_limits_active_relative_to_its_own_size(weight: float) -> None:
+@pytest.mark.parametrize(("slack", "named"), [(1e-3, []), (1e-6, ["force_max.z"])])
+def test_a_rows_route_answer_names_limits_active_relative_to_its_own_size(
+    weight: float, slack: float, named: list[str]
+) -> None:
     """The squeezed two-arm grasp with the left arm's lift held at 40 N and the right arm's
-    lift bounded 1 mN above the 58.1 N it must then carry: that bound's slack of 1e-3 N is more
-    than ACTIVE_TOLERANCE · max(|h|, |φ|) ≈ 1e-4 N, so only the held bounds are active — at a
-    cost weight of 1 and of 1e-4 alike (the weight scales the cost, not φ, though it makes the
-    request kernel's M = Σ B C⁻¹ Bᵀ 1e4 times larger)."""
+    lift bounded `slack` above the 58.1 N it must then carry: ACTIVE_TOLERANCE · max(|h|, |φ|)
+    is about 1.1e-4 N, so a slack of 1 mN is not active and one of 1 µN is — at a cost weight
+    of 1 and of 1e-4 alike (the weight scales the cost, not φ, though it makes the request
+    kernel's M = Σ B C⁻¹ Bᵀ 1e4 times larger)."""
     request, _ = squeezed()
     limited = held_at_forty(request)
-    limited["arms"][1]["limits"]["force_max"] = [None, None, WEIGHT_N - 40.0 + 1e-3]
+    limited["arms"][1]["limits"]["force_max"] = [None, None, WEIGHT_N - 40.0 + slack]
     for arm in limited["arms"]:
         arm["cost"] = {"weight": weight}
     reply = _solve(limited)
@@ -205,5 +208,5 @@ def test_a_rows_route_answer_names_limits_active_relative_to_its_own_size(weight
     assert right[2] == pytest.approx(WEIGHT_N - 40.0, rel=1e-12)
     assert reply["active_limits"] == [
         {"name": "left", "limits": ["force_max.z", "force_min.z"]},
-        {"name": "right", "limits": []},
+        {"name": "right", "limits": named},
     ]
