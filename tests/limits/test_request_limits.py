@@ -24,9 +24,10 @@ from allocsvc.errors import SolverFailed
 from allocsvc.kernels import limit_rows, request_rows
 from allocsvc.kernels.batched import HAVE_NUMBA
 from allocsvc.kernels.requests import solve_packed
-from allocsvc.solvers import daqp_native
+from allocsvc.solvers import SOLVERS, daqp_native
 from allocsvc.tolerances import limits_cross_check_tolerance
 
+from ..codec.test_solve_routes_behaviour import Slow
 from ..random_problems import random_request
 from .test_limit_row_kernels import _request_limits
 from .test_limits_row_program import _binding
@@ -206,10 +207,12 @@ def test_the_library_s_solver_stages_stop_at_the_checkpoint() -> None:
         allocate_with_limits(problem, options, checkpoint=stop)
 
 
-def test_a_long_limits_solve_past_the_deadline_is_cut() -> None:
-    """16 arms of 256-facet pyramids that h overwhelms: decoding and the request kernel take
-    about a millisecond, the limits' solver stages tens of milliseconds, so a 5 ms budget runs
-    out inside the limits path."""
+def test_a_long_limits_solve_past_the_deadline_is_cut(monkeypatch: pytest.MonkeyPatch) -> None:
+    """16 arms of 256-facet pyramids that h overwhelms, their first limits solver taking longer
+    than the whole budget (a stand-in that pauses 0.8 s against a 400 ms budget, so the cut
+    does not hang on how fast this machine decodes): the budget runs out inside the limits path
+    and the next stage refuses to start, named."""
+    monkeypatch.setitem(SOLVERS, "slow", Slow(pause_s=0.8))
     request = random_request(np.random.default_rng(7), 16, "diagonal", "task")
     for arm in request["arms"]:
         arm["limits"] = {
@@ -219,8 +222,8 @@ def test_a_long_limits_solve_past_the_deadline_is_cut() -> None:
         }
     [unlimited] = solve_items([request], False, 64, time.monotonic())
     assert isinstance(unlimited, dict) and unlimited["status"] == "infeasible"
-    request["options"] = {"deadline_ms": 5}
+    request["options"] = {"solver": "slow", "deadline_ms": 400}
     [error] = solve_items([request], False, 64, time.monotonic())
     assert isinstance(error, SolverFailed) and error.path == "/options/deadline_ms"
-    inner = ("the first solver of the limits", "certifying infeasibility", "the fallback solvers")
+    inner = ("certifying infeasibility", "the fallback solvers")
     assert any(f"exceeded before {stage} (" in str(error) for stage in inner), str(error)
