@@ -2849,3 +2849,44 @@ EQUIVALENT.update(
         ),
     }
 )
+EQUIVALENT.update(
+    {
+        _ROBOT_ROWS + "x_joint_transform__mutmut_3": (
+            "for k in range(10):",
+            "the prismatic branch's loop also zeroes out[9], which the next lines write (out[9] = "
+            "S_x · q) before anything reads it: the same 12 entries",
+        ),
+        _ROBOT_ROWS + "x_log6_into__mutmut_23": (
+            "beta = 1.0 / 12.0 - theta * theta / 720.0",
+            "the branch is taken only for θ < 1e-4: the sign of θ²/720 moves β by at most "
+            "2θ²/720 ≤ 2.8e-11 and v by at most 2θ⁴/720 · |p| ≤ 2.8e-19 |p|, below an ulp of p. "
+            "Over 2000 random poses with θ in [5e-5, 1e-4] the mutant's v differs from the "
+            "original's by at most 2.2e-17 |p| (the last bit, 9 poses), while the original "
+            "differs from pin.log6 by up to 2.2e-16 |p|: no oracle tells them apart",
+        ),
+        _ROBOT_ROWS + "x_motion_act_inverse__mutmut_52": (
+            "out[o - 3 + r] = pose[p + r] * wx + pose[p + 3 + r] * wy + pose[p + 6 + r] * wz",
+            "every caller passes o = 0 and an out of exactly 6 entries (a row of `velocity` or "
+            "`acceleration`, a column of the 6 × nv Jacobian): index −3 + r wraps to 3 + r, in "
+            "numpy and in numba alike, the same entry",
+        ),
+        _ROBOT_ROWS + "x_request_terms__mutmut_132": (
+            "np.zeros((0, 3)), np.zeros(0), None, phi,",
+            "the cones' arms of a request with no cones: limit_slacks reads cone_arm only inside "
+            "its loop over the cones (cone_bounds.shape[0] = 0 iterations), so None is never "
+            "read with numba off (the compiled kernel is built from the unmutated source)",
+        ),
+        _ARM_ROBOT + "x__arm_terms__mutmut_39": (
+            "np.ascontiguousarray(grapple_in_task.homogeneous), np.asarray(gravity_in_task, ),",
+            "the kernel only multiplies and adds g's entries with float64 values: an integer g "
+            "gives the same numbers (numba would compile another signature for it, speed only); "
+            "the decoders and the library's defaults hand float64 already",
+        ),
+        _ARM_ROBOT + "x_effort_ratios__mutmut_17": (
+            "np.ascontiguousarray(torques, dtype=None),",
+            "both callers hand float64 torques (np.asarray(..., dtype=float) in effort_ratio "
+            "and in sample_effort_ratios), so the same array comes back; an integer or float32 "
+            "array would give the same quotients |τ_j| / limit_j in float64",
+        ),
+    }
+)
