@@ -125,30 +125,40 @@ def _too_deep(context: OperationContext) -> Outcome:
 
 
 def handle_parsed(
-    operation: str, data: Any, context: OperationContext, check_depth: bool = True
+    operation: str,
+    data: Any,
+    context: OperationContext,
+    check_depth: bool = True,
+    received_at: float | None = None,
 ) -> Outcome:
     """Handle an already-parsed payload (object or batch array).
 
     `check_depth` False skips the nesting walk when the caller knows the text cannot nest
     deeper than the cap (fewer opening brackets than `Caps.max_depth`). Items a batch
     operation answers are schema-valid, hence at most `BATCH_ITEM_MAX_DEPTH` deep: when the cap
-    is above that, only the items it refuses are walked.
+    is above that, only the items it refuses are walked. `received_at` is the payload's
+    receipt when `context` does not hold one: a lone request of a batch operation (every lone
+    solve) takes it as it is, the other routes a context that holds it.
     """
+    if received_at is None:
+        received_at = context.received_at
     walk_refused = check_depth and _walks_refused_only(operation, context)
     if check_depth and not walk_refused and _depth_exceeds(data, context.caps.max_depth):
         return _too_deep(context)
+    if operation in BATCH_OPERATIONS and not isinstance(data, list):
+        return _lone_request(operation, data, context, walk_refused, received_at)
+    if context.received_at is None and received_at is not None:
+        context = context.received(received_at)
     if isinstance(data, list):
         if len(data) > context.caps.max_batch:
             error = TooLarge(f"batch of {len(data)} exceeds the cap of {context.caps.max_batch}")
             return Outcome(False, dump_json(error.to_wire()))
         with paused_gc(len(data) >= GC_PAUSE_MIN_ITEMS):
             return _handle_batch(operation, data, replace(context, single=False), walk_refused)
-    if operation not in BATCH_OPERATIONS:
-        try:
-            return Outcome(True, dump_json(run_item(operation, data, context)))
-        except AllocError as error:
-            return Outcome(False, dump_json(error.to_wire()))
-    return _lone_request(operation, data, context, walk_refused, context.received_at)
+    try:
+        return Outcome(True, dump_json(run_item(operation, data, context)))
+    except AllocError as error:
+        return Outcome(False, dump_json(error.to_wire()))
 
 
 def _lone_request(
@@ -294,14 +304,4 @@ def _handle_payload(
     # Nesting depth ≤ number of opening brackets: bytes.count is C-fast, the walk is not.
     brackets = payload.count(b"[") + payload.count(b"{")
     check_depth = brackets > context.caps.max_depth
-    if (
-        type(data) is dict
-        and operation in BATCH_OPERATIONS
-        and (not check_depth or _walks_refused_only(operation, context))
-    ):
-        # A lone request of a batch operation (every lone solve): `handle_parsed`'s route for
-        # it, its receipt passed on instead of a context copy.
-        return _lone_request(operation, data, context, check_depth, received_at)
-    if context.received_at is None:
-        context = context.received(received_at)
-    return handle_parsed(operation, data, context, check_depth=check_depth)
+    return handle_parsed(operation, data, context, check_depth, received_at)
