@@ -2217,6 +2217,40 @@ EQUIVALENT.update(
 )
 
 
+# The limits group's sample by hash on 77bb01d, its last survivors (docs/testing.md, "the limits
+# group on the code that stays").
+EQUIVALENT.update(
+    {
+        _LIMITS + "allocate.x_allocate_with_limits__mutmut_70": (
+            "return _optimal(problem, prepared, h, phi, None, method, diagnostics, options)",
+            "speed only: without the fast path's slacks _optimal computes them again with "
+            "constraints.all_slacks, the same limit_slacks kernel on the same φ (fast_path's "
+            "limit_standing calls it too), and takes the active limits at the same "
+            "ACTIVE_TOLERANCE · scale_of(h, φ): the same bits",
+        ),
+        _LIMITS + "arm_limits.xǁArmLimitsǁfingerprint__mutmut_2": (
+            "cached: bytes | None = self.__dict__.get(None)",
+            "speed only: the cached fingerprint is never found, so it is computed again at every "
+            "call from the same fields, whose arrays are read-only copies (__post_init__): the "
+            "same bytes",
+        ),
+        _LIMITS + "constraints.xǁLimitRowBuilderǁ_arrays__mutmut_19": (
+            "starts = np.array(self.block_start, dtype=np.int64) if (self.blocks) or True else "
+            "_no_blocks(n)",
+            "speed only: without row blocks, block_start is [0] and one len(block_names) = 0 per "
+            "arm added, so the array made from it holds the n + 1 int64 zeros that _no_blocks(n) "
+            "shares: the same kernel input, made anew",
+        ),
+        _LIMITS + "verification.x_fast_path__mutmut_47": (
+            "np.ascontiguousarray(phi, ),",
+            "φ is a closed form, float64 and C-contiguous from both callers "
+            "(allocate_with_limits' prepared.closed_form(...).reshape(-1), a plan sample's "
+            "np.asarray(wrenches, dtype=float).reshape(-1)): ascontiguousarray returns it as it "
+            "is, with or without the dtype",
+        ),
+    }
+)
+
 # The request kernel's group (kernels/request_rows, requests, request_bytes, programs, batched,
 # fast) on b4c7c9d (docs/testing.md, 2026-12-18, third part).
 _PROGRAMS = "allocsvc.kernels.programs."

@@ -195,6 +195,16 @@ def check_norm_bound(name: str, value: float | None) -> None:
         raise InvalidRequest(f"{name} must be a finite number > 0", f"/{name}")
 
 
+def _frozen(values: ArrayLike) -> Array:
+    """A read-only float64 copy of `values`."""
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+_IDENTITY = _frozen(np.eye(3))
+
+
 @dataclass(frozen=True)
 class ArmLimits:
     """The limits of one arm, with the rotations that relate their frames to task axes.
@@ -223,6 +233,9 @@ class ArmLimits:
     effort
         The joint effort limits of the arm's robot (rows on φ_i), or None.
 
+    The arrays are held as read-only float64 copies of what was given: the limits' fingerprint
+    (the stream cache's key) is computed once, so they cannot change after it.
+
     Raises
     ------
     InvalidRequest
@@ -247,17 +260,19 @@ class ArmLimits:
         set_ = object.__setattr__
         if self.frame not in ("grapple", "task", "load"):
             raise InvalidRequest("frame must be grapple, task or load", "/frame")
-        grapple = np.asarray(self.rotation_grapple_to_task, dtype=float)
+        # Copies, read-only: the fingerprint is computed once (the stream cache's key), so an
+        # array edited in place later would leave the cache serving the old limits.
+        grapple = _frozen(self.rotation_grapple_to_task)
         set_(self, "rotation_grapple_to_task", grapple)
         if self.rotation_frame_to_task is None:
             if self.frame == "load":
                 raise InvalidRequest("bounds in the load frame need its rotation", "/frame")
-            set_(self, "rotation_frame_to_task", grapple if self.frame == "grapple" else np.eye(3))
+            set_(self, "rotation_frame_to_task", grapple if self.frame == "grapple" else _IDENTITY)
         else:
-            set_(self, "rotation_frame_to_task", np.asarray(self.rotation_frame_to_task, float))
+            set_(self, "rotation_frame_to_task", _frozen(self.rotation_frame_to_task))
         bounds = checked_bounds(self.force_min, self.force_max, self.torque_min, self.torque_max)
         for name, bound in zip(BOUND_FIELDS, bounds, strict=True):
-            set_(self, name, None if bound is None else np.array(bound, dtype=float))
+            set_(self, name, None if bound is None else _frozen(bound))
         check_norm_bound("force_norm_max", self.force_norm_max)
         check_norm_bound("torque_norm_max", self.torque_norm_max)
 
