@@ -2559,6 +2559,19 @@ EQUIVALENT.update(
             "release_kept(None)  # never for a continuous QP; a state not restored above",
             _KEPT_CONTINUOUS,
         ),
+        _DAQP_NATIVE + "x_quadprog_kept__mutmut_164": (
+            "halves[WORK_STATE] = 1",
+            "DAQP 0.11's workspace state is a bit set whose low six bits are updates still owed "
+            "to the LDP (1 = Rinv, as in daqp_update_ldp's mask): daqp_update_ldp_core starts "
+            "with mask |= state & 0x3f and clears those bits once it succeeds, and no function "
+            "on this path reads bit 0 before it (read from the installed binary's machine code, "
+            "objdump -d: reset_daqp_workspace never touches the field, daqp_update_ldp tests "
+            "only bit 0x4000 first; the fetched source has no state field). UPDATE_MASK holds "
+            "bit 1 already, so 1 and 0 ask for the same update (the equality elimination sets "
+            "the field aside and puts it back after the solve, where the next restore writes it "
+            "again). 240 kept-workspace programs, planted by hand, gave the same x, λ, exit "
+            "flags and iteration counts, bit for bit",
+        ),
         _CLARABEL + "x__solution__mutmut_8": (
             'status = str(getattr(result, "status", ))',
             _CLARABEL_RESULT,

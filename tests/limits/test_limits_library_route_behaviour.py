@@ -18,8 +18,12 @@ import numpy as np
 import pytest
 
 from allocsvc.allocation import SolveOptions
-from allocsvc.allocation.limits import ArmLimits, allocate_with_limits, limit_constraints
-from allocsvc.allocation.limits import constraints
+from allocsvc.allocation.limits import (
+    ArmLimits,
+    allocate_with_limits,
+    constraints,
+    limit_constraints,
+)
 from allocsvc.allocation.limits.stream_cache import StreamCache
 from allocsvc.codec.solve import encode_solve, problem_of, solve_items
 from allocsvc.errors import InvalidRequest
