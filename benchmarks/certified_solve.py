@@ -13,7 +13,7 @@ Requests (n = 2):
 
     python benchmarks/certified_solve.py [--baseline REV] [--repeat 300] [--rounds 5]
 
-The baseline is checked out with ``git worktree`` (`allocsvc_bench.side_by_side`).
+The baseline is exported once and kept (`allocsvc_bench.side_by_side`).
 """
 
 from __future__ import annotations

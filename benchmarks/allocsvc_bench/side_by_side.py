@@ -1,14 +1,18 @@
 """This checkout against a git revision, in two worker processes fed the same cases in turns.
 
-The baseline is checked out with ``git worktree`` into a temporary directory (removed after);
-each side runs in its own subprocess, so each imports its own code. Cases go to the two workers
-in alternating order, round after round, so load hits both alike; each case's figure is the
-median over rounds of a side's per-round figure.
+The baseline revision's files are exported (``git archive``) once into
+``$HOME/.cache/allocsvc/baselines/<commit>`` and kept there, so numba's cache beside them keeps
+the baseline's compiled kernels from one comparison to the next (a fresh export compiles them
+all, minutes of CPU); each side runs in its own subprocess, so each imports its own code. Cases
+go to the two workers in alternating order, round after round, so load hits both alike; each
+case's figure is the median over rounds of a side's per-round figure.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -52,59 +56,80 @@ def median_solve_us(request, context):  # median time of one solve request [µs]
 `median_solve_us(request, context)`."""
 
 
+BASELINES = Path.home() / ".cache" / "allocsvc" / "baselines"
+"""Where baseline revisions are exported, one folder per commit, kept with their numba cache."""
+
+
+def baseline_tree(revision: str) -> Path:
+    """The files of `revision` (any name git resolves) in ``BASELINES/<commit>``, exported on
+    first use: into a temporary folder renamed into place, so two comparisons started together
+    never see half an export."""
+    commit = subprocess.run(
+        ["git", "rev-parse", "--verify", f"{revision}^{{commit}}"],
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    tree = BASELINES / commit
+    if tree.is_dir():
+        return tree
+    BASELINES.mkdir(parents=True, exist_ok=True)
+    partial = Path(tempfile.mkdtemp(prefix=f"{commit}.", dir=BASELINES))
+    try:
+        archive = subprocess.run(
+            ["git", "archive", "--format=tar", commit], cwd=REPO, check=True, capture_output=True
+        )
+        subprocess.run(["tar", "-x", "-C", str(partial)], input=archive.stdout, check=True)
+        os.rename(partial, tree)
+    except OSError:
+        if not tree.is_dir():  # not another comparison's export landing first
+            raise
+    finally:
+        shutil.rmtree(partial, ignore_errors=True)
+    return tree
+
+
 def compare(
     worker: str, cases: dict[str, object], baseline: str, repeat: int, rounds: int
 ) -> dict[str, tuple[float, float]]:
     """Run `worker` (a script after `WORKER_PRELUDE` that answers each case name read from stdin
     with one JSON number) on both sides; {case: (this checkout, baseline)}."""
+    tree = baseline_tree(baseline)
     with tempfile.TemporaryDirectory() as directory:
-        tree = Path(directory) / "baseline"
         cases_file = Path(directory) / "cases.json"
         cases_file.write_text(json.dumps(cases), encoding="utf-8")
-        subprocess.run(
-            ["git", "worktree", "add", "--detach", str(tree), baseline],
-            cwd=REPO,
-            check=True,
-            capture_output=True,
-        )
-        try:
-            workers = {
-                side: subprocess.Popen(
-                    [
-                        sys.executable,
-                        "-c",
-                        WORKER_PRELUDE + worker,
-                        str(root),
-                        str(cases_file),
-                        str(repeat),
-                    ],
-                    stdin=subprocess.PIPE,
-                    stdout=subprocess.PIPE,
-                    text=True,
-                )
-                for side, root in (("this", REPO), ("baseline", tree))
-            }
-            figures: dict[tuple[str, str], list[float]] = {}
-            for round_index in range(rounds):
-                for name in cases:
-                    order = ("this", "baseline") if round_index % 2 else ("baseline", "this")
-                    for side in order:
-                        process = workers[side]
-                        assert process.stdin is not None and process.stdout is not None
-                        process.stdin.write(name + "\n")
-                        process.stdin.flush()
-                        figures.setdefault((name, side), []).append(
-                            float(process.stdout.readline())
-                        )
-                print(f"round {round_index + 1}/{rounds} done", file=sys.stderr)
-            for process in workers.values():
-                assert process.stdin is not None
-                process.stdin.close()
-                process.wait()
-        finally:
-            subprocess.run(
-                ["git", "worktree", "remove", "--force", str(tree)], cwd=REPO, check=False
+        workers = {
+            side: subprocess.Popen(
+                [
+                    sys.executable,
+                    "-c",
+                    WORKER_PRELUDE + worker,
+                    str(root),
+                    str(cases_file),
+                    str(repeat),
+                ],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
             )
+            for side, root in (("this", REPO), ("baseline", tree))
+        }
+        figures: dict[tuple[str, str], list[float]] = {}
+        for round_index in range(rounds):
+            for name in cases:
+                order = ("this", "baseline") if round_index % 2 else ("baseline", "this")
+                for side in order:
+                    process = workers[side]
+                    assert process.stdin is not None and process.stdout is not None
+                    process.stdin.write(name + "\n")
+                    process.stdin.flush()
+                    figures.setdefault((name, side), []).append(float(process.stdout.readline()))
+            print(f"round {round_index + 1}/{rounds} done", file=sys.stderr)
+        for process in workers.values():
+            assert process.stdin is not None
+            process.stdin.close()
+            process.wait()
     return {
         name: (
             statistics.median(figures[(name, "this")]),
