@@ -111,13 +111,14 @@ def _state_row(values: list[Any]) -> Array | None:
     """`values` as a float64 row, or None when an entry is not finite or has no float64 (a
     library caller's integer beyond its range, ``10**400``: the schema passes it as a number).
     A finite sum says at once that every entry is finite; only a sum that is not gets the
-    per-entry test (finite entries can overflow their sum)."""
+    per-entry test (finite entries can overflow their sum). The sum is Python's over the
+    list: float addition there neither warns nor raises (inf and NaN propagate, an overflow
+    is inf), where numpy's needs an ``errstate`` block that costs more than the sum."""
     try:
         row = np.array(values, dtype=float)
+        total = sum(values, 0.0)
     except OverflowError:
         return None
-    with np.errstate(over="ignore", invalid="ignore"):
-        total = float(np.add.reduce(row))
     return row if math.isfinite(total) or bool(np.isfinite(row).all()) else None
 
 
@@ -483,8 +484,9 @@ class Mount(NamedTuple):
     """Each arm's effort limits, (K, nv)."""
     arm_of: NDArray[np.int64]
     """Each arm's index in the request, or −1 − index when it enforces no effort limit."""
-    held: tuple[int, Array]
-    """The joint that carries the held frame, and the frame's placement in it."""
+    model: tuple[NDArray[np.int64], Array, int, Array]
+    """The robot kernel's first arguments: the model's tree (joints, bodies), the joint that
+    carries the held frame and the frame's placement in it."""
     width: int
     """The kernel's output row length for the model's nv."""
     states: slice | NDArray[np.int64]
@@ -493,6 +495,13 @@ class Mount(NamedTuple):
     every_labels: tuple[tuple[int, str], ...]
     """(arm, name) of the group's effort rows when every enforcing arm keeps every joint's
     rows (the usual arm: `RobotGroup.labels`)."""
+    size: int
+    """How many effort rows the group's arms can have at most (2 nv per arm)."""
+    checks_at: int
+    """Where an output row's checks start (`OUT_POSE_ERROR`: position and angle errors, the
+    effort ratio at the kernel's wrench, the unreachable count)."""
+    torques_at: slice
+    """An output row's torques at the kernel's wrench (`OUT_TORQUES`)."""
 
 
 class RequestMounts(NamedTuple):
@@ -538,12 +547,20 @@ class RobotArms:
         self.robots = robots
         """Per arm its robot (a sequence of `ArmRobot` or None: `RequestRobots`)."""
         self._efforts: tuple[EffortLimits | None, ...] | None = None
-        self.groups: tuple[RobotGroup, ...] = tuple(
-            _group(mount, robots.group_states(mount), arms, arm_out, load_row, summary_row,
-                   gravity_in_task)
-            for mount in robots.mounts.groups
-        )  # fmt: skip
-        self.standing = _standing(self.groups, len(robots))
+        mounts = robots.mounts
+        if len(mounts.groups) == 1:  # one model holding every robot: no generator
+            (mount,) = mounts.groups
+            self.groups: tuple[RobotGroup, ...] = (
+                _group(mount, robots.group_states(mount), arms, arm_out, load_row, summary_row,
+                       gravity_in_task),
+            )  # fmt: skip
+        else:
+            self.groups = tuple(
+                _group(mount, robots.group_states(mount), arms, arm_out, load_row, summary_row,
+                       gravity_in_task)
+                for mount in mounts.groups
+            )  # fmt: skip
+        self.standing = _standing(self.groups, len(mounts.prototypes))
         """Per arm the effort limits active at the closed form φ when φ keeps every joint
         within its limits (within FAST_PATH_TOLERANCE · s, as `fast_path` decides), None when
         it breaks one."""
@@ -682,11 +699,11 @@ class RobotArms:
         array the reply's were written from), else read from the reply."""
         arms = reply.get("arms") or []
         warnings = reply.setdefault("warnings", [])
-        with_torques = len(arms) >= len(self.robots)  # no wrenches (no allocation): no torques
+        # no wrenches (no allocation): no torques
+        with_torques = len(arms) >= len(self.robots.mounts.prototypes)
         for group in self.groups:
-            out = group.out
-            layout = _layout(group.robot.robot.nv)
-            at = layout[rows.OUT_POSE_ERROR]
+            out, mount = group.out, group.mount
+            at = mount.checks_at
             checks = out[:, at : at + 4].tolist()  # per arm: position, angle, ratio, count
             for row, index in enumerate(group.arms):
                 position, angle, _, unreachable = checks[row]
@@ -700,7 +717,7 @@ class RobotArms:
             if not with_torques:
                 continue
             if at_closed_form:
-                torques = out[:, layout[rows.OUT_TORQUES] : layout[rows.OUT_TORQUES + 1]].tolist()
+                torques = out[:, mount.torques_at].tolist()
                 ratios = [ratio for _, _, ratio, _ in checks]
             else:
                 if wrenches_on_load is None:
@@ -763,19 +780,17 @@ def _group(
 ) -> RobotGroup:
     """One group's `RobotGroup`: one `request_terms` call for the arms of `mount` at their
     state rows `states` (K, nq + 2 nv)."""
-    robot = mount.robot.robot
     count = len(mount.arms)
-    size = 2 * robot.nv * count
+    size = mount.size
     out = np.empty((count, mount.width))
     placements = np.empty((count, rows.PLACEMENT_FIELDS))
     stacked = np.empty((size, 6))
     floats = np.empty(2 * size)
     ints = np.empty(2 * size, dtype=np.int64)
-    tree = robot.tree
     uniform, m, _, active = robot_kernels.kernel("request_terms")(
-        tree.joints, tree.bodies, *mount.held, states, mount.placements, mount.limit,
-        mount.arm_of, arms, arm_out, load_row, summary_row, gravity_in_task, _STANDING_BOUNDS,
-        placements, out, stacked, floats, ints,
+        *mount.model, states, mount.placements, mount.limit, mount.arm_of, arms, arm_out,
+        load_row, summary_row, gravity_in_task, _STANDING_BOUNDS, placements, out, stacked,
+        floats, ints,
     )  # fmt: skip
     return RobotGroup(
         mount, out, bool(uniform), placements, stacked[:m], floats[:m], ints[:m],
@@ -813,6 +828,8 @@ def _request_mounts(robots: Sequence[ArmRobot | None]) -> RequestMounts:
             index if _enforces(arm) else -1 - index
             for index, arm in zip(indices, group, strict=True)
         ]
+        model = first.robot
+        layout = rows.out_layout(model.nv)
         built.append(
             Mount(
                 tuple(indices),
@@ -820,12 +837,15 @@ def _request_mounts(robots: Sequence[ArmRobot | None]) -> RequestMounts:
                 np.array([arm.placement for arm in group]),
                 np.array([arm.effort_limit for arm in group]),
                 np.array(arm_of, dtype=np.int64),
-                first.robot.held_frame(first.frame_id),
-                rows.out_layout(first.robot.nv)[rows.OUT_FIELDS],
+                model.kernel_frame(first.frame_id),
+                layout[rows.OUT_FIELDS],
                 slice(positions[0], positions[-1] + 1)
                 if contiguous
                 else np.array(positions, dtype=np.int64),
-                _every_joints_labels(first.robot.joint_names, tuple(arm_of)),
+                _every_joints_labels(model.joint_names, tuple(arm_of)),
+                2 * model.nv * len(indices),
+                layout[rows.OUT_POSE_ERROR],
+                slice(layout[rows.OUT_TORQUES], layout[rows.OUT_TORQUES + 1]),
             )
         )
     mounts = RequestMounts(
@@ -847,12 +867,6 @@ def _prototype(robot: ArmRobot) -> ArmRobot:
     """`robot` at the zero state: what a kept mount holds of an arm (its state is each
     request's own)."""
     return robot.at_state(np.zeros_like(robot.state))
-
-
-@lru_cache(maxsize=64)
-def _layout(nv: int) -> tuple[int, ...]:
-    """`robot_rows.out_layout(nv)`, kept per nv."""
-    return rows.out_layout(nv)
 
 
 def _unreachable(name: str, group: RobotGroup, row: int) -> dict[str, Any]:

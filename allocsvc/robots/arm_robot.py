@@ -330,8 +330,7 @@ def joint_torques(
     """τ (nv) of `arm` at its own state for the wrench φ_i [N; N m] its hand applies to the
     load at G_i's origin (task axes): one kernel call."""
     out, _ = _arm_terms(arm, grapple_in_task, gravity_in_task, wrench_on_load)
-    layout = _layout(arm.robot.nv)
-    return out[0, layout[rows.OUT_TORQUES] : layout[rows.OUT_TORQUES + 1]]
+    return out[0, _torques_at(arm.robot.nv)]
 
 
 def _one_state(
@@ -349,10 +348,8 @@ def _arm_terms(
     (its mount's placement row with the grapple, gravity and wrench filled in by the kernel)."""
     robot = arm.robot
     out = np.empty((1, _layout(robot.nv)[rows.OUT_FIELDS]))
-    joint, held = robot.held_frame(arm.frame_id)
-    tree = robot.tree
     uniform = robot_kernels.kernel("arm_terms")(
-        tree.joints, tree.bodies, joint, held, arm.state, arm.placement,
+        *robot.kernel_frame(arm.frame_id), arm.state, arm.placement,
         np.ascontiguousarray(grapple_in_task.homogeneous), np.asarray(gravity_in_task, dtype=float),
         _NO_WRENCH if wrench is None else np.asarray(wrench, dtype=float), arm.effort_limit, out,
     )  # fmt: skip
@@ -363,6 +360,13 @@ def _arm_terms(
 def _layout(nv: int) -> tuple[int, ...]:
     """`robot_rows.out_layout(nv)`, kept per nv."""
     return rows.out_layout(nv)
+
+
+@lru_cache(maxsize=64)
+def _torques_at(nv: int) -> slice:
+    """Where an output row holds τ at the row's wrench (`OUT_TORQUES`), kept per nv."""
+    layout = rows.out_layout(nv)
+    return slice(layout[rows.OUT_TORQUES], layout[rows.OUT_TORQUES + 1])
 
 
 _NO_WRENCH = np.zeros(6)

@@ -102,6 +102,9 @@ class RobotModel:
     key: str
     _frame_ids: dict[str, int] = field(default_factory=dict, repr=False)
     _frame_joints: dict[int, tuple[int, Array]] = field(default_factory=dict, repr=False)
+    _kernel_frames: dict[int, tuple[NDArray[np.int64], Array, int, Array]] = field(
+        default_factory=dict, repr=False
+    )
     nq: int = field(init=False)
     """Size of a configuration q (read once from the model: every request asks)."""
     nv: int = field(init=False)
@@ -150,6 +153,16 @@ class RobotModel:
             held = (int(frame.parentJoint), placement)
             self._frame_joints[frame_id] = held
         return held
+
+    def kernel_frame(self, frame_id: int) -> tuple[NDArray[np.int64], Array, int, Array]:
+        """The robot kernel's first arguments for an arm holding frame `frame_id`: the tree's
+        joints and bodies, then `held_frame` (kept per frame: a request's arms ask for them
+        every time)."""
+        found = self._kernel_frames.get(frame_id)
+        if found is None:
+            found = (self.tree.joints, self.tree.bodies, *self.held_frame(frame_id))
+            self._kernel_frames[frame_id] = found
+        return found
 
     def describe(self) -> dict[str, object]:
         """What ``info`` lists of this model (limits ±inf as null)."""
