@@ -846,9 +846,13 @@ _NUMBA_WARM_UP = (
     "values, whose result is thrown away: the answers are the same (speed only)"
 )
 _ROWS_ROUTE_DECLINES = (
-    "speed only: the rows route declines more requests (its status is not SOLVED), which then "
-    "go to allocate_with_limits, whose answer is the rows route's to the bit "
-    "(tests/limits/test_limits_standing_behaviour.py)"
+    "speed only: the rows route declines more requests (its status is not SOLVED) in the "
+    "library and the codec alike, and allocate_with_limits then answers with the rows route's "
+    "wrenches to the bit (tests/limits/test_limits_standing_behaviour.py; its cost and "
+    "residual, summed in another order, may differ in the last bit, which no oracle "
+    "independent of the two routes pins; where only one of the library and the codec declines, "
+    "tests/limits/test_limits_library_route_behaviour.py tells them apart, and those mutants "
+    "are killed)"
 )
 _BUILD_UNREAD = (
     "the builder returned beside a closed form that keeps every limit is never called: the "
@@ -1648,16 +1652,6 @@ EQUIVALENT.update(
             "the initial capacity is never read: `_arrays` sets it before anything packs or "
             "reads the rows, and `standing` and `_constraints` read it only after `_arrays`",
         ),
-        _ROW_PROGRAM + "x_answer_from_problem__mutmut_24": (
-            "if not np.array_equal(grasp_blocks_of(levers, None), grasp_blocks):",
-            "the CoM read as None gives NaN blocks, never equal to B: the rows route declines "
-            "every library problem; " + _ROWS_ROUTE_DECLINES,
-        ),
-        _ROW_PROGRAM + "x_answer_from_problem__mutmut_44": (
-            "arm_out[:, ARM_OUT_COST : ARM_OUT_COST + 36] = None",
-            "NaN costs give a NaN P̃, so the rows kernel has no scale (NO_SCALE) and the rows "
-            "route declines: " + _ROWS_ROUTE_DECLINES,
-        ),
         _ROW_PROGRAM + "x_solve_limited_rows__mutmut_356": (
             "rows, rhs, row_arm, None, no_cones, np.zeros((0, 3)), np.zeros(0),",
             _INTERPRETED_ONLY_NONE,
@@ -1825,11 +1819,6 @@ EQUIVALENT.update(
             'words = getattr(None, "words", None)',
             _SPEED_ONLY_CACHE,
         ),
-        _ROW_PROGRAM + "x_answer_from_problem__mutmut_19": (
-            "if not np.array_equal(None, grasp_blocks):",
-            "never equal: the rows route declines every library problem; "
-            + _ROWS_ROUTE_DECLINES,
-        ),
         _ROW_PROGRAM + "x_solve_limited_rows__mutmut_18": (
             "results[RESULT_FLAG] = None",
             "DAQP's exit flag in the results is written after the solve and read by no caller",
@@ -1837,11 +1826,6 @@ EQUIVALENT.update(
         _ROW_PROGRAM + "x_solve_limited_rows__mutmut_21": (
             "results[RESULT_ACTIVE] = 1.0",
             _UNREAD_UNLESS_SOLVED,
-        ),
-        _ROW_PROGRAM + "x_solve_limited_rows__mutmut_391": (
-            "violation = math.inf if math.isnan(smallest) else max(0.0, +smallest)",
-            "a positive smallest slack (every limit kept with room) now reads as a violation, so "
-            "the rows route's check fails and it declines: " + _ROWS_ROUTE_DECLINES,
         ),
         _ROW_PROGRAM + "x_solve_limited_rows__mutmut_81": (
             "if not (p_max > 0.0 and math.isfinite(p_max) and 0.0 <= size < math.inf):",
@@ -1895,11 +1879,6 @@ EQUIVALENT.update(
             "an infinite closed form then meets inf/inf in the next check (NaN), whose "
             "`quadratic` is not finite and positive: NO_SCALE as before",
         ),
-        _ROW_PROGRAM + "x_answer_from_problem__mutmut_63": (
-            "summary[OUT_REQUIRED_WRENCH : OUT_REQUIRED_WRENCH + 6] = None",
-            "a NaN h makes the rows' answer NaN, which fails its certificate and checks, so the "
-            "rows route declines: " + _ROWS_ROUTE_DECLINES,
-        ),
         _LIMITS + "stream_cache.x_prepare__mutmut_26": (
             '"NIJ,NJK->IK", grasp_blocks, np.linalg.solve(cost_blocks, np.swapaxes(grasp_blocks, '
             "1, 2))",
@@ -1932,11 +1911,6 @@ EQUIVALENT.update(
             "the attempts of a result whose limits admit no φ (limits_empty) are never read: "
             "_infeasible explains it without them, `feasible` is False so the fallback's "
             "message is not built, and there is no remainder to cross-check",
-        ),
-        _ROW_PROGRAM + "x_settle_request_limits__mutmut_94": (
-            "verdict, found, None, values[RESULT_COST], values[RESULT_RESIDUAL]",
-            "the solved φ dropped: the codec then answers by allocate_with_limits (rows_first "
-            "False): " + _ROWS_ROUTE_DECLINES,
         ),
         _ROW_PROGRAM + "x_solve_limited_rows__mutmut_80": (
             "if not (p_max > 0.0 and math.isfinite(p_max) and 1.0 < size < math.inf):",
@@ -2026,23 +2000,9 @@ EQUIVALENT.update(
             'scratch = getattr(None, "scratch", None)',
             _SPEED_ONLY_CACHE,
         ),
-        _ROW_PROGRAM + "x_answer_from_problem__mutmut_6": ("levers[:, 0] = None", _LEVERS_MISREAD),
         _ROW_PROGRAM + "x_answer_from_problem__mutmut_7": (
             "levers[:, 1] = grasp_blocks[:, 5, 1]",
             "levers[:, 0] is left as np.empty made it: " + _LEVERS_MISREAD,
-        ),
-        _ROW_PROGRAM + "x_answer_from_problem__mutmut_13": (
-            "levers[:, 1] = grasp_blocks[:, 3, 3]",
-            _LEVERS_MISREAD,
-        ),
-        _ROW_PROGRAM + "x_answer_from_problem__mutmut_16": (
-            "levers[:, 2] = grasp_blocks[:, 5, 0]",
-            _LEVERS_MISREAD,
-        ),
-        _ROW_PROGRAM + "x_answer_from_problem__mutmut_55": (
-            "arm_out[:, ARM_OUT_WRENCH : ARM_OUT_WRENCH + 6] = None",
-            "a NaN closed form: its largest entry (largest_of) is NaN, which sets no scale "
-            "(NO_SCALE), so the library's rows route declines: " + _ROWS_ROUTE_DECLINES,
         ),
         _ROW_PROGRAM + "x_solve_limited_rows__mutmut_265": (
             "lam[6:], None, np.zeros(n + 2), parameters[PARAMETER_CERTIFICATE], gradient, "
