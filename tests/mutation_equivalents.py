@@ -2100,8 +2100,9 @@ EQUIVALENT.update(
         ),
         _CODEC + "lone.x_handle_lone_payloads__mutmut_8": ("item = None", _SAME_BYTES_ALONE),
         _CODEC + "solve.x__answer__mutmut_139": (
-            "reply = _closed_form_reply(entry, solved, position, first, last, standing, None)",
-            "a robot request whose closed form keeps every effort limit: " + _CHECK_RECOMPUTED,
+            "check = None if checks is not None or not effort_only else checks.get(position)",
+            "a robot request whose closed form keeps every effort limit gets no check from the "
+            "payload's: " + _CHECK_RECOMPUTED,
         ),
         _CODEC + "solve.x__answer__mutmut_90": (
             "if standing is None and constraints is not None or "
@@ -2894,6 +2895,111 @@ EQUIVALENT.update(
             "both callers hand float64 torques (np.asarray(..., dtype=float) in effort_ratio "
             "and in sample_effort_ratios), so the same array comes back; an integer or float32 "
             "array would give the same quotients |τ_j| / limit_j in float64",
+        ),
+    }
+)
+
+# The core + codec group on 8e0217e's code (its sample drawn again by order), the survivors of
+# row 53's draw that no test can tell apart, and the request kernel's unreachable guard.
+EQUIVALENT.update(
+    {
+        _CODEC + "dispatch.x__lone_requests__mutmut_4": (
+            "for item, result in zip(items, _run_batch(operation, items, context), strict=None):",
+            _EQUAL_LENGTHS + "_run_batch answers each item (the batch operation one result per "
+            "item, a failed one the same error len(items) times)",
+        ),
+        _CODEC + "dispatch.x_handle_lone__mutmut_51": (
+            "outcome if (outcome is not None) and False else handle_parsed(operation, "
+            "items[index], context)",
+            "speed only: every lone item answered in the gathered pass is answered again by "
+            "itself through handle_parsed, whose outcome is what the gathered pass must equal to "
+            "the byte (tests/codec/test_lone_payloads_behaviour.py compares the two); the same "
+            "context, so the same receipt and defaults",
+        ),
+        _CODEC + "dispatch.x__run_batch__mutmut_4": (
+            "return BATCH_OPERATIONS[operation](items, context, None)",
+            "the only batch operation, solve_batch, reads received_at None as "
+            "context.received_at, which is the value the original passes",
+        ),
+        _CODEC + "operations.x_solve_operation__mutmut_7": (
+            "(result,) = solve_batch([item], context, )",
+            "solve_batch reads an omitted received_at as context.received_at, which is the "
+            "value the original passes",
+        ),
+        _CODEC + "lone.x_handle_lone_payloads__mutmut_10": (
+            'item = ""',
+            "a payload that is not JSON gets a placeholder that is not a dict either way, so it "
+            "goes alone through handle_payload, which gives its invalid_json error",
+        ),
+        _CODEC + "limits.x__box_spec__mutmut_27": (
+            "if type(None) is not list or len(values) != 3:",
+            "every limits object with a bound declines: " + _BOX_DECLINES,
+        ),
+        _CODEC + "solve.x__answer__mutmut_141": (
+            "check = None if checks is None or not effort_only else checks.get(None)",
+            "no check is ever kept under the key None, so a robot request whose closed form "
+            "keeps every effort limit gets none from the payload's: " + _CHECK_RECOMPUTED,
+        ),
+        _CODEC + "solve.x__cross_checks__mutmut_59": (
+            "checks.update(zip(positions, answers, ))",
+            _EQUAL_LENGTHS + "cross_check_closed_forms answers each position of its batch",
+        ),
+        _CODEC + "solve.x__robot_arms__mutmut_4": (
+            "if (entry.given_h) or True",
+            "without required_wrench the load row's gravity is the request's own gravity (or "
+            "the same default, 0 0 -9.81) as float64, which request_gravity reads from the "
+            "request again: the same three numbers",
+        ),
+        _CODEC + "solve.x_plain_pass__mutmut_19": (
+            "if type(arms) is list and 0 < len(arms) < max_arms:",
+            "speed only: a request with exactly max_arms arms is packed by the general decoder "
+            "instead of the plain pass, which packs the same rows (tests/codec/"
+            "test_plain_pass_edges_behaviour.py compares the two)",
+        ),
+        _CODEC + "solve.x_solve_items__mutmut_158": (
+            "starts = _LONE_STARTS.get(arm_start[-2]) if k == 1 else None",
+            "speed only: a lone request's arm_start is [0, n], so arm_start[-2] is 0, which "
+            "_LONE_STARTS has no entry for: the same [0, n] array is built from arm_start",
+        ),
+        _CODEC + "solve.x__settled_by_rows__mutmut_24": (
+            "specs, limit_spec.blocks, limit_spec.block_start, None,",
+            "speed only: the compiled call then only says whether the closed form stands, and "
+            "a broken one goes to allocate_with_limits (rows_tried), which solves the same "
+            "program with DAQP from LimitRowBuilder's rows: the same reply to the bit (planted "
+            "by hand: a bound that binds, the two replies byte for byte equal)",
+        ),
+        _CODEC + "solve.x__with_plain_rows__mutmut_7": (
+            "for entry, index in zip(decoded, from_plain, strict=None):",
+            _EQUAL_LENGTHS + "from_plain gets one entry per decoded request, in the same loop",
+        ),
+        _CODEC + "solve.x_encode_solve__mutmut_42": (
+            "for name, active in zip(names, allocation.active_limits, strict=None)",
+            _EQUAL_LENGTHS + "an Allocation's active_limits hold one entry per arm of its "
+            "problem, whose arms are the request's names",
+        ),
+        _CODEC + "solve.x_refusal__mutmut_17": (
+            "path = _LOAD_FIELD_PATHS[1][1]",
+            "the kernel names a non-finite load field j >= 0 = LOAD_POSITION, the first start of "
+            "_LOAD_FIELD_PATHS: the loop always sets the path, at its first entry already",
+        ),
+        _CODEC + "solve.x__solve_and_cross_check__mutmut_41": (
+            "run = solve_and_cross_check_closed_forms(loads, None, arm_start, positions, "
+            "variables)",
+            _NUMBA_ONLY_PLANTED + "test_the_compiled_one_call_decides_a_payloads_default_"
+            "cross_checks (tests/codec/test_one_call_compiled_behaviour.py: the one call raises, "
+            "is logged, and the group call answers instead)",
+        ),
+        _ROWS + "x_solve_requests__mutmut_516": (
+            "ok = True",
+            "unreachable: a finite M with a diagonal entry <= 0. M_cc is the sum over the arms "
+            "of x_i^T W_i x_i, x_i = B_i^T e_c (never 0: it holds an identity block), W_i = "
+            "C_i^-1 solved from the Cholesky factor of a cost this kernel accepted itself "
+            "(symmetric_is_spd, run on every caller's arrays: the codec's, the columnar "
+            "decoder's, solve_packed's); for a force row M_cc is a diagonal entry of W_i in "
+            "task axes. No request found: 12 000 one-arm costs drawn with condition numbers up "
+            "to 1e16 (pairs coupled to 1 - k 2^-53, eigenvalues at epsilon times the largest, "
+            "the largest along B_i^T e_c) gave M diagonals > 0, or were refused as not SPD or "
+            "by the scaled factor",
         ),
     }
 )
