@@ -2961,13 +2961,6 @@ EQUIVALENT.update(
             "speed only: a lone request's arm_start is [0, n], so arm_start[-2] is 0, which "
             "_LONE_STARTS has no entry for: the same [0, n] array is built from arm_start",
         ),
-        _CODEC + "solve.x__settled_by_rows__mutmut_24": (
-            "specs, limit_spec.blocks, limit_spec.block_start, None,",
-            "speed only: the compiled call then only says whether the closed form stands, and "
-            "a broken one goes to allocate_with_limits (rows_tried), which solves the same "
-            "program with DAQP from LimitRowBuilder's rows: the same reply to the bit (planted "
-            "by hand: a bound that binds, the two replies byte for byte equal)",
-        ),
         _CODEC + "solve.x__with_plain_rows__mutmut_7": (
             "for entry, index in zip(decoded, from_plain, strict=None):",
             _EQUAL_LENGTHS + "from_plain gets one entry per decoded request, in the same loop",
