@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use serde_json::Value;
-use zenoh::bytes::Encoding;
+use zenoh::bytes::{Encoding, ZBytes};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::key_expr::KeyExpr;
 use zenoh::query::{ConsolidationMode, QueryTarget, Reply};
@@ -131,6 +131,10 @@ const SHM_POOL_BYTES: &str = "67108864";
 /// The outcome of one query that reached the service: the reply's bytes, or its error reply.
 pub type Answer = std::result::Result<Vec<u8>, ErrorBody>;
 
+/// An answer as Zenoh handed it over: the reply's payload not yet copied out (a reply through
+/// shared memory is read where it lies), or the service's error reply.
+type Received = std::result::Result<ZBytes, ErrorBody>;
+
 /// A connection to allocsvc; share it between threads or tasks (`&Client` is enough).
 #[derive(Debug)]
 pub struct Client {
@@ -153,7 +157,7 @@ enum Job {
     /// A get on `key` with `payload` (or the error that encoding the request gave).
     Get {
         key: String,
-        payload: Result<Vec<u8>>,
+        payload: Result<ZBytes>,
         columnar: bool,
     },
     /// A liveliness get on `<prefix>/alive/*`.
@@ -162,7 +166,7 @@ enum Job {
 
 /// What a `Job` produced.
 enum Done {
-    Answer(Answer),
+    Answer(Received),
     Alive(Vec<String>),
 }
 
@@ -282,14 +286,14 @@ fn key_expr(key: &str) -> Result<KeyExpr<'_>> {
 
 /// What one reply of an attempt means.
 enum Step {
-    Answer(Answer),
+    Answer(Received),
     TimedOut,
     Foreign(String),
 }
 
 fn step(reply: &Reply) -> Step {
     match reply.result() {
-        Ok(sample) => Step::Answer(Ok(sample.payload().to_bytes().into_owned())),
+        Ok(sample) => Step::Answer(Ok(sample.payload().clone())),
         Err(err) => {
             let bytes = err.payload().to_bytes();
             if let Ok(ErrorReply { error }) = serde_json::from_slice::<ErrorReply>(&bytes) {
@@ -325,7 +329,7 @@ impl<'k> Attempt<'k> {
     }
 
     /// `Some(answer)` when `reply` is the answer; otherwise notes what it says.
-    fn take(&mut self, reply: &Reply) -> Option<Answer> {
+    fn take(&mut self, reply: &Reply) -> Option<Received> {
         match step(reply) {
             Step::Answer(answer) => return Some(answer),
             Step::TimedOut => self.timed_out = true,
@@ -392,7 +396,7 @@ impl Client {
             client: self,
             job: Job::Get {
                 key: self.full_key(key),
-                payload,
+                payload: payload.map(ZBytes::from),
                 columnar: false,
             },
             finish,
@@ -407,9 +411,8 @@ impl Client {
     pub fn solve_columnar(&self, problems: &ColumnarProblems) -> Pending<'_, ColumnarAnswer> {
         let payload = problems.to_npz().map_err(Error::InvalidArgument);
         let mut pending = self.pending("solve", payload, |key, done| match done {
-            Done::Answer(Ok(bytes)) => {
-                ColumnarAnswer::from_npz(&bytes).map_err(|e| Error::BadReply(format!("{key}: {e}")))
-            }
+            Done::Answer(Ok(bytes)) => ColumnarAnswer::from_npz(&bytes.to_bytes())
+                .map_err(|e| Error::BadReply(format!("{key}: {e}"))),
             Done::Answer(Err(body)) => Err(Error::Service(body)),
             Done::Alive(_) => unreachable!("a get yields an answer"),
         });
@@ -425,7 +428,7 @@ impl Client {
     /// answer (timeout, no service, transport failure) after every retry, or an invalid key.
     pub fn query_raw(&self, key: &str, payload: &[u8]) -> Pending<'_, Answer> {
         self.pending(key, Ok(payload.to_vec()), |_, done| match done {
-            Done::Answer(answer) => Ok(answer),
+            Done::Answer(answer) => Ok(answer.map(|bytes| bytes.to_bytes().into_owned())),
             Done::Alive(_) => unreachable!("a get yields an answer"),
         })
     }
@@ -443,9 +446,8 @@ impl Client {
         let payload = serde_json::to_vec(request)
             .map_err(|e| Error::InvalidArgument(format!("request does not serialise: {e}")));
         self.pending(key, payload, |key, done| match done {
-            Done::Answer(Ok(bytes)) => {
-                serde_json::from_slice(&bytes).map_err(|e| Error::BadReply(format!("{key}: {e}")))
-            }
+            Done::Answer(Ok(bytes)) => serde_json::from_slice(&bytes.to_bytes())
+                .map_err(|e| Error::BadReply(format!("{key}: {e}"))),
             Done::Answer(Err(body)) => Err(Error::Service(body)),
             Done::Alive(_) => unreachable!("a get yields an answer"),
         })
@@ -469,7 +471,7 @@ impl Client {
                 Done::Answer(Err(body)) => return Err(Error::Service(body)),
                 Done::Alive(_) => unreachable!("a get yields an answer"),
             };
-            let items: Vec<Value> = serde_json::from_slice(&bytes)
+            let items: Vec<Value> = serde_json::from_slice(&bytes.to_bytes())
                 .map_err(|e| Error::BadReply(format!("{key}: {e}")))?;
             items
                 .into_iter()
@@ -523,7 +525,7 @@ impl Client {
     fn get_request<'a, 'k: 'a>(
         &'a self,
         key: &KeyExpr<'k>,
-        payload: &[u8],
+        payload: &ZBytes,
         columnar: bool,
     ) -> zenoh::session::SessionGetBuilder<'a, 'k, zenoh::handlers::DefaultHandler> {
         let encoding = if columnar {
@@ -533,14 +535,14 @@ impl Client {
         };
         self.session
             .get(key.clone())
-            .payload(payload.to_vec())
+            .payload(payload.clone()) // shares the bytes (a retry sends them again)
             .encoding(encoding)
             .target(QueryTarget::BestMatching)
             .consolidation(ConsolidationMode::None)
             .timeout(self.config.timeout)
     }
 
-    fn get_blocking(&self, key: &str, payload: &[u8], columnar: bool) -> Result<Answer> {
+    fn get_blocking(&self, key: &str, payload: &ZBytes, columnar: bool) -> Result<Received> {
         let key_expr = key_expr(key)?;
         let mut attempt = 0;
         loop {
@@ -554,7 +556,7 @@ impl Client {
         }
     }
 
-    async fn get_async(&self, key: &str, payload: &[u8], columnar: bool) -> Result<Answer> {
+    async fn get_async(&self, key: &str, payload: &ZBytes, columnar: bool) -> Result<Received> {
         let key_expr = key_expr(key)?;
         let mut attempt = 0;
         loop {
@@ -572,9 +574,9 @@ impl Client {
         &self,
         key: &str,
         key_expr: &KeyExpr<'_>,
-        payload: &[u8],
+        payload: &ZBytes,
         columnar: bool,
-    ) -> Result<Answer> {
+    ) -> Result<Received> {
         let mut attempt = Attempt::new(key);
         let replies: FifoChannelHandler<Reply> = self
             .get_request(key_expr, payload, columnar)
@@ -593,9 +595,9 @@ impl Client {
         &self,
         key: &str,
         key_expr: &KeyExpr<'_>,
-        payload: &[u8],
+        payload: &ZBytes,
         columnar: bool,
-    ) -> Result<Answer> {
+    ) -> Result<Received> {
         let mut attempt = Attempt::new(key);
         let replies: FifoChannelHandler<Reply> = self
             .get_request(key_expr, payload, columnar)

@@ -48,6 +48,29 @@ const CENTRAL_SIZE: usize = 46;
 const END_SIZE: usize = 22;
 /// 1980-01-01 00:00, the earliest MS-DOS date: the archive carries no clock.
 const DOS_DATE: u16 = (1 << 5) | 1;
+/// Byte alignment of every member's array data in a written archive, as the service's own
+/// writer aligns it: a reader of the bytes gets aligned float64 views, where unaligned ones
+/// cost the service a copy of each array before it solves.
+const ALIGN: usize = 64;
+/// Extra-field ID of the alignment padding in a local header (zipalign's); readers skip it.
+const PADDING_ID: u16 = 0xd935;
+
+/// The local extra field that puts the data of a member whose local header starts at `offset`
+/// on an `ALIGN` boundary: empty, or the padding ID, its length and zeros (4 bytes at least).
+fn alignment_padding(offset: usize, filename: usize, header: usize) -> Vec<u8> {
+    let mut pad = (ALIGN - (offset + LOCAL_SIZE + filename + header) % ALIGN) % ALIGN;
+    if pad == 0 {
+        return Vec::new();
+    }
+    if pad < 4 {
+        pad += ALIGN;
+    }
+    let mut extra = Vec::with_capacity(pad);
+    put_u16(&mut extra, PADDING_ID);
+    put_u16(&mut extra, (pad - 4) as u16);
+    extra.resize(pad, 0);
+    extra
+}
 
 fn npy_header(dtype: Dtype, shape: &[usize]) -> Vec<u8> {
     let dims = match shape {
@@ -84,6 +107,37 @@ fn put_u32(out: &mut Vec<u8>, value: u32) {
     out.extend_from_slice(&value.to_le_bytes());
 }
 
+/// Values copied and checksummed per step of `put_f64s` (64 KiB): the CRC-32 reads a block
+/// again while it is still in the core's cache, not from memory.
+const BLOCK_VALUES: usize = 8 * 1024;
+
+/// Append `values` as little-endian float64 bytes and feed them to `crc`: block by block, one
+/// copy of the slice's memory on a little-endian machine (no zero-fill first, no per-value
+/// loop; this is most of a 10^5-problem payload's 21.6 MB).
+fn put_f64s(out: &mut Vec<u8>, values: &[f64], crc: &mut crc32fast::Hasher) {
+    out.reserve(8 * values.len());
+    for block in values.chunks(BLOCK_VALUES) {
+        let start = out.len();
+        if cfg!(target_endian = "little") {
+            out.extend_from_slice(f64_bytes(block));
+        } else {
+            for value in block {
+                out.extend_from_slice(&value.to_le_bytes());
+            }
+        }
+        crc.update(&out[start..]);
+    }
+}
+
+/// The memory of `values` as bytes (native order).
+fn f64_bytes(values: &[f64]) -> &[u8] {
+    // SAFETY: u8 has alignment 1 and every bit pattern; the slice covers exactly the
+    // 8·len bytes `values` owns, borrowed for as long as `values` is.
+    unsafe {
+        std::slice::from_raw_parts(values.as_ptr().cast::<u8>(), std::mem::size_of_val(values))
+    }
+}
+
 /// The `.npz` of `members`, in one buffer; `Err` if it would need zip64 (≥ 4 GiB).
 pub(crate) fn write(members: &[Member<'_>]) -> Result<Vec<u8>, String> {
     let headers: Vec<Vec<u8>> = members
@@ -94,7 +148,13 @@ pub(crate) fn write(members: &[Member<'_>]) -> Result<Vec<u8>, String> {
         .iter()
         .zip(&headers)
         .map(|(m, h)| {
-            2 * (m.name.len() + 4) + LOCAL_SIZE + CENTRAL_SIZE + h.len() + 8 * m.values.len()
+            2 * (m.name.len() + 4)
+                + LOCAL_SIZE
+                + CENTRAL_SIZE
+                + ALIGN
+                + 3
+                + h.len()
+                + 8 * m.values.len()
         })
         .sum::<usize>()
         + END_SIZE;
@@ -111,14 +171,13 @@ pub(crate) fn write(members: &[Member<'_>]) -> Result<Vec<u8>, String> {
         let local = out.len();
         out.resize(local + LOCAL_SIZE, 0); // filled in once the CRC-32 is known
         out.extend_from_slice(filename.as_bytes());
-        let data_start = out.len();
+        let extra = alignment_padding(local, filename.len(), header.len());
+        out.extend_from_slice(&extra);
+        let mut hasher = crc32fast::Hasher::new();
+        hasher.update(header);
         out.extend_from_slice(header);
-        let values_start = out.len();
-        out.resize(values_start + 8 * values.len(), 0);
-        for (chunk, value) in out[values_start..].chunks_exact_mut(8).zip(values.iter()) {
-            chunk.copy_from_slice(&value.to_le_bytes());
-        }
-        let crc = crc32fast::hash(&out[data_start..]);
+        put_f64s(&mut out, values, &mut hasher);
+        let crc = hasher.finalize();
         let mut fixed = Vec::with_capacity(LOCAL_SIZE);
         put_u32(&mut fixed, LOCAL_SIGNATURE);
         for value in [20, 0, 0, 0, DOS_DATE] {
@@ -128,7 +187,7 @@ pub(crate) fn write(members: &[Member<'_>]) -> Result<Vec<u8>, String> {
             put_u32(&mut fixed, value);
         }
         put_u16(&mut fixed, filename.len() as u16);
-        put_u16(&mut fixed, 0); // no extra field
+        put_u16(&mut fixed, extra.len() as u16); // the alignment padding
         out[local..local + LOCAL_SIZE].copy_from_slice(&fixed);
         put_u32(&mut directory, CENTRAL_SIGNATURE);
         for value in [(3 << 8) | 20, 20, 0, 0, 0, DOS_DATE] {
@@ -166,12 +225,27 @@ pub(crate) struct Array<'a> {
 }
 
 impl Array<'_> {
-    /// The values of a float64 member.
+    /// The values of a float64 member: one copy of its bytes on a little-endian machine (the
+    /// data need not be aligned for f64 inside the archive).
     pub fn to_f64(&self) -> Vec<f64> {
-        self.data
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().expect("chunks of 8")))
-            .collect()
+        if cfg!(target_endian = "little") {
+            let mut values = vec![0.0; self.data.len() / 8];
+            // SAFETY: as in `f64_bytes`, for the values' memory, borrowed mutably; every bit
+            // pattern is a valid f64.
+            let bytes = unsafe {
+                std::slice::from_raw_parts_mut(
+                    values.as_mut_ptr().cast::<u8>(),
+                    std::mem::size_of_val(values.as_slice()),
+                )
+            };
+            bytes.copy_from_slice(&self.data[..bytes.len()]);
+            values
+        } else {
+            self.data
+                .chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().expect("chunks of 8")))
+                .collect()
+        }
     }
 
     /// The values of an int8 member.
@@ -338,6 +412,33 @@ mod tests {
             .iter()
             .zip(one)
             .all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+
+    #[test]
+    fn every_member_s_data_starts_on_an_align_boundary() {
+        let (three, five): (Vec<f64>, Vec<f64>) = ((0..3).map(f64::from).collect(), vec![0.5; 5]);
+        for name in ["a", "com", "required_wrench", "grapple_positions"] {
+            let bytes = write(&[
+                Member {
+                    name,
+                    shape: vec![3],
+                    values: &three,
+                },
+                Member {
+                    name: "b",
+                    shape: vec![5],
+                    values: &five,
+                },
+            ])
+            .unwrap();
+            let arrays = read(&bytes).unwrap();
+            for (key, values) in [(name, &three), ("b", &five)] {
+                let data = arrays[key].data;
+                let at = data.as_ptr() as usize - bytes.as_ptr() as usize;
+                assert_eq!(at % ALIGN, 0, "{key} of {name}: data at {at}");
+                assert_eq!(&arrays[key].to_f64(), values);
+            }
+        }
     }
 
     #[test]
