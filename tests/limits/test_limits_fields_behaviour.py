@@ -238,6 +238,32 @@ def effort_problem(limit: float) -> AllocationProblem:
     )
 
 
+def test_effort_limits_hold_read_only_copies_so_a_caller_s_edit_cannot_go_stale() -> None:
+    """The caller edits its limit array in place after a solve: the problem still holds the
+    limit it was built with (|τ| ≤ 5: f_z = 3 stands), so the stream cache's answer is that
+    limit's; and the problem's own arrays refuse an edit."""
+    limit = np.array([5.0])
+    effort = EffortLimits(np.zeros(1), np.eye(1, 6, 2), limit, ("lift",))
+    problem = AllocationProblem(
+        grasp_blocks=grasp_blocks(np.zeros((1, 3)), np.zeros(3)),
+        cost_blocks=np.eye(6)[None],
+        required_wrench=np.array([0.0, 0.0, 3.0, 0.0, 0.0, 0.0]),
+        arm_names=("a",),
+        limits=(ArmLimits(effort=effort),),
+    )
+    cache = StreamCache()
+    assert allocate_with_limits(problem, cache=cache).status == "optimal"
+    limit[0] = 2.0  # would make f_z = 3 infeasible, were the problem still reading it
+    again = allocate_with_limits(problem, cache=cache)
+    fresh = allocate_with_limits(problem, cache=StreamCache())
+    assert effort.limit.tolist() == [5.0]
+    assert (again.status, fresh.status) == ("optimal", "optimal")
+    assert again.wrenches is not None and again.wrenches[0, 2] == 3.0
+    for name in ("bias", "matrix", "limit"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(effort, name)[0] = 0.0
+
+
 def test_problems_that_differ_only_in_their_effort_limits_are_cached_apart() -> None:
     """|τ| ≤ 5: f_z = 3 stands; |τ| ≤ 2: infeasible — through one stream cache."""
     cache = StreamCache()

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import InvalidRequest
-from .effort import EffortLimits
+from .effort import EffortLimits, frozen_copy
 
 Array = NDArray[np.float64]
 
@@ -195,14 +195,7 @@ def check_norm_bound(name: str, value: float | None) -> None:
         raise InvalidRequest(f"{name} must be a finite number > 0", f"/{name}")
 
 
-def _frozen(values: ArrayLike) -> Array:
-    """A read-only float64 copy of `values`."""
-    array = np.array(values, dtype=float)
-    array.setflags(write=False)
-    return array
-
-
-_IDENTITY = _frozen(np.eye(3))
+_IDENTITY = frozen_copy(np.eye(3))
 
 
 @dataclass(frozen=True)
@@ -262,17 +255,17 @@ class ArmLimits:
             raise InvalidRequest("frame must be grapple, task or load", "/frame")
         # Copies, read-only: the fingerprint is computed once (the stream cache's key), so an
         # array edited in place later would leave the cache serving the old limits.
-        grapple = _frozen(self.rotation_grapple_to_task)
+        grapple = frozen_copy(self.rotation_grapple_to_task)
         set_(self, "rotation_grapple_to_task", grapple)
         if self.rotation_frame_to_task is None:
             if self.frame == "load":
                 raise InvalidRequest("bounds in the load frame need its rotation", "/frame")
             set_(self, "rotation_frame_to_task", grapple if self.frame == "grapple" else _IDENTITY)
         else:
-            set_(self, "rotation_frame_to_task", _frozen(self.rotation_frame_to_task))
+            set_(self, "rotation_frame_to_task", frozen_copy(self.rotation_frame_to_task))
         bounds = checked_bounds(self.force_min, self.force_max, self.torque_min, self.torque_max)
         for name, bound in zip(BOUND_FIELDS, bounds, strict=True):
-            set_(self, name, None if bound is None else _frozen(bound))
+            set_(self, name, None if bound is None else frozen_copy(bound))
         check_norm_bound("force_norm_max", self.force_norm_max)
         check_norm_bound("torque_norm_max", self.torque_norm_max)
 

@@ -19,11 +19,19 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ...kernels import robot_kernels
 
 Array = NDArray[np.float64]
+
+
+def frozen_copy(values: ArrayLike) -> Array:
+    """A read-only float64 copy of `values`: limits hold these, since what they compute once
+    (their rows, a fingerprint that keys the stream cache) must not change under them."""
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
 
 
 @dataclass(frozen=True)
@@ -40,6 +48,10 @@ class EffortLimits:
         Bounds (nv), +inf for an unbounded joint [N m or N].
     joint_names
         One per velocity coordinate: the rows' labels name them.
+
+    The arrays are held as read-only float64 copies of what was given: the rows are computed
+    once, and an arm's limits key the stream cache by these arrays' bytes, so an array edited
+    in place later would leave both serving the old limits.
     """
 
     bias: Array
@@ -50,6 +62,10 @@ class EffortLimits:
     _rows: tuple[Array, Array, tuple[str, ...]] | None = field(
         default=None, init=False, repr=False, compare=False
     )
+
+    def __post_init__(self) -> None:
+        for name in ("bias", "matrix", "limit"):
+            object.__setattr__(self, name, frozen_copy(getattr(self, name)))
 
     def rows(self) -> tuple[Array, Array, tuple[str, ...]]:
         """(rows on φ_i (m × 6), right-hand sides (m), names): the normalised rows above.
