@@ -42,7 +42,7 @@ from .codec.columnar import NPZ_ENCODING, OUTPUT_ARRAYS, encode_arrays
 from .codec.columnar_decompose import DECOMPOSE_OUTPUTS
 from .codec.npz import ColumnarError, read_npz
 from .errors import AllocError, error_from_wire
-from .transport import SharedPayloads, keep_large_blocks
+from .transport import CLIENT_POOL_BYTES, SharedPayloads, keep_large_blocks
 
 DEFAULT_CONNECT: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
 """Where the embedded-default service listens."""
@@ -155,7 +155,8 @@ class Client:
         self.timeout = timeout
         self._config = client_config(self.connect, mode, config)
         self._session = self._open(connect_retries, retry_delay)
-        self._shared = SharedPayloads()  # columnar requests, through shared memory when local
+        # columnar requests, through shared memory when local
+        self._shared = SharedPayloads(CLIENT_POOL_BYTES)
 
     def _open(self, retries: int, delay: float) -> zenoh.Session:
         last: BaseException | None = None

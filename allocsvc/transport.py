@@ -37,9 +37,16 @@ SHM_MIN_BYTES = 1 << 20
 buffer costs about what it saves."""
 
 DEFAULT_POOL_BYTES = 256 << 20
-"""Size of the shared-memory pool of one process [bytes]: a 10⁵-problem request several times
-over. Its pages are mapped as they are first written; a payload that does not fit is sent as
-bytes."""
+"""Size of the service's shared-memory pool [bytes]: the answers of several 10⁵-problem
+batches at once, or of one 10⁶-problem batch. Its pages are mapped as they are first written; a
+payload that does not fit is sent as bytes."""
+
+CLIENT_POOL_BYTES = 64 << 20
+"""Size of a client's shared-memory pool [bytes]: two 10⁵-problem requests (22 MB each) in
+flight; a larger request is sent as bytes. Kept small because the receiving side keeps a
+sender's whole pool mapped and locked for as long as it runs, after the sender has exited
+(Zenoh 1.x): a long-running service holds this much of every client process that ever sent it
+a payload through shared memory (docs/service.md)."""
 
 
 HEAP_BLOCK_MAX_BYTES = 32 << 20

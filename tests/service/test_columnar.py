@@ -28,7 +28,7 @@ from allocsvc.errors import InvalidRequest, TooLarge
 from allocsvc_bench.problems import columnar_as_request
 
 from ..cli_runner import run_cli
-from .conftest import RunningService
+from .conftest import RunningService, subprocess_env
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -390,3 +390,47 @@ def test_bad_decompose_arrays_are_named(
         client.decompose_columnar(arrays, timeout=COLUMNAR_TIMEOUT)
     assert caught.value.path == "/" + name
     assert words in caught.value.message
+
+
+def _locked_kib(pid: int) -> int:
+    """VmLck of process `pid` [KiB] (Linux)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmLck:"):
+            return int(line.split()[1])
+    raise AssertionError("no VmLck line")
+
+
+CLIENT_PROCESS = """
+import sys
+import numpy as np
+from allocsvc.client import Client
+from allocsvc_bench.problems import columnar_arrays
+with Client([sys.argv[1]]) as client:
+    answer = client.solve_columnar(columnar_arrays(100_000, 2, seed=1), timeout=120.0)
+    assert (answer["status"] == 0).all()
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads /proc (Linux)")
+def test_a_client_process_leaves_at_most_its_small_pool_locked_in_the_service(
+    start_service: Callable[..., RunningService],
+) -> None:
+    """Zenoh 1.x keeps a sender's whole shared-memory pool mapped and locked in the receiver
+    after the sender exits, so each client process that sent a large columnar request through
+    shared memory costs a long-running service its pool: the client's pool is kept at
+    `CLIENT_POOL_BYTES` (not the service's 256 MiB), and the service's growth per client process
+    stays within it (plus Zenoh's 1.25 MiB of metadata per process)."""
+    import subprocess
+    import sys
+
+    from allocsvc.transport import CLIENT_POOL_BYTES, DEFAULT_POOL_BYTES
+
+    assert CLIENT_POOL_BYTES <= DEFAULT_POOL_BYTES // 4
+    service = start_service()
+    run = [sys.executable, "-c", CLIENT_PROCESS, service.endpoint]
+    subprocess.run(run, check=True, env=subprocess_env(), timeout=300)  # the service's own pool
+    before = _locked_kib(service.process.pid)
+    for _ in range(2):
+        subprocess.run(run, check=True, env=subprocess_env(), timeout=300)
+    grown_kib = _locked_kib(service.process.pid) - before
+    assert grown_kib <= 2 * (CLIENT_POOL_BYTES // 1024 + 2048), grown_kib
