@@ -329,31 +329,38 @@ def joint_torques(
 ) -> Array:
     """τ (nv) of `arm` at its own state for the wrench φ_i [N; N m] its hand applies to the
     load at G_i's origin (task axes): one kernel call."""
-    out, _ = _arm_terms(arm, grapple_in_task, gravity_in_task, wrench_on_load)
-    return out[0, _torques_at(arm.robot.nv)]
+    shape, torques = _arm_out(arm.robot.nv)
+    out = np.empty(shape)
+    _arm_terms(arm, grapple_in_task, gravity_in_task, wrench_on_load, out)
+    return out[0, torques]
 
 
 def _one_state(
     arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array, wrench: Array | None
 ) -> TorqueMaps:
     """The kernel's terms of `arm` at its own state, as `TorqueMaps` of one state."""
-    out, uniform = _arm_terms(arm, grapple_in_task, gravity_in_task, wrench)
+    out = np.empty(_arm_out(arm.robot.nv)[0])
+    uniform = _arm_terms(arm, grapple_in_task, gravity_in_task, wrench, out)
     return TorqueMaps(out, arm.robot.nv, uniform, arm.effort_limit[None])
 
 
 def _arm_terms(
-    arm: ArmRobot, grapple_in_task: pin.SE3, gravity_in_task: Array, wrench: Array | None
-) -> tuple[Array, bool]:
-    """The kernel's output row (1, OUT_FIELDS) of `arm` at its own state: one `arm_terms` call
-    (its mount's placement row with the grapple, gravity and wrench filled in by the kernel)."""
+    arm: ArmRobot,
+    grapple_in_task: pin.SE3,
+    gravity_in_task: Array,
+    wrench: Array | None,
+    out: Array,
+) -> bool:
+    """The kernel's output row (`out`: 1 × OUT_FIELDS, `_arm_out`) of `arm` at its own state:
+    one `arm_terms` call (its mount's placement row with the grapple, gravity and wrench
+    filled in by the kernel); True when the row's kept joints are uniform (one state: always)."""
     robot = arm.robot
-    out = np.empty((1, _layout(robot.nv)[rows.OUT_FIELDS]))
     uniform = robot_kernels.kernel("arm_terms")(
         *robot.kernel_frame(arm.frame_id), arm.state, arm.placement,
         np.ascontiguousarray(grapple_in_task.homogeneous), np.asarray(gravity_in_task, dtype=float),
         _NO_WRENCH if wrench is None else np.asarray(wrench, dtype=float), arm.effort_limit, out,
     )  # fmt: skip
-    return out, bool(uniform)
+    return bool(uniform)
 
 
 @lru_cache(maxsize=64)
@@ -363,10 +370,12 @@ def _layout(nv: int) -> tuple[int, ...]:
 
 
 @lru_cache(maxsize=64)
-def _torques_at(nv: int) -> slice:
-    """Where an output row holds τ at the row's wrench (`OUT_TORQUES`), kept per nv."""
+def _arm_out(nv: int) -> tuple[tuple[int, int], slice]:
+    """One arm's output row shape (1, OUT_FIELDS) and where it holds τ at the row's wrench
+    (`OUT_TORQUES`), kept per nv: one lookup per `joint_torques` call."""
     layout = rows.out_layout(nv)
-    return slice(layout[rows.OUT_TORQUES], layout[rows.OUT_TORQUES + 1])
+    torques = slice(layout[rows.OUT_TORQUES], layout[rows.OUT_TORQUES + 1])
+    return (1, layout[rows.OUT_FIELDS]), torques
 
 
 _NO_WRENCH = np.zeros(6)
