@@ -608,9 +608,10 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
     if args.sample is not None:
+        # chosen before mutmut writes mutants/: a fresh copy has none yet and draws by hash
+        sampler = sampler_of(scratch, args.sampler)
         if not args.report_only:
             generate_mutants(scratch, scratch / LOG_NAME)
-        sampler = sampler_of(scratch, args.sampler)
         sample = set(sample_mutants(scratch, patterns, args.sample, args.seed, sampler))
         print(f"a sample of {len(sample)} mutants (seed {args.seed}, by {sampler})", flush=True)
     if not args.report_only:
