@@ -2908,6 +2908,11 @@ EQUIVALENT.update(
             _EQUAL_LENGTHS + "_run_batch answers each item (the batch operation one result per "
             "item, a failed one the same error len(items) times)",
         ),
+        _CODEC + "dispatch.x_handle_lone__mutmut_48": (
+            "for index, outcome in zip(lone, answered, ):",
+            _EQUAL_LENGTHS + "_lone_requests answers each of the items it is given, one per "
+            "index of `lone`",
+        ),
         _CODEC + "dispatch.x_handle_lone__mutmut_51": (
             "outcome if (outcome is not None) and False else handle_parsed(operation, "
             "items[index], context)",
