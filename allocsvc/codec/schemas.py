@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -90,16 +91,30 @@ def _most_specific(error: Any) -> Any:
     return error
 
 
-def to_invalid_request(error: Any) -> InvalidRequest:
+def _value_at(data: Any, path: Any) -> Any:
+    """The value at `path` (keys and indices) in `data`; None where the path leads nowhere."""
+    for part in path:
+        try:
+            data = data[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return data
+
+
+def to_invalid_request(error: Any, data: Any = None) -> InvalidRequest:
     """A jsonschema-rs `ValidationError` as `InvalidRequest`, its JSON Pointer to the field.
 
     An unknown property's pointer names that property, a missing one's the property itself,
     so a client sees ``/arms/0/colour`` or ``/load/mass``, not just the enclosing object.
+    `data` is the validated value as the caller gave it: a library caller's ``inf`` or ``NaN``
+    reaches the validator as JSON's ``null`` (JSON has no such numbers), so the message
+    names the value given instead of a null the caller never wrote.
     """
     error = _most_specific(error)
     kind = error.kind
     path = list(error.instance_path)
     message = error.message
+    given = _value_at(data, path) if data is not None and path else None
     if isinstance(kind, jsonschema_rs.ValidationErrorKind.AdditionalProperties):
         unexpected = list(kind.unexpected)
         if unexpected:
@@ -108,6 +123,8 @@ def to_invalid_request(error: Any) -> InvalidRequest:
     elif isinstance(kind, jsonschema_rs.ValidationErrorKind.Required):
         path.append(kind.property)
         message = f"missing required field(s): {kind.property}"
+    elif isinstance(given, float) and not math.isfinite(given):
+        message = f"{_pointer(path)}: {given} is not a finite number"
     elif path:
         message = f"{_pointer(path)}: {message}"
     if len(message) > MAX_MESSAGE_CHARS:  # the validator quotes the value, which may be huge
@@ -142,10 +159,10 @@ def validator(name: str) -> Callable[[Any], None]:
         except ValueError:
             # Not plain JSON data: a library caller's numpy scalars (np.float64 subclasses float
             # but jsonschema-rs reads exact types). Judge the JSON the data would be sent as.
-            data = as_json_data(data)
-            if is_valid(data):
+            sent = as_json_data(data)
+            if is_valid(sent):
                 return
-            error = next(iter(schema.iter_errors(data)))
-        raise to_invalid_request(error)
+            error = next(iter(schema.iter_errors(sent)))
+        raise to_invalid_request(error, data)
 
     return validate

@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,6 +24,8 @@ from allocsvc.codec.schemas import MAX_MESSAGE_CHARS, validator
 from allocsvc.errors import InvalidRequest
 
 from ..vector_cases import load_cases
+
+ROOT = Path(__file__).resolve().parents[2]
 
 SERVICE_CONTEXT = OperationContext(single=True, cross_check_single=True)
 
@@ -237,6 +240,46 @@ def test_a_non_finite_number_from_a_library_caller_is_named(where: str) -> None:
     with pytest.raises(InvalidRequest) as raised:
         handle_decompose(request)
     assert raised.value.path == f"/measured/0/{where}/1"
+    assert str(raised.value) == f"/measured/0/{where}/1: inf is not a finite number"
+
+
+FRICTION_GRASP = json.loads((ROOT / "examples" / "friction_grasp.json").read_text())
+"""The shipped friction example: two arms, each with a friction cone and a normal maximum."""
+
+
+@pytest.mark.parametrize(
+    ("pointer", "value", "shown"),
+    [
+        ("/arms/0/limits/friction/normal_max", math.inf, "inf"),
+        ("/load/mass", math.nan, "nan"),
+        ("/arms/1/grapple/position/1", -math.inf, "-inf"),
+    ],
+)
+def test_a_library_caller_s_non_finite_value_is_named_as_given(
+    pointer: str, value: float, shown: str
+) -> None:
+    """The validator sees a non-finite float as JSON's null; the refusal names the value the
+    caller gave (not "null is not of type ..."), at its field, from the library's solve."""
+    from allocsvc.codec.operations import solve_operation
+
+    request = copy.deepcopy(FRICTION_GRASP)
+    *parents, last = pointer.strip("/").split("/")
+    place: Any = request
+    for part in parents:
+        place = place[int(part)] if isinstance(place, list) else place[part]
+    if isinstance(place, list):
+        place = np.array(place, dtype=float)  # a numpy array, as a library caller may pass
+        place[int(last)] = value
+        parent: Any = request
+        for part in parents[:-1]:
+            parent = parent[int(part)] if isinstance(parent, list) else parent[part]
+        parent[parents[-1]] = place
+    else:
+        place[last] = value
+    with pytest.raises(InvalidRequest) as raised:
+        solve_operation(request, OperationContext())
+    assert raised.value.path == pointer
+    assert str(raised.value) == f"{pointer}: {shown} is not a finite number"
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered in reduce:RuntimeWarning")
