@@ -114,7 +114,7 @@ def to_invalid_request(error: Any, data: Any = None) -> InvalidRequest:
     kind = error.kind
     path = list(error.instance_path)
     message = error.message
-    given = _value_at(data, path) if data is not None and path else None
+    given = None if data is None else _value_at(data, path)
     if isinstance(kind, jsonschema_rs.ValidationErrorKind.AdditionalProperties):
         unexpected = list(kind.unexpected)
         if unexpected:
@@ -124,7 +124,8 @@ def to_invalid_request(error: Any, data: Any = None) -> InvalidRequest:
         path.append(kind.property)
         message = f"missing required field(s): {kind.property}"
     elif isinstance(given, float) and not math.isfinite(given):
-        message = f"{_pointer(path)}: {given} is not a finite number"
+        message = f"{given} is not a finite number"
+        message = f"{_pointer(path)}: {message}" if path else message
     elif path:
         message = f"{_pointer(path)}: {message}"
     if len(message) > MAX_MESSAGE_CHARS:  # the validator quotes the value, which may be huge

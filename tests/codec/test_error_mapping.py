@@ -188,6 +188,42 @@ def test_a_schema_refusal_raises_with_message_and_pointer() -> None:
     with pytest.raises(InvalidRequest) as raised:
         validate(squeeze(measured=np.float64(1.0)))
     assert raised.value.path == "/measured"
+    # a library caller's non-finite float reaches the validator as JSON's null: the refusal
+    # names the value given, nested (numpy's too) or as the whole request
+    for given, pointer, shown in (
+        (squeeze(measured=[wrench("left", [np.float64("nan"), 0, 0])]), "/measured/0/force/0",
+         "nan"),
+        (squeeze(measured=[wrench("left", [-math.inf, 0, 0])]), "/measured/0/force/0", "-inf"),
+        (math.inf, "", "inf"),
+    ):  # fmt: skip
+        with pytest.raises(InvalidRequest) as raised:
+            validate(given)
+        assert raised.value.path == pointer
+        assert str(raised.value) == (f"{pointer}: " if pointer else "") + (
+            f"{shown} is not a finite number"
+        )
+
+
+def test_a_missing_field_and_a_value_of_no_form_are_named_exactly() -> None:
+    """A missing required field is pointed at itself; a value that no ``oneOf`` branch takes at
+    its own depth keeps the ``oneOf`` message (no branch got deeper to blame)."""
+    validate = validator("solve.request.schema.json")
+    request = copy.deepcopy(FRICTION_GRASP)
+    del request["load"]["mass"]
+    with pytest.raises(InvalidRequest) as raised:
+        validate(request)
+    assert (raised.value.path, str(raised.value)) == (
+        "/load/mass",
+        "missing required field(s): mass",
+    )
+    request = copy.deepcopy(FRICTION_GRASP)
+    request["arms"][0]["cost"] = 5
+    with pytest.raises(InvalidRequest) as raised:
+        validate(request)
+    assert (raised.value.path, str(raised.value)) == (
+        "/arms/0/cost",
+        "/arms/0/cost: 5 is not valid under any of the schemas listed in the 'oneOf' keyword",
+    )
 
 
 def arm_changed(index: int, **changes: Any) -> dict[str, Any]:
