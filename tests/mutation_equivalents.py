@@ -3001,3 +3001,9 @@ EQUIVALENT.update(
         ),
     }
 )
+
+EQUIVALENT["allocsvc.codec.schemas.x_to_invalid_request__mutmut_8"] = (
+    "given = None if (data is None) and False else _value_at(data, path)",
+    "_value_at(None, path) is None for every path (None[part] is a TypeError, caught; an empty "
+    "path returns data, None): the same given as the original's None",
+)
