@@ -3007,3 +3007,160 @@ EQUIVALENT["allocsvc.codec.schemas.x_to_invalid_request__mutmut_8"] = (
     "_value_at(None, path) is None for every path (None[part] is a TypeError, caught; an empty "
     "path returns data, None): the same given as the original's None",
 )
+
+# The robot group's sample by hash on 64699f6's robot code (docs/testing.md, 2026-12-18, the
+# robot groups by hash).
+EQUIVALENT.update(
+    {
+        _ROBOT_KERNELS + "x_kernel__mutmut_6": (
+            "return _kernels.get(name, wait=states >= COMPILE_MIN_STATES)",
+            "not equivalent, but out of the tool's reach, as x_kernel__mutmut_3 (compiled=None): "
+            "with numba off (mutation runs) every entry is the interpreted one whatever "
+            "`compiled` says; with numba on, the compiled-against-interpreted tests of "
+            "tests/robots/test_ik_kernel.py and test_request_terms.py ask for the interpreted "
+            "entry and would get the compiled one",
+        ),
+        _ROBOT_ROWS + "x_damped_step__mutmut_41": (
+            "if total < 0.0 or math.isnan(total):",
+            "< and <= differ only on a pivot of exactly 0.0. The only callers pass "
+            "λ = IK_DAMPING = 1e-6, so every pivot of J Jᵀ + λ² I is at least λ² = 1e-12 in exact "
+            "arithmetic, and a robot arm's Jacobian (entries of metres and ones, Gram entries "
+            "below 1e2) rounds by less than 1e-13: no pivot reaches 0.0",
+        ),
+        _ROBOT_ROWS + "x_effort_ratio_of__mutmut_11": (
+            "if ratio == NO_RATIO or value >= ratio or math.isnan(value):",
+            "value == ratio assigns the value ratio already holds (|τ| / limit with limit > 0 is "
+            "never −0.0, so equal floats are the same bits)",
+        ),
+        _ROBOT_ROWS + "x_frame_jacobian_into__mutmut_20": (
+            "subspace = bodies[i, BODY_SUBSPACE : BODY_SUBSPACE + 7]",
+            "a 7-entry view of the body row (31 fields) from the same start: the Jacobian's "
+            "column reads subspace[0] to subspace[5] only",
+        ),
+        _ROBOT_ROWS + "x_inertia_times__mutmut_8": (
+            "wx, wy, wz = motion[m - 3], motion[m + 4], motion[m + 5]",
+            "both callers (robot_terms) pass m = 0 and a 6-entry row of `acceleration` or "
+            "`velocity`: index −3 wraps to 3, in numpy and in numba alike, the same entry",
+        ),
+        _ROBOT_ROWS + "x_log3_into__mutmut_55": (
+            "factor = 0.5 + theta * theta / 12.0 if sine <= 1e-8 else 0.5 * theta / sine",
+            "the branches differ only at sin θ = 1e-8 exactly (θ = 1e-8 to round-off), where "
+            "θ / (2 sin θ) = 1/2 + θ²/12 + O(θ⁴) and θ²/12 < 1e-17 is below half an ulp of 0.5: "
+            "both give 0.5",
+        ),
+        _ROBOT_ROWS + "x_robot_terms__mutmut_24": (
+            "acceleration = np.empty((count, 7))",
+            "a scratch array one column wider: every write and read of a row of `acceleration` "
+            "is at indices 0 to 5 (motion_act_inverse's out at o = 0, inertia_times at m = 0), "
+            "so the seventh column is never written or read",
+        ),
+        _ROBOT_ROWS + "x_supporting_joints__mutmut_3": (
+            "supports = np.zeros(joints.shape[0], dtype=None)",
+            _SUPPORTS_FLOAT,
+        ),
+    }
+)
+
+# The codec's motion, robot, columnar and .npz group's sample by hash on 64699f6's code
+# (docs/testing.md, 2026-12-18, the robot groups by hash).
+_STACKED_SAME = (
+    "speed only: without the kernel's packed rows, effort_limits_along makes them with "
+    "stacked_effort_rows from the same τ₀, A and limits (the same kernel: the same rows, "
+    "right-hand sides and names)"
+)
+EQUIVALENT.update(
+    {
+        _COLUMNAR + "x_required_wrench_of_load_state__mutmut_48": (
+            "loads[:, rows.LOAD_HAS_MASS] = 2.0",
+            "the flag is read only as row[LOAD_HAS_MASS] != 0.0 (request_rows.load_rows' mass "
+            "check): 2.0 and 1.0 read the same",
+        ),
+        _MOTION + "x_decode_plan__mutmut_19": (
+            'raise InvalidRequest("XXmass must be a finite number > 0 [kg]XX", "/load/mass")',
+            "not reached: decode_plan's only caller (plan_operation) validates the request "
+            "against the plan schema first, which refuses a mass that is not a finite number > 0 "
+            "at /load/mass with its own message",
+        ),
+        _MOTION + "x_handle_motion__mutmut_76": (
+            'for arm_reply, robot, path in zip(reply["arms"], robots, paths, ):',
+            _EQUAL_LENGTHS + "one reply entry, one robot (or None) and one path per arm",
+        ),
+        _NPZ + "x__layout__mutmut_24": (
+            "if 0 <= pad < 4:  # an extra field takes 4 bytes at least",
+            "size only: a member already on a 64-byte boundary gets a 64-byte padding field it "
+            "does not need; its data still starts on a boundary (pad + 64 ≡ pad), the archive "
+            "is read by numpy and zipfile with the same arrays, 64 bytes longer",
+        ),
+        _NPZ + "x_write_npz__mutmut_20": (
+            "for member, array in zip(members, arrays.values(), strict=False):",
+            _EQUAL_LENGTHS + "_layout makes one member per array",
+        ),
+        _NPZ + "x_write_npz__mutmut_6": (
+            "if sum(a.nbytes + 1024 for a in arrays.values()) > zipfile.ZIP64_LIMIT:",
+            "differs only when the arrays' bytes plus 1 KiB each total ZIP64_LIMIT exactly "
+            "(2 GiB − 1): the 1 KiB per member is more than its headers and padding take, so "
+            "the 32-bit writer's offsets still fit there and both archives hold the same arrays",
+        ),
+        _NPZ + "xǁPreparedNpzǁ__init____mutmut_32": (
+            "for (name, (shape, dtype)), member in zip(specs.items(), self._members, "
+            "strict=False)",
+            _EQUAL_LENGTHS + "self._members is _layout(specs), one member per spec",
+        ),
+        _ROBOT_CODEC + "x__decoded_arm_by_arm__mutmut_24": (
+            'None if robot is None else _mount_key(None, arm["robot"])',
+            "speed only: the request's mounts are kept under a key no lookup builds (the "
+            "lookups key by the model itself), so the next such request goes arm by arm "
+            "again: " + _NEVER_KEPT,
+        ),
+        _ROBOT_CODEC + "x__mount_key__mutmut_29": (
+            'obj.get("enforce_effort_limit", ),',
+            "speed only: the key tells an absent enforce_effort_limit (None) from an explicit "
+            "true, which have the same mount: a request spelling it the other way misses the "
+            "kept mounts and goes arm by arm (the same robots); no two different mounts share "
+            "a key",
+        ),
+        _ROBOT_CODEC + "x__request_mounts__mutmut_43": (
+            "contiguous = positions == list(range(positions[1], positions[0] + len(positions)))",
+            "speed only: a group's state columns are then taken by an index array instead of a "
+            "slice, the same columns in the same order (a state has nq + 2 nv >= 3 entries, so "
+            "positions[1] exists)",
+        ),
+        _ROBOT_CODEC + "x__state_row__mutmut_3": (
+            "row = np.array(values, dtype=None)",
+            "the state's numbers are the schema's (floats, or ints with dq or ddq given as ints "
+            "too): an int64 row holds the same values, which pin.isNormalized and the kernels "
+            "take as they are (an all-integer Kinova state answers as its float one, tried "
+            "with the mutant planted)",
+        ),
+        _ROBOT_CODEC + "x_decode_arm_robots__mutmut_16": (
+            'robot = loaded_model(name) if (name is not None) or True else '
+            'parsed_urdf_model(obj.get("urdf"))',
+            "speed only: a URDF robot is looked up in the registry by name None, which "
+            "loaded_model answers None, so the request goes arm by arm: " + _NEVER_KEPT,
+        ),
+        _ROBOT_CODEC + "x_decode_robot__mutmut_86": (
+            'raise InvalidRequest("NUMBERS MUST BE FINITE", path)  # not reached: a field fails',
+            "not reached: a state that _state_row refuses has a field that is not finite or "
+            "beyond float64, and `vector` refuses that field in the loop just before",
+        ),
+        _ROBOT_CODEC + "x_effort_constraints_along__mutmut_23": (
+            "for (_, along), (_, names) in zip(present, first, )",
+            _EQUAL_LENGTHS + "`first` is built from `present`, one entry each",
+        ),
+        _ROBOT_CODEC + "x_enforces_effort__mutmut_2": (
+            "return True",
+            "no caller: nothing in allocsvc, its clients or tests calls enforces_effort (the "
+            "codec reads RequestRobots.enforcing); the function is dead code",
+        ),
+        _ROBOT_CODEC + "xǁRobotArmsǁ_effort_limits__mutmut_18": (
+            "if maps.uniform if every else bool(None):",
+            _STACKED_SAME,
+        ),
+        _ROBOT_CODEC + "xǁRobotArmsǁ_effort_limits__mutmut_21": ("stacked = None", _STACKED_SAME),
+        _ROBOT_MOTION + "xǁPlanLimitsǁallocate__mutmut_25": (
+            "phi = np.asarray(closed.wrenches, ).reshape(-1)",
+            "an Allocation's wrenches are float64 already (the closed form's array): the same "
+            "array, reshaped",
+        ),
+    }
+)

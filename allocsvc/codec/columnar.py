@@ -100,7 +100,10 @@ def checked_arrays(
     h = arrays.get("required_wrench")
     if h is None:
         positions = arrays["grapple_positions"]
-        h = required_wrench_of_load_state(arrays, positions.shape[0] if positions.ndim else 0)
+        if positions.ndim == 3:
+            h = required_wrench_of_load_state(arrays, positions.shape[0])
+        else:  # no K to shape the load state by: check_batch refuses grapple_positions first
+            h = np.zeros((1, 6))
     try:
         return check_batch(
             arrays["grapple_positions"],
