@@ -3157,6 +3157,21 @@ EQUIVALENT.update(
             _STACKED_SAME,
         ),
         _ROBOT_CODEC + "xǁRobotArmsǁ_effort_limits__mutmut_21": ("stacked = None", _STACKED_SAME),
+        _COLUMNAR + "x_checked_arrays__mutmut_45": (
+            "h = None",
+            "the branch is taken only for grapple_positions without 3 dimensions, which "
+            "check_batch refuses (its first check) before it reads the required wrench",
+        ),
+        _ROBOT_CODEC + "x_effort_constraints_along__mutmut_27": (
+            "effort_constraints([None if (along is None) or True else along[k] for along in "
+            "efforts_per_arm])",
+            "not reached: every sample of a plan keeps the same joints. A joint keeps effort "
+            "rows when its limit is finite (the arm's, the same at every sample) and its row "
+            "A_j is not zero; A_j is the joint's column of the held frame's Jacobian moved by an "
+            "invertible adjoint, which holds the joint's unit axis or direction for a joint that "
+            "supports the frame, at every state, and is exactly zero for one that does not: the "
+            "row names never differ between samples",
+        ),
         _ROBOT_MOTION + "xǁPlanLimitsǁallocate__mutmut_25": (
             "phi = np.asarray(closed.wrenches, ).reshape(-1)",
             "an Allocation's wrenches are float64 already (the closed form's array): the same "
