@@ -548,18 +548,13 @@ class RobotArms:
         """Per arm its robot (a sequence of `ArmRobot` or None: `RequestRobots`)."""
         self._efforts: tuple[EffortLimits | None, ...] | None = None
         mounts = robots.mounts
-        if len(mounts.groups) == 1:  # one model holding every robot: no generator
-            (mount,) = mounts.groups
-            self.groups: tuple[RobotGroup, ...] = (
-                _group(mount, robots.group_states(mount), arms, arm_out, load_row, summary_row,
-                       gravity_in_task),
-            )  # fmt: skip
-        else:
-            self.groups = tuple(
+        self.groups: tuple[RobotGroup, ...] = tuple(
+            [  # a list, not a generator: most requests have one group
                 _group(mount, robots.group_states(mount), arms, arm_out, load_row, summary_row,
                        gravity_in_task)
                 for mount in mounts.groups
-            )  # fmt: skip
+            ]
+        )  # fmt: skip
         self.standing = _standing(self.groups, len(mounts.prototypes))
         """Per arm the effort limits active at the closed form φ when φ keeps every joint
         within its limits (within FAST_PATH_TOLERANCE · s, as `fast_path` decides), None when

@@ -301,11 +301,9 @@ def robot_maps(arm: ArmRobot, state: Array, placements: Array, effort_limit: Arr
         (K, nv) [N m or N], +inf for an unbounded joint.
     """
     count, nv = effort_limit.shape
-    out = np.empty((count, rows.out_layout(nv)[rows.OUT_FIELDS]))
-    joint, held = arm.robot.held_frame(arm.frame_id)
-    tree = arm.robot.tree
+    out = np.empty((count, _layout(nv)[rows.OUT_FIELDS]))
     uniform = robot_kernels.kernel("robot_terms", states=count)(
-        tree.joints, tree.bodies, joint, held, state, placements, effort_limit, out
+        *arm.robot.kernel_frame(arm.frame_id), state, placements, effort_limit, out
     )
     return TorqueMaps(out, nv, bool(uniform), effort_limit)
 
@@ -373,7 +371,7 @@ def _layout(nv: int) -> tuple[int, ...]:
 def _arm_out(nv: int) -> tuple[tuple[int, int], slice]:
     """One arm's output row shape (1, OUT_FIELDS) and where it holds τ at the row's wrench
     (`OUT_TORQUES`), kept per nv: one lookup per `joint_torques` call."""
-    layout = rows.out_layout(nv)
+    layout = _layout(nv)
     torques = slice(layout[rows.OUT_TORQUES], layout[rows.OUT_TORQUES + 1])
     return (1, layout[rows.OUT_FIELDS]), torques
 
