@@ -254,22 +254,29 @@ def memory_rows(quick: bool) -> list[Row]:
 
 
 _JIT_SCRIPT = (
-    "import time; t = time.perf_counter(); import numba; t1 = time.perf_counter(); "
-    "from allocsvc.kernels import batched, fast; w = batched.warm_up() + fast.warm_up(); "
+    "import sys, time; t = time.perf_counter(); import numba; t1 = time.perf_counter(); "
+    "from allocsvc.kernels import batched, fast; "
+    "w = fast.warm_up() + (0.0 if sys.argv[1] == 'quick' else batched.warm_up()); "
     "print(t1 - t, w)"
 )
+"""Prints `import numba`'s seconds and the kernels' warm-up seconds ('quick': `fast`'s only)."""
 
 
 def jit_rows(quick: bool) -> list[Row]:
-    """numba's compile time on a cold cache and its load time from a warm one (subprocesses)."""
+    """numba's compile time on a cold cache and its load time from a warm one (subprocesses).
+
+    ``quick`` compiles the single-problem kernels (`kernels.fast`) only, a quarter of the
+    whole compile: it proves the row works without paying for every signature.
+    """
     if not batched.HAVE_NUMBA:
         return [Row("numba JIT", 0.0, "s", note="numba not installed: numpy fallback in use")]
+    scope = "quick" if quick else "all"
     figures = []
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         for _ in range(2):
             done = subprocess.run(
-                [sys.executable, "-c", _JIT_SCRIPT],
+                [sys.executable, "-c", _JIT_SCRIPT, scope],
                 env=env,
                 capture_output=True,
                 text=True,
@@ -277,16 +284,18 @@ def jit_rows(quick: bool) -> list[Row]:
             )
             figures.append([float(v) for v in done.stdout.split()])
     (imp, cold), (_, warm) = figures
+    kernels = "--quick: the single-problem kernels only" if quick else "every kernel signature"
     return [
         Row(
-            "numba JIT compile, cold cache (every kernel signature)",
+            f"numba JIT compile, cold cache ({kernels})",
             cold,
             "s",
             note="once per machine and allocsvc version (cache=True); excluded from the "
             "throughput rows, included in the first CLI run",
         ),
         Row(
-            "numba kernels loaded from the cache (warm start)",
+            "numba kernels loaded from the cache (warm start"
+            + ("; --quick: the single-problem kernels only)" if quick else ")"),
             warm,
             "s",
             note=f"paid by every new process that solves (the CLI rows include it); "

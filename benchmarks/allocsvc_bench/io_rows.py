@@ -122,6 +122,8 @@ def npz_rows(quick: bool, say: Callable[[str], None]) -> list[Row]:
                 "interpreter's teardown",
             )
         )
+        if quick:  # a second cold compile of the batched kernel: full runs only
+            return rows
         env = dict(os.environ)
         with tempfile.TemporaryDirectory() as cache:
             env["NUMBA_CACHE_DIR"] = cache

@@ -17,10 +17,14 @@ from typing import Any
 import numpy as np
 import pytest
 
-from .conftest import Service, run_client, run_report, schema_validator
+from .conftest import Service, free_port, run_client, run_report, schema_validator
 
 DURATION_S = {"carry": "1.8", "squeeze": "1.8", "wall": "1.9"}
 """Simulated seconds: the motion ends at 1.3 s (wall 1.6 s); figures from 0.5 s."""
+
+COMPARED = ("carry", "squeeze")
+"""Scenarios whose tests read the runs with and without internal compliance: one ``--compare``
+client process runs both (the same runs as two processes, figures equal)."""
 
 _reports: dict[tuple[str, bool], dict[str, Any]] = {}
 
@@ -32,8 +36,9 @@ def mujoco_reports(service: Service, tmp_path: Path) -> Any:
     def get(scenario: str, internal: bool) -> dict[str, Any]:
         key = (scenario, internal)
         if key not in _reports:
-            extra = [] if internal else ["--no-internal-compliance"]
-            _reports[key] = run_report(
+            compare = scenario in COMPARED
+            extra = ["--compare"] if compare else [] if internal else ["--no-internal-compliance"]
+            report = run_report(
                 tmp_path,
                 service.endpoint,
                 "--engine",
@@ -46,6 +51,11 @@ def mujoco_reports(service: Service, tmp_path: Path) -> Any:
                 DURATION_S[scenario],
                 *extra,
             )
+            if compare:
+                _reports[(scenario, True)] = report["with_internal_compliance"]
+                _reports[(scenario, False)] = report["without_internal_compliance"]
+            else:
+                _reports[key] = report
         return _reports[key]
 
     return get
@@ -415,12 +425,13 @@ def test_the_pandas_carry_meets_20x_within_their_effort_limits(
     assert all(ticks == 0 for ticks in effort["saturated_ticks"].values()), effort
 
 
-def test_a_delay_sweep_too_short_to_reach_rest_is_a_clear_error(service: Service) -> None:
+def test_a_delay_sweep_too_short_to_reach_rest_is_a_clear_error() -> None:
     """Settling is judged at rest after the motion (the wall's ends at 1.6 s, rest from 1.9 s):
-    a sweep whose runs end before that would call every delay settled, so it refuses."""
+    a sweep whose runs end before that would call every delay settled, so it refuses, before
+    any run (nothing listens at the endpoint it is given)."""
     done = run_client(
         "--connect",
-        service.endpoint,
+        f"tcp/127.0.0.1:{free_port()}",
         "--engine",
         "mujoco",
         "--scenario",

@@ -31,16 +31,25 @@ _reports: dict[tuple[str, bool], dict[str, Any]] = {}
 
 @pytest.fixture
 def reports(service: Service, tmp_path: Path) -> Any:
-    """Run (once per module) and return the report of (scenario, internal compliance)."""
+    """Run (once per module) and return the report of (scenario, internal compliance).
+
+    Every scenario's tests read both runs, so one ``--compare`` client process runs them."""
 
     def get(scenario: str, internal: bool) -> dict[str, Any]:
-        key = (scenario, internal)
-        if key not in _reports:
-            extra = [] if internal else ["--no-internal-compliance"]
-            _reports[key] = run_report(
-                tmp_path, service.endpoint, "--scenario", scenario, "--duration", DURATION_S, *extra
+        if (scenario, internal) not in _reports:
+            # both runs in one client process (the same runs as two processes, figures equal)
+            report = run_report(
+                tmp_path,
+                service.endpoint,
+                "--scenario",
+                scenario,
+                "--duration",
+                DURATION_S,
+                "--compare",
             )
-        return _reports[key]
+            _reports[(scenario, True)] = report["with_internal_compliance"]
+            _reports[(scenario, False)] = report["without_internal_compliance"]
+        return _reports[(scenario, internal)]
 
     return get
 

@@ -168,6 +168,11 @@ def _mujoco_errors(args: argparse.Namespace) -> Any:
     return errors
 
 
+def _robot_names(args: argparse.Namespace) -> tuple[str, ...]:
+    """``--robots``: one model name per arm."""
+    return tuple(r.strip() for r in args.robots.split(",") if r.strip())
+
+
 def _mujoco_run(
     args: argparse.Namespace, errors: Any, internal: bool, video: str | None = None
 ) -> dict[str, Any]:
@@ -175,8 +180,7 @@ def _mujoco_run(
     from .mujoco_scenarios import make_mujoco_scenario
     from .mujoco_world import mujoco_control_options, mujoco_report_fields, simulate_mujoco
 
-    robots = tuple(r.strip() for r in args.robots.split(",") if r.strip())
-    world = make_mujoco_scenario(args.scenario, robots, errors)
+    world = make_mujoco_scenario(args.scenario, _robot_names(args), errors)
     _check_duration(args, world.scenario.settle_time_s)
     dt = ControlOptions().dt_s
     query_every = max(1, round(1.0 / (args.query_rate * dt)))
@@ -202,7 +206,8 @@ def _mujoco_runs(args: argparse.Namespace, variants: list[bool]) -> list[dict[st
 
 def _sweep(args: argparse.Namespace) -> dict[str, Any]:
     """``--sweep``: the delay margin or the Monte-Carlo spread (module `sweeps`)."""
-    from .sweeps import delay_sweep, monte_carlo_sweep, sweep_lines
+    from .mujoco_scenarios import make_mujoco_scenario
+    from .sweeps import check_delay_sweep_duration, delay_sweep, monte_carlo_sweep, sweep_lines
 
     if args.engine != "mujoco":
         raise ValueError("--sweep needs --engine mujoco")
@@ -214,6 +219,10 @@ def _sweep(args: argparse.Namespace) -> dict[str, Any]:
 
     errors = _mujoco_errors(args)
     if args.sweep == "delay":
+        check_delay_sweep_duration(
+            make_mujoco_scenario(args.scenario, _robot_names(args), errors).scenario,
+            args.duration,
+        )
         result = delay_sweep(run_one, errors)
     else:
         result = monte_carlo_sweep(run_one, errors, args.seeds)

@@ -47,6 +47,12 @@ def _norms(stack: list[FloatArray], block: slice) -> FloatArray:
     return np.array([float(np.linalg.norm(w[:, block])) for w in stack])
 
 
+def at_rest_from_s(scenario: Scenario) -> float:
+    """Time [s] from which the load is at rest: the motion's end plus `AT_REST_DELAY_S`."""
+    trajectory = scenario.trajectory
+    return float(trajectory.start_time_s + trajectory.duration_s + AT_REST_DELAY_S)
+
+
 def build_report(
     scenario: Scenario,
     options: ControlOptions,
@@ -68,8 +74,8 @@ def build_report(
     torque = _norms(sensed, slice(3, 6))
     true_force = _norms(truth, slice(0, 3))
     true_torque = _norms(truth, slice(3, 6))
-    motion_end = scenario.trajectory.start_time_s + scenario.trajectory.duration_s
-    at_rest = query_time >= motion_end + AT_REST_DELAY_S
+    rest_from_s = at_rest_from_s(scenario)
+    at_rest = query_time >= rest_from_s
     true_figures = {
         "counteractive_force_rms": _rms(true_force[after_q]),
         "counteractive_force_max": _max(true_force[after_q]),
@@ -106,7 +112,7 @@ def build_report(
             "counteractive_torque_max": _max(torque[after_q]),
         },
         "at_rest": {
-            "from_s": motion_end + AT_REST_DELAY_S,
+            "from_s": rest_from_s,
             "counteractive_force_rms": _rms(true_force[at_rest]),
             "counteractive_force_max": _max(true_force[at_rest]),
         },

@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 
 from .mujoco_scenarios import WorldErrors
+from .report import at_rest_from_s
+from .scenarios import Scenario
 
 SWEEPS: tuple[str, ...] = ("delay", "monte-carlo")
 
@@ -55,8 +57,25 @@ def _tracks(summary: dict[str, Any]) -> bool:
     )
 
 
+def check_delay_sweep_duration(scenario: Scenario, duration_s: float) -> None:
+    """Refuse, before any run, a delay sweep whose runs end before the load is at rest.
+
+    Settling is judged at rest, after the motion: without an at-rest window every delay would
+    "settle" on an empty figure.
+    """
+    rest_from_s = at_rest_from_s(scenario)
+    if duration_s <= rest_from_s:
+        raise ValueError(
+            f"--sweep delay needs --duration beyond {rest_from_s:g} s for {scenario.name} "
+            "(settling is judged at rest, after the motion)"
+        )
+
+
 def delay_sweep(run: RunFn, errors: WorldErrors) -> dict[str, Any]:
-    """Internal compliance at the delays of `DELAYS_TICKS`; stops after the first unsettled."""
+    """Internal compliance at the delays of `DELAYS_TICKS`; stops after the first unsettled.
+
+    Check the duration first (`check_delay_sweep_duration`).
+    """
     runs: list[dict[str, Any]] = []
     reference: float | None = None
     margin: int | None = None
@@ -66,12 +85,6 @@ def delay_sweep(run: RunFn, errors: WorldErrors) -> dict[str, Any]:
         report = run(replace(errors, command_delay_ticks=delay), True)
         summary = _summary(report)
         if reference is None:
-            if report["duration_s"] <= report["at_rest"]["from_s"]:
-                # no at-rest window: every delay would "settle" on an empty figure
-                raise ValueError(
-                    f"--sweep delay needs --duration beyond {report['at_rest']['from_s']:g} s "
-                    f"for {report['scenario']} (settling is judged at rest, after the motion)"
-                )
             reference = summary["at_rest_force_rms"]
         settled = (
             np.isfinite(summary["at_rest_force_rms"])
