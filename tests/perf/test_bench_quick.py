@@ -31,6 +31,8 @@ ROW_MARKERS = (
     "service 2-arm solve, sequential round trip p99, cross-check ON",
     "service batch of",
     "service columnar batch (.npz) of",
+    "ROS 2 service /allocsvc/solve round trip p50",
+    "ROS 2 topic pair LoadTask -> WrenchCommands at 1 kHz",
 )
 
 
