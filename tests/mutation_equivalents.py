@@ -3147,11 +3147,6 @@ EQUIVALENT.update(
             "for (_, along), (_, names) in zip(present, first, )",
             _EQUAL_LENGTHS + "`first` is built from `present`, one entry each",
         ),
-        _ROBOT_CODEC + "x_enforces_effort__mutmut_2": (
-            "return True",
-            "no caller: nothing in allocsvc, its clients or tests calls enforces_effort (the "
-            "codec reads RequestRobots.enforcing); the function is dead code",
-        ),
         _ROBOT_CODEC + "xǁRobotArmsǁ_effort_limits__mutmut_18": (
             "if maps.uniform if every else bool(None):",
             _STACKED_SAME,

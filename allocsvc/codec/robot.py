@@ -365,15 +365,6 @@ class RequestRobots:
         return iter(self.arms)
 
 
-def enforces_effort(robots: RequestRobots | Sequence[ArmRobot | None] | None) -> bool:
-    """True if some arm's effort limits constrain the allocation."""
-    if robots is None:
-        return False
-    if isinstance(robots, RequestRobots):
-        return robots.enforcing
-    return any(_enforces(robot) for robot in robots)
-
-
 def request_gravity(raw: dict[str, Any]) -> Array:
     """The request's gravity, task axes [m/s²]: it weighs on the robots even when
     ``required_wrench`` replaces the load's dynamics."""

@@ -13,8 +13,6 @@ from ..tolerances import SOLVER_SETTINGS
 from .quadratic_program import QuadraticProgram
 from .solution import Duals, QPSolution
 
-SPARSE_SOLVERS = frozenset(qpsolvers.sparse_solvers)
-
 
 @dataclass
 class QpsolversBackend:
