@@ -40,7 +40,13 @@ then iterates to an exact minimiser of the singular problem. Measured on 20 rand
 problems: the closest wrench to ≤ 4e-9 relative in ≤ 2 outer iterations (1e-8 and 1e-4 were no
 better; the automatic choice took up to 22 iterations)."""
 
-SINGULAR_SETTINGS = {**SETTINGS, "eps_prox": SINGULAR_EPS_PROX}
+SINGULAR_ETA_PROX = 1e-9
+"""Stopping tolerance of those proximal-point iterations. DAQP's default (1e-6) stops them while
+the multipliers are still ≈ 1e-7 off: the answer then misses the optimality certificate's 1e-9
+stationarity, so the closest wrench fell back to Clarabel, and a cross-check by DAQP of a
+least-squares answer came out ``cross_check_failed`` (docs/testing.md has the figures)."""
+
+SINGULAR_SETTINGS = {**SETTINGS, "eps_prox": SINGULAR_EPS_PROX, "eta_prox": SINGULAR_ETA_PROX}
 """The settings for a P that is positive semidefinite only."""
 
 EQUALITY_SENSE = 5

@@ -89,6 +89,38 @@ def test_a_cross_checked_infeasible_answer_passes_every_stage_s_checkpoint() -> 
     assert stages == [FIRST, CERTIFYING, CROSS_CHECK]
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_a_cross_checked_least_squares_answer_is_certified_by_daqp_and_agrees(seed: int) -> None:
+    """The closest-wrench QP (singular P) is DAQP's to answer exactly: its certified stage 1,
+    and the cross-check's. Stopped at DAQP's default proximal tolerance (1e-6), seeds 0 and 3–5
+    came out ``cross_check_failed``: both of DAQP's answers missed the certificate."""
+    problem, _ = problem_of(_out_of_reach(seed))
+    options = SolveOptions(on_infeasible="least_squares", cross_check=True)
+    allocation = allocate_with_limits(problem, options, StreamCache())
+    assert allocation.status == "infeasible" and allocation.unallocated_wrench is not None
+    check = allocation.cross_check
+    assert check is not None and check.agrees, check
+    # stage 1 was DAQP's (the cross-check takes the next conic solver), not its fallback
+    assert check.solver != "daqp", check
+
+
+def test_the_proximal_tolerance_is_what_certifies_the_closest_wrench(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Pinned from the loose side: at DAQP's default proximal tolerance the same problems'
+    least-squares answers fail their cross-check."""
+    from allocsvc.solvers import daqp_
+
+    monkeypatch.setitem(daqp_.SINGULAR_SETTINGS, "eta_prox", 1e-6)
+    monkeypatch.setattr(daqp_, "_equality_settings", [])
+    options = SolveOptions(on_infeasible="least_squares", cross_check=True)
+    statuses = [
+        allocate_with_limits(problem_of(_out_of_reach(seed))[0], options, StreamCache()).status
+        for seed in range(6)
+    ]
+    assert "cross_check_failed" in statuses, statuses
+
+
 def test_an_unknown_bound_frame_is_refused_at_its_pointer() -> None:
     with pytest.raises(InvalidRequest) as refused:
         ArmLimits(frame="world", force_max=np.ones(3))  # type: ignore[arg-type]
