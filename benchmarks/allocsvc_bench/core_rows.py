@@ -284,18 +284,17 @@ def jit_rows(quick: bool) -> list[Row]:
             )
             figures.append([float(v) for v in done.stdout.split()])
     (imp, cold), (_, warm) = figures
-    kernels = "--quick: the single-problem kernels only" if quick else "every kernel signature"
+    only = "--quick: the single-problem kernels only"
     return [
         Row(
-            f"numba JIT compile, cold cache ({kernels})",
+            f"numba JIT compile, cold cache ({only if quick else 'every kernel signature'})",
             cold,
             "s",
             note="once per machine and allocsvc version (cache=True); excluded from the "
             "throughput rows, included in the first CLI run",
         ),
         Row(
-            "numba kernels loaded from the cache (warm start"
-            + ("; --quick: the single-problem kernels only)" if quick else ")"),
+            f"numba kernels loaded from the cache (warm start{f'; {only}' if quick else ''})",
             warm,
             "s",
             note=f"paid by every new process that solves (the CLI rows include it); "

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import copy
 import io
-import json
 from typing import Any
 
 import numpy as np
@@ -34,6 +33,8 @@ from allocsvc.errors import AllocError
 from allocsvc.robots import named_model
 from tests.robots.scenes import arm_pose, grapple_in_task, rnea_with_fext, two_ur5_box
 
+from .test_columnar_behaviour import _answer, _error
+
 pytestmark = pytest.mark.fast
 
 K, N = 3, 2
@@ -45,17 +46,6 @@ WRENCH = RNG.normal(size=(K, 6))
 
 def _outcome(operation: str, arrays: dict[str, np.ndarray]) -> columnar.ColumnarOutcome:
     return columnar.handle_columnar(operation, bytes(npz_bytes(arrays)), 10, 10)
-
-
-def _answer(outcome: columnar.ColumnarOutcome) -> dict[str, np.ndarray]:
-    assert outcome.ok, bytes(outcome.body)
-    with np.load(io.BytesIO(bytes(outcome.body))) as archive:
-        return {name: archive[name] for name in archive.files}
-
-
-def _error(outcome: columnar.ColumnarOutcome) -> dict[str, object]:
-    assert not outcome.ok
-    return json.loads(bytes(outcome.body))["error"]
 
 
 def test_integer_arrays_are_real_numbers_and_answer_as_their_float_values() -> None:

@@ -299,17 +299,14 @@ def test_a_library_caller_s_non_finite_value_is_named_as_given(
     from allocsvc.codec.operations import solve_operation
 
     request = copy.deepcopy(FRICTION_GRASP)
-    *parents, last = pointer.strip("/").split("/")
-    place: Any = request
+    *parents, key, last = pointer.strip("/").split("/")
+    holder: Any = request
     for part in parents:
-        place = place[int(part)] if isinstance(place, list) else place[part]
+        holder = holder[int(part)] if isinstance(holder, list) else holder[part]
+    place = holder[key]
     if isinstance(place, list):
-        place = np.array(place, dtype=float)  # a numpy array, as a library caller may pass
+        place = holder[key] = np.array(place, dtype=float)  # as a library caller may pass
         place[int(last)] = value
-        parent: Any = request
-        for part in parents[:-1]:
-            parent = parent[int(part)] if isinstance(parent, list) else parent[part]
-        parent[parents[-1]] = place
     else:
         place[last] = value
     with pytest.raises(InvalidRequest) as raised:
