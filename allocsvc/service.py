@@ -64,6 +64,7 @@ from typing import Any, Protocol, TextIO
 
 import zenoh
 
+from . import solvers
 from .codec import columnar
 from .codec.columnar import NPZ_ENCODING, handle_columnar
 from .codec.dispatch import handle_payload
@@ -868,8 +869,10 @@ def _freeze_heap_after(warm_ups: Sequence[threading.Thread]) -> None:
     (figures: docs/performance.md). Frozen, they are never walked again; what requests
     allocate later is collected as before. No collection runs first: that would be the very
     pause this avoids, at a moment when clients may already be waiting (the warm-up's own
-    cyclic garbage, if any, stays).
+    cyclic garbage, if any, stays). The solver libraries that the package imports on first use
+    are imported first (`solvers.import_libraries`), so they are frozen too.
     """
+    solvers.import_libraries()
     for thread in warm_ups:
         thread.join()
     gc.freeze()

@@ -10,19 +10,15 @@ import importlib.util
 
 from ..errors import SolverNotFound
 from ..tolerances import cross_check_tolerance
+from . import qpsolvers_  # imports qpsolvers on its first solve, not here
 from .backend import Backend
 from .quadratic_program import QuadraticProgram, SecondOrderCone, equality_qp
 from .solution import QPSolution
 
 SOLVERS: dict[str, Backend] = {}
 
-try:
-    from . import qpsolvers_
-
-    for _name in qpsolvers_.available():
-        SOLVERS[_name] = qpsolvers_.QpsolversBackend(_name)
-except ImportError:  # pragma: no cover — qpsolvers is a dependency, but stay importable
-    pass
+for _name in qpsolvers_.available():
+    SOLVERS[_name] = qpsolvers_.QpsolversBackend(_name)
 
 try:
     # DAQP direct (same solver, without qpsolvers' conversions: ≈ 4× less time per call).
@@ -32,13 +28,11 @@ try:
 except ImportError:  # pragma: no cover — daqp is a dependency
     pass
 
-try:
+if importlib.util.find_spec("proxsuite") is not None:  # imported on first solve
     # ProxQP direct: its infeasibility thresholds cannot be set through qpsolvers.
     from .proxqp_ import ProxqpBackend
 
     SOLVERS["proxqp"] = ProxqpBackend()
-except ImportError:  # pragma: no cover — proxsuite comes with qpsolvers[proxqp]
-    pass
 
 try:
     # Clarabel direct, cones included; "clarabel" above stays the qpsolvers route (QPs only).
@@ -60,6 +54,20 @@ CROSS_CHECK_PREFERENCE: tuple[str, ...] = ("daqp", "quadprog", "proxqp", "piqp",
 def available_solvers() -> list[str]:
     """Registry names of every backend installed, sorted."""
     return sorted(SOLVERS)
+
+
+def import_libraries() -> None:
+    """Import the libraries that the default limit paths import on their first solve
+    (scipy.sparse, for Clarabel's cones): a service calls this at start, in the background.
+
+    The package itself imports none of the backends' heavy dependencies (qpsolvers, scipy,
+    proxsuite, cvxpy), so that a process that never solves a limited problem never pays for
+    them.
+    """
+    if "clarabel_socp" in SOLVERS:
+        from .clarabel_ import import_libraries as import_clarabel_libraries
+
+        import_clarabel_libraries()
 
 
 def get_solver(name: str) -> Backend:
@@ -99,4 +107,5 @@ __all__ = [
     "default_cross_check_solver",
     "equality_qp",
     "get_solver",
+    "import_libraries",
 ]

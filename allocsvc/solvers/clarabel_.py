@@ -18,11 +18,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import clarabel
 import numpy as np
 from numpy.typing import NDArray
-from scipy import sparse
+
+if TYPE_CHECKING:
+    from scipy import sparse
 
 from ..tolerances import SOLVER_SETTINGS
 from .quadratic_program import QuadraticProgram
@@ -40,8 +43,10 @@ def _csc(dense: Array, upper: bool = False) -> sparse.csc_matrix:
     """Dense → CSC without scipy's generic conversion (≈ 10× faster at these sizes).
 
     Entries that are exactly zero are not stored; the stream cache never changes P or A, so
-    the sparsity pattern never needs to admit new entries.
+    the sparsity pattern never needs to admit new entries. scipy.sparse is imported here, on
+    the first cone program, not with the package (`import_libraries`).
     """
+    from scipy import sparse
     mask = dense != 0.0
     if upper:
         mask &= np.triu(np.ones(dense.shape, dtype=bool))
@@ -50,6 +55,12 @@ def _csc(dense: Array, upper: bool = False) -> sparse.csc_matrix:
     np.cumsum(columns.sum(axis=1), out=indptr[1:])
     rows = np.nonzero(columns)[1]
     return sparse.csc_matrix((dense.T[columns], rows, indptr), shape=dense.shape)
+
+
+def import_libraries() -> None:
+    """Import what the first solve would (scipy.sparse): a service calls this at start, in the
+    background, so that its first cone request does not wait for the import."""
+    from scipy import sparse  # noqa: F401
 
 
 def _settings() -> clarabel.DefaultSettings:

@@ -1,13 +1,20 @@
-"""Backends through qpsolvers: one per installed QP solver, same settings table for all."""
+"""Backends through qpsolvers: one per installed QP solver, same settings table for all.
+
+qpsolvers imports every solver it finds, and scipy.sparse with them: about half of this
+package's import time. So it is imported on the first solve through it, and the solvers it
+would find are told from `SOLVER_MODULES` without importing them (`available`).
+"""
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import time
 import warnings
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
-import qpsolvers
 
 from ..tolerances import SOLVER_SETTINGS
 from .quadratic_program import QuadraticProgram
@@ -25,6 +32,10 @@ class QpsolversBackend:
         """Solve the QP; a raised solver error becomes ``found=False``."""
         if program.has_cones:
             return QPSolution(self.name, None, False, "cones_unsupported", 0.0)
+        try:
+            qpsolvers = _qpsolvers()
+        except Exception as exc:  # noqa: BLE001 — found by find_spec, but does not import
+            return QPSolution(self.name, None, False, f"raised {type(exc).__name__}", 0.0)
         problem = qpsolvers.Problem(
             program.P,
             program.q,
@@ -73,6 +84,57 @@ def _vector(value: object) -> np.ndarray | None:
     return array if array.size else None
 
 
+SOLVER_MODULES: dict[str, str] = {
+    "clarabel": "clarabel",
+    "copt": "coptpy",
+    "cvxopt": "cvxopt",
+    "daqp": "daqp",
+    "ecos": "ecos",
+    "gurobi": "gurobipy",
+    "highs": "highspy",
+    "hpipm": "hpipm_python",
+    "jaxopt_osqp": "jaxopt",
+    "kvxopt": "kvxopt",
+    "mosek": "mosek",
+    "nppro": "nppro",
+    "osqp": "osqp",
+    "pdhcg": "pdhcg",
+    "piqp": "piqp",
+    "proxqp": "proxsuite",
+    "pyqpmad": "pyqpmad",
+    "qpalm": "qpalm",
+    "qpax": "qpax",
+    "qpoases": "qpoases",
+    "qpswift": "qpSWIFT",
+    "qtqp": "qtqp",
+    "quadprog": "quadprog",
+    "scs": "scs",
+    "sip": "sip_qp_python",
+}
+"""qpsolvers' solver names → the module its backend for that solver imports (qpsolvers 4.x's
+``qpsolvers/solvers/*_.py``; a test holds `available` to ``qpsolvers.available_solvers``)."""
+
+
 def available() -> list[str]:
-    """Names of the QP solvers qpsolvers found installed."""
-    return list(qpsolvers.available_solvers)
+    """Names of the QP solvers qpsolvers would find installed, told without importing any."""
+    if importlib.util.find_spec("qpsolvers") is None:
+        return []
+    return [name for name, module in SOLVER_MODULES.items() if _installed(module)]
+
+
+def _installed(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):  # a broken package: qpsolvers would skip it too
+        return False
+
+
+_module: ModuleType | None = None
+
+
+def _qpsolvers() -> ModuleType:
+    """qpsolvers, imported on the first call (thread-safe: the import system locks)."""
+    global _module  # noqa: PLW0603 - one import per process
+    if _module is None:
+        _module = importlib.import_module("qpsolvers")
+    return _module
