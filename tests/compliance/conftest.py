@@ -8,6 +8,7 @@ program that reaches the service over Zenoh only.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import signal
@@ -16,7 +17,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -150,6 +151,35 @@ def run_report(tmp: Path, endpoint: str, *args: str) -> dict[str, Any]:
     assert done.returncode == 0, done.stderr + done.stdout
     report: dict[str, Any] = json.loads(path.read_text())
     return report
+
+
+@pytest.fixture(scope="session")
+def shared_runs(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., dict[str, Any]]:
+    """``shared_runs(key, run)``: `run()`'s report, computed once per test session.
+
+    pytest-xdist spreads one module's tests over its workers, and each would run the client
+    for the same report. Here the first worker to ask runs it, holding a lock on `key`, and
+    writes it in a directory every worker of the session sees (the parent of the workers'
+    temporary directories: pytest-xdist's documented pattern); the others wait for it and read
+    it. Without xdist the directory is the session's own.
+    """
+    base = tmp_path_factory.getbasetemp()
+    directory = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+    def get(key: str, run: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+        path = directory / f"compliance-report-{key}.json"
+        with open(f"{path}.lock", "w", encoding="utf-8") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+            if path.exists():
+                report: dict[str, Any] = json.loads(path.read_text())
+                return report
+            report = run()
+            partial = path.with_suffix(".partial")
+            partial.write_text(json.dumps(report))
+            partial.replace(path)
+            return report
+
+    return get
 
 
 @pytest.fixture(scope="module")

@@ -26,37 +26,36 @@ COMPARED = ("carry", "squeeze")
 """Scenarios whose tests read the runs with and without internal compliance: one ``--compare``
 client process runs both (the same runs as two processes, figures equal)."""
 
-_reports: dict[tuple[str, bool], dict[str, Any]] = {}
-
-
 @pytest.fixture
-def mujoco_reports(service: Service, tmp_path: Path) -> Any:
-    """Run (once per module) and return the report of (scenario, internal compliance)."""
+def mujoco_reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
+    """The report of (scenario, internal compliance), run once per test session (the module's
+    service starts only if a run is needed here)."""
+
+    def run(scenario: str, extra: list[str]) -> dict[str, Any]:
+        service: Service = request.getfixturevalue("service")
+        return run_report(
+            request.getfixturevalue("tmp_path"),
+            service.endpoint,
+            "--engine",
+            "mujoco",
+            "--robots",
+            "ur5,ur5",
+            "--scenario",
+            scenario,
+            "--duration",
+            DURATION_S[scenario],
+            *extra,
+        )
 
     def get(scenario: str, internal: bool) -> dict[str, Any]:
-        key = (scenario, internal)
-        if key not in _reports:
-            compare = scenario in COMPARED
-            extra = ["--compare"] if compare else [] if internal else ["--no-internal-compliance"]
-            report = run_report(
-                tmp_path,
-                service.endpoint,
-                "--engine",
-                "mujoco",
-                "--robots",
-                "ur5,ur5",
-                "--scenario",
-                scenario,
-                "--duration",
-                DURATION_S[scenario],
-                *extra,
-            )
-            if compare:
-                _reports[(scenario, True)] = report["with_internal_compliance"]
-                _reports[(scenario, False)] = report["without_internal_compliance"]
-            else:
-                _reports[key] = report
-        return _reports[key]
+        if scenario in COMPARED:
+            both = shared_runs(f"mujoco-{scenario}", lambda: run(scenario, ["--compare"]))
+            part: dict[str, Any] = both[
+                "with_internal_compliance" if internal else "without_internal_compliance"
+            ]
+            return part
+        extra = [] if internal else ["--no-internal-compliance"]
+        return shared_runs(f"mujoco-{scenario}-{internal}", lambda: run(scenario, extra))
 
     return get
 

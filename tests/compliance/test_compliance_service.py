@@ -26,30 +26,32 @@ DURATION_S = "1.5"
 """Simulated seconds per run: 0.5 s to settle, then 1 s of figures (motion included)."""
 SCENARIOS = ("carry", "squeeze", "wall")
 
-_reports: dict[tuple[str, bool], dict[str, Any]] = {}
-
-
 @pytest.fixture
-def reports(service: Service, tmp_path: Path) -> Any:
-    """Run (once per module) and return the report of (scenario, internal compliance).
+def reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
+    """The report of (scenario, internal compliance), run once per test session.
 
-    Every scenario's tests read both runs, so one ``--compare`` client process runs them."""
+    Every scenario's tests read both runs, so one ``--compare`` client process runs them (the
+    same runs as two processes, figures equal); the module's service starts only if a run is
+    needed here."""
+
+    def run(scenario: str) -> dict[str, Any]:
+        service: Service = request.getfixturevalue("service")
+        return run_report(
+            request.getfixturevalue("tmp_path"),
+            service.endpoint,
+            "--scenario",
+            scenario,
+            "--duration",
+            DURATION_S,
+            "--compare",
+        )
 
     def get(scenario: str, internal: bool) -> dict[str, Any]:
-        if (scenario, internal) not in _reports:
-            # both runs in one client process (the same runs as two processes, figures equal)
-            report = run_report(
-                tmp_path,
-                service.endpoint,
-                "--scenario",
-                scenario,
-                "--duration",
-                DURATION_S,
-                "--compare",
-            )
-            _reports[(scenario, True)] = report["with_internal_compliance"]
-            _reports[(scenario, False)] = report["without_internal_compliance"]
-        return _reports[(scenario, internal)]
+        report = shared_runs(f"ideal-{scenario}", lambda: run(scenario))
+        part: dict[str, Any] = report[
+            "with_internal_compliance" if internal else "without_internal_compliance"
+        ]
+        return part
 
     return get
 
