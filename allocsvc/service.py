@@ -308,7 +308,8 @@ class Service:
         kernel runs interpreted. The batched kernel of columnar payloads is loaded beside it (a
         columnar query meanwhile waits for it). Once both are in, the heap is frozen
         (`gc.freeze`: no later collection walks the start-up objects). `stop` waits for all
-        three. Off for a service that answers one request and exits (``allocsvc demo``).
+        three. Off for a service that answers one request and exits (``allocsvc demo``) and
+        with ``serve --no-warm-up``: a large enough batch then loads the kernels it needs.
     """
 
     def __init__(
@@ -355,6 +356,7 @@ class Service:
                 "prefix": self.prefix,
                 "keys": [*self.keys.values(), *self.instance_keys.values()],
                 "cross_check_default": base.cross_check_single,
+                "warm_up": warm_up,
             },
         )
         self._queryables: list[zenoh.Queryable[Any]] = []
@@ -902,6 +904,7 @@ def main(
     log_payloads: bool = False,
     max_queued: int = DEFAULT_MAX_QUEUED,
     companions: Sequence[Callable[[zenoh.Session, OperationContext], Companion]] = (),
+    warm_up: bool = True,
 ) -> int:
     """Serve until SIGINT or SIGTERM, then shut down cleanly; return the exit code.
 
@@ -924,7 +927,7 @@ def main(
         See `Service`.
     stderr
         Where the readiness and error lines go; default `sys.stderr`.
-    log_payloads, max_queued
+    log_payloads, max_queued, warm_up
         See `Service`.
     companions
         Factories of more faces on the same session and context (``serve --ros``: the ROS 2
@@ -958,6 +961,7 @@ def main(
                 instance_id=instance_id,
                 log_payloads=log_payloads,
                 max_queued=max_queued,
+                warm_up=warm_up,
             )
             service.start()
             started: list[Companion] = []

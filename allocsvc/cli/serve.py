@@ -196,6 +196,14 @@ def add_parser(subparsers: Any) -> None:
         "the error overloaded (default 1024)",
     )
     serve.add_argument(
+        "--no-warm-up",
+        action="store_true",
+        help="do not load the compiled kernels at start: requests run the same arithmetic "
+        "interpreted (slower per request) until a batch large enough loads them; for "
+        "short-lived instances, and for machines where numba's first compile would compete "
+        "with the first requests",
+    )
+    serve.add_argument(
         "--log-payloads",
         action="store_true",
         help="log each request payload (first 4 KiB) at INFO on logger allocsvc.service.payloads; "
@@ -258,6 +266,7 @@ def run_serve(args: argparse.Namespace) -> int:
         log_payloads=args.log_payloads,
         max_queued=args.max_queued or service.DEFAULT_MAX_QUEUED,
         companions=companions,
+        warm_up=not args.no_warm_up,
     )
 
 
@@ -277,7 +286,7 @@ def _ros_node_factory(args: argparse.Namespace) -> Callable[..., Any]:
                 domain=domain,
                 namespace=args.ros_namespace,
                 node_name=args.ros_node,
-                warm_up=True,
+                warm_up=not args.no_warm_up,
             )
         except ImportError as exc:
             raise service.StartupError(

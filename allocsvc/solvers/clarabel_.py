@@ -47,6 +47,7 @@ def _csc(dense: Array, upper: bool = False) -> sparse.csc_matrix:
     the first cone program, not with the package (`import_libraries`).
     """
     from scipy import sparse
+
     mask = dense != 0.0
     if upper:
         mask &= np.triu(np.ones(dense.shape, dtype=bool))

@@ -52,7 +52,7 @@ def padded(request: dict[str, Any], size: int) -> bytes:
 def small(start_service: Callable[..., RunningService]) -> RunningService:
     """An instance started with every cap flag set low."""
     flags = [f"--{name.replace('_', '-')}={value}" for name, value in SMALL.items()]
-    return start_service("--no-cross-check", *flags)
+    return start_service("--no-cross-check", "--no-warm-up", *flags)
 
 
 def test_default_limits_are_reported_and_documented(service: RunningService) -> None:

@@ -96,7 +96,7 @@ class Stream:
 
 @pytest.mark.parametrize("stop_signal", [signal.SIGTERM, signal.SIGKILL], ids=["term", "kill"])
 def test_client_recovers_from_a_restart(stop_signal: signal.Signals) -> None:
-    first = RunningService("--no-cross-check")
+    first = RunningService("--no-cross-check", "--no-warm-up")
     second: RunningService | None = None
     stream = Stream()
     client = first.client(timeout=CLIENT_TIMEOUT_S)
@@ -112,7 +112,7 @@ def test_client_recovers_from_a_restart(stop_signal: signal.Signals) -> None:
         time.sleep(1.0)  # an outage of a second, at least
         failures = [o for o in list(stream.outcomes) if o[2] is None]
         assert failures, "no query failed while the service was down"
-        second = RunningService("--no-cross-check", port=first.port)
+        second = RunningService("--no-cross-check", "--no-warm-up", port=first.port)
         ready_at = time.monotonic()
         answered_at = stream.wait_success_after(ready_at, RECOVERY_BOUND_S)
         assert answered_at is not None, f"no reply within {RECOVERY_BOUND_S} s of the restart"
@@ -157,7 +157,7 @@ def test_client_waits_for_a_service_that_starts_later() -> None:
     thread.start()
     time.sleep(0.5)
     assert not made and not errors  # still retrying: nothing listens yet
-    instance = RunningService("--no-cross-check", port=port)
+    instance = RunningService("--no-cross-check", "--no-warm-up", port=port)
     try:
         thread.join(60.0)
         assert not errors, errors

@@ -45,7 +45,7 @@ def stderr_text(instance: RunningService) -> str:
 def test_no_payload_in_logs(
     start_service: Callable[..., RunningService], level: str | None
 ) -> None:
-    instance = start_service(log_level=level)
+    instance = start_service("--no-warm-up", log_level=level)
     send_marked(instance)
     text = stderr_text(instance)
     assert MARKER not in text, text[-2000:]
@@ -54,7 +54,7 @@ def test_no_payload_in_logs(
 
 
 def test_log_payloads_flag_logs_them(start_service: Callable[..., RunningService]) -> None:
-    instance = start_service("--log-payloads")
+    instance = start_service("--log-payloads", "--no-warm-up")
     send_marked(instance)
     lines = [line for line in instance.lines if MARKER in line]
     assert len(lines) == 3, lines

@@ -367,7 +367,7 @@ def test_batch_items_are_not_cross_checked_by_default(client: Client) -> None:
 
 
 def test_no_cross_check_flag(start_service: Callable[..., RunningService]) -> None:
-    instance = start_service("--no-cross-check")
+    instance = start_service("--no-cross-check", "--no-warm-up")
     with instance.client() as client:
         assert "cross_check" not in client.solve(solve_request())
         forced = client.solve(solve_request(options={"cross_check": True}))
@@ -375,12 +375,50 @@ def test_no_cross_check_flag(start_service: Callable[..., RunningService]) -> No
         assert client.info()["cross_check_default"] is False
 
 
+def _wrench_numbers(arm: dict[str, Any]) -> list[float]:
+    """Every force and torque of a reply's arm, flat (solve: its wrench; decompose: both parts)."""
+    parts = [arm] + [arm[key] for key in ("coactive", "counteractive") if key in arm]
+    return [v for part in parts for key in ("force", "torque") if key in part for v in part[key]]
+
+
+def test_no_warm_up_flag_serves_the_same_answers_interpreted(
+    start_service: Callable[..., RunningService], client: Client
+) -> None:
+    """``--no-warm-up``: no kernel is loaded at start (no heap freeze follows), ``info`` says
+    so, and the interpreted kernels answer what the warm shared instance answers."""
+    instance = start_service("--no-warm-up", log_level="DEBUG")
+    friction = solve_request(
+        arms=[{**arm, "limits": {"friction": {"mu": 0.5, "model": "pyramid"}}} for arm in ARMS]
+    )
+    with instance.client() as cold:
+        assert cold.info()["warm_up"] is False
+        assert client.info()["warm_up"] is True
+        for request in (solve_request(), friction, decompose_request()):
+            operation = "decompose" if "measured" in request else "solve"
+            interpreted = getattr(cold, operation)(request)
+            compiled = getattr(client, operation)(request)
+            assert interpreted.get("status") == compiled.get("status")
+            for mine, theirs in zip(interpreted["arms"], compiled["arms"], strict=True):
+                numbers = _wrench_numbers(theirs)
+                assert len(numbers) >= 6
+                assert _wrench_numbers(mine) == pytest.approx(numbers, rel=1e-9, abs=1e-9)
+    assert not any("objects frozen" in line for line in instance.lines)
+
+
 # -- caps --------------------------------------------------------------------------------------
 
 
 def test_caps_flags_give_too_large(start_service: Callable[..., RunningService]) -> None:
     instance = start_service(
-        "--max-payload-bytes", "2000", "--max-batch", "3", "--max-arms", "2", "--max-depth", "8"
+        "--max-payload-bytes",
+        "2000",
+        "--max-batch",
+        "3",
+        "--max-arms",
+        "2",
+        "--max-depth",
+        "8",
+        "--no-warm-up",
     )
     with instance.client() as client:
         limits = client.info()["limits"]
@@ -414,7 +452,7 @@ def test_caps_flags_give_too_large(start_service: Callable[..., RunningService])
 
 
 def test_custom_prefix(start_service: Callable[..., RunningService]) -> None:
-    instance = start_service(prefix="robots/cell1/alloc")
+    instance = start_service("--no-warm-up", prefix="robots/cell1/alloc")
     assert "robots/cell1/alloc/**" in instance.ready_line
     with instance.client() as client:
         info = client.info()
@@ -604,7 +642,8 @@ def test_config_file(start_service: Callable[..., RunningService], tmp_path: Any
         f"  listen: {{ endpoints: ['tcp/127.0.0.1:{port}'] }},\n"
         "  scouting: { multicast: { enabled: false } } }\n"
     )
-    instance = start_service("--config", str(config))  # --listen (the fixture's) overrides it
+    # --listen (the fixture's) overrides the file's
+    instance = start_service("--config", str(config), "--no-warm-up")
     assert instance.endpoint in instance.ready_line
     with instance.client() as client:
         assert client.info()["instance_id"] == instance.instance_id
@@ -672,7 +711,7 @@ def test_sigterm_finishes_the_query_in_flight(
 def test_sigint_also_stops_cleanly(start_service: Callable[..., RunningService]) -> None:
     import signal
 
-    instance = start_service()
+    instance = start_service("--no-warm-up")
     with instance.client() as client:
         assert client.solve(solve_request())["status"] == "optimal"
     instance.process.send_signal(signal.SIGINT)
