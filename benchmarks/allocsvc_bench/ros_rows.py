@@ -111,9 +111,17 @@ PARTS = ("service", "topic")
 """What `rows` measures: the service round trips, the topic pair (``--only`` picks one)."""
 
 
-def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS) -> list[Row]:
+def rows(
+    quick: bool,
+    say: Callable[[str], None],
+    parts: tuple[str, ...] = PARTS,
+    cache_filled: bool = False,
+) -> list[Row]:
     """The ROS service's round trip vs the JSON service's, and the topic pair at 1 kHz beside
-    a bare topic echo (`ros_echo`) in a process of its own."""
+    a bare topic echo (`ros_echo`) in a process of its own.
+
+    `cache_filled`: numba's cache already holds every kernel a service loads (the service rows'
+    instance loaded them, and stopping it waited for that), so no process fills it first."""
     try:
         import zenoh
 
@@ -125,8 +133,9 @@ def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     echo_endpoint = f"tcp/127.0.0.1:{free_port()}"
     out: list[Row] = []
-    say("ros: filling numba's cache")
-    subprocess.run([sys.executable, "-c", WARM_CACHE], check=True)
+    if not cache_filled:
+        say("ros: filling numba's cache")
+        subprocess.run([sys.executable, "-c", WARM_CACHE], check=True)
     say("ros: starting")
     with ExitStack() as stack:
         served = stack.enter_context(
@@ -157,7 +166,7 @@ def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS
         if "service" in parts:
             out += _service_rows(session, interfaces, message_from, 300 if quick else 3_000, say)
         if "topic" in parts:
-            ticks = 1_000 if quick else 5_000
+            ticks = 300 if quick else 5_000
             pids = (served.pid, echoed.pid)
             out += _topic_rows(session, interfaces, message_from, ticks, say, pids)
     return out
