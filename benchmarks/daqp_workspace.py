@@ -38,9 +38,10 @@ def _cross_check_program() -> list[Array]:
     from allocsvc_bench.io_rows import lone_request_forms
 
     on = OperationContext(single=True, cross_check_single=True)
-    assert b'"agrees":true' in handle_payload(
-        "solve", orjson.dumps(lone_request_forms()["diagonal"]), on
-    ).body
+    assert (
+        b'"agrees":true'
+        in handle_payload("solve", orjson.dumps(lone_request_forms()["diagonal"]), on).body
+    )
     prepared = allocator._lone_calls.calls[("daqp", 2)]
     layout, work, n = prepared.layout, prepared.work, 12
     v0, m0 = layout[rows.SECTIONS], layout[rows.SECTIONS + 1]
@@ -96,7 +97,10 @@ def _rows_route_program() -> list[Array]:
 
 
 def _calls(
-    program: list[Array], fresh: Callable[..., int], kept: Callable[..., int], settings: Array,
+    program: list[Array],
+    fresh: Callable[..., int],
+    kept: Callable[..., int],
+    settings: Array,
     workspace: Array,
 ) -> tuple[dict[str, tuple[Array, Array]], dict[str, Callable[[], int]]]:
     """Each variant's x and λ, and the call that solves `program` into them."""
@@ -108,9 +112,7 @@ def _calls(
         return fresh(*program[:5], program[5].copy(), settings, *outputs["fresh"], structs)
 
     def solve_kept() -> int:
-        return kept(
-            *program[:5], program[5].copy(), settings, *outputs["kept"], structs, workspace
-        )
+        return kept(*program[:5], program[5].copy(), settings, *outputs["kept"], structs, workspace)
 
     return outputs, {"fresh": solve_fresh, "kept": solve_kept}
 

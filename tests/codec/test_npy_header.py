@@ -39,8 +39,10 @@ def test_headers_numpy_writes_read_as_numpy_reads_them(
     written = _npy_bytes(shape, dtype, version)
     oracle = io.BytesIO(written)
     npy_format.read_magic(oracle)
-    reader = npy_format.read_array_header_1_0 if version == (1, 0) else (
-        npy_format.read_array_header_2_0
+    reader = (
+        npy_format.read_array_header_1_0
+        if version == (1, 0)
+        else (npy_format.read_array_header_2_0)
     )
     expected = reader(oracle)
     handle = io.BytesIO(written + b"data")

@@ -26,6 +26,7 @@ COMPARED = ("carry", "squeeze")
 """Scenarios whose tests read the runs with and without internal compliance: one ``--compare``
 client process runs both (the same runs as two processes, figures equal)."""
 
+
 @pytest.fixture
 def mujoco_reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
     """The report of (scenario, internal compliance), run once per test session (the module's

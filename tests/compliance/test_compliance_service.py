@@ -26,6 +26,7 @@ DURATION_S = "1.5"
 """Simulated seconds per run: 0.5 s to settle, then 1 s of figures (motion included)."""
 SCENARIOS = ("carry", "squeeze", "wall")
 
+
 @pytest.fixture
 def reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
     """The report of (scenario, internal compliance), run once per test session.

@@ -538,9 +538,7 @@ class Nudged:
         lift = np.zeros(program.A.shape[0])
         lift[2] = 1e-9 * float(np.abs(program.b).max())
         step = program.A.T @ np.linalg.solve(program.A @ program.A.T, lift)
-        return QPSolution(
-            self.name, solution.x + step, True, "solved", 0.0, duals=solution.duals
-        )
+        return QPSolution(self.name, solution.x + step, True, "solved", 0.0, duals=solution.duals)
 
 
 def test_an_answer_off_b_phi_h_by_more_than_round_off_is_returned_polished(

@@ -82,9 +82,7 @@ def test_a_target_half_a_turn_away_is_still_reached() -> None:
 def test_the_compiled_ik_gives_the_interpreted_bits() -> None:
     arm = _arms()[1]
     targets, twists, times = _path(arm, 6)
-    rows_of = np.array(
-        [np.concatenate((t.rotation.reshape(-1), t.translation)) for t in targets]
-    )
+    rows_of = np.array([np.concatenate((t.rotation.reshape(-1), t.translation)) for t in targets])
     robot = arm.robot  # type: ignore[attr-defined]
     joint, held = robot.held_frame(arm.frame_id)  # type: ignore[attr-defined]
     assert robot_kernels.kernel("follow_frame_path", compiled=True) is not (

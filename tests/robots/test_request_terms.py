@@ -67,9 +67,7 @@ def _solved(request: dict[str, Any]) -> tuple[Any, Any, Any, Any, Any]:
 
 def _robot_arms(request: dict[str, Any]) -> tuple[RobotArms, Any, Any]:
     entry, arms, arm_out, load_row, summary_row = _solved(request)
-    robots = RobotArms(
-        entry.robots, arms, arm_out, load_row, summary_row, request_gravity(request)
-    )
+    robots = RobotArms(entry.robots, arms, arm_out, load_row, summary_row, request_gravity(request))
     return robots, arm_out, summary_row
 
 
@@ -122,9 +120,7 @@ def test_the_grapples_and_torques_at_the_closed_form_are_rnea_with_the_external_
         assert group.maps.checks[row, 3] == 0.0  # every UR5 joint moves with the hand's wrench
 
 
-def test_the_unreachable_count_is_the_joints_beyond_their_limit_that_the_hand_cannot_move() -> (
-    None
-):
+def test_the_unreachable_count_is_the_joints_beyond_their_limit_that_the_hand_cannot_move() -> None:
     bias = np.array([[3.0, -5.0, 1.0, 9.0]])
     matrix = np.zeros((1, 4, 6))
     matrix[0, 1, 2] = 1.0  # joint 1 moves with the wrench; 0, 2 and 3 do not

@@ -230,10 +230,7 @@ def test_the_compiled_kernel_gives_the_interpreted_kernels_bits(index: int) -> N
     limit = np.broadcast_to(robot.effort_limit, dq.shape).copy()
     maps = TorqueMaps(interpreted, dq.shape[1], True, limit)
     wrenches = rng.normal(size=(5, 6))
-    torques = [
-        _torques_at(maps.out, wrenches, compiled, limit)
-        for compiled in (False, True)
-    ]
+    torques = [_torques_at(maps.out, wrenches, compiled, limit) for compiled in (False, True)]
     np.testing.assert_array_equal(torques[0][0], torques[1][0])
     np.testing.assert_array_equal(torques[0][1], torques[1][1])
 

@@ -527,7 +527,13 @@ def test_invalid_key_is_refused_at_once_never_retried(service: RunningService, k
 
 def test_cli_query_with_an_invalid_key(service: RunningService) -> None:
     result = run_cli(
-        "query", "a//b", "-", "--connect", service.endpoint, "--retries", "4",
+        "query",
+        "a//b",
+        "-",
+        "--connect",
+        service.endpoint,
+        "--retries",
+        "4",
         stdin=json.dumps(solve_request()).encode(),
     )
     assert result.returncode == 1

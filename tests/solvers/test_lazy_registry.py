@@ -43,4 +43,3 @@ def test_the_registry_imports_none_of_the_heavy_libraries_and_finds_what_qpsolve
     assert found_through_qpsolvers == probe["qpsolvers"]
     assert "osqp" in probe["qpsolvers"]  # the comparison covers at least one qpsolvers route
     assert {"proxqp", "cvxpy", "clarabel_socp", "daqp"} <= set(probe["registered"])
-
