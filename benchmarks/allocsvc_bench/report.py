@@ -62,7 +62,7 @@ def run_all(
         rows.extend(section(quick, say))
     if service:
         rows.extend(service_rows.rows(quick, say))
-        rows.extend(ros_rows.rows(quick, say, cache_filled=True))  # by the service rows
+        rows.extend(ros_rows.rows(quick, say))
     return rows
 
 

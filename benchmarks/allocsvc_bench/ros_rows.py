@@ -2,7 +2,7 @@
 pair at 1 kHz.
 
 The rows measure what a user sees once ``serve --ros`` says it is serving, on a machine that
-has run allocsvc before: numba's cache is filled in a throwaway process first (`WARM_CACHE`),
+has run allocsvc before: numba's cache is filled first (`fill_kernel_cache`, in this process),
 then the service starts and the rows begin as soon as its readiness line is out. (The ROS node
 declares nothing until it is warm — kernels loaded, each answer path run, its heap collected and
 frozen: `allocsvc.ros.node.warm_stream` — so that line is the signal; nothing else is waited
@@ -33,7 +33,6 @@ from __future__ import annotations
 import gc
 import os
 import statistics
-import subprocess
 import sys
 import threading
 import time
@@ -54,14 +53,22 @@ ROS_ARGS = ("--ros", "--ros-router", "none")
 introduced them."""
 RATE_HZ = 1000.0
 TICK_TARGET_MS = 2.0
-WARM_CACHE = (
-    "import allocsvc.codec.solve; from allocsvc.kernels import requests; "
-    "from allocsvc.codec import columnar; requests.warm_up(); columnar.warm_up()"
-)
-"""Compiles (or loads) every kernel a service warms up, so numba's cache holds them. The solve
-codec is imported first, as in a service: the program kernels' warm-up installs the entries
-built on them in higher layers (DAQP's native call, the limits' row program) only once their
-modules are imported; without them the service compiled those itself before it was ready."""
+
+
+def fill_kernel_cache() -> None:
+    """Compile (or load) every kernel a service warms up, so that numba's cache holds them.
+
+    In this process: where the bench's earlier rows loaded them here already, this costs
+    nothing. The solve codec is imported first, as in a service: the program kernels' warm-up
+    installs the entries built on them in higher layers (DAQP's native call, the limits' row
+    program) only once their modules are imported; without them the service compiled those
+    itself before it was ready."""
+    import allocsvc.codec.solve  # noqa: F401
+    from allocsvc.codec import columnar
+    from allocsvc.kernels import requests
+
+    requests.warm_up()
+    columnar.warm_up()
 
 
 def _ros_values(request: dict[str, Any]) -> dict[str, Any]:
@@ -111,17 +118,9 @@ PARTS = ("service", "topic")
 """What `rows` measures: the service round trips, the topic pair (``--only`` picks one)."""
 
 
-def rows(
-    quick: bool,
-    say: Callable[[str], None],
-    parts: tuple[str, ...] = PARTS,
-    cache_filled: bool = False,
-) -> list[Row]:
+def rows(quick: bool, say: Callable[[str], None], parts: tuple[str, ...] = PARTS) -> list[Row]:
     """The ROS service's round trip vs the JSON service's, and the topic pair at 1 kHz beside
-    a bare topic echo (`ros_echo`) in a process of its own.
-
-    `cache_filled`: numba's cache already holds every kernel a service loads (the service rows'
-    instance loaded them, and stopping it waited for that), so no process fills it first."""
+    a bare topic echo (`ros_echo`) in a process of its own."""
     try:
         import zenoh
 
@@ -133,9 +132,8 @@ def rows(
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     echo_endpoint = f"tcp/127.0.0.1:{free_port()}"
     out: list[Row] = []
-    if not cache_filled:
-        say("ros: filling numba's cache")
-        subprocess.run([sys.executable, "-c", WARM_CACHE], check=True)
+    say("ros: filling numba's cache")
+    fill_kernel_cache()
     say("ros: starting")
     with ExitStack() as stack:
         served = stack.enter_context(

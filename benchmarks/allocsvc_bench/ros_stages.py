@@ -23,7 +23,6 @@ import gc
 import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import threading
@@ -35,7 +34,7 @@ from typing import Any
 
 import orjson
 
-from .ros_rows import ROS_ARGS, WARM_CACHE, WARM_UP_TICKS, _stream, _task_payloads
+from .ros_rows import ROS_ARGS, WARM_UP_TICKS, _stream, _task_payloads, fill_kernel_cache
 from .service_rows import MS, free_port, spawned
 from .timing import percentile
 
@@ -141,7 +140,7 @@ def main(ticks: int, cold: bool = False, cross_check: bool = False) -> None:
         if cold:
             os.environ["NUMBA_CACHE_DIR"] = str(Path(folder) / "numba")  # the service inherits it
         else:
-            subprocess.run([sys.executable, "-c", WARM_CACHE], check=True)
+            fill_kernel_cache()
         stamps_path = str(Path(folder) / "stamps.json")
         with ExitStack() as stack:
             command = [sys.executable, "-m", "allocsvc_bench.ros_stages", "--serve", stamps_path]
