@@ -309,7 +309,9 @@ class Service:
         columnar query meanwhile waits for it). Once both are in, the heap is frozen
         (`gc.freeze`: no later collection walks the start-up objects). `stop` waits for all
         three. Off for a service that answers one request and exits (``allocsvc demo``) and
-        with ``serve --no-warm-up``: a large enough batch then loads the kernels it needs.
+        with ``serve --no-warm-up``: a batch of 64 requests or more
+        (`allocsvc.kernels.requests.COMPILE_MIN_REQUESTS`), or a columnar payload, then loads
+        the kernel it needs when it arrives; nothing is frozen.
     """
 
     def __init__(

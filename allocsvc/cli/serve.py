@@ -198,10 +198,10 @@ def add_parser(subparsers: Any) -> None:
     serve.add_argument(
         "--no-warm-up",
         action="store_true",
-        help="do not load the compiled kernels at start: requests run the same arithmetic "
-        "interpreted (slower per request) until a batch large enough loads them; for "
-        "short-lived instances, and for machines where numba's first compile would compete "
-        "with the first requests",
+        help="do not load the compiled kernels at start: lone requests and small batches run "
+        "the same arithmetic interpreted (slower per request); a batch of 64 or more, or a "
+        "columnar payload, loads the kernel it needs when it comes (compiling it if numba's "
+        "cache lacks it). For short-lived instances that answer few requests; not with --ros",
     )
     serve.add_argument(
         "--log-payloads",
@@ -232,6 +232,12 @@ def run_serve(args: argparse.Namespace) -> int:
     listen = args.listen or (None if args.config else default_endpoints())
     connect = args.connect
     companions = []
+    if args.ros and args.no_warm_up:
+        sys.stderr.write(
+            "allocsvc: error: --no-warm-up does not go with --ros: the ROS node's 1 kHz stream "
+            "needs the compiled kernels, and it declares itself only once they are loaded\n"
+        )
+        return EXIT_STARTUP
     if args.ros:
         if (
             not args.listen
@@ -286,7 +292,7 @@ def _ros_node_factory(args: argparse.Namespace) -> Callable[..., Any]:
                 domain=domain,
                 namespace=args.ros_namespace,
                 node_name=args.ros_node,
-                warm_up=not args.no_warm_up,
+                warm_up=True,
             )
         except ImportError as exc:
             raise service.StartupError(

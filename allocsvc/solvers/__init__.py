@@ -11,7 +11,7 @@ import importlib.util
 from ..errors import SolverNotFound
 from ..tolerances import cross_check_tolerance
 from . import qpsolvers_  # imports qpsolvers on its first solve, not here
-from .backend import Backend
+from .backend import Backend, ImportedOnFirstSolve
 from .quadratic_program import QuadraticProgram, SecondOrderCone, equality_qp
 from .solution import QPSolution
 
@@ -28,11 +28,12 @@ try:
 except ImportError:  # pragma: no cover — daqp is a dependency
     pass
 
-if importlib.util.find_spec("proxsuite") is not None:  # imported on first solve
-    # ProxQP direct: its infeasibility thresholds cannot be set through qpsolvers.
-    from .proxqp_ import ProxqpBackend
-
-    SOLVERS["proxqp"] = ProxqpBackend()
+if importlib.util.find_spec("proxsuite") is not None:
+    # ProxQP direct: its infeasibility thresholds cannot be set through qpsolvers. Its module
+    # imports proxsuite, which is slow to import: on the first solve only.
+    SOLVERS["proxqp"] = ImportedOnFirstSolve(
+        "proxqp", False, f"{__name__}.proxqp_", "ProxqpBackend"
+    )
 
 try:
     # Clarabel direct, cones included; "clarabel" above stays the qpsolvers route (QPs only).

@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import proxsuite
 from numpy.typing import NDArray
 
 from ..tolerances import SOLVER_SETTINGS
@@ -35,10 +36,6 @@ class ProxqpBackend:
         """Solve the QP; a raised solver error becomes ``found=False``."""
         if program.has_cones:
             return QPSolution(NAME, None, False, "cones_unsupported", 0.0)
-        try:
-            import proxsuite  # on first use: its import is slow (docs/performance.md)
-        except ImportError as exc:
-            return QPSolution(NAME, None, False, f"raised {type(exc).__name__}", 0.0)
         start = time.perf_counter()
         n = program.P.shape[0]
         rows: list[Array] = []

@@ -1,8 +1,8 @@
 """Backends through qpsolvers: one per installed QP solver, same settings table for all.
 
-qpsolvers imports every solver it finds, and scipy.sparse with them: about half of this
-package's import time. So it is imported on the first solve through it, and the solvers it
-would find are told from `SOLVER_MODULES` without importing them (`available`).
+qpsolvers imports every solver it finds, and scipy.sparse with them, which is slow (the
+figures: docs/performance.md). So it is imported on the first solve through it, and the
+solvers it would find are told from `SOLVER_MODULES` without importing them (`available`).
 """
 
 from __future__ import annotations
@@ -36,6 +36,8 @@ class QpsolversBackend:
             qpsolvers = _qpsolvers()
         except Exception as exc:  # noqa: BLE001 — found by find_spec, but does not import
             return QPSolution(self.name, None, False, f"raised {type(exc).__name__}", 0.0)
+        if self.name not in qpsolvers.available_solvers:
+            return QPSolution(self.name, None, False, "not_loaded_by_qpsolvers", 0.0)
         problem = qpsolvers.Problem(
             program.P,
             program.q,
@@ -84,42 +86,48 @@ def _vector(value: object) -> np.ndarray | None:
     return array if array.size else None
 
 
-SOLVER_MODULES: dict[str, str] = {
-    "clarabel": "clarabel",
-    "copt": "coptpy",
-    "cvxopt": "cvxopt",
-    "daqp": "daqp",
-    "ecos": "ecos",
-    "gurobi": "gurobipy",
-    "highs": "highspy",
-    "hpipm": "hpipm_python",
-    "jaxopt_osqp": "jaxopt",
-    "kvxopt": "kvxopt",
-    "mosek": "mosek",
-    "nppro": "nppro",
-    "osqp": "osqp",
-    "pdhcg": "pdhcg",
-    "piqp": "piqp",
-    "proxqp": "proxsuite",
-    "pyqpmad": "pyqpmad",
-    "qpalm": "qpalm",
-    "qpax": "qpax",
-    "qpoases": "qpoases",
-    "qpswift": "qpSWIFT",
-    "qtqp": "qtqp",
-    "quadprog": "quadprog",
-    "scs": "scs",
-    "sip": "sip_qp_python",
+SOLVER_MODULES: dict[str, tuple[str, ...]] = {
+    "clarabel": ("clarabel",),
+    "copt": ("coptpy",),
+    "cvxopt": ("cvxopt",),
+    "daqp": ("daqp",),
+    "ecos": ("ecos",),
+    "gurobi": ("gurobipy",),
+    "highs": ("highspy",),
+    "hpipm": ("hpipm_python",),
+    "jaxopt_osqp": ("jax", "jaxopt"),
+    "kvxopt": ("kvxopt",),
+    "mosek": ("mosek", "cvxopt"),
+    "nppro": ("nppro",),
+    "osqp": ("osqp",),
+    "pdhcg": ("pdhcg",),
+    "piqp": ("piqp",),
+    "proxqp": ("proxsuite",),
+    "pyqpmad": ("pyqpmad",),
+    "qpalm": ("qpalm",),
+    "qpax": ("qpax",),
+    "qpoases": ("qpoases",),
+    "qpswift": ("qpSWIFT",),
+    "qtqp": ("qtqp",),
+    "quadprog": ("quadprog",),
+    "scs": ("scs",),
+    "sip": ("sip_qp_python",),
 }
-"""qpsolvers' solver names → the module its backend for that solver imports (qpsolvers 4.x's
-``qpsolvers/solvers/*_.py``; a test holds `available` to ``qpsolvers.available_solvers``)."""
+"""qpsolvers' solver names → the modules its backend for that solver imports (qpsolvers 4.x's
+``qpsolvers/solvers/*_.py``). A test holds `available` to ``qpsolvers.available_solvers``; a
+module found here that qpsolvers still cannot use (a version it does not support) gives that
+solver's solves ``found=False``, with the reason as their status."""
 
 
 def available() -> list[str]:
     """Names of the QP solvers qpsolvers would find installed, told without importing any."""
     if importlib.util.find_spec("qpsolvers") is None:
         return []
-    return [name for name, module in SOLVER_MODULES.items() if _installed(module)]
+    return [
+        name
+        for name, modules in SOLVER_MODULES.items()
+        if all(_installed(module) for module in modules)
+    ]
 
 
 def _installed(module: str) -> bool:

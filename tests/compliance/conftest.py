@@ -161,19 +161,27 @@ def shared_runs(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., dict[
     for the same report. Here the first worker to ask runs it, holding a lock on `key`, and
     writes it in a directory every worker of the session sees (the parent of the workers'
     temporary directories: pytest-xdist's documented pattern); the others wait for it and read
-    it. Without xdist the directory is the session's own.
+    it. Without xdist the directory is the session's own. A run that fails is not tried again:
+    the tests that wait for it fail at once with its error.
     """
     base = tmp_path_factory.getbasetemp()
     directory = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
 
     def get(key: str, run: Callable[[], dict[str, Any]]) -> dict[str, Any]:
         path = directory / f"compliance-report-{key}.json"
+        failed = path.with_suffix(".failed")
         with open(f"{path}.lock", "w", encoding="utf-8") as lock:
             fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
             if path.exists():
                 report: dict[str, Any] = json.loads(path.read_text())
                 return report
-            report = run()
+            if failed.exists():
+                pytest.fail(f"the {key} run failed in another test:\n{failed.read_text()}")
+            try:
+                report = run()
+            except Exception as error:
+                failed.write_text(f"{type(error).__name__}: {error}"[-4000:])
+                raise
             partial = path.with_suffix(".partial")
             partial.write_text(json.dumps(report))
             partial.replace(path)

@@ -165,9 +165,7 @@ with zenoh.open(config) as session:
     for warm in (False, True):
         before = [[warm]]
         if warm:  # the node `serve --ros` makes
-            arguments = Namespace(
-                ros_domain=None, ros_namespace="/", ros_node="allocsvc", no_warm_up=False
-            )
+            arguments = Namespace(ros_domain=None, ros_namespace="/", ros_node="allocsvc")
             node = _ros_node_factory(arguments)(session, OperationContext())
         else:
             node = RosNode(session, OperationContext())

@@ -402,7 +402,19 @@ def test_no_warm_up_flag_serves_the_same_answers_interpreted(
                 numbers = _wrench_numbers(theirs)
                 assert len(numbers) >= 6
                 assert _wrench_numbers(mine) == pytest.approx(numbers, rel=1e-9, abs=1e-9)
+    # A stop waits for the warm-up threads, and a warm instance logs its heap freeze once they
+    # are done (tests/service/test_heap_freeze.py): stopped, this one has logged none.
+    assert instance.terminate() == 0
+    assert any("allocsvc: stopped" in line for line in instance.lines)
     assert not any("objects frozen" in line for line in instance.lines)
+
+
+def test_no_warm_up_is_refused_with_ros() -> None:
+    """The ROS node's 1 kHz stream needs the compiled kernels: one error line, exit 1."""
+    done = run_cli("serve", "--ros", "--no-warm-up", "--listen", f"tcp/127.0.0.1:{free_port()}")
+    assert done.returncode == 1
+    lines = done.stderr.decode().strip().splitlines()
+    assert len(lines) == 1 and "--no-warm-up does not go with --ros" in lines[0], lines
 
 
 # -- caps --------------------------------------------------------------------------------------

@@ -1,5 +1,5 @@
 """The registry names every installed backend without importing the heavy libraries behind
-them (qpsolvers, scipy, proxsuite), and names exactly the solvers qpsolvers itself finds.
+them (qpsolvers, scipy, proxsuite), and its table finds exactly the solvers qpsolvers finds.
 
 Checked in a fresh interpreter: this test process has imported them all already.
 """
@@ -9,22 +9,38 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from typing import Any
 
-from allocsvc.solvers import qpsolvers_
+import pytest
 
 HEAVY = ("qpsolvers", "scipy", "proxsuite", "cvxpy", "jinja2", "highspy", "osqp", "scs")
 
 _PROBE = """
 import json, sys
+import numpy as np
 import allocsvc.solvers as solvers
+from allocsvc.solvers import qpsolvers_
 imported = [name for name in {heavy!r} if name in sys.modules]
+table = qpsolvers_.available()
+program = solvers.QuadraticProgram(
+    P=np.eye(2), q=np.zeros(2), A=np.array([[1.0, 1.0]]), b=np.array([2.0])
+)
+proxqp = solvers.SOLVERS["proxqp"].solve(program)
 import qpsolvers
-print(json.dumps({{"imported": imported, "registered": solvers.available_solvers(),
-                   "qpsolvers": sorted(qpsolvers.available_solvers)}}))
+print(json.dumps({{
+    "imported": imported,
+    "table": sorted(table),
+    "qpsolvers": sorted(qpsolvers.available_solvers),
+    "registered": solvers.available_solvers(),
+    "proxqp": [proxqp.found, None if proxqp.x is None else proxqp.x.tolist()],
+    "proxsuite_after_solve": "proxsuite" in sys.modules,
+}}))
 """
 
 
-def _probe() -> dict[str, list[str]]:
+@pytest.fixture(scope="module")
+def probe() -> dict[str, Any]:
+    """What a fresh interpreter imported, found and solved (one process for the module)."""
     done = subprocess.run(
         [sys.executable, "-c", _PROBE.format(heavy=HEAVY)],
         capture_output=True,
@@ -32,14 +48,21 @@ def _probe() -> dict[str, list[str]]:
         timeout=120,
         check=True,
     )
-    probe: dict[str, list[str]] = json.loads(done.stdout)
-    return probe
+    found: dict[str, Any] = json.loads(done.stdout)
+    return found
 
 
-def test_the_registry_imports_none_of_the_heavy_libraries_and_finds_what_qpsolvers_finds() -> None:
-    probe = _probe()
+def test_the_registry_imports_none_of_the_heavy_libraries_and_finds_what_qpsolvers_finds(
+    probe: dict[str, Any],
+) -> None:
     assert probe["imported"] == []
-    found_through_qpsolvers = sorted(set(probe["registered"]) & set(qpsolvers_.SOLVER_MODULES))
-    assert found_through_qpsolvers == probe["qpsolvers"]
-    assert "osqp" in probe["qpsolvers"]  # the comparison covers at least one qpsolvers route
-    assert {"proxqp", "cvxpy", "clarabel_socp", "daqp"} <= set(probe["registered"])
+    assert probe["table"] == probe["qpsolvers"]  # the table, not the direct backends' names
+    assert "osqp" in probe["qpsolvers"]  # the comparison covers the routes installed here
+    assert {"proxqp", "cvxpy", "clarabel_socp", "daqp", "osqp"} <= set(probe["registered"])
+
+
+def test_proxqp_is_imported_on_its_first_solve_and_solves(probe: dict[str, Any]) -> None:
+    """min ½‖x‖² s.t. x₀ + x₁ = 2 through the direct ProxQP backend: x = (1, 1)."""
+    found, x = probe["proxqp"]
+    assert found is True and probe["proxsuite_after_solve"] is True
+    assert x == pytest.approx([1.0, 1.0], abs=1e-8)
