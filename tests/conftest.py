@@ -13,10 +13,17 @@ import subprocess
 import sys
 import time
 import tomllib
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import pytest
 from hypothesis import Phase, settings
+
+if TYPE_CHECKING:
+    from allocsvc.client import Client
+
+    from .service.conftest import RunningService
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -141,3 +148,47 @@ def pytest_sessionstart(session: pytest.Session) -> None:
 
     if HAVE_NUMBA:
         config.get_terminal_writer().line(warm_kernel_cache())
+
+
+# -- the live service, one default instance per xdist worker for every test directory ----------
+# (defined here, not in tests/service/conftest.py, so that tests/service, tests/reliability,
+# tests/compliance and tests/clients share it: a conftest's fixture imported into another
+# directory's conftest would be a second fixture, and a second instance per worker)
+
+
+@pytest.fixture(scope="session")
+def start_service() -> Iterator[Callable[..., RunningService]]:
+    """Start extra instances (``start_service("--no-cross-check")``, keywords as `RunningService`);
+    each is stopped at the end with SIGTERM and must exit 0 with an empty stdout."""
+    from .service.conftest import RunningService
+
+    started: list[RunningService] = []
+
+    def start(*extra: str, **options: Any) -> RunningService:
+        instance = RunningService(*extra, **options)
+        started.append(instance)
+        return instance
+
+    yield start
+    failures = []
+    for instance in started:
+        if instance.process.poll() is not None and instance.process.returncode == 0:
+            continue  # a test already stopped it and checked it
+        code = instance.terminate()
+        out = instance.stdout()
+        if code != 0 or out:
+            failures.append(f"{instance.endpoint}: exit {code}, stdout {out[:200]!r}")
+    assert not failures, failures
+
+
+@pytest.fixture(scope="session")
+def service(start_service: Callable[..., RunningService]) -> RunningService:
+    """The shared instance with default options."""
+    return start_service()
+
+
+@pytest.fixture(scope="session")
+def client(service: RunningService) -> Iterator[Client]:
+    """A `Client` of the shared instance."""
+    with service.client() as connected:
+        yield connected

@@ -18,7 +18,6 @@ import shutil
 import signal
 import socket
 import subprocess
-import sys
 import threading
 import time
 import urllib.request
@@ -31,6 +30,7 @@ import zenoh
 
 from allocsvc.codec.operations import OPERATIONS
 
+from ..service.conftest import RunningService
 from ..vector_cases import load_cases
 from .http_vectors import rest_get, run, unwrap
 
@@ -144,14 +144,10 @@ class Process:
 
 
 @pytest.fixture(scope="module")
-def service() -> Iterator[str]:
-    """A real allocsvc on a free loopback port; yields its endpoint."""
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    proc = Process(
-        [sys.executable, "-m", "allocsvc", "serve", "--listen", endpoint], "allocsvc: serving"
-    )
-    yield endpoint
-    proc.stop()
+def service(service: RunningService) -> str:
+    """The endpoint of the session's shared allocsvc instance (tests/conftest.py's `service`,
+    a real ``allocsvc serve`` on a free loopback port)."""
+    return service.endpoint
 
 
 @pytest.fixture(scope="module")

@@ -1,9 +1,8 @@
 """Fixtures: the real allocsvc service and the compliance client, each in its own process.
 
-The service is started as ``python -m allocsvc.cli serve --listen tcp/127.0.0.1:PORT`` on a
-port picked free, waited for through its readiness line (``allocsvc: serving ...`` on stderr),
-and stopped with SIGTERM. The client runs as ``python -m allocsvc_compliance``: a separate
-program that reaches the service over Zenoh only.
+The service is the session's shared instance (``python -m allocsvc.cli serve --listen
+tcp/127.0.0.1:PORT`` on a port picked free: tests/conftest.py's `service`). The client runs as
+``python -m allocsvc_compliance``: a separate program that reaches the service over Zenoh only.
 """
 
 from __future__ import annotations
@@ -17,11 +16,13 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
+
+from ..service.conftest import RunningService
 
 REPO = Path(__file__).resolve().parents[2]
 CLIENT_DIR = REPO / "clients" / "compliance"
@@ -86,15 +87,9 @@ class Process:
         return self.process.returncode
 
 
-class Service(Process):
-    """``allocsvc serve`` on a free port."""
-
-    def __init__(self) -> None:
-        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
-        super().__init__(
-            [sys.executable, "-m", "allocsvc.cli", "serve", "--listen", self.endpoint],
-            ready="allocsvc: serving",
-        )
+Service = RunningService
+"""The live service the tests query: the session's shared default instance, the fixture
+`service` of tests/conftest.py (one per xdist worker, shared with the service tests)."""
 
 
 class EffectorNodeProcess(Process):
@@ -188,13 +183,3 @@ def shared_runs(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., dict[
             return report
 
     return get
-
-
-@pytest.fixture(scope="module")
-def service() -> Iterator[Service]:
-    """One real service for the module's tests."""
-    running = Service()
-    try:
-        yield running
-    finally:
-        running.stop()

@@ -29,8 +29,7 @@ client process runs both (the same runs as two processes, figures equal)."""
 
 @pytest.fixture
 def mujoco_reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
-    """The report of (scenario, internal compliance), run once per test session (the module's
-    service starts only if a run is needed here)."""
+    """The report of (scenario, internal compliance), run once per test session."""
 
     def run(scenario: str, extra: list[str]) -> dict[str, Any]:
         service: Service = request.getfixturevalue("service")

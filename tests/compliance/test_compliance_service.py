@@ -32,8 +32,7 @@ def reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
     """The report of (scenario, internal compliance), run once per test session.
 
     Every scenario's tests read both runs, so one ``--compare`` client process runs them (the
-    same runs as two processes, figures equal); the module's service starts only if a run is
-    needed here."""
+    same runs as two processes, figures equal)."""
 
     def run(scenario: str) -> dict[str, Any]:
         service: Service = request.getfixturevalue("service")

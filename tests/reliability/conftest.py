@@ -1,7 +1,2 @@
-"""The live-service fixtures of `tests/service/conftest.py`, shared with the reliability tests."""
-
-from __future__ import annotations
-
-from ..service.conftest import client, service, start_service
-
-__all__ = ["client", "service", "start_service"]
+"""The reliability tests use the live-service fixtures of `tests/conftest.py` (`start_service`,
+`service`, `client`), the instances `tests/service/conftest.py`'s `RunningService` runs."""

@@ -1,4 +1,6 @@
-"""Fixtures that run the real service (``python -m allocsvc.cli serve``) in another process.
+"""The real service (``python -m allocsvc.cli serve``) in another process: `RunningService`
+and its helpers. The session fixtures built on it (`start_service`, `service`, `client`) are in
+tests/conftest.py, so that every test directory of an xdist worker shares one default instance.
 
 Every instance listens on a port picked free at start (never 7447), is waited for through its
 readiness line on stderr, and is stopped with SIGTERM at the end — its exit code must be 0 and
@@ -13,11 +15,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
-
-import pytest
 
 from allocsvc.client import Client
 
@@ -125,39 +123,3 @@ class RunningService:
         """Everything the (stopped) service wrote on stdout."""
         assert self.process.stdout is not None
         return self.process.stdout.read()
-
-
-@pytest.fixture(scope="session")
-def start_service() -> Iterator[Callable[..., RunningService]]:
-    """Start extra instances (``start_service("--no-cross-check")``, keywords as `RunningService`);
-    each is stopped at the end with SIGTERM and must exit 0 with an empty stdout."""
-    started: list[RunningService] = []
-
-    def start(*extra: str, **options: Any) -> RunningService:
-        instance = RunningService(*extra, **options)
-        started.append(instance)
-        return instance
-
-    yield start
-    failures = []
-    for instance in started:
-        if instance.process.poll() is not None and instance.process.returncode == 0:
-            continue  # a test already stopped it and checked it
-        code = instance.terminate()
-        out = instance.stdout()
-        if code != 0 or out:
-            failures.append(f"{instance.endpoint}: exit {code}, stdout {out[:200]!r}")
-    assert not failures, failures
-
-
-@pytest.fixture(scope="session")
-def service(start_service: Callable[..., RunningService]) -> RunningService:
-    """The shared instance with default options."""
-    return start_service()
-
-
-@pytest.fixture(scope="session")
-def client(service: RunningService) -> Iterator[Client]:
-    """A `Client` of the shared instance."""
-    with service.client() as connected:
-        yield connected
