@@ -1,7 +1,10 @@
 """Solver backends, one module each, in a registry filled in import-guarded blocks.
 
 A solver that is not installed is simply not available; naming it raises `SolverNotFound` with
-an install hint. Every backend returns the same `QPSolution`.
+an install hint. Every backend returns the same `QPSolution`. The libraries that are slow to
+import (qpsolvers and the solvers it loads, ProxQP, cvxpy, scipy.sparse) are found with
+``importlib.util.find_spec`` here and imported on their first solve: a process that never
+calls them never pays for them.
 """
 
 from __future__ import annotations
