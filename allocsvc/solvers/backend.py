@@ -35,7 +35,7 @@ class ImportedOnFirstSolve:
     supports_cones: bool
     module: str
     attribute: str
-    _backend: Backend | None = field(default=None, repr=False)
+    _backend: Backend | None = field(default=None, init=False, repr=False)
 
     def solve(self, program: QuadraticProgram) -> QPSolution:
         """Import the backend (the first time), then solve with it."""

@@ -66,3 +66,22 @@ def test_proxqp_is_imported_on_its_first_solve_and_solves(probe: dict[str, Any])
     found, x = probe["proxqp"]
     assert found is True and probe["proxsuite_after_solve"] is True
     assert x == pytest.approx([1.0, 1.0], abs=1e-8)
+
+
+def test_a_backend_whose_module_does_not_import_reports_it_and_never_raises() -> None:
+    """`ImportedOnFirstSolve` on a module that is not there: ``found=False``, the reason as its
+    status, and the same again at the next solve (it is tried each time, never cached)."""
+    import numpy as np
+
+    from allocsvc.solvers import QuadraticProgram
+    from allocsvc.solvers.backend import ImportedOnFirstSolve
+
+    program = QuadraticProgram(P=np.eye(1), q=np.zeros(1))
+    backend = ImportedOnFirstSolve("absent", False, "allocsvc.solvers.no_such_backend", "X")
+    for _ in range(2):
+        solution = backend.solve(program)
+        assert (solution.found, solution.x, solution.status) == (
+            False,
+            None,
+            "raised ModuleNotFoundError",
+        )
