@@ -7,12 +7,10 @@ solvers it would find are told from `SOLVER_MODULES` without importing them (`av
 
 from __future__ import annotations
 
-import importlib
 import importlib.util
 import time
 import warnings
 from dataclasses import dataclass
-from types import ModuleType
 
 import numpy as np
 
@@ -33,7 +31,7 @@ class QpsolversBackend:
         if program.has_cones:
             return QPSolution(self.name, None, False, "cones_unsupported", 0.0)
         try:
-            qpsolvers = _qpsolvers()
+            import qpsolvers  # the first solve imports it; later ones find it in sys.modules
         except Exception as exc:  # noqa: BLE001 — found by find_spec, but does not import
             return QPSolution(self.name, None, False, f"raised {type(exc).__name__}", 0.0)
         if self.name not in qpsolvers.available_solvers:
@@ -135,14 +133,3 @@ def _installed(module: str) -> bool:
         return importlib.util.find_spec(module) is not None
     except (ImportError, ValueError):  # a broken package: qpsolvers would skip it too
         return False
-
-
-_module: ModuleType | None = None
-
-
-def _qpsolvers() -> ModuleType:
-    """qpsolvers, imported on the first call (thread-safe: the import system locks)."""
-    global _module  # noqa: PLW0603 - one import per process
-    if _module is None:
-        _module = importlib.import_module("qpsolvers")
-    return _module

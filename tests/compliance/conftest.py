@@ -22,8 +22,6 @@ from typing import Any
 
 import pytest
 
-from ..service.conftest import RunningService
-
 REPO = Path(__file__).resolve().parents[2]
 CLIENT_DIR = REPO / "clients" / "compliance"
 READY_TIMEOUT_S = 120.0
@@ -85,11 +83,6 @@ class Process:
                 self.process.kill()
                 self.process.wait(10)
         return self.process.returncode
-
-
-Service = RunningService
-"""The live service the tests query: the session's shared default instance, the fixture
-`service` of tests/conftest.py (one per xdist worker, shared with the service tests)."""
 
 
 class EffectorNodeProcess(Process):
@@ -183,3 +176,11 @@ def shared_runs(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., dict[
             return report
 
     return get
+
+
+def compared_run(report: dict[str, Any], internal: bool) -> dict[str, Any]:
+    """One of the two runs of a ``--compare`` report: with or without internal compliance."""
+    run: dict[str, Any] = report[
+        "with_internal_compliance" if internal else "without_internal_compliance"
+    ]
+    return run

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from .conftest import Service, free_port, run_client, run_report, schema_validator
+from ..service.conftest import RunningService
+from .conftest import compared_run, free_port, run_client, run_report, schema_validator
 
 DURATION_S = {"carry": "1.8", "squeeze": "1.8", "wall": "1.9"}
 """Simulated seconds: the motion ends at 1.3 s (wall 1.6 s); figures from 0.5 s."""
@@ -28,13 +29,12 @@ client process runs both (the same runs as two processes, figures equal)."""
 
 
 @pytest.fixture
-def mujoco_reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
+def mujoco_reports(service: RunningService, tmp_path: Path, shared_runs: Any) -> Any:
     """The report of (scenario, internal compliance), run once per test session."""
 
     def run(scenario: str, extra: list[str]) -> dict[str, Any]:
-        service: Service = request.getfixturevalue("service")
         return run_report(
-            request.getfixturevalue("tmp_path"),
+            tmp_path,
             service.endpoint,
             "--engine",
             "mujoco",
@@ -50,10 +50,7 @@ def mujoco_reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
     def get(scenario: str, internal: bool) -> dict[str, Any]:
         if scenario in COMPARED:
             both = shared_runs(f"mujoco-{scenario}", lambda: run(scenario, ["--compare"]))
-            part: dict[str, Any] = both[
-                "with_internal_compliance" if internal else "without_internal_compliance"
-            ]
-            return part
+            return compared_run(both, internal)
         extra = [] if internal else ["--no-internal-compliance"]
         return shared_runs(f"mujoco-{scenario}-{internal}", lambda: run(scenario, extra))
 
@@ -229,7 +226,7 @@ def test_the_loop_runs_1_khz_and_queries_at_least_100_hz(mujoco_reports: Any) ->
     assert len(report["series"]["time_s"]) == round(duration * 100)
 
 
-def test_unknown_robots_and_arm_counts_are_clear_errors(service: Service) -> None:
+def test_unknown_robots_and_arm_counts_are_clear_errors(service: RunningService) -> None:
     for robots, scenario, needle in (
         ("ur5,kuka", "carry", "unknown robot 'kuka'"),
         ("ur5,ur5,ur5", "squeeze", "squeeze needs 2 robots"),
@@ -251,7 +248,7 @@ def test_unknown_robots_and_arm_counts_are_clear_errors(service: Service) -> Non
         assert len(lines) == 1 and needle in lines[0], done.stderr
 
 
-def _carry_with_video(service: Service, path: Path) -> bool:
+def _carry_with_video(service: RunningService, path: Path) -> bool:
     """Run a 0.6 s MuJoCo carry with ``--video path``; True when it rendered and wrote `path`.
 
     Where no offscreen GL context exists the client must say so in one error line (exit 1)
@@ -278,7 +275,9 @@ def _carry_with_video(service: Service, path: Path) -> bool:
     return True
 
 
-def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_path: Path) -> None:
+def test_video_writes_a_strip_of_frames_or_says_why_not(
+    service: RunningService, tmp_path: Path
+) -> None:
     """Where an offscreen GL context exists a PNG strip is written; elsewhere one error line.
 
     Whether this machine renders is the client process's to find out (it chooses EGL before
@@ -295,7 +294,9 @@ def test_video_writes_a_strip_of_frames_or_says_why_not(service: Service, tmp_pa
     assert (width, height) == (320 * 2, 240 * 2)  # 3 frames (0, 0.25, 0.5 s) in two rows of 2
 
 
-def test_video_writes_an_mp4_whose_frames_decode_back(service: Service, tmp_path: Path) -> None:
+def test_video_writes_an_mp4_whose_frames_decode_back(
+    service: RunningService, tmp_path: Path
+) -> None:
     """``--video FILE.mp4``: a 25 fps H.264 file of the run, read back frame by frame (or the
     same one error line as the strip where no GL context exists)."""
     import imageio.v2 as imageio
@@ -331,7 +332,7 @@ def test_the_start_blend_fades_from_one_to_zero_without_a_jump() -> None:
 
 
 def test_the_plan_interpolated_per_tick_matches_the_plan_sampled_at_1_khz(
-    service: Service,
+    service: RunningService,
 ) -> None:
     """The nominal the MuJoCo loop reads every tick (the service's plan at 100 Hz, Hermite in
     between) against the service's own plan sampled at every tick (the oracle)."""
@@ -373,7 +374,7 @@ def test_the_plan_interpolated_per_tick_matches_the_plan_sampled_at_1_khz(
 
 
 def test_no_contact_slips_in_the_squeeze_over_seeds_and_robots(
-    service: Service, tmp_path: Path
+    service: RunningService, tmp_path: Path
 ) -> None:
     """The bumpless start and MuJoCo's noslip pass: no palm slips for other seeds either, nor
     with Pandas."""
@@ -399,7 +400,7 @@ def test_no_contact_slips_in_the_squeeze_over_seeds_and_robots(
 
 
 def test_the_pandas_carry_meets_20x_within_their_effort_limits(
-    service: Service, tmp_path: Path
+    service: RunningService, tmp_path: Path
 ) -> None:
     report = run_report(
         tmp_path,

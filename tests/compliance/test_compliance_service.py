@@ -13,9 +13,10 @@ from typing import Any
 
 import pytest
 
+from ..service.conftest import RunningService
 from .conftest import (
     EffectorNodeProcess,
-    Service,
+    compared_run,
     free_port,
     run_client,
     run_report,
@@ -28,16 +29,15 @@ SCENARIOS = ("carry", "squeeze", "wall")
 
 
 @pytest.fixture
-def reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
+def reports(service: RunningService, tmp_path: Path, shared_runs: Any) -> Any:
     """The report of (scenario, internal compliance), run once per test session.
 
     Every scenario's tests read both runs, so one ``--compare`` client process runs them (the
     same runs as two processes, figures equal)."""
 
     def run(scenario: str) -> dict[str, Any]:
-        service: Service = request.getfixturevalue("service")
         return run_report(
-            request.getfixturevalue("tmp_path"),
+            tmp_path,
             service.endpoint,
             "--scenario",
             scenario,
@@ -47,11 +47,7 @@ def reports(request: pytest.FixtureRequest, shared_runs: Any) -> Any:
         )
 
     def get(scenario: str, internal: bool) -> dict[str, Any]:
-        report = shared_runs(f"ideal-{scenario}", lambda: run(scenario))
-        part: dict[str, Any] = report[
-            "with_internal_compliance" if internal else "without_internal_compliance"
-        ]
-        return part
+        return compared_run(shared_runs(f"ideal-{scenario}", lambda: run(scenario)), internal)
 
     return get
 
@@ -92,7 +88,7 @@ def test_wall_holds_the_commanded_contact_force_within_5_percent(reports: Any) -
 
 
 def test_spring_law_also_reduces_the_squeeze_100x(
-    service: Service, tmp_path: Path, reports: Any
+    service: RunningService, tmp_path: Path, reports: Any
 ) -> None:
     spring = run_report(
         tmp_path,
@@ -110,7 +106,7 @@ def test_spring_law_also_reduces_the_squeeze_100x(
 
 
 def test_one_effector_as_its_own_zenoh_node_gives_the_same_run(
-    service: Service, tmp_path: Path, reports: Any
+    service: RunningService, tmp_path: Path, reports: Any
 ) -> None:
     node = EffectorNodeProcess("arm1")
     try:
@@ -136,7 +132,7 @@ def test_one_effector_as_its_own_zenoh_node_gives_the_same_run(
     )
 
 
-def test_compare_writes_both_runs_and_a_plot(service: Service, tmp_path: Path) -> None:
+def test_compare_writes_both_runs_and_a_plot(service: RunningService, tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
     plot = tmp_path / "wall.png"
     report = run_report(

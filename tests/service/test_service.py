@@ -375,12 +375,6 @@ def test_no_cross_check_flag(start_service: Callable[..., RunningService]) -> No
         assert client.info()["cross_check_default"] is False
 
 
-def _wrench_numbers(arm: dict[str, Any]) -> list[float]:
-    """Every force and torque of a reply's arm, flat (solve: its wrench; decompose: both parts)."""
-    parts = [arm] + [arm[key] for key in ("coactive", "counteractive") if key in arm]
-    return [v for part in parts for key in ("force", "torque") if key in part for v in part[key]]
-
-
 def test_no_warm_up_flag_serves_the_same_answers_interpreted(
     start_service: Callable[..., RunningService], client: Client
 ) -> None:
@@ -395,13 +389,10 @@ def test_no_warm_up_flag_serves_the_same_answers_interpreted(
         assert client.info()["warm_up"] is True
         for request in (solve_request(), friction, decompose_request()):
             operation = "decompose" if "measured" in request else "solve"
-            interpreted = getattr(cold, operation)(request)
             compiled = getattr(client, operation)(request)
-            assert interpreted.get("status") == compiled.get("status")
-            for mine, theirs in zip(interpreted["arms"], compiled["arms"], strict=True):
-                numbers = _wrench_numbers(theirs)
-                assert len(numbers) >= 6
-                assert _wrench_numbers(mine) == pytest.approx(numbers, rel=1e-9, abs=1e-9)
+            assert len(compiled["arms"]) == 2
+            # the shared vectors' rule: every number of the warm reply within 1e-9
+            assert_matches(compiled, getattr(cold, operation)(request), 1e-9)
     # A stop waits for the warm-up threads, and a warm instance logs its heap freeze once they
     # are done (tests/service/test_heap_freeze.py): stopped, this one has logged none.
     assert instance.terminate() == 0
